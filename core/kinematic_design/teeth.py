@@ -304,8 +304,7 @@ class DesignContext:
             return b
         tau = self.pair_tau[b.pair]
         cap = 2.0 * float(tau.max())
-        verts = self.vertices(b).reshape(-1, 3)
-        sd_v = self.probe.signed_distance(verts, cap=cap).reshape(len(b), 8)
+        sd_v = self._sd_unless_inside(self.vertices(b).reshape(-1, 3), np.repeat(tau, 8), cap).reshape(len(b), 8)
         viol = np.maximum(sd_v + tau[:, None], 0.0).max(axis=1)
         # proxies only for teeth whose vertices passed; in a convex shape the signed distance is convex,
         # so proxy corners (inside the prism, the hull of the vertices) are at least tau inside too
@@ -313,11 +312,21 @@ class DesignContext:
         if len(inner) and not (self.probe.convex and self.probe.convexity_defect <= 0.25 * float(tau.min())):
             sub = b.take(inner)
             prox = self.wall_proxies(sub)[0].reshape(-1, 3)
-            sd_p = self.probe.signed_distance(prox, cap=cap).reshape(len(inner), 16)
+            sd_p = self._sd_unless_inside(prox, np.repeat(0.5 * tau[inner], 16), cap).reshape(len(inner), 16)
             viol[inner] += np.maximum(sd_p + 0.5 * tau[inner, None], 0.0).max(axis=1)
         b.violation = b.violation + viol
         b.ok = b.ok & (viol <= 0)
         return b
+
+    def _sd_unless_inside(self, pts: np.ndarray, margin: np.ndarray, cap: float) -> np.ndarray:
+        """probe.signed_distance(pts, cap) (mm), except -cap where the sampled grid already proves a point
+        margin inside (cap >= margin): check_shape only asks max(sd + margin, 0), which is 0 either way,
+        and the exact probe is the search's most expensive step."""
+        out = np.full(len(pts), -cap)
+        todo = np.nonzero(~self.certified_inside(pts, margin))[0]
+        if len(todo):
+            out[todo] = self.probe.signed_distance(pts[todo], cap=cap)
+        return out
 
     # ----------------------------------------------------------------- rows and contacts
     def pair_rows(self, b: TeethBatch) -> np.ndarray:
@@ -368,32 +377,58 @@ class DesignContext:
         n = np.ceil((np.asarray(hi, float) + 2 * h - lo) / h).astype(int) + 1
         axes = [lo[a] + h * np.arange(n[a]) for a in range(3)]
         pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        self._sd_cap = 3 * h       # > sqrt(3) h + tau / 2: lets inside_with_margin decide deep points alone
+        self._sd_cap = 3 * h       # > every margin asked (tau <= 2 % of the diagonal < 3 h): see _grid_decision
         self._sd = self.probe.signed_distance(pts, cap=self._sd_cap).reshape(*n)
         self._sd_lo, self._sd_h, self._sd_n = lo, h, n
 
     def sd_fast(self, pts: np.ndarray) -> np.ndarray:
         """Trilinear interpolation of the sampled signed distance (mm); outside the grid: +cap."""
+        return self.sd_fast_bounded(pts)[0]
+
+    def sd_fast_bounded(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """sd_fast and, per point, a bound (mm) on how far it is from the capped signed distance.
+
+        Why the bound holds: the grid samples a 1-Lipschitz function (the signed distance clipped at
+        +-cap), so the trilinear value at p is off by at most sum_i w_i |c_i - p| over the 8 cell
+        corners c_i, which is <= sqrt(sum_i w_i |c_i - p|^2) = h sqrt(sum_a x_a (1 - x_a)) (Jensen; the
+        trilinear weights are a product of Bernoulli laws in the fractional cell coordinates x_a): at most
+        sqrt(3) / 2 h at a cell centre, 0 at the nodes.  The tighter the bound, the fewer points need the
+        exact probe.  Points beyond the grid are >= 2 h outside the bounding box (bound h)."""
         self.build_sd_grid()
         x = (np.asarray(pts, float).reshape(-1, 3) - self._sd_lo) / self._sd_h
         n = self._sd_n
         inside = np.all((x >= 0) & (x <= n - 1), axis=1)
         out = map_coordinates(self._sd, x.T, order=1, mode="nearest")
-        return np.where(inside, out, self._sd_cap)
+        frac = x - np.floor(x)
+        err = self._sd_h * np.sqrt((frac * (1.0 - frac)).sum(axis=1))
+        return np.where(inside, out, self._sd_cap), np.where(inside, err, self._sd_h)
 
-    def inside_with_margin(self, pts: np.ndarray, margin: np.ndarray) -> np.ndarray:
+    def _grid_decision(self, pts: np.ndarray, margin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(proven, unsure) masks for "probe.signed_distance(p) <= -margin" from the sampled grid alone:
+        proven where the trilinear value is below -margin by more than its error bound, unsure where it
+        is within the bound (the rest is proven outside).  Clipping the grid at +-cap cannot fake either
+        answer while margin < cap; larger margins are left unsure."""
+        fast, err = self.sd_fast_bounded(pts)
+        decidable = margin < self._sd_cap
+        proven = decidable & (fast <= -margin - err)
+        unsure = ~proven & (~decidable | (fast <= -margin + err))
+        return proven, unsure
+
+    def certified_inside(self, pts: np.ndarray, margin) -> np.ndarray:
+        """True where the sampled grid alone proves probe.signed_distance(p) <= -margin (False: unknown)."""
+        pts = np.asarray(pts, float).reshape(-1, 3)
+        return self._grid_decision(pts, np.broadcast_to(np.asarray(margin, float), (len(pts),)))[0]
+
+    def inside_with_margin(self, pts: np.ndarray, margin) -> np.ndarray:
         """Exactly probe.signed_distance(p) <= -margin, asking the exact probe only where the sampled grid
-        cannot decide: the signed distance is 1-Lipschitz, so the trilinear value is within sqrt(3) h of it
-        (clipping at +-cap never flips the decision, see build_sd_grid)."""
+        cannot decide (see _grid_decision)."""
         pts = np.asarray(pts, float).reshape(-1, 3)
         margin = np.broadcast_to(np.asarray(margin, float), (len(pts),))
-        fast = self.sd_fast(pts)
-        err = np.sqrt(3.0) * self._sd_h
-        out = fast <= -margin - err
-        unsure = np.nonzero(~out & (fast <= -margin + err))[0]
-        if len(unsure):
-            cap = max(2.0 * float(margin[unsure].max()), 1e-12)
-            out[unsure] = self.probe.signed_distance(pts[unsure], cap=cap) <= -margin[unsure]
+        out, unsure = self._grid_decision(pts, margin)
+        idx = np.nonzero(unsure)[0]
+        if len(idx):
+            cap = max(2.0 * float(margin[idx].max()), 1e-12)
+            out[idx] = self.probe.signed_distance(pts[idx], cap=cap) <= -margin[idx]
         return out
 
     @staticmethod

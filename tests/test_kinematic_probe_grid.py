@@ -1,0 +1,69 @@
+"""The sampled signed-distance grid of the kinematic search may only skip the exact probe where it proves
+the answer: its per-point error bound must hold, and every decision taken from it must equal the exact
+probe's (real build123d geometry, non-convex shapes where the grid is coarse against the features).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.kinematic_design.presets import preset_directions
+from core.kinematic_design.search import _sample
+from core.kinematic_design.teeth import DesignContext
+from core.model.cones import cone_partition
+from core.model.shape_probe import ShapeProbe
+from core.model.sphere import reference_sphere
+from core.shapes import builtin_shape
+
+
+@pytest.fixture(scope="module", params=["torus", "bowl"])
+def ctx(request) -> DesignContext:
+    probe = ShapeProbe.from_solid(builtin_shape(request.param))
+    ref = reference_sphere(probe)
+    c = DesignContext(probe, cone_partition(preset_directions(6), ref.center), ref, 0.02 * probe.diagonal)
+    c.build_sd_grid()
+    return c
+
+
+def _points(ctx: DesignContext, n: int = 20000) -> np.ndarray:
+    lo, hi = ctx.probe.bbox
+    pad = 0.05 * ctx.probe.diagonal
+    return lo - pad + np.random.default_rng(3).random((n, 3)) * (hi - lo + 2 * pad)
+
+
+def test_grid_error_bound_holds(ctx):
+    pts = _points(ctx)
+    fast, err = ctx.sd_fast_bounded(pts)
+    exact = np.clip(ctx.probe.signed_distance(pts), -ctx._sd_cap, ctx._sd_cap)
+    assert np.all(np.abs(fast - exact) <= err)
+    # the bound is per point and tight at the nodes: no wider than half a cell diagonal
+    assert err.max() <= 0.5 * np.sqrt(3.0) * ctx._sd_h * (1 + 1e-12)
+    assert err.mean() < 0.8 * ctx._sd_h
+
+
+def test_grid_decisions_equal_the_exact_probe(ctx):
+    pts = _points(ctx)
+    for frac in (0.005, 0.01, 0.02):
+        margin = frac * ctx.probe.diagonal
+        truth = ctx.probe.signed_distance(pts, cap=2 * margin) <= -margin
+        assert np.array_equal(ctx.inside_with_margin(pts, margin), truth)
+        proven = ctx.certified_inside(pts, margin)
+        assert not np.any(proven & ~truth)          # never proves a point that is not inside
+        assert proven.any()                         # and does decide some alone
+    # a margin the clipped grid cannot judge is never proven
+    assert not ctx.certified_inside(pts, 2 * ctx._sd_cap).any()
+
+
+def test_check_shape_equals_exact_check(ctx):
+    rng = np.random.default_rng(0)
+    b = _sample(ctx, rng, np.repeat(np.arange(ctx.n_pairs), 40))
+    b = b.take(np.nonzero(b.ok)[0])
+    got = ctx.check_shape(b.take(np.arange(len(b))))
+    tau = ctx.pair_tau[b.pair]
+    sd_v = ctx.probe.signed_distance(ctx.vertices(b).reshape(-1, 3), cap=2 * tau.max()).reshape(len(b), 8)
+    sd_p = ctx.probe.signed_distance(ctx.wall_proxies(b)[0].reshape(-1, 3), cap=2 * tau.max()).reshape(len(b), 16)
+    ok = np.all(sd_v <= -tau[:, None], axis=1) & np.all(sd_p <= -0.5 * tau[:, None], axis=1)
+    assert 0 < ok.sum() < len(b)                   # both outcomes occur among the samples
+    assert np.array_equal(got.ok, ok)
+    viol_v = np.maximum(sd_v + tau[:, None], 0.0).max(axis=1)
+    assert np.allclose(got.violation[viol_v > 0], b.violation[viol_v > 0] + viol_v[viol_v > 0])
