@@ -323,13 +323,13 @@ def test_bad_inputs():
     assert not issubclass(RealizationError, InputError) and issubclass(RealizationError, RuntimeError)
 
 
-def _self_intersecting_solid() -> bd.Solid:
+def _self_intersecting_solid(offset=(5, 5, 5)) -> bd.Solid:
     """One 'solid' whose shell is the faces of two overlapping boxes: faces cross in their interiors."""
     from OCP.BRep import BRep_Builder
     from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 
     a = bd.Solid.make_box(10, 10, 10)
-    b = bd.Solid.make_box(10, 10, 10).moved(bd.Location((5, 5, 5)))
+    b = bd.Solid.make_box(10, 10, 10).moved(bd.Location(offset))
     builder, shell, solid = BRep_Builder(), TopoDS_Shell(), TopoDS_Solid()
     builder.MakeShell(shell)
     for f in a.faces() + b.faces():
@@ -337,6 +337,26 @@ def _self_intersecting_solid() -> bd.Solid:
     builder.MakeSolid(solid)
     builder.Add(solid, shell)
     return bd.Solid(solid)
+
+
+def test_self_crossing_screen_passes_sound_parts_and_flags_crossing_faces():
+    """The tessellation screen that decides where OCCT's exact self-interference test must run."""
+    from core.realize.motion_check import PartMesh, merged_tessellation, to_manifold
+    from core.realize.tiling import mesh_self_crossings
+
+    sound = bd.Solid.make_torus(20, 8) & bd.Solid.make_box(40, 60, 40).moved(bd.Location((0, -30, -20)))
+    assert mesh_self_crossings(to_manifold(sound, 0.05))["crossing_pairs"] == 0
+    assert mesh_self_crossings(to_manifold(sound, 0.05), plane_key_faces(sound, [(np.array([1.0, 0, 0]), 0.0)], 1e-6))[
+        "crossing_pairs"] == 0
+    # (offset off the diagonals: the triangles of each box face must cross, not just touch at edges)
+    bad = _self_intersecting_solid((5, 3.7, 2.9))
+    mesh = PartMesh(None, *merged_tessellation(bad, 0.01))  # not watertight: no manifold
+    every = mesh_self_crossings(mesh)["crossing_pairs"]
+    assert every > 0 and mesh_self_crossings(mesh, [True] * 12)["crossing_pairs"] == every  # each pair once
+    # both boxes' faces on the input surface: the crossings are the input's own, not looked for
+    assert mesh_self_crossings(mesh, [False] * 12)["crossing_pairs"] == 0
+    # the second box's faces on cut planes: new crossings, the exact test must run
+    assert mesh_self_crossings(mesh, [False] * 6 + [True] * 6)["crossing_pairs"] > 0
 
 
 def test_self_interference_ignores_touching_faces_and_finds_real_crossings():
@@ -355,7 +375,7 @@ def test_self_interference_ignores_touching_faces_and_finds_real_crossings():
     raw = [self_intersection_free(p) for p in r.parts]
     assert not all(raw)  # the false positive this guards against is still there in OCCT
     si = r.checks["self_intersection"]
-    assert si["bad_parts"] == [] and si["parts_checked"] == [1, 2, 3, 4, 5, 6]
+    assert si["bad_parts"] == [] and si["parts_checked_exactly"] == [1, 2, 3, 4, 5, 6]
     assert sum(v["touching"] for v in si["per_part"].values()) >= sum(not x for x in raw)
     assert all(v["real"] == 0 for v in si["per_part"].values())
 

@@ -191,11 +191,9 @@ def _ray_hits(orig: np.ndarray, dirs: np.ndarray, tri: np.ndarray, eps: float) -
 def thin_walls(part: bd.Shape, tau: float, n_samples: int = 200, seed: int = 0, mesh=None) -> dict:
     """Ray thickness of a part: min over samples where the opposite wall is nearly parallel (mm).
 
-    mesh: optional (manifold3d.Manifold, vertices) of the part, to reuse its tessellation."""
+    mesh: optional motion_check.PartMesh of the part, to reuse its tessellation."""
     if mesh is not None:
-        m64 = mesh[0].to_mesh64()
-        v = np.asarray(m64.vert_properties, dtype=float)[:, :3]
-        t = np.asarray(m64.tri_verts, dtype=np.int64)
+        v, t = mesh.vertices, mesh.triangles
     else:
         verts, tris = part.tessellate(0.05 * tau, 0.3)
         v = np.array([tuple(p) for p in verts])

@@ -10,28 +10,27 @@ Lengths in mm, volumes in mm^3.
 from __future__ import annotations
 
 import itertools
+from typing import NamedTuple
 
 import build123d as bd
 import manifold3d as mf
 import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepMesh import BRepMesh_IncrementalMesh
-from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
-from OCP.TopExp import TopExp_Explorer
+from OCP.TopAbs import TopAbs_REVERSED
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS
 
 
-def triangulate(part: bd.Shape, deflection: float, angle: float = 0.2) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (n, 3) and outward-oriented triangles (m, 3) of an OCCT mesh of the part (numpy)."""
+def triangulate(part: bd.Shape, deflection: float, angle: float = 0.2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices (n, 3), outward-oriented triangles (m, 3) and, per triangle, the index of its face in
+    part.faces() (m,), from an OCCT mesh of the part (numpy)."""
     BRepMesh_IncrementalMesh(part.wrapped, deflection, False, angle, True)
-    verts, tris, base = [], [], 0
-    exp = TopExp_Explorer(part.wrapped, TopAbs_FACE)
-    while exp.More():
-        face = TopoDS.Face_s(exp.Current())
+    verts, tris, owners, base = [], [], [], 0
+    for index, f in enumerate(part.faces()):
+        face = TopoDS.Face_s(f.wrapped)
         loc = TopLoc_Location()
         tri = BRep_Tool.Triangulation_s(face, loc)
-        exp.Next()
         if tri is None:
             continue
         trsf = loc.Transformation()
@@ -49,23 +48,39 @@ def triangulate(part: bd.Shape, deflection: float, angle: float = 0.2) -> tuple[
             ids = ids[:, ::-1]
         verts.append(pts)
         tris.append(ids + base)
+        owners.append(np.full(m, index, dtype=np.int64))
         base += n
     if not verts:
-        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-    return np.vstack(verts), np.vstack(tris)
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return np.vstack(verts), np.vstack(tris), np.concatenate(owners)
 
 
-def to_manifold(part: bd.Shape, deflection: float) -> tuple[mf.Manifold, np.ndarray]:
-    """A watertight double-precision mesh of the part (vertices merged across faces) and its vertices."""
-    v, t = triangulate(part, deflection)
+class PartMesh(NamedTuple):
+    """A part's watertight tessellation (lengths in mm)."""
+    manifold: mf.Manifold   # double-precision manifold3d mesh, for booleans and volumes
+    vertices: np.ndarray    # (n, 3) merged across faces
+    triangles: np.ndarray   # (m, 3) indices into vertices, outward-oriented
+    face_ids: np.ndarray    # (m,) index of each triangle's face in part.faces()
+
+
+def merged_tessellation(part: bd.Shape, deflection: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """triangulate() with the faces' copies of shared edge nodes merged (so adjacent triangles share
+    vertex indices) and degenerate triangles dropped: vertices, triangles, face index per triangle."""
+    v, t, owner = triangulate(part, deflection)
     key = np.round(v / (deflection * 1e-4)).astype(np.int64)
     _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
     verts, tris = v[first], inv.reshape(-1)[t]
-    tris = tris[(tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])]
+    keep = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])
+    return verts, tris[keep], owner[keep]
+
+
+def to_manifold(part: bd.Shape, deflection: float) -> PartMesh:
+    """A watertight double-precision mesh of the part; RuntimeError if the tessellation is not closed."""
+    verts, tris, owner = merged_tessellation(part, deflection)
     m = mf.Manifold(mf.Mesh64(vert_properties=verts, tri_verts=tris.astype(np.uint64)))
     if m.status() != mf.Error.NoError:
         raise RuntimeError(f"part mesh is not watertight ({m.status()})")
-    return m, verts
+    return PartMesh(m, verts, tris, owner)
 
 
 def _boxes_meet(va: np.ndarray, vb: np.ndarray, sa: np.ndarray, sb: np.ndarray) -> bool:
@@ -74,7 +89,7 @@ def _boxes_meet(va: np.ndarray, vb: np.ndarray, sa: np.ndarray, sb: np.ndarray) 
     return bool(np.all(lo_a <= hi_b) and np.all(lo_b <= hi_a))
 
 
-def part_meshes(parts: list[bd.Shape], rel_deflection: float = 1e-3) -> list[tuple[mf.Manifold, np.ndarray]]:
+def part_meshes(parts: list[bd.Shape], rel_deflection: float = 1e-3) -> list[PartMesh]:
     """to_manifold for every part with one deflection relative to the largest part's diagonal."""
     diag = max(p.bounding_box(optimal=False).diagonal for p in parts)
     return [to_manifold(p, rel_deflection * diag) for p in parts]
@@ -95,16 +110,16 @@ def finite_motion(parts: list[bd.Shape], directions, n_samples: int = 6, rel_tol
         rel = d[a] - d[b]
         n = rel / np.linalg.norm(rel)
         # a moves along +n relative to b: free when s |rel| >= max_b n.x - min_a n.x (+ mesh error)
-        need = (meshes[b][1] @ n).max() - (meshes[a][1] @ n).min() + 2 * defl
+        need = (meshes[b].vertices @ n).max() - (meshes[a].vertices @ n).min() + 2 * defl
         free[(a, b)] = max(0.0, float(need) / float(np.linalg.norm(rel)))
     s_free = max(free.values())
-    vmin = min(m.volume() for m, _ in meshes)
+    vmin = min(m.manifold.volume() for m in meshes)
     worst, collisions, checked = 0.0, [], 0
     for k in range(1, n_samples + 1):
         s = s_free * k / (n_samples + 1)
-        moved = [m.translate(tuple(s * d[i])) for i, (m, _) in enumerate(meshes)]
+        moved = [m.manifold.translate(tuple(s * d[i])) for i, m in enumerate(meshes)]
         for (a, b), sf in free.items():
-            if s >= sf or not _boxes_meet(meshes[a][1], meshes[b][1], s * d[a], s * d[b]):
+            if s >= sf or not _boxes_meet(meshes[a].vertices, meshes[b].vertices, s * d[a], s * d[b]):
                 continue
             checked += 1
             vol = float((moved[a] ^ moved[b]).volume())

@@ -34,14 +34,12 @@ from core.realize.motion_check import finite_motion, part_meshes, path_uniquenes
 from core.realize.primitives import build_primitives, primitive_planes, region
 from core.realize.teeth import repair_teeth
 from core.realize.milling import mill
-from core.realize.tiling import mesh_overlaps, self_interference, tiling_check
+from core.realize.tiling import mesh_overlaps, mesh_self_crossings, self_interference, tiling_check
 
 PALETTE = ["#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#46f0f0", "#f032e6", "#bcf60c",
            "#fabebe", "#008080", "#e6beff", "#9a6324", "#fffac8", "#800000", "#aaffc3", "#808000",
            "#ffd8b1", "#000075", "#808080", "#ffe119"]
 
-
-SELF_CHECK_MAX_FACES = 1000
 
 
 class RealizationError(RuntimeError):
@@ -172,8 +170,8 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     fillet_time_limit / fillet_budget: seconds per fillet attempt / for the whole fillet stage.
     mill_radius: round concave edges between cut faces for a milling tool of this radius (mm), and
             their mating convex edges at mill_radius - clearance (core.realize.milling).
-    self_check: run the self-interference test on every final part (by default parts with more than
-            SELF_CHECK_MAX_FACES faces are checked only when fillets or milling changed them).
+    self_check: run OCCT's exact self-interference test on every final part (by default it runs only
+            on parts whose tessellation shows crossing triangles of new faces).
     path_check: also test that the motion stays the only one along the first part of the path
             (needs motion_check; runs contact detection twice on moved nominal parts).
     strict: reject (RealizationError) a candidate with walls thinner than that; otherwise thin
@@ -411,20 +409,28 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
         if minfo["overlap_after"] > 1e-6 * shape_vol:
             raise RealizationError(f"milling rounds made parts overlap by {minfo['overlap_after']:.4g} mm^3")
 
-    # the final geometry (after clearance and fillets) must be free of self-intersections
-    # BOPAlgo's self-interference test costs seconds on mesh-made parts (thousands of faces); parts
-    # straight out of the booleans already passed BRepCheck, so there it runs only when asked
+    # the final geometry (after clearance and fillets) must be free of self-intersections.  BOPAlgo's
+    # test costs about a second per torus part and seconds on mesh-made parts, so a tessellation
+    # screen runs first and the exact test only where triangles of new faces cross (or when asked)
     t0 = time.perf_counter()
     modified = fillet > 0 or mill_radius > 0
-    run = [i for i, p in enumerate(parts) if self_check or modified or len(p.faces()) <= SELF_CHECK_MAX_FACES]
-    # OCCT also flags adjacent faces that only touch on their shared edge and crossings the input
-    # already had (a mesh accepted with allow_self_intersection); only new, real ones count
-    reports = {i: self_interference(parts[i], shape, 10 * tol, cut_planes=None if modified else planes)
-               for i in run}
+    final_meshes = meshes if not modified else _meshes_or_none(parts)
+    reports, screens = {}, {}
+    for i, p in enumerate(parts):
+        if final_meshes is not None and not self_check:
+            flags = None if modified else plane_key_faces(p, planes, 10 * tol)
+            screens[i] = mesh_self_crossings(final_meshes[i], flags)
+            if screens[i]["crossing_pairs"] == 0:
+                continue
+        # OCCT also flags adjacent faces that only touch on their shared edge and crossings the input
+        # already had (a mesh accepted with allow_self_intersection); only new, real ones count
+        reports[i] = self_interference(p, shape, 10 * tol, cut_planes=None if modified else planes)
     bad = [i + 1 for i, r in reports.items() if not r["ok"]]
     checks["self_intersection"] = {
-        "ran": bool(run), "method": "BRepAlgoAPI_Check (self-interference), reports classified",
-        "parts_checked": [i + 1 for i in run], "bad_parts": bad,
+        "ran": True, "method": "tessellation screen (crossing triangles), then BRepAlgoAPI_Check "
+                               "(self-interference, reports classified) on the parts it flags",
+        "screened": {str(i + 1): sc for i, sc in screens.items()},
+        "parts_checked_exactly": [i + 1 for i in reports], "bad_parts": bad,
         "per_part": {str(i + 1): {k: v for k, v in r.items() if k != "ok"} for i, r in reports.items()
                      if r["real"] or r["inherited"] or r["touching"]}}
     timings["self_intersection"] = time.perf_counter() - t0
@@ -441,6 +447,15 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
         p.color = bd.Color(PALETTE[i % len(PALETTE)])
     timings["total"] = time.perf_counter() - t_all
     return Realization(parts, nominal_parts, model, checks, timings, clearance, fillet)
+
+
+def _meshes_or_none(parts: list[bd.Shape]) -> list | None:
+    """Tessellations of filleted or milled parts, or None when one is not watertight (the exact
+    self-interference test then runs on every part)."""
+    try:
+        return part_meshes(parts)
+    except RuntimeError:
+        return None
 
 
 def _bridge(island: bd.Solid, target: bd.Solid, clearance: float, tol: float, shape: bd.Solid) -> list[bd.Shape]:

@@ -104,6 +104,24 @@ def _touch_only(a: bd.Shape, b: bd.Shape, tol: float) -> tuple[bool, float]:
     return True, worst
 
 
+def mesh_self_crossings(mesh, cut_faces: list[bool] | None = None) -> dict:
+    """Crossing triangle pairs of a part's tessellation (a motion_check.PartMesh), the cheap screen
+    before BOPAlgo's self-interference test (which costs about a second per torus part).
+
+    A valid part's tessellation has no crossing triangles unless two of its faces come closer than
+    the mesh deflection (near-tangent faces); a crossing is then only a suspect for the exact test.
+    cut_faces: per face of the part, whether it lies on a cut plane (parts straight out of the
+    booleans): then only pairs with a cut-face triangle are tested, since the booleans add no other
+    faces and crossings among the input's own triangles are the input's (a mesh accepted with
+    allow_self_intersection).  None (parts changed by fillets or milling): every pair.
+    """
+    from core.io.mesh import self_intersecting_pairs
+
+    among = None if cut_faces is None else np.asarray(cut_faces, dtype=bool)[mesh.face_ids]
+    pairs = self_intersecting_pairs(mesh.vertices, mesh.triangles, among=among)
+    return {"crossing_pairs": int(len(pairs)), "tested": "all pairs" if among is None else "pairs with a cut face"}
+
+
 def self_interference(shape: bd.Shape, surface: bd.Shape | None = None, tol: float = 1e-6,
                       cut_planes: list | None = None) -> dict:
     """Real self-intersections of a part (BRepAlgoAPI_Check), without OCCT's false positives.
@@ -242,11 +260,11 @@ def mesh_overlaps(parts: list[bd.Shape], meshes=None) -> dict[tuple[int, int], f
         meshes = [to_manifold(p, 1e-3 * diag) for p in parts]
     out = {}
     for a, b in itertools.combinations(range(len(parts)), 2):
-        (ma, va), (mb, vb) = meshes[a], meshes[b]
+        va, vb = meshes[a].vertices, meshes[b].vertices
         if np.any(va.min(axis=0) > vb.max(axis=0)) or np.any(vb.min(axis=0) > va.max(axis=0)):
             out[(a, b)] = 0.0  # boxes apart
             continue
-        out[(a, b)] = float((ma ^ mb).volume())
+        out[(a, b)] = float((meshes[a].manifold ^ meshes[b].manifold).volume())
     return out
 
 
@@ -257,7 +275,7 @@ def tiling_check(parts: list[bd.Shape], shape_volume: float, *, expect_full: boo
 
     expect_full: parts should fill the shape (no clearance); with a clearance only "not more" holds.
     exact_overlap: measure overlaps with one OCCT general fuse (exact, slow on tori) instead of
-    pairwise mesh booleans.  meshes: the parts' (manifold, vertices) from motion_check.to_manifold,
+    pairwise mesh booleans.  meshes: the parts' PartMesh from motion_check.to_manifold,
     to share one tessellation with the finite-motion check.
     """
     reports = [solid_report(p, known_valid) for p in parts]
