@@ -275,19 +275,21 @@ class DesignContext:
 
     @staticmethod
     def wall_proxies(b: TeethBatch) -> tuple[np.ndarray, np.ndarray]:
-        """(S, 16, 3) proxy corners on the 4 side walls and (S, 16, 3) their inward normals."""
-        eu, ev = PROXY_INSET * b.half_u, PROXY_INSET * b.half_v
+        """(S, 16, 3) proxy corners on the 4 side walls and (S, 16, 3) their inward normals.
+
+        Order: wall (+u, -u, +v, -v), then along the wall (-, +), then along the sweep (near, far)."""
+        au, av, hu, hv = b.axis_u, b.axis_v, b.half_u, b.half_v
+        eu, ev = PROXY_INSET * hu, PROXY_INSET * hv
         s_lo, s_hi = PROXY_INSET * b.depth, (1 - PROXY_INSET) * b.depth
-        pts, nrm = [], []
-        for axis, half, other, ohalf in ((b.axis_u, b.half_u, b.axis_v, b.half_v - ev),
-                                         (b.axis_v, b.half_v, b.axis_u, b.half_u - eu)):
-            for sgn in (1.0, -1.0):
-                for a in (-1.0, 1.0):
-                    for s in (s_lo, s_hi):
-                        pts.append(b.center + (sgn * half)[:, None] * axis + (a * ohalf)[:, None] * other
-                                   + s[:, None] * b.sweep)
-                        nrm.append(-sgn * axis)
-        return np.stack(pts, axis=1), np.stack(nrm, axis=1)
+        axis = np.stack([au, au, av, av], axis=1)                     # (S, 4, 3) across each wall
+        offset = np.stack([hu, -hu, hv, -hv], axis=1)                 # (S, 4) the wall's position on it
+        other = np.stack([av, av, au, au], axis=1)
+        reach = np.stack([hv - ev, hv - ev, hu - eu, hu - eu], axis=1)
+        along = np.stack([-reach, -reach, reach, reach], axis=2)      # (S, 4, 4) per corner
+        sweep = np.stack([s_lo, s_hi, s_lo, s_hi], axis=1)            # (S, 4)
+        pts = (b.center[:, None, None, :] + (offset[:, :, None] * axis)[:, :, None, :]
+               + along[..., None] * other[:, :, None, :] + (sweep[:, None, :, None] * b.sweep[:, None, None, :]))
+        return pts.reshape(len(b), 16, 3), np.repeat(np.stack([-au, au, -av, av], axis=1), 4, axis=1)
 
     def cap_proxies(self, b: TeethBatch) -> tuple[np.ndarray, np.ndarray]:
         """(S, 4, 3) inset cap corners and (S, 4, 3) normals (from the non-owner into the owner: -sweep)."""
@@ -383,7 +385,8 @@ class DesignContext:
 
     def sd_fast(self, pts: np.ndarray) -> np.ndarray:
         """Trilinear interpolation of the sampled signed distance (mm); outside the grid: +cap."""
-        return self.sd_fast_bounded(pts)[0]
+        x, inside = self._sd_grid_coords(pts)
+        return np.where(inside, map_coordinates(self._sd, x.T, order=1, mode="nearest"), self._sd_cap)
 
     def sd_fast_bounded(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """sd_fast and, per point, a bound (mm) on how far it is from the capped signed distance.
@@ -394,14 +397,17 @@ class DesignContext:
         trilinear weights are a product of Bernoulli laws in the fractional cell coordinates x_a): at most
         sqrt(3) / 2 h at a cell centre, 0 at the nodes.  The tighter the bound, the fewer points need the
         exact probe.  Points beyond the grid are >= 2 h outside the bounding box (bound h)."""
-        self.build_sd_grid()
-        x = (np.asarray(pts, float).reshape(-1, 3) - self._sd_lo) / self._sd_h
-        n = self._sd_n
-        inside = np.all((x >= 0) & (x <= n - 1), axis=1)
+        x, inside = self._sd_grid_coords(pts)
         out = map_coordinates(self._sd, x.T, order=1, mode="nearest")
         frac = x - np.floor(x)
         err = self._sd_h * np.sqrt((frac * (1.0 - frac)).sum(axis=1))
         return np.where(inside, out, self._sd_cap), np.where(inside, err, self._sd_h)
+
+    def _sd_grid_coords(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 3) points in the sampled grid's index coordinates and whether each lies within the grid."""
+        self.build_sd_grid()
+        x = (np.asarray(pts, float).reshape(-1, 3) - self._sd_lo) / self._sd_h
+        return x, np.all((x >= 0) & (x <= self._sd_n - 1), axis=1)
 
     def _grid_decision(self, pts: np.ndarray, margin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(proven, unsure) masks for "probe.signed_distance(p) <= -margin" from the sampled grid alone:
@@ -440,16 +446,17 @@ class DesignContext:
         s = np.linspace(inset, 1 - inset, grid)
         A, Sg = np.meshgrid(a, s, indexing="ij")
         A, Sg = A.reshape(-1), Sg.reshape(-1)
-        pts, nrm = [], []
-        for axis, half, other, ohalf in ((b.axis_u, b.half_u, b.axis_v, b.half_v),
-                                         (b.axis_v, b.half_v, b.axis_u, b.half_u)):
-            for sgn in (1.0, -1.0):
-                pts.append(b.center[:, None, :] + (sgn * half)[:, None, None] * axis[:, None, :]
-                           + (A[None, :] * ohalf[:, None])[:, :, None] * other[:, None, :]
-                           + (Sg[None, :] * b.depth[:, None])[:, :, None] * b.sweep[:, None, :])
-                nrm.append(-sgn * axis)
+        au, av, hu, hv = b.axis_u, b.axis_v, b.half_u, b.half_v
+        axis = np.stack([au, au, av, av], axis=1)                     # (S, 4, 3) across each wall
+        offset = np.stack([hu, -hu, hv, -hv], axis=1)                 # (S, 4) the wall's position on it
+        other = np.stack([av, av, au, au], axis=1)
+        ohalf = np.stack([hv, hv, hu, hu], axis=1)
+        pts = (b.center[:, None, None, :] + (offset[:, :, None, None] * axis[:, :, None, :])
+               + (A[None, None, :] * ohalf[:, :, None])[..., None] * other[:, :, None, :]
+               + (Sg[None, :] * b.depth[:, None])[:, None, :, None] * b.sweep[:, None, None, :])
+        nrm = np.stack([-au, au, -av, av], axis=1)
         coords = np.column_stack([A / max(1 - inset, 1e-12), (2 * Sg - 1) / max(1 - 2 * inset, 1e-12)])
-        return np.stack(pts, axis=1), np.stack(nrm, axis=1), coords
+        return pts, nrm, coords
 
     def wall_proxies_in_shape(self, b: TeethBatch, fast: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(S, 16, 3) proxy corners, (S, 16, 3) normals and (S, 16) mask: per wall the 4 points of a
