@@ -197,8 +197,14 @@ def _touch_point(pa: _Probe, pb: _Probe, box_b: np.ndarray, tol: float, solid_b=
     reach = tol + 4.0 * pa.deflection
     near = np.all(pts >= box_b[:3] - reach, axis=1) & np.all(pts <= box_b[3:] + reach, axis=1)
     near &= ~np.isnan(nor[:, 0])
+    cand = np.flatnonzero(near)
+    if pb.planar and len(cand):
+        # projecting onto a plane is closed-form: drop, all at once, the nodes the loop would skip
+        # (too far, or normals not nearly opposite); a torus part has ~90 nodes per planar face pair
+        dist = np.abs((pts[cand] - pb.o) @ pb.n)
+        cand = cand[(dist <= reach) & (nor[cand] @ pb.n <= -np.cos(_SEED_ANGLE))]
     seeds = []
-    for k in np.flatnonzero(near).tolist():
+    for k in cand.tolist():
         hit = pb.project(pts[k])
         if hit is None or hit[1] is None:
             continue
