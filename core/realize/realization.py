@@ -100,7 +100,7 @@ def _as_solid(shape) -> bd.Solid:
 
 
 def _check_inputs(shape: bd.Solid, model: InterfaceModel, clearance: float, fillet: float,
-                  mill_radius: float = 0.0) -> None:
+                  mill_radius: float, diag: float) -> None:
     for name, v in (("clearance", clearance), ("fillet", fillet), ("mill_radius", mill_radius)):
         if not np.isfinite(v) or v < 0:
             raise InputError(f"{name} must be a finite length >= 0 mm, got {v}")
@@ -108,7 +108,6 @@ def _check_inputs(shape: bd.Solid, model: InterfaceModel, clearance: float, fill
         raise InputError("the shape is not a valid closed solid (zero volume or BRepCheck failure); repair it first")
     if not shape.is_inside(bd.Vector(*model.sphere.center)):
         raise InputError("the reference-sphere centre lies outside the shape; the model does not belong to it")
-    diag = shape.bounding_box().diagonal
     if clearance >= 0.1 * diag:
         raise InputError(f"clearance {clearance} mm is too large for a shape of diagonal {diag:.4g} mm; "
                          "use less than 10 % of it")
@@ -182,10 +181,10 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     timings: dict[str, float] = {}
     checks: dict = {}
     shape = _as_solid(shape)
-    _check_inputs(shape, model, clearance, fillet, mill_radius)
     bb = shape.bounding_box()
     lo, hi = np.array(tuple(bb.min)), np.array(tuple(bb.max))
     diag = float(bb.diagonal)
+    _check_inputs(shape, model, clearance, fillet, mill_radius, diag)
     pad = 0.1 * diag
     tau = thickness_ratio * diag
     tol = 1e-6 * diag
@@ -234,11 +233,12 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
                                  "reason": str(exc)})
                 continue
             empty = [i + 1 for i, c in enumerate(pieces) if not c.solids()]
-            vol = sum(volume(s) for c in pieces for s in c.solids())
-            rel = (vol - shape_vol) / shape_vol
-            checked = [(s, bool(BRepCheck_Analyzer(s.wrapped).IsValid())) for c in pieces for s in c.solids()]
-            valid = all(v for _, v in checked)
-            known_valid = {hash(s) for s, v in checked if v}
+            solids_now = [s for c in pieces for s in c.solids()]
+            facts = [{"valid": bool(BRepCheck_Analyzer(s.wrapped).IsValid()), "volume": volume(s)} for s in solids_now]
+            rel = (sum(f["volume"] for f in facts) - shape_vol) / shape_vol
+            valid = all(f["valid"] for f in facts)
+            # the tiling check below reuses these (precise volumes and BRepCheck cost seconds on tori)
+            measured = {hash(s): f for s, f in zip(solids_now, facts)}
             if not empty and abs(rel) <= 1e-6 and valid:
                 nominal, used_offset, nominal_planes = pieces, off, planes
                 attempts.append({"offset": off.tolist(), "method": method, "fuzzy": fuzzy, "ok": True,
@@ -306,7 +306,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     t0 = time.perf_counter()
     nominal_meshes = part_meshes(nominal_parts)
     checks["tiling"] = tiling_check(nominal_parts, shape_vol, expect_full=True, meshes=nominal_meshes,
-                                    known_valid=known_valid)
+                                    measured=measured)
     if not checks["tiling"]["ok"]:
         raise RealizationError(f"the nominal parts do not tile the shape: "
                                f"{ {k: v for k, v in checks['tiling'].items() if k != 'parts'} }")

@@ -20,11 +20,11 @@ from OCP.TopoDS import TopoDS
 from core.realize.booleans import common, volume
 
 
-def solid_report(shape: bd.Shape, known_valid: set | None = None) -> dict:
+def solid_report(shape: bd.Shape, measured: dict | None = None) -> dict:
     """Solids, shells, BRepCheck validity, closedness and volume of one part.
 
-    known_valid: hashes of shapes BRepCheck already passed (the analysis costs seconds on
-    mesh-made parts), so it is not run twice on the same shape."""
+    measured: {hash(solid): {"valid", "volume"}} of solids already checked (BRepCheck costs seconds
+    on mesh-made parts, the precise volume a tenth of a second on a torus part), not redone."""
     solids = shape.solids()
     shells_closed = True
     n_shells = 0
@@ -33,12 +33,13 @@ def solid_report(shape: bd.Shape, known_valid: set | None = None) -> dict:
         n_shells += 1
         shells_closed &= bool(BRep_Tool.IsClosed_s(TopoDS.Shell_s(exp.Current())))
         exp.Next()
-    if known_valid is not None and hash(shape) in known_valid:
-        valid = True
+    known = (measured or {}).get(hash(shape))
+    if known is not None:
+        valid, vol = known["valid"], known["volume"]
     else:
         valid = bool(BRepCheck_Analyzer(shape.wrapped).IsValid())
-    return {"solids": len(solids), "shells": n_shells, "closed": shells_closed, "valid": valid,
-            "volume": float(sum(volume(s) for s in solids))}
+        vol = float(sum(volume(s) for s in solids))
+    return {"solids": len(solids), "shells": n_shells, "closed": shells_closed, "valid": valid, "volume": vol}
 
 
 def self_intersection_free(shape: bd.Shape) -> bool:
@@ -270,7 +271,7 @@ def mesh_overlaps(parts: list[bd.Shape], meshes=None) -> dict[tuple[int, int], f
 
 def tiling_check(parts: list[bd.Shape], shape_volume: float, *, expect_full: bool = True,
                  rel_tol: float = 1e-6, exact_overlap: bool = False, meshes=None,
-                 known_valid: set | None = None) -> dict:
+                 measured: dict | None = None) -> dict:
     """The numbers and verdicts of the tiling conditions (DESIGN.md section 4 item 4).
 
     expect_full: parts should fill the shape (no clearance); with a clearance only "not more" holds.
@@ -278,7 +279,7 @@ def tiling_check(parts: list[bd.Shape], shape_volume: float, *, expect_full: boo
     pairwise mesh booleans.  meshes: the parts' PartMesh from motion_check.to_manifold,
     to share one tessellation with the finite-motion check.
     """
-    reports = [solid_report(p, known_valid) for p in parts]
+    reports = [solid_report(p, measured) for p in parts]
     total = sum(r["volume"] for r in reports)
     rel = (total - shape_volume) / shape_volume
     if not exact_overlap:
