@@ -168,7 +168,9 @@ def grow_designs(ctx: DesignContext, batches: list[TeethBatch], max_faces: int,
                 cand.half_v[sel] += 0.5 * st[sel]
         cand.depth[mv == 4] += st[mv == 4]
         ok = _slab_ok(ctx, cand) & (cand.half_u <= lim) & (cand.half_v <= lim) & (cand.depth <= lim)
-        new_area = np.where(ok, wall_area_inside(ctx, cand), -1.0)
+        new_area = np.full(len(cand), -1.0)
+        fits = np.nonzero(ok)[0]    # most moves leave the half slab: judge the wall area of the rest only
+        new_area[fits] = wall_area_inside(ctx, cand.take(fits))
         better = ok & (new_area > area[rep] * (1 + 1e-3) + 1e-12 * ctx.length ** 2)
         sc = np.where(better, new_area, -1.0).reshape(len(act), moves)
         best = np.zeros(S, dtype=int)
