@@ -180,6 +180,15 @@ def test_tangent_curved_contacts_are_reported(case):
     assert len(detect_contacts(lifted, gap=0.2).unsupported) == 1
 
 
+def test_ball_in_a_socket_of_the_same_sphere_is_reported():
+    # one sphere, normals on opposite sides: the same-surface shortcut must not skip it
+    ball = bd.Solid.make_sphere(5).moved(bd.Location((0, 0, 10)))
+    block = box((-10, -10, 0), (10, 10, 10)) - ball
+    det = detect_contacts([ball, block.solids()[0]])
+    assert len(det.unsupported) == 1
+    assert {det.unsupported[0]["surface_i"], det.unsupported[0]["surface_j"]} == {"sphere"}
+
+
 def test_teeth_parts_of_a_sphere_have_no_curved_contact():
     from tests.assemblies import three_part_sphere
 

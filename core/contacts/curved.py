@@ -29,6 +29,7 @@ from OCP.BRepLProp import BRepLProp_SLProps
 from OCP.BRepMesh import BRepMesh_IncrementalMesh
 from OCP.BRepTools import BRepTools
 from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Sphere, GeomAbs_Torus
 from OCP.TopAbs import TopAbs_IN, TopAbs_ON, TopAbs_REVERSED
 from OCP.TopLoc import TopLoc_Location
 from OCP.gp import gp_Pnt, gp_Pnt2d
@@ -37,6 +38,7 @@ from core.contacts.faces import FaceTable, surface_type_name
 
 # normals within ~1e-3 rad of opposite count as opposite at a contact point
 _OPPOSITE_COS = -1.0 + 5e-7
+_OPPOSITE_ANGLE = float(np.arccos(-_OPPOSITE_COS))
 # nodes whose normal is within this angle (rad) of opposite seed a tangency search
 _SEED_ANGLE = 0.6
 
@@ -261,6 +263,106 @@ def _normal_samples(probe: _Probe, cache: dict, k: int) -> tuple[np.ndarray | No
     return cache[k]
 
 
+def _radial(ad: BRepAdaptor_Surface, p: np.ndarray) -> tuple[np.ndarray, tuple] | None:
+    """For a sphere, cylinder or torus: the vector from the surface's core (centre, axis, tube
+    circle) to p, and the surface's geometry (centre/axis point, axis, radii); None otherwise."""
+    kind = ad.GetType()
+    vec = lambda g: np.array([g.X(), g.Y(), g.Z()])  # noqa: E731
+    if kind == GeomAbs_Sphere:
+        g = ad.Sphere()
+        c = vec(g.Location())
+        return p - c, ("sphere", c, None, (g.Radius(),))
+    if kind == GeomAbs_Cylinder:
+        g = ad.Cylinder()
+        o, d = vec(g.Axis().Location()), vec(g.Axis().Direction())
+        return p - o - float((p - o) @ d) * d, ("cylinder", o, d, (g.Radius(),))
+    if kind == GeomAbs_Torus:
+        g = ad.Torus()
+        o, d = vec(g.Axis().Location()), vec(g.Axis().Direction())
+        q = p - o
+        q_perp = q - float(q @ d) * d
+        if np.linalg.norm(q_perp) == 0.0:
+            return None
+        return p - o - g.MajorRadius() * q_perp / np.linalg.norm(q_perp), ("torus", o, d, (g.MajorRadius(), g.MinorRadius()))
+    return None
+
+
+def _cannot_touch(pa: _Probe, pb: _Probe, tol: float) -> bool:
+    """Curved face a and face b cannot touch with opposite normals, by their surfaces alone
+    (before sampling a's nodes, the costly part: ~1 ms per face)."""
+    if pb.planar:
+        return _plane_not_tangent(pa, pb, tol)
+    return _one_surface_same_side(pa, pb, tol) or _spheres_not_tangent(pa, pb, tol)
+
+
+def _plane_not_tangent(pa: _Probe, pb: _Probe, tol: float) -> bool:
+    """A sphere or cylinder that no plane-parallel offset within tol of b's plane touches
+    tangentially: a plane crossing it meets it at an angle, so no point pair within tol has
+    opposite normals.  (The band, tol plus 1e-5 of the radius, keeps near-tangent cases: a plane
+    cutting a sphere by depth h meets it at an angle of about sqrt(2 h / r), which is within the
+    1e-3 rad of "opposite" only for h < 5e-7 r.)"""
+    kind = pa.adaptor.GetType()
+    vec = lambda g: np.array([g.X(), g.Y(), g.Z()])  # noqa: E731
+    if kind == GeomAbs_Sphere:
+        g = pa.adaptor.Sphere()
+        r = g.Radius()
+        return abs(abs(float(pb.n @ (vec(g.Location()) - pb.o))) - r) > tol + 1e-5 * r
+    if kind == GeomAbs_Cylinder:
+        g = pa.adaptor.Cylinder()
+        r = g.Radius()
+        d = vec(g.Axis().Direction())
+        if abs(float(pb.n @ d)) > 2.0 * np.sin(_OPPOSITE_ANGLE):
+            return True  # a plane tilted from the axis (by more than the opposite-normal angle) cuts it
+        return abs(abs(float(pb.n @ (vec(g.Axis().Location()) - pb.o))) - r) > tol + 1e-5 * r
+    return False
+
+
+def _spheres_not_tangent(pa: _Probe, pb: _Probe, tol: float) -> bool:
+    """Two spheres whose surfaces are nowhere tangent (centre distance away from r1 + r2 and from
+    |r1 - r2| by more than tol plus 1e-5 of the larger radius).  Points of two spheres within tol
+    with opposite normals need near-tangency: transversal spheres meet at an angle."""
+    if pa.adaptor.GetType() != GeomAbs_Sphere or pb.adaptor.GetType() != GeomAbs_Sphere:
+        return False
+    ga, gb = pa.adaptor.Sphere(), pb.adaptor.Sphere()
+    d = ga.Location().Distance(gb.Location())
+    ra, rb = ga.Radius(), gb.Radius()
+    band = tol + 1e-5 * max(ra, rb)
+    return abs(d - (ra + rb)) > band and abs(d - abs(ra - rb)) > band
+
+
+def _one_surface_same_side(pa: _Probe, pb: _Probe, tol: float) -> bool:
+    """Are a and b patches of one sphere, cylinder or torus with outward normals on the same side?
+
+    Then their outward normals agree wherever the patches come close, so they cannot touch with
+    opposite normals (patches of one input surface cut into parts: most curved pairs of a part set).
+    A ball in a socket of the same radius has the normals on opposite sides and is not skipped."""
+    sides, geoms = [], []
+    for pr in (pa, pb):
+        umin, umax, vmin, vmax = BRepTools.UVBounds_s(pr.face)
+        u, v = 0.5 * (umin + umax), 0.5 * (vmin + vmax)
+        n = pr.normal_uv(u, v)
+        q = pr.adaptor.Value(u, v)
+        got = _radial(pr.adaptor, np.array([q.X(), q.Y(), q.Z()]))
+        if n is None or got is None:
+            return False
+        r, geom = got
+        if np.linalg.norm(r) <= tol:
+            return False
+        sides.append(float(n @ r) > 0)
+        geoms.append(geom)
+    (ka, ca, da, ra), (kb, cb, db, rb) = geoms
+    if ka != kb or sides[0] != sides[1] or not np.allclose(ra, rb, rtol=0.0, atol=tol):
+        return False
+    if da is None:
+        return bool(np.linalg.norm(ca - cb) <= tol)
+    if abs(abs(float(da @ db)) - 1.0) > 1e-12:
+        return False
+    off = cb - ca
+    if ka == "cylinder":  # one axis line
+        return bool(np.linalg.norm(off - float(off @ da) * da) <= tol)
+    return bool(np.linalg.norm(off) <= tol)
+
+
 def touching_curved_faces(table: FaceTable, tol: float) -> list[dict[str, Any]]:
     """Report every touching face pair of different parts where at least one face is curved.
 
@@ -291,6 +393,8 @@ def touching_curved_faces(table: FaceTable, tol: float) -> list[dict[str, Any]]:
             if key in done:
                 continue
             done.add(key)
+            if _cannot_touch(probe(a), probe(b), tol):
+                continue
             na, sa = _normal_samples(probe(a), screen, a)
             nb, sb = _normal_samples(probe(b), screen, b)
             if na is not None and nb is not None:
