@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.kinematic_design.teeth import DesignContext, TeethBatch, rect_overlap, rects_apart
+from core.kinematic_design.teeth import DesignContext, TeethBatch, rects_apart
 
 GROW_ROUNDS = 10
 STEP_SCALES = (1.0, 4.0)  # each move is tried at step x these
@@ -94,13 +94,36 @@ def _ratio(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
     return s[:, 4] / np.maximum(s[:, 0], 1e-300)
 
 
-def _overlaps(b: TeethBatch, group: np.ndarray, idx: np.ndarray, gap: np.ndarray) -> np.ndarray:
-    """For teeth idx of b: does each come closer than gap to another tooth of its group?"""
-    out = np.zeros(len(idx), dtype=bool)
-    for n, a in enumerate(idx):
-        others = np.nonzero((group == group[a]) & (np.arange(len(b)) != a))[0]
-        out[n] = any(rect_overlap(b, a, c, gap[n]) for c in others)
-    return out
+def _overlaps(b: TeethBatch, group: np.ndarray, a: int, gap: float) -> bool:
+    """Does tooth a of b come closer than gap to another tooth of its group?"""
+    others = np.nonzero((group == group[a]) & (np.arange(len(b)) != a))[0]
+    return len(others) > 0 and not rects_apart(b, a, b, others, gap).all()
+
+
+def _add_pool_teeth(ctx: DesignContext, b: TeethBatch, pools: list[TeethBatch | None], max_faces: int) -> TeethBatch:
+    """b plus, per pair with teeth, pool teeth in pool order that keep tau from every tooth placed so far
+    (up to max_faces per pair).  The separations are tested for the whole pool at once."""
+    extra = []
+    for p in range(ctx.n_pairs):
+        pool = pools[p] if p < len(pools) else None
+        own = np.nonzero(b.pair == p)[0]
+        have = len(own)
+        if pool is None or have == 0 or have >= max_faces:
+            continue
+        idx = np.arange(len(pool))
+        gap = ctx.pair_tau[p]
+        free = rects_apart(pool, idx[:, None], b, own[None, :], gap).all(axis=1)   # clear of the design's teeth
+        picked: list[int] = []
+        for s in idx:
+            if have >= max_faces:
+                break
+            if free[s]:
+                picked.append(int(s))
+                have += 1
+                free &= rects_apart(pool, idx, pool, s, gap)                         # and of the new one
+        if picked:
+            extra.append(pool.take(np.array(picked)))
+    return _concat([b] + extra) if extra else b
 
 
 def grow_designs(ctx: DesignContext, batches: list[TeethBatch], max_faces: int,
@@ -112,23 +135,7 @@ def grow_designs(ctx: DesignContext, batches: list[TeethBatch], max_faces: int,
         b = b.take(np.arange(len(b)))
         n_own = len(b)
         if pools is not None:  # more teeth per pair from the search's pools, where they fit
-            extra = []
-            for p in range(P):
-                pool = pools[p] if p < len(pools) else None
-                have = int(np.sum(b.pair == p))
-                if pool is None or have == 0 or have >= max_faces:
-                    continue
-                placed = [(b, int(q)) for q in np.nonzero(b.pair == p)[0]]
-                for s in range(len(pool)):
-                    if have >= max_faces:
-                        break
-                    if all(rects_apart(pool, s, ob, q, ctx.pair_tau[p]) for ob, q in placed):
-                        placed.append((pool, s))
-                        extra.append(s)
-                        have += 1
-                if extra:
-                    b = _concat([b, pool.take(np.array(extra))])
-                    extra = []
+            b = _add_pool_teeth(ctx, b, pools, max_faces)
         added_of.append(np.arange(len(b)) >= n_own)
         parts.append(b)
         group_of.append(d * P + b.pair)
@@ -191,7 +198,7 @@ def grow_designs(ctx: DesignContext, batches: list[TeethBatch], max_faces: int,
         for f in ("center", "half_u", "half_v", "depth"):
             getattr(g, f)[mv_idx] = getattr(cand, f)[src[mv_idx]]
         for s in mv_idx[multi[mv_idx]]:
-            if _overlaps(g, group, np.array([s]), np.array([ctx.pair_tau[g.pair[s]]]))[0]:
+            if _overlaps(g, group, s, ctx.pair_tau[g.pair[s]]):
                 for f in ("center", "half_u", "half_v", "depth"):
                     getattr(g, f)[s] = getattr(old, f)[s]
                 moved[s] = False

@@ -32,7 +32,7 @@ import numpy as np
 from scipy.optimize import differential_evolution
 
 from core.kinematic_design import protect as prot
-from core.kinematic_design.teeth import DesignContext, TeethBatch, rect_overlap
+from core.kinematic_design.teeth import DesignContext, TeethBatch, rects_apart
 from core.kinematics.lp import (RANK_RTOL, LPFailure, max_opening, numerical_rank, orthogonal_complement,
                                 singular_values, sliding_lock_test)
 from core.kinematics.matrix import contact_matrix
@@ -209,7 +209,7 @@ def _pick(pools, c: int, n_per_pair: int, gap: float) -> TeethBatch | None:
                 break
             if s in picked:
                 continue
-            if all(not rect_overlap(pool, s, q, gap) for q in picked):
+            if rects_apart(pool, s, pool, np.array(picked), gap).all():
                 picked.append(s)
         chosen.append(pool.take(np.array(picked)))
     if not chosen:
@@ -263,10 +263,10 @@ class DEProblem:
         for p in range(self.ctx.n_pairs):
             idx = np.nonzero(self.pairs == p)[0]
             for a_pos, a in enumerate(idx):
-                for c in idx[:a_pos]:
-                    if b.ok[a] and b.ok[c] and rect_overlap(b, a, c, self.ctx.pair_tau[p]):
-                        b.ok[a] = False
-                        b.violation[a] += self.ctx.pair_tau[p]
+                earlier = idx[:a_pos][b.ok[idx[:a_pos]]]
+                if b.ok[a] and len(earlier) and not rects_apart(b, a, b, earlier, self.ctx.pair_tau[p]).all():
+                    b.ok[a] = False
+                    b.violation[a] += self.ctx.pair_tau[p]
         return b
 
     def evaluate(self, x: np.ndarray) -> tuple[float, bool, TeethBatch]:

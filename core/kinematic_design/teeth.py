@@ -491,20 +491,23 @@ class DesignContext:
         return out_p, out_n, out_ok
 
 
-def rects_apart(b1: TeethBatch, i: int, b2: TeethBatch, j: int, gap: float) -> bool:
-    """Are base rectangles b1[i] and b2[j] (same pair plane) at least gap apart?  (separating axes)"""
-    c1, c2 = b1.center[i], b2.center[j]
-    for ax in (b1.axis_u[i], b1.axis_v[i], b2.axis_u[j], b2.axis_v[j]):
-        r1 = b1.half_u[i] * abs(ax @ b1.axis_u[i]) + b1.half_v[i] * abs(ax @ b1.axis_v[i])
-        r2 = b2.half_u[j] * abs(ax @ b2.axis_u[j]) + b2.half_v[j] * abs(ax @ b2.axis_v[j])
-        if abs((c1 - c2) @ ax) >= r1 + r2 + gap:
-            return True
-    return False
+def rects_apart(b1: TeethBatch, i, b2: TeethBatch, j, gap: float):
+    """Are base rectangles b1[i] and b2[j] (same pair plane) at least gap apart?  (separating axes)
 
-
-def rect_overlap(b: TeethBatch, a_idx: int, c_idx: int, gap: float) -> bool:
-    """Do the base rectangles of teeth a and c (same pair plane) come closer than gap?"""
-    return not rects_apart(b, a_idx, b, c_idx, gap)
+    i and j may be index arrays (broadcast against each other): then one bool per pair of indices,
+    so the growth can test a whole pool at once instead of tooth by tooth.  Written as a few
+    stacked products: the search and growth call it hundreds of times on single teeth."""
+    e1 = np.stack([b1.axis_u[i], b1.axis_v[i]], axis=-2)             # (..., 2, 3) rectangle axes
+    e2 = np.stack([b2.axis_u[j], b2.axis_v[j]], axis=-2)
+    e1, e2 = np.broadcast_arrays(e1, e2)
+    axes = np.concatenate([e1, e2], axis=-2)                         # (..., 4, 3) candidate separating axes
+    h1 = np.stack([b1.half_u[i], b1.half_v[i]], axis=-1)[..., None, :]
+    h2 = np.stack([b2.half_u[j], b2.half_v[j]], axis=-1)[..., None, :]
+    r1 = (np.abs(axes @ np.swapaxes(e1, -1, -2)) * h1).sum(axis=-1)  # (..., 4) half widths on each axis
+    r2 = (np.abs(axes @ np.swapaxes(e2, -1, -2)) * h2).sum(axis=-1)
+    dist = np.abs((axes @ (b1.center[i] - b2.center[j])[..., :, None])[..., 0])
+    apart = (dist >= r1 + r2 + gap).any(axis=-1)
+    return apart if apart.ndim else bool(apart)
 
 
 def batch_from_model(ctx: DesignContext, model: InterfaceModel) -> TeethBatch:
