@@ -23,7 +23,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable
 
 import numpy as np
 
@@ -342,7 +342,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
             ta = time.perf_counter()
             label = {"seed": run_seed, "rank": rank}
             try:
-                real = _call(realize, solid, model, clearance=float(clearance), fillet=float(fillet))
+                real = _call(realize, solid, model, clearance=float(clearance), fillet=float(fillet), input_checked=True)
             except RealizationError as exc:
                 t_real += time.perf_counter() - ta
                 tried.append({**label, "result": "realization failed", "reason": str(exc)})

@@ -13,7 +13,7 @@ import pytest
 
 from core.errors import InputError
 from core.model.cones import cone_partition
-from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere, Tooth
+from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
 from core.realize import RealizationError, realize
 from core.realize.example_model import example_model
 from core.realize.fabrication import plane_key_faces, small_dihedrals

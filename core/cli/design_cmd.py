@@ -106,8 +106,6 @@ def check_out(out: str) -> Path:
 
 def resolve_cli_directions(args: argparse.Namespace) -> dict[str, Any]:
     """The keyword arguments for core.design: exactly one of directions / preset / parts."""
-    import numpy as np
-
     from core.io.directions import read_directions
 
     if args.directions and args.preset:

@@ -34,8 +34,6 @@ def _check_solid(solid, what: str):
 
 
 def _one_solid(shape, what: str):
-    import build123d as bd
-
     solids = shape.solids() if shape is not None else []
     if len(solids) == 1:
         return solids[0]
@@ -49,8 +47,6 @@ def _one_solid(shape, what: str):
 
 
 def _scaled(solid, scale: float):
-    import build123d as bd
-
     if scale == 1.0:
         return solid
     return solid.scale(scale)
@@ -64,6 +60,9 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
     or a build123d/CadQuery/OCP shape holding exactly one solid.  Mesh options are passed to
     core.io.mesh.load_mesh.  info: {"kind": "step"|"brep"|"mesh"|"builtin"|"object", "source", "units",
     "scale", "volume", "bbox_min", "bbox_max", "faces", "load_time", "mesh" (MeshReport dict, meshes only)}.
+    Every solid returned is checked: BRepCheck and a positive volume, or for meshes a closed, oriented,
+    non-self-intersecting manifold whose B-rep volume matches (core.io.mesh), so callers need not
+    check it again.
     keep_mesh: for mesh inputs also put the final triangles, (vertices (n, 3) mm, faces (m, 3)), under
     info["triangles"] (not JSON: pop it before writing the info); the solid has exactly these faces.
     """
@@ -113,7 +112,7 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
             if text not in BUILTIN_SHAPES:
                 raise InputError(f"{text!r} is neither a shape file nor a built-in shape; built-ins: "
                                  f"{', '.join(sorted(BUILTIN_SHAPES))}")
-            solid = _one_solid(builtin_shape(text), f"built-in shape {text!r}")
+            solid = _check_solid(_one_solid(builtin_shape(text), f"built-in shape {text!r}"), f"built-in shape {text!r}")
             info.update(kind="builtin", source=text, scale=1.0, units="mm")
     else:
         from core.io.parts import load_parts

@@ -20,6 +20,8 @@ from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopoDS import TopoDS
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
 
+from core.realize.topology import raw_faces
+
 
 def face_sample(face: bd.Face) -> tuple[np.ndarray, float] | None:
     """A point inside the face (centroid of its largest mesh triangle) and the face area."""
@@ -48,13 +50,14 @@ def plane_key_faces(part: bd.Shape, planes: list[tuple[np.ndarray, float]], tol:
     The cut faces of a realized part are exactly those on a primitive's plane; testing planes is
     much cheaper than sampling distances to the shape's surface.
     """
+    faces = raw_faces(part)
     if not planes:
-        return [False] * len(part.faces())
+        return [False] * len(faces)
     m = np.array([q[0] for q in planes])
     e = np.array([q[1] for q in planes])
     out = []
-    for f in part.faces():
-        ad = BRepAdaptor_Surface(f.wrapped)
+    for f in faces:
+        ad = BRepAdaptor_Surface(f)
         if ad.GetType() != GeomAbs_Plane:
             out.append(False)
             continue
@@ -119,7 +122,7 @@ def _edge_in_face(face, edge):
 def small_dihedrals(part: bd.Shape, is_cut: list[bool], min_deg: float) -> list[dict]:
     """Edges where two planar cut faces of `part` meet at an interior angle (see interior_angle)
     below min_deg."""
-    faces = [f.wrapped for f in part.faces()]
+    faces = raw_faces(part)
     fmap = TopTools_IndexedMapOfShape()
     for f in faces:
         fmap.Add(f)

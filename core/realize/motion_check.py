@@ -19,7 +19,8 @@ from OCP.BRep import BRep_Tool
 from OCP.BRepMesh import BRepMesh_IncrementalMesh
 from OCP.TopAbs import TopAbs_REVERSED
 from OCP.TopLoc import TopLoc_Location
-from OCP.TopoDS import TopoDS
+
+from core.realize.topology import raw_faces
 
 
 def triangulate(part: bd.Shape, deflection: float, angle: float = 0.2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -27,8 +28,7 @@ def triangulate(part: bd.Shape, deflection: float, angle: float = 0.2) -> tuple[
     part.faces() (m,), from an OCCT mesh of the part (numpy)."""
     BRepMesh_IncrementalMesh(part.wrapped, deflection, False, angle, True)
     verts, tris, owners, base = [], [], [], 0
-    for index, f in enumerate(part.faces()):
-        face = TopoDS.Face_s(f.wrapped)
+    for index, face in enumerate(raw_faces(part)):
         loc = TopLoc_Location()
         tri = BRep_Tool.Triangulation_s(face, loc)
         if tri is None:

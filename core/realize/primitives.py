@@ -23,7 +23,7 @@ import numpy as np
 from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel, PairInterface, Tooth
 from core.realize.booleans import cut, fuse, single
-from core.realize.polyhedra import convex_from_halfspaces, convex_from_points
+from core.realize.polyhedra import convex_from_halfspaces
 
 
 @dataclass(frozen=True)

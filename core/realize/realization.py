@@ -25,7 +25,7 @@ from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 
 from core.errors import InputError
 from core.model.cones import ConePartition, cone_partition
-from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere, Tooth
+from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
 from core.realize.booleans import BooleanFailure, common, fuse, split_by_regions, volume
 from core.realize.fabrication import contact_area, plane_key_faces, small_dihedrals, thin_walls
 from core.realize.gaps import mating_gaps, planes_of
@@ -100,11 +100,11 @@ def _as_solid(shape) -> bd.Solid:
 
 
 def _check_inputs(shape: bd.Solid, model: InterfaceModel, clearance: float, fillet: float,
-                  mill_radius: float, diag: float) -> None:
+                  mill_radius: float, diag: float, shape_vol: float, input_checked: bool) -> None:
     for name, v in (("clearance", clearance), ("fillet", fillet), ("mill_radius", mill_radius)):
         if not np.isfinite(v) or v < 0:
             raise InputError(f"{name} must be a finite length >= 0 mm, got {v}")
-    if shape.volume <= 0 or not shape.is_valid:
+    if shape_vol <= 0 or not (input_checked or shape.is_valid):
         raise InputError("the shape is not a valid closed solid (zero volume or BRepCheck failure); repair it first")
     if not shape.is_inside(bd.Vector(*model.sphere.center)):
         raise InputError("the reference-sphere centre lies outside the shape; the model does not belong to it")
@@ -162,7 +162,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             thickness_ratio: float = 0.02, min_dihedral_deg: float = 18.0, motion_check: bool = True,
             fillet_time_limit: float = 20.0, fillet_budget: float = 40.0, max_retries: int = 3,
             max_repairs: int = 4, strict: bool = False, path_check: bool = False,
-            mill_radius: float = 0.0, self_check: bool = False) -> Realization:
+            mill_radius: float = 0.0, self_check: bool = False, input_checked: bool = False) -> Realization:
     """Exact parts that tile `shape` (mm) following `model`; see the module doc for the stages.
 
     thickness_ratio: minimal wall thickness as a fraction of the bbox diagonal (paper: 2 %).
@@ -173,6 +173,9 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             on parts whose tessellation shows crossing triangles of new faces).
     path_check: also test that the motion stays the only one along the first part of the path
             (needs motion_check; runs contact detection twice on moved nominal parts).
+    input_checked: the caller has already validated `shape` (core.io.shape_input.load_shape does:
+            BRepCheck, or a closed oriented manifold mesh), so BRepCheck is not run on it again
+            (0.7 s on a 3k-face mesh solid).
     strict: reject (RealizationError) a candidate with walls thinner than that; otherwise thin
             walls are reported in checks["thickness"] (ok False) and the parts are still built.
     Raises InputError for bad arguments and RealizationError when no sound parts can be made.
@@ -184,11 +187,11 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     bb = shape.bounding_box()
     lo, hi = np.array(tuple(bb.min)), np.array(tuple(bb.max))
     diag = float(bb.diagonal)
-    _check_inputs(shape, model, clearance, fillet, mill_radius, diag)
+    shape_vol = volume(shape)
+    _check_inputs(shape, model, clearance, fillet, mill_radius, diag, shape_vol, input_checked)
     pad = 0.1 * diag
     tau = thickness_ratio * diag
     tol = 1e-6 * diag
-    shape_vol = volume(shape)
     part = cone_partition(model.directions, model.sphere.center)
     want = {(p.i, p.j) for p in model.pairs}
     if not want <= set(part.pairs):
