@@ -401,5 +401,5 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         verification_nominal=nominal.to_dict() if nominal is not None else None,
         realization={"checks": _sd(getattr(real, "checks", None)), "timings": dict(getattr(real, "timings", {}) or {})},
         parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume)} for s in solids],
-        shape_volume=float(solid.volume))
+        shape_volume=float(info["volume"]))
     return DesignResult(parts=solids, valid=True, reason=reason, report=report, realization=real, **common)

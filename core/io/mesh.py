@@ -486,7 +486,8 @@ def decimate(vertices: np.ndarray, faces: np.ndarray, max_faces: int) -> tuple[n
 # ----------------------------------------------------------------------------------------------- B-rep
 
 def mesh_to_solid(vertices: np.ndarray, faces: np.ndarray):
-    """One build123d Solid bounded by the triangles (closed, outward-oriented input), one face each."""
+    """One build123d Solid bounded by the triangles (closed, outward-oriented input), one face each.
+    Not volume-checked here (0.1 s on 3k faces): solid_from_prepared compares it with the mesh's."""
     import build123d as bd
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeShapeOnMesh, BRepBuilderAPI_MakeSolid
     from OCP.gp import gp_Pnt
@@ -521,10 +522,8 @@ def mesh_to_solid(vertices: np.ndarray, faces: np.ndarray):
     solid_maker = BRepBuilderAPI_MakeSolid(shell)
     if not solid_maker.IsDone():
         raise RuntimeError("BRepBuilderAPI_MakeSolid failed on the mesh shell")
-    solid = bd.Solid(solid_maker.Solid())
-    if solid.volume < 0:  # orientation is checked on the mesh; this only guards the OCCT side
-        raise RuntimeError("mesh solid came out inside-out")
-    return solid
+    # orientation is checked on the mesh; the caller's volume check guards the OCCT side
+    return bd.Solid(solid_maker.Solid())
 
 
 # -------------------------------------------------------------------------------------------- pipeline
@@ -611,7 +610,7 @@ def solid_from_prepared(vertices: np.ndarray, faces: np.ndarray, report: MeshRep
     report.volume_solid = float(solid.volume)
     report.timings["convert"] = time.perf_counter() - t0
     rel = abs(report.volume_solid - report.volume_mesh) / report.volume_mesh
-    if rel > 1e-6:
+    if rel > 1e-6:  # also catches a solid that OCCT turned inside out (negative volume)
         raise RuntimeError(f"B-rep volume {report.volume_solid:.6g} differs from mesh volume "
                            f"{report.volume_mesh:.6g} (relative {rel:.2e})")
     report.timings["total"] = sum(report.timings.values())

@@ -71,6 +71,7 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
     t0 = time.perf_counter()
     scale = unit_scale(units)
     info: dict[str, Any] = {"units": units, "scale": scale}
+    known = None
     if isinstance(spec, (str, os.PathLike)):
         text = str(spec)
         path = Path(text)
@@ -89,6 +90,8 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
                 vertices, faces, report = prepare_mesh(text, units=units, max_faces=max_faces, max_hole=max_hole,
                                                        allow_self_intersection=allow_self_intersection)
                 solid = solid_from_prepared(vertices, faces, report)
+                # measured during the conversion (volume, one face per triangle): 0.2 s on 3k faces
+                known = (report.volume_solid, len(faces))
                 info.update(kind="mesh", mesh=report.to_dict())
                 if keep_mesh:
                     info["triangles"] = (vertices, faces)
@@ -123,6 +126,7 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
         solid = _check_solid(parts[0].solid, f"the {type(spec).__name__} given as the shape")
         info.update(kind="object", source=f"<{type(spec).__name__}>", scale=1.0, units="mm")
     bb = solid.bounding_box()
-    info.update(volume=float(solid.volume), bbox_min=list(tuple(bb.min)), bbox_max=list(tuple(bb.max)),
-                faces=len(solid.faces()), load_time=time.perf_counter() - t0)
+    vol, n_faces = known if known is not None else (float(solid.volume), len(solid.faces()))
+    info.update(volume=vol, bbox_min=list(tuple(bb.min)), bbox_max=list(tuple(bb.max)),
+                faces=n_faces, load_time=time.perf_counter() - t0)
     return solid, info

@@ -287,7 +287,10 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
 
     # ---- islands: merge every non-largest solid of a part into the part it touches most
     t0 = time.perf_counter()
-    solids = [sorted(c.solids(), key=lambda s: -s.volume) for c in nominal]
+    def size(s: bd.Solid) -> float:
+        return measured[hash(s)]["volume"] if hash(s) in measured else s.volume
+
+    solids = [sorted(c.solids(), key=lambda s: -size(s)) for c in nominal]
     merges = []
     for i in range(len(solids)):
         while len(solids[i]) > 1:
