@@ -27,32 +27,31 @@ def triangulate(part: bd.Shape, deflection: float, angle: float = 0.2) -> tuple[
     """Vertices (n, 3), outward-oriented triangles (m, 3) and, per triangle, the index of its face in
     part.faces() (m,), from an OCCT mesh of the part (numpy)."""
     BRepMesh_IncrementalMesh(part.wrapped, deflection, False, angle, True)
-    verts, tris, owners, base = [], [], [], 0
+    # plain Python lists, one numpy conversion at the end: mesh-made parts have thousands of
+    # one-triangle faces, where per-face numpy arrays cost more than the nodes themselves
+    pts: list[tuple[float, float, float]] = []
+    ids: list[tuple[int, int, int]] = []
+    owners: list[int] = []
     for index, face in enumerate(raw_faces(part)):
         loc = TopLoc_Location()
         tri = BRep_Tool.Triangulation_s(face, loc)
         if tri is None:
             continue
-        trsf = loc.Transformation()
-        n = tri.NbNodes()
-        pts = np.empty((n, 3))
-        for k in range(1, n + 1):
-            p = tri.Node(k).Transformed(trsf)
-            pts[k - 1] = (p.X(), p.Y(), p.Z())
+        nodes = [tri.Node(k) for k in range(1, tri.NbNodes() + 1)]
+        if not loc.IsIdentity():
+            trsf = loc.Transformation()
+            nodes = [p.Transformed(trsf) for p in nodes]
+        base = len(pts) - 1  # OCCT numbers nodes from 1
+        pts.extend((p.X(), p.Y(), p.Z()) for p in nodes)
         m = tri.NbTriangles()
-        ids = np.empty((m, 3), dtype=np.int64)
-        for k in range(1, m + 1):
-            ids[k - 1] = tri.Triangle(k).Get()
-        ids -= 1
+        corners = [tri.Triangle(k).Get() for k in range(1, m + 1)]
         if face.Orientation() == TopAbs_REVERSED:
-            ids = ids[:, ::-1]
-        verts.append(pts)
-        tris.append(ids + base)
-        owners.append(np.full(m, index, dtype=np.int64))
-        base += n
-    if not verts:
-        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64)
-    return np.vstack(verts), np.vstack(tris), np.concatenate(owners)
+            ids.extend((base + a, base + c, base + b) for a, b, c in corners)
+        else:
+            ids.extend((base + a, base + b, base + c) for a, b, c in corners)
+        owners.extend([index] * m)
+    return (np.array(pts, dtype=float).reshape(-1, 3), np.array(ids, dtype=np.int64).reshape(-1, 3),
+            np.array(owners, dtype=np.int64))
 
 
 class PartMesh(NamedTuple):

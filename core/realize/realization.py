@@ -213,6 +213,16 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
                                "larger margin or pass a smaller thickness")
     timings["teeth"] = time.perf_counter() - t0
 
+    flag_memo: dict[tuple[int, int], list[bool]] = {}
+
+    def cut_flags(s: bd.Shape, planes_now: list) -> list[bool]:
+        """plane_key_faces, once per part and plane set (the dihedral check and the self-crossing
+        screen ask for the same parts: 0.1 s per pass on a mesh-made part)."""
+        key = (hash(s), id(planes_now))
+        if key not in flag_memo:
+            flag_memo[key] = plane_key_faces(s, planes_now, 10 * tol)
+        return flag_memo[key]
+
     # ---- nominal split, with retries on silent OCCT failures, and fabrication repairs
     t0 = time.perf_counter()
     repairs: list[dict] = []
@@ -264,7 +274,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
         bad = []
         for i, c in enumerate(nominal):
             for s in c.solids():
-                for d in small_dihedrals(s, plane_key_faces(s, nominal_planes, 10 * tol), min_dihedral_deg):
+                for d in small_dihedrals(s, cut_flags(s, nominal_planes), min_dihedral_deg):
                     bad.append((i, d))
         timings["dihedral"] = timings.get("dihedral", 0.0) + time.perf_counter() - t_d
         if not bad:
@@ -424,7 +434,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     reports, screens = {}, {}
     for i, p in enumerate(parts):
         if final_meshes is not None and not self_check:
-            flags = None if modified else plane_key_faces(p, planes, 10 * tol)
+            flags = None if modified else cut_flags(p, planes)
             screens[i] = mesh_self_crossings(final_meshes[i], flags)
             if screens[i]["crossing_pairs"] == 0:
                 continue
