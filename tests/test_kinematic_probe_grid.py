@@ -47,11 +47,13 @@ def test_grid_decisions_equal_the_exact_probe(ctx):
         margin = frac * ctx.probe.diagonal
         truth = ctx.probe.signed_distance(pts, cap=2 * margin) <= -margin
         assert np.array_equal(ctx.inside_with_margin(pts, margin), truth)
-        proven = ctx.certified_inside(pts, margin)
+        proven, unsure = ctx._grid_decision(pts, np.full(len(pts), margin))
         assert not np.any(proven & ~truth)          # never proves a point that is not inside
+        assert not np.any(~proven & ~unsure & truth)  # nor one outside that is inside
         assert proven.any()                         # and does decide some alone
     # a margin the clipped grid cannot judge is never proven
-    assert not ctx.certified_inside(pts, 2 * ctx._sd_cap).any()
+    proven, unsure = ctx._grid_decision(pts, np.full(len(pts), 2 * ctx._sd_cap))
+    assert not proven.any() and unsure.all()
 
 
 def test_check_shape_equals_exact_check(ctx):

@@ -300,35 +300,44 @@ class DesignContext:
         return pts, np.repeat(-b.sweep[:, None, :], 4, axis=1)
 
     def check_shape(self, b: TeethBatch) -> TeethBatch:
-        """Vertices >= tau inside the shape, proxy corners >= tau / 2 inside; sets ok and adds violation."""
-        sel = np.arange(len(b))
-        if len(sel) == 0:
+        """Vertices >= tau inside the shape, proxy corners >= tau / 2 inside; sets ok and adds violation.
+
+        The exact probe is the search's most expensive step and costs mostly per call: it gets one call
+        for the vertices and proxies together, and none for points the sampled grid proves inside (they
+        add max(sd + margin, 0) = 0 to the violation either way)."""
+        S = len(b)
+        if S == 0:
             return b
         tau = self.pair_tau[b.pair]
         cap = 2.0 * float(tau.max())
-        sd_v = self._sd_unless_inside(self.vertices(b).reshape(-1, 3), np.repeat(tau, 8), cap).reshape(len(b), 8)
-        viol = np.maximum(sd_v + tau[:, None], 0.0).max(axis=1)
-        # proxies only for teeth whose vertices passed; in a convex shape the signed distance is convex,
-        # so proxy corners (inside the prism, the hull of the vertices) are at least tau inside too
-        inner = np.nonzero(viol <= 0)[0]
-        if len(inner) and not (self.probe.convex and self.probe.convexity_defect <= 0.25 * float(tau.min())):
-            sub = b.take(inner)
-            prox = self.wall_proxies(sub)[0].reshape(-1, 3)
-            sd_p = self._sd_unless_inside(prox, np.repeat(0.5 * tau[inner], 16), cap).reshape(len(inner), 16)
-            viol[inner] += np.maximum(sd_p + 0.5 * tau[inner, None], 0.0).max(axis=1)
+        verts = self.vertices(b).reshape(-1, 3)
+        v_margin = np.repeat(tau, 8)
+        v_in, v_unsure = self._grid_decision(verts, v_margin)
+        pts, margin, skip = [verts], [v_margin], [v_in]
+        # in a convex shape the signed distance is convex, so proxy corners (inside the prism, the hull
+        # of the vertices) are at least tau inside too; else the proxies of every tooth that may pass
+        proxies = not (self.probe.convex and self.probe.convexity_defect <= 0.25 * float(tau.min()))
+        if proxies:
+            maybe = np.nonzero(~(~v_in & ~v_unsure).reshape(S, 8).any(axis=1))[0]  # no vertex proven out
+            prox = self.wall_proxies(b.take(maybe))[0].reshape(-1, 3)
+            p_margin = np.repeat(0.5 * tau[maybe], 16)
+            pts.append(prox)
+            margin.append(p_margin)
+            skip.append(self._grid_decision(prox, p_margin)[0])
+        pts, skip = np.concatenate(pts), np.concatenate(skip)
+        sd = np.full(len(pts), -cap)
+        todo = np.nonzero(~skip)[0]
+        if len(todo):
+            sd[todo] = self.probe.signed_distance(pts[todo], cap=cap)
+        viol = np.maximum(sd[:8 * S].reshape(S, 8) + tau[:, None], 0.0).max(axis=1)
+        if proxies:
+            sd_p = np.full((S, 16), cap)          # teeth with a vertex proven outside fail anyway
+            sd_p[maybe] = sd[8 * S:].reshape(len(maybe), 16)
+            inner = np.nonzero(viol <= 0)[0]
+            viol[inner] += np.maximum(sd_p[inner] + 0.5 * tau[inner, None], 0.0).max(axis=1)
         b.violation = b.violation + viol
         b.ok = b.ok & (viol <= 0)
         return b
-
-    def _sd_unless_inside(self, pts: np.ndarray, margin: np.ndarray, cap: float) -> np.ndarray:
-        """probe.signed_distance(pts, cap) (mm), except -cap where the sampled grid already proves a point
-        margin inside (cap >= margin): check_shape only asks max(sd + margin, 0), which is 0 either way,
-        and the exact probe is the search's most expensive step."""
-        out = np.full(len(pts), -cap)
-        todo = np.nonzero(~self.certified_inside(pts, margin))[0]
-        if len(todo):
-            out[todo] = self.probe.signed_distance(pts[todo], cap=cap)
-        return out
 
     # ----------------------------------------------------------------- rows and contacts
     def pair_rows(self, b: TeethBatch) -> np.ndarray:
@@ -420,11 +429,6 @@ class DesignContext:
         unsure = ~proven & (~decidable | (fast <= -margin + err))
         return proven, unsure
 
-    def certified_inside(self, pts: np.ndarray, margin) -> np.ndarray:
-        """True where the sampled grid alone proves probe.signed_distance(p) <= -margin (False: unknown)."""
-        pts = np.asarray(pts, float).reshape(-1, 3)
-        return self._grid_decision(pts, np.broadcast_to(np.asarray(margin, float), (len(pts),)))[0]
-
     def inside_with_margin(self, pts: np.ndarray, margin) -> np.ndarray:
         """Exactly probe.signed_distance(p) <= -margin, asking the exact probe only where the sampled grid
         cannot decide (see _grid_decision)."""
@@ -473,22 +477,13 @@ class DesignContext:
             inside = (self.sd_fast(flat) <= -marg).reshape(S, 4, G * G)
         else:
             inside = self.inside_with_margin(flat, marg).reshape(S, 4, G * G)
-        out_p = np.zeros((S, 16, 3))
-        out_ok = np.zeros((S, 16), dtype=bool)
-        col = 0
-        for sa in (-1.0, 1.0):
-            for ss in (-1.0, 1.0):
-                key = sa * co[:, 0] + ss * co[:, 1]                  # (G^2,)
-                sc = np.where(inside, key[None, None, :], -np.inf)  # (S, 4, G^2)
-                pick = sc.argmax(axis=2)
-                ok = np.isfinite(sc.max(axis=2))
-                chosen = np.take_along_axis(pts, pick[:, :, None, None], axis=2)[:, :, 0, :]  # (S, 4, 3)
-                for w in range(4):
-                    out_p[:, 4 * w + col] = chosen[:, w]
-                    out_ok[:, 4 * w + col] = ok[:, w]
-                col += 1
-        out_n = np.repeat(nrm, 4, axis=1)
-        return out_p, out_n, out_ok
+        # per wall and corner direction (+-a +-s, in wall_proxies' order) the extreme inside point
+        keys = np.stack([sa * co[:, 0] + ss * co[:, 1] for sa in (-1.0, 1.0) for ss in (-1.0, 1.0)])  # (4, G^2)
+        sc = np.where(inside[:, :, None, :], keys[None, None], -np.inf)                                # (S, 4, 4, G^2)
+        pick = sc.argmax(axis=3)
+        chosen = np.take_along_axis(pts[:, :, None], pick[..., None, None], axis=3)[:, :, :, 0, :]    # (S, 4, 4, 3)
+        out_ok = np.repeat(inside.any(axis=2), 4, axis=1)
+        return chosen.reshape(S, 16, 3), np.repeat(nrm, 4, axis=1), out_ok
 
 
 def rects_apart(b1: TeethBatch, i, b2: TeethBatch, j, gap: float):
