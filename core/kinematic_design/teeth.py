@@ -378,8 +378,9 @@ class DesignContext:
     def build_sd_grid(self, cells: int = SD_GRID_CELLS) -> None:
         """Sample the signed distance (capped) on a regular grid over the bounding box, once per context.
 
-        Used by the tooth growth (core.kinematic_design.grow) to judge many wall points quickly; final
-        proxies are always re-judged with the exact probe."""
+        Used by the tooth growth (core.kinematic_design.grow) to judge many wall points quickly (an
+        estimate), and by check_shape and inside_with_margin to skip the exact probe only where the
+        grid's error bound already decides (sd_fast_bounded), so their answers stay exact."""
         if getattr(self, "_sd", None) is not None:
             return
         lo, hi = self.probe.bbox
