@@ -295,3 +295,31 @@ def test_random_stacked_boxes(w, d, dx, dy, seed, scale):
         assert np.allclose(det.contacts.normals, random_rotation(seed) @ [0, 0, -1], atol=1e-9)
     elif min(ox, oy) < 0.5 * sliver:
         assert len(det.regions) == 0
+
+
+@pytest.mark.parametrize("packed", [True, False])
+def test_plane_clusters_join_neighbouring_cells_only(packed, monkeypatch):
+    """Keys within h (max norm) share a cluster, chains of such keys too, far keys do not; the same
+    with the int64 row codes and with the row-sorting fallback."""
+    from core.contacts import matching
+
+    if not packed:
+        monkeypatch.setattr(matching, "_MAX_CODE", 1.0)
+    h = 1e-3
+    keys = np.array([[0.1, 0.2, 0.3, 0.4],
+                     [0.1 + 0.5 * h, 0.2, 0.3, 0.4],          # next to key 0
+                     [0.1 + 1.4 * h, 0.2 - 0.9 * h, 0.3, 0.4],  # next to key 1: a chain
+                     [0.1, 0.2, 0.3, 0.4 + 5 * h],            # same plane normal, far offset
+                     [-0.5, 0.2, 0.3, 0.4]])
+    labels = matching._clusters(keys, h)
+    assert labels[0] == labels[1] == labels[2]
+    assert len({labels[0], labels[3], labels[4]}) == 3
+    # against a dense reference: cells joined when their indices differ by at most 1 on every axis
+    from scipy.sparse.csgraph import connected_components
+
+    many = np.random.default_rng(3).random((400, 4))
+    cells = np.floor(many / 0.08).astype(int)  # 0.08: 219 clusters of 400 keys, chains among them
+    near = np.all(np.abs(cells[:, None, :] - cells[None, :, :]) <= 1, axis=2)
+    want = connected_components(near, directed=False)[1]
+    got = matching._clusters(many, 0.08)
+    assert np.array_equal(got[:, None] == got[None, :], want[:, None] == want[None, :])

@@ -69,6 +69,25 @@ def test_cow_tail_self_intersects_refused_unless_allowed():
     assert abs(solid.volume - rep.volume_mesh) <= 1e-6 * rep.volume_mesh
 
 
+@pytest.mark.skipif(not BUNNY.exists(), reason="shared test meshes not present")
+def test_masked_crossing_search_finds_exactly_the_pairs_it_is_asked_for():
+    """The realization's screen asks only for pairs with a cut-face triangle: on the cow's real
+    crossings, a mask must give exactly the full search's pairs that touch it, each once."""
+    from core.io.mesh import read_mesh, self_intersecting_pairs
+
+    v, f = read_mesh(str(MESHES / "cow.obj"))
+    every = self_intersecting_pairs(v, f)
+    assert len(every) > 0
+    as_set = lambda p: {tuple(sorted(x)) for x in p.tolist()}  # noqa: E731
+    assert as_set(self_intersecting_pairs(v, f, among=np.ones(len(f), bool))) == as_set(every)
+    assert len(self_intersecting_pairs(v, f, among=np.ones(len(f), bool))) == len(every)
+    mask = np.zeros(len(f), bool)
+    mask[np.unique(every[::3].ravel())] = True
+    want = {p for p in as_set(every) if mask[p[0]] or mask[p[1]]}
+    assert as_set(self_intersecting_pairs(v, f, among=mask)) == want
+    assert len(self_intersecting_pairs(v, f, among=np.zeros(len(f), bool))) == 0
+
+
 def test_open_mesh_refused_naming_boundary_edges(tmp_path):
     v, f = _ico(3)
     centroids = v[f].mean(axis=1)

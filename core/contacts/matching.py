@@ -18,6 +18,8 @@ from core.contacts.faces import FaceTable
 _GENERIC = np.array([0.5377, 0.8339, 0.1257])
 _GENERIC = _GENERIC / np.linalg.norm(_GENERIC)
 _OFFSETS = np.array(list(itertools.product((-1, 0, 1), repeat=4)))
+# row codes must fit an int64: beyond this product of distinct values per column, rows are sorted
+_MAX_CODE = 2.0 ** 62
 
 
 def _clusters(keys: np.ndarray, h: float) -> np.ndarray:
@@ -56,7 +58,7 @@ def _row_ids(rows: np.ndarray) -> np.ndarray:
         vals, inv = np.unique(col, return_inverse=True)
         ranks.append(inv.reshape(-1).astype(np.int64))
         radix.append(len(vals))
-    if float(np.prod(np.array(radix, dtype=float))) >= 2.0 ** 62:
+    if float(np.prod(np.array(radix, dtype=float))) >= _MAX_CODE:
         return np.unique(rows, axis=0, return_inverse=True)[1].reshape(-1)
     code = np.zeros(len(rows), dtype=np.int64)
     for r, k in zip(ranks, radix):
