@@ -36,9 +36,29 @@ def test_grid_error_bound_holds(ctx):
     fast, err = ctx.sd_fast_bounded(pts)
     exact = np.clip(ctx.probe.signed_distance(pts), -ctx._sd_cap, ctx._sd_cap)
     assert np.all(np.abs(fast - exact) <= err)
-    # the bound is per point and tight at the nodes: no wider than half a cell diagonal
-    assert err.max() <= 0.5 * np.sqrt(3.0) * ctx._sd_h * (1 + 1e-12)
-    assert err.mean() < 0.8 * ctx._sd_h
+    # the bound is per point and tight at the nodes: no wider than half a cell diagonal, except in
+    # the few cells whose samples are not 1-Lipschitz (left to the exact probe: infinite bound)
+    finite = np.isfinite(err)
+    assert finite.mean() > 0.99
+    assert err[finite].max() <= 0.5 * np.sqrt(3.0) * ctx._sd_h * (1 + 1e-12)
+    assert err[finite].mean() < 0.8 * ctx._sd_h
+
+
+def test_cells_with_a_wrong_sample_are_left_to_the_exact_probe(ctx):
+    """A sign error of the probe at one grid node (seen on some meshes) must not become a proof."""
+    node = tuple(np.argwhere(ctx._sd <= -0.5 * ctx._sd_cap)[0])   # a node well inside the shape
+    saved_sd, saved_ok = ctx._sd.copy(), ctx._sd_cell_ok
+    try:
+        ctx._sd[node] = ctx._sd_cap                                  # flipped: "outside"
+        ctx._sd_cell_ok = ctx._lipschitz_cells()
+        around = [tuple(np.subtract(node, d)) for d in np.ndindex(2, 2, 2)]
+        assert not any(ctx._sd_cell_ok[c] for c in around)
+        p = ctx._sd_lo + ctx._sd_h * (np.asarray(node) - 0.5)         # centre of one of those cells
+        assert np.isinf(ctx.sd_fast_bounded(p[None])[1][0])
+        assert ctx.inside_with_margin(p[None], 0.01 * ctx.probe.diagonal)[0] == \
+            (ctx.probe.signed_distance(p[None], cap=0.02 * ctx.probe.diagonal)[0] <= -0.01 * ctx.probe.diagonal)
+    finally:
+        ctx._sd, ctx._sd_cell_ok = saved_sd, saved_ok
 
 
 def test_grid_decisions_equal_the_exact_probe(ctx):

@@ -380,7 +380,8 @@ class DesignContext:
 
         Used by the tooth growth (core.kinematic_design.grow) to judge many wall points quickly (an
         estimate), and by check_shape and inside_with_margin to skip the exact probe only where the
-        grid's error bound already decides (sd_fast_bounded), so their answers stay exact."""
+        grid's error bound already decides (sd_fast_bounded), so their answers are the exact probe's
+        wherever its samples are consistent (_lipschitz_cells)."""
         if getattr(self, "_sd", None) is not None:
             return
         lo, hi = self.probe.bbox
@@ -392,6 +393,23 @@ class DesignContext:
         self._sd_cap = 3 * h       # > every margin asked (tau <= 2 % of the diagonal < 3 h): see _grid_decision
         self._sd = self.probe.signed_distance(pts, cap=self._sd_cap).reshape(*n)
         self._sd_lo, self._sd_h, self._sd_n = lo, h, n
+        self._sd_cell_ok = self._lipschitz_cells()
+
+    def _lipschitz_cells(self) -> np.ndarray:
+        """(nx-1, ny-1, nz-1) bool: the cell's 12 edges change the sampled value by at most h.
+
+        The error bound of sd_fast_bounded assumes 1-Lipschitz samples.  The probe's sign is wrong at a
+        few points of some meshes (measured on the fused-sphere and spline shapes: teddy, pumpkin, vase),
+        which shows as a jump larger than h between neighbours; cells touching one are left to the exact
+        probe (a few dozen of ~10^4 cells there, a handful on clean shapes)."""
+        tol = self._sd_h * (1 + 1e-9)
+        ex, ey, ez = (np.abs(np.diff(self._sd, axis=k)) <= tol for k in range(3))   # edges along x, y, z
+        n0, n1, n2 = np.asarray(self._sd.shape) - 1
+        ok = np.ones((n0, n1, n2), dtype=bool)
+        for a in (0, 1):               # a cell has 4 parallel edges along each axis
+            for b in (0, 1):
+                ok &= ex[:, a:a + n1, b:b + n2] & ey[a:a + n0, :, b:b + n2] & ez[a:a + n0, b:b + n1, :]
+        return ok
 
     def sd_fast(self, pts: np.ndarray) -> np.ndarray:
         """Trilinear interpolation of the sampled signed distance (mm); outside the grid: +cap."""
@@ -406,11 +424,14 @@ class DesignContext:
         corners c_i, which is <= sqrt(sum_i w_i |c_i - p|^2) = h sqrt(sum_a x_a (1 - x_a)) (Jensen; the
         trilinear weights are a product of Bernoulli laws in the fractional cell coordinates x_a): at most
         sqrt(3) / 2 h at a cell centre, 0 at the nodes.  The tighter the bound, the fewer points need the
-        exact probe.  Points beyond the grid are >= 2 h outside the bounding box (bound h)."""
+        exact probe.  Cells whose samples break that assumption get an infinite bound (_lipschitz_cells);
+        points beyond the grid are >= 2 h outside the bounding box (bound h)."""
         x, inside = self._sd_grid_coords(pts)
         out = map_coordinates(self._sd, x.T, order=1, mode="nearest")
         frac = x - np.floor(x)
+        cell = np.clip(np.floor(x).astype(int), 0, np.asarray(self._sd_cell_ok.shape) - 1)
         err = self._sd_h * np.sqrt((frac * (1.0 - frac)).sum(axis=1))
+        err[~self._sd_cell_ok[cell[:, 0], cell[:, 1], cell[:, 2]]] = np.inf   # see _lipschitz_cells
         return np.where(inside, out, self._sd_cap), np.where(inside, err, self._sd_h)
 
     def _sd_grid_coords(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
