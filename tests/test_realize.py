@@ -262,7 +262,7 @@ def test_fillet_part_reports_skipped_edges():
     assert out.volume == pytest.approx(p.volume)
 
 
-def test_failed_split_is_retried_fuzzy_then_with_a_moved_centre(monkeypatch):
+def test_failed_split_is_retried_general_fuse_commons_fuzzy_then_with_a_moved_centre(monkeypatch):
     import core.realize.realization as rr
 
     calls = []
@@ -271,7 +271,7 @@ def test_failed_split_is_retried_fuzzy_then_with_a_moved_centre(monkeypatch):
     def flaky(shape, model, part, lo, hi, clearance, method="general_fuse", fuzzy=0.0):
         pieces, planes = real_split(shape, model, part, lo, hi, clearance, method, fuzzy)
         calls.append((model.sphere.center.copy(), method, fuzzy))
-        if len(calls) <= 3:  # OCCT's silent failure: one part comes back empty, three times
+        if len(calls) <= 4:  # OCCT's silent failure: one part comes back empty, four times
             pieces[1] = bd.Compound([])
         return pieces, planes
 
@@ -279,11 +279,11 @@ def test_failed_split_is_retried_fuzzy_then_with_a_moved_centre(monkeypatch):
     shape = builtin_shape("sphere")
     r = realize(shape, _plain_model(TETRA, (0, 0, 0)), motion_check=False)
     att = r.checks["split_attempts"]
-    assert [a["ok"] for a in att] == [False, False, False, True]
-    assert [c[1] for c in calls] == ["general_fuse", "common", "common", "common"]
-    assert [c[2] > 0 for c in calls] == [False, False, True, False]
-    assert np.allclose(calls[0][0], calls[2][0]) and np.linalg.norm(calls[3][0] - calls[0][0]) > 0
-    assert np.allclose(r.model.sphere.center, calls[3][0])
+    assert [a["ok"] for a in att] == [False, False, False, False, True]
+    assert [c[1] for c in calls] == ["splitter", "general_fuse", "common", "common", "common"]
+    assert [c[2] > 0 for c in calls] == [False, False, False, True, False]
+    assert np.allclose(calls[0][0], calls[3][0]) and np.linalg.norm(calls[4][0] - calls[0][0]) > 0
+    assert np.allclose(r.model.sphere.center, calls[4][0])
     assert_tiles(r.nominal_parts, shape)
 
 

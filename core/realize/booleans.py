@@ -119,3 +119,48 @@ def split_by_regions(shape: bd.Shape, regions: list[bd.Shape]) -> list[bd.Compou
     for x in images(shape):
         of_shape.Add(x)
     return [bd.Compound([bd.Solid(x) for x in images(g) if of_shape.Contains(x)]) for g in regions]
+
+
+def split_by_faces(shape: bd.Shape, regions: list[bd.Shape]) -> list[bd.Solid]:
+    """The pieces of `shape` cut along the regions' boundaries, each boundary face used once.
+
+    The regions tile space and only touch, so one gluing general fuse (BOPAlgo_GlueShift: no
+    face/face intersections, just shared faces) gives every boundary face once; BRepAlgoAPI_Splitter
+    then cuts the shape by those faces.  Against split_by_regions this halves the curved-face /
+    plane intersections, which dominate (double torus 2.0 -> 1.0 s, bunny 0.7 -> 0.4 s), since
+    there each face shared by two regions was intersected with the shape twice.  Every piece lies
+    in exactly one region; the caller sorts them (a piece of region i is a piece of shape & G_i).
+    """
+    from OCP.BOPAlgo import BOPAlgo_GlueEnum
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_BuilderAlgo, BRepAlgoAPI_Splitter
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp
+    from OCP.TopTools import TopTools_IndexedMapOfShape
+
+    glue = BRepAlgoAPI_BuilderAlgo()
+    glue.SetArguments(_list(regions))
+    glue.SetGlue(BOPAlgo_GlueEnum.BOPAlgo_GlueShift)
+    glue.SetRunParallel(False)
+    glue.Build()
+    if not glue.IsDone():
+        raise BooleanFailure("OCCT gluing of the regions failed")
+    faces = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(glue.Shape(), TopAbs_FACE, faces)
+    box = Bnd_Box()
+    BRepBndLib.Add_s(shape.wrapped, box)
+    tools = TopTools_ListOfShape()
+    for k in range(1, faces.Extent() + 1):
+        fb = Bnd_Box()
+        BRepBndLib.Add_s(faces.FindKey(k), fb)
+        if not fb.IsOut(box):  # the outer box's faces stay far from the shape
+            tools.Append(faces.FindKey(k))
+    op = BRepAlgoAPI_Splitter()
+    op.SetArguments(_list([shape]))
+    op.SetTools(tools)
+    op.SetRunParallel(False)
+    op.Build()
+    if not op.IsDone():
+        raise BooleanFailure("OCCT splitter failed")
+    return bd.Compound(op.Shape()).solids()

@@ -21,12 +21,15 @@ from dataclasses import dataclass, field
 import build123d as bd
 import numpy as np
 from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.BRepClass3d import BRepClass3d_SolidClassifier
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+from OCP.TopAbs import TopAbs_IN
+from OCP.gp import gp_Pnt
 
 from core.errors import InputError
 from core.model.cones import ConePartition, cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
-from core.realize.booleans import BooleanFailure, common, fuse, split_by_regions, volume
+from core.realize.booleans import BooleanFailure, common, fuse, split_by_faces, split_by_regions, volume
 from core.realize.fabrication import contact_area, plane_key_faces, small_dihedrals, thin_walls
 from core.realize.gaps import mating_gaps, planes_of
 from core.realize.fillet import fillet_parts, outer_cut_edges
@@ -117,14 +120,51 @@ def _split(shape: bd.Solid, model: InterfaceModel, part: ConePartition, lo, hi, 
            method: str = "general_fuse", fuzzy: float = 0.0) -> tuple[list[bd.Compound], list]:
     """shape & G_i for every part, and the primitives' planes (to tell cut faces from the surface).
 
-    method: "general_fuse" (one pass) or "common" (one boolean per part, the fallback; fuzzy in mm)."""
+    method: "splitter" (each region boundary face once; regions must tile, so clearance 0),
+    "general_fuse" (one pass) or "common" (one boolean per part, the fallback; fuzzy in mm)."""
     prims = build_primitives(model, part, lo, hi, clearance)
     regions = [region(prims, i) for i in range(model.n_parts)]
-    if method == "general_fuse":
+    if method == "splitter":
+        if clearance > 0:
+            raise ValueError("the splitter needs regions that tile space (no clearance)")
+        step = 1e-4 * float(np.linalg.norm(np.asarray(hi) - np.asarray(lo)))
+        owned: list[list[bd.Solid]] = [[] for _ in regions]
+        for piece in split_by_faces(shape, regions):
+            owned[_region_of(piece, regions, step)].append(piece)
+        pieces = [bd.Compound(s) for s in owned]
+    elif method == "general_fuse":
         pieces = split_by_regions(shape, regions)
     else:
         pieces = [common(shape, g, fuzzy)[0] for g in regions]
     return pieces, primitive_planes(prims)
+
+
+def _region_of(piece: bd.Solid, regions: list[bd.Shape], step: float) -> int:
+    """The one region that holds a piece of the split, from a point strictly inside the piece
+    (beside OCCT's point in one of its largest faces, within step mm).  BooleanFailure if no such
+    point is found or it lies in no region or in several (the caller falls back)."""
+    from OCP.BOPTools import BOPTools_AlgoTools3D
+    from OCP.IntTools import IntTools_Context
+    from OCP.gp import gp_Pnt2d
+
+    def inside(solid: bd.Shape, q: np.ndarray) -> bool:
+        return BRepClass3d_SolidClassifier(solid.wrapped, gp_Pnt(*q), 1e-3 * step).State() == TopAbs_IN
+
+    context = IntTools_Context()
+    for f in sorted(piece.faces(), key=lambda f: -f.area)[:4]:
+        on, uv = gp_Pnt(), gp_Pnt2d()
+        if BOPTools_AlgoTools3D.PointInFace_s(f.wrapped, on, uv, context) != 0:
+            continue
+        p = np.array([on.X(), on.Y(), on.Z()])
+        n = np.array(tuple(f.normal_at(bd.Vector(*p))))
+        for h in (step, 0.1 * step, 0.01 * step):
+            for q in (p - h * n, p + h * n):
+                if inside(piece, q):
+                    hits = [i for i, g in enumerate(regions) if inside(g, q)]
+                    if len(hits) != 1:
+                        raise BooleanFailure(f"a piece of the split lies in {len(hits)} regions")
+                    return hits[0]
+    raise BooleanFailure("no point inside a piece of the split was found")
 
 
 def _neighbour_of_island(island: bd.Solid, parts: list[list[bd.Solid]], owner: int, tol: float) -> tuple[int, float]:
@@ -160,7 +200,7 @@ def _drop_tooth(model: InterfaceModel, pi: int, ti: int) -> InterfaceModel:
 
 def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: float = 0.0,
             thickness_ratio: float = 0.02, min_dihedral_deg: float = 18.0, motion_check: bool = True,
-            fillet_time_limit: float = 20.0, fillet_budget: float = 40.0, max_retries: int = 3,
+            fillet_time_limit: float = 20.0, fillet_budget: float = 40.0, max_retries: int = 4,
             max_repairs: int = 4, strict: bool = False, path_check: bool = False,
             mill_radius: float = 0.0, self_check: bool = False, input_checked: bool = False) -> Realization:
     """Exact parts that tile `shape` (mm) following `model`; see the module doc for the stages.
@@ -232,11 +272,11 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     for _rep in range(max_repairs + 1):
         nominal, used_offset = None, None
         for attempt in range(max_retries + 1):
-            # attempt 0: one general fuse; 1: one Common per part; 2: Commons with a fuzzy value
-            # (OCCT's too-small boxes of spline faces); 3+: Commons with the centre moved
-            method = "general_fuse" if attempt == 0 else "common"
-            fuzzy = 1e-4 * diag if attempt == 2 else 0.0
-            off = np.array([1.0, 0.7, 0.3]) * 1e-4 * diag * max(attempt - 2, 0)
+            # attempt 0: the splitter; 1: one general fuse; 2: one Common per part; 3: Commons with a
+            # fuzzy value (OCCT's too-small boxes of spline faces); 4+: Commons with the centre moved
+            method = ("splitter", "general_fuse")[attempt] if attempt < 2 else "common"
+            fuzzy = 1e-4 * diag if attempt == 3 else 0.0
+            off = np.array([1.0, 0.7, 0.3]) * 1e-4 * diag * max(attempt - 3, 0)
             m_try = translated(model, off) if np.any(off) else model
             p_try = cone_partition(m_try.directions, m_try.sphere.center) if np.any(off) else part
             try:
@@ -260,7 +300,8 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             attempts.append({"offset": off.tolist(), "method": method, "fuzzy": fuzzy, "ok": False,
                              "volume_rel_error": rel,
                              "empty_parts": empty, "valid": valid})
-            if empty and abs(rel) <= 1e-6 and valid:
+            # (the splitter's silent failure looks the same: it leaves the shape uncut, in one region)
+            if empty and abs(rel) <= 1e-6 and valid and method != "splitter":
                 raise RealizationError(f"part(s) {empty} get no material: their cones miss the shape; "
                                        "move the reference centre or change the directions")
         if nominal is None:
