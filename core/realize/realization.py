@@ -2,14 +2,17 @@
 
 Stages (DESIGN.md section 4 item 4), each recorded in Realization.checks and .timings:
  1. teeth   : tooth checks and repairs on the model (half-slab, thickness, spacing)   [teeth.py]
- 2. nominal : primitives G_i (clearance 0), part_i = shape & G_i, tiling check; a failed split is
-              retried with the centre (and every tooth) moved by a tiny offset            [primitives.py]
+ 2. nominal : primitives G_i (clearance 0), part_i = shape & G_i, tiling check.  The shape is cut
+              once by the G_i's glued boundary faces (booleans.split_by_faces); a split that fails
+              the volume / validity checks is retried as one general fuse, as Commons, fuzzy
+              Commons, then with the centre (and every tooth) moved by a tiny offset      [primitives.py]
  3. fabrication: islands merged into the part they touch most; dihedral angles between cut faces
               (a tooth at a too-sharp edge is dropped and the model rebuilt; cone faces that meet
               too sharply reject the candidate); thin walls measured                      [fabrication.py]
  4. clearance: primitives rebuilt with every mating plane moved back by c/2; gaps measured
  5. fillet  : outer cut edges rounded (r, r/2, edge by edge, time-limited)                [fillet.py]
  6. motion  : finite disassembly path sampled for collisions                              [motion_check.py]
+ 7. self-intersection: a tessellation screen, OCCT's exact test where it finds crossings  [tiling.py]
 Lengths in model units (mm), times in seconds.
 """
 from __future__ import annotations
