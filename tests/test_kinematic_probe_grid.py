@@ -89,3 +89,33 @@ def test_check_shape_equals_exact_check(ctx):
     assert np.array_equal(got.ok, ok)
     viol_v = np.maximum(sd_v + tau[:, None], 0.0).max(axis=1)
     assert np.allclose(got.violation[viol_v > 0], b.violation[viol_v > 0] + viol_v[viol_v > 0])
+
+
+def _winding_inside(probe: ShapeProbe, pts: np.ndarray) -> np.ndarray:
+    """Inside by the generalized winding number over all triangles (brute force, the reference)."""
+    tri = probe._tri
+    out = np.zeros(len(pts), dtype=bool)
+    for n, p in enumerate(pts):
+        a, b, c = tri[:, 0] - p, tri[:, 1] - p, tri[:, 2] - p
+        la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
+        num = np.einsum("ij,ij->i", a, np.cross(b, c))
+        den = (la * lb * lc + np.einsum("ij,ij->i", a, b) * lc + np.einsum("ij,ij->i", b, c) * la
+               + np.einsum("ij,ij->i", c, a) * lb)
+        out[n] = np.arctan2(num, den).sum() / (2 * np.pi) > 0.5
+    return out
+
+
+def test_probe_sign_matches_the_winding_number_on_sliver_triangles():
+    """The pumpkin's fused spheres tessellate into long slivers: a single triangle normal gave the wrong
+    sign for ~0.7 % of the points of its bounding box (10 mm deep inside called outside); the feature
+    pseudo-normals must not."""
+    probe = ShapeProbe.from_solid(builtin_shape("pumpkin"))
+    lo, hi = probe.bbox
+    pts = lo + np.random.default_rng(5).random((1500, 3)) * (hi - lo)
+    sd = probe.signed_distance(pts)
+    clear = np.abs(sd) > 0.002 * probe.diagonal      # the sign is approximate within the tessellation tolerance
+    inside = _winding_inside(probe, pts[clear])
+    assert inside.any() and not inside.all()
+    assert np.array_equal(sd[clear] < 0, inside)
+    capped = probe.signed_distance(pts[clear], cap=0.04 * probe.diagonal)
+    assert np.array_equal(capped < 0, inside)

@@ -398,10 +398,11 @@ class DesignContext:
     def _lipschitz_cells(self) -> np.ndarray:
         """(nx-1, ny-1, nz-1) bool: the cell's 12 edges change the sampled value by at most h.
 
-        The error bound of sd_fast_bounded assumes 1-Lipschitz samples.  The probe's sign is wrong at a
-        few points of some meshes (measured on the fused-sphere and spline shapes: teddy, pumpkin, vase),
-        which shows as a jump larger than h between neighbours; cells touching one are left to the exact
-        probe (a few dozen of ~10^4 cells there, a handful on clean shapes)."""
+        The error bound of sd_fast_bounded assumes 1-Lipschitz samples.  A probe value can be off where
+        its KD-tree candidates miss the nearest triangle, which shows as a jump larger than h between
+        neighbours; cells touching one are left to the exact probe (measured: 4 of ~10^4 cells on the
+        sphere and torus, 20 on the pumpkin; before the probe's pseudo-normal signs, dozens more on the
+        teddy, pumpkin and vase, whose wrong signs this caught)."""
         tol = self._sd_h * (1 + 1e-9)
         ex, ey, ez = (np.abs(np.diff(self._sd, axis=k)) <= tol for k in range(3))   # edges along x, y, z
         n0, n1, n2 = np.asarray(self._sd.shape) - 1

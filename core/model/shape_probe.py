@@ -3,8 +3,10 @@
 Built from (vertices, faces) or from a build123d Solid (tessellated).  All queries are
 vectorized numpy; a KD-tree over sample points on the triangles finds candidate triangles,
 the exact point-triangle distance is taken over those candidates, and the sign comes from
-the nearest triangle's normal (among near-ties, the triangle whose normal is most aligned
-with p - q, which is right at convex and reflex edges of a closed mesh).
+the pseudo-normal of the feature (face, edge or vertex) the closest point lies on, which is
+right at convex and reflex edges and vertices of a closed mesh even when only one of the
+triangles meeting there is among the candidates (a single triangle normal was not: long
+sliver triangles of revolved and fused surfaces gave wrong signs 10 mm deep inside).
 
 Conventions: lengths in model units (mm); signed_distance < 0 inside, > 0 outside.
 The sign is approximate for points closer than the tessellation tolerance to the surface;
@@ -20,8 +22,10 @@ from scipy.spatial import cKDTree
 from core.errors import InputError
 
 
-def _closest_points_on_triangles(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Closest point on triangle (a, b, c) to p; all (N, 3) arrays (Ericson, Real-Time Collision Detection 5.1.5)."""
+def _closest_points_on_triangles(p: np.ndarray, a: np.ndarray, b: np.ndarray,
+                                 c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closest point on triangle (a, b, c) to p; all (N, 3) arrays (Ericson, Real-Time Collision Detection 5.1.5),
+    and the feature it lies on (N,): 0 face, 1 edge ab, 2 edge bc, 3 edge ca, 4 vertex a, 5 vertex b, 6 vertex c."""
     ab, ac, ap = b - a, c - a, p - a
     d1 = np.einsum("ij,ij->i", ab, ap)
     d2 = np.einsum("ij,ij->i", ac, ap)
@@ -39,27 +43,29 @@ def _closest_points_on_triangles(p: np.ndarray, a: np.ndarray, b: np.ndarray, c:
     v = vb / denom
     w = vc / denom
     out = a + ab * v[:, None] + ac * w[:, None]  # face region by default
+    feature = np.zeros(len(p), dtype=np.int8)
 
-    def put(mask, value):
+    def put(mask, value, code):
         nonlocal out
         if np.any(mask):
             out[mask] = value[mask]
+            feature[mask] = code
 
     with np.errstate(divide="ignore", invalid="ignore"):
         # edge regions (assign before vertex regions so vertices win)
         m_bc = (va <= 0) & ((d4 - d3) >= 0) & ((d5 - d6) >= 0)
         t_bc = np.clip((d4 - d3) / np.where((d4 - d3) + (d5 - d6) == 0, 1, (d4 - d3) + (d5 - d6)), 0, 1)
-        put(m_bc, b + (c - b) * t_bc[:, None])
+        put(m_bc, b + (c - b) * t_bc[:, None], 2)
         m_ac = (vb <= 0) & (d2 >= 0) & (d6 <= 0)
         t_ac = np.clip(d2 / np.where(d2 - d6 == 0, 1, d2 - d6), 0, 1)
-        put(m_ac, a + ac * t_ac[:, None])
+        put(m_ac, a + ac * t_ac[:, None], 3)
         m_ab = (vc <= 0) & (d1 >= 0) & (d3 <= 0)
         t_ab = np.clip(d1 / np.where(d1 - d3 == 0, 1, d1 - d3), 0, 1)
-        put(m_ab, a + ab * t_ab[:, None])
-    put((d6 >= 0) & (d5 <= d6), c)
-    put((d3 >= 0) & (d4 <= d3), b)
-    put((d1 <= 0) & (d2 <= 0), a)
-    return out
+        put(m_ab, a + ab * t_ab[:, None], 1)
+    put((d6 >= 0) & (d5 <= d6), c, 6)
+    put((d3 >= 0) & (d4 <= d3), b, 5)
+    put((d1 <= 0) & (d2 <= 0), a, 4)
+    return out, feature
 
 
 class ShapeProbe:
@@ -108,6 +114,7 @@ class ShapeProbe:
         self.faces = f
         self._tri = tri
         self._normals = cross / area2[:, None]
+        self._pseudo = self._pseudo_normals(v, f, self._normals)
         self._area = 0.5 * area2
         self.volume = vol6 / 6.0
         # volume centroid: sum of tetra (origin, a, b, c) centroids weighted by signed volume
@@ -124,6 +131,32 @@ class ShapeProbe:
         self._k = int(k_candidates)
 
     # ----------------------------------------------------------------- construction
+    @staticmethod
+    def _pseudo_normals(v: np.ndarray, f: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        """(nf, 7, 3) unit normals per triangle feature, in the feature order of _closest_points_on_triangles:
+        the face normal, the 3 edge normals (sum of the normals of the triangles on the edge) and the
+        3 vertex normals (angle-weighted).  The sign of (p - q) . pseudo-normal at the closest point q is
+        right for every point off a closed mesh (Baerentzen & Aanaes 2005), whichever nearest triangle
+        reports q; a single triangle normal is not, at sharp edges."""
+        nf = len(f)
+        edges = np.sort(np.stack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]], axis=1).reshape(-1, 2), axis=1)
+        _, edge_id = np.unique(edges, axis=0, return_inverse=True)
+        edge_id = edge_id.reshape(-1)
+        edge_sum = np.zeros((edge_id.max() + 1, 3))
+        np.add.at(edge_sum, edge_id, np.repeat(normals, 3, axis=0))
+        corner = v[f]                                                  # (nf, 3, 3)
+        e1 = np.roll(corner, -1, axis=1) - corner
+        e2 = np.roll(corner, 1, axis=1) - corner
+        cosang = np.einsum("tkd,tkd->tk", e1, e2) / np.maximum(
+            np.linalg.norm(e1, axis=2) * np.linalg.norm(e2, axis=2), 1e-300)
+        angle = np.arccos(np.clip(cosang, -1.0, 1.0))                  # (nf, 3) interior angle at each corner
+        vert_sum = np.zeros((len(v), 3))
+        np.add.at(vert_sum, f.reshape(-1), (angle[:, :, None] * normals[:, None, :]).reshape(-1, 3))
+        out = np.concatenate([normals[:, None, :], edge_sum[edge_id].reshape(nf, 3, 3), vert_sum[f]], axis=1)
+        norm = np.linalg.norm(out, axis=2, keepdims=True)
+        # a feature whose normals cancel (a fold of zero thickness) keeps its triangle's own normal
+        return np.where(norm > 1e-12, out / np.maximum(norm, 1e-300), normals[:, None, :])
+
     def _build_tree(self) -> None:
         """Sample points on every triangle (spacing <= half a voxel) and label a coarse voxel grid.
 
@@ -319,18 +352,14 @@ class ShapeProbe:
         cand = self._sample_owner[idx]
         tri = self._tri[cand.reshape(-1)]
         pp = np.repeat(pt, k, axis=0)
-        q = _closest_points_on_triangles(pp, tri[:, 0], tri[:, 1], tri[:, 2])
+        q, feature = _closest_points_on_triangles(pp, tri[:, 0], tri[:, 1], tri[:, 2])
         diff = pp - q
         dist = np.linalg.norm(diff, axis=1).reshape(m, k)
-        dots = np.einsum("ij,ij->i", diff, self._normals[cand.reshape(-1)]).reshape(m, k)
-        dmin = dist.min(axis=1)
-        # among near-ties pick the candidate whose normal best explains p - q
-        tie = dist <= dmin[:, None] * (1 + 1e-9) + 1e-12 * self.diagonal
-        align = np.where(tie, np.abs(dots) / np.maximum(dist, 1e-300), -1.0)
-        best = np.argmax(align, axis=1)
-        sign = np.sign(dots[np.arange(m), best])
+        best = np.arange(m) * k + dist.argmin(axis=1)
+        pseudo = self._pseudo[cand.reshape(-1)[best], feature[best]]
+        sign = np.sign(np.einsum("ij,ij->i", diff[best], pseudo))
         sign[sign == 0] = 1.0
-        val = sign * dmin
+        val = sign * dist.reshape(-1)[best]
         if cap is not None:
             val = np.clip(val, -cap, cap)
         out[sel] = val
