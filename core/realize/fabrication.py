@@ -191,12 +191,20 @@ def _ray_hits(orig: np.ndarray, dirs: np.ndarray, tri: np.ndarray, eps: float) -
     return best, which
 
 
-def thin_walls(part: bd.Shape, tau: float, n_samples: int = 200, seed: int = 0, mesh=None) -> dict:
+def thin_walls(part: bd.Shape, tau: float, n_samples: int = 200, seed: int = 0, mesh=None,
+               cut_faces: list[bool] | None = None) -> dict:
     """Ray thickness of a part: min over samples where the opposite wall is nearly parallel (mm).
 
-    mesh: optional motion_check.PartMesh of the part, to reuse its tessellation."""
+    mesh: optional motion_check.PartMesh of the part, to reuse its tessellation.
+    cut_faces: with mesh, per face of the part whether it is a cut face; then a thin sample whose two
+        walls both lie on the input's surface is the input's own thinness (a cow's leg: no split can
+        thicken it), counted apart from walls the cut made ("thin_cut_samples", "min_cut_thickness").
+        Without it every thin sample counts as made by the cut."""
+    on_cut = None
     if mesh is not None:
         v, t = mesh.vertices, mesh.triangles
+        if cut_faces is not None:
+            on_cut = np.asarray(cut_faces, dtype=bool)[mesh.face_ids]
     else:
         verts, tris = part.tessellate(0.05 * tau, 0.3)
         v = np.array([tuple(p) for p in verts])
@@ -206,6 +214,7 @@ def thin_walls(part: bd.Shape, tau: float, n_samples: int = 200, seed: int = 0, 
     area = 0.5 * np.linalg.norm(nrm, axis=1)
     keep = area > 0
     tri, nrm, area = tri[keep], nrm[keep], area[keep]
+    on_cut = np.ones(len(tri), dtype=bool) if on_cut is None else on_cut[keep]
     nrm /= np.linalg.norm(nrm, axis=1)[:, None]
     rng = np.random.default_rng(seed)
     pick = rng.choice(len(tri), size=n_samples, replace=True, p=area / area.sum())
@@ -219,7 +228,12 @@ def thin_walls(part: bd.Shape, tau: float, n_samples: int = 200, seed: int = 0, 
     dist, hit = _ray_hits(orig, dirs, tri, 1e-6 * tau)
     wall = (hit >= 0) & (np.einsum("rk,rk->r", nrm[np.maximum(hit, 0)], nrm[pick]) < -0.9)
     d = np.where(wall, dist, np.inf)
-    k = int(np.argmin(d))
-    m = float(d[k])
+    by_cut = on_cut[pick] | on_cut[np.maximum(hit, 0)]
+    d_cut = np.where(by_cut, d, np.inf)
+    k, kc = int(np.argmin(d)), int(np.argmin(d_cut))
+    m, mc = float(d[k]), float(d_cut[kc])
     return {"min_thickness": m if np.isfinite(m) else None, "samples": int(len(pick)),
-            "thin_samples": int(np.sum(d < tau)), "where": orig[k].tolist() if np.isfinite(m) else None}
+            "thin_samples": int(np.sum(d < tau)), "where": orig[k].tolist() if np.isfinite(m) else None,
+            "thin_cut_samples": int(np.sum(d_cut < tau)), "thin_input_samples": int(np.sum((d < tau) & ~by_cut)),
+            "min_cut_thickness": mc if np.isfinite(mc) else None,
+            "where_cut": orig[kc].tolist() if np.isfinite(mc) else None}

@@ -373,14 +373,19 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     timings["tiling"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    thin = [thin_walls(p, tau, seed=i, mesh=nominal_meshes[i]) for i, p in enumerate(nominal_parts)]
-    worst = min((t["min_thickness"] for t in thin if t["min_thickness"] is not None), default=None)
-    thin_parts = [i + 1 for i, t in enumerate(thin) if t["thin_samples"]]
+    # walls the cut made count; the input's own thin places (both walls on its surface) are reported
+    thin = [thin_walls(p, tau, seed=i, mesh=nominal_meshes[i], cut_faces=cut_flags(p, nominal_planes))
+            for i, p in enumerate(nominal_parts)]
+    worst = min((t["min_cut_thickness"] for t in thin if t["min_cut_thickness"] is not None), default=None)
+    thin_parts = [i + 1 for i, t in enumerate(thin) if t["thin_cut_samples"]]
     checks["thickness"] = {"ran": True, "tau": tau, "min_measured": worst, "thin_parts": thin_parts,
                            "thin_teeth": len(teeth_rep.thin), "ok": not thin_parts and not teeth_rep.thin,
+                           "input_thin_parts": [i + 1 for i, t in enumerate(thin) if t["thin_input_samples"]],
+                           "min_measured_all": min((t["min_thickness"] for t in thin
+                                                    if t["min_thickness"] is not None), default=None),
                            "per_part": thin}
     if strict and thin_parts:
-        raise RealizationError(f"part(s) {thin_parts} have walls thinner than {tau:.4g} mm "
+        raise RealizationError(f"part(s) {thin_parts} have walls thinner than {tau:.4g} mm where they were cut "
                                f"(measured {worst:.4g} mm)")
     timings["thickness"] = time.perf_counter() - t0
 
