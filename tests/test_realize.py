@@ -408,3 +408,28 @@ def test_self_interference_ignores_touching_faces_and_finds_real_crossings():
     # (this hand-made shell is also BRepCheck-invalid: that status stays a real defect)
     rep = self_interference(bad, bad, 1e-5 * bad.bounding_box().diagonal)
     assert rep["inherited"] >= 12 and "SelfIntersect" not in rep["statuses"]
+
+
+def test_clearance_on_a_torus_with_six_spread_directions():
+    """Shifted by the clearance, 4+ cone planes no longer meet at C and left 3e-6 mm edges there that
+    OCCT turned into invalid regions (two parts came out empty); the apex cap removes them."""
+    import json
+    from pathlib import Path
+
+    from OCP.BRepCheck import BRepCheck_Analyzer
+
+    from core.realize.primitives import cone_solid
+
+    shape = builtin_shape("torus")
+    model = InterfaceModel.from_dict(json.loads((Path(__file__).parent / "data" / "torus_spread6_model.json").read_text()))
+    part = cone_partition(model.directions, model.sphere.center)
+    bb = shape.bounding_box()
+    lo, hi = np.array(tuple(bb.min)) - 20, np.array(tuple(bb.max)) + 20
+    for i in range(model.n_parts):
+        cone = cone_solid(part, i, lo, hi, 0.1)
+        assert BRepCheck_Analyzer(cone.wrapped).IsValid()
+        assert min(e.length for e in cone.edges()) > 1e-3
+    r = realize(shape, model, clearance=0.2, motion_check=False)
+    cl = r.checks["clearance"]
+    assert cl["tiling"]["ok"] and cl["min_gap"] == pytest.approx(0.2, abs=1e-9) and cl["max_gap"] == pytest.approx(0.2, abs=1e-9)
+    assert len(r.parts) == 6 and all(len(p.solids()) == 1 for p in r.parts)

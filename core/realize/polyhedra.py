@@ -82,8 +82,9 @@ def convex_from_points(points) -> bd.Solid:
     return _solid_from_faces(faces, hull.volume)
 
 
-def convex_from_halfspaces(normals, offsets) -> bd.Solid:
-    """The polyhedron {x : normals[k].x <= offsets[k]} (must be bounded with an interior) as a solid."""
+def halfspace_vertices(normals, offsets) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices (deduplicated) of the bounded polyhedron {x : normals[k].x <= offsets[k]}, with the
+    unit normals and offsets."""
     a = np.asarray(normals, dtype=float).reshape(-1, 3)
     b = np.asarray(offsets, dtype=float).reshape(-1)
     norms = np.linalg.norm(a, axis=1)
@@ -93,11 +94,15 @@ def convex_from_halfspaces(normals, offsets) -> bd.Solid:
                   bounds=[(None, None)] * 3 + [(0, None)], method="highs-ds")
     if res.status != 0 or res.x[3] <= 0:
         raise PolyhedronError("half-spaces have no common interior (or are unbounded)")
-    inner = res.x[:3]
-    hs = HalfspaceIntersection(np.hstack([a, -b[:, None]]), inner)
+    hs = HalfspaceIntersection(np.hstack([a, -b[:, None]]), res.x[:3])
     pts = hs.intersections
+    return _unique_rows(pts, 1e-9 * float(np.ptp(pts, axis=0).max())), a, b
+
+
+def convex_from_halfspaces(normals, offsets) -> bd.Solid:
+    """The polyhedron {x : normals[k].x <= offsets[k]} (must be bounded with an interior) as a solid."""
+    pts, a, b = halfspace_vertices(normals, offsets)
     scale = float(np.ptp(pts, axis=0).max())
-    pts = _unique_rows(pts, 1e-9 * scale)
     vol = ConvexHull(pts).volume
     faces = _polygon_faces(pts, a, b, scale * 1e2)
     return _solid_from_faces(faces, vol)

@@ -23,7 +23,7 @@ import numpy as np
 from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel, PairInterface, Tooth
 from core.realize.booleans import cut, fuse, single
-from core.realize.polyhedra import convex_from_halfspaces
+from core.realize.polyhedra import convex_from_halfspaces, halfspace_vertices
 
 
 @dataclass(frozen=True)
@@ -87,9 +87,33 @@ def box_halfspaces(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 
 def cone_solid(partition: ConePartition, i: int, lo: np.ndarray, hi: np.ndarray, shift: float) -> bd.Solid:
+    """F_i shifted in by `shift` (mm) and cut to the box; shifted cones get an apex cap (_apex_cap)."""
     a1, b1 = cone_halfspaces(partition, i, shift)
     a2, b2 = box_halfspaces(lo, hi)
-    return convex_from_halfspaces(np.vstack([a1, a2]), np.concatenate([b1, b2]))
+    a, b = np.vstack([a1, a2]), np.concatenate([b1, b2])
+    if shift > 0:
+        a, b = _apex_cap(a, b, partition.center, shift, len(a1))
+    return convex_from_halfspaces(a, b)
+
+
+def _apex_cap(a: np.ndarray, b: np.ndarray, center: np.ndarray, shift: float, n_cone: int) -> tuple[np.ndarray, np.ndarray]:
+    """The half-spaces plus one that cuts off the apex of a shifted cone.
+
+    Four or more cone planes meet at C; shifted by the clearance they no longer meet in one point
+    and leave micro-edges there (3e-6 mm on the torus with 6 spread directions), which OCCT turns
+    into invalid regions.  A cap plane normal to the cone's axis, `shift` beyond the last apex
+    vertex, removes them: the parts then leave a void a few clearances wide around C, inside the
+    gaps that the clearance opens anyway (contacts are judged on the nominal parts)."""
+    pts, _, _ = halfspace_vertices(a, b)
+    box_a, box_b = a[n_cone:], b[n_cone:]
+    on_box = np.any(np.abs(pts @ box_a.T - box_b) <= 1e-9 * float(np.abs(box_b).max()), axis=1)
+    apex = pts[~on_box]
+    if len(apex) == 0:
+        return a, b
+    axis = pts.mean(axis=0) - center  # the centroid of a convex cone piece lies inside it
+    axis /= np.linalg.norm(axis)
+    depth = float(((apex - center) @ axis).max()) + shift
+    return np.vstack([a, -axis]), np.append(b, -float(axis @ center) - depth)
 
 
 def frame_box(f: ToothFrame, hu: float, hv: float, s0: float, s1: float) -> bd.Solid:

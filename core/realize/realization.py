@@ -142,6 +142,29 @@ def _split(shape: bd.Solid, model: InterfaceModel, part: ConePartition, lo, hi, 
     return pieces, primitive_planes(prims)
 
 
+def _clearance_split(shape: bd.Solid, model: InterfaceModel, part: ConePartition, lo, hi, clearance: float,
+                     diag: float) -> tuple[list[bd.Compound], list, list[dict]]:
+    """The split with every mating plane moved back by clearance / 2, retried like the nominal one
+    when OCCT silently loses a part (torus K = 6: the general fuse left two parts empty): one
+    general fuse, then Commons, then Commons with a fuzzy value far below the clearance.  The
+    centre is never moved here: these parts must match the nominal ones."""
+    attempts: list[dict] = []
+    for method, fuzzy in (("general_fuse", 0.0), ("common", 0.0), ("common", min(1e-4 * diag, 0.05 * clearance))):
+        try:
+            pieces, planes = _split(shape, model, part, lo, hi, clearance, method, fuzzy)
+        except BooleanFailure as exc:
+            attempts.append({"method": method, "fuzzy": fuzzy, "ok": False, "reason": str(exc)})
+            continue
+        empty = [i + 1 for i, c in enumerate(pieces) if not c.solids()]
+        valid = all(BRepCheck_Analyzer(s.wrapped).IsValid() for c in pieces for s in c.solids())
+        attempts.append({"method": method, "fuzzy": fuzzy, "ok": not empty and valid, "empty_parts": empty,
+                         "valid": valid})
+        if not empty and valid:
+            return pieces, planes, attempts
+    raise RealizationError(f"the split with clearance {clearance} mm failed {len(attempts)} times "
+                           f"(empty or invalid parts): {attempts[-1]}")
+
+
 def _region_of(piece: bd.Solid, regions: list[bd.Shape], step: float) -> int:
     """The one region that holds a piece of the split, from a point strictly inside the piece
     (beside OCCT's point in one of its largest faces, within step mm).  BooleanFailure if no such
@@ -395,7 +418,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     meshes = nominal_meshes
     if clearance > 0:
         t0 = time.perf_counter()
-        pieces, planes = _split(shape, model, part, lo - pad, hi + pad, clearance)
+        pieces, planes, c_attempts = _clearance_split(shape, model, part, lo - pad, hi + pad, clearance, diag)
         csolids = [sorted(c.solids(), key=lambda s: -s.volume) for c in pieces]
         # the same merges as the nominal parts: find each island's shrunk copy by overlap, not by size
         # (equal-sized pieces may sort differently), then join it across the gap with bridge slabs
@@ -424,7 +447,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
                 g = mating_gaps(parts[a], parts[b], clearance, 10 * tol, pl_cl[a], pl_cl[b])
                 gaps[f"{a + 1}-{b + 1}"] = {"faces": len(g), "min": min(g, default=None), "max": max(g, default=None)}
         vals = [v for g in gaps.values() for v in (g["min"], g["max"]) if v is not None]
-        checks["clearance"] = {"clearance": clearance, "mating_pairs": gaps,
+        checks["clearance"] = {"clearance": clearance, "split_attempts": c_attempts, "mating_pairs": gaps,
                                "min_gap": min(vals, default=None), "max_gap": max(vals, default=None),
                                "tiling": {k: v for k, v in tiling_check(parts, shape_vol, expect_full=False,
                                                                         meshes=meshes).items() if k != "parts"}}
