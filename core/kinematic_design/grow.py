@@ -8,13 +8,15 @@ without overlap.  Rules (DESIGN.md section 4; tiling and non-blocking stay exact
 * Buildable: all 8 prism vertices stay in the non-owner's half slab with the pair's junction margin
   tau (the analytic test of DesignContext.fit, exact for a convex prism); the rectangle may grow
   beyond the shape's surface (a "ridge": the part outside the shape is cut away by shape ∩ G_i);
-  teeth of one pair (either owner) keep tau apart (separating axes); extents <= GROW_MAX x diagonal.
+  teeth of one pair (either owner) keep SEPARATION x tau apart (separating axes); extents <= GROW_MAX x diagonal.
 * Contacts: the proxies of a grown wall are the extreme points (along +-a +-b of the wall's own
   coordinates) of a PROXY_GRID x PROXY_GRID grid on the wall, among the grid points >= tau / 2
   inside the shape (DesignContext.wall_proxies_in_shape); for a tooth wholly inside they are the
   four inset wall corners of the search.  Every proxy is thus a point of the realized contact.
 * A move must keep the tooth's own lock: sigma_5 / sigma_1 of its proxy rows >= RATIO_KEEP x that
-  of the tooth before growing (and >= 1e-6), so a tooth stays a prismatic joint of its pair.
+  of the tooth before growing (and >= 1e-6), so a tooth stays a prismatic joint of its pair.  The
+  moves judge it on the sampled grid; after growing it is judged once more with the exact probe,
+  and a tooth that lost it returns to its size before growing.
 * Objective per tooth: its sliding wall area inside the shape (mm^2), estimated from the inside
   fraction of WALL_GRID x WALL_GRID points on each wall (signed distance interpolated on the
   context's sampled grid).  Coordinate ascent: per round each tooth tries moving each of its 4 edges
@@ -39,7 +41,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.kinematic_design.teeth import DesignContext, TeethBatch, rects_apart
+from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, rects_apart
 
 GROW_ROUNDS = 10
 STEP_SCALES = (1.0, 4.0)  # each move is tried at step x these
@@ -85,13 +87,16 @@ def _slab_ok(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
     return np.all(~mask | (worst >= tau * (1 + 1e-9)), axis=1)
 
 
-def _ratio(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
-    """Per tooth sigma_5 / sigma_1 of its in-shape proxies, judged on the sampled grid (fast)."""
-    pts, nrm, ok = ctx.wall_proxies_in_shape(b, fast=True)
+def _ratio(ctx: DesignContext, b: TeethBatch, fast: bool = True) -> np.ndarray:
+    """Per tooth sigma_5 / sigma_1 of its in-shape proxies, judged on the sampled grid (fast) or by
+    the exact probe (fast=False); 0 when one of its 4 walls has no proxy inside the shape (the rows
+    of the others may have rank 5, but a one-sided wall pair opens: the lock must be two-sided)."""
+    pts, nrm, ok = ctx.wall_proxies_in_shape(b, fast=fast)
     rho = (pts - ctx.center) / ctx.length
     rows = np.concatenate([nrm, np.cross(rho, nrm)], axis=2) * ok[:, :, None]
     s = np.linalg.svd(rows, compute_uv=False)
-    return s[:, 4] / np.maximum(s[:, 0], 1e-300)
+    walls = ok.reshape(len(b), 4, 4).any(axis=2).all(axis=1)
+    return np.where(walls, s[:, 4] / np.maximum(s[:, 0], 1e-300), 0.0)
 
 
 def _overlaps(b: TeethBatch, group: np.ndarray, a: int, gap: float) -> bool:
@@ -111,7 +116,7 @@ def _add_pool_teeth(ctx: DesignContext, b: TeethBatch, pools: list[TeethBatch | 
         if pool is None or have == 0 or have >= max_faces:
             continue
         idx = np.arange(len(pool))
-        gap = ctx.pair_tau[p]
+        gap = SEPARATION * ctx.pair_tau[p]
         free = rects_apart(pool, idx[:, None], b, own[None, :], gap).all(axis=1)   # clear of the design's teeth
         picked: list[int] = []
         for s in idx:
@@ -147,6 +152,7 @@ def grow_designs(ctx: DesignContext, batches: list[TeethBatch], max_faces: int,
     S = len(g)
     g.ok = np.ones(S, dtype=bool)
     g.violation = np.zeros(S)
+    start_state = g.take(np.arange(S))
     lim = GROW_MAX * ctx.probe.diagonal
     ratio0 = _ratio(ctx, g)
     floor = np.maximum(RATIO_KEEP * ratio0, 1e-6)
@@ -198,12 +204,22 @@ def grow_designs(ctx: DesignContext, batches: list[TeethBatch], max_faces: int,
         for f in ("center", "half_u", "half_v", "depth"):
             getattr(g, f)[mv_idx] = getattr(cand, f)[src[mv_idx]]
         for s in mv_idx[multi[mv_idx]]:
-            if _overlaps(g, group, s, ctx.pair_tau[g.pair[s]]):
+            if _overlaps(g, group, s, SEPARATION * ctx.pair_tau[g.pair[s]]):
                 for f in ("center", "half_u", "half_v", "depth"):
                     getattr(g, f)[s] = getattr(old, f)[s]
                 moved[s] = False
         area[moved] = new_area[src[moved]]
         step = np.where(moved, 1.5 * step, 0.5 * step)
+    # the moves were judged on the sampled grid, which is coarse next to a thin wall (a small tooth in
+    # the base of a bowl): the tooth's own lock is judged again with the exact probe, on the proxies
+    # Algorithm 1 will use, and a tooth that lost it goes back to its size before growing (which
+    # lies inside its grown self, so it comes no nearer any other tooth)
+    r = _ratio(ctx, _concat([start_state, g]), fast=False)
+    lost = r[S:] < np.maximum(RATIO_KEEP * r[:S], 1e-6)
+    if lost.any():
+        for f in ("center", "half_u", "half_v", "depth"):
+            getattr(g, f)[lost] = getattr(start_state, f)[lost]
+        area[lost] = wall_area_inside(ctx, g.take(np.nonzero(lost)[0]))
     # an added tooth that stayed small costs 16 LP rows for little wall: keep only the strong ones
     keep = np.ones(S, dtype=bool)
     for grp in np.unique(group):

@@ -68,8 +68,9 @@ import numpy as np
 from core.kinematic_design import protect as prot
 from core.kinematic_design.presets import preset_directions
 from core.kinematic_design.grow import grow_designs, robustness_score, wall_area_inside
-from core.kinematic_design.search import Candidate, de_search, fast_search, rank_test
-from core.kinematic_design.teeth import DesignContext, batch_from_model, interface_faces, model_contacts, model_from_batch
+from core.kinematic_design.search import Candidate, de_search, fast_search, rank_test, thin_pairs
+from core.kinematic_design.teeth import (DesignContext, batch_from_model, interface_faces, model_contacts,
+                                        model_from_batch, thin_teeth)
 from core.errors import InputError
 from core.kinematics.lp import LPFailure
 from core.kinematics.motion import analyze
@@ -106,6 +107,7 @@ class KinematicResult:
     contact_graph: list[list[int]]
     protected: dict[str, Any]
     inputs: dict[str, Any] = field(default_factory=dict)
+    thin: dict[str, Any] = field(default_factory=dict)
 
     def __bool__(self) -> bool:
         return self.valid
@@ -129,6 +131,7 @@ class KinematicResult:
             "seeds": list(self.seeds),
             "timings": dict(self.timings),
             "protected": self.protected,
+            "thin": self.thin,
             "versions": _versions(),
         }
 
@@ -146,7 +149,7 @@ class KinematicResult:
             objective=dict(d.get("objective", {})), seeds=list(d.get("seeds", [])),
             timings=dict(d.get("timings", {})), mode=d.get("mode", "fast"), max_faces=int(d.get("max_faces", 3)),
             margin=d.get("margin"), contact_graph=[list(p) for p in d.get("contact_graph", [])],
-            protected=dict(d.get("protected", {})), inputs=dict(d.get("inputs", {})))
+            protected=dict(d.get("protected", {})), inputs=dict(d.get("inputs", {})), thin=dict(d.get("thin", {})))
 
     def to_json(self, **kw) -> str:
         return json.dumps(self.to_dict(), **kw)
@@ -305,12 +308,13 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
     c_kin = None
 
     def result(valid, reason, model=None, cands=(), report=None, creports=(), objective=None, seeds=(),
-               t_kin=0.0, margin=None, protected=None, t_all=None) -> KinematicResult:
+               t_kin=0.0, margin=None, protected=None, t_all=None, thin=None) -> KinematicResult:
         timings = {"init": t_init, "kinematic": t_kin, "candidates": max(t_all - t_kin, 0.0) if t_all else 0.0,
                    "init_cpu": c_init, "kinematic_cpu": c_kin if c_kin is not None else 0.0}
         return KinematicResult(valid, reason, model, list(cands), report, list(creports), objective or {},
                                list(seeds), timings, mode, int(max_faces), margin,
-                               graph, protected or {"areas": [], "total": 0.0, "crossing": False}, inputs)
+                               graph, protected or {"areas": [], "total": 0.0, "crossing": False}, inputs,
+                               thin or {})
 
     dof = rigidity_dof(partition)
     if dof != 1:
@@ -354,10 +358,10 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
         a grown design that fails falls back to the search's own teeth; stop at n_candidates verified."""
         nonlocal t_kin, c_kin, failed_rebuilt
         ranked = sorted([c for c in cands if c.valid],
-                        key=lambda c: (round(c.penalty, 12), -c.sigma_ratio, len(c.batch)))
+                        key=lambda c: (bool(c.extra.get("thin")), round(c.penalty, 12), -c.sigma_ratio, len(c.batch)))
         top = ranked[:min(max(int(n_candidates), 1), GROW_CANDIDATES)] if grow else []
         entries = grown_entries(top) if top else []
-        entries.sort(key=lambda e: (round(e[0].penalty, 12), -e[0].extra["score"]))
+        entries.sort(key=lambda e: (bool(e[0].extra.get("thin")), round(e[0].penalty, 12), -e[0].extra["score"]))
         order = [(g, c) for g, c, _ in entries] + [(c, c) for c in ranked[len(top):]]
         for g, c in order:
             if len(checked) >= n_candidates:
@@ -382,13 +386,18 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
                 failed_rebuilt += 1
 
     if mode == "fast":
-        # margins are relaxed pair by pair inside the search (see search.build_pools)
+        # margins are relaxed pair by pair inside the search (see search.build_pools); the candidates
+        # leave those pairs out first, and take them (thin teeth) only when that finds no valid design
         for s in [seed + k for k in range(FAST_SEEDS)]:
             seeds_tried.append(s)
             ctx.tau = tau0
             cands = fast_search(ctx, s, regions, int(max_faces), int(n_candidates))
             found.extend(cands)
             verify_ranked(cands)
+            if not checked and len(thin_pairs(ctx)):
+                cands = fast_search(ctx, s, regions, int(max_faces), int(n_candidates), thin=True)
+                found.extend(cands)
+                verify_ranked(cands)
             if checked:
                 break
     else:
@@ -402,8 +411,9 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
             verify_ranked(cands)
             if checked:
                 break
-    if checked:
-        margin = float(ctx.pair_tau.min())
+    if checked:   # the smallest margin of the pairs the chosen design has teeth on
+        used = np.unique(checked[0][0].batch.pair)
+        margin = float(ctx.pair_tau[used].min()) if len(used) else float(tau0)
     valid_c = [c for c in found if c.valid]
     t_all = time.perf_counter() - t1
     if t_kin is None:
@@ -412,7 +422,7 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
     objective = {"candidates": [{"valid": c.valid, "verified": c.extra.get("verified"),
                                  "sigma_ratio": c.sigma_ratio, "penalty": c.penalty,
                                  "objective": c.objective, "teeth": len(c.batch), "teeth_per_pair": c.n_per_pair,
-                                 "seed": c.seed, "grown": c.extra.get("grown"),
+                                 "seed": c.seed, "grown": c.extra.get("grown"), "thin": bool(c.extra.get("thin")),
                                  "sliding_area": c.extra.get("sliding_area"), "score": c.extra.get("score")}
                                 for c in found]}
     if not checked:
@@ -447,14 +457,34 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
                       "sliding_area_unit": "mm^2 (tooth walls inside the shape, sampled estimate)",
                       "score": best.extra.get("score")})
     reason = "valid: unique coordinate motion along the requested directions (Algorithm 1 on rebuilt contacts)"
+    n_thin = int(thin_teeth(ctx, best.batch, tau0).sum())
     if margin is not None and margin < tau0:
         reason += f"; tooth margin relaxed to {margin:.3g} mm (below the fabrication thickness {tau0:.3g} mm)"
+    if n_thin:
+        reason += (f"; {n_thin} tooth/teeth make walls thinner than {tau0:.3g} mm (no valid design without them "
+                   "was found)")
+    relaxed = set(thin_pairs(ctx).tolist())
+    thin = {"tau": float(tau0), "teeth": n_thin,
+            "fallback": bool(best.extra.get("thin")) or n_thin > 0,
+            "pairs_relaxed": [[ctx.frames[p].i + 1, ctx.frames[p].j + 1] for p in sorted(relaxed)],
+            "pairs_relaxed_used": [[ctx.frames[p].i + 1, ctx.frames[p].j + 1] for p in sorted(relaxed)
+                                   if np.any(best.batch.pair == p)],
+            "rule": "a tooth is thin when its width or depth < 0.98 tau, it comes nearer than 0.96 tau to a "
+                    "third part's cone plane, or its footprint nearer than tau to another tooth of its pair "
+                    "(core.realize.teeth.thin_reasons); teeth are built to keep tau, pairs where none fits "
+                    "are left plain unless no valid design exists without them"}
     return result(True, reason, model, [m for _, m in checked], reports[0], reports, objective, seeds_tried, t_kin,
-                  margin, protected, t_all)
+                  margin, protected, t_all, thin)
 
 
 def _unfit_pairs(ctx, found: list[Candidate]) -> list[tuple[int, int]]:
-    if ctx is None or not found:
+    """Pairs in which no buildable tooth was found (fast mode: empty pools; DE: no candidate used them)."""
+    if ctx is None:
+        return []
+    pools = getattr(ctx, "pools", None)
+    if pools is not None:
+        return [(f.i, f.j) for f in ctx.frames if pools[f.index] is None or len(pools[f.index]) == 0]
+    if not found:
         return []
     used = set()
     for c in found:

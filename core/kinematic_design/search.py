@@ -32,7 +32,7 @@ import numpy as np
 from scipy.optimize import differential_evolution
 
 from core.kinematic_design import protect as prot
-from core.kinematic_design.teeth import DesignContext, TeethBatch, rects_apart
+from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, rects_apart
 from core.kinematics.lp import (RANK_RTOL, LPFailure, max_opening, numerical_rank, orthogonal_complement,
                                 singular_values, sliding_lock_test)
 from core.kinematics.matrix import contact_matrix
@@ -40,6 +40,14 @@ from core.kinematics.matrix import contact_matrix
 RHO_RANGE = (0.35, 0.95)     # tooth centre distance from C, as a fraction of the shape's extent along gamma
 HALF_MAX = 0.35              # largest half extent, fraction of the pair's size
 DEPTH_MAX = 0.6              # largest depth, fraction of the pair's size
+HALF_MIN = 0.6               # smallest half extent of a proposed tooth, x the pair's margin tau
+# tight proposals (pairs where the normal ones found nothing): the realization calls a tooth thin
+# below a width of 0.98 tau (core.realize.teeth.thin_reasons); 2 x 0.51 tau leaves room for a
+# B-rep diagonal a little longer than the probe's
+HALF_MIN_TIGHT = 0.51
+HALF_MAX_TIGHT = 1.5         # x tau
+DEPTH_TIGHT = 1.5            # x tau
+TIGHT_PER_ROUND = 48         # tight proposals per pair and round
 VIOLATION_WEIGHT = 0.1       # DE: weight of the not-fitting amount (mm / R) against the LP objective
 
 
@@ -82,7 +90,7 @@ def rank_test(ctx: DesignContext, batch: TeethBatch, in_shape: bool | str = Fals
     return ratio > RANK_RTOL, ratio
 
 
-def _sample(ctx: DesignContext, rng: np.random.Generator, pairs: np.ndarray) -> TeethBatch:
+def _sample(ctx: DesignContext, rng: np.random.Generator, pairs: np.ndarray, tight: bool = False) -> TeethBatch:
     """Random teeth for the given pair indices (one per entry).
 
     Position: one of the pair's arc angles (jittered), then one stretch of that ray inside the
@@ -95,18 +103,26 @@ def _sample(ctx: DesignContext, rng: np.random.Generator, pairs: np.ndarray) -> 
     n = len(pairs)
     z = rng.random((n, UNIT_DIM))
     side = rng.integers(0, 2, n)
-    return teeth_from_unit(ctx, pairs, z, side)
+    return teeth_from_unit(ctx, pairs, z, side, tight=tight)
 
 
 UNIT_DIM = 8
 
 
-def teeth_from_unit(ctx: DesignContext, pairs: np.ndarray, z: np.ndarray, side: np.ndarray) -> TeethBatch:
+def teeth_from_unit(ctx: DesignContext, pairs: np.ndarray, z: np.ndarray, side: np.ndarray,
+                    tight: bool = False) -> TeethBatch:
     """Teeth from numbers in [0, 1]^8 each (the sampler's and DE's common parametrization):
-    angle index, angle jitter, stretch, theta, half_u, half_v, rho, depth (see _sample)."""
+    angle index, angle jitter, stretch, theta, half_u, half_v, rho, depth (see _sample).
+
+    tight=True proposes for pairs where the normal proposal found nothing: the smallest teeth that
+    are not thin, whatever the pair's margin (sizes from the nominal tau: half_v HALF_MIN_TIGHT x tau,
+    half_u up to HALF_MAX_TIGHT x tau, depth tau to DEPTH_TIGHT x tau, kept so by the fit), centred no
+    nearer C than such a tooth needs to clear the other cone planes, and the pair's margin (not 1.5 x
+    it) kept from the stretch's ends."""
     pairs = np.asarray(pairs, dtype=int)
     z = np.clip(np.asarray(z, dtype=float).reshape(len(pairs), UNIT_DIM), 0.0, 1.0)
     tau = ctx.pair_tau[pairs]
+    size = np.full(len(pairs), ctx.tau_nominal) if tight else tau   # scale of the extents
     k = np.minimum(np.searchsorted(ctx.ang_cdf, z[:, 0]), len(ctx.ang_cdf) - 1)
     phi = ctx.phis[pairs, k] + ctx.spacing[pairs] * (z[:, 1] - 0.5)
     cdf = ctx.iv_cdf[pairs, k]                                   # (n, m_iv)
@@ -114,22 +130,55 @@ def teeth_from_unit(ctx: DesignContext, pairs: np.ndarray, z: np.ndarray, side: 
     a_in, a_out = ctx.iv[pairs, k, c, 0], ctx.iv[pairs, k, c, 1]
     ext = a_out - a_in
     theta = np.pi * z[:, 3]
-    hmin = 0.6 * tau
+    hmin = (HALF_MIN_TIGHT if tight else HALF_MIN) * size
+    end = (1.0 if tight else 1.5) * tau   # room kept from the stretch's ends (the vertices must be tau inside)
     hmax = np.maximum(HALF_MAX * np.maximum(ext, a_out * (a_in == 0)), hmin * 1.01)
+    if tight:
+        hmax = np.minimum(hmax, np.maximum(HALF_MAX_TIGHT * size, hmin * 1.01))
     hu = hmin + (hmax - hmin) * z[:, 4]
-    hv = hmin + (hmax - hmin) * z[:, 5]
+    # tight: the short side at its minimum (theta turns it across a narrow strip of the cone face)
+    hv = hmin + (0.0 if tight else 1.0) * (hmax - hmin) * z[:, 5]
     cs, sn = np.abs(np.cos(theta)), np.abs(np.sin(theta))
     reach_r = hu * cs + hv * sn
     reach_t = hu * sn + hv * cs
     start = a_in == 0
-    rho_lo = np.where(start, RHO_RANGE[0] * a_out + 0.5 * reach_r, a_in + 1.5 * tau + reach_r)
-    rho_hi = np.maximum(a_out - 1.5 * tau - reach_r, rho_lo)
+    rho_lo = np.where(start, RHO_RANGE[0] * a_out + 0.5 * reach_r, a_in + end + reach_r)
+    if tight:   # and no nearer C than the smallest such tooth needs to clear the other cone planes
+        rho_lo = np.maximum(rho_lo, _rho_min_tight(ctx, pairs, side, phi, theta, hmin, size, tau))
+    rho_hi = np.maximum(a_out - end - reach_r, rho_lo)
     rho = rho_lo + (rho_hi - rho_lo) * z[:, 6]
     far = np.hypot(rho + reach_r, reach_t)
-    dmax = np.where(start, np.sqrt(np.maximum((a_out - 1.5 * tau) ** 2 - far ** 2, 0.0)), 0.5 * ext)
+    dmax = np.where(start, np.sqrt(np.maximum((a_out - end) ** 2 - far ** 2, 0.0)), 0.5 * ext)
     dmax = np.minimum(dmax, DEPTH_MAX * a_out)
-    depth = tau + np.maximum(dmax - tau, 0.0) * z[:, 7]
-    return ctx.make_teeth(pairs, side, phi, rho, theta, hu, hv, depth)
+    if tight:
+        dmax = np.minimum(dmax, DEPTH_TIGHT * size)
+    depth = size + np.maximum(dmax - size, 0.0) * z[:, 7]
+    if not tight:
+        return ctx.make_teeth(pairs, side, phi, rho, theta, hu, hv, depth)
+    return ctx.make_teeth(pairs, side, phi, rho, theta, hu, hv, depth, min_half=hmin, min_depth=size)
+
+
+def _rho_min_tight(ctx: DesignContext, pairs, side, phi, theta, hmin, depth, margin) -> np.ndarray:
+    """Smallest centre distance rho (mm) at which a tooth with half extents hmin and the given depth
+    at (phi, theta) keeps `margin` from every other cone plane of the non-owner (the fit's conditions
+    at rho x r(phi)); 0 where no plane limits it."""
+    n = ctx.normals[pairs]
+    u = np.array([ctx.frames[p].u for p in pairs]).reshape(-1, 3)
+    v = np.array([ctx.frames[p].v for p in pairs]).reshape(-1, 3)
+    r = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+    t = np.cross(n, r)
+    au = np.cos(theta)[:, None] * r + np.sin(theta)[:, None] * t
+    av = np.cross(n, au)
+    w = np.where(side[:, None] == 0, -n, n)
+    m = ctx.slab_m[pairs, side]                                   # (S, k, 3)
+    mask = ctx.slab_mask[pairs, side]
+    mr = np.einsum("skd,sd->sk", m, r)
+    need = (margin[:, None] + depth[:, None] * np.maximum(1.0 - np.einsum("skd,sd->sk", m, w), 0.0)
+            + hmin[:, None] * (np.abs(np.einsum("skd,sd->sk", m, au)) + np.abs(np.einsum("skd,sd->sk", m, av))))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lo = np.where(mask & (mr > 1e-12), need / mr, np.where(mask, np.inf, 0.0))
+    lo = lo.max(axis=1) if lo.shape[1] else np.zeros(len(pairs))
+    return np.where(np.isfinite(lo), lo, 0.0)   # a plane the ray never clears: the fit rejects the tooth
 
 
 def _concat(batches: list[TeethBatch]) -> TeethBatch:
@@ -148,13 +197,20 @@ def build_pools(ctx: DesignContext, rng: np.random.Generator, regions, target: i
                 margin_steps: tuple[float, ...] = (1.0, 0.5, 0.25)) -> list[TeethBatch | None]:
     """Per pair, a pool of buildable teeth ranked by (penalty, -pair sigma ratio).
 
-    A pair in which nothing fits after `rounds_per_margin` rounds gets its margin relaxed to the
-    next step of margin_steps (times the nominal tau); ctx.pair_tau keeps each pair's final margin.
+    A pair in which nothing fits after `rounds_per_margin` rounds first gets as many rounds of
+    tight proposals (teeth_from_unit(tight=True), TIGHT_PER_ROUND per pair) at the full margin;
+    only if those find nothing either is its margin relaxed to the next step of margin_steps (times
+    the nominal tau: its teeth may then make walls thinner than tau).  ctx.pair_tau keeps each
+    pair's final margin.
     """
     P = ctx.n_pairs
     found: list[list[TeethBatch]] = [[] for _ in range(P)]
     counts = np.zeros(P, dtype=int)
-    for level, step in enumerate(margin_steps):
+    # full margin (normal, then tight proposals); then each relaxed margin with tight proposals first
+    # (sizes still >= tau: only the walls to the third parts get thinner), then the normal ones
+    levels = [(margin_steps[0], False), (margin_steps[0], True)] + [(m, t) for m in margin_steps[1:]
+                                                                    for t in (True, False)]
+    for level, (step, tight) in enumerate(levels):
         if level > 0:
             empty = counts == 0
             if not empty.any():
@@ -163,12 +219,12 @@ def build_pools(ctx: DesignContext, rng: np.random.Generator, regions, target: i
         for rnd in range(rounds_per_margin):
             need = np.nonzero(counts < target)[0]
             if level > 0:
-                need = need[ctx.pair_tau[need] == ctx.tau_nominal * step]
+                need = need[(ctx.pair_tau[need] == ctx.tau_nominal * step) & (counts[need] == 0 if tight else True)]
             if len(need) == 0:
                 break
-            k = per_round * (1 if rnd < 2 else 3)  # hard pairs get bigger batches
+            k = TIGHT_PER_ROUND if tight else per_round * (1 if rnd < 2 else 3)  # hard pairs get bigger batches
             pairs = np.repeat(need, k)
-            b = _sample(ctx, rng, pairs)
+            b = _sample(ctx, rng, pairs, tight=tight)
             idx = np.nonzero(b.ok)[0]
             if len(idx) == 0:
                 continue
@@ -217,21 +273,68 @@ def _pick(pools, c: int, n_per_pair: int, gap: float) -> TeethBatch | None:
     return _concat(chosen)
 
 
-def fast_search(ctx: DesignContext, seed: int, regions, max_faces: int, n_candidates: int) -> list[Candidate]:
-    rng = np.random.default_rng(seed)
-    pools = build_pools(ctx, rng, regions, target=max(n_candidates, 3))
-    ctx.pools = pools   # the growth stage adds teeth from these (core.kinematic_design.grow)
+def thin_pairs(ctx: DesignContext) -> np.ndarray:
+    """Pair indices whose margin had to be relaxed below the nominal tau (their teeth may be thin)."""
+    return np.nonzero(ctx.pair_tau < ctx.tau_nominal * (1 - 1e-12))[0]
+
+
+def pairs_rigid(ctx: DesignContext, pairs) -> bool:
+    """Do prismatic joints (one tooth each) on these pair indices alone leave only the target motion?
+
+    Such a joint keeps its two parts' rotations equal and lets them translate relative to each
+    other along n_ij only; with the last part fixed that is the target motion iff the translations
+    with every t_i - t_j parallel to n_ij on these pairs form a single dimension (a graph that
+    falls apart leaves more).  No design with teeth on these pairs only can be valid otherwise.
+    """
+    k = ctx.n_parts
+    rows = []
+    for p in pairs:
+        f = ctx.frames[int(p)]
+        helper = np.eye(3)[np.argmin(np.abs(f.normal))]
+        a = np.cross(f.normal, helper)
+        a /= np.linalg.norm(a)
+        for vec in (a, np.cross(f.normal, a)):
+            r = np.zeros(3 * k)
+            r[3 * f.i:3 * f.i + 3] += vec
+            r[3 * f.j:3 * f.j + 3] -= vec
+            rows.append(r[:3 * (k - 1)])
+    n = 3 * (k - 1)
+    if len(rows) < n - 1:
+        return False
+    sv = np.linalg.svd(np.array(rows), compute_uv=False)
+    return n - int(np.sum(sv > 1e-9 * sv[0])) == 1
+
+
+def fast_search(ctx: DesignContext, seed: int, regions, max_faces: int, n_candidates: int,
+                thin: bool = False) -> list[Candidate]:
+    """Candidates from per-pair pools (see module docstring).
+
+    thin=False samples the pools (kept in ctx.pools) and leaves out the pairs whose margin was
+    relaxed (thin_pairs): those stay plain cone faces, and the other pairs must lock the motion.
+    thin=True reuses the pools of the last call and takes every pair: the fallback when no design
+    without thin teeth exists; its candidates carry extra["thin"] = True.
+    """
+    if not thin:
+        rng = np.random.default_rng(seed)
+        ctx.pools = build_pools(ctx, rng, regions, target=max(n_candidates, 3))
+    pools = ctx.pools   # the growth stage adds teeth from these (core.kinematic_design.grow)
+    relaxed = set(thin_pairs(ctx).tolist())
+    if not thin:
+        pools = [None if p in relaxed else pool for p, pool in enumerate(pools)]
+    flag = bool(thin and any(pools[p] is not None for p in relaxed))
     out: list[Candidate] = []
+    if not pairs_rigid(ctx, [p for p, pool in enumerate(pools) if pool is not None and len(pool)]):
+        return out   # every candidate would fail the rank test: skip them
     for n_per in range(1, max_faces + 1):
         for c in range(max(n_candidates, 1) * 2):
-            batch = _pick(pools, c, n_per, ctx.tau)
+            batch = _pick(pools, c, n_per, SEPARATION * ctx.tau)
             if batch is None:
                 break
             if any(len(x.batch) == len(batch) and np.array_equal(x.batch.center, batch.center) for x in out):
                 continue  # pools shorter than c repeat their teeth: same design as an earlier candidate
             valid, ratio = rank_test(ctx, batch)
             pen = prot.penalty(prot.design_area(ctx, regions, batch), ctx.length) if regions else 0.0
-            out.append(Candidate(batch, bool(valid), float(ratio), pen, n_per, seed=seed))
+            out.append(Candidate(batch, bool(valid), float(ratio), pen, n_per, seed=seed, extra={"thin": flag}))
             if sum(x.valid for x in out) >= n_candidates:
                 break
         if any(x.valid for x in out):
@@ -264,7 +367,7 @@ class DEProblem:
             idx = np.nonzero(self.pairs == p)[0]
             for a_pos, a in enumerate(idx):
                 earlier = idx[:a_pos][b.ok[idx[:a_pos]]]
-                if b.ok[a] and len(earlier) and not rects_apart(b, a, b, earlier, self.ctx.pair_tau[p]).all():
+                if b.ok[a] and len(earlier) and not rects_apart(b, a, b, earlier, SEPARATION * self.ctx.pair_tau[p]).all():
                     b.ok[a] = False
                     b.violation[a] += self.ctx.pair_tau[p]
         return b

@@ -36,6 +36,9 @@ from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere,
 from core.model.shape_probe import ShapeProbe
 
 PROXY_INSET = 0.05
+# teeth of one pair keep SEPARATION x the pair's margin apart: the realization measures that gap
+# against its own tau (from the B-rep bounding box, ~0.05 % longer than the probe's) without slack
+SEPARATION = 1.02
 PROXY_GRID = 5                 # in-shape proxies: grid per wall (see wall_proxies_in_shape)
 SD_GRID_CELLS = 32             # sampled signed distance for the tooth growth: cells per diagonal
 _SIGNS = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)], dtype=float)  # Tooth.vertices order
@@ -197,8 +200,11 @@ class DesignContext:
         return out
 
     # ----------------------------------------------------------------- teeth
-    def make_teeth(self, pair, side, phi, rho, theta, half_u, half_v, depth) -> TeethBatch:
-        """Build and fit teeth from search parameters (see module docstring); nothing is grown."""
+    def make_teeth(self, pair, side, phi, rho, theta, half_u, half_v, depth,
+                   min_half: np.ndarray | None = None, min_depth: np.ndarray | None = None) -> TeethBatch:
+        """Build and fit teeth from search parameters (see module docstring); nothing is grown.
+        min_half, min_depth (mm, per tooth): the smallest half extent and depth fit may keep (default
+        0.6 x and 1 x the pair's margin)."""
         pair = np.asarray(pair, dtype=int)
         side = np.asarray(side, dtype=int)
         n = self.normals[pair]
@@ -212,12 +218,20 @@ class DesignContext:
         sweep = np.where(side[:, None] == 0, -n, n)
         return self.fit(TeethBatch(pair, side, center, au, av, sweep, np.asarray(half_u, float).copy(),
                                    np.asarray(half_v, float).copy(), np.asarray(depth, float).copy(),
-                                   np.ones(len(pair), dtype=bool), np.zeros(len(pair))))
+                                   np.ones(len(pair), dtype=bool), np.zeros(len(pair))), min_half=min_half,
+                        min_depth=min_depth)
 
-    def fit(self, b: TeethBatch, min_half: float | None = None) -> TeethBatch:
-        """Shrink the base rectangle and clip the depth so the tooth lies in its half slab with margin tau."""
+    def fit(self, b: TeethBatch, min_half: np.ndarray | None = None,
+            min_depth: np.ndarray | None = None) -> TeethBatch:
+        """Shrink the base rectangle and clip the depth so the tooth lies in its half slab with margin tau.
+
+        min_half, min_depth (mm, per tooth; default 0.6 tau and tau) are the smallest half extent and
+        depth kept.  Given, min_depth marks tight proposals: their depth may keep min_depth of the
+        centre's room (not only half of it)."""
         tau = self.pair_tau[b.pair]                # (S,)
+        tight = min_depth is not None
         min_half = 0.6 * tau if min_half is None else min_half
+        min_depth = tau if min_depth is None else min_depth
         tk = tau[:, None]
         m = self.slab_m[b.pair, b.side]            # (S, k, 3)
         mask = self.slab_mask[b.pair, b.side]      # (S, k)
@@ -226,7 +240,8 @@ class DesignContext:
         slope = np.maximum(1.0 - wm, 1e-12)                      # depth cost per plane: s (1 - w.m)
         # reserve depth first: at most half of the room the centre has, so the base keeps some width
         d_centre = np.where(mask, (gc - tk) / slope, np.inf).min(axis=1)
-        b.depth = np.clip(np.minimum(b.depth, 0.5 * d_centre), 0.0, None)
+        keep = np.maximum(0.5 * d_centre, min_depth) if tight else 0.5 * d_centre
+        b.depth = np.clip(np.minimum(b.depth, keep), 0.0, None)
         cu = np.abs(np.einsum("skd,sd->sk", m, b.axis_u))
         cv = np.abs(np.einsum("skd,sd->sk", m, b.axis_v))
         reach = cu * b.half_u[:, None] + cv * b.half_v[:, None]
@@ -259,7 +274,7 @@ class DesignContext:
         g = np.einsum("skd,scd->sck", m, corners - self.center)  # (S, 4, k)
         smax = np.where(mask[:, None, :], (g - tk[:, :, None]) / slope[:, None, :], np.inf).min(axis=(1, 2))
         b.depth = np.minimum(b.depth, smax)
-        viol += np.maximum(tau - b.depth, 0.0)
+        viol += np.maximum(min_depth - b.depth, 0.0)
         b.violation = viol
         b.ok = viol <= 0
         return b
@@ -526,6 +541,30 @@ def rects_apart(b1: TeethBatch, i, b2: TeethBatch, j, gap: float):
     dist = np.abs((axes @ (b1.center[i] - b2.center[j])[..., :, None])[..., 0])
     apart = (dist >= r1 + r2 + gap).any(axis=-1)
     return apart if apart.ndim else bool(apart)
+
+
+def thin_teeth(ctx: DesignContext, b: TeethBatch, tau: float) -> np.ndarray:
+    """(S,) bool: the teeth that make walls thinner than tau (mm) by the realization's own rules
+    (core.realize.teeth.thin_reasons and repair_teeth, with their 2 % slack): width 2 min(half) or
+    depth < 0.98 tau, a vertex nearer than 0.96 tau to another cone plane of the non-owner than to
+    Pi_ij, or a footprint nearer than tau to another tooth of the same pair."""
+    if len(b) == 0:
+        return np.zeros(0, dtype=bool)
+    out = (2 * np.minimum(b.half_u, b.half_v) < 0.98 * tau) | (b.depth < 0.98 * tau)
+    m = ctx.slab_m[b.pair, b.side]
+    mask = ctx.slab_mask[b.pair, b.side]
+    gc = np.einsum("skd,sd->sk", m, b.center - ctx.center)
+    slope = np.maximum(1.0 - np.einsum("skd,sd->sk", m, b.sweep), 0.0)
+    worst = (gc - np.abs(np.einsum("skd,sd->sk", m, b.axis_u)) * b.half_u[:, None]
+             - np.abs(np.einsum("skd,sd->sk", m, b.axis_v)) * b.half_v[:, None] - b.depth[:, None] * slope)
+    out |= np.any(mask & (worst < 0.96 * tau), axis=1)
+    idx = np.arange(len(b))
+    for p in np.unique(b.pair):
+        sel = idx[b.pair == p]
+        if len(sel) > 1:
+            apart = rects_apart(b, sel[:, None], b, sel[None, :], tau) | np.eye(len(sel), dtype=bool)
+            out[sel] |= ~apart.all(axis=1)
+    return out
 
 
 def batch_from_model(ctx: DesignContext, model: InterfaceModel) -> TeethBatch:
