@@ -20,12 +20,21 @@ Decisions where the paper is vague:
   cone faces.  Every tooth keeps a margin tau (2 % of the bounding-box diagonal, the fabrication
   thickness) from every other cone plane of the part it pokes into: its base rectangle is shrunk and
   its depth clipped until all 8 vertices lie in the half slab with that margin, which is exact for a
-  convex prism.  Teeth of one pair keep tau apart; teeth of different pairs live in disjoint half
+  convex prism.  Teeth of one pair keep 1.02 tau apart; teeth of different pairs live in disjoint half
   slabs.  So loops never meet at junctions, and tiling holds by construction.
+* Fabrication thickness by construction: tau is also the realization's minimum wall (issue 4: thickness
+  >= 2 % of the bbox diagonal; core.realize.teeth.thin_reasons).  Teeth are proposed and fitted with
+  width >= 1.02 tau (half extents >= 0.51 tau; normal proposals 1.2 tau), depth >= tau, the margin tau
+  to third cone planes and 1.02 tau between teeth of a pair, and growth only enlarges them.
 * Buildability in the search: all 8 vertices >= tau inside the shape, all 16 wall-proxy corners >= tau / 2
-  inside (so every proxy corner is a point of the realized contact).  If no design is found with tau, the
-  search relaxes that pair's margin to tau / 2, then tau / 4 (fast mode: pair by pair; DE: globally);
-  the smallest margin used is reported as "margin", every pair's in objective["pair_margins"].
+  inside (so every proxy corner is a point of the realized contact).  A pair where no tooth fits with
+  tau (after tight proposals, search.build_pools) has its margin relaxed to tau / 2, then tau / 4 (fast
+  mode: pair by pair, still trying width and depth >= tau first; DE: globally).  Fast mode leaves such
+  pairs plain (separating cone faces) whenever the other pairs lock the motion (search.pairs_rigid and
+  Algorithm 1), and takes their teeth only as a fallback: then result.thin["fallback"] is True, the
+  reason says how many teeth make walls thinner than tau, and thin["pairs_relaxed_used"] names their
+  pairs.  "margin" is the smallest margin of the pairs the returned design has teeth on; every pair's
+  is in objective["pair_margins"].
 * Contact graph rigidity: any design whose contacts are sliding or separating under the target
   motion also admits every motion that rescales the edges t_i - t_j (a "parallel redrawing"); if the
   contact graph of the directions allows one (e.g. directions at the 8 corners of a cube, whose hull

@@ -13,7 +13,9 @@ designs from the pools; each candidate gets the rank half of the test (SVD of al
 sliding rows, `rank_test`) and the candidates are ranked by (penalty, global sigma ratio).  The
 final judge is Algorithm 1 on contacts rebuilt from the teeth (core.kinematic_design.kinematic), which runs
 the LPs; so no candidate pays for two LPs.  If no candidate has full rank with n teeth per pair,
-n is raised (adding non-overlapping teeth) up to max_faces.
+n is raised (adding non-overlapping teeth) up to max_faces.  Pools of pairs whose margin had to be
+relaxed below tau (thin teeth) are left out of the candidates unless fast_search(thin=True) is
+asked for them: the fallback when no candidate without them is valid.
 
 Reference mode ("de"): the paper's scheme.  Variables per tooth: 8 numbers in [0, 1] mapped by
 `teeth_from_unit`, the sampler's own parametrization (position on gamma, stretch of the ray, rho,
