@@ -64,9 +64,10 @@ def test_designs_have_no_thin_teeth(solids, probes, shape, directions, seeds):
 
 
 def test_thin_fallback_is_reported_and_keeps_sizes(solids, probes):
-    """Torus, 6 octahedral directions: no valid design without relaxed margins (the rigidity of the pairs
-    where a full-margin tooth fits fails), so the fallback is taken and said; its thin teeth are thin only
-    towards third parts, and the stage's own count agrees with the realization's."""
+    """Torus, 6 octahedral directions: no valid design without relaxed margins (the pairs where a
+    full-margin tooth fits cannot lock the motion), so the fallback is taken and said; it uses as few
+    relaxed pairs as the lock needs, its thin teeth are thin only towards third parts, and the stage's
+    own count agrees with the realization's."""
     r = design_kinematic(probes["torus"], "octa6", seed=0)
     assert r.valid, r.reason
     assert r.thin["fallback"] is True and r.thin["teeth"] > 0 and r.thin["pairs_relaxed_used"]
@@ -83,6 +84,14 @@ def test_thin_fallback_is_reported_and_keeps_sizes(solids, probes):
     full = [f.index for f in ctx.frames if (f.i + 1, f.j + 1) not in relaxed]
     assert not pairs_rigid(ctx, full)
     assert pairs_rigid(ctx, [f.index for f in ctx.frames])
+    # and it takes no more relaxed pairs than the lock needs: without any one of them the design's pairs flex
+    index = {(f.i + 1, f.j + 1): f.index for f in ctx.frames}
+    with_teeth = sorted({index[(p.i + 1, p.j + 1)] for p in r.model.pairs if p.teeth})
+    assert pairs_rigid(ctx, with_teeth)
+    used = [index[tuple(p)] for p in r.thin["pairs_relaxed_used"]]
+    assert 0 < len(used) < len(relaxed)
+    for q in used:
+        assert not pairs_rigid(ctx, [p for p in with_teeth if p != q])
     # thin_teeth (the stage's copy of the rule) marks exactly the teeth the realization lists
     b = batch_from_model(ctx, r.model)
     mask = thin_teeth(ctx, b, r.thin["tau"])

@@ -107,13 +107,16 @@ def _overlaps(b: TeethBatch, group: np.ndarray, a: int, gap: float) -> bool:
 
 def _add_pool_teeth(ctx: DesignContext, b: TeethBatch, pools: list[TeethBatch | None], max_faces: int) -> TeethBatch:
     """b plus, per pair with teeth, pool teeth in pool order that keep tau from every tooth placed so far
-    (up to max_faces per pair).  The separations are tested for the whole pool at once."""
+    (up to max_faces per pair).  The separations are tested for the whole pool at once.  Pairs whose
+    margin was relaxed below the nominal tau get none: their teeth may make thin walls, and a design
+    takes as few of them as its lock needs."""
     extra = []
+    relaxed = ctx.pair_tau < ctx.tau_nominal * (1 - 1e-12)
     for p in range(ctx.n_pairs):
         pool = pools[p] if p < len(pools) else None
         own = np.nonzero(b.pair == p)[0]
         have = len(own)
-        if pool is None or have == 0 or have >= max_faces:
+        if pool is None or have == 0 or have >= max_faces or relaxed[p]:
             continue
         idx = np.arange(len(pool))
         gap = SEPARATION * ctx.pair_tau[p]

@@ -367,10 +367,10 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
         a grown design that fails falls back to the search's own teeth; stop at n_candidates verified."""
         nonlocal t_kin, c_kin, failed_rebuilt
         ranked = sorted([c for c in cands if c.valid],
-                        key=lambda c: (bool(c.extra.get("thin")), round(c.penalty, 12), -c.sigma_ratio, len(c.batch)))
+                        key=lambda c: (int(c.extra.get("thin", 0)), round(c.penalty, 12), -c.sigma_ratio, len(c.batch)))
         top = ranked[:min(max(int(n_candidates), 1), GROW_CANDIDATES)] if grow else []
         entries = grown_entries(top) if top else []
-        entries.sort(key=lambda e: (bool(e[0].extra.get("thin")), round(e[0].penalty, 12), -e[0].extra["score"]))
+        entries.sort(key=lambda e: (int(e[0].extra.get("thin", 0)), round(e[0].penalty, 12), -e[0].extra["score"]))
         order = [(g, c) for g, c, _ in entries] + [(c, c) for c in ranked[len(top):]]
         for g, c in order:
             if len(checked) >= n_candidates:
@@ -431,7 +431,7 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
     objective = {"candidates": [{"valid": c.valid, "verified": c.extra.get("verified"),
                                  "sigma_ratio": c.sigma_ratio, "penalty": c.penalty,
                                  "objective": c.objective, "teeth": len(c.batch), "teeth_per_pair": c.n_per_pair,
-                                 "seed": c.seed, "grown": c.extra.get("grown"), "thin": bool(c.extra.get("thin")),
+                                 "seed": c.seed, "grown": c.extra.get("grown"), "thin_pairs": int(c.extra.get("thin", 0)),
                                  "sliding_area": c.extra.get("sliding_area"), "score": c.extra.get("score")}
                                 for c in found]}
     if not checked:

@@ -280,15 +280,16 @@ def thin_pairs(ctx: DesignContext) -> np.ndarray:
     return np.nonzero(ctx.pair_tau < ctx.tau_nominal * (1 - 1e-12))[0]
 
 
-def pairs_rigid(ctx: DesignContext, pairs) -> bool:
-    """Do prismatic joints (one tooth each) on these pair indices alone leave only the target motion?
+def rigidity_dof(ctx: DesignContext, pairs) -> int:
+    """Motions left by prismatic joints (one tooth each) on these pair indices alone, the target included.
 
     Such a joint keeps its two parts' rotations equal and lets them translate relative to each
-    other along n_ij only; with the last part fixed that is the target motion iff the translations
-    with every t_i - t_j parallel to n_ij on these pairs form a single dimension (a graph that
-    falls apart leaves more).  No design with teeth on these pairs only can be valid otherwise.
+    other along n_ij only; with the last part fixed, the motions left are the translations with
+    every t_i - t_j parallel to n_ij on these pairs (a graph that falls apart leaves more).  1 means
+    only the target motion: no design with teeth on these pairs only can be valid otherwise.
     """
     k = ctx.n_parts
+    n = 3 * (k - 1)
     rows = []
     for p in pairs:
         f = ctx.frames[int(p)]
@@ -299,12 +300,35 @@ def pairs_rigid(ctx: DesignContext, pairs) -> bool:
             r = np.zeros(3 * k)
             r[3 * f.i:3 * f.i + 3] += vec
             r[3 * f.j:3 * f.j + 3] -= vec
-            rows.append(r[:3 * (k - 1)])
-    n = 3 * (k - 1)
-    if len(rows) < n - 1:
-        return False
+            rows.append(r[:n])
+    if not rows:
+        return n
     sv = np.linalg.svd(np.array(rows), compute_uv=False)
-    return n - int(np.sum(sv > 1e-9 * sv[0])) == 1
+    return n - int(np.sum(sv > 1e-9 * sv[0]))
+
+
+def pairs_rigid(ctx: DesignContext, pairs) -> bool:
+    """rigidity_dof(ctx, pairs) == 1: prismatic joints on these pairs leave only the target motion."""
+    return rigidity_dof(ctx, pairs) == 1
+
+
+def _fewest_relaxed(ctx: DesignContext, pools, relaxed: set[int]) -> set[int] | None:
+    """A small set of relaxed pairs that, with the full-margin pairs, leaves only the target motion:
+    relaxed pairs in the order of their best tooth, each taken if it removes a motion; None if even
+    all of them do not suffice."""
+    have = [p for p, pool in enumerate(pools) if pool is not None and len(pool) and p not in relaxed]
+    spare = sorted((p for p in relaxed if pools[p] is not None and len(pools[p])),
+                   key=lambda p: (float(pools[p].violation[0]), p))
+    dof = rigidity_dof(ctx, have)
+    used: set[int] = set()
+    for p in spare:
+        if dof == 1:
+            break
+        d = rigidity_dof(ctx, have + sorted(used | {p}))
+        if d < dof:
+            used.add(p)
+            dof = d
+    return used if dof == 1 else None
 
 
 def fast_search(ctx: DesignContext, seed: int, regions, max_faces: int, n_candidates: int,
@@ -313,8 +337,9 @@ def fast_search(ctx: DesignContext, seed: int, regions, max_faces: int, n_candid
 
     thin=False samples the pools (kept in ctx.pools) and leaves out the pairs whose margin was
     relaxed (thin_pairs): those stay plain cone faces, and the other pairs must lock the motion.
-    thin=True reuses the pools of the last call and takes every pair: the fallback when no design
-    without thin teeth exists; its candidates carry extra["thin"] = True.
+    thin=True reuses the pools of the last call for the fallback when no design without thin teeth
+    exists: candidates with teeth on the fewest relaxed pairs that can lock the motion
+    (_fewest_relaxed), then with teeth on all of them; extra["thin"] counts the relaxed pairs used.
     """
     if not thin:
         rng = np.random.default_rng(seed)
@@ -322,25 +347,36 @@ def fast_search(ctx: DesignContext, seed: int, regions, max_faces: int, n_candid
     pools = ctx.pools   # the growth stage adds teeth from these (core.kinematic_design.grow)
     relaxed = set(thin_pairs(ctx).tolist())
     if not thin:
-        pools = [None if p in relaxed else pool for p, pool in enumerate(pools)]
-    flag = bool(thin and any(pools[p] is not None for p in relaxed))
+        variants = [set()]
+    else:
+        few = _fewest_relaxed(ctx, pools, relaxed)
+        variants = [few] if few is not None else []
+        if few != relaxed:
+            variants.append(relaxed)
     out: list[Candidate] = []
-    if not pairs_rigid(ctx, [p for p, pool in enumerate(pools) if pool is not None and len(pool)]):
-        return out   # every candidate would fail the rank test: skip them
-    for n_per in range(1, max_faces + 1):
-        for c in range(max(n_candidates, 1) * 2):
-            batch = _pick(pools, c, n_per, SEPARATION * ctx.tau)
-            if batch is None:
+    for use in variants:
+        vp = [None if (p in relaxed and p not in use) else pool for p, pool in enumerate(pools)]
+        used = sorted(p for p in use if vp[p] is not None and len(vp[p]))
+        if not pairs_rigid(ctx, [p for p, pool in enumerate(vp) if pool is not None and len(pool)]):
+            continue   # every candidate would fail the rank test: skip them
+        found: list[Candidate] = []
+        for n_per in range(1, max_faces + 1):
+            for c in range(max(n_candidates, 1) * 2):
+                batch = _pick(vp, c, n_per, SEPARATION * ctx.tau)
+                if batch is None:
+                    break
+                if any(len(x.batch) == len(batch) and np.array_equal(x.batch.center, batch.center)
+                       for x in out + found):
+                    continue  # pools shorter than c repeat their teeth: same design as an earlier candidate
+                valid, ratio = rank_test(ctx, batch)
+                pen = prot.penalty(prot.design_area(ctx, regions, batch), ctx.length) if regions else 0.0
+                found.append(Candidate(batch, bool(valid), float(ratio), pen, n_per, seed=seed,
+                                       extra={"thin": len(used), "thin_pairs": used}))
+                if sum(x.valid for x in found) >= n_candidates:
+                    break
+            if any(x.valid for x in found):
                 break
-            if any(len(x.batch) == len(batch) and np.array_equal(x.batch.center, batch.center) for x in out):
-                continue  # pools shorter than c repeat their teeth: same design as an earlier candidate
-            valid, ratio = rank_test(ctx, batch)
-            pen = prot.penalty(prot.design_area(ctx, regions, batch), ctx.length) if regions else 0.0
-            out.append(Candidate(batch, bool(valid), float(ratio), pen, n_per, seed=seed, extra={"thin": flag}))
-            if sum(x.valid for x in out) >= n_candidates:
-                break
-        if any(x.valid for x in out):
-            break
+        out.extend(found)
     return out
 
 
