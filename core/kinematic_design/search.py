@@ -202,8 +202,9 @@ def build_pools(ctx: DesignContext, rng: np.random.Generator, regions, target: i
     A pair in which nothing fits after `rounds_per_margin` rounds first gets as many rounds of
     tight proposals (teeth_from_unit(tight=True), TIGHT_PER_ROUND per pair) at the full margin;
     only if those find nothing either is its margin relaxed to the next step of margin_steps (times
-    the nominal tau: its teeth may then make walls thinner than tau).  ctx.pair_tau keeps each
-    pair's final margin.
+    the nominal tau: its teeth may then come nearer than tau to a third part's cone plane), where
+    tight proposals (width and depth still >= tau) come first and normal ones (scaled by the relaxed
+    margin) only for pairs still empty.  ctx.pair_tau keeps each pair's final margin.
     """
     P = ctx.n_pairs
     found: list[list[TeethBatch]] = [[] for _ in range(P)]
@@ -221,7 +222,9 @@ def build_pools(ctx: DesignContext, rng: np.random.Generator, regions, target: i
         for rnd in range(rounds_per_margin):
             need = np.nonzero(counts < target)[0]
             if level > 0:
-                need = need[(ctx.pair_tau[need] == ctx.tau_nominal * step) & (counts[need] == 0 if tight else True)]
+                # only the pairs still empty: a pair that found teeth at this margin with tight proposals
+                # keeps those (not thin in width or depth) rather than adding smaller normal ones
+                need = need[(ctx.pair_tau[need] == ctx.tau_nominal * step) & (counts[need] == 0)]
             if len(need) == 0:
                 break
             k = TIGHT_PER_ROUND if tight else per_round * (1 if rnd < 2 else 3)  # hard pairs get bigger batches
