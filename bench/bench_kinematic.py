@@ -34,7 +34,7 @@ TARGET_S = {4: 0.1, 6: 0.1, 9: None, 12: None, 15: 0.5}
 def run_case(shape_name: str, k: int, mode: str, seeds: list[int], time_limit: float | None) -> dict:
     solid = builtin_shape(shape_name)
     directions = preset_directions(k)
-    t_i, t_k, c_k, ok, margins, sigma = [], [], [], 0, [], []
+    t_i, t_k, c_k, ok, margins, sigma, thin_runs, thin_teeth = [], [], [], 0, [], [], 0, 0
     for s in seeds:
         r = design_kinematic(solid, directions, seed=s, mode=mode, time_limit=time_limit)
         t_i.append(r.timings["init"])
@@ -44,10 +44,12 @@ def run_case(shape_name: str, k: int, mode: str, seeds: list[int], time_limit: f
             ok += 1
             margins.append(r.margin)
             sigma.append(r.objective.get("sigma_ratio", 0.0))
+            thin_runs += bool(r.thin.get("fallback"))
+            thin_teeth += int(r.thin.get("teeth", 0))
     return {"T_I": statistics.median(t_i), "T_K": statistics.median(t_k), "T_K_max": max(t_k),
             "T_K_cpu": statistics.median(c_k),
             "valid": ok, "n": len(seeds), "margin_min": min(margins) if margins else None,
-            "sigma_med": statistics.median(sigma) if sigma else None}
+            "sigma_med": statistics.median(sigma) if sigma else None, "thin_runs": thin_runs, "thin_teeth": thin_teeth}
 
 
 def main(argv=None) -> int:
@@ -61,7 +63,7 @@ def main(argv=None) -> int:
     cases = CASES if not args.cases else [(c.split(":")[0], int(c.split(":")[1])) for c in args.cases.split(",")]
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]
     header = (f"{'shape':7} {'K':>3} {'mode':5} {'valid':>7} {'T_I med s':>10} {'T_K med s':>10} {'T_K max s':>10} "
-              f"{'T_K cpu s':>10} {'target s':>9} {'paper T_K':>10} {'min margin':>11} {'sigma med':>10}")
+              f"{'T_K cpu s':>10} {'target s':>9} {'paper T_K':>10} {'min margin':>11} {'sigma med':>10} {'thin runs':>10}")
     print(header)
     print("-" * len(header))
     t0 = time.perf_counter()
@@ -76,11 +78,14 @@ def main(argv=None) -> int:
             pap = "" if paper is None else f"{paper:.2f} min"
             mar = "" if res["margin_min"] is None else f"{res['margin_min']:.2f} mm"
             sig = "" if res["sigma_med"] is None else f"{res['sigma_med']:.3f}"
+            thin = f"{res['thin_runs']} ({res['thin_teeth']})"
             print(f"{shape_name:7} {k:>3} {mode:5} {res['valid']:>3}/{res['n']:<3} {res['T_I']:>10.3f} "
-                  f"{res['T_K']:>10.3f} {res['T_K_max']:>10.3f} {res['T_K_cpu']:>10.3f} {tgt:>9} {pap:>10} {mar:>11} {sig:>10}", flush=True)
+                  f"{res['T_K']:>10.3f} {res['T_K_max']:>10.3f} {res['T_K_cpu']:>10.3f} {tgt:>9} {pap:>10} {mar:>11} {sig:>10} {thin:>10}", flush=True)
     print(f"(total {time.perf_counter() - t0:.0f} s; T_K cpu = process CPU time of the same stage (wall time "
           "includes waiting for a core on a shared machine); margin = smallest tooth margin used, nominal 2 % of the "
-          "bounding-box diagonal; sigma = sigma_min/sigma_max of the sliding rows)")
+          "bounding-box diagonal, of the pairs the design has teeth on; sigma = sigma_min/sigma_max of the sliding rows; "
+          "thin runs = valid runs that fell back to teeth making walls thinner than the nominal margin (no valid design "
+          "without them), in brackets their thin teeth in all (result.thin))")
     return 0
 
 
