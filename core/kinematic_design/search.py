@@ -164,13 +164,7 @@ def _rho_min_tight(ctx: DesignContext, pairs, side, phi, theta, hmin, depth, mar
     """Smallest centre distance rho (mm) at which a tooth with half extents hmin and the given depth
     at (phi, theta) keeps `margin` from every other cone plane of the non-owner (the fit's conditions
     at rho x r(phi)); 0 where no plane limits it."""
-    n = ctx.normals[pairs]
-    u = np.array([ctx.frames[p].u for p in pairs]).reshape(-1, 3)
-    v = np.array([ctx.frames[p].v for p in pairs]).reshape(-1, 3)
-    r = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
-    t = np.cross(n, r)
-    au = np.cos(theta)[:, None] * r + np.sin(theta)[:, None] * t
-    av = np.cross(n, au)
+    n, r, au, av = ctx.tooth_axes(pairs, phi, theta)
     w = np.where(side[:, None] == 0, -n, n)
     m = ctx.slab_m[pairs, side]                                   # (S, k, 3)
     mask = ctx.slab_mask[pairs, side]

@@ -200,6 +200,17 @@ class DesignContext:
         return out
 
     # ----------------------------------------------------------------- teeth
+    def tooth_axes(self, pair, phi, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Per tooth (all (S, 3)): the pair plane's normal n, the ray r at angle phi in the plane, and
+        the base rectangle's axes au (at angle theta from r) and av = n x au."""
+        n = self.normals[pair]
+        u = np.array([self.frames[p].u for p in pair]).reshape(-1, 3)
+        v = np.array([self.frames[p].v for p in pair]).reshape(-1, 3)
+        r = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+        t = np.cross(n, r)
+        au = np.cos(theta)[:, None] * r + np.sin(theta)[:, None] * t
+        return n, r, au, np.cross(n, au)
+
     def make_teeth(self, pair, side, phi, rho, theta, half_u, half_v, depth,
                    min_half: np.ndarray | None = None, min_depth: np.ndarray | None = None) -> TeethBatch:
         """Build and fit teeth from search parameters (see module docstring); nothing is grown.
@@ -207,13 +218,7 @@ class DesignContext:
         0.6 x and 1 x the pair's margin)."""
         pair = np.asarray(pair, dtype=int)
         side = np.asarray(side, dtype=int)
-        n = self.normals[pair]
-        u = np.array([self.frames[p].u for p in pair]).reshape(-1, 3)
-        v = np.array([self.frames[p].v for p in pair]).reshape(-1, 3)
-        r = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
-        t = np.cross(n, r)
-        au = np.cos(theta)[:, None] * r + np.sin(theta)[:, None] * t
-        av = np.cross(n, au)
+        n, r, au, av = self.tooth_axes(pair, phi, theta)
         center = self.center + np.asarray(rho)[:, None] * r
         sweep = np.where(side[:, None] == 0, -n, n)
         return self.fit(TeethBatch(pair, side, center, au, av, sweep, np.asarray(half_u, float).copy(),
