@@ -433,3 +433,17 @@ def test_clearance_on_a_torus_with_six_spread_directions():
     cl = r.checks["clearance"]
     assert cl["tiling"]["ok"] and cl["min_gap"] == pytest.approx(0.2, abs=1e-9) and cl["max_gap"] == pytest.approx(0.2, abs=1e-9)
     assert len(r.parts) == 6 and all(len(p.solids()) == 1 for p in r.parts)
+
+
+def test_raw_edge_and_face_indices_agree_with_build123d():
+    """two_face_edges indexes edges() and faces() as build123d does, degenerated pole edges left out."""
+    from core.realize.topology import raw_faces, two_face_edges
+
+    part = bd.Solid.make_sphere(20) & bd.Solid.make_box(40, 40, 40).moved(bd.Location((0, -20, -20)))
+    edges, faces = part.edges(), part.faces()
+    assert [f.IsSame(g.wrapped) for f, g in zip(raw_faces(part), faces)] == [True] * len(faces)
+    found = list(two_face_edges(part))
+    assert found and all(edges[k].wrapped.IsSame(e) for k, e, _, _ in found)
+    for k, e, a, b in found:  # both faces really hold the edge
+        for i in (a, b):
+            assert any(x.wrapped.IsSame(e) for x in faces[i].edges())

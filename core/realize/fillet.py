@@ -18,33 +18,15 @@ import time
 import build123d as bd
 import numpy as np
 from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
-from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS
-from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
 
 from core.realize.tiling import one_solid
+from core.realize.topology import two_face_edges
 
 
 def outer_cut_edges(part: bd.Shape, is_cut: list[bool]) -> list[int]:
     """Indices into part.edges() of edges between one cut face and one surface face."""
-    faces = part.faces()
-    emap = TopTools_IndexedDataMapOfShapeListOfShape()
-    TopExp.MapShapesAndAncestors_s(part.wrapped, TopAbs_EDGE, TopAbs_FACE, emap)
-    out = []
-    for k, e in enumerate(part.edges()):
-        if not emap.Contains(e.wrapped):
-            continue
-        anc = list(emap.FindFromKey(e.wrapped))
-        if len(anc) != 2:
-            continue
-        flags = []
-        for fa in anc:
-            idx = next((m for m, f in enumerate(faces) if f.wrapped.IsSame(fa)), None)
-            flags.append(None if idx is None else is_cut[idx])
-        if None not in flags and flags[0] != flags[1]:
-            out.append(k)
-    return out
+    return [k for k, _, a, b in two_face_edges(part) if is_cut[a] != is_cut[b]]
 
 
 def _fillet(part: bd.Shape, edge_ids: list[int], radius) -> bd.Shape:

@@ -15,39 +15,26 @@ import build123d as bd
 import numpy as np
 from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.GeomAbs import GeomAbs_Line
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
-from OCP.TopExp import TopExp
-from OCP.TopoDS import TopoDS
-from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
 
 from core.realize.fabrication import interior_angle
+from core.realize.topology import raw_faces, two_face_edges
 
 
 def line_edges(part: bd.Shape, is_cut: list[bool]) -> list[dict]:
     """Straight edges between two planar cut faces: index in part.edges(), interior angle (deg), line."""
-    faces = [f.wrapped for f in part.faces()]
-    fmap = TopTools_IndexedMapOfShape()
-    for f in faces:
-        fmap.Add(f)
-    emap = TopTools_IndexedDataMapOfShapeListOfShape()
-    TopExp.MapShapesAndAncestors_s(part.wrapped, TopAbs_EDGE, TopAbs_FACE, emap)
+    faces = raw_faces(part)
     out = []
-    for k, e in enumerate(part.edges()):
-        if not emap.Contains(e.wrapped):
+    for k, edge, a, b in two_face_edges(part):
+        if not (is_cut[a] and is_cut[b]):
             continue
-        anc = list(emap.FindFromKey(e.wrapped))
-        if len(anc) != 2:
-            continue
-        ks = [fmap.FindIndex(fa) - 1 for fa in anc]
-        if min(ks) < 0 or not (is_cut[ks[0]] and is_cut[ks[1]]):
-            continue
-        curve = BRepAdaptor_Curve(TopoDS.Edge_s(e.wrapped))
+        ks = [a, b]
+        curve = BRepAdaptor_Curve(edge)
         if curve.GetType() != GeomAbs_Line:
             continue
         a, b = curve.Value(curve.FirstParameter()), curve.Value(curve.LastParameter())
         p0, p1 = np.array([a.X(), a.Y(), a.Z()]), np.array([b.X(), b.Y(), b.Z()])
         t = (p1 - p0) / np.linalg.norm(p1 - p0)
-        ang = interior_angle(faces, ks, e.wrapped, t)
+        ang = interior_angle(faces, ks, edge, t)
         if ang is None:
             continue
         out.append({"edge": k, "angle_deg": ang, "p0": p0, "p1": p1, "t": t})

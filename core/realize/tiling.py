@@ -282,29 +282,23 @@ def tiling_check(parts: list[bd.Shape], shape_volume: float, *, expect_full: boo
     reports = [solid_report(p, measured) for p in parts]
     total = sum(r["volume"] for r in reports)
     rel = (total - shape_volume) / shape_volume
-    if not exact_overlap:
+    limit = rel_tol * shape_volume
+    if exact_overlap:
+        total_overlap = overlap_total(parts)
+        # name the offending pairs only when something overlaps (pairwise commons cost one boolean each)
+        pair = pairwise_overlaps(parts) if abs(total_overlap) > limit else {}
+        worst = max(list(pair.values()) + [total_overlap], default=0.0)
+        method = {"overlap_method": "OCCT general fuse", "overlap_total": float(total_overlap)}
+    else:
         pair = mesh_overlaps(parts, meshes)
         worst = max(pair.values(), default=0.0)
-        ok_solids = all(r["solids"] == 1 and r["valid"] and r["closed"] for r in reports)
-        ok_volume = abs(rel) <= rel_tol if expect_full else rel <= rel_tol
-        ok_overlap = worst <= rel_tol * shape_volume
-        return {"ok": bool(ok_solids and ok_volume and ok_overlap), "volume_rel_error": float(rel),
-                "volume_sum": float(total), "shape_volume": float(shape_volume),
-                "overlap_method": "pairwise mesh booleans (manifold3d)", "max_pair_overlap": float(worst),
-                "overlapping_pairs": {f"{a + 1}-{b + 1}": v for (a, b), v in pair.items() if v > rel_tol * shape_volume},
-                "pairs_checked": len(pair), "parts": reports, "one_valid_solid_each": bool(ok_solids),
-                "volume_ok": bool(ok_volume), "overlap_ok": bool(ok_overlap)}
-    total_overlap = overlap_total(parts)
-    # name the offending pairs only when something overlaps (pairwise commons cost one boolean each)
-    overlaps = pairwise_overlaps(parts) if abs(total_overlap) > rel_tol * shape_volume else {}
-    worst = max(list(overlaps.values()) + [total_overlap], default=0.0)
+        method = {"overlap_method": "pairwise mesh booleans (manifold3d)", "pairs_checked": len(pair)}
     ok_solids = all(r["solids"] == 1 and r["valid"] and r["closed"] for r in reports)
     ok_volume = abs(rel) <= rel_tol if expect_full else rel <= rel_tol
-    ok_overlap = worst <= rel_tol * shape_volume
+    ok_overlap = worst <= limit
     return {"ok": bool(ok_solids and ok_volume and ok_overlap), "volume_rel_error": float(rel),
-            "volume_sum": float(total), "shape_volume": float(shape_volume),
-            "overlap_method": "OCCT general fuse", "overlap_total": float(total_overlap),
+            "volume_sum": float(total), "shape_volume": float(shape_volume), **method,
             "max_pair_overlap": float(worst),
-            "overlapping_pairs": {f"{a + 1}-{b + 1}": v for (a, b), v in overlaps.items() if v > rel_tol * shape_volume},
+            "overlapping_pairs": {f"{a + 1}-{b + 1}": v for (a, b), v in pair.items() if v > limit},
             "parts": reports, "one_valid_solid_each": bool(ok_solids), "volume_ok": bool(ok_volume),
             "overlap_ok": bool(ok_overlap)}
