@@ -224,7 +224,8 @@ def test_impossible_requests_fail_with_reason(sphere_probe):
 @pytest.mark.parametrize("directions,match", [
     ([[0, 0, 1]], "at least 2"),
     ([[0, 0, 1], [0, 0, 1]], "same"),
-    ([[0, 0, 0], [1, 0, 0]], "zero"),
+    ([[0, 0, 0], [0, 0, 0], [1, 0, 0]], "directions 1 and 2 are the same"),   # two held parts
+    ([[1, 0, 0], [-1, 0, 0], [0, 0, 1], [0, 0, -1], [0, 0, 0]], "part 5 is held .* inside the convex hull"),
     ([[np.nan, 0, 1], [1, 0, 0]], "NaN"),
     ([[2, 0, 0], [-2, 0, 0], [0, 2, 0], [0, -2, 0], [0.1, 0.1, 0.0]], "convex hull"),
     ("pentagram", "preset"),
