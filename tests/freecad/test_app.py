@@ -326,11 +326,12 @@ class TestAssembly(Timed):
 
     def test_held_part_stays_put(self):
         """(0, 0, 0) holds a part: make_assembly accepts it, the Report marks it, Animate leaves it in place."""
-        box = self.doc.addObject("Part::Box", "HeldBox")
-        box.Length, box.Width, box.Height = 80, 60, 50
-        box.recompute()
-        asm = coordasm_wb.make_assembly(box, [(0, 0, 0), (1, 0, 0), (0, 1, 0)], name="Held")
+        doc = App.newDocument("CoordAsmHeld")  # its own document: the shared one's undo stack stays as it was
         try:
+            box = doc.addObject("Part::Box", "HeldBox")
+            box.Length, box.Width, box.Height = 80, 60, 50
+            box.recompute()
+            asm = coordasm_wb.make_assembly(box, [(0, 0, 0), (1, 0, 0), (0, 1, 0)], name="Held")
             self.assert_valid_design(asm, 3, box.Shape.Volume)
             self.assertEqual([p["held"] for p in json.loads(asm.Report)["parts"]], [True, False, False])
             kids = parts_of(asm)
@@ -343,10 +344,7 @@ class TestAssembly(Timed):
             for m, d in zip(moved[1:], ((1, 0, 0), (0, 1, 0))):
                 self.assertLess((m - App.Vector(*d) * 30.0).Length, 1e-6)
         finally:
-            for kid in parts_of(asm):
-                self.doc.removeObject(kid.Name)
-            self.doc.removeObject(asm.Name)
-            self.doc.removeObject(box.Name)
+            App.closeDocument(doc.Name)
 
     def test_export_and_reimport(self):
         import build123d as bd
