@@ -127,6 +127,7 @@ def run():
     if not tables or tables[0].rowCount() != 3:
         raise AssertionError(f"the direction table should show 3 rows for Planar 3, has "
                              f"{tables[0].rowCount() if tables else 'no table'}")
+    check_stays_put_box(tables[0], combos[0])
     press_ok_in_task_panel()
     wait_until(lambda: [o for o in doc.Objects if o.TypeId == "Part::FeaturePython"] and
                not FreeCADGui.Control.activeDialog(), "the assembly to be created", TIMEOUT_S)
@@ -223,6 +224,25 @@ def run():
     check_edit_and_delete(doc, asm, base)
     check_headless_file()
     finish(True)
+
+
+def check_stays_put_box(table, preset_box):
+    """Ticking "stays put" zeroes that row and locks its numbers; choosing the preset again restores it."""
+    held = table.item(2, 3)
+    if held is None or table.horizontalHeaderItem(3).text() != "stays put":
+        raise AssertionError("the direction table has no 'stays put' column")
+    if held.checkState() != QtCore.Qt.Unchecked:
+        raise AssertionError("a preset row should not start as held")
+    held.setCheckState(QtCore.Qt.Checked)
+    cells = [table.item(2, c) for c in range(3)]
+    if [c.text() for c in cells] != ["0"] * 3 or any(c.flags() & QtCore.Qt.ItemIsEditable for c in cells):
+        raise AssertionError(f"a held row should read 0, 0, 0 and be locked: {[c.text() for c in cells]}")
+    if preset_box.currentText() != "Custom":
+        raise AssertionError("holding a part should switch the preset to Custom")
+    preset_box.setCurrentText("Planar 3")
+    if table.item(2, 3).checkState() != QtCore.Qt.Unchecked or table.item(2, 0).text() == "0":
+        raise AssertionError("choosing Planar 3 again should give back its three moving directions")
+    log("'stays put' zeroes and locks a row; the preset restores it")
 
 
 def check_edit_and_delete(doc, asm, base):
