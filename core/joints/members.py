@@ -118,7 +118,8 @@ def _frame_box(frame: Frame, pad: float) -> bd.Solid:
 def _check_member(m: Member, k: int) -> None:
     if not isinstance(m.solid, bd.Solid) or m.solid.wrapped is None or m.solid.wrapped.IsNull():
         raise MemberError(f"member {k + 1} ({m.label}) is not a solid; give each member as one closed solid")
-    if not m.solid.is_valid or not m.solid.volume > 0:
+    closed = all(sh.is_manifold for sh in m.solid.shells())  # every edge between two faces: no hole
+    if not m.solid.is_valid or not closed or not m.solid.volume > 0:
         raise MemberError(f"member {k + 1} ({m.label}) is not a valid closed solid (volume {m.solid.volume:.6g} "
                           "mm^3); repair it (Part > Check geometry) or re-export it")
 
@@ -135,12 +136,12 @@ def _check_touching(members: list[Member], tol: float) -> None:
 
 def fuse_members(members: list[Member]) -> bd.Solid:
     """The members' union as one valid solid (coplanar faces merged); MemberError naming the defect."""
-    union = members[0].solid.fuse(*[m.solid for m in members[1:]]).clean()
+    join = "members that only touch along an edge or at a point do not join; let them share a face or overlap"
+    union = members[0].solid.fuse(*[m.solid for m in members[1:]])
     solids = union.solids()
     if len(solids) != 1:
-        raise MemberError(f"the members' union is {len(solids)} separate solids, not one: members that only "
-                          "touch along an edge or at a point do not join; let them share a face or overlap")
-    shape = solids[0]
+        raise MemberError(f"the members' union is {len(solids)} separate solids, not one: {join}")
+    shape = solids[0].clean()
     if not shape.is_valid:
         raise MemberError("the members' union is not a valid solid; check the members for gaps or slivers")
     return shape
