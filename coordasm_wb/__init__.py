@@ -6,6 +6,7 @@ Scripting (FreeCAD Python console or `freecadcmd` scripts), one function per GUI
     asm = coordasm_wb.make_assembly(base, [(1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1)], max_faces=3)
     asm.Group                              # the parts, in part order
     report = coordasm_wb.verify([asm])     # core.verify's report (dict) + per-face contact classes
+    joint = coordasm_wb.make_joint([rail, post])   # one part per member, directions = member axes
     coordasm_wb.explode(asm, 0.5)          # parts half way along the disassembly motion (0 = assembled)
     coordasm_wb.export_step(asm, "/tmp/assembly.step")   # also export_iges, export_stl
 
@@ -13,7 +14,8 @@ The App side (objects/, make/) imports no GUI module; viewproviders/, commands/,
 """
 from __future__ import annotations
 
-__all__ = ["make_assembly", "verify", "explode", "export_step", "export_iges", "export_stl", "setup_environment"]
+__all__ = ["make_assembly", "make_joint", "verify", "explode", "export_step", "export_iges", "export_stl",
+           "setup_environment"]
 
 
 def setup_environment():
@@ -30,6 +32,15 @@ def make_assembly(base, directions=None, **options):
 
 
 make_assembly.__doc__ = "See coordasm_wb.make.make_assembly.make_assembly."
+
+
+def make_joint(members, directions=None, **options):
+    from coordasm_wb.make.make_joint import make_joint as _make
+
+    return _make(members, directions, **options)
+
+
+make_joint.__doc__ = "See coordasm_wb.make.make_joint.make_joint."
 
 
 def verify(objects, directions=None, gap: float | None = None, color: bool = True) -> dict:

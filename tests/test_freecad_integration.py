@@ -64,6 +64,16 @@ def test_freecad_app_tests(fresh_home, headless_file):
     assert "Ran " in log and "\nOK" in log, _tail(log)
 
 
+def test_freecad_joint_from_members(fresh_home):
+    """tests/freecad/test_app_joints.py: make_joint on two beams (one part per member, members hidden)."""
+    home, env = fresh_home
+    proc = subprocess.run([FREECADCMD, "-t", "test_app_joints", "-M", str(ROOT / "tests" / "freecad")], cwd=home,
+                          env=env, capture_output=True, encoding="utf-8", errors="replace", timeout=240)
+    log = proc.stdout + proc.stderr
+    assert proc.returncode == 0, _tail(log)
+    assert "Ran 4 tests" in log and "\nOK" in log, _tail(log)
+
+
 @pytest.mark.gui
 @pytest.mark.skipif(FREECAD is None or XVFB is None, reason="FreeCAD GUI or xvfb-run is not installed")
 def test_freecad_gui_create(fresh_home, tmp_path, headless_file):

@@ -20,7 +20,8 @@ class CommandCreate:
         return {"Pixmap": resources.icon("CoordAsm_Create"),
                 "MenuText": "Create assembly",
                 "ToolTip": "Split the selected solid (Part object, PartDesign Body or Mesh) into parts that come "
-                           "apart by one coordinate motion: every part along its own direction"}
+                           "apart by one coordinate motion: every part along its own direction. With 2-6 "
+                           "solids selected (beams, boards that meet): one part per member"}
 
     def IsActive(self):
         sel = selected_objects()
@@ -30,6 +31,11 @@ class CommandCreate:
         from coordasm_wb.taskpanels.task_create import TaskCreate
 
         sel = FreeCADGui.Selection.getSelectionEx()
+        solids = [s.Object for s in sel if not s.Object.isDerivedFrom("Mesh::Feature") and _usable_base(s.Object)]
+        if len(sel) >= 2 and len(solids) == len(sel):  # 2-6 solids that meet: a joint, one part per member
+            FreeCADGui.Control.showDialog(TaskCreate(members=solids))
+            FreeCAD.Console.PrintLog(f"CoordAsm: joint panel opened on {', '.join(o.Label for o in solids)}\n")
+            return
         base = sel[0].Object
         # faces picked on the base become protected regions
         faces = [n for s in sel if s.Object == base for n in s.SubElementNames if n.startswith("Face")]

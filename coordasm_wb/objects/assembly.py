@@ -193,12 +193,18 @@ def _run_design(obj, progress: _Progress):
                   fillet=float(obj.Fillet.Value))
     if protect:
         kwargs["protect"] = protect
-    with bridge.design_input(obj.Base) as shape:
-        progress.step(f"designing {len(directions)} parts (kinematic search, realization, verification)")
-        try:
-            result = pipeline.design(shape, directions, **kwargs)
-        except pipeline.DesignFailed as exc:
-            raise RuntimeError(f"no valid design: {exc}") from exc
+    if obj.Members:  # a joint: one part per member (coordasm_wb.make.make_joint)
+        from coordasm_wb.make.make_joint import design_joint
+
+        progress.step(f"designing {len(directions)} parts from the members")
+        result = design_joint(obj.Members, directions, kwargs)
+    else:
+        with bridge.design_input(obj.Base) as shape:
+            progress.step(f"designing {len(directions)} parts (kinematic search, realization, verification)")
+            try:
+                result = pipeline.design(shape, directions, **kwargs)
+            except pipeline.DesignFailed as exc:
+                raise RuntimeError(f"no valid design: {exc}") from exc
     parts = list(result.parts)
     if not parts:
         raise RuntimeError(f"the design pipeline returned no parts ({result.reason})")

@@ -16,6 +16,9 @@ HIDDEN = 4
 ASSEMBLY_PROPERTIES = [
     ("App::PropertyLink", "Base", "Base",
      "The solid to split: a Part object, a PartDesign Body or a Mesh object", 0, None),
+    ("App::PropertyLinkList", "Members", "Base",
+     "A joint's members (2-6 solids, used instead of Base): one part per member, the shape is their union", 0,
+     None),
     ("App::PropertyEnumeration", "Preset", "Directions",
      "Direction preset; editing the direction list switches it to Custom", 0, presets.PRESETS),
     ("App::PropertyInteger", "PartCount", "Directions", "Number of parts for the preset 'Spread n'", 0, 5),

@@ -37,10 +37,11 @@ def direction_from_selection() -> "FreeCAD.Vector":
 
 
 class TaskCreate:
-    def __init__(self, base=None, obj=None, protected=None):
-        if base is None and obj is None:
-            raise ValueError("TaskCreate needs a base object or an assembly to edit")
+    def __init__(self, base=None, obj=None, protected=None, members=None):
+        if base is None and obj is None and not members:
+            raise ValueError("TaskCreate needs a base object, members or an assembly to edit")
         self.obj = obj
+        self.members = list(obj.Members) if obj is not None else list(members or [])  # a joint's members
         self.base = obj.Base if obj is not None else base
         self.protected = list(obj.Protected) if obj is not None else list(protected or [])
         self.form = self._build()
@@ -51,7 +52,9 @@ class TaskCreate:
         w = QtWidgets.QWidget()
         w.setWindowTitle("Coordinate-motion assembly" if self.obj is None else f"Edit {self.obj.Label}")
         lay = QtWidgets.QVBoxLayout(w)
-        lay.addWidget(QtWidgets.QLabel(f"Base: <b>{self.base.Label if self.base else '(none)'}</b>"))
+        what = (f"Members: <b>{', '.join(m.Label for m in self.members)}</b>" if self.members
+                else f"Base: <b>{self.base.Label if self.base else '(none)'}</b>")
+        lay.addWidget(QtWidgets.QLabel(what))
 
         box = QtWidgets.QGroupBox("Directions (one per part)")
         g = QtWidgets.QGridLayout(box)
@@ -134,7 +137,13 @@ class TaskCreate:
             self.count.setValue(5)
             self.max_faces.setValue(int(preferences.get("DefaultMaxFaces")))
             self.seed.setValue(int(preferences.get("DefaultSeed")))
-            self._fill_table(presets.preset_directions(self.preset.currentText(), 5))
+            if self.members:  # one row per member: its axis, pointing away from the others
+                from coordasm_wb.make.make_joint import default_directions
+
+                self.preset.setCurrentText(presets.CUSTOM)
+                self._fill_table(default_directions(self.members))
+            else:
+                self._fill_table(presets.preset_directions(self.preset.currentText(), 5))
         self._loading = False
         self._show_protected()
 
@@ -264,7 +273,12 @@ class TaskCreate:
         preset = self.preset.currentText()
         QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
         try:
-            if self.obj is None:
+            if self.obj is None and self.members:
+                from coordasm_wb.make.make_joint import make_joint
+
+                self.obj = make_joint(self.members, dirs, max_faces=self.max_faces.value(), seed=self.seed.value(),
+                                      clearance=self.clearance.value(), fillet=self.fillet.value())
+            elif self.obj is None:
                 doc = self.base.Document
                 with transaction(doc, "Create coordinate-motion assembly"):
                     self.obj = make_assembly(self.base, dirs, max_faces=self.max_faces.value(),

@@ -75,15 +75,16 @@ class ViewProviderAssembly:
         return True
 
     def onDelete(self, vobj, subelements):
-        """Deleting the assembly deletes its generated parts and shows the base again."""
+        """Deleting the assembly deletes its generated parts and shows the base (or the members) again."""
         obj = vobj.Object
         from coordasm_wb.objects.assembly import parts_of
 
         for child in parts_of(obj):
             obj.removeObject(child)
             obj.Document.removeObject(child.Name)
-        if obj.Base is not None and obj.Base.ViewObject is not None:
-            obj.Base.ViewObject.Visibility = True
+        for base in [obj.Base, *obj.Members]:  # a joint's members come back too
+            if base is not None and base.ViewObject is not None:
+                base.ViewObject.Visibility = True
         return True
 
     def claimChildren(self):

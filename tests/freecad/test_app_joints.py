@@ -1,0 +1,59 @@
+"""App-level test of joints from members in FreeCAD (no GUI):
+
+    freecadcmd -t test_app_joints -M <checkout>/tests/freecad
+
+Two beams that meet in an L -> make_joint: one part per member, labels kept, members hidden, not deleted.
+"""
+import sys
+import time
+import unittest
+
+import FreeCAD as App
+
+import coordasm_wb
+from coordasm_wb.objects.assembly import parts_of
+
+
+class TestJoint(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.doc = App.newDocument("CoordAsmJoint")
+        cls.rail = cls.doc.addObject("Part::Box", "Rail")
+        cls.rail.Length, cls.rail.Width, cls.rail.Height = 250, 60, 60
+        cls.leg = cls.doc.addObject("Part::Box", "Leg")
+        cls.leg.Length, cls.leg.Width, cls.leg.Height = 60, 250, 60
+        cls.doc.recompute()
+        t0 = time.perf_counter()
+        cls.asm = coordasm_wb.make_joint([cls.rail, cls.leg])
+        sys.stderr.write(f"\nTIMING TestJoint.make_joint {time.perf_counter() - t0:.2f} s\n")
+
+    @classmethod
+    def tearDownClass(cls):
+        App.closeDocument(cls.doc.Name)
+
+    def test_one_part_per_member(self):
+        asm = self.asm
+        self.assertTrue(asm.Valid, asm.Status)
+        self.assertEqual(list(asm.Members), [self.rail, self.leg])
+        self.assertIsNone(asm.Base)
+        kids = parts_of(asm)
+        self.assertEqual(len(kids), 2)
+        self.assertTrue(kids[0].Label.endswith("Rail") and kids[1].Label.endswith("Leg"), [k.Label for k in kids])
+        union = self.rail.Shape.fuse(self.leg.Shape).Volume  # 2 * 250*60*60 - 60^3
+        self.assertAlmostEqual(union, 2 * 250 * 60 * 60 - 60 ** 3, delta=1e-3)
+        self.assertAlmostEqual(sum(k.Shape.Volume for k in kids) / union, 1.0, delta=1e-6)
+
+    def test_default_directions_are_the_member_axes(self):
+        dirs = [(round(v.x, 9), round(v.y, 9), round(v.z, 9)) for v in self.asm.Directions]
+        self.assertEqual(dirs, [(1, 0, 0), (0, 1, 0)])
+
+    def test_members_hidden_not_deleted(self):
+        for m in (self.rail, self.leg):
+            self.assertIs(self.doc.getObject(m.Name), m)
+            self.assertFalse(m.Visibility)
+
+    def test_bad_member_counts(self):
+        with self.assertRaisesRegex(ValueError, "1 member"):
+            coordasm_wb.make_joint([self.rail])
+        with self.assertRaisesRegex(ValueError, "7 member"):
+            coordasm_wb.make_joint([self.rail] * 7)
