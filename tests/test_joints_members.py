@@ -146,6 +146,11 @@ def _write_member(path, solid, label=None, rgb=None):
 def test_cli_members_from_files(tmp_path, capsys):
     a = _write_member(tmp_path / "a.step", _box(0, 0, 0, 250, 60, 60), "rail", (0.8, 0.3, 0.1))
     b = _write_member(tmp_path / "leg.step", _box(0, 0, 0, 60, 250, 60))
+    from core.joints.design import members_of
+
+    read = members_of([a, b])
+    np.testing.assert_allclose(read[0].color, (0.8, 0.3, 0.1), atol=1e-3)  # the file's colour
+    assert [m.label for m in read] == ["rail", "leg"]
     rc, out, err = _run(capsys, "design", a, b, "--out", str(tmp_path / "out"), "--stage", "kinematic")
     assert rc == 0, err
     record = json.loads((tmp_path / "out" / "design.json").read_text())
@@ -207,3 +212,5 @@ def test_tool_must_fit_the_sections():
     assert "member 1 (side)" in str(err.value) and "18 mm" in str(err.value) and "\n" not in str(err.value)
     with pytest.raises(MemberError, match="positive"):
         check_tool_fits(joint, 0.0)
+    with pytest.raises(MemberError, match="too large for member 1"):  # checked before any design work
+        core.design(boards, tool_radius=12.0)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import build123d as bd
 
-from core.joints.members import Joint, Member, MemberError, as_member, joint_from_members
+from core.joints.members import Joint, Member, MemberError, as_member, check_tool_fits, joint_from_members
 
 
 def _named_solids(shape: bd.Shape) -> list[bd.Solid]:
@@ -69,6 +69,8 @@ def design_members(members, directions=None, **options):
             raise MemberError(f"{bad} cannot be given for a joint of members: it has one part per member")
         options.pop(bad, None)
     joint: Joint = joint_from_members(members_of(members), directions)
+    if options.get("tool_radius") is not None:  # the cnc3 process: the tool must fit every member's section
+        check_tool_fits(joint, float(options["tool_radius"]))
     if options.get("sphere") is None and joint.node is not None:
         options["sphere"] = joint.node  # cones centred where the members meet: part i stays near member i
     try:
