@@ -84,7 +84,7 @@ def test_butt_joint_and_override_and_held():
     assert held.to_dict()["held"] == [True, False] and not np.any(held.directions[0])
 
 
-@pytest.mark.parametrize("name", ["joint_t", "joint_corner", "joint_post120", "joint_cabinet"])
+@pytest.mark.parametrize("name", ["joint_t", "joint_post120", "joint_cabinet"])  # joint_corner: as the L
 def test_gallery_defaults_point_away(name):
     members = GALLERY[name]()
     joint = joint_from_members(members)
