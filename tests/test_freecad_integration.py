@@ -76,6 +76,21 @@ def test_freecad_joint_from_members(fresh_home):
 
 @pytest.mark.gui
 @pytest.mark.skipif(FREECAD is None or XVFB is None, reason="FreeCAD GUI or xvfb-run is not installed")
+def test_freecad_gui_joint(fresh_home, tmp_path):
+    """tests/freecad/gui_joint.py: Create on two selected solids keeps their colours and labels."""
+    home, env = fresh_home
+    env.update(COORDASM_GUI_OUT=str(tmp_path))
+    proc = subprocess.run([XVFB, "-a", "-s", "-screen 0 1600x1000x24", FREECAD,
+                           str(ROOT / "tests" / "freecad" / "gui_joint.py")],
+                          cwd=home, env=env, capture_output=True, encoding="utf-8", errors="replace", timeout=300)
+    result_file = tmp_path / "gui_joint_result.json"
+    assert result_file.exists(), _tail(proc.stdout + proc.stderr)
+    result = json.loads(result_file.read_text())
+    assert proc.returncode == 0 and result["ok"], result.get("error") or _tail(proc.stdout + proc.stderr)
+
+
+@pytest.mark.gui
+@pytest.mark.skipif(FREECAD is None or XVFB is None, reason="FreeCAD GUI or xvfb-run is not installed")
 def test_freecad_gui_create(fresh_home, tmp_path, headless_file):
     home, env = fresh_home
     out = Path(os.environ.get("COORDASM_GUI_OUT") or tmp_path / "gui")
