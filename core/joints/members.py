@@ -205,9 +205,10 @@ def direction_candidates(frame: Frame, common: np.ndarray) -> list[tuple[float, 
     return out
 
 
-def assign_directions(candidates: list[list[tuple[float, np.ndarray, str]]], taken: list[np.ndarray]
-                      ) -> list[tuple[np.ndarray, str]]:
-    """One candidate per member, no two parallel: the member with the clearest first choice picks first."""
+def assign_directions(candidates: list[list[tuple[float, np.ndarray, str]]], taken: list[np.ndarray],
+                      names: list[str]) -> list[tuple[np.ndarray, str]]:
+    """One candidate per member, no two parallel (nor parallel to a `taken` direction): the member with the
+    clearest first choice picks first.  names: for the message, one per candidate list."""
     picks: dict[int, tuple[np.ndarray, str]] = {}
     used = [t for t in taken]
     for k in sorted(range(len(candidates)), key=lambda k: -candidates[k][0][0]):
@@ -217,7 +218,7 @@ def assign_directions(candidates: list[list[tuple[float, np.ndarray, str]]], tak
                 used.append(d)
                 break
         else:
-            raise MemberError(f"member {k + 1}: every side of it points where another member already moves; "
+            raise MemberError(f"{names[k]}: every side of it points where another member already moves; "
                               "give the directions")
     return [picks[k] for k in range(len(candidates))]
 
@@ -275,12 +276,13 @@ def joint_from_members(members, directions=None) -> Joint:
             why.append("")
     near = [near_material(k, members, f, pad) for k, f in enumerate(frames)]
     for k, pieces in enumerate(near):
-        if sum(w for w, _ in pieces) <= 0:  # touching only within tolerance: _check_touching passed, the grown box missed it
+        if sum(w for w, _ in pieces) <= 0:  # touching within tolerance (_check_touching), yet the pad missed it
             raise MemberError(f"member {k + 1} ({members[k].label}) only grazes the others; let it share a face")
     free = [k for k, d in enumerate(dirs) if d is None]
     cands = [direction_candidates(frames[k], _centroid(near[k])) for k in free]
     fixed = [d for d in dirs if d is not None and np.linalg.norm(d) > 0]
-    for k, (d, reason) in zip(free, assign_directions(cands, fixed)):
+    names = [f"member {k + 1} ({members[k].label})" for k in free]
+    for k, (d, reason) in zip(free, assign_directions(cands, fixed, names)):
         dirs[k], why[k] = d, reason
     node = joint_node(shape, [p for pieces in near for p in pieces])
     return Joint(shape, members, np.array(dirs), [m.label for m in members], [m.color for m in members], why,
