@@ -7,6 +7,7 @@ The public entry points import their stage lazily, so `import core` stays cheap:
 * `core.design(shape, directions, ...)`: the whole pipeline, down to exported B-rep parts.
 * `core.design([member, member, ...], directions=None, ...)`: a joint of 2-6 members (Solids, core.joints.Member
   or STEP files), one part per member; directions default to the member axes (core.joints).
+* `core.stability(parts, directions=None, up=(0, 0, 1), ...)`: does the assembly hold under its weight.
 """
 from __future__ import annotations
 
@@ -37,3 +38,9 @@ def design(*args, **kwargs):
     from core.pipeline import design as _design
 
     return _design(*args, **kwargs)
+
+
+def stability(*args, **kwargs):
+    from core.physics.stability import stability as _stability
+
+    return _stability(*args, **kwargs)

@@ -1,0 +1,60 @@
+"""Which contacts gravity alone loads: the faces the parts settle onto within their clearance.
+
+Rigid contacts at zero clearance admit self-stress: two opposite faces of one tooth squeezing it, which
+gives any mu > 0 as much friction as it likes.  A real joint has some play, and gravity pushes every part
+onto one side of it.  So the parts are first settled, to first order: the small twists Y of the free parts
+(translation t and rotation w about each centroid) minimise the potential energy sum_k m_k up . t_k
+subject to every contact point's gap, n . (relative displacement) >= -g_c, where a zero gap counts as
+VIRTUAL_GAP * L (an infinitesimal clearance that only decides sides).  The contacts that are closed in the
+settled state are the ones that may carry force; opposite faces of one pair cannot both close, because
+each would need the part to move by its gap towards the other.  A small L1 penalty on the twist picks
+the settled state with the least motion (no rotation unless a contact forces it), and a box of BOX_GAPS
+gaps stops a part that gravity drives out without friction (it then rests on what it slides along).
+The KKT multipliers of this LP are a frictionless equilibrium on the closed contacts, which is why a
+design that holds without friction keeps holding on its settled contacts.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import linprog
+
+from core.physics.equilibrium import EquilibriumError, _columns
+from core.physics.setting import Setting
+
+VIRTUAL_GAP = 1e-4   # zero gaps settle as this fraction of the model length
+BOX_GAPS = 50.0      # the twist box, in largest gaps
+PENALTY = 1e-4       # L1 weight of the twist, relative to the lightest free part's energy coefficient
+CLOSED_RTOL = 1e-5   # a contact with slack below this fraction of its gap is closed
+
+
+def settled_gaps(setting: Setting) -> np.ndarray:
+    """Per contact: its gap (mm), zero gaps replaced by the virtual one."""
+    return np.maximum(setting.gap, VIRTUAL_GAP * setting.length)
+
+
+def settle(setting: Setting) -> tuple[np.ndarray, np.ndarray]:
+    """(closed contacts as a bool mask, the settled twists (F, 6) [t mm, w rad])."""
+    pc = setting.contacts
+    m, f = len(pc), setting.n_free
+    if m == 0:
+        return np.zeros(0, dtype=bool), np.zeros((f, 6))
+    g = settled_gaps(setting)
+    # the normal-force columns, transposed, are the gap rows: n . (t + w x (r - x_k)) with w scaled by L
+    rows = _columns(setting, np.arange(m), pc.normals).T.tocsr()
+    energy = np.zeros(6 * f)
+    for b, part in enumerate(setting.free):
+        energy[6 * b:6 * b + 3] = setting.mass[part] * setting.up / setting.weight
+    penalty = PENALTY * float(setting.mass[setting.free].min()) / setting.weight
+    c = np.concatenate([energy + penalty, -energy + penalty])  # Y = Y+ - Y-
+    a_ub = sp.hstack([-rows, rows]).tocsr()
+    box = BOX_GAPS * float(g.max())
+    res = linprog(c, A_ub=a_ub, b_ub=g, bounds=[(0, box)] * (12 * f), method="highs-ds")
+    if res.status != 0 or res.x is None:
+        raise EquilibriumError(f"settling LP failed: {res.message}")
+    y = res.x[:6 * f] - res.x[6 * f:]
+    slack = rows @ y + g
+    closed = slack <= CLOSED_RTOL * g
+    tw = y.reshape(f, 6).copy()
+    tw[:, 3:] /= setting.length
+    return closed, tw
