@@ -22,6 +22,7 @@ from scipy.optimize import linprog
 from core.physics.setting import Setting
 
 CUT_TOL = 3e-3        # a tangential force within (1 + CUT_TOL) mu lambda counts as inside the cone
+CUT_ABS = 1e-6        # ... or within this much of W (HiGHS keeps rows feasible to ~1e-7 absolute)
 MU_RTOL = 4e-3        # bisection stops when hi / lo <= 1 + MU_RTOL (with CUT_TOL: mu* within 1 %)
 MU_CAP = 1e4          # mu above this is reported as "no friction makes it hold"
 INITIAL_CUTS = 8      # planes per contact before refinement (an octagon around the cone)
@@ -168,7 +169,7 @@ def with_friction(system: ForceSystem, mu: float | None) -> Forces | None:
         lam, t1, t2 = x[:m], x[m:2 * m], x[2 * m:]
         if mu is not None:
             mag = np.hypot(t1, t2)
-            out = np.flatnonzero(mag > mu * lam * (1 + CUT_TOL) + 1e-12)
+            out = np.flatnonzero(mag > mu * lam * (1 + CUT_TOL) + CUT_ABS)
             if len(out):
                 for k in out:
                     system.cuts[k] = np.append(system.cuts[k], np.arctan2(t2[k], t1[k]))

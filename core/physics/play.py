@@ -2,8 +2,8 @@
 
 For part p with small twist (t, w) about its centroid x_p, each contact point r of p with normal n (pointing
 into p) may close by at most its gap g: n . (t + w x (r - x_p)) >= -g.  The largest rotation is
-max |w| over that polytope and the largest translation max |t| with the part's disassembly direction d
-projected out (sliding out along d is the motion, not play).  Both are maxima of a norm over a polytope,
+max |w| over that polytope and the largest translation max |t| without turning (w = 0), with the part's
+disassembly direction d projected out (sliding out along d is the motion, not play).  Both are maxima of a norm over a polytope,
 found by support LPs: the six axis directions, the direction that combines the axis maxima, then
 e <- w / |w| while the value grows (each step cannot decrease it).  All parts and directions of one step
 are independent blocks of one LP (one solver call per step); a box of FREE_BOX model lengths bounds the
@@ -57,13 +57,15 @@ def _part_rows(setting: Setting, part: int) -> tuple[np.ndarray, np.ndarray]:
     return np.hstack([n, np.cross(r, n)]), setting.gap[sel]
 
 
-def _supports(blocks: list[tuple[np.ndarray, np.ndarray]], objectives: list[np.ndarray], box: float
-              ) -> list[np.ndarray]:
+def _supports(searches: list["_Search"], objectives: list[np.ndarray], box: float) -> list[np.ndarray]:
     """max c_q . y_q s.t. A_q y_q >= -g_q, |y_q| <= box, for every block q at once: the maximisers."""
-    a = sp.block_diag([sp.csr_matrix(b[0]) for b in blocks], format="csr")
-    g = np.concatenate([b[1] for b in blocks])
+    a = sp.block_diag([sp.csr_matrix(s.rows[0]) for s in searches], format="csr")
+    g = np.concatenate([s.rows[1] for s in searches])
     c = -np.concatenate(objectives)
-    res = linprog(c, A_ub=-a, b_ub=g, bounds=[(-box, box)] * len(c), method="highs-ds")
+    bounds = []
+    for s in searches:  # a translation is measured without turning: w = 0 in its blocks
+        bounds += [(-box, box)] * 3 + ([(0.0, 0.0)] * 3 if s.block.start == 0 else [(-box, box)] * 3)
+    res = linprog(c, A_ub=-a, b_ub=g, bounds=bounds, method="highs-ds")
     if res.status != 0 or res.x is None:
         raise RuntimeError(f"play LP failed: {res.message}")
     return list(res.x.reshape(-1, 6))
@@ -93,8 +95,7 @@ class _Search:
 def _run(searches: list[_Search], box: float) -> None:
     """Axis LPs, then the combined direction, then refinement, for all searches together."""
     axis_obj = [(s, k, sign) for s in searches for k in range(len(s.basis)) for sign in (1.0, -1.0)]
-    ys = _supports([s.rows for s, _, _ in axis_obj], [s.objective(sign * s.basis[k]) for s, k, sign in axis_obj],
-                   box)
+    ys = _supports([s for s, _, _ in axis_obj], [s.objective(sign * s.basis[k]) for s, k, sign in axis_obj], box)
     signed: dict[int, np.ndarray] = {}
     for s in searches:
         s.per_axis = np.zeros(len(s.basis))
@@ -112,7 +113,7 @@ def _run(searches: list[_Search], box: float) -> None:
     for step in range(REFINE_STEPS + 1):
         if not trial:
             break
-        ys = _supports([s.rows for s, _ in trial], [s.objective(e) for s, e in trial], box)
+        ys = _supports([s for s, _ in trial], [s.objective(e) for s, e in trial], box)
         nxt = []
         for (s, _), y in zip(trial, ys):
             val, v = s.value(y)

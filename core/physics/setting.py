@@ -62,7 +62,7 @@ def unit_up(up) -> np.ndarray:
     """`up` as a unit 3-vector; InputError when it is not one non-zero finite vector."""
     u = np.asarray(up, dtype=float).reshape(-1)
     if u.shape != (3,) or not np.all(np.isfinite(u)) or np.linalg.norm(u) < 1e-12:
-        raise InputError(f"up must be a non-zero vector X,Y,Z (gravity points along -up), got {list(u)}")
+        raise InputError(f"up must be a non-zero vector X,Y,Z (gravity points along -up), got {[float(x) for x in u]}")
     return u / np.linalg.norm(u)
 
 
@@ -72,8 +72,9 @@ def held_parts(n_parts: int, directions: np.ndarray | None, held) -> list[int]:
     if held is not None:
         for h in held:
             if isinstance(h, bool) or int(h) != h or not 0 <= int(h) < n_parts:
-                raise InputError(f"held part {h!r} is out of range; parts are numbered 1..{n_parts} on the "
-                                 f"command line (0..{n_parts - 1} in Python)")
+                raise InputError(f"held part index {h!r} (part {h + 1 if isinstance(h, int) else h} on the command "
+                                 f"line) is out of range: the assembly has {n_parts} parts, numbered 1..{n_parts} "
+                                 f"(0..{n_parts - 1} in Python)")
             out.add(int(h))
     if directions is not None:
         out |= {k for k in range(n_parts) if np.linalg.norm(directions[k]) < 1e-12}
@@ -86,10 +87,9 @@ def floor_contacts(solids, up: np.ndarray, length: float) -> tuple[list[np.ndarr
     B-rep vertex, so polyhedral parts get their exact bottom polygons."""
     from scipy.spatial import ConvexHull, QhullError
 
-    clouds = []
-    for s in solids:
-        verts, _ = s.tessellate(1e-3 * length)
-        clouds.append(np.array([[v.X, v.Y, v.Z] for v in verts]))
+    from core.realize.motion_check import triangulate
+
+    clouds = [triangulate(s, 1e-3 * length)[0] for s in solids]
     lowest = min(float((c @ up).min()) for c in clouds)
     tol = GROUND_REL_TOL * length
     u = np.cross(up, [1.0, 0, 0] if abs(up[0]) < 0.9 else [0, 1.0, 0])

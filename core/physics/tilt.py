@@ -15,7 +15,7 @@ from core.physics.equilibrium import ForceSystem, force_system, frictionless, we
 from core.physics.setting import Setting
 
 AZIMUTHS = 4
-ANGLE_TOL_DEG = 0.05
+ANGLE_TOL_DEG = 0.25
 CONFIRM_DEG = 0.25  # the closed-form margin is confirmed this far on either side
 
 
@@ -70,10 +70,14 @@ def numeric_margin(setting: Setting, total: np.ndarray | None) -> float | None:
 
     Without a unique motion (total None) the steepest circle is unknown: the smallest margin over AZIMUTHS
     circles, and None when it does not hold (the up directions that hold may then be a single point, as for
-    a block on a frictionless plane)."""
+    a block on a frictionless plane).  On the floor (which tilts with the assembly) the margin is 0 when it
+    holds: the floor's normals are all +up, so nothing takes the horizontal part of a tilted weight."""
     up = setting.up
     system = force_system(setting)
     holds0 = holds_frictionless(system, up)
+    if setting.ground:
+        # every floor normal is +up: no contact can take the horizontal part of a tilted weight
+        return 0.0 if holds0 else None
     if total is not None and np.linalg.norm(total) > 1e-12:
         # holding: tilt down the slope (towards -T); not holding: tilt towards +T until it holds
         towards = _perpendicular(up, -total if holds0 else total)

@@ -1,0 +1,258 @@
+"""core.stability against answers computed by hand, on build123d boxes (exact planar contacts).
+
+The second formulation of mu* (a second-order cone solved by Clarabel, bisection on feasibility) shares
+only the equilibrium rows with the LP; the cone, the solver and the search are its own.
+"""
+from __future__ import annotations
+
+import json
+
+import build123d as bd
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import core
+from core.errors import InputError
+from core.io.export import labelled_parts, write_step
+from core.physics.equilibrium import force_system, with_friction
+from core.physics.tilt import numeric_margin
+
+from assemblies import box, three_part
+
+
+def tilted_up(deg: float, towards=(1.0, 0.0, 0.0)) -> np.ndarray:
+    """+z tilted by deg towards `towards` (a unit vector in the xy plane)."""
+    a = np.radians(deg)
+    return np.cos(a) * np.array([0.0, 0, 1]) + np.sin(a) * np.asarray(towards, float)
+
+
+def incline():
+    base = box((-50, -50, -10), (50, 50, 0))
+    block = box((-10, -10, 0), (10, 10, 10))
+    return [base, block]
+
+
+def cabinet_and_drawer(gap: float = 0.0):
+    """Cabinet 100 x 60 x 60 with a 90 x 40 x 40 cavity open at +x; the drawer fills it, less `gap` above
+    and on both sides (it rests on the cavity's floor and against its back)."""
+    cab = box((-50, -30, -30), (50, 30, 30)).cut(box((-40, -20, -20), (50, 20, 20))).solids()[0]
+    drawer = box((-40, -20 + gap, -20), (50, 20 - gap, 20 - gap))
+    return [cab, drawer]
+
+
+DRAWER_DIRS = [[0.0, 0, 0], [1.0, 0, 0]]
+
+
+# ------------------------------------------------------------------------------------------ by hand
+
+@pytest.mark.parametrize("theta", [10.0, 25.0, 40.0])
+def test_block_on_incline_needs_tan_theta(theta):
+    # tilting up by theta is the same as tilting the incline: mu* = tan(theta)
+    r = core.stability(incline(), held=[0], up=tilted_up(theta))
+    assert r.min_friction == pytest.approx(np.tan(np.radians(theta)), rel=0.01)
+    assert r.min_friction >= np.tan(np.radians(theta)) * (1 - 1e-3)  # feasible in the true cone: never below
+    assert r.stable_without_friction is False
+    assert r.holds == bool(np.tan(np.radians(theta)) <= 0.4)
+    assert json.loads(json.dumps(r.to_dict(), allow_nan=False))["min_friction"] == pytest.approx(r.min_friction)
+
+
+def test_block_on_level_floor_is_stable_without_friction():
+    r = core.stability([box((-10, -10, 0), (10, 10, 10))], ground=True)
+    assert r.stable_without_friction and r.min_friction == 0.0 and r.holds
+    (pair,) = r.contact_forces
+    assert pair["labels"][1] == "floor"
+    assert pair["force_on_first"] == pytest.approx([0, 0, 4000.0])  # the block's weight, 20 x 20 x 10
+    assert r.tilt_margin_deg == 0.0  # a frictionless floor that tilts lets it slide
+
+
+def test_drawer_in_held_cabinet_is_stable_without_friction():
+    r = core.stability(cabinet_and_drawer(), directions=DRAWER_DIRS)
+    assert r.motion_unique and r.energy_slope == 0.0
+    assert r.stable_without_friction and r.checks["equilibrium_lp_stable"] and r.min_friction == 0.0
+    assert r.tilt_margin_deg == pytest.approx(0.0, abs=1e-9)  # neutral: any tilt towards +x pulls it out
+    force = np.sum([p["force_on_first"] for p in r.contact_forces], axis=0)
+    assert force == pytest.approx([0, 0, -90 * 40 * 40])  # the drawer pushes down on the cabinet with its weight
+
+
+@pytest.mark.parametrize("tilt", [8.0, 20.0])
+def test_tipped_drawer_with_gaps_needs_tan_tilt(tilt):
+    g = 0.5
+    r = core.stability(cabinet_and_drawer(g), directions=DRAWER_DIRS, up=tilted_up(tilt, (-1, 0, 0)), gap=g)
+    assert r.motion_unique and not r.stable_without_friction
+    assert r.min_friction == pytest.approx(np.tan(np.radians(tilt)), rel=0.01)
+    # only the cavity floor carries force: the faces with the gap above and beside stay open
+    (pair,) = r.contact_forces
+    assert all(p[2] == pytest.approx(-20.0) for p in pair["carrying_points"])
+    # energy slope by hand: weight 89 x 39 x 39.5 mm^3 times the drawer's up-speed -sin(tilt)
+    assert r.energy_slope == pytest.approx(-90 * 39 * 39.5 * np.sin(np.radians(tilt)), rel=1e-9)
+    assert r.tilt_margin_deg == pytest.approx(-tilt, abs=1e-9)
+    assert r.checks["tilt_margin_confirmed_by_lp"]
+    assert numeric_margin(r.setting, _mass_velocity(r)) == pytest.approx(-tilt, abs=0.3)
+
+
+def _mass_velocity(r) -> np.ndarray:
+    s = r.setting
+    return (s.mass[:, None] * r.motion[:, :3])[s.free].sum(axis=0)
+
+
+def test_settling_removes_self_stress():
+    """Zero clearance: with every contact allowed, opposite faces squeeze the drawer and a tiny mu 'holds'
+    a drawer tipped by 20 degrees; on the settled contacts it needs tan(20)."""
+    r = core.stability(cabinet_and_drawer(), directions=DRAWER_DIRS, up=tilted_up(20.0, (-1, 0, 0)))
+    assert with_friction(force_system(r.setting), 0.02) is not None  # squeezing
+    assert r.min_friction == pytest.approx(np.tan(np.radians(20.0)), rel=0.01)
+
+
+def test_square_peg_play_is_2g_over_l():
+    g, depth, side = 0.25, 8.0, 20.0  # a short wide peg: tilting (2g/L) beats twisting (2g/side)
+    block = box((-30, -30, -20), (30, 30, -20 + 5 + depth)).cut(
+        box((-side / 2 - g, -side / 2 - g, -15), (side / 2 + g, side / 2 + g, 0))).solids()[0]
+    peg = box((-side / 2, -side / 2, -15), (side / 2, side / 2, 5))
+    r = core.stability([block, peg], directions=[[0, 0, 0], [0, 0, 1]], gap=g)
+    (pp,) = r.play
+    tilt = np.degrees(2 * g / depth)
+    assert pp.rotation_about_xyz_deg[0] == pytest.approx(tilt, rel=1e-3)
+    assert pp.rotation_about_xyz_deg[1] == pytest.approx(tilt, rel=1e-3)
+    assert pp.rotation_about_xyz_deg[2] == pytest.approx(np.degrees(2 * g / side), rel=1e-3)
+    # x and y tilts are limited by different wall pairs: about the diagonal both add up
+    assert pp.rotation_deg == pytest.approx(np.sqrt(2) * tilt, rel=1e-3)
+    assert pp.translation_mm == pytest.approx(np.sqrt(2) * g, rel=1e-6)  # across the insertion axis
+    assert r.stable_without_friction and r.energy_slope == pytest.approx(20 * 20 * 20)
+
+
+def test_two_part_energy_slope_from_volumes():
+    """Both parts move (world-frame directions), the assembly stands on the floor: dU/dlambda =
+    up . (V_cab d_cab + V_drawer d_drawer) with V_cab = 100*60*60 - 90*40*40, V_drawer = 90*40*40."""
+    dirs = [[-1.0, 0, 0.5], [1.0, 0, 0.5]]
+    up = tilted_up(20.0)
+    v_cab, v_drawer = 100 * 60 * 60 - 90 * 40 * 40, 90 * 40 * 40
+    hand = up @ (v_cab * np.array(dirs[0]) + v_drawer * np.array(dirs[1]))
+    r = core.stability(cabinet_and_drawer(), directions=dirs, up=up, density=2.0)
+    assert r.ground and r.energy_slope == pytest.approx(2.0 * hand, rel=1e-9)
+    held = core.stability(cabinet_and_drawer(), directions=[[0, 0, 0], [1, 0, 0]], up=up)
+    assert held.energy_slope == pytest.approx(v_drawer * up[0], rel=1e-9)
+
+
+def test_closed_form_tilt_margin_matches_bisection():
+    s = core.stability(cabinet_and_drawer(0.5), directions=DRAWER_DIRS, up=tilted_up(30.0, (1, 0, 0)), gap=0.5)
+    assert s.stable_without_friction and s.tilt_margin_deg == pytest.approx(30.0, abs=1e-9)
+    assert numeric_margin(s.setting, _mass_velocity(s)) == pytest.approx(30.0, abs=0.3)
+
+
+# ------------------------------------------------------------------------------- second formulation
+
+def socp_min_friction(system, rtol: float = 1e-3) -> float | None:
+    """mu* with the exact Coulomb cone |tau| <= mu lambda (Clarabel), by bisection on feasibility."""
+    import clarabel
+
+    m = system.m
+    a_eq = sp.hstack([system.a_n, system.a_1, system.a_2]).tocsc()
+
+    def feasible(mu: float) -> bool:
+        # s = b - A x: zero cone for equilibrium, then per contact (mu lambda, tau1, tau2) in SOC(3)
+        rows = []
+        for c in range(m):
+            r = sp.csr_matrix(([-mu, -1.0, -1.0], ([0, 1, 2], [c, m + c, 2 * m + c])), shape=(3, 3 * m))
+            rows.append(r)
+        a = sp.vstack([a_eq] + rows).tocsc()
+        b = np.concatenate([system.rhs, np.zeros(3 * m)])
+        cones = [clarabel.ZeroConeT(a_eq.shape[0])] + [clarabel.SecondOrderConeT(3)] * m
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        q = np.concatenate([np.ones(m), np.zeros(2 * m)])
+        sol = clarabel.DefaultSolver(sp.csc_matrix((3 * m, 3 * m)), q, a, b, cones, settings).solve()
+        return str(sol.status) in ("Solved", "AlmostSolved")
+
+    if feasible(0.0):
+        return 0.0
+    lo, hi = 0.0, 1.0
+    while not feasible(hi):
+        lo, hi = hi, 2 * hi
+        if hi > 1e3:
+            return None
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
+    return hi
+
+
+def _settled_system(r):
+    return force_system(r.setting, r.force_index)
+
+
+@pytest.mark.parametrize("case", ["incline", "drawer", "three_part"])
+def test_min_friction_against_second_order_cone(case):
+    if case == "incline":
+        r = core.stability(incline(), held=[0], up=tilted_up(25.0, (0.6, 0.8, 0)))
+    elif case == "drawer":
+        r = core.stability(cabinet_and_drawer(0.5), directions=DRAWER_DIRS, up=tilted_up(15.0, (-0.8, 0.6, 0)),
+                           gap=0.5)
+    else:
+        built = three_part()
+        r = core.stability(built.solids, held=[2], up=tilted_up(35.0, (0.6, -0.8, 0)))
+    socp = socp_min_friction(_settled_system(r))
+    assert r.min_friction is not None and socp is not None and socp > 0
+    assert r.min_friction == pytest.approx(socp, rel=0.01)
+
+
+# ------------------------------------------------------------------------------------------- the CLI
+
+def _cli(capsys, *args):
+    """Run `coordasm stability ARGS` in-process: (exit status, stdout, stderr)."""
+    from core.cli import main
+
+    try:
+        code = main(["stability", *args])
+    except SystemExit as exc:  # argparse errors exit through our one-line handler
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.fixture(scope="module")
+def drawer_step(tmp_path_factory):
+    path = tmp_path_factory.mktemp("stab") / "drawer.step"
+    write_step(labelled_parts(cabinet_and_drawer(0.5), ["cabinet", "drawer"]), path)
+    return path
+
+
+def test_cli_exit_status_and_json(drawer_step, capsys):
+    code, out, err = _cli(capsys, str(drawer_step), "--held", "1", "--gap", "0.5", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["holds"] and d["min_friction"] == 0.0 and d["held"] == [1]
+    code, out, _ = _cli(capsys, str(drawer_step), "--held", "1", "--gap", "0.5", "--up=-0.5,0,1", "--friction", "0.3")
+    assert code == 1 and "DOES NOT HOLD" in out and "needs mu >= 0.50" in out
+
+
+@pytest.mark.parametrize("args, word", [
+    (["--held", "1", "--up", "0,0,0"], "up"),
+    (["--held", "1", "--friction", "-0.1"], "friction"),
+    (["--held", "1", "--density", "0"], "density"),
+    (["--held", "3"], "held"),
+    (["--held", "1", "--ground"], "--ground"),
+    (["--up", "1,2"], "--up"),
+])
+def test_cli_bad_input_exits_2_with_one_line(drawer_step, capsys, args, word):
+    code, out, err = _cli(capsys, str(drawer_step), *args)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and word in err and "Traceback" not in err
+
+
+def test_cli_bad_file_exits_2_without_traceback(tmp_path, capsys):
+    bad = tmp_path / "broken.step"
+    bad.write_text("not a step file")
+    code, _, err = _cli(capsys, str(tmp_path / "missing.step"), "--ground")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    code, _, err = _cli(capsys, str(bad), "--ground")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_api_bad_input_raises_input_error():
+    with pytest.raises(InputError):
+        core.stability(incline(), held=[5])
+    with pytest.raises(InputError):
+        core.stability(incline(), held=[0], up=(0, 0, 0))
+    with pytest.raises(InputError):
+        core.stability(incline(), held=[0], ground=True)
