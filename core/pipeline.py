@@ -93,6 +93,7 @@ class DesignResult:
         return {"valid": self.valid, "reason": self.reason, "stage": self.stage,
                 "n_parts": int(len(self.directions)), "held": self.record["held"],
                 "verification": self.record.get("verification"),
+                "stability": design_section_summary(self.record.get("stability")),
                 "timings": self.record.get("timings")}
 
     def export(self, out_dir: str | os.PathLike, formats: Iterable[str] = ("step",), explode: float | None = None
@@ -131,6 +132,12 @@ class DesignResult:
             return final
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def design_section_summary(section: dict[str, Any] | None) -> dict[str, Any] | None:
+    from core.physics.design_section import summary
+
+    return None if section is None else summary(section)
 
 
 def _relative(written: dict[str, Any], root: Path) -> list[str]:
@@ -268,7 +275,8 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
            seed: int = 0, clearance: float = 0.0, fillet: float = 0.0, protect=None, units: str = "mm",
            stage: str = "full", mesh_faces: int | None = 5000, allow_self_intersection: bool = False,
            max_candidates: int | None = None, kinematic_retries: int = 1, mode: str = "fast",
-           labels=None, colors=None, sphere=None) -> DesignResult:
+           labels=None, colors=None, sphere=None, up=None, friction: float = 0.4,
+           rank_stability: bool = False) -> DesignResult:
     """Design a coordinate-motion assembly of `shape`.
 
     shape:      file path (STEP/BREP/STL/OBJ/PLY), built-in name (sphere, torus, bowl, ...) or a solid.
@@ -288,6 +296,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     sphere:     reference-sphere centre override for the kinematic stage (mm; None: the stage's rule).
     labels, colors: optional names and RGB colours (0..1; None entries: palette) of the parts, in part order
                 (joints from members pass theirs: core.joints.design_members).
+    up, friction: the design's upward direction (default +Z) and Coulomb mu for its "stability" section
+                (core.physics.design_section); rank_stability: build up to RANK_CANDIDATES valid candidates
+                and keep the one that holds with the least mu*.
     Returns a DesignResult; raises InputError on bad input and DesignFailed when no candidate is valid.
     """
     # stage modules are imported before the clock starts: the timings measure work, not imports
@@ -298,9 +309,11 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     from core.io.export import labelled_parts, part_labels
     from core.io.shape_input import load_shape
     from core.realize import RealizationError, realize
+    from core.physics import design_section
     from core.verifier import verify
 
     t0 = time.perf_counter()
+    up = design_section.check_options(up, friction)
     if stage not in STAGES:
         raise InputError(f"unknown stage {stage!r}; use one of {', '.join(STAGES)}")
     for name, val in (("clearance", clearance), ("fillet", fillet)):
@@ -359,6 +372,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     tried: list[dict[str, Any]] = []
     t_real = t_ver = 0.0
     chosen = None
+    valid_found: list = []
     rounds = 0
     while True:
         limit = len(models) if max_candidates is None else min(len(models), int(max_candidates))
@@ -385,8 +399,11 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
             t_ver += time.perf_counter() - tb
             tried.append(entry)
             if ok:
-                chosen = (rank, model, real, report, nominal)
-                break
+                valid_found.append((rank, model, real, report, nominal, why))
+                if len(valid_found) >= (design_section.RANK_CANDIDATES if rank_stability else 1):
+                    break
+        if valid_found:
+            chosen = valid_found[0]
         if chosen is not None or rounds >= kinematic_retries or not models:
             break
         # every candidate of this search failed on the real geometry: search again with other seeds
@@ -411,11 +428,14 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         result = DesignResult(parts=[], valid=False, reason=reason, report=None, **common)
         raise DesignFailed(reason, result)
 
-    rank, model, real, report, nominal = chosen
+    ts = time.perf_counter()
+    rank, model, real, report, nominal, reason, stab = design_section.choose(
+        valid_found, lambda parts: design_section.design_stability(parts, d, up, friction, float(clearance)))
+    timings["stability"] = time.perf_counter() - ts
+    timings["total"] = time.perf_counter() - t0
     common["kinematic"] = kin  # the search whose candidate was built (a rerun's, if there was one)
     model = getattr(real, "model", None) or model  # the teeth actually built, after the realization's repairs
     solids = labelled_parts(list(real.parts), part_names or part_labels(len(real.parts)), part_colors)
-    reason = tried[-1]["reason"]
     record.update(
         valid=True, reason=reason, chosen_candidate=rank,
         sphere=_sd(model.sphere), contact_graph=_contact_graph(kin, model), interface=_model_dict(model),
@@ -425,5 +445,5 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         realization={"checks": _sd(getattr(real, "checks", None)), "timings": dict(getattr(real, "timings", {}) or {})},
         parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume), "held": held}
                for s, held in zip(solids, record["held"])],
-        shape_volume=float(info["volume"]))
+        shape_volume=float(info["volume"]), stability=stab)
     return DesignResult(parts=solids, valid=True, reason=reason, report=report, realization=real, **common)

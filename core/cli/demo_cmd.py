@@ -27,7 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                     f"({BUNNY.name}) and write it to ./{DEFAULT_OUT}/ (or --out). No arguments needed.")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"folder to write into (default ./{DEFAULT_OUT})")
     add_design_options(p)
-    p.set_defaults(formats="step,stl", explode=60.0)
+    # the bunny stands with +y up: its stability section uses that (without ranking by it)
+    p.set_defaults(formats="step,stl", explode=60.0, report_up=[0.0, 1.0, 0.0])
     _one_line_errors(p, "demo")
     p.set_defaults(handler=run)
 

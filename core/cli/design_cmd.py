@@ -40,6 +40,11 @@ def add_design_options(p: argparse.ArgumentParser) -> None:
                    help="also write assembly_exploded.step with the parts moved this far along their directions")
     p.add_argument("--mesh-faces", type=int, default=5000, metavar="N",
                    help="decimate mesh inputs to about N triangles (default 5000)")
+    p.add_argument("--up", default=None, metavar="X,Y,Z",
+                   help="the design's upward direction for its stability section (default 0,0,1); given, with "
+                        "--friction, candidates that hold come first, lower mu* better. Negative: --up=-1,0,0")
+    p.add_argument("--friction", type=float, default=None, metavar="MU",
+                   help="Coulomb mu for the stability verdict (default 0.4); given, candidates are ranked by it")
     p.add_argument("--json", action="store_true", help="print one JSON object (paths, valid, verification, timings)")
 
 
@@ -143,7 +148,7 @@ def run_design(shape, dir_kwargs: dict[str, Any], args: argparse.Namespace, *, s
     try:
         result = design(shape, **dir_kwargs, max_faces=args.max_faces, seed=args.seed, clearance=args.clearance,
                         fillet=args.fillet, protect=protect, units=units, stage=stage, mesh_faces=args.mesh_faces,
-                        allow_self_intersection=allow_self_intersection, mode=mode)
+                        allow_self_intersection=allow_self_intersection, mode=mode, **stability_options(args))
     except DesignFailed as exc:
         summary = exc.result.summary()
         if args.json:
@@ -163,12 +168,25 @@ def run_design(shape, dir_kwargs: dict[str, Any], args: argparse.Namespace, *, s
     return 0
 
 
+def stability_options(args: argparse.Namespace) -> dict[str, Any]:
+    """core.design's up / friction / rank_stability from --up and --friction (ranking when either is given)."""
+    from core.cli.stability_cmd import parse_vector
+
+    up = parse_vector(args.up, "--up") if args.up is not None else getattr(args, "report_up", None)
+    friction = 0.4 if args.friction is None else args.friction
+    return {"up": up, "friction": friction, "rank_stability": args.up is not None or args.friction is not None}
+
+
 def format_summary(result, written: dict[str, Any], out: Path) -> str:
     t = result.record.get("timings", {})
     lines = [f"{'valid' if result.valid else 'NOT valid'} design of {len(result.directions)} parts "
              f"({result.stage} stage): {result.reason}"]
     for p, stays in zip(result.parts, result.record["held"]):
         lines.append(f"  {p.label}: volume {p.volume:.6g} mm^3" + (" (stays put: zero direction)" if stays else ""))
+    if result.record.get("stability"):
+        from core.physics.design_section import summary_line
+
+        lines.append(summary_line(result.record["stability"]))
     lines.append(f"wrote into {out.resolve()}:")
     for kind, value in written.items():
         for path in value if isinstance(value, list) else [value]:

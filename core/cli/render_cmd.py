@@ -1,4 +1,5 @@
-"""`coordasm render`: PNG pictures of a design (assembled, exploded, disassembly sequence, contacts).
+"""`coordasm render`: PNG pictures of a design (assembled, exploded, disassembly sequence, contacts, and
+the stability pictures: contact forces, and the range of up directions that hold).
 
     coordasm render DESIGN_DIR_OR_STEP [--directions FILE] --out DIR [--frames N] [--json]
 
@@ -53,6 +54,24 @@ def _design_directions(meta: Path | None):
     return None if d is None else np.asarray(d, dtype=float)
 
 
+def _stability_pictures(solids, directions, meta: Path | None, out: str, title: str) -> list[str]:
+    """contact_forces.png and tilt_range.png, under design.json's stability up and clearance (else +Z, 0)."""
+    from core.physics.design_section import DEFAULT_UP, design_stability
+    from core.render.stability_views import render_contact_forces, render_tilt_range
+
+    data = json.loads(meta.read_text()) if meta is not None else {}
+    up = (data.get("stability") or {}).get("up") or DEFAULT_UP
+    friction = (data.get("stability") or {}).get("friction", 0.4)
+    gap = float((data.get("inputs") or {}).get("clearance", 0.0))
+    d = directions if directions is not None else np.zeros((0, 3))
+    d = d if len(d) else None
+    report, support = design_stability(solids, d, up, friction, gap)
+    forces = render_contact_forces(solids, report, Path(out) / "contact_forces.png", title=f"{title}, {support}")
+    if report.ground:  # on a frictionless floor any tilt slides the whole: show the joint's own range
+        report, support = design_stability(solids, d, up, friction, gap, floor=False)
+    return [forces, render_tilt_range(report, Path(out) / "tilt_range.png", title=f"{title}, {support}")]
+
+
 def run(args) -> int:
     from core.verifier import verify
     from core.io.directions import read_directions
@@ -84,6 +103,7 @@ def run(args) -> int:
     written = [pics[k] for k in ("assembled", "exploded", "sequence") if k in pics] + pics.get("frames", [])
     if "contacts" in pics:
         written.append(pics["contacts"])
+    written += _stability_pictures(solids, directions, meta, args.out, title)
     summary = {"written": written, "directions_from": source,
                "unique_coordinate_motion": bool(report.unique_coordinate_motion), "reason": report.reason,
                "contact_counts": pics.get("contact_counts"), "contact_areas_mm2": pics.get("contact_areas")}

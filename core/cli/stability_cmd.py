@@ -84,18 +84,12 @@ def _f(v, fmt: str = ".4g", none: str = "n/a") -> str:
     return none if v is None else format(v, fmt)
 
 
-def summary_line(d: dict) -> str:
-    """One line: holds or not at mu, and mu*."""
-    mu = d["min_friction"]
-    need = "no friction needed" if mu == 0 else ("no friction coefficient makes it hold" if mu is None
-                                                  else f"needs mu >= {mu:.3g}")
-    return f"{'HOLDS' if d['holds'] else 'DOES NOT HOLD'} at mu = {d['friction']:g} ({need})"
-
-
 def format_report(d: dict) -> str:
+    from core.physics.stability import verdict_line
+
     support = "floor under the lowest points" if d["ground"] else f"parts {', '.join(map(str, d['held']))} held"
     slope = d["energy_slope"]
-    lines = [f"stability: {summary_line(d)}",
+    lines = [f"stability: {verdict_line(d)}",
              f"  up {tuple(round(x, 4) for x in d['up'])}, support: {support}",
              f"  without friction: {'stable' if d['stable_without_friction'] else 'not stable'}"
              + ("" if slope is None else f"; energy slope dU/dlambda = {slope:.6g} (weight x mm per mm of motion; "

@@ -14,7 +14,8 @@ import numpy as np
 from core.errors import InputError
 from core.kinematics.contact_set import PointContacts
 
-GROUND_REL_TOL = 1e-4   # points within this fraction of the bbox diagonal of the lowest one touch the floor
+GROUND_REL_TOL = 3e-3   # points within this fraction of the bbox diagonal of the lowest one touch the floor
+                        # (a scanned base is flat only to scan precision: the bunny's two base parts differ by 0.5 mm)
 GROUND = -1             # "part index" of the floor in reports
 
 

@@ -92,6 +92,14 @@ class StabilityReport:
         }
 
 
+def verdict_line(d: dict[str, Any]) -> str:
+    """One line from a report's to_dict(): holds or not at mu, and mu*."""
+    mu = d["min_friction"]
+    need = "no friction needed" if mu == 0 else ("no friction coefficient makes it hold" if mu is None
+                                                  else f"needs mu >= {mu:.3g}")
+    return f"{'HOLDS' if d['holds'] else 'DOES NOT HOLD'} at mu = {d['friction']:g} ({need})"
+
+
 def _num(v) -> float | None:
     return None if v is None or not np.isfinite(v) else float(v)
 
@@ -137,6 +145,25 @@ def _motion(setting: Setting, directions: np.ndarray | None) -> tuple[np.ndarray
         twists[setting.free] = report.motion[:f]
         return twists, True, info
     return None, False, info
+
+
+def _blocked_by_support(setting: Setting, twists: np.ndarray | None) -> bool | None:
+    """Does the motion push a free part into the support (a held part or the floor) at some contact?"""
+    if twists is None:
+        return None
+    pc = setting.contacts
+    f = setting.n_free
+    on_support = (pc.part_i == f) | (pc.part_j == f)
+    if not on_support.any():
+        return False
+    v = np.zeros((f + 1, 6))
+    v[:f] = twists[setting.free]
+    pos = pc.positions
+    vi = v[pc.part_i, :3] + np.cross(v[pc.part_i, 3:], pos)
+    vj = v[pc.part_j, :3] + np.cross(v[pc.part_j, 3:], pos)
+    closing = np.einsum("ij,ij->i", pc.normals, vi - vj)
+    speed = float(np.abs(twists).max()) or 1.0
+    return bool(np.any(closing[on_support] < -1e-9 * speed))
 
 
 def _velocity_sum(setting: Setting, twists: np.ndarray) -> np.ndarray:
@@ -252,7 +279,7 @@ def _analyse(setting: Setting, d, friction: float, labels: list[str], t0: float,
     t_play = time.perf_counter()
 
     checks: dict[str, Any] = {
-        "motion": motion_info,
+        "motion": motion_info, "motion_blocked_by_support": _blocked_by_support(setting, twists),
         "closed_form_stable": closed, "equilibrium_lp_stable": lp_stable,
         "agree": closed is None or closed == lp_stable,
         "tilt_margin_confirmed_by_lp": confirmed,
