@@ -256,3 +256,37 @@ def test_api_bad_input_raises_input_error():
         core.stability(incline(), held=[0], up=(0, 0, 0))
     with pytest.raises(InputError):
         core.stability(incline(), held=[0], ground=True)
+
+
+# ------------------------------------------------------------------------------ design and pictures
+
+def test_design_has_a_stability_section_and_ranks_by_it():
+    plain = core.design("box", preset="planar3")
+    sec = plain.record["stability"]
+    assert sec["support"] == "floor" and sec["up"] == [0.0, 0.0, 1.0]
+    assert plain.summary()["stability"]["holds"] == sec["holds"]
+    json.dumps(plain.record["stability"], allow_nan=False)
+    # tipped 60 degrees the box cannot stand on its lowest edge: it goes on a stand, and ranking compares
+    ranked = core.design("box", preset="planar3", up=tilted_up(60.0, (0.6, 0.8, 0)), friction=0.2,
+                         rank_stability=True)
+    rsec = ranked.record["stability"]
+    assert rsec["support"].startswith("stand")
+    scores = [((0 if r["holds"] else 1), np.inf if r["min_friction"] is None else r["min_friction"])
+              for r in rsec["ranked"]]
+    chosen = (0 if rsec["holds"] else 1, np.inf if rsec["min_friction"] is None else rsec["min_friction"])
+    assert len(scores) >= 2 and chosen == min(scores)
+
+
+def test_stability_pictures(tmp_path):
+    from core.render.stability_views import render_contact_forces, render_tilt_range
+    from PIL import Image
+
+    parts = cabinet_and_drawer(0.5)
+    r = core.stability(parts, directions=DRAWER_DIRS, up=tilted_up(10.0, (-1, 0, 0)), gap=0.5)
+    forces = np.asarray(Image.open(render_contact_forces(parts, r, tmp_path / "f.png")).convert("RGB"), float)
+    tilt = np.asarray(Image.open(render_tilt_range(r, tmp_path / "t.png")).convert("RGB"), float)
+    # arrows are drawn in blue-to-red heat colours; the map has both verdicts (a hemisphere holds)
+    assert np.sum((forces[..., 0] > 150) & (forces[..., 1] < 90)) > 50
+    green = np.sum((tilt[..., 1] > 150) & (tilt[..., 0] < 120))
+    red = np.sum((tilt[..., 0] > 180) & (tilt[..., 1] < 110))
+    assert green > 0.3 * (green + red) and red > 0.3 * (green + red)
