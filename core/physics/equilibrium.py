@@ -7,8 +7,8 @@ by the model length L).  Forces are divided by the total weight W of the free pa
 
 Coulomb friction |tau_c| <= mu lambda_c is a second-order cone.  It is replaced by tangent planes
 cos(phi) tau_1 + sin(phi) tau_2 <= mu lambda (an outer polygon), refined by cutting planes: a solution
-whose tangential force leaves the true cone by more than CUT_TOL gets a plane at its own angle, until none
-does.  So "infeasible" is exact (the outer polygon contains the cone), and "feasible" holds in the true cone
+whose tangential force leaves the true cone by more than CUT_TOL gets planes at its own angle and 4 degrees
+either side, until none does.  So "infeasible" is exact (the outer polygon contains the cone), and "feasible" holds in the true cone
 with mu (1 + CUT_TOL).  mu* is bracketed by bisection to MU_RTOL.
 """
 from __future__ import annotations
@@ -25,8 +25,9 @@ CUT_TOL = 3e-3        # a tangential force within (1 + CUT_TOL) mu lambda counts
 CUT_ABS = 1e-6        # ... or within this much of W (HiGHS keeps rows feasible to ~1e-7 absolute)
 MU_RTOL = 4e-3        # bisection stops when hi / lo <= 1 + MU_RTOL (with CUT_TOL: mu* within 1 %)
 MU_CAP = 1e4          # mu above this is reported as "no friction makes it hold"
-INITIAL_CUTS = 8      # planes per contact before refinement (an octagon around the cone)
-MAX_CUT_ROUNDS = 40
+INITIAL_CUTS = 16     # planes per contact before refinement (a 16-gon around the cone)
+MAX_CUT_ROUNDS = 100
+CUT_FAN = np.radians([0.0, -4.0, 4.0])  # planes added per violation: at its angle and either side
 FORCE_TOL = 1e-7      # a contact carries force when lambda > FORCE_TOL W
 
 
@@ -171,8 +172,8 @@ def with_friction(system: ForceSystem, mu: float | None) -> Forces | None:
             mag = np.hypot(t1, t2)
             out = np.flatnonzero(mag > mu * lam * (1 + CUT_TOL) + CUT_ABS)
             if len(out):
-                for k in out:
-                    system.cuts[k] = np.append(system.cuts[k], np.arctan2(t2[k], t1[k]))
+                for k in out:  # a fan of planes: the next solution cannot just slide to a neighbouring angle
+                    system.cuts[k] = np.append(system.cuts[k], np.arctan2(t2[k], t1[k]) + CUT_FAN)
                 continue
         return Forces(lam, t1[:, None] * system.e1 + t2[:, None] * system.e2)
     raise EquilibriumError(f"friction cone refinement did not converge in {MAX_CUT_ROUNDS} rounds at mu={mu}")

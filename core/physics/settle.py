@@ -9,7 +9,7 @@ VIRTUAL_GAP * L (an infinitesimal clearance that only decides sides).  The conta
 settled state are the ones that may carry force; opposite faces of one pair cannot both close, because
 each would need the part to move by its gap towards the other.  A small L1 penalty on the twist picks
 the settled state with the least motion (no rotation unless a contact forces it), and a box of BOX_GAPS
-gaps stops a part that gravity drives out without friction (it then rests on what it slides along).
+gaps per free part stops a part that gravity drives out without friction (it then rests on what it slides along).
 The KKT multipliers of this LP are a frictionless equilibrium on the closed contacts, which is why a
 design that holds without friction keeps holding on its settled contacts.
 """
@@ -23,9 +23,9 @@ from core.physics.equilibrium import EquilibriumError, _columns
 from core.physics.setting import Setting
 
 VIRTUAL_GAP = 1e-4   # zero gaps settle as this fraction of the model length
-BOX_GAPS = 50.0      # the twist box, in largest gaps
+BOX_GAPS = 50.0      # the twist box, in largest gaps per free part
 PENALTY = 1e-4       # L1 weight of the twist, relative to the lightest free part's energy coefficient
-CLOSED_RTOL = 1e-5   # a contact with slack below this fraction of its gap is closed
+CLOSED_RTOL = 1e-3   # a contact with slack below this fraction of its gap is closed (HiGHS is feasible to ~1e-7)
 
 
 def settled_gaps(setting: Setting) -> np.ndarray:
@@ -48,7 +48,7 @@ def settle(setting: Setting) -> tuple[np.ndarray, np.ndarray]:
     penalty = PENALTY * float(setting.mass[setting.free].min()) / setting.weight
     c = np.concatenate([energy + penalty, -energy + penalty])  # Y = Y+ - Y-
     a_ub = sp.hstack([-rows, rows]).tocsr()
-    box = BOX_GAPS * float(g.max())
+    box = BOX_GAPS * float(g.max()) * max(1, f)  # plays add up along a chain of parts
     res = linprog(c, A_ub=a_ub, b_ub=g, bounds=[(0, box)] * (12 * f), method="highs-ds")
     if res.status != 0 or res.x is None:
         raise EquilibriumError(f"settling LP failed: {res.message}")

@@ -237,10 +237,15 @@ def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: boo
     setting = build_setting(solids, detection.contacts, region_gap, directions=d, held=held, ground=ground,
                             up=up, density=density)
     t_setup = time.perf_counter()
-    return _analyse(setting, d, friction, labels, t0, t_setup)
+    return analyse_setting(setting, d, friction, labels, t0, t_setup)
 
 
-def _analyse(setting: Setting, d, friction: float, labels: list[str], t0: float, t_setup: float) -> StabilityReport:
+def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, labels: list[str],
+                    t0: float | None = None, t_setup: float | None = None) -> StabilityReport:
+    """Everything after the setting is built (also for benchmarks on synthetic contacts); t0 / t_setup are
+    perf_counter stamps of the start and of the end of setup (default: now)."""
+    t_setup = time.perf_counter() if t_setup is None else t_setup
+    t0 = t_setup if t0 is None else t0
     twists, unique, motion_info = _motion(setting, d)
     slope = total = None
     if twists is not None:
