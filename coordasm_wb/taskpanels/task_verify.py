@@ -1,9 +1,10 @@
-"""Task panel: run the verifier on an assembly or parts, colour the faces, show the report."""
+"""Task panel: run the verifier on an assembly or parts, colour the faces, show the report; below it, whether
+the assembly holds under its weight (Up and Friction fields, optional colouring of the contacts by force)."""
 from __future__ import annotations
 
 import FreeCAD
 import FreeCADGui
-from PySide2 import QtCore, QtWidgets
+from PySide import QtCore, QtGui
 
 from coordasm_wb.colors import CONTACT_COLORS
 
@@ -43,6 +44,35 @@ def report_html(r: dict) -> str:
     return "".join(lines)
 
 
+def _num(v, fmt: str = ".3g", none: str = "n/a") -> str:
+    return none if v is None else format(v, fmt)
+
+
+def stability_html(d: dict) -> str:
+    """core.stability's dict as a short report: holds / mu* / energy slope / tilt margin / play."""
+    mu = d.get("min_friction")
+    holds = d.get("holds")
+    verdict = (f"<b style='color:#1a7f1a'>Holds at mu = {d['friction']:g}</b>" if holds
+               else f"<b style='color:#c00'>Does not hold at mu = {d['friction']:g}</b>")
+    need = "no friction needed" if mu == 0 else ("no mu makes it hold" if mu is None else f"mu* = {mu:.3g}")
+    slope = d.get("energy_slope")
+    lines = [verdict, f" ({need})<br>",
+             f"Without friction: {'stable' if d.get('stable_without_friction') else 'not stable'}; "
+             f"energy slope: {_num(slope, '.5g')}"
+             + ("" if slope is None else (" (gravity drives the motion)" if slope < 0 else " (gravity resists it)")),
+             f"<br>Tilt margin: {_num(d.get('tilt_margin_deg'), '.2f')} deg",
+             f"<br>Play: rotation {_num(d.get('max_play_rotation_deg'), '.3g', 'unbounded')} deg, "
+             f"translation {_num(d.get('max_play_translation_mm'), '.3g', 'unbounded')} mm",
+             f"<br>Contact points carrying force: {d.get('n_carrying')} of {d.get('n_contacts')}"]
+    rows = "".join(f"<tr><td>{e['labels'][0]} - {e['labels'][1]}</td><td>{e['normal_force']:.4g}</td>"
+                   f"<td>{e['friction_force']:.4g}</td><td>{e['carrying']}/{e['points']}</td></tr>"
+                   for e in d.get("contact_forces", []))
+    if rows:
+        lines.append("<table cellpadding='2'><tr><th>pair</th><th>normal</th><th>friction</th><th>points</th></tr>"
+                     + rows + "</table>")
+    return "".join(lines)
+
+
 class TaskVerify:
     def __init__(self, objects):
         from coordasm_wb.make.verify import part_objects, verify
@@ -50,24 +80,67 @@ class TaskVerify:
         self.parts, _ = part_objects(objects)
         self._saved = [(o, list(o.ViewObject.DiffuseColor), tuple(o.ViewObject.ShapeColor)) for o in self.parts
                        if o.ViewObject is not None]
-        QtWidgets.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
+        QtGui.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
         try:
             self.report = verify(objects, color=True)
         finally:
-            QtWidgets.QApplication.restoreOverrideCursor()
-        self.form = QtWidgets.QWidget()
+            QtGui.QApplication.restoreOverrideCursor()
+        self.form = QtGui.QWidget()
         self.form.setWindowTitle("Verify coordinate motion")
-        lay = QtWidgets.QVBoxLayout(self.form)
-        text = QtWidgets.QTextBrowser()
+        lay = QtGui.QVBoxLayout(self.form)
+        text = QtGui.QTextBrowser()
         text.setHtml(report_html(self.report))
         text.setMinimumHeight(260)
         lay.addWidget(text)
-        self.keep = QtWidgets.QCheckBox("Keep the contact colours after closing")
+        self.keep = QtGui.QCheckBox("Keep the contact colours after closing")
         lay.addWidget(self.keep)
+        lay.addWidget(self._stability_box(objects))
         FreeCAD.Console.PrintMessage(f"CoordAsm verify: {self.report.get('reason')}\n")
 
+    def _stability_box(self, objects) -> "QtGui.QGroupBox":
+        box = QtGui.QGroupBox("Does it hold? (gravity along -Up)")
+        form = QtGui.QFormLayout(box)
+        self.up = QtGui.QLineEdit("0, 0, 1")
+        self.friction = QtGui.QDoubleSpinBox()
+        self.friction.setRange(0.0, 10.0)
+        self.friction.setDecimals(3)
+        self.friction.setSingleStep(0.05)
+        self.friction.setValue(0.4)
+        self.by_force = QtGui.QCheckBox("Colour the contacts by force")
+        run = QtGui.QPushButton("Check stability")
+        self.stab_text = QtGui.QTextBrowser()
+        self.stab_text.setMinimumHeight(160)
+        form.addRow("Up", self.up)
+        form.addRow("Friction", self.friction)
+        form.addRow(self.by_force)
+        form.addRow(run)
+        form.addRow(self.stab_text)
+        run.clicked.connect(lambda: self._run_stability(objects))
+        return box
+
+    def _run_stability(self, objects) -> None:
+        from coordasm_wb.make.stability import stability
+
+        try:
+            up = [float(x) for x in self.up.text().replace(";", ",").split(",")]
+            if len(up) != 3:
+                raise ValueError
+        except ValueError:
+            self.stab_text.setHtml("<b style='color:#c00'>Up must be three numbers X, Y, Z, e.g. 0, 0, 1</b>")
+            return
+        QtGui.QApplication.setOverrideCursor(QtCore.Qt.WaitCursor)
+        try:
+            d = stability(objects, up=up, friction=self.friction.value(), color=self.by_force.isChecked())
+        except ValueError as exc:  # core.InputError is a ValueError: a bad Up or selection, said in one line
+            self.stab_text.setHtml(f"<b style='color:#c00'>{exc}</b>")
+            return
+        finally:
+            QtGui.QApplication.restoreOverrideCursor()
+        self.stab_text.setHtml(stability_html(d))
+        FreeCAD.Console.PrintMessage(f"CoordAsm stability: holds={d['holds']} mu*={d['min_friction']}\n")
+
     def getStandardButtons(self):
-        return int(QtWidgets.QDialogButtonBox.Close)
+        return int(QtGui.QDialogButtonBox.Close)
 
     def reject(self):
         if not self.keep.isChecked():

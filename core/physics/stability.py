@@ -58,6 +58,23 @@ class StabilityReport:
     setting: Setting | None = None
     forces: Forces | None = None
     force_index: np.ndarray | None = None
+    regions: list[dict[str, Any]] = field(default_factory=list)  # verify's contact regions (faces per part)
+
+    def face_forces(self) -> dict[tuple[int, int], float]:
+        """{(part, face index in the part): total normal force its contact points carry} (floor excluded)."""
+        out: dict[tuple[int, int], float] = {}
+        if self.forces is None or self.setting is None:
+            return out
+        s = self.setting
+        for row, c in enumerate(self.force_index.tolist()):
+            r = int(s.contacts.region[c])
+            if r >= len(self.regions) or not self.forces.carrying()[row]:
+                continue
+            load = float(self.forces.normal[row] * s.weight)
+            for part, face in zip((s.part_i[c], s.part_j[c]), self.regions[r].get("faces", [])):
+                if part >= 0:
+                    out[(int(part), int(face))] = out.get((int(part), int(face)), 0.0) + load
+        return out
 
     def __bool__(self) -> bool:
         return self.holds
@@ -237,7 +254,9 @@ def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: boo
     setting = build_setting(solids, detection.contacts, region_gap, directions=d, held=held, ground=ground,
                             up=up, density=density)
     t_setup = time.perf_counter()
-    return analyse_setting(setting, d, friction, labels, t0, t_setup)
+    report = analyse_setting(setting, d, friction, labels, t0, t_setup)
+    report.regions = detection.regions
+    return report
 
 
 def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, labels: list[str],

@@ -5,6 +5,7 @@
 tests/test_freecad_integration.py runs this with a fresh HOME.  rc 1 on any failure.
 """
 import json
+import math
 import os
 import time
 import shutil
@@ -290,6 +291,27 @@ class TestAssembly(Timed):
         self.assertIn("separating", classes)
         self.assertNotIn("blocking", classes)
         self.assertEqual(r["objects"], [k.Name for k in parts_of(self.asm)])
+
+    def test_stability(self):
+        # stacked boxes held at the bottom: the upper box rests on the lower, no friction needed; tipped by
+        # 20 degrees it needs mu = tan(20) (hand answer), and the loaded faces get force colours
+        a = self.doc.addObject("Part::Box", "Base")
+        b = self.doc.addObject("Part::Box", "Top")
+        b.Placement.Base.z = 10
+        a.recompute()
+        b.recompute()
+        try:
+            level = coordasm_wb.stability([a, b], directions=[(0, 0, 0), (0, 0, 1)])
+            self.assertTrue(level["holds"])
+            self.assertEqual(level["min_friction"], 0.0)
+            tipped = coordasm_wb.stability([a, b], up=(math.sin(math.radians(20)), 0, math.cos(math.radians(20))),
+                                           directions=[(0, 0, 0), (0, 0, 1)])
+            self.assertAlmostEqual(tipped["min_friction"], math.tan(math.radians(20)), delta=0.01 * math.tan(math.radians(20)))
+            loaded = [f for row in tipped["face_forces"].values() for f in row if f > 0]
+            self.assertEqual(len(loaded), 2)  # the top face of Base and the bottom face of Top
+        finally:
+            self.doc.removeObject(a.Name)
+            self.doc.removeObject(b.Name)
 
     def test_verify_stacked_boxes_is_not_unique(self):
         a = self.doc.addObject("Part::Box", "Lower")
