@@ -49,10 +49,6 @@ class Setting:
         return len(self.free)
 
     @property
-    def support(self) -> int:
-        return self.n_free
-
-    @property
     def weight(self) -> float:
         """Total weight of the free parts (the unit the solvers scale forces by)."""
         return float(self.mass[self.free].sum())
