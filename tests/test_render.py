@@ -147,8 +147,8 @@ def test_cli_render_design_folder(parts, tmp_path, capsys):
     assert cli_main(["render", str(folder), "--out", str(out), "--frames", "3", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["assembled.png", "contacts.png", "exploded.png", "sequence.png",
-                     "sequence_00.png", "sequence_01.png", "sequence_02.png"]
+    assert names == ["assembled.png", "contact_forces.png", "contacts.png", "exploded.png", "sequence.png",
+                     "sequence_00.png", "sequence_01.png", "sequence_02.png", "tilt_range.png"]
     assert summary["directions_from"].endswith("design.json")
     # the quarters slide apart diagonally: every contact face separates
     assert summary["contact_counts"]["separating"] == 4 and summary["contact_counts"]["blocking"] == 0
