@@ -90,14 +90,9 @@ def _first_hit_on(geo: PartGeometry, i: int, j: int, sign: float, sep: float) ->
     (outwards) or all material (inwards) there.  None if no sample sees face j that way."""
     g = geo.faces[i]
     n = g.normal
-    for p, inner in zip(g.samples.points, g.samples.interior):
-        if not inner:
-            continue
-        hit = geo.caster.first_hit(p + sign * geo.ray_offset * n, sign * n)
-        if hit is None:
-            continue
-        dist, face = hit
-        if geo.face_index(face) == j and abs(dist + geo.ray_offset - sep) <= 10 * geo.ray_offset:
+    pts = g.samples.points[g.samples.interior]
+    for p, hit in zip(pts, geo.caster.hits(pts + sign * geo.ray_offset * n, sign * n)):
+        if hit is not None and hit[1] == j and abs(hit[0] + geo.ray_offset - sep) <= 10 * geo.ray_offset:
             return p
     return None
 

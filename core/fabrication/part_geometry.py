@@ -21,7 +21,6 @@ from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.GeomLib import GeomLib_IsPlanarSurface
 from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
-from OCP.TopTools import TopTools_IndexedMapOfShape
 
 from core.fabrication import probes
 from core.realize.topology import raw_faces
@@ -90,17 +89,13 @@ class PartGeometry:
     length: float                       # the input's bbox diagonal (mm): the scale of every tolerance
     tol: float                          # mm: on-surface distance and slack of the length rules
     faces: list[FaceGeometry]
-    caster: probes.RayCaster
-    index: TopTools_IndexedMapOfShape   # face -> 1-based index in faces
+    caster: probes.RayCaster            # over the part's faces, hits by face index
     _reach: dict = field(default_factory=dict)
 
     @property
     def ray_offset(self) -> float:
         """mm: rays start this far off the face (10 tol, far above the intersector's tolerance)."""
         return 10.0 * self.tol
-
-    def face_index(self, face: TopoDS_Face) -> int:
-        return self.index.FindIndex(face) - 1
 
     def face_class(self, i: int, d: np.ndarray) -> FaceClass:
         """The class of face i in the setup with tool axis d (unit)."""
@@ -132,12 +127,9 @@ class PartGeometry:
         key = (i, tuple(np.round(d, 12)))
         if key not in self._reach:
             g = self.faces[i]
-            hit = None
-            for p, n in zip(g.samples.points, g.samples.normals):
-                if self.caster.first_hit(p + self.ray_offset * n, d) is not None:
-                    hit = p
-                    break
-            self._reach[key] = hit
+            origins = g.samples.points + self.ray_offset * g.samples.normals
+            self._reach[key] = next((p for p, hit in zip(g.samples.points, self.caster.hits(origins, d))
+                                     if hit is not None), None)
         return self._reach[key]
 
     def cuttable(self, i: int, d: np.ndarray) -> bool:
@@ -174,9 +166,8 @@ def part_geometry(part, input_shape, tool_radius: float, tol: float | None = Non
     probes.mesh_shape(part.wrapped, 0.2 * spacing)
     near_input = probes.BoundaryDistance(raw_faces(inp), tol)
     faces = []
-    index = TopTools_IndexedMapOfShape()
-    for f in raw_faces(part):
-        index.Add(f)
+    raw = raw_faces(part)
+    for f in raw:
         s = probes.face_samples(f, spacing)
         test = s.points[s.interior] if s.interior.any() else s.points
         pick = test[np.linspace(0, len(test) - 1, min(CUT_TEST_SAMPLES, len(test))).astype(int)] if len(test) else test
@@ -197,5 +188,5 @@ def part_geometry(part, input_shape, tool_radius: float, tol: float | None = Non
         else:
             _curvature(g)
         faces.append(g)
-    caster = probes.RayCaster(part.wrapped, 4.0 * length, 0.01 * tol)
-    return PartGeometry(part, float(tool_radius), length, tol, faces, caster, index)
+    caster = probes.RayCaster(raw, 4.0 * length, 0.01 * tol)
+    return PartGeometry(part, float(tool_radius), length, tol, faces, caster)

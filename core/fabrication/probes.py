@@ -1,7 +1,7 @@
 """Geometric probes on raw OCCT shapes for the fabrication checks (lengths in mm).
 
 * face_samples:     points on a face (inside it, on its exact surface) with outward unit normals;
-* RayCaster:        first hit of a ray with a shape's faces (OCCT's IntCurvesFace);
+* RayCaster:        first hit of a ray with a list of faces (OCCT's IntCurvesFace);
 * BoundaryDistance: is a point within a tolerance of a shape's boundary (bounding boxes, then
                     BRepExtrema per face);
 * is_inside:        point-in-solid classification (BRepClass3d).
@@ -10,6 +10,7 @@ None of them knows about parts, cuts or tools: the rules live in core.fabricatio
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,7 @@ from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
 from OCP.Bnd import Bnd_Box
 from OCP.GProp import GProp_GProps
 from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
-from OCP.IntCurvesFace import IntCurvesFace_ShapeIntersector
+from OCP.IntCurvesFace import IntCurvesFace_Intersector
 from OCP.TopAbs import TopAbs_IN, TopAbs_OUT, TopAbs_REVERSED
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
@@ -121,7 +122,7 @@ def _sub_centroids(n: int) -> np.ndarray:
     return np.column_stack([1 - b.sum(axis=1), b])
 
 
-def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 600, pull: float = 0.02) -> FaceSamples:
+def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 150, pull: float = 0.02) -> FaceSamples:
     """Points of the face about `spacing` mm apart (at most about max_samples): the centroids of its
     mesh triangles split into sub-triangles no longer than `spacing`, and each mesh vertex moved
     `pull` of the way towards the centroid of a triangle it belongs to.  The shape must have been
@@ -196,25 +197,63 @@ def _evaluate(face: TopoDS_Face, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return pts, nrm
 
 
-class RayCaster:
-    """First intersection of rays with the faces of one shape (OCCT IntCurvesFace)."""
+def _face_boxes(faces: list[TopoDS_Face], pad: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact bounding boxes (lo, hi: (n, 3)) of the faces, grown by pad (mm)."""
+    boxes = []
+    for f in faces:
+        box = Bnd_Box()
+        BRepBndLib.AddOptimal_s(f, box, False, False)
+        boxes.append(box.Get())
+    b = np.array(boxes, dtype=float).reshape(-1, 6)
+    return b[:, :3] - pad, b[:, 3:] + pad
 
-    def __init__(self, shape: TopoDS_Shape, length: float, tol: float):
+
+class RayCaster:
+    """First intersection of rays with a list of faces (OCCT IntCurvesFace, one intersector per
+    face, tried only where the ray crosses the face's bounding box, nearest box first)."""
+
+    def __init__(self, faces: list[TopoDS_Face], length: float, tol: float):
         """length: how far (mm) a ray is followed, at least the shape's size; tol: intersection
         tolerance (mm), far below the offsets the callers start their rays with."""
-        self._ix = IntCurvesFace_ShapeIntersector()
-        self._ix.Load(shape, tol)
-        self._length = length
+        self._faces = faces
+        self._ix: dict[int, IntCurvesFace_Intersector] = {}
+        self._lo, self._hi = _face_boxes(faces, tol)
+        self._length, self._tol = length, tol
 
-    def first_hit(self, origin: np.ndarray, direction: np.ndarray) -> tuple[float, TopoDS_Face] | None:
-        """(distance, face) of the nearest hit at a positive distance along the ray, or None."""
+    def hits(self, origins: np.ndarray, direction: np.ndarray) -> Iterator[tuple[float, int] | None]:
+        """For each origin (n, 3) in turn, the (distance, face index) of the nearest hit at a positive
+        distance along `direction`, or None.  Lazy: a caller may stop at the first answer it needs."""
         d = direction / np.linalg.norm(direction)
+        o = np.asarray(origins, dtype=float)[:, None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0, t1 = (self._lo[None] - o) / d, (self._hi[None] - o) / d
+        # an axis the ray runs parallel to: all or nothing, by where the origin is
+        flat = np.abs(d) < 1e-300
+        inside = (self._lo[None] <= o) & (o <= self._hi[None])
+        t_near = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(t0, t1)).max(axis=2)
+        t_far = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(t0, t1)).min(axis=2)
+        crossed = (t_far >= np.maximum(t_near, 0.0)) & (t_near <= self._length)
+        for r in range(len(o)):
+            cand = np.nonzero(crossed[r])[0]
+            yield self._nearest(o[r, 0], d, cand[np.argsort(t_near[r, cand])], t_near[r]) if len(cand) else None
+
+    def _nearest(self, origin: np.ndarray, d: np.ndarray, order: np.ndarray, t_near: np.ndarray):
         line = gp_Lin(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, d)))
-        self._ix.Perform(line, 0.0, self._length)
-        if not self._ix.IsDone() or self._ix.NbPnt() == 0:
-            return None
-        best = min(range(1, self._ix.NbPnt() + 1), key=self._ix.WParameter)
-        return float(self._ix.WParameter(best)), self._ix.Face(best)
+        best: tuple[float, int] | None = None
+        for k in order:
+            if best is not None and t_near[k] > best[0]:
+                break
+            ix = self._ix.get(int(k))
+            if ix is None:
+                ix = self._ix[int(k)] = IntCurvesFace_Intersector(self._faces[int(k)], self._tol)
+            ix.Perform(line, 0.0, self._length)
+            if not ix.IsDone():
+                raise RuntimeError(f"OCCT ray intersection failed on face {int(k)}")
+            for i in range(1, ix.NbPnt() + 1):
+                w = ix.WParameter(i)
+                if w >= 0 and (best is None or w < best[0]):
+                    best = (float(w), int(k))
+        return best
 
 
 class BoundaryDistance:
@@ -223,13 +262,7 @@ class BoundaryDistance:
     def __init__(self, faces: list[TopoDS_Face], tol: float):
         self._faces = faces
         self._tol = tol
-        boxes = []
-        for f in faces:
-            box = Bnd_Box()
-            BRepBndLib.AddOptimal_s(f, box, False, False)
-            boxes.append(box.Get())
-        b = np.array(boxes).reshape(-1, 6)
-        self._lo, self._hi = b[:, :3] - tol, b[:, 3:] + tol
+        self._lo, self._hi = _face_boxes(faces, tol)
 
     def near(self, point: np.ndarray) -> bool:
         """True when some face of the shape is within tol of the point."""
