@@ -3,5 +3,7 @@ mill, each part fixed in a few setups (tool axes).  These checks judge only the 
 input shape and the setups; they import nothing from the design stages."""
 from core.fabrication.cnc3 import (Cnc3Report, FaceCut, PartCuttability, check_assembly, check_part,
                                    propose_setups)
+from core.fabrication.faces import interface_metrics
 
-__all__ = ["Cnc3Report", "FaceCut", "PartCuttability", "check_assembly", "check_part", "propose_setups"]
+__all__ = ["Cnc3Report", "FaceCut", "PartCuttability", "check_assembly", "check_part", "propose_setups",
+           "interface_metrics"]
