@@ -2,6 +2,7 @@
 hand, and on a realized design.  Tool radius R = 3 mm throughout; blocks are centred on the origin."""
 from __future__ import annotations
 
+import json
 import math
 
 import build123d as bd
@@ -278,3 +279,28 @@ def test_todays_corner_design_has_sharp_pocket_corners():
     assert sum(len(r.sharp_corners) for r in report.parts) >= 4
     assert any(line.startswith("part ") and "sharp inside corner" in line
                for r in report.parts for line in r.problems)
+
+
+def test_cli_reports_exit_codes_and_json(tmp_path, capsys):
+    from core.cli import main
+
+    bd.export_brep(pocket_part(), str(tmp_path / "sharp.brep"))
+    bd.export_brep(pocket_part(R), str(tmp_path / "round.brep"))
+    bd.export_brep(BLOCK, str(tmp_path / "block.brep"))
+    block = str(tmp_path / "block.brep")
+    assert main(["cnc3", str(tmp_path / "sharp.brep"), "--shape", block, "--tool-radius", "3"]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("cnc3: NO") and out.count("sharp inside corner") == 4
+    # the proposed setup for the rounded pocket is +Z alone; given in a file it gives the same verdict
+    assert main(["cnc3", str(tmp_path / "round.brep"), "--shape", block, "--tool-radius", "3", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["ok"] and d["parts"][0]["setups"] == [[0.0, 0.0, 1.0]]
+    (tmp_path / "setups.json").write_text(json.dumps({"setups": [[[0, 0, 1]]]}))
+    assert main(["cnc3", str(tmp_path / "round.brep"), "--shape", block, "--tool-radius", "3",
+                 "--setups", str(tmp_path / "setups.json")]) == 0
+    capsys.readouterr()
+    for bad, what in ((["--tool-radius", "0"], "tool radius"), (["--tool-radius", "3", "--setups", "nope.json"],
+                                                               "does not exist")):
+        assert main(["cnc3", str(tmp_path / "round.brep"), "--shape", block] + bad) == 2
+        err = capsys.readouterr().err
+        assert what in err and len(err.strip().splitlines()) == 1

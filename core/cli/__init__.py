@@ -11,7 +11,7 @@ import sys
 from core.errors import InputError
 
 # module name -> registers one subcommand; a module missing here is simply not offered
-SUBCOMMAND_MODULES = ["verify_cmd", "design_cmd", "demo_cmd", "render_cmd", "stability_cmd"]
+SUBCOMMAND_MODULES = ["verify_cmd", "design_cmd", "demo_cmd", "render_cmd", "stability_cmd", "cnc3_cmd"]
 
 
 def build_parser() -> argparse.ArgumentParser:
