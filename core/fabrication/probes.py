@@ -210,7 +210,9 @@ def _face_boxes(faces: list[TopoDS_Face], pad: float) -> tuple[np.ndarray, np.nd
 
 class RayCaster:
     """First intersection of rays with a list of faces (OCCT IntCurvesFace, one intersector per
-    face, tried only where the ray crosses the face's bounding box, nearest box first)."""
+    face), tried nearest first and only where the ray can meet the face: a planar face where the
+    ray crosses its plane inside the face's bounding box, any other face where the ray crosses its
+    bounding box."""
 
     def __init__(self, faces: list[TopoDS_Face], length: float, tol: float):
         """length: how far (mm) a ray is followed, at least the shape's size; tol: intersection
@@ -219,6 +221,14 @@ class RayCaster:
         self._ix: dict[int, IntCurvesFace_Intersector] = {}
         self._lo, self._hi = _face_boxes(faces, tol)
         self._length, self._tol = length, tol
+        planes = [BRepAdaptor_Surface(f) for f in faces]
+        self._planar = np.array([a.GetType() == GeomAbs_Plane for a in planes], dtype=bool)
+        self._n = np.zeros((len(faces), 3))
+        for k, a in enumerate(planes):
+            if self._planar[k]:
+                self._n[k] = a.Plane().Axis().Direction().Coord()
+        self._c = np.array([self._n[k] @ np.array(a.Plane().Location().Coord()) if self._planar[k] else 0.0
+                            for k, a in enumerate(planes)])
 
     def hits(self, origins: np.ndarray, direction: np.ndarray) -> Iterator[tuple[float, int] | None]:
         """For each origin (n, 3) in turn, the (distance, face index) of the nearest hit at a positive
@@ -233,6 +243,15 @@ class RayCaster:
         t_near = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(t0, t1)).max(axis=2)
         t_far = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(t0, t1)).min(axis=2)
         crossed = (t_far >= np.maximum(t_near, 0.0)) & (t_near <= self._length)
+        # planar faces: where the ray crosses the plane, and only if that point is in the face's box
+        rate = self._n @ d
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_pl = (self._c[None] - o[:, 0] @ self._n.T) / rate[None]
+            q = o + t_pl[:, :, None] * d  # nan where the ray is parallel to the plane: not in the box
+        in_box = np.all((self._lo[None] <= q) & (q <= self._hi[None]), axis=2)
+        meets = (np.abs(rate)[None] > 1e-12) & (t_pl >= 0.0) & (t_pl <= self._length) & in_box
+        crossed = np.where(self._planar[None], meets, crossed)
+        t_near = np.where(self._planar[None], t_pl, t_near)
         for r in range(len(o)):
             cand = np.nonzero(crossed[r])[0]
             yield self._nearest(o[r, 0], d, cand[np.argsort(t_near[r, cand])], t_near[r]) if len(cand) else None
