@@ -61,6 +61,7 @@ def test_pocket_with_tool_radius_rounds_passes():
     assert kinds(res).count("round") == 4 and not res.sharp_corners and not res.small_rounds
     d = res.to_dict()
     assert d["ok"] is True and len(d["faces"]) == len(res.faces)
+    json.dumps(d, allow_nan=False)  # strictly finite
 
 
 def test_pocket_with_rounds_below_the_tool_radius_fails():
@@ -304,3 +305,10 @@ def test_cli_reports_exit_codes_and_json(tmp_path, capsys):
         assert main(["cnc3", str(tmp_path / "round.brep"), "--shape", block] + bad) == 2
         err = capsys.readouterr().err
         assert what in err and len(err.strip().splitlines()) == 1
+
+
+def test_empty_shapes_are_refused():
+    with pytest.raises(InputError, match="part"):
+        check_part("not a shape", BLOCK, [Z], R)
+    with pytest.raises(InputError, match="input shape"):
+        check_part(BLOCK, None, [Z], R)

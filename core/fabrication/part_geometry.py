@@ -22,6 +22,7 @@ from OCP.GeomLib import GeomLib_IsPlanarSurface
 from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
 
+from core.errors import InputError
 from core.fabrication import probes
 from core.realize.topology import raw_faces
 
@@ -32,13 +33,13 @@ LENGTH_TOL_REL = 1e-6  # of the input's bbox diagonal: on the input's surface, a
 CUT_TEST_SAMPLES = 7   # interior samples per face tested against the input's surface
 
 
-def as_shape(shape) -> bd.Shape:
+def as_shape(shape, what: str) -> bd.Shape:
     """A build123d shape for a build123d or OCP shape (indices then agree with faces())."""
-    if isinstance(shape, bd.Shape):
-        return shape
-    if isinstance(shape, TopoDS_Shape):
-        return bd.Shape.cast(shape)
-    raise TypeError(f"expected a build123d or OCP shape, got {type(shape).__name__}")
+    if isinstance(shape, TopoDS_Shape) and not shape.IsNull():
+        shape = bd.Shape.cast(shape)
+    if not isinstance(shape, bd.Shape) or shape.wrapped is None or shape.wrapped.IsNull():
+        raise InputError(f"the {what} must be a non-empty build123d or OCP shape, got {type(shape).__name__}")
+    return shape
 
 
 @dataclass
@@ -101,6 +102,8 @@ class PartGeometry:
         """The class of face i in the setup with tool axis d (unit)."""
         g = self.faces[i]
         R = self.tool_radius
+        if not len(g.samples.points):
+            return FaceClass(None, "the face could not be sampled (no points inside it)")
         if g.surface == "plane":
             c = float(g.normal @ d)
             if c >= COS_TOL:
@@ -156,9 +159,11 @@ def part_geometry(part, input_shape, tool_radius: float, tol: float | None = Non
     """Sample every face of `part`, decide which are cut faces (some interior sample farther than tol
     from the input's boundary), and set up the ray caster.  tol defaults to 1e-6 of the input's
     bbox diagonal."""
-    part = as_shape(part)
-    inp = as_shape(input_shape)
+    part = as_shape(part, "part")
+    inp = as_shape(input_shape, "input shape")
     length = probes.bbox_diagonal(inp.wrapped)
+    if not math.isfinite(length) or length <= 0:
+        raise InputError("the input shape has no extent; give the solid the parts were cut from")
     tol = LENGTH_TOL_REL * length if tol is None else float(tol)
     # sample spacing: the tool radius (the scale of the features the rules are about), within
     # 1/200 .. 1/20 of the model
