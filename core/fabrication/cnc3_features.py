@@ -105,27 +105,34 @@ def slots_and_teeth(geo: PartGeometry, setups: list[np.ndarray], clearance: floa
     "Between" is tested along the normal: from some sample of one face, the ray along its normal
     (outwards for a slot, inwards for a tooth) first meets the part on the other face."""
     R, tol = geo.tool_radius, geo.tol
-    planes = [i for i, g in enumerate(geo.faces) if g.surface == "plane" and g.normal is not None]
+    planes = np.array([i for i, g in enumerate(geo.faces) if g.surface == "plane" and g.normal is not None], dtype=int)
+    if len(planes) < 2:
+        return [], []
+    normal = np.array([geo.faces[i].normal for i in planes])
+    origin = np.array([geo.faces[i].origin for i in planes])
+    cut = np.array([geo.faces[i].is_cut for i in planes], dtype=bool)
     slots, teeth = [], []
-    for x, i in enumerate(planes):
-        for j in planes[x + 1:]:
-            gi, gj = geo.faces[i], geo.faces[j]
-            if gi.normal @ gj.normal > -COS_TOL or not (gi.is_cut or gj.is_cut):
-                continue
-            sep = float((gj.origin - gi.origin) @ gi.normal)  # > 0: j is in front of i (facing)
-            s = _wall_setup(geo, i, setups)
-            if s is None or abs(sep) <= tol:
-                continue
-            if 0 < sep < 2 * R + clearance - tol:
-                where = _first_hit_on(geo, i, j, 1.0, sep)
+    # each pair once: i a cut face, j any plane after it or any input plane (mesh inputs have thousands)
+    for x in np.nonzero(cut)[0]:
+        i = int(planes[x])
+        sep = (origin - origin[x]) @ normal[x]  # > 0: j is in front of i (facing)
+        near = ((normal @ normal[x] <= -COS_TOL) & (np.abs(sep) > tol) & (sep < 2 * R + clearance - tol)
+                & (-sep < 2 * R - tol) & ((np.arange(len(planes)) > x) | ~cut))
+        s = _wall_setup(geo, i, setups) if near.any() else None
+        if s is None:
+            continue
+        for y in np.nonzero(near)[0]:
+            j, w = int(planes[y]), float(sep[y])
+            if w > 0:
+                where = _first_hit_on(geo, i, j, 1.0, w)
                 if where is None:
-                    where = _first_hit_on(geo, j, i, 1.0, sep)
+                    where = _first_hit_on(geo, j, i, 1.0, w)
                 if where is not None:
-                    slots.append({"faces": [i, j], "setup": s, "width": sep, "point": where.tolist()})
-            elif sep < 0 and -sep < 2 * R - tol and gi.is_cut and gj.is_cut:
-                where = _first_hit_on(geo, i, j, -1.0, -sep)
+                    slots.append({"faces": sorted([i, j]), "setup": s, "width": w, "point": where.tolist()})
+            elif cut[y]:
+                where = _first_hit_on(geo, i, j, -1.0, -w)
                 if where is None:
-                    where = _first_hit_on(geo, j, i, -1.0, -sep)
+                    where = _first_hit_on(geo, j, i, -1.0, -w)
                 if where is not None:
-                    teeth.append({"faces": [i, j], "setup": s, "width": -sep, "point": where.tolist()})
+                    teeth.append({"faces": sorted([i, j]), "setup": s, "width": -w, "point": where.tolist()})
     return slots, teeth
