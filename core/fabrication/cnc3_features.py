@@ -7,11 +7,15 @@ from __future__ import annotations
 
 import numpy as np
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+from OCP.BRep import BRep_Tool
 from OCP.GeomAbs import GeomAbs_Line
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+from OCP.TopExp import TopExp, TopExp_Explorer
+from OCP.TopoDS import TopoDS
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
 
 from core.fabrication import probes
 from core.fabrication.part_geometry import COS_TOL, SIN_TOL, PartGeometry
-from core.realize.topology import two_face_edges
 
 MIN_CORNER_DEG = 1.0  # a concave edge whose faces turn by less than this is tangent, not a corner
 CORNER_PROBE_REL = 1e-4  # of the model's size: how far from an edge its concavity is probed
@@ -45,14 +49,38 @@ def _floor_against_wall(geo: PartGeometry, a: int, b: int, setups: list[np.ndarr
     return False
 
 
+def _cut_face_edges(geo: PartGeometry):
+    """(edge, face a, face b) for every edge of a cut face shared by exactly two faces (mesh-made
+    parts have thousands of edges between input faces: only the cut faces' edges are walked)."""
+    fmap = TopTools_IndexedMapOfShape()
+    for g in geo.faces:
+        fmap.Add(g.face)
+    anc = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndAncestors_s(geo.part.wrapped, TopAbs_EDGE, TopAbs_FACE, anc)
+    seen = TopTools_IndexedMapOfShape()
+    for g in geo.faces:
+        if not g.is_cut:
+            continue
+        exp = TopExp_Explorer(g.face, TopAbs_EDGE)
+        while exp.More():
+            e = exp.Current()
+            exp.Next()
+            if seen.Contains(e) or BRep_Tool.Degenerated_s(TopoDS.Edge_s(e)):
+                continue
+            seen.Add(e)
+            faces = list(anc.FindFromKey(e)) if anc.Contains(e) else []
+            if len(faces) == 2:
+                a, b = (fmap.FindIndex(f) - 1 for f in faces)
+                if a >= 0 and b >= 0 and a != b:
+                    yield TopoDS.Edge_s(e), a, b
+
+
 def sharp_corners(geo: PartGeometry, setups: list[np.ndarray]) -> list[dict]:
     """Concave straight edges (at least one face a cut face) that run along a setup's axis between
     two faces that are walls (or rounds) of that setup, unless another setup makes the edge as a
     floor against a wall."""
     out = []
-    for k, edge, a, b in two_face_edges(geo.part):
-        if not (geo.faces[a].is_cut or geo.faces[b].is_cut):
-            continue
+    for edge, a, b in _cut_face_edges(geo):
         curve = BRepAdaptor_Curve(edge)
         if curve.GetType() != GeomAbs_Line:
             continue
@@ -73,7 +101,7 @@ def sharp_corners(geo: PartGeometry, setups: list[np.ndarray]) -> list[dict]:
         if not _is_concave(geo, pm, na, nb) or _floor_against_wall(geo, a, b, setups):
             continue
         ang = float(np.degrees(np.arccos(np.clip(na @ nb, -1.0, 1.0))))
-        out.append({"edge": k, "faces": [a, b], "p0": p0.tolist(), "p1": p1.tolist(), "setup": along[0],
+        out.append({"faces": [a, b], "p0": p0.tolist(), "p1": p1.tolist(), "setup": along[0],
                     "turn_deg": ang})
     return out
 

@@ -176,7 +176,8 @@ def part_geometry(part, input_shape, tool_radius: float, tol: float | None = Non
         s = probes.face_samples(f, spacing)
         test = s.points[s.interior] if s.interior.any() else s.points
         pick = test[np.linspace(0, len(test) - 1, min(CUT_TEST_SAMPLES, len(test))).astype(int)] if len(test) else test
-        is_cut = len(pick) == 0 or not all(near_input.near(p) for p in pick)
+        among = near_input.faces_meeting(pick.min(axis=0), pick.max(axis=0)) if len(pick) else None
+        is_cut = len(pick) == 0 or not all(near_input.near(p, among) for p in pick)
         surf = BRepAdaptor_Surface(f)
         kind = {GeomAbs_Plane: "plane", GeomAbs_Cylinder: "cylinder"}.get(surf.GetType(), "other")
         g = FaceGeometry(f, probes.face_area(f), kind, s, is_cut)

@@ -208,6 +208,21 @@ def _face_boxes(faces: list[TopoDS_Face], pad: float) -> tuple[np.ndarray, np.nd
     return b[:, :3] - pad, b[:, 3:] + pad
 
 
+def _planes(faces: list[TopoDS_Face]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per face its plane n . x = c (n unit; zeros for faces that are not planar) and whether it is planar."""
+    n = np.zeros((len(faces), 3))
+    c = np.zeros(len(faces))
+    planar = np.zeros(len(faces), dtype=bool)
+    for k, f in enumerate(faces):
+        a = BRepAdaptor_Surface(f)
+        if a.GetType() == GeomAbs_Plane:
+            pl = a.Plane()
+            n[k] = pl.Axis().Direction().Coord()
+            c[k] = n[k] @ np.array(pl.Location().Coord())
+            planar[k] = True
+    return n, c, planar
+
+
 class RayCaster:
     """First intersection of rays with a list of faces (OCCT IntCurvesFace, one intersector per
     face), tried nearest first and only where the ray can meet the face: a planar face where the
@@ -221,14 +236,7 @@ class RayCaster:
         self._ix: dict[int, IntCurvesFace_Intersector] = {}
         self._lo, self._hi = _face_boxes(faces, tol)
         self._length, self._tol = length, tol
-        planes = [BRepAdaptor_Surface(f) for f in faces]
-        self._planar = np.array([a.GetType() == GeomAbs_Plane for a in planes], dtype=bool)
-        self._n = np.zeros((len(faces), 3))
-        for k, a in enumerate(planes):
-            if self._planar[k]:
-                self._n[k] = a.Plane().Axis().Direction().Coord()
-        self._c = np.array([self._n[k] @ np.array(a.Plane().Location().Coord()) if self._planar[k] else 0.0
-                            for k, a in enumerate(planes)])
+        self._n, self._c, self._planar = _planes(faces)
 
     def hits(self, origins: np.ndarray, direction: np.ndarray) -> Iterator[tuple[float, int] | None]:
         """For each origin (n, 3) in turn, the (distance, face index) of the nearest hit at a positive
@@ -276,18 +284,42 @@ class RayCaster:
 
 
 class BoundaryDistance:
-    """Is a point within `tol` of a shape's boundary (any of its faces)?"""
+    """Is a point within `tol` of a shape's boundary (any of its faces)?  Faces are screened by
+    their bounding boxes and, for planar ones, by the distance to their plane; BRepExtrema decides
+    on the few left (mesh-made shapes have thousands of faces)."""
 
     def __init__(self, faces: list[TopoDS_Face], tol: float):
         self._faces = faces
         self._tol = tol
         self._lo, self._hi = _face_boxes(faces, tol)
+        self._n, self._c, self._planar = _planes(faces)
+        self._classifiers: dict[int, tuple] = {}
 
-    def near(self, point: np.ndarray) -> bool:
-        """True when some face of the shape is within tol of the point."""
-        cand = np.nonzero(np.all((self._lo <= point) & (point <= self._hi), axis=1))[0]
+    def _in_plane_face(self, k: int, point: np.ndarray) -> bool:
+        """Planar face k: does the point (within tol of its plane) project inside the face?"""
+        if k not in self._classifiers:
+            ax3 = BRepAdaptor_Surface(self._faces[k]).Plane().Position()
+            frame = tuple(np.array(v.Coord()) for v in (ax3.Location(), ax3.XDirection(), ax3.YDirection()))
+            self._classifiers[k] = (frame, BRepTopAdaptor_FClass2d(self._faces[k], self._tol))
+        (o, x, y), fclass = self._classifiers[k]
+        return fclass.Perform(gp_Pnt2d(float((point - o) @ x), float((point - o) @ y))) != TopAbs_OUT
+
+    def faces_meeting(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Indices of the faces whose (grown) boxes meet the box lo..hi: pass them to near() for
+        points inside that box."""
+        return np.nonzero(np.all((self._lo <= hi) & (lo <= self._hi), axis=1))[0]
+
+    def near(self, point: np.ndarray, among: np.ndarray | None = None) -> bool:
+        """True when some face of the shape (of the indices `among`, default all) is within tol of the point."""
+        among = np.arange(len(self._faces)) if among is None else among
+        lo, hi, n, c, planar = self._lo[among], self._hi[among], self._n[among], self._c[among], self._planar[among]
+        ok = np.all((lo <= point) & (point <= hi), axis=1) & (~planar | (np.abs(n @ point - c) <= self._tol))
+        cand = among[ok]
         if len(cand) == 0:
             return False
+        # the common case, a point inside a planar face, without BRepExtrema (about 1 ms a call)
+        if any(self._planar[k] and self._in_plane_face(int(k), point) for k in cand):
+            return True
         vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*map(float, point))).Vertex()
         for k in cand:
             dist = BRepExtrema_DistShapeShape(vertex, self._faces[int(k)])
