@@ -73,6 +73,20 @@ def test_pocket_with_rounds_below_the_tool_radius_fails():
     assert res.uncuttable_area == pytest.approx(4 * (math.pi * 2.0 / 2) * 10, rel=1e-6)
 
 
+def test_pocket_with_dogbones_passes():
+    """Dogbones: at each sharp corner a hole of radius R whose axis sits R from the corner along the
+    bisector, inside the pocket (the tool pushed into the corner until its edge passes through it).
+    The hole meets the walls at convex edges; half of each hole's wall (180 deg of arc) is left."""
+    part = pocket_part()
+    for sx, sy in ((-1, -1), (-1, 1), (1, -1), (1, 1)):
+        c = np.array([15 * sx, 10 * sy]) - R * np.array([sx, sy]) / math.sqrt(2)
+        part = part - bd.Pos(c[0], c[1], 10.25) * bd.Cylinder(R, 10.5)
+    res = check_part(part, BLOCK, [Z], R)
+    assert res.ok, res.problems
+    assert not res.sharp_corners and not res.small_rounds
+    assert sum(f.area for f in res.faces if f.kind == "round") == pytest.approx(4 * math.pi * R * 10, rel=1e-6)
+
+
 @pytest.mark.parametrize("radius, ok", [(2.0, False), (R, True)])
 def test_rounds_stored_as_splines_give_the_same_verdict(radius, ok):
     """The same pockets with every face converted to NURBS: planes are found as planes, the rounds'
