@@ -52,7 +52,7 @@ def main(argv=None) -> int:
             print(f"{name:<14} {k + 1:>4} {len(geo.faces):>5} {sum(g.is_cut for g in geo.faces):>4} "
                   f"{sum(len(g.samples.points) for g in geo.faces):>7} {len(setups):>6} {t_prop:>9.2f} "
                   f"{t_check:>8.2f} {'yes' if res.ok else 'no':>3} {len(res.sharp_corners):>7} "
-                  f"{len(res.narrow_slots):>5} {len(res.thin_teeth):>5}")
+                  f"{len(res.narrow_slots):>5} {len(res.thin_teeth):>5}", flush=True)
     return 0
 
 
