@@ -20,12 +20,24 @@ from core.realize import realize  # noqa: E402
 from core.realize.example_model import example_model  # noqa: E402
 from core.shapes import builtin_shape  # noqa: E402
 
-CASES = [("sphere", 4), ("sphere", 6), ("sphere", 9), ("sphere", 12), ("sphere", 15), ("torus", 6), ("bowl", 4)]
+CASES = [("sphere", 4), ("sphere", 6), ("sphere", 9), ("sphere", 12), ("sphere", 15), ("torus", 4), ("torus", 6),
+         ("bowl", 4), ("bunny", 3)]
 PAPER_TOTAL_MIN = {("sphere", 6): 2.11, ("sphere", 9): 1.61, ("sphere", 12): 0.97, ("sphere", 15): 2.51,
                    ("torus", 6): 3.56, ("bowl", 4): 1.80}
 
 
-def model_for(shape, k: int, hand: bool):
+def shape_and_directions(name: str, k: int):
+    """The solid and the kinematic stage's directions: the bundled bunny scan with the demo's
+    directions (as `coordasm demo` loads it), else a built-in shape with K spread directions."""
+    if name == "bunny":
+        from core.cli.demo_cmd import BUNNY, BUNNY_DIRECTIONS
+        from core.io.shape_input import load_shape
+
+        return load_shape(str(BUNNY))[0], BUNNY_DIRECTIONS
+    return builtin_shape(name), k
+
+
+def model_for(shape, k, hand: bool):
     if hand:
         from core.kinematic_design.presets import preset_directions
         return example_model(shape, preset_directions(k), teeth_per_pair=2)
@@ -51,8 +63,8 @@ def main(argv=None) -> int:
     for name, k in CASES:
         if only and (name, k) not in only:
             continue
-        shape = builtin_shape(name)
-        model = model_for(shape, k, a.hand)
+        shape, dirs = shape_and_directions(name, k)
+        model = model_for(shape, dirs, a.hand)
         runs = []
         for _ in range(a.repeats):
             t0 = time.perf_counter()

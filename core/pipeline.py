@@ -94,6 +94,7 @@ class DesignResult:
                 "n_parts": int(len(self.directions)), "held": self.record["held"],
                 "verification": self.record.get("verification"),
                 "stability": design_section_summary(self.record.get("stability")),
+                "thin_material": self.record.get("thin_material"),
                 "timings": self.record.get("timings")}
 
     def export(self, out_dir: str | os.PathLike, formats: Iterable[str] = ("step",), explode: float | None = None
@@ -276,7 +277,8 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
            stage: str = "full", mesh_faces: int | None = 5000, allow_self_intersection: bool = False,
            max_candidates: int | None = None, kinematic_retries: int = 1, mode: str = "fast",
            labels=None, colors=None, sphere=None, up=None, friction: float = 0.4,
-           rank_stability: bool = False) -> DesignResult:
+           rank_stability: bool = False, min_thickness: float | None = None,
+           allow_thin: bool = False) -> DesignResult:
     """Design a coordinate-motion assembly of `shape`.
 
     shape:      file path (STEP/BREP/STL/OBJ/PLY), built-in name (sphere, torus, bowl, ...) or a solid.
@@ -299,6 +301,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     up, friction: the design's upward direction (default +Z) and Coulomb mu for its "stability" section
                 (core.physics.design_section); rank_stability: build up to RANK_CANDIDATES valid candidates
                 and keep the one that holds with the least mu*.
+    min_thickness: tau (mm), the thinnest material the cut may make (default 2 % of the bbox diagonal);
+    allow_thin: accept a candidate that breaks the thin-material rule (core.fabrication.thickness); the
+                record's "thin_material" then says where the thin material is.
     Returns a DesignResult; raises InputError on bad input and DesignFailed when no candidate is valid.
     """
     # stage modules are imported before the clock starts: the timings measure work, not imports
@@ -328,6 +333,10 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     # a mesh input's solid has exactly these triangles: the kinematic stage probes them directly, which
     # skips re-tessellating thousands of B-rep faces (bunny: init 3.4 s -> 0.6 s, same sphere and result)
     probe_shape = info.pop("triangles", None) or solid
+    if min_thickness is not None:  # refused before the search, not after it
+        from core.fabrication.thickness import check_min_thickness
+
+        min_thickness = check_min_thickness(min_thickness, solid.bounding_box(optimal=False).diagonal)
     t_load = time.perf_counter()
     kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=int(seed), protect=protect,
                 mode=mode, sphere=sphere)
@@ -341,7 +350,8 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     inputs = {"shape": str(shape) if isinstance(shape, (str, os.PathLike)) else f"<{type(shape).__name__}>",
               "shape_info": info, "directions_source": dir_source, "max_faces": int(max_faces), "seed": int(seed),
               "clearance": float(clearance), "fillet": float(fillet), "protect": protect, "units": units,
-              "stage": stage, "mesh_faces": mesh_faces, "mode": mode}
+              "stage": stage, "mesh_faces": mesh_faces, "mode": mode, "min_thickness": min_thickness,
+              "allow_thin": bool(allow_thin)}
     models = _candidate_models(kin)
     best_model = models[0] if models else None
     record: dict[str, Any] = {
@@ -380,7 +390,8 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
             ta = time.perf_counter()
             label = {"seed": run_seed, "rank": rank}
             try:
-                real = _call(realize, solid, model, clearance=float(clearance), fillet=float(fillet), input_checked=True)
+                real = _call(realize, solid, model, clearance=float(clearance), fillet=float(fillet), input_checked=True,
+                             min_thickness=min_thickness, allow_thin=bool(allow_thin))
             except RealizationError as exc:
                 t_real += time.perf_counter() - ta
                 tried.append({**label, "result": "realization failed", "reason": str(exc)})
@@ -436,6 +447,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     common["kinematic"] = kin  # the search whose candidate was built (a rerun's, if there was one)
     model = getattr(real, "model", None) or model  # the teeth actually built, after the realization's repairs
     solids = labelled_parts(list(real.parts), part_names or part_labels(len(real.parts)), part_colors)
+    thin = real.checks.get("thickness", {})
+    if thin and not thin["ok"]:
+        reason += f"; thin material allowed (--allow-thin) in part(s) {thin['thin_parts']}"
     record.update(
         valid=True, reason=reason, chosen_candidate=rank,
         sphere=_sd(model.sphere), contact_graph=_contact_graph(kin, model), interface=_model_dict(model),
@@ -443,6 +457,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         verification=report.to_dict(),
         verification_nominal=nominal.to_dict() if nominal is not None else None,
         realization={"checks": _sd(getattr(real, "checks", None)), "timings": dict(getattr(real, "timings", {}) or {})},
+        thin_material=thin or None,
         parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume), "held": held}
                for s, held in zip(solids, record["held"])],
         shape_volume=float(info["volume"]), stability=stab)

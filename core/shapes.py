@@ -35,6 +35,22 @@ def bowl(radius: float = 60.0, wall: float = 12.0, cut_height: float = 20.0) -> 
     return _single_solid(cup, "bowl")
 
 
+def mug(radius: float = 40.0, wall: float = 5.5, height: float = 90.0, bottom: float = 6.0,
+        handle_radius: float = 24.0, handle_thickness: float = 12.0) -> bd.Solid:
+    """A thin-walled mug with a handle (centred on the origin, axis z): a cup of outer `radius`,
+    side `wall` and base `bottom` thick, and a half-torus handle of tube diameter `handle_thickness`
+    in the xz plane on the +x side.  Its walls are a little thicker than tau (2 % of the diagonal,
+    3.2 mm), so cuts that graze them leave thin material (issue 10: fins on the handle part)."""
+    z0 = -height / 2
+    outer = bd.Solid.make_cylinder(radius, height).moved(bd.Location((0, 0, z0)))
+    cavity = bd.Solid.make_cylinder(radius - wall, height).moved(bd.Location((0, 0, z0 + bottom)))
+    ring = bd.Solid.make_torus(handle_radius, handle_thickness / 2).moved(
+        bd.Location((radius - wall / 2, 0, 0), (1, 0, 0), 90))
+    keep = bd.Solid.make_box(2 * handle_radius, 4 * handle_radius, 4 * handle_radius).moved(
+        bd.Location((radius - wall / 2, -2 * handle_radius, -2 * handle_radius)))
+    return _single_solid((outer + (ring & keep)) - cavity, "mug")
+
+
 def box(x: float = 80.0, y: float = 60.0, z: float = 50.0) -> bd.Solid:
     return bd.Solid.make_box(x, y, z).moved(bd.Location((-x / 2, -y / 2, -z / 2)))
 
@@ -240,6 +256,7 @@ BUILTIN_SHAPES: dict[str, Callable[[], bd.Solid]] = {
     "torus": torus,
     "bowl": bowl,
     "box": box,
+    "mug": mug,
     "double_torus": double_torus,
     "genus4": genus4,
     "vase": vase,

@@ -34,6 +34,10 @@ def add_design_options(p: argparse.ArgumentParser) -> None:
                    help="play between mating faces in mm (each face moves back by half; default 0)")
     p.add_argument("--fillet", type=float, default=0.0, metavar="MM",
                    help="round edges that keep the motion with this radius in mm (default 0: none)")
+    p.add_argument("--min-thickness", type=float, default=None, metavar="MM",
+                   help="thinnest material the cut may make, in mm (default 2 %% of the bounding-box diagonal)")
+    p.add_argument("--allow-thin", action="store_true",
+                   help="write a design that breaks the thin-material rule (the summary says where it is thin)")
     p.add_argument("--formats", default=DEFAULT_FORMATS, metavar="LIST",
                    help="comma-separated extra outputs among step,iges,stl,3mf (assembly.step is always written)")
     p.add_argument("--explode", type=float, default=None, metavar="MM",
@@ -148,7 +152,8 @@ def run_design(shape, dir_kwargs: dict[str, Any], args: argparse.Namespace, *, s
     try:
         result = design(shape, **dir_kwargs, max_faces=args.max_faces, seed=args.seed, clearance=args.clearance,
                         fillet=args.fillet, protect=protect, units=units, stage=stage, mesh_faces=args.mesh_faces,
-                        allow_self_intersection=allow_self_intersection, mode=mode, **stability_options(args))
+                        allow_self_intersection=allow_self_intersection, mode=mode, **stability_options(args),
+                        min_thickness=args.min_thickness, allow_thin=args.allow_thin)
     except DesignFailed as exc:
         summary = exc.result.summary()
         if args.json:
@@ -187,6 +192,12 @@ def format_summary(result, written: dict[str, Any], out: Path) -> str:
         from core.physics.design_section import summary_line
 
         lines.append(summary_line(result.record["stability"]))
+    thin = result.record.get("thin_material")
+    if thin:
+        worst = max((p["share"] for p in thin["parts"]), default=0.0)
+        lines.append(f"thin material (< {thin['tau']:.3g} mm): " + (
+            f"within the rule (largest part share {100 * worst:.1f} %, input {100 * thin['input_share']:.1f} %)"
+            if thin["ok"] else f"BREAKS the rule, allowed by --allow-thin: {thin['where']}"))
     lines.append(f"wrote into {out.resolve()}:")
     for kind, value in written.items():
         for path in value if isinstance(value, list) else [value]:

@@ -3,8 +3,7 @@
 * islands:    a part that came out as several solids; all but its largest are merged into the
               part they touch most (by contact area);
 * dihedral:   the interior angle between two adjacent cut (contact) faces of one part, >= 18 deg;
-* thin walls: ray thickness from surface samples inward, counted where the wall hit is nearly
-              antiparallel (a real wall, not a wedge or corner), >= 2 % of the bbox diagonal.
+(the thin-material rule, on the final parts, is core.fabrication.thickness.)
 Mutual intersections are the tiling check's pairwise overlaps; self-intersections are BRepCheck's.
 """
 from __future__ import annotations
@@ -165,75 +164,3 @@ def min_dihedral(part: bd.Shape, is_cut: list[bool]) -> float:
     """The smallest interior angle (deg) between adjacent planar cut faces (360 if none)."""
     found = small_dihedrals(part, is_cut, 360.0)
     return min((d["angle_deg"] for d in found), default=360.0)
-
-
-def _ray_hits(orig: np.ndarray, dirs: np.ndarray, tri: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
-    """Nearest hit distance (inf if none) and triangle index per ray (Moller-Trumbore, numpy)."""
-    v0, e1, e2 = tri[:, 0], tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
-    best = np.full(len(orig), np.inf)
-    which = np.full(len(orig), -1)
-    for s in range(0, len(orig), 64):
-        o, d = orig[s:s + 64, None, :], dirs[s:s + 64, None, :]
-        p = np.cross(d, e2[None])
-        det = np.einsum("rtk,tk->rt", p, e1)
-        ok = np.abs(det) > 1e-14
-        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-        tv = o - v0[None]
-        u = np.einsum("rtk,rtk->rt", tv, p) * inv
-        q = np.cross(tv, e1[None])
-        v = np.einsum("rtk,rtk->rt", np.broadcast_to(d, q.shape), q) * inv
-        t = np.einsum("tk,rtk->rt", e2, q) * inv
-        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > eps)
-        t = np.where(hit, t, np.inf)
-        k = np.argmin(t, axis=1)
-        best[s:s + 64] = t[np.arange(len(k)), k]
-        which[s:s + 64] = np.where(np.isfinite(best[s:s + 64]), k, -1)
-    return best, which
-
-
-def thin_walls(part: bd.Shape, tau: float, n_samples: int = 200, seed: int = 0, mesh=None,
-               cut_faces: list[bool] | None = None) -> dict:
-    """Ray thickness of a part: min over samples where the opposite wall is nearly parallel (mm).
-
-    mesh: optional motion_check.PartMesh of the part, to reuse its tessellation.
-    cut_faces: with mesh, per face of the part whether it is a cut face; then a thin sample whose two
-        walls both lie on the input's surface is the input's own thinness (a cow's leg: no split can
-        thicken it), counted apart from walls the cut made ("thin_cut_samples", "min_cut_thickness").
-        Without it every thin sample counts as made by the cut."""
-    on_cut = None
-    if mesh is not None:
-        v, t = mesh.vertices, mesh.triangles
-        if cut_faces is not None:
-            on_cut = np.asarray(cut_faces, dtype=bool)[mesh.face_ids]
-    else:
-        verts, tris = part.tessellate(0.05 * tau, 0.3)
-        v = np.array([tuple(p) for p in verts])
-        t = np.array(tris)
-    tri = v[t]
-    nrm = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    area = 0.5 * np.linalg.norm(nrm, axis=1)
-    keep = area > 0
-    tri, nrm, area = tri[keep], nrm[keep], area[keep]
-    on_cut = np.ones(len(tri), dtype=bool) if on_cut is None else on_cut[keep]
-    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
-    rng = np.random.default_rng(seed)
-    pick = rng.choice(len(tri), size=n_samples, replace=True, p=area / area.sum())
-    # uniform points inside the picked triangles (reflect the square's far half)
-    r = rng.random((n_samples, 2))
-    flip = r.sum(axis=1) > 1
-    r[flip] = 1 - r[flip]
-    tp = tri[pick]
-    orig = tp[:, 0] + r[:, :1] * (tp[:, 1] - tp[:, 0]) + r[:, 1:] * (tp[:, 2] - tp[:, 0])
-    dirs = -nrm[pick]
-    dist, hit = _ray_hits(orig, dirs, tri, 1e-6 * tau)
-    wall = (hit >= 0) & (np.einsum("rk,rk->r", nrm[np.maximum(hit, 0)], nrm[pick]) < -0.9)
-    d = np.where(wall, dist, np.inf)
-    by_cut = on_cut[pick] | on_cut[np.maximum(hit, 0)]
-    d_cut = np.where(by_cut, d, np.inf)
-    k, kc = int(np.argmin(d)), int(np.argmin(d_cut))
-    m, mc = float(d[k]), float(d_cut[kc])
-    return {"min_thickness": m if np.isfinite(m) else None, "samples": int(len(pick)),
-            "thin_samples": int(np.sum(d < tau)), "where": orig[k].tolist() if np.isfinite(m) else None,
-            "thin_cut_samples": int(np.sum(d_cut < tau)), "thin_input_samples": int(np.sum((d < tau) & ~by_cut)),
-            "min_cut_thickness": mc if np.isfinite(mc) else None,
-            "where_cut": orig[kc].tolist() if np.isfinite(mc) else None}

@@ -8,11 +8,14 @@ Stages (DESIGN.md section 4 item 4), each recorded in Realization.checks and .ti
               Commons, then with the centre (and every tooth) moved by a tiny offset      [primitives.py]
  3. fabrication: islands merged into the part they touch most; dihedral angles between cut faces
               (a tooth at a too-sharp edge is dropped and the model rebuilt; cone faces that meet
-              too sharply reject the candidate); thin walls measured                      [fabrication.py]
+              too sharply reject the candidate)                                           [fabrication.py]
  4. clearance: primitives rebuilt with every mating plane moved back by c/2; gaps measured
  5. fillet  : outer cut edges rounded (r, r/2, edge by edge, time-limited)                [fillet.py]
  6. motion  : finite disassembly path sampled for collisions                              [motion_check.py]
  7. self-intersection: a tessellation screen, OCCT's exact test where it finds crossings  [tiling.py]
+ 8. thickness: the thin-material rule on the final parts; the teeth beside thin spots are pulled
+              back or dropped and the model rebuilt, else the candidate is rejected (unless
+              allow_thin)                                  [core/fabrication/thickness.py, thin_repair.py]
 Lengths in model units (mm), times in seconds.
 """
 from __future__ import annotations
@@ -33,12 +36,14 @@ from core.errors import InputError
 from core.model.cones import ConePartition, cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
 from core.realize.booleans import BooleanFailure, common, fuse, split_by_faces, split_by_regions, volume
-from core.realize.fabrication import contact_area, plane_key_faces, small_dihedrals, thin_walls
+from core.fabrication.thickness import check_min_thickness, default_tau, thin_material
+from core.realize.fabrication import contact_area, plane_key_faces, small_dihedrals
 from core.realize.gaps import mating_gaps, planes_of
 from core.realize.fillet import fillet_parts, outer_cut_edges
 from core.realize.motion_check import finite_motion, part_meshes, path_uniqueness
 from core.realize.primitives import build_primitives, primitive_planes, region
 from core.realize.teeth import repair_teeth
+from core.realize.thin_repair import repair_thin
 from core.realize.milling import mill
 from core.realize.tiling import mesh_overlaps, mesh_self_crossings, self_interference, tiling_check
 
@@ -225,13 +230,13 @@ def _drop_tooth(model: InterfaceModel, pi: int, ti: int) -> InterfaceModel:
 
 
 def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: float = 0.0,
-            thickness_ratio: float = 0.02, min_dihedral_deg: float = 18.0, motion_check: bool = True,
+            min_thickness: float | None = None, min_dihedral_deg: float = 18.0, motion_check: bool = True,
             fillet_time_limit: float = 20.0, fillet_budget: float = 40.0, max_retries: int = 4,
-            max_repairs: int = 4, strict: bool = False, path_check: bool = False,
+            max_repairs: int = 4, allow_thin: bool = False, thin_repairs: int = 3, path_check: bool = False,
             mill_radius: float = 0.0, self_check: bool = False, input_checked: bool = False) -> Realization:
     """Exact parts that tile `shape` (mm) following `model`; see the module doc for the stages.
 
-    thickness_ratio: minimal wall thickness as a fraction of the bbox diagonal (paper: 2 %).
+    min_thickness: tau, the thinnest material the cut may make (mm; default 2 % of the bbox diagonal).
     fillet_time_limit / fillet_budget: seconds per fillet attempt / for the whole fillet stage.
     mill_radius: round concave edges between cut faces for a milling tool of this radius (mm), and
             their mating convex edges at mill_radius - clearance (core.realize.milling).
@@ -242,8 +247,9 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     input_checked: the caller has already validated `shape` (core.io.shape_input.load_shape does:
             BRepCheck, or a closed oriented manifold mesh), so BRepCheck is not run on it again
             (0.7 s on a 3k-face mesh solid).
-    strict: reject (RealizationError) a candidate with walls thinner than that; otherwise thin
-            walls are reported in checks["thickness"] (ok False) and the parts are still built.
+    allow_thin: keep parts that break the thin-material rule (checks["thickness"] says where)
+            instead of rejecting them (RealizationError) once thin_repairs rounds of tooth
+            repairs have not fixed them.
     Raises InputError for bad arguments and RealizationError when no sound parts can be made.
     """
     t_all = time.perf_counter()
@@ -256,7 +262,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     shape_vol = volume(shape)
     _check_inputs(shape, model, clearance, fillet, mill_radius, diag, shape_vol, input_checked)
     pad = 0.1 * diag
-    tau = thickness_ratio * diag
+    tau = default_tau(diag) if min_thickness is None else check_min_thickness(min_thickness, diag)
     tol = 1e-6 * diag
     part = cone_partition(model.directions, model.sphere.center)
     want = {(p.i, p.j) for p in model.pairs}
@@ -272,11 +278,6 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     t0 = time.perf_counter()
     model, teeth_rep = repair_teeth(model, part, tau, clearance, slab_margin=clearance + 1e-4 * diag)
     checks["teeth"] = teeth_rep.to_dict()
-    if strict and teeth_rep.thin:
-        t = teeth_rep.thin[0]
-        raise RealizationError(f"tooth {t['tooth']} of pair {t['pair'][0]}-{t['pair'][1]} makes walls thinner than "
-                               f"{tau:.4g} mm ({'; '.join(t['reasons'])}); rerun the kinematic stage with a "
-                               "larger margin or pass a smaller thickness")
     timings["teeth"] = time.perf_counter() - t0
 
     flag_memo: dict[tuple[int, int], list[bool]] = {}
@@ -395,23 +396,6 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
                                f"{ {k: v for k, v in checks['tiling'].items() if k != 'parts'} }")
     timings["tiling"] = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
-    # walls the cut made count; the input's own thin places (both walls on its surface) are reported
-    thin = [thin_walls(p, tau, seed=i, mesh=nominal_meshes[i], cut_faces=cut_flags(p, nominal_planes))
-            for i, p in enumerate(nominal_parts)]
-    worst = min((t["min_cut_thickness"] for t in thin if t["min_cut_thickness"] is not None), default=None)
-    thin_parts = [i + 1 for i, t in enumerate(thin) if t["thin_cut_samples"]]
-    checks["thickness"] = {"ran": True, "tau": tau, "min_measured": worst, "thin_parts": thin_parts,
-                           "thin_teeth": len(teeth_rep.thin), "ok": not thin_parts and not teeth_rep.thin,
-                           "input_thin_parts": [i + 1 for i, t in enumerate(thin) if t["thin_input_samples"]],
-                           "min_measured_all": min((t["min_thickness"] for t in thin
-                                                    if t["min_thickness"] is not None), default=None),
-                           "per_part": thin}
-    if strict and thin_parts:
-        raise RealizationError(f"part(s) {thin_parts} have walls thinner than {tau:.4g} mm where they were cut "
-                               f"(measured {worst:.4g} mm)")
-    timings["thickness"] = time.perf_counter() - t0
-
     # ---- clearance
     parts = list(nominal_parts)
     planes = nominal_planes
@@ -524,8 +508,32 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     timings["self_intersection"] = time.perf_counter() - t0
     if bad:
         raise RealizationError(f"part(s) {bad} intersect themselves after clearance/fillets")
-    checks["ran"] = [k for k in ("teeth", "split_attempts", "dihedral", "islands", "tiling", "thickness", "clearance",
-                                 "fillet", "milling", "finite_motion", "path_uniqueness", "self_intersection") if k in checks]
+    t0 = time.perf_counter()
+    thin = thin_material(parts, shape, tau, meshes=final_meshes)
+    checks["thickness"] = {"ran": True, "on": "final parts", **thin.to_dict(), "repairs": []}
+    timings["thickness"] = time.perf_counter() - t0
+    if not thin.ok:
+        fix = repair_thin(model, thin, lambda p: _tooth_near(model, p, 2 * tau)) if thin_repairs > 0 else None
+        if fix is not None:
+            try:
+                again = realize(shape, fix[0], clearance=clearance, fillet=fillet, min_thickness=tau,
+                                min_dihedral_deg=min_dihedral_deg, motion_check=motion_check,
+                                fillet_time_limit=fillet_time_limit, fillet_budget=fillet_budget,
+                                max_retries=max_retries, max_repairs=max_repairs, allow_thin=allow_thin,
+                                thin_repairs=thin_repairs - 1, path_check=path_check, mill_radius=mill_radius,
+                                self_check=self_check, input_checked=True)
+                again.checks["thickness"]["repairs"][:0] = [{"round_excess": thin.worst.excess,
+                                                             "changes": fix[1]}]
+                return again
+            except RealizationError as exc:
+                checks["thickness"]["repair_failed"] = str(exc)
+        if not allow_thin:
+            raise RealizationError(f"thin material: {thin.describe()}; "
+                                   + ("the teeth beside it could not be repaired" if fix is not None
+                                      else "it lies beside no tooth (cone faces made it)"))
+    checks["ran"] = [k for k in ("teeth", "split_attempts", "dihedral", "islands", "tiling", "clearance",
+                                 "fillet", "milling", "finite_motion", "path_uniqueness", "self_intersection",
+                                 "thickness") if k in checks]
 
     for i, p in enumerate(parts):
         p.label = f"part {i + 1}"

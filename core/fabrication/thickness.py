@@ -1,0 +1,313 @@
+"""Thin material: the wall-thickness measure and the rule (issue 10 item 2; docs/design.md,
+"Thin material: the measure and the rule").  Lengths in mm, shares are fractions of surface area.
+
+The measure: the wall thickness at a surface point is the distance along the INWARD normal to the
+part's opposite surface.  Points are drawn area-weighted from a fine tessellation of each part
+(deterministic seed); each point takes the normal of its own triangle, hence of its own B-rep face,
+also beside the face's edges.  The ray is cast against the same tessellation (vectorised
+Moller-Trumbore).  Only whether a wall is thinner than tau matters, so rays are cut at tau: a
+triangle can be hit only if it comes within tau of the point, which a KD-tree of the points finds
+(the rays then meet a few triangles each instead of all of them).
+
+The rule: per part, the share of sampled area thinner than tau may exceed the input's own share
+(same sampler, on the input shape) by at most MAX_EXCESS (2 percentage points: room for the strips
+along acute edges, which the dihedral rule keeps short).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from core.errors import InputError
+
+TAU_RATIO = 0.02        # default tau: 2 % of the bounding-box diagonal (the paper's fabrication limit)
+MAX_EXCESS = 0.02       # a part's thin share may exceed the input's by 2 percentage points
+DEFAULT_SAMPLES = 2000  # per part: the share's standard error is <= 1.1 percentage points (0.5 at 5 %)
+MAX_SPOTS = 5           # representative places reported per part
+
+
+class ThicknessInputError(InputError):
+    """A bad minimal thickness (tau) or sampling option."""
+
+
+def default_tau(diagonal: float) -> float:
+    """tau (mm) for a shape whose bounding-box diagonal is `diagonal` mm."""
+    return TAU_RATIO * float(diagonal)
+
+
+def check_min_thickness(value, diagonal: float) -> float:
+    """A user's --min-thickness / min_thickness= (mm), validated against the shape's diagonal (mm)."""
+    try:
+        tau = float(value)
+    except (TypeError, ValueError):
+        raise ThicknessInputError(f"--min-thickness must be a number of mm, got {value!r}") from None
+    if not math.isfinite(tau) or tau <= 0 or tau >= diagonal:
+        raise ThicknessInputError(f"--min-thickness must be a finite length > 0 and below the shape's bounding-box "
+                                  f"diagonal {diagonal:.4g} mm, got {value}; the default is 2 % of it "
+                                  f"({default_tau(diagonal):.4g} mm)")
+    return tau
+
+
+# ------------------------------------------------------------------------------------------ the measure
+
+def surface_samples(vertices: np.ndarray, triangles: np.ndarray, n: int, seed: int
+                    ) -> tuple[np.ndarray, np.ndarray, float]:
+    """n points drawn uniformly by area on the triangles (outward-oriented), their outward unit
+    normals (each its own triangle's), and the total area (mm^2)."""
+    tri = vertices[triangles]
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area = 0.5 * np.linalg.norm(cross, axis=1)
+    keep = area > 0
+    tri, cross, area = tri[keep], cross[keep], area[keep]
+    if not len(tri):
+        raise ValueError("the surface has no triangles of positive area")
+    rng = np.random.default_rng(seed)
+    pick = rng.choice(len(tri), size=n, replace=True, p=area / area.sum())
+    r = rng.random((n, 2))
+    flip = r.sum(axis=1) > 1  # reflect the unit square's far half into the triangle
+    r[flip] = 1 - r[flip]
+    t = tri[pick]
+    pts = t[:, 0] + r[:, :1] * (t[:, 1] - t[:, 0]) + r[:, 1:] * (t[:, 2] - t[:, 0])
+    nrm = cross[pick] / (2 * area[pick])[:, None]
+    return pts, nrm, float(area.sum())
+
+
+def _moller_trumbore(o: np.ndarray, d: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Ray parameter of each ray o + t d against its triangle (rows pair up), inf on a miss."""
+    v0 = tri[:, 0]
+    e1, e2 = tri[:, 1] - v0, tri[:, 2] - v0
+    p = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", p, e1)
+    ok = np.abs(det) > 1e-12 * np.einsum("ij,ij->i", e1, e1)
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = o - v0
+    u = np.einsum("ij,ij->i", s, p) * inv
+    q = np.cross(s, e1)
+    v = np.einsum("ij,ij->i", d, q) * inv
+    t = np.einsum("ij,ij->i", e2, q) * inv
+    return np.where(ok & (u >= 0) & (v >= 0) & (u + v <= 1), t, np.inf)
+
+
+def _candidate_pairs(points: np.ndarray, normals: np.ndarray, tri: np.ndarray, cap: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """(ray, triangle) pairs that may meet within (0, cap): every true hit is among them.
+
+    A triangle within r of its centroid c meets a ray shorter than cap only if the ray's origin
+    is within r + cap of c: one KD-tree join per band of r (factor 1.5).  Large triangles (planar
+    faces: few, but near most points) instead pass a plane test: the ray meets the triangle's
+    plane at a parameter in (0, cap)."""
+    centre = tri.mean(axis=1)
+    radius = np.linalg.norm(tri - centre[:, None], axis=2).max(axis=1)
+    large = radius > 4 * cap
+    rays, tris = [], []
+    tree = cKDTree(points)
+    band = np.ceil(np.log(np.maximum(radius, 1e-3 * cap) / cap) / np.log(1.5)).astype(int)
+    for b in np.unique(band[~large]):
+        idx = np.flatnonzero((band == b) & ~large)
+        pr = tree.sparse_distance_matrix(cKDTree(centre[idx]), cap * (1 + 1.5 ** b), output_type="ndarray")
+        rays.append(pr["i"].astype(np.int64))
+        tris.append(idx[pr["j"]])
+    big = np.flatnonzero(large)
+    if len(big):
+        n = np.cross(tri[big, 1] - tri[big, 0], tri[big, 2] - tri[big, 0])
+        num = np.einsum("ij,ij->i", tri[big, 0], n)[None] - points @ n.T
+        den = -(normals @ n.T)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = num / den
+        r, k = np.nonzero((np.abs(den) > 1e-12) & (t > 0) & (t < cap))
+        rays.append(r)
+        tris.append(big[k])
+    if not rays:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(rays), np.concatenate(tris)
+
+
+def ray_thickness(points: np.ndarray, normals: np.ndarray, vertices: np.ndarray, triangles: np.ndarray,
+                  cap: float) -> np.ndarray:
+    """Distance (mm) from each point along -normal to the first triangle hit, inf when none is hit
+    closer than cap.  Hits nearer than 1e-4 cap are the point's own face (or the edge it sits on)."""
+    tri = vertices[triangles]
+    ray, tid = _candidate_pairs(points, normals, tri, cap)
+    # most pairs are neighbours on the point's own surface: the ray meets their plane at t <= 0
+    n = np.cross(tri[tid, 1] - tri[tid, 0], tri[tid, 2] - tri[tid, 0])
+    num = np.einsum("ij,ij->i", tri[tid, 0] - points[ray], n)
+    den = -np.einsum("ij,ij->i", normals[ray], n)
+    keep = num * np.sign(den) > 1e-4 * cap * np.abs(den)
+    ray, tid = ray[keep], tid[keep]
+    out = np.full(len(points), np.inf)
+    t = _moller_trumbore(points[ray], -normals[ray], tri[tid])
+    hit = (t > 1e-4 * cap) & (t < cap)
+    np.minimum.at(out, ray[hit], t[hit])
+    return out
+
+
+@dataclass
+class ThinSpot:
+    """One place of thin material: its thinnest sampled point (mm), that thickness (mm), and the
+    share of the part's area (fraction) thinner than tau within 5 tau of it."""
+
+    point: list[float]
+    thickness: float
+    share: float
+
+    def to_dict(self) -> dict:
+        return {"point": [float(x) for x in self.point], "thickness": float(self.thickness), "share": float(self.share)}
+
+
+@dataclass
+class SurfaceThinness:
+    """The measure on one closed surface: share (fraction of area) thinner than tau, the thinnest
+    sampled wall (mm; None when no sample is thinner than tau), where the thin material is."""
+
+    share: float
+    min_thickness: float | None
+    spots: list[ThinSpot]
+    samples: int
+    area: float
+
+    def to_dict(self) -> dict:
+        return {"share": float(self.share), "min_thickness": self.min_thickness,
+                "spots": [s.to_dict() for s in self.spots], "samples": self.samples, "area": float(self.area)}
+
+
+def surface_thinness(vertices: np.ndarray, triangles: np.ndarray, tau: float, samples: int = DEFAULT_SAMPLES,
+                     seed: int = 0) -> SurfaceThinness:
+    """The thin share of one watertight, outward-oriented triangulated surface (mm)."""
+    pts, nrm, area = surface_samples(vertices, triangles, samples, seed)
+    d = ray_thickness(pts, nrm, vertices, triangles, tau)
+    thin = np.flatnonzero(d < tau)
+    return SurfaceThinness(share=len(thin) / samples, min_thickness=float(d[thin].min()) if len(thin) else None,
+                           spots=_spots(pts[thin], d[thin], samples, 5 * tau), samples=samples, area=area)
+
+
+def _spots(pts: np.ndarray, d: np.ndarray, n: int, reach: float) -> list[ThinSpot]:
+    """Greedy clusters of thin samples: the thinnest left, with every thin sample within reach."""
+    order = np.argsort(d, kind="stable")
+    pts, d = pts[order], d[order]
+    left = np.ones(len(d), dtype=bool)
+    out = []
+    while left.any() and len(out) < MAX_SPOTS:
+        k = int(np.flatnonzero(left)[0])
+        member = left & (np.linalg.norm(pts - pts[k], axis=1) <= reach)
+        out.append(ThinSpot(pts[k].tolist(), float(d[k]), float(member.sum()) / n))
+        left &= ~member
+    return out
+
+
+# ------------------------------------------------------------------------------------------ the rule
+
+@dataclass
+class PartThinness(SurfaceThinness):
+    """SurfaceThinness of part `part` (1-based), with its excess over the input's share."""
+
+    part: int = 0
+    excess: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {"part": self.part, **super().to_dict(), "excess": float(self.excess)}
+
+
+@dataclass
+class ThinReport:
+    """The thin-material rule on a set of parts (see the module doc).
+
+    tau: mm; input_share, parts[i].share, parts[i].excess: fractions of area; max_excess: the rule's
+    allowance (fraction).  ok: every part's excess <= max_excess."""
+
+    tau: float
+    input: SurfaceThinness
+    parts: list[PartThinness]
+    max_excess: float = MAX_EXCESS
+    seed: int = 0
+    method: str = field(default="area-weighted samples, inward rays against the tessellation, cut at tau")
+
+    @property
+    def input_share(self) -> float:
+        return self.input.share
+
+    @property
+    def ok(self) -> bool:
+        return all(p.excess <= self.max_excess for p in self.parts)
+
+    @property
+    def worst(self) -> PartThinness | None:
+        """The part with the largest excess (None for no parts)."""
+        return max(self.parts, key=lambda p: p.excess, default=None)
+
+    @property
+    def thin_parts(self) -> list[int]:
+        """1-based numbers of the parts that break the rule."""
+        return [p.part for p in self.parts if p.excess > self.max_excess]
+
+    def describe(self) -> str:
+        """One line: where the thin material is (empty when the rule holds)."""
+        bad = [p for p in self.parts if p.excess > self.max_excess]
+        return "; ".join(
+            f"part {p.part}: {100 * p.share:.1f} % of its area thinner than {self.tau:.3g} mm (input "
+            f"{100 * self.input_share:.1f} %), min {p.min_thickness:.3g} mm near "
+            f"{[round(x, 1) for x in p.spots[0].point]}" for p in bad)
+
+    def to_dict(self) -> dict:
+        worst = self.worst
+        return {"ok": self.ok, "tau": float(self.tau), "input_share": float(self.input_share),
+                "max_excess": float(self.max_excess), "thin_parts": self.thin_parts,
+                "worst_part": worst.part if worst is not None else None,
+                "worst_excess": float(worst.excess) if worst is not None else None,
+                "where": self.describe(), "input": self.input.to_dict(), "parts": [p.to_dict() for p in self.parts],
+                "seed": self.seed, "method": self.method}
+
+
+def tessellation(shape, deflection: float) -> tuple[np.ndarray, np.ndarray]:
+    """A watertight, outward-oriented tessellation (vertices, triangles) of a solid (mm)."""
+    from core.realize.motion_check import merged_tessellation
+
+    v, t, _ = merged_tessellation(shape, deflection)
+    return v, t
+
+
+def input_thinness(shape, tau: float, *, samples: int = DEFAULT_SAMPLES, seed: int = 0,
+                   mesh: tuple[np.ndarray, np.ndarray] | None = None) -> SurfaceThinness:
+    """The measure on the input shape (build123d Solid), tessellated at 1e-3 of its diagonal; cached
+    for the last few shapes, since every candidate of a design compares against the same input."""
+    key = (id(shape), float(tau), int(samples), int(seed))
+    hit = _INPUT_CACHE.get(key)
+    if hit is not None and hit[0] is shape:
+        return hit[1]
+    if mesh is None:
+        mesh = tessellation(shape, 1e-3 * shape.bounding_box(optimal=False).diagonal)
+    res = surface_thinness(*mesh, tau, samples, seed)
+    if len(_INPUT_CACHE) >= 4:
+        _INPUT_CACHE.pop(next(iter(_INPUT_CACHE)))
+    _INPUT_CACHE[key] = (shape, res)  # the shape is kept so its id cannot be reused while cached
+    return res
+
+
+_INPUT_CACHE: dict[tuple, tuple] = {}
+
+
+def thin_material(parts, input_shape, tau: float | None = None, *, samples: int = DEFAULT_SAMPLES, seed: int = 0,
+                  meshes=None) -> ThinReport:
+    """The thin-material rule on `parts` (build123d Solids) cut from `input_shape` (a Solid).
+
+    tau: mm (default 2 % of the input's bounding-box diagonal).  samples: points per surface.
+    meshes: optional tessellations of the parts, one per part, as objects with .vertices and
+        .triangles (core.realize.motion_check.PartMesh) or (vertices, triangles) tuples.
+    """
+    diag = float(input_shape.bounding_box(optimal=False).diagonal)
+    tau = default_tau(diag) if tau is None else check_min_thickness(tau, diag)
+    if isinstance(samples, bool) or int(samples) != samples or samples < 100:
+        raise ThicknessInputError(f"samples must be a whole number >= 100 per part, got {samples!r}")
+    ref = input_thinness(input_shape, tau, samples=int(samples), seed=seed)
+    defl = 1e-3 * max(p.bounding_box(optimal=False).diagonal for p in parts)
+    out = []
+    for i, p in enumerate(parts):
+        m = meshes[i] if meshes is not None else tessellation(p, defl)
+        v, t = (m.vertices, m.triangles) if hasattr(m, "vertices") else m
+        # a different seed per part: equal parts must not share one sampling pattern's luck
+        s = surface_thinness(v, t, tau, int(samples), seed + 1 + i)
+        out.append(PartThinness(s.share, s.min_thickness, s.spots, s.samples, s.area,
+                                part=i + 1, excess=s.share - ref.share))
+    return ThinReport(tau=tau, input=ref, parts=out, seed=seed)

@@ -1,0 +1,76 @@
+"""Repairs of teeth that made thin material (core.fabrication.thickness; docs/design.md, "Thin
+material: the measure and the rule").  Lengths in mm.
+
+A thin spot next to a tooth is a skin between the tooth's prism and the part's surface, or the
+tooth itself.  The repair pulls back the prism's side (or cap) that faces the spot by tau, which
+thickens that skin by tau; a tooth that would get narrower or shallower than tau is dropped.
+"""
+from __future__ import annotations
+
+import copy
+from typing import Callable
+
+import numpy as np
+
+from core.fabrication.thickness import ThinReport
+from core.model.interface import InterfaceModel, Tooth
+
+MIN_SPOT_SHARE = 0.002  # a spot smaller than 0.2 % of its part's area is not worth a tooth
+
+
+def pull_back(tooth: Tooth, normal: np.ndarray, owner_is_i: bool, spot: np.ndarray, tau: float) -> Tooth | None:
+    """The tooth with the side or cap nearest `spot` moved back by tau, or None when that leaves it
+    narrower or shallower than tau (then it is dropped)."""
+    v_axis = np.cross(normal, tooth.axis_u)
+    sweep = -normal if owner_is_i else normal
+    d = spot - tooth.center
+    u, v, w = d @ tooth.axis_u, d @ v_axis, d @ sweep
+    # how far the spot lies beyond each side of the prism (negative: inside that slab)
+    beyond = {"u": abs(u) - tooth.half_u, "v": abs(v) - tooth.half_v, "depth": w - tooth.depth}
+    side = max(beyond, key=beyond.get)
+    t = copy.deepcopy(tooth)
+    if side == "depth":
+        t.depth -= tau
+    elif side == "u":
+        t.half_u -= tau / 2
+        t.center = t.center - np.sign(u) * tau / 2 * t.axis_u
+    else:
+        t.half_v -= tau / 2
+        t.center = t.center - np.sign(v) * tau / 2 * v_axis
+    if min(2 * t.half_u, 2 * t.half_v, t.depth) < tau:
+        return None
+    return t
+
+
+def repair_thin(model: InterfaceModel, report: ThinReport,
+                tooth_near: Callable[[np.ndarray], tuple[int, int] | None]) -> tuple[InterfaceModel, list[dict]] | None:
+    """A model whose teeth next to the thin spots of the parts that break the rule are pulled back
+    or dropped, with the log of changes; None when no thin spot lies next to a tooth (cone faces
+    made it: the candidate is rejected).  tooth_near(point) -> (pair index, tooth index) or None."""
+    bad = [p for p in report.parts if p.excess > report.max_excess]
+    targets: dict[tuple[int, int], np.ndarray] = {}
+    for p in bad:
+        for spot in p.spots:
+            if spot.share < MIN_SPOT_SHARE:
+                continue
+            near = tooth_near(np.asarray(spot.point))
+            if near is not None and near not in targets:
+                targets[near] = np.asarray(spot.point)
+    if not targets:
+        return None
+    m = copy.deepcopy(model)
+    log, drops = [], []
+    for (pi, ti), spot in targets.items():
+        pair = m.pairs[pi]
+        new = pull_back(pair.teeth[ti], pair.normal, pair.teeth[ti].owner == pair.i, spot, report.tau)
+        where = {"pair": [pair.i + 1, pair.j + 1], "tooth": ti, "spot": spot.tolist()}
+        if new is None:
+            drops.append((pi, ti))
+            log.append({**where, "action": "dropped (pulling it back would leave it thinner than tau)"})
+        else:
+            pair.teeth[ti] = new
+            log.append({**where, "action": f"pulled back by {report.tau:.4g} mm",
+                        "after": [new.half_u, new.half_v, new.depth]})
+    for pi, ti in sorted(drops, reverse=True):
+        del m.pairs[pi].teeth[ti]
+    return m, log
