@@ -128,18 +128,20 @@ def _candidate_pairs(points: np.ndarray, normals: np.ndarray, tri: np.ndarray, c
 def ray_thickness(points: np.ndarray, normals: np.ndarray, vertices: np.ndarray, triangles: np.ndarray,
                   cap: float) -> np.ndarray:
     """Distance (mm) from each point along -normal to the first triangle hit, inf when none is hit
-    closer than cap.  Hits nearer than 1e-4 cap are the point's own face (or the edge it sits on)."""
+    closer than cap.  Hits nearer than 1e-7 of the surface's size are the point's own face (or the
+    edge it sits on)."""
     tri = vertices[triangles]
+    eps = 1e-7 * float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
     ray, tid = _candidate_pairs(points, normals, tri, cap)
     # most pairs are neighbours on the point's own surface: the ray meets their plane at t <= 0
     n = np.cross(tri[tid, 1] - tri[tid, 0], tri[tid, 2] - tri[tid, 0])
     num = np.einsum("ij,ij->i", tri[tid, 0] - points[ray], n)
     den = -np.einsum("ij,ij->i", normals[ray], n)
-    keep = num * np.sign(den) > 1e-4 * cap * np.abs(den)
+    keep = num * np.sign(den) > eps * np.abs(den)
     ray, tid = ray[keep], tid[keep]
     out = np.full(len(points), np.inf)
     t = _moller_trumbore(points[ray], -normals[ray], tri[tid])
-    hit = (t > 1e-4 * cap) & (t < cap)
+    hit = (t > eps) & (t < cap)
     np.minimum.at(out, ray[hit], t[hit])
     return out
 
@@ -242,13 +244,15 @@ class ThinReport:
         """1-based numbers of the parts that break the rule."""
         return [p.part for p in self.parts if p.excess > self.max_excess]
 
-    def describe(self) -> str:
-        """One line: where the thin material is (empty when the rule holds)."""
-        bad = [p for p in self.parts if p.excess > self.max_excess]
+    def describe(self, limit: int | None = None) -> str:
+        """One line: where the thin material is, worst part first, at most `limit` parts (empty when
+        the rule holds)."""
+        bad = sorted((p for p in self.parts if p.excess > self.max_excess), key=lambda p: -p.excess)
+        more = f"; {len(bad) - limit} more part(s)" if limit is not None and len(bad) > limit else ""
         return "; ".join(
             f"part {p.part}: {100 * p.share:.1f} % of its area thinner than {self.tau:.3g} mm (input "
             f"{100 * self.input_share:.1f} %), min {p.min_thickness:.3g} mm near "
-            f"{[round(x, 1) for x in p.spots[0].point]}" for p in bad)
+            f"{[round(x, 1) for x in p.spots[0].point]}" for p in bad[:limit]) + more
 
     def to_dict(self) -> dict:
         worst = self.worst

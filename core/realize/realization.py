@@ -232,7 +232,7 @@ def _drop_tooth(model: InterfaceModel, pi: int, ti: int) -> InterfaceModel:
 def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: float = 0.0,
             min_thickness: float | None = None, min_dihedral_deg: float = 18.0, motion_check: bool = True,
             fillet_time_limit: float = 20.0, fillet_budget: float = 40.0, max_retries: int = 4,
-            max_repairs: int = 4, allow_thin: bool = False, thin_repairs: int = 3, path_check: bool = False,
+            max_repairs: int = 4, allow_thin: bool = False, thin_repairs: int = 2, path_check: bool = False,
             mill_radius: float = 0.0, self_check: bool = False, input_checked: bool = False) -> Realization:
     """Exact parts that tile `shape` (mm) following `model`; see the module doc for the stages.
 
@@ -528,9 +528,9 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             except RealizationError as exc:
                 checks["thickness"]["repair_failed"] = str(exc)
         if not allow_thin:
-            raise RealizationError(f"thin material: {thin.describe()}; "
+            raise RealizationError(f"thin material: {thin.describe(limit=1)}; "
                                    + ("the teeth beside it could not be repaired" if fix is not None
-                                      else "it lies beside no tooth (cone faces made it)"))
+                                      else "too little of it lies beside teeth to repair (cone faces made it)"))
     checks["ran"] = [k for k in ("teeth", "split_attempts", "dihedral", "islands", "tiling", "clearance",
                                  "fillet", "milling", "finite_motion", "path_uniqueness", "self_intersection",
                                  "thickness") if k in checks]

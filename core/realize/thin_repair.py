@@ -45,17 +45,21 @@ def pull_back(tooth: Tooth, normal: np.ndarray, owner_is_i: bool, spot: np.ndarr
 def repair_thin(model: InterfaceModel, report: ThinReport,
                 tooth_near: Callable[[np.ndarray], tuple[int, int] | None]) -> tuple[InterfaceModel, list[dict]] | None:
     """A model whose teeth next to the thin spots of the parts that break the rule are pulled back
-    or dropped, with the log of changes; None when no thin spot lies next to a tooth (cone faces
-    made it: the candidate is rejected).  tooth_near(point) -> (pair index, tooth index) or None."""
+    or dropped, with the log of changes; None when the thin material beside teeth is too little to
+    bring some part within the rule (cone faces made the rest: the candidate is rejected).  tooth_near(point) -> (pair index, tooth index) or None."""
     bad = [p for p in report.parts if p.excess > report.max_excess]
     targets: dict[tuple[int, int], np.ndarray] = {}
     for p in bad:
+        by_teeth = 0.0
         for spot in p.spots:
-            if spot.share < MIN_SPOT_SHARE:
-                continue
-            near = tooth_near(np.asarray(spot.point))
-            if near is not None and near not in targets:
-                targets[near] = np.asarray(spot.point)
+            near = tooth_near(np.asarray(spot.point)) if spot.share >= MIN_SPOT_SHARE else None
+            if near is not None:
+                by_teeth += spot.share
+                targets.setdefault(near, np.asarray(spot.point))
+        # even with every thin spot beside a tooth gone the part would break the rule: the cone
+        # faces (or spots too small to place) made too much of it, and no tooth repair can help
+        if p.excess - by_teeth > report.max_excess:
+            return None
     if not targets:
         return None
     m = copy.deepcopy(model)
