@@ -2,6 +2,7 @@
 
 Models come from the kinematic stage (core.kinematic_design.kinematic.design_kinematic, seed 0) so the
 teeth are those a design would realize; `--hand` uses the hand-made example model instead.
+The thin-material rule is measured but not enforced here (allow_thin, no repair rounds).
 Run:  .venv/bin/python bench/bench_realize.py [--repeats 3] [--hand] [--only sphere-4,torus-6]
 Times in seconds; the paper's Table 1 totals (minutes) are printed beside for scale.
 """
@@ -68,7 +69,9 @@ def main(argv=None) -> int:
         runs = []
         for _ in range(a.repeats):
             t0 = time.perf_counter()
-            r = realize(shape, model, clearance=a.clearance, motion_check=not a.no_motion)
+            # the thin-material rule is measured, not enforced (no repairs), so every case builds
+            r = realize(shape, model, clearance=a.clearance, motion_check=not a.no_motion, allow_thin=True,
+                        thin_repairs=0)
             runs.append((time.perf_counter() - t0, r))
         med = statistics.median(t for t, _ in runs)
         r = runs[0][1]
@@ -78,6 +81,7 @@ def main(argv=None) -> int:
                      "volume_rel_error": r.checks["tiling"]["volume_rel_error"],
                      "islands_merged": len(r.checks["islands"]["merged"]),
                      "thin_teeth": len(r.checks["teeth"]["thin"]),
+                     "thin_rule_ok": r.checks["thickness"]["ok"],
                      "free_distance_mm": r.checks.get("finite_motion", {}).get("free_distance"),
                      "paper_total_min": PAPER_TOTAL_MIN.get((name, k))})
         if a.verify:
@@ -92,7 +96,8 @@ def main(argv=None) -> int:
             paper = f"paper total {x['paper_total_min']} min" if x["paper_total_min"] else ""
             ver = f"  verify: {x['unique_coordinate_motion']} ({x['verify_s']:.1f} s)" if a.verify else ""
             print(f"{name:7s} K={k:<3d} teeth={x['teeth']:<3d} T_R median {med:6.2f} s  "
-                  f"(vol err {x['volume_rel_error']:.1e}, islands {x['islands_merged']})  {st}  {paper}{ver}", flush=True)
+                  f"(vol err {x['volume_rel_error']:.1e}, islands {x['islands_merged']}, thin rule "
+                  f"{'ok' if x['thin_rule_ok'] else 'broken'})  {st}  {paper}{ver}", flush=True)
     if a.json:
         print(json.dumps(rows, indent=1))
     return 0

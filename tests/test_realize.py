@@ -135,8 +135,10 @@ def test_bowl_k4_tiles():
     shape = builtin_shape("bowl")
     model = example_model(shape, TETRA, teeth_per_pair=1, margin_frac=0.2, depth_frac=0.5, width_frac=0.3)
     assert sum(len(p.teeth) for p in model.pairs) >= 3
-    r = realize(shape, model, motion_check=False)
+    # this hand-made model's centre sits in the bowl's base: the cone faces leave wedges there
+    r = realize(shape, model, motion_check=False, allow_thin=True, thin_repairs=0)
     assert_tiles(r.nominal_parts, shape)
+    assert r.checks["thickness"]["ok"] is False and r.checks["thickness"]["thin_parts"]
 
 
 def _plain_model(directions, center, radius=5.0) -> InterfaceModel:

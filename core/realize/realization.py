@@ -519,13 +519,15 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
                 again = realize(shape, fix[0], clearance=clearance, fillet=fillet, min_thickness=tau,
                                 min_dihedral_deg=min_dihedral_deg, motion_check=motion_check,
                                 fillet_time_limit=fillet_time_limit, fillet_budget=fillet_budget,
-                                max_retries=max_retries, max_repairs=max_repairs, allow_thin=allow_thin,
+                                max_retries=max_retries, max_repairs=max_repairs, allow_thin=False,
                                 thin_repairs=thin_repairs - 1, path_check=path_check, mill_radius=mill_radius,
                                 self_check=self_check, input_checked=True)
                 again.checks["thickness"]["repairs"][:0] = [{"round_excess": thin.worst.excess,
                                                              "changes": fix[1]}]
                 return again
             except RealizationError as exc:
+                # a repair that does not reach the rule only costs teeth (and often the lock):
+                # with allow_thin the unrepaired parts are kept
                 checks["thickness"]["repair_failed"] = str(exc)
         if not allow_thin:
             raise RealizationError(f"thin material: {thin.describe(limit=1)}; "
