@@ -147,6 +147,24 @@ def mug_model():
     return InterfaceModel.from_dict(json.loads((DATA / "mug_sphere4_model.json").read_text()))
 
 
+def test_pull_back_moves_the_side_facing_the_spot():
+    """A tooth 20 x 10 x 8 on the plane z = 0 (owner i: it reaches to -z): a spot beyond its +u
+    side moves that side back by tau and keeps the -u side; a spot below its cap makes it tau
+    shallower; a tooth that would get narrower than tau is dropped (None)."""
+    from core.model.interface import Tooth
+    from core.realize.thin_repair import pull_back
+
+    n, tau = np.array([0.0, 0.0, 1.0]), 2.0
+    tooth = Tooth([0, 0, 0], [1, 0, 0], 10.0, 5.0, 8.0, owner=0)
+    side = pull_back(tooth, n, True, np.array([11.0, 0.0, -4.0]), tau)
+    assert side.half_u == pytest.approx(9.0) and side.center[0] == pytest.approx(-1.0)
+    assert side.center[0] - side.half_u == pytest.approx(-10.0) and side.depth == 8.0
+    cap = pull_back(tooth, n, True, np.array([0.0, 1.0, -9.0]), tau)
+    assert cap.depth == pytest.approx(6.0) and cap.half_u == 10.0 and cap.half_v == 5.0
+    narrow = Tooth([0, 0, 0], [1, 0, 0], 10.0, 1.5, 8.0, owner=0)
+    assert pull_back(narrow, n, True, np.array([0.0, 2.0, -4.0]), tau) is None
+
+
 def test_mug_old_design_is_thin_and_is_refused_or_repaired():
     """The kinematic stage's 4-part mug (the model the old code built, with fins on the handle
     part): kept as it is (allow_thin, no repairs) it breaks the rule, and the report says where;
@@ -162,7 +180,7 @@ def test_mug_old_design_is_thin_and_is_refused_or_repaired():
     assert worst["share"] - th["input_share"] > MAX_EXCESS and worst["spots"]
     json.dumps(th, allow_nan=False)  # JSON-able and finite
     try:
-        new = realize(mug, model, motion_check=False)
+        new = realize(mug, model, motion_check=False, thin_repairs=1)
     except RealizationError as exc:
         assert "thin material" in str(exc) and "part " in str(exc)
         return
@@ -170,3 +188,30 @@ def test_mug_old_design_is_thin_and_is_refused_or_repaired():
     check = thin_material(new.parts, mug, th["tau"], seed=7)
     assert new.checks["thickness"]["ok"] and new.checks["thickness"]["repairs"]
     assert max(p.excess for p in check.parts) <= MAX_EXCESS + 4 * sigma(0.05, 2000)
+
+
+def test_cli_allow_thin_writes_the_design_and_says_where(capsys, tmp_path):
+    """The 4-part bowl: the reference centre sits in the base, and the cone faces leave a flat
+    pyramid with wedge edges (part 3).  With --allow-thin it is written, valid, and the summary
+    and design.json say which parts are thin, how much, and where."""
+    out = tmp_path / "bowl4"
+    rc, stdout, err = _run(capsys, "design", "bowl", "--parts", "4", "--allow-thin", "--out", str(out))
+    assert rc == 0, err
+    line = next(x for x in stdout.splitlines() if x.startswith("thin material"))
+    assert "BREAKS the rule, allowed by --allow-thin: part " in line and " near [" in line
+    rec = json.loads((out / "design.json").read_text(), parse_constant=lambda c: pytest.fail(c))
+    thin = rec["thin_material"]
+    assert rec["valid"] is True and rec["inputs"]["allow_thin"] is True and thin["ok"] is False
+    assert thin["tau"] == pytest.approx(0.02 * np.linalg.norm(np.subtract(rec["inputs"]["shape_info"]["bbox_max"],
+                                                                          rec["inputs"]["shape_info"]["bbox_min"])))
+    for p in thin["parts"]:
+        assert p["excess"] == pytest.approx(p["share"] - thin["input_share"])
+    bad = [p for p in thin["parts"] if p["part"] in thin["thin_parts"]]
+    assert bad and all(p["excess"] > MAX_EXCESS and p["spots"] and p["min_thickness"] < thin["tau"] for p in bad)
+    # the written parts, read back from the STEP and sampled with another seed, break the rule in the same parts
+    from core.io.parts import load_parts
+    from core.shapes import builtin_shape
+
+    parts = [p.solid for p in load_parts([str(out / "assembly.step")])]
+    again = thin_material(parts, builtin_shape("bowl"), thin["tau"], seed=11)
+    assert set(again.thin_parts) & set(thin["thin_parts"])
