@@ -32,7 +32,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     only = {(s.split("-")[0], int(s.split("-")[1])) for s in a.only.split(",") if s}
     print(f"{'shape':7s} {'K':>2s} {'tris':>7s} {'fresh s':>8s} {'cached s':>8s} {'input %':>8s} "
-          f"{'worst part %':>12s} {'ok':>5s}")
+          f"{'worst part %':>28s} {'ok':>5s}")
     for name, k in CASES:
         if only and (name, k) not in only:
             continue
@@ -49,15 +49,18 @@ def main(argv=None) -> int:
         for _ in range(a.repeats):
             thickness._INPUT_CACHE.clear()
             t0 = time.perf_counter()
-            rep = thickness.thin_material(real.parts, shape, tau, samples=a.samples, meshes=meshes)
+            thickness.thin_material(real.parts, shape, tau, samples=a.samples, meshes=meshes)
             fresh.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
             thickness.thin_material(real.parts, shape, tau, samples=a.samples, meshes=meshes)
             cached.append(time.perf_counter() - t0)
-        worst = rep.worst
+        # the shares as realize judged them (with its cut-face flags: inherited thinness credited)
+        th = real.checks["thickness"]
+        worst = max(th["parts"], key=lambda p: p["excess"])
         print(f"{name:7s} {k:2d} {sum(len(m.triangles) for m in meshes):7d} {statistics.median(fresh):8.3f} "
-              f"{statistics.median(cached):8.3f} {100 * rep.input_share:8.2f} "
-              f"{100 * worst.share:8.2f} (p{worst.part}) {str(rep.ok):>5s}", flush=True)
+              f"{statistics.median(cached):8.3f} {100 * th['input_share']:8.2f} "
+              f"{100 * worst['share']:8.2f} (p{worst['part']}, inherited {100 * worst['inherited']:.2f}) "
+              f"{str(th['ok']):>5s}", flush=True)
     return 0
 
 

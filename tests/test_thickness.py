@@ -75,8 +75,8 @@ def wedge_thickness(p: np.ndarray, n: np.ndarray, a: float, length: float, width
 def test_wedge_thickness_and_share_match_the_hand_computation():
     a, length, width, tau = math.radians(30.0), 60.0, 40.0, 3.0
     w = wedge(30.0, length, width)
-    v, t = tessellation(w, 0.01)
-    pts, nrm, _ = surface_samples(v, t, 3000, seed=4)
+    v, t, _ = tessellation(w, 0.01)
+    pts, nrm, _, _ = surface_samples(v, t, 3000, seed=4)
     d = ray_thickness(pts, nrm, v, t, cap=1000.0)
     want = np.array([wedge_thickness(p, n, a, length, width) for p, n in zip(pts, nrm)])
     assert np.allclose(d, want, atol=1e-6), np.max(np.abs(d - want))
@@ -97,8 +97,8 @@ def test_ray_measure_agrees_with_occt_on_curved_parts():
     mug = builtin_shape("mug")
     diag = mug.bounding_box().diagonal
     defl = 1e-3 * diag
-    v, t = tessellation(mug, defl)
-    pts, nrm, _ = surface_samples(v, t, 40, seed=1)
+    v, t, _ = tessellation(mug, defl)
+    pts, nrm, _, _ = surface_samples(v, t, 40, seed=1)
     d = ray_thickness(pts, nrm, v, t, cap=diag)
     ix = IntCurvesFace_ShapeIntersector()
     ix.Load(mug.wrapped, 1e-7)
@@ -114,6 +114,36 @@ def test_ray_measure_agrees_with_occt_on_curved_parts():
             assert BRepClass3d_SolidClassifier(mug.wrapped, gp_Pnt(*q), 1e-7).State() == TopAbs_IN
         checked += 1
     assert checked == 40
+
+
+def _halves(shape: bd.Solid, z: float) -> tuple[list[bd.Solid], list[list[bool]]]:
+    """shape cut by the plane z = const into (top, bottom), and each part's cut-face flags."""
+    from core.realize.fabrication import plane_key_faces
+
+    big = 1000.0
+    top = (shape & bd.Solid.make_box(big, big, big).moved(bd.Location((-big / 2, -big / 2, z)))).solids()[0]
+    low = (shape & bd.Solid.make_box(big, big, big).moved(bd.Location((-big / 2, -big / 2, z - big)))).solids()[0]
+    planes = [(np.array([0.0, 0.0, 1.0]), z)]
+    return [top, low], [plane_key_faces(p, planes, 1e-6) for p in (top, low)]
+
+
+def test_inherited_thinness_is_not_blamed_on_the_cut():
+    """A block with a 1 mm fin on top, cut below the fin: the top part holds all of the input's
+    thin fin (its share is far above the input's), but every thin sample lies on the input's own
+    faces where the input is just as thin: inherited, so the rule holds.  The same block cut 1 mm
+    below its top face makes a skin the cut did make: it breaks the rule."""
+    block = bd.Solid.make_box(60, 60, 20)
+    fin = bd.Solid.make_box(40, 1, 40).moved(bd.Location((10, 29.5, 20)))
+    finned = (block + fin).solids()[0]
+    parts, flags = _halves(finned, 15.0)
+    literal = thin_material(parts, finned, tau=3.0)
+    assert literal.parts[0].excess > MAX_EXCESS and not literal.ok  # share alone blames the top part
+    rep = thin_material(parts, finned, tau=3.0, cut_faces=flags)
+    top = rep.parts[0]
+    assert top.share > rep.input_share + 0.05 and top.inherited == pytest.approx(top.share, abs=0.01) and rep.ok
+    parts, flags = _halves(block, 19.0)
+    skin = thin_material(parts, block, tau=3.0, cut_faces=flags)
+    assert skin.parts[0].inherited == 0.0 and skin.parts[0].share > 0.9 and skin.thin_parts == [1]
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf"), 500.0, "thin"])

@@ -15,6 +15,7 @@ along acute edges, which the dihedral rule keeps short).
 """
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -54,13 +55,13 @@ def check_min_thickness(value, diagonal: float) -> float:
 # ------------------------------------------------------------------------------------------ the measure
 
 def surface_samples(vertices: np.ndarray, triangles: np.ndarray, n: int, seed: int
-                    ) -> tuple[np.ndarray, np.ndarray, float]:
+                    ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
     """n points drawn uniformly by area on the triangles (outward-oriented), their outward unit
-    normals (each its own triangle's), and the total area (mm^2)."""
+    normals (each its own triangle's), the total area (mm^2) and each point's triangle index."""
     tri = vertices[triangles]
     cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     area = 0.5 * np.linalg.norm(cross, axis=1)
-    keep = area > 0
+    keep = np.flatnonzero(area > 0)
     tri, cross, area = tri[keep], cross[keep], area[keep]
     if not len(tri):
         raise ValueError("the surface has no triangles of positive area")
@@ -72,7 +73,7 @@ def surface_samples(vertices: np.ndarray, triangles: np.ndarray, n: int, seed: i
     t = tri[pick]
     pts = t[:, 0] + r[:, :1] * (t[:, 1] - t[:, 0]) + r[:, 1:] * (t[:, 2] - t[:, 0])
     nrm = cross[pick] / (2 * area[pick])[:, None]
-    return pts, nrm, float(area.sum())
+    return pts, nrm, float(area.sum()), keep[pick]
 
 
 def _moller_trumbore(o: np.ndarray, d: np.ndarray, tri: np.ndarray) -> np.ndarray:
@@ -95,21 +96,18 @@ def _candidate_pairs(points: np.ndarray, normals: np.ndarray, tri: np.ndarray, c
                      ) -> tuple[np.ndarray, np.ndarray]:
     """(ray, triangle) pairs that may meet within (0, cap): every true hit is among them.
 
-    A triangle within r of its centroid c meets a ray shorter than cap only if the ray's origin
-    is within r + cap of c: one KD-tree join per band of r (factor 1.5).  Large triangles (planar
-    faces: few, but near most points) instead pass a plane test: the ray meets the triangle's
-    plane at a parameter in (0, cap)."""
+    The ray from p along -n, cap long, lies within cap / 2 of its midpoint m = p - n cap / 2, and
+    a triangle within r of its centroid c; they can meet only if |m - c| <= r + cap / 2: one
+    KD-tree query with each triangle's own r.  Large triangles (planar faces: few, but near most
+    points) instead pass a plane test: the ray meets the triangle's plane at t in (0, cap)."""
     centre = tri.mean(axis=1)
     radius = np.linalg.norm(tri - centre[:, None], axis=2).max(axis=1)
     large = radius > 4 * cap
-    rays, tris = [], []
-    tree = cKDTree(points)
-    band = np.ceil(np.log(np.maximum(radius, 1e-3 * cap) / cap) / np.log(1.5)).astype(int)
-    for b in np.unique(band[~large]):
-        idx = np.flatnonzero((band == b) & ~large)
-        pr = tree.sparse_distance_matrix(cKDTree(centre[idx]), cap * (1 + 1.5 ** b), output_type="ndarray")
-        rays.append(pr["i"].astype(np.int64))
-        tris.append(idx[pr["j"]])
+    small = np.flatnonzero(~large)
+    near = cKDTree(points - 0.5 * cap * normals).query_ball_point(centre[small], radius[small] + 0.5 * cap)
+    count = np.fromiter(map(len, near), np.intp, len(near))
+    rays = [np.fromiter(itertools.chain.from_iterable(near), np.intp, int(count.sum()))]
+    tris = [np.repeat(small, count)]
     big = np.flatnonzero(large)
     if len(big):
         n = np.cross(tri[big, 1] - tri[big, 0], tri[big, 2] - tri[big, 0])
@@ -120,24 +118,24 @@ def _candidate_pairs(points: np.ndarray, normals: np.ndarray, tri: np.ndarray, c
         r, k = np.nonzero((np.abs(den) > 1e-12) & (t > 0) & (t < cap))
         rays.append(r)
         tris.append(big[k])
-    if not rays:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
     return np.concatenate(rays), np.concatenate(tris)
 
 
 def ray_thickness(points: np.ndarray, normals: np.ndarray, vertices: np.ndarray, triangles: np.ndarray,
-                  cap: float) -> np.ndarray:
+                  cap: float, skip: float = 0.0) -> np.ndarray:
     """Distance (mm) from each point along -normal to the first triangle hit, inf when none is hit
     closer than cap.  Hits nearer than 1e-7 of the surface's size are the point's own face (or the
-    edge it sits on)."""
+    edge it sits on); so are hits nearer than `skip` (mm: rays from another tessellation of it)."""
     tri = vertices[triangles]
-    eps = 1e-7 * float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    eps = max(skip, 1e-7 * float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0))))
     ray, tid = _candidate_pairs(points, normals, tri, cap)
     # most pairs are neighbours on the point's own surface: the ray meets their plane at t <= 0
-    n = np.cross(tri[tid, 1] - tri[tid, 0], tri[tid, 2] - tri[tid, 0])
-    num = np.einsum("ij,ij->i", tri[tid, 0] - points[ray], n)
+    nt = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    off = np.einsum("ij,ij->i", tri[:, 0], nt)
+    n = nt[tid]
+    num = off[tid] - np.einsum("ij,ij->i", points[ray], n)
     den = -np.einsum("ij,ij->i", normals[ray], n)
-    keep = num * np.sign(den) > eps * np.abs(den)
+    keep = np.flatnonzero(num * np.sign(den) > eps * np.abs(den))
     ray, tid = ray[keep], tid[keep]
     out = np.full(len(points), np.inf)
     t = _moller_trumbore(points[ray], -normals[ray], tri[tid])
@@ -178,11 +176,17 @@ class SurfaceThinness:
 def surface_thinness(vertices: np.ndarray, triangles: np.ndarray, tau: float, samples: int = DEFAULT_SAMPLES,
                      seed: int = 0) -> SurfaceThinness:
     """The thin share of one watertight, outward-oriented triangulated surface (mm)."""
-    pts, nrm, area = surface_samples(vertices, triangles, samples, seed)
+    return _measure(vertices, triangles, tau, samples, seed)[0]
+
+
+def _measure(vertices: np.ndarray, triangles: np.ndarray, tau: float, samples: int, seed: int):
+    """surface_thinness, and its thin samples: points, normals, triangle indices."""
+    pts, nrm, area, tri = surface_samples(vertices, triangles, samples, seed)
     d = ray_thickness(pts, nrm, vertices, triangles, tau)
     thin = np.flatnonzero(d < tau)
-    return SurfaceThinness(share=len(thin) / samples, min_thickness=float(d[thin].min()) if len(thin) else None,
-                           spots=_spots(pts[thin], d[thin], samples, 5 * tau), samples=samples, area=area)
+    res = SurfaceThinness(share=len(thin) / samples, min_thickness=float(d[thin].min()) if len(thin) else None,
+                          spots=_spots(pts[thin], d[thin], samples, 5 * tau), samples=samples, area=area)
+    return res, pts[thin], nrm[thin], tri[thin]
 
 
 def _spots(pts: np.ndarray, d: np.ndarray, n: int, reach: float) -> list[ThinSpot]:
@@ -203,13 +207,17 @@ def _spots(pts: np.ndarray, d: np.ndarray, n: int, reach: float) -> list[ThinSpo
 
 @dataclass
 class PartThinness(SurfaceThinness):
-    """SurfaceThinness of part `part` (1-based), with its excess over the input's share."""
+    """SurfaceThinness of part `part` (1-based).  inherited: the share of its area that lies on the
+    input's surface where the input itself is thinner than tau (no cut can thicken that); excess:
+    share - max(input share, inherited)."""
 
     part: int = 0
+    inherited: float = 0.0
     excess: float = 0.0
 
     def to_dict(self) -> dict:
-        return {"part": self.part, **super().to_dict(), "excess": float(self.excess)}
+        return {"part": self.part, **super().to_dict(), "inherited": float(self.inherited),
+                "excess": float(self.excess)}
 
 
 @dataclass
@@ -264,54 +272,66 @@ class ThinReport:
                 "seed": self.seed, "method": self.method}
 
 
-def tessellation(shape, deflection: float) -> tuple[np.ndarray, np.ndarray]:
-    """A watertight, outward-oriented tessellation (vertices, triangles) of a solid (mm)."""
+def tessellation(shape, deflection: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A watertight, outward-oriented tessellation of a solid (mm): vertices, triangles, and each
+    triangle's face index in the shape's faces."""
     from core.realize.motion_check import merged_tessellation
 
-    v, t, _ = merged_tessellation(shape, deflection)
-    return v, t
+    return merged_tessellation(shape, deflection)
 
 
 def input_thinness(shape, tau: float, *, samples: int = DEFAULT_SAMPLES, seed: int = 0,
-                   mesh: tuple[np.ndarray, np.ndarray] | None = None) -> SurfaceThinness:
-    """The measure on the input shape (build123d Solid), tessellated at 1e-3 of its diagonal; cached
-    for the last few shapes, since every candidate of a design compares against the same input."""
+                   ) -> tuple[SurfaceThinness, tuple[np.ndarray, np.ndarray, float]]:
+    """The measure on the input shape (build123d Solid), tessellated at 1e-3 of its diagonal, and
+    that tessellation (vertices, triangles, deflection mm); cached for the last few shapes, since
+    every candidate of a design compares against the same input."""
     key = (id(shape), float(tau), int(samples), int(seed))
     hit = _INPUT_CACHE.get(key)
     if hit is not None and hit[0] is shape:
-        return hit[1]
-    if mesh is None:
-        mesh = tessellation(shape, 1e-3 * shape.bounding_box(optimal=False).diagonal)
-    res = surface_thinness(*mesh, tau, samples, seed)
+        return hit[1], hit[2]
+    defl = 1e-3 * shape.bounding_box(optimal=False).diagonal
+    v, t, _ = tessellation(shape, defl)
+    res = surface_thinness(v, t, tau, samples, seed)
     if len(_INPUT_CACHE) >= 4:
         _INPUT_CACHE.pop(next(iter(_INPUT_CACHE)))
-    _INPUT_CACHE[key] = (shape, res)  # the shape is kept so its id cannot be reused while cached
-    return res
+    _INPUT_CACHE[key] = (shape, res, (v, t, defl))  # the shape is kept so its id is not reused while cached
+    return res, (v, t, defl)
 
 
 _INPUT_CACHE: dict[tuple, tuple] = {}
 
 
 def thin_material(parts, input_shape, tau: float | None = None, *, samples: int = DEFAULT_SAMPLES, seed: int = 0,
-                  meshes=None) -> ThinReport:
+                  meshes=None, cut_faces=None) -> ThinReport:
     """The thin-material rule on `parts` (build123d Solids) cut from `input_shape` (a Solid).
 
     tau: mm (default 2 % of the input's bounding-box diagonal).  samples: points per surface.
-    meshes: optional tessellations of the parts, one per part, as objects with .vertices and
-        .triangles (core.realize.motion_check.PartMesh) or (vertices, triangles) tuples.
+    meshes: optional tessellations of the parts, one per part, as objects with .vertices,
+        .triangles and .face_ids (core.realize.motion_check.PartMesh).
+    cut_faces: optional, per part, per face (in part.faces() order): True for a cut face.  Then a
+        thin sample on one of the input's own faces where the input is thinner than tau too (the
+        same ray, cast against the input) counts as inherited: a part holding the input's thin
+        ears is not blamed for them.  Without it only the input's overall share is the reference.
     """
     diag = float(input_shape.bounding_box(optimal=False).diagonal)
     tau = default_tau(diag) if tau is None else check_min_thickness(tau, diag)
     if isinstance(samples, bool) or int(samples) != samples or samples < 100:
         raise ThicknessInputError(f"samples must be a whole number >= 100 per part, got {samples!r}")
-    ref = input_thinness(input_shape, tau, samples=int(samples), seed=seed)
+    ref, (iv, it, idefl) = input_thinness(input_shape, tau, samples=int(samples), seed=seed)
     defl = 1e-3 * max(p.bounding_box(optimal=False).diagonal for p in parts)
     out = []
     for i, p in enumerate(parts):
-        m = meshes[i] if meshes is not None else tessellation(p, defl)
-        v, t = (m.vertices, m.triangles) if hasattr(m, "vertices") else m
+        m = meshes[i] if meshes is not None else None
+        v, t, owner = (m.vertices, m.triangles, m.face_ids) if m is not None else tessellation(p, defl)
         # a different seed per part: equal parts must not share one sampling pattern's luck
-        s = surface_thinness(v, t, tau, int(samples), seed + 1 + i)
-        out.append(PartThinness(s.share, s.min_thickness, s.spots, s.samples, s.area,
-                                part=i + 1, excess=s.share - ref.share))
+        s, pts, nrm, tri = _measure(v, t, tau, int(samples), seed + 1 + i)
+        inherited = 0.0
+        if cut_faces is not None and len(pts):
+            own = ~np.asarray(cut_faces[i], dtype=bool)[owner[tri]]
+            if own.any():
+                # both tessellations may lie up to their deflections off the faces they share
+                d_in = ray_thickness(pts[own], nrm[own], iv, it, tau, skip=2 * (defl + idefl))
+                inherited = float(np.sum(d_in < tau)) / samples
+        out.append(PartThinness(s.share, s.min_thickness, s.spots, s.samples, s.area, part=i + 1,
+                                inherited=inherited, excess=s.share - max(ref.share, inherited)))
     return ThinReport(tau=tau, input=ref, parts=out, seed=seed)

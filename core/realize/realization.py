@@ -509,7 +509,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     if bad:
         raise RealizationError(f"part(s) {bad} intersect themselves after clearance/fillets")
     t0 = time.perf_counter()
-    thin = thin_material(parts, shape, tau, meshes=final_meshes)
+    thin = thin_material(parts, shape, tau, meshes=final_meshes, cut_faces=[cut_flags(p, planes) for p in parts])
     checks["thickness"] = {"ran": True, "on": "final parts", **thin.to_dict(), "repairs": []}
     timings["thickness"] = time.perf_counter() - t0
     if not thin.ok:
