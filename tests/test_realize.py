@@ -157,7 +157,7 @@ def _ushape() -> bd.Solid:
 def test_islands_are_merged_with_and_without_clearance():
     shape = _ushape()
     model = _plain_model(OCTA, (0, 0, 10))   # the +z cone meets both pillar tops and a bit of the base
-    r = realize(shape, model, clearance=0.4, motion_check=False)
+    r = realize(shape, model, clearance=0.4, motion_check=False, allow_thin=True, thin_repairs=0)  # islands only
     merged = r.checks["islands"]["merged"]
     assert len(merged) == 2 and all(m["from_part"] == 5 for m in merged)
     assert_tiles(r.nominal_parts, shape)
@@ -370,7 +370,7 @@ def test_self_interference_ignores_touching_faces_and_finds_real_crossings():
 
     shape = builtin_shape("pumpkin")
     model = InterfaceModel.from_dict(json.loads((Path(__file__).parent / "data" / "pumpkin_octa6_model.json").read_text()))
-    r = realize(shape, model, motion_check=False, self_check=True)
+    r = realize(shape, model, motion_check=False, self_check=True, allow_thin=True, thin_repairs=0)
     assert_tiles(r.nominal_parts, shape)
     raw = [self_intersection_free(p) for p in r.parts]
     assert not all(raw)  # the false positive this guards against is still there in OCCT
@@ -407,7 +407,8 @@ def test_clearance_on_a_torus_with_six_spread_directions():
         cone = cone_solid(part, i, lo, hi, 0.1)
         assert BRepCheck_Analyzer(cone.wrapped).IsValid()
         assert min(e.length for e in cone.edges()) > 1e-3
-    r = realize(shape, model, clearance=0.2, motion_check=False)
+    # the subject is the clearance split: this candidate's cone faces graze the tube (thin wedges)
+    r = realize(shape, model, clearance=0.2, motion_check=False, allow_thin=True, thin_repairs=0)
     cl = r.checks["clearance"]
     assert cl["tiling"]["ok"] and cl["min_gap"] == pytest.approx(0.2, abs=1e-9) and cl["max_gap"] == pytest.approx(0.2, abs=1e-9)
     assert len(r.parts) == 6 and all(len(p.solids()) == 1 for p in r.parts)
