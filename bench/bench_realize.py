@@ -2,6 +2,7 @@
 
 Models come from the kinematic stage (core.kinematic_design.kinematic.design_kinematic, seed 0) so the
 teeth are those a design would realize; `--hand` uses the hand-made example model instead.
+The thin-material rule is measured but not enforced here (allow_thin, no repair rounds).
 Run:  .venv/bin/python bench/bench_realize.py [--repeats 3] [--hand] [--only sphere-4,torus-6]
 Times in seconds; the paper's Table 1 totals (minutes) are printed beside for scale.
 """
@@ -20,12 +21,24 @@ from core.realize import realize  # noqa: E402
 from core.realize.example_model import example_model  # noqa: E402
 from core.shapes import builtin_shape  # noqa: E402
 
-CASES = [("sphere", 4), ("sphere", 6), ("sphere", 9), ("sphere", 12), ("sphere", 15), ("torus", 6), ("bowl", 4)]
+CASES = [("sphere", 4), ("sphere", 6), ("sphere", 9), ("sphere", 12), ("sphere", 15), ("torus", 4), ("torus", 6),
+         ("bowl", 4), ("bunny", 3)]
 PAPER_TOTAL_MIN = {("sphere", 6): 2.11, ("sphere", 9): 1.61, ("sphere", 12): 0.97, ("sphere", 15): 2.51,
                    ("torus", 6): 3.56, ("bowl", 4): 1.80}
 
 
-def model_for(shape, k: int, hand: bool):
+def shape_and_directions(name: str, k: int):
+    """The solid and the kinematic stage's directions: the bundled bunny scan with the demo's
+    directions (as `coordasm demo` loads it), else a built-in shape with K spread directions."""
+    if name == "bunny":
+        from core.cli.demo_cmd import BUNNY, BUNNY_DIRECTIONS
+        from core.io.shape_input import load_shape
+
+        return load_shape(str(BUNNY))[0], BUNNY_DIRECTIONS
+    return builtin_shape(name), k
+
+
+def model_for(shape, k, hand: bool):
     if hand:
         from core.kinematic_design.presets import preset_directions
         return example_model(shape, preset_directions(k), teeth_per_pair=2)
@@ -51,12 +64,14 @@ def main(argv=None) -> int:
     for name, k in CASES:
         if only and (name, k) not in only:
             continue
-        shape = builtin_shape(name)
-        model = model_for(shape, k, a.hand)
+        shape, dirs = shape_and_directions(name, k)
+        model = model_for(shape, dirs, a.hand)
         runs = []
         for _ in range(a.repeats):
             t0 = time.perf_counter()
-            r = realize(shape, model, clearance=a.clearance, motion_check=not a.no_motion)
+            # the thin-material rule is measured, not enforced (no repairs), so every case builds
+            r = realize(shape, model, clearance=a.clearance, motion_check=not a.no_motion, allow_thin=True,
+                        thin_repairs=0)
             runs.append((time.perf_counter() - t0, r))
         med = statistics.median(t for t, _ in runs)
         r = runs[0][1]
@@ -66,6 +81,7 @@ def main(argv=None) -> int:
                      "volume_rel_error": r.checks["tiling"]["volume_rel_error"],
                      "islands_merged": len(r.checks["islands"]["merged"]),
                      "thin_teeth": len(r.checks["teeth"]["thin"]),
+                     "thin_rule_ok": r.checks["thickness"]["ok"],
                      "free_distance_mm": r.checks.get("finite_motion", {}).get("free_distance"),
                      "paper_total_min": PAPER_TOTAL_MIN.get((name, k))})
         if a.verify:
@@ -80,7 +96,8 @@ def main(argv=None) -> int:
             paper = f"paper total {x['paper_total_min']} min" if x["paper_total_min"] else ""
             ver = f"  verify: {x['unique_coordinate_motion']} ({x['verify_s']:.1f} s)" if a.verify else ""
             print(f"{name:7s} K={k:<3d} teeth={x['teeth']:<3d} T_R median {med:6.2f} s  "
-                  f"(vol err {x['volume_rel_error']:.1e}, islands {x['islands_merged']})  {st}  {paper}{ver}", flush=True)
+                  f"(vol err {x['volume_rel_error']:.1e}, islands {x['islands_merged']}, thin rule "
+                  f"{'ok' if x['thin_rule_ok'] else 'broken'})  {st}  {paper}{ver}", flush=True)
     if a.json:
         print(json.dumps(rows, indent=1))
     return 0

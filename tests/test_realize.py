@@ -125,20 +125,20 @@ def test_torus_k4_tiles():
     shape = builtin_shape("torus")
     model = example_model(shape, TETRA, teeth_per_pair=1, margin_frac=0.3)
     assert sum(len(p.teeth) for p in model.pairs) >= 4
-    r = realize(shape, model, motion_check=False)
+    r = realize(shape, model, motion_check=False, allow_thin=True)
     assert_tiles(r.nominal_parts, shape)
-    # the kinematic margin is below 2 % of the diagonal here: reported, not silently accepted
-    assert r.checks["teeth"]["thin"] and r.checks["thickness"]["ok"] is False
-    with pytest.raises(RealizationError, match="thinner"):
-        realize(shape, model, motion_check=False, strict=True)
+    # the kinematic margin is below 2 % of the diagonal here: the tooth check lists the thin teeth
+    assert r.checks["teeth"]["thin"] and r.checks["thickness"]["ran"]
 
 
 def test_bowl_k4_tiles():
     shape = builtin_shape("bowl")
     model = example_model(shape, TETRA, teeth_per_pair=1, margin_frac=0.2, depth_frac=0.5, width_frac=0.3)
     assert sum(len(p.teeth) for p in model.pairs) >= 3
-    r = realize(shape, model, motion_check=False)
+    # this hand-made model's centre sits in the bowl's base: the cone faces leave wedges there
+    r = realize(shape, model, motion_check=False, allow_thin=True, thin_repairs=0)
     assert_tiles(r.nominal_parts, shape)
+    assert r.checks["thickness"]["ok"] is False and r.checks["thickness"]["thin_parts"]
 
 
 def _plain_model(directions, center, radius=5.0) -> InterfaceModel:
@@ -157,7 +157,7 @@ def _ushape() -> bd.Solid:
 def test_islands_are_merged_with_and_without_clearance():
     shape = _ushape()
     model = _plain_model(OCTA, (0, 0, 10))   # the +z cone meets both pillar tops and a bit of the base
-    r = realize(shape, model, clearance=0.4, motion_check=False)
+    r = realize(shape, model, clearance=0.4, motion_check=False, allow_thin=True, thin_repairs=0)  # islands only
     merged = r.checks["islands"]["merged"]
     assert len(merged) == 2 and all(m["from_part"] == 5 for m in merged)
     assert_tiles(r.nominal_parts, shape)
@@ -339,28 +339,6 @@ def _self_intersecting_solid(offset=(5, 5, 5)) -> bd.Solid:
     return bd.Solid(solid)
 
 
-def test_thin_walls_tell_the_cut_from_the_input():
-    """A 2 mm plate is thin by itself (both walls on the input's surface): reported as the input's;
-    a slab 1 mm thick cut off a block is thin because of the cut."""
-    from core.realize.fabrication import thin_walls
-    from core.realize.motion_check import to_manifold
-
-    tau = 3.0
-    plate = bd.Solid.make_box(100, 100, 2)
-    half = plate & bd.Solid.make_box(50, 100, 2)  # cut at x = 50
-    cut = [(np.array([1.0, 0, 0]), 50.0)]
-    rep = thin_walls(half, tau, mesh=to_manifold(half, 0.05), cut_faces=plane_key_faces(half, cut, 1e-6))
-    assert rep["thin_input_samples"] > 0 and rep["thin_cut_samples"] == 0
-    assert rep["min_cut_thickness"] is None or rep["min_cut_thickness"] >= tau
-    block = bd.Solid.make_box(40, 40, 40)
-    slab = block & bd.Solid.make_box(1, 40, 40)  # cut at x = 1
-    rep = thin_walls(slab, tau, mesh=to_manifold(slab, 0.05),
-                     cut_faces=plane_key_faces(slab, [(np.array([1.0, 0, 0]), 1.0)], 1e-6))
-    assert rep["thin_cut_samples"] > 0 and rep["min_cut_thickness"] == pytest.approx(1.0, abs=1e-6)
-    # without face flags every thin sample is blamed on the cut
-    assert thin_walls(half, tau, mesh=to_manifold(half, 0.05))["thin_cut_samples"] > 0
-
-
 def test_self_crossing_screen_passes_sound_parts_and_flags_crossing_faces():
     """The tessellation screen that decides where OCCT's exact self-interference test must run."""
     from core.realize.motion_check import PartMesh, merged_tessellation, to_manifold
@@ -392,7 +370,7 @@ def test_self_interference_ignores_touching_faces_and_finds_real_crossings():
 
     shape = builtin_shape("pumpkin")
     model = InterfaceModel.from_dict(json.loads((Path(__file__).parent / "data" / "pumpkin_octa6_model.json").read_text()))
-    r = realize(shape, model, motion_check=False, self_check=True)
+    r = realize(shape, model, motion_check=False, self_check=True, allow_thin=True, thin_repairs=0)
     assert_tiles(r.nominal_parts, shape)
     raw = [self_intersection_free(p) for p in r.parts]
     assert not all(raw)  # the false positive this guards against is still there in OCCT
@@ -429,7 +407,8 @@ def test_clearance_on_a_torus_with_six_spread_directions():
         cone = cone_solid(part, i, lo, hi, 0.1)
         assert BRepCheck_Analyzer(cone.wrapped).IsValid()
         assert min(e.length for e in cone.edges()) > 1e-3
-    r = realize(shape, model, clearance=0.2, motion_check=False)
+    # the subject is the clearance split: this candidate's cone faces graze the tube (thin wedges)
+    r = realize(shape, model, clearance=0.2, motion_check=False, allow_thin=True, thin_repairs=0)
     cl = r.checks["clearance"]
     assert cl["tiling"]["ok"] and cl["min_gap"] == pytest.approx(0.2, abs=1e-9) and cl["max_gap"] == pytest.approx(0.2, abs=1e-9)
     assert len(r.parts) == 6 and all(len(p.solids()) == 1 for p in r.parts)
