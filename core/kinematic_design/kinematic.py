@@ -84,6 +84,7 @@ from core.errors import InputError
 from core.kinematics.lp import LPFailure
 from core.kinematics.motion import analyze
 from core.model.cones import ConePartition, cone_partition
+from core.model.rigidity import translation_dof
 from core.model.interface import InterfaceModel, ReferenceSphere
 from core.model.shape_probe import ShapeProbe
 from core.model import sphere as sphere_rule
@@ -200,26 +201,8 @@ def _sphere_override(sphere) -> tuple[Any, Any]:
 
 
 def rigidity_dof(partition) -> int:
-    """Dimension of translation motions with every t_i - t_j parallel to n_ij (1 = rigid; the target)."""
-    k = partition.n_parts
-    n = 3 * (k - 1)
-    rows = []
-    for i, j in partition.pairs:
-        nrm = partition.pair_normal(i, j)
-        helper = np.eye(3)[np.argmin(np.abs(nrm))]
-        a = np.cross(nrm, helper)
-        a /= np.linalg.norm(a)
-        b = np.cross(nrm, a)
-        for vec in (a, b):
-            r = np.zeros(3 * k)
-            r[3 * i:3 * i + 3] += vec
-            r[3 * j:3 * j + 3] -= vec
-            rows.append(r[:n])  # last part fixed
-    if not rows:
-        return n
-    s = np.linalg.svd(np.array(rows), compute_uv=False)
-    rank = int(np.sum(s > 1e-9 * s[0]))
-    return n - rank
+    """Translation DOF of the cone partition's contact graph (1 = rigid; core.model.rigidity)."""
+    return translation_dof(partition.directions, partition.pairs)
 
 
 def _choose_centre(probe: ShapeProbe, regions, directions) -> ReferenceSphere:
