@@ -61,6 +61,16 @@ def joint_post2() -> list[Member]:
             Member(_box(0, 0, 170, S, 300, 170 + S), "beam y")]
 
 
+def joint_post4_held() -> list[Member]:
+    """A post held in place with four beams at one height (a timber-frame node): a 300 mm post, beams
+    along +x, +y, -x, -y through it at mid height, 180 mm from the post's axis.  The post's zero
+    direction lies inside the hull of the beam directions: core.joints.held_node partitions it."""
+    post = _box(-S / 2, -S / 2, 0, S / 2, S / 2, 300)
+    beams = [Member(_level_beam(a, 180, 120), f"beam {name}") for a, name in
+             ((0.0, "+x"), (90.0, "+y"), (180.0, "-x"), (270.0, "-y"))]
+    return [Member(post, "post", held=True)] + beams
+
+
 def joint_node4() -> list[Member]:
     """A four-beam space node: 250 mm beams along the tetrahedral directions through a common centre."""
     dirs = [(1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1)]
@@ -97,6 +107,7 @@ GALLERY: dict[str, Callable[[], list[Member]]] = {
     "joint_splice": joint_splice,
     "joint_corner": joint_corner,
     "joint_post2": joint_post2,
+    "joint_post4_held": joint_post4_held,
     "joint_node4": joint_node4,
     "joint_post120": joint_post120,
     "joint_cabinet": joint_cabinet,

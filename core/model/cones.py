@@ -151,6 +151,11 @@ def _cell_nonempty(directions: np.ndarray, i: int) -> bool:
     return res.status == 0 and -res.fun > 1e-9
 
 
+def has_cell(directions, i: int) -> bool:
+    """Does the cone F_i have an interior (is t_i a vertex of the directions' convex hull)?"""
+    return _cell_nonempty(check_directions(directions), i)
+
+
 def cone_partition(directions, center) -> ConePartition:
     """Partition space into the cones F_i and find the neighbouring pairs.
 

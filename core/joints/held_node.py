@@ -1,0 +1,197 @@
+"""Held nodes: a partition beyond cones for a held member with beams around it (issue 15).
+
+When a member is held (zero direction) and its zero lies strictly inside the convex hull of the beam
+directions (a post with beams on all sides), the cone partition gives it no cell.  This construction
+does without one:
+
+* H (the held part) = the held member minus one mortise per beam: the tenon section (TENON x the beam's
+  height along the post axis, TENON x the post's width across the beam) swept from the node centre c
+  along t_i through the post.  Its walls are parallel to t_i, so beam i can only slide along t_i
+  relative to H (edge H - i of the contact graph).
+* The beams share (shape - H), split by the cone partition of the BEAM directions only around c.
+* Each neighbouring beam pair (i, j) gets one tooth on its cone plane inside the post: a box with walls
+  along u = t_i + t_j and the post axis (both perpendicular to t_i - t_j, so they slide), owned by the
+  beam after i counterclockwise about the post axis and poking into i's cell.  It lies inside the
+  owner's mortise, so the owner pulls it out through its own mortise.  The 4-cycle of teeth with the
+  mortises is rigid (core.model.rigidity.translation_dof == 1); the realized B-rep is verified by
+  core.verify like every design.
+
+Supported: one held member whose long axis a is perpendicular to every beam direction (beams at one
+height; each beam's section centred on the node).  Lengths in mm.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import build123d as bd
+import numpy as np
+
+from core.errors import InputError
+from core.joints.members import Joint
+from core.model.cones import cone_partition, has_cell
+from core.model.rigidity import translation_dof
+
+TENON = 0.5          # tenon section / beam height (along the post axis) and / post width (across the beam)
+TOOTH_S = (0.25, 0.65)   # tooth extent along the cone plane, as shares of the interface length lam
+TOOTH_DEPTH = 0.3    # tooth depth into the non-owner's cell, share of lam (s1 + depth < 1 keeps it in the mortise)
+PERPENDICULAR = 1e-6  # |t_i . a| below this: the beam is perpendicular to the post axis
+
+
+class HeldNodeError(InputError):
+    """Members that the held-node partition cannot make (no held member, beams off the post's plane)."""
+
+
+@dataclass
+class HeldNode:
+    """The realized held node: parts in member order (H at the held member's index) and its checks."""
+
+    parts: list[bd.Solid]
+    directions: np.ndarray
+    held: int
+    edges: list[tuple[int, int]]
+    dof: int
+    record: dict[str, Any] = field(default_factory=dict)
+
+
+def needs_held_node(directions) -> bool:
+    """A held part (zero direction) that the cone partition leaves without a cell."""
+    d = np.asarray(directions, dtype=float)
+    return any(not np.any(row) and not has_cell(d, i) for i, row in enumerate(d))
+
+
+def _half_space(c: np.ndarray, n: np.ndarray, size: float) -> bd.Solid:
+    """The box {x : 0 <= n.(x - c) <= size, |in-plane| <= size}: the half space n.(x - c) >= 0 near c."""
+    n = n / np.linalg.norm(n)
+    xd = np.cross(n, np.eye(3)[np.argmin(np.abs(n))])
+    xd /= np.linalg.norm(xd)
+    yd = np.cross(n, xd)
+    corner = c - size * xd - size * yd
+    return bd.Solid.make_box(2 * size, 2 * size, size, bd.Plane(origin=tuple(corner), x_dir=tuple(xd), z_dir=tuple(n)))
+
+
+def _oriented_box(c: np.ndarray, axes: tuple[np.ndarray, np.ndarray, np.ndarray], lo, hi) -> bd.Solid:
+    """The box c + sum_k x_k axes[k], lo[k] <= x_k <= hi[k] (axes orthonormal, right-handed)."""
+    e0, _, e2 = axes
+    corner = c + sum(lo[k] * axes[k] for k in range(3))
+    return bd.Solid.make_box(*(np.asarray(hi) - np.asarray(lo)),
+                             bd.Plane(origin=tuple(corner), x_dir=tuple(e0), z_dir=tuple(e2)))
+
+
+def _shape(result) -> bd.Shape:
+    """A boolean's result as one shape (build123d may return a ShapeList of solids)."""
+    if isinstance(result, bd.ShapeList):
+        return result[0] if len(result) == 1 else bd.Compound(list(result))
+    return result
+
+
+def _one_solid(shape, what: str) -> bd.Solid:
+    shape = _shape(shape)
+    solids = shape.solids() if shape is not None else []
+    if len(solids) != 1:
+        raise HeldNodeError(f"the held-node partition made {what} as {len(solids)} solids, not one; the beams "
+                            "must each enter the held member at the node")
+    return solids[0]
+
+
+def _span(frame, e: np.ndarray) -> float:
+    """The member's width along unit e (mm): its oriented box projected on e."""
+    return float(2 * frame.half @ np.abs(frame.axes @ e))
+
+
+def _extent(solid: bd.Solid, c: np.ndarray, e: np.ndarray) -> float:
+    """How far the solid reaches from c along unit e (mm), from its bounding-box corners."""
+    bb = solid.bounding_box()
+    corners = np.array([[x, y, z] for x in (bb.min.X, bb.max.X) for y in (bb.min.Y, bb.max.Y)
+                        for z in (bb.min.Z, bb.max.Z)])
+    return float(((corners - c) @ e).max())
+
+
+def held_node_parts(joint: Joint) -> HeldNode:
+    """Split the joint's shape into H and the beams (module docstring); raises HeldNodeError."""
+    d = np.asarray(joint.directions, dtype=float)
+    held = [k for k, row in enumerate(d) if not np.any(row)]
+    if len(held) != 1:
+        raise HeldNodeError(f"the held-node partition needs exactly one held member, got {len(held)}")
+    h = held[0]
+    beams = [k for k in range(len(d)) if k != h]
+    if joint.node is None:
+        raise HeldNodeError("the members have no common node inside their union; let the beams meet the post")
+    c = np.asarray(joint.node, dtype=float)
+    pf = joint.frames[h]
+    axis = pf.axes[int(np.argmax(pf.half))]
+    t = {k: d[k] / np.linalg.norm(d[k]) for k in beams}
+    if any(abs(float(t[k] @ axis)) > PERPENDICULAR for k in beams):
+        raise HeldNodeError("the held-node partition takes beams perpendicular to the held member's long axis "
+                            "(beams at one height); give such directions")
+    post = joint.members[h].solid
+    size = 4 * joint.shape.bounding_box().diagonal
+    # mortises: tenon section swept from c along t_i out through the post
+    mortises = []
+    widths = {}
+    for k in beams:
+        ew = np.cross(axis, t[k])
+        height = TENON * _span(joint.frames[k], axis)
+        width = TENON * _span(pf, ew)
+        widths[k] = width
+        reach = _extent(post, c, t[k]) + 1.0
+        mortises.append(_oriented_box(c, (t[k], ew, axis), (0.0, -width / 2, -height / 2),
+                                      (reach, width / 2, height / 2)))
+    hp = _one_solid(post.cut(*mortises), "the held member")
+    rest = _shape(joint.shape.cut(hp))
+    part_beams = cone_partition(np.array([t[k] for k in beams]), c)
+    cells = {}
+    for a, k in enumerate(beams):
+        cell = rest
+        for b, j in enumerate(beams):
+            if j != k:
+                cell = _shape(cell.intersect(_half_space(c, t[k] - t[j], size)))
+        cells[k] = cell
+    received = {k: [] for k in beams}
+    owned = {k: [] for k in beams}
+    edges = [(h, k) for k in beams]
+    teeth = []
+    for a, b in part_beams.pairs:
+        i, j = beams[a], beams[b]
+        if float(np.cross(t[i], t[j]) @ axis) < 0:
+            i, j = j, i                     # j is i's counterclockwise successor: j owns the tooth
+        n = (t[i] - t[j]) / np.linalg.norm(t[i] - t[j])   # into i's cell
+        u = (t[i] + t[j]) / np.linalg.norm(t[i] + t[j])
+        e_perp = t[i] - (t[i] @ t[j]) * t[j]
+        e_perp /= np.linalg.norm(e_perp)                   # across j's mortise, towards i
+        lam = (widths[j] / 2) / float(u @ e_perp)          # where the plane meets the edge of j's mortise
+        height = TENON * _span(joint.frames[j], axis)
+        s0, s1 = TOOTH_S[0] * lam, TOOTH_S[1] * lam
+        depth = TOOTH_DEPTH * lam
+        # the tooth's far corner must stay inside j's mortise, or j could not pull it out
+        far = s1 * u + depth * n
+        if float(far @ e_perp) > widths[j] / 2 + 1e-9:
+            raise HeldNodeError(f"no tooth fits between members {i + 1} and {j + 1} inside the post")
+        tooth = _oriented_box(c, (u, n, np.cross(u, n)), (s0, 0.0, -height / 2), (s1, depth, height / 2))
+        received[i].append(tooth)
+        owned[j].append(tooth)
+        teeth.append({"pair": [i + 1, j + 1], "owner": j + 1, "width_mm": s1 - s0, "depth_mm": depth,
+                      "height_mm": height})
+        edges.append((i, j))
+    parts: list[bd.Solid | None] = [None] * len(d)
+    parts[h] = hp
+    for k in beams:
+        p = cells[k]
+        if received[k]:
+            p = _shape(p.cut(*received[k]))
+        if owned[k]:
+            p = _shape(p.fuse(*owned[k]))
+        parts[k] = _one_solid(_shape(p).clean(), f"beam {k + 1} ({joint.labels[k]})")
+    for k, p in enumerate(parts):
+        p.label = joint.labels[k]
+        if joint.colors[k] is not None:
+            p.color = bd.Color(*joint.colors[k])
+    dof = translation_dof(d, edges)
+    record = {"partition": "held node",
+              "why": f"member {h + 1} ({joint.labels[h]}) is held and lies inside the convex hull of the beam "
+                     "directions, so the cone partition gives it no cell; it keeps the node with one mortise "
+                     "per beam, the beams share the rest by the cone partition of their own directions, "
+                     f"with one tooth per neighbouring beam pair (contact graph translation DOF {dof})",
+              "held": h + 1, "tenon_share": TENON, "teeth": teeth,
+              "contact_graph": [[a + 1, b + 1] for a, b in edges], "translation_dof": dof}
+    return HeldNode(parts, d, h, edges, dof, record)
