@@ -12,6 +12,7 @@ from pathlib import Path
 
 import build123d as bd
 
+from core.joints.held_node import needs_held_node
 from core.joints.members import Joint, Member, MemberError, as_member, check_tool_fits, joint_from_members
 
 
@@ -62,7 +63,7 @@ def design_members(members, directions=None, **options):
     options: core.design's keyword options (clearance, fillet, seed, stage, ...); not preset/parts.
     The DesignResult's record gets "members" (labels, directions, why); its parts are in member order.
     """
-    from core.pipeline import DesignFailed, design
+    from core.pipeline import design
 
     for bad in ("preset", "parts", "labels", "colors"):
         if options.get(bad) is not None:
@@ -71,13 +72,30 @@ def design_members(members, directions=None, **options):
     joint: Joint = joint_from_members(members_of(members), directions)
     if options.get("tool_radius") is not None:  # the cnc3 process: the tool must fit every member's section
         check_tool_fits(joint, float(options["tool_radius"]))
+    if needs_held_node(joint.directions):  # the held member has no cone cell: partition beyond cones
+        return _held(joint, options)
     if options.get("sphere") is None and joint.node is not None:
         options["sphere"] = joint.node  # cones centred where the members meet: part i stays near member i
+    return _finish(joint, lambda: design(joint.shape, joint.directions, labels=joint.labels,
+                                         colors=joint.colors, **options))
+
+
+def _held(joint: Joint, options):
+    from core.joints.held_design import design_held_node
+
+    return _finish(joint, lambda: design_held_node(joint, **options))
+
+
+def _finish(joint: Joint, run):
+    """Run a design and put the members' record into its result (also into a failed one)."""
+    from core.pipeline import DesignFailed
+
     try:
-        result = design(joint.shape, joint.directions, labels=joint.labels, colors=joint.colors, **options)
+        result = run()
     except DesignFailed as exc:
         exc.result.record["members"] = joint.to_dict()
         raise
     result.record["members"] = joint.to_dict()
     result.record["inputs"]["shape"] = f"joint of {len(joint.labels)} members: {', '.join(joint.labels)}"
     return result
+

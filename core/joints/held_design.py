@@ -1,0 +1,94 @@
+"""The design pipeline for a held node (core.joints.held_node): realize, check on the final B-rep, report.
+
+Checks, each on the realized parts: tiling (one valid solid each, volumes sum to the shape's, no two
+overlap), Algorithm 1 via core.verify with the requested directions (unique coordinate motion, on
+contacts found on the B-rep), the finite motion along the directions, and thin material: per part,
+the area-weighted share of surface samples thinner than tau (2 % of the bounding-box diagonal) where
+a wall was made by the cut may be at most THIN_SHARE (the input's own thin walls are not counted).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from core.errors import InputError
+from core.joints.held_node import held_node_parts
+from core.joints.members import Joint
+
+TAU_FRACTION = 0.02   # tau: 2 % of the bounding-box diagonal (mm), as for every design
+THIN_SHARE = 0.02     # largest share of cut-made thin samples per part
+THIN_SAMPLES = 400
+
+
+def _thin(parts, shape, tau: float, meshes) -> dict:
+    """Per part: samples, cut-made thin samples and their share, smallest cut-made thickness (mm)."""
+    from core.realize.fabrication import cut_faces, thin_walls
+
+    out = []
+    for i, p in enumerate(parts):
+        flags = cut_faces(p, shape, 1e-4 * tau)
+        w = thin_walls(p, tau, n_samples=THIN_SAMPLES, seed=i, mesh=meshes[i], cut_faces=flags)
+        out.append({"samples": w["samples"], "thin_cut_samples": w["thin_cut_samples"],
+                    "share": w["thin_cut_samples"] / w["samples"], "min_cut_thickness": w["min_cut_thickness"],
+                    "where_cut": w["where_cut"]})
+    worst = max(r["share"] for r in out)
+    return {"tau": tau, "parts": out, "worst_share": worst, "limit": THIN_SHARE, "ok": bool(worst <= THIN_SHARE)}
+
+
+def design_held_node(joint: Joint, **options):
+    """core.design for a joint whose held member has no cone cell; returns a core.pipeline.DesignResult.
+
+    options: core.design's keywords; clearance and fillet must be 0 (not built for this partition yet),
+    stage must be "full".  The record's "kinematic" entry says which partition was used and why.
+    """
+    import core
+    from core.pipeline import DesignFailed, DesignResult
+    from core.realize.motion_check import finite_motion, part_meshes
+    from core.realize.tiling import tiling_check
+
+    for name in ("clearance", "fillet"):
+        if float(options.get(name) or 0.0) != 0.0:
+            raise InputError(f"--{name} is not available for a held node (a held member with beams on all "
+                             f"sides); leave it at 0")
+    if (options.get("stage") or "full") != "full":
+        raise InputError("a held node is designed in one step; use --stage full")
+    if options.get("tool_radius") is not None or options.get("process") not in (None, "default"):
+        raise InputError("the cnc3 process is not available for a held node yet; leave --process out")
+    t0 = time.perf_counter()
+    node = held_node_parts(joint)
+    t_real = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    meshes = part_meshes(node.parts)
+    tiling = tiling_check(node.parts, float(joint.shape.volume), meshes=meshes)
+    motion = finite_motion(node.parts, node.directions, meshes=meshes)
+    tau = TAU_FRACTION * joint.shape.bounding_box().diagonal
+    thin = _thin(node.parts, joint.shape, tau, meshes)
+    report = core.verify(node.parts, directions=node.directions)
+    t_check = time.perf_counter() - t1
+    rep = report.to_dict()
+    problems = []
+    if not rep["unique_coordinate_motion"] or rep.get("matches_directions") is not True:
+        problems.append(f"Algorithm 1 on the final B-rep: {report.reason}")
+    if not tiling["ok"]:
+        problems.append(f"the parts do not tile the shape (volume error {tiling['volume_rel_error']:.3g})")
+    if not motion["ok"]:
+        problems.append(f"the finite motion collides ({len(motion['collisions'])} sampled collisions)")
+    if not thin["ok"]:
+        problems.append(f"thin material: {100 * thin['worst_share']:.1f} % of a part's surface is thinner than "
+                        f"tau = {tau:.3g} mm (limit {100 * THIN_SHARE:.0f} %)")
+    valid = not problems
+    reason = ("valid: unique coordinate motion along the requested directions (held-node partition, verified "
+              "on the final B-rep)") if valid else "; ".join(problems)
+    held = [not np.any(row) for row in node.directions]
+    record = {"valid": valid, "reason": reason, "stage": "full", "held": held,
+              "directions": node.directions.tolist(), "inputs": {"shape": "joint"},
+              "kinematic": node.record, "contact_graph": node.record["contact_graph"],
+              "verification": rep, "tiling": tiling, "finite_motion": motion, "thin": thin,
+              "parts": [{"label": p.label, "volume": float(p.volume), "held": h} for p, h in zip(node.parts, held)],
+              "timings": {"realize": t_real, "checks": t_check}}
+    result = DesignResult(node.parts, node.directions, valid, reason, report, record, stage="full",
+                          shape=joint.shape)
+    if not valid:
+        raise DesignFailed(reason, result)
+    return result
