@@ -64,6 +64,8 @@ def design_held_node(joint: Joint, **options):
     motion = finite_motion(node.parts, node.directions, meshes=meshes)
     tau = TAU_FRACTION * joint.shape.bounding_box().diagonal
     thin = _thin(node.parts, joint.shape, tau, meshes)
+    # the teeth are sized by the tenons (they must fit the owner's mortise), not by tau: say which are smaller
+    thin["teeth_below_tau"] = [t["pair"] for t in node.record["teeth"] if min(t["width_mm"], t["depth_mm"]) < tau]
     report = core.verify(node.parts, directions=node.directions)
     t_check = time.perf_counter() - t1
     rep = report.to_dict()

@@ -168,8 +168,9 @@ def cone_partition(directions, center) -> ConePartition:
             if not d[i].any():
                 raise DirectionsError(
                     f"part {i + 1} is held (zero direction) but lies inside the convex hull of the other "
-                    "directions, so the cone partition gives it no region (not supported yet); the other "
-                    "directions must all lie on one side of a plane through the origin")
+                    "directions, so the cone partition gives it no region; give the joint as members with this one "
+                    "held (core.design([post, beam, ...]), a held-node partition) or put the other directions "
+                    "on one side of a plane through the origin")
             raise DirectionsError(
                 f"direction {i + 1} lies inside the convex hull of the others, so part {i + 1} would get no "
                 "region; move it outward or change its magnitude")

@@ -1,0 +1,80 @@
+"""Issue 15: a held post with four beams at one height, realized by the held-node partition and verified
+end to end (CLI -> STEP -> core.verify), plus the refusals that stay."""
+from __future__ import annotations
+
+import json
+
+import build123d as bd
+import numpy as np
+import pytest
+
+import core
+from core.cli import main
+from core.joints.gallery import joint_post2, joint_post4_held
+from core.joints.held_node import needs_held_node
+from core.joints.members import joint_from_members
+
+BEAM_DIRS = [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]
+
+
+def _run(capsys, *argv):
+    try:
+        rc = main(list(argv))
+    except SystemExit as exc:  # argparse usage errors
+        rc = exc.code
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_held_node_is_chosen_only_without_a_cone_cell():
+    assert needs_held_node([[0, 0, 0]] + BEAM_DIRS)
+    assert not needs_held_node([[0, 0, 0], [1, 0, 0], [0, 1, 0]])   # joint_post2: the post has a cell
+    assert not needs_held_node(joint_from_members(joint_post2()).directions)
+
+
+def test_post_with_four_beams_end_to_end(tmp_path, capsys):
+    out = tmp_path / "post4"
+    rc, stdout, err = _run(capsys, "design", "joint_post4_held", "--out", str(out), "--json")
+    assert rc == 0, err
+    summary = json.loads(stdout)
+    assert summary["valid"] and summary["held"] == [True, False, False, False, False]
+    record = json.loads((out / "design.json").read_text())
+    kin = record["kinematic"]
+    assert kin["partition"] == "held node" and "no cell" in kin["why"] and kin["translation_dof"] == 1
+    assert record["tiling"]["ok"] and abs(record["tiling"]["volume_rel_error"]) < 1e-6
+    assert record["finite_motion"]["ok"] and record["thin"]["ok"]
+    # the exported B-rep, read back and judged by Algorithm 1 alone
+    solids = bd.import_step(str(out / "assembly.step")).solids()
+    assert len(solids) == 5 and all(s.is_valid for s in solids)
+    dirs = np.array([[0, 0, 0]] + BEAM_DIRS, dtype=float)
+    order = sorted(range(5), key=lambda k: -solids[k].volume)   # the post is the largest part
+    post = solids[order[0]]
+    beams = []
+    for t in BEAM_DIRS:   # each beam is the part reaching furthest along its direction
+        beams.append(max((s for s in solids if s is not post),
+                         key=lambda s: float(np.dot(tuple(s.center()), t))))
+    rep = core.verify([post] + beams, directions=dirs)
+    assert rep.unique_coordinate_motion, rep.reason
+    d = rep.to_dict()
+    assert d["matches_directions"] is True and d["contacts"]["blocking"] == 0
+    # every beam touches the post (mortise) and its two neighbours (teeth), never the opposite beam
+    pairs = set(d["contacts"]["by_pair"])
+    assert pairs == {"1-2", "1-3", "1-4", "1-5", "2-3", "3-4", "4-5", "2-5"}
+    # the teeth tie the amplitudes: beam +x twice as fast as the others is not this assembly's motion
+    fast_x = dirs.copy()
+    fast_x[1] *= 2.0
+    assert not core.verify([post] + beams, directions=fast_x).to_dict()["matches_directions"]
+
+
+def test_repeated_direction_keeps_its_clear_refusal(tmp_path, capsys):
+    dfile = tmp_path / "dirs.json"
+    dfile.write_text(json.dumps({"directions": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0, 0], [0, -1, 0]]}))
+    rc, _, err = _run(capsys, "design", "joint_post4_held", "--out", str(tmp_path / "x"), "--directions", str(dfile))
+    assert rc == 2 and len(err.strip().splitlines()) == 1
+    assert "directions 2 and 4 are the same" in err and "Traceback" not in err
+
+
+def test_clearance_is_refused_for_a_held_node(tmp_path, capsys):
+    rc, _, err = _run(capsys, "design", "joint_post4_held", "--out", str(tmp_path / "x"), "--clearance", "0.2")
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "--clearance" in err and "held node" in err
+    assert not (tmp_path / "x").exists()
