@@ -10,9 +10,9 @@ import pytest
 
 import core
 from core.cli import main
-from core.joints.gallery import joint_post2, joint_post4_held
-from core.joints.held_node import needs_held_node
-from core.joints.members import joint_from_members
+from core.joints.gallery import _level_beam, joint_post2, joint_post4_held
+from core.joints.held_node import HeldNodeError, needs_held_node
+from core.joints.members import Member, joint_from_members
 
 BEAM_DIRS = [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]
 
@@ -78,3 +78,10 @@ def test_clearance_is_refused_for_a_held_node(tmp_path, capsys):
     rc, _, err = _run(capsys, "design", "joint_post4_held", "--out", str(tmp_path / "x"), "--clearance", "0.2")
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "--clearance" in err and "held node" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_beams_at_two_heights_are_refused_with_one_line():
+    members = joint_post4_held()
+    members[4] = Member(_level_beam(270.0, 180, 160), "beam -y high")   # 40 mm above the others
+    with pytest.raises(HeldNodeError, match="do not meet the held member at one height"):
+        core.design(members)

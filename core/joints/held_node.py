@@ -36,6 +36,7 @@ TENON = 0.5          # tenon section / beam height (along the post axis) and / p
 TOOTH_S = (0.25, 0.65)   # tooth extent along the cone plane, as shares of the interface length lam
 TOOTH_DEPTH = 0.3    # tooth depth into the non-owner's cell, share of lam (s1 + depth < 1 keeps it in the mortise)
 PERPENDICULAR = 1e-6  # |t_i . a| below this: the beam is perpendicular to the post axis
+AXIS_TOL = 1e-3      # a beam centre this share of the post length off the node's height: not at one height
 
 
 class HeldNodeError(InputError):
@@ -124,6 +125,12 @@ def held_node_parts(joint: Joint) -> HeldNode:
     if any(abs(float(t[k] @ axis)) > PERPENDICULAR for k in beams):
         raise HeldNodeError("the held-node partition takes beams perpendicular to the held member's long axis "
                             "(beams at one height); give such directions")
+    off = [k for k in beams if abs(float((joint.frames[k].center - c) @ axis)) > AXIS_TOL * _span(pf, axis)]
+    if off:
+        gap = abs(float((joint.frames[off[0]].center - c) @ axis))
+        raise HeldNodeError(f"the beams do not meet the held member at one height (member {off[0] + 1} "
+                            f"({joint.labels[off[0]]}) is {gap:.3g} mm off the node); the held-node partition "
+                            "takes beams at one height")
     post = joint.members[h].solid
     size = 4 * joint.shape.bounding_box().diagonal
     # mortises: tenon section swept from c along t_i out through the post
@@ -141,9 +148,9 @@ def held_node_parts(joint: Joint) -> HeldNode:
     rest = _shape(joint.shape.cut(hp))
     part_beams = cone_partition(np.array([t[k] for k in beams]), c)
     cells = {}
-    for a, k in enumerate(beams):
+    for k in beams:
         cell = rest
-        for b, j in enumerate(beams):
+        for j in beams:
             if j != k:
                 cell = _shape(cell.intersect(_half_space(c, t[k] - t[j], size)))
         cells[k] = cell
