@@ -108,6 +108,70 @@ def _extent(solid: bd.Solid, c: np.ndarray, e: np.ndarray) -> float:
     return float(((corners - c) @ e).max())
 
 
+def cone_cells(rest: bd.Shape, c: np.ndarray, t: dict, size: float) -> dict:
+    """rest split by the cone partition of the directions t (dict part -> unit vector) around c."""
+    cells = {}
+    for k in t:
+        cell = rest
+        for j in t:
+            if j != k:
+                cell = _shape(cell.intersect(_half_space(c, t[k] - t[j], size)))
+        cells[k] = cell
+    return cells
+
+
+def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np.ndarray, layer: dict):
+    """One tooth per neighbouring beam pair (module docstring): (received, owned, records, edges).
+
+    widths[k]: the width (mm) of the channel beam k pulls its teeth out through; layer[k]: the tooth's
+    (low, high) along axis from c (mm) for owner k."""
+    part = cone_partition(np.array([t[k] for k in beams]), c)
+    received: dict[int, list] = {k: [] for k in beams}
+    owned: dict[int, list] = {k: [] for k in beams}
+    records, edges = [], []
+    for a, b in part.pairs:
+        i, j = beams[a], beams[b]
+        if float(np.cross(t[i], t[j]) @ axis) < 0:
+            i, j = j, i                     # j is i's counterclockwise successor: j owns the tooth
+        n = (t[i] - t[j]) / np.linalg.norm(t[i] - t[j])   # into i's cell
+        u = (t[i] + t[j]) / np.linalg.norm(t[i] + t[j])
+        e_perp = t[i] - (t[i] @ t[j]) * t[j]
+        e_perp /= np.linalg.norm(e_perp)                   # across j's channel, towards i
+        lam = (widths[j] / 2) / float(u @ e_perp)          # where the plane meets the edge of j's channel
+        s0, s1 = TOOTH_S[0] * lam, TOOTH_S[1] * lam
+        depth = TOOTH_DEPTH * lam
+        # the tooth's far corner must stay inside j's channel, or j could not pull it out
+        if float((s1 * u + depth * n) @ e_perp) > widths[j] / 2 + 1e-9:
+            raise HeldNodeError(f"no tooth fits between members {i + 1} and {j + 1} at the node")
+        e3 = np.cross(u, n)
+        lo, hi = layer[j] if float(e3 @ axis) > 0 else (-layer[j][1], -layer[j][0])
+        tooth = _oriented_box(c, (u, n, e3), (s0, 0.0, lo), (s1, depth, hi))
+        received[i].append(tooth)
+        owned[j].append(tooth)
+        records.append({"pair": [i + 1, j + 1], "owner": j + 1, "width_mm": s1 - s0, "depth_mm": depth,
+                        "height_mm": hi - lo})
+        edges.append((i, j))
+    return received, owned, records, edges
+
+
+def beam_part(cell: bd.Shape, received: list, owned: list, what: str) -> bd.Solid:
+    """A beam's cell minus the teeth poking into it, plus its own teeth, as one solid."""
+    p = cell
+    if received:
+        p = _shape(p.cut(*received))
+    if owned:
+        p = _shape(p.fuse(*owned))
+    return _one_solid(_shape(p).clean(), what)
+
+
+def style(parts: list, joint: Joint) -> None:
+    """Each part keeps its member's label and colour."""
+    for k, p in enumerate(parts):
+        p.label = joint.labels[k]
+        if joint.colors[k] is not None:
+            p.color = bd.Color(*joint.colors[k])
+
+
 def held_node_parts(joint: Joint) -> HeldNode:
     """Split the joint's shape into H and the beams (module docstring); raises HeldNodeError."""
     d = np.asarray(joint.directions, dtype=float)
@@ -145,54 +209,16 @@ def held_node_parts(joint: Joint) -> HeldNode:
         mortises.append(_oriented_box(c, (t[k], ew, axis), (0.0, -width / 2, -height / 2),
                                       (reach, width / 2, height / 2)))
     hp = _one_solid(post.cut(*mortises), "the held member")
-    rest = _shape(joint.shape.cut(hp))
-    part_beams = cone_partition(np.array([t[k] for k in beams]), c)
-    cells = {}
-    for k in beams:
-        cell = rest
-        for j in beams:
-            if j != k:
-                cell = _shape(cell.intersect(_half_space(c, t[k] - t[j], size)))
-        cells[k] = cell
-    received = {k: [] for k in beams}
-    owned = {k: [] for k in beams}
-    edges = [(h, k) for k in beams]
-    teeth = []
-    for a, b in part_beams.pairs:
-        i, j = beams[a], beams[b]
-        if float(np.cross(t[i], t[j]) @ axis) < 0:
-            i, j = j, i                     # j is i's counterclockwise successor: j owns the tooth
-        n = (t[i] - t[j]) / np.linalg.norm(t[i] - t[j])   # into i's cell
-        u = (t[i] + t[j]) / np.linalg.norm(t[i] + t[j])
-        e_perp = t[i] - (t[i] @ t[j]) * t[j]
-        e_perp /= np.linalg.norm(e_perp)                   # across j's mortise, towards i
-        lam = (widths[j] / 2) / float(u @ e_perp)          # where the plane meets the edge of j's mortise
-        height = TENON * _span(joint.frames[j], axis)
-        s0, s1 = TOOTH_S[0] * lam, TOOTH_S[1] * lam
-        depth = TOOTH_DEPTH * lam
-        # the tooth's far corner must stay inside j's mortise, or j could not pull it out
-        far = s1 * u + depth * n
-        if float(far @ e_perp) > widths[j] / 2 + 1e-9:
-            raise HeldNodeError(f"no tooth fits between members {i + 1} and {j + 1} inside the post")
-        tooth = _oriented_box(c, (u, n, np.cross(u, n)), (s0, 0.0, -height / 2), (s1, depth, height / 2))
-        received[i].append(tooth)
-        owned[j].append(tooth)
-        teeth.append({"pair": [i + 1, j + 1], "owner": j + 1, "width_mm": s1 - s0, "depth_mm": depth,
-                      "height_mm": height})
-        edges.append((i, j))
+    cells = cone_cells(_shape(joint.shape.cut(hp)), c, t, size)
+    heights = {k: TENON * _span(joint.frames[k], axis) for k in beams}
+    received, owned, teeth, cycle = cycle_teeth(c, t, beams, widths, axis,
+                                                {k: (-heights[k] / 2, heights[k] / 2) for k in beams})
+    edges = [(h, k) for k in beams] + cycle
     parts: list[bd.Solid | None] = [None] * len(d)
     parts[h] = hp
     for k in beams:
-        p = cells[k]
-        if received[k]:
-            p = _shape(p.cut(*received[k]))
-        if owned[k]:
-            p = _shape(p.fuse(*owned[k]))
-        parts[k] = _one_solid(_shape(p).clean(), f"beam {k + 1} ({joint.labels[k]})")
-    for k, p in enumerate(parts):
-        p.label = joint.labels[k]
-        if joint.colors[k] is not None:
-            p.color = bd.Color(*joint.colors[k])
+        parts[k] = beam_part(cells[k], received[k], owned[k], f"beam {k + 1} ({joint.labels[k]})")
+    style(parts, joint)
     dof = translation_dof(d, edges)
     record = {"partition": "held node",
               "why": f"member {h + 1} ({joint.labels[h]}) is held and lies inside the convex hull of the beam "
