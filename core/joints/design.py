@@ -12,6 +12,7 @@ from pathlib import Path
 
 import build123d as bd
 
+from core.joints.flat_cross import is_flat_cross
 from core.joints.held_node import needs_held_node
 from core.joints.members import Joint, Member, MemberError, as_member, check_tool_fits, joint_from_members
 
@@ -73,17 +74,19 @@ def design_members(members, directions=None, **options):
     if options.get("tool_radius") is not None:  # the cnc3 process: the tool must fit every member's section
         check_tool_fits(joint, float(options["tool_radius"]))
     if needs_held_node(joint.directions):  # the held member has no cone cell: partition beyond cones
-        return _held(joint, options)
+        return _beyond_cones(joint, "held node", options)
+    if is_flat_cross(joint.directions):  # four rails in a plane: the cone graph is flexible
+        return _beyond_cones(joint, "flat cross", options)
     if options.get("sphere") is None and joint.node is not None:
         options["sphere"] = joint.node  # cones centred where the members meet: part i stays near member i
     return _finish(joint, lambda: design(joint.shape, joint.directions, labels=joint.labels,
                                          colors=joint.colors, **options))
 
 
-def _held(joint: Joint, options):
-    from core.joints.held_design import design_held_node
+def _beyond_cones(joint: Joint, partition: str, options):
+    from core.joints.held_design import design_beyond_cones
 
-    return _finish(joint, lambda: design_held_node(joint, **options))
+    return _finish(joint, lambda: design_beyond_cones(joint, partition, **options))
 
 
 def _finish(joint: Joint, run):

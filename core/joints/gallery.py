@@ -71,6 +71,13 @@ def joint_post4_held() -> list[Member]:
     return [Member(post, "post", held=True)] + beams
 
 
+def joint_cross4_flat() -> list[Member]:
+    """A flat cross of four rails at one height (no post): rails along +x, +y, -x, -y, 180 mm from the
+    centre, each running through the node.  Their cone graph is flexible: core.joints.flat_cross."""
+    return [Member(_level_beam(a, 180, 0), f"rail {name}") for a, name in
+            ((0.0, "+x"), (90.0, "+y"), (180.0, "-x"), (270.0, "-y"))]
+
+
 def joint_node4() -> list[Member]:
     """A four-beam space node: 250 mm beams along the tetrahedral directions through a common centre."""
     dirs = [(1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1)]
@@ -108,6 +115,7 @@ GALLERY: dict[str, Callable[[], list[Member]]] = {
     "joint_corner": joint_corner,
     "joint_post2": joint_post2,
     "joint_post4_held": joint_post4_held,
+    "joint_cross4_flat": joint_cross4_flat,
     "joint_node4": joint_node4,
     "joint_post120": joint_post120,
     "joint_cabinet": joint_cabinet,

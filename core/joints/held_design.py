@@ -1,4 +1,5 @@
-"""The design pipeline for a held node (core.joints.held_node): realize, check on the final B-rep, report.
+"""The design pipeline for partitions beyond cones (core.joints.held_node, core.joints.flat_cross):
+realize, check on the final B-rep, report.
 
 Checks, each on the realized parts: tiling (one valid solid each, volumes sum to the shape's, no two
 overlap), Algorithm 1 via core.verify with the requested directions (unique coordinate motion, on
@@ -13,8 +14,11 @@ import time
 import numpy as np
 
 from core.errors import InputError
+from core.joints.flat_cross import flat_cross_parts
 from core.joints.held_node import held_node_parts
 from core.joints.members import Joint
+
+PARTITIONS = {"held node": held_node_parts, "flat cross": flat_cross_parts}
 
 TAU_FRACTION = 0.02   # tau: 2 % of the bounding-box diagonal (mm), as for every design
 THIN_SHARE = 0.02     # largest share of cut-made thin samples per part
@@ -36,8 +40,10 @@ def _thin(parts, shape, tau: float, meshes) -> dict:
     return {"tau": tau, "parts": out, "worst_share": worst, "limit": THIN_SHARE, "ok": bool(worst <= THIN_SHARE)}
 
 
-def design_held_node(joint: Joint, **options):
-    """core.design for a joint whose held member has no cone cell; returns a core.pipeline.DesignResult.
+def design_beyond_cones(joint: Joint, partition: str, **options):
+    """core.design for a joint the cone partition cannot make; returns a core.pipeline.DesignResult.
+
+    partition: "held node" (a held member without a cone cell) or "flat cross" (four rails in one plane).
 
     options: core.design's keywords; clearance and fillet must be 0 (not built for this partition yet),
     stage must be "full".  The record's "kinematic" entry says which partition was used and why.
@@ -49,14 +55,14 @@ def design_held_node(joint: Joint, **options):
 
     for name in ("clearance", "fillet"):
         if float(options.get(name) or 0.0) != 0.0:
-            raise InputError(f"--{name} is not available for a held node (a held member with beams on all "
-                             f"sides); leave it at 0")
+            raise InputError(f"--{name} is not available for a {partition} (a partition beyond cones); leave "
+                             "it at 0")
     if (options.get("stage") or "full") != "full":
-        raise InputError("a held node is designed in one step; use --stage full")
+        raise InputError(f"a {partition} is designed in one step; use --stage full")
     if options.get("tool_radius") is not None or options.get("process") not in (None, "default"):
-        raise InputError("the cnc3 process is not available for a held node yet; leave --process out")
+        raise InputError(f"the cnc3 process is not available for a {partition} yet; leave --process out")
     t0 = time.perf_counter()
-    node = held_node_parts(joint)
+    node = PARTITIONS[partition](joint)
     t_real = time.perf_counter() - t0
     t1 = time.perf_counter()
     meshes = part_meshes(node.parts)
@@ -80,8 +86,8 @@ def design_held_node(joint: Joint, **options):
         problems.append(f"thin material: {100 * thin['worst_share']:.1f} % of a part's surface is thinner than "
                         f"tau = {tau:.3g} mm (limit {100 * THIN_SHARE:.0f} %)")
     valid = not problems
-    reason = ("valid: unique coordinate motion along the requested directions (held-node partition, verified "
-              "on the final B-rep)") if valid else "; ".join(problems)
+    reason = (f"valid: unique coordinate motion along the requested directions ({partition} partition, "
+              "verified on the final B-rep)") if valid else "; ".join(problems)
     held = [not np.any(row) for row in node.directions]
     record = {"valid": valid, "reason": reason, "stage": "full", "held": held,
               "directions": node.directions.tolist(), "inputs": {"shape": "joint"},

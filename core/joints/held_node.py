@@ -45,7 +45,7 @@ class HeldNodeError(InputError):
 
 @dataclass
 class HeldNode:
-    """The realized held node: parts in member order (H at the held member's index) and its checks."""
+    """A realized partition beyond cones: parts in member order (H at index `held`, -1 if none) and its graph."""
 
     parts: list[bd.Solid]
     directions: np.ndarray
