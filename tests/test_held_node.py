@@ -85,3 +85,24 @@ def test_beams_at_two_heights_are_refused_with_one_line():
     members[4] = Member(_level_beam(270.0, 180, 160), "beam -y high")   # 40 mm above the others
     with pytest.raises(HeldNodeError, match="do not meet the held member at one height"):
         core.design(members)
+
+
+def test_flat_cross_of_four_rails_end_to_end(tmp_path):
+    """No post: the cone graph is flexible (DOF 2), the bar through the node makes it rigid (DOF 1)."""
+    from core.joints.gallery import joint_cross4_flat
+    from core.model.cones import cone_partition
+    from core.kinematic_design.kinematic import rigidity_dof
+
+    joint = joint_from_members(joint_cross4_flat())
+    assert rigidity_dof(cone_partition(joint.directions, joint.node)) == 2
+    result = core.design(joint_cross4_flat())
+    assert result.valid, result.reason
+    kin = result.record["kinematic"]
+    assert kin["partition"] == "flat cross" and kin["translation_dof"] == 1 and [1, 3] in kin["contact_graph"]
+    assert result.record["tiling"]["ok"] and result.record["finite_motion"]["ok"] and result.record["thin"]["ok"]
+    result.export(tmp_path / "cross")
+    solids = bd.import_step(str(tmp_path / "cross" / "assembly.step")).solids()
+    beams = [max(solids, key=lambda s: float(np.dot(tuple(s.center()), t))) for t in BEAM_DIRS]
+    rep = core.verify(beams, directions=BEAM_DIRS)
+    assert rep.unique_coordinate_motion, rep.reason
+    assert "1-3" in rep.to_dict()["contacts"]["by_pair"]   # the opposite pair touches (the bar)

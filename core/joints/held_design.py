@@ -71,7 +71,8 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     tau = TAU_FRACTION * joint.shape.bounding_box().diagonal
     thin = _thin(node.parts, joint.shape, tau, meshes)
     # the teeth are sized by the tenons (they must fit the owner's mortise), not by tau: say which are smaller
-    thin["teeth_below_tau"] = [t["pair"] for t in node.record["teeth"] if min(t["width_mm"], t["depth_mm"]) < tau]
+    thin["teeth_below_tau"] = [t["pair"] for t in node.record["teeth"]
+                               if min(t["width_mm"], t["depth_mm"], t["height_mm"]) < tau]
     report = core.verify(node.parts, directions=node.directions)
     t_check = time.perf_counter() - t1
     rep = report.to_dict()
