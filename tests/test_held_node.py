@@ -106,3 +106,12 @@ def test_flat_cross_of_four_rails_end_to_end(tmp_path):
     rep = core.verify(beams, directions=BEAM_DIRS)
     assert rep.unique_coordinate_motion, rep.reason
     assert "1-3" in rep.to_dict()["contacts"]["by_pair"]   # the opposite pair touches (the bar)
+
+
+def test_flat_cross_recognition():
+    from core.joints.flat_cross import is_flat_cross
+
+    assert is_flat_cross(BEAM_DIRS)
+    assert not is_flat_cross([[1, 0, 0], [-1, 0, 0], [1, 0, 0], [-1, 0, 0]])   # one line: left to the refusal
+    assert not is_flat_cross([[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, 0, 1]])    # not coplanar
+    assert not is_flat_cross([[1, 0, 0], [0, 1, 0], [-1, -1, 0], [1, 1, 0]])   # coplanar, not opposite pairs

@@ -31,7 +31,10 @@ def is_flat_cross(directions) -> bool:
     if len(d) != 4 or not np.all(np.linalg.norm(d, axis=1) > 0):
         return False
     u = d / np.linalg.norm(d, axis=1)[:, None]
-    a = np.cross(u[0], next(v for v in u[1:] if np.linalg.norm(np.cross(u[0], v)) > 1e-3))
+    other = next((v for v in u[1:] if np.linalg.norm(np.cross(u[0], v)) > 1e-3), None)
+    if other is None:   # all along one line: not a cross (the pipeline refuses the repeats)
+        return False
+    a = np.cross(u[0], other)
     a /= np.linalg.norm(a)
     if np.any(np.abs(u @ a) > COPLANAR):
         return False
