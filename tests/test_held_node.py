@@ -34,7 +34,10 @@ def test_held_node_is_chosen_only_without_a_cone_cell():
 
 def test_post_with_four_beams_end_to_end(tmp_path, capsys):
     out = tmp_path / "post4"
-    rc, stdout, err = _run(capsys, "design", "joint_post4_held", "--out", str(out), "--json")
+    # its teeth are sized by the tenons, thinner than tau: the rule refuses it, --allow-thin writes it
+    rc, _, err = _run(capsys, "design", "joint_post4_held", "--out", str(out))
+    assert rc == 1 and "thin material" in err and not out.exists(), err
+    rc, stdout, err = _run(capsys, "design", "joint_post4_held", "--out", str(out), "--json", "--allow-thin")
     assert rc == 0, err
     summary = json.loads(stdout)
     assert summary["valid"] and summary["held"] == [True, False, False, False, False]
@@ -42,7 +45,7 @@ def test_post_with_four_beams_end_to_end(tmp_path, capsys):
     kin = record["kinematic"]
     assert kin["partition"] == "held node" and "no cell" in kin["why"] and kin["translation_dof"] == 1
     assert record["tiling"]["ok"] and abs(record["tiling"]["volume_rel_error"]) < 1e-6
-    assert record["finite_motion"]["ok"] and record["thin"]["ok"]
+    assert record["finite_motion"]["ok"] and not record["thin"]["ok"] and record["thin"]["thin_parts"]
     # the exported B-rep, read back and judged by Algorithm 1 alone
     solids = bd.import_step(str(out / "assembly.step")).solids()
     assert len(solids) == 5 and all(s.is_valid for s in solids)

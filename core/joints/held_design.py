@@ -4,8 +4,8 @@ realize, check on the final B-rep, report.
 Checks, each on the realized parts: tiling (one valid solid each, volumes sum to the shape's, no two
 overlap), Algorithm 1 via core.verify with the requested directions (unique coordinate motion, on
 contacts found on the B-rep), the finite motion along the directions, and thin material: per part,
-the area-weighted share of surface samples thinner than tau (2 % of the bounding-box diagonal) where
-a wall was made by the cut may be at most THIN_SHARE (the input's own thin walls are not counted).
+the rule of every design (core.fabrication.thickness: the share of surface thinner than tau may exceed the
+input's own by at most 2 percentage points).
 """
 from __future__ import annotations
 
@@ -20,24 +20,17 @@ from core.joints.members import Joint
 
 PARTITIONS = {"held node": held_node_parts, "flat cross": flat_cross_parts}
 
-TAU_FRACTION = 0.02   # tau: 2 % of the bounding-box diagonal (mm), as for every design
-THIN_SHARE = 0.02     # largest share of cut-made thin samples per part
-THIN_SAMPLES = 400
 
 
-def _thin(parts, shape, tau: float, meshes) -> dict:
-    """Per part: samples, cut-made thin samples and their share, smallest cut-made thickness (mm)."""
-    from core.realize.fabrication import cut_faces, thin_walls
+def _thin(parts, shape, meshes, min_thickness=None) -> dict:
+    """The thin-material rule of every design (core.fabrication.thickness), input faces credited."""
+    from core.fabrication.thickness import check_min_thickness, default_tau, thin_material
+    from core.realize.fabrication import cut_faces
 
-    out = []
-    for i, p in enumerate(parts):
-        flags = cut_faces(p, shape, 1e-4 * tau)
-        w = thin_walls(p, tau, n_samples=THIN_SAMPLES, seed=i, mesh=meshes[i], cut_faces=flags)
-        out.append({"samples": w["samples"], "thin_cut_samples": w["thin_cut_samples"],
-                    "share": w["thin_cut_samples"] / w["samples"], "min_cut_thickness": w["min_cut_thickness"],
-                    "where_cut": w["where_cut"]})
-    worst = max(r["share"] for r in out)
-    return {"tau": tau, "parts": out, "worst_share": worst, "limit": THIN_SHARE, "ok": bool(worst <= THIN_SHARE)}
+    diag = float(shape.bounding_box(optimal=False).diagonal)
+    tau = default_tau(diag) if min_thickness is None else check_min_thickness(min_thickness, diag)
+    flags = [cut_faces(p, shape, 1e-4 * tau) for p in parts]
+    return thin_material(parts, shape, tau, meshes=meshes, cut_faces=flags).to_dict()
 
 
 def design_beyond_cones(joint: Joint, partition: str, **options):
@@ -45,7 +38,8 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
 
     partition: "held node" (a held member without a cone cell) or "flat cross" (four rails in one plane).
 
-    options: core.design's keywords; clearance and fillet must be 0 (not built for this partition yet),
+    options: core.design's keywords (allow_thin writes a design that breaks the thin-material rule, and
+    the record's "thin" entry says where); clearance and fillet must be 0 (not built for this partition yet),
     stage must be "full".  The record's "kinematic" entry says which partition was used and why.
     """
     import core
@@ -68,8 +62,8 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     meshes = part_meshes(node.parts)
     tiling = tiling_check(node.parts, float(joint.shape.volume), meshes=meshes)
     motion = finite_motion(node.parts, node.directions, meshes=meshes)
-    tau = TAU_FRACTION * joint.shape.bounding_box().diagonal
-    thin = _thin(node.parts, joint.shape, tau, meshes)
+    thin = _thin(node.parts, joint.shape, meshes, options.get("min_thickness"))
+    tau = thin["tau"]
     # the teeth are sized by the tenons (they must fit the owner's mortise), not by tau: say which are smaller
     thin["teeth_below_tau"] = [t["pair"] for t in node.record["teeth"]
                                if min(t["width_mm"], t["depth_mm"], t["height_mm"]) < tau]
@@ -83,9 +77,8 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
         problems.append(f"the parts do not tile the shape (volume error {tiling['volume_rel_error']:.3g})")
     if not motion["ok"]:
         problems.append(f"the finite motion collides ({len(motion['collisions'])} sampled collisions)")
-    if not thin["ok"]:
-        problems.append(f"thin material: {100 * thin['worst_share']:.1f} % of a part's surface is thinner than "
-                        f"tau = {tau:.3g} mm (limit {100 * THIN_SHARE:.0f} %)")
+    if not thin["ok"] and not options.get("allow_thin"):
+        problems.append(f"thin material: {thin['where']}")
     valid = not problems
     reason = (f"valid: unique coordinate motion along the requested directions ({partition} partition, "
               "verified on the final B-rep)") if valid else "; ".join(problems)
