@@ -11,15 +11,13 @@ are that far apart) and the nominal parts (no clearance) are verified too and re
 `stage="kinematic"` stops after the kinematic stage (no B-rep parts): the record then holds the contact
 model and its verification on the model's own contacts.
 
-Export writes into a temporary folder next to the target and moves the files in only when everything was
-written, so a failure never leaves a partial design behind.
+Export builds the whole folder in a staging folder and swaps it in at once (core.io.outdir), so a failure
+or an interruption never leaves a partial or mixed design behind.
 """
 from __future__ import annotations
 
 import inspect
 import os
-import shutil
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,7 +25,9 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from core import api_args
 from core.errors import InputError
+from core.limits import check_part_count
 
 STAGES = ("kinematic", "full")
 SEED_STRIDE = 1000  # seed offset of a kinematic rerun (the fast search itself uses seed, seed+1, seed+2)
@@ -90,49 +90,45 @@ class DesignResult:
 
     def summary(self) -> dict[str, Any]:
         """The `design --json` summary: valid, reason, verification report, timings."""
+        from core.design_notes import design_warnings, fillet_outcome
+
         return {"valid": self.valid, "reason": self.reason, "stage": self.stage,
                 "n_parts": int(len(self.directions)), "held": self.record["held"],
+                "fillet": fillet_outcome(self.record), "warnings": design_warnings(self.record),
                 "verification": self.record.get("verification"),
                 "stability": design_section_summary(self.record.get("stability")),
                 "thin_material": self.record.get("thin_material"),
                 "timings": self.record.get("timings")}
 
-    def export(self, out_dir: str | os.PathLike, formats: Iterable[str] = ("step",), explode: float | None = None
-               ) -> dict[str, Any]:
+    def export(self, out_dir: str | os.PathLike, formats: Iterable[str] = ("step",), explode: float | None = None,
+               plan=None) -> dict[str, Any]:
         """Write the design into out_dir (created): assembly.step (stage full), design.json, and the extra
         formats (iges, stl, 3mf) and exploded STEP (explode mm along the directions).  Returns what was
-        written ({kind: path or [paths]}).  Refuses an invalid design.  Atomic: temp folder, then move."""
-        from core.io.export import export_assembly, write_json
+        written ({kind: path or [paths]}).  Refuses an invalid design.  The folder is built whole and swapped
+        in at once, replacing an earlier design (core.io.outdir; plan: its check_out_dir result, made here
+        when None)."""
+        from core.io.export import check_explode, export_assembly, write_json
+        from core.io.outdir import check_out_dir, write_out_dir
 
         if not self.valid:
             raise DesignFailed(f"not exporting an invalid design: {self.reason}", self)
-        out = Path(out_dir)
-        if out.exists() and not out.is_dir():
-            raise InputError(f"--out {out} exists and is not a folder; give a folder path")
-        parent = out.resolve().parent
-        parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=".coordasm-", dir=parent))
-        try:
+        plan = plan if plan is not None else check_out_dir(out_dir)
+        if explode is not None and self.stage == "full":
+            check_explode(explode, self.parts)
+        kinds: dict[str, Any] = {}
+
+        def build(tmp: Path) -> list[str]:
             if self.stage == "full":
-                written = export_assembly(self.parts, tmp, formats=formats, directions=self.directions,
-                                          explode=explode, record=None)
-            else:
-                written = {}
-            self.record["written"] = sorted(_relative(written, tmp))
-            written["design_json"] = str(write_json(self.record, tmp / "design.json"))
-            out.mkdir(parents=True, exist_ok=True)
-            final: dict[str, Any] = {}
-            for kind, value in written.items():
-                paths = value if isinstance(value, list) else [value]
-                moved = []
-                for p in paths:
-                    target = out / Path(p).name
-                    os.replace(p, target)
-                    moved.append(str(target))
-                final[kind] = moved if isinstance(value, list) else moved[0]
-            return final
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
+                kinds.update(export_assembly(self.parts, tmp, formats=formats, directions=self.directions,
+                                             explode=explode, record=None))
+            self.record["written"] = sorted(_relative(kinds, tmp))
+            kinds["design_json"] = str(write_json(self.record, tmp / "design.json"))
+            return self.record["written"]
+
+        write_out_dir(plan, build)
+        out = plan.path
+        return {kind: [str(out / Path(p).name) for p in value] if isinstance(value, list) else str(out / Path(value).name)
+                for kind, value in kinds.items()}
 
 
 def design_section_summary(section: dict[str, Any] | None) -> dict[str, Any] | None:
@@ -160,7 +156,7 @@ def resolve_directions(directions=None, preset: str | None = None, parts: int | 
         raise InputError("give exactly one of: directions (--directions FILE), a preset (--preset NAME) or a part "
                          "count (--parts K)")
     if directions is not None:
-        d = np.asarray(directions, dtype=float)
+        d = api_args.directions(directions)
         source = {"kind": "explicit"}
     else:
         from core.kinematic_design.presets import preset_directions
@@ -171,8 +167,10 @@ def resolve_directions(directions=None, preset: str | None = None, parts: int | 
         else:
             if isinstance(parts, bool) or not isinstance(parts, (int, np.integer)):
                 raise InputError(f"--parts must be a whole number of parts, got {parts!r}")
+            check_part_count(int(parts))
             d = preset_directions(int(parts))
             source = {"kind": "parts", "parts": int(parts)}
+    check_part_count(len(d))
     return check_directions(d), source
 
 
@@ -318,6 +316,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     from core.verifier import verify
 
     t0 = time.perf_counter()
+    clearance, fillet = api_args.number("clearance", clearance), api_args.number("fillet", fillet)
+    max_faces, seed = api_args.whole("max_faces", max_faces), api_args.whole("seed", seed)
+    stage, mode, units = (api_args.text(n, v) for n, v in (("stage", stage), ("mode", mode), ("units", units)))
     up = design_section.check_options(up, friction)
     if stage not in STAGES:
         raise InputError(f"unknown stage {stage!r}; use one of {', '.join(STAGES)}")

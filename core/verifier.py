@@ -11,6 +11,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from core import api_args
 from core.errors import InputError
 from core.kinematics.motion import MotionReport, analyze
 from core.model.cones import check_directions
@@ -44,15 +45,14 @@ def _verify(parts, directions, gap: float, reference) -> MotionReport:
     from core.io.parts import load_parts
 
     t0 = time.perf_counter()
+    gap = api_args.number("gap", gap)
     loaded = load_parts(_as_inputs(parts))
     if len(loaded) < 2:
         raise InputError(f"found {len(loaded)} solid; an assembly needs at least 2 parts "
                          "(give a STEP file with several solids, or several files)")
     solids = [p.solid for p in loaded]
     if directions is not None:
-        d = np.asarray(directions, dtype=float)
-        if d.ndim != 2 or d.shape[1] != 3:
-            raise InputError("directions must be a list of [x, y, z] triples")
+        d = api_args.directions(directions)
         if len(d) != len(solids):
             raise InputError(f"{len(d)} directions given for {len(solids)} parts; give one direction per part, "
                              "in part order")

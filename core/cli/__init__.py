@@ -1,11 +1,14 @@
 """`coordasm` command line.  Each subcommand lives in its own module with `register(subparsers)`.
 
-Exit status: 0 success, 1 a "no" verdict or a failed design, 2 bad input (one line on stderr).
+Exit status: 0 success, 1 a "no" verdict or a failed design, 2 bad input (one line on stderr), 130 / 143
+stopped by SIGINT / SIGTERM.  No traceback ever: an unexpected failure is one line and exit 1
+(COORDASM_DEBUG=1 shows the traceback).
 """
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from core.errors import InputError
@@ -27,21 +30,63 @@ def build_parser() -> argparse.ArgumentParser:
                 continue
             raise
         module.register(sub)
+    for name, p in [("", parser), *sub.choices.items()]:
+        _one_line_usage_errors(p, name)
     return parser
+
+
+def _one_line_usage_errors(parser: argparse.ArgumentParser, name: str) -> None:
+    """argparse prints usage plus a line; our contract is one line on stderr and exit 2."""
+    prog = f"coordasm {name}".strip()
+
+    def error(message: str):
+        print(f"{prog}: error: {message} (see {prog} --help)", file=sys.stderr)
+        sys.exit(2)
+
+    parser.error = error  # type: ignore[method-assign]
 
 
 
 def main(argv: list[str] | None = None) -> int:
+    from core.cli.signals import Interrupted, install, stop_children
+
+    install()
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "handler", None):
-        parser.print_help()
+        print("coordasm: error: give a command: " + ", ".join(_commands(parser))
+              + " (see coordasm --help)", file=sys.stderr)
         return 2
+    prog = f"coordasm {args.command}"
     try:
         return int(args.handler(args))
     except InputError as exc:
-        print(f"coordasm {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except Interrupted as exc:
+        stop_children()
+        print(f"{prog}: stopped by {exc}; nothing new was written", file=sys.stderr)
+        return exc.code
+    except BrokenPipeError:
+        # the reader of stdout went away (e.g. `| head`): nothing more to say to anyone
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except Exception as exc:
+        if os.environ.get("COORDASM_DEBUG"):
+            raise
+        print(f"{prog}: failed: {type(exc).__name__}: {_one_line(exc)} (COORDASM_DEBUG=1 shows the traceback)",
+              file=sys.stderr)
+        return 1
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _commands(parser: argparse.ArgumentParser) -> list[str]:
+    for action in parser._subparsers._group_actions if parser._subparsers else []:
+        return sorted(action.choices)
+    return []
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -6,7 +6,7 @@ Exit 0: a valid design was written; 1: no valid design (nothing written, the rea
 from __future__ import annotations
 
 import argparse
-import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -107,13 +107,6 @@ def parse_formats(text: str) -> list[str]:
     return fmts
 
 
-def check_out(out: str) -> Path:
-    p = Path(out)
-    if p.exists() and not p.is_dir():
-        raise InputError(f"--out {out} exists and is not a folder; give a folder path")
-    return p
-
-
 def resolve_cli_directions(args: argparse.Namespace) -> dict[str, Any]:
     """The keyword arguments for core.design: exactly one of directions / preset / parts."""
     from core.io.directions import read_directions
@@ -145,10 +138,14 @@ def run_design(shape, dir_kwargs: dict[str, Any], args: argparse.Namespace, *, s
     from core import design  # a list of members goes to core.joints.design_members
     from core.pipeline import DesignFailed
 
+    from core.cli.jsonout import print_json
+    from core.io.outdir import check_out_dir, replaced_note
+
     fmts = parse_formats(args.formats)
-    if args.explode is not None and not args.explode > 0:
-        raise InputError(f"--explode must be a positive distance in mm, got {args.explode}")
-    out = check_out(args.out)
+    if args.explode is not None and not (math.isfinite(args.explode) and args.explode > 0):
+        raise InputError(f"--explode must be a finite positive distance in mm, got {args.explode}")
+    plan = check_out_dir(args.out)  # before any work: a bad --out costs nothing
+    out = plan.path
     try:
         result = design(shape, **dir_kwargs, max_faces=args.max_faces, seed=args.seed, clearance=args.clearance,
                         fillet=args.fillet, protect=protect, units=units, stage=stage, mesh_faces=args.mesh_faces,
@@ -157,17 +154,15 @@ def run_design(shape, dir_kwargs: dict[str, Any], args: argparse.Namespace, *, s
     except DesignFailed as exc:
         summary = exc.result.summary()
         if args.json:
-            json.dump({"out": None, "written": {}, **summary}, sys.stdout, indent=1, default=str)
-            sys.stdout.write("\n")
+            print_json({"out": None, "written": {}, **summary})
         print(f"coordasm {args.command}: no valid design, nothing written: {exc}", file=sys.stderr)
         return 1
-    written = result.export(out, formats=fmts, explode=args.explode)
+    written = result.export(out, formats=fmts, explode=args.explode, plan=plan)
+    for line in [replaced_note(plan, result.record["written"]), *result.summary()["warnings"]]:
+        if line:
+            print(f"coordasm {args.command}: {line}", file=sys.stderr)
     if args.json:
-        from core.io.export import _jsonable
-
-        json.dump({"out": str(out), "written": written, **result.summary()}, sys.stdout, indent=1,
-                  default=_jsonable)
-        sys.stdout.write("\n")
+        print_json({"out": str(out), "written": written, **result.summary()})
     else:
         sys.stdout.write(format_summary(result, written, out))
     return 0
@@ -186,6 +181,10 @@ def format_summary(result, written: dict[str, Any], out: Path) -> str:
     t = result.record.get("timings", {})
     lines = [f"{'valid' if result.valid else 'NOT valid'} design of {len(result.directions)} parts "
              f"({result.stage} stage): {result.reason}"]
+    fil = result.summary()["fillet"]
+    if fil:
+        lines.append(f"fillets: {fil['filleted_edges']} of {fil['requested_edges']} edges rounded at "
+                     f"{fil['radius']:g} mm")
     for p, stays in zip(result.parts, result.record["held"]):
         lines.append(f"  {p.label}: volume {p.volume:.6g} mm^3" + (" (stays put: zero direction)" if stays else ""))
     if result.record.get("stability"):

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from core.cli.jsonout import print_json
 from core.errors import InputError
 
 
@@ -108,7 +109,7 @@ def run(args) -> int:
                "unique_coordinate_motion": bool(report.unique_coordinate_motion), "reason": report.reason,
                "contact_counts": pics.get("contact_counts"), "contact_areas_mm2": pics.get("contact_areas")}
     if args.json:
-        print(json.dumps(summary))
+        print_json(summary)
     else:
         for path in written:
             print(f"wrote {path}")

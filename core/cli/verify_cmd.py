@@ -2,9 +2,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
+from core.cli.jsonout import print_json
 from core.io.directions import read_directions
 
 
@@ -28,8 +28,7 @@ def run(args: argparse.Namespace) -> int:
     directions = read_directions(args.directions) if args.directions else None
     report = verify(args.parts, directions=directions, gap=args.gap)
     if args.json:
-        json.dump(report.to_dict(), sys.stdout, indent=1)
-        sys.stdout.write("\n")
+        print_json(report.to_dict())
     else:
         sys.stdout.write(format_report(report.to_dict()))
     return 0 if report.unique_coordinate_motion else 1

@@ -128,6 +128,26 @@ def write_3mf(parts: Sequence, folder: str | Path) -> list[Path]:
     return out
 
 
+EXPLODE_MAX_DIAGONALS = 10.0  # an exploded view farther apart than this shows nothing more, and huge values overflow
+
+
+def check_explode(distance: float, parts: Sequence) -> None:
+    """--explode must be a finite positive distance of at most EXPLODE_MAX_DIAGONALS x the assembly's diagonal."""
+    from core.errors import InputError
+
+    if isinstance(distance, bool) or not isinstance(distance, (int, float, np.floating, np.integer)):
+        raise InputError(f"--explode must be a distance in mm, got {distance!r}")
+    if not (np.isfinite(distance) and distance > 0):
+        raise InputError(f"--explode must be a finite positive distance in mm, got {distance}")
+    if parts:
+        import build123d as bd
+
+        diag = bd.Compound(children=[bd.Solid(p.wrapped) for p in parts]).bounding_box().diagonal
+        if distance > EXPLODE_MAX_DIAGONALS * diag:
+            raise InputError(f"--explode {distance:g} mm is more than {EXPLODE_MAX_DIAGONALS:g} x the assembly's "
+                             f"diagonal ({diag:.4g} mm); give at most {EXPLODE_MAX_DIAGONALS * diag:.4g}")
+
+
 def exploded(parts: Sequence, directions: np.ndarray, distance: float) -> list:
     """Copies of the parts moved along their directions; the longest direction moves `distance` mm.
 

@@ -280,7 +280,7 @@ def _fill_holes(vertices: np.ndarray, faces: np.ndarray, max_hole: float, diag: 
         raise InputError(
             f"open boundary of {n_edges} edges in {len(loops)} hole(s); the largest spans "
             f"{100 * max(spans) / diag:.0f} % of the model's size, more than the {100 * max_hole:.0f} % that is "
-            "filled automatically; close the mesh in a mesh editor (or allow larger holes with --max-hole)")
+            "filled automatically; close the mesh in a mesh editor (e.g. MeshLab: Close Holes)")
     filled = []
     new_v, new_f = [vertices], [faces]
     n_v = len(vertices)

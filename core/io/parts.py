@@ -22,6 +22,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
 from core.errors import InputError
+from core.io.quiet import kernel_stdout_to_stderr
 
 STEP_SUFFIXES = (".step", ".stp")
 BREP_SUFFIXES = (".brep", ".brp")
@@ -132,6 +133,11 @@ def _from_object(obj: Any) -> list[tuple[str | None, bd.Solid]]:
         "build123d, CadQuery or OCP shape")
 
 
+def unreadable_message(path: Path, kind: str) -> str:
+    """The one message for a STEP/BREP file the reader finds nothing in (design and verify say the same)."""
+    return f"cannot read {path}: no shape found in it (damaged, empty, or not a {kind} file); re-export it"
+
+
 def _from_file(path: Path) -> list[tuple[str | None, bd.Solid]]:
     if not path.exists():
         raise InputError(f"file not found: {path}; check the path")
@@ -144,12 +150,13 @@ def _from_file(path: Path) -> list[tuple[str | None, bd.Solid]]:
         raise InputError(
             f"unknown file type {path.suffix or '(none)'!r} for {path}; give a STEP (.step/.stp) or BREP (.brep) file")
     try:
-        shape = bd.import_step(str(path)) if suffix in STEP_SUFFIXES else bd.import_brep(str(path))
+        with kernel_stdout_to_stderr():
+            shape = bd.import_step(str(path)) if suffix in STEP_SUFFIXES else bd.import_brep(str(path))
     except (ValueError, RuntimeError, OSError) as exc:
         kind = "STEP" if suffix in STEP_SUFFIXES else "BREP"
         raise InputError(f"cannot read {path} as a {kind} file ({exc}); is it a valid {kind} file?") from None
-    if shape is None or _topods(shape) is None:
-        raise InputError(f"cannot read {path}: no shape found in it (damaged, empty, or not a {suffix[1:].upper()} file)")
+    if shape is None or _topods(shape) is None or not shape.faces():
+        raise InputError(unreadable_message(path, "STEP" if suffix in STEP_SUFFIXES else "BREP"))
     return _walk_build123d(shape, None)
 
 

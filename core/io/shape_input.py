@@ -16,7 +16,9 @@ from typing import Any
 
 from core.errors import InputError
 from core.io.mesh import DEFAULT_MAX_FACES, DEFAULT_MAX_HOLE, MESH_SUFFIXES, prepare_mesh, solid_from_prepared
+from core.io.quiet import kernel_stdout_to_stderr
 from core.io.units import unit_scale
+from core.limits import check_scale
 
 STEP_SUFFIXES = (".step", ".stp")
 BREP_SUFFIXES = (".brep", ".brp")
@@ -76,7 +78,17 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
         text = str(spec)
         path = Path(text)
         suffix = path.suffix.lower()
-        if suffix in SHAPE_SUFFIXES or path.exists() or os.sep in text:
+        from core.shapes import BUILTIN_SHAPES
+
+        # a path that exists beats a built-in name only when it is a file (a folder "sphere" in the cwd
+        # must not hide the built-in sphere); the note says which one was taken
+        folder = path.is_dir()
+        if folder and text in BUILTIN_SHAPES:
+            info["notes"] = [f"{text!r} is both a folder here and a built-in shape; took the built-in shape"]
+        elif folder:
+            raise InputError(f"shape {text!r} is a folder, not a shape file; give a STEP, BREP, STL, OBJ or PLY "
+                             "file or a built-in shape name")
+        if not folder and (suffix in SHAPE_SUFFIXES or path.exists() or os.sep in text):
             if not path.is_file():
                 raise InputError(f"shape file {text!r} does not exist; give a STEP, BREP, STL, OBJ or PLY file "
                                  "or a built-in shape name")
@@ -98,9 +110,14 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
             else:
                 kind = "STEP" if suffix in STEP_SUFFIXES else "BREP"
                 try:
-                    shape = bd.import_step(text) if kind == "STEP" else bd.import_brep(text)
+                    with kernel_stdout_to_stderr():
+                        shape = bd.import_step(text) if kind == "STEP" else bd.import_brep(text)
                 except Exception as exc:  # OCCT readers raise several types for damaged files
                     raise InputError(f"cannot read {text!r} as a {kind} file ({exc}); is it a valid {kind} file?") from None
+                if shape is None or not shape.faces():
+                    from core.io.parts import unreadable_message
+
+                    raise InputError(unreadable_message(path, kind))
                 solid = _one_solid(shape, f"{kind} file {text!r}")
                 if kind == "STEP":
                     info["units_note"] = "STEP carries its own unit; read in mm, --units not applied"
@@ -110,7 +127,7 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
                 solid = _check_solid(solid, f"{kind} file {text!r}")
                 info["kind"] = kind.lower()
         else:
-            from core.shapes import BUILTIN_SHAPES, builtin_shape
+            from core.shapes import builtin_shape
 
             if text not in BUILTIN_SHAPES:
                 raise InputError(f"{text!r} is neither a shape file nor a built-in shape; built-ins: "
@@ -126,6 +143,7 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
         solid = _check_solid(parts[0].solid, f"the {type(spec).__name__} given as the shape")
         info.update(kind="object", source=f"<{type(spec).__name__}>", scale=1.0, units="mm")
     bb = solid.bounding_box()
+    check_scale(float(bb.diagonal), f"the shape {info['source']}")
     vol, n_faces = known if known is not None else (float(solid.volume), len(solid.faces()))
     info.update(volume=vol, bbox_min=list(tuple(bb.min)), bbox_max=list(tuple(bb.max)),
                 faces=n_faces, load_time=time.perf_counter() - t0)
