@@ -11,7 +11,7 @@ from __future__ import annotations
 from core.errors import InputError
 
 MIN_DIAGONAL_MM = 1e-2
-MAX_DIAGONAL_MM = 1e6
+MAX_DIAGONAL_MM = 1e8
 MAX_PARTS = 20
 
 

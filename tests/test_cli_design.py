@@ -123,12 +123,14 @@ def test_full_design_on_sphere_end_to_end(capsys, tmp_path):
 def test_failed_design_exits_1_and_writes_nothing(capsys, tmp_path):
     out_dir = tmp_path / "fail"
     out_dir.mkdir()
-    (out_dir / "keep.txt").write_text("old")
+    earlier = '{"format": "coordasm-design/1", "written": ["design.json"]}'
+    (out_dir / "design.json").write_text(earlier)  # an earlier design stays as it was
     cube = [[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]  # flexible contact graph
     rc, out, err = _run(capsys, "design", "sphere", "--directions", _dirs(tmp_path, cube), "--out", str(out_dir))
     assert rc == 1
     assert "nothing written" in err and "flexible" in err
-    assert sorted(p.name for p in out_dir.iterdir()) == ["keep.txt"]
+    assert sorted(p.name for p in out_dir.iterdir()) == ["design.json"]
+    assert (out_dir / "design.json").read_text() == earlier
 
 
 def test_next_candidate_tried_when_realized_parts_fail(monkeypatch, tmp_path):

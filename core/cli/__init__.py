@@ -15,6 +15,7 @@ from core.errors import InputError
 
 # module name -> registers one subcommand; a module missing here is simply not offered
 SUBCOMMAND_MODULES = ["verify_cmd", "design_cmd", "demo_cmd", "render_cmd", "stability_cmd", "cnc3_cmd"]
+_COMMAND_NAMES = {m.removesuffix("_cmd") for m in SUBCOMMAND_MODULES}  # the message prefix before parsing
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -51,14 +52,16 @@ def main(argv: list[str] | None = None) -> int:
     from core.cli.signals import Interrupted, install, stop_children
 
     install()
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "handler", None):
-        print("coordasm: error: give a command: " + ", ".join(_commands(parser))
-              + " (see coordasm --help)", file=sys.stderr)
-        return 2
-    prog = f"coordasm {args.command}"
+    argv = sys.argv[1:] if argv is None else list(argv)
+    prog = f"coordasm {argv[0]}" if argv and argv[0] in _COMMAND_NAMES else "coordasm"
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "handler", None):
+            print("coordasm: error: give a command: " + ", ".join(_commands(parser))
+                  + " (see coordasm --help)", file=sys.stderr)
+            return 2
+        prog = f"coordasm {args.command}"
         return int(args.handler(args))
     except InputError as exc:
         print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)

@@ -11,21 +11,17 @@ from typing import Iterator
 
 @contextlib.contextmanager
 def kernel_stdout_to_stderr() -> Iterator[None]:
-    """Within the block, anything written to fd 1 (C or C++ code) goes to fd 2 instead."""
+    """Within the block, anything written to fd 1 (C or C++ code) goes to fd 2 instead.  The kernel writes
+    to the process's fd 1 whatever Python's sys.stdout is, so the descriptors are used directly."""
+    with contextlib.suppress(AttributeError, ValueError):
+        sys.stdout.flush()
+    saved = os.dup(1)
     try:
-        out_fd = sys.stdout.fileno()
-        err_fd = sys.stderr.fileno()
-    except (AttributeError, OSError, ValueError):  # no real stdout (pytest capture, embedded): nothing to redirect
-        yield
-        return
-    sys.stdout.flush()
-    saved = os.dup(out_fd)
-    try:
-        os.dup2(err_fd, out_fd)
+        os.dup2(2, 1)
         yield
     finally:
         _flush_c_stdout()
-        os.dup2(saved, out_fd)
+        os.dup2(saved, 1)
         os.close(saved)
 
 

@@ -74,7 +74,10 @@ def contact_matrix(contacts: PointContacts, n_parts: int, fixed_part: int | None
         raise ValueError("a contact matrix needs at least 2 parts")
     fixed = n_parts - 1 if fixed_part is None else int(fixed_part)
     pos = contacts.positions
-    c = pos.mean(axis=0) if reference is None else np.asarray(reference, dtype=float).reshape(3)
+    if reference is not None:
+        c = np.asarray(reference, dtype=float).reshape(3)
+    else:  # no contacts (parts apart): any reference point will do, and an empty mean only warns
+        c = pos.mean(axis=0) if len(pos) else np.zeros(3)
     if length is None:
         length = float(np.sqrt(np.mean(np.sum((pos - c) ** 2, axis=1)))) if len(pos) else 1.0
         if length <= 0:
