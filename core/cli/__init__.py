@@ -11,6 +11,7 @@ import importlib
 import os
 import sys
 
+from core.cli.usage import one_line_usage_errors
 from core.errors import InputError
 
 # module name -> registers one subcommand; a module missing here is simply not offered
@@ -32,20 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
             raise
         module.register(sub)
     for name, p in [("", parser), *sub.choices.items()]:
-        _one_line_usage_errors(p, name)
+        one_line_usage_errors(p, name)
     return parser
-
-
-def _one_line_usage_errors(parser: argparse.ArgumentParser, name: str) -> None:
-    """argparse prints usage plus a line; our contract is one line on stderr and exit 2."""
-    prog = f"coordasm {name}".strip()
-
-    def error(message: str):
-        print(f"{prog}: error: {message} (see {prog} --help)", file=sys.stderr)
-        sys.exit(2)
-
-    parser.error = error  # type: ignore[method-assign]
-
 
 
 def main(argv: list[str] | None = None) -> int:

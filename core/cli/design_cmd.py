@@ -11,18 +11,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from core.cli.usage import one_line_usage_errors as _one_line_errors
 from core.errors import InputError
 
 DEFAULT_FORMATS = "step"
-
-
-def _one_line_errors(parser: argparse.ArgumentParser, name: str) -> None:
-    """argparse prints usage plus a line; our contract is one line on stderr and exit 2."""
-    def error(message: str):
-        print(f"coordasm {name}: error: {message} (see coordasm {name} --help)", file=sys.stderr)
-        sys.exit(2)
-
-    parser.error = error  # type: ignore[method-assign]
 
 
 def add_design_options(p: argparse.ArgumentParser) -> None:
