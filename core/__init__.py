@@ -11,6 +11,8 @@ The public entry points import their stage lazily, so `import core` stays cheap:
 """
 from __future__ import annotations
 
+from core.errors import InputError  # noqa: F401  (the API's bad-input error: `except core.InputError`)
+
 __version__ = "0.1.0"
 COORDASM_CORE = True  # marker so the FreeCAD side can tell our `core` from a foreign one
 

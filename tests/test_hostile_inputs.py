@@ -79,6 +79,7 @@ CASES = [
     ("design {a_folder_step} --parts 3 --out {dir}/o", "is a folder, not a shape file"),
     ("verify {a_folder_step} {apart_step}", "is a folder"),
     ("design sphere --directions {dict_json} --out {dir}/o", "three numbers"),
+    ("design sphere --directions {busy} --out {dir}/o", "is a folder, not a directions file"),
     ("design sphere --parts 3 --clearance abc --out {dir}/o", "invalid float value"),
     ("design sphere --parts 3 --out {dir}/o --no-such-flag", "unrecognized arguments"),
     ("design", "required"),

@@ -12,6 +12,8 @@ from core.errors import InputError
 def read_directions(path: str | Path) -> np.ndarray:
     """Read and sanity-check a directions file; InputError names what is wrong."""
     p = Path(path)
+    if p.is_dir():
+        raise InputError(f"directions file {p} is a folder, not a directions file; give a JSON file")
     if not p.is_file():
         raise InputError(f"directions file {p} does not exist")
     try:
