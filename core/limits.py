@@ -4,7 +4,9 @@
   1e-4 mm approximations), and the realization's mesh checks use fixed floors, so very small shapes cut
   into non-manifold parts and very large ones overflow the boolean and fillet code (StdFail_NotDone,
   Standard_NumericError).  Measured with bench/scale_range.py (a sphere, K = 3, full stage).
-* Part count: the kinematic stage's search grows fast with K; beyond MAX_PARTS it runs for minutes.
+* Part count: the search and the realization grow with K (`--parts 1000` ran for minutes in silence).
+  bench/parts_limit.py, kinematic stage on a sphere, 2 busy cores: K = 12 23 s, 20 39 s, 26 45 s; the full
+  stage (realization of K parts and their verification) costs several times that, so K is capped at 20.
 """
 from __future__ import annotations
 

@@ -128,10 +128,9 @@ def run_design(shape, dir_kwargs: dict[str, Any], args: argparse.Namespace, *, s
                units: str = "mm", protect=None, allow_self_intersection: bool = False, mode: str = "fast") -> int:
     """Run the pipeline and export; shared by `design` and `demo`.  Returns the exit code."""
     from core import design  # a list of members goes to core.joints.design_members
-    from core.pipeline import DesignFailed
-
     from core.cli.jsonout import print_json
     from core.io.outdir import check_out_dir, replaced_note
+    from core.pipeline import DesignFailed
 
     fmts = parse_formats(args.formats)
     if args.explode is not None and not (math.isfinite(args.explode) and args.explode > 0):
