@@ -53,8 +53,14 @@ def test_new_folder_written_whole_nothing_left(tmp_path, systmp):
 
 @pytest.mark.parametrize("exchange", [True, False], ids=["renameat2", "two-renames"])
 def test_earlier_design_replaced_user_files_kept(tmp_path, systmp, monkeypatch, exchange):
-    if not exchange:
-        monkeypatch.setattr(outdir, "_exchange", lambda a, b: False)
+    swaps = []
+    real_exchange = outdir._exchange
+
+    def spy(a, b):
+        swaps.append(real_exchange(a, b) if exchange else False)
+        return swaps[-1]
+
+    monkeypatch.setattr(outdir, "_exchange", spy)
     out = tmp_path / "out"
     write_out_dir(check_out_dir(out), _design(["assembly.step", "part_1.stl", "part_5.stl", "assembly.3mf"], "old"))
     (out / "notes.txt").write_text("mine")          # a file the user put there
@@ -65,6 +71,7 @@ def test_earlier_design_replaced_user_files_kept(tmp_path, systmp, monkeypatch, 
     assert (out / "notes.txt").read_text() == "mine" and (out / "assembly.step").read_text() == "new"
     assert replaced_note(plan, names) == f"replaced an earlier design in {out} (removed 2 files)"
     assert not _leftovers(systmp, tmp_path)
+    assert swaps == [exchange]  # one swap of the whole folder (renameat2 on this Linux, else two renames)
 
 
 def test_in_place_commit_when_only_out_is_writable(tmp_path, systmp):
