@@ -27,6 +27,10 @@ from core.errors import InputError
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _commands() -> list[str]:
+    return sorted(next(a for a in build_parser()._subparsers._group_actions).choices)
+
+
 def _options(command: str) -> set[str]:
     parser = build_parser()
     sub = next(a for a in parser._subparsers._group_actions).choices[command]
@@ -87,6 +91,8 @@ CASES = [
     ("", "give a command"),
     ("verify", "required"),
     ("render", "required"),
+    ("stability", "required"),
+    ("stability {garbage_step} --json", "no shape found in it (damaged"),
 ]
 
 
@@ -98,7 +104,7 @@ def test_bad_input_is_one_line_exit_2(capsys, files, argv, match):
     assert rc == 2, (rc, err)
     assert len(lines) == 1 and "Traceback" not in err, err
     assert match in lines[0], lines[0]
-    command = args[0] if args and args[0] in ("design", "verify", "render", "demo") else None
+    command = args[0] if args and args[0] in _commands() else None
     if command:
         named = set(re.findall(r"(?<![\w-])--[a-z][a-z-]+", lines[0]))
         assert named <= _options(command) | {"--help"} | set(args), named  # hints name real options
@@ -107,7 +113,7 @@ def test_bad_input_is_one_line_exit_2(capsys, files, argv, match):
 
 def test_no_hint_names_a_missing_option():
     """Every `--flag` quoted in core's messages exists on some command (the `--max-hole` hint did not)."""
-    known = set().union(*(_options(c) for c in ("design", "verify", "render", "demo"))) | {"--help"}
+    known = set().union(*(_options(c) for c in _commands())) | {"--help"}
     # core/joints/members.py already checks the cnc3 process's --tool-radius (issue 10); its flag arrives with
     # that branch.  Listed here, by name, so that any other unknown flag still fails this test.
     known |= {"--tool-radius"}

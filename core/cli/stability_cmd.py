@@ -6,7 +6,6 @@ Exit 0: the assembly holds at --friction; 1: it does not; 2: bad input (one line
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from core.errors import InputError
@@ -73,8 +72,9 @@ def run(args: argparse.Namespace) -> int:
                        friction=args.friction, density=args.density, gap=args.gap)
     d = report.to_dict()
     if args.json:
-        json.dump(d, sys.stdout, indent=1, allow_nan=False)
-        sys.stdout.write("\n")
+        from core.cli.jsonout import print_json
+
+        print_json(d)  # one strict JSON object (non-finite numbers as null), like every --json
     else:
         sys.stdout.write(format_report(d))
     return 0 if report.holds else 1
