@@ -64,11 +64,29 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     except Exception as exc:
+        stopped = _interruption(exc)
+        if stopped is not None:  # a signal inside C code (an extension's import) surfaces as its error
+            stop_children()
+            print(f"{prog}: stopped by {stopped}; nothing new was written", file=sys.stderr)
+            return stopped.code
         if os.environ.get("COORDASM_DEBUG"):
             raise
         print(f"{prog}: failed: {type(exc).__name__}: {_one_line(exc)} (COORDASM_DEBUG=1 shows the traceback)",
               file=sys.stderr)
         return 1
+
+
+def _interruption(exc: BaseException):
+    """The Interrupted in exc's chain of causes, or None."""
+    from core.cli.signals import Interrupted
+
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, Interrupted):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 def _one_line(exc: BaseException) -> str:
