@@ -114,9 +114,6 @@ def test_bad_input_is_one_line_exit_2(capsys, files, argv, match):
 def test_no_hint_names_a_missing_option():
     """Every `--flag` quoted in core's messages exists on some command (the `--max-hole` hint did not)."""
     known = set().union(*(_options(c) for c in _commands())) | {"--help"}
-    # core/joints/members.py already checks the cnc3 process's --tool-radius (issue 10); its flag arrives with
-    # that branch.  Listed here, by name, so that any other unknown flag still fails this test.
-    known |= {"--tool-radius"}
     named = set()
     for path in (ROOT / "core").rglob("*.py"):
         for literal in re.findall(r'"[^"\n]*"', path.read_text()):

@@ -76,8 +76,9 @@ def run(args: argparse.Namespace) -> int:
     for entry, q in zip(d["parts"], parts):
         entry["label"] = q.label
     if args.json:
-        json.dump(d, sys.stdout, indent=1)
-        sys.stdout.write("\n")
+        from core.cli.jsonout import print_json
+
+        print_json(d)  # one strict JSON object (non-finite numbers as null), like every --json
     else:
         sys.stdout.write(format_report(d))
     return 0 if report.ok else 1
