@@ -60,7 +60,8 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     if (options.get("stage") or "full") != "full":
         raise InputError(f"a {partition} is designed in one step; use --stage full")
     if options.get("tool_radius") is not None or options.get("process") not in (None, "default"):
-        raise InputError(f"the cnc3 process is not available for a {partition} yet; leave --process out")
+        raise InputError(f"the cnc3 process is not available for a {partition} yet; design it in the "
+                         "default process (no process or tool radius)")
     t0 = time.perf_counter()
     node = PARTITIONS[partition](joint)
     t_real = time.perf_counter() - t0
