@@ -66,6 +66,7 @@ class DesignResult:
     realization: Any = None
     shape: Any = None
     shape_info: dict[str, Any] = field(default_factory=dict)
+    machining: Any = None   # core.process.cnc3.Machining of a cnc3 design
 
     @property
     def labels(self) -> list[str]:
@@ -93,7 +94,8 @@ class DesignResult:
         return {"valid": self.valid, "reason": self.reason, "stage": self.stage,
                 "n_parts": int(len(self.directions)),
                 "verification": self.record.get("verification"),
-                "timings": self.record.get("timings")}
+                "timings": self.record.get("timings"),
+                **({"machining": self.machining.summary()} if self.machining is not None else {})}
 
     def export(self, out_dir: str | os.PathLike, formats: Iterable[str] = ("step",), explode: float | None = None
                ) -> dict[str, Any]:
@@ -114,6 +116,11 @@ class DesignResult:
             if self.stage == "full":
                 written = export_assembly(self.parts, tmp, formats=formats, directions=self.directions,
                                           explode=explode, record=None)
+                if self.machining is not None:   # per part a STEP in its first setup's frame, for CAM
+                    from core.process.cnc3 import write_cnc_steps
+
+                    written["cnc_step"] = write_cnc_steps(self.parts, [p["machining"] for p in self.record["parts"]],
+                                                          tmp / "cnc")
             else:
                 written = {}
             self.record["written"] = sorted(_relative(written, tmp))
@@ -124,7 +131,8 @@ class DesignResult:
                 paths = value if isinstance(value, list) else [value]
                 moved = []
                 for p in paths:
-                    target = out / Path(p).name
+                    target = out / Path(p).relative_to(tmp)
+                    target.parent.mkdir(parents=True, exist_ok=True)
                     os.replace(p, target)
                     moved.append(str(target))
                 final[kind] = moved if isinstance(value, list) else moved[0]
@@ -188,7 +196,7 @@ def _candidate_models(kin) -> list:
     return models
 
 
-def _accept(final, nominal, real, clearance: float, fillet: float) -> tuple[bool, str]:
+def _accept(final, nominal, real, clearance: float, fillet: float, rounds: bool = False) -> tuple[bool, str]:
     """Is a realized candidate a valid design?  (verdict, one-line reason)
 
     * The final parts (clearance and fillets included) must pass Algorithm 1 with the requested directions,
@@ -199,14 +207,19 @@ def _accept(final, nominal, real, clearance: float, fillet: float) -> tuple[bool
     * With a clearance the nominal parts (no clearance, no fillets) must pass too: contacts are judged on
       the nominal geometry (DESIGN.md section 4.4).
     * The realization's finite-motion check (parts never collide along the path), when it ran, must pass.
+    * rounds (cnc3's rounded teeth): the rounds of a tooth and its pocket are offsets of each other, C
+      apart (touching at C = 0) with normals perpendicular to the pair's relative motion; such contacts
+      can only remove motions and never block the target one, so the planar verdict decides.
     """
     ok = bool(final.unique_coordinate_motion)
     reason = final.reason
-    if not ok and clearance > 0 and fillet > 0 and final.extra.get("planar_unique_coordinate_motion"):
+    if not ok and ((clearance > 0 and fillet > 0) or rounds) and final.extra.get("planar_unique_coordinate_motion"):
         ok = True
         reason = ("unique coordinate motion along the requested directions on the planar contacts; the "
-                  "curved fillet faces within the clearance gap are not contacts")
-    if ok and nominal is not None and not nominal.unique_coordinate_motion:
+                  f"curved {'tooth rounds' if rounds else 'fillet faces'} within the clearance gap are not contacts")
+    nominal_ok = nominal is None or nominal.unique_coordinate_motion or (
+        rounds and nominal.extra.get("planar_unique_coordinate_motion"))
+    if ok and not nominal_ok:
         return False, f"nominal parts: {nominal.reason}"
     motion = (getattr(real, "checks", None) or {}).get("finite_motion")
     if ok and isinstance(motion, dict) and motion.get("ok") is False:
@@ -250,7 +263,9 @@ def _sd(x):
 def design(shape, directions=None, *, preset: str | None = None, parts: int | None = None, max_faces: int = 3,
            seed: int = 0, clearance: float = 0.0, fillet: float = 0.0, protect=None, units: str = "mm",
            stage: str = "full", mesh_faces: int | None = 5000, allow_self_intersection: bool = False,
-           max_candidates: int | None = None, kinematic_retries: int = 1, mode: str = "fast") -> DesignResult:
+           max_candidates: int | None = None, kinematic_retries: int = 1, mode: str = "fast",
+           process: str = "default", tool_radius: float | None = None, max_setups: int | None = None
+           ) -> DesignResult:
     """Design a coordinate-motion assembly of `shape`.
 
     shape:      file path (STEP/BREP/STL/OBJ/PLY), built-in name (sphere, torus, bowl, ...) or a solid.
@@ -267,6 +282,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     max_candidates: try at most this many ranked candidates per kinematic search (None: all);
     kinematic_retries: when every candidate fails on the real geometry, search again this many times with
                 the seed moved by SEED_STRIDE.
+    process:    "default", or "cnc3": every part cut alone by a flat end mill of radius `tool_radius` (mm)
+                in at most `max_setups` (default 3) setups; teeth sized and rounded for it by construction,
+                the final parts checked by core.fabrication.cnc3 (core.process.cnc3).
     Returns a DesignResult; raises InputError on bad input and DesignFailed when no candidate is valid.
     """
     # stage modules are imported before the clock starts: the timings measure work, not imports
@@ -286,6 +304,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
             raise InputError(f"--{name} must be a non-negative number of millimetres, got {val}")
     if isinstance(max_faces, bool) or int(max_faces) != max_faces or max_faces < 2:
         raise InputError(f"--max-faces must be a whole number >= 2 (faces per pair), got {max_faces}")
+    from core.process import make_process
+
+    proc = make_process(process, tool_radius, max_setups, float(clearance), float(fillet))
     d, dir_source = resolve_directions(directions, preset, parts)
     solid, info = load_shape(shape, units=units, max_faces=mesh_faces, allow_self_intersection=allow_self_intersection,
                              keep_mesh=True)
@@ -294,7 +315,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     probe_shape = info.pop("triangles", None) or solid
     t_load = time.perf_counter()
     kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=int(seed), protect=protect,
-                mode=mode)
+                mode=mode, min_feature=proc.min_feature)
     t_kin = time.perf_counter()
     kin_t = dict(getattr(kin, "timings", {}) or {})
     timings: dict[str, float] = {
@@ -306,6 +327,8 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
               "shape_info": info, "directions_source": dir_source, "max_faces": int(max_faces), "seed": int(seed),
               "clearance": float(clearance), "fillet": float(fillet), "protect": protect, "units": units,
               "stage": stage, "mesh_faces": mesh_faces, "mode": mode}
+    if proc.cnc3:
+        inputs["process"] = proc.to_dict()
     models = _candidate_models(kin)
     best_model = models[0] if models else None
     record: dict[str, Any] = {
@@ -336,13 +359,16 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     t_real = t_ver = 0.0
     chosen = None
     rounds = 0
+    mach = None
+    stop = False
     while True:
         limit = len(models) if max_candidates is None else min(len(models), int(max_candidates))
         for rank, model in enumerate(models[:limit]):
             ta = time.perf_counter()
             label = {"seed": run_seed, "rank": rank}
             try:
-                real = _call(realize, solid, model, clearance=float(clearance), fillet=float(fillet), input_checked=True)
+                real = _call(realize, solid, model, clearance=float(clearance), fillet=float(fillet), input_checked=True,
+                             tooth_corner=proc.tooth_corner)
             except RealizationError as exc:
                 t_real += time.perf_counter() - ta
                 tried.append({**label, "result": "realization failed", "reason": str(exc)})
@@ -354,23 +380,32 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
             passed = report.unique_coordinate_motion or report.extra.get("planar_unique_coordinate_motion")
             if clearance > 0 and passed and getattr(real, "nominal_parts", None):
                 nominal = verify(list(real.nominal_parts), directions=d, gap=0.0)
-            ok, why = _accept(report, nominal, real, clearance, fillet)
+            ok, why = _accept(report, nominal, real, clearance, fillet, rounds=proc.cnc3)
             entry = {**label, "result": "valid" if ok else "verification failed", "reason": why}
             if nominal is not None:
                 entry["nominal_reason"] = nominal.reason
+            if ok and proc.cnc3:
+                from core.process.cnc3 import machine
+
+                mach = machine(real, solid, proc, float(info["volume"]))
+                if not mach.ok:
+                    ok, stop = False, mach.stop
+                    entry.update(result="not cuttable", reason=mach.reason)
             t_ver += time.perf_counter() - tb
             tried.append(entry)
             if ok:
                 chosen = (rank, model, real, report, nominal)
                 break
-        if chosen is not None or rounds >= kinematic_retries or not models:
+            if stop:   # the setup count comes from the directions: no other candidate can do better
+                break
+        if chosen is not None or stop or rounds >= kinematic_retries or not models:
             break
         # every candidate of this search failed on the real geometry: search again with other seeds
         rounds += 1
         run_seed = int(seed) + SEED_STRIDE * rounds
         tk = time.perf_counter()
         kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=run_seed, protect=protect,
-                    mode=mode)
+                    mode=mode, min_feature=proc.min_feature)
         timings["kinematic"] += time.perf_counter() - tk
         models = _candidate_models(kin)
         record["kinematic_reruns"] = record.get("kinematic_reruns", []) + [_sd(kin)]
@@ -402,4 +437,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         realization={"checks": _sd(getattr(real, "checks", None)), "timings": dict(getattr(real, "timings", {}) or {})},
         parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume)} for s in solids],
         shape_volume=float(info["volume"]))
-    return DesignResult(parts=solids, valid=True, reason=reason, report=report, realization=real, **common)
+    if mach is not None:
+        record["machining"] = {"ok": mach.ok, "reason": mach.reason, "volumes": mach.volumes, "check": mach.check}
+        for rec, part in zip(mach.per_part, record["parts"]):
+            part["machining"] = rec
+    return DesignResult(parts=solids, valid=True, reason=reason, report=report, realization=real,
+                        machining=mach, **common)

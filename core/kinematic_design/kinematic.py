@@ -259,7 +259,8 @@ class _BareContext:
 # --------------------------------------------------------------------------- main entry
 def design_kinematic(shape, directions, *, max_faces: int = 3, seed: int = 0, mode: str = "fast",
                      protect=None, sphere=None, n_candidates: int = 3,
-                     time_limit: float | None = None, grow: bool = True) -> KinematicResult:
+                     time_limit: float | None = None, grow: bool = True,
+                     min_feature: float = 0.0) -> KinematicResult:
     """Design the interface teeth of a coordinate-motion assembly (see module docstring).
 
     shape:      build123d Solid, ShapeProbe, or (vertices, faces) of a closed mesh (mm).
@@ -273,17 +274,21 @@ def design_kinematic(shape, directions, *, max_faces: int = 3, seed: int = 0, mo
     time_limit: seconds after which the DE mode stops searching (None: no limit; fast mode ignores it).
     grow:       grow the teeth of the best candidates into long sliding walls and add teeth up to
                 max_faces per pair (core.kinematic_design.grow); False returns the search's own teeth.
+    min_feature: mm; the fabrication thickness tau becomes max(2 % of the diagonal, min_feature), so tooth
+                widths, depths, the spacing between teeth of a pair and the junction margins all keep it
+                (a fabrication process's bound, e.g. cnc3: 2 R + C for a tool of radius R; 0: the default).
     """
     # BLAS threads: on a busy 2-core machine multithreaded OpenBLAS made one 1000 x 84 SVD take 1.8 s
     # instead of 3 ms; every matrix here is small, so one thread is always faster.
     from threadpoolctl import threadpool_limits
     with threadpool_limits(limits=1):
         return _design_kinematic(shape, directions, max_faces=max_faces, seed=seed, mode=mode, protect=protect,
-                                 sphere=sphere, n_candidates=n_candidates, time_limit=time_limit, grow=grow)
+                                 sphere=sphere, n_candidates=n_candidates, time_limit=time_limit, grow=grow,
+                                 min_feature=min_feature)
 
 
 def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphere, n_candidates,
-                      time_limit, grow) -> KinematicResult:
+                      time_limit, grow, min_feature) -> KinematicResult:
     t0 = time.perf_counter()
     c0 = time.process_time()
     if mode not in ("fast", "de"):
@@ -294,6 +299,8 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
         raise InputError(f"n_candidates must be a positive integer, got {n_candidates!r}")
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
+    if not np.isfinite(min_feature) or min_feature < 0:
+        raise InputError(f"min_feature must be a finite length >= 0 mm, got {min_feature!r}")
     d = _directions(directions)
     from core.model.cones import check_directions
     d = check_directions(d)
@@ -305,10 +312,12 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
     else:
         ref = _choose_centre(probe, regions, d)
     partition = cone_partition(d, ref.center)
-    tau0 = TAU_FRACTION * probe.diagonal
+    tau0 = max(TAU_FRACTION * probe.diagonal, float(min_feature))
     graph = [[i, j] for i, j in partition.pairs]
     inputs = {"directions": d.tolist(), "sphere": ref.to_dict(), "protect": [r.to_dict() for r in regions],
               "seed": int(seed), "n_candidates": int(n_candidates), "grow": bool(grow), "shape": probe.to_dict()}
+    if min_feature > 0:
+        inputs["min_feature"] = float(min_feature)
     ctx = DesignContext(probe, partition, ref, tau0)   # arcs, ray exits: part of initialization
     ctx.build_sd_grid()                                 # sampled signed distance for the tooth growth
     t_init = time.perf_counter() - t0

@@ -116,15 +116,25 @@ def _apex_cap(a: np.ndarray, b: np.ndarray, center: np.ndarray, shift: float, n_
     return np.vstack([a, -axis]), np.append(b, -float(axis @ center) - depth)
 
 
-def frame_box(f: ToothFrame, hu: float, hv: float, s0: float, s1: float) -> bd.Solid:
-    """{|u| <= hu, |v| <= hv, s0 <= s <= s1} as an OCCT box in the tooth frame (exact, no hull)."""
+def frame_box(f: ToothFrame, hu: float, hv: float, s0: float, s1: float, corner: float = 0.0) -> bd.Solid:
+    """{|u| <= hu, |v| <= hv, s0 <= s <= s1} as an OCCT box in the tooth frame (exact, no hull).
+
+    corner (mm) > 0 rounds the 4 edges along the sweep w with that radius (a rounded-rectangle prism,
+    still convex and inside the box; the cnc3 process: core.process.cnc3.tooth_corner_radius)."""
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
     from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
 
     y = np.cross(f.w, f.u)  # the box's own y axis (= +-v)
-    corner = f.p0 - hu * f.u - hv * y + s0 * f.w
-    ax = gp_Ax2(gp_Pnt(*map(float, corner)), gp_Dir(*map(float, f.w)), gp_Dir(*map(float, f.u)))
-    return bd.Solid(BRepPrimAPI_MakeBox(ax, 2 * hu, 2 * hv, s1 - s0).Solid())
+    origin = f.p0 - hu * f.u - hv * y + s0 * f.w
+    ax = gp_Ax2(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, f.w)), gp_Dir(*map(float, f.u)))
+    box = bd.Solid(BRepPrimAPI_MakeBox(ax, 2 * hu, 2 * hv, s1 - s0).Solid())
+    if corner <= 0:
+        return box
+    if corner >= min(hu, hv) * (1 - 1e-9):
+        raise ValueError(f"corner radius {corner} mm does not fit a tooth of half extents {hu}, {hv} mm")
+    along = [e for e in box.edges() if abs(abs(np.asarray(tuple((e.position_at(1) - e.position_at(0)).normalized()))
+                                               @ f.w) - 1) < 1e-9]
+    return box.fillet(corner, along)
 
 
 def owner_prism_points(pair: PairInterface, tooth: Tooth, clearance: float) -> np.ndarray:
@@ -152,8 +162,11 @@ class Primitives:
 
 
 def build_primitives(model: InterfaceModel, partition: ConePartition, lo: np.ndarray, hi: np.ndarray,
-                     clearance: float = 0.0) -> Primitives:
-    """Exact convex solids for every cone and tooth; lo/hi bound the box B (mm)."""
+                     clearance: float = 0.0, corner: float = 0.0) -> Primitives:
+    """Exact convex solids for every cone and tooth; lo/hi bound the box B (mm).
+
+    corner (mm): nominal corner radius r0 of every tooth footprint; the tooth keeps r0 - c/2 and its
+    hole gets r0 + c/2 about the same axes, so the gap stays c around the rounds too."""
     k = model.n_parts
     h = clearance / 2
     cones = [cone_solid(partition, i, lo, hi, h) for i in range(k)]
@@ -163,20 +176,26 @@ def build_primitives(model: InterfaceModel, partition: ConePartition, lo: np.nda
         # the hole's base goes past the non-owner's shifted plane (s = +c/2) into the owner's side
         ext = h + 0.25 * min(tooth.half_u, tooth.half_v, tooth.depth)
         f = tooth_frame(pair, tooth)
-        own[ref.owner].append(frame_box(f, tooth.half_u - h, tooth.half_v - h, -h, tooth.depth - h))
-        holes[ref.other].append(frame_box(f, tooth.half_u + h, tooth.half_v + h, -ext, tooth.depth + h))
+        own[ref.owner].append(frame_box(f, tooth.half_u - h, tooth.half_v - h, -h, tooth.depth - h,
+                                        corner - h if corner > 0 else 0.0))
+        holes[ref.other].append(frame_box(f, tooth.half_u + h, tooth.half_v + h, -ext, tooth.depth + h,
+                                          corner + h if corner > 0 else 0.0))
     return Primitives(cones, own, holes, (lo, hi))
 
 
 def primitive_planes(prims: Primitives) -> list[tuple[np.ndarray, float]]:
     """Every plane (unit n, d with n.x = d) of the cones and teeth, the box's excluded."""
     from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_Plane
 
     lo, hi = prims.box
     out: list[tuple[np.ndarray, float]] = []
     for solid in prims.cones + [s for ss in prims.own + prims.holes for s in ss]:
         for f in solid.faces():
-            pl = BRepAdaptor_Surface(f.wrapped).Plane()
+            ad = BRepAdaptor_Surface(f.wrapped)
+            if ad.GetType() != GeomAbs_Plane:
+                continue  # the rounds of rounded teeth (cnc3)
+            pl = ad.Plane()
             d, o = pl.Axis().Direction(), pl.Location()
             n = np.array([d.X(), d.Y(), d.Z()])
             e = float(n @ np.array([o.X(), o.Y(), o.Z()]))

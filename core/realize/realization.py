@@ -120,12 +120,12 @@ def _check_inputs(shape: bd.Solid, model: InterfaceModel, clearance: float, fill
 
 
 def _split(shape: bd.Solid, model: InterfaceModel, part: ConePartition, lo, hi, clearance: float,
-           method: str = "general_fuse", fuzzy: float = 0.0) -> tuple[list[bd.Compound], list]:
+           method: str = "general_fuse", fuzzy: float = 0.0, corner: float = 0.0) -> tuple[list[bd.Compound], list]:
     """shape & G_i for every part, and the primitives' planes (to tell cut faces from the surface).
 
     method: "splitter" (each region boundary face once; regions must tile, so clearance 0),
     "general_fuse" (one pass) or "common" (one boolean per part, the fallback; fuzzy in mm)."""
-    prims = build_primitives(model, part, lo, hi, clearance)
+    prims = build_primitives(model, part, lo, hi, clearance, corner)
     regions = [region(prims, i) for i in range(model.n_parts)]
     if method == "splitter":
         if clearance > 0:
@@ -143,7 +143,7 @@ def _split(shape: bd.Solid, model: InterfaceModel, part: ConePartition, lo, hi, 
 
 
 def _clearance_split(shape: bd.Solid, model: InterfaceModel, part: ConePartition, lo, hi, clearance: float,
-                     diag: float) -> tuple[list[bd.Compound], list, list[dict]]:
+                     diag: float, corner: float = 0.0) -> tuple[list[bd.Compound], list, list[dict]]:
     """The split with every mating plane moved back by clearance / 2, retried like the nominal one
     when OCCT silently loses a part (torus K = 6: the general fuse left two parts empty): one
     general fuse, then Commons, then Commons with a fuzzy value far below the clearance.  The
@@ -151,7 +151,7 @@ def _clearance_split(shape: bd.Solid, model: InterfaceModel, part: ConePartition
     attempts: list[dict] = []
     for method, fuzzy in (("general_fuse", 0.0), ("common", 0.0), ("common", min(1e-4 * diag, 0.05 * clearance))):
         try:
-            pieces, planes = _split(shape, model, part, lo, hi, clearance, method, fuzzy)
+            pieces, planes = _split(shape, model, part, lo, hi, clearance, method, fuzzy, corner)
         except BooleanFailure as exc:
             attempts.append({"method": method, "fuzzy": fuzzy, "ok": False, "reason": str(exc)})
             continue
@@ -228,7 +228,8 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             thickness_ratio: float = 0.02, min_dihedral_deg: float = 18.0, motion_check: bool = True,
             fillet_time_limit: float = 20.0, fillet_budget: float = 40.0, max_retries: int = 4,
             max_repairs: int = 4, strict: bool = False, path_check: bool = False,
-            mill_radius: float = 0.0, self_check: bool = False, input_checked: bool = False) -> Realization:
+            mill_radius: float = 0.0, self_check: bool = False, input_checked: bool = False,
+            tooth_corner: float = 0.0) -> Realization:
     """Exact parts that tile `shape` (mm) following `model`; see the module doc for the stages.
 
     thickness_ratio: minimal wall thickness as a fraction of the bbox diagonal (paper: 2 %).
@@ -239,6 +240,8 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             on parts whose tessellation shows crossing triangles of new faces).
     path_check: also test that the motion stays the only one along the first part of the path
             (needs motion_check; runs contact detection twice on moved nominal parts).
+    tooth_corner: nominal corner radius (mm) of every tooth footprint (rounded-rectangle teeth; the cnc3
+            process, core.process.cnc3); the tooth keeps tooth_corner - c/2, its hole tooth_corner + c/2.
     input_checked: the caller has already validated `shape` (core.io.shape_input.load_shape does:
             BRepCheck, or a closed oriented manifold mesh), so BRepCheck is not run on it again
             (0.7 s on a 3k-face mesh solid).
@@ -272,6 +275,14 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     t0 = time.perf_counter()
     model, teeth_rep = repair_teeth(model, part, tau, clearance, slab_margin=clearance + 1e-4 * diag)
     checks["teeth"] = teeth_rep.to_dict()
+    if tooth_corner > 0:
+        if tooth_corner < clearance / 2:
+            raise InputError(f"tooth corner radius {tooth_corner} mm is below half the clearance {clearance} mm")
+        narrow = [(p.i + 1, p.j + 1) for p in model.pairs for t in p.teeth
+                  if min(t.half_u, t.half_v) <= tooth_corner * (1 + 1e-9)]
+        if narrow:
+            raise RealizationError(f"a tooth of pair {narrow[0][0]}-{narrow[0][1]} is too narrow for corners of radius "
+                                   f"{tooth_corner:.4g} mm (after the half-slab repair)")
     if strict and teeth_rep.thin:
         t = teeth_rep.thin[0]
         raise RealizationError(f"tooth {t['tooth']} of pair {t['pair'][0]}-{t['pair'][1]} makes walls thinner than "
@@ -306,7 +317,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             m_try = translated(model, off) if np.any(off) else model
             p_try = cone_partition(m_try.directions, m_try.sphere.center) if np.any(off) else part
             try:
-                pieces, planes = _split(shape, m_try, p_try, lo - pad, hi + pad, 0.0, method, fuzzy)
+                pieces, planes = _split(shape, m_try, p_try, lo - pad, hi + pad, 0.0, method, fuzzy, tooth_corner)
             except BooleanFailure as exc:
                 attempts.append({"offset": off.tolist(), "method": method, "fuzzy": fuzzy, "ok": False,
                                  "reason": str(exc)})
@@ -418,7 +429,8 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     meshes = nominal_meshes
     if clearance > 0:
         t0 = time.perf_counter()
-        pieces, planes, c_attempts = _clearance_split(shape, model, part, lo - pad, hi + pad, clearance, diag)
+        pieces, planes, c_attempts = _clearance_split(shape, model, part, lo - pad, hi + pad, clearance, diag,
+                                                      tooth_corner)
         csolids = [sorted(c.solids(), key=lambda s: -s.volume) for c in pieces]
         # the same merges as the nominal parts: find each island's shrunk copy by overlap, not by size
         # (equal-sized pieces may sort differently), then join it across the gap with bridge slabs
@@ -501,8 +513,8 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     # test costs about a second per torus part and seconds on mesh-made parts, so a tessellation
     # screen runs first and the exact test only where triangles of new faces cross (or when asked)
     t0 = time.perf_counter()
-    modified = fillet > 0 or mill_radius > 0
-    final_meshes = meshes if not modified else _meshes_or_none(parts)
+    final_meshes = meshes if not (fillet > 0 or mill_radius > 0) else _meshes_or_none(parts)
+    modified = fillet > 0 or mill_radius > 0 or tooth_corner > 0  # curved faces the plane flags do not know
     reports, screens = {}, {}
     for i, p in enumerate(parts):
         if final_meshes is not None and not self_check:
