@@ -207,24 +207,27 @@ def _accept(final, nominal, real, clearance: float, fillet: float, rounds: bool 
     * With a clearance the nominal parts (no clearance, no fillets) must pass too: contacts are judged on
       the nominal geometry (DESIGN.md section 4.4).
     * The realization's finite-motion check (parts never collide along the path), when it ran, must pass.
-    * rounds (cnc3's rounded teeth): the rounds of a tooth and its pocket are offsets of each other, C
-      apart (touching at C = 0) with normals perpendicular to the pair's relative motion; such contacts
-      can only remove motions and never block the target one, so the planar verdict decides.
+    * Rounds (cnc3's rounded teeth, or fillets with a clearance) are verified on the planar contacts
+      (`_skip_curved`): a tooth round and its pocket's are offsets of each other, C apart (touching at
+      C = 0), and fillets lie within the gap; extra contacts can only remove motions, and the finite-motion
+      check below shows they do not block the target one.
     """
     ok = bool(final.unique_coordinate_motion)
     reason = final.reason
-    if not ok and ((clearance > 0 and fillet > 0) or rounds) and final.extra.get("planar_unique_coordinate_motion"):
-        ok = True
-        reason = ("unique coordinate motion along the requested directions on the planar contacts; the "
-                  f"curved {'tooth rounds' if rounds else 'fillet faces'} within the clearance gap are not contacts")
-    nominal_ok = nominal is None or nominal.unique_coordinate_motion or (
-        rounds and nominal.extra.get("planar_unique_coordinate_motion"))
-    if ok and not nominal_ok:
+    if ok and final.extra.get("curved_contacts") == "not analysed":
+        reason += (f" (on the planar contacts; the curved {'tooth rounds' if rounds else 'fillet faces'} "
+                   "within the clearance gap are not contacts)")
+    if ok and nominal is not None and not nominal.unique_coordinate_motion:
         return False, f"nominal parts: {nominal.reason}"
     motion = (getattr(real, "checks", None) or {}).get("finite_motion")
     if ok and isinstance(motion, dict) and motion.get("ok") is False:
         return False, f"parts collide along the disassembly path: {motion.get('collisions')}"
     return ok, reason
+
+
+def _skip_curved(clearance: float, fillet: float, process) -> bool:
+    """Do the final parts' curved faces come only from rounds the design made (see _accept)?"""
+    return process.cnc3 or (clearance > 0 and fillet > 0)
 
 
 def _contact_graph(kin, model) -> list[list[int]]:
@@ -375,11 +378,13 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
                 continue
             tb = time.perf_counter()
             t_real += tb - ta
-            report = verify(list(real.parts), directions=d, gap=float(clearance))
+            skip = _skip_curved(clearance, fillet, proc)
+            report = verify(list(real.parts), directions=d, gap=float(clearance), curved=not skip)
             nominal = None
             passed = report.unique_coordinate_motion or report.extra.get("planar_unique_coordinate_motion")
             if clearance > 0 and passed and getattr(real, "nominal_parts", None):
-                nominal = verify(list(real.nominal_parts), directions=d, gap=0.0)
+                # nominal parts have no fillets; cnc3's have their touching tooth rounds
+                nominal = verify(list(real.nominal_parts), directions=d, gap=0.0, curved=not proc.cnc3)
             ok, why = _accept(report, nominal, real, clearance, fillet, rounds=proc.cnc3)
             entry = {**label, "result": "valid" if ok else "verification failed", "reason": why}
             if nominal is not None:

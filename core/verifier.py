@@ -24,21 +24,25 @@ def _as_inputs(parts) -> list:
     return list(parts)
 
 
-def verify(parts, directions=None, gap: float = 0.0, reference=None) -> MotionReport:
+def verify(parts, directions=None, gap: float = 0.0, reference=None, curved: bool = True) -> MotionReport:
     """Does the assembly come apart by a unique coordinate motion?
 
     parts:      file paths (STEP with K solids, BREP, several files) and/or shapes, in part order.
     directions: optional (K, 3) requested directions, one per part; the found motion must match.
     gap:        mm; faces up to this far apart still count as in contact (clearance).
+    curved:     look for touching curved faces (a "yes" is withheld while any exist).  False skips that
+                search, for callers that know their curved faces are rounds offset within the gap whose
+                normals lie across the motion (they can only remove motions); the report then says
+                extra["curved_contacts"] == "not analysed".
     """
     from threadpoolctl import threadpool_limits
 
     # the matrices are small (<= 10^4 x 84): threaded BLAS only spins, 1.8 s instead of 3 ms per SVD on 2 busy cores
     with threadpool_limits(limits=1):
-        return _verify(parts, directions, gap, reference)
+        return _verify(parts, directions, gap, reference, curved)
 
 
-def _verify(parts, directions, gap: float, reference) -> MotionReport:
+def _verify(parts, directions, gap: float, reference, curved: bool = True) -> MotionReport:
     from core.contacts.overlap import overlap_volumes
     from core.contacts.planar import detect_contacts
     from core.io.parts import load_parts
@@ -67,7 +71,7 @@ def _verify(parts, directions, gap: float, reference) -> MotionReport:
         i, j, vol = overlaps[0]
         raise InputError(f"parts {i + 1} ({loaded[i].label}) and {j + 1} ({loaded[j].label}) overlap by "
                          f"{vol:.6g} mm^3; parts of an assembly must only touch")
-    detection = detect_contacts(solids, gap=gap)
+    detection = detect_contacts(solids, gap=gap, curved=curved)
     t_contacts = time.perf_counter()
     report = analyze(detection.contacts, len(solids), directions=d, reference=reference)
     t_lp = time.perf_counter()
@@ -77,6 +81,7 @@ def _verify(parts, directions, gap: float, reference) -> MotionReport:
         "unsupported_contacts": detection.unsupported,
         "regions": _classified_regions(report, detection),
         "gap": gap,
+        "curved_contacts": "analysed" if curved else "not analysed",
         "timings": {"load": t_load - t0, "contacts": t_contacts - t_load, "kinematics": t_lp - t_contacts,
                     "total": t_lp - t0},
     })

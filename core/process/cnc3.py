@@ -22,7 +22,7 @@ import numpy as np
 from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel
 from core.process.options import Process
-from core.process.setups import PartSetups, in_setup_frame, part_setups
+from core.process.setups import PartSetups, cut_face_flags, in_setup_frame, part_setups
 
 WIDTH_SLACK = 1e-6   # relative: a width computed as 2R + C in floating point is 2R + C
 
@@ -72,7 +72,6 @@ def tooth_problems(model: InterfaceModel, process: Process) -> list[str]:
 def machine(real, shape: bd.Solid, process: Process, shape_volume: float) -> Machining:
     """Setups, cut areas and the independent check of a realization's final parts (see module doc)."""
     from core.fabrication.cnc3 import check_assembly
-    from core.realize.fabrication import cut_faces
 
     problems = tooth_problems(real.model, process)
     if problems:
@@ -80,8 +79,7 @@ def machine(real, shape: bd.Solid, process: Process, shape_volume: float) -> Mac
                                                           else ""))
     partition = cone_partition(real.model.directions, real.model.sphere.center)
     tol = 1e-5 * float(shape.bounding_box().diagonal)
-    surface = bd.Compound(shape.faces())   # distance to a solid is 0 inside it: measure to its faces
-    setups = [part_setups(p, cut_faces(p, surface, tol), partition, i) for i, p in enumerate(real.parts)]
+    setups = [part_setups(p, cut_face_flags(p, shape, tol), partition, i) for i, p in enumerate(real.parts)]
     counts = [len(s.setups) for s in setups]
     worst = int(np.argmax(counts))
     if counts[worst] > process.max_setups:

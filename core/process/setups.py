@@ -100,6 +100,27 @@ def part_setups(part: bd.Shape, is_cut: list[bool], partition: ConePartition, i:
                       [cands[s][0] for s in order])
 
 
+def cut_face_flags(part: bd.Shape, shape: bd.Shape, tol: float) -> list[bool]:
+    """For each face of part: True when it is a cut face, i.e. a point inside it lies strictly inside the
+    input shape (more than tol mm from its surface); the input's own faces classify ON."""
+    from OCP.BOPTools import BOPTools_AlgoTools3D
+    from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+    from OCP.IntTools import IntTools_Context
+    from OCP.TopAbs import TopAbs_IN
+    from OCP.gp import gp_Pnt, gp_Pnt2d
+
+    context = IntTools_Context()
+    classifier = BRepClass3d_SolidClassifier(shape.wrapped)
+    out = []
+    for f in part.faces():
+        on, uv = gp_Pnt(), gp_Pnt2d()
+        if BOPTools_AlgoTools3D.PointInFace_s(f.wrapped, on, uv, context) != 0:
+            raise RuntimeError(f"no point inside a face of area {f.area:.4g} mm^2 was found")
+        classifier.Perform(on, tol)
+        out.append(classifier.State() == TopAbs_IN)
+    return out
+
+
 def setup_frame(d: np.ndarray) -> np.ndarray:
     """(3, 3) rotation whose rows are the setup frame's x, y, z axes in the model frame (z = d, the tool
     axis); x is the model axis least aligned with d, made perpendicular (deterministic)."""

@@ -120,21 +120,43 @@ def frame_box(f: ToothFrame, hu: float, hv: float, s0: float, s1: float, corner:
     """{|u| <= hu, |v| <= hv, s0 <= s <= s1} as an OCCT box in the tooth frame (exact, no hull).
 
     corner (mm) > 0 rounds the 4 edges along the sweep w with that radius (a rounded-rectangle prism,
-    still convex and inside the box; the cnc3 process: core.process.cnc3.tooth_corner_radius)."""
+    still convex and inside the box; the cnc3 process: core.process.options.Process.tooth_corner)."""
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
     from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
 
+    if corner > 0:
+        return _rounded_prism(f, hu, hv, s0, s1, corner)
     y = np.cross(f.w, f.u)  # the box's own y axis (= +-v)
     origin = f.p0 - hu * f.u - hv * y + s0 * f.w
     ax = gp_Ax2(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, f.w)), gp_Dir(*map(float, f.u)))
-    box = bd.Solid(BRepPrimAPI_MakeBox(ax, 2 * hu, 2 * hv, s1 - s0).Solid())
-    if corner <= 0:
-        return box
-    if corner >= min(hu, hv) * (1 - 1e-9):
-        raise ValueError(f"corner radius {corner} mm does not fit a tooth of half extents {hu}, {hv} mm")
-    along = [e for e in box.edges() if abs(abs(np.asarray(tuple((e.position_at(1) - e.position_at(0)).normalized()))
-                                               @ f.w) - 1) < 1e-9]
-    return box.fillet(corner, along)
+    return bd.Solid(BRepPrimAPI_MakeBox(ax, 2 * hu, 2 * hv, s1 - s0).Solid())
+
+
+def _rounded_prism(f: ToothFrame, hu: float, hv: float, s0: float, s1: float, r: float) -> bd.Solid:
+    """The rounded rectangle (half extents hu, hv, corner radius r) at s0 swept to s1 along w; one
+    prism of an exact wire (lines and circle arcs), ~10x faster than filleting a box."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
+    from OCP.GC import GC_MakeArcOfCircle
+    from OCP.gp import gp_Pnt, gp_Vec
+
+    if r >= min(hu, hv) * (1 - 1e-9):
+        raise ValueError(f"corner radius {r} mm does not fit a tooth of half extents {hu}, {hv} mm")
+    y = np.cross(f.w, f.u)
+    o = f.p0 + s0 * f.w
+
+    def pnt(a: float, b: float) -> gp_Pnt:
+        return gp_Pnt(*map(float, o + a * f.u + b * y))
+
+    centres = [(hu - r, hv - r), (r - hu, hv - r), (r - hu, r - hv), (hu - r, r - hv)]
+    arcs = [[(cx + r * np.cos(0.5 * np.pi * (k + t)), cy + r * np.sin(0.5 * np.pi * (k + t))) for t in (0.0, 0.5, 1.0)]
+            for k, (cx, cy) in enumerate(centres)]
+    wire = BRepBuilderAPI_MakeWire()
+    for k, (p0, pm, p1) in enumerate(arcs):
+        wire.Add(BRepBuilderAPI_MakeEdge(GC_MakeArcOfCircle(pnt(*p0), pnt(*pm), pnt(*p1)).Value()).Edge())
+        wire.Add(BRepBuilderAPI_MakeEdge(pnt(*p1), pnt(*arcs[(k + 1) % 4][0])).Edge())
+    face = BRepBuilderAPI_MakeFace(wire.Wire(), True).Face()
+    return bd.Solid(BRepPrimAPI_MakePrism(face, gp_Vec(*map(float, (s1 - s0) * f.w))).Shape())
 
 
 def owner_prism_points(pair: PairInterface, tooth: Tooth, clearance: float) -> np.ndarray:
