@@ -34,6 +34,13 @@ def add_design_options(p: argparse.ArgumentParser) -> None:
                    help="play between mating faces in mm (each face moves back by half; default 0)")
     p.add_argument("--fillet", type=float, default=0.0, metavar="MM",
                    help="round edges that keep the motion with this radius in mm (default 0: none)")
+    p.add_argument("--process", default="default", metavar="P",
+                   help="fabrication process the design is chosen for: default, or cnc3 (each part cut alone on a "
+                        "3-axis machine with a flat end mill; needs --tool-radius; writes DIR/cnc/part_N.step)")
+    p.add_argument("--tool-radius", type=float, default=None, metavar="MM",
+                   help="cnc3: radius of the flat end mill in mm (teeth >= 2R + C wide, inside corners rounded R)")
+    p.add_argument("--max-setups", type=int, default=None, metavar="N",
+                   help="cnc3: most setups (tool-axis directions) per part, 1..6 (default 3)")
     p.add_argument("--formats", default=DEFAULT_FORMATS, metavar="LIST",
                    help="comma-separated extra outputs among step,iges,stl,3mf (assembly.step is always written)")
     p.add_argument("--explode", type=float, default=None, metavar="MM",
@@ -141,7 +148,8 @@ def run_design(shape, dir_kwargs: dict[str, Any], args: argparse.Namespace, *, s
     try:
         result = design(shape, **dir_kwargs, max_faces=args.max_faces, seed=args.seed, clearance=args.clearance,
                         fillet=args.fillet, protect=protect, units=units, stage=stage, mesh_faces=args.mesh_faces,
-                        allow_self_intersection=allow_self_intersection, mode=mode)
+                        allow_self_intersection=allow_self_intersection, mode=mode, process=args.process,
+                        tool_radius=args.tool_radius, max_setups=args.max_setups)
     except DesignFailed as exc:
         summary = exc.result.summary()
         if args.json:
@@ -167,6 +175,10 @@ def format_summary(result, written: dict[str, Any], out: Path) -> str:
              f"({result.stage} stage): {result.reason}"]
     for p in result.parts:
         lines.append(f"  {p.label}: volume {p.volume:.6g} mm^3")
+    if result.machining is not None:
+        from core.process.cnc3 import format_machining
+
+        lines.extend(format_machining(result.machining))
     lines.append(f"wrote into {out.resolve()}:")
     for kind, value in written.items():
         for path in value if isinstance(value, list) else [value]:

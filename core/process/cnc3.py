@@ -120,6 +120,21 @@ def machine(real, shape: bd.Solid, process: Process, shape_volume: float) -> Mac
                      volumes)
 
 
+def format_machining(mach: Machining) -> list[str]:
+    """The human CLI summary: one line for the verdict, one per part (setups, cut area per setup)."""
+    lines = [mach.reason]
+    for m in mach.per_part:
+        setups = ", ".join(f"[{d[0]:.3f}, {d[1]:.3f}, {d[2]:.3f}] {a:.0f} mm^2"
+                           for d, a in zip(m["setups"], m["cut_area_per_setup"]))
+        lines.append(f"  part {m['part']}: {len(m['setups'])} setup(s): {setups}"
+                     + (f"; dogbones {len(m['dogbones'])}" if m["dogbones"] else ""))
+    v = mach.volumes
+    if v:
+        lines.append(f"  volume removed by rounds and dogbones {v['removed_by_rounds_and_dogbones']:.3g} mm^3, "
+                     f"clearance gaps {v['clearance_gaps']:.4g} mm^3")
+    return lines
+
+
 def write_cnc_steps(parts: list[bd.Shape], per_part: list[dict[str, Any]], folder: Path) -> list[str]:
     """One STEP per part in its first setup's frame (tool axis +Z, stock face on z = 0) into folder;
     each record gets "step" (relative name) and "frame" (to map CAM coordinates back)."""
