@@ -1,0 +1,7 @@
+"""Fabrication processes: can a machine make these parts?  `cnc3`: a 3-axis router with a flat end
+mill, each part fixed in a few setups (tool axes).  These checks judge only the B-rep parts, the
+input shape and the setups; they import nothing from the design stages."""
+from core.fabrication.cnc3 import (Cnc3Report, FaceCut, PartCuttability, check_assembly, check_part,
+                                   propose_setups)
+
+__all__ = ["Cnc3Report", "FaceCut", "PartCuttability", "check_assembly", "check_part", "propose_setups"]

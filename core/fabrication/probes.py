@@ -1,0 +1,250 @@
+"""Geometric probes on raw OCCT shapes for the fabrication checks (lengths in mm).
+
+* face_samples:     points on a face (inside it, on its exact surface) with outward unit normals;
+* RayCaster:        first hit of a ray with a shape's faces (OCCT's IntCurvesFace);
+* BoundaryDistance: is a point within a tolerance of a shape's boundary (bounding boxes, then
+                    BRepExtrema per face);
+* is_inside:        point-in-solid classification (BRepClass3d).
+None of them knows about parts, cuts or tools: the rules live in core.fabrication.cnc3.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepBndLib import BRepBndLib
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+from OCP.BRepGProp import BRepGProp
+from OCP.BRepLProp import BRepLProp_SLProps
+from OCP.BRepMesh import BRepMesh_IncrementalMesh
+from OCP.BRepTools import BRepTools
+from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
+from OCP.Bnd import Bnd_Box
+from OCP.GProp import GProp_GProps
+from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
+from OCP.IntCurvesFace import IntCurvesFace_ShapeIntersector
+from OCP.TopAbs import TopAbs_IN, TopAbs_OUT, TopAbs_REVERSED
+from OCP.TopLoc import TopLoc_Location
+from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
+from OCP.gp import gp_Dir, gp_Lin, gp_Pnt, gp_Pnt2d, gp_Vec
+
+
+def bbox_diagonal(shape: TopoDS_Shape) -> float:
+    """Diagonal (mm) of the shape's exact bounding box."""
+    box = Bnd_Box()
+    BRepBndLib.AddOptimal_s(shape, box, False, False)
+    x0, y0, z0, x1, y1, z1 = box.Get()
+    return float(math.dist((x0, y0, z0), (x1, y1, z1)))
+
+
+def face_area(face: TopoDS_Face) -> float:
+    """Area of the face (mm^2)."""
+    props = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(face, props)
+    return float(props.Mass())
+
+
+def outward_normal(surf: BRepAdaptor_Surface, face: TopoDS_Face, u: float, v: float) -> np.ndarray | None:
+    """Outward unit normal of `face` at (u, v) (the surface normal, flipped for reversed faces), or
+    None where the surface is degenerate (a cone's apex)."""
+    p, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
+    surf.D1(u, v, p, du, dv)
+    n = du.Crossed(dv)
+    if n.Magnitude() < 1e-12:
+        return None
+    n.Normalize()
+    out = np.array([n.X(), n.Y(), n.Z()])
+    return -out if face.Orientation() == TopAbs_REVERSED else out
+
+
+def concave_curvature(face: TopoDS_Face, u: float, v: float) -> float:
+    """The largest curvature (1/mm) of the face at (u, v) that bends towards its outward normal
+    (the material on the convex side of the surface, as in a hole); 0 where there is none."""
+    props = BRepLProp_SLProps(BRepAdaptor_Surface(face), u, v, 2, 1e-9)
+    if not props.IsCurvatureDefined():
+        return 0.0
+    # OCCT's curvature is positive where the surface bends towards its own normal (Du x Dv)
+    sign = -1.0 if face.Orientation() == TopAbs_REVERSED else 1.0
+    return max(0.0, sign * props.MaxCurvature(), sign * props.MinCurvature())
+
+
+@dataclass
+class FaceSamples:
+    """Sample points of one face: on its exact surface and inside its boundary.
+
+    points, normals: (n, 3) positions (mm) and outward unit normals;
+    uv:              (n, 2) surface parameters of the points;
+    interior:        (n,) True for centroids of the sub-triangles, False for mesh vertices pulled
+                     slightly inside (those lie close to the face's edges).
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    uv: np.ndarray
+    interior: np.ndarray
+
+
+def mesh_shape(shape: TopoDS_Shape, deflection: float) -> None:
+    """Triangulate every face of the shape (stored on the faces) with the given chord error (mm)."""
+    BRepMesh_IncrementalMesh(shape, deflection, False, 0.3, False)
+
+
+def _uv_triangles(face: TopoDS_Face) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(uv nodes, 3D nodes, triangles) of the face's triangulation, or None without one."""
+    loc = TopLoc_Location()
+    tri = BRep_Tool.Triangulation_s(face, loc)
+    if tri is None or tri.NbTriangles() == 0 or not tri.HasUVNodes():
+        return None
+    trsf = loc.Transformation()
+    uv = np.array([(q.X(), q.Y()) for q in (tri.UVNode(i) for i in range(1, tri.NbNodes() + 1))])
+    xyz = np.array([(q.X(), q.Y(), q.Z()) for q in
+                    (tri.Node(i).Transformed(trsf) for i in range(1, tri.NbNodes() + 1))])
+    tris = np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)], dtype=int) - 1
+    return uv, xyz, tris
+
+
+def _sub_centroids(n: int) -> np.ndarray:
+    """Barycentric coordinates (m, 3) of the centroids of the n^2 sub-triangles of a triangle split n
+    times along each side."""
+    out = []
+    for i in range(n):
+        for j in range(n - i):
+            out.append(((i + 1 / 3) / n, (j + 1 / 3) / n))
+            if i + j <= n - 2:
+                out.append(((i + 2 / 3) / n, (j + 2 / 3) / n))
+    b = np.array(out)
+    return np.column_stack([1 - b.sum(axis=1), b])
+
+
+def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 600, pull: float = 0.02) -> FaceSamples:
+    """Points of the face about `spacing` mm apart (at most about max_samples): the centroids of its
+    mesh triangles split into sub-triangles no longer than `spacing`, and each mesh vertex moved
+    `pull` of the way towards the centroid of a triangle it belongs to.  The shape must have been
+    meshed (mesh_shape).  Points are evaluated on the exact surface in (u, v) and kept only where
+    the face's own 2D classifier puts them inside."""
+    mesh = _uv_triangles(face)
+    uv_pts: list[np.ndarray] = []
+    interior: list[np.ndarray] = []
+    if mesh is not None:
+        uv, xyz, tris = mesh
+        edge = np.max(np.linalg.norm(xyz[tris] - xyz[np.roll(tris, 1, axis=1)], axis=2), axis=1)
+        area = 0.5 * np.linalg.norm(np.cross(xyz[tris[:, 1]] - xyz[tris[:, 0]], xyz[tris[:, 2]] - xyz[tris[:, 0]]),
+                                    axis=1).sum()
+        # a face too big for max_samples at this spacing gets a coarser one (about 2 samples per h^2)
+        h = max(spacing, math.sqrt(2.0 * area / max_samples))
+        for t, L in zip(tris, edge):
+            bary = _sub_centroids(max(1, min(int(math.ceil(L / h)), 30)))
+            uv_pts.append(bary @ uv[t])
+            interior.append(np.ones(len(bary), dtype=bool))
+        first = {}
+        for t in tris:
+            for k in t:
+                first.setdefault(int(k), t)
+        verts = np.array([uv[k] + pull * (uv[t].mean(axis=0) - uv[k]) for k, t in first.items()])
+        uv_pts.append(verts)
+        interior.append(np.zeros(len(verts), dtype=bool))
+    else:
+        # no triangulation (a face OCCT could not mesh): a parameter grid instead
+        u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+        g = np.linspace(0.02, 0.98, 12)
+        uu, vv = np.meshgrid(u0 + g * (u1 - u0), v0 + g * (v1 - v0))
+        uv_pts.append(np.column_stack([uu.ravel(), vv.ravel()]))
+        interior.append(np.ones(uu.size, dtype=bool))
+    cand, inner = np.vstack(uv_pts), np.concatenate(interior)
+    if len(cand) > max_samples:
+        # finely meshed curved faces: an even subset (the mesh order runs across the face)
+        pick = np.linspace(0, len(cand) - 1, max_samples).astype(int)
+        cand, inner = cand[pick], inner[pick]
+    fclass = BRepTopAdaptor_FClass2d(face, 1e-9)
+    keep = np.array([fclass.Perform(gp_Pnt2d(float(u), float(v))) != TopAbs_OUT for u, v in cand], dtype=bool)
+    cand, inner = cand[keep], inner[keep]
+    pts, nrm = _evaluate(face, cand)
+    ok = np.isfinite(nrm).all(axis=1)
+    return FaceSamples(pts[ok], nrm[ok], cand[ok], inner[ok])
+
+
+def _evaluate(face: TopoDS_Face, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points and outward unit normals of the face at parameters uv (n, 2); nan normals where the
+    surface is degenerate.  Planes and cylinders in closed form, other surfaces through OCCT."""
+    surf = BRepAdaptor_Surface(face)
+    sign = -1.0 if face.Orientation() == TopAbs_REVERSED else 1.0
+    kind = surf.GetType()
+    if kind in (GeomAbs_Plane, GeomAbs_Cylinder):
+        ax3 = surf.Plane().Position() if kind == GeomAbs_Plane else surf.Cylinder().Position()
+        o, x, y = (np.array(v.Coord()) for v in (ax3.Location(), ax3.XDirection(), ax3.YDirection()))
+        z = np.cross(x, y)  # Du x Dv of the parametrisation, also for an indirect frame
+        u, v = uv[:, :1], uv[:, 1:]
+        if kind == GeomAbs_Plane:
+            return o + u * x + v * y, np.repeat(sign * z[None], len(uv), axis=0)
+        radial = np.cos(u) * x + np.sin(u) * y
+        # Du x Dv = r (-sin u x + cos u y) x z = r radial (x, y, z direct); -r radial for an indirect frame
+        ax = np.array(ax3.Direction().Coord())
+        s2 = sign * (1.0 if z @ ax > 0 else -1.0)
+        return o + surf.Cylinder().Radius() * radial + v * ax, s2 * radial
+    pts = np.empty((len(uv), 3))
+    nrm = np.full((len(uv), 3), np.nan)
+    for k, (u, v) in enumerate(uv):
+        pts[k] = surf.Value(float(u), float(v)).Coord()
+        n = outward_normal(surf, face, float(u), float(v))
+        if n is not None:
+            nrm[k] = n
+    return pts, nrm
+
+
+class RayCaster:
+    """First intersection of rays with the faces of one shape (OCCT IntCurvesFace)."""
+
+    def __init__(self, shape: TopoDS_Shape, length: float, tol: float):
+        """length: how far (mm) a ray is followed, at least the shape's size; tol: intersection
+        tolerance (mm), far below the offsets the callers start their rays with."""
+        self._ix = IntCurvesFace_ShapeIntersector()
+        self._ix.Load(shape, tol)
+        self._length = length
+
+    def first_hit(self, origin: np.ndarray, direction: np.ndarray) -> tuple[float, TopoDS_Face] | None:
+        """(distance, face) of the nearest hit at a positive distance along the ray, or None."""
+        d = direction / np.linalg.norm(direction)
+        line = gp_Lin(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, d)))
+        self._ix.Perform(line, 0.0, self._length)
+        if not self._ix.IsDone() or self._ix.NbPnt() == 0:
+            return None
+        best = min(range(1, self._ix.NbPnt() + 1), key=self._ix.WParameter)
+        return float(self._ix.WParameter(best)), self._ix.Face(best)
+
+
+class BoundaryDistance:
+    """Is a point within `tol` of a shape's boundary (any of its faces)?"""
+
+    def __init__(self, faces: list[TopoDS_Face], tol: float):
+        self._faces = faces
+        self._tol = tol
+        boxes = []
+        for f in faces:
+            box = Bnd_Box()
+            BRepBndLib.AddOptimal_s(f, box, False, False)
+            boxes.append(box.Get())
+        b = np.array(boxes).reshape(-1, 6)
+        self._lo, self._hi = b[:, :3] - tol, b[:, 3:] + tol
+
+    def near(self, point: np.ndarray) -> bool:
+        """True when some face of the shape is within tol of the point."""
+        cand = np.nonzero(np.all((self._lo <= point) & (point <= self._hi), axis=1))[0]
+        if len(cand) == 0:
+            return False
+        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*map(float, point))).Vertex()
+        for k in cand:
+            dist = BRepExtrema_DistShapeShape(vertex, self._faces[int(k)])
+            if dist.IsDone() and dist.Value() <= self._tol:
+                return True
+        return False
+
+
+def is_inside(solid: TopoDS_Shape, point: np.ndarray, tol: float) -> bool:
+    """True when the point is strictly inside the solid (not on its boundary within tol)."""
+    cls = BRepClass3d_SolidClassifier(solid, gp_Pnt(*map(float, point)), tol)
+    return cls.State() == TopAbs_IN
