@@ -16,7 +16,7 @@ import numpy as np
 
 from core.errors import InputError
 from core.fabrication.cnc3_features import sharp_corners, slots_and_teeth
-from core.fabrication.part_geometry import COS_TOL, PartGeometry, part_geometry
+from core.fabrication.part_geometry import COS_TOL, SIN_TOL, PartGeometry, part_geometry
 
 EXACT_COVER_LIMIT = 20000  # propose_setups tries every combination of fewer setups up to this many
 
@@ -139,14 +139,18 @@ def _judge_faces(geo: PartGeometry, setups: list[np.ndarray]) -> list[FaceCut]:
 
 
 def _small_rounds(geo: PartGeometry, setups: list[np.ndarray]) -> list[dict]:
-    """Concave cut cylinders of radius < R whose axis is along some setup."""
+    """Curved cut faces that would be walls or rounds of some setup but bend concavely tighter than
+    the tool radius (a cylinder of radius < R along the axis, or any curved wall)."""
     out = []
     for i, g in enumerate(geo.faces):
-        if not (g.is_cut and g.surface == "cylinder" and g.concave and g.radius < geo.tool_radius - geo.tol):
+        if not (g.is_cut and g.surface != "plane" and g.concave_radius < geo.tool_radius - geo.tol):
             continue
-        s = next((s for s, d in enumerate(setups) if abs(g.axis @ d) >= COS_TOL), None)
+        n = g.samples.normals
+        s = next((s for s, d in enumerate(setups)
+                  if (abs(g.axis @ d) >= COS_TOL if g.surface == "cylinder" else np.all(np.abs(n @ d) <= SIN_TOL))),
+                 None)
         if s is not None:
-            out.append({"face": i, "radius": g.radius, "setup": s, "point": g.samples.points[0].tolist()})
+            out.append({"face": i, "radius": g.concave_radius, "setup": s, "point": g.samples.points[0].tolist()})
     return out
 
 

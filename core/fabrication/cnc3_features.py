@@ -119,7 +119,7 @@ def slots_and_teeth(geo: PartGeometry, setups: list[np.ndarray], clearance: floa
                 continue
             sep = float((gj.origin - gi.origin) @ gi.normal)  # > 0: j is in front of i (facing)
             s = _wall_setup(geo, i, setups)
-            if s is None:
+            if s is None or abs(sep) <= tol:
                 continue
             if 0 < sep < 2 * R + clearance - tol:
                 where = _first_hit_on(geo, i, j, 1.0, sep)

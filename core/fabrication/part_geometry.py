@@ -16,7 +16,9 @@ from dataclasses import dataclass, field
 
 import build123d as bd
 import numpy as np
+from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.GeomLib import GeomLib_IsPlanarSurface
 from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
@@ -182,8 +184,11 @@ def part_geometry(part, input_shape, tool_radius: float, tol: float | None = Non
         surf = BRepAdaptor_Surface(f)
         kind = {GeomAbs_Plane: "plane", GeomAbs_Cylinder: "cylinder"}.get(surf.GetType(), "other")
         g = FaceGeometry(f, probes.face_area(f), kind, s, is_cut)
-        if kind == "plane":
-            g.origin = _vec(surf.Plane().Location())
+        # a plane stored as a spline (STEP from other systems) is a plane
+        flat = GeomLib_IsPlanarSurface(BRep_Tool.Surface_s(f), tol) if kind == "other" else None
+        if kind == "plane" or (flat is not None and flat.IsPlanar() and len(s.points)):
+            g.surface = "plane"
+            g.origin = s.points[0] if len(s.points) else _vec(surf.Plane().Location())
             g.normal = s.normals[0] if len(s.normals) else None
             if g.normal is None:
                 g.surface = "other"
