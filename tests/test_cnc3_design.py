@@ -1,0 +1,183 @@
+"""cnc3 designs end to end: a small joint designed for a 3 mm end mill with 0.2 mm clearance, checked by the
+independent checker on the exported parts, the gap measured around the rounds, the CAM frames, bad input."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import build123d as bd
+import numpy as np
+import pytest
+from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+from OCP.GeomAbs import GeomAbs_Cylinder
+
+from core.cli import main
+from core.process import make_process
+
+R, C = 3.0, 0.2
+CORNER3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+
+
+def _run(capsys, *argv):
+    try:
+        rc = main(list(argv))
+    except SystemExit as exc:  # argparse usage errors
+        rc = exc.code
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+@pytest.fixture(scope="module")
+def designed(tmp_path_factory):
+    """`coordasm design joint_corner3 --process cnc3 --tool-radius 3 --clearance 0.2 --json`."""
+    import contextlib
+    import io
+
+    root = tmp_path_factory.mktemp("cnc3")
+    dirs = root / "d.json"
+    dirs.write_text(json.dumps({"directions": CORNER3}))
+    out = root / "out"
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        rc = main(["design", "joint_corner3", "--directions", str(dirs), "--process", "cnc3", "--tool-radius", str(R),
+                   "--clearance", str(C), "--out", str(out), "--json"])
+    assert rc == 0
+    return out, json.loads(buf.getvalue())
+
+
+def _parts(path: Path) -> list[bd.Solid]:
+    return list(bd.import_step(str(path)).solids())
+
+
+def test_cnc3_design_is_cuttable_and_recorded(designed):
+    from core.fabrication.cnc3 import check_assembly
+    from core.shapes import builtin_shape
+
+    out, summary = designed
+    assert summary["valid"] and summary["machining"]["ok"]
+    record = json.loads((out / "design.json").read_text())
+    assert record["inputs"]["process"]["name"] == "cnc3"
+    parts = _parts(out / "assembly.step")
+    setups = []
+    t = np.array(CORNER3)
+    for i, p in enumerate(record["parts"]):
+        m = p["machining"]
+        assert m["tool_radius"] == R and m["dogbones"] == []
+        assert len(m["setups"]) == len(m["cut_area_per_setup"]) <= 3
+        # by hand: part i's setups are its outward normals (t_k - t_i) / sqrt(2) on the two interfaces
+        want = {tuple(np.round((t[k] - t[i]) / math.sqrt(2), 9)) for k in range(3) if k != i}
+        assert {tuple(np.round(d, 9)) for d in m["setups"]} == want
+        assert min(m["cut_area_per_setup"]) > 0
+        setups.append(m["setups"])
+    # the independent checker, on the parts read back from the exported STEP
+    report = check_assembly(parts, builtin_shape("joint_corner3"), setups, R, clearance=C)
+    assert report.ok, [p.problems for p in report.parts]
+    # the nominal parts tile the shape exactly: the rounds remove nothing, the gaps are the clearance's
+    vol = record["machining"]["volumes"]
+    assert abs(vol["removed_by_rounds_and_dogbones"]) <= 1e-6 * vol["shape"]
+    assert vol["clearance_gaps"] > 0
+    assert abs(sum(p.volume for p in parts) - vol["final_parts"]) <= 1e-6 * vol["shape"]
+
+
+def _cylinders(part: bd.Solid) -> list[tuple[bd.Face, float, np.ndarray, np.ndarray]]:
+    out = []
+    for f in part.faces():
+        ad = BRepAdaptor_Surface(f.wrapped)
+        if ad.GetType() == GeomAbs_Cylinder:
+            cyl = ad.Cylinder()
+            a, o = cyl.Axis().Direction(), cyl.Axis().Location()
+            out.append((f, cyl.Radius(), np.array([a.X(), a.Y(), a.Z()]), np.array([o.X(), o.Y(), o.Z()])))
+    return out
+
+
+def test_gap_around_the_rounds_is_the_clearance(designed):
+    """Every tooth round (radius R - C) faces a coaxial pocket round (radius R) of another part; the
+    distance between the two faces, by BRepExtrema, is C."""
+    out, _ = designed
+    parts = _parts(out / "assembly.step")
+    cyl = [_cylinders(p) for p in parts]
+    radii = sorted({round(r, 6) for cs in cyl for _, r, _, _ in cs})
+    assert radii == [round(R - C, 6), round(R, 6)]
+    pairs = 0
+    for i, cs in enumerate(cyl):
+        for f, r, a, o in cs:
+            if abs(r - (R - C)) > 1e-6:
+                continue
+            mates = [(g, q) for q, ds in enumerate(cyl) if q != i for g, s, b, p in ds
+                     if abs(s - R) < 1e-6 and abs(abs(a @ b) - 1) < 1e-9
+                     and np.linalg.norm(np.cross(p - o, a)) < 1e-6]
+            assert len(mates) == 1, f"tooth round of part {i + 1} has {len(mates)} coaxial pocket rounds"
+            ext = BRepExtrema_DistShapeShape(f.wrapped, mates[0][0].wrapped)
+            ext.Perform()
+            assert ext.IsDone()
+            assert abs(ext.Value() - C) < 1e-6
+            pairs += 1
+    assert pairs >= 4 * 3   # 4 rounds per tooth, at least one tooth per pair
+
+
+def test_cam_step_is_in_the_first_setup_frame(designed):
+    """DIR/cnc/part_N.step = the part rotated so its first setup is +Z, its lowest point at z = 0."""
+    out, _ = designed
+    record = json.loads((out / "design.json").read_text())
+    parts = _parts(out / "assembly.step")
+    for p, rec in zip(parts, record["parts"]):
+        m = rec["machining"]
+        cam = _parts(out / m["step"])
+        assert len(cam) == 1
+        rot = np.array([m["frame"]["x"], m["frame"]["y"], m["frame"]["z"]])
+        assert np.allclose(rot @ rot.T, np.eye(3), atol=1e-12)
+        assert np.allclose(rot[2], m["setups"][0], atol=1e-12) and np.linalg.det(rot) > 0
+        # the first setup's direction maps to +Z
+        assert np.allclose(rot @ np.array(m["setups"][0]), [0, 0, 1], atol=1e-12)
+        bb = cam[0].bounding_box()
+        assert abs(bb.min.Z) < 1e-6 and abs(bb.min.X) < 1e-6 and abs(bb.min.Y) < 1e-6
+        assert abs(cam[0].volume - p.volume) < 1e-6 * p.volume
+        # every model vertex, moved by the recorded frame, is a vertex of the CAM part
+        model_v = np.array([tuple(v) for v in p.vertices()])
+        cam_v = np.array([tuple(v) for v in cam[0].vertices()])
+        moved = (model_v - np.array(m["frame"]["origin"])) @ rot.T
+        dist = np.min(np.linalg.norm(moved[:, None, :] - cam_v[None, :, :], axis=2), axis=1)
+        assert dist.max() < 1e-6
+
+
+def test_too_few_setups_is_refused_naming_the_part(capsys, tmp_path):
+    """Every corner3 part has two interface normals: one setup cannot cut it (exit 1, nothing written)."""
+    dirs = tmp_path / "d.json"
+    dirs.write_text(json.dumps({"directions": CORNER3}))
+    rc, out, err = _run(capsys, "design", "joint_corner3", "--directions", str(dirs), "--process", "cnc3",
+                        "--tool-radius", str(R), "--max-setups", "1", "--out", str(tmp_path / "out"))
+    assert rc == 1
+    assert "part 1 has 2 distinct interface normals" in err and "--max-setups 1" in err
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--process", "cnc3", "--tool-radius", "0"], "--tool-radius must be a finite length > 0"),
+    (["--process", "cnc3", "--tool-radius", "-2"], "--tool-radius must be a finite length > 0"),
+    (["--process", "cnc3", "--tool-radius", "nan"], "--tool-radius must be a finite length > 0"),
+    (["--process", "cnc3"], "needs --tool-radius"),
+    (["--process", "cnc3", "--tool-radius", "3", "--max-setups", "0"], "--max-setups must be a whole number from 1"),
+    (["--process", "cnc3", "--tool-radius", "3", "--max-setups", "7"], "--max-setups must be a whole number from 1"),
+    (["--process", "cnc3", "--tool-radius", "3", "--fillet", "1"], "--fillet cannot be used with --process cnc3"),
+    (["--process", "cnc3", "--tool-radius", "0.2", "--clearance", "0.2"], "must be smaller than --tool-radius"),
+    (["--process", "cnc5", "--tool-radius", "3"], "--process 'cnc5' is unknown"),
+    (["--tool-radius", "3"], "need --process cnc3"),
+])
+def test_bad_input_exits_2_with_one_line(capsys, tmp_path, argv, match):
+    out_dir = tmp_path / "out"
+    rc, out, err = _run(capsys, "design", "joint_corner3", "--parts", "3", *argv, "--out", str(out_dir))
+    assert rc == 2, (out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and match in lines[0], err
+    assert "Traceback" not in err and not out_dir.exists()
+
+
+def test_process_bounds_by_hand():
+    p = make_process("cnc3", 3.0, None, 0.2)
+    assert p.max_setups == 3
+    assert p.min_tooth_width == pytest.approx(6.2) and p.min_tooth_spacing == pytest.approx(6.0)
+    # pocket corner r0 + C/2 = R, tooth corner r0 - C/2 = R - C
+    assert p.tooth_corner + C / 2 == pytest.approx(R) and p.tooth_corner - C / 2 == pytest.approx(R - C)
+    assert make_process().min_feature == 0.0 and make_process().tooth_corner == 0.0
