@@ -5,6 +5,8 @@ The public entry points import their stage lazily, so `import core` stays cheap:
 * `core.verify(parts, directions=None, gap=0.0)`: Algorithm 1 on B-rep parts or files.
 * `core.design_kinematic(shape, directions, ...)`: the contact-face model (kinematic stage).
 * `core.design(shape, directions, ...)`: the whole pipeline, down to exported B-rep parts.
+* `core.design([member, member, ...], directions=None, ...)`: a joint of 2-6 members (Solids, core.joints.Member
+  or STEP files), one part per member; directions default to the member axes (core.joints).
 """
 from __future__ import annotations
 
@@ -25,6 +27,13 @@ def design_kinematic(*args, **kwargs):
 
 
 def design(*args, **kwargs):
+    shape = args[0] if args else kwargs.get("shape")
+    if isinstance(shape, (list, tuple)):  # a list of members: one part per member
+        from core.joints.design import design_members
+
+        if not args:
+            kwargs["members"] = kwargs.pop("shape")
+        return design_members(*args, **kwargs)
     from core.pipeline import design as _design
 
     return _design(*args, **kwargs)

@@ -241,6 +241,23 @@ def _versions() -> dict[str, str]:
     return out
 
 
+def _part_styles(labels, colors, k: int) -> tuple[list[str] | None, list | None]:
+    """Checked part labels and colours (None entries take the palette colour), or None for the defaults."""
+    from core.io.export import PALETTE
+
+    for name, vals in (("labels", labels), ("colors", colors)):
+        if vals is not None and len(vals) != k:
+            raise InputError(f"{len(vals)} {name} for {k} parts; give one per part")
+    names = [str(v) for v in labels] if labels is not None else None
+    rgb = None
+    if colors is not None:
+        rgb = [tuple(float(c) for c in v)[:3] if v is not None else PALETTE[i % len(PALETTE)]
+               for i, v in enumerate(colors)]
+        if any(len(c) != 3 or not all(0.0 <= x <= 1.0 for x in c) for c in rgb):
+            raise InputError("part colors must be RGB triples with components in 0..1")
+    return names, rgb
+
+
 def _sd(x):
     return x.to_dict() if x is not None and hasattr(x, "to_dict") else x
 
@@ -250,7 +267,8 @@ def _sd(x):
 def design(shape, directions=None, *, preset: str | None = None, parts: int | None = None, max_faces: int = 3,
            seed: int = 0, clearance: float = 0.0, fillet: float = 0.0, protect=None, units: str = "mm",
            stage: str = "full", mesh_faces: int | None = 5000, allow_self_intersection: bool = False,
-           max_candidates: int | None = None, kinematic_retries: int = 1, mode: str = "fast") -> DesignResult:
+           max_candidates: int | None = None, kinematic_retries: int = 1, mode: str = "fast",
+           labels=None, colors=None) -> DesignResult:
     """Design a coordinate-motion assembly of `shape`.
 
     shape:      file path (STEP/BREP/STL/OBJ/PLY), built-in name (sphere, torus, bowl, ...) or a solid.
@@ -267,6 +285,8 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     max_candidates: try at most this many ranked candidates per kinematic search (None: all);
     kinematic_retries: when every candidate fails on the real geometry, search again this many times with
                 the seed moved by SEED_STRIDE.
+    labels, colors: optional names and RGB colours (0..1; None entries: palette) of the parts, in part order
+                (joints from members pass theirs: core.joints.design_members).
     Returns a DesignResult; raises InputError on bad input and DesignFailed when no candidate is valid.
     """
     # stage modules are imported before the clock starts: the timings measure work, not imports
@@ -287,6 +307,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     if isinstance(max_faces, bool) or int(max_faces) != max_faces or max_faces < 2:
         raise InputError(f"--max-faces must be a whole number >= 2 (faces per pair), got {max_faces}")
     d, dir_source = resolve_directions(directions, preset, parts)
+    part_names, part_colors = _part_styles(labels, colors, len(d))
     solid, info = load_shape(shape, units=units, max_faces=mesh_faces, allow_self_intersection=allow_self_intersection,
                              keep_mesh=True)
     # a mesh input's solid has exactly these triangles: the kinematic stage probes them directly, which
@@ -390,8 +411,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     rank, model, real, report, nominal = chosen
     common["kinematic"] = kin  # the search whose candidate was built (a rerun's, if there was one)
     model = getattr(real, "model", None) or model  # the teeth actually built, after the realization's repairs
-    labels = part_labels(len(real.parts))
-    solids = labelled_parts(list(real.parts), labels)
+    solids = labelled_parts(list(real.parts), part_names or part_labels(len(real.parts)), part_colors)
     reason = tried[-1]["reason"]
     record.update(
         valid=True, reason=reason, chosen_candidate=rank,
