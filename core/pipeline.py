@@ -268,7 +268,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
            seed: int = 0, clearance: float = 0.0, fillet: float = 0.0, protect=None, units: str = "mm",
            stage: str = "full", mesh_faces: int | None = 5000, allow_self_intersection: bool = False,
            max_candidates: int | None = None, kinematic_retries: int = 1, mode: str = "fast",
-           labels=None, colors=None) -> DesignResult:
+           labels=None, colors=None, sphere=None) -> DesignResult:
     """Design a coordinate-motion assembly of `shape`.
 
     shape:      file path (STEP/BREP/STL/OBJ/PLY), built-in name (sphere, torus, bowl, ...) or a solid.
@@ -285,6 +285,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     max_candidates: try at most this many ranked candidates per kinematic search (None: all);
     kinematic_retries: when every candidate fails on the real geometry, search again this many times with
                 the seed moved by SEED_STRIDE.
+    sphere:     reference-sphere centre override for the kinematic stage (mm; None: the stage's rule).
     labels, colors: optional names and RGB colours (0..1; None entries: palette) of the parts, in part order
                 (joints from members pass theirs: core.joints.design_members).
     Returns a DesignResult; raises InputError on bad input and DesignFailed when no candidate is valid.
@@ -315,7 +316,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     probe_shape = info.pop("triangles", None) or solid
     t_load = time.perf_counter()
     kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=int(seed), protect=protect,
-                mode=mode)
+                mode=mode, sphere=sphere)
     t_kin = time.perf_counter()
     kin_t = dict(getattr(kin, "timings", {}) or {})
     timings: dict[str, float] = {
@@ -391,7 +392,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         run_seed = int(seed) + SEED_STRIDE * rounds
         tk = time.perf_counter()
         kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=run_seed, protect=protect,
-                    mode=mode)
+                    mode=mode, sphere=sphere)
         timings["kinematic"] += time.perf_counter() - tk
         models = _candidate_models(kin)
         record["kinematic_reruns"] = record.get("kinematic_reruns", []) + [_sd(kin)]

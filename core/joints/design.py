@@ -69,6 +69,8 @@ def design_members(members, directions=None, **options):
             raise MemberError(f"{bad} cannot be given for a joint of members: it has one part per member")
         options.pop(bad, None)
     joint: Joint = joint_from_members(members_of(members), directions)
+    if options.get("sphere") is None and joint.node is not None:
+        options["sphere"] = joint.node  # cones centred where the members meet: part i stays near member i
     try:
         result = design(joint.shape, joint.directions, labels=joint.labels, colors=joint.colors, **options)
     except DesignFailed as exc:

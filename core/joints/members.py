@@ -26,6 +26,8 @@ LONG_RATIO = 1.5
 # common region closer to the member's centre than this share of its length along every candidate axis:
 # no side points away from the others, so every axis of the box is a candidate
 CENTRED = 0.05
+# two default directions closer than this cosine are the same motion (the pipeline refuses repeats)
+PARALLEL = 0.99
 
 
 class MemberError(InputError):
@@ -74,6 +76,7 @@ class Joint:
     labels, colors: per part (colors None where the member has none).
     why:        per member, one line saying where its direction came from.
     frames:     per member, its oriented bounding box.
+    node:       where the members meet (mm, inside the union; see joint_node), or None.
     """
 
     shape: bd.Solid
@@ -83,12 +86,14 @@ class Joint:
     colors: list[tuple[float, float, float] | None]
     why: list[str]
     frames: list[Frame] = field(default_factory=list)
+    node: np.ndarray | None = None
 
     def to_dict(self) -> dict:
         """The record of design.json's "members" entry."""
         return {"labels": self.labels, "directions": self.directions.tolist(), "why": self.why,
                 "held": [m.held for m in self.members],
-                "sections_mm": [f.section for f in self.frames]}
+                "sections_mm": [f.section for f in self.frames],
+                "node": None if self.node is None else self.node.tolist()}
 
 
 def member_frame(solid: bd.Solid) -> Frame:
@@ -141,44 +146,79 @@ def fuse_members(members: list[Member]) -> bd.Solid:
     return shape
 
 
-def common_center(k: int, members: list[Member], frame: Frame, pad: float) -> np.ndarray | None:
-    """Centroid (mm) of the others' material in or against member k (inside its box grown by pad), or None."""
+def near_material(k: int, members: list[Member], frame: Frame, pad: float) -> list[tuple[float, np.ndarray]]:
+    """The others' material in or against member k, as (volume mm^3, centroid mm) pieces: inside its box
+    grown by pad mm (the overlap where they cross it, a pad-thick slab where they touch its faces)."""
     box = _frame_box(frame, pad)
-    others = [o.solid for j, o in enumerate(members) if j != k]
-    near = box.intersect(*others) if len(others) > 1 else box.intersect(others[0])
-    solids = near.solids() if near is not None else []
-    vol = sum(s.volume for s in solids)
-    if vol <= 0:
-        return None
-    return sum((np.array(tuple(s.center(bd.CenterOf.MASS))) * s.volume for s in solids), np.zeros(3)) / vol
+    pieces = []
+    for j, other in enumerate(members):
+        if j == k:
+            continue
+        near = box.intersect(other.solid)
+        for s in near.solids() if near is not None else []:
+            pieces.append((float(s.volume), np.array(tuple(s.center(bd.CenterOf.MASS)))))
+    return pieces
 
 
-def default_direction(frame: Frame, common: np.ndarray) -> tuple[np.ndarray, str]:
-    """The long axis pointing away from the common region, and why (one line).
+def _centroid(pieces: list[tuple[float, np.ndarray]]) -> np.ndarray:
+    return sum((c * w for w, c in pieces), np.zeros(3)) / sum(w for w, _ in pieces)
+
+
+def joint_node(shape: bd.Solid, pieces: list[tuple[float, np.ndarray]]) -> np.ndarray | None:
+    """Where the members meet (mm): the centroid of all common pieces if it lies in the union, else the
+    inside piece centroid nearest to it (an L of boards has its centroid in the air), else None."""
+    mean = _centroid(pieces)
+    inside = [c for _, c in sorted(pieces, key=lambda p: float(np.linalg.norm(p[1] - mean)))
+              if shape.is_inside(tuple(c))]
+    if shape.is_inside(tuple(mean)):
+        return mean
+    return inside[0] if inside else None
+
+
+def direction_candidates(frame: Frame, common: np.ndarray) -> list[tuple[float, np.ndarray, str]]:
+    """The member's candidate directions, best first: (score, unit direction, why).
 
     Candidates: the long side of a beam; both large sides of a board; every side of a block, or of any
-    member whose common region sits at its centre along the candidates.  Among them the one along which
-    the common region is furthest off-centre (relative to that side's length) wins; its sign points away.
+    member whose common region sits at its centre along the candidates.  The score is how far off-centre
+    the common region sits along the side (share of the half length); the sign points away from it.
+    The other sides follow as fall-backs (used when a better-placed member already took the direction).
     """
-    order = np.argsort(-frame.half)
+    order = [int(a) for a in np.argsort(-frame.half)]
     h = frame.half[order]
     if h[0] >= LONG_RATIO * h[1]:
-        cands, kind = [order[0]], "long axis"
+        cands, kind = order[:1], "long axis"
     elif h[1] >= LONG_RATIO * h[2]:
-        cands, kind = [order[0], order[1]], "in-plane axis"
+        cands, kind = order[:2], "in-plane axis"
     else:
-        cands, kind = list(order), "box axis"
+        cands, kind = order, "box axis"
     offset = frame.axes @ (frame.center - common)  # member centre relative to the common region, per axis
     rel = np.abs(offset) / frame.half
+    if max(rel[a] for a in cands) < CENTRED and len(cands) < 3:
+        cands, kind = order, "box axis (the others meet it at its middle)"
+    out = []
+    for a in sorted(order, key=lambda a: (a not in cands, -rel[a])):
+        d = frame.axes[a] * (1.0 if offset[a] >= 0 else -1.0) + 0.0  # + 0.0: no -0 in reports
+        why = kind if a in cands else "next box axis (a member nearer its end took the first choice)"
+        out.append((float(rel[a]) + (1.0 if a in cands else 0.0), d,
+                    f"{why} {np.round(d, 4).tolist()}, away from where the others meet it"))
+    return out
 
-    def best(axes):
-        return max(axes, key=lambda a: rel[a])
 
-    a = best(cands)
-    if rel[a] < CENTRED and len(cands) < 3:
-        a, kind = best(list(order)), "box axis (the others meet it at its middle)"
-    d = frame.axes[a] * (1.0 if offset[a] >= 0 else -1.0) + 0.0  # + 0.0: no -0 in reports
-    return d, f"{kind} {np.round(d, 4).tolist()}, away from where the others meet it"
+def assign_directions(candidates: list[list[tuple[float, np.ndarray, str]]], taken: list[np.ndarray]
+                      ) -> list[tuple[np.ndarray, str]]:
+    """One candidate per member, no two parallel: the member with the clearest first choice picks first."""
+    picks: dict[int, tuple[np.ndarray, str]] = {}
+    used = [t for t in taken]
+    for k in sorted(range(len(candidates)), key=lambda k: -candidates[k][0][0]):
+        for _, d, why in candidates[k]:
+            if all(float(d @ u) < PARALLEL for u in used):
+                picks[k] = (d, why)
+                used.append(d)
+                break
+        else:
+            raise MemberError(f"member {k + 1}: every side of it points where another member already moves; "
+                              "give the directions")
+    return [picks[k] for k in range(len(candidates))]
 
 
 def as_member(item, k: int) -> Member:
@@ -214,8 +254,9 @@ def joint_from_members(members, directions=None) -> Joint:
     _check_touching(members, tol)
     shape = fuse_members(members)
     pad = max(0.05, 1e-3 * min(f.section for f in frames))  # mm: catches the others' faces that touch member k
-    dirs, why = [], []
-    for k, (m, f) in enumerate(zip(members, frames)):
+    dirs: list[np.ndarray | None] = []
+    why: list[str] = []
+    for k, m in enumerate(members):
         given = directions[k] if directions is not None else None
         if m.held:
             dirs.append(np.zeros(3))
@@ -227,14 +268,20 @@ def joint_from_members(members, directions=None) -> Joint:
             dirs.append(d / np.linalg.norm(d))
             why.append("given")
         else:
-            c = common_center(k, members, f, pad)
-            if c is None:  # touching only within tolerance: _check_touching passed, the box missed it
-                raise MemberError(f"member {k + 1} ({m.label}) only grazes the others; let it share a face")
-            d, reason = default_direction(f, c)
-            dirs.append(d)
-            why.append(reason)
+            dirs.append(None)
+            why.append("")
+    near = [near_material(k, members, f, pad) for k, f in enumerate(frames)]
+    for k, pieces in enumerate(near):
+        if sum(w for w, _ in pieces) <= 0:  # touching only within tolerance: _check_touching passed, the grown box missed it
+            raise MemberError(f"member {k + 1} ({members[k].label}) only grazes the others; let it share a face")
+    free = [k for k, d in enumerate(dirs) if d is None]
+    cands = [direction_candidates(frames[k], _centroid(near[k])) for k in free]
+    fixed = [d for d in dirs if d is not None and np.linalg.norm(d) > 0]
+    for k, (d, reason) in zip(free, assign_directions(cands, fixed)):
+        dirs[k], why[k] = d, reason
+    node = joint_node(shape, [p for pieces in near for p in pieces])
     return Joint(shape, members, np.array(dirs), [m.label for m in members], [m.color for m in members], why,
-                 frames)
+                 frames, node)
 
 
 def check_tool_fits(joint: Joint, tool_radius: float) -> None:

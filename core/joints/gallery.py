@@ -1,0 +1,103 @@
+"""The joint gallery: members of common timber and furniture joints (sizes in mm).
+
+Each function returns the joint's MEMBERS (core.joints.Member, in part order); core.shapes registers the
+union of each under the same name, so `coordasm design joint_l --out DIR` designs it with one part per
+member.  Beams are 60 x 60 mm, 250-400 mm long (short enough for quick tests); boards are 18 mm thick.
+Members overlap where they meet (a beam runs through the node), as a framer draws them before cutting.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import build123d as bd
+
+from core.joints.members import Member
+
+S = 60.0  # beam section (mm)
+BOARD = 18.0  # board thickness (mm)
+
+
+def _box(x0: float, y0: float, z0: float, x1: float, y1: float, z1: float) -> bd.Solid:
+    """The axis-aligned box [x0, x1] x [y0, y1] x [z0, z1] (mm)."""
+    return bd.Solid.make_box(x1 - x0, y1 - y0, z1 - z0).moved(bd.Location((x0, y0, z0)))
+
+
+def _level_beam(angle_deg: float, length: float, z0: float = 0.0) -> bd.Solid:
+    """A level square beam from S/2 behind the z axis out `length` mm at `angle_deg` about z, bottom at z0."""
+    return _box(-S / 2, -S / 2, z0, length, S / 2, z0 + S).rotate(bd.Axis.Z, angle_deg)
+
+
+def joint_l() -> list[Member]:
+    """A two-beam L corner (a frame corner): rails along +x and +y, lapped over the corner square."""
+    return [Member(_box(0, 0, 0, 300, S, S), "rail x"), Member(_box(0, 0, 0, S, 300, S), "rail y")]
+
+
+def joint_t() -> list[Member]:
+    """A rail into a post (T): a 400 mm post, a rail entering its side 60 mm below its top."""
+    post = _box(0, 0, 0, S, S, 400)
+    rail = _box(0, 0, 280, 300, S, 280 + S)
+    return [Member(rail, "rail"), Member(post, "post")]
+
+
+def joint_splice() -> list[Member]:
+    """A lap splice of two beams end to end along x, overlapping 90 mm.  Directions: the beams leave along
+    -x and +x, the left one also rising at 45 degrees (a scarf: the cut between them is inclined, so each
+    beam's end rests on the other's)."""
+    left = _box(0, 0, 0, 250, S, S)
+    right = _box(160, 0, 0, 410, S, S)
+    return [Member(left, "beam left", direction=(-1.0, 0.0, 1.0)), Member(right, "beam right")]
+
+
+def joint_corner() -> list[Member]:
+    """A three-beam corner (a table-frame corner): beams along +x, +y, +z through the corner cube."""
+    return [Member(_box(0, 0, 0, 300, S, S), "rail x"), Member(_box(0, 0, 0, S, 300, S), "rail y"),
+            Member(_box(0, 0, 0, S, S, 300), "leg")]
+
+
+def joint_post2() -> list[Member]:
+    """A post with two beams: a 400 mm post held in place, beams along +x and +y at mid height."""
+    post = _box(0, 0, 0, S, S, 400)
+    return [Member(post, "post", held=True), Member(_box(0, 0, 170, 300, S, 170 + S), "beam x"),
+            Member(_box(0, 0, 170, S, 300, 170 + S), "beam y")]
+
+
+def joint_node4() -> list[Member]:
+    """A four-beam space node: 250 mm beams along the tetrahedral directions through a common centre."""
+    dirs = [(1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1)]
+    out = []
+    for k, d in enumerate(dirs):
+        v = bd.Vector(*d).normalized()
+        helper = bd.Vector(0, 0, 1) if abs(v.Z) < 0.9 else bd.Vector(1, 0, 0)
+        box = _box(-S / 2, -S / 2, -S / 2, 250, S / 2, S / 2)
+        out.append(Member(box.moved(bd.Location(bd.Plane(origin=(0, 0, 0), x_dir=v, z_dir=v.cross(helper)))),
+                          f"strut {k + 1}"))
+    return out
+
+
+def joint_post120() -> list[Member]:
+    """Two beams meeting at 120 degrees on top of a 300 mm post (a pergola corner)."""
+    post = _box(-S / 2, -S / 2, -300, S / 2, S / 2, 0)
+    a = _level_beam(0.0, 300)
+    b = _level_beam(120.0, 300)
+    return [Member(a, "beam 0"), Member(b, "beam 120"), Member(post, "post")]
+
+
+def joint_cabinet() -> list[Member]:
+    """The corner of a cabinet carcass: an 18 mm side (300 deep, 400 high), a top on it (400 x 300) and a
+    back over both (400 x 418)."""
+    side = _box(0, 0, 0, BOARD, 300, 400)
+    top = _box(0, 0, 400, 400, 300, 400 + BOARD)
+    back = _box(0, 300, 0, 400, 300 + BOARD, 400 + BOARD)
+    return [Member(side, "side"), Member(top, "top"), Member(back, "back")]
+
+
+GALLERY: dict[str, Callable[[], list[Member]]] = {
+    "joint_l": joint_l,
+    "joint_t": joint_t,
+    "joint_splice": joint_splice,
+    "joint_corner": joint_corner,
+    "joint_post2": joint_post2,
+    "joint_node4": joint_node4,
+    "joint_post120": joint_post120,
+    "joint_cabinet": joint_cabinet,
+}
