@@ -2,7 +2,8 @@
 
 Each builder returns one build123d Solid centred near the origin (its bulk around the origin, so a
 reference sphere fits there).  `builtin_shape(name)`
-looks one up by the name the CLI accepts.
+looks one up by the name the CLI accepts.  The gallery joints (core.joints.gallery: joint_l, joint_t, ...)
+are registered as the union of their members; `coordasm design joint_l` designs them member by member.
 """
 from __future__ import annotations
 
@@ -10,6 +11,9 @@ import math
 from typing import Callable
 
 import build123d as bd
+
+from core.joints.gallery import GALLERY
+from core.joints.members import joint_from_members
 
 
 def sphere(radius: float = 50.0) -> bd.Solid:
@@ -256,6 +260,17 @@ BUILTIN_DIRECTIONS: dict[str, list[tuple[float, float, float]]] = {
     "joint_tetra4": _TETRA4,
 }
 
+def _gallery_union(name: str) -> Callable[[], bd.Solid]:
+    """The union of a gallery joint's members (core.joints.gallery) as a built-in shape."""
+    def build() -> bd.Solid:
+        return joint_from_members(GALLERY[name]()).shape
+
+    build.__doc__ = f"The union of the members of the gallery joint {name!r} (core.joints.gallery)."
+    return build
+
+
+BUILTIN_SHAPES.update({name: _gallery_union(name) for name in GALLERY})
+
 # Genus of each built-in shape (number of handles), for tests and the benchmark table.
 BUILTIN_GENUS: dict[str, int] = {name: 0 for name in BUILTIN_SHAPES}
 BUILTIN_GENUS.update({"torus": 1, "double_torus": 2, "genus4": 4})
@@ -272,5 +287,7 @@ def builtin_directions(name: str) -> list[tuple[float, float, float]] | None:
     """The shape's own disassembly directions (unit not required), or None if it has none."""
     if name not in BUILTIN_SHAPES:
         raise KeyError(f"unknown built-in shape {name!r}; choose one of: {', '.join(sorted(BUILTIN_SHAPES))}")
+    if name in GALLERY:  # the members' default directions (zero for a held member)
+        return [tuple(float(c) for c in v) for v in joint_from_members(GALLERY[name]()).directions]
     d = BUILTIN_DIRECTIONS.get(name)
     return None if d is None else [tuple(v) for v in d]

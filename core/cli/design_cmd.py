@@ -50,8 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "exactly one motion (every part along its own direction at once). Writes DIR/assembly.step "
                     "(one named, coloured solid per part) and DIR/design.json. Exit 0 valid design written, 1 no "
                     "valid design (nothing written), 2 bad input.")
-    p.add_argument("shape", metavar="SHAPE",
-                   help="STEP, BREP, STL, OBJ or PLY file, or a built-in shape name (sphere, torus, bowl, ...)")
+    p.add_argument("shape", metavar="SHAPE", nargs="+",
+                   help="STEP, BREP, STL, OBJ or PLY file, or a built-in shape name (sphere, torus, bowl, ...); or "
+                        "2-6 member files (one solid each, one part per member) or a gallery joint (joint_l, ...)")
     p.add_argument("--directions", metavar="FILE", help='JSON {"directions": [[x, y, z], ...]}, one per part')
     p.add_argument("--preset", metavar="NAME", help="planar3, tetra4, octa6 or sphereN (N evenly spread directions)")
     p.add_argument("--parts", type=int, metavar="K",
@@ -132,7 +133,8 @@ def resolve_cli_directions(args: argparse.Namespace) -> dict[str, Any]:
 def run_design(shape, dir_kwargs: dict[str, Any], args: argparse.Namespace, *, stage: str = "full",
                units: str = "mm", protect=None, allow_self_intersection: bool = False, mode: str = "fast") -> int:
     """Run the pipeline and export; shared by `design` and `demo`.  Returns the exit code."""
-    from core.pipeline import DesignFailed, design
+    from core import design  # a list of members goes to core.joints.design_members
+    from core.pipeline import DesignFailed
 
     fmts = parse_formats(args.formats)
     if args.explode is not None and not args.explode > 0:
@@ -178,7 +180,12 @@ def format_summary(result, written: dict[str, Any], out: Path) -> str:
 def run(args: argparse.Namespace) -> int:
     if args.max_faces < 2:
         raise InputError(f"--max-faces must be at least 2, got {args.max_faces}")
-    dir_kwargs = resolve_cli_directions(args)
-    return run_design(args.shape, dir_kwargs, args, stage=args.stage, units=args.units,
+    from core.joints.cli import member_inputs, wants_members
+
+    if wants_members(args.shape):
+        shape, dir_kwargs = member_inputs(args)
+    else:
+        shape, dir_kwargs = args.shape[0], resolve_cli_directions(args)
+    return run_design(shape, dir_kwargs, args, stage=args.stage, units=args.units,
                       protect=parse_protect(args.protect), allow_self_intersection=args.allow_self_intersection,
                       mode=args.mode)

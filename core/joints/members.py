@@ -91,7 +91,7 @@ class Joint:
     def to_dict(self) -> dict:
         """The record of design.json's "members" entry."""
         return {"labels": self.labels, "directions": self.directions.tolist(), "why": self.why,
-                "held": [m.held for m in self.members],
+                "held": [bool(np.linalg.norm(d) == 0) for d in self.directions],
                 "sections_mm": [f.section for f in self.frames],
                 "node": None if self.node is None else self.node.tolist()}
 
@@ -258,13 +258,15 @@ def joint_from_members(members, directions=None) -> Joint:
     why: list[str] = []
     for k, m in enumerate(members):
         given = directions[k] if directions is not None else None
-        if m.held:
+        d = np.asarray(given if given is not None else m.direction, dtype=float) \
+            if given is not None or m.direction is not None else None
+        if d is not None and (d.shape != (3,) or not np.all(np.isfinite(d))):
+            raise MemberError(f"direction of member {k + 1} ({m.label}) must be three finite numbers [x, y, z]")
+        if m.held or (d is not None and not np.linalg.norm(d) > 0):
+            # a zero direction holds the member, as it holds a part in core.design
             dirs.append(np.zeros(3))
             why.append("held: stays put")
-        elif given is not None or m.direction is not None:
-            d = np.asarray(given if given is not None else m.direction, dtype=float)
-            if d.shape != (3,) or not np.all(np.isfinite(d)) or not np.linalg.norm(d) > 0:
-                raise MemberError(f"direction of member {k + 1} ({m.label}) must be a finite non-zero [x, y, z]")
+        elif d is not None:
             dirs.append(d / np.linalg.norm(d))
             why.append("given")
         else:
