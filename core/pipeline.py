@@ -91,7 +91,7 @@ class DesignResult:
     def summary(self) -> dict[str, Any]:
         """The `design --json` summary: valid, reason, verification report, timings."""
         return {"valid": self.valid, "reason": self.reason, "stage": self.stage,
-                "n_parts": int(len(self.directions)),
+                "n_parts": int(len(self.directions)), "held": self.record["held"],
                 "verification": self.record.get("verification"),
                 "timings": self.record.get("timings")}
 
@@ -273,6 +273,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     import build123d  # noqa: F401
 
     from core.kinematic_design.kinematic import design_kinematic
+    from core.model.cones import held_parts
     from core.io.export import labelled_parts, part_labels
     from core.io.shape_input import load_shape
     from core.realize import RealizationError, realize
@@ -312,6 +313,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         "format": "coordasm-design/1",
         "inputs": inputs,
         "directions": d.tolist(),
+        "held": held_parts(d),   # per part: zero direction, the part stays put
         "sphere": _sd(getattr(best_model, "sphere", None)),
         "contact_graph": _contact_graph(kin, best_model),
         "interface": _model_dict(best_model),
@@ -400,6 +402,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         verification=report.to_dict(),
         verification_nominal=nominal.to_dict() if nominal is not None else None,
         realization={"checks": _sd(getattr(real, "checks", None)), "timings": dict(getattr(real, "timings", {}) or {})},
-        parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume)} for s in solids],
+        parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume), "held": held}
+               for s, held in zip(solids, record["held"])],
         shape_volume=float(info["volume"]))
     return DesignResult(parts=solids, valid=True, reason=reason, report=report, realization=real, **common)

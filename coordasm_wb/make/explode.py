@@ -14,11 +14,12 @@ def motion_of(assembly) -> list[tuple["FreeCAD.Vector", "FreeCAD.Vector"]]:
     """Per part (translation direction, rotation vector), scaled so the largest translation is 1.
 
     A design moves every part along its own direction at the same time (coordinate motion), so the
-    directions are the motion; without directions the verifier's motion from the Report is used.
+    directions are the motion (a zero direction: that part stays put); without directions the verifier's
+    motion from the Report is used.
     """
     kids = parts_of(assembly)
     dirs = list(assembly.Directions)
-    if len(dirs) == len(kids) and all(d.Length > 0 for d in dirs):
+    if len(dirs) == len(kids) and any(d.Length > 0 for d in dirs):
         twists = [(FreeCAD.Vector(d), FreeCAD.Vector()) for d in dirs]
     else:
         report = json.loads(assembly.Report or "{}")

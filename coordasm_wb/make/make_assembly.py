@@ -32,7 +32,8 @@ def make_assembly(base, directions=None, *, preset: str | None = None, part_coun
     """Create a coordinate-motion assembly feature on `base` and return it.
 
     base:        a Part object, PartDesign Body or Mesh object of the active document.
-    directions:  one direction per part (App.Vector or (x, y, z)); or None and `preset`
+    directions:  one direction per part (App.Vector or (x, y, z)), (0, 0, 0) for a part that stays put; or
+                 None and `preset`
                  ("Planar 3", "Tetrahedral 4", "Octahedral 6", "Spread n" with `part_count`).
     max_faces:   maximum sliding faces per pair of neighbouring parts; seed: search seed.
     clearance, fillet: mm.  protected: [(object, ["Face3", ...]), ...] faces the cuts should avoid.
@@ -48,8 +49,10 @@ def make_assembly(base, directions=None, *, preset: str | None = None, part_coun
         dirs = bridge.vector_list(directions)
         if len(dirs) < 2:
             raise ValueError(f"{len(dirs)} direction(s) given; give one per part, at least 2")
-        if any(v.Length == 0 for v in dirs):
-            raise ValueError("a direction is the zero vector; every part needs a non-zero direction")
+        from coordasm_wb import env
+
+        # core's one rule for directions; a zero direction is allowed: that part stays put
+        env.require_stage("core.model.cones", "direction rules").check_directions(bridge.triples(dirs))
     if preset is not None and preset not in presets.PRESETS:
         raise ValueError(f"unknown preset {preset!r}; choose one of: {', '.join(presets.PRESETS)}")
     if int(max_faces) < 2:

@@ -20,7 +20,8 @@ ASSEMBLY_PROPERTIES = [
      "Direction preset; editing the direction list switches it to Custom", 0, presets.PRESETS),
     ("App::PropertyInteger", "PartCount", "Directions", "Number of parts for the preset 'Spread n'", 0, 5),
     ("App::PropertyVectorList", "Directions", "Directions",
-     "Disassembly direction of each part, in part order (any length; only the direction counts)", 0, None),
+     "Disassembly direction of each part, in part order (only relative motion counts; (0, 0, 0): the part "
+     "stays put)", 0, None),
     ("App::PropertyInteger", "MaxFaces", "Design", "Maximum sliding faces per pair of neighbouring parts (M)",
      0, 3),
     ("App::PropertyInteger", "Seed", "Design", "Random seed of the kinematic search", 0, 0),

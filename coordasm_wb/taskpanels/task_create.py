@@ -1,7 +1,8 @@
 """Task panel to create (base given) or edit (obj given) a coordinate-motion assembly.
 
-Presets, an editable direction table (one row per part), "from selection" to take a direction from a
-selected edge (its direction) or face (its normal), the options, and the protected faces.  OK applies
+Presets, an editable direction table (one row per part, with a "stays put" box that holds that part: its
+direction becomes (0, 0, 0)), "from selection" to take a direction from a selected edge (its direction) or
+face (its normal), the options, and the protected faces.  OK applies
 everything in one undo step and recomputes; Cancel changes nothing.
 """
 from __future__ import annotations
@@ -11,6 +12,8 @@ import FreeCADGui
 from PySide2 import QtCore, QtWidgets
 
 from coordasm_wb import bridge, preferences, presets
+
+STAYS = 3  # table column of the "stays put" check box
 
 
 def direction_from_selection() -> "FreeCAD.Vector":
@@ -60,8 +63,10 @@ class TaskCreate:
         g.addWidget(QtWidgets.QLabel("Preset"), 0, 0)
         g.addWidget(self.preset, 0, 1)
         g.addWidget(self.count, 0, 2)
-        self.table = QtWidgets.QTableWidget(0, 3)
-        self.table.setHorizontalHeaderLabels(["x", "y", "z"])
+        self.table = QtWidgets.QTableWidget(0, 4)
+        self.table.setHorizontalHeaderLabels(["x", "y", "z", "stays put"])
+        self.table.horizontalHeaderItem(STAYS).setToolTip("Hold this part: it does not move (direction 0, 0, 0); "
+                                                          "the other parts leave it")
         self.table.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.Stretch)
         self.table.setMinimumHeight(140)
         g.addWidget(self.table, 1, 0, 1, 3)
@@ -149,6 +154,10 @@ class TaskCreate:
         self.table.insertRow(row)
         for c in range(3):
             self.table.setItem(row, c, QtWidgets.QTableWidgetItem(f"{float(v[c]):.6g}"))
+        held = QtWidgets.QTableWidgetItem()
+        held.setFlags(QtCore.Qt.ItemIsUserCheckable | QtCore.Qt.ItemIsEnabled)
+        self.table.setItem(row, STAYS, held)
+        self._set_held(row, not any(float(x) for x in v))
         self._loading = was
         if not was:
             self._table_edited()
@@ -159,9 +168,25 @@ class TaskCreate:
             self.table.removeRow(row)
             self._table_edited()
 
-    def _table_edited(self, *_):
+    def _set_held(self, row: int, held: bool) -> None:
+        """Tick or clear "stays put": a held row shows (0, 0, 0) and its numbers cannot be edited."""
+        was = getattr(self, "_loading", False)
+        self._loading = True
+        self.table.item(row, STAYS).setCheckState(QtCore.Qt.Checked if held else QtCore.Qt.Unchecked)
+        for c in range(3):
+            item = self.table.item(row, c)
+            if held:
+                item.setText("0")
+                item.setFlags(item.flags() & ~QtCore.Qt.ItemIsEditable)
+            else:
+                item.setFlags(item.flags() | QtCore.Qt.ItemIsEditable)
+        self._loading = was
+
+    def _table_edited(self, item=None):
         if getattr(self, "_loading", False):
             return
+        if item is not None and item.column() == STAYS:
+            self._set_held(item.row(), item.checkState() == QtCore.Qt.Checked)
         if self.preset.currentText() != presets.CUSTOM:
             self._loading = True
             self.preset.setCurrentText(presets.CUSTOM)
@@ -174,9 +199,14 @@ class TaskCreate:
         self._fill_table(presets.preset_directions(name, self.count.value()))
 
     def directions(self) -> list[list[float]]:
-        """The table as triples; ValueError naming the bad cell."""
+        """The table as triples ((0, 0, 0) for a part that stays put); ValueError naming the bad cell.
+
+        The directions themselves are judged by core's one rule when the design runs."""
         out = []
         for r in range(self.table.rowCount()):
+            if self.table.item(r, STAYS).checkState() == QtCore.Qt.Checked:
+                out.append([0.0, 0.0, 0.0])
+                continue
             row = []
             for c in range(3):
                 item = self.table.item(r, c)
@@ -185,8 +215,6 @@ class TaskCreate:
                     row.append(float(text))
                 except ValueError:
                     raise ValueError(f"direction {r + 1}, {'xyz'[c]}: {text!r} is not a number") from None
-            if sum(x * x for x in row) == 0:
-                raise ValueError(f"direction {r + 1} is the zero vector")
             out.append(row)
         if len(out) < 2:
             raise ValueError("give at least 2 directions (one per part)")
@@ -202,8 +230,9 @@ class TaskCreate:
         if row < 0:
             self._append_row((d.x, d.y, d.z))
         else:
+            self._set_held(row, False)
             for c, v in enumerate((d.x, d.y, d.z)):
-                self.table.setItem(row, c, QtWidgets.QTableWidgetItem(f"{v:.6g}"))
+                self.table.item(row, c).setText(f"{v:.6g}")
         self.status.setText(f"direction ({d.x:.3f}, {d.y:.3f}, {d.z:.3f}) taken from the selection")
 
     # ------------------------------------------------------------------ protected faces

@@ -165,8 +165,8 @@ def format_summary(result, written: dict[str, Any], out: Path) -> str:
     t = result.record.get("timings", {})
     lines = [f"{'valid' if result.valid else 'NOT valid'} design of {len(result.directions)} parts "
              f"({result.stage} stage): {result.reason}"]
-    for p in result.parts:
-        lines.append(f"  {p.label}: volume {p.volume:.6g} mm^3")
+    for p, stays in zip(result.parts, result.record["held"]):
+        lines.append(f"  {p.label}: volume {p.volume:.6g} mm^3" + (" (stays put: zero direction)" if stays else ""))
     lines.append(f"wrote into {out.resolve()}:")
     for kind, value in written.items():
         for path in value if isinstance(value, list) else [value]:

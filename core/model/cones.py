@@ -21,12 +21,26 @@ from core.errors import InputError
 
 
 class DirectionsError(InputError):
-    """The directions cannot define an assembly (zero, NaN, repeated, or an empty cell)."""
+    """The directions cannot define an assembly (NaN, repeated, all equal, or an empty cell)."""
+
+
+ZERO_REL = 1e-9           # a direction shorter than this share of the largest is exactly zero (held)
+ORDINARY_EXP = 20         # largest |component| outside [2^-20, 2^20]: rescaled by an exact power of two
 
 
 def check_directions(directions) -> np.ndarray:
-    """Validate a (K, 3) list of disassembly directions (magnitudes allowed)."""
-    d = np.asarray(directions, dtype=float)
+    """Validate a (K, 3) list of disassembly directions; returns them as a float array.
+
+    Only relative motion matters, so sizes are judged by their ratios to the largest direction:
+    a direction below ZERO_REL of it is snapped to exactly zero, which holds that part still (a
+    tiny direction would only give an absurd speed ratio).  A set whose largest |component| is
+    outside [2^-20, 2^20] is rescaled by a power of two (exact, every ratio kept) so no later norm
+    overflows or underflows; ordinary sets are returned unchanged.
+    """
+    try:
+        d = np.array(directions, dtype=float)
+    except (TypeError, ValueError):
+        raise DirectionsError("directions must be a list of [x, y, z] triples of numbers") from None
     if d.ndim != 2 or d.shape[1] != 3:
         raise DirectionsError(f"directions must be a list of [x, y, z] triples, got shape {d.shape}")
     k = len(d)
@@ -34,16 +48,32 @@ def check_directions(directions) -> np.ndarray:
         raise DirectionsError(f"an assembly needs at least 2 parts, got {k} direction(s)")
     if not np.all(np.isfinite(d)):
         raise DirectionsError("directions contain NaN or infinite values")
-    scale = np.linalg.norm(d, axis=1)
-    if np.any(scale <= 1e-12 * max(scale.max(), 1.0)):
-        bad = int(np.argmin(scale))
-        raise DirectionsError(f"direction {bad + 1} is zero; give every part a non-zero direction")
-    ref = scale.max()
+    top = float(np.abs(d).max())
+    if top == 0.0:
+        raise DirectionsError("every direction is zero, so no part moves; give the moving parts non-zero "
+                              "directions (a zero direction holds a part)")
+    exp = np.frexp(top)[1]
+    if abs(exp) > ORDINARY_EXP:
+        d = np.ldexp(d, -exp)
+    u = d / np.abs(d).max()       # largest |component| 1: the norms below cannot overflow
+    size = np.linalg.norm(u, axis=1)
+    d[size < ZERO_REL * size.max()] = 0.0
+    u = d / np.abs(d).max()
+    ref = np.linalg.norm(u, axis=1).max()
+    same = [[np.linalg.norm(u[a] - u[b]) <= ZERO_REL * ref for b in range(k)] for a in range(k)]
+    if k > 2 and all(same[0]):
+        raise DirectionsError(f"all {k} directions are the same, so the parts would move as one; give each part "
+                              "its own direction")
     for a in range(k):
         for b in range(a + 1, k):
-            if np.linalg.norm(d[a] - d[b]) <= 1e-9 * ref:
+            if same[a][b]:
                 raise DirectionsError(f"directions {a + 1} and {b + 1} are the same; parts would move together")
     return d
+
+
+def held_parts(directions) -> list[bool]:
+    """Per part: does it stay put?  True where the direction from check_directions is exactly zero."""
+    return [not np.any(row) for row in np.asarray(directions, dtype=float).reshape(-1, 3)]
 
 
 @dataclass
@@ -130,6 +160,11 @@ def cone_partition(directions, center) -> ConePartition:
     d = check_directions(directions)
     for i in range(len(d)):
         if not _cell_nonempty(d, i):
+            if not d[i].any():
+                raise DirectionsError(
+                    f"part {i + 1} is held (zero direction) but lies inside the convex hull of the other "
+                    "directions, so the cone partition gives it no region (not supported yet); the other "
+                    "directions must all lie on one side of a plane through the origin")
             raise DirectionsError(
                 f"direction {i + 1} lies inside the convex hull of the others, so part {i + 1} would get no "
                 "region; move it outward or change its magnitude")
