@@ -62,8 +62,8 @@ def test_bad_inputs_exit_2_one_line_nothing_written(capsys, tmp_path):
     _bad(capsys, tmp_path, _mesh(tmp_path, "poked.obj", poked, f), "--parts", "3", match="self-intersecting")
     _bad(capsys, tmp_path, "sphere", "--directions", _dirs(tmp_path, PLANAR3), "--parts", "4",
          match="has 3 directions but --parts is 4")
-    _bad(capsys, tmp_path, "sphere", "--directions", _dirs(tmp_path, [[0, 0, 1], [0, 0, 0], [1, 0, 0]]),
-         match="direction 2 is zero")
+    _bad(capsys, tmp_path, "sphere", "--directions", _dirs(tmp_path, [[0, 0, 1], [0, 0, 0], [1, 0, 0], [0, 0, 0]]),
+         match="directions 2 and 4 are the same")
     nan = tmp_path / "nan.json"
     nan.write_text('{"directions": [[0, 0, 1], [NaN, 0, 0], [1, 0, 0]]}')
     _bad(capsys, tmp_path, "sphere", "--directions", str(nan), match="NaN")

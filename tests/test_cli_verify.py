@@ -99,7 +99,7 @@ def test_bad_input_single_part(tmp_path, capsys):
 
 @pytest.mark.parametrize("dirs,needle", [
     ([[0, 0, 1]], "2 parts"),
-    ([[0, 0, 0], [0, 0, 1]], "zero"),
+    ([[0, 0, 0], [0, 0, 0]], "every direction is zero"),
     ([[0, 0, float("nan")], [0, 0, 1]], "NaN"),
     ([[0, 0, 1], [0, 0, 1]], "same"),
 ])

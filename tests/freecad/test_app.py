@@ -210,7 +210,7 @@ class TestAssembly(Timed):
         with self.assertRaises(ValueError):
             coordasm_wb.make_assembly(self.ball, [(1, 0, 0)])
         with self.assertRaises(ValueError):
-            coordasm_wb.make_assembly(self.ball, [(1, 0, 0), (0, 0, 0)])
+            coordasm_wb.make_assembly(self.ball, [(1, 0, 0), (0, 0, 0), (0, 0, 0)])  # two held parts: duplicates
         with self.assertRaises(ValueError):
             coordasm_wb.make_assembly(self.ball, TETRA, max_faces=1)
         with self.assertRaises(ValueError):
@@ -323,6 +323,30 @@ class TestAssembly(Timed):
         for k, c in zip(kids, centres):
             self.assertLess((k.Shape.BoundBox.Center - c).Length, 1e-9)
         self.assertFalse([o.Name for o in self.doc.Objects if "Touched" in o.State])
+
+    def test_held_part_stays_put(self):
+        """(0, 0, 0) holds a part: make_assembly accepts it, the Report marks it, Animate leaves it in place."""
+        box = self.doc.addObject("Part::Box", "HeldBox")
+        box.Length, box.Width, box.Height = 80, 60, 50
+        box.recompute()
+        asm = coordasm_wb.make_assembly(box, [(0, 0, 0), (1, 0, 0), (0, 1, 0)], name="Held")
+        try:
+            self.assert_valid_design(asm, 3, box.Shape.Volume)
+            self.assertEqual([p["held"] for p in json.loads(asm.Report)["parts"]], [True, False, False])
+            kids = parts_of(asm)
+            self.assertEqual(kids[0].CoordAsmDirection.Length, 0.0)
+            centres = [k.Shape.BoundBox.Center for k in kids]
+            coordasm_wb.explode(asm, 1.0, distance=30.0)
+            moved = [k.Shape.BoundBox.Center - c for k, c in zip(kids, centres)]
+            coordasm_wb.explode(asm, 0.0)
+            self.assertLess(moved[0].Length, 1e-9)
+            for m, d in zip(moved[1:], ((1, 0, 0), (0, 1, 0))):
+                self.assertLess((m - App.Vector(*d) * 30.0).Length, 1e-6)
+        finally:
+            for kid in parts_of(asm):
+                self.doc.removeObject(kid.Name)
+            self.doc.removeObject(asm.Name)
+            self.doc.removeObject(box.Name)
 
     def test_export_and_reimport(self):
         import build123d as bd
