@@ -1,0 +1,209 @@
+"""Joints from members (core.joints): union, default directions, labels and colours in the STEP, gallery, CLI,
+bad input.  The directions are checked against a brute-force test that shares nothing with the design rule
+(no bounding boxes, no centroids): slide the member along +d and -d and see which way it comes free."""
+from __future__ import annotations
+
+import json
+
+import build123d as bd
+import numpy as np
+import pytest
+
+import core
+from core.cli import main
+from core.errors import InputError
+from core.io.parts import load_parts
+from core.joints import Member, MemberError, check_tool_fits, joint_from_members
+from core.joints.gallery import GALLERY
+from core.shapes import builtin_directions, builtin_shape
+
+
+def _box(x0, y0, z0, x1, y1, z1) -> bd.Solid:
+    return bd.Solid.make_box(x1 - x0, y1 - y0, z1 - z0).moved(bd.Location((x0, y0, z0)))
+
+
+def _l_members():
+    """An L of two 60 x 60 beams, 250 long, lapped over the corner square (hand-made, not the gallery's)."""
+    return [Member(_box(0, 0, 0, 250, 60, 60), "rail", (0.8, 0.3, 0.1)), Member(_box(0, 0, 0, 60, 250, 60), "leg")]
+
+
+def _run(capsys, *argv):
+    try:
+        rc = main(list(argv))
+    except SystemExit as exc:
+        rc = exc.code
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _engagement(member: bd.Solid, others: list[bd.Solid], d: np.ndarray, reach: float, steps: int = 10) -> int:
+    """How long the member stays engaged when slid along d: over slides s = reach/steps .. reach (mm), the
+    count of (slide, other member) with the moved member still touching or overlapping that other."""
+    count = 0
+    for s in np.linspace(reach / steps, reach, steps):
+        moved = member.moved(bd.Location(tuple(float(c) for c in s * d)))
+        count += sum(moved.distance_to(o) <= 1e-6 for o in others)
+    return count
+
+
+def _check_points_away(members: list[Member], directions: np.ndarray) -> None:
+    """Each moving member comes free sooner along its direction than against it."""
+    for k, (m, d) in enumerate(zip(members, directions)):
+        if not np.linalg.norm(d) > 0:
+            continue
+        others = [o.solid for j, o in enumerate(members) if j != k]
+        reach = m.solid.bounding_box().diagonal
+        ahead, back = _engagement(m.solid, others, d, reach), _engagement(m.solid, others, -d, reach)
+        assert ahead < back, (m.label, d, ahead, back)
+
+
+def test_l_union_and_directions_away_from_the_corner():
+    members = _l_members()
+    joint = joint_from_members(members)
+    assert joint.shape.is_valid and len(joint.shape.solids()) == 1
+    # hand-computed: two 250 x 60 x 60 beams sharing the 60^3 corner cube
+    assert joint.shape.volume == pytest.approx(2 * 250 * 60 * 60 - 60 ** 3, rel=1e-9)
+    np.testing.assert_allclose(joint.directions, [[1, 0, 0], [0, 1, 0]], atol=1e-9)
+    assert joint.labels == ["rail", "leg"] and joint.colors == [(0.8, 0.3, 0.1), None]
+    np.testing.assert_allclose(joint.node, [30, 30, 30], atol=0.1)  # within the 0.05 mm contact pad
+    _check_points_away(members, joint.directions)
+    swapped = joint_from_members(members[::-1])
+    np.testing.assert_allclose(swapped.directions, joint.directions[::-1], atol=1e-9)
+
+
+def test_butt_joint_and_override_and_held():
+    # the leg butts against the rail's side (touching, not overlapping); default: leg leaves along +y
+    members = [Member(_box(0, 0, 0, 250, 60, 60), "rail"), Member(_box(0, 60, 0, 60, 300, 60), "leg")]
+    joint = joint_from_members(members)
+    np.testing.assert_allclose(joint.directions[1], [0, 1, 0], atol=1e-9)
+    _check_points_away(members, joint.directions)
+    given = joint_from_members(members, directions=[None, (0, 0, 5)])
+    np.testing.assert_allclose(given.directions[1], [0, 0, 1])
+    assert given.why[1] == "given"
+    held = joint_from_members(members, directions=[(0, 0, 0), None])
+    assert held.to_dict()["held"] == [True, False] and not np.any(held.directions[0])
+
+
+@pytest.mark.parametrize("name", ["joint_t", "joint_corner", "joint_post120", "joint_cabinet"])
+def test_gallery_defaults_point_away(name):
+    members = GALLERY[name]()
+    joint = joint_from_members(members)
+    d = joint.directions
+    assert len({tuple(np.round(v, 6)) for v in d}) == len(d)  # distinct: the pipeline refuses repeats
+    _check_points_away(members, d)
+
+
+def test_space_node_follows_the_struts():
+    joint = joint_from_members(GALLERY["joint_node4"]())  # struts built along the tetrahedral directions
+    expected = np.array([(1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1)]) / np.sqrt(3)
+    np.testing.assert_allclose(joint.directions, expected, atol=1e-6)
+    np.testing.assert_allclose(joint.node, 0.0, atol=0.1)
+
+
+def test_labels_and_colours_reach_the_step(tmp_path):
+    result = core.design(_l_members())
+    assert result.valid and result.labels == ["rail", "leg"]
+    assert result.record["members"]["labels"] == ["rail", "leg"]
+    result.export(tmp_path / "out")
+    step = tmp_path / "out" / "assembly.step"
+    assert [p.label for p in load_parts([str(step)])] == ["rail", "leg"]
+    colours = [tuple(c.color)[:3] for c in bd.import_step(str(step)).children]
+    np.testing.assert_allclose(colours[0], (0.8, 0.3, 0.1), atol=1e-3)
+    np.testing.assert_allclose(colours[1], (0.25, 0.55, 0.90), atol=1e-3)  # no colour: the palette's second
+    # the parts tile the union
+    assert sum(p.volume for p in result.parts) == pytest.approx(result.shape.volume, rel=1e-6)
+
+
+# joint_l runs through the CLI test, joint_splice and joint_post2 are designed in full below
+@pytest.mark.parametrize("name", ["joint_t", "joint_corner", "joint_node4", "joint_post120", "joint_cabinet"])
+def test_gallery_kinematic_stage(name):
+    result = core.design(GALLERY[name](), stage="kinematic")
+    assert result.valid, result.reason
+    assert builtin_directions(name) == [tuple(v) for v in np.asarray(result.directions).tolist()]
+
+
+def test_gallery_full_design_splice_and_held_post():
+    for name in ("joint_splice", "joint_post2"):
+        result = core.design(GALLERY[name]())
+        assert result.valid, (name, result.reason)
+        assert result.labels == [m.label for m in GALLERY[name]()]
+        assert result.report.unique_coordinate_motion
+
+
+def test_builtin_union_name():
+    assert builtin_shape("joint_t").volume == pytest.approx(400 * 60 * 60 + 240 * 60 * 60, rel=1e-9)
+
+
+def _write_member(path, solid, label=None, rgb=None):
+    if label is not None:
+        solid.label = label
+    if rgb is not None:
+        solid.color = bd.Color(*rgb)
+    bd.export_step(bd.Compound(children=[solid]) if label else solid, str(path))
+    return str(path)
+
+
+def test_cli_members_from_files(tmp_path, capsys):
+    a = _write_member(tmp_path / "a.step", _box(0, 0, 0, 250, 60, 60), "rail", (0.8, 0.3, 0.1))
+    b = _write_member(tmp_path / "leg.step", _box(0, 0, 0, 60, 250, 60))
+    rc, out, err = _run(capsys, "design", a, b, "--out", str(tmp_path / "out"), "--stage", "kinematic")
+    assert rc == 0, err
+    record = json.loads((tmp_path / "out" / "design.json").read_text())
+    assert record["members"]["labels"] == ["rail", "leg"]  # the solid's name, else the file stem
+    np.testing.assert_allclose(record["directions"], [[1, 0, 0], [0, 1, 0]], atol=1e-9)
+    d = tmp_path / "d.json"
+    d.write_text(json.dumps({"directions": [[1, 0, 0], [0, 0, 1]]}))
+    rc, out, err = _run(capsys, "design", a, b, "--directions", str(d), "--out", str(tmp_path / "o2"),
+                        "--stage", "kinematic")
+    assert rc == 0, err
+    assert json.loads((tmp_path / "o2" / "design.json").read_text())["members"]["why"] == ["given", "given"]
+    rc, out, err = _run(capsys, "design", "joint_l", "--out", str(tmp_path / "o3"), "--stage", "kinematic")
+    assert rc == 0, err
+    assert json.loads((tmp_path / "o3" / "design.json").read_text())["members"]["labels"] == ["rail x", "rail y"]
+
+
+def _bad(capsys, tmp_path, *argv, match):
+    rc, out, err = _run(capsys, "design", *argv, "--out", str(tmp_path / "bad"))
+    assert rc == 2, (out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and match in lines[0], err
+    assert not (tmp_path / "bad").exists()
+
+
+def test_cli_bad_members(tmp_path, capsys):
+    a = _write_member(tmp_path / "a.step", _box(0, 0, 0, 250, 60, 60))
+    far = _write_member(tmp_path / "far.step", _box(400, 0, 0, 460, 60, 60))
+    b = _write_member(tmp_path / "b.step", _box(0, 0, 0, 60, 250, 60))
+    _bad(capsys, tmp_path, *[a] * 7, match="7 members given")
+    _bad(capsys, tmp_path, a, b, far, match="member 3 (far) does not touch the others")
+    _bad(capsys, tmp_path, a, b, "--preset", "tetra4", match="do not apply to members")
+    d = tmp_path / "d.json"
+    d.write_text(json.dumps({"directions": [[1, 0, 0]]}))
+    _bad(capsys, tmp_path, a, b, "--directions", str(d), match="1 directions for 2 members")
+
+
+def test_api_bad_members():
+    beam = _box(0, 0, 0, 250, 60, 60)
+    with pytest.raises(MemberError, match="1 member"):
+        joint_from_members([Member(beam, "a")])
+    with pytest.raises(MemberError, match="7 member"):
+        joint_from_members([Member(beam, f"m{k}") for k in range(7)])
+    with pytest.raises(MemberError, match="member 2 is a Face"):
+        joint_from_members([beam, bd.Face.make_rect(10, 10)])
+    open_box = bd.Solid(bd.Shell(beam.faces()[:5]).wrapped)
+    with pytest.raises(MemberError, match="member 2 .* not a valid closed solid"):
+        joint_from_members([beam, open_box])
+    with pytest.raises(MemberError, match="only along an edge"):  # an edge contact joins nothing
+        joint_from_members([beam, _box(250, 60, 0, 500, 120, 60)])
+    assert issubclass(MemberError, InputError)
+
+
+def test_tool_must_fit_the_sections():
+    boards = GALLERY["joint_cabinet"]()  # 18 mm boards
+    joint = joint_from_members(boards)
+    check_tool_fits(joint, 8.9)  # 2R = 17.8 < 18
+    with pytest.raises(MemberError) as err:
+        check_tool_fits(joint, 9.0)
+    assert "member 1 (side)" in str(err.value) and "18 mm" in str(err.value) and "\n" not in str(err.value)
+    with pytest.raises(MemberError, match="positive"):
+        check_tool_fits(joint, 0.0)
