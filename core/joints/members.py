@@ -118,7 +118,8 @@ def _frame_box(frame: Frame, pad: float) -> bd.Solid:
 def _check_member(m: Member, k: int) -> None:
     if not isinstance(m.solid, bd.Solid) or m.solid.wrapped is None or m.solid.wrapped.IsNull():
         raise MemberError(f"member {k + 1} ({m.label}) is not a solid; give each member as one closed solid")
-    if not m.solid.is_valid or not m.solid.volume > 0:
+    closed = all(sh.is_manifold for sh in m.solid.shells())  # every edge between two faces: no hole
+    if not m.solid.is_valid or not closed or not m.solid.volume > 0:
         raise MemberError(f"member {k + 1} ({m.label}) is not a valid closed solid (volume {m.solid.volume:.6g} "
                           "mm^3); repair it (Part > Check geometry) or re-export it")
 
