@@ -193,7 +193,7 @@ def test_api_bad_members():
     open_box = bd.Solid(bd.Shell(beam.faces()[:5]).wrapped)
     with pytest.raises(MemberError, match="member 2 .* not a valid closed solid"):
         joint_from_members([beam, open_box])
-    with pytest.raises(MemberError, match="only along an edge"):  # an edge contact joins nothing
+    with pytest.raises(MemberError, match="only touch along an edge"):  # an edge contact joins nothing
         joint_from_members([beam, _box(250, 60, 0, 500, 120, 60)])
     assert issubclass(MemberError, InputError)
 

@@ -137,10 +137,7 @@ def _check_touching(members: list[Member], tol: float) -> None:
 def fuse_members(members: list[Member]) -> bd.Solid:
     """The members' union as one valid solid (coplanar faces merged); MemberError naming the defect."""
     join = "members that only touch along an edge or at a point do not join; let them share a face or overlap"
-    try:
-        union = members[0].solid.fuse(*[m.solid for m in members[1:]])
-    except ValueError:  # build123d: OCCT's fuse returned no shape (seen for boxes that share only an edge)
-        raise MemberError(f"the members' union failed (OCCT fuse gave no shape): {join}") from None
+    union = members[0].solid.fuse(*[m.solid for m in members[1:]])
     solids = union.solids()
     if len(solids) != 1:
         raise MemberError(f"the members' union is {len(solids)} separate solids, not one: {join}")
