@@ -92,7 +92,7 @@ class DesignResult:
     def summary(self) -> dict[str, Any]:
         """The `design --json` summary: valid, reason, verification report, timings."""
         return {"valid": self.valid, "reason": self.reason, "stage": self.stage,
-                "n_parts": int(len(self.directions)),
+                "n_parts": int(len(self.directions)), "held": self.record["held"],
                 "verification": self.record.get("verification"),
                 "timings": self.record.get("timings"),
                 **({"machining": self.machining.summary()} if self.machining is not None else {})}
@@ -257,6 +257,23 @@ def _versions() -> dict[str, str]:
     return out
 
 
+def _part_styles(labels, colors, k: int) -> tuple[list[str] | None, list | None]:
+    """Checked part labels and colours (None entries take the palette colour), or None for the defaults."""
+    from core.io.export import PALETTE
+
+    for name, vals in (("labels", labels), ("colors", colors)):
+        if vals is not None and len(vals) != k:
+            raise InputError(f"{len(vals)} {name} for {k} parts; give one per part")
+    names = [str(v) for v in labels] if labels is not None else None
+    rgb = None
+    if colors is not None:
+        rgb = [tuple(float(c) for c in v)[:3] if v is not None else PALETTE[i % len(PALETTE)]
+               for i, v in enumerate(colors)]
+        if any(len(c) != 3 or not all(0.0 <= x <= 1.0 for x in c) for c in rgb):
+            raise InputError("part colors must be RGB triples with components in 0..1")
+    return names, rgb
+
+
 def _sd(x):
     return x.to_dict() if x is not None and hasattr(x, "to_dict") else x
 
@@ -267,8 +284,8 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
            seed: int = 0, clearance: float = 0.0, fillet: float = 0.0, protect=None, units: str = "mm",
            stage: str = "full", mesh_faces: int | None = 5000, allow_self_intersection: bool = False,
            max_candidates: int | None = None, kinematic_retries: int = 1, mode: str = "fast",
-           process: str = "default", tool_radius: float | None = None, max_setups: int | None = None
-           ) -> DesignResult:
+           process: str = "default", tool_radius: float | None = None, max_setups: int | None = None,
+           labels=None, colors=None, sphere=None) -> DesignResult:
     """Design a coordinate-motion assembly of `shape`.
 
     shape:      file path (STEP/BREP/STL/OBJ/PLY), built-in name (sphere, torus, bowl, ...) or a solid.
@@ -288,12 +305,16 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     process:    "default", or "cnc3": every part cut alone by a flat end mill of radius `tool_radius` (mm)
                 in at most `max_setups` (default 3) setups; teeth sized and rounded for it by construction,
                 the final parts checked by core.fabrication.cnc3 (core.process.cnc3).
+    sphere:     reference-sphere centre override for the kinematic stage (mm; None: the stage's rule).
+    labels, colors: optional names and RGB colours (0..1; None entries: palette) of the parts, in part order
+                (joints from members pass theirs: core.joints.design_members).
     Returns a DesignResult; raises InputError on bad input and DesignFailed when no candidate is valid.
     """
     # stage modules are imported before the clock starts: the timings measure work, not imports
     import build123d  # noqa: F401
 
     from core.kinematic_design.kinematic import design_kinematic
+    from core.model.cones import held_parts
     from core.io.export import labelled_parts, part_labels
     from core.io.shape_input import load_shape
     from core.realize import RealizationError, realize
@@ -311,6 +332,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
 
     proc = make_process(process, tool_radius, max_setups, float(clearance), float(fillet))
     d, dir_source = resolve_directions(directions, preset, parts)
+    part_names, part_colors = _part_styles(labels, colors, len(d))
     solid, info = load_shape(shape, units=units, max_faces=mesh_faces, allow_self_intersection=allow_self_intersection,
                              keep_mesh=True)
     # a mesh input's solid has exactly these triangles: the kinematic stage probes them directly, which
@@ -318,7 +340,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     probe_shape = info.pop("triangles", None) or solid
     t_load = time.perf_counter()
     kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=int(seed), protect=protect,
-                mode=mode, min_feature=proc.min_feature)
+                mode=mode, min_feature=proc.min_feature, sphere=sphere)
     t_kin = time.perf_counter()
     kin_t = dict(getattr(kin, "timings", {}) or {})
     timings: dict[str, float] = {
@@ -338,6 +360,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         "format": "coordasm-design/1",
         "inputs": inputs,
         "directions": d.tolist(),
+        "held": held_parts(d),   # per part: zero direction, the part stays put
         "sphere": _sd(getattr(best_model, "sphere", None)),
         "contact_graph": _contact_graph(kin, best_model),
         "interface": _model_dict(best_model),
@@ -410,7 +433,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         run_seed = int(seed) + SEED_STRIDE * rounds
         tk = time.perf_counter()
         kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=run_seed, protect=protect,
-                    mode=mode, min_feature=proc.min_feature)
+                    mode=mode, min_feature=proc.min_feature, sphere=sphere)
         timings["kinematic"] += time.perf_counter() - tk
         models = _candidate_models(kin)
         record["kinematic_reruns"] = record.get("kinematic_reruns", []) + [_sd(kin)]
@@ -430,8 +453,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     rank, model, real, report, nominal = chosen
     common["kinematic"] = kin  # the search whose candidate was built (a rerun's, if there was one)
     model = getattr(real, "model", None) or model  # the teeth actually built, after the realization's repairs
-    labels = part_labels(len(real.parts))
-    solids = labelled_parts(list(real.parts), labels)
+    solids = labelled_parts(list(real.parts), part_names or part_labels(len(real.parts)), part_colors)
     reason = tried[-1]["reason"]
     record.update(
         valid=True, reason=reason, chosen_candidate=rank,
@@ -440,7 +462,8 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         verification=report.to_dict(),
         verification_nominal=nominal.to_dict() if nominal is not None else None,
         realization={"checks": _sd(getattr(real, "checks", None)), "timings": dict(getattr(real, "timings", {}) or {})},
-        parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume)} for s in solids],
+        parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume), "held": held}
+               for s, held in zip(solids, record["held"])],
         shape_volume=float(info["volume"]))
     if mach is not None:
         record["machining"] = {"ok": mach.ok, "reason": mach.reason, "volumes": mach.volumes, "check": mach.check}

@@ -1,0 +1,298 @@
+"""Joints from members: solids that meet (beams, boards) -> one shape to split, one part per member.
+
+`joint_from_members(members)` fuses the members into one solid (the shape the pipeline splits) and gives
+each member a default disassembly direction: its long axis (the longest side of its optimal oriented
+bounding box; for a board, the in-plane side along which the others sit furthest off-centre), signed so
+that moving along it leaves the common region, i.e. the part of the others that lies in or against the
+member.  Part i of the design is member i: it keeps the member's label and colour.
+
+All lengths are millimetres.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import build123d as bd
+import numpy as np
+from OCP.Bnd import Bnd_OBB
+from OCP.BRepBndLib import BRepBndLib
+
+from core.errors import InputError
+
+MIN_MEMBERS = 2
+MAX_MEMBERS = 6
+# a side at least this many times the next one makes it "the" long side (a beam; else a board or a block)
+LONG_RATIO = 1.5
+# common region closer to the member's centre than this share of its length along every candidate axis:
+# no side points away from the others, so every axis of the box is a candidate
+CENTRED = 0.05
+# two default directions closer than this cosine are the same motion (the pipeline refuses repeats)
+PARALLEL = 0.99
+
+
+class MemberError(InputError):
+    """Members that cannot form a joint (count, validity, not touching, tool too large)."""
+
+
+@dataclass
+class Member:
+    """One member of a joint.
+
+    solid:     the member (build123d Solid, mm).
+    label:     its name; the design's part keeps it.
+    color:     RGB 0..1, or None for the default palette colour.
+    direction: its disassembly direction (any length), or None for the default (its long axis).
+    held:      the member stays put (its direction is zero; a post that holds the others).
+    """
+
+    solid: bd.Solid
+    label: str
+    color: tuple[float, float, float] | None = None
+    direction: np.ndarray | None = None
+    held: bool = False
+
+
+@dataclass
+class Frame:
+    """A member's optimal oriented bounding box: centre (3,), unit axes (3, 3) rows, half sizes (3,) mm."""
+
+    center: np.ndarray
+    axes: np.ndarray
+    half: np.ndarray
+
+    @property
+    def section(self) -> float:
+        """The member's smallest section dimension (mm): the box's shortest side."""
+        return float(2 * self.half.min())
+
+
+@dataclass
+class Joint:
+    """Members fused into the shape to split.
+
+    shape:      the union of the members (one valid Solid).
+    members:    the members, in part order.
+    directions: (K, 3) unit directions in part order (zero rows for held members).
+    labels, colors: per part (colors None where the member has none).
+    why:        per member, one line saying where its direction came from.
+    frames:     per member, its oriented bounding box.
+    node:       where the members meet (mm, inside the union; see joint_node), or None.
+    """
+
+    shape: bd.Solid
+    members: list[Member]
+    directions: np.ndarray
+    labels: list[str]
+    colors: list[tuple[float, float, float] | None]
+    why: list[str]
+    frames: list[Frame] = field(default_factory=list)
+    node: np.ndarray | None = None
+
+    def to_dict(self) -> dict:
+        """The record of design.json's "members" entry."""
+        return {"labels": self.labels, "directions": self.directions.tolist(), "why": self.why,
+                "held": [bool(np.linalg.norm(d) == 0) for d in self.directions],
+                "sections_mm": [f.section for f in self.frames],
+                "node": None if self.node is None else self.node.tolist()}
+
+
+def member_frame(solid: bd.Solid) -> Frame:
+    """The solid's optimal oriented bounding box (OCCT Bnd_OBB, optimal mode: exact for boxes)."""
+    obb = Bnd_OBB()
+    BRepBndLib.AddOBB_s(solid.wrapped, obb, True, True, False)
+    c = obb.Center()
+    axes = np.array([[v.X(), v.Y(), v.Z()] for v in (obb.XDirection(), obb.YDirection(), obb.ZDirection())])
+    half = np.array([obb.XHSize(), obb.YHSize(), obb.ZHSize()])
+    return Frame(np.array([c.X(), c.Y(), c.Z()]), axes, half)
+
+
+def _frame_box(frame: Frame, pad: float) -> bd.Solid:
+    """The frame's box grown by `pad` mm on every side, as a solid."""
+    size = 2 * (frame.half + pad)
+    x, z = frame.axes[0], frame.axes[2]
+    corner = frame.center - frame.axes.T @ (frame.half + pad)
+    plane = bd.Plane(origin=tuple(corner), x_dir=tuple(x), z_dir=tuple(z))
+    return bd.Solid.make_box(*size, plane)
+
+
+def _check_member(m: Member, k: int) -> None:
+    if not isinstance(m.solid, bd.Solid) or m.solid.wrapped is None or m.solid.wrapped.IsNull():
+        raise MemberError(f"member {k + 1} ({m.label}) is not a solid; give each member as one closed solid")
+    closed = all(sh.is_manifold for sh in m.solid.shells())  # every edge between two faces: no hole
+    if not m.solid.is_valid or not closed or not m.solid.volume > 0:
+        raise MemberError(f"member {k + 1} ({m.label}) is not a valid closed solid (volume {m.solid.volume:.6g} "
+                          "mm^3); repair it (Part > Check geometry) or re-export it")
+
+
+def _check_touching(members: list[Member], tol: float) -> None:
+    """Every member must touch or overlap the union of the others (within tol mm)."""
+    for k, m in enumerate(members):
+        others = bd.Compound([o.solid for j, o in enumerate(members) if j != k])
+        gap = m.solid.distance_to(others)
+        if gap > tol:
+            raise MemberError(f"member {k + 1} ({m.label}) does not touch the others (gap {gap:.4g} mm); move it "
+                              "so that it meets them")
+
+
+def fuse_members(members: list[Member]) -> bd.Solid:
+    """The members' union as one valid solid (coplanar faces merged); MemberError naming the defect."""
+    join = "members that only touch along an edge or at a point do not join; let them share a face or overlap"
+    union = members[0].solid.fuse(*[m.solid for m in members[1:]])
+    solids = union.solids()
+    if len(solids) != 1:
+        raise MemberError(f"the members' union is {len(solids)} separate solids, not one: {join}")
+    shape = solids[0].clean()
+    if not shape.is_valid:
+        raise MemberError("the members' union is not a valid solid; check the members for gaps or slivers")
+    return shape
+
+
+def near_material(k: int, members: list[Member], frame: Frame, pad: float) -> list[tuple[float, np.ndarray]]:
+    """The others' material in or against member k, as (volume mm^3, centroid mm) pieces: inside its box
+    grown by pad mm (the overlap where they cross it, a pad-thick slab where they touch its faces)."""
+    box = _frame_box(frame, pad)
+    pieces = []
+    for j, other in enumerate(members):
+        if j == k:
+            continue
+        near = box.intersect(other.solid)
+        for s in near.solids() if near is not None else []:
+            pieces.append((float(s.volume), np.array(tuple(s.center(bd.CenterOf.MASS)))))
+    return pieces
+
+
+def _centroid(pieces: list[tuple[float, np.ndarray]]) -> np.ndarray:
+    return sum((c * w for w, c in pieces), np.zeros(3)) / sum(w for w, _ in pieces)
+
+
+def joint_node(shape: bd.Solid, pieces: list[tuple[float, np.ndarray]]) -> np.ndarray | None:
+    """Where the members meet (mm): the centroid of all common pieces if it lies in the union, else the
+    inside piece centroid nearest to it (an L of boards has its centroid in the air), else None."""
+    mean = _centroid(pieces)
+    inside = [c for _, c in sorted(pieces, key=lambda p: float(np.linalg.norm(p[1] - mean)))
+              if shape.is_inside(tuple(c))]
+    if shape.is_inside(tuple(mean)):
+        return mean
+    return inside[0] if inside else None
+
+
+def direction_candidates(frame: Frame, common: np.ndarray) -> list[tuple[float, np.ndarray, str]]:
+    """The member's candidate directions, best first: (score, unit direction, why).
+
+    Candidates: the long side of a beam; both large sides of a board; every side of a block, or of any
+    member whose common region sits at its centre along the candidates.  The score is how far off-centre
+    the common region sits along the side (share of the half length); the sign points away from it.
+    The other sides follow as fall-backs (used when a better-placed member already took the direction).
+    """
+    order = [int(a) for a in np.argsort(-frame.half)]
+    h = frame.half[order]
+    if h[0] >= LONG_RATIO * h[1]:
+        cands, kind = order[:1], "long axis"
+    elif h[1] >= LONG_RATIO * h[2]:
+        cands, kind = order[:2], "in-plane axis"
+    else:
+        cands, kind = order, "box axis"
+    offset = frame.axes @ (frame.center - common)  # member centre relative to the common region, per axis
+    rel = np.abs(offset) / frame.half
+    if max(rel[a] for a in cands) < CENTRED and len(cands) < 3:
+        cands, kind = order, "box axis (the others meet it at its middle)"
+    out = []
+    for a in sorted(order, key=lambda a: (a not in cands, -rel[a])):
+        d = frame.axes[a] * (1.0 if offset[a] >= 0 else -1.0) + 0.0  # + 0.0: no -0 in reports
+        why = kind if a in cands else "next box axis (a member nearer its end took the first choice)"
+        out.append((float(rel[a]) + (1.0 if a in cands else 0.0), d,
+                    f"{why} {np.round(d, 4).tolist()}, away from where the others meet it"))
+    return out
+
+
+def assign_directions(candidates: list[list[tuple[float, np.ndarray, str]]], taken: list[np.ndarray]
+                      ) -> list[tuple[np.ndarray, str]]:
+    """One candidate per member, no two parallel: the member with the clearest first choice picks first."""
+    picks: dict[int, tuple[np.ndarray, str]] = {}
+    used = [t for t in taken]
+    for k in sorted(range(len(candidates)), key=lambda k: -candidates[k][0][0]):
+        for _, d, why in candidates[k]:
+            if all(float(d @ u) < PARALLEL for u in used):
+                picks[k] = (d, why)
+                used.append(d)
+                break
+        else:
+            raise MemberError(f"member {k + 1}: every side of it points where another member already moves; "
+                              "give the directions")
+    return [picks[k] for k in range(len(candidates))]
+
+
+def as_member(item, k: int) -> Member:
+    """A Member from a Member or a build123d Solid (label from the solid, else "member N")."""
+    if isinstance(item, Member):
+        return item
+    if isinstance(item, bd.Solid):
+        label = item.label if isinstance(item.label, str) and item.label.strip() else f"member {k + 1}"
+        color = tuple(item.color)[:3] if getattr(item, "color", None) is not None else None
+        return Member(item, label, color)
+    raise MemberError(f"member {k + 1} is a {type(item).__name__}; give build123d Solids, core.joints.Member "
+                      "objects or STEP file paths")
+
+
+def joint_from_members(members, directions=None) -> Joint:
+    """Fuse 2-6 members into a Joint with one direction per member.
+
+    members:    Members or build123d Solids, in part order.
+    directions: optional (K, 3) overrides in member order; a row may be None (keep the default).  A member's
+                own `direction` overrides its default too; a held member's direction is zero.
+    Raises MemberError (an InputError) naming the member at fault.
+    """
+    members = [as_member(m, k) for k, m in enumerate(members)]
+    if not MIN_MEMBERS <= len(members) <= MAX_MEMBERS:
+        raise MemberError(f"{len(members)} member(s) given; a joint takes {MIN_MEMBERS} to {MAX_MEMBERS} members")
+    if directions is not None and len(directions) != len(members):
+        raise MemberError(f"{len(directions)} directions for {len(members)} members; give one per member")
+    for k, m in enumerate(members):
+        _check_member(m, k)
+    frames = [member_frame(m.solid) for m in members]
+    scale = max(float(np.linalg.norm(f.half)) for f in frames)
+    tol = max(1e-3, 1e-6 * scale)  # mm: touching within modelling tolerance
+    _check_touching(members, tol)
+    shape = fuse_members(members)
+    pad = max(0.05, 1e-3 * min(f.section for f in frames))  # mm: catches the others' faces that touch member k
+    dirs: list[np.ndarray | None] = []
+    why: list[str] = []
+    for k, m in enumerate(members):
+        given = directions[k] if directions is not None else None
+        d = np.asarray(given if given is not None else m.direction, dtype=float) \
+            if given is not None or m.direction is not None else None
+        if d is not None and (d.shape != (3,) or not np.all(np.isfinite(d))):
+            raise MemberError(f"direction of member {k + 1} ({m.label}) must be three finite numbers [x, y, z]")
+        if m.held or (d is not None and not np.linalg.norm(d) > 0):
+            # a zero direction holds the member, as it holds a part in core.design
+            dirs.append(np.zeros(3))
+            why.append("held: stays put")
+        elif d is not None:
+            dirs.append(d / np.linalg.norm(d))
+            why.append("given")
+        else:
+            dirs.append(None)
+            why.append("")
+    near = [near_material(k, members, f, pad) for k, f in enumerate(frames)]
+    for k, pieces in enumerate(near):
+        if sum(w for w, _ in pieces) <= 0:  # touching only within tolerance: _check_touching passed, the grown box missed it
+            raise MemberError(f"member {k + 1} ({members[k].label}) only grazes the others; let it share a face")
+    free = [k for k, d in enumerate(dirs) if d is None]
+    cands = [direction_candidates(frames[k], _centroid(near[k])) for k in free]
+    fixed = [d for d in dirs if d is not None and np.linalg.norm(d) > 0]
+    for k, (d, reason) in zip(free, assign_directions(cands, fixed)):
+        dirs[k], why[k] = d, reason
+    node = joint_node(shape, [p for pieces in near for p in pieces])
+    return Joint(shape, members, np.array(dirs), [m.label for m in members], [m.color for m in members], why,
+                 frames, node)
+
+
+def check_tool_fits(joint: Joint, tool_radius: float) -> None:
+    """A flat end mill of radius R must fit every member's section: 2R < smallest section side (mm)."""
+    if not np.isfinite(tool_radius) or tool_radius <= 0:
+        raise MemberError(f"--tool-radius must be a positive number of millimetres, got {tool_radius}")
+    for k, (m, f) in enumerate(zip(joint.members, joint.frames)):
+        if not 2 * tool_radius < f.section:
+            raise MemberError(f"tool radius {tool_radius:g} mm is too large for member {k + 1} ({m.label}): its "
+                              f"smallest section is {f.section:.4g} mm, the tool needs 2R < {f.section:.4g} mm; "
+                              "use a smaller tool")
