@@ -28,7 +28,8 @@ def transaction(doc, title: str):
 
 def make_assembly(base, directions=None, *, preset: str | None = None, part_count: int = 5, max_faces: int = 3,
                   seed: int = 0, clearance: float = 0.0, fillet: float = 0.0, protected=None,
-                  name: str = "CoordinateMotionAssembly", recompute: bool = True):
+                  name: str = "CoordinateMotionAssembly", recompute: bool = True, process: str = "default",
+                  tool_radius: float = 3.0, max_setups: int = 3):
     """Create a coordinate-motion assembly feature on `base` and return it.
 
     base:        a Part object, PartDesign Body or Mesh object of the active document.
@@ -37,6 +38,7 @@ def make_assembly(base, directions=None, *, preset: str | None = None, part_coun
                  ("Planar 3", "Tetrahedral 4", "Octahedral 6", "Spread n" with `part_count`).
     max_faces:   maximum sliding faces per pair of neighbouring parts; seed: search seed.
     clearance, fillet: mm.  protected: [(object, ["Face3", ...]), ...] faces the cuts should avoid.
+    process:     "default" or "cnc3" (tool_radius mm, max_setups per part; core.process.options checks them).
     recompute:   run the design now.  If it fails, the feature stays in the document with the reason in its
                  `Status` (and FreeCAD's error mark); fix a property and recompute.
     The parts are the feature's `Group` children, in part order.  One undo step (feature and parts).
@@ -59,6 +61,10 @@ def make_assembly(base, directions=None, *, preset: str | None = None, part_coun
         raise ValueError(f"max_faces must be at least 2 (one face per pair never locks), got {max_faces}")
     if clearance < 0 or fillet < 0:
         raise ValueError("clearance and fillet are lengths in mm and cannot be negative")
+    from coordasm_wb.objects.process import PROCESSES
+
+    if process not in PROCESSES:
+        raise ValueError(f"unknown process {process!r}; choose one of: {', '.join(PROCESSES)}")
     from coordasm_wb.objects.assembly import CoordinateMotionAssembly
 
     doc = base.Document
@@ -80,6 +86,7 @@ def make_assembly(base, directions=None, *, preset: str | None = None, part_coun
         obj.Seed = int(seed)
         obj.Clearance = float(clearance)
         obj.Fillet = float(fillet)
+        obj.Process, obj.ToolRadius, obj.MaxSetups = str(process), float(tool_radius), int(max_setups)
         if protected:
             obj.Protected = list(protected)
         if FreeCAD.GuiUp and base.ViewObject is not None:

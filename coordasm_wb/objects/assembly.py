@@ -14,6 +14,7 @@ import FreeCAD
 import Part
 
 from coordasm_wb import bridge, presets
+from coordasm_wb.objects.process import process_kwargs
 from coordasm_wb.objects import properties
 
 TYPE = "CoordAsm::CoordinateMotionAssembly"
@@ -193,6 +194,7 @@ def _run_design(obj, progress: _Progress):
                   fillet=float(obj.Fillet.Value))
     if protect:
         kwargs["protect"] = protect
+    kwargs.update(process_kwargs(obj))
     with bridge.design_input(obj.Base) as shape:
         progress.step(f"designing {len(directions)} parts (kinematic search, realization, verification)")
         try:

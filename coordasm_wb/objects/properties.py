@@ -29,6 +29,12 @@ ASSEMBLY_PROPERTIES = [
      "Play between mating faces (each face moves back by half of it); 0 for none", 0, 0.0),
     ("App::PropertyLength", "Fillet", "Design", "Fillet radius on the outer edges of the cuts; 0 for none", 0,
      0.0),
+    ("App::PropertyEnumeration", "Process", "Fabrication",
+     "Fabrication process the design is chosen for: default, or cnc3 (each part cut alone on a 3-axis machine "
+     "with a flat end mill of radius ToolRadius in at most MaxSetups setups)", 0, ["default", "cnc3"]),
+    ("App::PropertyLength", "ToolRadius", "Fabrication", "cnc3: radius of the flat end mill", 0, 3.0),
+    ("App::PropertyInteger", "MaxSetups", "Fabrication", "cnc3: most setups (tool-axis directions) per part, 1..6",
+     0, 3),
     ("App::PropertyLinkSubList", "Protected", "Design",
      "Faces of the base that cuts should stay away from", 0, None),
     ("App::PropertyBool", "Valid", "Result",

@@ -12,6 +12,7 @@ import FreeCADGui
 from PySide2 import QtCore, QtWidgets
 
 from coordasm_wb import bridge, preferences, presets
+from coordasm_wb.taskpanels.process_fields import ProcessFields
 
 STAYS = 3  # table column of the "stays put" check box
 
@@ -98,6 +99,7 @@ class TaskCreate:
         f.addRow("Seed", self.seed)
         f.addRow("Clearance", self.clearance)
         f.addRow("Fillet radius", self.fillet)
+        self.fab = ProcessFields(f)
         self.protect_label = QtWidgets.QLabel()
         self.protect_btn = QtWidgets.QPushButton("Use selected faces")
         self.protect_btn.setToolTip("Faces of the base that the cuts should stay away from")
@@ -127,6 +129,7 @@ class TaskCreate:
             self.seed.setValue(o.Seed)
             self.clearance.setValue(o.Clearance.Value)
             self.fillet.setValue(o.Fillet.Value)
+            self.fab.load(o)
             self.status.setText(o.Status)
         else:
             name = str(preferences.get("DefaultPreset"))
@@ -270,7 +273,7 @@ class TaskCreate:
                     self.obj = make_assembly(self.base, dirs, max_faces=self.max_faces.value(),
                                              seed=self.seed.value(), clearance=self.clearance.value(),
                                              fillet=self.fillet.value(), protected=self.protected,
-                                             part_count=self.count.value(), recompute=False)
+                                             part_count=self.count.value(), recompute=False, **self.fab.values())
                     if preset != presets.CUSTOM:
                         self.obj.Proxy._updating = True
                         self.obj.Preset = preset  # the table came from this preset
@@ -290,6 +293,7 @@ class TaskCreate:
                     o.Seed = self.seed.value()
                     o.Clearance = self.clearance.value()
                     o.Fillet = self.fillet.value()
+                    self.fab.apply(o)
                     o.Protected = self.protected
                     recompute_assembly(o)
         except Exception as exc:

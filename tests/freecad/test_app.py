@@ -348,6 +348,37 @@ class TestAssembly(Timed):
             self.doc.removeObject(asm.Name)
             self.doc.removeObject(box.Name)
 
+    def test_cnc3_process(self):
+        """Process cnc3 from the feature's properties: a machining record per part; MaxSetups 1 refuses with
+        the part and its count; a file without the new properties gets them (default process) on load."""
+        box = self.doc.addObject("Part::Box", "CncBox")
+        box.Length, box.Width, box.Height = 80, 60, 50
+        box.recompute()
+        asm = coordasm_wb.make_assembly(box, PLANAR, process="cnc3", tool_radius=3.0, name="Cnc")
+        try:
+            self.assert_valid_design(asm, 3, box.Shape.Volume)
+            report = json.loads(asm.Report)
+            self.assertEqual(report["inputs"]["process"]["tool_radius"], 3.0)
+            for p in report["parts"]:
+                self.assertEqual(len(p["machining"]["setups"]), 2)   # two interface normals per part
+                self.assertTrue(p["machining"]["check_ok"])
+            asm.MaxSetups = 1   # a property change recomputes with it
+            self.doc.recompute()
+            self.assertFalse(asm.Valid)
+            self.assertIn("distinct interface normals", asm.Status)
+            self.assertIn("--max-setups 1", asm.Status)
+            for name in ("Process", "ToolRadius", "MaxSetups"):
+                asm.removeProperty(name)   # as if saved before the fabrication properties existed
+            asm.Proxy.onDocumentRestored(asm)
+            self.assertEqual((asm.Process, asm.ToolRadius.Value, asm.MaxSetups), ("default", 3.0, 3))
+            with self.assertRaises(ValueError):
+                coordasm_wb.make_assembly(box, PLANAR, process="cnc5", recompute=False)
+        finally:
+            for kid in parts_of(asm):
+                self.doc.removeObject(kid.Name)
+            self.doc.removeObject(asm.Name)
+            self.doc.removeObject(box.Name)
+
     def test_export_and_reimport(self):
         import build123d as bd
         import Import
