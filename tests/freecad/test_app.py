@@ -326,11 +326,12 @@ class TestAssembly(Timed):
 
     def test_held_part_stays_put(self):
         """(0, 0, 0) holds a part: make_assembly accepts it, the Report marks it, Animate leaves it in place."""
-        box = self.doc.addObject("Part::Box", "HeldBox")
-        box.Length, box.Width, box.Height = 80, 60, 50
-        box.recompute()
-        asm = coordasm_wb.make_assembly(box, [(0, 0, 0), (1, 0, 0), (0, 1, 0)], name="Held")
+        doc = App.newDocument("CoordAsmHeld")  # its own document: the shared one's undo stack stays as it was
         try:
+            box = doc.addObject("Part::Box", "HeldBox")
+            box.Length, box.Width, box.Height = 80, 60, 50
+            box.recompute()
+            asm = coordasm_wb.make_assembly(box, [(0, 0, 0), (1, 0, 0), (0, 1, 0)], name="Held")
             self.assert_valid_design(asm, 3, box.Shape.Volume)
             self.assertEqual([p["held"] for p in json.loads(asm.Report)["parts"]], [True, False, False])
             kids = parts_of(asm)
@@ -343,19 +344,17 @@ class TestAssembly(Timed):
             for m, d in zip(moved[1:], ((1, 0, 0), (0, 1, 0))):
                 self.assertLess((m - App.Vector(*d) * 30.0).Length, 1e-6)
         finally:
-            for kid in parts_of(asm):
-                self.doc.removeObject(kid.Name)
-            self.doc.removeObject(asm.Name)
-            self.doc.removeObject(box.Name)
+            App.closeDocument(doc.Name)
 
     def test_cnc3_process(self):
         """Process cnc3 from the feature's properties: a machining record per part; MaxSetups 1 refuses with
         the part and its count; a file without the new properties gets them (default process) on load."""
-        box = self.doc.addObject("Part::Box", "CncBox")
-        box.Length, box.Width, box.Height = 80, 60, 50
-        box.recompute()
-        asm = coordasm_wb.make_assembly(box, PLANAR, process="cnc3", tool_radius=3.0, name="Cnc")
+        doc = App.newDocument("CoordAsmCnc3")  # its own document: the shared one's undo stack stays as it was
         try:
+            box = doc.addObject("Part::Box", "CncBox")
+            box.Length, box.Width, box.Height = 80, 60, 50
+            box.recompute()
+            asm = coordasm_wb.make_assembly(box, PLANAR, process="cnc3", tool_radius=3.0, name="Cnc")
             self.assert_valid_design(asm, 3, box.Shape.Volume)
             report = json.loads(asm.Report)
             self.assertEqual(report["inputs"]["process"]["tool_radius"], 3.0)
@@ -363,7 +362,7 @@ class TestAssembly(Timed):
                 self.assertEqual(len(p["machining"]["setups"]), 2)   # two interface normals per part
                 self.assertTrue(p["machining"]["check_ok"])
             asm.MaxSetups = 1   # a property change recomputes with it
-            self.doc.recompute()
+            doc.recompute()
             self.assertFalse(asm.Valid)
             self.assertIn("distinct interface normals", asm.Status)
             self.assertIn("--max-setups 1", asm.Status)
@@ -374,10 +373,7 @@ class TestAssembly(Timed):
             with self.assertRaises(ValueError):
                 coordasm_wb.make_assembly(box, PLANAR, process="cnc5", recompute=False)
         finally:
-            for kid in parts_of(asm):
-                self.doc.removeObject(kid.Name)
-            self.doc.removeObject(asm.Name)
-            self.doc.removeObject(box.Name)
+            App.closeDocument(doc.Name)
 
     def test_export_and_reimport(self):
         import build123d as bd
