@@ -268,8 +268,8 @@ def test_failed_split_is_retried_general_fuse_commons_fuzzy_then_with_a_moved_ce
     calls = []
     real_split = rr._split
 
-    def flaky(shape, model, part, lo, hi, clearance, method="general_fuse", fuzzy=0.0):
-        pieces, planes = real_split(shape, model, part, lo, hi, clearance, method, fuzzy)
+    def flaky(shape, model, part, lo, hi, clearance, method="general_fuse", fuzzy=0.0, corner=0.0):
+        pieces, planes = real_split(shape, model, part, lo, hi, clearance, method, fuzzy, corner)
         calls.append((model.sphere.center.copy(), method, fuzzy))
         if len(calls) <= 4:  # OCCT's silent failure: one part comes back empty, four times
             pieces[1] = bd.Compound([])
