@@ -86,12 +86,16 @@ def box_halfspaces(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return np.vstack([np.eye(3), -np.eye(3)]), np.concatenate([hi, -lo])
 
 
-def cone_solid(partition: ConePartition, i: int, lo: np.ndarray, hi: np.ndarray, shift: float) -> bd.Solid:
-    """F_i shifted in by `shift` (mm) and cut to the box; shifted cones get an apex cap (_apex_cap)."""
+def cone_solid(partition: ConePartition, i: int, lo: np.ndarray, hi: np.ndarray, shift: float,
+               cap_three: bool = True) -> bd.Solid:
+    """F_i shifted in by `shift` (mm) and cut to the box; shifted cones get an apex cap (_apex_cap).
+
+    cap_three=False caps only cones of 4+ planes: 3 shifted planes still meet in one vertex (no
+    micro-edges), and the cap's face, normal to the cone's axis, is one no cnc3 setup can cut."""
     a1, b1 = cone_halfspaces(partition, i, shift)
     a2, b2 = box_halfspaces(lo, hi)
     a, b = np.vstack([a1, a2]), np.concatenate([b1, b2])
-    if shift > 0:
+    if shift > 0 and (cap_three or len(a1) >= 4):
         a, b = _apex_cap(a, b, partition.center, shift, len(a1))
     return convex_from_halfspaces(a, b)
 
@@ -191,7 +195,7 @@ def build_primitives(model: InterfaceModel, partition: ConePartition, lo: np.nda
     hole gets r0 + c/2 about the same axes, so the gap stays c around the rounds too."""
     k = model.n_parts
     h = clearance / 2
-    cones = [cone_solid(partition, i, lo, hi, h) for i in range(k)]
+    cones = [cone_solid(partition, i, lo, hi, h, cap_three=corner <= 0) for i in range(k)]  # corner > 0: cnc3
     own: list[list[bd.Solid]] = [[] for _ in range(k)]
     holes: list[list[bd.Solid]] = [[] for _ in range(k)]
     for ref, pair, tooth in iter_teeth(model):
