@@ -69,11 +69,7 @@ def design_members(members, directions=None, **options):
             raise MemberError(f"{bad} cannot be given for a joint of members: it has one part per member")
         options.pop(bad, None)
     joint: Joint = joint_from_members(members_of(members), directions)
-    if options.get("process") == "cnc3" and options.get("tool_radius") is not None:
-        from core.process import make_process
-
-        make_process("cnc3", options["tool_radius"], options.get("max_setups"), options.get("clearance", 0.0),
-                     options.get("fillet", 0.0))   # the option errors first, then the members' sections
+    if options.get("tool_radius") is not None:  # the cnc3 process: the tool must fit every member's section
         check_tool_fits(joint, float(options["tool_radius"]))
     if options.get("sphere") is None and joint.node is not None:
         options["sphere"] = joint.node  # cones centred where the members meet: part i stays near member i
