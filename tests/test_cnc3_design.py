@@ -181,3 +181,13 @@ def test_process_bounds_by_hand():
     # pocket corner r0 + C/2 = R, tooth corner r0 - C/2 = R - C
     assert p.tooth_corner + C / 2 == pytest.approx(R) and p.tooth_corner - C / 2 == pytest.approx(R - C)
     assert make_process().min_feature == 0.0 and make_process().tooth_corner == 0.0
+
+
+def test_tool_larger_than_a_member_section_exits_2(capsys, tmp_path):
+    """joint_l's rails are 60 mm square: a 40 mm radius tool (80 mm wide) cannot cut them."""
+    out_dir = tmp_path / "out"
+    rc, out, err = _run(capsys, "design", "joint_l", "--process", "cnc3", "--tool-radius", "40", "--out", str(out_dir))
+    assert rc == 2, (out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "too large for member 1" in lines[0], err
+    assert not out_dir.exists()
