@@ -2,6 +2,7 @@
 hand, and on a realized design.  Tool radius R = 3 mm throughout; blocks are centred on the origin."""
 from __future__ import annotations
 
+import json
 import math
 
 import build123d as bd
@@ -60,6 +61,7 @@ def test_pocket_with_tool_radius_rounds_passes():
     assert kinds(res).count("round") == 4 and not res.sharp_corners and not res.small_rounds
     d = res.to_dict()
     assert d["ok"] is True and len(d["faces"]) == len(res.faces)
+    json.dumps(d, allow_nan=False)  # strictly finite
 
 
 def test_pocket_with_rounds_below_the_tool_radius_fails():
@@ -69,6 +71,20 @@ def test_pocket_with_rounds_below_the_tool_radius_fails():
     assert all(s["radius"] == pytest.approx(2.0) and s["setup"] == 0 for s in res.small_rounds)
     assert kinds(res).count("uncuttable") == 4
     assert res.uncuttable_area == pytest.approx(4 * (math.pi * 2.0 / 2) * 10, rel=1e-6)
+
+
+def test_pocket_with_dogbones_passes():
+    """Dogbones: at each sharp corner a hole of radius R whose axis sits R from the corner along the
+    bisector, inside the pocket (the tool pushed into the corner until its edge passes through it).
+    The hole meets the walls at convex edges; half of each hole's wall (180 deg of arc) is left."""
+    part = pocket_part()
+    for sx, sy in ((-1, -1), (-1, 1), (1, -1), (1, 1)):
+        c = np.array([15 * sx, 10 * sy]) - R * np.array([sx, sy]) / math.sqrt(2)
+        part = part - bd.Pos(c[0], c[1], 10.25) * bd.Cylinder(R, 10.5)
+    res = check_part(part, BLOCK, [Z], R)
+    assert res.ok, res.problems
+    assert not res.sharp_corners and not res.small_rounds
+    assert sum(f.area for f in res.faces if f.kind == "round") == pytest.approx(4 * math.pi * R * 10, rel=1e-6)
 
 
 @pytest.mark.parametrize("radius, ok", [(2.0, False), (R, True)])
@@ -278,3 +294,35 @@ def test_todays_corner_design_has_sharp_pocket_corners():
     assert sum(len(r.sharp_corners) for r in report.parts) >= 4
     assert any(line.startswith("part ") and "sharp inside corner" in line
                for r in report.parts for line in r.problems)
+
+
+def test_cli_reports_exit_codes_and_json(tmp_path, capsys):
+    from core.cli import main
+
+    bd.export_brep(pocket_part(), str(tmp_path / "sharp.brep"))
+    bd.export_brep(pocket_part(R), str(tmp_path / "round.brep"))
+    bd.export_brep(BLOCK, str(tmp_path / "block.brep"))
+    block = str(tmp_path / "block.brep")
+    assert main(["cnc3", str(tmp_path / "sharp.brep"), "--shape", block, "--tool-radius", "3"]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("cnc3: NO") and out.count("sharp inside corner") == 4
+    # the proposed setup for the rounded pocket is +Z alone; given in a file it gives the same verdict
+    assert main(["cnc3", str(tmp_path / "round.brep"), "--shape", block, "--tool-radius", "3", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["ok"] and d["parts"][0]["setups"] == [[0.0, 0.0, 1.0]]
+    (tmp_path / "setups.json").write_text(json.dumps({"setups": [[[0, 0, 1]]]}))
+    assert main(["cnc3", str(tmp_path / "round.brep"), "--shape", block, "--tool-radius", "3",
+                 "--setups", str(tmp_path / "setups.json")]) == 0
+    capsys.readouterr()
+    for bad, what in ((["--tool-radius", "0"], "tool radius"), (["--tool-radius", "3", "--setups", "nope.json"],
+                                                               "does not exist")):
+        assert main(["cnc3", str(tmp_path / "round.brep"), "--shape", block] + bad) == 2
+        err = capsys.readouterr().err
+        assert what in err and len(err.strip().splitlines()) == 1
+
+
+def test_empty_shapes_are_refused():
+    with pytest.raises(InputError, match="part"):
+        check_part("not a shape", BLOCK, [Z], R)
+    with pytest.raises(InputError, match="input shape"):
+        check_part(BLOCK, None, [Z], R)

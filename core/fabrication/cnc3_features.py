@@ -7,11 +7,15 @@ from __future__ import annotations
 
 import numpy as np
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+from OCP.BRep import BRep_Tool
 from OCP.GeomAbs import GeomAbs_Line
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+from OCP.TopExp import TopExp, TopExp_Explorer
+from OCP.TopoDS import TopoDS
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
 
 from core.fabrication import probes
 from core.fabrication.part_geometry import COS_TOL, SIN_TOL, PartGeometry
-from core.realize.topology import two_face_edges
 
 MIN_CORNER_DEG = 1.0  # a concave edge whose faces turn by less than this is tangent, not a corner
 CORNER_PROBE_REL = 1e-4  # of the model's size: how far from an edge its concavity is probed
@@ -45,14 +49,38 @@ def _floor_against_wall(geo: PartGeometry, a: int, b: int, setups: list[np.ndarr
     return False
 
 
+def _cut_face_edges(geo: PartGeometry):
+    """(edge, face a, face b) for every edge of a cut face shared by exactly two faces (mesh-made
+    parts have thousands of edges between input faces: only the cut faces' edges are walked)."""
+    fmap = TopTools_IndexedMapOfShape()
+    for g in geo.faces:
+        fmap.Add(g.face)
+    anc = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndAncestors_s(geo.part.wrapped, TopAbs_EDGE, TopAbs_FACE, anc)
+    seen = TopTools_IndexedMapOfShape()
+    for g in geo.faces:
+        if not g.is_cut:
+            continue
+        exp = TopExp_Explorer(g.face, TopAbs_EDGE)
+        while exp.More():
+            e = exp.Current()
+            exp.Next()
+            if seen.Contains(e) or BRep_Tool.Degenerated_s(TopoDS.Edge_s(e)):
+                continue
+            seen.Add(e)
+            faces = list(anc.FindFromKey(e)) if anc.Contains(e) else []
+            if len(faces) == 2:
+                a, b = (fmap.FindIndex(f) - 1 for f in faces)
+                if a >= 0 and b >= 0 and a != b:
+                    yield TopoDS.Edge_s(e), a, b
+
+
 def sharp_corners(geo: PartGeometry, setups: list[np.ndarray]) -> list[dict]:
     """Concave straight edges (at least one face a cut face) that run along a setup's axis between
     two faces that are walls (or rounds) of that setup, unless another setup makes the edge as a
     floor against a wall."""
     out = []
-    for k, edge, a, b in two_face_edges(geo.part):
-        if not (geo.faces[a].is_cut or geo.faces[b].is_cut):
-            continue
+    for edge, a, b in _cut_face_edges(geo):
         curve = BRepAdaptor_Curve(edge)
         if curve.GetType() != GeomAbs_Line:
             continue
@@ -73,7 +101,7 @@ def sharp_corners(geo: PartGeometry, setups: list[np.ndarray]) -> list[dict]:
         if not _is_concave(geo, pm, na, nb) or _floor_against_wall(geo, a, b, setups):
             continue
         ang = float(np.degrees(np.arccos(np.clip(na @ nb, -1.0, 1.0))))
-        out.append({"edge": k, "faces": [a, b], "p0": p0.tolist(), "p1": p1.tolist(), "setup": along[0],
+        out.append({"faces": [a, b], "p0": p0.tolist(), "p1": p1.tolist(), "setup": along[0],
                     "turn_deg": ang})
     return out
 
@@ -90,14 +118,9 @@ def _first_hit_on(geo: PartGeometry, i: int, j: int, sign: float, sep: float) ->
     (outwards) or all material (inwards) there.  None if no sample sees face j that way."""
     g = geo.faces[i]
     n = g.normal
-    for p, inner in zip(g.samples.points, g.samples.interior):
-        if not inner:
-            continue
-        hit = geo.caster.first_hit(p + sign * geo.ray_offset * n, sign * n)
-        if hit is None:
-            continue
-        dist, face = hit
-        if geo.face_index(face) == j and abs(dist + geo.ray_offset - sep) <= 10 * geo.ray_offset:
+    pts = g.samples.points[g.samples.interior]
+    for p, hit in zip(pts, geo.caster.hits(pts + sign * geo.ray_offset * n, sign * n)):
+        if hit is not None and hit[1] == j and abs(hit[0] + geo.ray_offset - sep) <= 10 * geo.ray_offset:
             return p
     return None
 
@@ -110,27 +133,34 @@ def slots_and_teeth(geo: PartGeometry, setups: list[np.ndarray], clearance: floa
     "Between" is tested along the normal: from some sample of one face, the ray along its normal
     (outwards for a slot, inwards for a tooth) first meets the part on the other face."""
     R, tol = geo.tool_radius, geo.tol
-    planes = [i for i, g in enumerate(geo.faces) if g.surface == "plane" and g.normal is not None]
+    planes = np.array([i for i, g in enumerate(geo.faces) if g.surface == "plane" and g.normal is not None], dtype=int)
+    if len(planes) < 2:
+        return [], []
+    normal = np.array([geo.faces[i].normal for i in planes])
+    origin = np.array([geo.faces[i].origin for i in planes])
+    cut = np.array([geo.faces[i].is_cut for i in planes], dtype=bool)
     slots, teeth = [], []
-    for x, i in enumerate(planes):
-        for j in planes[x + 1:]:
-            gi, gj = geo.faces[i], geo.faces[j]
-            if gi.normal @ gj.normal > -COS_TOL or not (gi.is_cut or gj.is_cut):
-                continue
-            sep = float((gj.origin - gi.origin) @ gi.normal)  # > 0: j is in front of i (facing)
-            s = _wall_setup(geo, i, setups)
-            if s is None or abs(sep) <= tol:
-                continue
-            if 0 < sep < 2 * R + clearance - tol:
-                where = _first_hit_on(geo, i, j, 1.0, sep)
+    # each pair once: i a cut face, j any plane after it or any input plane (mesh inputs have thousands)
+    for x in np.nonzero(cut)[0]:
+        i = int(planes[x])
+        sep = (origin - origin[x]) @ normal[x]  # > 0: j is in front of i (facing)
+        near = ((normal @ normal[x] <= -COS_TOL) & (np.abs(sep) > tol) & (sep < 2 * R + clearance - tol)
+                & (-sep < 2 * R - tol) & ((np.arange(len(planes)) > x) | ~cut))
+        s = _wall_setup(geo, i, setups) if near.any() else None
+        if s is None:
+            continue
+        for y in np.nonzero(near)[0]:
+            j, w = int(planes[y]), float(sep[y])
+            if w > 0:
+                where = _first_hit_on(geo, i, j, 1.0, w)
                 if where is None:
-                    where = _first_hit_on(geo, j, i, 1.0, sep)
+                    where = _first_hit_on(geo, j, i, 1.0, w)
                 if where is not None:
-                    slots.append({"faces": [i, j], "setup": s, "width": sep, "point": where.tolist()})
-            elif sep < 0 and -sep < 2 * R - tol and gi.is_cut and gj.is_cut:
-                where = _first_hit_on(geo, i, j, -1.0, -sep)
+                    slots.append({"faces": sorted([i, j]), "setup": s, "width": w, "point": where.tolist()})
+            elif cut[y]:
+                where = _first_hit_on(geo, i, j, -1.0, -w)
                 if where is None:
-                    where = _first_hit_on(geo, j, i, -1.0, -sep)
+                    where = _first_hit_on(geo, j, i, -1.0, -w)
                 if where is not None:
-                    teeth.append({"faces": [i, j], "setup": s, "width": -sep, "point": where.tolist()})
+                    teeth.append({"faces": sorted([i, j]), "setup": s, "width": -w, "point": where.tolist()})
     return slots, teeth

@@ -21,8 +21,8 @@ from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.GeomLib import GeomLib_IsPlanarSurface
 from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
-from OCP.TopTools import TopTools_IndexedMapOfShape
 
+from core.errors import InputError
 from core.fabrication import probes
 from core.realize.topology import raw_faces
 
@@ -33,13 +33,13 @@ LENGTH_TOL_REL = 1e-6  # of the input's bbox diagonal: on the input's surface, a
 CUT_TEST_SAMPLES = 7   # interior samples per face tested against the input's surface
 
 
-def as_shape(shape) -> bd.Shape:
+def as_shape(shape, what: str) -> bd.Shape:
     """A build123d shape for a build123d or OCP shape (indices then agree with faces())."""
-    if isinstance(shape, bd.Shape):
-        return shape
-    if isinstance(shape, TopoDS_Shape):
-        return bd.Shape.cast(shape)
-    raise TypeError(f"expected a build123d or OCP shape, got {type(shape).__name__}")
+    if isinstance(shape, TopoDS_Shape) and not shape.IsNull():
+        shape = bd.Shape.cast(shape)
+    if not isinstance(shape, bd.Shape) or shape.wrapped is None or shape.wrapped.IsNull():
+        raise InputError(f"the {what} must be a non-empty build123d or OCP shape, got {type(shape).__name__}")
+    return shape
 
 
 @dataclass
@@ -90,8 +90,7 @@ class PartGeometry:
     length: float                       # the input's bbox diagonal (mm): the scale of every tolerance
     tol: float                          # mm: on-surface distance and slack of the length rules
     faces: list[FaceGeometry]
-    caster: probes.RayCaster
-    index: TopTools_IndexedMapOfShape   # face -> 1-based index in faces
+    caster: probes.RayCaster            # over the part's faces, hits by face index
     _reach: dict = field(default_factory=dict)
 
     @property
@@ -99,13 +98,12 @@ class PartGeometry:
         """mm: rays start this far off the face (10 tol, far above the intersector's tolerance)."""
         return 10.0 * self.tol
 
-    def face_index(self, face: TopoDS_Face) -> int:
-        return self.index.FindIndex(face) - 1
-
     def face_class(self, i: int, d: np.ndarray) -> FaceClass:
         """The class of face i in the setup with tool axis d (unit)."""
         g = self.faces[i]
         R = self.tool_radius
+        if not len(g.samples.points):
+            return FaceClass(None, "the face could not be sampled (no points inside it)")
         if g.surface == "plane":
             c = float(g.normal @ d)
             if c >= COS_TOL:
@@ -132,12 +130,9 @@ class PartGeometry:
         key = (i, tuple(np.round(d, 12)))
         if key not in self._reach:
             g = self.faces[i]
-            hit = None
-            for p, n in zip(g.samples.points, g.samples.normals):
-                if self.caster.first_hit(p + self.ray_offset * n, d) is not None:
-                    hit = p
-                    break
-            self._reach[key] = hit
+            origins = g.samples.points + self.ray_offset * g.samples.normals
+            self._reach[key] = next((p for p, hit in zip(g.samples.points, self.caster.hits(origins, d))
+                                     if hit is not None), None)
         return self._reach[key]
 
     def cuttable(self, i: int, d: np.ndarray) -> bool:
@@ -164,9 +159,11 @@ def part_geometry(part, input_shape, tool_radius: float, tol: float | None = Non
     """Sample every face of `part`, decide which are cut faces (some interior sample farther than tol
     from the input's boundary), and set up the ray caster.  tol defaults to 1e-6 of the input's
     bbox diagonal."""
-    part = as_shape(part)
-    inp = as_shape(input_shape)
+    part = as_shape(part, "part")
+    inp = as_shape(input_shape, "input shape")
     length = probes.bbox_diagonal(inp.wrapped)
+    if not math.isfinite(length) or length <= 0:
+        raise InputError("the input shape has no extent; give the solid the parts were cut from")
     tol = LENGTH_TOL_REL * length if tol is None else float(tol)
     # sample spacing: the tool radius (the scale of the features the rules are about), within
     # 1/200 .. 1/20 of the model
@@ -174,13 +171,13 @@ def part_geometry(part, input_shape, tool_radius: float, tol: float | None = Non
     probes.mesh_shape(part.wrapped, 0.2 * spacing)
     near_input = probes.BoundaryDistance(raw_faces(inp), tol)
     faces = []
-    index = TopTools_IndexedMapOfShape()
-    for f in raw_faces(part):
-        index.Add(f)
+    raw = raw_faces(part)
+    for f in raw:
         s = probes.face_samples(f, spacing)
         test = s.points[s.interior] if s.interior.any() else s.points
         pick = test[np.linspace(0, len(test) - 1, min(CUT_TEST_SAMPLES, len(test))).astype(int)] if len(test) else test
-        is_cut = len(pick) == 0 or not all(near_input.near(p) for p in pick)
+        among = near_input.faces_meeting(pick.min(axis=0), pick.max(axis=0)) if len(pick) else None
+        is_cut = len(pick) == 0 or not all(near_input.near(p, among) for p in pick)
         surf = BRepAdaptor_Surface(f)
         kind = {GeomAbs_Plane: "plane", GeomAbs_Cylinder: "cylinder"}.get(surf.GetType(), "other")
         g = FaceGeometry(f, probes.face_area(f), kind, s, is_cut)
@@ -197,5 +194,5 @@ def part_geometry(part, input_shape, tool_radius: float, tol: float | None = Non
         else:
             _curvature(g)
         faces.append(g)
-    caster = probes.RayCaster(part.wrapped, 4.0 * length, 0.01 * tol)
-    return PartGeometry(part, float(tool_radius), length, tol, faces, caster, index)
+    caster = probes.RayCaster(raw, 4.0 * length, 0.01 * tol)
+    return PartGeometry(part, float(tool_radius), length, tol, faces, caster)

@@ -1,7 +1,7 @@
 """Geometric probes on raw OCCT shapes for the fabrication checks (lengths in mm).
 
 * face_samples:     points on a face (inside it, on its exact surface) with outward unit normals;
-* RayCaster:        first hit of a ray with a shape's faces (OCCT's IntCurvesFace);
+* RayCaster:        first hit of a ray with a list of faces (OCCT's IntCurvesFace);
 * BoundaryDistance: is a point within a tolerance of a shape's boundary (bounding boxes, then
                     BRepExtrema per face);
 * is_inside:        point-in-solid classification (BRepClass3d).
@@ -10,6 +10,7 @@ None of them knows about parts, cuts or tools: the rules live in core.fabricatio
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,7 @@ from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
 from OCP.Bnd import Bnd_Box
 from OCP.GProp import GProp_GProps
 from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
-from OCP.IntCurvesFace import IntCurvesFace_ShapeIntersector
+from OCP.IntCurvesFace import IntCurvesFace_Intersector
 from OCP.TopAbs import TopAbs_IN, TopAbs_OUT, TopAbs_REVERSED
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
@@ -121,7 +122,7 @@ def _sub_centroids(n: int) -> np.ndarray:
     return np.column_stack([1 - b.sum(axis=1), b])
 
 
-def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 600, pull: float = 0.02) -> FaceSamples:
+def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 150, pull: float = 0.02) -> FaceSamples:
     """Points of the face about `spacing` mm apart (at most about max_samples): the centroids of its
     mesh triangles split into sub-triangles no longer than `spacing`, and each mesh vertex moved
     `pull` of the way towards the centroid of a triangle it belongs to.  The shape must have been
@@ -196,46 +197,129 @@ def _evaluate(face: TopoDS_Face, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return pts, nrm
 
 
-class RayCaster:
-    """First intersection of rays with the faces of one shape (OCCT IntCurvesFace)."""
+def _face_boxes(faces: list[TopoDS_Face], pad: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact bounding boxes (lo, hi: (n, 3)) of the faces, grown by pad (mm)."""
+    boxes = []
+    for f in faces:
+        box = Bnd_Box()
+        BRepBndLib.AddOptimal_s(f, box, False, False)
+        boxes.append(box.Get())
+    b = np.array(boxes, dtype=float).reshape(-1, 6)
+    return b[:, :3] - pad, b[:, 3:] + pad
 
-    def __init__(self, shape: TopoDS_Shape, length: float, tol: float):
+
+def _planes(faces: list[TopoDS_Face]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per face its plane n . x = c (n unit; zeros for faces that are not planar) and whether it is planar."""
+    n = np.zeros((len(faces), 3))
+    c = np.zeros(len(faces))
+    planar = np.zeros(len(faces), dtype=bool)
+    for k, f in enumerate(faces):
+        a = BRepAdaptor_Surface(f)
+        if a.GetType() == GeomAbs_Plane:
+            pl = a.Plane()
+            n[k] = pl.Axis().Direction().Coord()
+            c[k] = n[k] @ np.array(pl.Location().Coord())
+            planar[k] = True
+    return n, c, planar
+
+
+class RayCaster:
+    """First intersection of rays with a list of faces (OCCT IntCurvesFace, one intersector per
+    face), tried nearest first and only where the ray can meet the face: a planar face where the
+    ray crosses its plane inside the face's bounding box, any other face where the ray crosses its
+    bounding box."""
+
+    def __init__(self, faces: list[TopoDS_Face], length: float, tol: float):
         """length: how far (mm) a ray is followed, at least the shape's size; tol: intersection
         tolerance (mm), far below the offsets the callers start their rays with."""
-        self._ix = IntCurvesFace_ShapeIntersector()
-        self._ix.Load(shape, tol)
-        self._length = length
+        self._faces = faces
+        self._ix: dict[int, IntCurvesFace_Intersector] = {}
+        self._lo, self._hi = _face_boxes(faces, tol)
+        self._length, self._tol = length, tol
+        self._n, self._c, self._planar = _planes(faces)
 
-    def first_hit(self, origin: np.ndarray, direction: np.ndarray) -> tuple[float, TopoDS_Face] | None:
-        """(distance, face) of the nearest hit at a positive distance along the ray, or None."""
+    def hits(self, origins: np.ndarray, direction: np.ndarray) -> Iterator[tuple[float, int] | None]:
+        """For each origin (n, 3) in turn, the (distance, face index) of the nearest hit at a positive
+        distance along `direction`, or None.  Lazy: a caller may stop at the first answer it needs."""
         d = direction / np.linalg.norm(direction)
+        o = np.asarray(origins, dtype=float)[:, None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0, t1 = (self._lo[None] - o) / d, (self._hi[None] - o) / d
+        # an axis the ray runs parallel to: all or nothing, by where the origin is
+        flat = np.abs(d) < 1e-300
+        inside = (self._lo[None] <= o) & (o <= self._hi[None])
+        t_near = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(t0, t1)).max(axis=2)
+        t_far = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(t0, t1)).min(axis=2)
+        crossed = (t_far >= np.maximum(t_near, 0.0)) & (t_near <= self._length)
+        # planar faces: where the ray crosses the plane, and only if that point is in the face's box
+        rate = self._n @ d
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_pl = (self._c[None] - o[:, 0] @ self._n.T) / rate[None]
+            q = o + t_pl[:, :, None] * d  # nan where the ray is parallel to the plane: not in the box
+        in_box = np.all((self._lo[None] <= q) & (q <= self._hi[None]), axis=2)
+        meets = (np.abs(rate)[None] > 1e-12) & (t_pl >= 0.0) & (t_pl <= self._length) & in_box
+        crossed = np.where(self._planar[None], meets, crossed)
+        t_near = np.where(self._planar[None], t_pl, t_near)
+        for r in range(len(o)):
+            cand = np.nonzero(crossed[r])[0]
+            yield self._nearest(o[r, 0], d, cand[np.argsort(t_near[r, cand])], t_near[r]) if len(cand) else None
+
+    def _nearest(self, origin: np.ndarray, d: np.ndarray, order: np.ndarray, t_near: np.ndarray):
         line = gp_Lin(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, d)))
-        self._ix.Perform(line, 0.0, self._length)
-        if not self._ix.IsDone() or self._ix.NbPnt() == 0:
-            return None
-        best = min(range(1, self._ix.NbPnt() + 1), key=self._ix.WParameter)
-        return float(self._ix.WParameter(best)), self._ix.Face(best)
+        best: tuple[float, int] | None = None
+        for k in order:
+            if best is not None and t_near[k] > best[0]:
+                break
+            ix = self._ix.get(int(k))
+            if ix is None:
+                ix = self._ix[int(k)] = IntCurvesFace_Intersector(self._faces[int(k)], self._tol)
+            ix.Perform(line, 0.0, self._length)
+            if not ix.IsDone():
+                raise RuntimeError(f"OCCT ray intersection failed on face {int(k)}")
+            for i in range(1, ix.NbPnt() + 1):
+                w = ix.WParameter(i)
+                if w >= 0 and (best is None or w < best[0]):
+                    best = (float(w), int(k))
+        return best
 
 
 class BoundaryDistance:
-    """Is a point within `tol` of a shape's boundary (any of its faces)?"""
+    """Is a point within `tol` of a shape's boundary (any of its faces)?  Faces are screened by
+    their bounding boxes and, for planar ones, by the distance to their plane; BRepExtrema decides
+    on the few left (mesh-made shapes have thousands of faces)."""
 
     def __init__(self, faces: list[TopoDS_Face], tol: float):
         self._faces = faces
         self._tol = tol
-        boxes = []
-        for f in faces:
-            box = Bnd_Box()
-            BRepBndLib.AddOptimal_s(f, box, False, False)
-            boxes.append(box.Get())
-        b = np.array(boxes).reshape(-1, 6)
-        self._lo, self._hi = b[:, :3] - tol, b[:, 3:] + tol
+        self._lo, self._hi = _face_boxes(faces, tol)
+        self._n, self._c, self._planar = _planes(faces)
+        self._classifiers: dict[int, tuple] = {}
 
-    def near(self, point: np.ndarray) -> bool:
-        """True when some face of the shape is within tol of the point."""
-        cand = np.nonzero(np.all((self._lo <= point) & (point <= self._hi), axis=1))[0]
+    def _in_plane_face(self, k: int, point: np.ndarray) -> bool:
+        """Planar face k: does the point (within tol of its plane) project inside the face?"""
+        if k not in self._classifiers:
+            ax3 = BRepAdaptor_Surface(self._faces[k]).Plane().Position()
+            frame = tuple(np.array(v.Coord()) for v in (ax3.Location(), ax3.XDirection(), ax3.YDirection()))
+            self._classifiers[k] = (frame, BRepTopAdaptor_FClass2d(self._faces[k], self._tol))
+        (o, x, y), fclass = self._classifiers[k]
+        return fclass.Perform(gp_Pnt2d(float((point - o) @ x), float((point - o) @ y))) != TopAbs_OUT
+
+    def faces_meeting(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Indices of the faces whose (grown) boxes meet the box lo..hi: pass them to near() for
+        points inside that box."""
+        return np.nonzero(np.all((self._lo <= hi) & (lo <= self._hi), axis=1))[0]
+
+    def near(self, point: np.ndarray, among: np.ndarray | None = None) -> bool:
+        """True when some face of the shape (of the indices `among`, default all) is within tol of the point."""
+        among = np.arange(len(self._faces)) if among is None else among
+        lo, hi, n, c, planar = self._lo[among], self._hi[among], self._n[among], self._c[among], self._planar[among]
+        ok = np.all((lo <= point) & (point <= hi), axis=1) & (~planar | (np.abs(n @ point - c) <= self._tol))
+        cand = among[ok]
         if len(cand) == 0:
             return False
+        # the common case, a point inside a planar face, without BRepExtrema (about 1 ms a call)
+        if any(self._planar[k] and self._in_plane_face(int(k), point) for k in cand):
+            return True
         vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*map(float, point))).Vertex()
         for k in cand:
             dist = BRepExtrema_DistShapeShape(vertex, self._faces[int(k)])
