@@ -66,6 +66,7 @@ class DesignResult:
     realization: Any = None
     shape: Any = None
     shape_info: dict[str, Any] = field(default_factory=dict)
+    machining: Any = None   # core.process.cnc3.Machining of a cnc3 design
 
     @property
     def labels(self) -> list[str]:
@@ -98,7 +99,8 @@ class DesignResult:
                 "verification": self.record.get("verification"),
                 "stability": design_section_summary(self.record.get("stability")),
                 "thin_material": self.record.get("thin_material"),
-                "timings": self.record.get("timings")}
+                "timings": self.record.get("timings"),
+                **({"machining": self.machining.summary()} if self.machining is not None else {})}
 
     def export(self, out_dir: str | os.PathLike, formats: Iterable[str] = ("step",), explode: float | None = None,
                plan=None) -> dict[str, Any]:
@@ -121,13 +123,21 @@ class DesignResult:
             if self.stage == "full":
                 kinds.update(export_assembly(self.parts, tmp, formats=formats, directions=self.directions,
                                              explode=explode, record=None))
+                if self.machining is not None:   # per part a STEP in its first setup's frame, for CAM
+                    from core.process.cnc3 import write_cnc_steps
+
+                    kinds["cnc_step"] = write_cnc_steps(self.parts, [p["machining"] for p in self.record["parts"]],
+                                                        tmp / "cnc")
             self.record["written"] = sorted(_relative(kinds, tmp))
             kinds["design_json"] = str(write_json(self.record, tmp / "design.json"))
+            for kind, value in kinds.items():   # paths inside the folder, so they hold after the swap
+                kinds[kind] = ([str(Path(p).relative_to(tmp)) for p in value] if isinstance(value, list)
+                               else str(Path(value).relative_to(tmp)))
             return self.record["written"]
 
         write_out_dir(plan, build)
         out = plan.path
-        return {kind: [str(out / Path(p).name) for p in value] if isinstance(value, list) else str(out / Path(value).name)
+        return {kind: [str(out / p) for p in value] if isinstance(value, list) else str(out / value)
                 for kind, value in kinds.items()}
 
 
@@ -194,7 +204,7 @@ def _candidate_models(kin) -> list:
     return models
 
 
-def _accept(final, nominal, real, clearance: float, fillet: float) -> tuple[bool, str]:
+def _accept(final, nominal, real, clearance: float, fillet: float, rounds: bool = False) -> tuple[bool, str]:
     """Is a realized candidate a valid design?  (verdict, one-line reason)
 
     * The final parts (clearance and fillets included) must pass Algorithm 1 with the requested directions,
@@ -205,19 +215,27 @@ def _accept(final, nominal, real, clearance: float, fillet: float) -> tuple[bool
     * With a clearance the nominal parts (no clearance, no fillets) must pass too: contacts are judged on
       the nominal geometry (DESIGN.md section 4.4).
     * The realization's finite-motion check (parts never collide along the path), when it ran, must pass.
+    * Rounds (cnc3's rounded teeth, or fillets with a clearance) are verified on the planar contacts
+      (`_skip_curved`): a tooth round and its pocket's are offsets of each other, C apart (touching at
+      C = 0), and fillets lie within the gap; extra contacts can only remove motions, and the finite-motion
+      check below shows they do not block the target one.
     """
     ok = bool(final.unique_coordinate_motion)
     reason = final.reason
-    if not ok and clearance > 0 and fillet > 0 and final.extra.get("planar_unique_coordinate_motion"):
-        ok = True
-        reason = ("unique coordinate motion along the requested directions on the planar contacts; the "
-                  "curved fillet faces within the clearance gap are not contacts")
+    if ok and final.extra.get("curved_contacts") == "not analysed":
+        reason += (f" (on the planar contacts; the curved {'tooth rounds' if rounds else 'fillet faces'} "
+                   "within the clearance gap are not contacts)")
     if ok and nominal is not None and not nominal.unique_coordinate_motion:
         return False, f"nominal parts: {nominal.reason}"
     motion = (getattr(real, "checks", None) or {}).get("finite_motion")
     if ok and isinstance(motion, dict) and motion.get("ok") is False:
         return False, f"parts collide along the disassembly path: {motion.get('collisions')}"
     return ok, reason
+
+
+def _skip_curved(clearance: float, fillet: float, process) -> bool:
+    """Do the final parts' curved faces come only from rounds the design made (see _accept)?"""
+    return process.cnc3 or (clearance > 0 and fillet > 0)
 
 
 def _contact_graph(kin, model) -> list[list[int]]:
@@ -274,6 +292,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
            seed: int = 0, clearance: float = 0.0, fillet: float = 0.0, protect=None, units: str = "mm",
            stage: str = "full", mesh_faces: int | None = 5000, allow_self_intersection: bool = False,
            max_candidates: int | None = None, kinematic_retries: int = 1, mode: str = "fast",
+           process: str = "default", tool_radius: float | None = None, max_setups: int | None = None,
            labels=None, colors=None, sphere=None, up=None, friction: float = 0.4,
            rank_stability: bool = False, min_thickness: float | None = None,
            allow_thin: bool = False) -> DesignResult:
@@ -293,6 +312,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     max_candidates: try at most this many ranked candidates per kinematic search (None: all);
     kinematic_retries: when every candidate fails on the real geometry, search again this many times with
                 the seed moved by SEED_STRIDE.
+    process:    "default", or "cnc3": every part cut alone by a flat end mill of radius `tool_radius` (mm)
+                in at most `max_setups` (default 3) setups; teeth sized and rounded for it by construction,
+                the final parts checked by core.fabrication.cnc3 (core.process.cnc3).
     sphere:     reference-sphere centre override for the kinematic stage (mm; None: the stage's rule).
     labels, colors: optional names and RGB colours (0..1; None entries: palette) of the parts, in part order
                 (joints from members pass theirs: core.joints.design_members).
@@ -327,6 +349,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
             raise InputError(f"--{name} must be a non-negative number of millimetres, got {val}")
     if isinstance(max_faces, bool) or int(max_faces) != max_faces or max_faces < 2:
         raise InputError(f"--max-faces must be a whole number >= 2 (faces per pair), got {max_faces}")
+    from core.process import make_process
+
+    proc = make_process(process, tool_radius, max_setups, float(clearance), float(fillet))
     d, dir_source = resolve_directions(directions, preset, parts)
     part_names, part_colors = _part_styles(labels, colors, len(d))
     solid, info = load_shape(shape, units=units, max_faces=mesh_faces, allow_self_intersection=allow_self_intersection,
@@ -340,7 +365,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         min_thickness = check_min_thickness(min_thickness, solid.bounding_box(optimal=False).diagonal)
     t_load = time.perf_counter()
     kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=int(seed), protect=protect,
-                mode=mode, sphere=sphere)
+                mode=mode, min_feature=proc.min_feature, sphere=sphere)
     t_kin = time.perf_counter()
     kin_t = dict(getattr(kin, "timings", {}) or {})
     timings: dict[str, float] = {
@@ -353,6 +378,8 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
               "clearance": float(clearance), "fillet": float(fillet), "protect": protect, "units": units,
               "stage": stage, "mesh_faces": mesh_faces, "mode": mode, "min_thickness": min_thickness,
               "allow_thin": bool(allow_thin)}
+    if proc.cnc3:
+        inputs["process"] = proc.to_dict()
     models = _candidate_models(kin)
     best_model = models[0] if models else None
     record: dict[str, Any] = {
@@ -385,6 +412,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     chosen = None
     valid_found: list = []
     rounds = 0
+    mach = None
+    mach_of: dict[int, Any] = {}   # cnc3: the machining record of each valid candidate's realization
+    stop = False
     while True:
         limit = len(models) if max_candidates is None else min(len(models), int(max_candidates))
         for rank, model in enumerate(models[:limit]):
@@ -392,38 +422,50 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
             label = {"seed": run_seed, "rank": rank}
             try:
                 real = _call(realize, solid, model, clearance=float(clearance), fillet=float(fillet), input_checked=True,
-                             min_thickness=min_thickness, allow_thin=bool(allow_thin))
+                             tooth_corner=proc.tooth_corner, min_thickness=min_thickness, allow_thin=bool(allow_thin))
             except RealizationError as exc:
                 t_real += time.perf_counter() - ta
                 tried.append({**label, "result": "realization failed", "reason": str(exc)})
                 continue
             tb = time.perf_counter()
             t_real += tb - ta
-            report = verify(list(real.parts), directions=d, gap=float(clearance))
+            skip = _skip_curved(clearance, fillet, proc)
+            report = verify(list(real.parts), directions=d, gap=float(clearance), curved=not skip)
             nominal = None
             passed = report.unique_coordinate_motion or report.extra.get("planar_unique_coordinate_motion")
             if clearance > 0 and passed and getattr(real, "nominal_parts", None):
-                nominal = verify(list(real.nominal_parts), directions=d, gap=0.0)
-            ok, why = _accept(report, nominal, real, clearance, fillet)
+                # nominal parts have no fillets; cnc3's have their touching tooth rounds
+                nominal = verify(list(real.nominal_parts), directions=d, gap=0.0, curved=not proc.cnc3)
+            ok, why = _accept(report, nominal, real, clearance, fillet, rounds=proc.cnc3)
             entry = {**label, "result": "valid" if ok else "verification failed", "reason": why}
             if nominal is not None:
                 entry["nominal_reason"] = nominal.reason
+            if ok and proc.cnc3:
+                from core.process.cnc3 import machine
+
+                mach = machine(real, solid, proc, float(info["volume"]))
+                if not mach.ok:
+                    ok, stop = False, mach.stop
+                    entry.update(result="not cuttable", reason=mach.reason)
             t_ver += time.perf_counter() - tb
             tried.append(entry)
             if ok:
                 valid_found.append((rank, model, real, report, nominal, why))
+                mach_of[id(real)] = mach
                 if len(valid_found) >= (design_section.RANK_CANDIDATES if rank_stability else 1):
                     break
+            if stop:   # the setup count comes from the directions: no other candidate can do better
+                break
         if valid_found:
             chosen = valid_found[0]
-        if chosen is not None or rounds >= kinematic_retries or not models:
+        if chosen is not None or stop or rounds >= kinematic_retries or not models:
             break
         # every candidate of this search failed on the real geometry: search again with other seeds
         rounds += 1
         run_seed = int(seed) + SEED_STRIDE * rounds
         tk = time.perf_counter()
         kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=run_seed, protect=protect,
-                    mode=mode, sphere=sphere)
+                    mode=mode, min_feature=proc.min_feature, sphere=sphere)
         timings["kinematic"] += time.perf_counter() - tk
         models = _candidate_models(kin)
         record["kinematic_reruns"] = record.get("kinematic_reruns", []) + [_sd(kin)]
@@ -462,4 +504,10 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume), "held": held}
                for s, held in zip(solids, record["held"])],
         shape_volume=float(info["volume"]), stability=stab)
-    return DesignResult(parts=solids, valid=True, reason=reason, report=report, realization=real, **common)
+    mach = mach_of.get(id(real))   # the chosen candidate's (stability ranking may pick another valid one)
+    if mach is not None:
+        record["machining"] = {"ok": mach.ok, "reason": mach.reason, "volumes": mach.volumes, "check": mach.check}
+        for rec, part in zip(mach.per_part, record["parts"]):
+            part["machining"] = rec
+    return DesignResult(parts=solids, valid=True, reason=reason, report=report, realization=real,
+                        machining=mach, **common)

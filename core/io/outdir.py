@@ -119,7 +119,8 @@ def check_out_dir(out: str | os.PathLike) -> OutDirPlan:
     if entries and previous is None:
         raise OutDirError(f"--out {raw} holds {len(entries)} entries but no CoordAsm design.json; give an empty "
                           "or new folder (files CoordAsm did not write are never replaced)")
-    foreign = [e for e in entries if e not in (previous or [])]
+    ours = {Path(n).parts[0] for n in previous or []}   # a sub-folder we wrote (cnc/) is ours too
+    foreign = [e for e in entries if e not in ours]
     swap = parent_ok
     if swap and any(not os.path.isfile(p / f) or os.path.islink(p / f) for f in foreign):
         swap = False  # a foreign folder or link cannot be hard-linked into the new folder: replace in place
@@ -196,8 +197,9 @@ def _commit_in_place(plan: OutDirPlan, stage: Path, names: list[str]) -> None:
         if name not in names and (out / name).exists():
             os.remove(out / name)
     for name in sorted(names, key=lambda n: n == DESIGN_JSON):
+        (out / name).parent.mkdir(parents=True, exist_ok=True)
         os.replace(stage / name, out / name)
-    os.rmdir(stage)
+    shutil.rmtree(stage)
 
 
 def _umask() -> int:

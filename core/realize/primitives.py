@@ -86,12 +86,16 @@ def box_halfspaces(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return np.vstack([np.eye(3), -np.eye(3)]), np.concatenate([hi, -lo])
 
 
-def cone_solid(partition: ConePartition, i: int, lo: np.ndarray, hi: np.ndarray, shift: float) -> bd.Solid:
-    """F_i shifted in by `shift` (mm) and cut to the box; shifted cones get an apex cap (_apex_cap)."""
+def cone_solid(partition: ConePartition, i: int, lo: np.ndarray, hi: np.ndarray, shift: float,
+               cap_three: bool = True) -> bd.Solid:
+    """F_i shifted in by `shift` (mm) and cut to the box; shifted cones get an apex cap (_apex_cap).
+
+    cap_three=False caps only cones of 4+ planes: 3 shifted planes still meet in one vertex (no
+    micro-edges), and the cap's face, normal to the cone's axis, is one no cnc3 setup can cut."""
     a1, b1 = cone_halfspaces(partition, i, shift)
     a2, b2 = box_halfspaces(lo, hi)
     a, b = np.vstack([a1, a2]), np.concatenate([b1, b2])
-    if shift > 0:
+    if shift > 0 and (cap_three or len(a1) >= 4):
         a, b = _apex_cap(a, b, partition.center, shift, len(a1))
     return convex_from_halfspaces(a, b)
 
@@ -116,15 +120,47 @@ def _apex_cap(a: np.ndarray, b: np.ndarray, center: np.ndarray, shift: float, n_
     return np.vstack([a, -axis]), np.append(b, -float(axis @ center) - depth)
 
 
-def frame_box(f: ToothFrame, hu: float, hv: float, s0: float, s1: float) -> bd.Solid:
-    """{|u| <= hu, |v| <= hv, s0 <= s <= s1} as an OCCT box in the tooth frame (exact, no hull)."""
+def frame_box(f: ToothFrame, hu: float, hv: float, s0: float, s1: float, corner: float = 0.0) -> bd.Solid:
+    """{|u| <= hu, |v| <= hv, s0 <= s <= s1} as an OCCT box in the tooth frame (exact, no hull).
+
+    corner (mm) > 0 rounds the 4 edges along the sweep w with that radius (a rounded-rectangle prism,
+    still convex and inside the box; the cnc3 process: core.process.options.Process.tooth_corner)."""
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
     from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
 
+    if corner > 0:
+        return _rounded_prism(f, hu, hv, s0, s1, corner)
     y = np.cross(f.w, f.u)  # the box's own y axis (= +-v)
-    corner = f.p0 - hu * f.u - hv * y + s0 * f.w
-    ax = gp_Ax2(gp_Pnt(*map(float, corner)), gp_Dir(*map(float, f.w)), gp_Dir(*map(float, f.u)))
+    origin = f.p0 - hu * f.u - hv * y + s0 * f.w
+    ax = gp_Ax2(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, f.w)), gp_Dir(*map(float, f.u)))
     return bd.Solid(BRepPrimAPI_MakeBox(ax, 2 * hu, 2 * hv, s1 - s0).Solid())
+
+
+def _rounded_prism(f: ToothFrame, hu: float, hv: float, s0: float, s1: float, r: float) -> bd.Solid:
+    """The rounded rectangle (half extents hu, hv, corner radius r) at s0 swept to s1 along w; one
+    prism of an exact wire (lines and circle arcs), ~10x faster than filleting a box."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
+    from OCP.GC import GC_MakeArcOfCircle
+    from OCP.gp import gp_Pnt, gp_Vec
+
+    if r >= min(hu, hv) * (1 - 1e-9):
+        raise ValueError(f"corner radius {r} mm does not fit a tooth of half extents {hu}, {hv} mm")
+    y = np.cross(f.w, f.u)
+    o = f.p0 + s0 * f.w
+
+    def pnt(a: float, b: float) -> gp_Pnt:
+        return gp_Pnt(*map(float, o + a * f.u + b * y))
+
+    centres = [(hu - r, hv - r), (r - hu, hv - r), (r - hu, r - hv), (hu - r, r - hv)]
+    arcs = [[(cx + r * np.cos(0.5 * np.pi * (k + t)), cy + r * np.sin(0.5 * np.pi * (k + t))) for t in (0.0, 0.5, 1.0)]
+            for k, (cx, cy) in enumerate(centres)]
+    wire = BRepBuilderAPI_MakeWire()
+    for k, (p0, pm, p1) in enumerate(arcs):
+        wire.Add(BRepBuilderAPI_MakeEdge(GC_MakeArcOfCircle(pnt(*p0), pnt(*pm), pnt(*p1)).Value()).Edge())
+        wire.Add(BRepBuilderAPI_MakeEdge(pnt(*p1), pnt(*arcs[(k + 1) % 4][0])).Edge())
+    face = BRepBuilderAPI_MakeFace(wire.Wire(), True).Face()
+    return bd.Solid(BRepPrimAPI_MakePrism(face, gp_Vec(*map(float, (s1 - s0) * f.w))).Shape())
 
 
 def owner_prism_points(pair: PairInterface, tooth: Tooth, clearance: float) -> np.ndarray:
@@ -152,31 +188,40 @@ class Primitives:
 
 
 def build_primitives(model: InterfaceModel, partition: ConePartition, lo: np.ndarray, hi: np.ndarray,
-                     clearance: float = 0.0) -> Primitives:
-    """Exact convex solids for every cone and tooth; lo/hi bound the box B (mm)."""
+                     clearance: float = 0.0, corner: float = 0.0) -> Primitives:
+    """Exact convex solids for every cone and tooth; lo/hi bound the box B (mm).
+
+    corner (mm): nominal corner radius r0 of every tooth footprint; the tooth keeps r0 - c/2 and its
+    hole gets r0 + c/2 about the same axes, so the gap stays c around the rounds too."""
     k = model.n_parts
     h = clearance / 2
-    cones = [cone_solid(partition, i, lo, hi, h) for i in range(k)]
+    cones = [cone_solid(partition, i, lo, hi, h, cap_three=corner <= 0) for i in range(k)]  # corner > 0: cnc3
     own: list[list[bd.Solid]] = [[] for _ in range(k)]
     holes: list[list[bd.Solid]] = [[] for _ in range(k)]
     for ref, pair, tooth in iter_teeth(model):
         # the hole's base goes past the non-owner's shifted plane (s = +c/2) into the owner's side
         ext = h + 0.25 * min(tooth.half_u, tooth.half_v, tooth.depth)
         f = tooth_frame(pair, tooth)
-        own[ref.owner].append(frame_box(f, tooth.half_u - h, tooth.half_v - h, -h, tooth.depth - h))
-        holes[ref.other].append(frame_box(f, tooth.half_u + h, tooth.half_v + h, -ext, tooth.depth + h))
+        own[ref.owner].append(frame_box(f, tooth.half_u - h, tooth.half_v - h, -h, tooth.depth - h,
+                                        corner - h if corner > 0 else 0.0))
+        holes[ref.other].append(frame_box(f, tooth.half_u + h, tooth.half_v + h, -ext, tooth.depth + h,
+                                          corner + h if corner > 0 else 0.0))
     return Primitives(cones, own, holes, (lo, hi))
 
 
 def primitive_planes(prims: Primitives) -> list[tuple[np.ndarray, float]]:
     """Every plane (unit n, d with n.x = d) of the cones and teeth, the box's excluded."""
     from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_Plane
 
     lo, hi = prims.box
     out: list[tuple[np.ndarray, float]] = []
     for solid in prims.cones + [s for ss in prims.own + prims.holes for s in ss]:
         for f in solid.faces():
-            pl = BRepAdaptor_Surface(f.wrapped).Plane()
+            ad = BRepAdaptor_Surface(f.wrapped)
+            if ad.GetType() != GeomAbs_Plane:
+                continue  # the rounds of rounded teeth (cnc3)
+            pl = ad.Plane()
             d, o = pl.Axis().Direction(), pl.Location()
             n = np.array([d.X(), d.Y(), d.Z()])
             e = float(n @ np.array([o.X(), o.Y(), o.Z()]))
