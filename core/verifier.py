@@ -76,6 +76,7 @@ def _verify(parts, directions, gap: float, reference, curved: bool = True) -> Mo
     report = analyze(detection.contacts, len(solids), directions=d, reference=reference)
     t_lp = time.perf_counter()
     _withhold_for_unsupported(report, detection.unsupported)
+    report.detection = detection
     report.extra.update({
         "labels": [p.label for p in loaded],
         "unsupported_contacts": detection.unsupported,

@@ -74,6 +74,8 @@ class MotionReport:
     certificate: dict[str, Any] = field(default_factory=dict)
     sigma_ratio: float = 0.0                    # sigma_min / sigma_max of the projected sliding rows
     extra: dict[str, Any] = field(default_factory=dict)
+    # core.verify's ContactDetection (polygons and point contacts), for callers that reuse it; not in to_dict
+    detection: Any = field(default=None, repr=False, compare=False)
 
     def __bool__(self) -> bool:
         return self.unique_coordinate_motion

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from core.physics.geometry import PartGeometry
 from core.physics.setting import GROUND_REL_TOL, floor_contacts, unit_up
 from core.physics.stability import StabilityReport, stability, verdict_line
 
@@ -27,44 +28,39 @@ def check_options(up, friction: float) -> np.ndarray:
     return unit_up(DEFAULT_UP if up is None else up)
 
 
-def stands_on_floor(solids, up: np.ndarray) -> bool:
+def stands_on_floor(geom: PartGeometry, up: np.ndarray) -> bool:
     """Is the centre of mass of all parts above the convex hull of their floor points?"""
     import shapely
-    from build123d import CenterOf
 
-    lo = np.min([tuple(s.bounding_box().min) for s in solids], axis=0)
-    hi = np.max([tuple(s.bounding_box().max) for s in solids], axis=0)
-    length = float(np.linalg.norm(hi - lo))
-    hulls, _ = floor_contacts(solids, up, length)
+    hulls, _ = floor_contacts(geom, up)
     pts = np.vstack(hulls)
-    vols = np.array([s.volume for s in solids])
-    com = (vols[:, None] * np.array([tuple(s.center(CenterOf.MASS)) for s in solids])).sum(axis=0) / vols.sum()
+    com = (geom.volumes[:, None] * geom.centroids).sum(axis=0) / geom.volumes.sum()
     u = np.cross(up, [1.0, 0, 0] if abs(up[0]) < 0.9 else [0, 1.0, 0])
     u /= np.linalg.norm(u)
     v = np.cross(up, u)
     hull = shapely.MultiPoint(np.column_stack([pts @ u, pts @ v])).convex_hull
-    return bool(hull.buffer(GROUND_REL_TOL * length).covers(shapely.Point(com @ u, com @ v)))
+    return bool(hull.buffer(GROUND_REL_TOL * geom.length).covers(shapely.Point(com @ u, com @ v)))
 
 
-def _lowest_part(solids, up: np.ndarray) -> int:
-    from core.realize.motion_check import triangulate
-
-    return int(np.argmin([float((triangulate(s, 1e-2 * max(s.bounding_box().diagonal, 1e-9))[0] @ up).min())
-                          for s in solids]))
+def _lowest_part(geom: PartGeometry, up: np.ndarray) -> int:
+    return int(np.argmin([float((c @ up).min()) for c in geom.clouds()]))
 
 
-def design_stability(solids, directions, up, friction: float, gap: float, floor: bool = True
-                     ) -> tuple[StabilityReport, str]:
+def design_stability(solids, directions, up, friction: float, gap: float, floor: bool = True,
+                     contacts=None) -> tuple[StabilityReport, str]:
     """(the report, the support in words) for designed parts; floor=False skips the floor (for the tilt
-    range of the joint itself: a frictionless floor lets any tilt slide the whole assembly)."""
+    range of the joint itself: a frictionless floor lets any tilt slide the whole assembly).
+    contacts: the parts' ContactDetection at this gap when already known (the design's final verify)."""
     up = unit_up(up)
+    geom = PartGeometry.of(solids)
     d = None if directions is None else np.asarray(directions, dtype=float)
+    common = dict(up=up, friction=friction, gap=gap, contacts=contacts, geometry=geom)
     if d is not None and np.any(np.linalg.norm(d, axis=1) < 1e-12):
-        return stability(solids, d, up=up, friction=friction, gap=gap), "held parts (zero directions)"
-    if floor and stands_on_floor(solids, up):
-        return stability(solids, d, up=up, ground=True, friction=friction, gap=gap), "floor"
-    low = _lowest_part(solids, up)
-    report = stability(solids, d, up=up, held=[low], friction=friction, gap=gap)
+        return stability(solids, d, **common), "held parts (zero directions)"
+    if floor and stands_on_floor(geom, up):
+        return stability(solids, d, ground=True, **common), "floor"
+    low = _lowest_part(geom, up)
+    report = stability(solids, d, held=[low], **common)
     return report, f"stand: part {low + 1} (the lowest) held"
 
 
@@ -100,11 +96,11 @@ def choose(valid: list[tuple], evaluate) -> tuple:
     """The valid candidate to keep, with its stability section appended.
 
     valid: (rank, model, realization, report, nominal, reason) tuples in kinematic rank order;
-    evaluate(parts) -> (StabilityReport, support).  One candidate: it is kept.  Several (ranking asked for):
+    evaluate(parts, report) -> (StabilityReport, support), report the parts' final MotionReport.  One candidate: it is kept.  Several (ranking asked for):
     the first by rank_key, ties keeping the kinematic order; every candidate's verdict goes into the section."""
     scored = []
     for cand in valid:
-        report, support = evaluate(list(cand[2].parts))
+        report, support = evaluate(list(cand[2].parts), cand[3])
         scored.append((rank_key(report), cand, section(report, support)))
     best = min(range(len(scored)), key=lambda k: scored[k][0])
     _, cand, sec = scored[best]

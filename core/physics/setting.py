@@ -13,6 +13,7 @@ import numpy as np
 
 from core.errors import InputError
 from core.kinematics.contact_set import PointContacts
+from core.physics.geometry import PartGeometry
 
 GROUND_REL_TOL = 3e-3   # points within this fraction of the bbox diagonal of the lowest one touch the floor
                         # (a scanned base is flat only to scan precision: the bunny's two base parts differ by 0.5 mm)
@@ -78,15 +79,14 @@ def held_parts(n_parts: int, directions: np.ndarray | None, held) -> list[int]:
     return sorted(out)
 
 
-def floor_contacts(solids, up: np.ndarray, length: float) -> tuple[list[np.ndarray], list[int]]:
+def floor_contacts(geom: PartGeometry, up: np.ndarray) -> tuple[list[np.ndarray], list[int]]:
     """Per part touching the floor: the convex-hull vertices of its points within GROUND_REL_TOL * L of
     the lowest point of the assembly, projected onto the floor plane.  Tessellation nodes include every
     B-rep vertex, so polyhedral parts get their exact bottom polygons."""
     from scipy.spatial import ConvexHull, QhullError
 
-    from core.realize.motion_check import triangulate
-
-    clouds = [triangulate(s, 1e-3 * length)[0] for s in solids]
+    clouds = geom.clouds()
+    length = geom.length
     lowest = min(float((c @ up).min()) for c in clouds)
     tol = GROUND_REL_TOL * length
     u = np.cross(up, [1.0, 0, 0] if abs(up[0]) < 0.9 else [0, 1.0, 0])
@@ -109,12 +109,10 @@ def floor_contacts(solids, up: np.ndarray, length: float) -> tuple[list[np.ndarr
     return hulls, parts
 
 
-def build_setting(solids, contacts: PointContacts, region_gap: np.ndarray, *, directions, held, ground: bool,
-                  up, density: float) -> Setting:
+def build_setting(geom: PartGeometry, contacts: PointContacts, region_gap: np.ndarray, *, directions, held,
+                  ground: bool, up, density: float) -> Setting:
     """Merge held parts into the support body, add the floor contacts, compute masses."""
-    from build123d import CenterOf
-
-    k = len(solids)
+    k = len(geom.solids)
     up = unit_up(up)
     if not np.isfinite(density) or density <= 0:
         raise InputError(f"density must be a positive number (mass per mm^3), got {density}")
@@ -129,11 +127,9 @@ def build_setting(solids, contacts: PointContacts, region_gap: np.ndarray, *, di
     free = np.array([p for p in range(k) if p not in hold], dtype=int)
     body = np.full(k, len(free), dtype=int)
     body[free] = np.arange(len(free))
-    mass = np.array([density * s.volume for s in solids])
-    centroid = np.array([tuple(s.center(CenterOf.MASS)) for s in solids])
-    lo = np.min([tuple(s.bounding_box().min) for s in solids], axis=0)
-    hi = np.max([tuple(s.bounding_box().max) for s in solids], axis=0)
-    length = float(np.linalg.norm(hi - lo))
+    mass = density * geom.volumes
+    centroid = geom.centroids.copy()
+    length = geom.length
 
     bi, bj = body[contacts.part_i], body[contacts.part_j]
     keep = bi != bj  # both held: internal to the support
@@ -144,7 +140,7 @@ def build_setting(solids, contacts: PointContacts, region_gap: np.ndarray, *, di
     region = [contacts.region[keep]]
     if ground:
         next_region = int(contacts.region.max()) + 1 if len(contacts) else 0
-        for hull, part in zip(*floor_contacts(solids, up, length)):
+        for hull, part in zip(*floor_contacts(geom, up)):
             pos.append(hull)
             nrm.append(np.tile(up, (len(hull), 1)))  # the floor pushes along +up: from the floor into the part
             b_i.append(np.full(len(hull), body[part]))

@@ -15,6 +15,7 @@ import numpy as np
 
 from core.errors import InputError
 from core.physics.equilibrium import Forces, force_system, frictionless, min_friction, with_friction
+from core.physics.geometry import PartGeometry
 from core.physics.play import PartPlay, play
 from core.physics.settle import settle
 from core.physics.setting import GROUND, Setting, build_setting, unit_up
@@ -218,7 +219,7 @@ def _pair_forces(setting: Setting, forces: Forces, index: np.ndarray, labels: li
 
 def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: bool | None = None,
               friction: float = 0.4, density: float = 1.0, gap: float = 0.0, labels: list[str] | None = None,
-              contacts=None) -> StabilityReport:
+              contacts=None, geometry: PartGeometry | None = None) -> StabilityReport:
     """Does the assembly hold under gravity (-up)?
 
     parts:      files (STEP with K solids, BREP, several files) and/or shapes, in part order.
@@ -228,7 +229,9 @@ def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: boo
     ground:     rest the assembly on a floor under its lowest points; None (default): only when no part is
                 held.  friction: Coulomb mu for `holds` (>= 0); density: mass per mm^3 (> 0).
     gap:        mm; faces up to this far apart are contacts with that gap (clearance), as in verify.
-    contacts:   an optional ContactDetection of these parts with this gap (skips detection).
+    contacts:   an optional ContactDetection of these parts with this gap (skips detection; a design passes
+                its final verification's, `MotionReport.detection`).
+    geometry:   an optional PartGeometry of these parts (volumes, centroids, point clouds computed once).
     """
     from core.contacts.planar import detect_contacts
     from core.io.parts import load_parts
@@ -251,7 +254,8 @@ def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: boo
         ground = held is None and (d is None or not np.any(np.linalg.norm(d, axis=1) < 1e-12))
     detection = contacts if contacts is not None else detect_contacts(solids, gap=gap)
     region_gap = np.array([r["separation"] for r in detection.regions] + [0.0])
-    setting = build_setting(solids, detection.contacts, region_gap, directions=d, held=held, ground=ground,
+    geom = geometry if geometry is not None else PartGeometry.of(solids)
+    setting = build_setting(geom, detection.contacts, region_gap, directions=d, held=held, ground=ground,
                             up=up, density=density)
     t_setup = time.perf_counter()
     report = analyse_setting(setting, d, friction, labels, t0, t_setup)
