@@ -104,6 +104,23 @@ def test_settling_removes_self_stress():
     assert r.min_friction == pytest.approx(np.tan(np.radians(20.0)), rel=0.01)
 
 
+@pytest.mark.parametrize("layout", ["across", "along"])
+def test_two_blocks_sliding_at_once_need_tan_theta(layout):
+    """Two free blocks on one held incline, side by side across the slope or one behind the other along it:
+    both slide at once, each still rests on the incline after settling, and mu* = tan(theta) (by hand:
+    each block's weight splits into m g sin(theta) along the slope and m g cos(theta) into it)."""
+    theta = 25.0
+    if layout == "across":
+        blocks = [box((-10, -20, 0), (10, 0, 10)), box((-10, 0, 0), (10, 20, 10))]
+    else:
+        blocks = [box((-20, -10, 0), (0, 10, 10)), box((0, -10, 0), (20, 10, 10))]
+    r = core.stability([box((-50, -50, -10), (50, 50, 0))] + blocks, held=[0], up=tilted_up(theta))
+    assert r.min_friction == pytest.approx(np.tan(np.radians(theta)), rel=0.01)
+    load = {tuple(sorted(p["pair"])): p["normal_force"] for p in r.contact_forces}
+    for k in (2, 3):  # each block presses on the incline with m g cos(theta), m = 20 x 20 x 10
+        assert load[(1, k)] == pytest.approx(4000.0 * np.cos(np.radians(theta)), rel=0.02)
+
+
 def test_square_peg_play_is_2g_over_l():
     g, depth, side = 0.25, 8.0, 20.0  # a short wide peg: tilting (2g/L) beats twisting (2g/side)
     block = box((-30, -30, -20), (30, 30, -20 + 5 + depth)).cut(
