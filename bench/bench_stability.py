@@ -1,6 +1,6 @@
 """Stability time against contact count: core.physics on a 15-part chain, 100 to 10,000 point contacts.
 
-    .venv/bin/python bench/bench_stability.py [--quick]
+    .venv/bin/python bench/bench_stability.py [--quick] [--design 15]
 
 The assembly: 15 unit-mass square pegs in a row, part a sitting in a blind square hole of part a+1 (open
 along +z, the last part held), so the unique motion lifts every part, each faster than the next.  The side
@@ -65,6 +65,8 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="three sizes only")
+    ap.add_argument("--design", type=int, default=0, metavar="K",
+                    help="also a row for a real design: core.design('sphere', parts=K) (15 for the issue's target)")
     args = ap.parse_args()
     sizes = [2, 4] if args.quick else [2, 4, 6, 10, 12]
     tilts = {"20 deg (mu* = 0)": 20.0, "100 deg (mu* > 0)": 100.0}
@@ -88,6 +90,29 @@ def main() -> None:
                 print(f"{r.n_contacts:>9} {name:>18} {med:>8.3f} {t['motion']:>7.3f} {t['frictionless']:>6.3f} "
                       f"{t['friction']:>8.3f} {t['tilt']:>6.3f} {t['play']:>6.3f} {mu:>8} {str(r.holds):>5}",
                       flush=True)
+        if args.design:
+            design_row(args.design)
+
+
+def design_row(k: int) -> None:
+    """Stability of a real K-part sphere design, as the design computes it (reusing its verify's contacts)."""
+    import core
+    from core.physics.design_section import DEFAULT_UP, design_stability
+
+    result = core.design("sphere", parts=k)
+    parts, d = list(result.parts), result.directions
+    runs = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        r, support = design_stability(parts, d, DEFAULT_UP, 0.4, 0.0, contacts=result.report.detection)
+        runs.append((time.perf_counter() - t0, r))
+    r = runs[0][1]
+    t = {key: statistics.median(rr.timings[key] for _, rr in runs) for key in r.timings}
+    mu = "none" if r.min_friction is None else f"{r.min_friction:.4f}"
+    name = f"sphere K={k} ({support})"
+    print(f"{r.n_contacts:>9} {name:>18} {statistics.median(x for x, _ in runs):>8.3f} {t['motion']:>7.3f} "
+          f"{t['frictionless']:>6.3f} {t['friction']:>8.3f} {t['tilt']:>6.3f} {t['play']:>6.3f} {mu:>8} "
+          f"{str(r.holds):>5}   (total includes setup {t['setup']:.3f} s: geometry, floor, setting)", flush=True)
 
 
 if __name__ == "__main__":
