@@ -8,6 +8,7 @@ The public entry points import their stage lazily, so `import core` stays cheap:
 * `core.design([member, member, ...], directions=None, ...)`: a joint of 2-6 members (Solids, core.joints.Member
   or STEP files), one part per member; directions default to the member axes (core.joints).
 * `core.stability(parts, directions=None, up=(0, 0, 1), ...)`: does the assembly hold under its weight.
+* `core.explore(shape, parts=K, out=DIR, budget=N, ...)`: many designs on Dask, ranked (core.explore).
 """
 from __future__ import annotations
 
@@ -46,3 +47,12 @@ def stability(*args, **kwargs):
     from core.physics.stability import stability as _stability
 
     return _stability(*args, **kwargs)
+
+
+def __getattr__(name: str):
+    # `core.explore` is a package and, called, its explore(): importing it here keeps `import core` cheap
+    if name == "explore":
+        import importlib
+
+        return importlib.import_module("core.explore")
+    raise AttributeError(f"module 'core' has no attribute {name!r}")

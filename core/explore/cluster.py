@@ -1,0 +1,68 @@
+"""The Dask cluster of an exploration: a LocalCluster on this machine, or an existing scheduler.
+
+Local: one single-threaded worker process per core (OCCT work is CPU-bound and holds the GIL), started
+with SIGINT ignored so that Ctrl-C reaches only the client, which then stops the run cleanly.  The
+scheduler reruns a task whose worker died once (`ALLOWED_FAILURES`); on the second death the candidate
+is recorded as failed.  A remote scheduler is checked with a short TCP connect before any work.
+"""
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import signal
+import socket
+from typing import Iterator
+from urllib.parse import urlparse
+
+from core.errors import InputError
+
+CONNECT_TIMEOUT = 3.0   # s, for the reachability check of --scheduler
+ALLOWED_FAILURES = 1    # worker deaths a task survives; the next one marks it failed (KilledWorker)
+
+
+def check_scheduler(address: str) -> tuple[str, int]:
+    """(host, port) of tcp://HOST:PORT, or InputError when it is malformed or nothing listens there."""
+    u = urlparse(address)
+    if u.scheme != "tcp" or not u.hostname or not u.port:
+        raise InputError(f"--scheduler {address!r}: give the scheduler's address as tcp://HOST:PORT")
+    try:
+        with socket.create_connection((u.hostname, u.port), timeout=CONNECT_TIMEOUT):
+            pass
+    except OSError as exc:
+        raise InputError(f"--scheduler {address}: cannot connect ({exc.strerror or exc}); start it with "
+                         "`dask scheduler` or run without --scheduler") from None
+    return u.hostname, u.port
+
+
+def check_workers(workers: int | None) -> int:
+    n = (os.cpu_count() or 1) if workers is None else workers
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise InputError(f"--workers must be a whole number >= 1, got {workers!r}")
+    return n
+
+
+@contextlib.contextmanager
+def open_client(workers: int | None = None, scheduler: str | None = None) -> Iterator:
+    """A distributed.Client on a new LocalCluster (`workers` processes) or on `scheduler`; closed on exit."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        check_scheduler(scheduler)
+        with Client(scheduler, timeout=f"{int(CONNECT_TIMEOUT * 4)}s") as client:
+            yield client
+        return
+    n = check_workers(workers)
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # the worker processes inherit "ignore"
+    try:
+        with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    try:
+        with Client(cluster) as client:
+            yield client
+    finally:
+        cluster.close()
