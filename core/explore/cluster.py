@@ -57,7 +57,7 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # the worker processes inherit "ignore"
     try:
         with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                                    silence_logs=logging.ERROR)
     finally:
         signal.signal(signal.SIGINT, previous)
