@@ -237,3 +237,17 @@ def test_pareto_against_brute_force():
     assert got == want
     layers = fronts(rows, ["sliding_area", "time"])
     assert {r["id"] for r in layers[0]} == want and sum(len(f) for f in layers) == len(valid)
+
+
+def test_member_sets_are_the_axes_then_tilted_neighbours():
+    from itertools import islice
+
+    from core.explore.candidates import NEIGHBOUR_DEG, direction_sets
+
+    axes = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]])
+    sets = list(islice(direction_sets(3, np.random.default_rng(0), member_axes=axes), 4))
+    assert sets[0][0] == "members" and np.allclose(sets[0][1], axes)
+    for name, d in sets[1:]:
+        assert name.startswith("members tilt")
+        angles = np.degrees(np.arccos(np.clip(np.sum(d * axes, axis=1), -1, 1)))
+        assert np.allclose(angles, NEIGHBOUR_DEG)
