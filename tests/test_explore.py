@@ -251,3 +251,6 @@ def test_member_sets_are_the_axes_then_tilted_neighbours():
         assert name.startswith("members tilt")
         angles = np.degrees(np.arccos(np.clip(np.sum(d * axes, axis=1), -1, 1)))
         assert np.allclose(angles, NEIGHBOUR_DEG)
+    held = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 0]])  # a held member keeps its zero direction
+    _, d = list(islice(direction_sets(3, np.random.default_rng(0), member_axes=held), 2))[1]
+    assert not d[2].any() and np.allclose(np.linalg.norm(d[:2], axis=1), 1.0)

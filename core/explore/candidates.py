@@ -70,12 +70,15 @@ def candidate_id(params: dict[str, Any]) -> str:
 
 
 def _unit(d: np.ndarray) -> np.ndarray:
-    return d / np.linalg.norm(d, axis=1, keepdims=True)
+    """Rows scaled to length 1; a zero row (a held part) stays zero."""
+    n = np.linalg.norm(d, axis=1, keepdims=True)
+    return np.divide(d, n, out=np.zeros_like(d, dtype=float), where=n > 0)
 
 
 def min_angle_deg(d: np.ndarray) -> float:
     """Smallest angle (degrees) between two directions of the set."""
     u = _unit(np.asarray(d, float))
+    u = u[np.linalg.norm(u, axis=1) > 0]  # a held part has no direction to be near
     c = np.clip(u @ u.T, -1.0, 1.0)
     np.fill_diagonal(c, -1.0)
     return float(np.degrees(np.arccos(c.max())))
@@ -129,9 +132,13 @@ def preset_sets(k: int) -> list[tuple[str, np.ndarray]]:
 
 
 def tilted(axes: np.ndarray, rng: np.random.Generator, degrees: float = NEIGHBOUR_DEG) -> np.ndarray:
-    """Each axis turned by `degrees` about a random axis perpendicular to it (a neighbouring set)."""
+    """Each axis turned by `degrees` about a random axis perpendicular to it (a neighbouring set); a held
+    member (zero axis) stays held."""
     out = []
     for a in _unit(np.asarray(axes, float)):
+        if not a.any():
+            out.append(a)
+            continue
         p = np.cross(a, rng.normal(size=3))
         p /= np.linalg.norm(p)
         t = np.radians(degrees)
