@@ -92,10 +92,14 @@ def best(rows: list[dict[str, Any]], objectives: list[str]) -> dict[str, Any] | 
     return front[0] if front else None
 
 
-def describe(row: dict[str, Any], objectives: list[str]) -> str:
-    """"sliding_area 1234, time 8.1 s" for a row."""
+UNITS = {"sliding_area": " mm2", "contact_area": " mm2", "time": " s", "min_thickness": " mm"}
+
+
+def describe(row: dict[str, Any], objectives: list[str], sep: str = ", ") -> str:
+    """"sliding_area 1234 mm2, time 8.1 s" for a row."""
     parts = []
     for name in objectives:
         v = row.get(OBJECTIVES[name][0])
-        parts.append(f"{name} {v:.4g}" if isinstance(v, float) else f"{name} {v}")
-    return ", ".join(parts)
+        text = "-" if v is None else (f"{v:.4g}" if isinstance(v, float) else str(v))
+        parts.append(f"{name} {text}{UNITS.get(name, '') if v is not None else ''}")
+    return sep.join(parts)

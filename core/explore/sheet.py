@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from core.explore.ranking import OBJECTIVES
+from core.explore.ranking import describe
 
 COLUMNS = 4
 CAPTION_PX = 84   # caption height under each picture
@@ -18,7 +18,7 @@ def _caption(row: dict[str, Any], rank: int, front: int, objectives: list[str]) 
     where = "Pareto set" if front == 1 else f"front {front}"
     lines = [f"#{rank} {row['id'][:8]} ({where})  K={row['parts']}  seed {row['seed']}  teeth {row['max_faces']}",
              f"{row['source']}",
-             "  ".join(f"{n} {fmt(row.get(OBJECTIVES[n][0]))}" for n in objectives)]
+             describe(row, objectives, sep="  ")]
     extra = [(k, row.get(k)) for k in ("thin_parts", "setups", "mu_star") if row.get(k) is not None]
     if extra:
         lines.append("  ".join(f"{k} {fmt(v)}" for k, v in extra))
