@@ -222,7 +222,7 @@ def test_candidates_are_stable_distinct_and_well_spread():
 
 
 def test_pareto_against_brute_force():
-    from core.explore.ranking import fronts, pareto
+    from core.explore.ranking import best, fronts, pareto
 
     rng = np.random.default_rng(3)
     rows = [{"id": f"{i:02d}", "valid": bool(rng.random() > 0.2), "sliding_area": float(rng.integers(0, 6)),
@@ -237,6 +237,7 @@ def test_pareto_against_brute_force():
     assert got == want
     layers = fronts(rows, ["sliding_area", "time"])
     assert {r["id"] for r in layers[0]} == want and sum(len(f) for f in layers) == len(valid)
+    assert best(rows, ["sliding_area", "time"])["id"] == pareto(rows, ["sliding_area", "time"])[0]["id"]
 
 
 def test_member_sets_are_the_axes_then_tilted_neighbours():

@@ -87,9 +87,10 @@ def fronts(rows: list[dict[str, Any]], objectives: list[str]) -> list[list[dict[
 
 
 def best(rows: list[dict[str, Any]], objectives: list[str]) -> dict[str, Any] | None:
-    """The best row (lexicographic in the objectives), or None if no row can be ranked."""
-    front = pareto(rows, objectives)
-    return front[0] if front else None
+    """The best row (lexicographic in the objectives, so a member of the Pareto set), or None if no row
+    can be ranked.  Linear in the rows: the progress line asks after every result."""
+    scored = [(c, r["id"], r) for r in rows if (c := _cost(r, objectives)) is not None]
+    return min(scored, key=lambda x: (x[0], x[1]))[2] if scored else None
 
 
 UNITS = {"sliding_area": " mm2", "contact_area": " mm2", "time": " s", "min_thickness": " mm"}
