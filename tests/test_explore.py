@@ -24,7 +24,6 @@ from core.cli import main
 
 VENV_BIN = Path(sys.executable).parent
 FAST = dict(parts=3, seeds=[0], teeth=[3])
-FAST_CLI = ["box", "--parts", "3", "--seeds", "0", "--teeth", "3", "--quiet"]
 
 
 def _rows(out: Path) -> list[dict]:
@@ -138,8 +137,10 @@ def dask_cluster():
 
 
 def test_ctrl_c_then_resume_on_a_dask_cluster_redoes_nothing(tmp_path, dask_cluster):
+    """On the members of the gallery's L joint (their axes, then neighbouring sets), one part per member."""
     out = tmp_path / "run"
-    cmd = [str(VENV_BIN / "coordasm"), "explore", *FAST_CLI, "--budget", "3", "--out", str(out)]
+    cmd = [str(VENV_BIN / "coordasm"), "explore", "joint_l", "--seeds", "0", "--teeth", "3", "--quiet",
+           "--budget", "3", "--out", str(out)]
     # the first run on its own LocalCluster (Ctrl-C there stops its workers too), the rest on the cluster
     first = subprocess.Popen(cmd + ["--workers", "2"], env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              start_new_session=True)
@@ -167,6 +168,10 @@ def test_ctrl_c_then_resume_on_a_dask_cluster_redoes_nothing(tmp_path, dask_clus
     assert len(rows) == 3 and len({r["id"] for r in rows}) == 3
     assert rows[:len(kept)] == kept  # the finished results are kept as they were, not redone
     assert {r["worker"] for r in rows[len(kept):]}.isdisjoint({r["worker"] for r in kept})  # ran on the cluster
+    assert rows[0]["source"] == "members" and all(r["source"].startswith("members") for r in rows)
+    assert json.loads(rows[0]["directions"]) == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]  # the L's rail axes
+    best = json.loads((out / summary["pareto"][0]["folder"] / "design.json").read_text())
+    assert [p["label"] for p in best["parts"]] == ["rail x", "rail y"]  # one part per member, its label kept
     _verify_best(out, summary)
     # a third run has nothing left to do: it only ranks
     third = subprocess.run(cmd + ["--resume", "--json"], env=_env(), capture_output=True, text=True, timeout=120)

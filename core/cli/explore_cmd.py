@@ -45,9 +45,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "objectives, best first) and DIR/contact_sheet.png. Exit 0 done, 1 no valid design, 2 bad "
                     "input, 130 interrupted (results kept; continue with --resume).")
     p.add_argument("shape", metavar="SHAPE", help="STEP, BREP, STL, OBJ or PLY file or a built-in shape name; "
-                   "with MEMBERS: the first member's STEP file")
+                   "with MEMBERS: the first member's STEP file; or a gallery joint (joint_l, ...): its members")
     p.add_argument("members", nargs="*", metavar="MEMBERS", help="more member files: explore a joint of members")
-    p.add_argument("--parts", required=True, metavar="K[,K2...]", help="part count(s) to try")
+    p.add_argument("--parts", default=None, metavar="K[,K2...]",
+                   help="part count(s) to try (needed for a shape; members give one part each)")
     p.add_argument("--out", required=True, metavar="DIR", help="folder for the results (created)")
     p.add_argument("--budget", type=int, default=20, metavar="N", help="complete designs to run (default 20)")
     p.add_argument("--objective", default=",".join(DEFAULT_OBJECTIVES), metavar="LIST",
@@ -94,9 +95,16 @@ def format_summary(res) -> str:
 def run(args: argparse.Namespace) -> int:
     import core.explore as ex
 
-    members = [args.shape, *args.members] if args.members else None
+    from core.joints.cli import wants_members
+    from core.joints.gallery import GALLERY
+
+    shapes = [args.shape, *args.members]
+    members = None
+    if wants_members(shapes):
+        members = GALLERY[shapes[0]]() if len(shapes) == 1 else shapes
+    parts = _ints("--parts", args.parts) if args.parts is not None else None
     try:
-        res = ex.explore(None if members else args.shape, members, parts=_ints("--parts", args.parts), out=args.out,
+        res = ex.explore(None if members else args.shape, members, parts=parts, out=args.out,
                          budget=args.budget, objectives=args.objective, process=args.process,
                          tool_radius=args.tool_radius, up=_vector("--up", args.up), clearance=args.clearance,
                          seeds=_ints("--seeds", args.seeds), teeth=_ints("--teeth", args.teeth), workers=args.workers,

@@ -93,6 +93,10 @@ def best(rows: list[dict[str, Any]], objectives: list[str]) -> dict[str, Any] | 
     return min(scored, key=lambda x: (x[0], x[1]))[2] if scored else None
 
 
+def _num(v: float) -> str:
+    return f"{v:.0f}" if abs(v) >= 1000 else f"{v:.4g}"
+
+
 UNITS = {"sliding_area": " mm2", "contact_area": " mm2", "time": " s", "min_thickness": " mm"}
 
 
@@ -101,6 +105,6 @@ def describe(row: dict[str, Any], objectives: list[str], sep: str = ", ") -> str
     parts = []
     for name in objectives:
         v = row.get(OBJECTIVES[name][0])
-        text = "-" if v is None else (f"{v:.4g}" if isinstance(v, float) else str(v))
+        text = "-" if v is None else (_num(v) if isinstance(v, float) else str(v))
         parts.append(f"{name} {text}{UNITS.get(name, '') if v is not None else ''}")
     return sep.join(parts)

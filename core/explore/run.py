@@ -139,18 +139,20 @@ def shape_payload(shape, units: str = "mm", mesh_faces: int | None = 5000) -> Sh
     return ShapePayload("brep", data, _digest(source))
 
 
-def _members(items) -> tuple[Any, np.ndarray, dict[str, Any]]:
-    """(union solid, member axes, labels/colours) of members, by core.joints."""
-    try:
-        from core.joints.design import members_of
-        from core.joints.members import joint_from_members
-    except ModuleNotFoundError:
-        raise InputError("exploring members needs core.joints (joints from members), which this CoordAsm "
-                         "lacks; give one fused SHAPE instead") from None
+def _members(items, tool_radius: float | None) -> tuple[Any, np.ndarray, dict[str, Any]]:
+    """(union solid, member axes, design options) of a joint of members, by core.joints: labels and colours
+    per part and the reference sphere at the node, as `design` does for members."""
+    from core.joints.design import members_of
+    from core.joints.members import check_tool_fits, joint_from_members
+
     joint = joint_from_members(members_of(list(items)))
-    return joint.shape, np.asarray(joint.directions, float), {"labels": list(joint.labels),
-                                                              "colors": [list(c) if c is not None else None
-                                                                         for c in joint.colors]}
+    if tool_radius is not None:
+        check_tool_fits(joint, float(tool_radius))
+    opts: dict[str, Any] = {"labels": list(joint.labels),
+                            "colors": [list(c) if c is not None else None for c in joint.colors]}
+    if joint.node is not None:
+        opts["sphere"] = [float(x) for x in joint.node]
+    return joint.shape, np.asarray(joint.directions, float), opts
 
 
 # ---------------------------------------------------------------------------------------- outputs
@@ -249,7 +251,7 @@ def _run_tasks(client, payload: ShapePayload, todo: list[Candidate], table: Resu
     return failed, cpu, False
 
 
-def explore(shape=None, members=None, *, parts, out, budget: int = 20, objectives=None, process: str | None = None,
+def explore(shape=None, members=None, *, parts=None, out, budget: int = 20, objectives=None, process: str | None = None,
             tool_radius: float | None = None, up=None, clearance: float = 0.0, seeds=(0, 1), teeth=(3, 4),
             workers: int | None = None, scheduler: str | None = None, client=None, resume: bool = False,
             rng_seed: int = 0, units: str = "mm", mesh_faces: int | None = 5000, progress: bool = True
@@ -257,7 +259,7 @@ def explore(shape=None, members=None, *, parts, out, budget: int = 20, objective
     """Explore the designs of `shape` (or of `members`, 2-6 solids that meet): run `budget` complete designs
     on Dask and rank them.
 
-    parts: part count K or a list of counts (members: their number); budget: candidates in all (N >= 1);
+    parts: part count K or a list of counts (members: their number, the default); budget: candidates in all (N >= 1);
     objectives: "sliding_area,time" style names (core.explore.ranking.OBJECTIVES); process/tool_radius
     (mm)/up/clearance (mm): core.design options for every candidate; seeds, teeth: the kinematic seeds and
     teeth per pair (max_faces) to combine with the direction sets; workers: local worker processes
@@ -272,7 +274,9 @@ def explore(shape=None, members=None, *, parts, out, budget: int = 20, objective
         raise InputError(f"--budget must be a whole number of designs >= 1, got {budget!r}")
     if (shape is None) == (not members):
         raise InputError("give either a SHAPE or members (2-6 solids that meet), not both or neither")
-    ks = _check_int_list("--parts", parts, 2)
+    if parts is None and not members:
+        raise InputError("--parts K[,K2...] is needed for a shape (members give one part each)")
+    ks = _check_int_list("--parts", parts if parts is not None else len(members), 2)
     seeds_l = _check_int_list("--seeds", seeds, 0)
     teeth_l = _check_int_list("--teeth", teeth, 2)
     if scheduler is not None and workers is not None:
@@ -293,7 +297,7 @@ def explore(shape=None, members=None, *, parts, out, budget: int = 20, objective
     extra: dict[str, Any] = {}
     axes = None
     if members:
-        shape, axes, extra = _members(members)
+        shape, axes, extra = _members(members, tool_radius)
         if set(ks) != {len(axes)}:
             raise InputError(f"--parts must be {len(axes)} for {len(axes)} members (one part per member)")
     opts = _design_options(process, tool_radius, up, clearance, extra)
