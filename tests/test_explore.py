@@ -184,7 +184,8 @@ def test_ctrl_c_then_resume_on_a_dask_cluster_redoes_nothing(tmp_path, dask_clus
     (["--objective", "sliding_area,beauty"], "unknown objective 'beauty'"),
     (["--scheduler", f"tcp://127.0.0.1:{_free_port()}"], "cannot connect"),
     (["--scheduler", "localhost:8786"], "tcp://HOST:PORT"),
-    (["--objective", "mu_star"], "--up"),
+    (["--objective", "setups"], "--process cnc3"),
+    (["--friction", "-1"], "--friction"),
     (["--workers", "0"], "--workers"),
     (["--parts", "3,one"], "--parts"),
 ])

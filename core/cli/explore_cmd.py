@@ -59,7 +59,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="teeth (sliding faces) per neighbouring pair to try (design's --max-faces; default 3,4)")
     p.add_argument("--process", choices=("cnc3",), default=None, help="fabrication process of every design")
     p.add_argument("--tool-radius", type=float, default=None, metavar="R", help="cnc3 end mill radius (mm)")
-    p.add_argument("--up", default=None, metavar="X,Y,Z", help="the up direction: rank by stability (mu*, holds)")
+    p.add_argument("--up", default=None, metavar="X,Y,Z",
+                   help="the designs' up direction for the stability metrics mu* and holds (default 0,0,1)")
+    p.add_argument("--friction", type=float, default=None, metavar="MU",
+                   help="Coulomb friction for 'holds' (design's default 0.4)")
     p.add_argument("--clearance", type=float, default=0.0, metavar="MM", help="play between mating faces (mm)")
     p.add_argument("--units", default="mm", metavar="U", help="unit of mesh/BREP files: mm (default), cm, m, in")
     p.add_argument("--mesh-faces", type=int, default=5000, metavar="N", help="decimate meshes to about N triangles")
@@ -106,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         res = ex.explore(None if members else args.shape, members, parts=parts, out=args.out,
                          budget=args.budget, objectives=args.objective, process=args.process,
-                         tool_radius=args.tool_radius, up=_vector("--up", args.up), clearance=args.clearance,
+                         tool_radius=args.tool_radius, up=_vector("--up", args.up), friction=args.friction, clearance=args.clearance,
                          seeds=_ints("--seeds", args.seeds), teeth=_ints("--teeth", args.teeth), workers=args.workers,
                          scheduler=args.scheduler, resume=args.resume, rng_seed=args.rng_seed, units=args.units,
                          mesh_faces=args.mesh_faces, progress=not args.quiet)

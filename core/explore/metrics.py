@@ -1,7 +1,8 @@
 """The metrics of one finished design, read from its DesignResult record (design.json).
 
 A metric the record does not hold (a process or a check that this build or this run does not have) is
-None, never a guess: mu*/holds need the stability check (`up` given), setups/cuttable the cnc3 process.
+None, never a guess: setups/cuttable need the cnc3 process; mu*/holds come from the design's stability
+section (up +Z unless `up` is given).
 Areas in mm^2, lengths in mm, shares as fractions of surface area, times in s.
 """
 from __future__ import annotations

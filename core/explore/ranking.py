@@ -1,7 +1,7 @@
 """Objectives, the Pareto set over them, and the order of the best designs.
 
 An objective is a metric column and a sense.  Only valid designs that have every objective's metric
-take part (a metric this build or run lacks, such as mu* without `up`, leaves the row out).
+take part (a metric a run lacks, such as setups without the cnc3 process, leaves the row out).
 """
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ OBJECTIVES: dict[str, tuple[str, int, str]] = {
     "holds": ("holds", +1, "holds under gravity (stability), true is better"),
 }
 DEFAULT_OBJECTIVES = ("sliding_area", "time")
-NEEDS = {"setups": ("process", "cnc3"), "mu_star": ("up", None), "holds": ("up", None)}
+NEEDS = {"setups": ("process", "cnc3")}  # objectives measured only with an option
 
 
 def parse_objectives(text: str | list[str] | None, options: dict[str, Any] | None = None) -> list[str]:
@@ -38,9 +38,8 @@ def parse_objectives(text: str | list[str] | None, options: dict[str, Any] | Non
         if n in NEEDS:
             key, value = NEEDS[n]
             have = (options or {}).get(key)
-            if have is None or (value is not None and have != value):
-                flag = "--process cnc3" if key == "process" else "--up X,Y,Z"
-                raise InputError(f"--objective {n} needs {flag}")
+            if have != value:
+                raise InputError(f"--objective {n} needs --{key} {value}")
     if len(set(names)) != len(names):
         raise InputError(f"--objective {','.join(names)} names an objective twice")
     return names

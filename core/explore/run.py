@@ -78,7 +78,7 @@ def _check_int_list(name: str, values, low: int) -> list[int]:
     return [int(v) for v in vals]
 
 
-def _design_options(process, tool_radius, up, clearance: float, extra: dict[str, Any]) -> dict[str, Any]:
+def _design_options(process, tool_radius, up, friction, clearance: float, extra: dict[str, Any]) -> dict[str, Any]:
     """core.design options common to every candidate; refuses ones this build's core.design lacks."""
     from core.pipeline import design
 
@@ -99,11 +99,14 @@ def _design_options(process, tool_radius, up, clearance: float, extra: dict[str,
         if u.shape != (3,) or not np.all(np.isfinite(u)) or np.linalg.norm(u) == 0:
             raise InputError(f"--up must be a non-zero direction X,Y,Z, got {up!r}")
         opts["up"] = [float(x) for x in u]
+    if friction is not None:
+        if not np.isfinite(friction) or friction < 0:
+            raise InputError(f"--friction must be a number >= 0 (Coulomb mu), got {friction}")
+        opts["friction"] = float(friction)
     opts.update(extra)
     missing = [k for k in opts if k not in accepted]
     if missing:
-        raise InputError(f"this CoordAsm's design has no option {', '.join(missing)} (needs the "
-                         f"{'cnc3 process' if 'process' in missing else 'stability check'}); drop it")
+        raise InputError(f"this CoordAsm's design has no option {', '.join(missing)}; drop it")
     return opts
 
 
@@ -252,7 +255,7 @@ def _run_tasks(client, payload: ShapePayload, todo: list[Candidate], table: Resu
 
 
 def explore(shape=None, members=None, *, parts=None, out, budget: int = 20, objectives=None, process: str | None = None,
-            tool_radius: float | None = None, up=None, clearance: float = 0.0, seeds=(0, 1), teeth=(3, 4),
+            tool_radius: float | None = None, up=None, friction: float | None = None, clearance: float = 0.0, seeds=(0, 1), teeth=(3, 4),
             workers: int | None = None, scheduler: str | None = None, client=None, resume: bool = False,
             rng_seed: int = 0, units: str = "mm", mesh_faces: int | None = 5000, progress: bool = True
             ) -> ExploreResult:
@@ -261,7 +264,7 @@ def explore(shape=None, members=None, *, parts=None, out, budget: int = 20, obje
 
     parts: part count K or a list of counts (members: their number, the default); budget: candidates in all (N >= 1);
     objectives: "sliding_area,time" style names (core.explore.ranking.OBJECTIVES); process/tool_radius
-    (mm)/up/clearance (mm): core.design options for every candidate; seeds, teeth: the kinematic seeds and
+    (mm)/up/friction/clearance (mm): core.design options for every candidate; seeds, teeth: the kinematic seeds and
     teeth per pair (max_faces) to combine with the direction sets; workers: local worker processes
     (default: the cores); scheduler: tcp://HOST:PORT of a running cluster; client: an open
     distributed.Client to use instead; resume: skip candidates already in out/results.parquet.
@@ -300,7 +303,7 @@ def explore(shape=None, members=None, *, parts=None, out, budget: int = 20, obje
         shape, axes, extra = _members(members, tool_radius)
         if set(ks) != {len(axes)}:
             raise InputError(f"--parts must be {len(axes)} for {len(axes)} members (one part per member)")
-    opts = _design_options(process, tool_radius, up, clearance, extra)
+    opts = _design_options(process, tool_radius, up, friction, clearance, extra)
     if mesh_faces != 5000:
         opts["mesh_faces"] = mesh_faces
     objs = ranking.parse_objectives(objectives, opts)
