@@ -168,8 +168,9 @@ def test_ctrl_c_then_resume_on_a_dask_cluster_redoes_nothing(tmp_path, dask_clus
     assert len(rows) == 3 and len({r["id"] for r in rows}) == 3
     assert rows[:len(kept)] == kept  # the finished results are kept as they were, not redone
     assert {r["worker"] for r in rows[len(kept):]}.isdisjoint({r["worker"] for r in kept})  # ran on the cluster
-    assert rows[0]["source"] == "members" and all(r["source"].startswith("members") for r in rows)
-    assert json.loads(rows[0]["directions"]) == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]  # the L's rail axes
+    assert all(r["source"].startswith("members") for r in rows)  # rows come in the order they finished
+    axes = [r for r in rows if r["source"] == "members"]
+    assert len(axes) == 1 and json.loads(axes[0]["directions"]) == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]  # the L's rails
     best = json.loads((out / summary["pareto"][0]["folder"] / "design.json").read_text())
     assert [p["label"] for p in best["parts"]] == ["rail x", "rail y"]  # one part per member, its label kept
     _verify_best(out, summary)
