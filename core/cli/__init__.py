@@ -16,6 +16,7 @@ from core.errors import InputError
 
 # module name -> registers one subcommand; a module missing here is simply not offered
 SUBCOMMAND_MODULES = ["verify_cmd", "design_cmd", "demo_cmd", "render_cmd", "stability_cmd", "cnc3_cmd", "explore_cmd"]
+_COMMAND_NAMES = {m.removesuffix("_cmd") for m in SUBCOMMAND_MODULES}  # the message prefix before parsing
 
 
 def build_parser() -> argparse.ArgumentParser:
