@@ -66,6 +66,7 @@ class DesignResult:
     realization: Any = None
     shape: Any = None
     shape_info: dict[str, Any] = field(default_factory=dict)
+    mesh_parts: Any = None  # core.io.mesh_parts.MeshParts: a mesh input's parts at full resolution
 
     @property
     def labels(self) -> list[str]:
@@ -98,7 +99,7 @@ class DesignResult:
                 "verification": self.record.get("verification"),
                 "stability": design_section_summary(self.record.get("stability")),
                 "thin_material": self.record.get("thin_material"),
-                "timings": self.record.get("timings")}
+                "timings": self.record.get("timings"), "mesh_outputs": self.record.get("mesh_outputs")}
 
     def export(self, out_dir: str | os.PathLike, formats: Iterable[str] = ("step",), explode: float | None = None,
                plan=None) -> dict[str, Any]:
@@ -120,7 +121,7 @@ class DesignResult:
         def build(tmp: Path) -> list[str]:
             if self.stage == "full":
                 kinds.update(export_assembly(self.parts, tmp, formats=formats, directions=self.directions,
-                                             explode=explode, record=None))
+                                             explode=explode, record=None, meshes=self.mesh_parts))
             self.record["written"] = sorted(_relative(kinds, tmp))
             kinds["design_json"] = str(write_json(self.record, tmp / "design.json"))
             return self.record["written"]
@@ -338,6 +339,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         from core.fabrication.thickness import check_min_thickness
 
         min_thickness = check_min_thickness(min_thickness, solid.bounding_box(optimal=False).diagonal)
+    full_mesh = info.pop("full_triangles", None)
     t_load = time.perf_counter()
     kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=int(seed), protect=protect,
                 mode=mode, sphere=sphere)
@@ -462,4 +464,10 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume), "held": held}
                for s, held in zip(solids, record["held"])],
         shape_volume=float(info["volume"]), stability=stab)
-    return DesignResult(parts=solids, valid=True, reason=reason, report=report, realization=real, **common)
+    mesh_parts = None
+    if full_mesh is not None:
+        from core.io.mesh_parts import mesh_outputs
+
+        mesh_parts, record["mesh_outputs"] = mesh_outputs(full_mesh, real, info, clearance, fillet)
+    return DesignResult(parts=solids, valid=True, reason=reason, report=report, realization=real,
+                        mesh_parts=mesh_parts, **common)

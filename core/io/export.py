@@ -195,11 +195,12 @@ def write_json(record: dict[str, Any], path: str | Path) -> Path:
 
 def export_assembly(parts: Sequence, folder: str | Path, *, formats: Iterable[str] = ("step",),
                     directions: np.ndarray | None = None, explode: float | None = None,
-                    record: dict[str, Any] | None = None) -> dict[str, Any]:
+                    record: dict[str, Any] | None = None, meshes=None) -> dict[str, Any]:
     """Write the labelled parts into `folder` (created) and return {kind: path or [paths]}.
 
     formats: any of step, iges, stl, 3mf; `assembly.step` is always written.  explode (mm, with directions)
-    adds `assembly_exploded.step`.  record adds `design.json`.
+    adds `assembly_exploded.step`.  record adds `design.json`.  meshes: a mesh input's parts at full
+    resolution (core.io.mesh_parts.MeshParts), written as STL/3MF instead of tessellating the B-rep.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -212,10 +213,21 @@ def export_assembly(parts: Sequence, folder: str | Path, *, formats: Iterable[st
     written: dict[str, Any] = {"step": str(write_step(parts, folder / "assembly.step"))}
     if "iges" in fmts:
         written["iges"] = str(write_iges(parts, folder / "assembly.iges"))
-    if "stl" in fmts:
-        written["stl"] = [str(p) for p in write_stl(parts, folder)]
-    if "3mf" in fmts:
-        written["3mf"] = [str(p) for p in write_3mf(parts, folder)]
+    if meshes is not None:
+        from core.io.mesh_export import write_mesh_3mf, write_mesh_stl
+
+        tri = list(zip(meshes.vertices, meshes.faces))
+        labels = [p.label for p in parts]
+        if "stl" in fmts:
+            written["stl"] = [str(p) for p in write_mesh_stl(tri, labels, folder)]
+        if "3mf" in fmts:
+            colors = [tuple(p.color)[:3] for p in parts]
+            written["3mf"] = [str(p) for p in write_mesh_3mf(tri, labels, colors, folder)]
+    else:
+        if "stl" in fmts:
+            written["stl"] = [str(p) for p in write_stl(parts, folder)]
+        if "3mf" in fmts:
+            written["3mf"] = [str(p) for p in write_3mf(parts, folder)]
     if explode is not None and explode > 0:
         if directions is None:
             raise ValueError("an exploded STEP needs the directions")

@@ -15,10 +15,12 @@ What we refuse, with an InputError naming the defect: an empty file, an open bou
 to guess (reported as "open boundary of N edges"), edges shared by more than two triangles, several shells,
 and a self-intersecting surface (triangles crossing each other; coplanar overlaps are not detected).
 
-Then the mesh is decimated to `max_faces` triangles (quadric edge collapse, fast-simplification) so that
-the OCCT booleans of the realization stay fast and reliable (DESIGN.md section 8: they fail silently at 70k
-faces), and converted to one build123d Solid with BRepBuilderAPI_MakeShapeOnMesh (one planar face per
-triangle, shared edges).  The solid's volume is checked against the mesh volume.
+Then the mesh is simplified to about `max_faces` triangles (core.io.mesh_simplify: two quadric simplifiers,
+less simplification, the full mesh; each candidate closed, uncrossed and within 0.2 % Hausdorff distance) so
+that the OCCT booleans of the realization stay fast and reliable (DESIGN.md section 8: they fail silently at
+70k faces); the full surface is kept for the mesh outputs (core.io.mesh_parts).  The simplified copy is
+converted to one build123d Solid with BRepBuilderAPI_MakeShapeOnMesh (one planar face per triangle, shared
+edges).  The solid's volume is checked against the mesh volume.
 
 All lengths are millimetres after the `units` scaling.
 """
@@ -32,11 +34,13 @@ from typing import Any
 import numpy as np
 
 from core.errors import InputError
+from core.io.mesh_deviation import DEVIATION_LIMIT
 from core.io.units import unit_scale
 
 MESH_SUFFIXES = (".stl", ".obj", ".ply")
 DEFAULT_MAX_FACES = 5000
 DEFAULT_MAX_HOLE = 0.30
+MAX_BREP_FACES = 20_000  # the full mesh as the B-rep only up to this (booleans slow down, DESIGN.md section 8)
 
 
 @dataclass
@@ -65,6 +69,9 @@ class MeshReport:
     volume_change_decimation: float = 0.0
     volume_solid: float = 0.0
     self_intersections: int = 0
+    simplifier: str = ""
+    simplify_attempts: list[dict[str, Any]] = field(default_factory=list)
+    deviation: dict[str, Any] | None = None
     timings: dict[str, float] = field(default_factory=dict)
     actions: list[str] = field(default_factory=list)
 
@@ -470,19 +477,6 @@ def count_self_intersections(vertices: np.ndarray, faces: np.ndarray) -> tuple[i
     return len(pairs), vertices[faces[pairs[0, 0]]].mean(axis=0)
 
 
-# ------------------------------------------------------------------------------------------- decimation
-
-def decimate(vertices: np.ndarray, faces: np.ndarray, max_faces: int) -> tuple[np.ndarray, np.ndarray]:
-    """Quadric decimation to at most about `max_faces` triangles (fast-simplification)."""
-    import fast_simplification
-
-    if len(faces) <= max_faces:
-        return vertices, faces
-    v, f = fast_simplification.simplify(np.ascontiguousarray(vertices, dtype=float),
-                                        np.ascontiguousarray(faces, dtype=np.int64), target_count=int(max_faces))
-    return np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64)
-
-
 # ----------------------------------------------------------------------------------------------- B-rep
 
 def mesh_to_solid(vertices: np.ndarray, faces: np.ndarray):
@@ -528,10 +522,33 @@ def mesh_to_solid(vertices: np.ndarray, faces: np.ndarray):
 
 # -------------------------------------------------------------------------------------------- pipeline
 
+@dataclass
+class PreparedMesh:
+    """A mesh file after repair: the full surface (what the mesh outputs tile) and the simplified copy the
+    B-rep is made of (the same arrays when nothing was simplified); vertices (n, 3) mm, faces (m, 3)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    full_vertices: np.ndarray
+    full_faces: np.ndarray
+    report: MeshReport
+
+
 def prepare_mesh(path: str, *, units: str = "mm", max_faces: int | None = DEFAULT_MAX_FACES,
                  max_hole: float = DEFAULT_MAX_HOLE, check_self_intersection: bool = True,
                  allow_self_intersection: bool = False) -> tuple[np.ndarray, np.ndarray, MeshReport]:
-    """Read, scale to mm, repair, decimate and check a mesh file: (vertices, faces, report)."""
+    """Read, scale to mm, repair, simplify and check a mesh file: (vertices, faces, report) of the
+    simplified surface (prepare_full_mesh also gives the full one)."""
+    m = prepare_full_mesh(path, units=units, max_faces=max_faces, max_hole=max_hole,
+                          check_self_intersection=check_self_intersection,
+                          allow_self_intersection=allow_self_intersection)
+    return m.vertices, m.faces, m.report
+
+
+def prepare_full_mesh(path: str, *, units: str = "mm", max_faces: int | None = DEFAULT_MAX_FACES,
+                      max_hole: float = DEFAULT_MAX_HOLE, check_self_intersection: bool = True,
+                      allow_self_intersection: bool = False) -> PreparedMesh:
+    """Read, scale to mm, repair, check and simplify a mesh file (core.io.mesh_simplify)."""
     scale = unit_scale(units)
     report = MeshReport(source=str(path), units=units, scale=scale)
     t0 = time.perf_counter()
@@ -549,45 +566,67 @@ def prepare_mesh(path: str, *, units: str = "mm", max_faces: int | None = DEFAUL
         report.unreferenced_vertices_removed += dropped_on_read
         report.actions = [a for a in report.actions if not a.startswith("removed unreferenced")]
         report.actions.insert(0, f"removed unreferenced vertices: {report.unreferenced_vertices_removed}")
-    t2 = time.perf_counter()
     if max_faces is not None and max_faces < 100:
         raise InputError(f"max_faces={max_faces} is too small to keep the shape; use at least 100 (default "
                          f"{DEFAULT_MAX_FACES})")
-    if max_faces is not None and len(faces) > max_faces:
-        v2, f2 = decimate(vertices, faces, max_faces)
-        # decimation must keep a closed manifold surface; otherwise keep trying with a slightly larger budget
-        for extra in (1.1, 1.25, 1.5):
-            if boundary_edge_count(f2) == 0 and np.all(edge_counts(f2)[2] == 2):
-                break
-            v2, f2 = decimate(vertices, faces, int(max_faces * extra))
-        else:
-            raise RuntimeError(f"decimation of {report.source!r} to {max_faces} faces did not keep the surface closed")
-        vol_before = report.volume_repaired
-        vertices, faces = v2, f2
-        report.decimated, report.target_faces = True, int(max_faces)
-        report.volume_change_decimation = (abs(signed_volume(vertices, faces)) - vol_before) / vol_before
-        report.actions.append(f"decimated {report.faces_repaired} -> {len(faces)} triangles "
-                              f"(volume change {100 * report.volume_change_decimation:+.2f} %)")
-    t3 = time.perf_counter()
-    if check_self_intersection:
-        n, where = count_self_intersections(vertices, faces)
-        report.self_intersections = n
-        if n:
-            at = ", ".join(f"{x:.3g}" for x in where)
-            if not allow_self_intersection:
-                when = " after decimation (raise --max-faces)" if report.decimated else ""
-                raise InputError(f"self-intersecting surface: {n} triangle pair(s) cross each other{when}, e.g. near "
-                                 f"({at}) mm; repair the mesh in a mesh editor (or accept the risk with "
-                                 "--allow-self-intersection)")
-            report.actions.append(f"kept {n} crossing triangle pair(s) near ({at}) mm as asked; cuts through that "
-                                  "region may fail")
-    t4 = time.perf_counter()
-    report.volume_mesh = signed_volume(vertices, faces)
-    if not report.volume_mesh > 0:
+    if not signed_volume(vertices, faces) > 0:
         raise InputError(f"mesh {report.source!r} encloses no volume after repair; it cannot be a solid")
+    t2 = time.perf_counter()
+    if check_self_intersection:
+        # the user's own surface: its crossings are a defect of the input, not of a simplification
+        _check_crossings(vertices, faces, report, allow_self_intersection)
+    t3 = time.perf_counter()
+    full_v, full_f = vertices, faces
+    if max_faces is not None and len(faces) > max_faces:
+        vertices, faces = _simplify(vertices, faces, int(max_faces), report,
+                                    check_self_intersection and not report.self_intersections)
+    t4 = time.perf_counter()
+    report.volume_mesh = signed_volume(vertices, faces)  # of the surface the B-rep is made of
     report.faces_out, report.vertices_out = len(faces), len(vertices)
-    report.timings.update({"read": t1 - t0, "repair": t2 - t1, "decimate": t3 - t2, "self_intersection": t4 - t3})
-    return vertices, faces, report
+    report.timings.update({"read": t1 - t0, "repair": t2 - t1, "self_intersection": t3 - t2, "decimate": t4 - t3})
+    return PreparedMesh(vertices, faces, full_v, full_f, report)
+
+
+def _check_crossings(vertices: np.ndarray, faces: np.ndarray, report: MeshReport, allow: bool) -> None:
+    """Refuse (or, when allowed, note) triangles of the surface that cross each other."""
+    n, where = count_self_intersections(vertices, faces)
+    report.self_intersections = n
+    if not n:
+        return
+    at = ", ".join(f"{x:.3g}" for x in where)
+    if not allow:
+        raise InputError(f"self-intersecting surface: {n} triangle pair(s) cross each other, e.g. near ({at}) mm; "
+                         "repair the mesh in a mesh editor (or accept the risk with --allow-self-intersection)")
+    report.actions.append(f"kept {n} crossing triangle pair(s) near ({at}) mm as asked; cuts through that "
+                          "region may fail")
+
+
+def _simplify(vertices: np.ndarray, faces: np.ndarray, target: int, report: MeshReport, check: bool
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The simplified surface for the B-rep, with the fallbacks of core.io.mesh_simplify, reported."""
+    from core.io.mesh_simplify import simplify_closed
+
+    s = simplify_closed(vertices, faces, target, check_self_intersection=check, max_target=MAX_BREP_FACES)
+    if s.method == "full mesh" and len(faces) > MAX_BREP_FACES:
+        why = "; ".join(f"{a['method']} at {a['target']}: {a['refused']}" for a in s.attempts if "refused" in a)
+        raise InputError(f"mesh {report.source!r}: no simplification kept the surface closed ({why}), and its "
+                         f"{len(faces)} triangles are too many for the B-rep path (at most {MAX_BREP_FACES}); "
+                         "simplify it in a mesh editor")
+    report.simplifier, report.simplify_attempts = s.method, s.attempts
+    report.deviation = s.deviation.to_dict() if s.deviation is not None else None
+    if s.method == "full mesh":
+        report.actions.append(f"kept all {len(faces)} triangles: no simplification kept the surface closed and "
+                              f"within {100 * DEVIATION_LIMIT:.1f} %")
+        return vertices, faces
+    report.decimated, report.target_faces = True, int(s.target)
+    report.volume_change_decimation = (signed_volume(s.vertices, s.faces) - report.volume_repaired) / report.volume_repaired
+    report.actions.append(f"decimated {len(faces)} -> {len(s.faces)} triangles with {s.method} (Hausdorff deviation "
+                          f"{100 * s.deviation.share:.3f} % of the diagonal, volume change "
+                          f"{100 * report.volume_change_decimation:+.2f} %)")
+    if s.deviation.share > DEVIATION_LIMIT:
+        report.actions.append(f"warning: the STEP's surface deviates {100 * s.deviation.share:.3f} % from the mesh, "
+                              f"more than {100 * DEVIATION_LIMIT:.1f} % (the mesh outputs are at full resolution)")
+    return s.vertices, s.faces
 
 
 def load_mesh(path: str, *, units: str = "mm", max_faces: int | None = DEFAULT_MAX_FACES,

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from core.errors import InputError
-from core.io.mesh import DEFAULT_MAX_FACES, DEFAULT_MAX_HOLE, MESH_SUFFIXES, prepare_mesh, solid_from_prepared
+from core.io.mesh import DEFAULT_MAX_FACES, DEFAULT_MAX_HOLE, MESH_SUFFIXES, prepare_full_mesh, solid_from_prepared
 from core.io.quiet import kernel_stdout_to_stderr
 from core.io.units import unit_scale
 from core.limits import check_scale
@@ -66,7 +66,8 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
     non-self-intersecting manifold whose B-rep volume matches (core.io.mesh), so callers need not
     check it again.
     keep_mesh: for mesh inputs also put the final triangles, (vertices (n, 3) mm, faces (m, 3)), under
-    info["triangles"] (not JSON: pop it before writing the info); the solid has exactly these faces.
+    info["triangles"] (not JSON: pop it before writing the info); the solid has exactly these faces.  The
+    repaired mesh before simplification goes under info["full_triangles"] (the mesh outputs tile it).
     """
     import build123d as bd
 
@@ -99,14 +100,16 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
                 raise InputError(f"shape file {text!r} is empty (0 bytes)")
             info["source"] = str(path)
             if suffix in MESH_SUFFIXES:
-                vertices, faces, report = prepare_mesh(text, units=units, max_faces=max_faces, max_hole=max_hole,
-                                                       allow_self_intersection=allow_self_intersection)
+                prepared = prepare_full_mesh(text, units=units, max_faces=max_faces, max_hole=max_hole,
+                                             allow_self_intersection=allow_self_intersection)
+                vertices, faces, report = prepared.vertices, prepared.faces, prepared.report
                 solid = solid_from_prepared(vertices, faces, report)
                 # measured during the conversion (volume, one face per triangle): 0.2 s on 3k faces
                 known = (report.volume_solid, len(faces))
                 info.update(kind="mesh", mesh=report.to_dict())
                 if keep_mesh:
                     info["triangles"] = (vertices, faces)
+                    info["full_triangles"] = (prepared.full_vertices, prepared.full_faces)
             else:
                 kind = "STEP" if suffix in STEP_SUFFIXES else "BREP"
                 try:

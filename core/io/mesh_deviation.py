@@ -1,0 +1,93 @@
+"""How far a simplified surface strays from the user's mesh: a two-sided sampled Hausdorff distance.
+
+Both surfaces are sampled densely (every used vertex plus area-weighted random points, fixed seed); each
+sample's distance to the *other* surface is the exact point-triangle distance to the nearest of the
+triangles owning the `k` closest site points (centroids and area samples; scipy cKDTree).  Taking the minimum over a subset of the
+triangles can only overestimate a distance, so the reported value is an upper bound of the sampled
+Hausdorff distance: a mesh said to be within the limit is.
+
+Lengths are mm; `share` is the distance as a fraction of the bounding-box diagonal of the reference.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+DEVIATION_LIMIT = 0.002  # largest accepted Hausdorff distance / bbox diagonal (0.2 %)
+
+
+@dataclass
+class Deviation:
+    """Two-sided distance between two closed surfaces (mm), and the max as a share of the diagonal."""
+
+    hausdorff: float        # max of the two one-sided distances, mm
+    to_simplified: float    # largest distance from a point of the reference to the simplified surface, mm
+    to_reference: float     # largest distance from a point of the simplified surface to the reference, mm
+    share: float            # hausdorff / bounding-box diagonal of the reference
+    samples: int            # samples per surface
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _area_points(vertices: np.ndarray, faces: np.ndarray, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """`count` area-weighted uniform points on the triangles, and the triangle of each."""
+    tri = vertices[faces]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    rng = np.random.default_rng(seed)
+    pick = rng.choice(len(faces), size=count, p=area / area.sum())
+    r1, r2 = rng.random(count), rng.random(count)
+    flip = r1 + r2 > 1  # fold the unit square onto the triangle
+    r1, r2 = np.where(flip, 1 - r1, r1), np.where(flip, 1 - r2, r2)
+    t = tri[pick]
+    return t[:, 0] + r1[:, None] * (t[:, 1] - t[:, 0]) + r2[:, None] * (t[:, 2] - t[:, 0]), pick
+
+
+def surface_samples(vertices: np.ndarray, faces: np.ndarray, count: int, seed: int = 0) -> np.ndarray:
+    """Up to `count` of the vertices the triangles use (a random subset of larger meshes) plus `count`
+    area-weighted uniform points on them (n, 3).  (Simplifiers leave collapsed vertices in the array;
+    those are not on the surface.)"""
+    used = np.unique(faces)
+    if len(used) > count:
+        used = np.random.default_rng(seed).choice(used, size=count, replace=False)
+    return np.concatenate([vertices[used], _area_points(vertices, faces, count, seed)[0]])
+
+
+def distance_to_surface(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, k: int = 4,
+                        chunk: int = 200_000, seed: int = 7) -> np.ndarray:
+    """Upper bound of each point's distance to the surface: exact point-triangle distances to the
+    triangles of the k nearest of the surface's site points (every centroid plus area-weighted points,
+    so that a large triangle is found from anywhere above it)."""
+    from scipy.spatial import cKDTree
+    from trimesh.triangles import closest_point
+
+    tri = vertices[faces]
+    extra, owner = _area_points(vertices, faces, max(2 * len(faces), 20_000), seed)
+    sites = np.concatenate([tri.mean(axis=1), extra])
+    owners = np.concatenate([np.arange(len(faces)), owner])
+    k = min(k, len(sites))
+    tree = cKDTree(sites)
+    out = np.empty(len(points))
+    step = max(1, chunk // k)
+    for s in range(0, len(points), step):
+        p = points[s:s + step]
+        _, idx = tree.query(p, k=k)
+        cand = owners[np.asarray(idx).reshape(len(p), k)]
+        q = np.repeat(p, k, axis=0)
+        c = closest_point(tri[cand.ravel()], q)
+        out[s:s + step] = np.linalg.norm(c - q, axis=1).reshape(len(p), k).min(axis=1)
+    return out
+
+
+def hausdorff(reference: tuple[np.ndarray, np.ndarray], simplified: tuple[np.ndarray, np.ndarray],
+              samples: int = 20_000, seed: int = 0) -> Deviation:
+    """Two-sided sampled Hausdorff distance between two triangle meshes ((vertices, faces) each, mm)."""
+    (va, fa), (vb, fb) = reference, simplified
+    pa = surface_samples(va, fa, samples, seed)
+    pb = surface_samples(vb, fb, samples, seed + 1)
+    to_b = float(distance_to_surface(pa, vb, fb).max())
+    to_a = float(distance_to_surface(pb, va, fa).max())
+    diag = float(np.linalg.norm(np.ptp(va, axis=0)))
+    h = max(to_a, to_b)
+    return Deviation(h, to_b, to_a, h / diag, samples)

@@ -1,0 +1,129 @@
+"""Simplify a closed mesh for the B-rep path, with fallbacks: never a decimation that breaks the surface.
+
+The B-rep booleans of the realization need a few thousand faces (DESIGN.md section 8), so a mesh input is
+decimated; the mesh outputs are cut from the full mesh (core.io.mesh_parts), the STEP comes from this
+simplified copy.  A candidate is accepted only when it is
+
+* a closed 2-manifold (every edge shared by exactly two triangles),
+* free of crossing triangles (when the caller checks self-intersection),
+* within DEVIATION_LIMIT of the full surface (two-sided sampled Hausdorff, core.io.mesh_deviation);
+  when no closed candidate up to the largest target is, the closest closed one is used and its deviation
+  reported.
+
+Candidates, in order: quadric edge collapse (fast-simplification), then fast quadric mesh reduction
+(pyfqmr), each at the target face count; then both again at 2x, 4x, ... the target (less simplification);
+and finally the full mesh itself.  Lengths in mm.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from core.io.mesh_deviation import DEVIATION_LIMIT, Deviation, hausdorff
+
+Mesh = tuple[np.ndarray, np.ndarray]
+
+
+def fast_simplification_decimate(vertices: np.ndarray, faces: np.ndarray, target: int) -> Mesh:
+    """Quadric decimation to about `target` triangles (fast-simplification)."""
+    import fast_simplification
+
+    v, f = fast_simplification.simplify(np.ascontiguousarray(vertices, dtype=float),
+                                        np.ascontiguousarray(faces, dtype=np.int64), target_count=int(target))
+    return np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64)
+
+
+def pyfqmr_decimate(vertices: np.ndarray, faces: np.ndarray, target: int) -> Mesh:
+    """Fast quadric mesh reduction to about `target` triangles (pyfqmr), borders kept."""
+    import pyfqmr
+
+    s = pyfqmr.Simplify()
+    s.setMesh(np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces, dtype=np.int32))
+    s.simplify_mesh(target_count=int(target), aggressiveness=7, preserve_border=True, verbose=False)
+    v, f, _ = s.getMesh()
+    return np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64)
+
+
+SIMPLIFIERS: list[tuple[str, Callable[[np.ndarray, np.ndarray, int], Mesh]]] = [
+    ("fast-simplification", fast_simplification_decimate), ("pyfqmr", pyfqmr_decimate)]
+
+
+@dataclass
+class Simplified:
+    """The accepted surface, which simplifier made it, and every attempt with why it was refused."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    method: str                      # a simplifier's name, or "full mesh"
+    target: int                      # face count asked of that simplifier (full mesh: its own count)
+    deviation: Deviation | None      # None for the full mesh (no deviation)
+    attempts: list[dict[str, Any]] = field(default_factory=list)
+
+
+def closed_manifold_defect(faces: np.ndarray) -> str | None:
+    """None for a closed 2-manifold triangle set, else what is wrong with it."""
+    from core.io.mesh import edge_counts
+
+    if len(faces) < 4:
+        return f"only {len(faces)} triangles"
+    _, _, counts = edge_counts(faces)
+    if np.any(counts == 1):
+        return f"open boundary of {int(np.sum(counts == 1))} edges"
+    if np.any(counts > 2):
+        return f"{int(np.sum(counts > 2))} non-manifold edges"
+    return None
+
+
+def _defect(v: np.ndarray, f: np.ndarray, check_self_intersection: bool) -> str | None:
+    from core.io.mesh import count_self_intersections
+
+    bad = closed_manifold_defect(f)
+    if bad is None and check_self_intersection:
+        n, _ = count_self_intersections(v, f)
+        if n:
+            bad = f"{n} crossing triangle pairs"
+    return bad
+
+
+def simplify_closed(vertices: np.ndarray, faces: np.ndarray, target: int, *, check_self_intersection: bool = True,
+                    limit: float = DEVIATION_LIMIT, max_target: int = 20_000,
+                    simplifiers: list[tuple[str, Callable[[np.ndarray, np.ndarray, int], Mesh]]] | None = None
+                    ) -> Simplified:
+    """The first acceptable candidate (see the module doc) for a closed manifold mesh of > target faces.
+
+    Targets double up to `max_target` faces.  When no closed candidate stays within `limit`, the closest
+    closed one is returned (its deviation says by how much it misses); the full mesh only when no
+    candidate was closed at all."""
+    simplifiers = SIMPLIFIERS if simplifiers is None else simplifiers
+    attempts: list[dict[str, Any]] = []
+    best: Simplified | None = None
+    t = int(target)
+    while t < len(faces) and t <= max(max_target, int(target)):
+        for name, run in simplifiers:
+            entry: dict[str, Any] = {"method": name, "target": t}
+            attempts.append(entry)
+            try:
+                v, f = run(vertices, faces, t)
+            except (ValueError, RuntimeError, MemoryError) as exc:  # the libraries' own failures
+                entry["refused"] = f"failed: {exc}"
+                continue
+            entry["faces"] = len(f)
+            bad = _defect(v, f, check_self_intersection)
+            if bad is not None:
+                entry["refused"] = bad
+                continue
+            dev = hausdorff((vertices, faces), (v, f))
+            entry["deviation_share"] = dev.share
+            found = Simplified(v, f, name, t, dev, attempts)
+            if dev.share <= limit:
+                return found
+            entry["refused"] = f"deviation {100 * dev.share:.3f} % > {100 * limit:.2f} %"
+            if best is None or dev.share < best.deviation.share:
+                best = found
+        t *= 2
+    if best is not None:
+        return best
+    attempts.append({"method": "full mesh", "target": len(faces), "faces": len(faces)})
+    return Simplified(vertices, faces, "full mesh", len(faces), None, attempts)
