@@ -1,7 +1,7 @@
 """Load the parts of an assembly: STEP/BREP files and in-memory CAD shapes -> labelled solids.
 
 `load_parts(inputs)` accepts a list whose items are file paths (STEP with one or more solids,
-BREP) and/or in-memory shapes (build123d Solid/Compound/Part, CadQuery Workplane/Shape/
+BREP, meshes: STL/OBJ/PLY with one part each or 3MF with one object per part, core.io.mesh_solids) and/or in-memory shapes (build123d Solid/Compound/Part, CadQuery Workplane/Shape/
 Assembly, OCP TopoDS_Shape).  Every solid becomes one part, in input order (and, inside a file
 or compound, in the order the file lists them).  Labels come from the STEP product names or
 build123d/CadQuery labels when there are any, else "part 1".."part K".
@@ -24,6 +24,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 from core.errors import InputError
 from core.io.quiet import kernel_stdout_to_stderr
 
+PART_MESH_SUFFIXES = (".stl", ".obj", ".ply", ".3mf")  # core.io.mesh_solids
 STEP_SUFFIXES = (".step", ".stp")
 BREP_SUFFIXES = (".brep", ".brp")
 # build123d gives unnamed shapes their type name as label; those are not real names
@@ -142,13 +143,18 @@ def _from_file(path: Path) -> list[tuple[str | None, bd.Solid]]:
     if not path.exists():
         raise InputError(f"file not found: {path}; check the path")
     if path.is_dir():
-        raise InputError(f"{path} is a folder, not a STEP or BREP file")
+        raise InputError(f"{path} is a folder, not a STEP, BREP or mesh file")
     if not os.access(path, os.R_OK):
         raise InputError(f"cannot read {path}: permission denied")
     suffix = path.suffix.lower()
+    if suffix in PART_MESH_SUFFIXES:
+        from core.io.mesh_solids import load_mesh_parts
+
+        return load_mesh_parts(path)
     if suffix not in STEP_SUFFIXES + BREP_SUFFIXES:
         raise InputError(
-            f"unknown file type {path.suffix or '(none)'!r} for {path}; give a STEP (.step/.stp) or BREP (.brep) file")
+            f"unknown file type {path.suffix or '(none)'!r} for {path}; give a STEP (.step/.stp) or BREP (.brep) "
+            "file, or meshes (.stl/.obj/.ply one part per file, .3mf one object per part)")
     try:
         with kernel_stdout_to_stderr():
             shape = bd.import_step(str(path)) if suffix in STEP_SUFFIXES else bd.import_brep(str(path))

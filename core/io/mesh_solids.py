@@ -1,0 +1,82 @@
+"""Parts given as triangle meshes (STL, OBJ, PLY: one part per file; 3MF: one part per object) -> B-rep solids
+with planar faces, so that `verify` (and everything that reads parts) finds their contacts as for STEP parts.
+
+Each mesh is cleaned as a mesh input is (core.io.mesh.repair_mesh: coincident vertices merged, winding made
+consistent and outward; an open, non-manifold or several-shell mesh is refused by name, and holes are NOT
+filled: a part file with a hole is broken), then made one B-rep face per triangle (BRepBuilderAPI_MakeShapeOnMesh); the
+contact search (core.contacts) groups coplanar opposite faces by plane clusters, within its tolerances.
+(Merging them into B-rep faces with ShapeUpgrade_UnifySameDomain took 5 s per 1.5k-triangle part and gave
+invalid solids at the tolerances single-precision files need.)  Lengths mm.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from core.errors import InputError
+
+
+
+def _triangles_3mf(path: Path) -> list[tuple[str | None, np.ndarray, np.ndarray]]:
+    """(name, vertices, faces) of every mesh object of a 3MF file (lib3mf, as build123d ships it)."""
+    import build123d as bd
+
+    mesher = bd.Mesher()
+    try:
+        reader = mesher.model.QueryReader("3mf")
+        reader.ReadFromFile(str(path))
+    except Exception as exc:  # lib3mf raises its own ELib3MFException for damaged files
+        raise InputError(f"cannot read {path} as a 3MF file ({exc}); is it a valid 3MF file?") from None
+    out = []
+    it = mesher.model.GetMeshObjects()
+    for _ in range(it.Count()):
+        it.MoveNext()
+        obj = it.GetCurrentMeshObject()
+        v = np.array([p.Coordinates[0:3] for p in obj.GetVertices()], dtype=float).reshape(-1, 3)
+        f = np.array([t.Indices[0:3] for t in obj.GetTriangleIndices()], dtype=np.int64).reshape(-1, 3)
+        out.append((obj.GetName() or None, v, f))
+    return out
+
+
+def mesh_part_triangles(path: Path) -> list[tuple[str | None, np.ndarray, np.ndarray]]:
+    """(label or None, vertices, faces) per part in a mesh file, in file order."""
+    from core.io.mesh import read_mesh
+
+    if path.suffix.lower() == ".3mf":
+        parts = _triangles_3mf(path)
+        if not parts:
+            raise InputError(f"{path} holds no mesh object; export one object per part")
+        return parts
+    v, f = read_mesh(str(path))
+    return [(path.stem, v, f)]
+
+
+def solid_from_part_mesh(vertices: np.ndarray, faces: np.ndarray, what: str):
+    """One build123d Solid with planar faces merged, from a closed part mesh (mm)."""
+    import build123d as bd
+    from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
+    from OCP.TopAbs import TopAbs_SOLID
+
+    from core.io.mesh import MeshReport, mesh_to_solid, repair_mesh, signed_volume
+
+    report = MeshReport(source=what, units="mm", scale=1.0)
+    try:
+        v, f = repair_mesh(vertices, faces, report, max_hole=0.0)  # a part with a hole is broken: refuse it
+    except InputError as exc:
+        raise InputError(f"part mesh {what}: {exc}") from None
+    solid = mesh_to_solid(v, f)
+    vol = signed_volume(v, f)
+    if abs(solid.volume - vol) > 1e-6 * vol:
+        raise RuntimeError(f"{what}: the B-rep's volume {solid.volume:.6g} differs from the mesh's {vol:.6g}")
+    return solid
+
+
+def load_mesh_parts(path: Path) -> list[tuple[str | None, object]]:
+    """(label, build123d Solid) for every part of a mesh file (see the module doc)."""
+    out = []
+    parts = mesh_part_triangles(path)
+    for k, (label, v, f) in enumerate(parts):
+        what = f"{path}" if len(parts) == 1 else f"object {k + 1} ({label}) of {path}"
+        out.append((label, solid_from_part_mesh(v, f, what)))
+    return out
