@@ -11,8 +11,8 @@ from core.errors import InputError
 from core.io.mesh import (boundary_edge_count, count_self_intersections, load_mesh, prepare_mesh, read_mesh,
                           signed_volume)
 
-MESHES = Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes"
-BUNNY = MESHES / "stanford-bunny.obj"
+MESHES = Path(__file__).resolve().parent / "data" / "meshes"
+BUNNY = MESHES / "stanford-bunny-6k.obj"  # the scan decimated to 6k faces, its 5 holes (223 edges) kept
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -27,14 +27,12 @@ def _ico(subdiv: int = 2, radius: float = 10.0):
     return np.array(m.vertices), np.array(m.faces)
 
 
-@pytest.mark.skipif(not BUNNY.exists(), reason="shared test meshes not present")
 def test_bunny_holes_filled_closed_and_volume_sane():
     v, f, rep = prepare_mesh(str(BUNNY), units="m", max_faces=2000)
     assert len(rep.holes_filled) == 5
     assert sum(h["edges"] for h in rep.holes_filled) == 223
-    assert rep.unreferenced_vertices_removed > 0  # the scan carries loose vertices
     assert boundary_edge_count(f) == 0
-    assert rep.faces_out <= 2000 * 1.1 and rep.decimated
+    assert rep.decimated and rep.faces_out <= 1.1 * rep.target_faces
     assert count_self_intersections(v, f)[0] == 0
     # the bunny is about 155 x 154 x 121 mm; its closed volume is about 0.75 litres
     ext = np.ptp(v, axis=0)
@@ -52,7 +50,6 @@ def test_bundled_bunny_is_clean_and_converts():
     assert 7.3e5 < solid.volume < 7.7e5
 
 
-@pytest.mark.skipif(not BUNNY.exists(), reason="shared test meshes not present")
 def test_spot_seams_merged_and_loads():
     solid, rep = load_mesh(str(MESHES / "spot.obj"), units="cm", max_faces=3000)
     assert rep.merged_vertices > 0  # texture seams repeat vertices; merged, the surface is closed
@@ -60,7 +57,6 @@ def test_spot_seams_merged_and_loads():
     assert abs(solid.volume - rep.volume_mesh) <= 1e-6 * rep.volume_mesh
 
 
-@pytest.mark.skipif(not BUNNY.exists(), reason="shared test meshes not present")
 def test_cow_tail_self_intersects_refused_unless_allowed():
     with pytest.raises(InputError, match=r"self-intersecting surface: \d+ triangle pair"):
         prepare_mesh(str(MESHES / "cow.obj"), units="cm", max_faces=None)
@@ -69,7 +65,6 @@ def test_cow_tail_self_intersects_refused_unless_allowed():
     assert abs(solid.volume - rep.volume_mesh) <= 1e-6 * rep.volume_mesh
 
 
-@pytest.mark.skipif(not BUNNY.exists(), reason="shared test meshes not present")
 def test_masked_crossing_search_finds_exactly_the_pairs_it_is_asked_for():
     """The realization's screen asks only for pairs with a cut-face triangle: on the cow's real
     crossings, a mask must give exactly the full search's pairs that touch it, each once."""

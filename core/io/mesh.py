@@ -615,8 +615,8 @@ def _simplify(vertices: np.ndarray, faces: np.ndarray, target: int, report: Mesh
     report.simplifier, report.simplify_attempts = s.method, s.attempts
     report.deviation = s.deviation.to_dict() if s.deviation is not None else None
     if s.method == "full mesh":
-        report.actions.append(f"kept all {len(faces)} triangles: no simplification kept the surface closed and "
-                              f"within {100 * DEVIATION_LIMIT:.1f} %")
+        report.actions.append(f"kept all {len(faces)} triangles for the B-rep: no simplification kept the surface "
+                              f"closed and within {100 * DEVIATION_LIMIT:.1f} %")
         return vertices, faces
     report.decimated, report.target_faces = True, int(s.target)
     report.volume_change_decimation = (signed_volume(s.vertices, s.faces) - report.volume_repaired) / report.volume_repaired

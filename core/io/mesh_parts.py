@@ -194,7 +194,7 @@ def mesh_outputs(full_mesh: tuple[np.ndarray, np.ndarray], real, shape_info: dic
 
     The STEP's deviation from the mesh (core.io.mesh_deviation) is reported either way.  With fillets
     (or milling rounds) the B-rep's rounds are not in the regions G_i, so the mesh outputs stay the
-    tessellated B-rep parts (None here) and the record says so.
+    tessellated B-rep parts (None here) and the record says so; likewise when the cut itself fails.
     """
     mesh_info = shape_info.get("mesh") or {}
     rec: dict[str, Any] = {"step_source": "simplified" if mesh_info.get("decimated") else "full mesh",
@@ -204,6 +204,10 @@ def mesh_outputs(full_mesh: tuple[np.ndarray, np.ndarray], real, shape_info: dic
     if fillet > 0 or milled:
         rec.update(resolution="tessellated B-rep", why="the fillets/rounds exist only on the B-rep parts")
         return None, rec
-    parts = cut_full_mesh(full_mesh[0], full_mesh[1], real.model, list(real.nominal_parts), clearance)
+    try:
+        parts = cut_full_mesh(full_mesh[0], full_mesh[1], real.model, list(real.nominal_parts), clearance)
+    except RuntimeError as exc:  # a failed cut leaves the verified B-rep parts: write those, say why
+        rec.update(resolution="tessellated B-rep", why=f"the full-resolution cut failed: {exc}")
+        return None, rec
     rec.update(parts.to_dict())
     return parts, rec

@@ -93,9 +93,9 @@ def simplify_closed(vertices: np.ndarray, faces: np.ndarray, target: int, *, che
                     ) -> Simplified:
     """The first acceptable candidate (see the module doc) for a closed manifold mesh of > target faces.
 
-    Targets double up to `max_target` faces.  When no closed candidate stays within `limit`, the closest
-    closed one is returned (its deviation says by how much it misses); the full mesh only when no
-    candidate was closed at all."""
+    Targets double up to `max_target` faces.  When no closed candidate stays within `limit`, the full mesh
+    is returned if it has at most `max_target` faces, else the closest closed candidate (its deviation says
+    by how much it misses); the full mesh also when no candidate was closed at all."""
     simplifiers = SIMPLIFIERS if simplifiers is None else simplifiers
     attempts: list[dict[str, Any]] = []
     best: Simplified | None = None
@@ -123,7 +123,7 @@ def simplify_closed(vertices: np.ndarray, faces: np.ndarray, target: int, *, che
             if best is None or dev.share < best.deviation.share:
                 best = found
         t *= 2
-    if best is not None:
+    if best is not None and len(faces) > max_target:
         return best
     attempts.append({"method": "full mesh", "target": len(faces), "faces": len(faces)})
     return Simplified(vertices, faces, "full mesh", len(faces), None, attempts)

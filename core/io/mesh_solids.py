@@ -53,11 +53,8 @@ def mesh_part_triangles(path: Path) -> list[tuple[str | None, np.ndarray, np.nda
 
 
 def solid_from_part_mesh(vertices: np.ndarray, faces: np.ndarray, what: str):
-    """One build123d Solid with planar faces merged, from a closed part mesh (mm)."""
-    import build123d as bd
-    from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
-    from OCP.TopAbs import TopAbs_SOLID
-
+    """One build123d Solid, one planar face per triangle, from a closed part mesh (mm); InputError if the
+    mesh is not a closed, oriented manifold or OCCT cannot make a solid of it."""
     from core.io.mesh import MeshReport, mesh_to_solid, repair_mesh, signed_volume
 
     report = MeshReport(source=what, units="mm", scale=1.0)
@@ -65,10 +62,16 @@ def solid_from_part_mesh(vertices: np.ndarray, faces: np.ndarray, what: str):
         v, f = repair_mesh(vertices, faces, report, max_hole=0.0)  # a part with a hole is broken: refuse it
     except InputError as exc:
         raise InputError(f"part mesh {what}: {exc}") from None
-    solid = mesh_to_solid(v, f)
     vol = signed_volume(v, f)
+    if not vol > 0:
+        raise InputError(f"part mesh {what} encloses no volume; export the part as a closed solid mesh")
+    try:
+        solid = mesh_to_solid(v, f)
+    except RuntimeError as exc:  # mesh_to_solid names the OCCT step that failed
+        raise InputError(f"part mesh {what}: {exc}; re-export the part") from None
     if abs(solid.volume - vol) > 1e-6 * vol:
-        raise RuntimeError(f"{what}: the B-rep's volume {solid.volume:.6g} differs from the mesh's {vol:.6g}")
+        raise InputError(f"part mesh {what}: its B-rep's volume {solid.volume:.6g} mm^3 differs from the mesh's "
+                         f"{vol:.6g} mm^3; re-export the part")
     return solid
 
 
