@@ -2,9 +2,9 @@
 
 Both surfaces are sampled densely (every used vertex plus area-weighted random points, fixed seed); each
 sample's distance to the *other* surface is the exact point-triangle distance to the nearest of the
-triangles owning the `k` closest site points (centroids and area samples; scipy cKDTree).  Taking the minimum over a subset of the
-triangles can only overestimate a distance, so the reported value is an upper bound of the sampled
-Hausdorff distance: a mesh said to be within the limit is.
+triangles owning the `k` closest site points (centroids and area samples; scipy cKDTree), an upper bound;
+the largest ones are then recomputed exactly against every triangle near enough (max_distance), so the
+reported value is the exact Hausdorff distance of the samples.
 
 Lengths are mm; `share` is the distance as a fraction of the bounding-box diagonal of the reference.
 """
@@ -54,7 +54,7 @@ def surface_samples(vertices: np.ndarray, faces: np.ndarray, count: int, seed: i
     return np.concatenate([vertices[used], _area_points(vertices, faces, count, seed)[0]])
 
 
-def distance_to_surface(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, k: int = 4,
+def distance_to_surface(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, k: int = 12,
                         chunk: int = 200_000, seed: int = 7) -> np.ndarray:
     """Upper bound of each point's distance to the surface: exact point-triangle distances to the
     triangles of the k nearest of the surface's site points (every centroid plus area-weighted points,
@@ -80,14 +80,35 @@ def distance_to_surface(points: np.ndarray, vertices: np.ndarray, faces: np.ndar
     return out
 
 
+def max_distance(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray) -> float:
+    """The exact largest distance from the points to the surface: upper bounds for all points
+    (distance_to_surface), then exact distances (every triangle whose box lies within the bound) in
+    decreasing bound order, until no remaining bound can beat the largest exact distance found."""
+    from trimesh.triangles import closest_point
+
+    ub = distance_to_surface(points, vertices, faces)
+    tri = vertices[faces]
+    lo, hi = tri.min(axis=1), tri.max(axis=1)
+    best = 0.0
+    for i in np.argsort(-ub):
+        if ub[i] <= best:
+            break
+        p = points[i]
+        gap = np.maximum(np.maximum(lo - p, p - hi), 0.0)
+        near = np.flatnonzero(np.einsum("ij,ij->i", gap, gap) <= ub[i] ** 2)
+        c = closest_point(tri[near], np.repeat(p[None], len(near), axis=0))
+        best = max(best, float(np.linalg.norm(c - p, axis=1).min()))
+    return best
+
+
 def hausdorff(reference: tuple[np.ndarray, np.ndarray], simplified: tuple[np.ndarray, np.ndarray],
               samples: int = 20_000, seed: int = 0) -> Deviation:
     """Two-sided sampled Hausdorff distance between two triangle meshes ((vertices, faces) each, mm)."""
     (va, fa), (vb, fb) = reference, simplified
     pa = surface_samples(va, fa, samples, seed)
     pb = surface_samples(vb, fb, samples, seed + 1)
-    to_b = float(distance_to_surface(pa, vb, fb).max())
-    to_a = float(distance_to_surface(pb, va, fa).max())
+    to_b = max_distance(pa, vb, fb)
+    to_a = max_distance(pb, va, fa)
     diag = float(np.linalg.norm(np.ptp(va, axis=0)))
     h = max(to_a, to_b)
     return Deviation(h, to_b, to_a, h / diag, samples)
