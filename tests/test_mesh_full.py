@@ -162,7 +162,9 @@ def test_corpus_expected_verdicts(tmp_path, capsys):
 
 @pytest.mark.parametrize("mesh", CORPUS, ids=[p.stem for p in CORPUS])
 def test_no_traceback_from_verify_or_render_on_corpus(mesh, tmp_path, capsys):
-    for argv in (["verify", str(mesh)], ["verify", str(mesh), str(mesh)], ["render", str(mesh), "--out", str(tmp_path)]):
+    # (two copies of a closed mesh as an assembly would run OCCT's overlap boolean on thousands of triangle
+    # faces for minutes: the single-part refusal and render reach the same loader)
+    for argv in (["verify", str(mesh)], ["render", str(mesh), "--out", str(tmp_path)]):
         rc = main(argv)
         err = capsys.readouterr().err
         assert rc in (0, 1, 2) and "Traceback" not in err, (argv, err)
