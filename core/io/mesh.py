@@ -645,7 +645,11 @@ def load_mesh(path: str, *, units: str = "mm", max_faces: int | None = DEFAULT_M
 def solid_from_prepared(vertices: np.ndarray, faces: np.ndarray, report: MeshReport):
     """The B-rep solid of a mesh from `prepare_mesh`, volume-checked; fills the report's convert time."""
     t0 = time.perf_counter()
-    solid = mesh_to_solid(vertices, faces)
+    try:
+        solid = mesh_to_solid(vertices, faces)
+    except RuntimeError as exc:  # OCCT refused the triangles (degenerate ones are skipped, leaving gaps)
+        raise InputError(f"mesh {report.source!r} cannot be made a B-rep solid ({exc}); remove degenerate "
+                         "triangles in a mesh editor or change --mesh-faces") from None
     report.volume_solid = float(solid.volume)
     report.timings["convert"] = time.perf_counter() - t0
     rel = abs(report.volume_solid - report.volume_mesh) / report.volume_mesh

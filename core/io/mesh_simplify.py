@@ -4,7 +4,7 @@ The B-rep booleans of the realization need a few thousand faces (DESIGN.md secti
 decimated; the mesh outputs are cut from the full mesh (core.io.mesh_parts), the STEP comes from this
 simplified copy.  A candidate is accepted only when it is
 
-* a closed 2-manifold (every edge shared by exactly two triangles),
+* a closed 2-manifold (every edge shared by exactly two triangles) with no needle triangles,
 * free of crossing triangles (when the caller checks self-intersection),
 * within DEVIATION_LIMIT of the full surface (two-sided sampled Hausdorff, core.io.mesh_deviation);
   when no closed candidate up to the largest target is, the closest closed one is used and its deviation
@@ -24,6 +24,7 @@ import numpy as np
 from core.io.mesh_deviation import DEVIATION_LIMIT, Deviation, hausdorff
 
 Mesh = tuple[np.ndarray, np.ndarray]
+NEEDLE = 1e-6  # mm: a triangle thinner than this is degenerate for BRepBuilderAPI_MakeShapeOnMesh (1e-7 confusion)
 
 
 def fast_simplification_decimate(vertices: np.ndarray, faces: np.ndarray, target: int) -> Mesh:
@@ -76,10 +77,21 @@ def closed_manifold_defect(faces: np.ndarray) -> str | None:
     return None
 
 
+def needle_count(v: np.ndarray, f: np.ndarray) -> int:
+    """Triangles whose smallest height is below NEEDLE mm (OCCT's mesh-to-B-rep conversion skips them)."""
+    t = v[f]
+    edges = np.linalg.norm(t - np.roll(t, -1, axis=1), axis=2)
+    area2 = np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
+    return int(np.sum(area2 < NEEDLE * edges.max(axis=1)))
+
+
 def _defect(v: np.ndarray, f: np.ndarray, check_self_intersection: bool) -> str | None:
     from core.io.mesh import count_self_intersections
 
     bad = closed_manifold_defect(f)
+    if bad is None:
+        n = needle_count(v, f)
+        bad = f"{n} needle triangles (thinner than {NEEDLE} mm, the B-rep would drop them)" if n else None
     if bad is None and check_self_intersection:
         n, _ = count_self_intersections(v, f)
         if n:
