@@ -51,6 +51,7 @@ def _run(argv: list[str]) -> tuple[float, dict]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--only", default="", help="run only the cases whose name contains this text")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench_mesh_"))
     big = _spot_100k(tmp)
@@ -60,6 +61,8 @@ def main() -> int:
           "volume rel. error | STEP deviation % |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name, argv in cases.items():
+        if args.only not in name:
+            continue
         walls, rec = [], {}
         for k in range(args.runs):
             w, rec = _run(argv + [str(tmp / f"out_{len(walls)}_{k}")])
