@@ -24,7 +24,7 @@ import numpy as np
 from core.io.mesh_deviation import DEVIATION_LIMIT, Deviation, hausdorff
 
 Mesh = tuple[np.ndarray, np.ndarray]
-NEEDLE = 1e-6  # mm: a triangle thinner than this is degenerate for BRepBuilderAPI_MakeShapeOnMesh (1e-7 confusion)
+NEEDLE = 1e-7  # mm: thinner triangles are degenerate for BRepBuilderAPI_MakeShapeOnMesh (Precision::Confusion)
 
 
 def fast_simplification_decimate(vertices: np.ndarray, faces: np.ndarray, target: int) -> Mesh:
@@ -85,6 +85,17 @@ def needle_count(v: np.ndarray, f: np.ndarray) -> int:
     return int(np.sum(area2 < NEEDLE * edges.max(axis=1)))
 
 
+def _merged(v: np.ndarray, f: np.ndarray) -> Mesh:
+    """The simplifier's output with coincident vertices merged (1e-9 of the size; quadric collapse leaves
+    some unmerged) and the triangles that then repeat a vertex dropped, as repair_mesh does."""
+    from core.io.mesh import _drop_unreferenced, _merge_vertices
+
+    v, f, _ = _merge_vertices(v, f, 1e-9 * float(np.linalg.norm(np.ptp(v[np.unique(f)], axis=0))))
+    f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])]
+    v, f, _ = _drop_unreferenced(v, f)
+    return v, f
+
+
 def _defect(v: np.ndarray, f: np.ndarray, check_self_intersection: bool) -> str | None:
     from core.io.mesh import count_self_intersections
 
@@ -121,6 +132,7 @@ def simplify_closed(vertices: np.ndarray, faces: np.ndarray, target: int, *, che
             except (ValueError, RuntimeError, MemoryError) as exc:  # the libraries' own failures
                 entry["refused"] = f"failed: {exc}"
                 continue
+            v, f = _merged(v, f)
             entry["faces"] = len(f)
             bad = _defect(v, f, check_self_intersection)
             if bad is not None:
