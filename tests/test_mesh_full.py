@@ -80,8 +80,14 @@ def test_mesh_parts_tile_the_full_mesh(blob_design):
     src_inside = _winding_numbers(pts, np.asarray(src.vertices), np.asarray(src.faces)) > 0.5
     assert inside.sum(axis=0).max() <= 1  # no point in two parts
     assert np.array_equal(inside.any(axis=0), src_inside)  # and every point of the mesh in one part
-    three = trimesh.load(str(out / "assembly.3mf"))
-    assert len(three.geometry) == 3
+    from core.io.mesh_simplify import closed_manifold_defect
+    from core.io.mesh_solids import mesh_part_triangles
+
+    three = mesh_part_triangles(out / "assembly.3mf")  # lib3mf: trimesh's 3MF reader needs networkx
+    assert [name for name, _, _ in three] == ["part_1", "part_2", "part_3"]
+    for (_, v, f), p in zip(three, parts):
+        assert closed_manifold_defect(f) is None
+        assert abs(signed_volume(v, f) - p.volume) <= 1e-6 * p.volume
 
 
 @pytest.mark.xfail(strict=True, reason="known limit (docs/design.md): a part with a cavity is refused by the mesh "
