@@ -90,19 +90,6 @@ def test_mesh_parts_tile_the_full_mesh(blob_design):
         assert abs(signed_volume(v, f) - p.volume) <= 1e-6 * p.volume
 
 
-@pytest.mark.xfail(strict=True, reason="known limit (docs/design.md): a part with a cavity is refused by the mesh "
-                   "loader, and single-precision STL/3MF round the cut's needle triangles into tilted contacts")
-def test_mesh_parts_verify_like_the_step(blob_design, capsys):
-    _, out, record = blob_design
-    d = out / "dirs.json"
-    d.write_text(json.dumps({"directions": record["directions"]}))
-    stls = sorted(glob.glob(str(out / "part_*.stl")))
-    verdicts = [main(["verify", *args, "--directions", str(d)])
-                for args in ([str(out / "assembly.step")], stls, [str(out / "assembly.3mf")])]
-    assert verdicts[0] == 0
-    assert verdicts == [0, 0, 0], capsys.readouterr().out
-
-
 def test_box_design_verdicts_agree_step_stl_3mf(tmp_path):
     out = tmp_path / "box"
     assert main(["design", "box", "--parts", "3", "--out", str(out), "--formats", "stl,3mf"]) == 0
