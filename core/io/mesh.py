@@ -40,7 +40,7 @@ from core.io.units import unit_scale
 MESH_SUFFIXES = (".stl", ".obj", ".ply")
 DEFAULT_MAX_FACES = 5000
 DEFAULT_MAX_HOLE = 0.30
-MAX_BREP_FACES = 20_000  # the full mesh as the B-rep only up to this (booleans slow down, DESIGN.md section 8)
+MAX_BREP_FACES = 20_000  # the full mesh as the B-rep only up to this (booleans slow down, docs/design.md section 8)
 
 
 @dataclass

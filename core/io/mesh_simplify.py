@@ -1,6 +1,6 @@
 """Simplify a closed mesh for the B-rep path, with fallbacks: never a decimation that breaks the surface.
 
-The B-rep booleans of the realization need a few thousand faces (DESIGN.md section 8), so a mesh input is
+The B-rep booleans of the realization need a few thousand faces (docs/design.md section 8), so a mesh input is
 decimated; the mesh outputs are cut from the full mesh (core.io.mesh_parts), the STEP comes from this
 simplified copy.  A candidate is accepted only when it is
 
