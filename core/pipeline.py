@@ -67,6 +67,7 @@ class DesignResult:
     shape: Any = None
     shape_info: dict[str, Any] = field(default_factory=dict)
     machining: Any = None   # core.process.cnc3.Machining of a cnc3 design
+    mesh_parts: Any = None  # core.io.mesh_parts.MeshParts: a mesh input's parts at full resolution
 
     @property
     def labels(self) -> list[str]:
@@ -99,7 +100,7 @@ class DesignResult:
                 "verification": self.record.get("verification"),
                 "stability": design_section_summary(self.record.get("stability")),
                 "thin_material": self.record.get("thin_material"),
-                "timings": self.record.get("timings"),
+                "timings": self.record.get("timings"), "mesh_outputs": self.record.get("mesh_outputs"),
                 **({"machining": self.machining.summary()} if self.machining is not None else {})}
 
     def export(self, out_dir: str | os.PathLike, formats: Iterable[str] = ("step",), explode: float | None = None,
@@ -122,7 +123,7 @@ class DesignResult:
         def build(tmp: Path) -> list[str]:
             if self.stage == "full":
                 kinds.update(export_assembly(self.parts, tmp, formats=formats, directions=self.directions,
-                                             explode=explode, record=None))
+                                             explode=explode, record=None, meshes=self.mesh_parts))
                 if self.machining is not None:   # per part a STEP in its first setup's frame, for CAM
                     from core.process.cnc3 import write_cnc_steps
 
@@ -363,6 +364,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         from core.fabrication.thickness import check_min_thickness
 
         min_thickness = check_min_thickness(min_thickness, solid.bounding_box(optimal=False).diagonal)
+    full_mesh = info.pop("full_triangles", None)
     t_load = time.perf_counter()
     kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=int(seed), protect=protect,
                 mode=mode, min_feature=proc.min_feature, sphere=sphere)
@@ -510,5 +512,10 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         record["machining"] = {"ok": mach.ok, "reason": mach.reason, "volumes": mach.volumes, "check": mach.check}
         for rec, part in zip(mach.per_part, record["parts"]):
             part["machining"] = rec
+    mesh_parts = None
+    if full_mesh is not None:
+        from core.io.mesh_parts import mesh_outputs
+
+        mesh_parts, record["mesh_outputs"] = mesh_outputs(full_mesh, real, info, clearance, fillet)
     return DesignResult(parts=solids, valid=True, reason=reason, report=report, realization=real,
-                        machining=mach, **common)
+                        machining=mach, mesh_parts=mesh_parts, **common)
