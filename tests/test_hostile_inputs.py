@@ -116,7 +116,7 @@ def test_no_hint_names_a_missing_option():
     known = set().union(*(_options(c) for c in _commands())) | {"--help"}
     named = set()
     for path in (ROOT / "core").rglob("*.py"):
-        for literal in re.findall(r'"[^"\n]*"', path.read_text()):
+        for literal in re.findall(r'"[^"\n]*"', path.read_text(encoding="utf-8")):
             named |= set(re.findall(r"(?<![\w-])--[a-z][a-z-]+", literal))
     assert named <= known, named - known
 

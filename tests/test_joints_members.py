@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import core
+from core.pipeline import DesignFailed
 from core.cli import main
 from core.errors import InputError
 from core.io.parts import load_parts
@@ -123,11 +124,17 @@ def test_gallery_kinematic_stage(name):
 
 
 def test_gallery_full_design_splice_and_held_post():
-    for name in ("joint_splice", "joint_post2"):
-        result = core.design(GALLERY[name]())
-        assert result.valid, (name, result.reason)
-        assert result.labels == [m.label for m in GALLERY[name]()]
-        assert result.report.unique_coordinate_motion
+    result = core.design(GALLERY["joint_splice"]())
+    assert result.valid, result.reason
+    assert result.labels == [m.label for m in GALLERY["joint_splice"]()]
+    assert result.report.unique_coordinate_motion
+    # the held post's cone planes run along the post's faces and leave slivers (0.02 mm): the thin-material
+    # rule refuses every candidate today; with --allow-thin the parts are written and keep their labels
+    with pytest.raises(DesignFailed, match="thin material"):
+        core.design(GALLERY["joint_post2"]())
+    result = core.design(GALLERY["joint_post2"](), allow_thin=True)
+    assert result.valid and result.report.unique_coordinate_motion
+    assert result.labels == [m.label for m in GALLERY["joint_post2"]()]
 
 
 def test_builtin_union_name():

@@ -79,11 +79,16 @@ def summary(sec: dict[str, Any]) -> dict[str, Any]:
     """The short form for `design --json`'s summary."""
     keys = ("support", "up", "friction", "holds", "min_friction", "stable_without_friction", "energy_slope",
             "tilt_margin_deg", "max_play_rotation_deg", "max_play_translation_mm")
-    return {k: sec.get(k) for k in keys}
+    out = {k: sec.get(k) for k in keys}
+    if "error" in sec:
+        out["error"] = sec["error"]
+    return out
 
 
 def summary_line(sec: dict[str, Any]) -> str:
     """One line for the CLI summary."""
+    if "error" in sec:
+        return f"stability: {sec['error']}"
     slope = sec["energy_slope"]
     tail = "" if slope is None else f", energy slope {slope:.6g} per mm of the design's motion"
     if slope is not None and slope < 0:
@@ -98,13 +103,19 @@ def choose(valid: list[tuple], evaluate) -> tuple:
     valid: (rank, model, realization, report, nominal, reason) tuples in kinematic rank order;
     evaluate(parts, report) -> (StabilityReport, support), report the parts' final MotionReport.  One candidate: it is kept.  Several (ranking asked for):
     the first by rank_key, ties keeping the kinematic order; every candidate's verdict goes into the section."""
+    from core.physics.equilibrium import EquilibriumError
+
     scored = []
     for cand in valid:
-        report, support = evaluate(list(cand[2].parts), cand[3])
+        try:
+            report, support = evaluate(list(cand[2].parts), cand[3])
+        except EquilibriumError as exc:   # the design stands; its stability is reported as not computed
+            scored.append(((2, float("inf")), cand, {"support": None, "error": f"not computed: {exc}"}))
+            continue
         scored.append((rank_key(report), cand, section(report, support)))
     best = min(range(len(scored)), key=lambda k: scored[k][0])
     _, cand, sec = scored[best]
     if len(scored) > 1:
-        sec["ranked"] = [{"candidate": c[0], "holds": s["holds"], "min_friction": s["min_friction"]}
+        sec["ranked"] = [{"candidate": c[0], "holds": s.get("holds"), "min_friction": s.get("min_friction")}
                          for _, c, s in scored]
     return (*cand, sec)

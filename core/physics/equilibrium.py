@@ -111,6 +111,8 @@ def _solve(c, a_eq, b_eq, a_ub=None, b_ub=None, bounds=None):
     if res.status == 4:  # numerical trouble: once more without presolve
         res = linprog(c, A_eq=a_eq, b_eq=b_eq, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs-ds",
                       options={"presolve": False})
+    if res.status == 4:  # still unknown (HiGHS status 15 on near-degenerate contact sets): interior point
+        res = linprog(c, A_eq=a_eq, b_eq=b_eq, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs-ipm")
     if res.status == 2:
         return None
     if res.status != 0 or res.x is None:
