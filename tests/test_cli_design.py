@@ -9,16 +9,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from core.cli import main
+from tests.cli_run import run_cli as _run
 
 
-def _run(capsys, *argv):
-    try:
-        rc = main(list(argv))
-    except SystemExit as exc:  # argparse usage errors
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def _bad(capsys, tmp_path, *argv, match: str):

@@ -15,17 +15,10 @@ import pytest
 
 import assemblies as A
 import core
-from core.cli import main
+from tests.cli_run import run_cli as _run
 from core.model.cones import DirectionsError, check_directions, cone_partition, held_parts
 
 
-def _run(capsys, *argv):
-    try:
-        rc = main(list(argv))
-    except SystemExit as exc:  # argparse usage errors
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def _dirs(tmp_path: Path, dirs, name="d.json") -> str:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import core
-from core.cli import main
+from tests.cli_run import run_cli as _run
 from core.joints.gallery import _level_beam, joint_post2, joint_post4_held
 from core.joints.held_node import HeldNodeError, needs_held_node
 from core.joints.members import Member, joint_from_members
@@ -17,13 +17,6 @@ from core.joints.members import Member, joint_from_members
 BEAM_DIRS = [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]
 
 
-def _run(capsys, *argv):
-    try:
-        rc = main(list(argv))
-    except SystemExit as exc:  # argparse usage errors
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def test_held_node_is_chosen_only_without_a_cone_cell():
