@@ -18,7 +18,7 @@ METRIC_TYPES: dict[str, str] = {
     "n_contacts": "int",          # point contacts classified by the verifier
     "thin_ok": "bool",            # the realization's thickness check passed
     "thin_parts": "int",          # parts with material thinner than tau
-    "min_thickness": "float",     # mm, thinnest sampled wall
+    "min_thickness": "float",     # mm, thinnest sampled wall below tau (null: none thinner)
     "thin_excess": "float",       # largest share of a part thinner than tau, over the input's share
     "setups": "int",              # cnc3: setups over all parts
     "max_setups": "int",          # cnc3: setups of the part that needs most
@@ -50,8 +50,11 @@ def _thin_metrics(record: dict) -> dict[str, Any]:
     out: dict[str, Any] = {}
     th = _dig(record, "realization", "checks", "thickness")
     if isinstance(th, dict) and th.get("ran", True):
+        # rays stop at tau, so a part's min_thickness exists only where it has material thinner than tau
+        mins = [p["min_thickness"] for p in th.get("parts") or [] if isinstance(p, dict)
+                and p.get("min_thickness") is not None]
         out.update(thin_ok=th.get("ok"), thin_parts=len(th.get("thin_parts") or []),
-                   min_thickness=th.get("min_measured"))
+                   min_thickness=min(mins) if mins else None)
     # the thin-material rule (share above the input's), where the record has it
     thin = record.get("thin_material") or _dig(record, "realization", "checks", "thin_material")
     if isinstance(thin, dict):
