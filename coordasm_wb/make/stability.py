@@ -3,8 +3,7 @@ from __future__ import annotations
 
 import FreeCAD
 
-from coordasm_wb import bridge
-from coordasm_wb.make.verify import is_assembly, part_objects
+from coordasm_wb.make.verify import analysis_inputs
 
 GREY = (0.8, 0.8, 0.8)
 
@@ -26,19 +25,8 @@ def stability(objects, up=(0.0, 0.0, 1.0), friction: float = 0.4, directions=Non
     from coordasm_wb import env
 
     core_stability = env.require_stage("core.physics.stability", "stability analysis").stability
-    parts, own_dirs = part_objects(objects)
-    objs = list(objects if isinstance(objects, (list, tuple)) else [objects])
-    if gap is None:
-        gap = float(objs[0].Clearance.Value) if len(objs) == 1 and is_assembly(objs[0]) else 0.0
-    directions = bridge.triples(bridge.vector_list(directions)) if directions is not None else own_dirs
-    solids = []
-    for o in parts:
-        if len(o.Shape.Solids) != 1:
-            raise ValueError(f"{o.Label} has {len(o.Shape.Solids)} solids; each part must be one solid")
-        s = bridge.fc_to_b3d(o.Shape.Solids[0])
-        s.label = o.Label
-        solids.append(s)
-    report = core_stability(solids, directions=directions, up=tuple(up), friction=float(friction), gap=float(gap))
+    parts, solids, directions, gap = analysis_inputs(objects, directions, gap)
+    report = core_stability(solids, directions=directions, up=tuple(up), friction=float(friction), gap=gap)
     out = report.to_dict()
     loads = report.face_forces()
     top = max(loads.values(), default=0.0)

@@ -37,6 +37,24 @@ def part_objects(objects) -> tuple[list, list | None]:
     return parts, None
 
 
+def analysis_inputs(objects, directions=None, gap: float | None = None) -> tuple[list, list, list | None, float]:
+    """(part objects, labelled build123d solids, directions, gap mm) of an assembly or of loose solid objects,
+    for the verify and stability analyses: directions default to the assembly's, gap to its Clearance."""
+    parts, own_dirs = part_objects(objects)
+    if gap is None:
+        objs = list(objects if isinstance(objects, (list, tuple)) else [objects])
+        gap = float(objs[0].Clearance.Value) if len(objs) == 1 and is_assembly(objs[0]) else 0.0
+    directions = bridge.triples(bridge.vector_list(directions)) if directions is not None else own_dirs
+    solids = []
+    for o in parts:
+        if len(o.Shape.Solids) != 1:
+            raise ValueError(f"{o.Label} has {len(o.Shape.Solids)} solids; each part must be one solid")
+        s = bridge.fc_to_b3d(o.Shape.Solids[0])
+        s.label = o.Label
+        solids.append(s)
+    return parts, solids, directions, float(gap)
+
+
 def verify(objects, directions=None, gap: float | None = None, color: bool = True) -> dict:
     """Does this assembly come apart by a unique coordinate motion?
 
@@ -52,22 +70,8 @@ def verify(objects, directions=None, gap: float | None = None, color: bool = Tru
     from coordasm_wb import env
 
     core_verify = env.require_stage("core.verifier", "verifier").verify
-    parts, own_dirs = part_objects(objects)
-    if gap is None:
-        objs = list(objects if isinstance(objects, (list, tuple)) else [objects])
-        gap = float(objs[0].Clearance.Value) if len(objs) == 1 and is_assembly(objs[0]) else 0.0
-    if directions is not None:
-        directions = bridge.triples(bridge.vector_list(directions))
-    else:
-        directions = own_dirs
-    solids = []
-    for o in parts:
-        if len(o.Shape.Solids) != 1:
-            raise ValueError(f"{o.Label} has {len(o.Shape.Solids)} solids; each part must be one solid")
-        s = bridge.fc_to_b3d(o.Shape.Solids[0])
-        s.label = o.Label
-        solids.append(s)
-    report = core_verify(solids, directions=directions, gap=float(gap))
+    parts, solids, directions, gap = analysis_inputs(objects, directions, gap)
+    report = core_verify(solids, directions=directions, gap=gap)
     out = report.to_dict()
     classes = face_classes(parts, out.get("regions") or [])
     out["face_classes"] = {o.Name: c for o, c in zip(parts, classes)}
