@@ -101,6 +101,28 @@ def test_local_cluster_budget_6_survives_a_killed_worker(tmp_path):
     assert res.client_cpu < res.worker_cpu  # the designs ran in the workers
 
 
+def test_a_candidate_that_crashes_its_worker_twice_is_recorded_as_failed(tmp_path):
+    """Two worker deaths on one candidate (cluster.ALLOWED_FAILURES = 1): that row is failed with the error,
+    it was tried exactly twice, and the other candidates are done."""
+    from explore_faults import CrashOneCandidate
+
+    from core.explore.cluster import open_client
+
+    faults = tmp_path / "faults"
+    faults.mkdir()
+    out = tmp_path / "run"
+    with open_client(workers=2) as client:
+        client.register_plugin(CrashOneCandidate(str(faults)), name="crash-one-candidate")
+        res = core.explore("box", out=out, budget=2, client=client, progress=False, **FAST)
+    rows = _rows(out)
+    assert len(rows) == 2 and len({r["id"] for r in rows}) == 2
+    failed = [r for r in rows if r["status"] == "failed"]
+    assert len(failed) == 1 and res.failed == 1
+    assert "KilledWorker" in failed[0]["error"] and failed[0]["valid"] is False
+    assert len((faults / "attempts").read_text().split()) == 2  # first run, one retry, then recorded
+    assert all(r["status"] == "done" for r in rows if r is not failed[0])
+
+
 @pytest.fixture(scope="module")
 def dask_cluster():
     """`dask scheduler` and two `dask worker` processes on 127.0.0.1, terminated in any case."""
