@@ -27,10 +27,8 @@ def test_held_node_is_chosen_only_without_a_cone_cell():
 
 def test_post_with_four_beams_end_to_end(tmp_path, capsys):
     out = tmp_path / "post4"
-    # its teeth are sized by the tenons, thinner than tau: the rule refuses it, --allow-thin writes it
-    rc, _, err = _run(capsys, "design", "joint_post4_held", "--out", str(out))
-    assert rc == 1 and "thin material" in err and not out.exists(), err
-    rc, stdout, err = _run(capsys, "design", "joint_post4_held", "--out", str(out), "--json", "--allow-thin")
+    # teeth, mortise walls and tenons are sized by tau: the thin rule passes without --allow-thin
+    rc, stdout, err = _run(capsys, "design", "joint_post4_held", "--out", str(out), "--json")
     assert rc == 0, err
     summary = json.loads(stdout)
     assert summary["valid"] and summary["held"] == [True, False, False, False, False]
@@ -38,7 +36,9 @@ def test_post_with_four_beams_end_to_end(tmp_path, capsys):
     kin = record["kinematic"]
     assert kin["partition"] == "held node" and "no cell" in kin["why"] and kin["translation_dof"] == 1
     assert record["tiling"]["ok"] and abs(record["tiling"]["volume_rel_error"]) < 1e-6
-    assert record["finite_motion"]["ok"] and not record["thin"]["ok"] and record["thin"]["thin_parts"]
+    assert record["finite_motion"]["ok"] and record["thin"]["ok"] and not record["thin"]["thin_parts"]
+    tau = record["thin"]["tau"]
+    assert all(min(t["width_mm"], t["depth_mm"], t["height_mm"]) >= tau for t in kin["teeth"])
     # the exported B-rep, read back and judged by Algorithm 1 alone
     solids = bd.import_step(str(out / "assembly.step")).solids()
     assert len(solids) == 5 and all(s.is_valid for s in solids)
@@ -76,10 +76,11 @@ def test_clearance_is_refused_for_a_held_node(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
-def test_beams_at_two_heights_are_refused_with_one_line():
+def test_beams_at_three_heights_are_refused_with_one_line():
     members = joint_post4_held()
-    members[4] = Member(_level_beam(270.0, 180, 160), "beam -y high")   # 40 mm above the others
-    with pytest.raises(HeldNodeError, match="do not meet the held member at one height"):
+    members[2] = Member(_level_beam(90.0, 180, 200, 80.0), "beam +y high")
+    members[4] = Member(_level_beam(270.0, 180, 20, 80.0), "beam -y low")
+    with pytest.raises(HeldNodeError, match="at 3 heights"):
         core.design(members)
 
 

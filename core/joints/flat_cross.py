@@ -41,8 +41,10 @@ def is_flat_cross(directions) -> bool:
     return all(np.min(u @ u[k]) < -1 + 1e-9 for k in range(4))
 
 
-def flat_cross_parts(joint: Joint) -> HeldNode:
-    """Split the four rails' union (module docstring); `held` is -1 (no part stays put)."""
+def flat_cross_parts(joint: Joint, min_feature: float) -> HeldNode:
+    """Split the four rails' union (module docstring); `held` is -1 (no part stays put).
+
+    min_feature: the smallest tooth size (mm; tau plus the clearance; core.joints.held_node.tooth_size)."""
     d = np.asarray(joint.directions, dtype=float)
     if not is_flat_cross(d):
         raise HeldNodeError("the flat-cross partition takes four rails in one plane, in opposite pairs")
@@ -57,7 +59,8 @@ def flat_cross_parts(joint: Joint) -> HeldNode:
     width = {k: _span(joint.frames[k], np.cross(axis, t[k])) for k in beams}
     cells = cone_cells(joint.shape, c, t, 4 * joint.shape.bounding_box().diagonal)
     received, owned, teeth, cycle = cycle_teeth(
-        c, t, beams, width, axis, {k: (TOOTH_LAYER[0] * height[k], TOOTH_LAYER[1] * height[k]) for k in beams})
+        c, t, beams, width, axis, {k: (TOOTH_LAYER[0] * height[k], TOOTH_LAYER[1] * height[k]) for k in beams},
+        min_feature)
     p = 0
     q = next(k for k in beams if t[k] @ t[p] < -1 + 1e-9)
     ew = np.cross(axis, t[p])

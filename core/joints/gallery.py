@@ -22,9 +22,10 @@ def _box(x0: float, y0: float, z0: float, x1: float, y1: float, z1: float) -> bd
     return bd.Solid.make_box(x1 - x0, y1 - y0, z1 - z0).moved(bd.Location((x0, y0, z0)))
 
 
-def _level_beam(angle_deg: float, length: float, z0: float = 0.0) -> bd.Solid:
-    """A level square beam from S/2 behind the z axis out `length` mm at `angle_deg` about z, bottom at z0."""
-    return _box(-S / 2, -S / 2, z0, length, S / 2, z0 + S).rotate(bd.Axis.Z, angle_deg)
+def _level_beam(angle_deg: float, length: float, z0: float = 0.0, section: float = S) -> bd.Solid:
+    """A level square beam (section x section mm) from section/2 behind the z axis out `length` mm at
+    `angle_deg` about z, bottom at z0."""
+    return _box(-section / 2, -section / 2, z0, length, section / 2, z0 + section).rotate(bd.Axis.Z, angle_deg)
 
 
 def joint_l() -> list[Member]:
@@ -61,13 +62,28 @@ def joint_post2() -> list[Member]:
             Member(_box(0, 0, 170, S, 300, 170 + S), "beam y")]
 
 
+POST = 120.0  # a held post's section (mm): a framer's post is wider than the beams it takes
+BEAM = 80.0   # the beams of a held post (mm); mortises take 60 mm of the post, its walls keep 30 mm
+
+
 def joint_post4_held() -> list[Member]:
-    """A post held in place with four beams at one height (a timber-frame node): a 300 mm post, beams
-    along +x, +y, -x, -y through it at mid height, 180 mm from the post's axis.  The post's zero
-    direction lies inside the hull of the beam directions: core.joints.held_node partitions it."""
-    post = _box(-S / 2, -S / 2, 0, S / 2, S / 2, 300)
-    beams = [Member(_level_beam(a, 180, 120), f"beam {name}") for a, name in
+    """A post held in place with four beams at one height (a timber-frame node): a 120 mm square post
+    300 mm tall, 80 mm beams along +x, +y, -x, -y through it at mid height, 180 mm from the post's axis.
+    The post's zero direction lies inside the hull of the beam directions: core.joints.held_node
+    partitions it."""
+    post = _box(-POST / 2, -POST / 2, 0, POST / 2, POST / 2, 300)
+    beams = [Member(_level_beam(a, 180, 110, BEAM), f"beam {name}") for a, name in
              ((0.0, "+x"), (90.0, "+y"), (180.0, "-x"), (270.0, "-y"))]
+    return [Member(post, "post", held=True)] + beams
+
+
+def joint_post4_two_heights() -> list[Member]:
+    """joint_post4_held with its beams at two heights: the pair along +-x low (bottom 60 mm), the pair along
+    +-y 90 degrees around and 1.5 sections (120 mm) higher."""
+    post = _box(-POST / 2, -POST / 2, 0, POST / 2, POST / 2, 300)
+    beams = [Member(_level_beam(a, 180, z0, BEAM), f"beam {name}") for a, z0, name in
+             ((0.0, 60.0, "+x low"), (90.0, 60.0 + 1.5 * BEAM, "+y high"), (180.0, 60.0, "-x low"),
+              (270.0, 60.0 + 1.5 * BEAM, "-y high"))]
     return [Member(post, "post", held=True)] + beams
 
 
@@ -115,6 +131,7 @@ GALLERY: dict[str, Callable[[], list[Member]]] = {
     "joint_corner": joint_corner,
     "joint_post2": joint_post2,
     "joint_post4_held": joint_post4_held,
+    "joint_post4_two_heights": joint_post4_two_heights,
     "joint_cross4_flat": joint_cross4_flat,
     "joint_node4": joint_node4,
     "joint_post120": joint_post120,

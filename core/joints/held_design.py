@@ -22,13 +22,19 @@ PARTITIONS = {"held node": held_node_parts, "flat cross": flat_cross_parts}
 
 
 
-def _thin(parts, shape, meshes, min_thickness=None) -> dict:
-    """The thin-material rule of every design (core.fabrication.thickness), input faces credited."""
-    from core.fabrication.thickness import check_min_thickness, default_tau, thin_material
-    from core.realize.fabrication import cut_faces
+def _tau(shape, min_thickness=None) -> float:
+    """tau (mm) of the thin-material rule: 2 % of the shape's diagonal, or the user's --min-thickness."""
+    from core.fabrication.thickness import check_min_thickness, default_tau
 
     diag = float(shape.bounding_box(optimal=False).diagonal)
-    tau = default_tau(diag) if min_thickness is None else check_min_thickness(min_thickness, diag)
+    return default_tau(diag) if min_thickness is None else check_min_thickness(min_thickness, diag)
+
+
+def _thin(parts, shape, meshes, tau: float) -> dict:
+    """The thin-material rule of every design (core.fabrication.thickness), input faces credited."""
+    from core.fabrication.thickness import thin_material
+    from core.realize.fabrication import cut_faces
+
     flags = [cut_faces(p, shape, 1e-4 * tau) for p in parts]
     return thin_material(parts, shape, tau, meshes=meshes, cut_faces=flags).to_dict()
 
@@ -56,18 +62,15 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     if options.get("tool_radius") is not None or options.get("process") not in (None, "default"):
         raise InputError(f"the cnc3 process is not available for a {partition} yet; design it in the "
                          "default process (no process or tool radius)")
+    tau = _tau(joint.shape, options.get("min_thickness"))
     t0 = time.perf_counter()
-    node = PARTITIONS[partition](joint)
+    node = PARTITIONS[partition](joint, tau)   # every tooth, wall and column at least tau
     t_real = time.perf_counter() - t0
     t1 = time.perf_counter()
     meshes = part_meshes(node.parts)
     tiling = tiling_check(node.parts, float(joint.shape.volume), meshes=meshes)
     motion = finite_motion(node.parts, node.directions, meshes=meshes)
-    thin = _thin(node.parts, joint.shape, meshes, options.get("min_thickness"))
-    tau = thin["tau"]
-    # the teeth are sized by the tenons (they must fit the owner's mortise), not by tau: say which are smaller
-    thin["teeth_below_tau"] = [t["pair"] for t in node.record["teeth"]
-                               if min(t["width_mm"], t["depth_mm"], t["height_mm"]) < tau]
+    thin = _thin(node.parts, joint.shape, meshes, tau)
     report = core.verify(node.parts, directions=node.directions)
     t_check = time.perf_counter() - t1
     rep = report.to_dict()

@@ -33,8 +33,7 @@ from core.model.cones import cone_partition, has_cell
 from core.model.rigidity import translation_dof
 
 TENON = 0.5          # tenon section / beam height (along the post axis) and / post width (across the beam)
-TOOTH_S = (0.25, 0.65)   # tooth extent along the cone plane, as shares of the interface length lam
-TOOTH_DEPTH = 0.3    # tooth depth into the non-owner's cell, share of lam (s1 + depth < 1 keeps it in the mortise)
+TOOTH_DEPTH = 0.97   # tooth depth in thirds of the interface length (< 1: the tooth stays in the owner's channel)
 PERPENDICULAR = 1e-6  # |t_i . a| below this: the beam is perpendicular to the post axis
 AXIS_TOL = 1e-3      # a beam centre this share of the post length off the node's height: not at one height
 
@@ -120,11 +119,29 @@ def cone_cells(rest: bd.Shape, c: np.ndarray, t: dict, size: float) -> dict:
     return cells
 
 
-def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np.ndarray, layer: dict):
+def tooth_size(lam: float, min_feature: float, pair: tuple[int, int]) -> tuple[float, float, float]:
+    """(s0, s1, depth) in mm of a cycle tooth on an interface of length lam (mm, from the centre to the edge
+    of the owner's channel), each part at least min_feature (tau plus the clearance; issue 15 item 1).
+
+    The interface is cut in thirds: the receiver keeps [0, s0] before the pocket (its wall to the other cone
+    plane is s0 thick), the tooth spans [s0, s1], and the receiver keeps lam - s1 beyond it; the depth is
+    TOOTH_DEPTH thirds, so s1 + depth < lam keeps the tooth inside the owner's channel."""
+    q = lam / 3.0
+    if TOOTH_DEPTH * q < min_feature:
+        i, j = pair
+        raise HeldNodeError(f"the tenons at the node are too small for teeth of {min_feature:.3g} mm between members "
+                            f"{i + 1} and {j + 1} (they leave {TOOTH_DEPTH * q:.3g} mm): the channels they slide in must "
+                            f"be {3 * min_feature / TOOTH_DEPTH / lam:.2f} times as wide (a held member's mortises "
+                            "take half its width, at most the beam's), or give a smaller --min-thickness")
+    return q, 2.0 * q, TOOTH_DEPTH * q
+
+
+def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np.ndarray, layer: dict,
+                min_feature: float):
     """One tooth per neighbouring beam pair (module docstring): (received, owned, records, edges).
 
     widths[k]: the width (mm) of the channel beam k pulls its teeth out through; layer[k]: the tooth's
-    (low, high) along axis from c (mm) for owner k."""
+    (low, high) along axis from c (mm) for owner k; min_feature: the smallest tooth size (mm, tooth_size)."""
     part = cone_partition(np.array([t[k] for k in beams]), c)
     received: dict[int, list] = {k: [] for k in beams}
     owned: dict[int, list] = {k: [] for k in beams}
@@ -138,13 +155,17 @@ def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np
         e_perp = t[i] - (t[i] @ t[j]) * t[j]
         e_perp /= np.linalg.norm(e_perp)                   # across j's channel, towards i
         lam = (widths[j] / 2) / float(u @ e_perp)          # where the plane meets the edge of j's channel
-        s0, s1 = TOOTH_S[0] * lam, TOOTH_S[1] * lam
-        depth = TOOTH_DEPTH * lam
+        s0, s1, depth = tooth_size(lam, min_feature, (i, j))
         # the tooth's far corner must stay inside j's channel, or j could not pull it out
         if float((s1 * u + depth * n) @ e_perp) > widths[j] / 2 + 1e-9:
-            raise HeldNodeError(f"no tooth fits between members {i + 1} and {j + 1} at the node")
+            raise HeldNodeError(f"no tooth fits between members {i + 1} and {j + 1} at the node (their directions "
+                                "are too far from perpendicular for the channel)")
         e3 = np.cross(u, n)
         lo, hi = layer[j] if float(e3 @ axis) > 0 else (-layer[j][1], -layer[j][0])
+        if hi - lo < min_feature:
+            raise HeldNodeError(f"the tooth between members {i + 1} and {j + 1} would be {hi - lo:.3g} mm high, "
+                                f"below {min_feature:.3g} mm: make the members taller, or give a smaller "
+                                "--min-thickness")
         tooth = _oriented_box(c, (u, n, e3), (s0, 0.0, lo), (s1, depth, hi))
         received[i].append(tooth)
         owned[j].append(tooth)
@@ -172,8 +193,30 @@ def style(parts: list, joint: Joint) -> None:
             p.color = bd.Color(*joint.colors[k])
 
 
-def held_node_parts(joint: Joint) -> HeldNode:
-    """Split the joint's shape into H and the beams (module docstring); raises HeldNodeError."""
+def _levels(joint: Joint, beams: list[int], c: np.ndarray, axis: np.ndarray, post_len: float):
+    """The beams grouped by height along the post axis: a list of (height mm from c, [beam indices]),
+    lowest first; beams within AXIS_TOL x the post's length share a level."""
+    hs = {k: float((joint.frames[k].center - c) @ axis) for k in beams}
+    levels: list[tuple[float, list[int]]] = []
+    for k in sorted(beams, key=hs.get):
+        if levels and hs[k] - levels[-1][0] <= AXIS_TOL * post_len:
+            levels[-1][1].append(k)
+        else:
+            levels.append((hs[k], [k]))
+    return levels, hs
+
+
+def _slab(c: np.ndarray, axis: np.ndarray, lo: float, hi: float, size: float) -> bd.Solid:
+    """The slab lo <= axis.(x - c) <= hi (mm), size wide across."""
+    xd = np.cross(axis, np.eye(3)[np.argmin(np.abs(axis))])
+    xd /= np.linalg.norm(xd)
+    return _oriented_box(c, (xd, np.cross(axis, xd), axis), (-size, -size, lo), (size, size, hi))
+
+
+def held_node_parts(joint: Joint, min_feature: float) -> HeldNode:
+    """Split the joint's shape into H and the beams (module docstring); raises HeldNodeError.
+
+    min_feature: the smallest wall, tooth and column the partition may make (mm; tau plus the clearance)."""
     d = np.asarray(joint.directions, dtype=float)
     held = [k for k, row in enumerate(d) if not np.any(row)]
     if len(held) != 1:
@@ -188,43 +231,80 @@ def held_node_parts(joint: Joint) -> HeldNode:
     t = {k: d[k] / np.linalg.norm(d[k]) for k in beams}
     if any(abs(float(t[k] @ axis)) > PERPENDICULAR for k in beams):
         raise HeldNodeError("the held-node partition takes beams perpendicular to the held member's long axis "
-                            "(beams at one height); give such directions")
-    off = [k for k in beams if abs(float((joint.frames[k].center - c) @ axis)) > AXIS_TOL * _span(pf, axis)]
-    if off:
-        gap = abs(float((joint.frames[off[0]].center - c) @ axis))
-        raise HeldNodeError(f"the beams do not meet the held member at one height (member {off[0] + 1} "
-                            f"({joint.labels[off[0]]}) is {gap:.3g} mm off the node); the held-node partition "
-                            "takes beams at one height")
+                            "(level beams); give such directions")
+    levels, hs = _levels(joint, beams, c, axis, _span(pf, axis))
+    if len(levels) > 2:
+        raise HeldNodeError(f"the beams meet the held member at {len(levels)} heights; the held-node partition "
+                            "takes beams at one or two heights")
+    # tenon bands along the axis (from c); every tooth lives in one layer all four tenons reach
+    band = {k: (hs[k] - TENON * _span(joint.frames[k], axis) / 2, hs[k] + TENON * _span(joint.frames[k], axis) / 2)
+            for k in beams}
+    if len(levels) == 1:
+        layer = {k: band[k] for k in beams}
+        reach_z = band
+    else:
+        low, high = levels[0][1], levels[1][1]
+        gap = (max(band[k][1] for k in low), min(band[k][0] for k in high))
+        if gap[1] - gap[0] < min_feature:
+            raise HeldNodeError(f"the tenons of the two beam heights are {gap[1] - gap[0]:.3g} mm apart, below "
+                                f"{min_feature:.3g} mm: set the second pair further up (1.5 sections is the "
+                                "gallery's), or give a smaller --min-thickness")
+        layer = {k: gap for k in beams}   # the teeth fill the layer between the two heights' tenons
+        reach_z = {k: (min(band[k][0], gap[0]), max(band[k][1], gap[1])) for k in beams}
     post = joint.members[h].solid
     size = 4 * joint.shape.bounding_box().diagonal
-    # mortises: tenon section swept from c along t_i out through the post
+    # mortises: tenon section swept from c along t_i out through the post (at two heights, up or down to
+    # the teeth's layer too, so that every tenon reaches it)
     mortises = []
     widths = {}
     for k in beams:
         ew = np.cross(axis, t[k])
-        height = TENON * _span(joint.frames[k], axis)
-        width = TENON * _span(pf, ew)
+        width = min(TENON * _span(pf, ew), _span(joint.frames[k], ew))
+        if (_span(pf, ew) - width) / 2 < min_feature:
+            raise HeldNodeError(f"the held member is too narrow for a mortise of member {k + 1} "
+                                f"({joint.labels[k]}): its walls beside it would be {(_span(pf, ew) - width) / 2:.3g} mm, "
+                                f"below {min_feature:.3g} mm; use a held member at least {4 * min_feature:.4g} mm wide "
+                                "(its mortises take half its width), or a smaller --min-thickness")
         widths[k] = width
         reach = _extent(post, c, t[k]) + 1.0
-        mortises.append(_oriented_box(c, (t[k], ew, axis), (0.0, -width / 2, -height / 2),
-                                      (reach, width / 2, height / 2)))
+        mortises.append(_oriented_box(c, (t[k], ew, axis), (0.0, -width / 2, reach_z[k][0]),
+                                      (reach, width / 2, reach_z[k][1])))
     hp = _one_solid(post.cut(*mortises), "the held member")
-    cells = cone_cells(_shape(joint.shape.cut(hp)), c, t, size)
-    heights = {k: TENON * _span(joint.frames[k], axis) for k in beams}
-    received, owned, teeth, cycle = cycle_teeth(c, t, beams, widths, axis,
-                                                {k: (-heights[k] / 2, heights[k] / 2) for k in beams})
-    edges = [(h, k) for k in beams] + cycle
+    rest = _shape(joint.shape.cut(hp))
+    if len(levels) == 1:
+        cells = cone_cells(rest, c, t, size)
+        group_edges: list[tuple[int, int]] = []
+    else:
+        # between the heights all beams share the layer by the cone partition of all their directions; below
+        # and above it each height's beams share their slab by the cone partition of their own
+        mid = cone_cells(_shape(rest.intersect(_slab(c, axis, *layer[beams[0]], size))), c, t, size)
+        cells = {}
+        group_edges = []
+        for (lo, hi), group in (((-size, layer[beams[0]][0]), low), ((layer[beams[0]][1], size), high)):
+            own = cone_cells(_shape(rest.intersect(_slab(c, axis, lo, hi, size))), c, {k: t[k] for k in group}, size)
+            for k in group:
+                cells[k] = _shape(mid[k].fuse(own[k]))
+            if len(group) > 1:
+                part = cone_partition(np.array([t[k] for k in group]), c)
+                group_edges += [(group[a], group[b]) for a, b in part.pairs]
+    received, owned, teeth, cycle = cycle_teeth(c, t, beams, widths, axis, layer, min_feature)
+    edges = [(h, k) for k in beams] + cycle + group_edges
     parts: list[bd.Solid | None] = [None] * len(d)
     parts[h] = hp
     for k in beams:
         parts[k] = beam_part(cells[k], received[k], owned[k], f"beam {k + 1} ({joint.labels[k]})")
     style(parts, joint)
     dof = translation_dof(d, edges)
+    where = ("at one height" if len(levels) == 1 else
+             f"at two heights {levels[1][0] - levels[0][0]:.4g} mm apart (the tenons reach the layer between them, "
+             "where the teeth are)")
     record = {"partition": "held node",
               "why": f"member {h + 1} ({joint.labels[h]}) is held and lies inside the convex hull of the beam "
                      "directions, so the cone partition gives it no cell; it keeps the node with one mortise "
-                     "per beam, the beams share the rest by the cone partition of their own directions, "
-                     f"with one tooth per neighbouring beam pair (contact graph translation DOF {dof})",
-              "held": h + 1, "tenon_share": TENON, "teeth": teeth,
+                     f"per beam (beams {where}), the beams share the rest by the cone partition of their own "
+                     "directions, with one tooth per neighbouring beam pair (contact graph translation DOF "
+                     f"{dof})",
+              "held": h + 1, "tenon_share": TENON, "heights": len(levels), "teeth": teeth,
+              "min_feature_mm": min_feature,
               "contact_graph": [[a + 1, b + 1] for a, b in edges], "translation_dof": dof}
     return HeldNode(parts, d, h, edges, dof, record)
