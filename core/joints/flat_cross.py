@@ -41,10 +41,12 @@ def is_flat_cross(directions) -> bool:
     return all(np.min(u @ u[k]) < -1 + 1e-9 for k in range(4))
 
 
-def flat_cross_parts(joint: Joint, min_feature: float) -> HeldNode:
+def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0) -> HeldNode:
     """Split the four rails' union (module docstring); `held` is -1 (no part stays put).
 
-    min_feature: the smallest tooth size (mm; tau plus the clearance; core.joints.held_node.tooth_size)."""
+    min_feature: the smallest tooth size (mm; tau plus the clearance; core.joints.held_node.tooth_size).
+    clearance: gaps (mm) on every contact, by construction: cells keep clearance/2 off their cone planes,
+    teeth and the bar are clearance/2 smaller on each face than their pockets are larger."""
     d = np.asarray(joint.directions, dtype=float)
     if not is_flat_cross(d):
         raise HeldNodeError("the flat-cross partition takes four rails in one plane, in opposite pairs")
@@ -57,19 +59,23 @@ def flat_cross_parts(joint: Joint, min_feature: float) -> HeldNode:
     axis /= np.linalg.norm(axis)
     height = {k: _span(joint.frames[k], axis) for k in beams}
     width = {k: _span(joint.frames[k], np.cross(axis, t[k])) for k in beams}
-    cells = cone_cells(joint.shape, c, t, 4 * joint.shape.bounding_box().diagonal)
+    g = clearance / 2
+    cells = cone_cells(joint.shape, c, t, 4 * joint.shape.bounding_box().diagonal, clearance)
+    layer = {k: (TOOTH_LAYER[0] * height[k], TOOTH_LAYER[1] * height[k]) for k in beams}
     received, owned, teeth, cycle = cycle_teeth(
-        c, t, beams, width, axis, {k: (TOOTH_LAYER[0] * height[k], TOOTH_LAYER[1] * height[k]) for k in beams},
-        min_feature)
+        c, t, beams, width, axis, {k: (lo + g, hi - g) for k, (lo, hi) in layer.items()}, min_feature,
+        {k: (lo - g, hi + g) for k, (lo, hi) in layer.items()}, clearance)
     p = 0
     q = next(k for k in beams if t[k] @ t[p] < -1 + 1e-9)
     ew = np.cross(axis, t[p])
     bw = BAR_WIDTH * width[p]
-    bar = _oriented_box(c, (t[p], ew, axis), (-BAR_REACH * width[q] / 2, -bw / 2, BAR_LAYER[0] * height[p]),
-                        (bw, bw / 2, BAR_LAYER[1] * height[p]))
+    lo, hi = BAR_LAYER[0] * height[p], BAR_LAYER[1] * height[p]
+    x0 = -BAR_REACH * width[q] / 2
+    bar = _oriented_box(c, (t[p], ew, axis), (x0 + g, -bw / 2 + g, lo + g), (bw, bw / 2 - g, hi - g))
+    slot = _oriented_box(c, (t[p], ew, axis), (x0 - g, -bw / 2 - g, lo - g), (bw, bw / 2 + g, hi + g))
     for k in beams:
         if k != p:
-            received[k].append(bar)   # it crosses the node: out of every other rail's cell it touches
+            received[k].append(slot)   # it crosses the node: out of every other rail's cell it touches
     owned[p].append(bar)
     parts = [beam_part(cells[k], received[k], owned[k], f"rail {k + 1} ({joint.labels[k]})") for k in beams]
     style(parts, joint)

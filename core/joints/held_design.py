@@ -1,11 +1,13 @@
 """The design pipeline for partitions beyond cones (core.joints.held_node, core.joints.flat_cross):
 realize, check on the final B-rep, report.
 
-Checks, each on the realized parts: tiling (one valid solid each, volumes sum to the shape's, no two
-overlap), Algorithm 1 via core.verify with the requested directions (unique coordinate motion, on
-contacts found on the B-rep), the finite motion along the directions, and thin material: per part,
-the rule of every design (core.fabrication.thickness: the share of surface thinner than tau may exceed the
-input's own by at most 2 percentage points).
+Checks, each on the final parts (clearance included): tiling (one valid solid each, volumes sum to the
+shape's, or with a clearance no more, and the nominal parts tile it; no two overlap), Algorithm 1 via
+core.verify with the requested directions (contacts within gap = clearance; with a clearance the nominal
+parts pass too), the measured gaps (core.joints.held_clearance), the finite motion along the
+directions, thin material (the rule of every design, core.fabrication.thickness), cnc3 cuttability when
+asked (core.joints.held_cnc3: the independent checker core.fabrication.cnc3), and the stability section
+of every design (core.physics.design_section).
 """
 from __future__ import annotations
 
@@ -17,9 +19,6 @@ from core.errors import InputError
 from core.joints.flat_cross import flat_cross_parts
 from core.joints.held_node import held_node_parts
 from core.joints.members import Joint
-
-PARTITIONS = {"held node": held_node_parts, "flat cross": flat_cross_parts}
-
 
 
 def _tau(shape, min_thickness=None) -> float:
@@ -39,62 +38,137 @@ def _thin(parts, shape, meshes, tau: float) -> dict:
     return thin_material(parts, shape, tau, meshes=meshes, cut_faces=flags).to_dict()
 
 
+def _options(partition: str, options: dict):
+    """The core.design options this partition honours, validated: (process, clearance mm, up); one-line
+    refusals for the rest."""
+    from core.physics import design_section
+    from core.process import make_process
+
+    if float(options.get("fillet") or 0.0) != 0.0:
+        raise InputError(f"--fillet is not built for a {partition} (a partition beyond cones): its rounds would "
+                         "have to be checked against the mortises and teeth; leave it at 0")
+    if (options.get("stage") or "full") != "full":
+        raise InputError(f"a {partition} is designed in one step; use --stage full")
+    clearance = float(options.get("clearance") or 0.0)
+    if not np.isfinite(clearance) or clearance < 0:
+        raise InputError(f"--clearance must be a non-negative number of millimetres, got {clearance}")
+    proc = make_process(options.get("process") or "default", options.get("tool_radius"), options.get("max_setups"),
+                        clearance, 0.0)
+    if proc.cnc3 and partition == "flat cross":
+        raise InputError("the cnc3 process is not available for a flat cross: its teeth and bar end inside the "
+                         "rails, leaving inside corners along the tool axis that this construction does not round; "
+                         "design it in the default process")
+    up = design_section.check_options(options.get("up"), float(options.get("friction", 0.4)))
+    return proc, clearance, up
+
+
+def _stability(parts, directions, up, friction: float, gap: float, report) -> dict:
+    """The design's stability section, as every design gets it (core.physics.design_section)."""
+    from core.physics import design_section
+    from core.physics.equilibrium import EquilibriumError
+
+    try:
+        rep, support = design_section.design_stability(parts, directions, up, friction, gap,
+                                                       contacts=report.detection)
+    except EquilibriumError as exc:   # the design stands; its stability is reported as not computed
+        return {"support": None, "error": f"not computed: {exc}"}
+    return design_section.section(rep, support)
+
+
 def design_beyond_cones(joint: Joint, partition: str, **options):
     """core.design for a joint the cone partition cannot make; returns a core.pipeline.DesignResult.
 
     partition: "held node" (a held member without a cone cell) or "flat cross" (four rails in one plane).
 
-    options: core.design's keywords (allow_thin writes a design that breaks the thin-material rule, and
-    the record's "thin" entry says where); clearance and fillet must be 0 (not built for this partition yet),
-    stage must be "full".  The record's "kinematic" entry says which partition was used and why.
+    options: core.design's keywords.  Honoured: clearance (gaps of that many mm on every contact:
+    core.joints.held_clearance), process="cnc3" with tool_radius / max_setups (held node at one height:
+    core.joints.held_cnc3), up / friction (the stability section), min_thickness and allow_thin (the
+    thin-material rule).  Refused with one line: fillet, a stage other than "full".  The record's
+    "kinematic" entry says which partition was used and why.
     """
     import core
+    from core.joints.held_clearance import ClearanceError, clearance_check
     from core.pipeline import DesignFailed, DesignResult
     from core.realize.motion_check import finite_motion, part_meshes
     from core.realize.tiling import tiling_check
 
-    for name in ("clearance", "fillet"):
-        if float(options.get(name) or 0.0) != 0.0:
-            raise InputError(f"--{name} is not available for a {partition} (a partition beyond cones); leave "
-                             "it at 0")
-    if (options.get("stage") or "full") != "full":
-        raise InputError(f"a {partition} is designed in one step; use --stage full")
-    if options.get("tool_radius") is not None or options.get("process") not in (None, "default"):
-        raise InputError(f"the cnc3 process is not available for a {partition} yet; design it in the "
-                         "default process (no process or tool radius)")
+    proc, gap, up = _options(partition, options)
     tau = _tau(joint.shape, options.get("min_thickness"))
+    # every tooth, wall and column at least tau (cnc3: and 2R + C), after the clearance takes its share
+    min_feature = max(tau, proc.min_feature) + gap
     t0 = time.perf_counter()
-    node = PARTITIONS[partition](joint, tau)   # every tooth, wall and column at least tau
+
+    def build(clearance: float):
+        if partition == "held node":
+            return held_node_parts(joint, min_feature, tool_radius=proc.tool_radius, clearance=clearance)
+        return flat_cross_parts(joint, min_feature, clearance=clearance)
+
+    problems = []
+    try:
+        node = build(gap)
+    except ClearanceError as exc:   # the held member's offset failed: a failed design, not bad input
+        problems.append(str(exc))
+        node = build(0.0)
+    nominal_node = build(0.0) if gap > 0 and not problems else node
+    parts = node.parts
     t_real = time.perf_counter() - t0
     t1 = time.perf_counter()
-    meshes = part_meshes(node.parts)
-    tiling = tiling_check(node.parts, float(joint.shape.volume), meshes=meshes)
-    motion = finite_motion(node.parts, node.directions, meshes=meshes)
-    thin = _thin(node.parts, joint.shape, meshes, tau)
-    report = core.verify(node.parts, directions=node.directions)
+    volume = float(joint.shape.volume)
+    meshes = part_meshes(parts)
+    tiling = tiling_check(parts, volume, expect_full=gap == 0, meshes=meshes)
+    nominal_tiling = tiling_check(nominal_node.parts, volume) if gap > 0 else None
+    motion = finite_motion(parts, node.directions, meshes=meshes)
+    thin = _thin(parts, joint.shape, meshes, tau)
+    curved = not proc.cnc3   # the mortises' rounds are offsets of each other: judged on the planar contacts
+    report = core.verify(parts, directions=node.directions, gap=gap, curved=curved)
+    nominal = core.verify(nominal_node.parts, directions=node.directions, gap=0.0, curved=curved) if gap > 0 else None
+    clear = clearance_check(nominal_node.parts, parts, gap) if gap > 0 and not problems else None
     t_check = time.perf_counter() - t1
     rep = report.to_dict()
-    problems = []
     if not rep["unique_coordinate_motion"] or rep.get("matches_directions") is not True:
         problems.append(f"Algorithm 1 on the final B-rep: {report.reason}")
-    if not tiling["ok"]:
-        problems.append(f"the parts do not tile the shape (volume error {tiling['volume_rel_error']:.3g})")
+    if nominal is not None and (not nominal.unique_coordinate_motion or
+                                nominal.to_dict().get("matches_directions") is not True):
+        problems.append(f"Algorithm 1 on the nominal parts (no clearance): {nominal.reason}")
+    for name, til in (("", tiling), ("nominal ", nominal_tiling)):
+        if til is not None and not til["ok"]:
+            problems.append(f"the {name}parts do not tile the shape (volume error {til['volume_rel_error']:.3g})")
     if not motion["ok"]:
         problems.append(f"the finite motion collides ({len(motion['collisions'])} sampled collisions)")
+    if clear is not None and not clear["ok"]:
+        problems.append(f"the clearance gaps are {clear['min_distance_mm']:.4g} mm, not {gap:g} mm")
     if not thin["ok"] and not options.get("allow_thin"):
         problems.append(f"thin material: {thin['where']}")
+    mach = None
+    if proc.cnc3 and not problems:
+        from core.joints.held_cnc3 import machine_held
+
+        mach = machine_held(node, nominal_node.parts, joint.shape, proc, volume)
+        if not mach.ok:
+            problems.append(mach.reason)
     valid = not problems
     reason = (f"valid: unique coordinate motion along the requested directions ({partition} partition, "
               "verified on the final B-rep)") if valid else "; ".join(problems)
     held = [not np.any(row) for row in node.directions]
-    record = {"valid": valid, "reason": reason, "stage": "full", "held": held,
-              "directions": node.directions.tolist(), "inputs": {"shape": "joint"},
+    record = {"valid": valid, "reason": reason, "stage": "full", "held": held, "process": proc.to_dict(),
+              "directions": node.directions.tolist(), "inputs": {"shape": "joint", "clearance": gap},
               "kinematic": node.record, "contact_graph": node.record["contact_graph"],
-              "verification": rep, "tiling": tiling, "finite_motion": motion, "thin": thin,
-              "parts": [{"label": p.label, "volume": float(p.volume), "held": h} for p, h in zip(node.parts, held)],
+              "verification": rep, "verification_nominal": nominal.to_dict() if nominal is not None else None,
+              "tiling": tiling, "tiling_nominal": nominal_tiling, "finite_motion": motion, "thin_material": thin,
+              "clearance": clear,
+              "parts": [{"label": p.label, "volume": float(p.volume), "held": h} for p, h in zip(parts, held)],
               "timings": {"realize": t_real, "checks": t_check}}
-    result = DesignResult(node.parts, node.directions, valid, reason, report, record, stage="full",
-                          shape=joint.shape)
+    if valid:
+        ts = time.perf_counter()
+        record["stability"] = _stability(parts, node.directions, up, float(options.get("friction", 0.4)), gap,
+                                         report)
+        record["timings"]["stability"] = time.perf_counter() - ts
+    if mach is not None and mach.per_part:
+        record["machining"] = {"ok": mach.ok, "reason": mach.reason, "volumes": mach.volumes, "check": mach.check}
+        for rec, part in zip(mach.per_part, record["parts"]):
+            part["machining"] = rec
+    result = DesignResult(parts, node.directions, valid, reason, report, record, stage="full",
+                          shape=joint.shape, machining=mach if valid else None)
     if not valid:
         raise DesignFailed(reason, result)
     return result

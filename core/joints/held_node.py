@@ -78,6 +78,16 @@ def _oriented_box(c: np.ndarray, axes: tuple[np.ndarray, np.ndarray, np.ndarray]
                              bd.Plane(origin=tuple(corner), x_dir=tuple(e0), z_dir=tuple(e2)))
 
 
+def _mortise(c: np.ndarray, axes, lo, hi, radius: float) -> bd.Solid:
+    """The mortise box (_oriented_box); with radius > 0 its four edges along axes[0] (the beam's direction)
+    are rounds of that radius: what a flat end mill of that radius leaves cutting it along the beam."""
+    box = _oriented_box(c, axes, lo, hi)
+    if radius <= 0:
+        return box
+    along = [e for e in box.edges() if abs(float(np.dot(tuple(e.tangent_at(0.5)), axes[0]))) > 1 - 1e-9]
+    return box.fillet(radius, along)
+
+
 def _shape(result) -> bd.Shape:
     """A boolean's result as one shape (build123d may return a ShapeList of solids)."""
     if isinstance(result, bd.ShapeList):
@@ -107,14 +117,16 @@ def _extent(solid: bd.Solid, c: np.ndarray, e: np.ndarray) -> float:
     return float(((corners - c) @ e).max())
 
 
-def cone_cells(rest: bd.Shape, c: np.ndarray, t: dict, size: float) -> dict:
-    """rest split by the cone partition of the directions t (dict part -> unit vector) around c."""
+def cone_cells(rest: bd.Shape, c: np.ndarray, t: dict, size: float, clearance: float = 0.0) -> dict:
+    """rest split by the cone partition of the directions t (dict part -> unit vector) around c; with a
+    clearance (mm) every cell stays clearance/2 off each of its cone planes (gap: the clearance)."""
     cells = {}
     for k in t:
         cell = rest
         for j in t:
             if j != k:
-                cell = _shape(cell.intersect(_half_space(c, t[k] - t[j], size)))
+                n = (t[k] - t[j]) / np.linalg.norm(t[k] - t[j])
+                cell = _shape(cell.intersect(_half_space(c + clearance / 2 * n, n, size)))
         cells[k] = cell
     return cells
 
@@ -137,11 +149,15 @@ def tooth_size(lam: float, min_feature: float, pair: tuple[int, int]) -> tuple[f
 
 
 def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np.ndarray, layer: dict,
-                min_feature: float):
+                min_feature: float, pocket: dict | None = None, clearance: float = 0.0):
     """One tooth per neighbouring beam pair (module docstring): (received, owned, records, edges).
 
     widths[k]: the width (mm) of the channel beam k pulls its teeth out through; layer[k]: the tooth's
-    (low, high) along axis from c (mm) for owner k; min_feature: the smallest tooth size (mm, tooth_size)."""
+    (low, high) along axis from c (mm) for owner k, pocket[k] its pocket's (default: the same);
+    min_feature: the smallest tooth size (mm, tooth_size); clearance (mm): the tooth is that much
+    narrower and shallower than its pocket (half on each face: the cells keep clearance/2 off the plane)."""
+    pocket = pocket or layer
+    g = clearance / 2
     part = cone_partition(np.array([t[k] for k in beams]), c)
     received: dict[int, list] = {k: [] for k in beams}
     owned: dict[int, list] = {k: [] for k in beams}
@@ -161,13 +177,18 @@ def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np
             raise HeldNodeError(f"no tooth fits between members {i + 1} and {j + 1} at the node (their directions "
                                 "are too far from perpendicular for the channel)")
         e3 = np.cross(u, n)
-        lo, hi = layer[j] if float(e3 @ axis) > 0 else (-layer[j][1], -layer[j][0])
+
+        def along(band):   # (low, high) along axis -> along e3
+            return band if float(e3 @ axis) > 0 else (-band[1], -band[0])
+
+        lo, hi = along(layer[j])
         if hi - lo < min_feature:
             raise HeldNodeError(f"the tooth between members {i + 1} and {j + 1} would be {hi - lo:.3g} mm high, "
                                 f"below {min_feature:.3g} mm: make the members taller, or give a smaller "
                                 "--min-thickness")
-        tooth = _oriented_box(c, (u, n, e3), (s0, 0.0, lo), (s1, depth, hi))
-        received[i].append(tooth)
+        tooth = _oriented_box(c, (u, n, e3), (s0 + g, -g, lo), (s1 - g, depth - g, hi))
+        plo, phi = along(pocket[j])
+        received[i].append(_oriented_box(c, (u, n, e3), (s0 - g, -g, plo), (s1 + g, depth + g, phi)))
         owned[j].append(tooth)
         records.append({"pair": [i + 1, j + 1], "owner": j + 1, "width_mm": s1 - s0, "depth_mm": depth,
                         "height_mm": hi - lo})
@@ -175,13 +196,16 @@ def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np
     return received, owned, records, edges
 
 
-def beam_part(cell: bd.Shape, received: list, owned: list, what: str) -> bd.Solid:
-    """A beam's cell minus the teeth poking into it, plus its own teeth, as one solid."""
+def beam_part(cell: bd.Shape, received: list, owned: list, what: str, keep_off: bd.Shape | None = None) -> bd.Solid:
+    """A beam's cell minus the pockets of the teeth poking into it, plus its own teeth, minus keep_off (a
+    neighbour grown by the clearance), as one solid."""
     p = cell
     if received:
         p = _shape(p.cut(*received))
     if owned:
         p = _shape(p.fuse(*owned))
+    if keep_off is not None:
+        p = _shape(p.cut(keep_off))
     return _one_solid(_shape(p).clean(), what)
 
 
@@ -213,10 +237,19 @@ def _slab(c: np.ndarray, axis: np.ndarray, lo: float, hi: float, size: float) ->
     return _oriented_box(c, (xd, np.cross(axis, xd), axis), (-size, -size, lo), (size, size, hi))
 
 
-def held_node_parts(joint: Joint, min_feature: float) -> HeldNode:
+def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, clearance: float = 0.0) -> HeldNode:
     """Split the joint's shape into H and the beams (module docstring); raises HeldNodeError.
 
-    min_feature: the smallest wall, tooth and column the partition may make (mm; tau plus the clearance)."""
+    min_feature: the smallest wall, tooth and column the partition may make (mm; tau plus the clearance).
+    tool_radius: > 0 for the cnc3 process (mm): each mortise is cut along its beam by a flat end mill of
+    that radius, so its section is a rectangle with rounds of that radius (the tenons get the same rounds,
+    convex), the teeth keep that far from the channel's edge (inside the rounds' reach), and H's faces are
+    not merged across mortises (each face is made in one setup: the mortise it belongs to).
+    clearance: > 0 (mm): gaps of that size on every contact, by construction: H keeps its exact mortises and
+    the beams lose what lies within the clearance of H (the post grown by it minus the mortises shrunk by
+    it, rounds R - clearance); beam cells keep clearance/2 off their cone planes, teeth are clearance
+    smaller than their pockets, and at two heights the layer's pieces keep the clearance off the other
+    height's tenons."""
     d = np.asarray(joint.directions, dtype=float)
     held = [k for k, row in enumerate(d) if not np.any(row)]
     if len(held) != 1:
@@ -250,12 +283,18 @@ def held_node_parts(joint: Joint, min_feature: float) -> HeldNode:
                                 f"{min_feature:.3g} mm: set the second pair further up (1.5 sections is the "
                                 "gallery's), or give a smaller --min-thickness")
         layer = {k: gap for k in beams}   # the teeth fill the layer between the two heights' tenons
+        pockets = dict(layer)
         reach_z = {k: (min(band[k][0], gap[0]), max(band[k][1], gap[1])) for k in beams}
+        if tool_radius > 0:
+            raise HeldNodeError("the cnc3 process is not available for beams at two heights: their teeth end on "
+                                "the beams' own tenons, leaving inside corners along the tool axis at both ends "
+                                "of every tooth (not rounded by this construction); design it in the default "
+                                "process")
     post = joint.members[h].solid
     size = 4 * joint.shape.bounding_box().diagonal
     # mortises: tenon section swept from c along t_i out through the post (at two heights, up or down to
     # the teeth's layer too, so that every tenon reaches it)
-    mortises = []
+    mortises, shrunk = [], []
     widths = {}
     for k in beams:
         ew = np.cross(axis, t[k])
@@ -267,32 +306,60 @@ def held_node_parts(joint: Joint, min_feature: float) -> HeldNode:
                                 "(its mortises take half its width), or a smaller --min-thickness")
         widths[k] = width
         reach = _extent(post, c, t[k]) + 1.0
-        mortises.append(_oriented_box(c, (t[k], ew, axis), (0.0, -width / 2, reach_z[k][0]),
-                                      (reach, width / 2, reach_z[k][1])))
-    hp = _one_solid(post.cut(*mortises), "the held member")
+        if min(width, reach_z[k][1] - reach_z[k][0]) < 2 * tool_radius + min_feature:
+            raise HeldNodeError(f"the mortise of member {k + 1} ({joint.labels[k]}) is too small for the tool: "
+                                f"make its tenon at least 2R + {min_feature:.3g} mm across, or use a smaller tool")
+        mortises.append(_mortise(c, (t[k], ew, axis), (0.0, -width / 2, reach_z[k][0]),
+                                 (reach, width / 2, reach_z[k][1]), tool_radius))
+        cl = clearance
+        shrunk.append(_mortise(c, (t[k], ew, axis), (0.0, -width / 2 + cl, reach_z[k][0] + cl),
+                               (reach + cl, width / 2 - cl, reach_z[k][1] - cl), max(tool_radius - cl, 0.0)))
+    if tool_radius > 0:
+        # one mortise at a time, faces kept apart: the cnc3 checker judges each face in one setup
+        with bd.SkipClean():
+            hp = post
+            for m in mortises:
+                hp = _one_solid(hp.cut(m), "the held member")
+    else:
+        hp = _one_solid(post.cut(*mortises), "the held member")
     rest = _shape(joint.shape.cut(hp))
+    keep_off_h = None
+    if clearance > 0:
+        from core.joints.held_clearance import grown_solid
+
+        keep_off_h = _one_solid(grown_solid(post, clearance, "the held member").cut(*shrunk),
+                                "the held member grown by the clearance")
     if len(levels) == 1:
-        cells = cone_cells(rest, c, t, size)
+        pockets = layer
+        cells = cone_cells(rest, c, t, size, clearance)
         group_edges: list[tuple[int, int]] = []
     else:
         # between the heights all beams share the layer by the cone partition of all their directions; below
-        # and above it each height's beams share their slab by the cone partition of their own
-        mid = cone_cells(_shape(rest.intersect(_slab(c, axis, *layer[beams[0]], size))), c, t, size)
+        # and above it each height's beams share their slab by the cone partition of their own.  The low
+        # beams' pieces of the layer stop the clearance below the high tenons, the high beams' start it above
+        # the low ones; teeth span their owner's piece, pockets the whole layer
+        lay_lo, lay_hi = gap
+        mid = cone_cells(_shape(rest.intersect(_slab(c, axis, lay_lo, lay_hi, size))), c, t, size, clearance)
         cells = {}
         group_edges = []
-        for (lo, hi), group in (((-size, layer[beams[0]][0]), low), ((layer[beams[0]][1], size), high)):
-            own = cone_cells(_shape(rest.intersect(_slab(c, axis, lo, hi, size))), c, {k: t[k] for k in group}, size)
+        for (lo, hi), piece, group in (((-size, lay_lo), (lay_lo, lay_hi - clearance), low),
+                                       ((lay_hi, size), (lay_lo + clearance, lay_hi), high)):
+            own = cone_cells(_shape(rest.intersect(_slab(c, axis, lo, hi, size))), c, {k: t[k] for k in group},
+                             size, clearance)
             for k in group:
-                cells[k] = _shape(mid[k].fuse(own[k]))
+                layer[k] = piece
+                cells[k] = _shape(_shape(mid[k].intersect(_slab(c, axis, *piece, size))).fuse(own[k]))
             if len(group) > 1:
                 part = cone_partition(np.array([t[k] for k in group]), c)
                 group_edges += [(group[a], group[b]) for a, b in part.pairs]
-    received, owned, teeth, cycle = cycle_teeth(c, t, beams, widths, axis, layer, min_feature)
+    # with a tool the teeth stay R inside the channel: the mortise's rounds do not reach them
+    channel = {k: widths[k] - 2 * tool_radius for k in beams}
+    received, owned, teeth, cycle = cycle_teeth(c, t, beams, channel, axis, layer, min_feature, pockets, clearance)
     edges = [(h, k) for k in beams] + cycle + group_edges
     parts: list[bd.Solid | None] = [None] * len(d)
     parts[h] = hp
     for k in beams:
-        parts[k] = beam_part(cells[k], received[k], owned[k], f"beam {k + 1} ({joint.labels[k]})")
+        parts[k] = beam_part(cells[k], received[k], owned[k], f"beam {k + 1} ({joint.labels[k]})", keep_off_h)
     style(parts, joint)
     dof = translation_dof(d, edges)
     where = ("at one height" if len(levels) == 1 else
@@ -305,6 +372,6 @@ def held_node_parts(joint: Joint, min_feature: float) -> HeldNode:
                      "directions, with one tooth per neighbouring beam pair (contact graph translation DOF "
                      f"{dof})",
               "held": h + 1, "tenon_share": TENON, "heights": len(levels), "teeth": teeth,
-              "min_feature_mm": min_feature,
+              "min_feature_mm": min_feature, "mortise_round_mm": tool_radius,
               "contact_graph": [[a + 1, b + 1] for a, b in edges], "translation_dof": dof}
     return HeldNode(parts, d, h, edges, dof, record)
