@@ -2,6 +2,10 @@
 
     .venv/bin/python bench/gallery_joints.py [--only joint_l,joint_t] [--tool-radius 3] [--clearance 0.2]
 
+--only reruns those joints and keeps the other rows of docs/joints.json (rerun all after changing R or C).
+A joint whose partition refuses cnc3 (beams at two heights, the flat cross) is designed in the default
+process with the same clearance, and its row says so and why.
+
 Each joint is built from its members (core/joints/gallery.py), designed with
 `core.design(members, process="cnc3", tool_radius=R, clearance=C)`, and every valid design is pictured
 (assembled, exploded, motion sequence, contacts by class) with core/render.  docs/joints.md gets one section
@@ -17,10 +21,13 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-JOINTS = ["joint_l", "joint_t", "joint_splice", "joint_corner", "joint_post2", "joint_node4", "joint_post120",
-          "joint_cabinet"]
+JOINTS = ["joint_l", "joint_t", "joint_splice", "joint_corner", "joint_post2", "joint_post4_held",
+          "joint_post4_two_heights", "joint_cross4_flat", "joint_node4", "joint_post120", "joint_cabinet"]
 TITLES = {"joint_l": "two-beam L corner", "joint_t": "rail into a post (T)", "joint_splice": "splice of two beams",
           "joint_corner": "three-beam corner", "joint_post2": "post with two beams (post held)",
+          "joint_post4_held": "post with four beams at one height (post held)",
+          "joint_post4_two_heights": "post with four beams at two heights (post held)",
+          "joint_cross4_flat": "flat cross of four rails",
           "joint_node4": "four-beam space node", "joint_post120": "two beams at 120 degrees on a post",
           "joint_cabinet": "cabinet corner (three 18 mm boards)"}
 
@@ -28,14 +35,20 @@ TITLES = {"joint_l": "two-beam L corner", "joint_t": "rail into a post (T)", "jo
 def run_joint(name: str, tool_radius: float, clearance: float, pictures: Path) -> dict:
     """Design one joint in cnc3 mode and render it; a JSON-able row."""
     import core
+    from core.errors import InputError
     from core.joints.gallery import GALLERY
     from core.pipeline import DesignFailed
     from core.render.pictures import regions_for_render, render_design
 
-    row: dict = {"joint": name, "title": TITLES[name]}
+    row: dict = {"joint": name, "title": TITLES[name], "process": "cnc3"}
     t0 = time.perf_counter()
     try:
-        result = core.design(GALLERY[name](), process="cnc3", tool_radius=tool_radius, clearance=clearance)
+        try:
+            result = core.design(GALLERY[name](), process="cnc3", tool_radius=tool_radius, clearance=clearance)
+        except InputError as exc:   # cnc3 refused for this joint's partition: the row shows the default process
+            row.update(process="default", cnc3_refused=str(exc))
+            t0 = time.perf_counter()
+            result = core.design(GALLERY[name](), clearance=clearance)
     except DesignFailed as exc:
         row.update(valid=False, reason=exc.result.reason if exc.result is not None else str(exc),
                    wall=time.perf_counter() - t0)
@@ -45,7 +58,8 @@ def run_joint(name: str, tool_radius: float, clearance: float, pictures: Path) -
     row.update(valid=bool(result.valid), reason=result.reason, labels=[p["label"] for p in rec["parts"]],
                held=rec.get("held"), directions=[[round(x, 4) for x in d] for d in rec["directions"]],
                machining=[p.get("machining") for p in rec["parts"]],
-               teeth=sum(len(p.get("teeth", [])) for p in (rec.get("interface") or {}).get("pairs", [])),
+               teeth=(sum(len(p.get("teeth", [])) for p in rec["interface"].get("pairs", [])) if rec.get("interface")
+                      else len(rec["kinematic"]["teeth"])),   # a partition beyond cones lists its teeth there
                thin=(rec.get("thin_material") or {}).get("ok"))
     regions = result.report.extra.get("regions", [])
     pics = render_design(result.parts, result.directions, pictures / name, frames=4,
@@ -70,7 +84,8 @@ def write_doc(rows: list[dict], tool_radius: float, clearance: float, path: Path
              "from +d); the cut area per setup is what that setup machines.", "",
              "| joint | valid | time (s) | parts | setups per part | teeth |", "|---|---|---|---|---|---|"]
     for r in rows:
-        setups = ", ".join(str(len(m["setups"])) for m in r.get("machining") or [] if m) or "–"
+        setups = ", ".join(str(len(m["setups"])) for m in r.get("machining") or [] if m) or (
+            "default process" if r.get("process") == "default" else "–")
         lines.append(f"| {r['title']} | {'yes' if r['valid'] else 'no'} | {r['wall']:.1f} | "
                      f"{len(r.get('labels') or []) or '–'} | {setups} | {r.get('teeth', '–')} |")
     for r in rows:
@@ -78,6 +93,9 @@ def write_doc(rows: list[dict], tool_radius: float, clearance: float, path: Path
         if not r["valid"]:
             lines += [f"Not made: {r['reason']}"]
             continue
+        if r.get("process") == "default":
+            lines += [f"Designed in the default process with the same clearance; cnc3 is refused: {r['cnc3_refused']}",
+                      ""]
         lines += [f"{r['reason']}. Directions: {r['directions']}.", ""]
         lines += ["| part | held | setups (tool axis) and cut area |", "|---|---|---|"]
         for k, (label, m) in enumerate(zip(r["labels"], r["machining"])):
@@ -96,12 +114,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--doc", default=str(ROOT / "docs" / "joints.md"))
     args = ap.parse_args(argv)
     pictures = ROOT / "docs" / "gallery" / "joints"
-    rows = []
+    table = ROOT / "docs" / "joints.json"
+    # --only reruns those joints; the other rows are kept from the last run (same R and C)
+    kept = {r["joint"]: r for r in json.loads(table.read_text())} if table.exists() else {}
     for name in args.only.split(","):
         row = run_joint(name, args.tool_radius, args.clearance, pictures)
-        print(f"{name:15s} valid={row['valid']!s:5s} {row['wall']:6.1f} s  {row['reason'][:110]}", flush=True)
-        rows.append(row)
-    (ROOT / "docs" / "joints.json").write_text(json.dumps(rows, indent=1))
+        print(f"{name:24s} valid={row['valid']!s:5s} {row['wall']:6.1f} s  {row['reason'][:110]}", flush=True)
+        kept[name] = row
+    rows = [kept[n] for n in JOINTS if n in kept]
+    table.write_text(json.dumps(rows, indent=1))
     write_doc(rows, args.tool_radius, args.clearance, Path(args.doc))
     return 0
 

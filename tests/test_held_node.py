@@ -36,8 +36,9 @@ def test_post_with_four_beams_end_to_end(tmp_path, capsys):
     kin = record["kinematic"]
     assert kin["partition"] == "held node" and "no cell" in kin["why"] and kin["translation_dof"] == 1
     assert record["tiling"]["ok"] and abs(record["tiling"]["volume_rel_error"]) < 1e-6
-    assert record["finite_motion"]["ok"] and record["thin"]["ok"] and not record["thin"]["thin_parts"]
-    tau = record["thin"]["tau"]
+    assert record["finite_motion"]["ok"] and record["thin_material"]["ok"]
+    assert not record["thin_material"]["thin_parts"]
+    tau = record["thin_material"]["tau"]
     assert all(min(t["width_mm"], t["depth_mm"], t["height_mm"]) >= tau for t in kin["teeth"])
     # the exported B-rep, read back and judged by Algorithm 1 alone
     solids = bd.import_step(str(out / "assembly.step")).solids()
@@ -70,9 +71,9 @@ def test_repeated_direction_keeps_its_clear_refusal(tmp_path, capsys):
     assert "directions 2 and 4 are the same" in err and "Traceback" not in err
 
 
-def test_clearance_is_refused_for_a_held_node(tmp_path, capsys):
-    rc, _, err = _run(capsys, "design", "joint_post4_held", "--out", str(tmp_path / "x"), "--clearance", "0.2")
-    assert rc == 2 and len(err.strip().splitlines()) == 1 and "--clearance" in err and "held node" in err
+def test_fillet_is_refused_for_a_held_node(tmp_path, capsys):
+    rc, _, err = _run(capsys, "design", "joint_post4_held", "--out", str(tmp_path / "x"), "--fillet", "1")
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "--fillet" in err and "held node" in err
     assert not (tmp_path / "x").exists()
 
 
@@ -96,7 +97,8 @@ def test_flat_cross_of_four_rails_end_to_end(tmp_path):
     assert result.valid, result.reason
     kin = result.record["kinematic"]
     assert kin["partition"] == "flat cross" and kin["translation_dof"] == 1 and [1, 3] in kin["contact_graph"]
-    assert result.record["tiling"]["ok"] and result.record["finite_motion"]["ok"] and result.record["thin"]["ok"]
+    assert result.record["tiling"]["ok"] and result.record["finite_motion"]["ok"]
+    assert result.record["thin_material"]["ok"]
     result.export(tmp_path / "cross")
     solids = bd.import_step(str(tmp_path / "cross" / "assembly.step")).solids()
     beams = [max(solids, key=lambda s: float(np.dot(tuple(s.center()), t))) for t in BEAM_DIRS]
