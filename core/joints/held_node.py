@@ -148,14 +148,37 @@ def tooth_size(lam: float, min_feature: float, pair: tuple[int, int]) -> tuple[f
     return q, 2.0 * q, TOOTH_DEPTH * q
 
 
+def _corner_fillet(c: np.ndarray, axes, corner: tuple[float, float], toward: tuple[int, int], r: float,
+                   n_range: tuple[float, float]) -> bd.Solid:
+    """The fillet region at a right-angled corner, swept along axes[1] over n_range (mm): in the plane of
+    axes[0] (s) and axes[2] (z), the r x r square from corner towards (sign s, sign z) = toward, minus the
+    disc of radius r centred at its far corner.  Added to a concave corner it is a round of radius r;
+    removed from a convex one, likewise."""
+    (sc, zc), (ds, dz) = corner, toward
+    far = (sc + ds * r, zc + dz * r)
+    box = _oriented_box(c, axes, (min(sc, far[0]), n_range[0], min(zc, far[1])),
+                        (max(sc, far[0]), n_range[1], max(zc, far[1])))
+    u, n, e3 = axes
+    disc = bd.Solid.make_cylinder(r, n_range[1] - n_range[0] + 2.0, bd.Plane(
+        origin=tuple(c + far[0] * u + (n_range[0] - 1.0) * n + far[1] * e3), x_dir=tuple(u), z_dir=tuple(n)))
+    return _one_solid(box.cut(disc), "a tooth's round")
+
+
 def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np.ndarray, layer: dict,
-                min_feature: float, pocket: dict | None = None, clearance: float = 0.0):
+                min_feature: float, pocket: dict | None = None, clearance: float = 0.0,
+                owner_side: dict | None = None, radius: float = 0.0, owner_clip: dict | None = None):
     """One tooth per neighbouring beam pair (module docstring): (received, owned, records, edges).
 
     widths[k]: the width (mm) of the channel beam k pulls its teeth out through; layer[k]: the tooth's
     (low, high) along axis from c (mm) for owner k, pocket[k] its pocket's (default: the same);
     min_feature: the smallest tooth size (mm, tooth_size); clearance (mm): the tooth is that much
-    narrower and shallower than its pocket (half on each face: the cells keep clearance/2 off the plane)."""
+    narrower and shallower than its pocket (half on each face: the cells keep clearance/2 off the plane).
+    owner_side[k] (+1 / -1: owner k's own tenon lies above / below the layer along axis) with radius R > 0
+    (the cnc3 tool, beams at two heights): a tooth's ends meet tenons, so its inside corners along the
+    setup axis n are rounded: at its owner's end the owner gets concave rounds R and the receiver convex
+    R - C about the same axes; at its receiver's end the pocket keeps concave rounds R and the tooth gets
+    convex R - C (gap C around every round).  owner_clip[k]: solids the owner's rounds are cut to (the half
+    spaces of its own tenon beside its pair's: a round ends where the owner's tenon does)."""
     pocket = pocket or layer
     g = clearance / 2
     part = cone_partition(np.array([t[k] for k in beams]), c)
@@ -186,10 +209,29 @@ def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np
             raise HeldNodeError(f"the tooth between members {i + 1} and {j + 1} would be {hi - lo:.3g} mm high, "
                                 f"below {min_feature:.3g} mm: make the members taller, or give a smaller "
                                 "--min-thickness")
-        tooth = _oriented_box(c, (u, n, e3), (s0 + g, -g, lo), (s1 - g, depth - g, hi))
+        frame = (u, n, e3)
+        tooth = _oriented_box(c, frame, (s0 + g, -g, lo), (s1 - g, depth - g, hi))
         plo, phi = along(pocket[j])
-        received[i].append(_oriented_box(c, (u, n, e3), (s0 - g, -g, plo), (s1 + g, depth + g, phi)))
-        owned[j].append(tooth)
+        hole = _oriented_box(c, frame, (s0 - g, -g, plo), (s1 + g, depth + g, phi))
+        extra_owned, extra_cut = [], []
+        if owner_side is not None and radius > 0:
+            e = owner_side[j] * (1 if float(e3 @ axis) > 0 else -1)   # the owner's end along e3
+            zo, zr, zpr = (hi, lo, plo) if e > 0 else (lo, hi, phi)
+            cut_t, cut_h = [], []
+            for sig, st, sp in ((1, s1 - g, s1 + g), (-1, s0 + g, s0 - g)):
+                fil = _corner_fillet(c, frame, (st, zo), (sig, -e), radius, (-g, depth - g))
+                for half in (owner_clip or {}).get(j, []):
+                    fil = _shape(fil.intersect(half))
+                if fil is not None and fil.volume > 0:
+                    extra_owned.append(fil)
+                extra_cut.append(_corner_fillet(c, frame, (sp, zo - e * clearance), (sig, -e), radius - clearance,
+                                                (-g, depth + g)))
+                cut_t.append(_corner_fillet(c, frame, (st, zr), (-sig, e), radius - clearance, (-g - 1, depth)))
+                cut_h.append(_corner_fillet(c, frame, (sp, zpr), (-sig, e), radius, (-g - 1, depth + 1)))
+            tooth = _one_solid(tooth.cut(*cut_t), "a rounded tooth")
+            hole = _one_solid(hole.cut(*cut_h), "a rounded pocket")
+        received[i].extend([hole] + extra_cut)
+        owned[j].extend([tooth] + extra_owned)
         records.append({"pair": [i + 1, j + 1], "owner": j + 1, "width_mm": s1 - s0, "depth_mm": depth,
                         "height_mm": hi - lo})
         edges.append((i, j))
@@ -284,18 +326,15 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
                                 "gallery's), or give a smaller --min-thickness")
         layer = {k: gap for k in beams}   # the teeth fill the layer between the two heights' tenons
         pockets = dict(layer)
-        reach_z = {k: (min(band[k][0], gap[0]), max(band[k][1], gap[1])) for k in beams}
-        if tool_radius > 0:
-            raise HeldNodeError("the cnc3 process is not available for beams at two heights: their teeth end on "
-                                "the beams' own tenons, leaving inside corners along the tool axis at both ends "
-                                "of every tooth (not rounded by this construction); design it in the default "
-                                "process")
+        # a tool's rounds at a mortise's far end stay R beyond the layer, so inside it both pairs' mortises
+        # have the same straight section (a cone cell then lies in its own beam's mortise)
+        ext = tool_radius
+        reach_z = {k: (band[k][0], gap[1] + ext) if k in low else (gap[0] - ext, band[k][1]) for k in beams}
     post = joint.members[h].solid
     size = 4 * joint.shape.bounding_box().diagonal
     # mortises: tenon section swept from c along t_i out through the post (at two heights, up or down to
     # the teeth's layer too, so that every tenon reaches it)
-    mortises, shrunk = [], []
-    widths = {}
+    widths, boxes = {}, {}
     for k in beams:
         ew = np.cross(axis, t[k])
         width = min(TENON * _span(pf, ew), _span(joint.frames[k], ew))
@@ -305,15 +344,19 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
                                 f"below {min_feature:.3g} mm; use a held member at least {4 * min_feature:.4g} mm wide "
                                 "(its mortises take half its width), or a smaller --min-thickness")
         widths[k] = width
-        reach = _extent(post, c, t[k]) + 1.0
+        reach = _extent(post, c, t[k]) + 1.0 + 2 * clearance
         if min(width, reach_z[k][1] - reach_z[k][0]) < 2 * tool_radius + min_feature:
             raise HeldNodeError(f"the mortise of member {k + 1} ({joint.labels[k]}) is too small for the tool: "
                                 f"make its tenon at least 2R + {min_feature:.3g} mm across, or use a smaller tool")
-        mortises.append(_mortise(c, (t[k], ew, axis), (0.0, -width / 2, reach_z[k][0]),
-                                 (reach, width / 2, reach_z[k][1]), tool_radius))
-        cl = clearance
-        shrunk.append(_mortise(c, (t[k], ew, axis), (0.0, -width / 2 + cl, reach_z[k][0] + cl),
-                               (reach + cl, width / 2 - cl, reach_z[k][1] - cl), max(tool_radius - cl, 0.0)))
+        boxes[k] = ((t[k], ew, axis), (0.0, -width / 2, reach_z[k][0]), (reach, width / 2, reach_z[k][1]))
+
+    def mortise(k: int, grow: float = 0.0) -> bd.Solid:
+        """Beam k's mortise grown by `grow` mm across the beam (its rounds too; < 0 shrinks)."""
+        axes, lo, hi = boxes[k]
+        return _mortise(c, axes, (lo[0], lo[1] - grow, lo[2] - grow), (hi[0], hi[1] + grow, hi[2] + grow),
+                        tool_radius + grow if tool_radius > 0 else 0.0)
+
+    mortises = [mortise(k) for k in beams]
     if tool_radius > 0:
         # one mortise at a time, faces kept apart: the cnc3 checker judges each face in one setup
         with bd.SkipClean():
@@ -327,7 +370,8 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
     if clearance > 0:
         from core.joints.held_clearance import grown_solid
 
-        keep_off_h = _one_solid(grown_solid(post, clearance, "the held member").cut(*shrunk),
+        keep_off_h = _one_solid(grown_solid(post, clearance, "the held member").cut(
+                                *[mortise(k, -clearance) for k in beams]),
                                 "the held member grown by the clearance")
     if len(levels) == 1:
         pockets = layer
@@ -335,26 +379,47 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
         group_edges: list[tuple[int, int]] = []
     else:
         # between the heights all beams share the layer by the cone partition of all their directions; below
-        # and above it each height's beams share their slab by the cone partition of their own.  The low
-        # beams' pieces of the layer stop the clearance below the high tenons, the high beams' start it above
-        # the low ones; teeth span their owner's piece, pockets the whole layer
+        # and above it each height's beams share their slab by the cone partition of their own, except in the
+        # post outside their mortises (the other pair's mortise ends there).  With a clearance, inside the
+        # other pair's mortises a layer piece stops the clearance short of that pair's slab; teeth span their
+        # owner's piece, pockets the whole layer
         lay_lo, lay_hi = gap
         mid = cone_cells(_shape(rest.intersect(_slab(c, axis, lay_lo, lay_hi, size))), c, t, size, clearance)
-        cells = {}
+        cells = {k: [] for k in beams}
         group_edges = []
-        for (lo, hi), piece, group in (((-size, lay_lo), (lay_lo, lay_hi - clearance), low),
-                                       ((lay_hi, size), (lay_lo + clearance, lay_hi), high)):
-            own = cone_cells(_shape(rest.intersect(_slab(c, axis, lo, hi, size))), c, {k: t[k] for k in group},
-                             size, clearance)
-            for k in group:
-                layer[k] = piece
-                cells[k] = _shape(_shape(mid[k].intersect(_slab(c, axis, *piece, size))).fuse(own[k]))
+        for (lo, hi), group, other, trim in (((-size, lay_lo), low, high, (lay_lo, lay_lo + clearance)),
+                                             ((lay_hi, size), high, low, (lay_hi - clearance, lay_hi))):
+            region = _shape(rest.intersect(_slab(c, axis, lo, hi, size)))
+            own_m = [mortise(k, -clearance) for k in group]   # the clearance off H also where the other pair's
+            # mortise ends beside it (no lip of width C along the wall)
+            grown_m = [mortise(k, clearance) for k in group]
+            own = _shape(region.cut(_shape(post.cut(*own_m))))           # outside the post, or in the pair's mortises
+            strip = _shape(_shape(region.intersect(post)).cut(*grown_m))  # in the post beyond them: the other pair's
+            for cut_cells, grp in ((cone_cells(own, c, {k: t[k] for k in group}, size, clearance), group),
+                                   (cone_cells(strip, c, {k: t[k] for k in other}, size, clearance), other)):
+                for k in grp:
+                    cells[k].append(cut_cells[k])
+            for k in other:   # the other pair's layer pieces keep the clearance off this slab's pair
+                piece = mid[k]
+                if clearance > 0:
+                    piece = _shape(piece.cut(_shape(_slab(c, axis, *trim, size).intersect(
+                        _shape(grown_m[0].fuse(*grown_m[1:])) if len(grown_m) > 1 else grown_m[0]))))
+                cells[k].append(piece)
+                layer[k] = (lay_lo, lay_hi - clearance) if k in low else (lay_lo + clearance, lay_hi)
             if len(group) > 1:
                 part = cone_partition(np.array([t[k] for k in group]), c)
                 group_edges += [(group[a], group[b]) for a, b in part.pairs]
+        cells = {k: _shape(pieces[0].fuse(*pieces[1:])) for k, pieces in
+                 ((k, [p for p in ps if p is not None and p.volume > 0]) for k, ps in cells.items())}
     # with a tool the teeth stay R inside the channel: the mortise's rounds do not reach them
     channel = {k: widths[k] - 2 * tool_radius for k in beams}
-    received, owned, teeth, cycle = cycle_teeth(c, t, beams, channel, axis, layer, min_feature, pockets, clearance)
+    # at two heights each tooth's owner has its own tenon beyond the layer: above it for the high beams
+    sides = None if len(levels) == 1 else {k: (1 if k in levels[1][1] else -1) for k in beams}
+    clip = None if len(levels) == 1 else {
+        k: [_half_space(c + clearance / 2 * (t[k] - t[m]) / np.linalg.norm(t[k] - t[m]), t[k] - t[m], size)
+            for m in grp if m != k] for _, grp in levels for k in grp}
+    received, owned, teeth, cycle = cycle_teeth(c, t, beams, channel, axis, layer, min_feature, pockets, clearance,
+                                                sides, tool_radius, clip)
     edges = [(h, k) for k in beams] + cycle + group_edges
     parts: list[bd.Solid | None] = [None] * len(d)
     parts[h] = hp
