@@ -126,7 +126,8 @@ def test_post4_with_clearance_in_cnc3(tmp_path, capsys):
     assert rep.unique_coordinate_motion and rep.to_dict()["matches_directions"] is True
 
 
-def test_cnc3_at_two_heights_is_refused_with_one_line(tmp_path, capsys):
-    rc, _, err = _run(capsys, "design", "joint_post4_two_heights", "--out", str(tmp_path / "x"), "--process", "cnc3",
+def test_cnc3_for_the_flat_cross_is_refused_with_one_line(tmp_path, capsys):
+    rc, _, err = _run(capsys, "design", "joint_cross4_flat", "--out", str(tmp_path / "x"), "--process", "cnc3",
                       "--tool-radius", "3")
-    assert rc == 2 and len(err.strip().splitlines()) == 1 and "two heights" in err and "Traceback" not in err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "flat cross" in err and "Traceback" not in err
+    assert not (tmp_path / "x").exists()

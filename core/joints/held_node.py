@@ -16,8 +16,13 @@ does without one:
   mortises is rigid (core.model.rigidity.translation_dof == 1); the realized B-rep is verified by
   core.verify like every design.
 
-Supported: one held member whose long axis a is perpendicular to every beam direction (beams at one
-height; each beam's section centred on the node).  Lengths in mm.
+Sizes keep the thin rule by construction (tooth_size: thirds of each interface, all >= min_feature).
+Beams at two heights: the teeth live in the layer between the two pairs' tenons, which every mortise
+reaches (docs/design.md section 11).  Clearance and the cnc3 tool's rounds are made by construction too
+(held_node_parts).
+
+Supported: one held member whose long axis a is perpendicular to every beam direction (level beams at one
+or two heights; each beam's section centred on the post's axis).  Lengths in mm.
 """
 from __future__ import annotations
 
