@@ -16,8 +16,13 @@ does without one:
   mortises is rigid (core.model.rigidity.translation_dof == 1); the realized B-rep is verified by
   core.verify like every design.
 
-Supported: one held member whose long axis a is perpendicular to every beam direction (beams at one
-height; each beam's section centred on the node).  Lengths in mm.
+Sizes keep the thin rule by construction (tooth_size: thirds of each interface, all >= min_feature).
+Beams at two heights: the teeth live in the layer between the two pairs' tenons, which every mortise
+reaches (docs/design.md section 11).  Clearance and the cnc3 tool's rounds are made by construction too
+(held_node_parts).
+
+Supported: one held member whose long axis a is perpendicular to every beam direction (level beams at one
+or two heights; each beam's section centred on the post's axis).  Lengths in mm.
 """
 from __future__ import annotations
 
@@ -33,8 +38,7 @@ from core.model.cones import cone_partition, has_cell
 from core.model.rigidity import translation_dof
 
 TENON = 0.5          # tenon section / beam height (along the post axis) and / post width (across the beam)
-TOOTH_S = (0.25, 0.65)   # tooth extent along the cone plane, as shares of the interface length lam
-TOOTH_DEPTH = 0.3    # tooth depth into the non-owner's cell, share of lam (s1 + depth < 1 keeps it in the mortise)
+TOOTH_DEPTH = 0.97   # tooth depth in thirds of the interface length (< 1: the tooth stays in the owner's channel)
 PERPENDICULAR = 1e-6  # |t_i . a| below this: the beam is perpendicular to the post axis
 AXIS_TOL = 1e-3      # a beam centre this share of the post length off the node's height: not at one height
 
@@ -79,6 +83,16 @@ def _oriented_box(c: np.ndarray, axes: tuple[np.ndarray, np.ndarray, np.ndarray]
                              bd.Plane(origin=tuple(corner), x_dir=tuple(e0), z_dir=tuple(e2)))
 
 
+def _mortise(c: np.ndarray, axes, lo, hi, radius: float) -> bd.Solid:
+    """The mortise box (_oriented_box); with radius > 0 its four edges along axes[0] (the beam's direction)
+    are rounds of that radius: what a flat end mill of that radius leaves cutting it along the beam."""
+    box = _oriented_box(c, axes, lo, hi)
+    if radius <= 0:
+        return box
+    along = [e for e in box.edges() if abs(float(np.dot(tuple(e.tangent_at(0.5)), axes[0]))) > 1 - 1e-9]
+    return box.fillet(radius, along)
+
+
 def _shape(result) -> bd.Shape:
     """A boolean's result as one shape (build123d may return a ShapeList of solids)."""
     if isinstance(result, bd.ShapeList):
@@ -108,23 +122,70 @@ def _extent(solid: bd.Solid, c: np.ndarray, e: np.ndarray) -> float:
     return float(((corners - c) @ e).max())
 
 
-def cone_cells(rest: bd.Shape, c: np.ndarray, t: dict, size: float) -> dict:
-    """rest split by the cone partition of the directions t (dict part -> unit vector) around c."""
+def cone_cells(rest: bd.Shape, c: np.ndarray, t: dict, size: float, clearance: float = 0.0) -> dict:
+    """rest split by the cone partition of the directions t (dict part -> unit vector) around c; with a
+    clearance (mm) every cell stays clearance/2 off each of its cone planes (gap: the clearance)."""
     cells = {}
     for k in t:
         cell = rest
         for j in t:
             if j != k:
-                cell = _shape(cell.intersect(_half_space(c, t[k] - t[j], size)))
+                n = (t[k] - t[j]) / np.linalg.norm(t[k] - t[j])
+                cell = _shape(cell.intersect(_half_space(c + clearance / 2 * n, n, size)))
         cells[k] = cell
     return cells
 
 
-def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np.ndarray, layer: dict):
+def tooth_size(lam: float, min_feature: float, pair: tuple[int, int]) -> tuple[float, float, float]:
+    """(s0, s1, depth) in mm of a cycle tooth on an interface of length lam (mm, from the centre to the edge
+    of the owner's channel), each part at least min_feature (tau plus the clearance; issue 15 item 1).
+
+    The interface is cut in thirds: the receiver keeps [0, s0] before the pocket (its wall to the other cone
+    plane is s0 thick), the tooth spans [s0, s1], and the receiver keeps lam - s1 beyond it; the depth is
+    TOOTH_DEPTH thirds, so s1 + depth < lam keeps the tooth inside the owner's channel."""
+    q = lam / 3.0
+    if TOOTH_DEPTH * q < min_feature:
+        i, j = pair
+        raise HeldNodeError(f"the tenons at the node are too small for teeth of {min_feature:.3g} mm between members "
+                            f"{i + 1} and {j + 1} (they leave {TOOTH_DEPTH * q:.3g} mm): the channels they slide in must "
+                            f"be {3 * min_feature / TOOTH_DEPTH / lam:.2f} times as wide (a held member's mortises "
+                            "take half its width, at most the beam's), or give a smaller --min-thickness")
+    return q, 2.0 * q, TOOTH_DEPTH * q
+
+
+def _corner_fillet(c: np.ndarray, axes, corner: tuple[float, float], toward: tuple[int, int], r: float,
+                   n_range: tuple[float, float]) -> bd.Solid:
+    """The fillet region at a right-angled corner, swept along axes[1] over n_range (mm): in the plane of
+    axes[0] (s) and axes[2] (z), the r x r square from corner towards (sign s, sign z) = toward, minus the
+    disc of radius r centred at its far corner.  Added to a concave corner it is a round of radius r;
+    removed from a convex one, likewise."""
+    (sc, zc), (ds, dz) = corner, toward
+    far = (sc + ds * r, zc + dz * r)
+    box = _oriented_box(c, axes, (min(sc, far[0]), n_range[0], min(zc, far[1])),
+                        (max(sc, far[0]), n_range[1], max(zc, far[1])))
+    u, n, e3 = axes
+    disc = bd.Solid.make_cylinder(r, n_range[1] - n_range[0] + 2.0, bd.Plane(
+        origin=tuple(c + far[0] * u + (n_range[0] - 1.0) * n + far[1] * e3), x_dir=tuple(u), z_dir=tuple(n)))
+    return _one_solid(box.cut(disc), "a tooth's round")
+
+
+def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np.ndarray, layer: dict,
+                min_feature: float, pocket: dict | None = None, clearance: float = 0.0,
+                owner_side: dict | None = None, radius: float = 0.0, owner_clip: dict | None = None):
     """One tooth per neighbouring beam pair (module docstring): (received, owned, records, edges).
 
     widths[k]: the width (mm) of the channel beam k pulls its teeth out through; layer[k]: the tooth's
-    (low, high) along axis from c (mm) for owner k."""
+    (low, high) along axis from c (mm) for owner k, pocket[k] its pocket's (default: the same);
+    min_feature: the smallest tooth size (mm, tooth_size); clearance (mm): the tooth is that much
+    narrower and shallower than its pocket (half on each face: the cells keep clearance/2 off the plane).
+    owner_side[k] (+1 / -1: owner k's own tenon lies above / below the layer along axis) with radius R > 0
+    (the cnc3 tool, beams at two heights): a tooth's ends meet tenons, so its inside corners along the
+    setup axis n are rounded: at its owner's end the owner gets concave rounds R and the receiver convex
+    R - C about the same axes; at its receiver's end the pocket keeps concave rounds R and the tooth gets
+    convex R - C (gap C around every round).  owner_clip[k]: solids the owner's rounds are cut to (the half
+    spaces of its own tenon beside its pair's: a round ends where the owner's tenon does)."""
+    pocket = pocket or layer
+    g = clearance / 2
     part = cone_partition(np.array([t[k] for k in beams]), c)
     received: dict[int, list] = {k: [] for k in beams}
     owned: dict[int, list] = {k: [] for k in beams}
@@ -138,29 +199,60 @@ def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np
         e_perp = t[i] - (t[i] @ t[j]) * t[j]
         e_perp /= np.linalg.norm(e_perp)                   # across j's channel, towards i
         lam = (widths[j] / 2) / float(u @ e_perp)          # where the plane meets the edge of j's channel
-        s0, s1 = TOOTH_S[0] * lam, TOOTH_S[1] * lam
-        depth = TOOTH_DEPTH * lam
+        s0, s1, depth = tooth_size(lam, min_feature, (i, j))
         # the tooth's far corner must stay inside j's channel, or j could not pull it out
         if float((s1 * u + depth * n) @ e_perp) > widths[j] / 2 + 1e-9:
-            raise HeldNodeError(f"no tooth fits between members {i + 1} and {j + 1} at the node")
+            raise HeldNodeError(f"no tooth fits between members {i + 1} and {j + 1} at the node (their directions "
+                                "are too far from perpendicular for the channel)")
         e3 = np.cross(u, n)
-        lo, hi = layer[j] if float(e3 @ axis) > 0 else (-layer[j][1], -layer[j][0])
-        tooth = _oriented_box(c, (u, n, e3), (s0, 0.0, lo), (s1, depth, hi))
-        received[i].append(tooth)
-        owned[j].append(tooth)
+
+        def along(band):   # (low, high) along axis -> along e3
+            return band if float(e3 @ axis) > 0 else (-band[1], -band[0])
+
+        lo, hi = along(layer[j])
+        if hi - lo < min_feature:
+            raise HeldNodeError(f"the tooth between members {i + 1} and {j + 1} would be {hi - lo:.3g} mm high, "
+                                f"below {min_feature:.3g} mm: make the members taller, or give a smaller "
+                                "--min-thickness")
+        frame = (u, n, e3)
+        tooth = _oriented_box(c, frame, (s0 + g, -g, lo), (s1 - g, depth - g, hi))
+        plo, phi = along(pocket[j])
+        hole = _oriented_box(c, frame, (s0 - g, -g, plo), (s1 + g, depth + g, phi))
+        extra_owned, extra_cut = [], []
+        if owner_side is not None and radius > 0:
+            e = owner_side[j] * (1 if float(e3 @ axis) > 0 else -1)   # the owner's end along e3
+            zo, zr, zpr = (hi, lo, plo) if e > 0 else (lo, hi, phi)
+            cut_t, cut_h = [], []
+            for sig, st, sp in ((1, s1 - g, s1 + g), (-1, s0 + g, s0 - g)):
+                fil = _corner_fillet(c, frame, (st, zo), (sig, -e), radius, (-g, depth - g))
+                for half in (owner_clip or {}).get(j, []):
+                    fil = _shape(fil.intersect(half))
+                if fil is not None and fil.volume > 0:
+                    extra_owned.append(fil)
+                extra_cut.append(_corner_fillet(c, frame, (sp, zo - e * clearance), (sig, -e), radius - clearance,
+                                                (-g, depth + g)))
+                cut_t.append(_corner_fillet(c, frame, (st, zr), (-sig, e), radius - clearance, (-g - 1, depth)))
+                cut_h.append(_corner_fillet(c, frame, (sp, zpr), (-sig, e), radius, (-g - 1, depth + 1)))
+            tooth = _one_solid(tooth.cut(*cut_t), "a rounded tooth")
+            hole = _one_solid(hole.cut(*cut_h), "a rounded pocket")
+        received[i].extend([hole] + extra_cut)
+        owned[j].extend([tooth] + extra_owned)
         records.append({"pair": [i + 1, j + 1], "owner": j + 1, "width_mm": s1 - s0, "depth_mm": depth,
                         "height_mm": hi - lo})
         edges.append((i, j))
     return received, owned, records, edges
 
 
-def beam_part(cell: bd.Shape, received: list, owned: list, what: str) -> bd.Solid:
-    """A beam's cell minus the teeth poking into it, plus its own teeth, as one solid."""
+def beam_part(cell: bd.Shape, received: list, owned: list, what: str, keep_off: bd.Shape | None = None) -> bd.Solid:
+    """A beam's cell minus the pockets of the teeth poking into it, plus its own teeth, minus keep_off (a
+    neighbour grown by the clearance), as one solid."""
     p = cell
     if received:
         p = _shape(p.cut(*received))
     if owned:
         p = _shape(p.fuse(*owned))
+    if keep_off is not None:
+        p = _shape(p.cut(keep_off))
     return _one_solid(_shape(p).clean(), what)
 
 
@@ -172,8 +264,39 @@ def style(parts: list, joint: Joint) -> None:
             p.color = bd.Color(*joint.colors[k])
 
 
-def held_node_parts(joint: Joint) -> HeldNode:
-    """Split the joint's shape into H and the beams (module docstring); raises HeldNodeError."""
+def _levels(joint: Joint, beams: list[int], c: np.ndarray, axis: np.ndarray, post_len: float):
+    """The beams grouped by height along the post axis: a list of (height mm from c, [beam indices]),
+    lowest first; beams within AXIS_TOL x the post's length share a level."""
+    hs = {k: float((joint.frames[k].center - c) @ axis) for k in beams}
+    levels: list[tuple[float, list[int]]] = []
+    for k in sorted(beams, key=hs.get):
+        if levels and hs[k] - levels[-1][0] <= AXIS_TOL * post_len:
+            levels[-1][1].append(k)
+        else:
+            levels.append((hs[k], [k]))
+    return levels, hs
+
+
+def _slab(c: np.ndarray, axis: np.ndarray, lo: float, hi: float, size: float) -> bd.Solid:
+    """The slab lo <= axis.(x - c) <= hi (mm), size wide across."""
+    xd = np.cross(axis, np.eye(3)[np.argmin(np.abs(axis))])
+    xd /= np.linalg.norm(xd)
+    return _oriented_box(c, (xd, np.cross(axis, xd), axis), (-size, -size, lo), (size, size, hi))
+
+
+def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, clearance: float = 0.0) -> HeldNode:
+    """Split the joint's shape into H and the beams (module docstring); raises HeldNodeError.
+
+    min_feature: the smallest wall, tooth and column the partition may make (mm; tau plus the clearance).
+    tool_radius: > 0 for the cnc3 process (mm): each mortise is cut along its beam by a flat end mill of
+    that radius, so its section is a rectangle with rounds of that radius (the tenons get the same rounds,
+    convex), the teeth keep that far from the channel's edge (inside the rounds' reach), and H's faces are
+    not merged across mortises (each face is made in one setup: the mortise it belongs to).
+    clearance: > 0 (mm): gaps of that size on every contact, by construction: H keeps its exact mortises and
+    the beams lose what lies within the clearance of H (the post grown by it minus the mortises shrunk by
+    it, rounds R - clearance); beam cells keep clearance/2 off their cone planes, teeth are clearance
+    smaller than their pockets, and at two heights the layer's pieces keep the clearance off the other
+    height's tenons."""
     d = np.asarray(joint.directions, dtype=float)
     held = [k for k, row in enumerate(d) if not np.any(row)]
     if len(held) != 1:
@@ -188,43 +311,137 @@ def held_node_parts(joint: Joint) -> HeldNode:
     t = {k: d[k] / np.linalg.norm(d[k]) for k in beams}
     if any(abs(float(t[k] @ axis)) > PERPENDICULAR for k in beams):
         raise HeldNodeError("the held-node partition takes beams perpendicular to the held member's long axis "
-                            "(beams at one height); give such directions")
-    off = [k for k in beams if abs(float((joint.frames[k].center - c) @ axis)) > AXIS_TOL * _span(pf, axis)]
-    if off:
-        gap = abs(float((joint.frames[off[0]].center - c) @ axis))
-        raise HeldNodeError(f"the beams do not meet the held member at one height (member {off[0] + 1} "
-                            f"({joint.labels[off[0]]}) is {gap:.3g} mm off the node); the held-node partition "
-                            "takes beams at one height")
+                            "(level beams); give such directions")
+    levels, hs = _levels(joint, beams, c, axis, _span(pf, axis))
+    if len(levels) > 2:
+        raise HeldNodeError(f"the beams meet the held member at {len(levels)} heights; the held-node partition "
+                            "takes beams at one or two heights")
+    # tenon bands along the axis (from c); every tooth lives in one layer all four tenons reach
+    band = {k: (hs[k] - TENON * _span(joint.frames[k], axis) / 2, hs[k] + TENON * _span(joint.frames[k], axis) / 2)
+            for k in beams}
+    if len(levels) == 1:
+        layer = {k: band[k] for k in beams}
+        reach_z = band
+    else:
+        low, high = levels[0][1], levels[1][1]
+        gap = (max(band[k][1] for k in low), min(band[k][0] for k in high))
+        if gap[1] - gap[0] < min_feature:
+            raise HeldNodeError(f"the tenons of the two beam heights are {gap[1] - gap[0]:.3g} mm apart, below "
+                                f"{min_feature:.3g} mm: set the second pair further up (1.5 sections is the "
+                                "gallery's), or give a smaller --min-thickness")
+        layer = {k: gap for k in beams}   # the teeth fill the layer between the two heights' tenons
+        pockets = dict(layer)
+        # a tool's rounds at a mortise's far end stay R beyond the layer, so inside it both pairs' mortises
+        # have the same straight section (a cone cell then lies in its own beam's mortise)
+        ext = tool_radius
+        reach_z = {k: (band[k][0], gap[1] + ext) if k in low else (gap[0] - ext, band[k][1]) for k in beams}
     post = joint.members[h].solid
     size = 4 * joint.shape.bounding_box().diagonal
-    # mortises: tenon section swept from c along t_i out through the post
-    mortises = []
-    widths = {}
+    # mortises: tenon section swept from c along t_i out through the post (at two heights, up or down to
+    # the teeth's layer too, so that every tenon reaches it)
+    widths, boxes = {}, {}
     for k in beams:
         ew = np.cross(axis, t[k])
-        height = TENON * _span(joint.frames[k], axis)
-        width = TENON * _span(pf, ew)
+        width = min(TENON * _span(pf, ew), _span(joint.frames[k], ew))
+        if (_span(pf, ew) - width) / 2 < min_feature:
+            raise HeldNodeError(f"the held member is too narrow for a mortise of member {k + 1} "
+                                f"({joint.labels[k]}): its walls beside it would be {(_span(pf, ew) - width) / 2:.3g} mm, "
+                                f"below {min_feature:.3g} mm; use a held member at least {4 * min_feature:.4g} mm wide "
+                                "(its mortises take half its width), or a smaller --min-thickness")
         widths[k] = width
-        reach = _extent(post, c, t[k]) + 1.0
-        mortises.append(_oriented_box(c, (t[k], ew, axis), (0.0, -width / 2, -height / 2),
-                                      (reach, width / 2, height / 2)))
-    hp = _one_solid(post.cut(*mortises), "the held member")
-    cells = cone_cells(_shape(joint.shape.cut(hp)), c, t, size)
-    heights = {k: TENON * _span(joint.frames[k], axis) for k in beams}
-    received, owned, teeth, cycle = cycle_teeth(c, t, beams, widths, axis,
-                                                {k: (-heights[k] / 2, heights[k] / 2) for k in beams})
-    edges = [(h, k) for k in beams] + cycle
+        reach = _extent(post, c, t[k]) + 1.0 + 2 * clearance
+        if min(width, reach_z[k][1] - reach_z[k][0]) < 2 * tool_radius + min_feature:
+            raise HeldNodeError(f"the mortise of member {k + 1} ({joint.labels[k]}) is too small for the tool: "
+                                f"make its tenon at least 2R + {min_feature:.3g} mm across, or use a smaller tool")
+        boxes[k] = ((t[k], ew, axis), (0.0, -width / 2, reach_z[k][0]), (reach, width / 2, reach_z[k][1]))
+
+    def mortise(k: int, grow: float = 0.0) -> bd.Solid:
+        """Beam k's mortise grown by `grow` mm across the beam (its rounds too; < 0 shrinks)."""
+        axes, lo, hi = boxes[k]
+        return _mortise(c, axes, (lo[0], lo[1] - grow, lo[2] - grow), (hi[0], hi[1] + grow, hi[2] + grow),
+                        tool_radius + grow if tool_radius > 0 else 0.0)
+
+    mortises = [mortise(k) for k in beams]
+    if tool_radius > 0:
+        # one mortise at a time, faces kept apart: the cnc3 checker judges each face in one setup
+        with bd.SkipClean():
+            hp = post
+            for m in mortises:
+                hp = _one_solid(hp.cut(m), "the held member")
+    else:
+        hp = _one_solid(post.cut(*mortises), "the held member")
+    rest = _shape(joint.shape.cut(hp))
+    keep_off_h = None
+    if clearance > 0:
+        from core.joints.held_clearance import grown_solid
+
+        keep_off_h = _one_solid(grown_solid(post, clearance, "the held member").cut(
+                                *[mortise(k, -clearance) for k in beams]),
+                                "the held member grown by the clearance")
+    if len(levels) == 1:
+        pockets = layer
+        cells = cone_cells(rest, c, t, size, clearance)
+        group_edges: list[tuple[int, int]] = []
+    else:
+        # between the heights all beams share the layer by the cone partition of all their directions; below
+        # and above it each height's beams share their slab by the cone partition of their own, except in the
+        # post outside their mortises (the other pair's mortise ends there).  With a clearance, inside the
+        # other pair's mortises a layer piece stops the clearance short of that pair's slab; teeth span their
+        # owner's piece, pockets the whole layer
+        lay_lo, lay_hi = gap
+        mid = cone_cells(_shape(rest.intersect(_slab(c, axis, lay_lo, lay_hi, size))), c, t, size, clearance)
+        cells = {k: [] for k in beams}
+        group_edges = []
+        for (lo, hi), group, other, trim in (((-size, lay_lo), low, high, (lay_lo, lay_lo + clearance)),
+                                             ((lay_hi, size), high, low, (lay_hi - clearance, lay_hi))):
+            region = _shape(rest.intersect(_slab(c, axis, lo, hi, size)))
+            own_m = [mortise(k, -clearance) for k in group]   # the clearance off H also where the other pair's
+            # mortise ends beside it (no lip of width C along the wall)
+            grown_m = [mortise(k, clearance) for k in group]
+            own = _shape(region.cut(_shape(post.cut(*own_m))))           # outside the post, or in the pair's mortises
+            strip = _shape(_shape(region.intersect(post)).cut(*grown_m))  # in the post beyond them: the other pair's
+            for cut_cells, grp in ((cone_cells(own, c, {k: t[k] for k in group}, size, clearance), group),
+                                   (cone_cells(strip, c, {k: t[k] for k in other}, size, clearance), other)):
+                for k in grp:
+                    cells[k].append(cut_cells[k])
+            for k in other:   # the other pair's layer pieces keep the clearance off this slab's pair
+                piece = mid[k]
+                if clearance > 0:
+                    piece = _shape(piece.cut(_shape(_slab(c, axis, *trim, size).intersect(
+                        _shape(grown_m[0].fuse(*grown_m[1:])) if len(grown_m) > 1 else grown_m[0]))))
+                cells[k].append(piece)
+                layer[k] = (lay_lo, lay_hi - clearance) if k in low else (lay_lo + clearance, lay_hi)
+            if len(group) > 1:
+                part = cone_partition(np.array([t[k] for k in group]), c)
+                group_edges += [(group[a], group[b]) for a, b in part.pairs]
+        cells = {k: _shape(pieces[0].fuse(*pieces[1:])) for k, pieces in
+                 ((k, [p for p in ps if p is not None and p.volume > 0]) for k, ps in cells.items())}
+    # with a tool the teeth stay R inside the channel: the mortise's rounds do not reach them
+    channel = {k: widths[k] - 2 * tool_radius for k in beams}
+    # at two heights each tooth's owner has its own tenon beyond the layer: above it for the high beams
+    sides = None if len(levels) == 1 else {k: (1 if k in levels[1][1] else -1) for k in beams}
+    clip = None if len(levels) == 1 else {
+        k: [_half_space(c + clearance / 2 * (t[k] - t[m]) / np.linalg.norm(t[k] - t[m]), t[k] - t[m], size)
+            for m in grp if m != k] for _, grp in levels for k in grp}
+    received, owned, teeth, cycle = cycle_teeth(c, t, beams, channel, axis, layer, min_feature, pockets, clearance,
+                                                sides, tool_radius, clip)
+    edges = [(h, k) for k in beams] + cycle + group_edges
     parts: list[bd.Solid | None] = [None] * len(d)
     parts[h] = hp
     for k in beams:
-        parts[k] = beam_part(cells[k], received[k], owned[k], f"beam {k + 1} ({joint.labels[k]})")
+        parts[k] = beam_part(cells[k], received[k], owned[k], f"beam {k + 1} ({joint.labels[k]})", keep_off_h)
     style(parts, joint)
     dof = translation_dof(d, edges)
+    where = ("at one height" if len(levels) == 1 else
+             f"at two heights {levels[1][0] - levels[0][0]:.4g} mm apart (the tenons reach the layer between them, "
+             "where the teeth are)")
     record = {"partition": "held node",
               "why": f"member {h + 1} ({joint.labels[h]}) is held and lies inside the convex hull of the beam "
                      "directions, so the cone partition gives it no cell; it keeps the node with one mortise "
-                     "per beam, the beams share the rest by the cone partition of their own directions, "
-                     f"with one tooth per neighbouring beam pair (contact graph translation DOF {dof})",
-              "held": h + 1, "tenon_share": TENON, "teeth": teeth,
+                     f"per beam (beams {where}), the beams share the rest by the cone partition of their own "
+                     "directions, with one tooth per neighbouring beam pair (contact graph translation DOF "
+                     f"{dof})",
+              "held": h + 1, "tenon_share": TENON, "heights": len(levels), "teeth": teeth,
+              "min_feature_mm": min_feature, "mortise_round_mm": tool_radius,
               "contact_graph": [[a + 1, b + 1] for a, b in edges], "translation_dof": dof}
     return HeldNode(parts, d, h, edges, dof, record)
