@@ -99,7 +99,7 @@ class DesignResult:
                 "fillet": fillet_outcome(self.record), "warnings": design_warnings(self.record),
                 "verification": self.record.get("verification"),
                 "stability": design_section_summary(self.record.get("stability")),
-                "thin_material": self.record.get("thin_material"),
+                "thin_material": self.record.get("thin_material"), "holding": self.record.get("holding"),
                 "timings": self.record.get("timings"), "mesh_outputs": self.record.get("mesh_outputs"),
                 **({"machining": self.machining.summary()} if self.machining is not None else {})}
 
@@ -335,6 +335,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     from core.io.export import labelled_parts, part_labels
     from core.io.shape_input import load_shape
     from core.realize import RealizationError, realize
+    from core.fabrication.holding import HOLD_CANDIDATES, holding_key, holding_section
     from core.physics import design_section
     from core.verifier import verify
 
@@ -416,6 +417,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     rounds = 0
     mach = None
     mach_of: dict[int, Any] = {}   # cnc3: the machining record of each valid candidate's realization
+    hold_of: dict[int, Any] = {}   # each valid candidate's holding section (core.fabrication.holding)
     stop = False
     while True:
         limit = len(models) if max_candidates is None else min(len(models), int(max_candidates))
@@ -454,11 +456,17 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
             if ok:
                 valid_found.append((rank, model, real, report, nominal, why))
                 mach_of[id(real)] = mach
-                if len(valid_found) >= (design_section.RANK_CANDIDATES if rank_stability else 1):
+                hold_of[id(real)] = holding_section(report)
+                entry["sliding_share"] = hold_of[id(real)]["sliding_share"]
+                wanted = design_section.RANK_CANDIDATES if rank_stability else 1
+                if len(valid_found) >= max(wanted, HOLD_CANDIDATES):
                     break
             if stop:   # the setup count comes from the directions: no other candidate can do better
                 break
         if valid_found:
+            # the face-holding one first (sliding share, then tooth section); stability ranking, when
+            # asked, decides among them and keeps this order on ties (docs/design.md section 15)
+            valid_found.sort(key=lambda v: holding_key(hold_of[id(v[2])]))
             chosen = valid_found[0]
         if chosen is not None or stop or rounds >= kinematic_retries or not models:
             break
@@ -486,7 +494,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
 
     ts = time.perf_counter()
     rank, model, real, report, nominal, reason, stab = design_section.choose(
-        valid_found, lambda parts, rep: design_section.design_stability(parts, d, up, friction, float(clearance),
+        valid_found if rank_stability else valid_found[:1], lambda parts, rep: design_section.design_stability(parts, d, up, friction, float(clearance),
                                                           contacts=rep.detection))
     timings["stability"] = time.perf_counter() - ts
     timings["total"] = time.perf_counter() - t0
@@ -506,7 +514,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         thin_material=thin or None,
         parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume), "held": held}
                for s, held in zip(solids, record["held"])],
-        shape_volume=float(info["volume"]), stability=stab)
+        shape_volume=float(info["volume"]), stability=stab, holding=hold_of[id(real)])
     mach = mach_of.get(id(real))   # the chosen candidate's (stability ranking may pick another valid one)
     if mach is not None:
         record["machining"] = {"ok": mach.ok, "reason": mach.reason, "volumes": mach.volumes, "check": mach.check}

@@ -194,6 +194,9 @@ def format_summary(result, written: dict[str, Any], out: Path) -> str:
         from core.physics.design_section import summary_line
 
         lines.append(summary_line(result.record["stability"]))
+    from core.fabrication.holding import holding_summary
+
+    lines.extend(holding_summary(result.record.get("holding")))
     thin = result.record.get("thin_material")
     if thin:
         worst = max((p["share"] for p in thin["parts"]), default=0.0)
