@@ -25,6 +25,10 @@ if str(ROOT) not in sys.path:
 R, C = 3.0, 0.2
 ROWS = {   # key: (title, shape, options)
     "bowl": ("dog bowl K=3", "bowl", {"preset": "planar3"}),
+    # the reference sphere on the bowl's axis: the mortise-and-tenon cut's sector planes (the default
+    # centre sits in the base-wall corner, where the plain cone cut is already thin)
+    "bowl_axis": ("dog bowl K=3, centre on its axis", "bowl",
+                  {"preset": "planar3", "sphere": {"center": [0.0, 0.0, -43.0], "radius": 4.0}}),
     "sphere6": ("sphere K=6", "sphere", {"preset": "octa6"}),
     "joint_l": ("L corner, cnc3", "joint_l", {"process": "cnc3", "tool_radius": R, "clearance": C}),
     "joint_corner": ("3-beam corner, cnc3", "joint_corner", {"process": "cnc3", "tool_radius": R, "clearance": C}),
@@ -79,12 +83,13 @@ def main(argv=None) -> int:
               f"{h['sliding_area']:.0f} | {h['area']:.0f} | {100 * h['min_sliding_share']:.0f} % | "
               f"{h['min_section_width']:.3g} | {r['time']:.1f} |")
     by = {r["key"]: r for r in rows}
-    if "bowl" in by:
-        mt = mortise_tenon_sliding()
-        ours = by["bowl"].get("holding", {}).get("sliding_area")
+    bowls = [k for k in ("bowl", "bowl_axis") if k in by]
+    mt = mortise_tenon_sliding() if bowls else None
+    for k in bowls:
+        ours = by[k].get("holding", {}).get("sliding_area")
         ratio = f"{ours / mt:.2f}x" if ours else "– (no valid bowl design)"
-        print(f"\nFig. 13: bowl {ours if ours is None else round(ours)} mm² sliding against the mortise-and-tenon "
-              f"cut's {mt:.0f} mm²: {ratio} (paper 4.74x)")
+        print(f"\nFig. 13: {by[k]['title']}: {ours if ours is None else round(ours)} mm² sliding against the "
+              f"mortise-and-tenon cut's {mt:.0f} mm²: {ratio} (paper 4.74x)")
     for r in rows:
         if "process" in ROWS[r["key"]][2] and "holding" in r:
             w = r["holding"]["min_section_width"]

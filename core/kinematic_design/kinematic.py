@@ -54,6 +54,10 @@ Decisions where the paper is vague:
   without overlap.  Candidates are ranked by (protected-region penalty, -robustness score), score =
   min(sigma_ratio / 0.02, 1) x sliding wall area inside the shape (grow.robustness_score); a grown
   design is returned only if Algorithm 1 on its rebuilt contacts passes, else the search's own teeth.
+  Where growth lays fins along a thin wall (skins: more than SKIN_FINGERS of the sliding walls have
+  less than tau of material behind them, core.kinematic_design.fingers.skin_area), the design gets a
+  finger variant (ridges across the wall) and such skinny designs rank after the others, since the
+  thin-material rule refuses them (docs/design.md section 15).
   objective["sliding_area"] reports the winner's wall area inside the shape (mm^2, sampled estimate),
   objective["sliding_area_search"] the same for the teeth before growing.
 
@@ -76,6 +80,7 @@ import numpy as np
 
 from core.kinematic_design import protect as prot
 from core.kinematic_design.presets import preset_directions
+from core.kinematic_design.fingers import finger_design, finger_pool, skin_area
 from core.kinematic_design.grow import grow_designs, robustness_score, wall_area_inside
 from core.kinematic_design.search import Candidate, de_search, fast_search, rank_test, thin_pairs
 from core.kinematic_design.teeth import (DesignContext, batch_from_model, interface_faces, model_contacts,
@@ -94,6 +99,7 @@ MARGIN_STEPS = (1.0, 0.5, 0.25)
 FAST_SEEDS = 3
 DE_SEEDS = 3
 REPORT_GRID = 16               # wall grid for the reported sliding area
+SKIN_FINGERS = 0.2             # skin share of the sliding walls above which a grown design gets a finger variant and ranks last
 GROW_CANDIDATES = 2            # how many of the best search candidates are grown and ranked by score
 SLAB_CHECK_TOL = 1e-9          # relative to the diagonal: in_half_slab must hold with this margin
 
@@ -333,23 +339,46 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
     t_kin = None
     failed_rebuilt = 0
 
+    def skin_share(batch) -> float:
+        """Share of the design's sliding wall area inside the shape that is skin (fingers.skin_area)."""
+        area = float(wall_area_inside(ctx, batch).sum())
+        return float(skin_area(ctx, batch).sum()) / area if area > 0 else 0.0
+
     def grown_entries(top: list[Candidate]) -> list[tuple[Candidate, Any, bool]]:
         """Grow the top candidates (core.kinematic_design.grow); keep a grown design only if it still
-        passes the rank test on its in-shape proxies and crosses protected regions no more."""
+        passes the rank test on its in-shape proxies and crosses protected regions no more.  A grown
+        design whose sliding walls are more than SKIN_FINGERS skin (fins along a thin wall) also gets a
+        finger variant (core.kinematic_design.fingers: pairs with two or more fingers across the wall
+        take them instead of their teeth), kept on the same terms."""
         grown = grow_designs(ctx, [c.batch for c in top], int(max_faces), pools=getattr(ctx, "pools", None))
+        fpools = None   # fingers only where growth left skins (thin walls): elsewhere nothing changes
         out = []
         for c, gb in zip(top, grown):
             area0 = float(wall_area_inside(ctx, c.batch).sum())
-            c.extra.update({"sliding_area_search": area0,
-                            "score": robustness_score(c.sigma_ratio, area0)})
-            ok, ratio = rank_test(ctx, gb, in_shape="fast")   # for ranking; Algorithm 1 re-judges exactly
-            pen = prot.penalty(prot.design_area(ctx, regions, gb), ctx.length) if regions else 0.0
-            if ok and pen <= c.penalty + 1e-12:
-                g = Candidate(gb, True, float(ratio), pen, c.n_per_pair, c.objective, c.seed, dict(c.extra))
-                area = float(wall_area_inside(ctx, gb).sum())
-                g.extra.update({"grown": True, "sliding_area": area, "score": robustness_score(ratio, area)})
-                out.append((g, c, True))
-            else:
+            c.extra.update({"sliding_area_search": area0, "score": robustness_score(c.sigma_ratio, area0),
+                            "skin_share": skin_share(c.batch)})
+            variants = [(gb, False)]
+            skins = skin_share(gb)
+            if skins > SKIN_FINGERS:
+                fpools = finger_pool(ctx) if fpools is None else fpools
+                fb = finger_design(ctx, gb, fpools, int(max_faces))
+                same = any(e[0].extra.get("fingers") and len(e[0].batch) == len(fb)
+                           and np.allclose(e[0].batch.center, fb.center) for e in out) if fb is not None else True
+                if not same:   # fingers replace every pair's teeth: two candidates often give one design
+                    variants.append((fb, True))
+            kept = False
+            for vb, fingers in variants:
+                ok, ratio = rank_test(ctx, vb, in_shape="fast")   # for ranking; Algorithm 1 re-judges exactly
+                pen = prot.penalty(prot.design_area(ctx, regions, vb), ctx.length) if regions else 0.0
+                if ok and pen <= c.penalty + 1e-12:
+                    g = Candidate(vb, True, float(ratio), pen, c.n_per_pair, c.objective, c.seed, dict(c.extra))
+                    area = float(wall_area_inside(ctx, vb).sum())
+                    g.extra.update({"grown": True, "fingers": fingers, "sliding_area": area,
+                                    "score": robustness_score(ratio, area),
+                                    "skin_share": skins if not fingers else skin_share(vb)})
+                    out.append((g, c, True))
+                    kept = True
+            if not kept:
                 c.extra.update({"grown": False, "sliding_area": area0})
                 out.append((c, c, False))
         return out
@@ -362,12 +391,16 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
                         key=lambda c: (int(c.extra.get("thin", 0)), round(c.penalty, 12), -c.sigma_ratio, len(c.batch)))
         top = ranked[:min(max(int(n_candidates), 1), GROW_CANDIDATES)] if grow else []
         entries = grown_entries(top) if top else []
-        entries.sort(key=lambda e: (int(e[0].extra.get("thin", 0)), round(e[0].penalty, 12), -e[0].extra["score"]))
+        # a design whose walls are mostly skins goes after the others: the thin-material rule refuses it
+        entries.sort(key=lambda e: (int(e[0].extra.get("thin", 0)), e[0].extra.get("skin_share", 0.0) > SKIN_FINGERS,
+                                    round(e[0].penalty, 12), -e[0].extra["score"]))
         order = [(g, c) for g, c, _ in entries] + [(c, c) for c in ranked[len(top):]]
         for g, c in order:
             if len(checked) >= n_candidates:
                 break
             for cand in ((g, c) if g is not c else (c,)):
+                if any(cand is k for k, _ in checked):   # both variants of c failed: c is in once
+                    break
                 model = model_from_batch(ctx, cand.batch)
                 ok, _why, rep = verify_model(ctx, model)
                 cand.extra["verified"] = bool(ok)
@@ -423,7 +456,8 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
     objective = {"candidates": [{"valid": c.valid, "verified": c.extra.get("verified"),
                                  "sigma_ratio": c.sigma_ratio, "penalty": c.penalty,
                                  "objective": c.objective, "teeth": len(c.batch), "teeth_per_pair": c.n_per_pair,
-                                 "seed": c.seed, "grown": c.extra.get("grown"), "thin_pairs": int(c.extra.get("thin", 0)),
+                                 "seed": c.seed, "grown": c.extra.get("grown"), "fingers": bool(c.extra.get("fingers")),
+                                 "skin_share": c.extra.get("skin_share"), "thin_pairs": int(c.extra.get("thin", 0)),
                                  "sliding_area": c.extra.get("sliding_area"), "score": c.extra.get("score")}
                                 for c in found]}
     if not checked:
@@ -450,7 +484,7 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
                       "sigma_ratio": best.sigma_ratio, "penalty": best.penalty, "objective": best.objective,
                       "teeth": len(best.batch), "teeth_per_pair": best.n_per_pair,
                       "max_teeth_per_pair": int(np.bincount(best.batch.pair).max()) if len(best.batch) else 0,
-                      "grown": bool(best.extra.get("grown")),
+                      "grown": bool(best.extra.get("grown")), "fingers": bool(best.extra.get("fingers")),
                       # reported on a finer wall grid than the ranking used (after the answer was ready)
                       "sliding_area": float(wall_area_inside(ctx, best.batch, grid=REPORT_GRID).sum()),
                       "sliding_area_ranking": best.extra.get("sliding_area"),
