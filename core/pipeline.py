@@ -494,8 +494,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
 
     ts = time.perf_counter()
     rank, model, real, report, nominal, reason, stab = design_section.choose(
-        valid_found if rank_stability else valid_found[:1], lambda parts, rep: design_section.design_stability(parts, d, up, friction, float(clearance),
-                                                          contacts=rep.detection))
+        valid_found if rank_stability else valid_found[:1],
+        lambda parts, rep: design_section.design_stability(parts, d, up, friction, float(clearance),
+                                                           contacts=rep.detection))
     timings["stability"] = time.perf_counter() - ts
     timings["total"] = time.perf_counter() - t0
     common["kinematic"] = kin  # the search whose candidate was built (a rerun's, if there was one)
