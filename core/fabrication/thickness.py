@@ -317,21 +317,38 @@ def thin_material(parts, input_shape, tau: float | None = None, *, samples: int 
     tau = default_tau(diag) if tau is None else check_min_thickness(tau, diag)
     if isinstance(samples, bool) or int(samples) != samples or samples < 100:
         raise ThicknessInputError(f"samples must be a whole number >= 100 per part, got {samples!r}")
-    ref, (iv, it, idefl) = input_thinness(input_shape, tau, samples=int(samples), seed=seed)
     defl = 1e-3 * max(p.bounding_box(optimal=False).diagonal for p in parts)
-    out = []
+    surfaces = []
     for i, p in enumerate(parts):
         m = meshes[i] if meshes is not None else None
         v, t, owner = (m.vertices, m.triangles, m.face_ids) if m is not None else tessellation(p, defl)
+        cut = np.asarray(cut_faces[i], dtype=bool)[owner] if cut_faces is not None else None
+        surfaces.append((v, t, cut))
+    return thin_rule(surfaces, input_shape, tau, samples=int(samples), seed=seed, deflection=defl)
+
+
+def thin_rule(surfaces, input_shape, tau: float, *, samples: int = DEFAULT_SAMPLES, seed: int = 0,
+              deflection: float = 0.0, max_excess: float = MAX_EXCESS) -> ThinReport:
+    """The rule on parts given as triangulated surfaces (the one place it is computed).
+
+    surfaces: per part (vertices (n, 3) mm, outward triangles (m, 3), cut (m,) bool or None): cut
+        marks the triangles on cut faces; a thin sample on another triangle where the input is
+        thinner than tau too (the same ray, cast against the input) counts as inherited.
+    deflection: mm, how far the surfaces may lie off the faces they share with the input.
+    max_excess: the allowance (fraction); a pre-screen passes a larger one to decide only clear cases.
+    """
+    ref, (iv, it, idefl) = input_thinness(input_shape, tau, samples=int(samples), seed=seed)
+    out = []
+    for i, (v, t, cut) in enumerate(surfaces):
         # a different seed per part: equal parts must not share one sampling pattern's luck
         s, pts, nrm, tri = _measure(v, t, tau, int(samples), seed + 1 + i)
         inherited = 0.0
-        if cut_faces is not None and len(pts):
-            own = ~np.asarray(cut_faces[i], dtype=bool)[owner[tri]]
+        if cut is not None and len(pts):
+            own = ~cut[tri]
             if own.any():
                 # both tessellations may lie up to their deflections off the faces they share
-                d_in = ray_thickness(pts[own], nrm[own], iv, it, tau, skip=2 * (defl + idefl))
+                d_in = ray_thickness(pts[own], nrm[own], iv, it, tau, skip=2 * (deflection + idefl))
                 inherited = float(np.sum(d_in < tau)) / samples
         out.append(PartThinness(s.share, s.min_thickness, s.spots, s.samples, s.area, part=i + 1,
                                 inherited=inherited, excess=s.share - max(ref.share, inherited)))
-    return ThinReport(tau=tau, input=ref, parts=out, seed=seed)
+    return ThinReport(tau=tau, input=ref, parts=out, max_excess=max_excess, seed=seed)

@@ -1,7 +1,7 @@
 """Fabrication checks of the paper's Section 5.3 on realized parts (all lengths in mm, angles in degrees).
 
 * islands:    a part that came out as several solids; all but its largest are merged into the
-              part they touch most (by contact area);
+              part they touch most (by contact area: core.realize.island_contacts);
 * dihedral:   the interior angle between two adjacent cut (contact) faces of one part, >= 18 deg;
 (the thin-material rule, on the final parts, is core.fabrication.thickness.)
 Mutual intersections are the tiling check's pairwise overlaps; self-intersections are BRepCheck's.
@@ -66,17 +66,6 @@ def plane_key_faces(part: bd.Shape, planes: list[tuple[np.ndarray, float]], tol:
         p = np.array([o.X(), o.Y(), o.Z()])
         out.append(bool(np.any((np.abs(np.abs(m @ n) - 1) < 1e-9) & (np.abs(m @ p - e) <= tol))))
     return out
-
-
-def contact_area(a: bd.Shape, b: bd.Shape, tol: float) -> float:
-    """Area (mm^2) of a's faces that lie on b's boundary (sampled once per face)."""
-    shell = bd.Compound(b.faces())
-    total = 0.0
-    for f in a.faces():
-        s = face_sample(f)
-        if s is not None and shell.distance_to(bd.Vector(*s[0])) <= tol:
-            total += s[1]
-    return total
 
 
 def _plane_normal(face) -> np.ndarray | None:

@@ -2,6 +2,9 @@
 
 Stages (DESIGN.md section 4 item 4), each recorded in Realization.checks and .timings:
  1. teeth   : tooth checks and repairs on the model (half-slab, thickness, spacing)   [teeth.py]
+    thin_prescreen: the thin-material rule predicted on a mesh split of the input; a clear failure
+              the final rule could not repair rejects the candidate before any B-rep boolean
+                                                                                  [thin_prescreen.py]
  2. nominal : primitives G_i (clearance 0), part_i = shape & G_i, tiling check.  The shape is cut
               once by the G_i's glued boundary faces (booleans.split_by_faces); a split that fails
               the volume / validity checks is retried as one general fuse, as Commons, fuzzy
@@ -37,12 +40,14 @@ from core.model.cones import ConePartition, cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
 from core.realize.booleans import BooleanFailure, common, fuse, split_by_faces, split_by_regions, volume
 from core.fabrication.thickness import check_min_thickness, default_tau, thin_material
-from core.realize.fabrication import contact_area, plane_key_faces, small_dihedrals
+from core.realize.fabrication import plane_key_faces, small_dihedrals
 from core.realize.gaps import mating_gaps, planes_of
+from core.realize.island_contacts import IslandContacts
 from core.realize.fillet import fillet_parts, outer_cut_edges
 from core.realize.motion_check import finite_motion, part_meshes, path_uniqueness
 from core.realize.primitives import build_primitives, primitive_planes, region
 from core.realize.teeth import repair_teeth
+from core.realize.thin_prescreen import screen_candidate
 from core.realize.thin_repair import repair_thin
 from core.realize.milling import mill
 from core.realize.tiling import mesh_overlaps, mesh_self_crossings, self_interference, tiling_check
@@ -198,13 +203,11 @@ def _region_of(piece: bd.Solid, regions: list[bd.Shape], step: float) -> int:
     raise BooleanFailure("no point inside a piece of the split was found")
 
 
-def _neighbour_of_island(island: bd.Solid, parts: list[list[bd.Solid]], owner: int, tol: float) -> tuple[int, float]:
+def _neighbour_of_island(island: bd.Solid, parts: list[list[bd.Solid]], owner: int, contacts: IslandContacts,
+                         is_cut: list[bool]) -> tuple[int, float]:
     best, best_a = -1, 0.0
-    for q, solids in enumerate(parts):
-        if q == owner:
-            continue
-        a = sum(contact_area(island, s, tol) for s in solids)
-        if a > best_a:
+    for q, a in enumerate(contacts.areas(island, is_cut, parts, owner)):
+        if q != owner and a > best_a:
             best, best_a = q, a
     return best, best_a
 
@@ -290,6 +293,15 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             raise RealizationError(f"a tooth of pair {narrow[0][0]}-{narrow[0][1]} is too narrow for corners of radius "
                                    f"{tooth_corner:.4g} mm (after the half-slab repair)")
     timings["teeth"] = time.perf_counter() - t0
+
+    # ---- thin material predicted on a mesh split: a doomed candidate costs no B-rep boolean
+    t0 = time.perf_counter()
+    checks["thin_prescreen"], doomed = screen_candidate(shape, model, part, tau, allow_thin=allow_thin,
+                                                        thin_repairs=thin_repairs,
+                                                        tooth_near=lambda p: _tooth_near(model, p, 2 * tau))
+    timings["thin_prescreen"] = time.perf_counter() - t0
+    if doomed:
+        raise RealizationError(doomed)
 
     flag_memo: dict[tuple[int, int], list[bool]] = {}
 
@@ -381,10 +393,11 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
 
     solids = [sorted(c.solids(), key=lambda s: -size(s)) for c in nominal]
     merges = []
+    contacts = IslandContacts(10 * tol)
     for i in range(len(solids)):
         while len(solids[i]) > 1:
             island = solids[i].pop()
-            q, area = _neighbour_of_island(island, solids, i, 10 * tol)
+            q, area = _neighbour_of_island(island, solids, i, contacts, cut_flags(island, nominal_planes))
             if q < 0:
                 raise RealizationError(f"part {i + 1} has a piece touching no other part (the shape is not connected)")
             merged, _ = fuse(solids[q][0], [island])
@@ -545,7 +558,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             raise RealizationError(f"thin material: {thin.describe(limit=1)}; "
                                    + ("the teeth beside it could not be repaired" if fix is not None
                                       else "too little of it lies beside teeth to repair (cone faces made it)"))
-    checks["ran"] = [k for k in ("teeth", "split_attempts", "dihedral", "islands", "tiling", "clearance",
+    checks["ran"] = [k for k in ("teeth", "thin_prescreen", "split_attempts", "dihedral", "islands", "tiling", "clearance",
                                  "fillet", "milling", "finite_motion", "path_uniqueness", "self_intersection",
                                  "thickness") if k in checks]
 

@@ -1,0 +1,195 @@
+"""The thin-material rule predicted on a mesh split, before any B-rep boolean (docs/design.md section 7).
+
+A candidate whose cuts make thin material (cone faces grazing a thin wall, a tooth wall running
+beside the surface, a cone plane through a convex edge) used to cost a full realization -- split,
+islands, clearance, rounds -- before the rule on the final parts rejected it.  Here the input's
+own tessellation (the one the rule already measures the input on) is cut by the primitive regions
+G_i with double-precision manifold3d booleans (milliseconds), islands go to the part they touch
+most, and the same rule (core.fabrication.thickness.thin_rule, same sampler, same inherited test)
+is measured on the pieces.
+
+It decides only clear cases: the allowance is MAX_EXCESS + MARGIN, where MARGIN covers the
+sampling noise between two 2000-sample estimates (<= 1.6 points standard error) and the mesh's
+deflection.  The nominal regions are used (no clearance, square tooth corners): a clearance only
+thins the walls, so a candidate that fails here fails the final rule too.  The realization then
+rejects it at once (unless the thin spots lie beside teeth the final rule would repair, or
+allow_thin).  Lengths in mm, shares are fractions of surface area.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import manifold3d as mf
+import numpy as np
+
+from core.fabrication.thickness import DEFAULT_SAMPLES, MAX_EXCESS, ThinReport, input_thinness, thin_rule
+from core.io.mesh_parts import _solids, manifold_of, triangles_of
+from core.model.cones import ConePartition
+from core.model.interface import InterfaceModel
+from core.realize.polyhedra import halfspace_vertices
+from core.realize.primitives import box_halfspaces, box_points, cone_halfspaces, iter_teeth, tooth_frame
+
+MARGIN = 0.03          # decide only when the predicted excess passes the allowance by 3 points
+SLIVER_REL = 1e-9      # shells below this share of the input's volume are boolean round-off
+
+
+@dataclass
+class ThinPrescreen:
+    """The predicted rule (report.max_excess = MAX_EXCESS + MARGIN), islands moved, seconds."""
+
+    report: ThinReport
+    islands_moved: list[dict]
+    seconds: float
+
+    @property
+    def fails(self) -> bool:
+        """The final rule will break too (beyond the sampling noise)."""
+        return not self.report.ok
+
+    def to_dict(self) -> dict:
+        rep = self.report.to_dict()
+        return {"ran": True, "on": "input tessellation cut by the nominal regions (manifold3d)",
+                "fails": self.fails, "allowance": float(self.report.max_excess), "where": rep["where"],
+                "parts": [{k: p[k] for k in ("part", "share", "inherited", "excess", "min_thickness")}
+                          for p in rep["parts"]],
+                "islands_moved": self.islands_moved, "seconds": self.seconds}
+
+
+def _tooth_extension(tooth) -> float:
+    """How far a tooth's prism reaches back into its owner's cone (mm): as the B-rep hole's base, so
+    the owner's cone and its tooth overlap instead of touching along one face (a union of two
+    touching meshes can stay two shells)."""
+    return 0.25 * min(tooth.half_u, tooth.half_v, tooth.depth)
+
+
+def regions(model: InterfaceModel, partition: ConePartition, lo: np.ndarray, hi: np.ndarray) -> list[mf.Manifold]:
+    """Nominal G_i = (F_i minus neighbours' teeth) union own teeth, as manifolds in the box lo..hi (mm).
+    Every piece is a convex hull of exact vertices (cones from their half-spaces, teeth from their
+    corners); tooth corners stay square (cnc3's rounds change the area by far less than MARGIN)."""
+    box_a, box_b = box_halfspaces(lo, hi)
+    cones = []
+    for i in range(model.n_parts):
+        a, b = cone_halfspaces(partition, i, 0.0)
+        pts, _, _ = halfspace_vertices(np.vstack([a, box_a]), np.concatenate([b, box_b]))
+        cones.append(mf.Manifold.hull_points(pts))
+    own: list[list[mf.Manifold]] = [[] for _ in cones]
+    holes: list[list[mf.Manifold]] = [[] for _ in cones]
+    for ref, pair, tooth in iter_teeth(model):
+        prism = mf.Manifold.hull_points(box_points(tooth_frame(pair, tooth), tooth.half_u, tooth.half_v,
+                                                   -_tooth_extension(tooth), tooth.depth))
+        own[ref.owner].append(prism)
+        holes[ref.other].append(prism)
+    out = []
+    for g, h, o in zip(cones, holes, own):
+        if h:
+            g = g - mf.Manifold.batch_boolean(h, mf.OpType.Add)
+        if o:
+            g = mf.Manifold.batch_boolean([g] + o, mf.OpType.Add)
+        out.append(g)
+    return out
+
+
+def region_of(model: InterfaceModel, partition: ConePartition, points: np.ndarray) -> np.ndarray:
+    """The part whose nominal region holds each point: a tooth's owner inside its prism, else the cone's."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    out = partition.cell_of(pts)
+    for ref, pair, tooth in iter_teeth(model):
+        f = tooth_frame(pair, tooth)
+        d = pts - f.p0
+        s = d @ f.w
+        inside = ((np.abs(d @ f.u) <= tooth.half_u) & (np.abs(d @ f.v) <= tooth.half_v)
+                  & (s >= -_tooth_extension(tooth)) & (s <= tooth.depth))
+        out[inside] = ref.owner
+    return out
+
+
+def _cut_mask(mesh: mf.Manifold, source_id: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices, triangles, and True for the triangles that do not come from the input's surface."""
+    m = mesh.to_mesh64()
+    v, t = triangles_of(mesh)
+    starts = np.asarray(m.run_index, dtype=np.int64)
+    ids = np.asarray(m.run_original_id, dtype=np.int64)
+    cut = np.ones(len(t), dtype=bool)
+    for k, oid in enumerate(ids):
+        if oid == source_id:
+            cut[starts[k] // 3:starts[k + 1] // 3] = False
+    return v, t, cut
+
+
+def _contact_parts(comp: mf.Manifold, source_id: int, model: InterfaceModel, partition: ConePartition,
+                   step: float) -> np.ndarray:
+    """Area (mm^2) of a component's cut triangles facing each part's region (just beyond the face)."""
+    v, t, cut = _cut_mask(comp, source_id)
+    tri = v[t[cut]]
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area = 0.5 * np.linalg.norm(cross, axis=1)
+    keep = area > 0
+    n = cross[keep] / (2 * area[keep])[:, None]
+    beyond = region_of(model, partition, tri[keep].mean(axis=1) + step * n)
+    return np.bincount(beyond, weights=area[keep], minlength=model.n_parts)
+
+
+def thin_prescreen(shape, model: InterfaceModel, partition: ConePartition, tau: float, *,
+                   samples: int = DEFAULT_SAMPLES, seed: int = 0) -> ThinPrescreen:
+    """The thin-material rule predicted for `model` on `shape` (a build123d Solid), see the module doc.
+
+    Raises RuntimeError when manifold3d cannot take the input's tessellation (the caller then
+    relies on the final rule alone)."""
+    t0 = time.perf_counter()
+    _, (iv, it, idefl) = input_thinness(shape, tau, samples=samples, seed=seed)
+    source = manifold_of(iv, it).as_original()
+    sid = source.original_id()
+    lo, hi = iv.min(axis=0), iv.max(axis=0)
+    diag = float(np.linalg.norm(hi - lo))
+    pad = 0.1 * diag
+    rest, pieces = source, []
+    for g in regions(model, partition, lo - pad, hi + pad)[:-1]:
+        inside, rest = rest.split(g)
+        pieces.append(inside)
+    pieces.append(rest)   # the regions tile space: the last part keeps what is left
+    groups: list[list[mf.Manifold]] = [[] for _ in pieces]
+    moved = []
+    for i, piece in enumerate(pieces):
+        comps, _ = _solids(piece, SLIVER_REL * source.volume())   # largest first, cavities kept inside
+        if not comps:
+            continue
+        groups[i].append(comps[0])
+        for c in comps[1:]:
+            area = _contact_parts(c, sid, model, partition, 1e-4 * diag)
+            area[i] = 0.0
+            q = int(np.argmax(area)) if area.max() > 0 else i
+            groups[q].append(c)
+            if q != i:
+                moved.append({"from_part": i + 1, "to_part": q + 1, "volume": float(c.volume()),
+                              "contact_area": float(area[q])})
+    surfaces = []
+    for g in groups:
+        if not g:
+            raise RuntimeError("a part gets no material from the mesh split")
+        surfaces.append(_cut_mask(g[0] if len(g) == 1 else mf.Manifold.batch_boolean(g, mf.OpType.Add), sid))
+    report = thin_rule(surfaces, shape, tau, samples=samples, seed=seed, deflection=idefl,
+                       max_excess=MAX_EXCESS + MARGIN)
+    return ThinPrescreen(report, moved, time.perf_counter() - t0)
+
+
+def screen_candidate(shape, model: InterfaceModel, partition: ConePartition, tau: float, *, allow_thin: bool,
+                     thin_repairs: int, tooth_near) -> tuple[dict, str | None]:
+    """The realization's pre-screen: (record for checks["thin_prescreen"], rejection reason or None).
+
+    Rejects only what the final rule would reject at once: a clear failure (see the module doc) whose
+    thin spots do not lie beside teeth enough for core.realize.thin_repair to try (tooth_near(point)
+    -> (pair, tooth) or None, as the final rule's repair uses it), and never with allow_thin."""
+    from core.realize.thin_repair import repair_thin
+
+    if allow_thin:
+        return {"ran": False, "why": "allow_thin: the final rule only reports"}, None
+    try:
+        pre = thin_prescreen(shape, model, partition, tau)
+    except RuntimeError as exc:   # the final rule still judges the B-rep parts
+        return {"ran": False, "why": f"the mesh split failed: {exc}"}, None
+    record = pre.to_dict()
+    if not pre.fails or (thin_repairs > 0 and repair_thin(model, pre.report, tooth_near) is not None):
+        return record, None
+    return record, (f"thin material (predicted on a mesh split, before the B-rep): {pre.report.describe(limit=1)}; "
+                    "too little of it lies beside teeth to repair (cone faces made it)")
