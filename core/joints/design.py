@@ -11,6 +11,7 @@ import os
 from pathlib import Path
 
 import build123d as bd
+import numpy as np
 
 from core.joints.flat_cross import is_flat_cross
 from core.joints.held_node import needs_held_node
@@ -78,9 +79,30 @@ def design_members(members, directions=None, **options):
     if is_flat_cross(joint.directions):  # four rails in a plane: the cone graph is flexible
         return _beyond_cones(joint, "flat cross", options)
     if options.get("sphere") is None and joint.node is not None:
-        options["sphere"] = joint.node  # cones centred where the members meet: part i stays near member i
+        # cones centred where the members meet (part i stays near member i), moved along a member's axis
+        # when the cone faces there leave thin material (a held post's diagonal plane through its edge)
+        options["sphere"] = node_centre(joint, options.get("min_thickness"))
     return _finish(joint, lambda: design(joint.shape, joint.directions, labels=joint.labels,
                                          colors=joint.colors, **options))
+
+
+NODE_SHIFTS = (0.75, 1.0, 1.5, 2.0)   # node moves tried, in member sections along each moving member's axis
+
+
+def node_centre(joint: Joint, min_thickness=None) -> np.ndarray:
+    """The cone centre of a joint: its node, or the nearest of node + s x section x axis_k (s in
+    NODE_SHIFTS, moving members k, inside the union) whose bare cone faces keep the thin-material rule
+    (core.realize.thin_prescreen.sliver_free_centre); the node when none does."""
+    from core.fabrication.thickness import check_min_thickness, default_tau
+    from core.realize.thin_prescreen import sliver_free_centre
+
+    diag = joint.shape.bounding_box(optimal=False).diagonal
+    tau = default_tau(diag) if min_thickness is None else check_min_thickness(min_thickness, diag)
+    moves = sorted(((s * f.section, k) for s in NODE_SHIFTS for k, f in enumerate(joint.frames)
+                    if np.linalg.norm(joint.directions[k]) > 0), key=lambda m: m[0])
+    shifted = [joint.node + dist * joint.directions[k] / np.linalg.norm(joint.directions[k]) for dist, k in moves]
+    centres = [joint.node] + [c for c in shifted if joint.shape.is_inside(tuple(c))]
+    return sliver_free_centre(joint.shape, joint.directions, centres, tau)[0]
 
 
 def _beyond_cones(joint: Joint, partition: str, options):

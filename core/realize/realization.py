@@ -3,8 +3,8 @@
 Stages (DESIGN.md section 4 item 4), each recorded in Realization.checks and .timings:
  1. teeth   : tooth checks and repairs on the model (half-slab, thickness, spacing)   [teeth.py]
     thin_prescreen: the thin-material rule predicted on a mesh split of the input; a clear failure
-              the final rule could not repair rejects the candidate before any B-rep boolean
-                                                                                  [thin_prescreen.py]
+              has the teeth beside it pulled back or dropped as the final rule would, and rejects the
+              candidate before any B-rep boolean when that does not clear it     [thin_prescreen.py]
  2. nominal : primitives G_i (clearance 0), part_i = shape & G_i, tiling check.  The shape is cut
               once by the G_i's glued boundary faces (booleans.split_by_faces); a split that fails
               the volume / validity checks is retried as one general fuse, as Commons, fuzzy
@@ -296,9 +296,10 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
 
     # ---- thin material predicted on a mesh split: a doomed candidate costs no B-rep boolean
     t0 = time.perf_counter()
-    checks["thin_prescreen"], doomed = screen_candidate(shape, model, part, tau, allow_thin=allow_thin,
-                                                        thin_repairs=thin_repairs,
-                                                        tooth_near=lambda p: _tooth_near(model, p, 2 * tau))
+    checks["thin_prescreen"], model, doomed, used = screen_candidate(
+        shape, model, part, tau, allow_thin=allow_thin, thin_repairs=thin_repairs,
+        tooth_near=lambda m: (lambda p: _tooth_near(m, p, 2 * tau)))
+    thin_repairs -= used   # the rounds the pre-screen spent moving teeth
     timings["thin_prescreen"] = time.perf_counter() - t0
     if doomed:
         raise RealizationError(doomed)

@@ -174,22 +174,60 @@ def thin_prescreen(shape, model: InterfaceModel, partition: ConePartition, tau: 
 
 
 def screen_candidate(shape, model: InterfaceModel, partition: ConePartition, tau: float, *, allow_thin: bool,
-                     thin_repairs: int, tooth_near) -> tuple[dict, str | None]:
-    """The realization's pre-screen: (record for checks["thin_prescreen"], rejection reason or None).
+                     thin_repairs: int, tooth_near) -> tuple[dict, InterfaceModel, str | None, int]:
+    """The realization's pre-screen: (record for checks["thin_prescreen"], the model to build,
+    rejection reason or None, repair rounds used).
 
-    Rejects only what the final rule would reject at once: a clear failure (see the module doc) whose
-    thin spots do not lie beside teeth enough for core.realize.thin_repair to try (tooth_near(point)
-    -> (pair, tooth) or None, as the final rule's repair uses it), and never with allow_thin."""
+    A clear failure is repaired as the final rule would repair it (core.realize.thin_repair: the
+    teeth beside the thin spots pulled back or dropped, at most thin_repairs rounds), on the mesh
+    split instead of the B-rep; the candidate is rejected when that ends in a clear failure.
+    tooth_near(model) -> (point -> (pair, tooth) or None).  Never rejects with allow_thin."""
     from core.realize.thin_repair import repair_thin
 
     if allow_thin:
-        return {"ran": False, "why": "allow_thin: the final rule only reports"}, None
-    try:
-        pre = thin_prescreen(shape, model, partition, tau)
-    except RuntimeError as exc:   # the final rule still judges the B-rep parts
-        return {"ran": False, "why": f"the mesh split failed: {exc}"}, None
-    record = pre.to_dict()
-    if not pre.fails or (thin_repairs > 0 and repair_thin(model, pre.report, tooth_near) is not None):
-        return record, None
-    return record, (f"thin material (predicted on a mesh split, before the B-rep): {pre.report.describe(limit=1)}; "
-                    "too little of it lies beside teeth to repair (cone faces made it)")
+        return {"ran": False, "why": "allow_thin: the final rule only reports"}, model, None, 0
+    record: dict = {"ran": True, "repairs": []}
+    for used in range(thin_repairs + 1):
+        try:
+            pre = thin_prescreen(shape, model, partition, tau)
+        except RuntimeError as exc:   # the final rule still judges the B-rep parts
+            record.update(ran=bool(record["repairs"]), why=f"the mesh split failed: {exc}")
+            return record, model, None, used
+        record.update(pre.to_dict(), repairs=record["repairs"])
+        if not pre.fails:
+            return record, model, None, used
+        fix = repair_thin(model, pre.report, tooth_near(model)) if used < thin_repairs else None
+        if fix is None:
+            break
+        record["repairs"].append({"round_excess": pre.report.worst.excess, "changes": fix[1]})
+        model = fix[0]
+    return record, model, (f"thin material (predicted on a mesh split, before the B-rep): "
+                           f"{pre.report.describe(limit=1)}; "
+                           + ("the teeth beside it could not be repaired" if record["repairs"]
+                              else "too little of it lies beside teeth to repair (cone faces made it)")), used
+
+
+def bare_cones_fail(shape, directions, centre, tau: float) -> bool:
+    """Do the cone faces alone around `centre` (mm) clearly break the thin rule on `shape`?  Teeth
+    cannot repair thin material the cone faces make (a cone plane through a convex edge of the input
+    leaves two acute wedges along it)."""
+    from core.model.cones import cone_partition
+    from core.model.interface import PairInterface, ReferenceSphere
+
+    part = cone_partition(directions, centre)
+    bare = InterfaceModel(part.directions, ReferenceSphere(np.asarray(centre, dtype=float), 1.0),
+                          [PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs])
+    return thin_prescreen(shape, bare, part, tau).fails
+
+
+def sliver_free_centre(shape, directions, centres, tau: float) -> tuple[np.ndarray, list[dict]]:
+    """The first of `centres` (mm, preferred first) whose bare cone faces do not clearly break the thin
+    rule, and the log of the ones tried; the first centre when none passes (the realization then
+    reports the thin material)."""
+    tried = []
+    for c in centres:
+        fails = bare_cones_fail(shape, directions, c, tau)
+        tried.append({"centre": [float(x) for x in c], "bare_cones_thin": fails})
+        if not fails:
+            return np.asarray(c, dtype=float), tried
+    return np.asarray(centres[0], dtype=float), tried
