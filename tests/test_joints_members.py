@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 import core
-from core.pipeline import DesignFailed
 from core.cli import main
 from core.errors import InputError
 from core.io.parts import load_parts
@@ -128,12 +127,11 @@ def test_gallery_full_design_splice_and_held_post():
     assert result.valid, result.reason
     assert result.labels == [m.label for m in GALLERY["joint_splice"]()]
     assert result.report.unique_coordinate_motion
-    # the held post's cone planes run along the post's faces and leave slivers (0.02 mm): the thin-material
-    # rule refuses every candidate today; with --allow-thin the parts are written and keep their labels
-    with pytest.raises(DesignFailed, match="thin material"):
-        core.design(GALLERY["joint_post2"]())
-    result = core.design(GALLERY["joint_post2"](), allow_thin=True)
+    # the held post: at the node the diagonal cone plane runs through the post's edge (two 45 degree
+    # wedges along 400 mm, refused by the thin rule); the centre moves along beam x and the design keeps it
+    result = core.design(GALLERY["joint_post2"]())
     assert result.valid and result.report.unique_coordinate_motion
+    assert result.record["thin_material"]["ok"]
     assert result.labels == [m.label for m in GALLERY["joint_post2"]()]
 
 
