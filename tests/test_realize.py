@@ -172,6 +172,9 @@ def test_sharp_cone_wedge_is_rejected():
     shape = builtin_shape("sphere")
     model = _plain_model([[1, 0, 0], [0, 0.1, 0], [-1, 0, 0]], (0, 0, 0))
     with pytest.raises(RealizationError, match=r"meet at 11\.\d deg"):
+        realize(shape, model, motion_check=False, allow_thin=True)
+    # without allow_thin the wedge's thin material is predicted first, before any boolean
+    with pytest.raises(RealizationError, match="predicted on a mesh split"):
         realize(shape, model, motion_check=False)
 
 
