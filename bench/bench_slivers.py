@@ -95,7 +95,8 @@ def main(argv=None) -> int:
     if a.json:
         print(json.dumps(rows, indent=2))
         return 0
-    head = f"{'checkout':>10} {'case':>6} {'valid':>6} {'wall':>7} {'cpu':>7} " + " ".join(f"{s[:8]:>8}" for s in STAGES)
+    head = (f"{'checkout':>10} {'case':>6} {'valid':>6} {'wall':>7} {'cpu':>7} "
+            + " ".join(f"{s[:8]:>8}" for s in STAGES))
     print(f"median of {a.repeats} runs, seconds; stage split from the pipeline's own timings (wall)")
     print(head + "  candidates")
     for row in rows:

@@ -547,7 +547,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
                                 fillet_time_limit=fillet_time_limit, fillet_budget=fillet_budget,
                                 max_retries=max_retries, max_repairs=max_repairs, allow_thin=False,
                                 thin_repairs=thin_repairs - 1, path_check=path_check, mill_radius=mill_radius,
-                                self_check=self_check, input_checked=True)
+                                self_check=self_check, input_checked=True, tooth_corner=tooth_corner)
                 again.checks["thickness"]["repairs"][:0] = [{"round_excess": thin.worst.excess,
                                                              "changes": fix[1]}]
                 return again
@@ -559,9 +559,9 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             raise RealizationError(f"thin material: {thin.describe(limit=1)}; "
                                    + ("the teeth beside it could not be repaired" if fix is not None
                                       else "too little of it lies beside teeth to repair (cone faces made it)"))
-    checks["ran"] = [k for k in ("teeth", "thin_prescreen", "split_attempts", "dihedral", "islands", "tiling", "clearance",
-                                 "fillet", "milling", "finite_motion", "path_uniqueness", "self_intersection",
-                                 "thickness") if k in checks]
+    checks["ran"] = [k for k in ("teeth", "thin_prescreen", "split_attempts", "dihedral", "islands", "tiling",
+                                 "clearance", "fillet", "milling", "finite_motion", "path_uniqueness",
+                                 "self_intersection", "thickness") if k in checks]
 
     for i, p in enumerate(parts):
         p.label = f"part {i + 1}"
