@@ -19,7 +19,10 @@ from typing import Any
 from core.fabrication.faces import interface_metrics
 
 SHARE_STEP = 0.01   # shares closer than this (1 point) rank as equal, so the section decides between them
-HOLD_CANDIDATES = 2  # valid candidates the pipeline builds and ranks by holding_key (each costs a realization)
+# valid candidates the pipeline builds and ranks by holding_key.  1: each extra one costs a full realization
+# and verification (the design's time doubles) and on bench/bench_sliding.py it changed no choice; stability
+# ranking (RANK_CANDIDATES) builds several, and then holding orders them (docs/design.md section 15)
+HOLD_CANDIDATES = 1
 
 
 def holding_section(report) -> dict[str, Any]:
