@@ -5,9 +5,9 @@ into p) may close by at most its gap g: n . (t + w x (r - x_p)) >= -g.  The larg
 max |w| over that polytope and the largest translation max |t| without turning (w = 0), with the part's
 disassembly direction d projected out (sliding out along d is the motion, not play).  Both are maxima of a norm over a polytope,
 found by support LPs: the six axis directions, the direction that combines the axis maxima, then
-e <- w / |w| while the value grows (each step cannot decrease it).  All parts and directions of one step
-are independent blocks of one LP (one solver call per step); a box of FREE_BOX model lengths bounds the
-blocks, and a value on the box means the gaps do not bound that motion at first order (the part lifts
+e <- w / |w| while the value grows (each step cannot decrease it).  Each search (a part's rotation or
+translation) keeps one warm-started model of its polytope (core.physics.small_lp); a box of FREE_BOX model
+lengths bounds it, and a value on the box means the gaps do not bound that motion at first order (the part lifts
 off, or nothing holds it): reported as unbounded.
 """
 from __future__ import annotations
@@ -15,10 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.optimize import linprog
-
 from core.physics.setting import Setting
+from core.physics.small_lp import Polytope
 
 REFINE_STEPS = 3
 FREE_BOX = 1e3      # |t| and |w| L are boxed at FREE_BOX * L: beyond first order, i.e. unbounded
@@ -58,17 +56,17 @@ def _part_rows(setting: Setting, part: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _supports(searches: list["_Search"], objectives: list[np.ndarray], box: float) -> list[np.ndarray]:
-    """max c_q . y_q s.t. A_q y_q >= -g_q, |y_q| <= box, for every block q at once: the maximisers."""
-    a = sp.block_diag([sp.csr_matrix(s.rows[0]) for s in searches], format="csr")
-    g = np.concatenate([s.rows[1] for s in searches])
-    c = -np.concatenate(objectives)
-    bounds = []
-    for s in searches:  # a translation is measured without turning: w = 0 in its blocks
-        bounds += [(-box, box)] * 3 + ([(0.0, 0.0)] * 3 if s.block.start == 0 else [(-box, box)] * 3)
-    res = linprog(c, A_ub=-a, b_ub=g, bounds=bounds, method="highs-ds")
-    if res.status != 0 or res.x is None:
-        raise RuntimeError(f"play LP failed: {res.message}")
-    return list(res.x.reshape(-1, 6))
+    """max c_q . y_q s.t. A_q y_q >= -g_q, |y_q| <= box, for every search q: the maximisers.  Each search keeps
+    one warm-started model of its polytope (core.physics.small_lp)."""
+    out = []
+    for s, c in zip(searches, objectives):
+        if s.polytope is None:
+            bounds = np.full((6, 2), [-box, box])
+            if s.block.start == 0:  # a translation is measured without turning: w = 0
+                bounds[3:] = 0.0
+            s.polytope = Polytope(s.rows[0], -s.rows[1], bounds)
+        out.append(s.polytope.support(c))
+    return out
 
 
 @dataclass
@@ -81,6 +79,7 @@ class _Search:
     best: float = 0.0
     best_dir: np.ndarray | None = None
     per_axis: np.ndarray | None = None
+    polytope: Polytope | None = None
 
     def objective(self, e: np.ndarray) -> np.ndarray:
         c = np.zeros(6)
