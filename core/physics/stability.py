@@ -267,6 +267,16 @@ def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, lab
                     t0: float | None = None, t_setup: float | None = None) -> StabilityReport:
     """Everything after the setting is built (also for benchmarks on synthetic contacts); t0 / t_setup are
     perf_counter stamps of the start and of the end of setup (default: now)."""
+    from threadpoolctl import threadpool_limits
+
+    # Algorithm 1's SVDs are of <= 10^4 x 6K matrices: threaded BLAS only spins (as in core.verify; on a
+    # 15-part design under load 8 s of SVD instead of 0.08 s)
+    with threadpool_limits(limits=1):
+        return _analyse(setting, d, friction, labels, t0, t_setup)
+
+
+def _analyse(setting: Setting, d: np.ndarray | None, friction: float, labels: list[str], t0: float | None,
+             t_setup: float | None) -> StabilityReport:
     t_setup = time.perf_counter() if t_setup is None else t_setup
     t0 = t_setup if t0 is None else t0
     twists, unique, motion_info = _motion(setting, d)
@@ -279,7 +289,8 @@ def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, lab
             slope = 0.0
     t_motion = time.perf_counter()
 
-    lp_stable = frictionless(force_system(setting)) is not None
+    full = force_system(setting)  # every contact: the frictionless LP and the tilt checks
+    lp_stable = frictionless(full) is not None
     closed = (slope >= 0.0) if (unique and slope is not None) else None
     stable = closed if closed is not None else lp_stable
     t_lp = time.perf_counter()
@@ -298,9 +309,9 @@ def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, lab
 
     tilt = closed_form_margin(setting.up, total) if (unique and total is not None) else None
     if unique:
-        confirmed = None if tilt is None else confirm_margin(setting, total, tilt)
+        confirmed = None if tilt is None else confirm_margin(setting, total, tilt, system=full)
     else:
-        confirmed, tilt = None, numeric_margin(setting, None)
+        confirmed, tilt = None, numeric_margin(setting, None, system=full, holds=lp_stable)
     t_tilt = time.perf_counter()
 
     plays = play(setting, {int(p): None if twists is None else twists[p, :3] for p in setting.free})

@@ -65,16 +65,19 @@ def _perpendicular(up: np.ndarray, v: np.ndarray | None) -> np.ndarray:
     return p / np.linalg.norm(p)
 
 
-def numeric_margin(setting: Setting, total: np.ndarray | None) -> float | None:
+def numeric_margin(setting: Setting, total: np.ndarray | None, system: ForceSystem | None = None,
+                   holds: bool | None = None) -> float | None:
     """The margin by bisection on the equilibrium LP (degrees; negative: how far to tilt until it holds).
 
     Without a unique motion (total None) the steepest circle is unknown: the smallest margin over AZIMUTHS
     circles, and None when it does not hold (the up directions that hold may then be a single point, as for
     a block on a frictionless plane).  On the floor (which tilts with the assembly) the margin is 0 when it
-    holds: the floor's normals are all +up, so nothing takes the horizontal part of a tilted weight."""
+    holds: the floor's normals are all +up, so nothing takes the horizontal part of a tilted weight.
+    system: force_system(setting) when already built; holds: its frictionless verdict under setting.up
+    when already known."""
     up = setting.up
-    system = force_system(setting)
-    holds0 = holds_frictionless(system, up)
+    system = force_system(setting) if system is None else system
+    holds0 = holds_frictionless(system, up) if holds is None else holds
     if setting.ground:
         # every floor normal is +up: no contact can take the horizontal part of a tilted weight
         return 0.0 if holds0 else None
@@ -92,11 +95,13 @@ def numeric_margin(setting: Setting, total: np.ndarray | None) -> float | None:
     return angle if holds0 else -angle
 
 
-def confirm_margin(setting: Setting, total: np.ndarray, margin: float, delta: float = CONFIRM_DEG) -> bool:
+def confirm_margin(setting: Setting, total: np.ndarray, margin: float, delta: float = CONFIRM_DEG,
+                   system: ForceSystem | None = None) -> bool:
     """The numerical check of a closed-form margin: along the steepest circle the equilibrium LP holds at
-    margin - delta degrees of tilt and fails at margin + delta (two LPs instead of a bisection)."""
+    margin - delta degrees of tilt and fails at margin + delta (two LPs instead of a bisection).
+    system: force_system(setting) when already built."""
     up = setting.up
-    system = force_system(setting)
+    system = force_system(setting) if system is None else system
     towards = _perpendicular(up, -total)
     # tilting by a towards -T lowers the angle to the boundary: holds while a < margin
     return (holds_frictionless(system, _tilted(up, towards, margin - delta))
