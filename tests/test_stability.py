@@ -121,6 +121,56 @@ def test_two_blocks_sliding_at_once_need_tan_theta(layout):
         assert load[(1, k)] == pytest.approx(4000.0 * np.cos(np.radians(theta)), rel=0.02)
 
 
+def test_nested_drawers_sliding_out_together_need_tan_tilt():
+    """A chain: drawer 2 inside drawer 1 inside a held cabinet, gaps above and beside each, tipped so that both
+    slide out at once (drawer 2 twice as fast).  By hand: mu* = tan(tilt); drawer 2 presses on drawer 1's floor
+    with its own weight times cos(tilt), drawer 1 on the cabinet's with both weights."""
+    g, tilt = 0.5, 8.0
+    cab = box((-50, -30, -30), (50, 30, 30)).cut(box((-40, -20, -20), (50, 20, 20))).solids()[0]
+    d1 = box((-40, -20 + g, -20), (50, 20 - g, 20 - g)).cut(box((-30, -10, -10), (50, 10, 10))).solids()[0]
+    d2 = box((-30, -10 + g, -10), (50, 10 - g, 10 - g))
+    r = core.stability([cab, d1, d2], directions=[[0, 0, 0], [1.0, 0, 0], [2.0, 0, 0]],
+                       up=tilted_up(tilt, (-1, 0, 0)), gap=g)
+    assert r.min_friction == pytest.approx(np.tan(np.radians(tilt)), rel=0.01)
+    assert not r.checks["settled_state_unbalanced"]
+    v2 = 80 * (20 - 2 * g) * (20 - g)
+    v1 = 90 * (40 - 2 * g) * (40 - g) - 80 * 20 * 20
+    load = {tuple(p["pair"]): p["normal_force"] for p in r.contact_forces}
+    assert load == pytest.approx({(1, 2): (v1 + v2) * np.cos(np.radians(tilt)),
+                                  (2, 3): v2 * np.cos(np.radians(tilt))}, rel=1e-3)
+
+
+def test_long_peg_chain_hits_the_racking_limit():
+    """bench/bench_stability.py's chain of pegs in offset blind holes, gravity 100 degrees from the hole axis
+    (it pulls them sideways and out).  Up to 6 parts each peg needs tan(10 deg) (by hand: the sideways part
+    of the weight it and its passengers carry presses one wall, the outward part is friction on it).  From 8
+    parts on, the friction of the carried pegs twists their carrier more than one wall can take: the
+    settled state (no rotation: racking leaves the potential energy unchanged) cannot balance it even with
+    unlimited friction, while all the contacts together can.  mu* is then null and the report says why."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+    import bench_stability as chain
+    from core.physics.stability import analyse_setting, verdict_line
+
+    a = np.radians(100.0)
+    up = (np.sin(a), 0.0, np.cos(a))
+    old = chain.K
+    try:
+        for k, racks in ((4, False), (8, True)):
+            chain.K = k
+            r = analyse_setting(chain.chain_setting(2, up), chain.directions(), 0.4, [str(n) for n in range(k)])
+            assert r.checks["settled_state_unbalanced"] is racks
+            if racks:
+                assert r.min_friction is None and "racking" in verdict_line(r.to_dict())
+                assert with_friction(force_system(r.setting), None) is not None
+            else:
+                assert r.min_friction == pytest.approx(np.tan(np.radians(10.0)), rel=0.01)
+    finally:
+        chain.K = old
+
+
 def test_square_peg_play_is_2g_over_l():
     g, depth, side = 0.25, 8.0, 20.0  # a short wide peg: tilting (2g/L) beats twisting (2g/side)
     block = box((-30, -30, -20), (30, 30, -20 + 5 + depth)).cut(

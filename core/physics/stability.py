@@ -113,8 +113,11 @@ class StabilityReport:
 def verdict_line(d: dict[str, Any]) -> str:
     """One line from a report's to_dict(): holds or not at mu, and mu*."""
     mu = d["min_friction"]
-    need = "no friction needed" if mu == 0 else ("no friction coefficient makes it hold" if mu is None
-                                                  else f"needs mu >= {mu:.3g}")
+    if d["checks"].get("settled_state_unbalanced"):
+        need = "mu* unknown: its settled contacts cannot carry the moments of the load (the racking limit)"
+    else:
+        need = "no friction needed" if mu == 0 else ("no friction coefficient makes it hold" if mu is None
+                                                      else f"needs mu >= {mu:.3g}")
     return f"{'HOLDS' if d['holds'] else 'DOES NOT HOLD'} at mu = {d['friction']:g} ({need})"
 
 
@@ -299,6 +302,9 @@ def _analyse(setting: Setting, d: np.ndarray | None, friction: float, labels: li
     index = np.flatnonzero(closed_mask)
     system = force_system(setting, index)
     mu = min_friction(system)
+    # mu* null has two causes: nothing can hold it (it topples or hangs free), or the settled state cannot
+    # carry the load's moments while the contacts as a whole can (a carrier that must rack: docs/design.md 10)
+    racking = mu.value is None and with_friction(full, None) is not None
     if mu.value is None:
         at_friction = None
     else:
@@ -323,6 +329,7 @@ def _analyse(setting: Setting, d: np.ndarray | None, friction: float, labels: li
         "agree": closed is None or closed == lp_stable,
         "tilt_margin_confirmed_by_lp": confirmed,
         "settled_contacts": int(len(index)), "min_friction_lps": mu.n_lps,
+        "settled_state_unbalanced": racking,
     }
     contact_forces = _pair_forces(setting, forces, index, labels) if forces is not None else []
     return StabilityReport(
