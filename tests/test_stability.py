@@ -143,7 +143,7 @@ def test_nested_drawers_sliding_out_together_need_tan_tilt():
 def test_long_peg_chain_hits_the_racking_limit():
     """bench/bench_stability.py's chain of pegs in offset blind holes, gravity 100 degrees from the hole axis
     (it pulls them sideways and out).  Up to 6 parts each peg needs tan(10 deg) (by hand: the sideways part
-    of the weight it and its passengers carry presses one wall, the outward part is friction on it).  From 8
+    of the weight it and its passengers carry presses one wall, the outward part is friction on it).  From 7
     parts on, the friction of the carried pegs twists their carrier more than one wall can take: the
     settled state (no rotation: racking leaves the potential energy unchanged) cannot balance it even with
     unlimited friction, while all the contacts together can.  mu* is then null and the report says why."""
