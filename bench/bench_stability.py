@@ -6,7 +6,8 @@ The assembly: 15 unit-mass square pegs in a row, part a sitting in a blind squar
 along +z, the last part held), so the unique motion lifts every part, each faster than the next.  The side
 walls have a 0.05 mm gap (play), the hole floors none; every peg may lift on its own (not a coordinate
 motion: the numeric tilt search runs).  Row "20 deg": up tilted 20 degrees, the pegs rest racked in
-their holes (mu* = 0).  Row "100 deg": gravity pulls the pegs sideways and out, mu* is searched.  The
+their holes (mu* = 0).  Row "100 deg": gravity pulls the pegs sideways and out, mu* is searched; with 15
+parts the carriers would have to rack, and mu* is "racking" (the model's limit, docs/design.md 10).  The
 contact count grows by subdividing each face (as meshes and fine B-reps do).  Medians of 3 runs (1 run
 above 2,000 contacts), one BLAS thread.
 """
@@ -30,10 +31,11 @@ K = 15
 SIDE_GAP = 0.05
 
 
-def chain_setting(per_face: int, up) -> Setting:
+def chain_setting(per_face: int, up, k: int = K) -> Setting:
+    """k pegs in a row (the last one held), per_face x per_face contact points per face."""
     pos, nrm, pi, pj, gap = [], [], [], [], []
     g = np.linspace(-1, 1, max(per_face, 2))
-    for a in range(K - 1):
+    for a in range(k - 1):
         off = np.array([3.0 * a, 0, 0])
         for ax in (0, 1):
             for side in (-1, 1):
@@ -49,15 +51,15 @@ def chain_setting(per_face: int, up) -> Setting:
                 pos.append(np.array([u, v, 0]) + off), nrm.append([0, 0, 1.0]), pi.append(a), pj.append(a + 1)
                 gap.append(0.0)
     pc = PointContacts(np.array(pos), np.array(nrm), pi, pj)
-    # bodies: parts 0..K-2 free, the last part is the support (body K-1)
-    centroid = np.array([[3.0 * a, 0, 1.0] for a in range(K)])
+    # bodies: parts 0..k-2 free, the last part is the support (body k-1)
+    centroid = np.array([[3.0 * a, 0, 1.0] for a in range(k)])
     up = np.asarray(up, float) / np.linalg.norm(up)
-    return Setting(K, np.arange(K - 1), [K - 1], False, np.ones(K), centroid, up, pc, np.array(gap),
-                   pc.part_i.copy(), pc.part_j.copy(), float(np.linalg.norm([3.0 * K, 2, 2])))
+    return Setting(k, np.arange(k - 1), [k - 1], False, np.ones(k), centroid, up, pc, np.array(gap),
+                   pc.part_i.copy(), pc.part_j.copy(), float(np.linalg.norm([3.0 * k, 2, 2])))
 
 
-def directions() -> np.ndarray:
-    return np.array([[0, 0, float(K - 1 - a)] for a in range(K)])
+def directions(k: int = K) -> np.ndarray:
+    return np.array([[0, 0, float(k - 1 - a)] for a in range(k)])
 
 
 def main() -> None:
@@ -86,12 +88,19 @@ def main() -> None:
                 med = statistics.median(t for t, _ in runs)
                 r = runs[0][1]
                 t = {k: statistics.median(rr.timings[k] for _, rr in runs) for k in r.timings}
-                mu = "none" if r.min_friction is None else f"{r.min_friction:.4f}"
+                mu = _mu(r)
                 print(f"{r.n_contacts:>9} {name:>18} {med:>8.3f} {t['motion']:>7.3f} {t['frictionless']:>6.3f} "
                       f"{t['friction']:>8.3f} {t['tilt']:>6.3f} {t['play']:>6.3f} {mu:>8} {str(r.holds):>5}",
                       flush=True)
         if args.design:
             design_row(args.design)
+
+
+def _mu(r) -> str:
+    """mu* for the table: 'racking' when the settled state cannot carry the moments (docs/design.md 10)."""
+    if r.min_friction is not None:
+        return f"{r.min_friction:.4f}"
+    return "racking" if r.checks["settled_state_unbalanced"] else "none"
 
 
 def design_row(k: int) -> None:
@@ -108,7 +117,7 @@ def design_row(k: int) -> None:
         runs.append((time.perf_counter() - t0, r))
     r = runs[0][1]
     t = {key: statistics.median(rr.timings[key] for _, rr in runs) for key in r.timings}
-    mu = "none" if r.min_friction is None else f"{r.min_friction:.4f}"
+    mu = _mu(r)
     name = f"sphere K={k} ({support})"
     print(f"{r.n_contacts:>9} {name:>18} {statistics.median(x for x, _ in runs):>8.3f} {t['motion']:>7.3f} "
           f"{t['frictionless']:>6.3f} {t['friction']:>8.3f} {t['tilt']:>6.3f} {t['play']:>6.3f} {mu:>8} "

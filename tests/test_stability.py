@@ -156,19 +156,14 @@ def test_long_peg_chain_hits_the_racking_limit():
 
     a = np.radians(100.0)
     up = (np.sin(a), 0.0, np.cos(a))
-    old = chain.K
-    try:
-        for k, racks in ((4, False), (8, True)):
-            chain.K = k
-            r = analyse_setting(chain.chain_setting(2, up), chain.directions(), 0.4, [str(n) for n in range(k)])
-            assert r.checks["settled_state_unbalanced"] is racks
-            if racks:
-                assert r.min_friction is None and "racking" in verdict_line(r.to_dict())
-                assert with_friction(force_system(r.setting), None) is not None
-            else:
-                assert r.min_friction == pytest.approx(np.tan(np.radians(10.0)), rel=0.01)
-    finally:
-        chain.K = old
+    for k, racks in ((4, False), (7, True)):
+        r = analyse_setting(chain.chain_setting(2, up, k), chain.directions(k), 0.4, [str(n) for n in range(k)])
+        assert r.checks["settled_state_unbalanced"] is racks
+        if racks:
+            assert r.min_friction is None and "racking" in verdict_line(r.to_dict())
+            assert with_friction(force_system(r.setting), None) is not None
+        else:
+            assert r.min_friction == pytest.approx(np.tan(np.radians(10.0)), rel=0.01)
 
 
 def test_square_peg_play_is_2g_over_l():
