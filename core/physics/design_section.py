@@ -43,7 +43,8 @@ def stands_on_floor(geom: PartGeometry, up: np.ndarray) -> bool:
 
 
 def _lowest_part(geom: PartGeometry, up: np.ndarray) -> int:
-    return int(np.argmin([float((c @ up).min()) for c in geom.clouds()]))
+    clouds = geom.floor_clouds(up, GROUND_REL_TOL * geom.length)  # each part's lowest point if it can be the lowest
+    return int(np.argmin([float((c @ up).min()) if len(c) else np.inf for c in clouds]))
 
 
 def design_stability(solids, directions, up, friction: float, gap: float, floor: bool = True,

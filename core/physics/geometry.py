@@ -1,11 +1,13 @@
 """What the stability stages need from the parts' B-rep, computed once per assembly.
 
 Volumes and centroids come from one OCCT mass-property pass per part, the bounding box from one box per
-part.  The surface point clouds (for the floor and the lowest part) are made on first use: the B-rep
-vertices, plus tessellation nodes of the faces that are not flat polygons (a curved face, or a plane with a
-curved edge).  A flat polygon's lowest points and its convex hull are among its vertices, so that cloud has
-the same extremes as a full tessellation at a fraction of its cost on mesh-made parts (thousands of
-triangular faces).
+part.  The floor point clouds (for the floor and the lowest part) are made on first use for one `up`: the
+B-rep vertices, plus tessellation nodes of the faces that are not flat polygons (a curved face, or a plane
+with a curved edge).  A flat polygon's lowest points and its convex hull are among its vertices, so that
+cloud has the same extremes as a full tessellation at a fraction of its cost on mesh-made parts (thousands
+of triangular faces).  Only points within `tol` of the lowest point matter, so a curved face whose
+geometric bounding box lies wholly above the lowest vertex + tol is not tessellated (on a sphere design
+most faces): the points kept are exactly those of the full cloud that can be within tol of the lowest.
 """
 from __future__ import annotations
 
@@ -24,7 +26,7 @@ class PartGeometry:
     volumes: np.ndarray
     centroids: np.ndarray
     length: float
-    _clouds: list[np.ndarray] | None = field(default=None, repr=False)
+    _clouds: dict = field(default_factory=dict, repr=False)  # (up, tol) -> floor clouds
 
     @classmethod
     def of(cls, solids) -> "PartGeometry":
@@ -45,24 +47,24 @@ class PartGeometry:
         length = float(np.linalg.norm(np.max(hi, axis=0) - np.min(lo, axis=0)))
         return cls(solids, np.array(vols, dtype=float), np.array(cents, dtype=float), length)
 
-    def clouds(self) -> list[np.ndarray]:
-        """Per part: (n, 3) surface points (mm) with the extremes of the part's surface (see the module doc)."""
-        if self._clouds is None:
-            self._clouds = [_cloud(s, CLOUD_REL_DEFLECTION * self.length) for s in self.solids]
-        return self._clouds
+    def floor_clouds(self, up: np.ndarray, tol: float) -> list[np.ndarray]:
+        """Per part: (n, 3) surface points (mm) that hold every point of its surface cloud (see the module
+        doc) lying within tol (mm) of the assembly's lowest point along `up` (maybe empty)."""
+        key = (tuple(float(x) for x in up), float(tol))
+        if key not in self._clouds:
+            vertices = [_vertices(s) for s in self.solids]
+            cut = min(float((v @ up).min()) for v in vertices if len(v)) + tol
+            deflection = CLOUD_REL_DEFLECTION * self.length
+            self._clouds[key] = [np.vstack([v, _curved_nodes(s, deflection, up, cut)])
+                                 for s, v in zip(self.solids, vertices)]
+        return self._clouds[key]
 
 
-def _cloud(solid, deflection: float) -> np.ndarray:
+def _vertices(solid) -> np.ndarray:
     from OCP.BRep import BRep_Tool
-    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
-    from OCP.BRepMesh import BRepMesh_IncrementalMesh
-    from OCP.GeomAbs import GeomAbs_Line, GeomAbs_Plane
-    from OCP.TopAbs import TopAbs_EDGE, TopAbs_VERTEX
+    from OCP.TopAbs import TopAbs_VERTEX
     from OCP.TopExp import TopExp_Explorer
-    from OCP.TopLoc import TopLoc_Location
     from OCP.TopoDS import TopoDS
-
-    from core.realize.topology import raw_faces
 
     pts = []
     ex = TopExp_Explorer(solid.wrapped, TopAbs_VERTEX)
@@ -70,6 +72,36 @@ def _cloud(solid, deflection: float) -> np.ndarray:
         p = BRep_Tool.Pnt_s(TopoDS.Vertex_s(ex.Current()))
         pts.append((p.X(), p.Y(), p.Z()))
         ex.Next()
+    return np.array(pts, dtype=float).reshape(-1, 3)
+
+
+def _lowest_bound(face, up: np.ndarray) -> float:
+    """A lower bound of up . p over the face: its geometric bounding box (not the tessellation's, which
+    can cut inside a curved face)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    box = Bnd_Box()
+    BRepBndLib.Add_s(face, box, False)
+    lo = np.array(box.Get()[:3])
+    hi = np.array(box.Get()[3:])
+    return float(np.minimum(up * lo, up * hi).sum())
+
+
+def _curved_nodes(solid, deflection: float, up: np.ndarray, cut: float) -> np.ndarray:
+    """Tessellation nodes of the faces that are not flat polygons and may reach below `cut` along up."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+    from OCP.BRepMesh import BRepMesh_IncrementalMesh
+    from OCP.GeomAbs import GeomAbs_Line, GeomAbs_Plane
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS
+
+    from core.realize.topology import raw_faces
+
+    pts = []
     for face in raw_faces(solid):
         if BRepAdaptor_Surface(face).GetType() == GeomAbs_Plane:
             edges = TopExp_Explorer(face, TopAbs_EDGE)
@@ -79,6 +111,8 @@ def _cloud(solid, deflection: float) -> np.ndarray:
                 edges.Next()
             if straight:
                 continue
+        if _lowest_bound(face, up) > cut:
+            continue
         BRepMesh_IncrementalMesh(face, deflection, False, 0.2, True)
         loc = TopLoc_Location()
         tri = BRep_Tool.Triangulation_s(face, loc)

@@ -85,10 +85,9 @@ def floor_contacts(geom: PartGeometry, up: np.ndarray) -> tuple[list[np.ndarray]
     B-rep vertex, so polyhedral parts get their exact bottom polygons."""
     from scipy.spatial import ConvexHull, QhullError
 
-    clouds = geom.clouds()
-    length = geom.length
-    lowest = min(float((c @ up).min()) for c in clouds)
-    tol = GROUND_REL_TOL * length
+    tol = GROUND_REL_TOL * geom.length
+    clouds = geom.floor_clouds(up, tol)
+    lowest = min(float((c @ up).min()) for c in clouds if len(c))
     u = np.cross(up, [1.0, 0, 0] if abs(up[0]) < 0.9 else [0, 1.0, 0])
     u /= np.linalg.norm(u)
     v = np.cross(up, u)
