@@ -7,8 +7,9 @@ The parts are designed once with this tree's core and written as BREP into --par
 when it is given).  Each --tree (default: this one; give the old tree first as the baseline, e.g. an export
 of main) runs in its own subprocess: it verifies the parts (the design's final verification, whose contact
 detection the stability stage reuses) and then times `design_stability` --runs times, wall and CPU
-(process time) per run.  Prints per case and tree the medians (total and per stage, s) and how many numbers
-of the stability section differ from the first tree's beyond 1e-6 relative, naming them.
+(process time) per run.  Prints per case and tree the first run (cold: as in a design, the floor clouds are
+tessellated then), the medians (total and per stage, s) and how many numbers of the stability section differ
+from the first tree's beyond 1e-6 relative, naming them.
 """
 from __future__ import annotations
 
@@ -120,7 +121,7 @@ def main() -> None:
                 results[(case, tree)] = json.loads(out.stdout.strip().splitlines()[-1])
     med = statistics.median
     print(f"medians of {a.runs} runs (s); CPU = process time; the first tree is the baseline for 'differ'")
-    print(f"{'case':<12} {'tree':<28} {'contacts':>8} {'wall':>6} {'CPU':>6} "
+    print(f"{'case':<12} {'tree':<28} {'contacts':>8} {'1st wall':>8} {'1st CPU':>7} {'wall':>6} {'CPU':>6} "
           + " ".join(f"{s:>8}" for s in STAGES) + f" {'mu*':>7} {'differ':>6}")
     for case in cases:
         base = results[(case, trees[0])]["section"]
@@ -128,7 +129,8 @@ def main() -> None:
             r = results[(case, tree)]
             diff = differences(base, r["section"])
             mu = r["section"]["min_friction"]
-            print(f"{case:<12} {str(tree)[-28:]:<28} {r['section']['n_contacts']:>8} {med(r['wall']):6.3f} "
+            print(f"{case:<12} {str(tree)[-28:]:<28} {r['section']['n_contacts']:>8} {r['wall'][0]:8.3f} "
+                  f"{r['cpu'][0]:7.3f} {med(r['wall']):6.3f} "
                   f"{med(r['cpu']):6.3f} " + " ".join(f"{med(t[s] for t in r['stages']):8.3f}" for s in STAGES)
                   + f" {'none' if mu is None else f'{mu:.4f}':>7} {len(diff):>6}")
             for line in diff:
