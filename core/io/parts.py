@@ -166,12 +166,14 @@ def _from_file(path: Path) -> list[tuple[str | None, bd.Solid]]:
     return _walk_build123d(shape, None)
 
 
-def load_parts(inputs: Iterable[Any] | Any) -> list[LoadedPart]:
+def load_parts(inputs: Iterable[Any] | Any, check_volume: bool = True) -> list[LoadedPart]:
     """Read every input and return one LoadedPart per solid, in order.
 
     inputs: a list of file paths (str/Path; STEP or BREP) and/or in-memory shapes; a single
     path or shape is accepted too.  Raises InputError for a missing, unreadable or unknown
     file, or an input that holds no solid.  Labels that repeat get " (2)", " (3)" appended.
+    check_volume=False skips the closed-solid check (a mass-property pass per part) for callers that
+    measure the volumes themselves (core.stability given a PartGeometry).
     """
     if isinstance(inputs, (str, os.PathLike)) or not isinstance(inputs, (list, tuple)):
         inputs = [inputs]
@@ -200,7 +202,8 @@ def load_parts(inputs: Iterable[Any] | Any) -> list[LoadedPart]:
             name = f"{name} ({seen[name]})"
         else:
             seen[name] = 1
-        _check_volume(solid, k, name, source)
+        if check_volume:
+            _check_volume(solid, k, name, source)
         parts.append(LoadedPart(name, solid, source))
     return parts
 
@@ -210,7 +213,11 @@ def _check_volume(solid: bd.Solid, k: int, name: str, source: str) -> None:
     from the origin written to STEP came back with a face of 1000 times the sphere's area)."""
     props = GProp_GProps()
     BRepGProp.VolumeProperties_s(solid.wrapped, props)
-    vol = props.Mass()
+    require_closed(props.Mass(), k, name, source)
+
+
+def require_closed(vol: float, k: int, name: str, source: str) -> None:
+    """InputError unless the volume (mm^3) of part k is positive and finite."""
     if not np.isfinite(vol) or vol <= 0:
         raise InputError(f"part {k + 1} ({name}, from {source}) is not a valid closed solid (volume {vol:.6g} mm^3); "
                          "repair or re-export it")

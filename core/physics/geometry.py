@@ -61,17 +61,19 @@ class PartGeometry:
 
 
 def _vertices(solid) -> np.ndarray:
+    """The part's B-rep vertices, each once (in the order a vertex explorer first meets them)."""
     from OCP.BRep import BRep_Tool
     from OCP.TopAbs import TopAbs_VERTEX
-    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopExp import TopExp
     from OCP.TopoDS import TopoDS
+    from OCP.TopTools import TopTools_IndexedMapOfShape
 
+    found = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(solid.wrapped, TopAbs_VERTEX, found)
     pts = []
-    ex = TopExp_Explorer(solid.wrapped, TopAbs_VERTEX)
-    while ex.More():
-        p = BRep_Tool.Pnt_s(TopoDS.Vertex_s(ex.Current()))
+    for i in range(1, found.Extent() + 1):
+        p = BRep_Tool.Pnt_s(TopoDS.Vertex_s(found.FindKey(i)))
         pts.append((p.X(), p.Y(), p.Z()))
-        ex.Next()
     return np.array(pts, dtype=float).reshape(-1, 3)
 
 
@@ -103,6 +105,8 @@ def _curved_nodes(solid, deflection: float, up: np.ndarray, cut: float) -> np.nd
 
     pts = []
     for face in raw_faces(solid):
+        if _lowest_bound(face, up) > cut:  # first: cheaper than the surface and edge types
+            continue
         if BRepAdaptor_Surface(face).GetType() == GeomAbs_Plane:
             edges = TopExp_Explorer(face, TopAbs_EDGE)
             straight = True
@@ -111,8 +115,6 @@ def _curved_nodes(solid, deflection: float, up: np.ndarray, cut: float) -> np.nd
                 edges.Next()
             if straight:
                 continue
-        if _lowest_bound(face, up) > cut:
-            continue
         BRepMesh_IncrementalMesh(face, deflection, False, 0.2, True)
         loc = TopLoc_Location()
         tri = BRep_Tool.Triangulation_s(face, loc)

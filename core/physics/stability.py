@@ -237,7 +237,7 @@ def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: boo
     geometry:   an optional PartGeometry of these parts (volumes, centroids, point clouds computed once).
     """
     from core.contacts.planar import detect_contacts
-    from core.io.parts import load_parts
+    from core.io.parts import load_parts, require_closed
 
     t0 = time.perf_counter()
     if not np.isfinite(friction) or friction < 0:
@@ -247,7 +247,7 @@ def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: boo
     if not np.isfinite(density) or density <= 0:
         raise InputError(f"density must be a positive number (mass per mm^3), got {density}")
     up = unit_up(up)
-    loaded = load_parts(_as_inputs(parts))
+    loaded = load_parts(_as_inputs(parts), check_volume=geometry is None)
     if len(loaded) < 2 and not ground:
         raise InputError(f"found {len(loaded)} solid; without --ground an assembly needs at least 2 parts")
     solids = [p.solid for p in loaded]
@@ -258,6 +258,9 @@ def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: boo
     detection = contacts if contacts is not None else detect_contacts(solids, gap=gap)
     region_gap = np.array([r["separation"] for r in detection.regions] + [0.0])
     geom = geometry if geometry is not None else PartGeometry.of(solids)
+    if geometry is not None:  # load_parts left the closed-solid check to the geometry's volumes
+        for k, (vol, part) in enumerate(zip(geom.volumes, loaded)):
+            require_closed(float(vol), k, part.label, part.source)
     setting = build_setting(geom, detection.contacts, region_gap, directions=d, held=held, ground=ground,
                             up=up, density=density)
     t_setup = time.perf_counter()
