@@ -113,8 +113,11 @@ class StabilityReport:
 def verdict_line(d: dict[str, Any]) -> str:
     """One line from a report's to_dict(): holds or not at mu, and mu*."""
     mu = d["min_friction"]
-    need = "no friction needed" if mu == 0 else ("no friction coefficient makes it hold" if mu is None
-                                                  else f"needs mu >= {mu:.3g}")
+    if d["checks"].get("settled_state_unbalanced"):
+        need = "mu* unknown: its settled contacts cannot carry the moments of the load (the racking limit)"
+    else:
+        need = "no friction needed" if mu == 0 else ("no friction coefficient makes it hold" if mu is None
+                                                      else f"needs mu >= {mu:.3g}")
     return f"{'HOLDS' if d['holds'] else 'DOES NOT HOLD'} at mu = {d['friction']:g} ({need})"
 
 
@@ -234,7 +237,7 @@ def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: boo
     geometry:   an optional PartGeometry of these parts (volumes, centroids, point clouds computed once).
     """
     from core.contacts.planar import detect_contacts
-    from core.io.parts import load_parts
+    from core.io.parts import load_parts, require_closed
 
     t0 = time.perf_counter()
     if not np.isfinite(friction) or friction < 0:
@@ -244,7 +247,7 @@ def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: boo
     if not np.isfinite(density) or density <= 0:
         raise InputError(f"density must be a positive number (mass per mm^3), got {density}")
     up = unit_up(up)
-    loaded = load_parts(_as_inputs(parts))
+    loaded = load_parts(_as_inputs(parts), check_volume=geometry is None)
     if len(loaded) < 2 and not ground:
         raise InputError(f"found {len(loaded)} solid; without --ground an assembly needs at least 2 parts")
     solids = [p.solid for p in loaded]
@@ -255,6 +258,9 @@ def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: boo
     detection = contacts if contacts is not None else detect_contacts(solids, gap=gap)
     region_gap = np.array([r["separation"] for r in detection.regions] + [0.0])
     geom = geometry if geometry is not None else PartGeometry.of(solids)
+    if geometry is not None:  # load_parts left the closed-solid check to the geometry's volumes
+        for k, (vol, part) in enumerate(zip(geom.volumes, loaded)):
+            require_closed(float(vol), k, part.label, part.source)
     setting = build_setting(geom, detection.contacts, region_gap, directions=d, held=held, ground=ground,
                             up=up, density=density)
     t_setup = time.perf_counter()
@@ -267,6 +273,16 @@ def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, lab
                     t0: float | None = None, t_setup: float | None = None) -> StabilityReport:
     """Everything after the setting is built (also for benchmarks on synthetic contacts); t0 / t_setup are
     perf_counter stamps of the start and of the end of setup (default: now)."""
+    from threadpoolctl import threadpool_limits
+
+    # Algorithm 1's SVDs are of <= 10^4 x 6K matrices: threaded BLAS only spins (as in core.verify; on a
+    # 15-part design under load 8 s of SVD instead of 0.08 s)
+    with threadpool_limits(limits=1):
+        return _analyse(setting, d, friction, labels, t0, t_setup)
+
+
+def _analyse(setting: Setting, d: np.ndarray | None, friction: float, labels: list[str], t0: float | None,
+             t_setup: float | None) -> StabilityReport:
     t_setup = time.perf_counter() if t_setup is None else t_setup
     t0 = t_setup if t0 is None else t0
     twists, unique, motion_info = _motion(setting, d)
@@ -279,7 +295,8 @@ def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, lab
             slope = 0.0
     t_motion = time.perf_counter()
 
-    lp_stable = frictionless(force_system(setting)) is not None
+    full = force_system(setting)  # every contact: the frictionless LP and the tilt checks
+    lp_stable = frictionless(full) is not None
     closed = (slope >= 0.0) if (unique and slope is not None) else None
     stable = closed if closed is not None else lp_stable
     t_lp = time.perf_counter()
@@ -288,6 +305,9 @@ def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, lab
     index = np.flatnonzero(closed_mask)
     system = force_system(setting, index)
     mu = min_friction(system)
+    # mu* null has two causes: nothing can hold it (it topples or hangs free), or the settled state cannot
+    # carry the load's moments while the contacts as a whole can (a carrier that must rack: docs/design.md 10)
+    racking = mu.value is None and with_friction(full, None) is not None
     if mu.value is None:
         at_friction = None
     else:
@@ -298,9 +318,9 @@ def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, lab
 
     tilt = closed_form_margin(setting.up, total) if (unique and total is not None) else None
     if unique:
-        confirmed = None if tilt is None else confirm_margin(setting, total, tilt)
+        confirmed = None if tilt is None else confirm_margin(setting, total, tilt, system=full)
     else:
-        confirmed, tilt = None, numeric_margin(setting, None)
+        confirmed, tilt = None, numeric_margin(setting, None, system=full, holds=lp_stable)
     t_tilt = time.perf_counter()
 
     plays = play(setting, {int(p): None if twists is None else twists[p, :3] for p in setting.free})
@@ -312,6 +332,7 @@ def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, lab
         "agree": closed is None or closed == lp_stable,
         "tilt_margin_confirmed_by_lp": confirmed,
         "settled_contacts": int(len(index)), "min_friction_lps": mu.n_lps,
+        "settled_state_unbalanced": racking,
     }
     contact_forces = _pair_forces(setting, forces, index, labels) if forces is not None else []
     return StabilityReport(
