@@ -326,3 +326,22 @@ def test_empty_shapes_are_refused():
         check_part("not a shape", BLOCK, [Z], R)
     with pytest.raises(InputError, match="input shape"):
         check_part(BLOCK, None, [Z], R)
+
+
+def test_a_ray_grazing_an_edge_along_a_wall_is_not_blocked():
+    """A step: lower floor z = 0 (x < 0), wall x = 0, upper floor z = 10 (x > 0).  The tool's axis
+    running up the wall touches the upper floor only on its edge: that is not a face in the way
+    (candidate 0 of joint_l was rejected for 3 such samples at a pocket floor's edge)."""
+    from core.fabrication.probes import RayCaster
+    from core.realize.topology import raw_faces
+
+    step = box(-20, 20, -10, 10, -10, 0) + box(0, 20, -10, 10, 0, 10)
+    caster = RayCaster(raw_faces(step), 100.0, 1e-6)
+    up = np.array(Z)
+    grazing, free, inside = caster.hits(np.array([[0.0, 0.0, 1.0], [-0.5, 0.0, 1.0], [0.5, 0.0, 1.0]]), up)
+    assert grazing is None and free is None
+    assert inside is not None and inside[0] == pytest.approx(9.0)
+    # the lower floor is reachable from +Z everywhere, also at its samples beside the wall
+    res = check_part(step, box(-20, 20, -10, 10, -10, 10), [Z], R)
+    lower = [f for f in res.faces if f.kind == "floor"]
+    assert lower and all(f.reachable for f in lower), res.problems

@@ -29,7 +29,7 @@ from OCP.Bnd import Bnd_Box
 from OCP.GProp import GProp_GProps
 from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
 from OCP.IntCurvesFace import IntCurvesFace_Intersector
-from OCP.TopAbs import TopAbs_IN, TopAbs_OUT, TopAbs_REVERSED
+from OCP.TopAbs import TopAbs_IN, TopAbs_ON, TopAbs_OUT, TopAbs_REVERSED
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
 from OCP.gp import gp_Dir, gp_Lin, gp_Pnt, gp_Pnt2d, gp_Vec
@@ -278,7 +278,9 @@ class RayCaster:
                 raise RuntimeError(f"OCCT ray intersection failed on face {int(k)}")
             for i in range(1, ix.NbPnt() + 1):
                 w = ix.WParameter(i)
-                if w >= 0 and (best is None or w < best[0]):
+                # a point ON the face's boundary (within tol) is a ray grazing an edge along a wall,
+                # not a face in the way: material the ray enters there has a face it crosses inside
+                if w >= 0 and ix.State(i) != TopAbs_ON and (best is None or w < best[0]):
                     best = (float(w), int(k))
         return best
 
