@@ -62,8 +62,14 @@ def joint_table(names: list[str], runs: int, radius: float, clearance: float) ->
           "run(s), seconds")
     print(f"{'joint':16s} {'default wall':>12s} {'cpu':>6s} {'cnc3 wall':>10s} {'cpu':>6s} {'ratio cpu':>9s} "
           f"{'setups':>6s} {'check+verify':>12s}  note")
+    from core.errors import InputError
+
     for name in names:
-        base = timed(name, runs, clearance=clearance)
+        try:
+            base = timed(name, runs, clearance=clearance)
+        except InputError as exc:   # a partition beyond cones takes no clearance (nor cnc3): say so, go on
+            print(f"{name:16s} not run: {exc}", flush=True)
+            continue
         cnc = timed(name, runs, clearance=clearance, process="cnc3", tool_radius=radius)
         ratio = cnc["cpu"] / base["cpu"] if base["cpu"] > 0 else float("nan")
         note = "" if cnc["valid"] else f"cnc3 failed: {cnc['why']}"

@@ -48,7 +48,7 @@ from core.realize.motion_check import finite_motion, part_meshes, path_uniquenes
 from core.realize.primitives import build_primitives, primitive_planes, region
 from core.realize.teeth import repair_teeth
 from core.realize.thin_prescreen import screen_candidate
-from core.realize.thin_repair import repair_thin
+from core.realize.thin_repair import repair_thin, unlocks
 from core.realize.milling import mill
 from core.realize.tiling import mesh_overlaps, mesh_self_crossings, self_interference, tiling_check
 
@@ -540,7 +540,10 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     timings["thickness"] = time.perf_counter() - t0
     if not thin.ok:
         fix = repair_thin(model, thin, lambda p: _tooth_near(model, p, 2 * tau)) if thin_repairs > 0 else None
-        if fix is not None:
+        lost = unlocks(shape, *fix) if fix is not None else None
+        if lost is not None:   # not rebuilt: its parts could not pass the verification
+            checks["thickness"]["repair_failed"] = f"the repair drops a tooth the lock needs ({lost})"
+        if fix is not None and lost is None:
             try:
                 again = realize(shape, fix[0], clearance=clearance, fillet=fillet, min_thickness=tau,
                                 min_dihedral_deg=min_dihedral_deg, motion_check=motion_check,
@@ -557,7 +560,8 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
                 checks["thickness"]["repair_failed"] = str(exc)
         if not allow_thin:
             raise RealizationError(f"thin material: {thin.describe(limit=1)}; "
-                                   + ("the teeth beside it could not be repaired" if fix is not None
+                                   + ("dropping the teeth beside it would unlock the motion" if lost is not None
+                                      else "the teeth beside it could not be repaired" if fix is not None
                                       else "too little of it lies beside teeth to repair (cone faces made it)"))
     checks["ran"] = [k for k in ("teeth", "thin_prescreen", "split_attempts", "dihedral", "islands", "tiling",
                                  "clearance", "fillet", "milling", "finite_motion", "path_uniqueness",

@@ -78,3 +78,16 @@ def repair_thin(model: InterfaceModel, report: ThinReport,
     for pi, ti in sorted(drops, reverse=True):
         del m.pairs[pi].teeth[ti]
     return m, log
+
+
+def unlocks(shape, model: InterfaceModel, log: list[dict]) -> str | None:
+    """Why a repaired model that dropped a tooth no longer has a unique coordinate motion (Algorithm 1
+    on contacts rebuilt from its teeth), or None (no tooth dropped, or the model still locks, or the
+    test could not tell).  Rebuilding such a model and verifying its parts costs seconds and ends in
+    "not unique"; this test costs about 0.2 s (joint_corner in cnc3)."""
+    if not any(c["action"].startswith("dropped") for c in log):
+        return None
+    from core.kinematic_design.kinematic import verify_result_model
+
+    rep = verify_result_model(shape, model)
+    return rep["reason"] if rep.get("unique_coordinate_motion") is False else None
