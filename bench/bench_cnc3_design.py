@@ -4,7 +4,9 @@ Table 1, per joint: end-to-end core.design time (wall and process CPU, medians o
 process and in cnc3 (tool radius --tool-radius, clearance --clearance in both), the ratio, the setups per
 part and the time the independent cuttability check took.  Targets (issue 10): cnc3 <= 3x default and every
 joint <= 10 s end to end.
-Table 2: `design sphere --parts 6 --clearance 0.2 --fillet 1` against the same design without fillet and
+Table 2: per cnc3 design, its concave corners along a tool axis (rounds with a rounded mate, free, unmated,
+sharp): the dogbone evidence.
+Table 3: `design sphere --parts 6 --clearance 0.2 --fillet 1` against the same design without fillet and
 without clearance (target: <= 2x the plain design), with the verification time beside.
 
 Joints: the built-in beam nodes (joint_corner3, joint_post4, joint_tetra4, with their builtin directions) and
@@ -49,7 +51,8 @@ def timed(name: str, runs: int, **options) -> dict:
             res, why = None, str(exc)[:90]
         walls.append(time.perf_counter() - w0)
         cpus.append(time.process_time() - c0)
-    out = {"wall": statistics.median(walls), "cpu": statistics.median(cpus), "valid": res is not None, "why": why}
+    out = {"wall": statistics.median(walls), "cpu": statistics.median(cpus), "valid": res is not None, "why": why,
+           "result": res}
     if res is not None:
         out["verify"] = res.record["timings"].get("verify", 0.0)
         if res.machining is not None:
@@ -64,6 +67,7 @@ def joint_table(names: list[str], runs: int, radius: float, clearance: float) ->
           f"{'setups':>6s} {'check+verify':>12s}  note")
     from core.errors import InputError
 
+    designs = {}
     for name in names:
         try:
             base = timed(name, runs, clearance=clearance)
@@ -78,6 +82,22 @@ def joint_table(names: list[str], runs: int, radius: float, clearance: float) ->
         print(f"{name:16s} {base['wall']:12.2f} {base['cpu']:6.2f} {cnc['wall']:10.2f} {cnc['cpu']:6.2f} "
               f"{ratio:9.2f} {cnc.get('setups', '-')!s:>6s} {cnc.get('verify', float('nan')):12.2f}  {note}",
               flush=True)
+        if cnc["valid"]:
+            designs[name] = cnc["result"]
+    return designs
+
+
+def corner_table(designs: dict, radius: float, clearance: float) -> None:
+    """The dogbone evidence: every concave corner along a tool axis of each cnc3 design, by the
+    independent survey (core.fabrication.corner_mates) on the final parts."""
+    from core.fabrication.corner_mates import survey_corners
+
+    print(f"\nconcave corners along a tool axis in the cnc3 designs (R = {radius} mm, C = {clearance} mm)")
+    print(f"{'joint':16s} {'rounds':>6s} {'mated':>6s} {'free':>5s} {'unmated':>7s} {'sharp':>5s}")
+    for name, res in designs.items():
+        s = survey_corners(list(res.realization.parts), res.shape,
+                           [m["setups"] for m in res.machining.per_part], radius, clearance)
+        print(f"{name:16s} {s.rounds:6d} {s.mated:6d} {s.free:5d} {len(s.unmated):7d} {len(s.sharp):5d}", flush=True)
 
 
 def fillet_table(runs: int) -> None:
@@ -114,7 +134,8 @@ def main(argv=None) -> int:
     import build123d  # noqa: F401  (imports before the clock)
 
     if not a.no_joint_table:
-        joint_table(names, a.runs, a.tool_radius, a.clearance)
+        designs = joint_table(names, a.runs, a.tool_radius, a.clearance)
+        corner_table(designs, a.tool_radius, a.clearance)
     if not a.no_fillet_table:
         fillet_table(a.runs)
     return 0
