@@ -68,6 +68,12 @@ def test_cnc3_design_is_cuttable_and_recorded(designed):
     # the independent checker, on the parts read back from the exported STEP
     report = check_assembly(parts, builtin_shape("joint_corner3"), setups, R, clearance=C)
     assert report.ok, [p.problems for p in report.parts]
+    # no dogbone is needed: every concave corner along a tool axis is a pocket round with a rounded mate
+    from core.fabrication.corner_mates import survey_corners
+
+    corners = survey_corners(parts, builtin_shape("joint_corner3"), setups, R, C)
+    assert corners.rounds > 0 and corners.mated == corners.rounds, corners
+    assert corners.unmated == [] and corners.sharp == []
     # the nominal parts tile the shape exactly: the rounds remove nothing, the gaps are the clearance's
     vol = record["machining"]["volumes"]
     assert abs(vol["removed_by_rounds_and_dogbones"]) <= 1e-6 * vol["shape"]
