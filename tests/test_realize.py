@@ -429,3 +429,24 @@ def test_raw_edge_and_face_indices_agree_with_build123d():
     for k, e, a, b in found:  # both faces really hold the edge
         for i in (a, b):
             assert any(x.wrapped.IsSame(e) for x in faces[i].edges())
+
+
+def test_a_thin_repair_that_drops_the_lock_is_refused_before_the_rebuild():
+    """unlocks(): Algorithm 1 on the repaired model's teeth.  Plain cones (every tooth dropped) leave
+    the sphere's 4 parts free to deviate; the full hand-made model does not; a log without drops is
+    not tested at all."""
+    import copy
+
+    from core.kinematic_design.kinematic import verify_result_model
+    from core.realize.thin_repair import unlocks
+
+    shape = builtin_shape("sphere")
+    model = example_model(shape, TETRA, teeth_per_pair=2)
+    assert verify_result_model(shape, model)["unique_coordinate_motion"]
+    bare = copy.deepcopy(model)
+    for p in bare.pairs:
+        p.teeth.clear()
+    dropped = [{"pair": [1, 2], "tooth": 0, "action": "dropped (pulling it back would leave it thinner than tau)"}]
+    assert "not unique" in unlocks(shape, bare, dropped)
+    assert unlocks(shape, model, dropped) is None
+    assert unlocks(shape, bare, [{"pair": [1, 2], "tooth": 0, "action": "pulled back by 1 mm"}]) is None
