@@ -100,25 +100,36 @@ def corner_table(designs: dict, radius: float, clearance: float) -> None:
         print(f"{name:16s} {s.rounds:6d} {s.mated:6d} {s.free:5d} {len(s.unmated):7d} {len(s.sharp):5d}", flush=True)
 
 
+def _children_cpu() -> float:
+    """CPU seconds of finished child processes (the fillets run in forked children)."""
+    import resource
+
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
 def fillet_table(runs: int) -> None:
     print(f"\nsphere, 6 parts: clearance with rounds against the plain design; medians of {runs} run(s), seconds")
-    print(f"{'case':34s} {'wall':>7s} {'cpu':>7s} {'verify':>7s} {'x plain':>13s}")
+    print(f"{'case':30s} {'wall':>7s} {'cpu':>7s} {'child cpu':>9s} {'verify':>7s} {'x plain wall':>12s} "
+          f"{'x plain cpu':>11s}")
     plain = None
     for label, opts in (("plain", {}), ("--clearance 0.2", {"clearance": 0.2}),
                         ("--clearance 0.2 --fillet 1", {"clearance": 0.2, "fillet": 1.0})):
-        w, c, v = [], [], []
+        w, c, k, v = [], [], [], []
         for _ in range(runs):
             import core
 
-            w0, c0 = time.perf_counter(), time.process_time()
+            w0, c0, k0 = time.perf_counter(), time.process_time(), _children_cpu()
             r = core.design("sphere", parts=6, **opts)
             w.append(time.perf_counter() - w0)
             c.append(time.process_time() - c0)
+            k.append(_children_cpu() - k0)
             v.append(r.record["timings"]["verify"])
-        row = (statistics.median(w), statistics.median(c), statistics.median(v))
+        row = (statistics.median(w), statistics.median(c), statistics.median(k), statistics.median(v))
         plain = plain or row
-        # the fillets run in forked children: their CPU is not in this process's CPU time, so the ratio is wall
-        print(f"{label:34s} {row[0]:7.2f} {row[1]:7.2f} {row[2]:7.2f} {row[0] / plain[0]:13.2f} (wall)", flush=True)
+        # cpu ratio: this process plus its fillet children, against the plain design's
+        print(f"{label:30s} {row[0]:7.2f} {row[1]:7.2f} {row[2]:9.2f} {row[3]:7.2f} {row[0] / plain[0]:12.2f} "
+              f"{(row[1] + row[2]) / (plain[1] + plain[2]):11.2f}", flush=True)
 
 
 def main(argv=None) -> int:
