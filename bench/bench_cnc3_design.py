@@ -95,8 +95,9 @@ def corner_table(designs: dict, radius: float, clearance: float) -> None:
     print(f"\nconcave corners along a tool axis in the cnc3 designs (R = {radius} mm, C = {clearance} mm)")
     print(f"{'joint':16s} {'rounds':>6s} {'mated':>6s} {'free':>5s} {'unmated':>7s} {'sharp':>5s}")
     for name, res in designs.items():
-        s = survey_corners(list(res.realization.parts), res.shape,
-                           [m["setups"] for m in res.machining.per_part], radius, clearance)
+        # res.parts: the final parts (cone cells and held nodes alike), with their machining records
+        s = survey_corners(list(res.parts), res.shape, [m["setups"] for m in res.machining.per_part], radius,
+                           clearance)
         print(f"{name:16s} {s.rounds:6d} {s.mated:6d} {s.free:5d} {len(s.unmated):7d} {len(s.sharp):5d}", flush=True)
 
 
