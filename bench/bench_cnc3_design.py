@@ -4,7 +4,9 @@ Table 1, per joint: end-to-end core.design time (wall and process CPU, medians o
 process and in cnc3 (tool radius --tool-radius, clearance --clearance in both), the ratio, the setups per
 part and the time the independent cuttability check took.  Targets (issue 10): cnc3 <= 3x default and every
 joint <= 10 s end to end.
-Table 2: `design sphere --parts 6 --clearance 0.2 --fillet 1` against the same design without fillet and
+Table 2: per cnc3 design, its concave corners along a tool axis (rounds with a rounded mate, free, unmated,
+sharp): the dogbone evidence.
+Table 3: `design sphere --parts 6 --clearance 0.2 --fillet 1` against the same design without fillet and
 without clearance (target: <= 2x the plain design), with the verification time beside.
 
 Joints: the built-in beam nodes (joint_corner3, joint_post4, joint_tetra4, with their builtin directions) and
@@ -49,7 +51,8 @@ def timed(name: str, runs: int, **options) -> dict:
             res, why = None, str(exc)[:90]
         walls.append(time.perf_counter() - w0)
         cpus.append(time.process_time() - c0)
-    out = {"wall": statistics.median(walls), "cpu": statistics.median(cpus), "valid": res is not None, "why": why}
+    out = {"wall": statistics.median(walls), "cpu": statistics.median(cpus), "valid": res is not None, "why": why,
+           "result": res}
     if res is not None:
         out["verify"] = res.record["timings"].get("verify", 0.0)
         if res.machining is not None:
@@ -62,8 +65,15 @@ def joint_table(names: list[str], runs: int, radius: float, clearance: float) ->
           "run(s), seconds")
     print(f"{'joint':16s} {'default wall':>12s} {'cpu':>6s} {'cnc3 wall':>10s} {'cpu':>6s} {'ratio cpu':>9s} "
           f"{'setups':>6s} {'check+verify':>12s}  note")
+    from core.errors import InputError
+
+    designs = {}
     for name in names:
-        base = timed(name, runs, clearance=clearance)
+        try:
+            base = timed(name, runs, clearance=clearance)
+        except InputError as exc:   # a partition beyond cones takes no clearance (nor cnc3): say so, go on
+            print(f"{name:16s} not run: {exc}", flush=True)
+            continue
         cnc = timed(name, runs, clearance=clearance, process="cnc3", tool_radius=radius)
         ratio = cnc["cpu"] / base["cpu"] if base["cpu"] > 0 else float("nan")
         note = "" if cnc["valid"] else f"cnc3 failed: {cnc['why']}"
@@ -72,27 +82,55 @@ def joint_table(names: list[str], runs: int, radius: float, clearance: float) ->
         print(f"{name:16s} {base['wall']:12.2f} {base['cpu']:6.2f} {cnc['wall']:10.2f} {cnc['cpu']:6.2f} "
               f"{ratio:9.2f} {cnc.get('setups', '-')!s:>6s} {cnc.get('verify', float('nan')):12.2f}  {note}",
               flush=True)
+        if cnc["valid"]:
+            designs[name] = cnc["result"]
+    return designs
+
+
+def corner_table(designs: dict, radius: float, clearance: float) -> None:
+    """The dogbone evidence: every concave corner along a tool axis of each cnc3 design, by the
+    independent survey (core.fabrication.corner_mates) on the final parts."""
+    from core.fabrication.corner_mates import survey_corners
+
+    print(f"\nconcave corners along a tool axis in the cnc3 designs (R = {radius} mm, C = {clearance} mm)")
+    print(f"{'joint':16s} {'rounds':>6s} {'mated':>6s} {'free':>5s} {'unmated':>7s} {'sharp':>5s}")
+    for name, res in designs.items():
+        # res.parts: the final parts (cone cells and held nodes alike), with their machining records
+        s = survey_corners(list(res.parts), res.shape, [m["setups"] for m in res.machining.per_part], radius,
+                           clearance)
+        print(f"{name:16s} {s.rounds:6d} {s.mated:6d} {s.free:5d} {len(s.unmated):7d} {len(s.sharp):5d}", flush=True)
+
+
+def _children_cpu() -> float:
+    """CPU seconds of finished child processes (the fillets run in forked children)."""
+    import resource
+
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
 
 
 def fillet_table(runs: int) -> None:
     print(f"\nsphere, 6 parts: clearance with rounds against the plain design; medians of {runs} run(s), seconds")
-    print(f"{'case':34s} {'wall':>7s} {'cpu':>7s} {'verify':>7s} {'x plain':>13s}")
+    print(f"{'case':30s} {'wall':>7s} {'cpu':>7s} {'child cpu':>9s} {'verify':>7s} {'x plain wall':>12s} "
+          f"{'x plain cpu':>11s}")
     plain = None
     for label, opts in (("plain", {}), ("--clearance 0.2", {"clearance": 0.2}),
                         ("--clearance 0.2 --fillet 1", {"clearance": 0.2, "fillet": 1.0})):
-        w, c, v = [], [], []
+        w, c, k, v = [], [], [], []
         for _ in range(runs):
             import core
 
-            w0, c0 = time.perf_counter(), time.process_time()
+            w0, c0, k0 = time.perf_counter(), time.process_time(), _children_cpu()
             r = core.design("sphere", parts=6, **opts)
             w.append(time.perf_counter() - w0)
             c.append(time.process_time() - c0)
+            k.append(_children_cpu() - k0)
             v.append(r.record["timings"]["verify"])
-        row = (statistics.median(w), statistics.median(c), statistics.median(v))
+        row = (statistics.median(w), statistics.median(c), statistics.median(k), statistics.median(v))
         plain = plain or row
-        # the fillets run in forked children: their CPU is not in this process's CPU time, so the ratio is wall
-        print(f"{label:34s} {row[0]:7.2f} {row[1]:7.2f} {row[2]:7.2f} {row[0] / plain[0]:13.2f} (wall)", flush=True)
+        # cpu ratio: this process plus its fillet children, against the plain design's
+        print(f"{label:30s} {row[0]:7.2f} {row[1]:7.2f} {row[2]:9.2f} {row[3]:7.2f} {row[0] / plain[0]:12.2f} "
+              f"{(row[1] + row[2]) / (plain[1] + plain[2]):11.2f}", flush=True)
 
 
 def main(argv=None) -> int:
@@ -108,7 +146,8 @@ def main(argv=None) -> int:
     import build123d  # noqa: F401  (imports before the clock)
 
     if not a.no_joint_table:
-        joint_table(names, a.runs, a.tool_radius, a.clearance)
+        designs = joint_table(names, a.runs, a.tool_radius, a.clearance)
+        corner_table(designs, a.tool_radius, a.clearance)
     if not a.no_fillet_table:
         fillet_table(a.runs)
     return 0
