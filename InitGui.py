@@ -24,4 +24,12 @@ class CoordAsmWorkbench(Workbench):  # noqa: F821 - Workbench is provided by Fre
         return "Gui::PythonWorkbench"
 
 
+def _coordasm_gui_init():
+    # at GUI start, not on workbench activation: a file with assemblies may be opened before that
+    import coordasm_wb.gui_setup
+
+    coordasm_wb.gui_setup.install_hooks()
+
+
+_coordasm_gui_init()
 Gui.addWorkbench(CoordAsmWorkbench())  # noqa: F821

@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bench.bench_realize import model_for, shape_and_directions  # noqa: E402
 from core.fabrication import thickness  # noqa: E402
 from core.realize import realize  # noqa: E402
-from core.realize.motion_check import part_meshes  # noqa: E402
+from core.geometry.tessellation import part_meshes  # noqa: E402
 
 CASES = [("sphere", 6), ("torus", 4), ("bowl", 4), ("mug", 4), ("bunny", 3)]
 

@@ -31,6 +31,16 @@ def register_commands() -> None:
     _registered = True
 
 
+def install_hooks() -> None:
+    """Give the App side (coordasm_wb.gui_hooks) the GUI's face painting, view provider and event loop."""
+    from coordasm_wb import gui_hooks
+    from coordasm_wb.viewproviders import view_assembly
+
+    gui_hooks.install(gui_hooks.GuiHooks(paint_faces=view_assembly.set_face_colors,
+                                         attach_view_provider=view_assembly.attach,
+                                         process_events=view_assembly.process_events))
+
+
 def initialize(workbench) -> None:
     register_commands()
     workbench.appendToolbar("CoordAsm", COMMANDS + EXPORT_COMMANDS)

@@ -28,6 +28,7 @@ import numpy as np
 from core import api_args
 from core.errors import InputError
 from core.limits import check_part_count
+from core.versions import versions
 
 STAGES = ("kinematic", "full")
 SEED_STRIDE = 1000  # seed offset of a kinematic rerun (the fast search itself uses seed, seed+1, seed+2)
@@ -251,24 +252,9 @@ def _model_dict(model) -> dict[str, Any] | None:
     return model.to_dict() if model is not None and hasattr(model, "to_dict") else None
 
 
-def _versions() -> dict[str, str]:
-    from importlib.metadata import PackageNotFoundError, version
-
-    import core
-
-    out = {"coordasm": core.__version__}
-    for dist, key in (("build123d", "build123d"), ("cadquery-ocp", "OCP"), ("numpy", "numpy"), ("scipy", "scipy"),
-                      ("cadquery", "cadquery"), ("trimesh", "trimesh"), ("fast_simplification", "fast_simplification")):
-        try:
-            out[key] = version(dist)
-        except PackageNotFoundError:
-            out[key] = "not installed"
-    return out
-
-
 def _part_styles(labels, colors, k: int) -> tuple[list[str] | None, list | None]:
     """Checked part labels and colours (None entries take the palette colour), or None for the defaults."""
-    from core.io.export import PALETTE
+    from core.colours import part_colour
 
     for name, vals in (("labels", labels), ("colors", colors)):
         if vals is not None and len(vals) != k:
@@ -276,7 +262,7 @@ def _part_styles(labels, colors, k: int) -> tuple[list[str] | None, list | None]
     names = [str(v) for v in labels] if labels is not None else None
     rgb = None
     if colors is not None:
-        rgb = [tuple(float(c) for c in v)[:3] if v is not None else PALETTE[i % len(PALETTE)]
+        rgb = [tuple(float(c) for c in v)[:3] if v is not None else part_colour(i)
                for i, v in enumerate(colors)]
         if any(len(c) != 3 or not all(0.0 <= x <= 1.0 for x in c) for c in rgb):
             raise InputError("part colors must be RGB triples with components in 0..1")
@@ -393,7 +379,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         "contact_graph": _contact_graph(kin, best_model),
         "interface": _model_dict(best_model),
         "kinematic": _sd(kin),
-        "versions": _versions(),
+        "versions": versions(),
     }
     common = dict(directions=d, record=record, kinematic=kin, shape=solid, shape_info=info, stage=stage)
     run_seed = int(seed)

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 import trimesh
 
+from core.colours import PALETTE
 from core.errors import InputError
-from core.io.export import (PALETTE, export_assembly, exploded, labelled_parts, write_json, write_step)
+from core.io.export import export_assembly, exploded, labelled_parts, write_json, write_step
 from core.io.shape_input import load_shape
 
 

@@ -89,10 +89,11 @@ def test_flat_cross_of_four_rails_end_to_end(tmp_path):
     """No post: the cone graph is flexible (DOF 2), the bar through the node makes it rigid (DOF 1)."""
     from core.joints.gallery import joint_cross4_flat
     from core.model.cones import cone_partition
-    from core.kinematic_design.kinematic import rigidity_dof
+    from core.model.rigidity import translation_dof
 
     joint = joint_from_members(joint_cross4_flat())
-    assert rigidity_dof(cone_partition(joint.directions, joint.node)) == 2
+    cones = cone_partition(joint.directions, joint.node)
+    assert translation_dof(cones.directions, cones.pairs) == 2
     result = core.design(joint_cross4_flat())
     assert result.valid, result.reason
     kin = result.record["kinematic"]

@@ -12,8 +12,6 @@ relative y: 2 - 1 = 1.
 import numpy as np
 import pytest
 
-from core.kinematic_design.kinematic import rigidity_dof
-from core.model.cones import cone_partition
 from core.model.rigidity import translation_dof
 
 BEAMS = [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]
@@ -53,12 +51,6 @@ def test_target_motion_satisfies_every_edge_by_brute_force():
         v = t.copy()
         v[rng.integers(4)] += rng.normal(size=3) * 0.1
         assert residual(v) > 1e-6
-
-
-def test_cone_partition_graph_matches_rigidity_dof():
-    """rigidity_dof of a cone partition is translation_dof on its neighbour pairs."""
-    part = cone_partition(BEAMS + [[0, 0, 1]], np.zeros(3))
-    assert rigidity_dof(part) == translation_dof(part.directions, part.pairs)
 
 
 def test_same_direction_edge_is_refused():

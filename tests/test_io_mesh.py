@@ -8,8 +8,8 @@ import pytest
 import trimesh
 
 from core.errors import InputError
-from core.io.mesh import (boundary_edge_count, count_self_intersections, load_mesh, prepare_mesh, read_mesh,
-                          signed_volume)
+from core.geometry.self_intersection import count_self_intersections
+from core.io.mesh import boundary_edge_count, load_mesh, prepare_mesh, read_mesh, signed_volume
 
 MESHES = Path(__file__).resolve().parent / "data" / "meshes"
 BUNNY = MESHES / "stanford-bunny-6k.obj"  # the scan decimated to 6k faces, its 5 holes (223 edges) kept
@@ -68,7 +68,7 @@ def test_cow_tail_self_intersects_refused_unless_allowed():
 def test_masked_crossing_search_finds_exactly_the_pairs_it_is_asked_for():
     """The realization's screen asks only for pairs with a cut-face triangle: on the cow's real
     crossings, a mask must give exactly the full search's pairs that touch it, each once."""
-    from core.io.mesh import read_mesh, self_intersecting_pairs
+    from core.geometry.self_intersection import self_intersecting_pairs
 
     v, f = read_mesh(str(MESHES / "cow.obj"))
     every = self_intersecting_pairs(v, f)

@@ -12,11 +12,12 @@ import build123d as bd
 import numpy as np
 import pytest
 
-from core.kinematic_design.kinematic import KinematicResult, design_kinematic, rigidity_dof, verify_result_model
+from core.kinematic_design.kinematic import KinematicResult, design_kinematic, verify_result_model
 from core.kinematic_design.presets import min_facet_angle, preset_directions
 from core.kinematic_design.protect import parse_regions
 from core.errors import InputError
 from core.model.cones import cone_partition
+from core.model.rigidity import translation_dof
 from core.model.shape_probe import ShapeProbe
 from core.model.sphere import reference_sphere
 from core.shapes import builtin_shape
@@ -96,7 +97,8 @@ def test_presets_shapes_and_determinism():
     for n in (5, 8, 9, 12, 15):
         # no near-coplanar hull facets: the contact graph is triangulated and rigid
         assert min_facet_angle(preset_directions(n)) > np.radians(7.9)
-        assert rigidity_dof(cone_partition(preset_directions(n), np.zeros(3))) == 1
+        cones = cone_partition(preset_directions(n), np.zeros(3))
+        assert translation_dof(cones.directions, cones.pairs) == 1
     with pytest.raises(InputError):
         preset_directions("hexagon")
     with pytest.raises(InputError):

@@ -341,7 +341,7 @@ def _self_intersecting_solid(offset=(5, 5, 5)) -> bd.Solid:
 
 def test_self_crossing_screen_passes_sound_parts_and_flags_crossing_faces():
     """The tessellation screen that decides where OCCT's exact self-interference test must run."""
-    from core.realize.motion_check import PartMesh, merged_tessellation, to_manifold
+    from core.geometry.tessellation import PartMesh, merged_tessellation, to_manifold
     from core.realize.tiling import mesh_self_crossings
 
     sound = bd.Solid.make_torus(20, 8) & bd.Solid.make_box(40, 60, 40).moved(bd.Location((0, -30, -20)))
@@ -350,7 +350,7 @@ def test_self_crossing_screen_passes_sound_parts_and_flags_crossing_faces():
         "crossing_pairs"] == 0
     # (offset off the diagonals: the triangles of each box face must cross, not just touch at edges)
     bad = _self_intersecting_solid((5, 3.7, 2.9))
-    mesh = PartMesh(None, *merged_tessellation(bad, 0.01))  # not watertight: no manifold
+    mesh = PartMesh(*merged_tessellation(bad, 0.01))  # not watertight: no manifold
     every = mesh_self_crossings(mesh)["crossing_pairs"]
     assert every > 0 and mesh_self_crossings(mesh, [True] * 12)["crossing_pairs"] == every  # each pair once
     # both boxes' faces on the input surface: the crossings are the input's own, not looked for
@@ -416,7 +416,7 @@ def test_clearance_on_a_torus_with_six_spread_directions():
 
 def test_raw_edge_and_face_indices_agree_with_build123d():
     """two_face_edges indexes edges() and faces() as build123d does, degenerated pole edges left out."""
-    from core.realize.topology import raw_faces, two_face_edges
+    from core.geometry.topology import raw_faces, two_face_edges
 
     part = bd.Solid.make_sphere(20) & bd.Solid.make_box(40, 40, 40).moved(bd.Location((0, -20, -20)))
     edges, faces = part.edges(), part.faces()

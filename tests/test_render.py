@@ -11,7 +11,8 @@ from PIL import Image
 from core.cli import main as cli_main
 from core.errors import InputError
 from core.render import polygon_area, render_assembled, render_contacts, render_exploded, render_sequence
-from core.render.geometry import CONTACT_COLORS, PALETTE, choose_view
+from core.colours import CONTACT_COLOURS, PALETTE
+from core.render.geometry import choose_view
 from core.shapes import box
 
 TRANSLATIONS = [(-1, -1, 0.3), (-1, 1, -0.2), (1, -1, 0.5), (1, 1, 0.0)]
@@ -100,7 +101,7 @@ def test_contacts_coloured_by_class(parts, tmp_path):
     img = _image(res["path"])
     assert res["counts"] == {"sliding": 1, "separating": 1, "blocking": 1}
     assert res["areas"]["sliding"] == pytest.approx(1500.0)
-    for cls, rgb in CONTACT_COLORS.items():
+    for cls, rgb in CONTACT_COLOURS.items():
         assert _pixels_of(img, rgb) > 300, f"{cls} colour missing"
     res2 = render_contacts(parts, regions, tmp_path / "kx.png", translations=TRANSLATIONS, fraction=0.3,
                            width=480, height=360)
@@ -190,4 +191,4 @@ def test_exact_region_meshes_follow_the_faces(tmp_path):
     res = render_contacts(parts, drawn, tmp_path / "mt.png", translations=dirs, fraction=0.3, width=480, height=360)
     assert res["areas"]["sliding"] == pytest.approx(3 * 570.0, rel=2e-3)
     img = _image(res["path"])
-    assert _pixels_of(img, CONTACT_COLORS["sliding"]) > 100 and _pixels_of(img, CONTACT_COLORS["separating"]) > 300
+    assert _pixels_of(img, CONTACT_COLOURS["sliding"]) > 100 and _pixels_of(img, CONTACT_COLOURS["separating"]) > 300

@@ -17,8 +17,8 @@ from OCP.TopAbs import TopAbs_IN
 from OCP.gp import gp_Dir, gp_Lin, gp_Pnt
 
 from core.errors import InputError
-from core.fabrication.thickness import (MAX_EXCESS, check_min_thickness, ray_thickness, surface_samples,
-                                        tessellation, thin_material)
+from core.fabrication.thickness import MAX_EXCESS, check_min_thickness, ray_thickness, surface_samples, thin_material
+from core.geometry.tessellation import merged_tessellation
 
 DATA = Path(__file__).parent / "data"
 
@@ -75,7 +75,7 @@ def wedge_thickness(p: np.ndarray, n: np.ndarray, a: float, length: float, width
 def test_wedge_thickness_and_share_match_the_hand_computation():
     a, length, width, tau = math.radians(30.0), 60.0, 40.0, 3.0
     w = wedge(30.0, length, width)
-    v, t, _ = tessellation(w, 0.01)
+    v, t, _ = merged_tessellation(w, 0.01)
     pts, nrm, _, _ = surface_samples(v, t, 3000, seed=4)
     d = ray_thickness(pts, nrm, v, t, cap=1000.0)
     want = np.array([wedge_thickness(p, n, a, length, width) for p, n in zip(pts, nrm)])
@@ -97,7 +97,7 @@ def test_ray_measure_agrees_with_occt_on_curved_parts():
     mug = builtin_shape("mug")
     diag = mug.bounding_box().diagonal
     defl = 1e-3 * diag
-    v, t, _ = tessellation(mug, defl)
+    v, t, _ = merged_tessellation(mug, defl)
     pts, nrm, _, _ = surface_samples(v, t, 40, seed=1)
     d = ray_thickness(pts, nrm, v, t, cap=diag)
     ix = IntCurvesFace_ShapeIntersector()

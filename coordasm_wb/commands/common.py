@@ -30,7 +30,7 @@ def show_error(title: str, exc: BaseException) -> None:
     """A message box in the GUI and the same line in the report view; the traceback goes to the log."""
     import traceback
 
-    from PySide2 import QtWidgets
+    from PySide import QtGui as QtWidgets  # FreeCAD's shim: its QtGui holds the widgets too
 
     text = str(exc).strip() or type(exc).__name__
     FreeCAD.Console.PrintError(f"CoordAsm: {title}: {text}\n")

@@ -27,7 +27,7 @@ class CommandExport:
         return selected_assembly() is not None or bool(selected_objects())
 
     def Activated(self):
-        from PySide2 import QtWidgets
+        from PySide import QtGui as QtWidgets  # FreeCAD's shim: its QtGui holds the widgets too
 
         from coordasm_wb.make import export
 

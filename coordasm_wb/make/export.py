@@ -53,11 +53,11 @@ def _placed_shape(o):
 def _labelled_b3d(parts) -> list:
     """The part objects as build123d solids carrying the FreeCAD label and part colour."""
     from coordasm_wb import env
-    from coordasm_wb.colors import part_palette
+    from core.colours import part_colour
 
     io_export = env.require_stage("core.io.export", "exporter")
     solids = [bridge.fc_to_b3d(_placed_shape(o)) for o in parts]
-    colours = [tuple(getattr(o, "CoordAsmColor", None) or part_palette(i))[:3] for i, o in enumerate(parts)]
+    colours = [tuple(getattr(o, "CoordAsmColor", None) or part_colour(i))[:3] for i, o in enumerate(parts)]
     return io_export, io_export.labelled_parts(solids, [o.Label for o in parts], colours)
 
 

@@ -5,7 +5,7 @@ import contextlib
 
 import FreeCAD
 
-from coordasm_wb import bridge, presets
+from coordasm_wb import bridge, gui_hooks, presets
 
 
 
@@ -71,10 +71,7 @@ def make_assembly(base, directions=None, *, preset: str | None = None, part_coun
     with transaction(doc, "Create coordinate-motion assembly"):
         obj = doc.addObject("Part::FeaturePython", name)
         CoordinateMotionAssembly(obj)
-        if FreeCAD.GuiUp:
-            from coordasm_wb.viewproviders.view_assembly import ViewProviderAssembly
-
-            ViewProviderAssembly(obj.ViewObject)
+        gui_hooks.attach_view_provider(obj)
         obj.Base = base
         obj.PartCount = int(part_count)
         if directions is not None:

@@ -3,14 +3,8 @@ from __future__ import annotations
 
 import FreeCAD
 
+from coordasm_wb import gui_hooks
 from coordasm_wb.make.verify import analysis_inputs
-
-GREY = (0.8, 0.8, 0.8)
-
-
-def _heat(x: float) -> tuple[float, float, float]:
-    """0 -> blue, 1 -> red (the same scale as `coordasm render`'s contact_forces.png)."""
-    return (0.15 + 0.8 * x, 0.2, 0.95 - 0.8 * x)
 
 
 def stability(objects, up=(0.0, 0.0, 1.0), friction: float = 0.4, directions=None, gap: float | None = None,
@@ -34,8 +28,8 @@ def stability(objects, up=(0.0, 0.0, 1.0), friction: float = 0.4, directions=Non
     out["face_forces"] = {o.Name: row for o, row in zip(parts, per_face)}
     out["objects"] = [o.Name for o in parts]
     if color and FreeCAD.GuiUp:
-        from coordasm_wb.viewproviders.view_assembly import set_face_colors
+        from core.colours import NO_CONTACT, force_colour  # the scale of `coordasm render`'s contact_forces.png
 
         for o, row in zip(parts, per_face):
-            set_face_colors(o, [_heat(v / top) if v > 0 and top > 0 else GREY for v in row])
+            gui_hooks.paint_faces(o, [force_colour(v / top) if v > 0 and top > 0 else NO_CONTACT for v in row])
     return out

@@ -3,8 +3,7 @@ from __future__ import annotations
 
 import FreeCAD
 
-from coordasm_wb import bridge
-from coordasm_wb.colors import CONTACT_COLORS
+from coordasm_wb import bridge, gui_hooks
 from coordasm_wb.objects.assembly import TYPE, parts_of
 
 # a face touching several regions shows its worst class
@@ -63,7 +62,7 @@ def verify(objects, directions=None, gap: float | None = None, color: bool = Tru
     directions: optional, one per part, overriding the assembly's.
     gap:        mm, faces this far apart still count as in contact; default: the assembly's Clearance (its
                 mating faces are that far apart), 0 for loose parts.
-    color:      in the GUI, colour each part's faces sliding / separating / blocking (CONTACT_COLORS).
+    color:      in the GUI, colour each part's faces sliding / separating / blocking (core.colours.CONTACT_COLOURS).
     Returns core.verify's report as a dict (DESIGN.md section 5) plus "face_classes": {object name: [class per
     face]} and "objects": the part object names in part order.
     """
@@ -95,9 +94,14 @@ def face_classes(parts, regions) -> list[list[str]]:
     return classes
 
 
-def color_faces(parts, classes) -> None:
-    from coordasm_wb.viewproviders.view_assembly import set_face_colors
+def class_colours(row: list[str]) -> list[tuple[float, float, float]]:
+    """RGB per face for a row of face classes (core.colours: the same colours as core's pictures); faces
+    without contact go neutral grey, so a part colour is never mistaken for a contact class."""
+    from core.colours import CONTACT_COLOURS, NO_CONTACT
 
-    # faces without contact go neutral grey, so a part colour is never mistaken for a contact class
+    return [NO_CONTACT if c == "none" else CONTACT_COLOURS[c] for c in row]
+
+
+def color_faces(parts, classes) -> None:
     for o, row in zip(parts, classes):
-        set_face_colors(o, [CONTACT_COLORS[c] for c in row])
+        gui_hooks.paint_faces(o, class_colours(row))

@@ -13,7 +13,7 @@ import traceback
 import FreeCAD
 import Part
 
-from coordasm_wb import bridge, presets
+from coordasm_wb import bridge, gui_hooks, presets
 from coordasm_wb.objects.process import process_kwargs
 from coordasm_wb.objects import properties
 
@@ -28,6 +28,7 @@ class CoordinateMotionAssembly:
         self.Type = TYPE
         self.Version = properties.SCHEMA_VERSION
         obj.Proxy = self
+        _watch_deletions()
         if not obj.hasExtension("App::GroupExtensionPython"):
             obj.addExtension("App::GroupExtensionPython")
         self._updating = True  # no preset reactions while the properties are being added
@@ -60,6 +61,7 @@ class CoordinateMotionAssembly:
         finally:
             self._updating = False
         self.Version = properties.SCHEMA_VERSION
+        _watch_deletions()
         _attach_view_providers(obj)
 
     # --- parameters
@@ -163,19 +165,13 @@ class _Progress:
         FreeCAD.Console.PrintLog(f"CoordAsm: {what} (+{time.perf_counter() - self._t:.2f} s)\n")
         if self._bar is not None:
             self._bar.next()
-        _process_gui_events()
+        gui_hooks.process_events()
 
     def stop(self) -> None:
         if self._bar is not None:
             self._bar.stop()
             self._bar = None
 
-
-def _process_gui_events() -> None:
-    if FreeCAD.GuiUp:
-        from PySide2 import QtWidgets
-
-        QtWidgets.QApplication.processEvents()
 
 
 def _run_design(obj, progress: _Progress):
@@ -241,14 +237,44 @@ def parts_of(obj) -> list:
     return sorted(kids, key=lambda c: c.CoordAsmPartIndex)
 
 
+def remove_parts(obj) -> None:
+    """Delete the assembly's generated part objects from its document (its base and members stay)."""
+    for child in parts_of(obj):
+        obj.removeObject(child)
+        obj.Document.removeObject(child.Name)
+
+
+class _DeletionObserver:
+    """Deleting an assembly deletes its parts, from a script as from the GUI (the object's rule, not the view
+    provider's: FreeCAD 0.20 calls no App-side proxy method on deletion)."""
+
+    def slotDeletedObject(self, obj):
+        if getattr(getattr(obj, "Proxy", None), "Type", None) != TYPE:
+            return
+        if obj.Document.Transacting or obj.Document.Restoring:
+            return  # undo/redo brings back or removes the parts with the assembly itself
+        remove_parts(obj)
+
+
+_observer: _DeletionObserver | None = None
+
+
+def _watch_deletions() -> None:
+    """Install the deletion observer once per FreeCAD session."""
+    global _observer
+    if _observer is None:
+        _observer = _DeletionObserver()
+        FreeCAD.addDocumentObserver(_observer)
+
+
 def _part_color(part, index: int) -> tuple[float, float, float]:
     color = getattr(part, "color", None)
     if color is not None:
         rgba = tuple(float(c) for c in tuple(color))
         return rgba[:3]
-    from coordasm_wb.colors import part_palette
+    from core.colours import part_colour
 
-    return part_palette(index)
+    return part_colour(index)
 
 
 def sync_children(obj, parts, report: dict) -> list:
@@ -305,12 +331,7 @@ def _attach_view_providers(obj) -> None:
     of such a file hidden).  Files saved with the GUI keep the user's colours and visibility."""
     if not FreeCAD.GuiUp or obj.ViewObject is None or not _saved_without_gui(obj.Document):
         return
-    from coordasm_wb.viewproviders.view_assembly import EMPTY_MODE, ViewProviderAssembly
-
-    if not isinstance(getattr(obj.ViewObject, "Proxy", None), ViewProviderAssembly):
-        ViewProviderAssembly(obj.ViewObject)
-    if EMPTY_MODE in obj.ViewObject.listDisplayModes():
-        obj.ViewObject.DisplayMode = EMPTY_MODE  # else the compound is drawn over the parts (z-fighting)
+    gui_hooks.attach_view_provider(obj)
     obj.ViewObject.Visibility = True
     for child in parts_of(obj):
         if child.ViewObject is not None:  # plain Part::Feature children keep FreeCAD's view provider

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import FreeCADGui
-from PySide2 import QtCore, QtWidgets
+from PySide import QtCore, QtGui as QtWidgets  # FreeCAD's shim: its QtGui holds the widgets too
 
 from coordasm_wb import preferences
 from coordasm_wb.make.explode import explode, motion_of

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import FreeCAD
 import FreeCADGui
-from PySide2 import QtCore, QtWidgets
+from PySide import QtCore, QtGui as QtWidgets  # FreeCAD's shim: its QtGui holds the widgets too
 
 from coordasm_wb import bridge, preferences, presets
 from coordasm_wb.taskpanels.process_fields import ProcessFields

@@ -6,7 +6,7 @@ import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
 
-from coordasm_wb.colors import CONTACT_COLORS
+from core.colours import CONTACT_COLOURS
 
 
 def _hex(rgb) -> str:
@@ -25,7 +25,7 @@ def report_html(r: dict) -> str:
     if r.get("matches_directions") is not None:
         lines.append(f"<br>Motion matches the directions: {r['matches_directions']}")
     lines.append("<p>Contact points: " + ", ".join(
-        f"<span style='color:{_hex(CONTACT_COLORS[k])}'>■</span> {k} {c.get(k, 0)}"
+        f"<span style='color:{_hex(CONTACT_COLOURS[k])}'>■</span> {k} {c.get(k, 0)}"
         for k in ("sliding", "separating", "blocking")) + "</p>")
     by_pair = c.get("by_pair") or {}
     if by_pair:

@@ -50,7 +50,7 @@ class ViewProviderAssembly:
         return True
 
     def setupContextMenu(self, vobj, menu):
-        from PySide2 import QtGui
+        from PySide import QtGui
 
         for text, cmd in (("Edit design…", "edit"), ("Verify", "CoordAsm_Verify"),
                           ("Animate disassembly", "CoordAsm_Animate")):
@@ -75,13 +75,12 @@ class ViewProviderAssembly:
         return True
 
     def onDelete(self, vobj, subelements):
-        """Deleting the assembly deletes its generated parts and shows the base (or the members) again."""
+        """Deleting the assembly shows the base (or the members) again; the object deletes its parts
+        (coordasm_wb.objects.assembly.remove_parts, also run when a script deletes it)."""
         obj = vobj.Object
-        from coordasm_wb.objects.assembly import parts_of
+        from coordasm_wb.objects.assembly import remove_parts
 
-        for child in parts_of(obj):
-            obj.removeObject(child)
-            obj.Document.removeObject(child.Name)
+        remove_parts(obj)
         for base in [obj.Base, *obj.Members]:  # a joint's members come back too
             if base is not None and base.ViewObject is not None:
                 base.ViewObject.Visibility = True
@@ -99,6 +98,22 @@ class ViewProviderAssembly:
 
     __getstate__ = dumps
     __setstate__ = loads
+
+
+def attach(obj) -> None:
+    """Our view provider on an assembly's view object (the gui_hooks.attach_view_provider of the GUI)."""
+    if obj.ViewObject is None:
+        return
+    if not isinstance(getattr(obj.ViewObject, "Proxy", None), ViewProviderAssembly):
+        ViewProviderAssembly(obj.ViewObject)
+    if EMPTY_MODE in obj.ViewObject.listDisplayModes():
+        obj.ViewObject.DisplayMode = EMPTY_MODE  # else the compound is drawn over the parts (z-fighting)
+
+
+def process_events() -> None:
+    from PySide import QtGui
+
+    QtGui.QApplication.processEvents()
 
 
 def set_face_colors(obj, colors) -> None:

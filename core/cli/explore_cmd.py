@@ -119,9 +119,9 @@ def run(args: argparse.Namespace) -> int:
               "--resume)", file=sys.stderr)
         return 130
     if args.json:
-        from core.io.export import _jsonable
+        from core.jsonable import plain
 
-        json.dump(res.to_dict(), sys.stdout, indent=1, default=_jsonable)
+        json.dump(res.to_dict(), sys.stdout, indent=1, default=plain)
         sys.stdout.write("\n")
     else:
         sys.stdout.write(format_summary(res))

@@ -2,24 +2,10 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 from typing import Any
 
-
-def strict(x: Any) -> Any:
-    """A copy of x with every non-finite float replaced by None (JSON null), numpy values made plain."""
-    from core.io.export import _jsonable
-
-    if isinstance(x, dict):
-        return {str(k): strict(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [strict(v) for v in x]
-    if isinstance(x, bool) or x is None or isinstance(x, (str, int)):
-        return x
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    return strict(_jsonable(x))
+from core.jsonable import strict
 
 
 def print_json(obj: Any) -> None:

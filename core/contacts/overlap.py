@@ -3,13 +3,7 @@ from __future__ import annotations
 
 from typing import Any
 
-import manifold3d
 import numpy as np
-from OCP.BRep import BRep_Tool
-from OCP.BRepMesh import BRepMesh_IncrementalMesh
-from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
-from OCP.TopExp import TopExp_Explorer
-from OCP.TopoDS import TopoDS
 from OCP.Bnd import Bnd_Box
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
 from OCP.BRepBndLib import BRepBndLib
@@ -18,6 +12,8 @@ from OCP.GProp import GProp_GProps
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopTools import TopTools_ListOfShape
 from OCP.gp import gp_Trsf, gp_Vec
+
+from core.geometry.tessellation import MeshingError, closed_manifold, merge_vertices, triangulate
 
 
 def _volume(shape) -> float:
@@ -101,33 +97,13 @@ def overlap_volumes(solids, rel_tol: float = 1e-6) -> list[tuple[int, int, float
 def _manifold(shape, centre: np.ndarray, deflection: float):
     """The solid's triangulation as a manifold3d mesh (coordinates relative to centre), or None
     when it is not a closed oriented 2-manifold."""
-    BRepMesh_IncrementalMesh(shape, deflection, False, 0.5, False)
-    verts, tris, offset = [], [], 0
-    exp = TopExp_Explorer(shape, TopAbs_FACE)
-    while exp.More():
-        face = TopoDS.Face_s(exp.Current())
-        exp.Next()
-        loc = TopLoc_Location()
-        tri = BRep_Tool.Triangulation_s(face, loc)
-        if tri is None:
+    try:
+        v, t, _ = triangulate(shape, deflection, angle=0.5, parallel=False, strict=True)
+        if not len(v):
             return None
-        trsf = loc.Transformation()
-        pts = [tri.Node(i).Transformed(trsf) for i in range(1, tri.NbNodes() + 1)]
-        verts.append(np.array([(p.X(), p.Y(), p.Z()) for p in pts]))
-        t = np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)], dtype=np.int64) - 1
-        if face.Orientation() == TopAbs_REVERSED:
-            t = t[:, ::-1]
-        tris.append(t + offset)
-        offset += len(pts)
-    if not verts:
+        # faces share their edges' nodes exactly: merge equal positions into one vertex
+        v, t, _ = merge_vertices(v - centre, t)
+        m = closed_manifold(v, t)
+    except MeshingError:
         return None
-    v = np.vstack(verts) - centre
-    t = np.vstack(tris)
-    # faces share their edges' nodes exactly: merge equal positions into one vertex
-    v, inverse = np.unique(v, axis=0, return_inverse=True)
-    t = inverse.reshape(-1)[t]
-    t = t[(t[:, 0] != t[:, 1]) & (t[:, 1] != t[:, 2]) & (t[:, 0] != t[:, 2])]
-    m = manifold3d.Manifold(manifold3d.Mesh64(vert_properties=v, tri_verts=t.astype(np.uint64)))
-    if m.status() != manifold3d.Error.NoError or m.is_empty():
-        return None
-    return m
+    return None if m.is_empty() else m

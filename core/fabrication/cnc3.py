@@ -17,6 +17,7 @@ import numpy as np
 from core.errors import InputError
 from core.fabrication.cnc3_features import sharp_corners, slots_and_teeth
 from core.fabrication.part_geometry import COS_TOL, SIN_TOL, PartGeometry, part_geometry
+from core.jsonable import strict
 
 EXACT_COVER_LIMIT = 20000  # propose_setups tries every combination of fewer setups up to this many
 
@@ -40,21 +41,6 @@ class FaceCut:
     note: str = ""
 
 
-def _finite(x):
-    """JSON-safe copy: numpy to lists and floats, inf / nan to None."""
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_finite(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _finite(x.tolist())
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
-
-
 @dataclass
 class PartCuttability:
     """The verdict for one part (areas mm^2, lengths mm).  ok: every cut face is cuttable and no
@@ -76,7 +62,7 @@ class PartCuttability:
     problems: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict:
-        return _finite(asdict(self))
+        return strict(asdict(self))
 
 
 @dataclass

@@ -24,7 +24,7 @@ from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
 
 from core.errors import InputError
 from core.fabrication import probes
-from core.realize.topology import raw_faces
+from core.geometry.topology import raw_faces
 
 ANGLE_TOL = 1e-4   # rad: a floor's normal, a wall's normals, a round's axis are this close to d (or to 90 deg)
 SIN_TOL = math.sin(ANGLE_TOL)

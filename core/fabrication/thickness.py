@@ -272,25 +272,19 @@ class ThinReport:
                 "seed": self.seed, "method": self.method}
 
 
-def tessellation(shape, deflection: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A watertight, outward-oriented tessellation of a solid (mm): vertices, triangles, and each
-    triangle's face index in the shape's faces."""
-    from core.realize.motion_check import merged_tessellation
-
-    return merged_tessellation(shape, deflection)
-
-
 def input_thinness(shape, tau: float, *, samples: int = DEFAULT_SAMPLES, seed: int = 0,
                    ) -> tuple[SurfaceThinness, tuple[np.ndarray, np.ndarray, float]]:
     """The measure on the input shape (build123d Solid), tessellated at 1e-3 of its diagonal, and
     that tessellation (vertices, triangles, deflection mm); cached for the last few shapes, since
     every candidate of a design compares against the same input."""
+    from core.geometry.tessellation import merged_tessellation
+
     key = (id(shape), float(tau), int(samples), int(seed))
     hit = _INPUT_CACHE.get(key)
     if hit is not None and hit[0] is shape:
         return hit[1], hit[2]
     defl = 1e-3 * shape.bounding_box(optimal=False).diagonal
-    v, t, _ = tessellation(shape, defl)
+    v, t, _ = merged_tessellation(shape, defl)
     res = surface_thinness(v, t, tau, samples, seed)
     if len(_INPUT_CACHE) >= 4:
         _INPUT_CACHE.pop(next(iter(_INPUT_CACHE)))
@@ -307,7 +301,7 @@ def thin_material(parts, input_shape, tau: float | None = None, *, samples: int 
 
     tau: mm (default 2 % of the input's bounding-box diagonal).  samples: points per surface.
     meshes: optional tessellations of the parts, one per part, as objects with .vertices,
-        .triangles and .face_ids (core.realize.motion_check.PartMesh).
+        .triangles and .face_ids (core.geometry.tessellation.PartMesh).
     cut_faces: optional, per part, per face (in part.faces() order): True for a cut face.  Then a
         thin sample on one of the input's own faces where the input is thinner than tau too (the
         same ray, cast against the input) counts as inherited: a part holding the input's thin
@@ -317,12 +311,14 @@ def thin_material(parts, input_shape, tau: float | None = None, *, samples: int 
     tau = default_tau(diag) if tau is None else check_min_thickness(tau, diag)
     if isinstance(samples, bool) or int(samples) != samples or samples < 100:
         raise ThicknessInputError(f"samples must be a whole number >= 100 per part, got {samples!r}")
+    from core.geometry.tessellation import merged_tessellation
+
     ref, (iv, it, idefl) = input_thinness(input_shape, tau, samples=int(samples), seed=seed)
     defl = 1e-3 * max(p.bounding_box(optimal=False).diagonal for p in parts)
     out = []
     for i, p in enumerate(parts):
         m = meshes[i] if meshes is not None else None
-        v, t, owner = (m.vertices, m.triangles, m.face_ids) if m is not None else tessellation(p, defl)
+        v, t, owner = (m.vertices, m.triangles, m.face_ids) if m is not None else merged_tessellation(p, defl)
         # a different seed per part: equal parts must not share one sampling pattern's luck
         s, pts, nrm, tri = _measure(v, t, tau, int(samples), seed + 1 + i)
         inherited = 0.0

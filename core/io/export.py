@@ -7,19 +7,14 @@ want it.  Mesh formats (STL, 3MF) are tessellated with a deflection relative to 
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-# distinct, print-friendly colours (RGB 0..1), cycled for K > 12
-PALETTE: list[tuple[float, float, float]] = [
-    (0.90, 0.32, 0.25), (0.25, 0.55, 0.90), (0.35, 0.75, 0.35), (0.95, 0.75, 0.20),
-    (0.60, 0.40, 0.80), (0.20, 0.75, 0.75), (0.95, 0.55, 0.70), (0.55, 0.45, 0.30),
-    (0.60, 0.80, 0.20), (0.30, 0.30, 0.60), (0.85, 0.50, 0.15), (0.50, 0.50, 0.50),
-]
+from core.colours import part_colour
+from core.jsonable import plain
 
 EXPORT_FORMATS = ("step", "iges", "stl", "3mf")
 
@@ -39,7 +34,7 @@ def labelled_parts(solids: Sequence, labels: Sequence[str] | None = None,
         raise ValueError(f"{len(labels)} labels for {len(solids)} parts")
     out = []
     for k, (solid, label) in enumerate(zip(solids, labels)):
-        rgb = colors[k] if colors is not None else PALETTE[k % len(PALETTE)]
+        rgb = colors[k] if colors is not None else part_colour(k)
         s = bd.Solid(solid.wrapped) if isinstance(solid, bd.Solid) else solid
         s.label = str(label)
         s.color = bd.Color(*rgb)
@@ -165,30 +160,10 @@ def exploded(parts: Sequence, directions: np.ndarray, distance: float) -> list:
     return out
 
 
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, (np.floating,)):
-        return float(x)
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (np.bool_,)):
-        return bool(x)
-    if isinstance(x, Path):
-        return str(x)
-    if hasattr(x, "to_dict"):
-        return x.to_dict()
-    if dataclasses.is_dataclass(x) and not isinstance(x, type):
-        return dataclasses.asdict(x)
-    if isinstance(x, (set, tuple)):
-        return list(x)
-    raise TypeError(f"cannot write {type(x).__name__} to JSON")
-
-
 def write_json(record: dict[str, Any], path: str | Path) -> Path:
     """The design record as indented JSON (numpy values converted; NaN/inf refused)."""
     path = Path(path)
-    text = json.dumps(record, indent=1, default=_jsonable, allow_nan=False)
+    text = json.dumps(record, indent=1, default=plain, allow_nan=False)
     path.write_text(text + "\n")
     return path
 

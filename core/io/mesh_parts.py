@@ -138,7 +138,7 @@ def cut_full_mesh(vertices: np.ndarray, faces: np.ndarray, model, nominal_parts:
     import time
 
     from core.io.mesh import signed_volume
-    from core.realize.motion_check import part_meshes
+    from core.geometry.tessellation import part_meshes
 
     t0 = time.perf_counter()
     source = manifold_of(vertices, faces)

@@ -89,7 +89,8 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     import core
     from core.joints.held_clearance import ClearanceError, clearance_check
     from core.pipeline import DesignFailed, DesignResult
-    from core.realize.motion_check import finite_motion, part_meshes
+    from core.geometry.tessellation import part_meshes
+    from core.realize.motion_check import finite_motion
     from core.realize.tiling import tiling_check
 
     proc, gap, up = _options(partition, options)

@@ -88,6 +88,7 @@ from core.model.rigidity import translation_dof
 from core.model.interface import InterfaceModel, ReferenceSphere
 from core.model.shape_probe import ShapeProbe
 from core.model import sphere as sphere_rule
+from core.versions import versions
 
 TAU_FRACTION = 0.02            # fabrication thickness: 2 % of the bounding-box diagonal
 MARGIN_STEPS = (1.0, 0.5, 0.25)
@@ -142,7 +143,7 @@ class KinematicResult:
             "timings": dict(self.timings),
             "protected": self.protected,
             "thin": self.thin,
-            "versions": _versions(),
+            "versions": versions(("numpy", "scipy")),
         }
 
     @staticmethod
@@ -163,13 +164,6 @@ class KinematicResult:
 
     def to_json(self, **kw) -> str:
         return json.dumps(self.to_dict(), **kw)
-
-
-def _versions() -> dict[str, str]:
-    import scipy
-
-    import core
-    return {"coordasm": core.__version__, "numpy": np.__version__, "scipy": scipy.__version__}
 
 
 # --------------------------------------------------------------------------- input handling
@@ -198,11 +192,6 @@ def _sphere_override(sphere) -> tuple[Any, Any]:
         return sphere, None
     raise InputError("sphere override: give a ReferenceSphere, {'center': [x, y, z], 'radius': r}, "
                      "(center, radius) or a centre [x, y, z]")
-
-
-def rigidity_dof(partition) -> int:
-    """Translation DOF of the cone partition's contact graph (1 = rigid; core.model.rigidity)."""
-    return translation_dof(partition.directions, partition.pairs)
 
 
 def _choose_centre(probe: ShapeProbe, regions, directions) -> ReferenceSphere:
@@ -317,7 +306,7 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
                                graph, protected or {"areas": [], "total": 0.0, "crossing": False}, inputs,
                                thin or {})
 
-    dof = rigidity_dof(partition)
+    dof = translation_dof(partition.directions, partition.pairs)
     if dof != 1:
         return result(False, f"impossible: the contact graph of these directions is flexible ({dof} independent "
                              "translation motions keep every neighbour pair sliding along its own direction "

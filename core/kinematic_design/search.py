@@ -38,6 +38,7 @@ from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, r
 from core.kinematics.lp import (RANK_RTOL, LPFailure, max_opening, numerical_rank, orthogonal_complement,
                                 singular_values, sliding_lock_test)
 from core.kinematics.matrix import contact_matrix
+from core.model.rigidity import translation_dof
 
 RHO_RANGE = (0.35, 0.95)     # tooth centre distance from C, as a fraction of the shape's extent along gamma
 HALF_MAX = 0.35              # largest half extent, fraction of the pair's size
@@ -280,28 +281,12 @@ def thin_pairs(ctx: DesignContext) -> np.ndarray:
 def rigidity_dof(ctx: DesignContext, pairs) -> int:
     """Motions left by prismatic joints (one tooth each) on these pair indices alone, the target included.
 
-    Such a joint keeps its two parts' rotations equal and lets them translate relative to each
-    other along n_ij only; with the last part fixed, the motions left are the translations with
-    every t_i - t_j parallel to n_ij on these pairs (a graph that falls apart leaves more).  1 means
-    only the target motion: no design with teeth on these pairs only can be valid otherwise.
+    Such a joint keeps its two parts' rotations equal and lets them translate relative to each other
+    along n_ij = t_i - t_j only: the translation DOF of the graph of these pairs (core.model.rigidity).
+    1 means only the target motion: no design with teeth on these pairs only can be valid otherwise.
     """
-    k = ctx.n_parts
-    n = 3 * (k - 1)
-    rows = []
-    for p in pairs:
-        f = ctx.frames[int(p)]
-        helper = np.eye(3)[np.argmin(np.abs(f.normal))]
-        a = np.cross(f.normal, helper)
-        a /= np.linalg.norm(a)
-        for vec in (a, np.cross(f.normal, a)):
-            r = np.zeros(3 * k)
-            r[3 * f.i:3 * f.i + 3] += vec
-            r[3 * f.j:3 * f.j + 3] -= vec
-            rows.append(r[:n])
-    if not rows:
-        return n
-    sv = np.linalg.svd(np.array(rows), compute_uv=False)
-    return n - int(np.sum(sv > 1e-9 * sv[0]))
+    edges = [(ctx.frames[int(p)].i, ctx.frames[int(p)].j) for p in pairs]
+    return translation_dof(ctx.partition.directions, edges)
 
 
 def pairs_rigid(ctx: DesignContext, pairs) -> bool:

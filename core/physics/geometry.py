@@ -62,7 +62,7 @@ def _cloud(solid, deflection: float) -> np.ndarray:
     from OCP.TopLoc import TopLoc_Location
     from OCP.TopoDS import TopoDS
 
-    from core.realize.topology import raw_faces
+    from core.geometry.topology import raw_faces
 
     pts = []
     ex = TopExp_Explorer(solid.wrapped, TopAbs_VERTEX)

@@ -19,19 +19,16 @@ from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopoDS import TopoDS
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
 
-from core.realize.topology import raw_faces
+from core.geometry.tessellation import face_triangles
+from core.geometry.topology import raw_faces
 
 
 def face_sample(face: bd.Face) -> tuple[np.ndarray, float] | None:
     """A point inside the face (centroid of its largest mesh triangle) and the face area."""
-    verts, tris = face.tessellate(1e-3 * max(face.bounding_box().diagonal, 1e-9))
-    if not tris:
+    centres, areas = face_triangles(face)
+    if not len(areas):
         return None
-    v = np.array([tuple(p) for p in verts])
-    t = np.array(tris)
-    a = 0.5 * np.linalg.norm(np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]), axis=1)
-    k = int(np.argmax(a))
-    return v[t[k]].mean(axis=0), float(face.area)
+    return centres[int(np.argmax(areas))], float(face.area)
 
 
 def cut_faces(part: bd.Shape, surface: bd.Shape, tol: float) -> list[bool]:

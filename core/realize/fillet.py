@@ -21,7 +21,7 @@ from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
 from OCP.TopoDS import TopoDS
 
 from core.realize.tiling import one_solid
-from core.realize.topology import two_face_edges
+from core.geometry.topology import two_face_edges
 
 
 def outer_cut_edges(part: bd.Shape, is_cut: list[bool]) -> list[int]:

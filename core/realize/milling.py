@@ -17,7 +17,7 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.GeomAbs import GeomAbs_Line
 
 from core.realize.fabrication import interior_angle
-from core.realize.topology import raw_faces, two_face_edges
+from core.geometry.topology import raw_faces, two_face_edges
 
 
 def line_edges(part: bd.Shape, is_cut: list[bool]) -> list[dict]:

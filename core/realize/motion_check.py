@@ -10,88 +10,17 @@ Lengths in mm, volumes in mm^3.
 from __future__ import annotations
 
 import itertools
-from typing import NamedTuple
 
 import build123d as bd
-import manifold3d as mf
 import numpy as np
-from OCP.BRep import BRep_Tool
-from OCP.BRepMesh import BRepMesh_IncrementalMesh
-from OCP.TopAbs import TopAbs_REVERSED
-from OCP.TopLoc import TopLoc_Location
 
-from core.realize.topology import raw_faces
-
-
-def triangulate(part: bd.Shape, deflection: float, angle: float = 0.2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Vertices (n, 3), outward-oriented triangles (m, 3) and, per triangle, the index of its face in
-    part.faces() (m,), from an OCCT mesh of the part (numpy)."""
-    BRepMesh_IncrementalMesh(part.wrapped, deflection, False, angle, True)
-    # plain Python lists, one numpy conversion at the end: mesh-made parts have thousands of
-    # one-triangle faces, where per-face numpy arrays cost more than the nodes themselves
-    pts: list[tuple[float, float, float]] = []
-    ids: list[tuple[int, int, int]] = []
-    owners: list[int] = []
-    for index, face in enumerate(raw_faces(part)):
-        loc = TopLoc_Location()
-        tri = BRep_Tool.Triangulation_s(face, loc)
-        if tri is None:
-            continue
-        nodes = [tri.Node(k) for k in range(1, tri.NbNodes() + 1)]
-        if not loc.IsIdentity():
-            trsf = loc.Transformation()
-            nodes = [p.Transformed(trsf) for p in nodes]
-        base = len(pts) - 1  # OCCT numbers nodes from 1
-        pts.extend((p.X(), p.Y(), p.Z()) for p in nodes)
-        m = tri.NbTriangles()
-        corners = [tri.Triangle(k).Get() for k in range(1, m + 1)]
-        if face.Orientation() == TopAbs_REVERSED:
-            ids.extend((base + a, base + c, base + b) for a, b, c in corners)
-        else:
-            ids.extend((base + a, base + b, base + c) for a, b, c in corners)
-        owners.extend([index] * m)
-    return (np.array(pts, dtype=float).reshape(-1, 3), np.array(ids, dtype=np.int64).reshape(-1, 3),
-            np.array(owners, dtype=np.int64))
-
-
-class PartMesh(NamedTuple):
-    """A part's watertight tessellation (lengths in mm)."""
-    manifold: mf.Manifold   # double-precision manifold3d mesh, for booleans and volumes
-    vertices: np.ndarray    # (n, 3) merged across faces
-    triangles: np.ndarray   # (m, 3) indices into vertices, outward-oriented
-    face_ids: np.ndarray    # (m,) index of each triangle's face in part.faces()
-
-
-def merged_tessellation(part: bd.Shape, deflection: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """triangulate() with the faces' copies of shared edge nodes merged (so adjacent triangles share
-    vertex indices) and degenerate triangles dropped: vertices, triangles, face index per triangle."""
-    v, t, owner = triangulate(part, deflection)
-    key = np.round(v / (deflection * 1e-4)).astype(np.int64)
-    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    verts, tris = v[first], inv.reshape(-1)[t]
-    keep = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])
-    return verts, tris[keep], owner[keep]
-
-
-def to_manifold(part: bd.Shape, deflection: float) -> PartMesh:
-    """A watertight double-precision mesh of the part; RuntimeError if the tessellation is not closed."""
-    verts, tris, owner = merged_tessellation(part, deflection)
-    m = mf.Manifold(mf.Mesh64(vert_properties=verts, tri_verts=tris.astype(np.uint64)))
-    if m.status() != mf.Error.NoError:
-        raise RuntimeError(f"part mesh is not watertight ({m.status()})")
-    return PartMesh(m, verts, tris, owner)
+from core.geometry.tessellation import part_meshes
 
 
 def _boxes_meet(va: np.ndarray, vb: np.ndarray, sa: np.ndarray, sb: np.ndarray) -> bool:
     lo_a, hi_a = va.min(axis=0) + sa, va.max(axis=0) + sa
     lo_b, hi_b = vb.min(axis=0) + sb, vb.max(axis=0) + sb
     return bool(np.all(lo_a <= hi_b) and np.all(lo_b <= hi_a))
-
-
-def part_meshes(parts: list[bd.Shape], rel_deflection: float = 1e-3) -> list[PartMesh]:
-    """to_manifold for every part with one deflection relative to the largest part's diagonal."""
-    diag = max(p.bounding_box(optimal=False).diagonal for p in parts)
-    return [to_manifold(p, rel_deflection * diag) for p in parts]
 
 
 def finite_motion(parts: list[bd.Shape], directions, n_samples: int = 6, rel_tol: float = 1e-5,

@@ -32,7 +32,9 @@ from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.TopAbs import TopAbs_IN
 from OCP.gp import gp_Pnt
 
+from core.colours import part_colour
 from core.errors import InputError
+from core.geometry.tessellation import part_meshes
 from core.model.cones import ConePartition, cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
 from core.realize.booleans import BooleanFailure, common, fuse, split_by_faces, split_by_regions, volume
@@ -40,17 +42,12 @@ from core.fabrication.thickness import check_min_thickness, default_tau, thin_ma
 from core.realize.fabrication import contact_area, plane_key_faces, small_dihedrals
 from core.realize.gaps import mating_gaps, planes_of
 from core.realize.fillet import fillet_parts, outer_cut_edges
-from core.realize.motion_check import finite_motion, part_meshes, path_uniqueness
+from core.realize.motion_check import finite_motion, path_uniqueness
 from core.realize.primitives import build_primitives, primitive_planes, region
 from core.realize.teeth import repair_teeth
 from core.realize.thin_repair import repair_thin
 from core.realize.milling import mill
 from core.realize.tiling import mesh_overlaps, mesh_self_crossings, self_interference, tiling_check
-
-PALETTE = ["#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#46f0f0", "#f032e6", "#bcf60c",
-           "#fabebe", "#008080", "#e6beff", "#9a6324", "#fffac8", "#800000", "#aaffc3", "#808000",
-           "#ffd8b1", "#000075", "#808080", "#ffe119"]
-
 
 
 class RealizationError(RuntimeError):
@@ -551,10 +548,10 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
 
     for i, p in enumerate(parts):
         p.label = f"part {i + 1}"
-        p.color = bd.Color(PALETTE[i % len(PALETTE)])
+        p.color = bd.Color(*part_colour(i))
     for i, p in enumerate(nominal_parts):
         p.label = f"part {i + 1}"
-        p.color = bd.Color(PALETTE[i % len(PALETTE)])
+        p.color = bd.Color(*part_colour(i))
     timings["total"] = time.perf_counter() - t_all
     return Realization(parts, nominal_parts, model, checks, timings, clearance, fillet)
 

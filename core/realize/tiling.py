@@ -17,6 +17,8 @@ from OCP.TopAbs import TopAbs_SHELL
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS
 
+from core.geometry.self_intersection import self_intersecting_pairs
+from core.geometry.tessellation import face_triangles
 from core.realize.booleans import common, volume
 
 
@@ -58,13 +60,10 @@ def _sample_points(sub: bd.Shape) -> np.ndarray:
         return np.array([tuple(sub)])
     if isinstance(sub, bd.Edge):
         return np.array([tuple(sub.position_at(t)) for t in (0.25, 0.5, 0.75)])
-    verts, tris = sub.tessellate(1e-3 * max(sub.bounding_box().diagonal, 1e-9))
-    if not tris:
+    centres, areas = face_triangles(sub)
+    if not len(areas):
         return np.array([tuple(sub.center())])
-    v = np.array([tuple(p) for p in verts])
-    t = np.array(tris)
-    area = np.linalg.norm(np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]), axis=1)
-    return v[t[np.argsort(-area)[:3]]].mean(axis=1)
+    return centres[np.argsort(-areas)[:3]]
 
 
 def _boundary(sub: bd.Shape) -> bd.Shape | None:
@@ -106,8 +105,8 @@ def _touch_only(a: bd.Shape, b: bd.Shape, tol: float) -> tuple[bool, float]:
 
 
 def mesh_self_crossings(mesh, cut_faces: list[bool] | None = None) -> dict:
-    """Crossing triangle pairs of a part's tessellation (a motion_check.PartMesh), the cheap screen
-    before BOPAlgo's self-interference test (which costs about a second per torus part).
+    """Crossing triangle pairs of a part's tessellation (a core.geometry.tessellation.PartMesh), the cheap
+    screen before BOPAlgo's self-interference test (which costs about a second per torus part).
 
     A valid part's tessellation has no crossing triangles unless two of its faces come closer than
     the mesh deflection (near-tangent faces); a crossing is then only a suspect for the exact test.
@@ -116,8 +115,6 @@ def mesh_self_crossings(mesh, cut_faces: list[bool] | None = None) -> dict:
     faces and crossings among the input's own triangles are the input's (a mesh accepted with
     allow_self_intersection).  None (parts changed by fillets or milling): every pair.
     """
-    from core.io.mesh import self_intersecting_pairs
-
     among = None if cut_faces is None else np.asarray(cut_faces, dtype=bool)[mesh.face_ids]
     pairs = self_intersecting_pairs(mesh.vertices, mesh.triangles, among=among)
     return {"crossing_pairs": int(len(pairs)), "tested": "all pairs" if among is None else "pairs with a cut face"}
@@ -254,7 +251,7 @@ def mesh_overlaps(parts: list[bd.Shape], meshes=None) -> dict[tuple[int, int], f
     overlap shows its volume (to the mesh deflection, 1e-3 of the diagonal).  Milliseconds per
     pair, where OCCT's general fuse of torus parts took 15 s.
     """
-    from core.realize.motion_check import to_manifold
+    from core.geometry.tessellation import to_manifold
 
     if meshes is None:
         diag = max(p.bounding_box(optimal=False).diagonal for p in parts)
@@ -276,7 +273,7 @@ def tiling_check(parts: list[bd.Shape], shape_volume: float, *, expect_full: boo
 
     expect_full: parts should fill the shape (no clearance); with a clearance only "not more" holds.
     exact_overlap: measure overlaps with one OCCT general fuse (exact, slow on tori) instead of
-    pairwise mesh booleans.  meshes: the parts' PartMesh from motion_check.to_manifold,
+    pairwise mesh booleans.  meshes: the parts' PartMesh from core.geometry.tessellation.to_manifold,
     to share one tessellation with the finite-motion check.
     """
     reports = [solid_report(p, measured) for p in parts]

@@ -1,43 +1,11 @@
 """Plain-data preparation for rendering: tessellated parts, colours, bounds, motion scale (mm)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from core.colours import part_colour
 from core.errors import InputError
-
-# Distinct, print-friendly part colours (RGB 0..1), used when a solid carries no colour.
-PALETTE = [
-    (0.894, 0.467, 0.129), (0.216, 0.494, 0.722), (0.302, 0.686, 0.290), (0.894, 0.102, 0.110),
-    (0.596, 0.306, 0.639), (1.000, 0.800, 0.200), (0.651, 0.337, 0.157), (0.969, 0.506, 0.749),
-    (0.400, 0.761, 0.647), (0.553, 0.627, 0.796), (0.906, 0.541, 0.765), (0.651, 0.847, 0.329),
-    (0.992, 0.553, 0.235), (0.498, 0.498, 0.498), (0.090, 0.745, 0.812), (0.737, 0.741, 0.133),
-]
-
-# Contact classes (paper Fig. 4) and their colours.
-CONTACT_COLORS = {
-    "sliding": (0.18, 0.63, 0.17),
-    "separating": (0.12, 0.47, 0.85),
-    "blocking": (0.86, 0.10, 0.12),
-}
-
-
-@dataclass
-class PartMesh:
-    """One part as triangles: vertices (n, 3) in mm, triangles (m, 3) int, colour RGB 0..1, label."""
-
-    vertices: np.ndarray
-    triangles: np.ndarray
-    color: tuple[float, float, float]
-    label: str
-
-    def moved(self, offset) -> "PartMesh":
-        return PartMesh(self.vertices + np.asarray(offset, float), self.triangles, self.color, self.label)
-
-    @property
-    def centroid(self) -> np.ndarray:
-        return self.vertices.mean(axis=0)
+from core.geometry.tessellation import PartMesh, triangulate
 
 
 def part_color(solid, index: int) -> tuple[float, float, float]:
@@ -46,7 +14,7 @@ def part_color(solid, index: int) -> tuple[float, float, float]:
     if c is not None:
         rgba = tuple(c.to_tuple()) if hasattr(c, "to_tuple") else tuple(c)
         return float(rgba[0]), float(rgba[1]), float(rgba[2])
-    return PALETTE[index % len(PALETTE)]
+    return part_colour(index)
 
 
 def assembly_diagonal(solids) -> float:
@@ -76,12 +44,11 @@ def tessellate_parts(solids, rel_tolerance: float = 1.5e-3, angular_tolerance: f
     tol = rel_tolerance * assembly_diagonal(solids)
     out = []
     for k, s in enumerate(solids):
-        verts, tris = s.tessellate(tol, angular_tolerance)
-        if not tris:
+        verts, tris, owner = triangulate(s, tol, angular_tolerance)
+        if not len(tris):
             raise InputError(f"part {k + 1} has no faces to draw (empty solid); check the input file")
-        v = np.array([tuple(p) for p in verts], dtype=float)
         label = getattr(s, "label", "") or f"part {k + 1}"
-        out.append(PartMesh(v, np.asarray(tris, dtype=np.int64), part_color(s, k), label))
+        out.append(PartMesh(verts, tris, owner, color=part_color(s, k), label=label))
     return out
 
 

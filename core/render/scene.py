@@ -20,7 +20,7 @@ from vtkmodules.vtkFiltersSources import vtkArrowSource
 from vtkmodules.vtkRenderingCore import (vtkActor, vtkLight, vtkPolyDataMapper, vtkRenderer, vtkTextActor,
                                          vtkWindowToImageFilter)
 
-from core.render.geometry import PartMesh
+from core.geometry.tessellation import PartMesh
 
 # Viewing direction (from the scene centre towards the camera) and up vector: a 3/4 view from the front.
 DEFAULT_VIEW = (0.9, -1.25, 0.75)

@@ -11,17 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from core.colours import force_colour
 from core.physics.stability import StabilityReport, verdict_line
 from core.physics.tilt import sphere_map
 from core.render.geometry import assembly_diagonal, tessellate_parts
 from core.render.scene import Scene, write_png
 
 WIDTH, HEIGHT = 900, 700
-
-
-def _heat(x: float) -> tuple[float, float, float]:
-    """0 -> blue, 1 -> red, through violet."""
-    return (0.15 + 0.8 * x, 0.2, 0.95 - 0.8 * x)
 
 
 def render_contact_forces(parts, report: StabilityReport, path, *, title: str | None = None, view=None) -> str:
@@ -43,7 +39,7 @@ def render_contact_forces(parts, report: StabilityReport, path, *, title: str | 
             length = diag * (0.05 + 0.2 * rel)
             u = vec[k] / mag[k]
             # the arrow ends at the contact point: the push into the part
-            scene.add_arrow(pc.positions[index[k]] - u * length, u * length, _heat(rel))
+            scene.add_arrow(pc.positions[index[k]] - u * length, u * length, force_colour(rel))
             n_arrows += 1
     d = report.to_dict()
     scene.add_text(verdict_line(d), 14, 40, size=20, bold=True)

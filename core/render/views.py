@@ -12,8 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from core.colours import CONTACT_COLOURS
 from core.errors import InputError
-from core.render.geometry import (CONTACT_COLORS, PartMesh, assembly_diagonal, check_translations,
+from core.geometry.tessellation import PartMesh
+from core.render.geometry import (assembly_diagonal, check_translations,
                                   choose_view, explode_scale, extent_along, tessellate_parts)
 from core.render.scene import Scene, montage, write_png
 
@@ -143,8 +145,8 @@ def _parse_contacts(contacts):
         if len(entry) not in (2, 3):
             raise InputError(f"contact {k}: expected (points, class) or (points, class, (i, j)), got {len(entry)} items")
         cls = str(entry[1])
-        if cls not in CONTACT_COLORS:
-            raise InputError(f"contact {k}: unknown class {cls!r}; use one of {', '.join(CONTACT_COLORS)}")
+        if cls not in CONTACT_COLOURS:
+            raise InputError(f"contact {k}: unknown class {cls!r}; use one of {', '.join(CONTACT_COLOURS)}")
         if isinstance(entry[0], tuple) and len(entry[0]) == 2:  # (vertices, triangles): the exact region
             v, t = np.asarray(entry[0][0], float), np.asarray(entry[0][1], np.int64)
             if v.ndim != 2 or v.shape[1] != 3 or t.ndim != 2 or t.shape[1] != 3 or len(t) == 0:
@@ -178,8 +180,8 @@ def render_contacts(parts, contacts, path, *, translations=None, fraction: float
     for m, off in zip(meshes, offsets):
         pale = tuple(0.55 + 0.45 * np.asarray(m.color))
         scene.add_mesh(m.moved(off), opacity=opacity, color=pale)
-    counts = {c: 0 for c in CONTACT_COLORS}
-    areas = {c: 0.0 for c in CONTACT_COLORS}
+    counts = {c: 0 for c in CONTACT_COLOURS}
+    areas = {c: 0.0 for c in CONTACT_COLOURS}
     for geom, cls, owners in regions:
         counts[cls] += 1
         is_mesh = isinstance(geom, tuple)
@@ -192,13 +194,13 @@ def render_contacts(parts, contacts, path, *, translations=None, fraction: float
             shifts = [offsets[i] for i in owners]
         for off in shifts:
             if is_mesh:
-                scene.add_mesh(PartMesh(geom[0] + off, geom[1], CONTACT_COLORS[cls], cls), on_top=True)
+                scene.add_mesh(PartMesh(geom[0] + off, geom[1], color=CONTACT_COLOURS[cls], label=cls), on_top=True)
             else:
-                scene.add_polygon(geom + off, CONTACT_COLORS[cls])
+                scene.add_polygon(geom + off, CONTACT_COLOURS[cls])
     y = 14
-    for cls in reversed(list(CONTACT_COLORS)):
+    for cls in reversed(list(CONTACT_COLOURS)):
         scene.add_text(f"{cls}: {counts[cls]} regions, {areas[cls]:.0f} mm\u00b2", 14, y, size=18,
-                       color=CONTACT_COLORS[cls], bold=True)
+                       color=CONTACT_COLOURS[cls], bold=True)
         y += 26
     _title(scene, title, height)
     if view is None and translations is not None:

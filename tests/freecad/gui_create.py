@@ -16,7 +16,9 @@ import traceback
 
 import FreeCAD
 import FreeCADGui
-from PySide2 import QtCore, QtGui, QtWidgets
+from PySide import QtCore, QtGui  # FreeCAD's shim: its QtGui holds the widgets too
+
+QtWidgets = QtGui
 
 OUT = os.environ.get("COORDASM_GUI_OUT") or tempfile.mkdtemp(prefix="coordasm_gui_")
 RESULT = {"steps": [], "ok": False, "out": OUT}

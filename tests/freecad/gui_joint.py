@@ -15,7 +15,7 @@ import traceback
 
 import FreeCAD
 import FreeCADGui
-from PySide2 import QtCore, QtWidgets
+from PySide import QtCore, QtGui as QtWidgets  # FreeCAD's shim: its QtGui holds the widgets too
 
 OUT = os.environ.get("COORDASM_GUI_OUT") or tempfile.mkdtemp(prefix="coordasm_gui_")
 RESULT = {"steps": [], "ok": False}
