@@ -1,5 +1,5 @@
 # The two commands of the README: `make demo` (set up, then run the default job) and `make test`.
-.PHONY: setup demo test test-core bench freecad-install freecad-uninstall
+.PHONY: setup demo test lint test-core bench freecad-install freecad-uninstall
 
 setup:
 	@bash scripts/setup.sh
@@ -9,6 +9,13 @@ demo: setup
 
 test: setup
 	.venv/bin/python -m pytest -q tests
+
+# Style, dead code and the public API's types (config in pyproject.toml; tools pinned in requirements-dev.txt).
+lint: setup
+	.venv/bin/ruff check .
+	.venv/bin/ruff format --check .
+	.venv/bin/vulture
+	.venv/bin/mypy
 
 bench: setup
 	.venv/bin/python bench/bench_verify.py

@@ -18,7 +18,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from core.realize import realize  # noqa: E402
-from core.realize.example_model import example_model  # noqa: E402
+from tests.example_model import example_model  # noqa: E402
 from core.shapes import builtin_shape  # noqa: E402
 
 CASES = [("sphere", 4), ("sphere", 6), ("sphere", 9), ("sphere", 12), ("sphere", 15), ("torus", 4), ("torus", 6),

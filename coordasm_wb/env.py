@@ -33,7 +33,6 @@ class EnvState:
     venv: str | None = None
     venv_source: str = ""            # "environment", "preference" or "checkout"
     site_packages: str | None = None
-    added_paths: list[str] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
 
     @property
@@ -128,7 +127,7 @@ def setup(force: bool = False) -> EnvState:
             f"{sys.version_info.major}.{sys.version_info.minor} (build it from /usr/bin/python3)")
     else:
         state.site_packages = sp
-        state.added_paths = insert_site_packages(sp)
+        insert_site_packages(sp)
     if checkout not in [os.path.realpath(p) for p in sys.path if p]:
         # plain `import coordasm_wb` from another place (e.g. an editable install): make core importable
         sys.path.insert(0, checkout)

@@ -2,6 +2,7 @@
 naming the argument, never a bare TypeError or ValueError from deep inside a stage."""
 from __future__ import annotations
 
+import math
 import numbers
 from typing import Any
 
@@ -23,9 +24,10 @@ def number(name: str, value: Any) -> float:
 
 def whole(name: str, value: Any) -> int:
     """A whole number (an int, or a float with no fraction), not a bool."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or float(value) != int(value):
+    if (isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value)
+            or float(value) != math.trunc(value)):  # NaN and inf are no whole numbers (int() would raise)
         raise ArgumentTypeError(f"{name} must be a whole number, got {type(value).__name__} {value!r}")
-    return int(value)
+    return int(math.trunc(value))
 
 
 def directions(value: Any) -> np.ndarray:

@@ -169,7 +169,7 @@ def resolve_directions(directions=None, preset: str | None = None, parts: int | 
                          "count (--parts K)")
     if directions is not None:
         d = api_args.directions(directions)
-        source = {"kind": "explicit"}
+        source: dict[str, Any] = {"kind": "explicit"}
     else:
         from core.kinematic_design.presets import preset_directions
 
@@ -215,7 +215,7 @@ def _accept(final, nominal, real, clearance: float, fillet: float, rounds: bool 
       analyse curved contacts; then the verdict on the planar contacts is used, and only if the nominal
       parts pass as well.
     * With a clearance the nominal parts (no clearance, no fillets) must pass too: contacts are judged on
-      the nominal geometry (DESIGN.md section 4.4).
+      the nominal geometry (docs/design.md section 4.4, "Realization").
     * The realization's finite-motion check (parts never collide along the path), when it ran, must pass.
     * Rounds (cnc3's rounded teeth, or fillets with a clearance) are verified on the planar contacts
       (`_skip_curved`): a tooth round and its pocket's are offsets of each other, C apart (touching at

@@ -8,8 +8,8 @@ Every builder returns `Built(solids, directions, expected)`:
               (unique_coordinate_motion, unique, coordinate, dof, matches_directions) plus
               "unsupported" (bool: touching curved faces must be reported).
 
-The "teeth" assemblies follow DESIGN.md section 4 by hand: cones F_i around C from plane splits,
-rectangular prism teeth on the cone planes Pi_ij swept into the neighbour (side walls contain
+The "teeth" assemblies follow docs/design.md section 4.2 ("Interface model") by hand: cones F_i around C
+from plane splits, rectangular prism teeth on the cone planes Pi_ij swept into the neighbour (side walls contain
 n_ij, so they slide under t_i - t_j), G_i = (F_i + own teeth) - neighbours' teeth, part = shape & G_i.
 
 Why the key variants lose uniqueness (pair locks: with one tooth, the relative motion of i and j is

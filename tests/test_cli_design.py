@@ -173,4 +173,8 @@ def test_core_design_api_stays_callable_after_stage_imports():
     result = core.design("sphere", preset="planar3", stage="kinematic")
     assert result.valid and result.stage == "kinematic" and result.parts == []
     assert result.record["contact_graph"] == [[0, 1], [0, 2], [1, 2]]
-    assert callable(core.verify)
+    import build123d as bd
+
+    # a box resting on a box: free to lift and to slide, so not in deadlock and not unique
+    report = core.verify([bd.Box(10, 10, 10), bd.Pos(0, 0, 10) * bd.Box(10, 10, 10)])
+    assert not report.deadlock and not report.unique_coordinate_motion

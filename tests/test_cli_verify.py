@@ -105,7 +105,7 @@ def test_bad_input_single_part(tmp_path, capsys):
 ])
 def test_bad_directions(peg_step, tmp_path, capsys, dirs, needle):
     p = tmp_path / "d.json"
-    p.write_text(json.dumps({"directions": dirs}).replace("NaN", "NaN"))
+    p.write_text(json.dumps({"directions": dirs}))  # a NaN is written as the bare token NaN
     _one_line_error(*run(["verify", str(peg_step), "--directions", str(p)], capsys)[::2], needle)
 
 

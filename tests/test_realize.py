@@ -1,6 +1,6 @@
 """Realization: exact parts that tile the shape, fabrication checks, clearance, fillets, finite motion.
 
-Models are built by hand (core.realize.example_model: ridge teeth fitted into their half-slabs),
+Models are built by hand (tests/example_model.py: ridge teeth fitted into their half-slabs),
 so these tests do not depend on the kinematic search.
 """
 from __future__ import annotations
@@ -15,7 +15,7 @@ from core.errors import InputError
 from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
 from core.realize import RealizationError, realize
-from core.realize.example_model import example_model
+from tests.example_model import example_model
 from core.realize.fabrication import plane_key_faces, small_dihedrals
 from core.realize.fillet import fillet_part, outer_cut_edges
 from core.realize.gaps import mating_gaps

@@ -22,10 +22,6 @@ def selected_assembly():
     return None
 
 
-def has_document() -> bool:
-    return FreeCAD.ActiveDocument is not None
-
-
 def show_error(title: str, exc: BaseException) -> None:
     """A message box in the GUI and the same line in the report view; the traceback goes to the log."""
     import traceback

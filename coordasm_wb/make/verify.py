@@ -63,8 +63,8 @@ def verify(objects, directions=None, gap: float | None = None, color: bool = Tru
     gap:        mm, faces this far apart still count as in contact; default: the assembly's Clearance (its
                 mating faces are that far apart), 0 for loose parts.
     color:      in the GUI, colour each part's faces sliding / separating / blocking (core.colours.CONTACT_COLOURS).
-    Returns core.verify's report as a dict (DESIGN.md section 5) plus "face_classes": {object name: [class per
-    face]} and "objects": the part object names in part order.
+    Returns core.verify's report as a dict (docs/design.md section 5, "Interfaces other tools depend on")
+    plus "face_classes": {object name: [class per face]} and "objects": the part object names in part order.
     """
     from coordasm_wb import env
 

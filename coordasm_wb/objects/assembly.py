@@ -18,7 +18,6 @@ from coordasm_wb.objects.process import process_kwargs
 from coordasm_wb.objects import properties
 
 TYPE = "CoordAsm::CoordinateMotionAssembly"
-PART_TYPE = "CoordAsm::Part"
 
 
 class CoordinateMotionAssembly:

@@ -1,7 +1,6 @@
 """View provider of the coordinate-motion assembly (kept in saved GUI files: keep the path stable)."""
 from __future__ import annotations
 
-import FreeCAD
 import FreeCADGui
 
 from coordasm_wb import resources
@@ -124,11 +123,3 @@ def set_face_colors(obj, colors) -> None:
     vo.DiffuseColor = [tuple(c)[:3] + (0.0,) for c in colors]
 
 
-def reset_face_colors(obj) -> None:
-    vo = obj.ViewObject
-    if vo is None:
-        return
-    base = tuple(getattr(obj, "CoordAsmColor", vo.ShapeColor))[:3]
-    vo.ShapeColor = base
-    vo.DiffuseColor = [base + (0.0,)] * max(1, len(obj.Shape.Faces))
-    FreeCAD.Console.PrintLog(f"CoordAsm: colours of {obj.Label} reset\n")

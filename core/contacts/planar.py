@@ -53,15 +53,13 @@ class ContactDetection:
     unsupported: one dict per pair of touching faces of different parts where at least one is
                  curved: part_i, part_j, surface_i, surface_j (type names), location [3], distance.
     tolerances:  the tolerances used.
-    n_faces, n_planar_faces: face counts; timings: seconds per stage.
+    timings:     seconds per stage.
     """
 
     contacts: PointContacts
     regions: list[dict[str, Any]]
     unsupported: list[dict[str, Any]]
     tolerances: ContactTolerances
-    n_faces: int = 0
-    n_planar_faces: int = 0
     timings: dict[str, float] = field(default_factory=dict)
 
     def pair_counts(self) -> dict[tuple[int, int], int]:

@@ -31,5 +31,3 @@ def read_directions(path: str | Path) -> np.ndarray:
     return d
 
 
-def write_directions(path: str | Path, directions) -> None:
-    Path(path).write_text(json.dumps({"directions": np.asarray(directions, dtype=float).tolist()}, indent=1))

@@ -1,8 +1,8 @@
 """Triangle meshes (STL, OBJ, PLY) in: repair what is safe, refuse the rest, decimate, make a B-rep solid.
 
-Scans are rarely clean (DESIGN.md section 4.5): the Stanford bunny has five holes in its base, OBJ files
-exported with texture seams repeat every seam vertex, some exporters write duplicate triangles.  What we
-repair, because the repaired surface is the one the user meant:
+Scans are rarely clean (docs/design.md section 4.5, "Mesh inputs"): the Stanford bunny has five holes in its
+base, OBJ files exported with texture seams repeat every seam vertex, some exporters write duplicate triangles.
+What we repair, because the repaired surface is the one the user meant:
 
 * vertices at the same position (relative tolerance 1e-9 of the bounding-box diagonal) are merged,
 * triangles that repeat a vertex, duplicate triangles and unreferenced vertices are dropped,
@@ -17,8 +17,8 @@ and a self-intersecting surface (triangles crossing each other; coplanar overlap
 
 Then the mesh is simplified to about `max_faces` triangles (core.io.mesh_simplify: two quadric simplifiers,
 less simplification, the full mesh; each candidate closed, uncrossed and within 0.2 % Hausdorff distance) so
-that the OCCT booleans of the realization stay fast and reliable (DESIGN.md section 8: they fail silently at
-70k faces); the full surface is kept for the mesh outputs (core.io.mesh_parts).  The simplified copy is
+that the OCCT booleans of the realization stay fast and reliable (docs/design.md section 8, "Booleans": they
+fail silently at 70k faces); the full surface is kept for the mesh outputs (core.io.mesh_parts).  The simplified copy is
 converted to one build123d Solid with BRepBuilderAPI_MakeShapeOnMesh (one planar face per triangle, shared
 edges).  The solid's volume is checked against the mesh volume.
 

@@ -3,7 +3,7 @@
 The search (core.kinematic_design.search) finds small teeth that lie wholly inside the shape.  Their
 sliding walls are small, so the joints are weak.  `grow_designs` then enlarges every tooth of the
 given designs, and adds more teeth (up to max_faces per pair) from the search's pools where they fit
-without overlap.  Rules (DESIGN.md section 4; tiling and non-blocking stay exact):
+without overlap.  Rules (docs/design.md section 4.2 "Interface model"; tiling and non-blocking stay exact):
 
 * Buildable: all 8 prism vertices stay in the non-owner's half slab with the pair's junction margin
   tau (the analytic test of DesignContext.fit, exact for a convex prism); the rectangle may grow

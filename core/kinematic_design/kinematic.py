@@ -3,7 +3,7 @@
     result = design_kinematic(shape, directions, max_faces=3, seed=0, mode="fast", protect=None,
                               sphere=None, n_candidates=3, time_limit=None)
 
-Construction (DESIGN.md section 4, "teeth"): cones F_i around the reference-sphere centre C; every
+Construction (docs/design.md sections 4.1-4.3, "teeth"): cones F_i around the reference-sphere centre C; every
 neighbouring pair (i, j) meets on the cone plane Pi_ij and gets up to max_faces teeth, convex prisms
 over rectangles in Pi_ij swept into the non-owner's cone (see core.kinematic_design.teeth).  Tooth side walls
 contain n_ij and slide (they are the paper's sliding faces, the rectangle's in-plane angle its theta);
@@ -67,7 +67,6 @@ Bad input raises InputError; a request that cannot be met returns valid=False wi
 """
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -161,10 +160,6 @@ class KinematicResult:
             timings=dict(d.get("timings", {})), mode=d.get("mode", "fast"), max_faces=int(d.get("max_faces", 3)),
             margin=d.get("margin"), contact_graph=[list(p) for p in d.get("contact_graph", [])],
             protected=dict(d.get("protected", {})), inputs=dict(d.get("inputs", {})), thin=dict(d.get("thin", {})))
-
-    def to_json(self, **kw) -> str:
-        return json.dumps(self.to_dict(), **kw)
-
 
 # --------------------------------------------------------------------------- input handling
 def _directions(directions) -> np.ndarray:
@@ -404,7 +399,6 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
     if checked:   # the smallest margin of the pairs the chosen design has teeth on
         used = np.unique(checked[0][0].batch.pair)
         margin = float(ctx.pair_tau[used].min()) if len(used) else float(tau0)
-    valid_c = [c for c in found if c.valid]
     t_all = time.perf_counter() - t1
     if t_kin is None:
         t_kin = t_all

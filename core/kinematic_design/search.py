@@ -1,7 +1,7 @@
 """The kinematic search on tooth proxies: a fast default and the paper's differential evolution.
 
-Validity (DESIGN.md section 8, paper Prop. 3.3): the sliding rows B_s of all wall proxies, which have
-the target motion Y* in their null space by construction, must have rank ncols - 1 and admit
+Validity (docs/design.md sections 3 "Unique motion" and 4.3, paper Prop. 3.3): the sliding rows B_s of all
+wall proxies, which have the target motion Y* in their null space by construction, must have rank ncols - 1 and admit
 y >= 1 with B_s^T y = 0 (`core.kinematics.lp.sliding_lock_test`).  Caps and cone planes separate.
 
 Fast mode ("fast"): pairs decouple.  One tooth alone is a prismatic joint between its two parts
@@ -411,7 +411,7 @@ class DEProblem:
         try:
             e_lp = max_opening(proj).value
         except LPFailure:
-            # HiGHS sometimes ends with an unknown status and no objective (DESIGN.md section 8):
+            # HiGHS sometimes ends with an unknown status and no objective (docs/design.md section 8, "LPs"):
             # count it as the worst LP value, so this individual is simply not valid
             self.lp_failures += 1
             e_lp = float(len(proj))

@@ -13,7 +13,7 @@ Fitting (all vectorized over many teeth):
 * the base rectangle is shrunk (never grown) so its corners stay >= tau from every other cone plane
   of the non-owner (the junction rays where three parts meet stay plain cone faces);
 * the depth is clipped to the half slab of the non-owner: for a base corner b and every other plane
-  Pi_qk of the non-owner q, s <= (g_k(b) - tau) / (1 - w . m_qk)  (DESIGN.md section 4), so all 8
+  Pi_qk of the non-owner q, s <= (g_k(b) - tau) / (1 - w . m_qk)  (docs/design.md 4.2, "The medial slab"), so all 8
   vertices lie in the half slab with margin tau (exact, the prism being convex);
 * the 8 prism vertices must be >= tau inside the shape and the 16 proxy corners >= tau / 2 inside:
   every proxy corner is then a genuine point of the realized contact between owner and non-owner.
@@ -57,8 +57,8 @@ class PairFrame:
     phi0: float
     phi1: float
     phis: np.ndarray            # sample angles along the arc
-    rho_exit: np.ndarray        # distance from C to the shape's surface along r(phi) at those angles
-    length: float               # characteristic size of the pair: median rho_exit (mm)
+    length: float               # characteristic size of the pair: the median distance from C to the
+                                # shape's surface along r(phi) at those angles (mm)
     intervals: list = None      # per angle: (m, 2) array of [rho_in, rho_out] where the ray is inside the shape
 
 
@@ -132,7 +132,7 @@ class DesignContext:
             dirs = np.cos(phis)[:, None] * u + np.sin(phis)[:, None] * v
             ivals = ray_intervals(probe, self.center, dirs)
             rho = np.array([iv[0, 1] if len(iv) else 0.0 for iv in ivals])
-            frames.append(PairFrame(idx, i, j, partition.pair_normal(i, j), u, v, p0, p1, phis, rho,
+            frames.append(PairFrame(idx, i, j, partition.pair_normal(i, j), u, v, p0, p1, phis,
                                     float(np.median(rho)), ivals))
         self.frames = frames
         # padded slab constraints: [pair, side] -> inward unit normals m_qk of the non-owner q's other planes
@@ -186,18 +186,6 @@ class DesignContext:
 
     def non_owner_of(self, pair: np.ndarray, side: np.ndarray) -> np.ndarray:
         return self.owner[pair, 1 - side]
-
-    def rho_exit_at(self, pair: np.ndarray, phi: np.ndarray) -> np.ndarray:
-        out = np.empty(len(pair))
-        for p in np.unique(pair):
-            sel = pair == p
-            f = self.frames[p]
-            if f.phi1 - f.phi0 >= 2 * np.pi - 1e-9:
-                out[sel] = np.interp(phi[sel], np.append(f.phis, f.phis[0] + 2 * np.pi),
-                                     np.append(f.rho_exit, f.rho_exit[0]), period=2 * np.pi)
-            else:
-                out[sel] = np.interp(phi[sel], f.phis, f.rho_exit)
-        return out
 
     # ----------------------------------------------------------------- teeth
     def tooth_axes(self, pair, phi, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -310,14 +298,6 @@ class DesignContext:
         pts = (b.center[:, None, None, :] + (offset[:, :, None] * axis)[:, :, None, :]
                + along[..., None] * other[:, :, None, :] + (sweep[:, None, :, None] * b.sweep[:, None, None, :]))
         return pts.reshape(len(b), 16, 3), np.repeat(np.stack([-au, au, -av, av], axis=1), 4, axis=1)
-
-    def cap_proxies(self, b: TeethBatch) -> tuple[np.ndarray, np.ndarray]:
-        """(S, 4, 3) inset cap corners and (S, 4, 3) normals (from the non-owner into the owner: -sweep)."""
-        hu, hv = (1 - PROXY_INSET) * b.half_u, (1 - PROXY_INSET) * b.half_v
-        pts = (b.center[:, None, :] + _SIGNS[None, :, 0:1] * (hu[:, None] * b.axis_u)[:, None, :]
-               + _SIGNS[None, :, 1:2] * (hv[:, None] * b.axis_v)[:, None, :]
-               + (b.depth[:, None] * b.sweep)[:, None, :])
-        return pts, np.repeat(-b.sweep[:, None, :], 4, axis=1)
 
     def check_shape(self, b: TeethBatch) -> TeethBatch:
         """Vertices >= tau inside the shape, proxy corners >= tau / 2 inside; sets ok and adds violation.

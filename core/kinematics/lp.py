@@ -7,7 +7,8 @@
   round-off (STEP write/read tilts planes by ~1e-10), which make the exact LP report deadlock.
 * `gordan_certificate`: an LP-independent proof of deadlock: lambda >= 1 with B^T lambda = 0.
   With full column rank, {Y : B.Y >= 0} = {0} exactly when such a lambda exists (Gordan/Stiemke).
-* `sliding_lock_test`: the validity test of the kinematic search on sliding rows (DESIGN.md 8).
+* `sliding_lock_test`: the validity test of the kinematic search on sliding rows (docs/design.md section 8,
+  "Measured facts the code relies on").
 """
 from __future__ import annotations
 
@@ -52,8 +53,8 @@ def max_opening(rows: np.ndarray, slack: float = SLACK) -> OpeningResult:
     """Find a motion that opens every row any motion can open (the optimum of paper Eq. 4).
 
     Eq. 4 as written has one variable t per row; with 10^4 rows that LP takes tens of seconds.
-    The same set is found by a few LPs in the n motion variables only (DESIGN.md 8: "max (sum of
-    rows).Y s.t. 0 <= B.Y <= 1", with a box on Y instead of the cap): each round maximises the
+    The same set is found by a few LPs in the n motion variables only (docs/design.md section 8,
+    "Measured facts": "max (sum of rows) . Y s.t. 0 <= B Y <= 1", with a box on Y instead of the cap): each round maximises the
     total opening of the rows not yet opened, keeping every row >= -slack; rows it opens join the
     opened set; it stops when a round opens nothing.  The motions of the rounds are combined with weights that keep earlier rows
     open, so the result opens all of them at once (a point of the relative interior).

@@ -1,6 +1,6 @@
 """The interface model: plain data shared by kinematic design, realization and the workbench.
 
-Geometry of the construction (DESIGN.md section 4):
+Geometry of the construction (docs/design.md sections 4.1 "Initialisation" and 4.2 "Interface model"):
 
 * Parts have disassembly directions t_i.  Space is cut into cones
   F_i = {x : (t_i - t_j) . (x - C) >= 0 for all j} around the reference-sphere centre C.

@@ -115,7 +115,6 @@ class ShapeProbe:
         self._tri = tri
         self._normals = cross / area2[:, None]
         self._pseudo = self._pseudo_normals(v, f, self._normals)
-        self._area = 0.5 * area2
         self.volume = vol6 / 6.0
         # volume centroid: sum of tetra (origin, a, b, c) centroids weighted by signed volume
         tv = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) / 6.0
@@ -247,9 +246,6 @@ class ShapeProbe:
         edt[inb] = self._edt[c[:, 0], c[:, 1], c[:, 2]]
         return label, edt
 
-    def _grid_sign(self, p: np.ndarray) -> np.ndarray:
-        return self._voxel(p)[0]
-
     @staticmethod
     def from_solid(solid: Any, tolerance: float | None = None, angular_tolerance: float = 0.2) -> "ShapeProbe":
         """Tessellate a build123d Solid/Shape (tolerance default: 1e-3 of its bounding-box diagonal)."""
@@ -368,30 +364,6 @@ class ShapeProbe:
     def contains(self, points, margin: float = 0.0) -> np.ndarray:
         """True for points at least `margin` (mm) inside the shape."""
         return self.signed_distance(points, cap=max(2 * margin, self._cell)) <= -margin
-
-    def ray_exit(self, origin, directions, max_length: float | None = None) -> np.ndarray:
-        """Distance (mm) from an inside origin along each unit direction to where the ray first leaves the shape.
-
-        Sphere tracing on the signed distance; accurate to about 1e-4 of the diagonal.
-        """
-        o = np.asarray(origin, dtype=float).reshape(3)
-        d = np.asarray(directions, dtype=float).reshape(-1, 3)
-        d = d / np.linalg.norm(d, axis=1, keepdims=True)
-        limit = 2 * self.diagonal if max_length is None else float(max_length)
-        s = np.zeros(len(d))
-        active = np.ones(len(d), dtype=bool)
-        step_min = 1e-4 * self.diagonal
-        for _ in range(200):
-            if not active.any():
-                break
-            sd = self.signed_distance(o + s[active, None] * d[active], cap=self._cell)
-            inside = sd < 0
-            step = np.maximum(-sd, step_min)
-            idx = np.nonzero(active)[0]
-            s[idx[inside]] += step[inside]
-            active[idx[~inside]] = False
-            active &= s < limit
-        return np.minimum(s, limit)
 
     def to_dict(self) -> dict[str, Any]:
         return {"n_triangles": self.n_triangles, "volume": self.volume, "centroid": self.centroid.tolist(),

@@ -2,7 +2,7 @@
 
 Each returns a build123d Compound of the result's solids (possibly empty) and a warning flag.
 A builder that is not done raises BooleanFailure.  OCCT warnings (BOPAlgo_AlertSolidBuilderUnusedFaces,
-the silent failure of DESIGN.md section 8) are not reachable through OCP 7.9's bindings, so callers
+the silent failure of docs/design.md section 8, "Booleans") are not reachable through OCP 7.9's bindings, so callers
 must check volumes and solid counts after every boolean.
 """
 from __future__ import annotations

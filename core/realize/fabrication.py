@@ -157,7 +157,3 @@ def small_dihedrals(part: bd.Shape, is_cut: list[bool], min_deg: float) -> list[
     return out
 
 
-def min_dihedral(part: bd.Shape, is_cut: list[bool]) -> float:
-    """The smallest interior angle (deg) between adjacent planar cut faces (360 if none)."""
-    found = small_dihedrals(part, is_cut, 360.0)
-    return min((d["angle_deg"] for d in found), default=360.0)

@@ -2,7 +2,7 @@
 
 Edges rounded: where a cut (interface) face meets the shape's outer surface.  Rounding those
 only removes material at the outside, so no new collision can appear and the contact faces stay
-planar.  A failing OCCT fillet can take ~30 s (DESIGN.md section 8), which is why each attempt
+planar.  A failing OCCT fillet can take ~30 s (docs/design.md section 8, "Fillets"), which is why each attempt
 runs in a forked child process that is killed at the limit.  Order: all edges at r (all parts at
 once), all at r/2 where OCCT failed, then edge by edge at r/2 while the stage's time budget lasts;
 edges that fail every try (or get no time) are reported as skipped.  After a fillet the part

@@ -1,8 +1,8 @@
-"""Primitive regions G_i that tile space (DESIGN.md section 4 item 4), with the clearance built in.
+"""Primitive regions G_i that tile space (docs/design.md section 4.4, "Realization"), with the clearance built in.
 
 G_i = (F_i  union  teeth owned by i)  minus  teeth owned by i's neighbours, bounded by a box B
 around the shape.  With clearance c every mating plane is moved back by c/2 before any boolean
-(DESIGN.md section 8: this gives exact parallel gaps):
+(docs/design.md section 8, "Clearance": this gives exact parallel gaps):
 
 * cone:  F_i^c = B  intersect  {x : n_ik . (x - C) >= c/2 for every neighbour k} (signs so F_i is +);
 * own tooth (kept by its owner): side walls and cap moved in by c/2, base reaching back to the
@@ -53,15 +53,6 @@ def tooth_frame(pair: PairInterface, tooth: Tooth) -> ToothFrame:
     u = tooth.axis_u - (tooth.axis_u @ n) * n  # keep u in the plane even if the record is slightly off
     u /= np.linalg.norm(u)
     return ToothFrame(tooth.center, u, np.cross(n, u), w)
-
-
-def box_points(f: ToothFrame, hu: float, hv: float, s0: float, s1: float) -> np.ndarray:
-    """The 8 corners of {|u| <= hu, |v| <= hv, s0 <= s <= s1} in the tooth frame (mm)."""
-    pts = []
-    for s in (s0, s1):
-        for su, sv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-            pts.append(f.p0 + su * hu * f.u + sv * hv * f.v + s * f.w)
-    return np.array(pts)
 
 
 def iter_teeth(model: InterfaceModel):
@@ -161,20 +152,6 @@ def _rounded_prism(f: ToothFrame, hu: float, hv: float, s0: float, s1: float, r:
         wire.Add(BRepBuilderAPI_MakeEdge(pnt(*p1), pnt(*arcs[(k + 1) % 4][0])).Edge())
     face = BRepBuilderAPI_MakeFace(wire.Wire(), True).Face()
     return bd.Solid(BRepPrimAPI_MakePrism(face, gp_Vec(*map(float, (s1 - s0) * f.w))).Shape())
-
-
-def owner_prism_points(pair: PairInterface, tooth: Tooth, clearance: float) -> np.ndarray:
-    """The part of the tooth its owner keeps: shrunk by c/2, base at the owner's shifted plane."""
-    f = tooth_frame(pair, tooth)
-    h = clearance / 2
-    return box_points(f, tooth.half_u - h, tooth.half_v - h, -h, tooth.depth - h)
-
-
-def hole_prism_points(pair: PairInterface, tooth: Tooth, clearance: float, base_extension: float) -> np.ndarray:
-    """The hole cut from the non-owner: grown by c/2, base pushed back into the owner's side."""
-    f = tooth_frame(pair, tooth)
-    h = clearance / 2
-    return box_points(f, tooth.half_u + h, tooth.half_v + h, -base_extension, tooth.depth + h)
 
 
 @dataclass

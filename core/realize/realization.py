@@ -1,6 +1,6 @@
 """realize(shape, model) -> Realization: exact build123d parts from an InterfaceModel.
 
-Stages (DESIGN.md section 4 item 4), each recorded in Realization.checks and .timings:
+Stages (docs/design.md section 4.4, "Realization"), each recorded in Realization.checks and .timings:
  1. teeth   : tooth checks and repairs on the model (half-slab, thickness, spacing)   [teeth.py]
  2. nominal : primitives G_i (clearance 0), part_i = shape & G_i, tiling check.  The shape is cut
               once by the G_i's glued boundary faces (booleans.split_by_faces); a split that fails
@@ -28,7 +28,6 @@ import build123d as bd
 import numpy as np
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.BRepClass3d import BRepClass3d_SolidClassifier
-from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.TopAbs import TopAbs_IN
 from OCP.gp import gp_Pnt
 
@@ -76,14 +75,6 @@ class Realization:
                 "checks": self.checks, "timings": self.timings,
                 "part_volumes": [float(p.volume) for p in self.parts],
                 "nominal_part_volumes": [float(p.volume) for p in self.nominal_parts]}
-
-
-def _dist(a: bd.Shape, b: bd.Shape) -> float:
-    ext = BRepExtrema_DistShapeShape(a.wrapped, b.wrapped)
-    ext.Perform()
-    if not ext.IsDone():
-        raise BooleanFailure("BRepExtrema distance failed")
-    return float(ext.Value())
 
 
 def translated(model: InterfaceModel, offset: np.ndarray) -> InterfaceModel:

@@ -1,8 +1,8 @@
 """Checks and repairs of the teeth of an InterfaceModel before any geometry is built.
 
 A tooth owned by o on the pair (o, q) is a convex prism reaching into F_q.  It is sound when
-* it lies in the half-slab of Pi_oq inside F_q (else it pokes into a third part: DESIGN.md
-  section 4 measured 8-9 % lost volume and blocking faces without this), with a margin m:
+* it lies in the half-slab of Pi_oq inside F_q (else it pokes into a third part: docs/design.md
+  section 4.2, "The medial slab": measured 8-9 % lost volume and blocking faces without this), with a margin m:
   every vertex is >= m from the other cone planes of F_q and >= m nearer Pi_oq than them;
   convexity makes the vertex test exact;
 * it is not thin: both widths and the depth >= tau (plus the clearance, which it loses);

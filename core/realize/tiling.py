@@ -1,6 +1,6 @@
 """Tiling checks on realized parts: volumes add up, parts do not overlap, each is one sound solid.
 
-OCCT booleans can fail silently (DESIGN.md section 8: empty Commons that still pass BRepCheck,
+OCCT booleans can fail silently (docs/design.md section 8, "Booleans": empty Commons that still pass BRepCheck,
 merged parts), so these run after every split.  Volumes in mm^3.
 """
 from __future__ import annotations
@@ -269,7 +269,7 @@ def mesh_overlaps(parts: list[bd.Shape], meshes=None) -> dict[tuple[int, int], f
 def tiling_check(parts: list[bd.Shape], shape_volume: float, *, expect_full: bool = True,
                  rel_tol: float = 1e-6, exact_overlap: bool = False, meshes=None,
                  measured: dict | None = None) -> dict:
-    """The numbers and verdicts of the tiling conditions (DESIGN.md section 4 item 4).
+    """The numbers and verdicts of the tiling conditions (docs/design.md section 4.4, "Realization").
 
     expect_full: parts should fill the shape (no clearance); with a clearance only "not more" holds.
     exact_overlap: measure overlaps with one OCCT general fuse (exact, slow on tori) instead of

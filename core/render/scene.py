@@ -217,10 +217,6 @@ class Scene:
         """Points (n, 3) that outline everything added (mesh vertices, arrow ends, polygon corners)."""
         return np.vstack(self._bounds_pts)
 
-    def content_bounds(self) -> np.ndarray:
-        pts = self.content_points()
-        return np.vstack([pts.min(0), pts.max(0)])
-
     def frame(self, points=None, view=DEFAULT_VIEW, up=DEFAULT_UP, margin: float = 1.1) -> None:
         """Parallel projection from `view` fitting `points` (n, 3) (default: all content) tightly on screen."""
         pts = self.content_points() if points is None else np.asarray(points, float).reshape(-1, 3)

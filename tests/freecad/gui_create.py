@@ -170,6 +170,16 @@ def run():
     if not all(n >= 2 for n in diffuse.values()):
         raise AssertionError(f"verify should colour contact faces on every part: {diffuse}")
     import coordasm_wb
+    from core.colours import CONTACT_COLOURS, NO_CONTACT
+
+    # the workbench paints each class in core.colours' colour, the one core's pictures use
+    classes = coordasm_wb.verify([asm], color=False)["face_classes"]
+    for o in asm.Group:
+        for f, (cls, got) in enumerate(zip(classes[o.Name], o.ViewObject.DiffuseColor)):
+            want = NO_CONTACT if cls == "none" else CONTACT_COLOURS[cls]
+            if max(abs(a - b) for a, b in zip(got[:3], want)) > 1.5 / 255:
+                raise AssertionError(f"{o.Label} face {f + 1} ({cls}): colour {got[:3]}, expected {want}")
+    log("verify colours match core.colours for every face")
 
     coordasm_wb.explode(asm, 0.35)  # apart, so the coloured contact faces are visible
     FreeCADGui.SendMsgToActiveView("ViewFit")

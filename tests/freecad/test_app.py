@@ -64,7 +64,7 @@ class TestEnvironment(Timed):
         try:
             preferences.set("VenvPath", "/nonexistent/pref-venv")
             path, source = env.candidate_venv()
-            self.assertEqual((path, "preference"), (path, source.split()[0]))
+            self.assertEqual(source.split()[0], "preference")
             self.assertEqual(path, "/nonexistent/pref-venv")
             os.environ[env.ENV_VAR] = "/nonexistent/env-venv"
             state = env.setup(force=True)  # env var beats the preference
@@ -227,10 +227,10 @@ class TestAssembly(Timed):
         self.assertEqual({o.Name for o in self.doc.Objects}, names)
         self.doc.redo()
         self.assertEqual({o.Name for o in self.doc.Objects} - names, created)
-        for kid in parts_of(asm):
-            self.doc.removeObject(kid.Name)
-        self.doc.removeObject(asm.Name)
-        self.assertEqual({o.Name for o in self.doc.Objects}, names)
+        kids = [k.Name for k in parts_of(asm)]
+        self.assertEqual(len(kids), 3)
+        self.doc.removeObject(asm.Name)  # the object deletes its parts (no view provider headless)
+        self.assertEqual({o.Name for o in self.doc.Objects}, names, kids)
 
     def test_save_reopen_and_migrate(self):
         asm = self.asm
