@@ -10,6 +10,7 @@
   <url type="readme">https://github.com/coordasm/coordasm/blob/main/README.md</url>
   <icon>Resources/icons/CoordAsm_Workbench.svg</icon>
   <freecadmin>0.20.0</freecadmin>
+  <pythonmin>3.11</pythonmin>
   <content>
     <workbench>
       <name>CoordAsm</name>
@@ -17,6 +18,7 @@
       <subdirectory>./</subdirectory>
       <icon>Resources/icons/CoordAsm_Workbench.svg</icon>
       <freecadmin>0.20.0</freecadmin>
+      <pythonmin>3.11</pythonmin>
       <tag>assembly</tag>
       <tag>interlocking</tag>
       <tag>puzzle</tag>
