@@ -5,6 +5,7 @@ meshes, plane distances), so a wrong design cannot pass by agreeing with itself.
 """
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 from pathlib import Path
@@ -95,25 +96,34 @@ def test_clearance_with_fillet_rounds_edges_and_keeps_the_motion():
 
 def test_failed_candidates_trigger_a_kinematic_rerun(monkeypatch):
     """When every candidate of a search fails on the real geometry, the search runs again with another seed."""
+    import core.kinematic_design.kinematic as kinematic
     import core.realize as realize_pkg
     from core.pipeline import SEED_STRIDE
     from core.realize import RealizationError
 
-    real_realize = realize_pkg.realize
-    calls = []
+    real_search, real_realize = kinematic.design_kinematic, realize_pkg.realize
+    seeds: list[int] = []
 
-    def first_fails(*args, **kwargs):
-        calls.append(1)
-        if len(calls) == 1:
-            raise RealizationError("injected failure of the first candidate")
+    @functools.wraps(real_search)  # the pipeline passes each stage the options its signature names
+    def counted_search(*args, **kwargs):
+        seeds.append(kwargs["seed"])
+        return real_search(*args, **kwargs)
+
+    @functools.wraps(real_realize)
+    def first_search_fails(*args, **kwargs):
+        if len(seeds) == 1:
+            raise RealizationError("injected: every candidate of the first search fails")
         return real_realize(*args, **kwargs)
 
-    monkeypatch.setattr(realize_pkg, "realize", first_fails)
-    res = core.design("sphere", preset="planar3", max_candidates=1, kinematic_retries=1)
+    monkeypatch.setattr(kinematic, "design_kinematic", counted_search)
+    monkeypatch.setattr(realize_pkg, "realize", first_search_fails)
+    res = core.design("sphere", preset="planar3", kinematic_retries=1)
     assert res.valid, res.reason
+    assert seeds == [0, SEED_STRIDE]
     tried = res.record["candidates_tried"]
-    assert [t["seed"] for t in tried] == [0, SEED_STRIDE]
-    assert tried[0]["result"] == "realization failed" and tried[1]["result"] == "valid"
+    first = [t for t in tried if t["seed"] == 0]
+    assert first and all(t["reason"].startswith("injected") for t in first)
+    assert any(t["seed"] == SEED_STRIDE and t["result"] == "valid" for t in tried)
     assert len(res.record["kinematic_reruns"]) == 1
     assert core.verify(list(res.parts), directions=res.record["directions"]).unique_coordinate_motion
 

@@ -53,13 +53,14 @@ class ContactDetection:
     unsupported: one dict per pair of touching faces of different parts where at least one is
                  curved: part_i, part_j, surface_i, surface_j (type names), location [3], distance.
     tolerances:  the tolerances used.
-    timings:     seconds per stage.
+    n_faces:     face count; timings: seconds per stage.
     """
 
     contacts: PointContacts
     regions: list[dict[str, Any]]
     unsupported: list[dict[str, Any]]
     tolerances: ContactTolerances
+    n_faces: int = 0
     timings: dict[str, float] = field(default_factory=dict)
 
     def pair_counts(self) -> dict[tuple[int, int], int]:
@@ -139,6 +140,6 @@ def detect_contacts(solids, gap: float = 0.0, *, distance_rel: float = 1e-7, ang
     t3 = time.perf_counter()
     unsupported = touching_curved_faces(table, tol.distance + tol.gap) if curved else []
     t4 = time.perf_counter()
-    return ContactDetection(contacts, regions, unsupported, tol, len(table.faces), int(table.planar.sum()),
+    return ContactDetection(contacts, regions, unsupported, tol, len(table.faces),
                             {"faces": t1 - t0, "match": t2 - t1, "overlap": t3 - t2, "curved": t4 - t3,
                              "total": t4 - t0})
