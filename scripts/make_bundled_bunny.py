@@ -18,7 +18,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from core.io.mesh import boundary_edge_count, count_self_intersections, prepare_mesh, read_mesh, signed_volume  # noqa: E402
+from core.geometry.self_intersection import count_self_intersections  # noqa: E402
+from core.io.mesh import boundary_edge_count, prepare_mesh, read_mesh, signed_volume  # noqa: E402
 
 DEFAULT_SOURCE = ROOT.parent / "shared" / "data" / "meshes" / "stanford-bunny.obj"
 TARGET = ROOT / "Resources" / "examples" / "bunny.obj"

@@ -97,7 +97,7 @@ def _merged(v: np.ndarray, f: np.ndarray) -> Mesh:
 
 
 def _defect(v: np.ndarray, f: np.ndarray, check_self_intersection: bool) -> str | None:
-    from core.io.mesh import count_self_intersections
+    from core.geometry.self_intersection import count_self_intersections
 
     bad = closed_manifold_defect(f)
     if bad is None:
