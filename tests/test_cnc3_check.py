@@ -333,7 +333,7 @@ def test_a_ray_grazing_an_edge_along_a_wall_is_not_blocked():
     running up the wall touches the upper floor only on its edge: that is not a face in the way
     (candidate 0 of joint_l was rejected for 3 such samples at a pocket floor's edge)."""
     from core.fabrication.probes import RayCaster
-    from core.realize.topology import raw_faces
+    from core.geometry.topology import raw_faces
 
     step = box(-20, 20, -10, 10, -10, 0) + box(0, 20, -10, 10, 0, 10)
     caster = RayCaster(raw_faces(step), 100.0, 1e-6)

@@ -53,7 +53,7 @@ class ContactDetection:
     unsupported: one dict per pair of touching faces of different parts where at least one is
                  curved: part_i, part_j, surface_i, surface_j (type names), location [3], distance.
     tolerances:  the tolerances used.
-    n_faces, n_planar_faces: face counts; timings: seconds per stage.
+    n_faces:     face count; timings: seconds per stage.
     """
 
     contacts: PointContacts
@@ -61,7 +61,6 @@ class ContactDetection:
     unsupported: list[dict[str, Any]]
     tolerances: ContactTolerances
     n_faces: int = 0
-    n_planar_faces: int = 0
     timings: dict[str, float] = field(default_factory=dict)
 
     def pair_counts(self) -> dict[tuple[int, int], int]:
@@ -141,6 +140,6 @@ def detect_contacts(solids, gap: float = 0.0, *, distance_rel: float = 1e-7, ang
     t3 = time.perf_counter()
     unsupported = touching_curved_faces(table, tol.distance + tol.gap) if curved else []
     t4 = time.perf_counter()
-    return ContactDetection(contacts, regions, unsupported, tol, len(table.faces), int(table.planar.sum()),
+    return ContactDetection(contacts, regions, unsupported, tol, len(table.faces),
                             {"faces": t1 - t0, "match": t2 - t1, "overlap": t3 - t2, "curved": t4 - t3,
                              "total": t4 - t0})

@@ -3,7 +3,7 @@
     result = design_kinematic(shape, directions, max_faces=3, seed=0, mode="fast", protect=None,
                               sphere=None, n_candidates=3, time_limit=None)
 
-Construction (DESIGN.md section 4, "teeth"): cones F_i around the reference-sphere centre C; every
+Construction (docs/design.md sections 4.1-4.3, "teeth"): cones F_i around the reference-sphere centre C; every
 neighbouring pair (i, j) meets on the cone plane Pi_ij and gets up to max_faces teeth, convex prisms
 over rectangles in Pi_ij swept into the non-owner's cone (see core.kinematic_design.teeth).  Tooth side walls
 contain n_ij and slide (they are the paper's sliding faces, the rectangle's in-plane angle its theta);
@@ -71,7 +71,6 @@ Bad input raises InputError; a request that cannot be met returns valid=False wi
 """
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -93,6 +92,7 @@ from core.model.rigidity import translation_dof
 from core.model.interface import InterfaceModel, ReferenceSphere
 from core.model.shape_probe import ShapeProbe
 from core.model import sphere as sphere_rule
+from core.versions import versions
 
 TAU_FRACTION = 0.02            # fabrication thickness: 2 % of the bounding-box diagonal
 MARGIN_STEPS = (1.0, 0.5, 0.25)
@@ -148,7 +148,7 @@ class KinematicResult:
             "timings": dict(self.timings),
             "protected": self.protected,
             "thin": self.thin,
-            "versions": _versions(),
+            "versions": versions(("numpy", "scipy")),
         }
 
     @staticmethod
@@ -166,17 +166,6 @@ class KinematicResult:
             timings=dict(d.get("timings", {})), mode=d.get("mode", "fast"), max_faces=int(d.get("max_faces", 3)),
             margin=d.get("margin"), contact_graph=[list(p) for p in d.get("contact_graph", [])],
             protected=dict(d.get("protected", {})), inputs=dict(d.get("inputs", {})), thin=dict(d.get("thin", {})))
-
-    def to_json(self, **kw) -> str:
-        return json.dumps(self.to_dict(), **kw)
-
-
-def _versions() -> dict[str, str]:
-    import scipy
-
-    import core
-    return {"coordasm": core.__version__, "numpy": np.__version__, "scipy": scipy.__version__}
-
 
 # --------------------------------------------------------------------------- input handling
 def _directions(directions) -> np.ndarray:
@@ -204,11 +193,6 @@ def _sphere_override(sphere) -> tuple[Any, Any]:
         return sphere, None
     raise InputError("sphere override: give a ReferenceSphere, {'center': [x, y, z], 'radius': r}, "
                      "(center, radius) or a centre [x, y, z]")
-
-
-def rigidity_dof(partition) -> int:
-    """Translation DOF of the cone partition's contact graph (1 = rigid; core.model.rigidity)."""
-    return translation_dof(partition.directions, partition.pairs)
 
 
 def _choose_centre(probe: ShapeProbe, regions, directions) -> ReferenceSphere:
@@ -323,7 +307,7 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
                                graph, protected or {"areas": [], "total": 0.0, "crossing": False}, inputs,
                                thin or {})
 
-    dof = rigidity_dof(partition)
+    dof = translation_dof(partition.directions, partition.pairs)
     if dof != 1:
         return result(False, f"impossible: the contact graph of these directions is flexible ({dof} independent "
                              "translation motions keep every neighbour pair sliding along its own direction "
@@ -448,7 +432,6 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
     if checked:   # the smallest margin of the pairs the chosen design has teeth on
         used = np.unique(checked[0][0].batch.pair)
         margin = float(ctx.pair_tau[used].min()) if len(used) else float(tau0)
-    valid_c = [c for c in found if c.valid]
     t_all = time.perf_counter() - t1
     if t_kin is None:
         t_kin = t_all

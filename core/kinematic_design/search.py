@@ -1,7 +1,7 @@
 """The kinematic search on tooth proxies: a fast default and the paper's differential evolution.
 
-Validity (DESIGN.md section 8, paper Prop. 3.3): the sliding rows B_s of all wall proxies, which have
-the target motion Y* in their null space by construction, must have rank ncols - 1 and admit
+Validity (docs/design.md sections 3 "Unique motion" and 4.3, paper Prop. 3.3): the sliding rows B_s of all
+wall proxies, which have the target motion Y* in their null space by construction, must have rank ncols - 1 and admit
 y >= 1 with B_s^T y = 0 (`core.kinematics.lp.sliding_lock_test`).  Caps and cone planes separate.
 
 Fast mode ("fast"): pairs decouple.  One tooth alone is a prismatic joint between its two parts
@@ -38,6 +38,7 @@ from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, r
 from core.kinematics.lp import (RANK_RTOL, LPFailure, max_opening, numerical_rank, orthogonal_complement,
                                 singular_values, sliding_lock_test)
 from core.kinematics.matrix import contact_matrix
+from core.model.rigidity import translation_dof
 
 RHO_RANGE = (0.35, 0.95)     # tooth centre distance from C, as a fraction of the shape's extent along gamma
 HALF_MAX = 0.35              # largest half extent, fraction of the pair's size
@@ -280,28 +281,12 @@ def thin_pairs(ctx: DesignContext) -> np.ndarray:
 def rigidity_dof(ctx: DesignContext, pairs) -> int:
     """Motions left by prismatic joints (one tooth each) on these pair indices alone, the target included.
 
-    Such a joint keeps its two parts' rotations equal and lets them translate relative to each
-    other along n_ij only; with the last part fixed, the motions left are the translations with
-    every t_i - t_j parallel to n_ij on these pairs (a graph that falls apart leaves more).  1 means
-    only the target motion: no design with teeth on these pairs only can be valid otherwise.
+    Such a joint keeps its two parts' rotations equal and lets them translate relative to each other
+    along n_ij = t_i - t_j only: the translation DOF of the graph of these pairs (core.model.rigidity).
+    1 means only the target motion: no design with teeth on these pairs only can be valid otherwise.
     """
-    k = ctx.n_parts
-    n = 3 * (k - 1)
-    rows = []
-    for p in pairs:
-        f = ctx.frames[int(p)]
-        helper = np.eye(3)[np.argmin(np.abs(f.normal))]
-        a = np.cross(f.normal, helper)
-        a /= np.linalg.norm(a)
-        for vec in (a, np.cross(f.normal, a)):
-            r = np.zeros(3 * k)
-            r[3 * f.i:3 * f.i + 3] += vec
-            r[3 * f.j:3 * f.j + 3] -= vec
-            rows.append(r[:n])
-    if not rows:
-        return n
-    sv = np.linalg.svd(np.array(rows), compute_uv=False)
-    return n - int(np.sum(sv > 1e-9 * sv[0]))
+    edges = [(ctx.frames[int(p)].i, ctx.frames[int(p)].j) for p in pairs]
+    return translation_dof(ctx.partition.directions, edges)
 
 
 def pairs_rigid(ctx: DesignContext, pairs) -> bool:
@@ -426,7 +411,7 @@ class DEProblem:
         try:
             e_lp = max_opening(proj).value
         except LPFailure:
-            # HiGHS sometimes ends with an unknown status and no objective (DESIGN.md section 8):
+            # HiGHS sometimes ends with an unknown status and no objective (docs/design.md section 8, "LPs"):
             # count it as the worst LP value, so this individual is simply not valid
             self.lp_failures += 1
             e_lp = float(len(proj))

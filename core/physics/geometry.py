@@ -101,7 +101,7 @@ def _curved_nodes(solid, deflection: float, up: np.ndarray, cut: float) -> np.nd
     from OCP.TopLoc import TopLoc_Location
     from OCP.TopoDS import TopoDS
 
-    from core.realize.topology import raw_faces
+    from core.geometry.topology import raw_faces
 
     pts = []
     for face in raw_faces(solid):

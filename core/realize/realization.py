@@ -1,6 +1,6 @@
 """realize(shape, model) -> Realization: exact build123d parts from an InterfaceModel.
 
-Stages (DESIGN.md section 4 item 4), each recorded in Realization.checks and .timings:
+Stages (docs/design.md section 4.4, "Realization"), each recorded in Realization.checks and .timings:
  1. teeth   : tooth checks and repairs on the model (half-slab, thickness, spacing)   [teeth.py]
     thin_prescreen: the thin-material rule predicted on a mesh split of the input; a clear failure
               has the teeth beside it pulled back or dropped as the final rule would, and rejects the
@@ -31,11 +31,12 @@ import build123d as bd
 import numpy as np
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.BRepClass3d import BRepClass3d_SolidClassifier
-from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.TopAbs import TopAbs_IN
 from OCP.gp import gp_Pnt
 
+from core.colours import part_colour
 from core.errors import InputError
+from core.geometry.tessellation import part_meshes
 from core.model.cones import ConePartition, cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
 from core.realize.booleans import BooleanFailure, common, fuse, split_by_faces, split_by_regions, volume
@@ -44,18 +45,13 @@ from core.realize.fabrication import plane_key_faces, small_dihedrals
 from core.realize.gaps import mating_gaps, planes_of
 from core.realize.island_contacts import IslandContacts
 from core.realize.fillet import fillet_parts, outer_cut_edges
-from core.realize.motion_check import finite_motion, part_meshes, path_uniqueness
+from core.realize.motion_check import finite_motion, path_uniqueness
 from core.realize.primitives import build_primitives, primitive_planes, region
 from core.realize.teeth import repair_teeth
 from core.realize.thin_prescreen import screen_candidate
 from core.realize.thin_repair import repair_thin, unlocks
 from core.realize.milling import mill
 from core.realize.tiling import mesh_overlaps, mesh_self_crossings, self_interference, tiling_check
-
-PALETTE = ["#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#46f0f0", "#f032e6", "#bcf60c",
-           "#fabebe", "#008080", "#e6beff", "#9a6324", "#fffac8", "#800000", "#aaffc3", "#808000",
-           "#ffd8b1", "#000075", "#808080", "#ffe119"]
-
 
 
 class RealizationError(RuntimeError):
@@ -84,14 +80,6 @@ class Realization:
                 "checks": self.checks, "timings": self.timings,
                 "part_volumes": [float(p.volume) for p in self.parts],
                 "nominal_part_volumes": [float(p.volume) for p in self.nominal_parts]}
-
-
-def _dist(a: bd.Shape, b: bd.Shape) -> float:
-    ext = BRepExtrema_DistShapeShape(a.wrapped, b.wrapped)
-    ext.Perform()
-    if not ext.IsDone():
-        raise BooleanFailure("BRepExtrema distance failed")
-    return float(ext.Value())
 
 
 def translated(model: InterfaceModel, offset: np.ndarray) -> InterfaceModel:
@@ -569,10 +557,10 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
 
     for i, p in enumerate(parts):
         p.label = f"part {i + 1}"
-        p.color = bd.Color(PALETTE[i % len(PALETTE)])
+        p.color = bd.Color(*part_colour(i))
     for i, p in enumerate(nominal_parts):
         p.label = f"part {i + 1}"
-        p.color = bd.Color(PALETTE[i % len(PALETTE)])
+        p.color = bd.Color(*part_colour(i))
     timings["total"] = time.perf_counter() - t_all
     return Realization(parts, nominal_parts, model, checks, timings, clearance, fillet)
 

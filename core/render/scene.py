@@ -20,7 +20,7 @@ from vtkmodules.vtkFiltersSources import vtkArrowSource
 from vtkmodules.vtkRenderingCore import (vtkActor, vtkLight, vtkPolyDataMapper, vtkRenderer, vtkTextActor,
                                          vtkWindowToImageFilter)
 
-from core.render.geometry import PartMesh
+from core.geometry.tessellation import PartMesh
 
 # Viewing direction (from the scene centre towards the camera) and up vector: a 3/4 view from the front.
 DEFAULT_VIEW = (0.9, -1.25, 0.75)
@@ -216,10 +216,6 @@ class Scene:
     def content_points(self) -> np.ndarray:
         """Points (n, 3) that outline everything added (mesh vertices, arrow ends, polygon corners)."""
         return np.vstack(self._bounds_pts)
-
-    def content_bounds(self) -> np.ndarray:
-        pts = self.content_points()
-        return np.vstack([pts.min(0), pts.max(0)])
 
     def frame(self, points=None, view=DEFAULT_VIEW, up=DEFAULT_UP, margin: float = 1.1) -> None:
         """Parallel projection from `view` fitting `points` (n, 3) (default: all content) tightly on screen."""
