@@ -46,7 +46,10 @@ def region_mesh(solids, region: dict[str, Any], tolerance: float):
     common = bd.Compound(op.Shape())
     if not common.faces():
         return None
-    verts, tris = common.tessellate(tolerance, 0.3)
+    try:
+        verts, tris = common.tessellate(tolerance, 0.3)
+    except AttributeError:  # BRepMesh left a sliver face of the overlap without triangles: draw the polygon
+        return None
     if not tris:
         return None
     return np.array([tuple(v) for v in verts], float), np.asarray(tris, np.int64)
