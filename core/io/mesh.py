@@ -376,45 +376,6 @@ def _segments_hit_triangles(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.n
     return ok & (uu > eps) & (vv > eps) & (uu + vv < 1 - eps) & (tt > eps) & (tt < 1 - eps)
 
 
-def _sweep_candidates(lo: np.ndarray, hi: np.ndarray, chunk: int):
-    """Index arrays (fi, fj) of triangle pairs whose bounding boxes meet, from a sweep over x, in slices
-    of about `chunk` x-overlapping pairs so that the pair arrays stay small."""
-    order = np.argsort(lo[:, 0], kind="stable")
-    xs = lo[order, 0]
-    end = np.searchsorted(xs, hi[order, 0], side="right")
-    idx = np.arange(len(order))
-    counts = np.maximum(end - idx - 1, 0)
-    csum = np.cumsum(counts)
-    start = 0
-    while start < len(order):
-        base = csum[start - 1] if start else 0
-        stop = max(int(np.searchsorted(csum, base + chunk, side="right")), start + 1)
-        sl = slice(start, stop)
-        start = stop
-        ii = np.repeat(idx[sl], counts[sl])
-        if len(ii) == 0:
-            continue
-        off = np.arange(len(ii)) - np.repeat(np.cumsum(counts[sl]) - counts[sl], counts[sl])
-        fi, fj = order[ii], order[ii + 1 + off]
-        keep = np.all((lo[fi] <= hi[fj]) & (lo[fj] <= hi[fi]), axis=1)
-        yield fi[keep], fj[keep]
-
-
-def _masked_candidates(lo: np.ndarray, hi: np.ndarray, among: np.ndarray, chunk: int):
-    """Like _sweep_candidates, only pairs with at least one triangle of the mask `among` (each once)."""
-    sel = np.flatnonzero(among)
-    n = len(lo)
-    rows = max(1, chunk // max(n, 1))
-    for k in range(0, len(sel), rows):
-        s = sel[k:k + rows]
-        meet = np.all((lo[s, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[s, None, :]), axis=2)
-        a, j = np.nonzero(meet)
-        fi, fj = s[a], j
-        # a pair of two masked triangles is met from both sides: keep it once; never a triangle with itself
-        keep = (fi != fj) & (~among[fj] | (fi < fj))
-        yield fi[keep], fj[keep]
-
-
 def _crossing(tri: np.ndarray, faces: np.ndarray, fi: np.ndarray, fj: np.ndarray) -> np.ndarray:
     """The candidate pairs (k, 2) whose triangles cross.  Pairs sharing an edge are skipped (on a
     manifold they can only overlap coplanarly), pairs sharing one vertex test their opposite edges."""
@@ -457,11 +418,13 @@ def self_intersecting_pairs(vertices: np.ndarray, faces: np.ndarray, *, among: n
     are tested (a realized part's cut faces against everything: crossings among the input's own
     triangles are not wanted there, and skipping them is what makes the test cheap).
     """
+    from core.io.mesh_pairs import box_pairs, masked_box_pairs
+
     tri = vertices[faces]
     pad = 1e-9 * float(np.linalg.norm(np.ptp(vertices, axis=0))) if len(vertices) else 0.0
     lo, hi = tri.min(axis=1) - pad, tri.max(axis=1) + pad
-    cands = (_sweep_candidates(lo, hi, chunk) if among is None
-             else _masked_candidates(lo, hi, np.asarray(among, dtype=bool), chunk))
+    cands = (box_pairs(lo, hi, chunk) if among is None
+             else masked_box_pairs(lo, hi, np.asarray(among, dtype=bool), chunk))
     found = [np.zeros((0, 2), dtype=np.int64)]
     for fi, fj in cands:
         if len(fi):
@@ -497,7 +460,10 @@ def mesh_to_solid(vertices: np.ndarray, faces: np.ndarray):
     for i, (a, b, c) in enumerate((faces + 1).tolist(), start=1):
         tri.SetTriangle(i, Poly_Triangle(a, b, c))
     maker = BRepBuilderAPI_MakeShapeOnMesh(tri)
-    maker.Build()
+    try:
+        maker.Build()
+    except Exception as exc:  # OCP's Standard_Failure types (StdFail_NotDone, ...) are not RuntimeErrors
+        raise RuntimeError(f"BRepBuilderAPI_MakeShapeOnMesh failed: {type(exc).__name__}: {exc}") from None
     if not maker.IsDone():
         raise RuntimeError("BRepBuilderAPI_MakeShapeOnMesh failed on a closed manifold mesh")
     # the maker returns a compound of faces that already share their edges: gather them into one shell
@@ -580,6 +546,8 @@ def prepare_full_mesh(path: str, *, units: str = "mm", max_faces: int | None = D
     if max_faces is not None and len(faces) > max_faces:
         vertices, faces = _simplify(vertices, faces, int(max_faces), report,
                                     check_self_intersection and not report.self_intersections)
+    if not report.decimated:  # the user's own triangles become the B-rep: its slivers go as a candidate's do
+        vertices, faces = _without_slivers(vertices, faces, report)
     t4 = time.perf_counter()
     report.volume_mesh = signed_volume(vertices, faces)  # of the surface the B-rep is made of
     report.faces_out, report.vertices_out = len(faces), len(vertices)
@@ -627,6 +595,17 @@ def _simplify(vertices: np.ndarray, faces: np.ndarray, target: int, report: Mesh
         report.actions.append(f"warning: the STEP's surface deviates {100 * s.deviation.share:.3f} % from the mesh, "
                               f"more than {100 * DEVIATION_LIMIT:.1f} % (the mesh outputs are at full resolution)")
     return s.vertices, s.faces
+
+
+def _without_slivers(vertices: np.ndarray, faces: np.ndarray, report: MeshReport) -> tuple[np.ndarray, np.ndarray]:
+    """The surface with its sliver triangles collapsed or flipped away (core.io.mesh_clean), reported."""
+    from core.io.mesh_clean import clean_for_brep
+
+    v, f, cleaned = clean_for_brep(vertices, faces)
+    if cleaned.slivers:
+        report.actions.append(f"removed {cleaned.slivers - cleaned.left} sliver triangle(s) for the B-rep "
+                              f"({cleaned.collapsed} edges collapsed, {cleaned.flipped} flipped)")
+    return v, f
 
 
 def load_mesh(path: str, *, units: str = "mm", max_faces: int | None = DEFAULT_MAX_FACES,

@@ -4,7 +4,8 @@ The B-rep booleans of the realization need a few thousand faces (docs/design.md 
 decimated; the mesh outputs are cut from the full mesh (core.io.mesh_parts), the STEP comes from this
 simplified copy.  A candidate is accepted only when it is
 
-* a closed 2-manifold (every edge shared by exactly two triangles) with no needle triangles,
+* a closed 2-manifold (every edge shared by exactly two triangles) with no sliver triangles once
+  core.io.mesh_clean has collapsed or flipped them away (OCCT's mesh-to-B-rep conversion drops slivers),
 * free of crossing triangles (when the caller checks self-intersection),
 * within DEVIATION_LIMIT of the full surface (two-sided sampled Hausdorff, core.io.mesh_deviation);
   when no closed candidate up to the largest target is, the closest closed one is used and its deviation
@@ -21,10 +22,10 @@ from typing import Any, Callable
 
 import numpy as np
 
+from core.io.mesh_clean import clean_for_brep, height_tolerance, sliver_mask
 from core.io.mesh_deviation import DEVIATION_LIMIT, Deviation, hausdorff
 
 Mesh = tuple[np.ndarray, np.ndarray]
-NEEDLE = 1e-7  # mm: thinner triangles are degenerate for BRepBuilderAPI_MakeShapeOnMesh (Precision::Confusion)
 
 
 def fast_simplification_decimate(vertices: np.ndarray, faces: np.ndarray, target: int) -> Mesh:
@@ -77,14 +78,6 @@ def closed_manifold_defect(faces: np.ndarray) -> str | None:
     return None
 
 
-def needle_count(v: np.ndarray, f: np.ndarray) -> int:
-    """Triangles whose smallest height is below NEEDLE mm (OCCT's mesh-to-B-rep conversion skips them)."""
-    t = v[f]
-    edges = np.linalg.norm(t - np.roll(t, -1, axis=1), axis=2)
-    area2 = np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
-    return int(np.sum(area2 < NEEDLE * edges.max(axis=1)))
-
-
 def _merged(v: np.ndarray, f: np.ndarray) -> Mesh:
     """The simplifier's output with coincident vertices merged (1e-9 of the size; quadric collapse leaves
     some unmerged) and the triangles that then repeat a vertex dropped, as repair_mesh does."""
@@ -101,8 +94,8 @@ def _defect(v: np.ndarray, f: np.ndarray, check_self_intersection: bool) -> str 
 
     bad = closed_manifold_defect(f)
     if bad is None:
-        n = needle_count(v, f)
-        bad = f"{n} needle triangles (thinner than {NEEDLE} mm, the B-rep would drop them)" if n else None
+        n = int(np.sum(sliver_mask(v, f, height_tolerance(v, f))))
+        bad = f"{n} sliver triangles left after cleaning (the B-rep would drop them)" if n else None
     if bad is None and check_self_intersection:
         n, _ = count_self_intersections(v, f)
         if n:
@@ -133,7 +126,11 @@ def simplify_closed(vertices: np.ndarray, faces: np.ndarray, target: int, *, che
                 entry["refused"] = f"failed: {exc}"
                 continue
             v, f = _merged(v, f)
+            v, f, cleaned = clean_for_brep(v, f)
             entry["faces"] = len(f)
+            if cleaned.slivers:
+                entry["slivers"] = {"found": cleaned.slivers, "collapsed": cleaned.collapsed,
+                                    "flipped": cleaned.flipped}
             bad = _defect(v, f, check_self_intersection)
             if bad is not None:
                 entry["refused"] = bad

@@ -3,8 +3,10 @@ with planar faces, so that `verify` (and everything that reads parts) finds thei
 
 Each mesh is cleaned as a mesh input is (core.io.mesh.repair_mesh: coincident vertices merged, winding made
 consistent and outward; an open, non-manifold or several-shell mesh is refused by name, and holes are NOT
-filled: a part file with a hole is broken), then made one B-rep face per triangle (BRepBuilderAPI_MakeShapeOnMesh); the
-contact search (core.contacts) groups coplanar opposite faces by plane clusters, within its tolerances.
+filled: a part file with a hole is broken).  The planar faces of all parts are then put back on common
+planes (core.io.mesh_planes: STL and 3MF store single precision, which tilts every triangle's normal), and
+each part is made one B-rep face per triangle (BRepBuilderAPI_MakeShapeOnMesh); the contact search
+(core.contacts) groups coplanar opposite faces by plane clusters, within its tolerances.
 (Merging them into B-rep faces with ShapeUpgrade_UnifySameDomain took 5 s per 1.5k-triangle part and gave
 invalid solids at the tolerances single-precision files need.)  Lengths mm.
 """
@@ -52,21 +54,29 @@ def mesh_part_triangles(path: Path) -> list[tuple[str | None, np.ndarray, np.nda
     return [(path.stem, v, f)]
 
 
-def solid_from_part_mesh(vertices: np.ndarray, faces: np.ndarray, what: str):
-    """One build123d Solid, one planar face per triangle, from a closed part mesh (mm); InputError if the
-    mesh is not a closed, oriented manifold or OCCT cannot make a solid of it."""
-    from core.io.mesh import MeshReport, mesh_to_solid, repair_mesh, signed_volume
+def repaired_part_mesh(vertices: np.ndarray, faces: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """A part mesh cleaned like an input (no hole filling: a part with a hole is broken), outward, mm;
+    InputError if it is not a closed, oriented manifold enclosing a volume."""
+    from core.io.mesh import MeshReport, repair_mesh, signed_volume
 
     report = MeshReport(source=what, units="mm", scale=1.0)
     try:
-        v, f = repair_mesh(vertices, faces, report, max_hole=0.0)  # a part with a hole is broken: refuse it
+        v, f = repair_mesh(vertices, faces, report, max_hole=0.0)
     except InputError as exc:
         raise InputError(f"part mesh {what}: {exc}") from None
-    vol = signed_volume(v, f)
-    if not vol > 0:
+    if not signed_volume(v, f) > 0:
         raise InputError(f"part mesh {what} encloses no volume; export the part as a closed solid mesh")
+    return v, f
+
+
+def solid_from_part_mesh(vertices: np.ndarray, faces: np.ndarray, what: str):
+    """One build123d Solid, one planar face per triangle, from a repaired part mesh (mm); InputError if
+    OCCT cannot make a solid of it."""
+    from core.io.mesh import mesh_to_solid, signed_volume
+
+    vol = signed_volume(vertices, faces)
     try:
-        solid = mesh_to_solid(v, f)
+        solid = mesh_to_solid(vertices, faces)
     except RuntimeError as exc:  # mesh_to_solid names the OCCT step that failed
         raise InputError(f"part mesh {what}: {exc}; re-export the part") from None
     if abs(solid.volume - vol) > 1e-6 * vol:
@@ -75,11 +85,20 @@ def solid_from_part_mesh(vertices: np.ndarray, faces: np.ndarray, what: str):
     return solid
 
 
-def load_mesh_parts(path: Path) -> list[tuple[str | None, object]]:
-    """(label, build123d Solid) for every part of a mesh file (see the module doc)."""
-    out = []
+def read_part_meshes(path: Path) -> list[tuple[str | None, np.ndarray, np.ndarray, str]]:
+    """(label, vertices, faces, description) of every part of a mesh file, repaired, in file order."""
     parts = mesh_part_triangles(path)
+    out = []
     for k, (label, v, f) in enumerate(parts):
         what = f"{path}" if len(parts) == 1 else f"object {k + 1} ({label}) of {path}"
-        out.append((label, solid_from_part_mesh(v, f, what)))
+        out.append((label, *repaired_part_mesh(v, f, what), what))
     return out
+
+
+def solids_from_part_meshes(parts: list[tuple[np.ndarray, np.ndarray, str]]) -> list[object]:
+    """The B-rep solids of repaired part meshes (vertices, faces, description), all parts of one assembly:
+    their planar faces are first put back on common planes (core.io.mesh_planes)."""
+    from core.io.mesh_planes import snap_planar_faces
+
+    snapped, _ = snap_planar_faces([(v, f) for v, f, _ in parts])
+    return [solid_from_part_mesh(v, f, what) for (v, f), (_, _, what) in zip(snapped, parts)]

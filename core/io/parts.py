@@ -147,10 +147,6 @@ def _from_file(path: Path) -> list[tuple[str | None, bd.Solid]]:
     if not os.access(path, os.R_OK):
         raise InputError(f"cannot read {path}: permission denied")
     suffix = path.suffix.lower()
-    if suffix in PART_MESH_SUFFIXES:
-        from core.io.mesh_solids import load_mesh_parts
-
-        return load_mesh_parts(path)
     if suffix not in STEP_SUFFIXES + BREP_SUFFIXES:
         raise InputError(
             f"unknown file type {path.suffix or '(none)'!r} for {path}; give a STEP (.step/.stp) or BREP (.brep) "
@@ -179,10 +175,18 @@ def load_parts(inputs: Iterable[Any] | Any, check_volume: bool = True) -> list[L
         inputs = [inputs]
     if len(inputs) == 0:
         raise InputError("no parts given; pass one STEP file with several solids or several part files")
-    found: list[tuple[str | None, bd.Solid, str]] = []
+    found: list[tuple[str | None, Any, str]] = []
+    meshes: list[int] = []  # entries of `found` that are part meshes: made solids together, below
     for item in inputs:
         if isinstance(item, (str, os.PathLike)):
             path = Path(item)
+            if path.suffix.lower() in PART_MESH_SUFFIXES and path.is_file() and os.access(path, os.R_OK):
+                from core.io.mesh_solids import read_part_meshes
+
+                for label, v, f, what in read_part_meshes(path):
+                    meshes.append(len(found))
+                    found.append((label, (v, f, what), str(path)))
+                continue
             solids = _from_file(path)
             source = str(path)
             if not solids:
@@ -193,6 +197,12 @@ def load_parts(inputs: Iterable[Any] | Any, check_volume: bool = True) -> list[L
             if not solids:
                 raise InputError(f"the {type(item).__name__} object given as a part contains no solid")
         found.extend((lab, s, source) for lab, s in solids)
+    if meshes:  # their planar faces are restored jointly (mating faces of two part files share a plane)
+        from core.io.mesh_solids import solids_from_part_meshes
+
+        made = solids_from_part_meshes([found[k][1] for k in meshes])
+        for k, solid in zip(meshes, made):
+            found[k] = (found[k][0], solid, found[k][2])
     parts: list[LoadedPart] = []
     seen: dict[str, int] = {}
     for k, (lab, solid, source) in enumerate(found):
