@@ -1,11 +1,15 @@
 """Mesh inputs end to end: load (repair, simplify, deviation), design K = 3, export STEP + full-resolution STL.
 
-    PYTHONPATH=. .venv/bin/python bench/bench_mesh.py [--runs 3]
+    PYTHONPATH=. .venv/bin/python bench/bench_mesh.py [--runs 3] [--only TEXT] [--big]
 
-Cases: the bundled bunny demo (3k triangles, `coordasm demo`), and spot.obj (tests/data/meshes) subdivided
-twice (94k triangles, made here, never in a test).  Prints one row per case: median seconds of the whole
-command and of its stages, and the full-resolution checks (volume error, overlap-free by construction,
-STEP deviation).  Targets (issue 11): 100k triangles <= 15 s, demo <= 3 s.
+Cases: the bundled bunny demo (3k triangles, `coordasm demo`), and spot.obj (tests/data/meshes, scaled to
+~170 mm) subdivided twice (94k triangles) and, with --big, four times (1.5M), made here, never in a test.
+spot's K = 3 candidates all break the thin-material rule (a realization matter), so the spot cases run with
+--allow-thin: the mesh-side stages are what this measures.  Prints one row per case: median wall seconds
+of the whole command and of its stages (load = read + repair + crossing test + simplify + slivers +
+B-rep conversion; design = kinematic + realize + verify + stability; mesh cut = the full-resolution parts;
+export = writing the files), the process CPU seconds (this process and its children: on a loaded machine
+wall time is noise), and the full-resolution checks.  Targets (issue 11): 100k triangles <= 15 s, demo <= 3 s.
 """
 from __future__ import annotations
 
@@ -22,60 +26,82 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _spot_100k(folder: Path) -> Path:
+def _spot(folder: Path, times: int) -> Path:
+    """spot.obj scaled to ~170 mm and subdivided `times` times (5,856 * 4**times triangles), as STL."""
     import trimesh
 
     from core.io.mesh import read_mesh, repair_mesh, MeshReport
 
     v, f = read_mesh(str(ROOT / "tests" / "data" / "meshes" / "spot.obj"))
     v, f = repair_mesh(v * 100.0, f, MeshReport("spot", "mm", 100.0))  # spot is ~1 unit: make it ~100 mm
-    for _ in range(2):
+    for _ in range(times):
         v, f = trimesh.remesh.subdivide(v, f)
-    path = folder / "spot_94k.stl"
+    path = folder / f"spot_{len(f) // 1000}k.stl"
     trimesh.Trimesh(v, f, process=False).export(str(path))
     return path
 
 
-def _run(argv: list[str]) -> tuple[float, dict]:
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children."""
+    import resource
+
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def _run(argv: list[str]) -> tuple[float, float, dict]:
     from core.cli import main
 
     out = Path(argv[argv.index("--out") + 1])
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu()
     rc = main(argv)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, _cpu() - c0
     if rc != 0:
         raise SystemExit(f"bench: {' '.join(argv)} exited {rc}")
-    return wall, json.loads((out / "design.json").read_text())
+    return wall, cpu, json.loads((out / "design.json").read_text())
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--only", default="", help="run only the cases whose name contains this text")
+    ap.add_argument("--big", action="store_true", help="add the 1.5M-triangle case (minutes, ~4 GB)")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench_mesh_"))
-    big = _spot_100k(tmp)
-    cases = {"bunny demo (3k)": ["demo", "--out"],
-             "spot x16 (94k), K=3": ["design", str(big), "--parts", "3", "--formats", "stl", "--out"]}
-    print("| case | triangles in | B-rep faces | median total s | load s | realize s | mesh cut s | "
+    spot = ["--parts", "3", "--allow-thin", "--formats", "stl"]
+    cases = {"bunny demo (3k)": lambda: ["demo", "--out"],
+             "spot x16 (94k), K=3": lambda: ["design", str(_spot(tmp, 2)), *spot, "--out"]}
+    if args.big:
+        cases["spot x256 (1.5M), K=3"] = lambda: ["design", str(_spot(tmp, 4)), *spot, "--out"]
+    print("| case | triangles in | B-rep faces | total s | CPU s | load s | design s | mesh cut s | export s | "
           "volume rel. error | STEP deviation % |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for name, argv in cases.items():
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, make in cases.items():
         if args.only not in name:
             continue
-        walls, rec = [], {}
+        argv = make()
+        rows = []
         for k in range(args.runs):
-            w, rec = _run(argv + [str(tmp / f"out_{len(walls)}_{k}")])
-            walls.append(w)
+            rows.append(_run(argv + [str(tmp / f"out_{len(name)}_{k}")]))
+        rec = rows[-1][2]
         mesh = rec["inputs"]["shape_info"]["mesh"]
         mo = rec.get("mesh_outputs") or {}
         dev = mo.get("deviation")
         dev_pct = "-" if dev is None else f"{100 * dev['share']:.3f}"
-        t = rec["timings"]
-        print(f"| {name} | {mesh['faces_in']} | {mesh['faces_out']} | {statistics.median(walls):.1f} | "
-              f"{t['load']:.1f} | {t['realize']:.1f} | {sum((mo.get('timings') or {}).values()):.1f} | "
-              f"{mo.get('volume_rel_error', float('nan')):.1e} | "
-              f"{dev_pct} |", flush=True)
+
+        def med(key):
+            return statistics.median(r[2]["timings"].get(key, 0.0) for r in rows)
+
+        design = sum(med(k) for k in ("init", "kinematic", "realize", "verify", "stability"))
+        def cut_of(r):
+            return sum((r[2].get("mesh_outputs") or {}).get("timings", {}).values())
+
+        cut = statistics.median(cut_of(r) for r in rows)
+        # design.json's total ends before the mesh cut; the rest of the command's wall time is writing files
+        export = statistics.median(r[0] - r[2]["timings"]["total"] - cut_of(r) for r in rows)
+        print(f"| {name} | {mesh['faces_in']} | {mesh['faces_out']} | {statistics.median(r[0] for r in rows):.1f} | "
+              f"{statistics.median(r[1] for r in rows):.1f} | {med('load'):.1f} | {design:.1f} | {cut:.1f} | "
+              f"{export:.1f} | {mo.get('volume_rel_error', float('nan')):.1e} | {dev_pct} |", flush=True)
     return 0
 
 

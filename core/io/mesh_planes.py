@@ -10,8 +10,9 @@ planes are found again and the vertices put back on them:
    within `tolerance` of the other's plane; the connected groups are checked against their least-squares
    plane (every vertex within 2 * tolerance), and a group that bends more (a nearly flat curved patch) is
    grown again from its largest triangle, the plane refitted as the face grows.
-2. *Mates.*  Faces of all parts on one plane (either side: the mating faces of two parts) get one common
-   least-squares plane, fitted to all their vertices.
+2. *Common planes.*  Parallel faces of all parts (normals within MATE_ANGLE, either side) get one joint
+   least-squares normal, and those on one plane (the mating faces of two parts) one offset too; faces too
+   small to tell their normal take a common plane that all their vertices lie on.
 3. *Snap.*  Each vertex moves to the nearest point of the planes of the faces it belongs to (one plane:
    projection; an edge of two: the line; a corner: the point), when that is within 8 * tolerance.
 
@@ -142,25 +143,92 @@ def planar_faces(v: np.ndarray, f: np.ndarray, tol: float) -> list[np.ndarray]:
     return faces
 
 
-def _mates(planes: list[tuple[np.ndarray, float, float]], tol: float) -> list[list[int]]:
-    """Groups of faces (by index into planes: normal, offset, extent mm) on one plane, either side."""
+def _groups(keys: np.ndarray, radius: float) -> list[np.ndarray]:
+    """Connected groups of keys (rows) closer than radius to one another (Euclidean), as index arrays."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
-    generic = np.array([0.5377, 0.8339, 0.1257]) / np.linalg.norm([0.5377, 0.8339, 0.1257])
-    keys = []
-    for n, d, _ in planes:
-        s = 1.0 if n @ generic >= 0 else -1.0
-        keys.append(np.concatenate([s * n / MATE_ANGLE, [s * d / (4 * tol)]]))
-    keys = np.asarray(keys)
-    pairs = cKDTree(keys).query_pairs(1.0, output_type="ndarray")
-    k = len(planes)
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(k, k)) if len(pairs) else \
-        coo_matrix((k, k))
+    k = len(keys)
+    pairs = cKDTree(keys).query_pairs(radius, output_type="ndarray") if k > 1 else np.zeros((0, 2), int)
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(k, k))
     _, label = connected_components(g, directed=False)
     order = np.argsort(label, kind="stable")
-    return [grp.tolist() for grp in np.split(order, np.flatnonzero(np.diff(label[order])) + 1)]
+    return np.split(order, np.flatnonzero(np.diff(label[order])) + 1)
+
+
+@dataclass
+class _Face:
+    part: int
+    triangles: np.ndarray
+    points: np.ndarray     # its distinct vertices (k, 3)
+    normal: np.ndarray     # outward (from the triangles' winding), unit
+    offset: float          # normal . x on the plane
+    shared: bool = False   # its plane was fitted together with parallel faces or mates
+
+    @property
+    def extent(self) -> float:
+        return float(np.linalg.norm(np.ptp(self.points, axis=0)))
+
+
+def _family_normal(faces: list[_Face]) -> np.ndarray:
+    """The one normal (up to sign) that fits parallel faces best: the least-squares plane direction of all
+    their points, each face about its own centroid (the sum of the faces' scatter matrices)."""
+    scatter = sum((q.points - q.points.mean(axis=0)).T @ (q.points - q.points.mean(axis=0)) for q in faces)
+    return np.linalg.eigh(scatter)[1][:, 0]
+
+
+def _common_planes(faces: list[_Face], tol: float, report: PlaneSnap) -> None:
+    """Give parallel faces one normal and faces on one plane (mates of two parts) one offset, in place.
+
+    Only faces wide enough to tell their normal (tol / extent below MATE_ANGLE / 2) take part.  A family
+    (normals within MATE_ANGLE, either sign) gets the joint least-squares normal; faces of the family whose
+    offsets agree within 4 tol get their joint offset.  A face that would then miss its own points by more
+    than 2 tol keeps its own plane."""
+    wide = [q for q in faces if q.extent > 0 and tol / q.extent < 0.5 * MATE_ANGLE]
+    if len(wide) < 2:
+        return
+    generic = np.array([0.5377, 0.8339, 0.1257]) / np.linalg.norm([0.5377, 0.8339, 0.1257])
+    sign = np.array([1.0 if q.normal @ generic >= 0 else -1.0 for q in wide])
+    canon = np.array([s * q.normal for s, q in zip(sign, wide)])
+    for fam in _groups(canon, MATE_ANGLE):
+        if len(fam) < 2:
+            continue
+        members = [wide[k] for k in fam]
+        n = _family_normal(members)
+        n = n if n @ canon[fam[0]] >= 0 else -n
+        offsets = np.array([n @ q.points.mean(axis=0) for q in members])
+        for plane in _groups(offsets[:, None], 4 * tol):
+            on = [members[k] for k in plane]
+            pts = np.vstack([q.points for q in on])
+            d = float(np.mean(pts @ n))
+            if np.abs(pts @ n - d).max() > 2 * tol:
+                continue
+            if len({q.part for q in on}) > 1:
+                report.mated_planes += 1
+            for q in on:
+                s = 1.0 if q.normal @ n >= 0 else -1.0
+                q.normal, q.offset, q.shared = s * n, s * d, True
+
+
+def _adopt(faces: list[_Face], tol: float) -> None:
+    """Faces too small to find mates by their normal take a common plane that all their points lie on
+    (within 2 tol, normals within 60 degrees): fragments of a cut face next to a tooth, in place."""
+    shared = [q for q in faces if q.shared]
+    if not shared:
+        return
+    normals = np.array([q.normal for q in shared])
+    offsets = np.array([q.offset for q in shared])
+    for q in faces:
+        if q.shared:
+            continue
+        dist = np.abs(q.points @ normals.T - offsets).max(axis=0)
+        cos = normals @ q.normal
+        fit = np.flatnonzero((dist <= 2 * tol) & (np.abs(cos) > 0.5))
+        if len(fit):
+            k = fit[np.argmin(dist[fit])]
+            s = 1.0 if cos[k] > 0 else -1.0
+            q.normal, q.offset, q.shared = s * normals[k], s * offsets[k], True
 
 
 def snap_planar_faces(parts: list[tuple[np.ndarray, np.ndarray]], tol: float | None = None
@@ -168,40 +236,25 @@ def snap_planar_faces(parts: list[tuple[np.ndarray, np.ndarray]], tol: float | N
     """The parts (closed, outward meshes, mm) with their planar faces' vertices back on common planes."""
     tol = float32_tolerance(parts) if tol is None else float(tol)
     report = PlaneSnap(tolerance=tol)
-    # faces of every part, with a fitted plane for those whose normal is reliable (several triangles or wide)
-    entries: list[tuple[int, np.ndarray]] = []   # (part, triangle indices)
-    planes: list[tuple[np.ndarray, float, float]] = []
+    faces: list[_Face] = []
     for p, (v, f) in enumerate(parts):
-        for face in planar_faces(v, f, tol):
-            pts = v[np.unique(f[face])]
-            extent = float(np.linalg.norm(np.ptp(pts, axis=0)))
-            entries.append((p, face))
-            planes.append((*_fit(pts), extent))
-    # a face's plane is known to about tol / extent rad: only faces that tell their plane can find mates
-    reliable = [k for k, (_, _, ext) in enumerate(planes) if ext > 0 and tol / ext < 0.1 * MATE_ANGLE]
-    plane_of: dict[int, tuple[np.ndarray, float]] = {}
-    for group in _mates([planes[k] for k in reliable], tol):
-        members = [reliable[g] for g in group]
-        if len(members) == 1:
-            continue
-        pts = np.vstack([parts[entries[k][0]][0][np.unique(parts[entries[k][0]][1][entries[k][1]])]
-                         for k in members])
-        n, d = _fit(pts)
-        if not np.all(np.abs(pts @ n - d) <= 2 * tol):
-            continue  # parallel planes closer than the key cells: leave each face its own plane
-        if len({entries[k][0] for k in members}) > 1:
-            report.mated_planes += 1
-        for k in members:
-            plane_of[k] = (n, d)
+        tn, _, a2 = _triangle_planes(v, f)
+        for tri in planar_faces(v, f, tol):
+            pts = v[np.unique(f[tri])]
+            n, d = _fit(pts)
+            if n @ (tn[tri] * a2[tri, None]).sum(axis=0) < 0:  # orient it like its triangles
+                n, d = -n, -d
+            faces.append(_Face(p, tri, pts, n, d))
+    _common_planes(faces, tol, report)
+    _adopt(faces, tol)
     out = []
     for p, (v, f) in enumerate(parts):
         rows: list[tuple[int, np.ndarray, float]] = []  # (vertex, normal, offset)
-        for k, (q, face) in enumerate(entries):
-            if q != p or (len(face) == 1 and k not in plane_of):
-                continue
-            n, d = plane_of.get(k, planes[k][:2])
+        for q in faces:
+            if q.part != p or (len(q.triangles) == 1 and not q.shared):
+                continue  # a lone triangle's vertices already lie on its own plane
             report.faces += 1
-            rows.extend((int(x), n, d) for x in np.unique(f[face]))
+            rows.extend((int(x), q.normal, q.offset) for x in np.unique(f[q.triangles]))
         out.append((_snapped(v, rows, tol, report), f))
     return out, report
 
