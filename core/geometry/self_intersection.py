@@ -1,12 +1,14 @@
 """Triangle pairs of a mesh that cross each other: the self-intersection search of scanned meshes
 (core.io.mesh refuses such inputs) and of realized parts' tessellations (core.realize.tiling's screen).
 
-Candidates come from bounding-box overlap (a sweep over x, or a mask of triangles to test against all);
+Candidates come from bounding-box overlap (a uniform grid, core.geometry.box_pairs, or a mask of triangles);
 each candidate pair is decided by segment/triangle tests (Moeller-Trumbore).  Coordinates in mm.
 """
 from __future__ import annotations
 
 import numpy as np
+
+from core.geometry.box_pairs import box_pairs, masked_box_pairs
 
 
 def _segments_hit_triangles(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray,
@@ -25,45 +27,6 @@ def _segments_hit_triangles(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.n
     vv = inv * np.einsum("ij,ij->i", d, qq)
     tt = inv * np.einsum("ij,ij->i", e2, qq)
     return ok & (uu > eps) & (vv > eps) & (uu + vv < 1 - eps) & (tt > eps) & (tt < 1 - eps)
-
-
-def _sweep_candidates(lo: np.ndarray, hi: np.ndarray, chunk: int):
-    """Index arrays (fi, fj) of triangle pairs whose bounding boxes meet, from a sweep over x, in slices
-    of about `chunk` x-overlapping pairs so that the pair arrays stay small."""
-    order = np.argsort(lo[:, 0], kind="stable")
-    xs = lo[order, 0]
-    end = np.searchsorted(xs, hi[order, 0], side="right")
-    idx = np.arange(len(order))
-    counts = np.maximum(end - idx - 1, 0)
-    csum = np.cumsum(counts)
-    start = 0
-    while start < len(order):
-        base = csum[start - 1] if start else 0
-        stop = max(int(np.searchsorted(csum, base + chunk, side="right")), start + 1)
-        sl = slice(start, stop)
-        start = stop
-        ii = np.repeat(idx[sl], counts[sl])
-        if len(ii) == 0:
-            continue
-        off = np.arange(len(ii)) - np.repeat(np.cumsum(counts[sl]) - counts[sl], counts[sl])
-        fi, fj = order[ii], order[ii + 1 + off]
-        keep = np.all((lo[fi] <= hi[fj]) & (lo[fj] <= hi[fi]), axis=1)
-        yield fi[keep], fj[keep]
-
-
-def _masked_candidates(lo: np.ndarray, hi: np.ndarray, among: np.ndarray, chunk: int):
-    """Like _sweep_candidates, only pairs with at least one triangle of the mask `among` (each once)."""
-    sel = np.flatnonzero(among)
-    n = len(lo)
-    rows = max(1, chunk // max(n, 1))
-    for k in range(0, len(sel), rows):
-        s = sel[k:k + rows]
-        meet = np.all((lo[s, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[s, None, :]), axis=2)
-        a, j = np.nonzero(meet)
-        fi, fj = s[a], j
-        # a pair of two masked triangles is met from both sides: keep it once; never a triangle with itself
-        keep = (fi != fj) & (~among[fj] | (fi < fj))
-        yield fi[keep], fj[keep]
 
 
 def _crossing(tri: np.ndarray, faces: np.ndarray, fi: np.ndarray, fj: np.ndarray) -> np.ndarray:
@@ -111,8 +74,8 @@ def self_intersecting_pairs(vertices: np.ndarray, faces: np.ndarray, *, among: n
     tri = vertices[faces]
     pad = 1e-9 * float(np.linalg.norm(np.ptp(vertices, axis=0))) if len(vertices) else 0.0
     lo, hi = tri.min(axis=1) - pad, tri.max(axis=1) + pad
-    cands = (_sweep_candidates(lo, hi, chunk) if among is None
-             else _masked_candidates(lo, hi, np.asarray(among, dtype=bool), chunk))
+    cands = (box_pairs(lo, hi, chunk) if among is None
+             else masked_box_pairs(lo, hi, np.asarray(among, dtype=bool), chunk))
     found = [np.zeros((0, 2), dtype=np.int64)]
     for fi, fj in cands:
         if len(fi):

@@ -377,7 +377,10 @@ def mesh_to_solid(vertices: np.ndarray, faces: np.ndarray):
     for i, (a, b, c) in enumerate((faces + 1).tolist(), start=1):
         tri.SetTriangle(i, Poly_Triangle(a, b, c))
     maker = BRepBuilderAPI_MakeShapeOnMesh(tri)
-    maker.Build()
+    try:
+        maker.Build()
+    except Exception as exc:  # OCP's Standard_Failure types (StdFail_NotDone, ...) are not RuntimeErrors
+        raise RuntimeError(f"BRepBuilderAPI_MakeShapeOnMesh failed: {type(exc).__name__}: {exc}") from None
     if not maker.IsDone():
         raise RuntimeError("BRepBuilderAPI_MakeShapeOnMesh failed on a closed manifold mesh")
     # the maker returns a compound of faces that already share their edges: gather them into one shell
@@ -460,6 +463,8 @@ def prepare_full_mesh(path: str, *, units: str = "mm", max_faces: int | None = D
     if max_faces is not None and len(faces) > max_faces:
         vertices, faces = _simplify(vertices, faces, int(max_faces), report,
                                     check_self_intersection and not report.self_intersections)
+    if not report.decimated:  # the user's own triangles become the B-rep: its slivers go as a candidate's do
+        vertices, faces = _without_slivers(vertices, faces, report)
     t4 = time.perf_counter()
     report.volume_mesh = signed_volume(vertices, faces)  # of the surface the B-rep is made of
     report.faces_out, report.vertices_out = len(faces), len(vertices)
@@ -507,6 +512,17 @@ def _simplify(vertices: np.ndarray, faces: np.ndarray, target: int, report: Mesh
         report.actions.append(f"warning: the STEP's surface deviates {100 * s.deviation.share:.3f} % from the mesh, "
                               f"more than {100 * DEVIATION_LIMIT:.1f} % (the mesh outputs are at full resolution)")
     return s.vertices, s.faces
+
+
+def _without_slivers(vertices: np.ndarray, faces: np.ndarray, report: MeshReport) -> tuple[np.ndarray, np.ndarray]:
+    """The surface with its sliver triangles collapsed or flipped away (core.io.mesh_clean), reported."""
+    from core.io.mesh_clean import clean_for_brep
+
+    v, f, cleaned = clean_for_brep(vertices, faces)
+    if cleaned.slivers:
+        report.actions.append(f"removed {cleaned.slivers - cleaned.left} sliver triangle(s) for the B-rep "
+                              f"({cleaned.collapsed} edges collapsed, {cleaned.flipped} flipped)")
+    return v, f
 
 
 def load_mesh(path: str, *, units: str = "mm", max_faces: int | None = DEFAULT_MAX_FACES,
