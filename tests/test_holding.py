@@ -13,7 +13,7 @@ from OCP.GProp import GProp_GProps
 
 import core
 from core.fabrication.holding import holding_key, holding_section
-from tests.assemblies import box, labelled, square_peg
+from tests.assemblies import box, labelled
 from tests.cli_run import run_cli
 
 

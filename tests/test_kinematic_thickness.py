@@ -107,12 +107,16 @@ def test_thin_teeth_rule_catches_each_defect(probes):
     tau = r.thin["tau"]
     one = b.take([0])
     assert not thin_teeth(ctx, one, tau).any()
-    narrow = one.take([0]); narrow.half_v = np.array([0.45 * tau])
-    shallow = one.take([0]); shallow.depth = np.array([0.9 * tau])
+    narrow = one.take([0])
+    narrow.half_v = np.array([0.45 * tau])
+    shallow = one.take([0])
+    shallow.depth = np.array([0.9 * tau])
     assert thin_teeth(ctx, narrow, tau).all() and thin_teeth(ctx, shallow, tau).all()
-    wide = one.take([0]); wide.half_u = np.array([5.0 * probes["sphere"].diagonal])   # reaches a third cone
+    wide = one.take([0])
+    wide.half_u = np.array([5.0 * probes["sphere"].diagonal])   # reaches a third cone
     assert thin_teeth(ctx, wide, tau).all()
-    crowd = one.take([0, 0]); crowd.center = crowd.center.copy()
+    crowd = one.take([0, 0])
+    crowd.center = crowd.center.copy()
     crowd.center[1] += crowd.axis_u[1] * (2 * crowd.half_u[1] + 0.5 * tau)   # 0.5 tau beside its twin
     assert thin_teeth(ctx, crowd, tau).all()
     crowd.center[1] += crowd.axis_u[1] * tau                                 # now 1.5 tau apart

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 
-import build123d as bd
 import numpy as np
 import pytest
 import scipy.sparse as sp

@@ -82,7 +82,7 @@ from core.kinematic_design.presets import preset_directions
 from core.kinematic_design.fingers import finger_design, finger_pool, skin_area
 from core.kinematic_design.grow import grow_designs, robustness_score, wall_area_inside
 from core.kinematic_design.search import Candidate, de_search, fast_search, rank_test, thin_pairs
-from core.kinematic_design.teeth import (DesignContext, batch_from_model, interface_faces, model_contacts,
+from core.kinematic_design.teeth import (DesignContext, interface_faces, model_contacts,
                                         model_from_batch, thin_teeth)
 from core.errors import InputError
 from core.kinematics.lp import LPFailure

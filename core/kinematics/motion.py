@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from core.kinematics.contact_set import PointContacts
-from core.kinematics.lp import (OPEN_THRESHOLD, gordan_certificate, max_opening, null_space, numerical_rank,
+from core.kinematics.lp import (gordan_certificate, max_opening, null_space, numerical_rank,
                                 orthogonal_complement, singular_values)
 from core.kinematics.matrix import ContactMatrix, contact_matrix
 

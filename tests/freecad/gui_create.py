@@ -101,7 +101,6 @@ def task_widgets(cls):
 
 
 def run():
-    import Part
 
     FreeCADGui.activateWorkbench("CoordAsmWorkbench")
     wb = FreeCADGui.activeWorkbench()
