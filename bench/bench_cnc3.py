@@ -4,6 +4,7 @@ repeats of propose_setups and of check_part with those setups, with face and sam
 Run:  .venv/bin/python bench/bench_cnc3.py [--repeats 3] [--radius 3] [--only joint_corner3,sphere]
 Times in seconds; R in mm.  The designs themselves are made once and not timed.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,8 +20,11 @@ from core.fabrication import check_part, propose_setups  # noqa: E402
 from core.fabrication.part_geometry import part_geometry  # noqa: E402
 from core.shapes import builtin_directions, builtin_shape  # noqa: E402
 
-CASES = {"joint_corner3": {"directions": builtin_directions("joint_corner3")}, "sphere": {"preset": "tetra4"},
-         "bowl": {"preset": "tetra4"}}
+CASES = {
+    "joint_corner3": {"directions": builtin_directions("joint_corner3")},
+    "sphere": {"preset": "tetra4"},
+    "bowl": {"preset": "tetra4"},
+}
 
 
 def _median_time(fn, repeats: int):
@@ -39,8 +43,10 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default="", help="comma list of shapes: " + ",".join(CASES))
     a = ap.parse_args(argv)
     names = [n for n in CASES if not a.only or n in a.only.split(",")]
-    print(f"{'shape':<14} {'part':>4} {'faces':>5} {'cut':>4} {'samples':>7} {'setups':>6} "
-          f"{'propose s':>9} {'check s':>8} {'ok':>3} {'corners':>7} {'slots':>5} {'teeth':>5}")
+    print(
+        f"{'shape':<14} {'part':>4} {'faces':>5} {'cut':>4} {'samples':>7} {'setups':>6} "
+        f"{'propose s':>9} {'check s':>8} {'ok':>3} {'corners':>7} {'slots':>5} {'teeth':>5}"
+    )
     for name in names:
         shape = builtin_shape(name)
         result = core.design(name, **CASES[name])
@@ -49,10 +55,13 @@ def main(argv=None) -> int:
             t_prop, setups = _median_time(lambda: propose_setups(part, shape, a.radius), a.repeats)
             setups = setups or [[0.0, 0.0, 1.0]]
             t_check, res = _median_time(lambda: check_part(part, shape, setups, a.radius), a.repeats)
-            print(f"{name:<14} {k + 1:>4} {len(geo.faces):>5} {sum(g.is_cut for g in geo.faces):>4} "
-                  f"{sum(len(g.samples.points) for g in geo.faces):>7} {len(setups):>6} {t_prop:>9.2f} "
-                  f"{t_check:>8.2f} {'yes' if res.ok else 'no':>3} {len(res.sharp_corners):>7} "
-                  f"{len(res.narrow_slots):>5} {len(res.thin_teeth):>5}", flush=True)
+            print(
+                f"{name:<14} {k + 1:>4} {len(geo.faces):>5} {sum(g.is_cut for g in geo.faces):>4} "
+                f"{sum(len(g.samples.points) for g in geo.faces):>7} {len(setups):>6} {t_prop:>9.2f} "
+                f"{t_check:>8.2f} {'yes' if res.ok else 'no':>3} {len(res.sharp_corners):>7} "
+                f"{len(res.narrow_slots):>5} {len(res.thin_teeth):>5}",
+                flush=True,
+            )
     return 0
 
 

@@ -14,6 +14,7 @@ the gallery joints of members (core.joints.gallery).  The machine is shared: CPU
 number (wall includes waiting for the cores).
 Run:  .venv/bin/python bench/bench_cnc3_design.py [--runs 3] [--only joint_corner3,joint_l] [--no-fillet-table]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -51,8 +52,13 @@ def timed(name: str, runs: int, **options) -> dict:
             res, why = None, str(exc)[:90]
         walls.append(time.perf_counter() - w0)
         cpus.append(time.process_time() - c0)
-    out = {"wall": statistics.median(walls), "cpu": statistics.median(cpus), "valid": res is not None, "why": why,
-           "result": res}
+    out = {
+        "wall": statistics.median(walls),
+        "cpu": statistics.median(cpus),
+        "valid": res is not None,
+        "why": why,
+        "result": res,
+    }
     if res is not None:
         out["verify"] = res.record["timings"].get("verify", 0.0)
         if res.machining is not None:
@@ -61,17 +67,21 @@ def timed(name: str, runs: int, **options) -> dict:
 
 
 def joint_table(names: list[str], runs: int, radius: float, clearance: float) -> None:
-    print(f"\ncnc3 (R = {radius} mm, C = {clearance} mm) against default (C = {clearance} mm); medians of {runs} "
-          "run(s), seconds")
-    print(f"{'joint':16s} {'default wall':>12s} {'cpu':>6s} {'cnc3 wall':>10s} {'cpu':>6s} {'ratio cpu':>9s} "
-          f"{'setups':>6s} {'check+verify':>12s}  note")
+    print(
+        f"\ncnc3 (R = {radius} mm, C = {clearance} mm) against default (C = {clearance} mm); medians of {runs} "
+        "run(s), seconds"
+    )
+    print(
+        f"{'joint':16s} {'default wall':>12s} {'cpu':>6s} {'cnc3 wall':>10s} {'cpu':>6s} {'ratio cpu':>9s} "
+        f"{'setups':>6s} {'check+verify':>12s}  note"
+    )
     from core.errors import InputError
 
     designs = {}
     for name in names:
         try:
             base = timed(name, runs, clearance=clearance)
-        except InputError as exc:   # a partition beyond cones takes no clearance (nor cnc3): say so, go on
+        except InputError as exc:  # a partition beyond cones takes no clearance (nor cnc3): say so, go on
             print(f"{name:16s} not run: {exc}", flush=True)
             continue
         cnc = timed(name, runs, clearance=clearance, process="cnc3", tool_radius=radius)
@@ -79,9 +89,11 @@ def joint_table(names: list[str], runs: int, radius: float, clearance: float) ->
         note = "" if cnc["valid"] else f"cnc3 failed: {cnc['why']}"
         if not base["valid"]:
             note += f" default failed: {base['why']}"
-        print(f"{name:16s} {base['wall']:12.2f} {base['cpu']:6.2f} {cnc['wall']:10.2f} {cnc['cpu']:6.2f} "
-              f"{ratio:9.2f} {cnc.get('setups', '-')!s:>6s} {cnc.get('verify', float('nan')):12.2f}  {note}",
-              flush=True)
+        print(
+            f"{name:16s} {base['wall']:12.2f} {base['cpu']:6.2f} {cnc['wall']:10.2f} {cnc['cpu']:6.2f} "
+            f"{ratio:9.2f} {cnc.get('setups', '-')!s:>6s} {cnc.get('verify', float('nan')):12.2f}  {note}",
+            flush=True,
+        )
         if cnc["valid"]:
             designs[name] = cnc["result"]
     return designs
@@ -96,8 +108,7 @@ def corner_table(designs: dict, radius: float, clearance: float) -> None:
     print(f"{'joint':16s} {'rounds':>6s} {'mated':>6s} {'free':>5s} {'unmated':>7s} {'sharp':>5s}")
     for name, res in designs.items():
         # res.parts: the final parts (cone cells and held nodes alike), with their machining records
-        s = survey_corners(list(res.parts), res.shape, [m["setups"] for m in res.machining.per_part], radius,
-                           clearance)
+        s = survey_corners(list(res.parts), res.shape, [m["setups"] for m in res.machining.per_part], radius, clearance)
         print(f"{name:16s} {s.rounds:6d} {s.mated:6d} {s.free:5d} {len(s.unmated):7d} {len(s.sharp):5d}", flush=True)
 
 
@@ -111,11 +122,16 @@ def _children_cpu() -> float:
 
 def fillet_table(runs: int) -> None:
     print(f"\nsphere, 6 parts: clearance with rounds against the plain design; medians of {runs} run(s), seconds")
-    print(f"{'case':30s} {'wall':>7s} {'cpu':>7s} {'child cpu':>9s} {'verify':>7s} {'x plain wall':>12s} "
-          f"{'x plain cpu':>11s}")
+    print(
+        f"{'case':30s} {'wall':>7s} {'cpu':>7s} {'child cpu':>9s} {'verify':>7s} {'x plain wall':>12s} "
+        f"{'x plain cpu':>11s}"
+    )
     plain = None
-    for label, opts in (("plain", {}), ("--clearance 0.2", {"clearance": 0.2}),
-                        ("--clearance 0.2 --fillet 1", {"clearance": 0.2, "fillet": 1.0})):
+    for label, opts in (
+        ("plain", {}),
+        ("--clearance 0.2", {"clearance": 0.2}),
+        ("--clearance 0.2 --fillet 1", {"clearance": 0.2, "fillet": 1.0}),
+    ):
         w, c, k, v = [], [], [], []
         for _ in range(runs):
             import core
@@ -129,8 +145,11 @@ def fillet_table(runs: int) -> None:
         row = (statistics.median(w), statistics.median(c), statistics.median(k), statistics.median(v))
         plain = plain or row
         # cpu ratio: this process plus its fillet children, against the plain design's
-        print(f"{label:30s} {row[0]:7.2f} {row[1]:7.2f} {row[2]:9.2f} {row[3]:7.2f} {row[0] / plain[0]:12.2f} "
-              f"{(row[1] + row[2]) / (plain[1] + plain[2]):11.2f}", flush=True)
+        print(
+            f"{label:30s} {row[0]:7.2f} {row[1]:7.2f} {row[2]:9.2f} {row[3]:7.2f} {row[0] / plain[0]:12.2f} "
+            f"{(row[1] + row[2]) / (plain[1] + plain[2]):11.2f}",
+            flush=True,
+        )
 
 
 def main(argv=None) -> int:

@@ -7,6 +7,7 @@ the stages of `detect_contacts` (face table, plane matching, overlaps, curved ch
 
     .venv/bin/python bench/bench_contacts.py [--sizes 3 6 9 12] [--runs 3]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -39,8 +40,10 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", type=int, nargs="+", default=[3, 6, 9, 12])
     ap.add_argument("--runs", type=int, default=3)
     args = ap.parse_args(argv)
-    print(f"{'grid':>10} {'parts':>6} {'faces':>6} {'regions':>7} {'points':>7} "
-          f"{'faces_s':>8} {'match_s':>8} {'overlap_s':>9} {'curved_s':>8} {'total_s':>8}")
+    print(
+        f"{'grid':>10} {'parts':>6} {'faces':>6} {'regions':>7} {'points':>7} "
+        f"{'faces_s':>8} {'match_s':>8} {'overlap_s':>9} {'curved_s':>8} {'total_s':>8}"
+    )
     for holes in (False, True):
         for g in args.sizes:
             solids = grid(g, holes)
@@ -54,8 +57,10 @@ def main(argv=None) -> int:
             expect = 3 * g * g * (g - 1)
             assert len(det.regions) == expect, (len(det.regions), expect)
             label = f"{g}^3{'+holes' if holes else ''}"
-            print(f"{label:>10} {len(solids):6d} {det.n_faces:6d} {len(det.regions):7d} {len(det.contacts):7d} "
-                  f"{med['faces']:8.3f} {med['match']:8.3f} {med['overlap']:9.3f} {med['curved']:8.3f} {total:8.3f}")
+            print(
+                f"{label:>10} {len(solids):6d} {det.n_faces:6d} {len(det.regions):7d} {len(det.contacts):7d} "
+                f"{med['faces']:8.3f} {med['match']:8.3f} {med['overlap']:9.3f} {med['curved']:8.3f} {total:8.3f}"
+            )
     return 0
 
 

@@ -9,6 +9,7 @@ minute = budget / wall time of the exploration (median over repeats); speed-up a
 the largest peak RSS of a worker process.  Client CPU: CPU seconds of this process during the run (it
 should be a small fraction of the workers' CPU: the designs run in the workers).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -45,12 +46,26 @@ def run_once(workers: int, args) -> dict:
         client.wait_for_workers(workers)
         client.run(_warm)
         t0 = time.perf_counter()
-        res = ex.explore(args.shape, parts=args.parts, out=Path(tmp) / "run", budget=args.budget, seeds=[0, 1],
-                         teeth=[3, 4], client=client, progress=False)
+        res = ex.explore(
+            args.shape,
+            parts=args.parts,
+            out=Path(tmp) / "run",
+            budget=args.budget,
+            seeds=[0, 1],
+            teeth=[3, 4],
+            client=client,
+            progress=False,
+        )
         wall = time.perf_counter() - t0
         rss = max(client.run(_peak_rss_kb).values()) / 1024.0
-    return {"wall": wall, "designs": res.new, "valid": sum(1 for r in res.rows if r["valid"]),
-            "client_cpu": res.client_cpu, "worker_cpu": res.worker_cpu, "rss_mb": rss}
+    return {
+        "wall": wall,
+        "designs": res.new,
+        "valid": sum(1 for r in res.rows if r["valid"]),
+        "client_cpu": res.client_cpu,
+        "worker_cpu": res.worker_cpu,
+        "rss_mb": rss,
+    }
 
 
 def main() -> None:
@@ -70,13 +85,17 @@ def main() -> None:
         rows.append(med)
     base = rows[0]["per_min"]
     print(f"explore {args.shape} K={args.parts}, budget {args.budget}, medians of {args.repeats} run(s)\n")
-    print("| workers | designs (valid) | wall s | designs/min | speed-up | client CPU s | workers' CPU s | "
-          "client/workers CPU | peak RSS per worker MB |")
+    print(
+        "| workers | designs (valid) | wall s | designs/min | speed-up | client CPU s | workers' CPU s | "
+        "client/workers CPU | peak RSS per worker MB |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['workers']} | {r['designs']:.0f} ({r['valid']:.0f}) | {r['wall']:.1f} | {r['per_min']:.2f} | "
-              f"{r['per_min'] / base:.2f}x | {r['client_cpu']:.2f} | {r['worker_cpu']:.1f} | "
-              f"{r['client_cpu'] / max(r['worker_cpu'], 1e-9):.1%} | {r['rss_mb']:.0f} |")
+        print(
+            f"| {r['workers']} | {r['designs']:.0f} ({r['valid']:.0f}) | {r['wall']:.1f} | {r['per_min']:.2f} | "
+            f"{r['per_min'] / base:.2f}x | {r['client_cpu']:.2f} | {r['worker_cpu']:.1f} | "
+            f"{r['client_cpu'] / max(r['worker_cpu'], 1e-9):.1%} | {r['rss_mb']:.0f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ follows member i (share of member i's volume inside part i; 1.0 = the part is th
 Run:  .venv/bin/python bench/bench_joints.py [--repeats 1] [--only joint_l,joint_t]
 Default mode (no cnc3 process).  Times in seconds.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -51,8 +52,10 @@ def main(argv=None) -> int:
                 result, valid = exc.result, False
             t_design.append(time.perf_counter() - t0)
         share = follows(result.parts, GALLERY[name]()) if valid else []
-        print(f"{name:15s} {len(GALLERY[name]()):2d} {statistics.median(t_joint):8.2f} "
-              f"{statistics.median(t_design):9.2f} {str(valid):>6s}  {' '.join(f'{s:.2f}' for s in share)}")
+        print(
+            f"{name:15s} {len(GALLERY[name]()):2d} {statistics.median(t_joint):8.2f} "
+            f"{statistics.median(t_design):9.2f} {str(valid):>6s}  {' '.join(f'{s:.2f}' for s in share)}"
+        )
     return 0
 
 

@@ -10,6 +10,7 @@ A run counts as a success when the result is valid (Algorithm 1 on contacts rebu
 returned teeth: unique coordinate motion along the requested directions, no blocking contact).
 The paper's Table 1 kinematic times (C++, 2.5 GHz laptop) are printed beside ours.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,8 +26,14 @@ from core.kinematic_design.presets import preset_directions  # noqa: E402
 from core.shapes import builtin_shape  # noqa: E402
 
 # paper Table 1, kinematic-design time T_K in minutes (None: not reported for that case)
-PAPER_TK_MIN = {("sphere", 4): None, ("sphere", 6): None, ("sphere", 9): 0.44, ("sphere", 12): 0.56,
-                ("sphere", 15): 1.96, ("torus", 6): 1.89}
+PAPER_TK_MIN = {
+    ("sphere", 4): None,
+    ("sphere", 6): None,
+    ("sphere", 9): 0.44,
+    ("sphere", 12): 0.56,
+    ("sphere", 15): 1.96,
+    ("torus", 6): 1.89,
+}
 CASES = [("sphere", 4), ("sphere", 6), ("sphere", 9), ("sphere", 12), ("sphere", 15), ("torus", 6)]
 TARGET_S = {4: 0.1, 6: 0.1, 9: None, 12: None, 15: 0.5}
 
@@ -46,10 +53,18 @@ def run_case(shape_name: str, k: int, mode: str, seeds: list[int], time_limit: f
             sigma.append(r.objective.get("sigma_ratio", 0.0))
             thin_runs += bool(r.thin.get("fallback"))
             thin_teeth += int(r.thin.get("teeth", 0))
-    return {"T_I": statistics.median(t_i), "T_K": statistics.median(t_k), "T_K_max": max(t_k),
-            "T_K_cpu": statistics.median(c_k),
-            "valid": ok, "n": len(seeds), "margin_min": min(margins) if margins else None,
-            "sigma_med": statistics.median(sigma) if sigma else None, "thin_runs": thin_runs, "thin_teeth": thin_teeth}
+    return {
+        "T_I": statistics.median(t_i),
+        "T_K": statistics.median(t_k),
+        "T_K_max": max(t_k),
+        "T_K_cpu": statistics.median(c_k),
+        "valid": ok,
+        "n": len(seeds),
+        "margin_min": min(margins) if margins else None,
+        "sigma_med": statistics.median(sigma) if sigma else None,
+        "thin_runs": thin_runs,
+        "thin_teeth": thin_teeth,
+    }
 
 
 def main(argv=None) -> int:
@@ -62,8 +77,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     cases = CASES if not args.cases else [(c.split(":")[0], int(c.split(":")[1])) for c in args.cases.split(",")]
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]
-    header = (f"{'shape':7} {'K':>3} {'mode':5} {'valid':>7} {'T_I med s':>10} {'T_K med s':>10} {'T_K max s':>10} "
-              f"{'T_K cpu s':>10} {'target s':>9} {'paper T_K':>10} {'min margin':>11} {'sigma med':>10} {'thin runs':>10}")
+    header = (
+        f"{'shape':7} {'K':>3} {'mode':5} {'valid':>7} {'T_I med s':>10} {'T_K med s':>10} {'T_K max s':>10} "
+        f"{'T_K cpu s':>10} {'target s':>9} {'paper T_K':>10} {'min margin':>11} {'sigma med':>10} {'thin runs':>10}"
+    )
     print(header)
     print("-" * len(header))
     t0 = time.perf_counter()
@@ -79,13 +96,18 @@ def main(argv=None) -> int:
             mar = "" if res["margin_min"] is None else f"{res['margin_min']:.2f} mm"
             sig = "" if res["sigma_med"] is None else f"{res['sigma_med']:.3f}"
             thin = f"{res['thin_runs']} ({res['thin_teeth']})"
-            print(f"{shape_name:7} {k:>3} {mode:5} {res['valid']:>3}/{res['n']:<3} {res['T_I']:>10.3f} "
-                  f"{res['T_K']:>10.3f} {res['T_K_max']:>10.3f} {res['T_K_cpu']:>10.3f} {tgt:>9} {pap:>10} {mar:>11} {sig:>10} {thin:>10}", flush=True)
-    print(f"(total {time.perf_counter() - t0:.0f} s; T_K cpu = process CPU time of the same stage (wall time "
-          "includes waiting for a core on a shared machine); margin = smallest tooth margin used, nominal 2 % of the "
-          "bounding-box diagonal, of the pairs the design has teeth on; sigma = sigma_min/sigma_max of the sliding rows; "
-          "thin runs = valid runs that fell back to teeth making walls thinner than the nominal margin (no valid design "
-          "without them), in brackets their thin teeth in all (result.thin))")
+            print(
+                f"{shape_name:7} {k:>3} {mode:5} {res['valid']:>3}/{res['n']:<3} {res['T_I']:>10.3f} "
+                f"{res['T_K']:>10.3f} {res['T_K_max']:>10.3f} {res['T_K_cpu']:>10.3f} {tgt:>9} {pap:>10} {mar:>11} {sig:>10} {thin:>10}",
+                flush=True,
+            )
+    print(
+        f"(total {time.perf_counter() - t0:.0f} s; T_K cpu = process CPU time of the same stage (wall time "
+        "includes waiting for a core on a shared machine); margin = smallest tooth margin used, nominal 2 % of the "
+        "bounding-box diagonal, of the pairs the design has teeth on; sigma = sigma_min/sigma_max of the sliding rows; "
+        "thin runs = valid runs that fell back to teeth making walls thinner than the nominal margin (no valid design "
+        "without them), in brackets their thin teeth in all (result.thin))"
+    )
     return 0
 
 

@@ -11,6 +11,7 @@ B-rep conversion; design = kinematic + realize + verify + stability; mesh cut = 
 export = writing the files), the process CPU seconds (this process and its children: on a loaded machine
 wall time is noise), and the full-resolution checks.  Targets (issue 11): 100k triangles <= 15 s, demo <= 3 s.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -69,12 +70,16 @@ def main() -> int:
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench_mesh_"))
     spot = ["--parts", "3", "--allow-thin", "--formats", "stl"]
-    cases = {"bunny demo (3k)": lambda: ["demo", "--out"],
-             "spot x16 (94k), K=3": lambda: ["design", str(_spot(tmp, 2)), *spot, "--out"]}
+    cases = {
+        "bunny demo (3k)": lambda: ["demo", "--out"],
+        "spot x16 (94k), K=3": lambda: ["design", str(_spot(tmp, 2)), *spot, "--out"],
+    }
     if args.big:
         cases["spot x256 (1.5M), K=3"] = lambda: ["design", str(_spot(tmp, 4)), *spot, "--out"]
-    print("| case | triangles in | B-rep faces | total s | CPU s | load s | design s | mesh cut s | export s | "
-          "volume rel. error | STEP deviation % |")
+    print(
+        "| case | triangles in | B-rep faces | total s | CPU s | load s | design s | mesh cut s | export s | "
+        "volume rel. error | STEP deviation % |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, make in cases.items():
         if args.only not in name:
@@ -93,15 +98,19 @@ def main() -> int:
             return statistics.median(r[2]["timings"].get(key, 0.0) for r in rows)
 
         design = sum(med(k) for k in ("init", "kinematic", "realize", "verify", "stability"))
+
         def cut_of(r):
             return sum((r[2].get("mesh_outputs") or {}).get("timings", {}).values())
 
         cut = statistics.median(cut_of(r) for r in rows)
         # design.json's total ends before the mesh cut; the rest of the command's wall time is writing files
         export = statistics.median(r[0] - r[2]["timings"]["total"] - cut_of(r) for r in rows)
-        print(f"| {name} | {mesh['faces_in']} | {mesh['faces_out']} | {statistics.median(r[0] for r in rows):.1f} | "
-              f"{statistics.median(r[1] for r in rows):.1f} | {med('load'):.1f} | {design:.1f} | {cut:.1f} | "
-              f"{export:.1f} | {mo.get('volume_rel_error', float('nan')):.1e} | {dev_pct} |", flush=True)
+        print(
+            f"| {name} | {mesh['faces_in']} | {mesh['faces_out']} | {statistics.median(r[0] for r in rows):.1f} | "
+            f"{statistics.median(r[1] for r in rows):.1f} | {med('load'):.1f} | {design:.1f} | {cut:.1f} | "
+            f"{export:.1f} | {mo.get('volume_rel_error', float('nan')):.1e} | {dev_pct} |",
+            flush=True,
+        )
     return 0
 
 

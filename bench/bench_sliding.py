@@ -11,6 +11,7 @@ sliding share, then widest smallest tooth section).  The bowl is compared with i
 cut (core.shapes.mortise_tenon_bowl, the paper's Fig. 13: 14.7 / 3.1 = 4.74x).  Gallery joints run in
 cnc3 mode (R 3 mm, C 0.2 mm), where every tooth must be >= 2R wide.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -23,12 +24,15 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 R, C = 3.0, 0.2
-ROWS = {   # key: (title, shape, options)
+ROWS = {  # key: (title, shape, options)
     "bowl": ("dog bowl K=3", "bowl", {"preset": "planar3"}),
     # the reference sphere on the bowl's axis: the mortise-and-tenon cut's sector planes (the default
     # centre sits in the base-wall corner, where the plain cone cut is already thin)
-    "bowl_axis": ("dog bowl K=3, centre on its axis", "bowl",
-                  {"preset": "planar3", "sphere": {"center": [0.0, 0.0, -43.0], "radius": 4.0}}),
+    "bowl_axis": (
+        "dog bowl K=3, centre on its axis",
+        "bowl",
+        {"preset": "planar3", "sphere": {"center": [0.0, 0.0, -43.0], "radius": 4.0}},
+    ),
     "sphere6": ("sphere K=6", "sphere", {"preset": "octa6"}),
     "joint_l": ("L corner, cnc3", "joint_l", {"process": "cnc3", "tool_radius": R, "clearance": C}),
     "joint_corner": ("3-beam corner, cnc3", "joint_corner", {"process": "cnc3", "tool_radius": R, "clearance": C}),
@@ -59,9 +63,16 @@ def run_row(key: str) -> dict:
         return {"key": key, "title": title, "failed": str(exc)[:160], "time": time.perf_counter() - t0}
     rec = res.record
     valid = [t for t in rec["candidates_tried"] if t["result"] == "valid"]
-    return {"key": key, "title": title, "time": time.perf_counter() - t0, "candidates": valid,
-            "before": valid[0]["sliding_share"], "after": rec["holding"]["sliding_share"],
-            "holding": rec["holding"], "chosen": rec["chosen_candidate"]}
+    return {
+        "key": key,
+        "title": title,
+        "time": time.perf_counter() - t0,
+        "candidates": valid,
+        "before": valid[0]["sliding_share"],
+        "after": rec["holding"]["sliding_share"],
+        "holding": rec["holding"],
+        "chosen": rec["chosen_candidate"],
+    }
 
 
 def main(argv=None) -> int:
@@ -70,8 +81,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     keys = args.only or list(ROWS)
     rows = [run_row(k) for k in keys]
-    print("| design | valid candidates: sliding share (area mm²) | before | after | sliding mm² | "
-          "contact mm² | worst interface | smallest section (mm) | time (s) |")
+    print(
+        "| design | valid candidates: sliding share (area mm²) | before | after | sliding mm² | "
+        "contact mm² | worst interface | smallest section (mm) | time (s) |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         if "failed" in r:
@@ -79,22 +92,28 @@ def main(argv=None) -> int:
             continue
         h = r["holding"]
         cands = "; ".join(f"#{c['rank'] + 1} {100 * c['sliding_share']:.0f} %" for c in r["candidates"])
-        print(f"| {r['title']} | {cands} | {100 * r['before']:.0f} % | {100 * r['after']:.0f} % | "
-              f"{h['sliding_area']:.0f} | {h['area']:.0f} | {100 * h['min_sliding_share']:.0f} % | "
-              f"{h['min_section_width']:.3g} | {r['time']:.1f} |")
+        print(
+            f"| {r['title']} | {cands} | {100 * r['before']:.0f} % | {100 * r['after']:.0f} % | "
+            f"{h['sliding_area']:.0f} | {h['area']:.0f} | {100 * h['min_sliding_share']:.0f} % | "
+            f"{h['min_section_width']:.3g} | {r['time']:.1f} |"
+        )
     by = {r["key"]: r for r in rows}
     bowls = [k for k in ("bowl", "bowl_axis") if k in by]
     mt = mortise_tenon_sliding() if bowls else None
     for k in bowls:
         ours = by[k].get("holding", {}).get("sliding_area")
         ratio = f"{ours / mt:.2f}x" if ours else "– (no valid bowl design)"
-        print(f"\nFig. 13: {by[k]['title']}: {ours if ours is None else round(ours)} mm² sliding against the "
-              f"mortise-and-tenon cut's {mt:.0f} mm²: {ratio} (paper 4.74x)")
+        print(
+            f"\nFig. 13: {by[k]['title']}: {ours if ours is None else round(ours)} mm² sliding against the "
+            f"mortise-and-tenon cut's {mt:.0f} mm²: {ratio} (paper 4.74x)"
+        )
     for r in rows:
         if "process" in ROWS[r["key"]][2] and "holding" in r:
             w = r["holding"]["min_section_width"]
-            print(f"{r['title']}: smallest contact section {w:.3g} mm "
-                  f"({'>=' if w >= 2 * R - 1e-6 else '<'} 2R = {2 * R:g} mm)")
+            print(
+                f"{r['title']}: smallest contact section {w:.3g} mm "
+                f"({'>=' if w >= 2 * R - 1e-6 else '<'} 2R = {2 * R:g} mm)"
+            )
     return 0
 
 

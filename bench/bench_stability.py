@@ -11,6 +11,7 @@ parts the carriers would have to rack, and mu* is "racking" (the model's limit, 
 contact count grows by subdividing each face (as meshes and fine B-reps do).  Medians of 3 runs (1 run
 above 2,000 contacts), one BLAS thread.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -54,8 +55,20 @@ def chain_setting(per_face: int, up, k: int = K) -> Setting:
     # bodies: parts 0..k-2 free, the last part is the support (body k-1)
     centroid = np.array([[3.0 * a, 0, 1.0] for a in range(k)])
     up = np.asarray(up, float) / np.linalg.norm(up)
-    return Setting(k, np.arange(k - 1), [k - 1], False, np.ones(k), centroid, up, pc, np.array(gap),
-                   pc.part_i.copy(), pc.part_j.copy(), float(np.linalg.norm([3.0 * k, 2, 2])))
+    return Setting(
+        k,
+        np.arange(k - 1),
+        [k - 1],
+        False,
+        np.ones(k),
+        centroid,
+        up,
+        pc,
+        np.array(gap),
+        pc.part_i.copy(),
+        pc.part_j.copy(),
+        float(np.linalg.norm([3.0 * k, 2, 2])),
+    )
 
 
 def directions(k: int = K) -> np.ndarray:
@@ -67,13 +80,20 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="three sizes only")
-    ap.add_argument("--design", type=int, default=0, metavar="K",
-                    help="also a row for a real design: core.design('sphere', parts=K) (15 for the issue's target)")
+    ap.add_argument(
+        "--design",
+        type=int,
+        default=0,
+        metavar="K",
+        help="also a row for a real design: core.design('sphere', parts=K) (15 for the issue's target)",
+    )
     args = ap.parse_args()
     sizes = [2, 4] if args.quick else [2, 4, 6, 10, 12]
     tilts = {"20 deg (mu* = 0)": 20.0, "100 deg (mu* > 0)": 100.0}
-    print(f"{'contacts':>9} {'tilt':>18} {'total s':>8} {'motion':>7} {'lp':>6} {'friction':>8} {'tilt':>6} "
-          f"{'play':>6} {'mu*':>8} {'holds':>5}")
+    print(
+        f"{'contacts':>9} {'tilt':>18} {'total s':>8} {'motion':>7} {'lp':>6} {'friction':>8} {'tilt':>6} "
+        f"{'play':>6} {'mu*':>8} {'holds':>5}"
+    )
     with threadpool_limits(limits=1):
         for n in sizes:
             for name, deg in tilts.items():
@@ -89,9 +109,11 @@ def main() -> None:
                 r = runs[0][1]
                 t = {k: statistics.median(rr.timings[k] for _, rr in runs) for k in r.timings}
                 mu = _mu(r)
-                print(f"{r.n_contacts:>9} {name:>18} {med:>8.3f} {t['motion']:>7.3f} {t['frictionless']:>6.3f} "
-                      f"{t['friction']:>8.3f} {t['tilt']:>6.3f} {t['play']:>6.3f} {mu:>8} {str(r.holds):>5}",
-                      flush=True)
+                print(
+                    f"{r.n_contacts:>9} {name:>18} {med:>8.3f} {t['motion']:>7.3f} {t['frictionless']:>6.3f} "
+                    f"{t['friction']:>8.3f} {t['tilt']:>6.3f} {t['play']:>6.3f} {mu:>8} {str(r.holds):>5}",
+                    flush=True,
+                )
         if args.design:
             design_row(args.design)
 
@@ -119,9 +141,12 @@ def design_row(k: int) -> None:
     t = {key: statistics.median(rr.timings[key] for _, rr in runs) for key in r.timings}
     mu = _mu(r)
     name = f"sphere K={k} ({support})"
-    print(f"{r.n_contacts:>9} {name:>18} {statistics.median(x for x, _ in runs):>8.3f} {t['motion']:>7.3f} "
-          f"{t['frictionless']:>6.3f} {t['friction']:>8.3f} {t['tilt']:>6.3f} {t['play']:>6.3f} {mu:>8} "
-          f"{str(r.holds):>5}   (total includes setup {t['setup']:.3f} s: geometry, floor, setting)", flush=True)
+    print(
+        f"{r.n_contacts:>9} {name:>18} {statistics.median(x for x, _ in runs):>8.3f} {t['motion']:>7.3f} "
+        f"{t['frictionless']:>6.3f} {t['friction']:>8.3f} {t['tilt']:>6.3f} {t['play']:>6.3f} {mu:>8} "
+        f"{str(r.holds):>5}   (total includes setup {t['setup']:.3f} s: geometry, floor, setting)",
+        flush=True,
+    )
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ first on PYTHONPATH, so a before / after pair is timed in one session, runs inte
 case the median wall time of the command and the median of design.json's timings["stability"] (s), and
 whether the designs agree across trees (interface planes and part volumes, to 1e-6 relative).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,8 +28,13 @@ MAIN = "import sys; from core.cli import main; sys.exit(main())"
 def run(tree: Path, args: list[str], out: Path) -> tuple[float, dict]:
     env = {**os.environ, "PYTHONPATH": str(tree)}
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", MAIN, *args, "--out", str(out), "--json"], cwd=tree, env=env,
-                   check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(
+        [sys.executable, "-c", MAIN, *args, "--out", str(out), "--json"],
+        cwd=tree,
+        env=env,
+        check=True,
+        stdout=subprocess.DEVNULL,
+    )
     wall = time.perf_counter() - t0
     return wall, json.loads((out / "design.json").read_text())
 
@@ -62,7 +68,9 @@ def main() -> None:
     for (t, case), w in walls.items():
         print(f"{str(trees[t]):<40} {case:<12} {statistics.median(w):8.2f} {statistics.median(stab[(t, case)]):12.2f}")
     for case, fp in prints.items():
-        print(f"{case}: {'identical designs' if len(fp) == 1 else f'{len(fp)} DIFFERENT designs'} across runs and trees")
+        print(
+            f"{case}: {'identical designs' if len(fp) == 1 else f'{len(fp)} DIFFERENT designs'} across runs and trees"
+        )
 
 
 if __name__ == "__main__":

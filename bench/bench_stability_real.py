@@ -11,6 +11,7 @@ detection the stability stage reuses) and then times `design_stability` --runs t
 tessellated then), the medians (total and per stage, s) and how many numbers of the stability section differ
 from the first tree's beyond 1e-6 relative, naming them.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,8 +25,11 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parents[1]
-CASES = {"bunny demo": ("bunny", 3, (0.0, 1.0, 0.0)), "sphere K=6": ("sphere", 6, (0.0, 0.0, 1.0)),
-         "sphere K=15": ("sphere", 15, (0.0, 0.0, 1.0))}
+CASES = {
+    "bunny demo": ("bunny", 3, (0.0, 1.0, 0.0)),
+    "sphere K=6": ("sphere", 6, (0.0, 0.0, 1.0)),
+    "sphere K=15": ("sphere", 15, (0.0, 0.0, 1.0)),
+}
 STAGES = ("setup", "motion", "frictionless", "friction", "tilt", "play")
 RTOL = 1e-6
 
@@ -39,14 +43,16 @@ def design_parts(case: str, folder: Path) -> None:
     shape, k, up = CASES[case]
     if shape == "bunny":
         from core.cli.demo_cmd import BUNNY, BUNNY_DIRECTIONS
+
         result = core.design(str(BUNNY), directions=BUNNY_DIRECTIONS)
     else:
         result = core.design(shape, parts=k)
     folder.mkdir(parents=True, exist_ok=True)
     for n, part in enumerate(result.parts):
         BRepTools.Write_s(part.wrapped, str(folder / f"part_{n}.brep"))
-    (folder / "meta.json").write_text(json.dumps({"n": len(result.parts), "up": up,
-                                                  "directions": [[float(x) for x in d] for d in result.directions]}))
+    (folder / "meta.json").write_text(
+        json.dumps({"n": len(result.parts), "up": up, "directions": [[float(x) for x in d] for d in result.directions]})
+    )
 
 
 def worker(folder: Path, runs: int) -> None:
@@ -115,24 +121,35 @@ def main() -> None:
                 design_parts(case, folder)
             for tree in trees:
                 env = {**os.environ, "PYTHONPATH": str(tree)}
-                out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--worker", str(folder),
-                                      "--runs", str(a.runs)], cwd=tree, env=env, check=True, capture_output=True,
-                                     text=True)
+                out = subprocess.run(
+                    [sys.executable, str(Path(__file__).resolve()), "--worker", str(folder), "--runs", str(a.runs)],
+                    cwd=tree,
+                    env=env,
+                    check=True,
+                    capture_output=True,
+                    text=True,
+                )
                 results[(case, tree)] = json.loads(out.stdout.strip().splitlines()[-1])
     med = statistics.median
     print(f"medians of {a.runs} runs (s); CPU = process time; the first tree is the baseline for 'differ'")
-    print(f"{'case':<12} {'tree':<28} {'contacts':>8} {'1st wall':>8} {'1st CPU':>7} {'wall':>6} {'CPU':>6} "
-          + " ".join(f"{s:>8}" for s in STAGES) + f" {'mu*':>7} {'differ':>6}")
+    print(
+        f"{'case':<12} {'tree':<28} {'contacts':>8} {'1st wall':>8} {'1st CPU':>7} {'wall':>6} {'CPU':>6} "
+        + " ".join(f"{s:>8}" for s in STAGES)
+        + f" {'mu*':>7} {'differ':>6}"
+    )
     for case in cases:
         base = results[(case, trees[0])]["section"]
         for tree in trees:
             r = results[(case, tree)]
             diff = differences(base, r["section"])
             mu = r["section"]["min_friction"]
-            print(f"{case:<12} {str(tree)[-28:]:<28} {r['section']['n_contacts']:>8} {r['wall'][0]:8.3f} "
-                  f"{r['cpu'][0]:7.3f} {med(r['wall']):6.3f} "
-                  f"{med(r['cpu']):6.3f} " + " ".join(f"{med(t[s] for t in r['stages']):8.3f}" for s in STAGES)
-                  + f" {'none' if mu is None else f'{mu:.4f}':>7} {len(diff):>6}")
+            print(
+                f"{case:<12} {str(tree)[-28:]:<28} {r['section']['n_contacts']:>8} {r['wall'][0]:8.3f} "
+                f"{r['cpu'][0]:7.3f} {med(r['wall']):6.3f} "
+                f"{med(r['cpu']):6.3f} "
+                + " ".join(f"{med(t[s] for t in r['stages']):8.3f}" for s in STAGES)
+                + f" {'none' if mu is None else f'{mu:.4f}':>7} {len(diff):>6}"
+            )
             for line in diff:
                 print(f"    differs: {line}")
 

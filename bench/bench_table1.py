@@ -17,6 +17,7 @@ measured by `core.verify` on the B-rep with the same directions (paper: 14.7 vs 
 
 Times are wall-clock seconds on whatever machine runs this; rendering is not counted.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -42,11 +43,11 @@ MESHES = Path(os.environ.get("COORDASM_MESHES", "/work/shared/data/meshes"))
 class Row:
     key: str
     title: str
-    shape: str                    # built-in name or mesh file
-    preset: str | None = None     # a preset name, or None when `directions` (the shape's own) are used
+    shape: str  # built-in name or mesh file
+    preset: str | None = None  # a preset name, or None when `directions` (the shape's own) are used
     paper_min: float | None = None  # the paper's T_Sigma in minutes (None: not in the paper)
     note: str = ""
-    options: dict | None = None   # extra keyword arguments of core.design for this row
+    options: dict | None = None  # extra keyword arguments of core.design for this row
 
 
 def _bunny() -> str:
@@ -70,16 +71,41 @@ ROWS = [
     Row("pumpkin", "pumpkin", "pumpkin", "octa6", 1.43, "K our choice"),
     Row("bowl", "dog bowl", "bowl", "planar3", 1.80, "K our choice (same directions as the mortise-and-tenon cut)"),
     Row("bunny", "bunny", "@bunny", "planar3", 0.95, "scan, repaired and decimated by the loader"),
-    Row("cow", "cow", "@cow", "sphere5", 9.84, "mesh in its file units (10.4 long, so areas are tiny); the file "
+    Row(
+        "cow",
+        "cow",
+        "@cow",
+        "sphere5",
+        9.84,
+        "mesh in its file units (10.4 long, so areas are tiny); the file "
         "has 81 crossing triangle pairs, accepted with allow_self_intersection",
-        {"allow_self_intersection": True}),
+        {"allow_self_intersection": True},
+    ),
     Row("joint_corner3", "joint: 3-beam corner", "joint_corner3", None, None, "each beam moves out along its axis"),
-    Row("joint_post4", "joint: post and two beams", "joint_post4", None, None,
-        "each beam (and each half of the post) moves out along its axis"),
-    Row("joint_cross4", "joint: 4-beam cross (negative example)", "joint_cross4", None, None,
-        "expected to be impossible: the four directions form a square, so the contact graph is flexible"),
-    Row("joint_tetra4", "joint: 4-beam space-frame node", "joint_tetra4", None, None,
-        "each beam moves out along its axis"),
+    Row(
+        "joint_post4",
+        "joint: post and two beams",
+        "joint_post4",
+        None,
+        None,
+        "each beam (and each half of the post) moves out along its axis",
+    ),
+    Row(
+        "joint_cross4",
+        "joint: 4-beam cross (negative example)",
+        "joint_cross4",
+        None,
+        None,
+        "expected to be impossible: the four directions form a square, so the contact graph is flexible",
+    ),
+    Row(
+        "joint_tetra4",
+        "joint: 4-beam space-frame node",
+        "joint_tetra4",
+        None,
+        None,
+        "each beam moves out along its axis",
+    ),
 ]
 ROW_BY_KEY = {r.key: r for r in ROWS}
 SPECIAL = {"mortise_tenon": "dog bowl, mortise-and-tenon joints (Fig. 13 baseline)"}
@@ -102,6 +128,7 @@ def _areas(regions) -> dict[str, float]:
 
 
 # ------------------------------------------------------------------------------------- child side
+
 
 def run_row(key: str, gallery: Path | None, seed: int, max_faces: int) -> dict:
     """Design one row (in this process) and render its pictures; returns a JSON-able result."""
@@ -128,8 +155,12 @@ def run_row(key: str, gallery: Path | None, seed: int, max_faces: int) -> dict:
         except DesignFailed as exc:
             result = exc.result
     except Exception as exc:  # reported in the table as an error row, with the traceback in the JSON
-        out.update(status="error", reason=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(),
-                   wall=time.perf_counter() - t0)
+        out.update(
+            status="error",
+            reason=f"{type(exc).__name__}: {exc}",
+            traceback=traceback.format_exc(),
+            wall=time.perf_counter() - t0,
+        )
         return out
     rec = result.record
     out["wall"] = time.perf_counter() - t0
@@ -166,11 +197,17 @@ def run_mortise_tenon(gallery: Path | None) -> dict:
     report = verify(parts, directions=dirs)
     t2 = time.perf_counter()
     regions = report.extra.get("regions", [])
-    out = {"key": "mortise_tenon", "K": len(parts), "directions": [list(d) for d in dirs],
-           "timings": {"build": t1 - t0, "verify": t2 - t1, "total": t2 - t0},
-           "valid": bool(report.unique_coordinate_motion), "reason": report.reason,
-           "status": "valid" if report.unique_coordinate_motion else "failed",
-           "areas": _areas(regions), "contacts": report.contact_counts()}
+    out = {
+        "key": "mortise_tenon",
+        "K": len(parts),
+        "directions": [list(d) for d in dirs],
+        "timings": {"build": t1 - t0, "verify": t2 - t1, "total": t2 - t0},
+        "valid": bool(report.unique_coordinate_motion),
+        "reason": report.reason,
+        "status": "valid" if report.unique_coordinate_motion else "failed",
+        "areas": _areas(regions),
+        "contacts": report.contact_counts(),
+    }
     if gallery is not None:
         out["pictures"] = _render(parts, dirs, regions, gallery / "mortise_tenon", SPECIAL["mortise_tenon"])
     return out
@@ -187,11 +224,15 @@ def _render(parts, directions, regions, folder: Path, title: str) -> dict:
     for kind in ("assembled", "exploded", "sequence", "contacts"):
         if kind in pics:  # 256-colour PNGs: a third of the size, no visible loss on flat-shaded parts
             Image.open(pics[kind]).convert("RGB").quantize(256).save(pics[kind], optimize=True)
-    return {k: os.path.relpath(v, folder.parent.parent) for k, v in pics.items()
-            if k in ("assembled", "exploded", "sequence", "contacts")}
+    return {
+        k: os.path.relpath(v, folder.parent.parent)
+        for k, v in pics.items()
+        if k in ("assembled", "exploded", "sequence", "contacts")
+    }
 
 
 # ------------------------------------------------------------------------------------ parent side
+
 
 def run_child(key: str, args) -> dict:
     """Run one row in a fresh interpreter so a crash or hang costs only that row."""
@@ -200,16 +241,30 @@ def run_child(key: str, args) -> dict:
         cmd += ["--gallery", str(args.docs / "gallery")]
     t0 = time.perf_counter()
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout, cwd=ROOT,
-                              env={**os.environ, "PYTHONPATH": str(ROOT)})
+        proc = subprocess.run(
+            cmd,
+            capture_output=True,
+            text=True,
+            timeout=args.timeout,
+            cwd=ROOT,
+            env={**os.environ, "PYTHONPATH": str(ROOT)},
+        )
     except subprocess.TimeoutExpired:
-        return {"key": key, "status": "error", "reason": f"timed out after {args.timeout:.0f} s",
-                "wall": time.perf_counter() - t0}
+        return {
+            "key": key,
+            "status": "error",
+            "reason": f"timed out after {args.timeout:.0f} s",
+            "wall": time.perf_counter() - t0,
+        }
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
     if proc.returncode != 0 or not lines:
         tail = (proc.stderr.strip().splitlines() or ["(no output)"])[-1]
-        return {"key": key, "status": "error", "reason": f"child exited {proc.returncode}: {tail}",
-                "wall": time.perf_counter() - t0}
+        return {
+            "key": key,
+            "status": "error",
+            "reason": f"child exited {proc.returncode}: {tail}",
+            "wall": time.perf_counter() - t0,
+        }
     return json.loads(lines[-1])
 
 
@@ -237,15 +292,41 @@ def table_rows(results: list[dict]) -> list[list[str]]:
         if len(verdict) > 160:
             verdict = verdict[:157] + "..."
         areas = res.get("areas") or {}
-        rows.append([row.title, str(res.get("K", "–")), str(res.get("max_faces", "–")), str(res.get("teeth", "–")),
-                     _fmt(t.get("init"), 3), _fmt(t.get("kinematic"), 3), _fmt(t_r), _fmt(total),
-                     _fmt(areas.get("sliding"), 0) if areas else "–", verdict, _fmt(paper),
-                     (f"{ratio:.0f}x" if ratio and ratio >= 10 else f"{ratio:.1f}x" if ratio else "–"), row.note])
+        rows.append(
+            [
+                row.title,
+                str(res.get("K", "–")),
+                str(res.get("max_faces", "–")),
+                str(res.get("teeth", "–")),
+                _fmt(t.get("init"), 3),
+                _fmt(t.get("kinematic"), 3),
+                _fmt(t_r),
+                _fmt(total),
+                _fmt(areas.get("sliding"), 0) if areas else "–",
+                verdict,
+                _fmt(paper),
+                (f"{ratio:.0f}x" if ratio and ratio >= 10 else f"{ratio:.1f}x" if ratio else "–"),
+                row.note,
+            ]
+        )
     return rows
 
 
-HEADER = ["model", "K", "M", "teeth", "T_I (s)", "T_K (s)", "T_R (s)", "T_Σ (s)", "sliding area (mm²)",
-          "verdict", "paper T_Σ (min)", "speed-up", "note"]
+HEADER = [
+    "model",
+    "K",
+    "M",
+    "teeth",
+    "T_I (s)",
+    "T_K (s)",
+    "T_R (s)",
+    "T_Σ (s)",
+    "sliding area (mm²)",
+    "verdict",
+    "paper T_Σ (min)",
+    "speed-up",
+    "note",
+]
 
 
 def print_table(rows: list[list[str]]) -> None:
@@ -264,35 +345,53 @@ def comparison(results: list[dict]) -> dict | None:
         return None
     a = (ours.get("areas") or {}).get("sliding") if ours.get("status") == "valid" else None
     b = (mt.get("areas") or {}).get("sliding")
-    return {"ours": a, "mortise_tenon": b, "ratio": (a / b) if (a and b) else None, "paper_ratio": 14.7 / 3.1,
-            "ours_status": ours.get("status"), "ours_reason": ours.get("reason"), "mt_valid": mt.get("valid"),
-            "mt_reason": mt.get("reason"), "mt_contacts": mt.get("contacts")}
+    return {
+        "ours": a,
+        "mortise_tenon": b,
+        "ratio": (a / b) if (a and b) else None,
+        "paper_ratio": 14.7 / 3.1,
+        "ours_status": ours.get("status"),
+        "ours_reason": ours.get("reason"),
+        "mt_valid": mt.get("valid"),
+        "mt_reason": mt.get("reason"),
+        "mt_contacts": mt.get("contacts"),
+    }
 
 
 def _env_line() -> str:
     try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                                text=True).stdout.strip()
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
+        ).stdout.strip()
     except OSError:
         commit = "?"
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return (f"{datetime.datetime.now().strftime('%Y-%m-%d %H:%M')}, commit {commit}, {platform.machine()}, "
-            f"{os.cpu_count()} CPU(s) (load average {load:.1f} when the table was written: other jobs share the "
-            f"machine), Python {platform.python_version()}")
+    return (
+        f"{datetime.datetime.now().strftime('%Y-%m-%d %H:%M')}, commit {commit}, {platform.machine()}, "
+        f"{os.cpu_count()} CPU(s) (load average {load:.1f} when the table was written: other jobs share the "
+        f"machine), Python {platform.python_version()}"
+    )
 
 
 def write_docs(results: list[dict], rows: list[list[str]], docs: Path, argv: list[str]) -> None:
     docs.mkdir(parents=True, exist_ok=True)
     cmp = comparison(results)
-    lines = ["# Table 1, rerun", "",
-             "Generated by `bench/bench_table1.py` (do not edit by hand): "
-             f"`.venv/bin/python bench/bench_table1.py {' '.join(argv)}`".rstrip() + ".", "",
-             f"Run: {_env_line()}. Times are wall-clock seconds per row (each row in its own process); the paper's "
-             "are minutes on a 2.5 GHz laptop (C++). T_R is B-rep realization plus the final Algorithm-1 check on "
-             "the B-rep; T_Σ includes loading the shape. M is the largest number of sliding faces per pair the "
-             "search may use; teeth counts the sliding-face prisms in the chosen design. Sliding area is measured "
-             "on the final B-rep (each contact region counted once per pair). Pictures: [gallery](gallery.md).", "",
-             "| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    lines = [
+        "# Table 1, rerun",
+        "",
+        "Generated by `bench/bench_table1.py` (do not edit by hand): "
+        f"`.venv/bin/python bench/bench_table1.py {' '.join(argv)}`".rstrip()
+        + ".",
+        "",
+        f"Run: {_env_line()}. Times are wall-clock seconds per row (each row in its own process); the paper's "
+        "are minutes on a 2.5 GHz laptop (C++). T_R is B-rep realization plus the final Algorithm-1 check on "
+        "the B-rep; T_Σ includes loading the shape. M is the largest number of sliding faces per pair the "
+        "search may use; teeth counts the sliding-face prisms in the chosen design. Sliding area is measured "
+        "on the final B-rep (each contact region counted once per pair). Pictures: [gallery](gallery.md).",
+        "",
+        "| " + " | ".join(HEADER) + " |",
+        "|" + "---|" * len(HEADER),
+    ]
     for r in rows:
         lines.append("| " + " | ".join(c.replace("|", "/") for c in r) + " |")
     n_valid = sum(1 for r in results if r.get("status") == "valid" and r["key"] != "mortise_tenon")
@@ -302,25 +401,33 @@ def write_docs(results: list[dict], rows: list[list[str]], docs: Path, argv: lis
     n_paper = sum(1 for r in results if r["key"] in ROW_BY_KEY and ROW_BY_KEY[r["key"]].paper_min)
     if fast:
         ok = sum(1 for r in fast if float(r[11][:-1]) >= 10)
-        lines.append(f"Speed-up against the paper (valid rows with a paper time): {ok} of {len(fast)} at least 10x "
-                     f"({n_paper - len(fast)} row(s) with a paper time gave no valid design).")
+        lines.append(
+            f"Speed-up against the paper (valid rows with a paper time): {ok} of {len(fast)} at least 10x "
+            f"({n_paper - len(fast)} row(s) with a paper time gave no valid design)."
+        )
     lines += ["", "## Fig. 13: sliding contact area, our dog bowl against mortise-and-tenon joints", ""]
     if cmp is None:
         lines.append("Not run (needs the `bowl` and `mortise_tenon` rows).")
     else:
-        lines += [f"- ours (coordinate-motion design of the bowl): "
-                  f"{_fmt(cmp['ours'], 0)} mm² sliding contact"
-                  + ("" if cmp["ours"] is not None else f" — no valid design: {cmp['ours_reason']}"),
-                  f"- mortise-and-tenon (3 sectors, one 5 x 14 x 15 mm tenon per joint, same directions): "
-                  f"{_fmt(cmp['mortise_tenon'], 0)} mm² sliding contact; verify says: {cmp['mt_reason']}",
-                  f"- ratio ours / mortise-and-tenon: {_fmt(cmp['ratio'])} (paper: 14.7 / 3.1 = "
-                  f"{cmp['paper_ratio']:.2f})"]
+        lines += [
+            f"- ours (coordinate-motion design of the bowl): "
+            f"{_fmt(cmp['ours'], 0)} mm² sliding contact"
+            + ("" if cmp["ours"] is not None else f" — no valid design: {cmp['ours_reason']}"),
+            f"- mortise-and-tenon (3 sectors, one 5 x 14 x 15 mm tenon per joint, same directions): "
+            f"{_fmt(cmp['mortise_tenon'], 0)} mm² sliding contact; verify says: {cmp['mt_reason']}",
+            f"- ratio ours / mortise-and-tenon: {_fmt(cmp['ratio'])} (paper: 14.7 / 3.1 = {cmp['paper_ratio']:.2f})",
+        ]
     (docs / "table1.md").write_text("\n".join(lines) + "\n")
 
-    g = ["# Gallery", "", "Generated by `bench/bench_table1.py` with `coordasm`'s renderer (`core/render`): for "
-         "every Table 1 row the assembled design, the exploded view with the motion arrows, the disassembly sequence, and the contacts "
-         "coloured by class (green sliding, blue separating, red blocking) on the exploded parts. "
-         "Numbers: [table1.md](table1.md).", ""]
+    g = [
+        "# Gallery",
+        "",
+        "Generated by `bench/bench_table1.py` with `coordasm`'s renderer (`core/render`): for "
+        "every Table 1 row the assembled design, the exploded view with the motion arrows, the disassembly sequence, and the contacts "
+        "coloured by class (green sliding, blue separating, red blocking) on the exploded parts. "
+        "Numbers: [table1.md](table1.md).",
+        "",
+    ]
     for res in results:
         key = res["key"]
         title = SPECIAL.get(key) or ROW_BY_KEY[key].title
@@ -331,8 +438,10 @@ def write_docs(results: list[dict], rows: list[list[str]], docs: Path, argv: lis
             continue
         areas = res.get("areas") or {}
         t = (res.get("timings") or {}).get("total")
-        g.append(f"{res.get('reason', '')}. Sliding area {_fmt(areas.get('sliding'), 0)} mm², separating "
-                 f"{_fmt(areas.get('separating'), 0)} mm²" + (f"; T_Σ {t:.2f} s." if t else "."))
+        g.append(
+            f"{res.get('reason', '')}. Sliding area {_fmt(areas.get('sliding'), 0)} mm², separating "
+            f"{_fmt(areas.get('separating'), 0)} mm²" + (f"; T_Σ {t:.2f} s." if t else ".")
+        )
         g.append("")
         pics = res.get("pictures") or {}
         pair = [f'<img src="{pics[k]}" alt="{title}: {k}" width="49%">' for k in ("assembled", "exploded") if k in pics]
@@ -347,20 +456,26 @@ def write_docs(results: list[dict], rows: list[list[str]], docs: Path, argv: lis
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--only", nargs="+", metavar="KEY",
-                    help=f"rows to run: {', '.join([r.key for r in ROWS] + list(SPECIAL))}")
+    ap.add_argument(
+        "--only", nargs="+", metavar="KEY", help=f"rows to run: {', '.join([r.key for r in ROWS] + list(SPECIAL))}"
+    )
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--max-faces", type=int, default=3, help="paper M: sliding faces per pair allowed (default 3)")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per row (default 900)")
     ap.add_argument("--docs", type=Path, default=ROOT / "docs", help="where table1.md, gallery.md, gallery/ go")
     ap.add_argument("--no-docs", action="store_true", help="print only; write no docs and no pictures")
     ap.add_argument("--json", type=Path, help="also write all row results to this JSON file")
-    ap.add_argument("--update", type=Path, metavar="JSON",
-                    help="start from the results in this JSON file (from --json), rerun only --only rows, "
-                         "and write the merged table (and the JSON back)")
-    ap.add_argument("--docs-only", action="store_true",
-                    help="with --update: run nothing, rewrite the docs from the JSON results")
-    ap.add_argument("--row", help=argparse.SUPPRESS)       # child mode: one row, JSON on stdout
+    ap.add_argument(
+        "--update",
+        type=Path,
+        metavar="JSON",
+        help="start from the results in this JSON file (from --json), rerun only --only rows, "
+        "and write the merged table (and the JSON back)",
+    )
+    ap.add_argument(
+        "--docs-only", action="store_true", help="with --update: run nothing, rewrite the docs from the JSON results"
+    )
+    ap.add_argument("--row", help=argparse.SUPPRESS)  # child mode: one row, JSON on stdout
     ap.add_argument("--gallery", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
 
@@ -387,8 +502,12 @@ def main(argv: list[str] | None = None) -> int:
     for key in keys:
         print(f"[{time.strftime('%H:%M:%S')}] {key} ...", file=sys.stderr, flush=True)
         res = run_child(key, args)
-        print(f"    {res.get('status')}: {res.get('reason', '')[:200]}  "
-              f"(total {(res.get('timings') or {}).get('total', float('nan')):.2f} s)", file=sys.stderr, flush=True)
+        print(
+            f"    {res.get('status')}: {res.get('reason', '')[:200]}  "
+            f"(total {(res.get('timings') or {}).get('total', float('nan')):.2f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
         results.append(res)
     if previous:
         fresh = {r["key"]: r for r in results}
@@ -399,8 +518,10 @@ def main(argv: list[str] | None = None) -> int:
     print_table(rows)
     cmp = comparison(results)
     if cmp:
-        print(f"\nFig. 13 sliding area: ours {_fmt(cmp['ours'], 0)} mm² vs mortise-and-tenon "
-              f"{_fmt(cmp['mortise_tenon'], 0)} mm² (ratio {_fmt(cmp['ratio'])}; paper 14.7 / 3.1 = 4.74)")
+        print(
+            f"\nFig. 13 sliding area: ours {_fmt(cmp['ours'], 0)} mm² vs mortise-and-tenon "
+            f"{_fmt(cmp['mortise_tenon'], 0)} mm² (ratio {_fmt(cmp['ratio'])}; paper 14.7 / 3.1 = 4.74)"
+        )
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
     if not args.no_docs:

@@ -6,6 +6,7 @@ calls it) and the input's measure both fresh (first candidate of a design) and c
 Run:  .venv/bin/python bench/bench_thickness.py [--repeats 5] [--only sphere-6,torus-4]
 Times in seconds, shares in percent of the area.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,8 +32,10 @@ def main(argv=None) -> int:
     ap.add_argument("--samples", type=int, default=thickness.DEFAULT_SAMPLES)
     a = ap.parse_args(argv)
     only = {(s.split("-")[0], int(s.split("-")[1])) for s in a.only.split(",") if s}
-    print(f"{'shape':7s} {'K':>2s} {'tris':>7s} {'fresh s':>8s} {'cached s':>8s} {'input %':>8s} "
-          f"{'worst part %':>28s} {'ok':>5s}")
+    print(
+        f"{'shape':7s} {'K':>2s} {'tris':>7s} {'fresh s':>8s} {'cached s':>8s} {'input %':>8s} "
+        f"{'worst part %':>28s} {'ok':>5s}"
+    )
     for name, k in CASES:
         if only and (name, k) not in only:
             continue
@@ -57,10 +60,13 @@ def main(argv=None) -> int:
         # the shares as realize judged them (with its cut-face flags: inherited thinness credited)
         th = real.checks["thickness"]
         worst = max(th["parts"], key=lambda p: p["excess"])
-        print(f"{name:7s} {k:2d} {sum(len(m.triangles) for m in meshes):7d} {statistics.median(fresh):8.3f} "
-              f"{statistics.median(cached):8.3f} {100 * th['input_share']:8.2f} "
-              f"{100 * worst['share']:8.2f} (p{worst['part']}, inherited {100 * worst['inherited']:.2f}) "
-              f"{str(th['ok']):>5s}", flush=True)
+        print(
+            f"{name:7s} {k:2d} {sum(len(m.triangles) for m in meshes):7d} {statistics.median(fresh):8.3f} "
+            f"{statistics.median(cached):8.3f} {100 * th['input_share']:8.2f} "
+            f"{100 * worst['share']:8.2f} (p{worst['part']}, inherited {100 * worst['inherited']:.2f}) "
+            f"{str(th['ok']):>5s}",
+            flush=True,
+        )
     return 0
 
 

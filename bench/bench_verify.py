@@ -9,6 +9,7 @@ Table 2 (B-rep): `core.verify` on sphere designs made by the pipeline (K = 3 ...
 unique coordinate motion), split into load, contact detection and kinematics.  Medians of 3 runs,
 one BLAS thread (as core.verify runs).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -72,16 +73,20 @@ def table_brep(ks) -> None:
     from core.verifier import verify
 
     print("\ncore.verify on B-rep: sphere r=50 designs from core.design (K evenly spread), median of 3")
-    print(f"{'K':>3} {'faces':>6} {'contacts':>9} {'load s':>8} {'contacts s':>11} {'kinematics s':>13} "
-          f"{'total s':>8}  verdict")
+    print(
+        f"{'K':>3} {'faces':>6} {'contacts':>9} {'load s':>8} {'contacts s':>11} {'kinematics s':>13} "
+        f"{'total s':>8}  verdict"
+    )
     for k in ks:
         result = design("sphere", parts=k, seed=0)
         parts, dirs = result.parts, result.record["directions"]
         runs = [verify(parts, directions=dirs).to_dict() for _ in range(3)]
         t = {key: statistics.median(r["timings"][key] for r in runs) for key in runs[0]["timings"]}
         faces = sum(len(p.faces()) for p in parts)
-        print(f"{k:>3} {faces:>6} {runs[0]['contacts']['total']:>9} {t['load']:>8.4f} {t['contacts']:>11.4f} "
-              f"{t['kinematics']:>13.4f} {t['total']:>8.4f}  {runs[0]['reason']}")
+        print(
+            f"{k:>3} {faces:>6} {runs[0]['contacts']['total']:>9} {t['load']:>8.4f} {t['contacts']:>11.4f} "
+            f"{t['kinematics']:>13.4f} {t['total']:>8.4f}  {runs[0]['reason']}"
+        )
 
 
 def main() -> None:

@@ -13,6 +13,7 @@ per joint: the verdict, the time, and the machining summary (setups per part, cu
 that cannot be made is listed with its reason.  Times are wall-clock seconds on the machine that runs this;
 rendering is not counted.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -21,15 +22,32 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-JOINTS = ["joint_l", "joint_t", "joint_splice", "joint_corner", "joint_post2", "joint_post4_held",
-          "joint_post4_two_heights", "joint_cross4_flat", "joint_node4", "joint_post120", "joint_cabinet"]
-TITLES = {"joint_l": "two-beam L corner", "joint_t": "rail into a post (T)", "joint_splice": "splice of two beams",
-          "joint_corner": "three-beam corner", "joint_post2": "post with two beams (post held)",
-          "joint_post4_held": "post with four beams at one height (post held)",
-          "joint_post4_two_heights": "post with four beams at two heights (post held)",
-          "joint_cross4_flat": "flat cross of four rails",
-          "joint_node4": "four-beam space node", "joint_post120": "two beams at 120 degrees on a post",
-          "joint_cabinet": "cabinet corner (three 18 mm boards)"}
+JOINTS = [
+    "joint_l",
+    "joint_t",
+    "joint_splice",
+    "joint_corner",
+    "joint_post2",
+    "joint_post4_held",
+    "joint_post4_two_heights",
+    "joint_cross4_flat",
+    "joint_node4",
+    "joint_post120",
+    "joint_cabinet",
+]
+TITLES = {
+    "joint_l": "two-beam L corner",
+    "joint_t": "rail into a post (T)",
+    "joint_splice": "splice of two beams",
+    "joint_corner": "three-beam corner",
+    "joint_post2": "post with two beams (post held)",
+    "joint_post4_held": "post with four beams at one height (post held)",
+    "joint_post4_two_heights": "post with four beams at two heights (post held)",
+    "joint_cross4_flat": "flat cross of four rails",
+    "joint_node4": "four-beam space node",
+    "joint_post120": "two beams at 120 degrees on a post",
+    "joint_cabinet": "cabinet corner (three 18 mm boards)",
+}
 
 
 def run_joint(name: str, tool_radius: float, clearance: float, pictures: Path) -> dict:
@@ -45,57 +63,86 @@ def run_joint(name: str, tool_radius: float, clearance: float, pictures: Path) -
     try:
         try:
             result = core.design(GALLERY[name](), process="cnc3", tool_radius=tool_radius, clearance=clearance)
-        except InputError as exc:   # cnc3 refused for this joint's partition: the row shows the default process
+        except InputError as exc:  # cnc3 refused for this joint's partition: the row shows the default process
             row.update(process="default", cnc3_refused=str(exc))
             t0 = time.perf_counter()
             result = core.design(GALLERY[name](), clearance=clearance)
     except DesignFailed as exc:
-        row.update(valid=False, reason=exc.result.reason if exc.result is not None else str(exc),
-                   wall=time.perf_counter() - t0)
+        row.update(
+            valid=False, reason=exc.result.reason if exc.result is not None else str(exc), wall=time.perf_counter() - t0
+        )
         return row
     row["wall"] = time.perf_counter() - t0
     rec = result.record
-    row.update(valid=bool(result.valid), reason=result.reason, labels=[p["label"] for p in rec["parts"]],
-               held=rec.get("held"), directions=[[round(x, 4) for x in d] for d in rec["directions"]],
-               machining=[p.get("machining") for p in rec["parts"]],
-               teeth=(sum(len(p.get("teeth", [])) for p in rec["interface"].get("pairs", [])) if rec.get("interface")
-                      else len(rec["kinematic"]["teeth"])),   # a partition beyond cones lists its teeth there
-               thin=(rec.get("thin_material") or {}).get("ok"))
+    row.update(
+        valid=bool(result.valid),
+        reason=result.reason,
+        labels=[p["label"] for p in rec["parts"]],
+        held=rec.get("held"),
+        directions=[[round(x, 4) for x in d] for d in rec["directions"]],
+        machining=[p.get("machining") for p in rec["parts"]],
+        teeth=(
+            sum(len(p.get("teeth", [])) for p in rec["interface"].get("pairs", []))
+            if rec.get("interface")
+            else len(rec["kinematic"]["teeth"])
+        ),  # a partition beyond cones lists its teeth there
+        thin=(rec.get("thin_material") or {}).get("ok"),
+    )
     regions = result.report.extra.get("regions", [])
-    pics = render_design(result.parts, result.directions, pictures / name, frames=4,
-                         regions=regions_for_render(regions, result.parts), title=TITLES[name])
-    row["pictures"] = {k: str(Path(v).relative_to(ROOT / "docs")) for k, v in pics.items()
-                       if k in ("assembled", "exploded", "sequence", "contacts")}
+    pics = render_design(
+        result.parts,
+        result.directions,
+        pictures / name,
+        frames=4,
+        regions=regions_for_render(regions, result.parts),
+        title=TITLES[name],
+    )
+    row["pictures"] = {
+        k: str(Path(v).relative_to(ROOT / "docs"))
+        for k, v in pics.items()
+        if k in ("assembled", "exploded", "sequence", "contacts")
+    }
     return row
 
 
 def _setups(m: dict) -> str:
-    return "; ".join(f"({', '.join(f'{x:.2f}' for x in s)}) {a:.0f} mm²"
-                     for s, a in zip(m["setups"], m["cut_area_per_setup"]))
+    return "; ".join(
+        f"({', '.join(f'{x:.2f}' for x in s)}) {a:.0f} mm²" for s, a in zip(m["setups"], m["cut_area_per_setup"])
+    )
 
 
 def write_doc(rows: list[dict], tool_radius: float, clearance: float, path: Path) -> None:
-    lines = ["# Joint gallery (cnc3)", "",
-             f"Generated by `bench/gallery_joints.py`: each joint built from its members (`core/joints/gallery.py`) "
-             f"and designed with `--process cnc3 --tool-radius {tool_radius:g} --clearance {clearance:g}` (a flat "
-             "end mill of that radius, 3 axes, at most 3 setups per part). Every valid design passed Algorithm 1 on "
-             "its final B-rep, the tiling check, the thin-material rule and the independent cuttability checker "
-             "(`core/fabrication/cnc3.py`). A setup is a tool-axis direction in the model frame (the tool comes "
-             "from +d); the cut area per setup is what that setup machines.", "",
-             "| joint | valid | time (s) | parts | setups per part | teeth |", "|---|---|---|---|---|---|"]
+    lines = [
+        "# Joint gallery (cnc3)",
+        "",
+        f"Generated by `bench/gallery_joints.py`: each joint built from its members (`core/joints/gallery.py`) "
+        f"and designed with `--process cnc3 --tool-radius {tool_radius:g} --clearance {clearance:g}` (a flat "
+        "end mill of that radius, 3 axes, at most 3 setups per part). Every valid design passed Algorithm 1 on "
+        "its final B-rep, the tiling check, the thin-material rule and the independent cuttability checker "
+        "(`core/fabrication/cnc3.py`). A setup is a tool-axis direction in the model frame (the tool comes "
+        "from +d); the cut area per setup is what that setup machines.",
+        "",
+        "| joint | valid | time (s) | parts | setups per part | teeth |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in rows:
         setups = ", ".join(str(len(m["setups"])) for m in r.get("machining") or [] if m) or (
-            "default process" if r.get("process") == "default" else "–")
-        lines.append(f"| {r['title']} | {'yes' if r['valid'] else 'no'} | {r['wall']:.1f} | "
-                     f"{len(r.get('labels') or []) or '–'} | {setups} | {r.get('teeth', '–')} |")
+            "default process" if r.get("process") == "default" else "–"
+        )
+        lines.append(
+            f"| {r['title']} | {'yes' if r['valid'] else 'no'} | {r['wall']:.1f} | "
+            f"{len(r.get('labels') or []) or '–'} | {setups} | {r.get('teeth', '–')} |"
+        )
     for r in rows:
         lines += ["", f"## {r['title']} (`{r['joint']}`)", ""]
         if not r["valid"]:
             lines += [f"Not made: {r['reason']}"]
             continue
         if r.get("process") == "default":
-            lines += [f"Designed in the default process with the same clearance; cnc3 is refused: {r['cnc3_refused']}",
-                      ""]
+            lines += [
+                f"Designed in the default process with the same clearance; cnc3 is refused: {r['cnc3_refused']}",
+                "",
+            ]
         lines += [f"{r['reason']}. Directions: {r['directions']}.", ""]
         lines += ["| part | held | setups (tool axis) and cut area |", "|---|---|---|"]
         for k, (label, m) in enumerate(zip(r["labels"], r["machining"])):

@@ -3,6 +3,7 @@
 
     PYTHONPATH=. .venv/bin/python bench/parts_limit.py [K ...] [--repeat N]
 """
+
 from __future__ import annotations
 
 import statistics
@@ -18,9 +19,9 @@ def main(argv: list[str]) -> None:
     repeat = 1
     if "--repeat" in argv:
         i = argv.index("--repeat")
-        repeat, argv = int(argv[i + 1]), argv[:i] + argv[i + 2:]
+        repeat, argv = int(argv[i + 1]), argv[:i] + argv[i + 2 :]
     ks = [int(a) for a in argv]
-    limits.MAX_PARTS = 10 ** 6  # measure past the refusal
+    limits.MAX_PARTS = 10**6  # measure past the refusal
     print(f"{'K':>4} | {'valid':<5} | {'median s':>8}")
     for k in ks or [4, 8, 12, 16, 20, 24]:
         times, valid = [], None

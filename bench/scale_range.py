@@ -4,6 +4,7 @@ The limits in core/limits.py come from this table.
 
     PYTHONPATH=. .venv/bin/python bench/scale_range.py [DIAGONAL_MM ...]
 """
+
 from __future__ import annotations
 
 import sys

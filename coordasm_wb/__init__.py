@@ -12,10 +12,20 @@ Scripting (FreeCAD Python console or `freecadcmd` scripts), one function per GUI
 
 The App side (objects/, make/) imports no GUI module; viewproviders/, commands/, taskpanels/ are GUI only.
 """
+
 from __future__ import annotations
 
-__all__ = ["make_assembly", "make_joint", "verify", "stability", "explode", "export_step", "export_iges", "export_stl",
-           "setup_environment"]
+__all__ = [
+    "make_assembly",
+    "make_joint",
+    "verify",
+    "stability",
+    "explode",
+    "export_step",
+    "export_iges",
+    "export_stl",
+    "setup_environment",
+]
 
 
 def setup_environment():
@@ -43,8 +53,9 @@ def make_joint(members, directions=None, **options):
 make_joint.__doc__ = "See coordasm_wb.make.make_joint.make_joint."
 
 
-def stability(objects, up=(0.0, 0.0, 1.0), friction: float = 0.4, directions=None, gap: float | None = None,
-              color: bool = False) -> dict:
+def stability(
+    objects, up=(0.0, 0.0, 1.0), friction: float = 0.4, directions=None, gap: float | None = None, color: bool = False
+) -> dict:
     from coordasm_wb.make.stability import stability as _stability
 
     return _stability(objects, up=up, friction=friction, directions=directions, gap=gap, color=color)

@@ -4,6 +4,7 @@ The two OCCT builds live in one process without clashing, but their C++ objects 
 shapes travel as BREP text (exact: no tessellation, no tolerance change).  Meshes go through `core`'s mesh
 path (repair, decimation, B-rep conversion) from the mesh's own points and facets.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -99,8 +100,10 @@ def base_solid_of(obj):
         raise ValueError(f"{obj.Label} has no shape; recompute it or pick a solid")
     solids = shape.Solids
     if not solids:
-        raise ValueError(f"{obj.Label} has no solid (it has {len(shape.Faces)} faces); pick a closed solid, "
-                         "or make one with Part > Convert to solid")
+        raise ValueError(
+            f"{obj.Label} has no solid (it has {len(shape.Faces)} faces); pick a closed solid, "
+            "or make one with Part > Convert to solid"
+        )
     if len(solids) > 1:
         raise ValueError(f"{obj.Label} has {len(solids)} solids; fuse them into one solid first")
     if not solids[0].isValid():

@@ -12,6 +12,7 @@ build123d fails to import).  Which venv, in order:
 Nothing here raises at start-up: problems end up as one clear message in the report view, and commands that
 need `core` call `require_core()`, which raises `CoreUnavailable` with the same message.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -31,7 +32,7 @@ class CoreUnavailable(RuntimeError):
 class EnvState:
     checkout: str
     venv: str | None = None
-    venv_source: str = ""            # "environment", "preference" or "checkout"
+    venv_source: str = ""  # "environment", "preference" or "checkout"
     site_packages: str | None = None
     problems: list[str] = field(default_factory=list)
 
@@ -104,8 +105,10 @@ def check_core(checkout: str) -> str | None:
         return f"cannot import the CoordAsm 'core' package ({type(exc).__name__}: {exc})"
     origin = os.path.realpath(getattr(core, "__file__", "") or "")
     if not getattr(core, "COORDASM_CORE", False) or not origin.startswith(os.path.realpath(checkout) + os.sep):
-        return (f"a foreign package named 'core' shadows CoordAsm's (found {origin or 'a namespace package'}, "
-                f"expected {os.path.join(checkout, 'core')}); remove it from the Python path or rename it")
+        return (
+            f"a foreign package named 'core' shadows CoordAsm's (found {origin or 'a namespace package'}, "
+            f"expected {os.path.join(checkout, 'core')}); remove it from the Python path or rename it"
+        )
     return None
 
 
@@ -124,7 +127,8 @@ def setup(force: bool = False) -> EnvState:
     elif not os.path.isdir(sp):
         state.problems.append(
             f"{venv} has no {os.path.relpath(sp, venv)}: it was not built with this FreeCAD's Python "
-            f"{sys.version_info.major}.{sys.version_info.minor} (build it from /usr/bin/python3)")
+            f"{sys.version_info.major}.{sys.version_info.minor} (build it from /usr/bin/python3)"
+        )
     else:
         state.site_packages = sp
         insert_site_packages(sp)
@@ -140,8 +144,10 @@ def setup(force: bool = False) -> EnvState:
 
 
 def fix_hint() -> str:
-    return ("Run `make setup` in the CoordAsm checkout, or point the environment variable COORDASM_VENV or the "
-            "preference Mod/CoordAsm/VenvPath (Edit > Preferences > CoordAsm) at a venv that has build123d.")
+    return (
+        "Run `make setup` in the CoordAsm checkout, or point the environment variable COORDASM_VENV or the "
+        "preference Mod/CoordAsm/VenvPath (Edit > Preferences > CoordAsm) at a venv that has build123d."
+    )
 
 
 def report_message(state: EnvState) -> str:
@@ -160,7 +166,8 @@ def require_core():
     except Exception as exc:
         raise CoreUnavailable(
             f"CoordAsm: build123d does not import from {state.site_packages} ({type(exc).__name__}: {exc}). "
-            + fix_hint()) from exc
+            + fix_hint()
+        ) from exc
     return importlib.import_module("core")
 
 
@@ -171,6 +178,8 @@ def require_stage(module: str, what: str):
         return importlib.import_module(module)
     except ModuleNotFoundError as exc:
         if exc.name and (exc.name == module or module.startswith(exc.name + ".")):
-            raise CoreUnavailable(f"CoordAsm: the {what} ({module}) is not part of this checkout yet; "
-                                  f"update the checkout (git pull) and run `make setup`") from exc
+            raise CoreUnavailable(
+                f"CoordAsm: the {what} ({module}) is not part of this checkout yet; "
+                f"update the checkout (git pull) and run `make setup`"
+            ) from exc
         raise

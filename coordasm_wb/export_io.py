@@ -1,4 +1,5 @@
 """File > Export hook (registered in Init.py with FreeCAD.addExportType): STEP with part names and colours."""
+
 from __future__ import annotations
 
 

@@ -3,6 +3,7 @@
 The GUI side installs its functions here once at start-up (InitGui.py -> gui_setup.install_hooks); under
 freecadcmd nothing is installed and every call below does nothing, so App code runs unchanged headless.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

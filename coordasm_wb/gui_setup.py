@@ -1,4 +1,5 @@
 """What InitGui.py's workbench class delegates to: icon, commands, toolbar, menu, preference page."""
+
 from __future__ import annotations
 
 import FreeCAD
@@ -36,9 +37,13 @@ def install_hooks() -> None:
     from coordasm_wb import gui_hooks
     from coordasm_wb.viewproviders import view_assembly
 
-    gui_hooks.install(gui_hooks.GuiHooks(paint_faces=view_assembly.set_face_colors,
-                                         attach_view_provider=view_assembly.attach,
-                                         process_events=view_assembly.process_events))
+    gui_hooks.install(
+        gui_hooks.GuiHooks(
+            paint_faces=view_assembly.set_face_colors,
+            attach_view_provider=view_assembly.attach,
+            process_events=view_assembly.process_events,
+        )
+    )
 
 
 def initialize(workbench) -> None:

@@ -3,18 +3,19 @@
 Everything lives under ``User parameter:BaseApp/Preferences/Mod/CoordAsm``, so it survives restarts and also
 applies when FreeCAD is started from a desktop icon (no environment variables there).
 """
+
 from __future__ import annotations
 
 PARAM_PATH = "User parameter:BaseApp/Preferences/Mod/CoordAsm"
 
 # name -> (kind, default); kinds map onto ParameterGrp Get*/Set* methods.
 DEFAULTS: dict[str, tuple[str, object]] = {
-    "VenvPath": ("String", ""),          # empty: use the .venv/ of this checkout
+    "VenvPath": ("String", ""),  # empty: use the .venv/ of this checkout
     "DefaultPreset": ("String", "Tetrahedral 4"),
-    "DefaultMaxFaces": ("Int", 3),       # sliding faces per part pair
+    "DefaultMaxFaces": ("Int", 3),  # sliding faces per part pair
     "DefaultSeed": ("Int", 0),
     "AnimationSeconds": ("Float", 3.0),  # one play of the disassembly animation
-    "ExplodeFactor": ("Float", 0.6),     # full animation distance, times the bbox diagonal
+    "ExplodeFactor": ("Float", 0.6),  # full animation distance, times the bbox diagonal
 }
 
 

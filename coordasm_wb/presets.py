@@ -5,6 +5,7 @@ core.kinematic_design.presets is the one definition (the CLI's --preset uses it 
 The three closed-form presets are repeated here only so that a panel can fill its table when core cannot be
 imported (the design itself needs core anyway).
 """
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """Paths of the workbench's resources (icons, .ui files) inside the checkout."""
+
 from __future__ import annotations
 
 import os

@@ -10,6 +10,7 @@ The public entry points import their stage lazily, so `import core` stays cheap:
 * `core.stability(parts, directions=None, up=(0, 0, 1), ...)`: does the assembly hold under its weight.
 * `core.explore(shape, parts=K, out=DIR, budget=N, ...)`: many designs on Dask, ranked (core.explore).
 """
+
 from __future__ import annotations
 
 from core.errors import InputError  # noqa: F401  (the API's bad-input error: `except core.InputError`)

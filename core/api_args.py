@@ -1,5 +1,6 @@
 """Type checks of the public API's arguments (core.design, core.verify): a wrong type is an InputError
 naming the argument, never a bare TypeError or ValueError from deep inside a stage."""
+
 from __future__ import annotations
 
 import math
@@ -24,8 +25,12 @@ def number(name: str, value: Any) -> float:
 
 def whole(name: str, value: Any) -> int:
     """A whole number (an int, or a float with no fraction), not a bool."""
-    if (isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value)
-            or float(value) != math.trunc(value)):  # NaN and inf are no whole numbers (int() would raise)
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, numbers.Real)
+        or not math.isfinite(value)
+        or float(value) != math.trunc(value)
+    ):  # NaN and inf are no whole numbers (int() would raise)
         raise ArgumentTypeError(f"{name} must be a whole number, got {type(value).__name__} {value!r}")
     return int(math.trunc(value))
 

@@ -3,15 +3,25 @@
 Used by the STEP/3MF export, the realized parts, the pictures (core.render) and the FreeCAD workbench,
 so a part or a contact class looks the same everywhere.  Pure Python: the workbench imports it too.
 """
+
 from __future__ import annotations
 
 RGB = tuple[float, float, float]
 
 # Distinct, print-friendly part colours, cycled for more than 12 parts.
 PALETTE: tuple[RGB, ...] = (
-    (0.90, 0.32, 0.25), (0.25, 0.55, 0.90), (0.35, 0.75, 0.35), (0.95, 0.75, 0.20),
-    (0.60, 0.40, 0.80), (0.20, 0.75, 0.75), (0.95, 0.55, 0.70), (0.55, 0.45, 0.30),
-    (0.60, 0.80, 0.20), (0.30, 0.30, 0.60), (0.85, 0.50, 0.15), (0.50, 0.50, 0.50),
+    (0.90, 0.32, 0.25),
+    (0.25, 0.55, 0.90),
+    (0.35, 0.75, 0.35),
+    (0.95, 0.75, 0.20),
+    (0.60, 0.40, 0.80),
+    (0.20, 0.75, 0.75),
+    (0.95, 0.55, 0.70),
+    (0.55, 0.45, 0.30),
+    (0.60, 0.80, 0.20),
+    (0.30, 0.30, 0.60),
+    (0.85, 0.50, 0.15),
+    (0.50, 0.50, 0.50),
 )
 
 # Contact classes as the paper's Fig. 4 draws them: sliding faces (they lock every other motion) green,

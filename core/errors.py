@@ -1,4 +1,5 @@
 """Errors that mean "the input is wrong": the CLI turns them into exit status 2 and one line."""
+
 from __future__ import annotations
 
 

@@ -3,6 +3,7 @@
 `plain` is json.dumps's `default=` hook (design.json, explore output); `strict` also turns every
 non-finite float into None (JSON null), for `--json` output and reports that must be strictly valid JSON.
 """
+
 from __future__ import annotations
 
 import dataclasses

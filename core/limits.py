@@ -8,6 +8,7 @@
   bench/parts_limit.py, kinematic stage on a sphere, 2 busy cores: K = 12 23 s, 20 39 s, 26 45 s; the full
   stage (realization of K parts and their verification) costs several times that, so K is capped at 20.
 """
+
 from __future__ import annotations
 
 from core.errors import InputError
@@ -28,12 +29,16 @@ class PartCountError(InputError):
 def check_scale(diagonal_mm: float, what: str = "the shape") -> None:
     """Refuse a shape whose bounding-box diagonal (mm) lies outside [MIN_DIAGONAL_MM, MAX_DIAGONAL_MM]."""
     if not (MIN_DIAGONAL_MM <= diagonal_mm <= MAX_DIAGONAL_MM):
-        raise ScaleError(f"{what} is {diagonal_mm:.3g} mm across (bounding-box diagonal); CoordAsm handles "
-                         f"{MIN_DIAGONAL_MM:g} to {MAX_DIAGONAL_MM:g} mm: scale it (or give --units) into that range")
+        raise ScaleError(
+            f"{what} is {diagonal_mm:.3g} mm across (bounding-box diagonal); CoordAsm handles "
+            f"{MIN_DIAGONAL_MM:g} to {MAX_DIAGONAL_MM:g} mm: scale it (or give --units) into that range"
+        )
 
 
 def check_part_count(k: int) -> None:
     """Refuse more than MAX_PARTS parts (directions)."""
     if k > MAX_PARTS:
-        raise PartCountError(f"{k} parts asked for; the kinematic stage handles at most {MAX_PARTS} parts "
-                             "(more run for minutes); give fewer directions or a smaller --parts")
+        raise PartCountError(
+            f"{k} parts asked for; the kinematic stage handles at most {MAX_PARTS} parts "
+            "(more run for minutes); give fewer directions or a smaller --parts"
+        )

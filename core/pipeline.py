@@ -14,6 +14,7 @@ model and its verification on the model's own contacts.
 Export builds the whole folder in a staging folder and swaps it in at once (core.io.outdir), so a failure
 or an interruption never leaves a partial or mixed design behind.
 """
+
 from __future__ import annotations
 
 import inspect
@@ -67,7 +68,7 @@ class DesignResult:
     realization: Any = None
     shape: Any = None
     shape_info: dict[str, Any] = field(default_factory=dict)
-    machining: Any = None   # core.process.cnc3.Machining of a cnc3 design
+    machining: Any = None  # core.process.cnc3.Machining of a cnc3 design
     mesh_parts: Any = None  # core.io.mesh_parts.MeshParts: a mesh input's parts at full resolution
 
     @property
@@ -95,17 +96,26 @@ class DesignResult:
         """The `design --json` summary: valid, reason, verification report, timings."""
         from core.design_notes import design_warnings, fillet_outcome
 
-        return {"valid": self.valid, "reason": self.reason, "stage": self.stage,
-                "n_parts": int(len(self.directions)), "held": self.record["held"],
-                "fillet": fillet_outcome(self.record), "warnings": design_warnings(self.record),
-                "verification": self.record.get("verification"),
-                "stability": design_section_summary(self.record.get("stability")),
-                "thin_material": self.record.get("thin_material"), "holding": self.record.get("holding"),
-                "timings": self.record.get("timings"), "mesh_outputs": self.record.get("mesh_outputs"),
-                **({"machining": self.machining.summary()} if self.machining is not None else {})}
+        return {
+            "valid": self.valid,
+            "reason": self.reason,
+            "stage": self.stage,
+            "n_parts": int(len(self.directions)),
+            "held": self.record["held"],
+            "fillet": fillet_outcome(self.record),
+            "warnings": design_warnings(self.record),
+            "verification": self.record.get("verification"),
+            "stability": design_section_summary(self.record.get("stability")),
+            "thin_material": self.record.get("thin_material"),
+            "holding": self.record.get("holding"),
+            "timings": self.record.get("timings"),
+            "mesh_outputs": self.record.get("mesh_outputs"),
+            **({"machining": self.machining.summary()} if self.machining is not None else {}),
+        }
 
-    def export(self, out_dir: str | os.PathLike, formats: Iterable[str] = ("step",), explode: float | None = None,
-               plan=None) -> dict[str, Any]:
+    def export(
+        self, out_dir: str | os.PathLike, formats: Iterable[str] = ("step",), explode: float | None = None, plan=None
+    ) -> dict[str, Any]:
         """Write the design into out_dir (created): assembly.step (stage full), design.json, and the extra
         formats (iges, stl, 3mf) and exploded STEP (explode mm along the directions).  Returns what was
         written ({kind: path or [paths]}).  Refuses an invalid design.  The folder is built whole and swapped
@@ -123,24 +133,39 @@ class DesignResult:
 
         def build(tmp: Path) -> list[str]:
             if self.stage == "full":
-                kinds.update(export_assembly(self.parts, tmp, formats=formats, directions=self.directions,
-                                             explode=explode, record=None, meshes=self.mesh_parts))
-                if self.machining is not None:   # per part a STEP in its first setup's frame, for CAM
+                kinds.update(
+                    export_assembly(
+                        self.parts,
+                        tmp,
+                        formats=formats,
+                        directions=self.directions,
+                        explode=explode,
+                        record=None,
+                        meshes=self.mesh_parts,
+                    )
+                )
+                if self.machining is not None:  # per part a STEP in its first setup's frame, for CAM
                     from core.process.cnc3 import write_cnc_steps
 
-                    kinds["cnc_step"] = write_cnc_steps(self.parts, [p["machining"] for p in self.record["parts"]],
-                                                        tmp / "cnc")
+                    kinds["cnc_step"] = write_cnc_steps(
+                        self.parts, [p["machining"] for p in self.record["parts"]], tmp / "cnc"
+                    )
             self.record["written"] = sorted(_relative(kinds, tmp))
             kinds["design_json"] = str(write_json(self.record, tmp / "design.json"))
-            for kind, value in kinds.items():   # paths inside the folder, so they hold after the swap
-                kinds[kind] = ([str(Path(p).relative_to(tmp)) for p in value] if isinstance(value, list)
-                               else str(Path(value).relative_to(tmp)))
+            for kind, value in kinds.items():  # paths inside the folder, so they hold after the swap
+                kinds[kind] = (
+                    [str(Path(p).relative_to(tmp)) for p in value]
+                    if isinstance(value, list)
+                    else str(Path(value).relative_to(tmp))
+                )
             return self.record["written"]
 
         write_out_dir(plan, build)
         out = plan.path
-        return {kind: [str(out / p) for p in value] if isinstance(value, list) else str(out / value)
-                for kind, value in kinds.items()}
+        return {
+            kind: [str(out / p) for p in value] if isinstance(value, list) else str(out / value)
+            for kind, value in kinds.items()
+        }
 
 
 def design_section_summary(section: dict[str, Any] | None) -> dict[str, Any] | None:
@@ -159,14 +184,16 @@ def _relative(written: dict[str, Any], root: Path) -> list[str]:
 
 # ------------------------------------------------------------------------------------------ directions
 
+
 def resolve_directions(directions=None, preset: str | None = None, parts: int | None = None) -> tuple[np.ndarray, dict]:
     """Exactly one of explicit directions, a preset name, or a part count -> ((K, 3) array, source info)."""
     from core.model.cones import check_directions
 
     given = [x is not None for x in (directions, preset, parts)]
     if sum(given) != 1:
-        raise InputError("give exactly one of: directions (--directions FILE), a preset (--preset NAME) or a part "
-                         "count (--parts K)")
+        raise InputError(
+            "give exactly one of: directions (--directions FILE), a preset (--preset NAME) or a part count (--parts K)"
+        )
     if directions is not None:
         d = api_args.directions(directions)
         source: dict[str, Any] = {"kind": "explicit"}
@@ -187,6 +214,7 @@ def resolve_directions(directions=None, preset: str | None = None, parts: int | 
 
 
 # ---------------------------------------------------------------------------------------- stage calls
+
 
 def _call(func, *args, **kwargs):
     """Call a stage with the keyword arguments it accepts (stages may not take every option)."""
@@ -225,8 +253,10 @@ def _accept(final, nominal, real, clearance: float, fillet: float, rounds: bool 
     ok = bool(final.unique_coordinate_motion)
     reason = final.reason
     if ok and final.extra.get("curved_contacts") == "not analysed":
-        reason += (f" (on the planar contacts; the curved {'tooth rounds' if rounds else 'fillet faces'} "
-                   "within the clearance gap are not contacts)")
+        reason += (
+            f" (on the planar contacts; the curved {'tooth rounds' if rounds else 'fillet faces'} "
+            "within the clearance gap are not contacts)"
+        )
     if ok and nominal is not None and not nominal.unique_coordinate_motion:
         return False, f"nominal parts: {nominal.reason}"
     motion = (getattr(real, "checks", None) or {}).get("finite_motion")
@@ -262,8 +292,7 @@ def _part_styles(labels, colors, k: int) -> tuple[list[str] | None, list | None]
     names = [str(v) for v in labels] if labels is not None else None
     rgb = None
     if colors is not None:
-        rgb = [tuple(float(c) for c in v)[:3] if v is not None else part_colour(i)
-               for i, v in enumerate(colors)]
+        rgb = [tuple(float(c) for c in v)[:3] if v is not None else part_colour(i) for i, v in enumerate(colors)]
         if any(len(c) != 3 or not all(0.0 <= x <= 1.0 for x in c) for c in rgb):
             raise InputError("part colors must be RGB triples with components in 0..1")
     return names, rgb
@@ -275,14 +304,37 @@ def _sd(x):
 
 # ------------------------------------------------------------------------------------------- pipeline
 
-def design(shape, directions=None, *, preset: str | None = None, parts: int | None = None, max_faces: int = 3,
-           seed: int = 0, clearance: float = 0.0, fillet: float = 0.0, protect=None, units: str = "mm",
-           stage: str = "full", mesh_faces: int | None = 5000, allow_self_intersection: bool = False,
-           max_candidates: int | None = None, kinematic_retries: int = 1, mode: str = "fast",
-           process: str = "default", tool_radius: float | None = None, max_setups: int | None = None,
-           labels=None, colors=None, sphere=None, up=None, friction: float = 0.4,
-           rank_stability: bool = False, min_thickness: float | None = None,
-           allow_thin: bool = False) -> DesignResult:
+
+def design(
+    shape,
+    directions=None,
+    *,
+    preset: str | None = None,
+    parts: int | None = None,
+    max_faces: int = 3,
+    seed: int = 0,
+    clearance: float = 0.0,
+    fillet: float = 0.0,
+    protect=None,
+    units: str = "mm",
+    stage: str = "full",
+    mesh_faces: int | None = 5000,
+    allow_self_intersection: bool = False,
+    max_candidates: int | None = None,
+    kinematic_retries: int = 1,
+    mode: str = "fast",
+    process: str = "default",
+    tool_radius: float | None = None,
+    max_setups: int | None = None,
+    labels=None,
+    colors=None,
+    sphere=None,
+    up=None,
+    friction: float = 0.4,
+    rank_stability: bool = False,
+    min_thickness: float | None = None,
+    allow_thin: bool = False,
+) -> DesignResult:
     """Design a coordinate-motion assembly of `shape`.
 
     shape:      file path (STEP/BREP/STL/OBJ/PLY), built-in name (sphere, torus, bowl, ...) or a solid.
@@ -342,8 +394,9 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     proc = make_process(process, tool_radius, max_setups, float(clearance), float(fillet))
     d, dir_source = resolve_directions(directions, preset, parts)
     part_names, part_colors = _part_styles(labels, colors, len(d))
-    solid, info = load_shape(shape, units=units, max_faces=mesh_faces, allow_self_intersection=allow_self_intersection,
-                             keep_mesh=True)
+    solid, info = load_shape(
+        shape, units=units, max_faces=mesh_faces, allow_self_intersection=allow_self_intersection, keep_mesh=True
+    )
     # a mesh input's solid has exactly these triangles: the kinematic stage probes them directly, which
     # skips re-tessellating thousands of B-rep faces (bunny: init 3.4 s -> 0.6 s, same sphere and result)
     probe_shape = info.pop("triangles", None) or solid
@@ -353,8 +406,17 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         min_thickness = check_min_thickness(min_thickness, solid.bounding_box(optimal=False).diagonal)
     full_mesh = info.pop("full_triangles", None)
     t_load = time.perf_counter()
-    kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=int(seed), protect=protect,
-                mode=mode, min_feature=proc.min_feature, sphere=sphere)
+    kin = _call(
+        design_kinematic,
+        probe_shape,
+        d,
+        max_faces=int(max_faces),
+        seed=int(seed),
+        protect=protect,
+        mode=mode,
+        min_feature=proc.min_feature,
+        sphere=sphere,
+    )
     t_kin = time.perf_counter()
     kin_t = dict(getattr(kin, "timings", {}) or {})
     timings: dict[str, float] = {
@@ -362,11 +424,22 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         "init": float(kin_t.get("init", 0.0)),
         "kinematic": float(kin_t.get("kinematic", (t_kin - t_load) - float(kin_t.get("init", 0.0)))),
     }
-    inputs = {"shape": str(shape) if isinstance(shape, (str, os.PathLike)) else f"<{type(shape).__name__}>",
-              "shape_info": info, "directions_source": dir_source, "max_faces": int(max_faces), "seed": int(seed),
-              "clearance": float(clearance), "fillet": float(fillet), "protect": protect, "units": units,
-              "stage": stage, "mesh_faces": mesh_faces, "mode": mode, "min_thickness": min_thickness,
-              "allow_thin": bool(allow_thin)}
+    inputs = {
+        "shape": str(shape) if isinstance(shape, (str, os.PathLike)) else f"<{type(shape).__name__}>",
+        "shape_info": info,
+        "directions_source": dir_source,
+        "max_faces": int(max_faces),
+        "seed": int(seed),
+        "clearance": float(clearance),
+        "fillet": float(fillet),
+        "protect": protect,
+        "units": units,
+        "stage": stage,
+        "mesh_faces": mesh_faces,
+        "mode": mode,
+        "min_thickness": min_thickness,
+        "allow_thin": bool(allow_thin),
+    }
     if proc.cnc3:
         inputs["process"] = proc.to_dict()
     models = _candidate_models(kin)
@@ -375,7 +448,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         "format": "coordasm-design/1",
         "inputs": inputs,
         "directions": d.tolist(),
-        "held": held_parts(d),   # per part: zero direction, the part stays put
+        "held": held_parts(d),  # per part: zero direction, the part stays put
         "sphere": _sd(getattr(best_model, "sphere", None)),
         "contact_graph": _contact_graph(kin, best_model),
         "interface": _model_dict(best_model),
@@ -389,8 +462,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         kin_valid = bool(getattr(kin, "valid", best_model is not None))
         reason = getattr(kin, "reason", None) or ("kinematic model found" if kin_valid else "no valid contact model")
         timings["total"] = time.perf_counter() - t0
-        record.update(timings=timings, valid=kin_valid, reason=reason,
-                      verification=_sd(getattr(kin, "report", None)))
+        record.update(timings=timings, valid=kin_valid, reason=reason, verification=_sd(getattr(kin, "report", None)))
         result = DesignResult(parts=[], valid=kin_valid, reason=reason, report=getattr(kin, "report", None), **common)
         if not kin_valid:
             raise DesignFailed(f"kinematic stage found no valid contact model: {reason}", result)
@@ -402,8 +474,8 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     valid_found: list = []
     rounds = 0
     mach = None
-    mach_of: dict[int, Any] = {}   # cnc3: the machining record of each valid candidate's realization
-    hold_of: dict[int, Any] = {}   # each valid candidate's holding section (core.fabrication.holding)
+    mach_of: dict[int, Any] = {}  # cnc3: the machining record of each valid candidate's realization
+    hold_of: dict[int, Any] = {}  # each valid candidate's holding section (core.fabrication.holding)
     stop = False
     while True:
         limit = len(models) if max_candidates is None else min(len(models), int(max_candidates))
@@ -411,8 +483,17 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
             ta = time.perf_counter()
             label = {"seed": run_seed, "rank": rank}
             try:
-                real = _call(realize, solid, model, clearance=float(clearance), fillet=float(fillet), input_checked=True,
-                             tooth_corner=proc.tooth_corner, min_thickness=min_thickness, allow_thin=bool(allow_thin))
+                real = _call(
+                    realize,
+                    solid,
+                    model,
+                    clearance=float(clearance),
+                    fillet=float(fillet),
+                    input_checked=True,
+                    tooth_corner=proc.tooth_corner,
+                    min_thickness=min_thickness,
+                    allow_thin=bool(allow_thin),
+                )
             except RealizationError as exc:
                 t_real += time.perf_counter() - ta
                 tried.append({**label, "result": "realization failed", "reason": str(exc)})
@@ -447,7 +528,7 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
                 wanted = design_section.RANK_CANDIDATES if rank_stability else 1
                 if len(valid_found) >= max(wanted, HOLD_CANDIDATES):
                     break
-            if stop:   # the setup count comes from the directions: no other candidate can do better
+            if stop:  # the setup count comes from the directions: no other candidate can do better
                 break
         if valid_found:
             # the face-holding one first (sliding share, then tooth section); stability ranking, when
@@ -460,8 +541,17 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         rounds += 1
         run_seed = int(seed) + SEED_STRIDE * rounds
         tk = time.perf_counter()
-        kin = _call(design_kinematic, probe_shape, d, max_faces=int(max_faces), seed=run_seed, protect=protect,
-                    mode=mode, min_feature=proc.min_feature, sphere=sphere)
+        kin = _call(
+            design_kinematic,
+            probe_shape,
+            d,
+            max_faces=int(max_faces),
+            seed=run_seed,
+            protect=protect,
+            mode=mode,
+            min_feature=proc.min_feature,
+            sphere=sphere,
+        )
         timings["kinematic"] += time.perf_counter() - tk
         models = _candidate_models(kin)
         record["kinematic_reruns"] = record.get("kinematic_reruns", []) + [_sd(kin)]
@@ -481,8 +571,10 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     ts = time.perf_counter()
     rank, model, real, report, nominal, reason, stab = design_section.choose(
         valid_found if rank_stability else valid_found[:1],
-        lambda parts, rep: design_section.design_stability(parts, d, up, friction, float(clearance),
-                                                           contacts=rep.detection))
+        lambda parts, rep: design_section.design_stability(
+            parts, d, up, friction, float(clearance), contacts=rep.detection
+        ),
+    )
     timings["stability"] = time.perf_counter() - ts
     timings["total"] = time.perf_counter() - t0
     common["kinematic"] = kin  # the search whose candidate was built (a rerun's, if there was one)
@@ -492,17 +584,26 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
     if thin and not thin["ok"]:
         reason += f"; thin material allowed (--allow-thin) in part(s) {thin['thin_parts']}"
     record.update(
-        valid=True, reason=reason, chosen_candidate=rank,
-        sphere=_sd(model.sphere), contact_graph=_contact_graph(kin, model), interface=_model_dict(model),
+        valid=True,
+        reason=reason,
+        chosen_candidate=rank,
+        sphere=_sd(model.sphere),
+        contact_graph=_contact_graph(kin, model),
+        interface=_model_dict(model),
         kinematic=_sd(kin),
         verification=report.to_dict(),
         verification_nominal=nominal.to_dict() if nominal is not None else None,
         realization={"checks": _sd(getattr(real, "checks", None)), "timings": dict(getattr(real, "timings", {}) or {})},
         thin_material=thin or None,
-        parts=[{"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume), "held": held}
-               for s, held in zip(solids, record["held"])],
-        shape_volume=float(info["volume"]), stability=stab, holding=hold_of[id(real)])
-    mach = mach_of.get(id(real))   # the chosen candidate's (stability ranking may pick another valid one)
+        parts=[
+            {"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume), "held": held}
+            for s, held in zip(solids, record["held"])
+        ],
+        shape_volume=float(info["volume"]),
+        stability=stab,
+        holding=hold_of[id(real)],
+    )
+    mach = mach_of.get(id(real))  # the chosen candidate's (stability ranking may pick another valid one)
     if mach is not None:
         record["machining"] = {"ok": mach.ok, "reason": mach.reason, "volumes": mach.volumes, "check": mach.check}
         for rec, part in zip(mach.per_part, record["parts"]):
@@ -512,5 +613,13 @@ def design(shape, directions=None, *, preset: str | None = None, parts: int | No
         from core.io.mesh_parts import mesh_outputs
 
         mesh_parts, record["mesh_outputs"] = mesh_outputs(full_mesh, real, info, clearance, fillet)
-    return DesignResult(parts=solids, valid=True, reason=reason, report=report, realization=real,
-                        machining=mach, mesh_parts=mesh_parts, **common)
+    return DesignResult(
+        parts=solids,
+        valid=True,
+        reason=reason,
+        report=report,
+        realization=real,
+        machining=mach,
+        mesh_parts=mesh_parts,
+        **common,
+    )

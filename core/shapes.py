@@ -5,6 +5,7 @@ reference sphere fits there).  `builtin_shape(name)`
 looks one up by the name the CLI accepts.  The gallery joints (core.joints.gallery: joint_l, joint_t, ...)
 are registered as the union of their members; `coordasm design joint_l` designs them member by member.
 """
+
 from __future__ import annotations
 
 import math
@@ -28,15 +29,20 @@ def bowl(radius: float = 60.0, wall: float = 12.0, cut_height: float = 20.0) -> 
     """A dog bowl: a hollow hemisphere-like cup with a flat base and a thick rim."""
     outer = bd.Solid.make_sphere(radius)
     inner = bd.Solid.make_sphere(radius - wall).moved(bd.Location((0, 0, cut_height * 0.5)))
-    keep = bd.Solid.make_box(4 * radius, 4 * radius, radius + cut_height,
-                             bd.Plane.XY.offset(-radius * 0.8))
+    keep = bd.Solid.make_box(4 * radius, 4 * radius, radius + cut_height, bd.Plane.XY.offset(-radius * 0.8))
     keep = keep.moved(bd.Location((-2 * radius, -2 * radius, 0)))
     cup = (outer - inner) & keep
     return _single_solid(cup, "bowl")
 
 
-def mug(radius: float = 40.0, wall: float = 5.5, height: float = 90.0, bottom: float = 6.0,
-        handle_radius: float = 24.0, handle_thickness: float = 12.0) -> bd.Solid:
+def mug(
+    radius: float = 40.0,
+    wall: float = 5.5,
+    height: float = 90.0,
+    bottom: float = 6.0,
+    handle_radius: float = 24.0,
+    handle_thickness: float = 12.0,
+) -> bd.Solid:
     """A thin-walled mug with a handle (centred on the origin, axis z): a cup of outer `radius`,
     side `wall` and base `bottom` thick, and a half-torus handle of tube diameter `handle_thickness`
     in the xz plane on the +x side.  Its walls are a little thicker than tau (2 % of the diagonal,
@@ -45,9 +51,11 @@ def mug(radius: float = 40.0, wall: float = 5.5, height: float = 90.0, bottom: f
     outer = bd.Solid.make_cylinder(radius, height).moved(bd.Location((0, 0, z0)))
     cavity = bd.Solid.make_cylinder(radius - wall, height).moved(bd.Location((0, 0, z0 + bottom)))
     ring = bd.Solid.make_torus(handle_radius, handle_thickness / 2).moved(
-        bd.Location((radius - wall / 2, 0, 0), (1, 0, 0), 90))
+        bd.Location((radius - wall / 2, 0, 0), (1, 0, 0), 90)
+    )
     keep = bd.Solid.make_box(2 * handle_radius, 4 * handle_radius, 4 * handle_radius).moved(
-        bd.Location((radius - wall / 2, -2 * handle_radius, -2 * handle_radius)))
+        bd.Location((radius - wall / 2, -2 * handle_radius, -2 * handle_radius))
+    )
     return _single_solid((outer + (ring & keep)) - cavity, "mug")
 
 
@@ -64,8 +72,9 @@ def double_torus(major: float = 28.0, minor: float = 11.0, spacing: float = 60.0
     return _single_solid(left + right, "double_torus")
 
 
-def genus4(radius: float = 60.0, thickness: float = 32.0, hole: float = 11.0, hole_offset: float = 26.0,
-           rounding: float = 8.0) -> bd.Solid:
+def genus4(
+    radius: float = 60.0, thickness: float = 32.0, hole: float = 11.0, hole_offset: float = 26.0, rounding: float = 8.0
+) -> bd.Solid:
     """Genus 4 (a stand-in for FERTILITY): a thick rounded disc with four through holes in a 2 x 2 grid.
 
     The centre stays solid (material within hole_offset*sqrt(2) - hole of the axis) so a reference
@@ -76,7 +85,8 @@ def genus4(radius: float = 60.0, thickness: float = 32.0, hole: float = 11.0, ho
     for sx in (-1, 1):
         for sy in (-1, 1):
             drill = bd.Solid.make_cylinder(hole, 2 * thickness).moved(
-                bd.Location((sx * hole_offset, sy * hole_offset, -thickness)))
+                bd.Location((sx * hole_offset, sy * hole_offset, -thickness))
+            )
             disc = disc - drill
     return _single_solid(disc, "genus4")
 
@@ -88,12 +98,18 @@ def vase(height: float = 110.0, well_radius: float = 11.0, well_depth: float = 5
     base_z = -0.42 * height  # puts the belly (widest part, where the reference sphere goes) near z = 0
     pts = [bd.Vector(x, 0, z + base_z) for x, z in prof]
     side = bd.Edge.make_spline(pts)
-    wire = bd.Wire([bd.Edge.make_line((0, 0, base_z), pts[0]), side,
-                    bd.Edge.make_line(pts[-1], (0, 0, height + base_z)),
-                    bd.Edge.make_line((0, 0, height + base_z), (0, 0, base_z))])
+    wire = bd.Wire(
+        [
+            bd.Edge.make_line((0, 0, base_z), pts[0]),
+            side,
+            bd.Edge.make_line(pts[-1], (0, 0, height + base_z)),
+            bd.Edge.make_line((0, 0, height + base_z), (0, 0, base_z)),
+        ]
+    )
     body = bd.Solid.revolve(bd.Face(wire), 360, bd.Axis.Z)
     well = bd.Solid.make_cylinder(well_radius, well_depth + 1.0).moved(
-        bd.Location((0, 0, height + base_z - well_depth)))
+        bd.Location((0, 0, height + base_z - well_depth))
+    )
     return _single_solid(body - well, "vase")
 
 
@@ -102,19 +118,30 @@ def house(width: float = 80.0, depth: float = 60.0, wall_height: float = 50.0, r
     z0 = -0.6 * wall_height
     body = bd.Solid.make_box(width, depth, wall_height).moved(bd.Location((-width / 2, -depth / 2, z0)))
     top = z0 + wall_height
-    tri = bd.Face(bd.Wire.make_polygon([(-width / 2, 0, top), (width / 2, 0, top), (0, 0, top + roof_height)],
-                                       close=True))
+    tri = bd.Face(
+        bd.Wire.make_polygon([(-width / 2, 0, top), (width / 2, 0, top), (0, 0, top + roof_height)], close=True)
+    )
     roof = bd.Solid.extrude(tri, (0, depth, 0)).moved(bd.Location((0, -depth / 2, 0)))
     cw = 0.15 * width
     chimney = bd.Solid.make_box(cw, cw, roof_height).moved(
-        bd.Location((0.25 * width - cw / 2, -cw / 2, top + 0.3 * roof_height)))
+        bd.Location((0.25 * width - cw / 2, -cw / 2, top + 0.3 * roof_height))
+    )
     return _single_solid(body + roof + chimney, "house")
 
 
 def teddy(scale: float = 1.0) -> bd.Solid:
     """A teddy-like figure from fused spheres: body, head, ears, snout, arms, legs (about 80 x 50 x 120 mm)."""
-    balls = [((0, 0, 0), 30), ((0, 0, 42), 20), ((-15, 0, 58), 8), ((15, 0, 58), 8), ((0, -17, 38), 8),
-             ((-28, -4, 12), 11), ((28, -4, 12), 11), ((-18, -10, -24), 13), ((18, -10, -24), 13)]
+    balls = [
+        ((0, 0, 0), 30),
+        ((0, 0, 42), 20),
+        ((-15, 0, 58), 8),
+        ((15, 0, 58), 8),
+        ((0, -17, 38), 8),
+        ((-28, -4, 12), 11),
+        ((28, -4, 12), 11),
+        ((-18, -10, -24), 13),
+        ((18, -10, -24), 13),
+    ]
     shape = None
     for (x, y, z), r in balls:
         ball = bd.Solid.make_sphere(r * scale).moved(bd.Location((x * scale, y * scale, z * scale)))
@@ -130,9 +157,10 @@ def pumpkin(lobes: int = 8, lobe_radius: float = 36.0, lobe_offset: float = 16.0
     for k in range(lobes):
         a = 2 * math.pi * k / lobes
         ball = bd.Solid.make_sphere(lobe_radius).moved(
-            bd.Location((lobe_offset * math.cos(a), lobe_offset * math.sin(a), 0)))
+            bd.Location((lobe_offset * math.cos(a), lobe_offset * math.sin(a), 0))
+        )
         shape = ball if shape is None else shape + ball
-    top = math.sqrt(lobe_radius ** 2 - lobe_offset ** 2)
+    top = math.sqrt(lobe_radius**2 - lobe_offset**2)
     stem = bd.Solid.make_cylinder(0.14 * lobe_radius, 0.6 * lobe_radius).moved(bd.Location((0, 0, top - 6.0)))
     return _single_solid(shape + stem, "pumpkin")
 
@@ -143,7 +171,8 @@ def _beam(direction, section: float, length: float) -> bd.Solid:
     helper = bd.Vector(0, 0, 1) if abs(d.Z) < 0.9 else bd.Vector(1, 0, 0)
     z_dir = d.cross(helper).normalized()
     box = bd.Solid.make_box(length + section / 2, section, section).moved(
-        bd.Location((-section / 2, -section / 2, -section / 2)))
+        bd.Location((-section / 2, -section / 2, -section / 2))
+    )
     return box.moved(bd.Location(bd.Plane(origin=(0, 0, 0), x_dir=d, z_dir=z_dir)))
 
 
@@ -188,6 +217,7 @@ def joint_tetra4(section: float = 30.0, length: float = 90.0) -> bd.Solid:
 
 # ----------------------------------------------------------------------------------- reference assemblies
 
+
 def _half_space(normal, size: float = 1000.0) -> bd.Solid:
     """A big box filling {x : normal . x >= 0} within `size` of the origin."""
     n = bd.Vector(*normal).normalized()
@@ -198,9 +228,14 @@ def _half_space(normal, size: float = 1000.0) -> bd.Solid:
     return bd.Solid.make_box(size, size, size / 2, bd.Plane(origin=origin, x_dir=x_dir, z_dir=n))
 
 
-def mortise_tenon_bowl(parts: int = 3, tenon_radius: float = 54.0, tenon_width: float = 5.0,
-                       tenon_z: tuple[float, float] = (-5.0, 9.0), tenon_depth: float = 15.0,
-                       shape: bd.Solid | None = None) -> tuple[list[bd.Solid], list[tuple[float, float, float]]]:
+def mortise_tenon_bowl(
+    parts: int = 3,
+    tenon_radius: float = 54.0,
+    tenon_width: float = 5.0,
+    tenon_z: tuple[float, float] = (-5.0, 9.0),
+    tenon_depth: float = 15.0,
+    shape: bd.Solid | None = None,
+) -> tuple[list[bd.Solid], list[tuple[float, float, float]]]:
     """The dog bowl cut the traditional way (the paper's Fig. 13 comparison): `parts` equal sectors
     about z, each neighbouring pair joined by one mortise-and-tenon joint, each part moving out
     radially (directions in the xy plane, 360/parts degrees apart; sector k is centred on direction k).
@@ -277,8 +312,10 @@ BUILTIN_DIRECTIONS: dict[str, list[tuple[float, float, float]]] = {
     "joint_tetra4": _TETRA4,
 }
 
+
 def _gallery_union(name: str) -> Callable[[], bd.Solid]:
     """The union of a gallery joint's members (core.joints.gallery) as a built-in shape."""
+
     def build() -> bd.Solid:
         return joint_from_members(GALLERY[name]()).shape
 

@@ -4,6 +4,7 @@ Contacts are found on the geometry (coplanar opposite planar faces, optionally `
 then `core.kinematics.motion.analyze` decides.  Touching curved faces cannot be turned into
 planar contacts: they are listed, and a "yes" is withheld while any exist.
 """
+
 from __future__ import annotations
 
 import time
@@ -52,14 +53,17 @@ def _verify(parts, directions, gap: float, reference, curved: bool = True) -> Mo
     gap = api_args.number("gap", gap)
     loaded = load_parts(_as_inputs(parts))
     if len(loaded) < 2:
-        raise InputError(f"found {len(loaded)} solid; an assembly needs at least 2 parts "
-                         "(give a STEP file with several solids, or several files)")
+        raise InputError(
+            f"found {len(loaded)} solid; an assembly needs at least 2 parts "
+            "(give a STEP file with several solids, or several files)"
+        )
     solids = [p.solid for p in loaded]
     if directions is not None:
         d = api_args.directions(directions)
         if len(d) != len(solids):
-            raise InputError(f"{len(d)} directions given for {len(solids)} parts; give one direction per part, "
-                             "in part order")
+            raise InputError(
+                f"{len(d)} directions given for {len(solids)} parts; give one direction per part, in part order"
+            )
         d = check_directions(d)
     else:
         d = None
@@ -69,31 +73,41 @@ def _verify(parts, directions, gap: float, reference, curved: bool = True) -> Mo
     overlaps = overlap_volumes(solids, OVERLAP_REL_TOL)
     if overlaps:
         i, j, vol = overlaps[0]
-        raise InputError(f"parts {i + 1} ({loaded[i].label}) and {j + 1} ({loaded[j].label}) overlap by "
-                         f"{vol:.6g} mm^3; parts of an assembly must only touch")
+        raise InputError(
+            f"parts {i + 1} ({loaded[i].label}) and {j + 1} ({loaded[j].label}) overlap by "
+            f"{vol:.6g} mm^3; parts of an assembly must only touch"
+        )
     detection = detect_contacts(solids, gap=gap, curved=curved)
     t_contacts = time.perf_counter()
     report = analyze(detection.contacts, len(solids), directions=d, reference=reference)
     t_lp = time.perf_counter()
     _withhold_for_unsupported(report, detection.unsupported)
     report.detection = detection
-    report.extra.update({
-        "labels": [p.label for p in loaded],
-        "unsupported_contacts": detection.unsupported,
-        "regions": _classified_regions(report, detection),
-        "gap": gap,
-        "curved_contacts": "analysed" if curved else "not analysed",
-        "timings": {"load": t_load - t0, "contacts": t_contacts - t_load, "kinematics": t_lp - t_contacts,
-                    "total": t_lp - t0},
-    })
+    report.extra.update(
+        {
+            "labels": [p.label for p in loaded],
+            "unsupported_contacts": detection.unsupported,
+            "regions": _classified_regions(report, detection),
+            "gap": gap,
+            "curved_contacts": "analysed" if curved else "not analysed",
+            "timings": {
+                "load": t_load - t0,
+                "contacts": t_contacts - t_load,
+                "kinematics": t_lp - t_contacts,
+                "total": t_lp - t0,
+            },
+        }
+    )
     return report
 
 
 def _withhold_for_unsupported(report: MotionReport, unsupported: list[dict[str, Any]]) -> None:
     if not unsupported:
         return
-    note = (f"{len(unsupported)} touching curved face pair(s) could not be analysed (only planar contacts are "
-            "supported); the verdict covers the planar contacts only")
+    note = (
+        f"{len(unsupported)} touching curved face pair(s) could not be analysed (only planar contacts are "
+        "supported); the verdict covers the planar contacts only"
+    )
     # the verdict on the planar contacts alone, for callers that know where the curved faces come from
     report.extra["planar_unique_coordinate_motion"] = bool(report.unique_coordinate_motion)
     if report.unique_coordinate_motion:
@@ -111,7 +125,8 @@ def _classified_regions(report: MotionReport, detection) -> list[dict[str, Any]]
         entry = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in region.items()}
         if cls is not None:
             labels = set(cls.labels[detection.contacts.region == idx])
-            entry["class"] = ("blocking" if "blocking" in labels else
-                              "separating" if "separating" in labels else "sliding")
+            entry["class"] = (
+                "blocking" if "blocking" in labels else "separating" if "separating" in labels else "sliding"
+            )
         regions.append(entry)
     return regions

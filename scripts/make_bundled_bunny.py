@@ -7,6 +7,7 @@ be closed, free of self-intersections, and keep the volume within 1e-5.
 
     .venv/bin/python scripts/make_bundled_bunny.py [SOURCE] [--faces 3000]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,10 +32,12 @@ def main() -> int:
     ap.add_argument("--out", default=str(TARGET))
     args = ap.parse_args()
     v, f, report = prepare_mesh(args.source, units="m", max_faces=args.faces)
-    lines = ["# Stanford bunny (Stanford 3D Scanning Repository), holes filled and decimated by CoordAsm",
-             f"# scripts/make_bundled_bunny.py: {report.faces_in} -> {len(f)} triangles, millimetres",
-             *(f"v {x:.4f} {y:.4f} {z:.4f}" for x, y, z in v.tolist()),
-             *(f"f {a} {b} {c}" for a, b, c in (f + 1).tolist())]
+    lines = [
+        "# Stanford bunny (Stanford 3D Scanning Repository), holes filled and decimated by CoordAsm",
+        f"# scripts/make_bundled_bunny.py: {report.faces_in} -> {len(f)} triangles, millimetres",
+        *(f"v {x:.4f} {y:.4f} {z:.4f}" for x, y, z in v.tolist()),
+        *(f"f {a} {b} {c}" for a, b, c in (f + 1).tolist()),
+    ]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines) + "\n")
@@ -42,11 +45,16 @@ def main() -> int:
     vol, vol2 = signed_volume(v, f), signed_volume(v2, f2)
     n_cross, _ = count_self_intersections(v2, f2)
     if boundary_edge_count(f2) or n_cross or abs(vol2 - vol) > 1e-5 * vol:
-        print(f"written mesh is not clean: {boundary_edge_count(f2)} boundary edges, {n_cross} crossings, "
-              f"volume {vol2} vs {vol}", file=sys.stderr)
+        print(
+            f"written mesh is not clean: {boundary_edge_count(f2)} boundary edges, {n_cross} crossings, "
+            f"volume {vol2} vs {vol}",
+            file=sys.stderr,
+        )
         return 1
-    print(f"wrote {out}: {len(f2)} triangles, {len(v2)} vertices, volume {vol2:.1f} mm^3, "
-          f"{out.stat().st_size / 1024:.0f} KB; {'; '.join(report.actions)}")
+    print(
+        f"wrote {out}: {len(f2)} triangles, {len(v2)} vertices, volume {vol2:.1f} mm^3, "
+        f"{out.stat().st_size / 1024:.0f} KB; {'; '.join(report.actions)}"
+    )
     return 0
 
 

@@ -24,6 +24,7 @@ restricted to translation along n_ij, i.e. t_i - t_j up to scale):
   tooth's axis is (t_1 - t_2) x t_0, the direction of its plane inside span(t_1 - t_3, t_2 - t_3);
   run out through the cube's face it loses its end wall and the parts can slide along it.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -42,6 +43,7 @@ class Built(NamedTuple):
 
 
 # ----------------------------------------------------------------------------------------- helpers
+
 
 def box(lo, hi) -> bd.Solid:
     """Axis-aligned box between corners lo and hi (mm)."""
@@ -76,6 +78,7 @@ def transformed(built: Built, scale: float = 1.0, rotation=None, translation=(0.
     from OCP.gp import gp_GTrsf, gp_Mat, gp_XYZ
     from OCP.BRepBuilderAPI import BRepBuilderAPI_GTransform, BRepBuilderAPI_Transform
     from OCP.gp import gp_Trsf
+
     out = []
     for s in built.solids:
         if np.allclose(rot @ rot.T, np.eye(3)) and scale > 0:
@@ -109,8 +112,9 @@ def _halfspace(center: np.ndarray, normal: np.ndarray, size: float) -> bd.Solid:
     x /= np.linalg.norm(x)
     y = np.cross(n, x)
     origin = center - 2 * size * x - 2 * size * y
-    return bd.Solid.make_box(4 * size, 4 * size, 2 * size,
-                             bd.Plane(origin=tuple(origin), x_dir=tuple(x), z_dir=tuple(n)))
+    return bd.Solid.make_box(
+        4 * size, 4 * size, 2 * size, bd.Plane(origin=tuple(origin), x_dir=tuple(x), z_dir=tuple(n))
+    )
 
 
 def tooth_prism(pair: PairInterface, tooth: Tooth) -> bd.Solid:
@@ -120,13 +124,26 @@ def tooth_prism(pair: PairInterface, tooth: Tooth) -> bd.Solid:
     u = tooth.axis_u
     y = np.cross(sweep, u)
     origin = tooth.center - tooth.half_u * u - tooth.half_v * y
-    return bd.Solid.make_box(2 * tooth.half_u, 2 * tooth.half_v, tooth.depth,
-                             bd.Plane(origin=tuple(origin), x_dir=tuple(u), z_dir=tuple(sweep)))
+    return bd.Solid.make_box(
+        2 * tooth.half_u,
+        2 * tooth.half_v,
+        tooth.depth,
+        bd.Plane(origin=tuple(origin), x_dir=tuple(u), z_dir=tuple(sweep)),
+    )
 
 
-def place_tooth(part: ConePartition, i: int, j: int, radius: float, offset: float = 0.0,
-                angle_deg: float = 0.0, half_u: float = 5.0, half_v: float = 4.0, depth: float = 4.0,
-                owner: int | None = None) -> Tooth:
+def place_tooth(
+    part: ConePartition,
+    i: int,
+    j: int,
+    radius: float,
+    offset: float = 0.0,
+    angle_deg: float = 0.0,
+    half_u: float = 5.0,
+    half_v: float = 4.0,
+    depth: float = 4.0,
+    owner: int | None = None,
+) -> Tooth:
     """A tooth on the cone face between parts i < j.
 
     Its centre is at distance `radius` from C along the middle of the face's wedge, moved by
@@ -141,8 +158,9 @@ def place_tooth(part: ConePartition, i: int, j: int, radius: float, offset: floa
     return Tooth(part.center + radius * m + offset * w, axis, half_u, half_v, depth, i if owner is None else owner)
 
 
-def teeth_parts(directions, shape: bd.Solid, teeth: dict[tuple[int, int], list[Tooth]],
-                center=(0.0, 0.0, 0.0)) -> list[bd.Solid]:
+def teeth_parts(
+    directions, shape: bd.Solid, teeth: dict[tuple[int, int], list[Tooth]], center=(0.0, 0.0, 0.0)
+) -> list[bd.Solid]:
     """Parts shape & G_i of the teeth construction (checks the medial-slab rule and the tiling)."""
     part = cone_partition(directions, center)
     c = part.center
@@ -193,12 +211,19 @@ def planar3_directions() -> np.ndarray:
     return np.column_stack([np.cos(a), np.sin(a), np.zeros(3)])
 
 
-UNIQUE = {"unique_coordinate_motion": True, "unique": True, "coordinate": True, "dof": 1,
-          "matches_directions": True, "unsupported": False}
+UNIQUE = {
+    "unique_coordinate_motion": True,
+    "unique": True,
+    "coordinate": True,
+    "dof": 1,
+    "matches_directions": True,
+    "unsupported": False,
+}
 NOT_UNIQUE = {"unique_coordinate_motion": False, "unique": False, "unsupported": False}
 
 
 # --------------------------------------------------------------------------------------- assemblies
+
 
 def example_3_4() -> Built:
     """3D version of a three-part slide-apart example: parts 1 and 2 leave a fixed base together.
@@ -228,10 +253,14 @@ def _three_part_teeth(key: str = "full") -> dict[tuple[int, int], list[Tooth]]:
         key_teeth = [place_tooth(part, 0, 1, 22.0, 0.0, 0.0, 6.0, 4.0, 4.0, owner=0)]
     return {
         (0, 1): key_teeth,
-        (0, 2): [place_tooth(part, 0, 2, 14.0, 8.0, 25.0, 5.0, 3.5, 4.0, owner=0),
-                 place_tooth(part, 0, 2, 28.0, -8.0, -20.0, 5.0, 3.5, 4.0, owner=2)],
-        (1, 2): [place_tooth(part, 1, 2, 14.0, -8.0, 15.0, 5.0, 3.5, 4.0, owner=2),
-                 place_tooth(part, 1, 2, 28.0, 8.0, -30.0, 5.0, 3.5, 4.0, owner=1)],
+        (0, 2): [
+            place_tooth(part, 0, 2, 14.0, 8.0, 25.0, 5.0, 3.5, 4.0, owner=0),
+            place_tooth(part, 0, 2, 28.0, -8.0, -20.0, 5.0, 3.5, 4.0, owner=2),
+        ],
+        (1, 2): [
+            place_tooth(part, 1, 2, 14.0, -8.0, 15.0, 5.0, 3.5, 4.0, owner=2),
+            place_tooth(part, 1, 2, 28.0, 8.0, -30.0, 5.0, 3.5, 4.0, owner=1),
+        ],
     }
 
 
@@ -294,16 +323,16 @@ def box_cut_by_plane() -> Built:
     """A box cut in two by one plane: the halves can move apart in every opening way (DOF 6)."""
     a = box((-30, -20, -15), (0, 20, 15))
     b = box((0, -20, -15), (30, 20, 15))
-    return Built(labelled([a, b]), None, {"unique_coordinate_motion": False, "unique": False, "dof": 6,
-                                          "unsupported": False})
+    return Built(
+        labelled([a, b]), None, {"unique_coordinate_motion": False, "unique": False, "dof": 6, "unsupported": False}
+    )
 
 
 def square_peg() -> Built:
     """A square peg in a blind square hole: the only motion is pulling it out (2 parts: coordinate)."""
     block = box((-20, -20, 0), (20, 20, 30)) - box((-8, -8, 15), (8, 8, 30))
     peg = box((-8, -8, 15), (8, 8, 40))
-    return Built(labelled([peg, block], ["peg", "block"]), np.array([[0.0, 0.0, 2.0], [0.0, 0.0, 1.0]]),
-                 dict(UNIQUE))
+    return Built(labelled([peg, block], ["peg", "block"]), np.array([[0.0, 0.0, 2.0], [0.0, 0.0, 1.0]]), dict(UNIQUE))
 
 
 def round_peg() -> Built:
@@ -311,16 +340,29 @@ def round_peg() -> Built:
     peg could also turn, so the verdict is no."""
     block = box((-20, -20, 0), (20, 20, 30)) - bd.Solid.make_cylinder(8, 15, bd.Plane(origin=(0, 0, 15)))
     peg = bd.Solid.make_cylinder(8, 25, bd.Plane(origin=(0, 0, 15)))
-    return Built(labelled([peg, block], ["peg", "block"]), None,
-                 {"unique_coordinate_motion": False, "unique": False, "unsupported": True})
+    return Built(
+        labelled([peg, block], ["peg", "block"]),
+        None,
+        {"unique_coordinate_motion": False, "unique": False, "unsupported": True},
+    )
 
 
 def blocked_direction() -> Built:
     """The square peg, with the request that the peg leave sideways (+x): the true motion is +z."""
     built = square_peg()
     dirs = np.array([[1.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
-    return Built(built.solids, dirs, {"unique_coordinate_motion": False, "unique": True, "coordinate": True,
-                                      "matches_directions": False, "dof": 1, "unsupported": False})
+    return Built(
+        built.solids,
+        dirs,
+        {
+            "unique_coordinate_motion": False,
+            "unique": True,
+            "coordinate": True,
+            "matches_directions": False,
+            "dof": 1,
+            "unsupported": False,
+        },
+    )
 
 
 def sequential() -> Built:
@@ -329,8 +371,11 @@ def sequential() -> Built:
     base = box((-20, -20, 0), (20, 20, 30)) - box((-10, -10, 10), (10, 10, 30))
     middle = box((-10, -10, 10), (10, 10, 40)) - box((-5, -5, 25), (5, 5, 40))
     inner = box((-5, -5, 25), (5, 5, 50))
-    return Built(labelled([inner, middle, base], ["inner", "middle", "base"]), None,
-                 {"unique_coordinate_motion": False, "unique": False, "dof": 2, "unsupported": False})
+    return Built(
+        labelled([inner, middle, base], ["inner", "middle", "base"]),
+        None,
+        {"unique_coordinate_motion": False, "unique": False, "dof": 2, "unsupported": False},
+    )
 
 
 def one_part_moves() -> Built:
@@ -339,9 +384,11 @@ def one_part_moves() -> Built:
     base = (box((-20, -20, -10), (40, 20, 40)) - box((-8, -8, 0), (8, 8, 40))) - box((8, -8, 0), (28, 8, 16))
     peg = box((-8, -8, 0), (8, 8, 50))
     block = box((8, -8, 0), (28, 8, 16))
-    return Built(labelled([peg, block, base], ["peg", "block", "base"]), None,
-                 {"unique_coordinate_motion": False, "unique": True, "coordinate": False, "dof": 1,
-                  "unsupported": False})
+    return Built(
+        labelled([peg, block, base], ["peg", "block", "base"]),
+        None,
+        {"unique_coordinate_motion": False, "unique": True, "coordinate": False, "dof": 1, "unsupported": False},
+    )
 
 
 ALL = {

@@ -1,4 +1,5 @@
 """Run `coordasm` in-process for tests: (exit code, stdout, stderr), argparse's SystemExit included."""
+
 from core.cli import main
 
 

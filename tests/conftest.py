@@ -1,4 +1,5 @@
 """Shared pytest set-up: deterministic property tests on CI, so a landing never hinges on a lucky draw."""
+
 import os
 
 from hypothesis import settings

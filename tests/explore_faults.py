@@ -1,5 +1,6 @@
 """Fault injection for the exploration tests: a Dask worker plugin under which one candidate kills its
 worker process every time it runs (what a kernel crash does), imported by the workers by name."""
+
 from __future__ import annotations
 
 import json

@@ -1,4 +1,5 @@
 """`coordasm design` / `demo`: bad input exits 2 with one line and writes nothing; kinematic and full runs."""
+
 from __future__ import annotations
 
 import copy
@@ -10,8 +11,6 @@ import pytest
 import trimesh
 
 from tests.cli_run import run_cli as _run
-
-
 
 
 def _bad(capsys, tmp_path, *argv, match: str):
@@ -46,17 +45,38 @@ def test_bad_inputs_exit_2_one_line_nothing_written(capsys, tmp_path):
     v, f = np.array(ico.vertices), np.array(ico.faces)
     open_f = f[v[f].mean(axis=1)[:, 2] < 8.0]
     from core.io.mesh import boundary_edge_count
-    _bad(capsys, tmp_path, _mesh(tmp_path, "open.obj", v, open_f), "--parts", "3",
-         match=f"open boundary of {boundary_edge_count(open_f)} edges")
+
+    _bad(
+        capsys,
+        tmp_path,
+        _mesh(tmp_path, "open.obj", v, open_f),
+        "--parts",
+        "3",
+        match=f"open boundary of {boundary_edge_count(open_f)} edges",
+    )
     (tmp_path / "empty.stl").write_bytes(b"")
     _bad(capsys, tmp_path, str(tmp_path / "empty.stl"), "--parts", "3", match="empty")
     poked = v.copy()
     poked[int(np.argmax(v[:, 2]))] = [1.3, -0.9, -50.0]
     _bad(capsys, tmp_path, _mesh(tmp_path, "poked.obj", poked, f), "--parts", "3", match="self-intersecting")
-    _bad(capsys, tmp_path, "sphere", "--directions", _dirs(tmp_path, PLANAR3), "--parts", "4",
-         match="has 3 directions but --parts is 4")
-    _bad(capsys, tmp_path, "sphere", "--directions", _dirs(tmp_path, [[0, 0, 1], [0, 0, 0], [1, 0, 0], [0, 0, 0]]),
-         match="directions 2 and 4 are the same")
+    _bad(
+        capsys,
+        tmp_path,
+        "sphere",
+        "--directions",
+        _dirs(tmp_path, PLANAR3),
+        "--parts",
+        "4",
+        match="has 3 directions but --parts is 4",
+    )
+    _bad(
+        capsys,
+        tmp_path,
+        "sphere",
+        "--directions",
+        _dirs(tmp_path, [[0, 0, 1], [0, 0, 0], [1, 0, 0], [0, 0, 0]]),
+        match="directions 2 and 4 are the same",
+    )
     nan = tmp_path / "nan.json"
     nan.write_text('{"directions": [[0, 0, 1], [NaN, 0, 0], [1, 0, 0]]}')
     _bad(capsys, tmp_path, "sphere", "--directions", str(nan), match="NaN")
@@ -71,8 +91,9 @@ def test_bad_inputs_exit_2_one_line_nothing_written(capsys, tmp_path):
 
 def test_stage_kinematic_writes_design_json(capsys, tmp_path):
     out_dir = tmp_path / "kin"
-    rc, out, err = _run(capsys, "design", "sphere", "--preset", "planar3", "--stage", "kinematic",
-                        "--out", str(out_dir), "--json")
+    rc, out, err = _run(
+        capsys, "design", "sphere", "--preset", "planar3", "--stage", "kinematic", "--out", str(out_dir), "--json"
+    )
     assert rc == 0, err
     summary = json.loads(out)
     assert summary["valid"] is True and summary["stage"] == "kinematic"
@@ -92,20 +113,31 @@ def test_full_design_on_sphere_end_to_end(capsys, tmp_path):
     from core.verifier import verify
 
     out_dir = tmp_path / "full"
-    rc, out, err = _run(capsys, "design", "sphere", "--directions", _dirs(tmp_path, PLANAR3), "--out", str(out_dir),
-                        "--formats", "step,stl", "--explode", "20", "--json")
+    rc, out, err = _run(
+        capsys,
+        "design",
+        "sphere",
+        "--directions",
+        _dirs(tmp_path, PLANAR3),
+        "--out",
+        str(out_dir),
+        "--formats",
+        "step,stl",
+        "--explode",
+        "20",
+        "--json",
+    )
     assert rc == 0, err
     summary = json.loads(out)
     assert summary["valid"] is True
     assert summary["verification"]["unique_coordinate_motion"] is True
     assert set(summary["timings"]) >= {"init", "kinematic", "realize", "total"}
     names = sorted(p.name for p in out_dir.iterdir())
-    assert names == ["assembly.step", "assembly_exploded.step", "design.json", "part_1.stl", "part_2.stl",
-                     "part_3.stl"]
+    assert names == ["assembly.step", "assembly_exploded.step", "design.json", "part_1.stl", "part_2.stl", "part_3.stl"]
     back = bd.import_step(str(out_dir / "assembly.step"))
     kids = list(back.children)
     assert [k.label for k in kids] == ["part_1", "part_2", "part_3"]
-    assert sum(k.volume for k in kids) == pytest.approx(4 / 3 * np.pi * 50 ** 3, rel=1e-5)
+    assert sum(k.volume for k in kids) == pytest.approx(4 / 3 * np.pi * 50**3, rel=1e-5)
     rec = json.loads((out_dir / "design.json").read_text())
     assert rec["valid"] is True and rec["verification"]["unique_coordinate_motion"] is True
     assert [p["label"] for p in rec["parts"]] == ["part_1", "part_2", "part_3"]

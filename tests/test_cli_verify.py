@@ -1,4 +1,5 @@
 """`coordasm verify` end to end: JSON contract, exit codes, and one clear line for bad input."""
+
 from __future__ import annotations
 
 import json
@@ -11,8 +12,17 @@ import pytest
 
 from core.cli import main
 
-JSON_KEYS = {"unique_coordinate_motion", "deadlock", "coordinate", "unique", "dof", "reason", "motion",
-             "matches_directions", "contacts"}
+JSON_KEYS = {
+    "unique_coordinate_motion",
+    "deadlock",
+    "coordinate",
+    "unique",
+    "dof",
+    "reason",
+    "motion",
+    "matches_directions",
+    "contacts",
+}
 
 
 def _peg_assembly(tmp: Path) -> Path:
@@ -43,8 +53,9 @@ def run(args, capsys):
 
 
 def test_json_contract_and_exit_zero(peg_step, tmp_path, capsys):
-    rc, out, _ = run(["verify", str(peg_step), "--directions", str(_dirs(tmp_path, [[0, 0, 1], [0, 0, -1]])),
-                      "--json"], capsys)
+    rc, out, _ = run(
+        ["verify", str(peg_step), "--directions", str(_dirs(tmp_path, [[0, 0, 1], [0, 0, -1]])), "--json"], capsys
+    )
     d = json.loads(out)
     assert rc == 0 and JSON_KEYS <= set(d)
     assert d["unique_coordinate_motion"] and d["matches_directions"] and d["dof"] == 1
@@ -56,8 +67,7 @@ def test_json_contract_and_exit_zero(peg_step, tmp_path, capsys):
 
 
 def test_no_verdict_exits_one_with_reason(peg_step, tmp_path, capsys):
-    rc, out, _ = run(["verify", str(peg_step), "--directions", str(_dirs(tmp_path, [[1, 0, 0], [0, 0, -1]]))],
-                     capsys)
+    rc, out, _ = run(["verify", str(peg_step), "--directions", str(_dirs(tmp_path, [[1, 0, 0], [0, 0, -1]]))], capsys)
     assert rc == 1 and "verdict: NO" in out and "does not match" in out
 
 
@@ -97,12 +107,15 @@ def test_bad_input_single_part(tmp_path, capsys):
     _one_line_error(*run(["verify", str(p)], capsys)[::2], "at least 2 parts")
 
 
-@pytest.mark.parametrize("dirs,needle", [
-    ([[0, 0, 1]], "2 parts"),
-    ([[0, 0, 0], [0, 0, 0]], "every direction is zero"),
-    ([[0, 0, float("nan")], [0, 0, 1]], "NaN"),
-    ([[0, 0, 1], [0, 0, 1]], "same"),
-])
+@pytest.mark.parametrize(
+    "dirs,needle",
+    [
+        ([[0, 0, 1]], "2 parts"),
+        ([[0, 0, 0], [0, 0, 0]], "every direction is zero"),
+        ([[0, 0, float("nan")], [0, 0, 1]], "NaN"),
+        ([[0, 0, 1], [0, 0, 1]], "same"),
+    ],
+)
 def test_bad_directions(peg_step, tmp_path, capsys, dirs, needle):
     p = tmp_path / "d.json"
     p.write_text(json.dumps({"directions": dirs}))  # a NaN is written as the bare token NaN

@@ -1,5 +1,6 @@
 """The cnc3 cuttability checker (core.fabrication) on hand-built parts with answers worked out by
 hand, and on a realized design.  Tool radius R = 3 mm throughout; blocks are centred on the origin."""
+
 from __future__ import annotations
 
 import json
@@ -215,12 +216,21 @@ def _moved(shape, trsf) -> bd.Solid:
 
 def _verdict(res) -> tuple:
     faces = sorted((f.kind, f.reachable, f.setup, round(f.area, 6)) for f in res.faces)
-    return (res.ok, faces, len(res.sharp_corners), len(res.narrow_slots), len(res.thin_teeth),
-            len(res.small_rounds), np.round(res.cut_area_per_setup, 6).tolist())
+    return (
+        res.ok,
+        faces,
+        len(res.sharp_corners),
+        len(res.narrow_slots),
+        len(res.thin_teeth),
+        len(res.small_rounds),
+        np.round(res.cut_area_per_setup, 6).tolist(),
+    )
 
 
-@pytest.mark.parametrize("make, setups", [(t_slot, [Z]), (two_pockets, [Z, [1, 0, 0]]),
-                                          (lambda: through_slot(5.0), [Z]), (lambda: tongue(4.0), [Z])])
+@pytest.mark.parametrize(
+    "make, setups",
+    [(t_slot, [Z]), (two_pockets, [Z, [1, 0, 0]]), (lambda: through_slot(5.0), [Z]), (lambda: tongue(4.0), [Z])],
+)
 def test_verdicts_do_not_depend_on_placement(make, setups):
     trsf = _trsf()
     m = np.array([[trsf.Value(i, j) for j in (1, 2, 3)] for i in (1, 2, 3)])
@@ -292,8 +302,7 @@ def test_todays_corner_design_has_sharp_pocket_corners():
         assert res.cut_area == pytest.approx(area, rel=1e-9)
         assert res.uncuttable_area == 0  # every cut face is a floor or a wall of its own normal
     assert sum(len(r.sharp_corners) for r in report.parts) >= 4
-    assert any(line.startswith("part ") and "sharp inside corner" in line
-               for r in report.parts for line in r.problems)
+    assert any(line.startswith("part ") and "sharp inside corner" in line for r in report.parts for line in r.problems)
 
 
 def test_cli_reports_exit_codes_and_json(tmp_path, capsys):
@@ -311,11 +320,26 @@ def test_cli_reports_exit_codes_and_json(tmp_path, capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["ok"] and d["parts"][0]["setups"] == [[0.0, 0.0, 1.0]]
     (tmp_path / "setups.json").write_text(json.dumps({"setups": [[[0, 0, 1]]]}))
-    assert main(["cnc3", str(tmp_path / "round.brep"), "--shape", block, "--tool-radius", "3",
-                 "--setups", str(tmp_path / "setups.json")]) == 0
+    assert (
+        main(
+            [
+                "cnc3",
+                str(tmp_path / "round.brep"),
+                "--shape",
+                block,
+                "--tool-radius",
+                "3",
+                "--setups",
+                str(tmp_path / "setups.json"),
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
-    for bad, what in ((["--tool-radius", "0"], "tool radius"), (["--tool-radius", "3", "--setups", "nope.json"],
-                                                               "does not exist")):
+    for bad, what in (
+        (["--tool-radius", "0"], "tool radius"),
+        (["--tool-radius", "3", "--setups", "nope.json"], "does not exist"),
+    ):
         assert main(["cnc3", str(tmp_path / "round.brep"), "--shape", block] + bad) == 2
         err = capsys.readouterr().err
         assert what in err and len(err.strip().splitlines()) == 1

@@ -1,5 +1,6 @@
 """cnc3 designs end to end: a small joint designed for a 3 mm end mill with 0.2 mm clearance, checked by the
 independent checker on the exported parts, the gap measured around the rounds, the CAM frames, bad input."""
+
 from __future__ import annotations
 
 import json
@@ -21,8 +22,6 @@ R, C = 3.0, 0.2
 CORNER3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 
 
-
-
 @pytest.fixture(scope="module")
 def designed(tmp_path_factory):
     """`coordasm design joint_corner3 --process cnc3 --tool-radius 3 --clearance 0.2 --json`."""
@@ -35,8 +34,23 @@ def designed(tmp_path_factory):
     out = root / "out"
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
-        rc = main(["design", "joint_corner3", "--directions", str(dirs), "--process", "cnc3", "--tool-radius", str(R),
-                   "--clearance", str(C), "--out", str(out), "--json"])
+        rc = main(
+            [
+                "design",
+                "joint_corner3",
+                "--directions",
+                str(dirs),
+                "--process",
+                "cnc3",
+                "--tool-radius",
+                str(R),
+                "--clearance",
+                str(C),
+                "--out",
+                str(out),
+                "--json",
+            ]
+        )
     assert rc == 0
     return out, json.loads(buf.getvalue())
 
@@ -105,16 +119,20 @@ def test_gap_around_the_rounds_is_the_clearance(designed):
         for f, r, a, o in cs:
             if abs(r - (R - C)) > 1e-6:
                 continue
-            mates = [(g, q) for q, ds in enumerate(cyl) if q != i for g, s, b, p in ds
-                     if abs(s - R) < 1e-6 and abs(abs(a @ b) - 1) < 1e-9
-                     and np.linalg.norm(np.cross(p - o, a)) < 1e-6]
+            mates = [
+                (g, q)
+                for q, ds in enumerate(cyl)
+                if q != i
+                for g, s, b, p in ds
+                if abs(s - R) < 1e-6 and abs(abs(a @ b) - 1) < 1e-9 and np.linalg.norm(np.cross(p - o, a)) < 1e-6
+            ]
             assert len(mates) == 1, f"tooth round of part {i + 1} has {len(mates)} coaxial pocket rounds"
             ext = BRepExtrema_DistShapeShape(f.wrapped, mates[0][0].wrapped)
             ext.Perform()
             assert ext.IsDone()
             assert abs(ext.Value() - C) < 1e-6
             pairs += 1
-    assert pairs >= 4 * 3   # 4 rounds per tooth, at least one tooth per pair
+    assert pairs >= 4 * 3  # 4 rounds per tooth, at least one tooth per pair
 
 
 def test_cam_step_is_in_the_first_setup_frame(designed):
@@ -146,25 +164,47 @@ def test_too_few_setups_is_refused_naming_the_part(capsys, tmp_path):
     """Every corner3 part has two interface normals: one setup cannot cut it (exit 1, nothing written)."""
     dirs = tmp_path / "d.json"
     dirs.write_text(json.dumps({"directions": CORNER3}))
-    rc, out, err = _run(capsys, "design", "joint_corner3", "--directions", str(dirs), "--process", "cnc3",
-                        "--tool-radius", str(R), "--max-setups", "1", "--out", str(tmp_path / "out"))
+    rc, out, err = _run(
+        capsys,
+        "design",
+        "joint_corner3",
+        "--directions",
+        str(dirs),
+        "--process",
+        "cnc3",
+        "--tool-radius",
+        str(R),
+        "--max-setups",
+        "1",
+        "--out",
+        str(tmp_path / "out"),
+    )
     assert rc == 1
     assert "part 1 has 2 distinct interface normals" in err and "--max-setups 1" in err
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("argv, match", [
-    (["--process", "cnc3", "--tool-radius", "0"], "--tool-radius must be a finite length > 0"),
-    (["--process", "cnc3", "--tool-radius", "-2"], "--tool-radius must be a finite length > 0"),
-    (["--process", "cnc3", "--tool-radius", "nan"], "--tool-radius must be a finite length > 0"),
-    (["--process", "cnc3"], "needs --tool-radius"),
-    (["--process", "cnc3", "--tool-radius", "3", "--max-setups", "0"], "--max-setups must be a whole number from 1"),
-    (["--process", "cnc3", "--tool-radius", "3", "--max-setups", "7"], "--max-setups must be a whole number from 1"),
-    (["--process", "cnc3", "--tool-radius", "3", "--fillet", "1"], "--fillet cannot be used with --process cnc3"),
-    (["--process", "cnc3", "--tool-radius", "0.2", "--clearance", "0.2"], "must be smaller than --tool-radius"),
-    (["--process", "cnc5", "--tool-radius", "3"], "--process 'cnc5' is unknown"),
-    (["--tool-radius", "3"], "need --process cnc3"),
-])
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["--process", "cnc3", "--tool-radius", "0"], "--tool-radius must be a finite length > 0"),
+        (["--process", "cnc3", "--tool-radius", "-2"], "--tool-radius must be a finite length > 0"),
+        (["--process", "cnc3", "--tool-radius", "nan"], "--tool-radius must be a finite length > 0"),
+        (["--process", "cnc3"], "needs --tool-radius"),
+        (
+            ["--process", "cnc3", "--tool-radius", "3", "--max-setups", "0"],
+            "--max-setups must be a whole number from 1",
+        ),
+        (
+            ["--process", "cnc3", "--tool-radius", "3", "--max-setups", "7"],
+            "--max-setups must be a whole number from 1",
+        ),
+        (["--process", "cnc3", "--tool-radius", "3", "--fillet", "1"], "--fillet cannot be used with --process cnc3"),
+        (["--process", "cnc3", "--tool-radius", "0.2", "--clearance", "0.2"], "must be smaller than --tool-radius"),
+        (["--process", "cnc5", "--tool-radius", "3"], "--process 'cnc5' is unknown"),
+        (["--tool-radius", "3"], "need --process cnc3"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line(capsys, tmp_path, argv, match):
     out_dir = tmp_path / "out"
     rc, out, err = _run(capsys, "design", "joint_corner3", "--parts", "3", *argv, "--out", str(out_dir))

@@ -4,6 +4,7 @@ The pictures (core.render) and the workbench both take their colours from it: te
 colours in the rendered contact picture, tests/freecad/gui_create.py finds them on the verified faces in
 FreeCAD, and the scan below fails as soon as any other module writes its own palette or class table.
 """
+
 from __future__ import annotations
 
 import ast
@@ -41,8 +42,11 @@ def test_force_scale_runs_from_blue_to_red():
 
 
 def _rgb_literal(node) -> bool:
-    return (isinstance(node, ast.Tuple) and len(node.elts) == 3
-            and all(isinstance(e, ast.Constant) and isinstance(e.value, float) for e in node.elts))
+    return (
+        isinstance(node, ast.Tuple)
+        and len(node.elts) == 3
+        and all(isinstance(e, ast.Constant) and isinstance(e.value, float) for e in node.elts)
+    )
 
 
 def test_no_other_module_keeps_its_own_colour_table():
@@ -58,7 +62,13 @@ def test_no_other_module_keeps_its_own_colour_table():
                     offenders.append(f"{path.relative_to(ROOT)}:{node.lineno} contact colours")
             if isinstance(node, (ast.List, ast.Tuple)) and sum(_rgb_literal(e) for e in node.elts) >= 4:
                 offenders.append(f"{path.relative_to(ROOT)}:{node.lineno} a palette")
-            if isinstance(node, ast.List) and sum(isinstance(e, ast.Constant) and str(e.value).startswith("#")
-                                                  and len(str(e.value)) == 7 for e in node.elts) >= 4:
+            if (
+                isinstance(node, ast.List)
+                and sum(
+                    isinstance(e, ast.Constant) and str(e.value).startswith("#") and len(str(e.value)) == 7
+                    for e in node.elts
+                )
+                >= 4
+            ):
                 offenders.append(f"{path.relative_to(ROOT)}:{node.lineno} a hex palette")
     assert not offenders, offenders

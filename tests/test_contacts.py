@@ -1,4 +1,5 @@
 """Contact detection on real B-rep geometry (build123d), part loading and overlap checks."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -72,7 +73,7 @@ def test_l_shaped_non_convex_overlap():
 
 def test_overlap_in_two_pieces_gives_two_regions():
     base = box((0, 0, 0), (30, 10, 5))
-    bridge = (box((0, 0, 5), (30, 10, 10)) - box((10, 0, 5), (20, 10, 7)))  # two feet on the base
+    bridge = box((0, 0, 5), (30, 10, 10)) - box((10, 0, 5), (20, 10, 7))  # two feet on the base
     det = detect_contacts([base, bridge])
     assert len(det.regions) == 2
     assert sorted(r["area"] for r in det.regions) == pytest.approx([100.0, 100.0])
@@ -103,8 +104,11 @@ def test_same_normal_faces_are_not_contacts():
 
 def test_step_round_trip_gives_the_same_contacts(tmp_path):
     rot = random_rotation(11)
-    parts = [box((0, 0, 0), (20, 20, 5)) - bd.Solid.make_cylinder(4, 5, bd.Plane(origin=(10, 10, 0))),
-             box((0, 0, 5), (20, 20, 8)), box((5, 5, 8), (12, 25, 15))]
+    parts = [
+        box((0, 0, 0), (20, 20, 5)) - bd.Solid.make_cylinder(4, 5, bd.Plane(origin=(10, 10, 0))),
+        box((0, 0, 5), (20, 20, 8)),
+        box((5, 5, 8), (12, 25, 15)),
+    ]
     for k, p in enumerate(parts):
         p.label = f"p{k}"
     built = transformed(Built(parts, None, {}), rotation=rot, translation=(3e4, -1e4, 2e4))
@@ -116,10 +120,8 @@ def test_step_round_trip_gives_the_same_contacts(tmp_path):
     after = detect_contacts([p.solid for p in loaded])
     assert len(after.contacts) == len(before.contacts) == 8
     assert before.pair_counts() == after.pair_counts()
-    assert np.allclose(np.sort(before.contacts.positions, axis=0), np.sort(after.contacts.positions, axis=0),
-                       atol=1e-6)
-    assert np.allclose(np.sort(before.contacts.normals, axis=0), np.sort(after.contacts.normals, axis=0),
-                       atol=1e-9)
+    assert np.allclose(np.sort(before.contacts.positions, axis=0), np.sort(after.contacts.positions, axis=0), atol=1e-6)
+    assert np.allclose(np.sort(before.contacts.normals, axis=0), np.sort(after.contacts.normals, axis=0), atol=1e-9)
 
 
 def test_curved_touching_faces_are_reported():
@@ -158,10 +160,15 @@ def test_tangent_curved_contacts_are_reported(case):
     # point and line contacts fall between mesh nodes: found by the Newton refinement
     slab = box((-40, -40, 0), (40, 40, 10))
     if case == "cylinder_on_plane":
-        parts, where = [bd.Solid.make_cylinder(5, 20, bd.Plane(origin=(0, -10, 15), z_dir=(0, 1, 0))), slab], (0, None, 10)
+        parts, where = (
+            [bd.Solid.make_cylinder(5, 20, bd.Plane(origin=(0, -10, 15), z_dir=(0, 1, 0))), slab],
+            (0, None, 10),
+        )
     elif case == "cylinder_on_cylinder":
-        parts = [bd.Solid.make_cylinder(5, 20, bd.Plane(origin=(0, -10, 15), z_dir=(0, 1, 0))),
-                 bd.Solid.make_cylinder(5, 20, bd.Plane(origin=(10, -10, 15), z_dir=(0, 1, 0)))]
+        parts = [
+            bd.Solid.make_cylinder(5, 20, bd.Plane(origin=(0, -10, 15), z_dir=(0, 1, 0))),
+            bd.Solid.make_cylinder(5, 20, bd.Plane(origin=(10, -10, 15), z_dir=(0, 1, 0))),
+        ]
         where = (5, None, 15)
     elif case == "ball_on_ball":
         parts, where = [bd.Solid.make_sphere(5), bd.Solid.make_sphere(5).moved(bd.Location((6, 8, 0)))], (3, 4, 0)
@@ -174,8 +181,12 @@ def test_tangent_curved_contacts_are_reported(case):
         if want is not None:
             assert got == pytest.approx(want, abs=1e-6)
     # lifted by 0.1 mm: no contact, unless the gap allows it
-    lifted = [parts[0].moved(bd.Location((0, 0, 0.1))) if case != "cylinder_on_cylinder"
-              else parts[0].moved(bd.Location((-0.1, 0, 0))), parts[1]]
+    lifted = [
+        parts[0].moved(bd.Location((0, 0, 0.1)))
+        if case != "cylinder_on_cylinder"
+        else parts[0].moved(bd.Location((-0.1, 0, 0))),
+        parts[1],
+    ]
     assert detect_contacts(lifted).unsupported == []
     assert len(detect_contacts(lifted, gap=0.2).unsupported) == 1
 
@@ -199,8 +210,8 @@ def test_teeth_parts_of_a_sphere_have_no_curved_contact():
 
 def test_overlap_volumes():
     a = box((0, 0, 0), (10, 10, 10))
-    b = box((10, 0, 0), (20, 10, 10))   # touching
-    c = box((5, 5, 5), (15, 15, 15))    # overlaps both
+    b = box((10, 0, 0), (20, 10, 10))  # touching
+    c = box((5, 5, 5), (15, 15, 15))  # overlaps both
     assert overlap_volumes([a, b]) == []
     found = overlap_volumes([a, b, c])
     assert [(i, j) for i, j, _ in found] == [(0, 2), (1, 2)]
@@ -214,7 +225,7 @@ def test_overlap_volumes_with_curved_faces():
     assert overlap_volumes([fitting, block]) == []
     fat = bd.Solid.make_cylinder(8.5, 25, bd.Plane(origin=(0, 0, 15)))
     found = overlap_volumes([fat, block])
-    assert len(found) == 1 and found[0][2] == pytest.approx(np.pi * (8.5 ** 2 - 64) * 15, rel=1e-6)
+    assert len(found) == 1 and found[0][2] == pytest.approx(np.pi * (8.5**2 - 64) * 15, rel=1e-6)
 
 
 def test_load_parts_labels_and_objects(tmp_path):
@@ -234,8 +245,9 @@ def test_load_parts_labels_and_objects(tmp_path):
     assert all(isinstance(p.solid, bd.Solid) for p in parts)
     asm = cq.Assembly(name="top")
     asm.add(cq.Workplane().box(1, 1, 1), name="cq box", loc=cq.Location((5, 0, 0)))
-    objs = load_parts([asm, cq.Workplane().box(2, 2, 2), b.wrapped, bd.Compound(children=[a]),
-                       cq.Solid.makeBox(1, 1, 1)])
+    objs = load_parts(
+        [asm, cq.Workplane().box(2, 2, 2), b.wrapped, bd.Compound(children=[a]), cq.Solid.makeBox(1, 1, 1)]
+    )
     assert [p.label for p in objs] == ["cq box", "part 2", "part 3", "left", "part 5"]
     assert objs[0].solid.center().X == pytest.approx(5.0)
 
@@ -275,21 +287,28 @@ from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E
 
 
 @settings(max_examples=15, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
-@given(w=st.floats(2, 20), d=st.floats(2, 20), dx=st.floats(-25, 25), dy=st.floats(-25, 25),
-       seed=st.integers(0, 1000), scale=st.sampled_from([1e-3, 1.0, 1e3]))
+@given(
+    w=st.floats(2, 20),
+    d=st.floats(2, 20),
+    dx=st.floats(-25, 25),
+    dy=st.floats(-25, 25),
+    seed=st.integers(0, 1000),
+    scale=st.sampled_from([1e-3, 1.0, 1e3]),
+)
 def test_random_stacked_boxes(w, d, dx, dy, seed, scale):
     """Overlap area and hull size of a box on a box, whatever the offset, rotation and scale."""
     lower = box((0, 0, 0), (10, 10, 10))
     upper = box((dx, dy, 10), (dx + w, dy + d, 15))
     ox = max(0.0, min(10, dx + w) - max(0, dx))
     oy = max(0.0, min(10, dy + d) - max(0, dy))
-    moved = transformed(Built([lower, upper], None, {}), scale=scale, rotation=random_rotation(seed),
-                        translation=(scale * 1e3, 0, 0))
+    moved = transformed(
+        Built([lower, upper], None, {}), scale=scale, rotation=random_rotation(seed), translation=(scale * 1e3, 0, 0)
+    )
     det = detect_contacts(moved.solids)
     sliver = det.tolerances.sliver / scale
     if min(ox, oy) > 2 * sliver:
         assert len(det.regions) == 1
-        assert det.regions[0]["area"] == pytest.approx(ox * oy * scale ** 2, rel=1e-6)
+        assert det.regions[0]["area"] == pytest.approx(ox * oy * scale**2, rel=1e-6)
         assert len(det.contacts) == 4
         # normal: the upper box's outward bottom normal, rotated with the model
         assert np.allclose(det.contacts.normals, random_rotation(seed) @ [0, 0, -1], atol=1e-9)
@@ -306,11 +325,15 @@ def test_plane_clusters_join_neighbouring_cells_only(packed, monkeypatch):
     if not packed:
         monkeypatch.setattr(matching, "_MAX_CODE", 1.0)
     h = 1e-3
-    keys = np.array([[0.1, 0.2, 0.3, 0.4],
-                     [0.1 + 0.5 * h, 0.2, 0.3, 0.4],          # next to key 0
-                     [0.1 + 1.4 * h, 0.2 - 0.9 * h, 0.3, 0.4],  # next to key 1: a chain
-                     [0.1, 0.2, 0.3, 0.4 + 5 * h],            # same plane normal, far offset
-                     [-0.5, 0.2, 0.3, 0.4]])
+    keys = np.array(
+        [
+            [0.1, 0.2, 0.3, 0.4],
+            [0.1 + 0.5 * h, 0.2, 0.3, 0.4],  # next to key 0
+            [0.1 + 1.4 * h, 0.2 - 0.9 * h, 0.3, 0.4],  # next to key 1: a chain
+            [0.1, 0.2, 0.3, 0.4 + 5 * h],  # same plane normal, far offset
+            [-0.5, 0.2, 0.3, 0.4],
+        ]
+    )
     labels = matching._clusters(keys, h)
     assert labels[0] == labels[1] == labels[2]
     assert len({labels[0], labels[3], labels[4]}) == 3

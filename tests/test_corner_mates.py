@@ -1,6 +1,7 @@
 """The dogbone evidence (core.fabrication.corner_mates) on hand-built pockets: a tooth with coaxial
 rounds of radius R - C is a rounded mate, a sharp tooth is not (that corner would need a dogbone),
 an empty pocket needs no mate.  R = 3 mm, C = 0.2 mm."""
+
 from __future__ import annotations
 
 import build123d as bd

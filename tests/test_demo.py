@@ -2,6 +2,7 @@
 
 The written assembly is read back and verified again here (core.verify on the STEP's solids), so the demo
 cannot pass on its own say-so."""
+
 from __future__ import annotations
 
 import json

@@ -2,6 +2,7 @@
 --resume on a `dask scheduler` + two `dask worker` processes on 127.0.0.1, and bad input.
 
 Small and fast on purpose: the box in 3 parts, teeth 3, seed 0 (about 8 s a design alone)."""
+
 from __future__ import annotations
 
 import json
@@ -32,8 +33,10 @@ def _rows(out: Path) -> list[dict]:
 
 
 def _env() -> dict:
-    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(core.__file__).parents[1]),
-                                                         os.environ.get("PYTHONPATH", "")])}
+    return {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(Path(core.__file__).parents[1]), os.environ.get("PYTHONPATH", "")]),
+    }
 
 
 def _free_port() -> int:
@@ -90,9 +93,13 @@ def test_local_cluster_budget_6_survives_a_killed_worker(tmp_path):
             # the thinnest wall is measured only below tau: None where no part has thinner material
             assert r["min_thickness"] is None or r["min_thickness"] > 0
     for p in d["pareto"]:
-        assert not any(r["valid"] and r["sliding_area"] >= p["sliding_area"] and r["design_time"] <= p["design_time"]
-                       and (r["sliding_area"], r["design_time"]) != (p["sliding_area"], p["design_time"])
-                       for r in rows)
+        assert not any(
+            r["valid"]
+            and r["sliding_area"] >= p["sliding_area"]
+            and r["design_time"] <= p["design_time"]
+            and (r["sliding_area"], r["design_time"]) != (p["sliding_area"], p["design_time"])
+            for r in rows
+        )
     _verify_best(out, d)
     assert (out / "contact_sheet.png").stat().st_size > 10_000
     assert sorted(p.name for p in (out / "pareto").iterdir()) == sorted(Path(p["folder"]).name for p in d["pareto"])
@@ -129,8 +136,14 @@ def dask_cluster():
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     env = {**_env(), "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1"}
-    procs = [subprocess.Popen([str(VENV_BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    procs = [
+        subprocess.Popen(
+            [str(VENV_BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    ]
     try:
         from distributed import Client
 
@@ -143,9 +156,14 @@ def dask_cluster():
                 assert time.monotonic() < deadline, "dask scheduler did not start"
                 time.sleep(0.3)
         for _ in range(2):
-            procs.append(subprocess.Popen([str(VENV_BIN / "dask"), "worker", address, "--nthreads", "1",
-                                           "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
-                                          stderr=subprocess.DEVNULL))
+            procs.append(
+                subprocess.Popen(
+                    [str(VENV_BIN / "dask"), "worker", address, "--nthreads", "1", "--no-dashboard"],
+                    env=env,
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                )
+            )
         with Client(address, timeout="30s") as c:
             c.wait_for_workers(2, timeout=120)
         yield address
@@ -162,11 +180,29 @@ def dask_cluster():
 def test_ctrl_c_then_resume_on_a_dask_cluster_redoes_nothing(tmp_path, dask_cluster):
     """On the members of the gallery's L joint (their axes, then neighbouring sets), one part per member."""
     out = tmp_path / "run"
-    cmd = [str(VENV_BIN / "coordasm"), "explore", "joint_l", "--seeds", "0", "--teeth", "3", "--quiet",
-           "--budget", "3", "--out", str(out)]
+    cmd = [
+        str(VENV_BIN / "coordasm"),
+        "explore",
+        "joint_l",
+        "--seeds",
+        "0",
+        "--teeth",
+        "3",
+        "--quiet",
+        "--budget",
+        "3",
+        "--out",
+        str(out),
+    ]
     # the first run on its own LocalCluster (Ctrl-C there stops its workers too), the rest on the cluster
-    first = subprocess.Popen(cmd + ["--workers", "2"], env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                             start_new_session=True)
+    first = subprocess.Popen(
+        cmd + ["--workers", "2"],
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     try:
         deadline = time.monotonic() + 240
         while not _rows(out):
@@ -189,8 +225,8 @@ def test_ctrl_c_then_resume_on_a_dask_cluster_redoes_nothing(tmp_path, dask_clus
     assert summary["skipped"] == len(kept) and summary["new"] == 3 - len(kept)
     rows = _rows(out)
     assert len(rows) == 3 and len({r["id"] for r in rows}) == 3
-    assert rows[:len(kept)] == kept  # the finished results are kept as they were, not redone
-    assert {r["worker"] for r in rows[len(kept):]}.isdisjoint({r["worker"] for r in kept})  # ran on the cluster
+    assert rows[: len(kept)] == kept  # the finished results are kept as they were, not redone
+    assert {r["worker"] for r in rows[len(kept) :]}.isdisjoint({r["worker"] for r in kept})  # ran on the cluster
     assert all(r["source"].startswith("members") for r in rows)  # rows come in the order they finished
     axes = [r for r in rows if r["source"] == "members"]
     assert len(axes) == 1 and json.loads(axes[0]["directions"]) == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]  # the L's rails
@@ -203,16 +239,19 @@ def test_ctrl_c_then_resume_on_a_dask_cluster_redoes_nothing(tmp_path, dask_clus
     assert _rows(out) == rows
 
 
-@pytest.mark.parametrize("extra, match", [
-    (["--budget", "0"], "--budget"),
-    (["--objective", "sliding_area,beauty"], "unknown objective 'beauty'"),
-    (["--scheduler", f"tcp://127.0.0.1:{_free_port()}"], "cannot connect"),
-    (["--scheduler", "localhost:8786"], "tcp://HOST:PORT"),
-    (["--objective", "setups"], "--process cnc3"),
-    (["--friction", "-1"], "--friction"),
-    (["--workers", "0"], "--workers"),
-    (["--parts", "3,one"], "--parts"),
-])
+@pytest.mark.parametrize(
+    "extra, match",
+    [
+        (["--budget", "0"], "--budget"),
+        (["--objective", "sliding_area,beauty"], "unknown objective 'beauty'"),
+        (["--scheduler", f"tcp://127.0.0.1:{_free_port()}"], "cannot connect"),
+        (["--scheduler", "localhost:8786"], "tcp://HOST:PORT"),
+        (["--objective", "setups"], "--process cnc3"),
+        (["--friction", "-1"], "--friction"),
+        (["--workers", "0"], "--workers"),
+        (["--parts", "3,one"], "--parts"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line_and_starts_nothing(tmp_path, capsys, extra, match):
     out = tmp_path / "out"
     argv = ["explore", "box", "--parts", "3", "--out", str(out), *extra]
@@ -247,23 +286,36 @@ def test_candidates_are_stable_distinct_and_well_spread():
         d = np.asarray(c.directions)
         assert np.allclose(np.linalg.norm(d, axis=1), 1.0) and min_angle_deg(d) >= 25.0
     # a larger budget keeps the first sets with the first seed and teeth count
-    assert {c.id for c in generate([3], 2, seeds=[0], max_faces=[3])} <= {c.id for c in generate([3], 5, seeds=[0],
-                                                                                             max_faces=[3])}
+    assert {c.id for c in generate([3], 2, seeds=[0], max_faces=[3])} <= {
+        c.id for c in generate([3], 5, seeds=[0], max_faces=[3])
+    }
 
 
 def test_pareto_against_brute_force():
     from core.explore.ranking import best, fronts, pareto
 
     rng = np.random.default_rng(3)
-    rows = [{"id": f"{i:02d}", "valid": bool(rng.random() > 0.2), "sliding_area": float(rng.integers(0, 6)),
-             "design_time": float(rng.integers(0, 6))} for i in range(40)]
+    rows = [
+        {
+            "id": f"{i:02d}",
+            "valid": bool(rng.random() > 0.2),
+            "sliding_area": float(rng.integers(0, 6)),
+            "design_time": float(rng.integers(0, 6)),
+        }
+        for i in range(40)
+    ]
     got = {r["id"] for r in pareto(rows, ["sliding_area", "time"])}
     valid = [r for r in rows if r["valid"]]
     # brute force: r is kept iff no valid row has more-or-equal area and less-or-equal time, one strictly
-    want = {r["id"] for r in valid
-            if not any((o["sliding_area"] >= r["sliding_area"] and o["design_time"] <= r["design_time"])
-                       and (o["sliding_area"] > r["sliding_area"] or o["design_time"] < r["design_time"])
-                       for o in valid)}
+    want = {
+        r["id"]
+        for r in valid
+        if not any(
+            (o["sliding_area"] >= r["sliding_area"] and o["design_time"] <= r["design_time"])
+            and (o["sliding_area"] > r["sliding_area"] or o["design_time"] < r["design_time"])
+            for o in valid
+        )
+    }
     assert got == want
     layers = fronts(rows, ["sliding_area", "time"])
     assert {r["id"] for r in layers[0]} == want and sum(len(f) for f in layers) == len(valid)

@@ -1,4 +1,5 @@
 """Export: STEP read back (names, colours, volumes, order), IGES, STL, 3MF, exploded STEP, JSON; shape input."""
+
 from __future__ import annotations
 
 import json
@@ -42,10 +43,17 @@ def test_step_round_trip_names_colours_volumes_order(tmp_path):
 def test_all_formats_written_and_readable(tmp_path):
     parts = _parts()
     dirs = np.array([[0, 0, -1.0], [0, 0, 1.0], [1.0, 0, 0]])
-    w = export_assembly(parts, tmp_path, formats=["step", "iges", "stl", "3mf"], directions=dirs, explode=30.0,
-                        record={"valid": True, "v": np.arange(3)})
+    w = export_assembly(
+        parts,
+        tmp_path,
+        formats=["step", "iges", "stl", "3mf"],
+        directions=dirs,
+        explode=30.0,
+        record={"valid": True, "v": np.arange(3)},
+    )
     # IGES: read back with OCCT, same total volume
     from OCP.IGESControl import IGESControl_Reader
+
     reader = IGESControl_Reader()
     assert reader.ReadFile(w["iges"]) == 1
     reader.TransferRoots()
@@ -94,7 +102,7 @@ def test_load_shape_step_brep_builtin_and_refusals(tmp_path):
     s, info = load_shape(str(tmp_path / "one.brep"), units="cm")
     assert s.volume == pytest.approx(6000e3, rel=1e-9) and info["scale"] == 10.0
     s, info = load_shape("sphere")
-    assert info["kind"] == "builtin" and s.volume == pytest.approx(4 / 3 * math.pi * 50 ** 3, rel=1e-6)
+    assert info["kind"] == "builtin" and s.volume == pytest.approx(4 / 3 * math.pi * 50**3, rel=1e-6)
     s, info = load_shape(bd.Solid.make_sphere(3))
     assert info["kind"] == "object"
     two = bd.Compound(children=[box, bd.Solid.make_box(1, 1, 1).moved(bd.Location((50, 0, 0)))])

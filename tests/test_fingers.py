@@ -1,6 +1,7 @@
 """Finger teeth across a thin wall (core.kinematic_design.fingers) on the dog bowl's 8-12 mm shell: the
 growth's fins lie along the shell and are mostly skin; the fingers cross it, pass the thin-material rule on
 the B-rep and hold by their faces."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -13,7 +14,7 @@ from core.kinematic_design.presets import preset_directions
 from core.realize import realize
 from core.shapes import bowl
 
-AXIS = {"center": [0.0, 0.0, -43.0], "radius": 4.0}   # the mortise-and-tenon cut's sector planes
+AXIS = {"center": [0.0, 0.0, -43.0], "radius": 4.0}  # the mortise-and-tenon cut's sector planes
 
 
 @pytest.fixture(scope="module")
@@ -35,22 +36,22 @@ def test_fingers_cross_the_shell_and_rank_before_the_fins(bowl_fingers):
     for pair in kin.model.pairs:
         assert len(pair.teeth) >= 2
         for t in pair.teeth:
-            v = pair.tooth_vertices(t)                      # base 0-3, cap 4-7 (Tooth.vertices order)
+            v = pair.tooth_vertices(t)  # base 0-3, cap 4-7 (Tooth.vertices order)
             assert 2 * min(t.half_u, t.half_v) >= 0.98 * tau
             u = t.axis_u / np.linalg.norm(t.axis_u)
             ends = [p for p in v if abs((p - t.center) @ u) > t.half_u * (1 - 1e-9)]
-            assert len(ends) == 8                            # every vertex lies on an end wall (+-half_u)
-            for a, b in ((0, 3), (1, 2), (4, 7), (5, 6)):    # the end walls' edges: sampled, all outside
+            assert len(ends) == 8  # every vertex lies on an end wall (+-half_u)
+            for a, b in ((0, 3), (1, 2), (4, 7), (5, 6)):  # the end walls' edges: sampled, all outside
                 for s in np.linspace(0, 1, 5):
                     assert not shape.is_inside(tuple(v[a] + s * (v[b] - v[a])))
-            middle = v.mean(axis=0)                          # the line through the finger, end to end
+            middle = v.mean(axis=0)  # the line through the finger, end to end
             line = [middle + f * t.half_u * u for f in np.linspace(-1, 1, 9)]
-            assert any(shape.is_inside(tuple(p)) for p in line)   # it crosses the shell
+            assert any(shape.is_inside(tuple(p)) for p in line)  # it crosses the shell
 
 
 def test_finger_bowl_passes_the_thin_rule_and_holds_by_its_faces(bowl_fingers):
     shape, kin = bowl_fingers
-    real = realize(shape, kin.model)               # thin-material rule enforced (no allow_thin)
+    real = realize(shape, kin.model)  # thin-material rule enforced (no allow_thin)
     assert real.checks["thickness"]["ok"]
     d = preset_directions("planar3")
     report = core.verify(list(real.parts), directions=d)

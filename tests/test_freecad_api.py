@@ -4,6 +4,7 @@ Every `FreeCAD.X`, `App.X`, `FreeCADGui.X`, `Gui.X` and `Part.X` the workbench t
 freecad-stubs 1.0 (pinned in requirements-dev.txt, installed by `make setup`); read as text, so no FreeCAD
 is needed here.  The App and GUI tests (test_freecad_integration.py) run the same code on 0.20.2.
 """
+
 from __future__ import annotations
 
 import ast
@@ -14,8 +15,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-STUBS = {"FreeCAD": "FreeCAD-stubs", "App": "FreeCAD-stubs", "FreeCADGui": "FreeCADGui-stubs",
-         "Gui": "FreeCADGui-stubs", "Part": "Part-stubs"}
+STUBS = {
+    "FreeCAD": "FreeCAD-stubs",
+    "App": "FreeCAD-stubs",
+    "FreeCADGui": "FreeCADGui-stubs",
+    "Gui": "FreeCADGui-stubs",
+    "Part": "Part-stubs",
+}
 SOURCES = [*sorted(ROOT.glob("coordasm_wb/**/*.py")), ROOT / "Init.py", ROOT / "InitGui.py"]
 
 
@@ -45,8 +51,14 @@ def test_workbench_uses_only_the_freecad_1_0_api():
 
 
 def test_qt_only_through_freecads_pyside_shim():
-    direct = [f"{p.relative_to(ROOT)}:{n.lineno}" for p in SOURCES for n in ast.walk(ast.parse(p.read_text()))
-              if isinstance(n, (ast.Import, ast.ImportFrom))
-              and any(m.split(".")[0] in ("PySide2", "PySide6", "PyQt5", "PyQt6")
-                      for m in ([a.name for a in n.names] if isinstance(n, ast.Import) else [n.module or ""]))]
+    direct = [
+        f"{p.relative_to(ROOT)}:{n.lineno}"
+        for p in SOURCES
+        for n in ast.walk(ast.parse(p.read_text()))
+        if isinstance(n, (ast.Import, ast.ImportFrom))
+        and any(
+            m.split(".")[0] in ("PySide2", "PySide6", "PyQt5", "PyQt6")
+            for m in ([a.name for a in n.names] if isinstance(n, ast.Import) else [n.module or ""])
+        )
+    ]
     assert not direct, direct

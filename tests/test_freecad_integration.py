@@ -8,6 +8,7 @@
 Skipped only when FreeCAD (or, for the GUI test, xvfb-run) is not installed; `make setup` installs both.
 Set COORDASM_GUI_OUT to keep the screenshots.
 """
+
 from __future__ import annotations
 
 import json
@@ -23,8 +24,10 @@ FREECADCMD = shutil.which("freecadcmd")
 FREECAD = shutil.which("freecad")
 XVFB = shutil.which("xvfb-run")
 
-pytestmark = [pytest.mark.freecad,
-              pytest.mark.skipif(FREECADCMD is None, reason="FreeCAD is not installed (make setup installs it)")]
+pytestmark = [
+    pytest.mark.freecad,
+    pytest.mark.skipif(FREECADCMD is None, reason="FreeCAD is not installed (make setup installs it)"),
+]
 
 
 @pytest.fixture(scope="module")
@@ -39,10 +42,20 @@ def fresh_home(tmp_path):
     home = tmp_path / "home"
     home.mkdir()
     env = {k: v for k, v in os.environ.items() if k not in ("COORDASM_VENV", "PYTHONPATH", "PYTHONHOME")}
-    env.update(HOME=str(home), QTWEBENGINE_DISABLE_SANDBOX="1", XDG_CONFIG_HOME=str(home / ".config"),
-               XDG_DATA_HOME=str(home / ".local" / "share"))
-    out = subprocess.run(["bash", str(ROOT / "scripts" / "freecad_install.sh")], env=env, capture_output=True,
-                         encoding="utf-8", errors="replace", timeout=30)
+    env.update(
+        HOME=str(home),
+        QTWEBENGINE_DISABLE_SANDBOX="1",
+        XDG_CONFIG_HOME=str(home / ".config"),
+        XDG_DATA_HOME=str(home / ".local" / "share"),
+    )
+    out = subprocess.run(
+        ["bash", str(ROOT / "scripts" / "freecad_install.sh")],
+        env=env,
+        capture_output=True,
+        encoding="utf-8",
+        errors="replace",
+        timeout=30,
+    )
     assert out.returncode == 0, out.stderr
     link = home / ".local" / "share" / "FreeCAD" / "Mod" / "CoordAsm"
     assert link.is_symlink() and link.resolve() == ROOT
@@ -57,8 +70,15 @@ def test_freecad_app_tests(fresh_home, headless_file):
     home, env = fresh_home
     env["COORDASM_KEEP_HEADLESS_FILE"] = str(headless_file)
     # freecadcmd: "-M" must not be the first argument (0.20 segfaults); rc 1 on a failing test
-    proc = subprocess.run([FREECADCMD, "-t", "test_app", "-M", str(ROOT / "tests" / "freecad")], cwd=home,
-                          env=env, capture_output=True, encoding="utf-8", errors="replace", timeout=240)
+    proc = subprocess.run(
+        [FREECADCMD, "-t", "test_app", "-M", str(ROOT / "tests" / "freecad")],
+        cwd=home,
+        env=env,
+        capture_output=True,
+        encoding="utf-8",
+        errors="replace",
+        timeout=240,
+    )
     log = proc.stdout + proc.stderr
     assert proc.returncode == 0, _tail(log)
     assert "Ran " in log and "\nOK" in log, _tail(log)
@@ -67,8 +87,15 @@ def test_freecad_app_tests(fresh_home, headless_file):
 def test_freecad_joint_from_members(fresh_home):
     """tests/freecad/test_app_joints.py: make_joint on two beams (one part per member, members hidden)."""
     home, env = fresh_home
-    proc = subprocess.run([FREECADCMD, "-t", "test_app_joints", "-M", str(ROOT / "tests" / "freecad")], cwd=home,
-                          env=env, capture_output=True, encoding="utf-8", errors="replace", timeout=240)
+    proc = subprocess.run(
+        [FREECADCMD, "-t", "test_app_joints", "-M", str(ROOT / "tests" / "freecad")],
+        cwd=home,
+        env=env,
+        capture_output=True,
+        encoding="utf-8",
+        errors="replace",
+        timeout=240,
+    )
     log = proc.stdout + proc.stderr
     assert proc.returncode == 0, _tail(log)
     assert "Ran 4 tests" in log and "\nOK" in log, _tail(log)
@@ -80,9 +107,15 @@ def test_freecad_gui_joint(fresh_home, tmp_path):
     """tests/freecad/gui_joint.py: Create on two selected solids keeps their colours and labels."""
     home, env = fresh_home
     env.update(COORDASM_GUI_OUT=str(tmp_path))
-    proc = subprocess.run([XVFB, "-a", "-s", "-screen 0 1600x1000x24", FREECAD,
-                           str(ROOT / "tests" / "freecad" / "gui_joint.py")],
-                          cwd=home, env=env, capture_output=True, encoding="utf-8", errors="replace", timeout=300)
+    proc = subprocess.run(
+        [XVFB, "-a", "-s", "-screen 0 1600x1000x24", FREECAD, str(ROOT / "tests" / "freecad" / "gui_joint.py")],
+        cwd=home,
+        env=env,
+        capture_output=True,
+        encoding="utf-8",
+        errors="replace",
+        timeout=300,
+    )
     result_file = tmp_path / "gui_joint_result.json"
     assert result_file.exists(), _tail(proc.stdout + proc.stderr)
     result = json.loads(result_file.read_text())
@@ -98,9 +131,15 @@ def test_freecad_gui_create(fresh_home, tmp_path, headless_file):
     env.update(COORDASM_GUI_OUT=str(out))
     if headless_file.exists():  # written by test_freecad_app_tests (runs first)
         env["COORDASM_HEADLESS_FILE"] = str(headless_file)
-    proc = subprocess.run([XVFB, "-a", "-s", "-screen 0 1600x1000x24", FREECAD,
-                           str(ROOT / "tests" / "freecad" / "gui_create.py")],
-                          cwd=home, env=env, capture_output=True, encoding="utf-8", errors="replace", timeout=300)
+    proc = subprocess.run(
+        [XVFB, "-a", "-s", "-screen 0 1600x1000x24", FREECAD, str(ROOT / "tests" / "freecad" / "gui_create.py")],
+        cwd=home,
+        env=env,
+        capture_output=True,
+        encoding="utf-8",
+        errors="replace",
+        timeout=300,
+    )
     log = proc.stdout + proc.stderr
     result_file = out / "gui_result.json"
     assert result_file.exists(), _tail(log)

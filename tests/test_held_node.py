@@ -1,5 +1,6 @@
 """Issue 15: a held post with four beams at one height, realized by the held-node partition and verified
 end to end (CLI -> STEP -> core.verify), plus the refusals that stay."""
+
 from __future__ import annotations
 
 import json
@@ -17,11 +18,9 @@ from core.joints.members import Member, joint_from_members
 BEAM_DIRS = [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]
 
 
-
-
 def test_held_node_is_chosen_only_without_a_cone_cell():
     assert needs_held_node([[0, 0, 0]] + BEAM_DIRS)
-    assert not needs_held_node([[0, 0, 0], [1, 0, 0], [0, 1, 0]])   # joint_post2: the post has a cell
+    assert not needs_held_node([[0, 0, 0], [1, 0, 0], [0, 1, 0]])  # joint_post2: the post has a cell
     assert not needs_held_node(joint_from_members(joint_post2()).directions)
 
 
@@ -44,12 +43,11 @@ def test_post_with_four_beams_end_to_end(tmp_path, capsys):
     solids = bd.import_step(str(out / "assembly.step")).solids()
     assert len(solids) == 5 and all(s.is_valid for s in solids)
     dirs = np.array([[0, 0, 0]] + BEAM_DIRS, dtype=float)
-    order = sorted(range(5), key=lambda k: -solids[k].volume)   # the post is the largest part
+    order = sorted(range(5), key=lambda k: -solids[k].volume)  # the post is the largest part
     post = solids[order[0]]
     beams = []
-    for t in BEAM_DIRS:   # each beam is the part reaching furthest along its direction
-        beams.append(max((s for s in solids if s is not post),
-                         key=lambda s: float(np.dot(tuple(s.center()), t))))
+    for t in BEAM_DIRS:  # each beam is the part reaching furthest along its direction
+        beams.append(max((s for s in solids if s is not post), key=lambda s: float(np.dot(tuple(s.center()), t))))
     rep = core.verify([post] + beams, directions=dirs)
     assert rep.unique_coordinate_motion, rep.reason
     d = rep.to_dict()
@@ -105,13 +103,13 @@ def test_flat_cross_of_four_rails_end_to_end(tmp_path):
     beams = [max(solids, key=lambda s: float(np.dot(tuple(s.center()), t))) for t in BEAM_DIRS]
     rep = core.verify(beams, directions=BEAM_DIRS)
     assert rep.unique_coordinate_motion, rep.reason
-    assert "1-3" in rep.to_dict()["contacts"]["by_pair"]   # the opposite pair touches (the bar)
+    assert "1-3" in rep.to_dict()["contacts"]["by_pair"]  # the opposite pair touches (the bar)
 
 
 def test_flat_cross_recognition():
     from core.joints.flat_cross import is_flat_cross
 
     assert is_flat_cross(BEAM_DIRS)
-    assert not is_flat_cross([[1, 0, 0], [-1, 0, 0], [1, 0, 0], [-1, 0, 0]])   # one line: left to the refusal
-    assert not is_flat_cross([[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, 0, 1]])    # not coplanar
-    assert not is_flat_cross([[1, 0, 0], [0, 1, 0], [-1, -1, 0], [1, 1, 0]])   # coplanar, not opposite pairs
+    assert not is_flat_cross([[1, 0, 0], [-1, 0, 0], [1, 0, 0], [-1, 0, 0]])  # one line: left to the refusal
+    assert not is_flat_cross([[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, 0, 1]])  # not coplanar
+    assert not is_flat_cross([[1, 0, 0], [0, 1, 0], [-1, -1, 0], [1, 1, 0]])  # coplanar, not opposite pairs

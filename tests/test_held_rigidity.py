@@ -9,6 +9,7 @@ Without the post (4 parts): 9 - 7 = 2.  Post edges fix each beam to its axis: 4 
 amplitudes); with the cycle too: 1 (rigid).  One opposite pair (+x, -x) in contact adds the row on
 relative y: 2 - 1 = 1.
 """
+
 import numpy as np
 import pytest
 
@@ -42,9 +43,11 @@ def test_target_motion_satisfies_every_edge_by_brute_force():
     basis equals the target direction set, scaled (held post + cycle)."""
     t = np.array(BEAMS + [[0, 0, 0]], dtype=float)
     rng = np.random.default_rng(0)
+
     # residual of "v_i - v_j parallel to t_i - t_j": |cross(v_i - v_j, t_i - t_j)|
     def residual(v):
         return sum(np.linalg.norm(np.cross(v[i] - v[j], t[i] - t[j])) for i, j in POST + CYCLE)
+
     assert residual(t) == pytest.approx(0.0)
     assert residual(2.5 * t) == pytest.approx(0.0)
     for _ in range(200):  # a perturbation of any single beam along another axis breaks some edge

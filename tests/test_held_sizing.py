@@ -1,6 +1,7 @@
 """Issue 15, second round: the held node's sizes keep the thin rule by construction (hand-computed), beams
 at two heights realized and verified from the exported STEP, and a post with four beams designed with a
 clearance in the cnc3 process, its gaps measured and its parts judged by the independent cnc3 checker."""
+
 from __future__ import annotations
 
 import json
@@ -19,7 +20,7 @@ from core.joints.members import Member, joint_from_members
 from tests.cli_run import run_cli as _run
 
 BEAM_DIRS = [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]
-TAU_GALLERY = 0.02 * math.sqrt(360 ** 2 + 360 ** 2 + 300 ** 2)   # 2 % of the post4 joints' bbox diagonal
+TAU_GALLERY = 0.02 * math.sqrt(360**2 + 360**2 + 300**2)  # 2 % of the post4 joints' bbox diagonal
 
 
 def _by_direction(solids, dirs):
@@ -40,7 +41,7 @@ def test_tooth_size_is_thirds_of_the_interface():
     lam = 30 * math.sqrt(2)
     s0, s1, depth = tooth_size(lam, 11.8, (0, 1))
     assert s0 == pytest.approx(lam / 3) and s1 - s0 == pytest.approx(lam / 3)
-    assert depth == pytest.approx(TOOTH_DEPTH * lam / 3) and s1 + depth < lam   # stays in the channel
+    assert depth == pytest.approx(TOOTH_DEPTH * lam / 3) and s1 + depth < lam  # stays in the channel
     assert min(s0, s1 - s0, depth, lam - s1) >= 11.8
     with pytest.raises(HeldNodeError, match="too small for teeth of 15 mm") as exc:
         tooth_size(lam, 15.0, (0, 1))
@@ -54,14 +55,15 @@ def test_gallery_post_sizes_keep_tau():
     joint = joint_from_members(joint_post4_held())
     node = held_node_parts(joint, TAU_GALLERY)
     post = node.parts[node.held]
-    assert post.volume == pytest.approx(POST ** 2 * 300 - (2 * POST * 60 - 60 * 60) * BEAM / 2)
+    assert post.volume == pytest.approx(POST**2 * 300 - (2 * POST * 60 - 60 * 60) * BEAM / 2)
     for t in node.record["teeth"]:
         assert t["width_mm"] == pytest.approx(10 * math.sqrt(2)) and t["height_mm"] == pytest.approx(BEAM / 2)
         assert t["depth_mm"] == pytest.approx(TOOTH_DEPTH * 10 * math.sqrt(2))
         assert min(t["width_mm"], t["depth_mm"], t["height_mm"]) >= TAU_GALLERY
-    assert (POST - 60) / 2 >= TAU_GALLERY   # the post's walls beside each mortise
-    thin_post = [Member(_box(-30, -30, 0, 30, 30, 300), "post", held=True)] + \
-        [Member(_level_beam(a, 180, 120), f"beam {a}") for a in (0.0, 90.0, 180.0, 270.0)]
+    assert (POST - 60) / 2 >= TAU_GALLERY  # the post's walls beside each mortise
+    thin_post = [Member(_box(-30, -30, 0, 30, 30, 300), "post", held=True)] + [
+        Member(_level_beam(a, 180, 120), f"beam {a}") for a in (0.0, 90.0, 180.0, 270.0)
+    ]
     with pytest.raises(HeldNodeError) as exc:
         core.design(thin_post)
     assert "--min-thickness" in str(exc.value) and "\n" not in str(exc.value)
@@ -88,7 +90,7 @@ def test_two_heights_end_to_end(tmp_path, capsys):
     # each height's pair meets in its own mortise (2-4, 3-5); neighbours meet by their teeth between them
     assert {"2-4", "3-5", "2-3", "3-4", "4-5", "2-5"} <= set(d["contacts"]["by_pair"])
     fast_x = dirs.copy()
-    fast_x[1] *= 2.0   # the +x beam twice as fast: the teeth forbid it
+    fast_x[1] *= 2.0  # the +x beam twice as fast: the teeth forbid it
     assert not core.verify([post] + beams, directions=fast_x).to_dict()["matches_directions"]
 
 
@@ -98,8 +100,20 @@ def test_post4_with_clearance_in_cnc3(tmp_path, capsys):
     from core.fabrication.cnc3 import check_assembly
 
     out = tmp_path / "cnc"
-    rc, stdout, err = _run(capsys, "design", "joint_post4_held", "--out", str(out), "--clearance", "0.2",
-                           "--process", "cnc3", "--tool-radius", "3", "--json")
+    rc, stdout, err = _run(
+        capsys,
+        "design",
+        "joint_post4_held",
+        "--out",
+        str(out),
+        "--clearance",
+        "0.2",
+        "--process",
+        "cnc3",
+        "--tool-radius",
+        "3",
+        "--json",
+    )
     assert rc == 0, err
     record = json.loads((out / "design.json").read_text())
     assert record["machining"]["ok"] and all(p["machining"]["check_ok"] for p in record["parts"])
@@ -114,11 +128,12 @@ def test_post4_with_clearance_in_cnc3(tmp_path, capsys):
         assert _distance(b, beams[(k + 1) % 4]) == pytest.approx(0.2, abs=1e-5)
         assert _distance(b, beams[(k + 2) % 4]) >= 0.2 - 1e-5
     # the post's mortises are rounded along the beams: cylinders of radius R whose axes are x or y
-    radii = [BRepAdaptor_Surface(f.wrapped).Cylinder().Radius() for f in post.faces()
-             if f.geom_type == bd.GeomType.CYLINDER]
+    radii = [
+        BRepAdaptor_Surface(f.wrapped).Cylinder().Radius() for f in post.faces() if f.geom_type == bd.GeomType.CYLINDER
+    ]
     assert radii and all(r == pytest.approx(3.0) for r in radii)
     shape = joint_from_members(joint_post4_held()).shape
-    order = [post] + beams   # part order of the design: post, +x, +y, -x, -y
+    order = [post] + beams  # part order of the design: post, +x, +y, -x, -y
     setups = [p["machining"]["setups"] for p in record["parts"]]
     rep = check_assembly(order, shape, setups, 3.0, clearance=0.2)
     assert rep.ok, [p.problems[:2] for p in rep.parts]
@@ -127,7 +142,8 @@ def test_post4_with_clearance_in_cnc3(tmp_path, capsys):
 
 
 def test_cnc3_for_the_flat_cross_is_refused_with_one_line(tmp_path, capsys):
-    rc, _, err = _run(capsys, "design", "joint_cross4_flat", "--out", str(tmp_path / "x"), "--process", "cnc3",
-                      "--tool-radius", "3")
+    rc, _, err = _run(
+        capsys, "design", "joint_cross4_flat", "--out", str(tmp_path / "x"), "--process", "cnc3", "--tool-radius", "3"
+    )
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "flat cross" in err and "Traceback" not in err
     assert not (tmp_path / "x").exists()

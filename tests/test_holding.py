@@ -1,5 +1,6 @@
 """Joints that hold by their faces (issue #10 item 7): the holding section of a design, checked against an
 independent measurement on the B-rep, and the candidate ranking by sliding share and tooth section."""
+
 from __future__ import annotations
 
 import json
@@ -86,7 +87,7 @@ def test_design_reports_the_sliding_share_measured_on_its_faces(tmp_path, capsys
     hold = record["holding"]
     assert summary["holding"] == hold
     step = bd.import_step(str(tmp_path / "s" / "assembly.step"))
-    parts = sorted(step.solids(), key=lambda s: -s.volume)   # order does not matter: matched by volume
+    parts = sorted(step.solids(), key=lambda s: -s.volume)  # order does not matter: matched by volume
     vols = [p["volume"] for p in record["parts"]]
     parts = [min(parts, key=lambda s, v=v: abs(s.volume - v)) for v in vols]
     measured = _sliding_area_by_faces(parts, np.array(record["directions"], float))
@@ -95,8 +96,9 @@ def test_design_reports_the_sliding_share_measured_on_its_faces(tmp_path, capsys
     for key, (slide, total) in measured.items():
         assert by_pair[key]["sliding_area"] == pytest.approx(slide, rel=1e-3), key
         assert by_pair[key]["sliding_share"] == pytest.approx(slide / total, rel=1e-3), key
-    assert hold["sliding_share"] == pytest.approx(sum(s for s, _ in measured.values())
-                                                  / sum(t for _, t in measured.values()), rel=1e-3)
+    assert hold["sliding_share"] == pytest.approx(
+        sum(s for s, _ in measured.values()) / sum(t for _, t in measured.values()), rel=1e-3
+    )
     # the chosen design is the most face-holding of the valid candidates the pipeline built
     shares = [t["sliding_share"] for t in record["candidates_tried"] if t["result"] == "valid"]
     assert hold["sliding_share"] == pytest.approx(max(shares))

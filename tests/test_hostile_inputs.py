@@ -5,6 +5,7 @@ The table runs through core.cli.main (cheap: every case is refused before the de
 are subprocesses, for what only a real process shows (C++ stdout, signals).  Every `--flag` a message
 names must be a real option of the command (the old hint named a `--max-hole` that does not exist).
 """
+
 from __future__ import annotations
 
 import json
@@ -122,9 +123,17 @@ def test_no_hint_names_a_missing_option():
 
 
 def test_api_wrong_types_raise_input_error(files):
-    for kwargs in ({"parts": 3, "clearance": "0.2"}, {"parts": 3, "fillet": [1]}, {"parts": 3, "seed": 1.5},
-                   {"directions": {"a": 1}}, {"directions": "up"}, {"directions": [[1, 0], [0, 1]]},
-                   {"parts": "3"}, {"parts": 3, "stage": 1}, {"parts": 25}):
+    for kwargs in (
+        {"parts": 3, "clearance": "0.2"},
+        {"parts": 3, "fillet": [1]},
+        {"parts": 3, "seed": 1.5},
+        {"directions": {"a": 1}},
+        {"directions": "up"},
+        {"directions": [[1, 0], [0, 1]]},
+        {"parts": "3"},
+        {"parts": 3, "stage": 1},
+        {"parts": 25},
+    ):
         with pytest.raises(InputError):
             core.design("sphere", **kwargs)
     with pytest.raises(InputError):
@@ -152,7 +161,7 @@ def test_folder_named_like_a_builtin_takes_the_builtin(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "sphere").mkdir()
     solid, info = load_shape("sphere")
-    assert info["kind"] == "builtin" and solid.volume == pytest.approx(4 / 3 * np.pi * 50 ** 3, rel=1e-3)
+    assert info["kind"] == "builtin" and solid.volume == pytest.approx(4 / 3 * np.pi * 50**3, rel=1e-3)
     assert info["notes"] == ["'sphere' is both a folder here and a built-in shape; took the built-in shape"]
 
 
@@ -175,30 +184,46 @@ def test_every_fillet_failed_is_a_warning_not_a_silent_valid():
     box = bd.Box(10, 10, 10).solids()[0]
     edges = list(range(len(box.edges())))
     _, reps = fillet_parts([box], [edges], 1000.0, time_limit=10.0, budget=20.0)
-    record = {"realization": {"checks": {"fillet": {
-        "radius": 1000.0, "per_part": [{"part": 1, **reps[0]}],
-        "filleted_edges": sum(r["filleted"] for r in reps)}}}}
-    assert fillet_outcome(record) == {"radius": 1000.0, "requested_edges": 12, "filleted_edges": 0,
-                                      "failed_edges": 12}
-    assert design_warnings(record) == ["warning: every requested fillet failed (12 edges at 1000 mm): the parts "
-                                       "have sharp edges; try a smaller --fillet"]
+    record = {
+        "realization": {
+            "checks": {
+                "fillet": {
+                    "radius": 1000.0,
+                    "per_part": [{"part": 1, **reps[0]}],
+                    "filleted_edges": sum(r["filleted"] for r in reps),
+                }
+            }
+        }
+    }
+    assert fillet_outcome(record) == {"radius": 1000.0, "requested_edges": 12, "filleted_edges": 0, "failed_edges": 12}
+    assert design_warnings(record) == [
+        "warning: every requested fillet failed (12 edges at 1000 mm): the parts "
+        "have sharp edges; try a smaller --fillet"
+    ]
     assert design_warnings({}) == []
 
 
 # ------------------------------------------------------------------------------------------ subprocesses
+
 
 def _env(systmp: Path) -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(systmp)}
 
 
 def _coordasm(*args: str, env: dict[str, str]) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-c", "import sys, core.cli as c; sys.exit(c.main())", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    return subprocess.Popen(
+        [sys.executable, "-c", "import sys, core.cli as c; sys.exit(c.main())", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
 
 
 def _strict_json(text: str):
     def refuse(name):
         raise ValueError(f"non-standard JSON constant {name}")
+
     return json.loads(text, parse_constant=refuse)
 
 
@@ -237,8 +262,9 @@ def _wait(pred, proc: subprocess.Popen, timeout: float) -> None:
 def _earlier_design(out: Path) -> dict[str, str]:
     out.mkdir()
     (out / "assembly.step").write_text("old parts")
-    (out / "design.json").write_text(json.dumps({"format": "coordasm-design/1",
-                                                 "written": ["assembly.step", "design.json"]}))
+    (out / "design.json").write_text(
+        json.dumps({"format": "coordasm-design/1", "written": ["assembly.step", "design.json"]})
+    )
     return {p.name: p.read_text() for p in out.iterdir()}
 
 
@@ -268,8 +294,19 @@ def test_sigterm_during_export_leaves_the_old_design(tmp_path):
     systmp.mkdir()
     out = tmp_path / "out"
     before = _earlier_design(out)
-    p = _coordasm("design", "sphere", "--parts", "3", "--out", str(out), "--formats", "step,iges,stl,3mf",
-                  "--explode", "50", env=_env(systmp))
+    p = _coordasm(
+        "design",
+        "sphere",
+        "--parts",
+        "3",
+        "--out",
+        str(out),
+        "--formats",
+        "step,iges,stl,3mf",
+        "--explode",
+        "50",
+        env=_env(systmp),
+    )
 
     def exporting() -> bool:  # the staging folder exists and a part file is in it
         return any(any(s.iterdir()) for s in systmp.glob(".coordasm-tmp-*"))

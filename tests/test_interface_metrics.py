@@ -1,5 +1,6 @@
 """Per-interface sliding share and narrowest contact face (core.fabrication.faces), on hand-built
 assemblies whose contact faces are known by construction."""
+
 from __future__ import annotations
 
 import math
@@ -41,8 +42,9 @@ def test_min_width_of_hand_computed_regions():
     assert min_width(tri, np.array([0, 0, 1.0])) == pytest.approx(2.4)
     # a 7 x 2 rectangle tilted in space, given with an interior point
     a, b = np.array([1, 1, 0]) / math.sqrt(2), np.array([0, 0, 1.0])
-    rect = np.array([o + x * a + y * b for o in [np.array([5, -3, 2.0])] for x, y in
-                     [(0, 0), (7, 0), (7, 2), (0, 2), (3, 1)]])
+    rect = np.array(
+        [o + x * a + y * b for o in [np.array([5, -3, 2.0])] for x, y in [(0, 0), (7, 0), (7, 2), (0, 2), (3, 1)]]
+    )
     assert min_width(rect, np.cross(a, b)) == pytest.approx(2.0)
 
 

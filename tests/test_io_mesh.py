@@ -1,4 +1,5 @@
 """Mesh input: repair what is safe (holes, seams, duplicates, winding), refuse the rest by name, convert."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -166,7 +167,7 @@ def test_units_scale_volume(tmp_path):
     s_in, _ = load_mesh(path, units="in")
     assert s_mm.volume == pytest.approx(24.0, rel=1e-9)
     assert s_cm.volume == pytest.approx(24.0e3, rel=1e-9) and rep.scale == 10.0
-    assert s_in.volume == pytest.approx(24.0 * 25.4 ** 3, rel=1e-9)
+    assert s_in.volume == pytest.approx(24.0 * 25.4**3, rel=1e-9)
     with pytest.raises(InputError, match="unknown units"):
         load_mesh(path, units="furlong")
 

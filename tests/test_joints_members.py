@@ -1,6 +1,7 @@
 """Joints from members (core.joints): union, default directions, labels and colours in the STEP, gallery, CLI,
 bad input.  The directions are checked against a brute-force test that shares nothing with the design rule
 (no bounding boxes, no centroids): slide the member along +d and -d and see which way it comes free."""
+
 from __future__ import annotations
 
 import json
@@ -62,7 +63,7 @@ def test_l_union_and_directions_away_from_the_corner():
     joint = joint_from_members(members)
     assert joint.shape.is_valid and len(joint.shape.solids()) == 1
     # hand-computed: two 250 x 60 x 60 beams sharing the 60^3 corner cube
-    assert joint.shape.volume == pytest.approx(2 * 250 * 60 * 60 - 60 ** 3, rel=1e-9)
+    assert joint.shape.volume == pytest.approx(2 * 250 * 60 * 60 - 60**3, rel=1e-9)
     np.testing.assert_allclose(joint.directions, [[1, 0, 0], [0, 1, 0]], atol=1e-9)
     assert joint.labels == ["rail", "leg"] and joint.colors == [(0.8, 0.3, 0.1), None]
     np.testing.assert_allclose(joint.node, [30, 30, 30], atol=0.1)  # within the 0.05 mm contact pad
@@ -163,8 +164,9 @@ def test_cli_members_from_files(tmp_path, capsys):
     np.testing.assert_allclose(record["directions"], [[1, 0, 0], [0, 1, 0]], atol=1e-9)
     d = tmp_path / "d.json"
     d.write_text(json.dumps({"directions": [[1, 0, 0], [0, 0, 1]]}))
-    rc, out, err = _run(capsys, "design", a, b, "--directions", str(d), "--out", str(tmp_path / "o2"),
-                        "--stage", "kinematic")
+    rc, out, err = _run(
+        capsys, "design", a, b, "--directions", str(d), "--out", str(tmp_path / "o2"), "--stage", "kinematic"
+    )
     assert rc == 0, err
     assert json.loads((tmp_path / "o2" / "design.json").read_text())["members"]["why"] == ["given", "given"]
     rc, out, err = _run(capsys, "design", "joint_l", "--out", str(tmp_path / "o3"), "--stage", "kinematic")

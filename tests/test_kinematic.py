@@ -4,6 +4,7 @@ Real geometry: build123d solids tessellated into a ShapeProbe once per module.  
 is checked here independently of the search: Algorithm 1 on contacts rebuilt from the JSON form,
 every tooth vertex in its half slab, every wall-proxy corner inside the shape.
 """
+
 from __future__ import annotations
 
 import json
@@ -70,6 +71,7 @@ def _check_design(probe: ShapeProbe, result: KinematicResult) -> None:
     assert n_teeth > 0
     # every sliding proxy the verdict rests on is a point of the realized contact: >= tau / 2 inside the shape
     from core.kinematic_design.teeth import DesignContext, batch_from_model
+
     ctx = DesignContext(probe, part, model.sphere, result.margin, n_arc_samples=3)
     for f in ctx.frames:
         ctx.pair_tau[f.index] = result.objective["pair_margins"][f"{f.i + 1}-{f.j + 1}"]
@@ -111,12 +113,12 @@ def test_shape_probe_matches_analytic(sphere_probe, box_probe):
     pts = rng.uniform(-60, 60, (3000, 3))
     exact = np.linalg.norm(pts, axis=1) - 50.0
     sd = sphere_probe.signed_distance(pts)
-    assert np.abs(sd - exact).max() < 0.6          # tessellation sag of the sphere
+    assert np.abs(sd - exact).max() < 0.6  # tessellation sag of the sphere
     inside = sphere_probe.contains(pts, margin=2.0)
     assert np.array_equal(inside[np.abs(exact + 2.0) > 0.6], (exact <= -2.0)[np.abs(exact + 2.0) > 0.6])
     capped = sphere_probe.signed_distance(pts, cap=3.0)
     assert np.abs(capped - np.clip(exact, -3.0, 3.0)).max() < 0.6
-    assert abs(sphere_probe.volume - 4 / 3 * np.pi * 50 ** 3) / (4 / 3 * np.pi * 50 ** 3) < 0.01
+    assert abs(sphere_probe.volume - 4 / 3 * np.pi * 50**3) / (4 / 3 * np.pi * 50**3) < 0.01
     assert np.linalg.norm(sphere_probe.centroid) < 0.1
     q = np.abs(pts) - np.array([40.0, 30.0, 25.0])
     box_exact = np.linalg.norm(np.maximum(q, 0), axis=1) + np.minimum(q.max(axis=1), 0)
@@ -146,7 +148,7 @@ def test_sphere_rule_and_override(sphere_probe, box_probe):
     with pytest.raises(InputError, match="outside"):
         reference_sphere(sphere_probe, [80, 0, 0])
     torus = ShapeProbe.from_solid(builtin_shape("torus"))
-    ref_t = reference_sphere(torus)   # the centroid is in the hole: the rule goes into the tube
+    ref_t = reference_sphere(torus)  # the centroid is in the hole: the rule goes into the tube
     assert np.hypot(*ref_t.center[:2]) == pytest.approx(50.0, abs=1.5)
     assert ref_t.radius == pytest.approx(11.0, rel=0.05)
 
@@ -167,7 +169,7 @@ def test_fast_mode_unique_motion(sphere_probe, directions):
 def test_random_directions_with_magnitudes(sphere_probe, k, seed):
     rng = np.random.default_rng(seed)
     d = rng.normal(size=(k, 3))
-    d *= (rng.uniform(0.8, 1.25, k) / np.linalg.norm(d, axis=1))[:, None]   # magnitudes allowed
+    d *= (rng.uniform(0.8, 1.25, k) / np.linalg.norm(d, axis=1))[:, None]  # magnitudes allowed
     result = design_kinematic(sphere_probe, d, seed=seed)
     _check_design(sphere_probe, result)
     assert np.allclose(result.model.directions, d)
@@ -184,7 +186,7 @@ def test_de_mode_finds_valid(sphere_probe):
     _check_design(sphere_probe, result)
     assert result.mode == "de"
     best = result.objective
-    assert best["E"] < 1e-6 and best["rank_deficiency"] == 0   # the paper's E = 0 with full rank
+    assert best["E"] < 1e-6 and best["rank_deficiency"] == 0  # the paper's E = 0 with full rank
     assert best["evaluations"] >= 1
 
 
@@ -223,15 +225,18 @@ def test_impossible_requests_fail_with_reason(sphere_probe):
     assert r.to_dict()["valid"] is False
 
 
-@pytest.mark.parametrize("directions,match", [
-    ([[0, 0, 1]], "at least 2"),
-    ([[0, 0, 1], [0, 0, 1]], "same"),
-    ([[0, 0, 0], [0, 0, 0], [1, 0, 0]], "directions 1 and 2 are the same"),   # two held parts
-    ([[1, 0, 0], [-1, 0, 0], [0, 0, 1], [0, 0, -1], [0, 0, 0]], "part 5 is held .* inside the convex hull"),
-    ([[np.nan, 0, 1], [1, 0, 0]], "NaN"),
-    ([[2, 0, 0], [-2, 0, 0], [0, 2, 0], [0, -2, 0], [0.1, 0.1, 0.0]], "convex hull"),
-    ("pentagram", "preset"),
-])
+@pytest.mark.parametrize(
+    "directions,match",
+    [
+        ([[0, 0, 1]], "at least 2"),
+        ([[0, 0, 1], [0, 0, 1]], "same"),
+        ([[0, 0, 0], [0, 0, 0], [1, 0, 0]], "directions 1 and 2 are the same"),  # two held parts
+        ([[1, 0, 0], [-1, 0, 0], [0, 0, 1], [0, 0, -1], [0, 0, 0]], "part 5 is held .* inside the convex hull"),
+        ([[np.nan, 0, 1], [1, 0, 0]], "NaN"),
+        ([[2, 0, 0], [-2, 0, 0], [0, 2, 0], [0, -2, 0], [0.1, 0.1, 0.0]], "convex hull"),
+        ("pentagram", "preset"),
+    ],
+)
 def test_bad_directions_raise(sphere_probe, directions, match):
     with pytest.raises(InputError, match=match):
         design_kinematic(sphere_probe, directions)
@@ -253,7 +258,7 @@ def test_bad_options_raise(sphere_probe):
 # --------------------------------------------------------------------------- protected regions
 def test_protected_region_avoided_when_avoidable(sphere_probe):
     dirs = [[0, 0, 1], [0, 0, -1]]
-    region = [[50.0, 0.0, 0.0, 6.0]]   # on the equator, where the bare cut z = C_z would pass
+    region = [[50.0, 0.0, 0.0, 6.0]]  # on the equator, where the bare cut z = C_z would pass
     plain = design_kinematic(sphere_probe, dirs, seed=0)
     guarded = design_kinematic(sphere_probe, dirs, seed=0, protect=region)
     _check_design(sphere_probe, guarded)
@@ -261,6 +266,7 @@ def test_protected_region_avoided_when_avoidable(sphere_probe):
     # without protection the cut does cross it: measure the plain design against the same region
     from core.kinematic_design.protect import design_area
     from core.kinematic_design.teeth import DesignContext, batch_from_model
+
     m = plain.model
     ctx = DesignContext(sphere_probe, cone_partition(m.directions, m.sphere.center), m.sphere, 1.0, n_arc_samples=3)
     regions = parse_regions(region, sphere_probe.diagonal)
@@ -269,7 +275,7 @@ def test_protected_region_avoided_when_avoidable(sphere_probe):
 
 
 def test_shape_probe_refuses_open_mesh(sphere_probe):
-    faces = sphere_probe.faces[1:]          # one triangle missing: a hole
+    faces = sphere_probe.faces[1:]  # one triangle missing: a hole
     with pytest.raises(InputError, match="not closed"):
         ShapeProbe(sphere_probe.vertices, faces)
 
@@ -286,6 +292,7 @@ def test_scale_and_placement_do_not_matter(sphere_probe, scale, offset):
 def _wall_area_exact(probe: ShapeProbe, model, n: int = 24) -> float:
     """Sliding wall area inside the shape (mm^2), by n x n midpoint sampling with the exact probe."""
     from core.kinematic_design.teeth import DesignContext, _model_batch
+
     b, _ = _model_batch(model)
     pts, _, _ = DesignContext.wall_grid(b, n, inset=0.5 / n)
     inside = probe.signed_distance(pts.reshape(-1, 3), cap=0.01 * probe.diagonal).reshape(len(b), 4, n * n) < 0
@@ -293,14 +300,16 @@ def _wall_area_exact(probe: ShapeProbe, model, n: int = 24) -> float:
     return float((inside.mean(axis=2) * wall).sum())
 
 
-@pytest.mark.parametrize("shape,directions,seed,factor", [("bowl", "planar3", 0, 3.0), ("bowl", "planar3", 1, 3.0),
-                                                          ("sphere", "tetra4", 0, 1.2)])
+@pytest.mark.parametrize(
+    "shape,directions,seed,factor",
+    [("bowl", "planar3", 0, 3.0), ("bowl", "planar3", 1, 3.0), ("sphere", "tetra4", 0, 1.2)],
+)
 def test_grown_teeth_have_more_sliding_area(sphere_probe, bowl_probe, shape, directions, seed, factor):
     probe = bowl_probe if shape == "bowl" else sphere_probe
     small = design_kinematic(probe, directions, seed=seed, grow=False)
     big = design_kinematic(probe, directions, seed=seed)
     _check_design(probe, small)
-    _check_design(probe, big)          # validity unchanged: Algorithm 1 on rebuilt contacts, slabs, proxies
+    _check_design(probe, big)  # validity unchanged: Algorithm 1 on rebuilt contacts, slabs, proxies
     assert small.objective["grown"] is False and big.objective["grown"] is True
     a_small, a_big = _wall_area_exact(probe, small.model), _wall_area_exact(probe, big.model)
     assert a_big >= factor * a_small, (a_small, a_big)
@@ -311,6 +320,7 @@ def test_grown_teeth_have_more_sliding_area(sphere_probe, bowl_probe, shape, dir
     # teeth of one pair never come closer than the margin (base rectangles, separating axes)
     from core.kinematic_design.teeth import rects_apart
     from core.kinematic_design.teeth import _model_batch
+
     b, _ = _model_batch(big.model)
     for p in np.unique(b.pair):
         idx = np.nonzero(b.pair == p)[0]
@@ -324,7 +334,7 @@ def test_bowl_ridges_reach_beyond_the_shape(bowl_probe):
     _check_design(bowl_probe, big)
     outside = [np.any(bowl_probe.signed_distance(p.tooth_vertices(t)) > 0) for p in big.model.pairs for t in p.teeth]
     assert any(outside), "no tooth grew into a ridge"
-    assert max(len(p.teeth) for p in big.model.pairs) >= 2   # more than one tooth per pair where they fit
+    assert max(len(p.teeth) for p in big.model.pairs) >= 2  # more than one tooth per pair where they fit
     one = design_kinematic(bowl_probe, "planar3", seed=0, max_faces=1)
     _check_design(bowl_probe, one)
     assert max(len(p.teeth) for p in one.model.pairs) == 1

@@ -2,6 +2,7 @@
 the answer: its per-point error bound must hold, and every decision taken from it must equal the exact
 probe's (real build123d geometry, non-convex shapes where the grid is coarse against the features).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -46,17 +47,18 @@ def test_grid_error_bound_holds(ctx):
 
 def test_cells_with_a_wrong_sample_are_left_to_the_exact_probe(ctx):
     """A sign error of the probe at one grid node (seen on some meshes) must not become a proof."""
-    node = tuple(np.argwhere(ctx._sd <= -0.5 * ctx._sd_cap)[0])   # a node well inside the shape
+    node = tuple(np.argwhere(ctx._sd <= -0.5 * ctx._sd_cap)[0])  # a node well inside the shape
     saved_sd, saved_ok = ctx._sd.copy(), ctx._sd_cell_ok
     try:
-        ctx._sd[node] = ctx._sd_cap                                  # flipped: "outside"
+        ctx._sd[node] = ctx._sd_cap  # flipped: "outside"
         ctx._sd_cell_ok = ctx._lipschitz_cells()
         around = [tuple(np.subtract(node, d)) for d in np.ndindex(2, 2, 2)]
         assert not any(ctx._sd_cell_ok[c] for c in around)
-        p = ctx._sd_lo + ctx._sd_h * (np.asarray(node) - 0.5)         # centre of one of those cells
+        p = ctx._sd_lo + ctx._sd_h * (np.asarray(node) - 0.5)  # centre of one of those cells
         assert np.isinf(ctx.sd_fast_bounded(p[None])[1][0])
-        assert ctx.inside_with_margin(p[None], 0.01 * ctx.probe.diagonal)[0] == \
-            (ctx.probe.signed_distance(p[None], cap=0.02 * ctx.probe.diagonal)[0] <= -0.01 * ctx.probe.diagonal)
+        assert ctx.inside_with_margin(p[None], 0.01 * ctx.probe.diagonal)[0] == (
+            ctx.probe.signed_distance(p[None], cap=0.02 * ctx.probe.diagonal)[0] <= -0.01 * ctx.probe.diagonal
+        )
     finally:
         ctx._sd, ctx._sd_cell_ok = saved_sd, saved_ok
 
@@ -68,9 +70,9 @@ def test_grid_decisions_equal_the_exact_probe(ctx):
         truth = ctx.probe.signed_distance(pts, cap=2 * margin) <= -margin
         assert np.array_equal(ctx.inside_with_margin(pts, margin), truth)
         proven, unsure = ctx._grid_decision(pts, np.full(len(pts), margin))
-        assert not np.any(proven & ~truth)          # never proves a point that is not inside
+        assert not np.any(proven & ~truth)  # never proves a point that is not inside
         assert not np.any(~proven & ~unsure & truth)  # nor one outside that is inside
-        assert proven.any()                         # and does decide some alone
+        assert proven.any()  # and does decide some alone
     # a margin the clipped grid cannot judge is never proven
     proven, unsure = ctx._grid_decision(pts, np.full(len(pts), 2 * ctx._sd_cap))
     assert not proven.any() and unsure.all()
@@ -85,7 +87,7 @@ def test_check_shape_equals_exact_check(ctx):
     sd_v = ctx.probe.signed_distance(ctx.vertices(b).reshape(-1, 3), cap=2 * tau.max()).reshape(len(b), 8)
     sd_p = ctx.probe.signed_distance(ctx.wall_proxies(b)[0].reshape(-1, 3), cap=2 * tau.max()).reshape(len(b), 16)
     ok = np.all(sd_v <= -tau[:, None], axis=1) & np.all(sd_p <= -0.5 * tau[:, None], axis=1)
-    assert 0 < ok.sum() < len(b)                   # both outcomes occur among the samples
+    assert 0 < ok.sum() < len(b)  # both outcomes occur among the samples
     assert np.array_equal(got.ok, ok)
     viol_v = np.maximum(sd_v + tau[:, None], 0.0).max(axis=1)
     assert np.allclose(got.violation[viol_v > 0], b.violation[viol_v > 0] + viol_v[viol_v > 0])
@@ -99,8 +101,12 @@ def _winding_inside(probe: ShapeProbe, pts: np.ndarray) -> np.ndarray:
         a, b, c = tri[:, 0] - p, tri[:, 1] - p, tri[:, 2] - p
         la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
         num = np.einsum("ij,ij->i", a, np.cross(b, c))
-        den = (la * lb * lc + np.einsum("ij,ij->i", a, b) * lc + np.einsum("ij,ij->i", b, c) * la
-               + np.einsum("ij,ij->i", c, a) * lb)
+        den = (
+            la * lb * lc
+            + np.einsum("ij,ij->i", a, b) * lc
+            + np.einsum("ij,ij->i", b, c) * la
+            + np.einsum("ij,ij->i", c, a) * lb
+        )
         out[n] = np.arctan2(num, den).sum() / (2 * np.pi) > 0.5
     return out
 
@@ -113,7 +119,7 @@ def test_probe_sign_matches_the_winding_number_on_sliver_triangles():
     lo, hi = probe.bbox
     pts = lo + np.random.default_rng(5).random((1500, 3)) * (hi - lo)
     sd = probe.signed_distance(pts)
-    clear = np.abs(sd) > 0.002 * probe.diagonal      # the sign is approximate within the tessellation tolerance
+    clear = np.abs(sd) > 0.002 * probe.diagonal  # the sign is approximate within the tessellation tolerance
     inside = _winding_inside(probe, pts[clear])
     assert inside.any() and not inside.all()
     assert np.array_equal(sd[clear] < 0, inside)

@@ -8,6 +8,7 @@ octahedral directions: four of its cone faces are too narrow inside the tube for
 full margin), the result says so, and its thin teeth keep their sizes (only the wall to a third
 part gets thinner).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -39,14 +40,18 @@ def realize_thin(solid, model: InterfaceModel) -> tuple[list[dict], list[dict], 
     tau = 0.02 * diag
     part = cone_partition(model.directions, model.sphere.center)
     have = {(p.i, p.j): p for p in model.pairs}
-    full = InterfaceModel(model.directions, model.sphere,
-                          [have.get((i, j)) or PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs])
+    full = InterfaceModel(
+        model.directions,
+        model.sphere,
+        [have.get((i, j)) or PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs],
+    )
     _, rep = repair_teeth(full, part, tau, 0.0, slab_margin=1e-4 * diag)
     return rep.thin, rep.dropped, tau
 
 
-@pytest.mark.parametrize("shape,directions,seeds", [("sphere", "tetra4", (0, 1)), ("sphere", "octa6", (0,)),
-                                                    ("torus", "tetra4", (0, 1, 2))])
+@pytest.mark.parametrize(
+    "shape,directions,seeds", [("sphere", "tetra4", (0, 1)), ("sphere", "octa6", (0,)), ("torus", "tetra4", (0, 1, 2))]
+)
 def test_designs_have_no_thin_teeth(solids, probes, shape, directions, seeds):
     for seed in seeds:
         r = design_kinematic(probes[shape], directions, seed=seed)
@@ -57,7 +62,7 @@ def test_designs_have_no_thin_teeth(solids, probes, shape, directions, seeds):
         assert r.thin["teeth"] == 0 and r.thin["fallback"] is False and r.thin["pairs_relaxed_used"] == []
         assert r.margin >= 0.999 * tau * probes[shape].diagonal / float(solids[shape].bounding_box().diagonal)
         for p in r.model.pairs:
-            for t in p.teeth:   # sizes by construction (the realization allows 2 % less)
+            for t in p.teeth:  # sizes by construction (the realization allows 2 % less)
                 assert 2 * min(t.half_u, t.half_v) >= 1.0 * tau and t.depth >= 0.999 * tau
         # the record says it and survives JSON
         assert KinematicResult.from_dict(r.to_dict()).thin == r.thin
@@ -101,8 +106,13 @@ def test_thin_fallback_is_reported_and_keeps_sizes(solids, probes):
 def test_thin_teeth_rule_catches_each_defect(probes):
     """thin_teeth flags a narrow, a shallow, a junction-hugging and a crowded tooth, and not a sound one."""
     r = design_kinematic(probes["sphere"], "tetra4", seed=0, grow=False)
-    ctx = DesignContext(probes["sphere"], cone_partition(r.model.directions, r.model.sphere.center), r.model.sphere,
-                        r.thin["tau"], n_arc_samples=3)
+    ctx = DesignContext(
+        probes["sphere"],
+        cone_partition(r.model.directions, r.model.sphere.center),
+        r.model.sphere,
+        r.thin["tau"],
+        n_arc_samples=3,
+    )
     b = batch_from_model(ctx, r.model)
     tau = r.thin["tau"]
     one = b.take([0])
@@ -113,11 +123,11 @@ def test_thin_teeth_rule_catches_each_defect(probes):
     shallow.depth = np.array([0.9 * tau])
     assert thin_teeth(ctx, narrow, tau).all() and thin_teeth(ctx, shallow, tau).all()
     wide = one.take([0])
-    wide.half_u = np.array([5.0 * probes["sphere"].diagonal])   # reaches a third cone
+    wide.half_u = np.array([5.0 * probes["sphere"].diagonal])  # reaches a third cone
     assert thin_teeth(ctx, wide, tau).all()
     crowd = one.take([0, 0])
     crowd.center = crowd.center.copy()
-    crowd.center[1] += crowd.axis_u[1] * (2 * crowd.half_u[1] + 0.5 * tau)   # 0.5 tau beside its twin
+    crowd.center[1] += crowd.axis_u[1] * (2 * crowd.half_u[1] + 0.5 * tau)  # 0.5 tau beside its twin
     assert thin_teeth(ctx, crowd, tau).all()
-    crowd.center[1] += crowd.axis_u[1] * tau                                 # now 1.5 tau apart
+    crowd.center[1] += crowd.axis_u[1] * tau  # now 1.5 tau apart
     assert not thin_teeth(ctx, crowd, tau).any()

@@ -1,4 +1,5 @@
 """Algorithm 1 on point contacts (no B-rep): verdicts, reasons, certificates, invariance, properties."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -120,8 +121,12 @@ def test_requested_directions_that_are_blocked():
 def test_walls_tilted_by_round_off_keep_the_verdict():
     c = peg_in_blind_hole()
     rng = np.random.default_rng(3)
-    tilted = PointContacts(c.positions + rng.normal(scale=1e-10, size=c.positions.shape),
-                           c.normals + rng.normal(scale=1e-10, size=c.normals.shape), c.part_i, c.part_j)
+    tilted = PointContacts(
+        c.positions + rng.normal(scale=1e-10, size=c.positions.shape),
+        c.normals + rng.normal(scale=1e-10, size=c.normals.shape),
+        c.part_i,
+        c.part_j,
+    )
     r = analyze(tilted, 2, directions=[[0, 0, 1], [0, 0, 0.1]])
     assert r.unique_coordinate_motion, r.reason
 
@@ -130,13 +135,19 @@ def test_walls_tilted_by_round_off_keep_the_verdict():
 def test_invariance_scale_translation_rotation(scale, offset):
     rng = np.random.default_rng(7)
     rot = random_rotation(rng)
-    for contacts, k, dirs, unique in ((peg_in_blind_hole(), 2, [[0, 0, 1], [0, 0, -1]], True),
-                                      (round_peg(), 2, None, False)):
+    for contacts, k, dirs, unique in (
+        (peg_in_blind_hole(), 2, [[0, 0, 1], [0, 0, -1]], True),
+        (round_peg(), 2, None, False),
+    ):
         moved = contacts.transformed(rot, translation=rng.normal(size=3) * offset, scale=scale)
         d = None if dirs is None else np.asarray(dirs, float) @ rot.T
         ref = analyze(contacts, k, directions=dirs)
         got = analyze(moved, k, directions=d)
-        assert (got.unique_coordinate_motion, got.unique, got.dof) == (ref.unique_coordinate_motion, ref.unique, ref.dof)
+        assert (got.unique_coordinate_motion, got.unique, got.dof) == (
+            ref.unique_coordinate_motion,
+            ref.unique,
+            ref.dof,
+        )
         assert got.unique_coordinate_motion == unique
 
 

@@ -1,5 +1,6 @@
 """Sliver triangles removed before the B-rep conversion (core.io.mesh_clean), and the grid broad phase of the
 crossing test (core.geometry.box_pairs) against brute force (issue 11 item 2: meshes of 10k-1M triangles)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -21,7 +22,7 @@ def _heights(v: np.ndarray, f: np.ndarray) -> np.ndarray:
     e = np.sort(np.linalg.norm(t - np.roll(t, -1, axis=1), axis=2), axis=1)
     a, b, c = e[:, 0], e[:, 1], e[:, 2]
     cos_a = np.clip((b * b + c * c - a * a) / (2 * b * c), -1, 1)  # angle opposite the shortest edge
-    return b * np.sqrt(1 - cos_a ** 2)
+    return b * np.sqrt(1 - cos_a**2)
 
 
 def _split(v: np.ndarray, f: np.ndarray, a: int, b: int, p: np.ndarray, cap: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -31,7 +32,7 @@ def _split(v: np.ndarray, f: np.ndarray, a: int, b: int, p: np.ndarray, cap: boo
     out = []
     for t in f.tolist():
         k = t.index(a) if a in t else -1
-        if k >= 0 and t[(k + 1) % 3] == b:       # (a, b, c)
+        if k >= 0 and t[(k + 1) % 3] == b:  # (a, b, c)
             c = t[(k + 2) % 3]
             out += [[a, new, c], [new, b, c]]
         elif k >= 0 and t[(k + 2) % 3] == b and not cap:  # (b, a, d)

@@ -1,6 +1,7 @@
 """Mesh inputs at full resolution (issue 11 items 2-4, 7): parts that tile the user's mesh, simplification
 fallbacks, mesh parts verified like STEP parts, and the public mesh corpus (tests/data/meshes) designed or
 refused by name, never with a traceback."""
+
 from __future__ import annotations
 
 import glob
@@ -24,14 +25,18 @@ def _winding_numbers(points: np.ndarray, v: np.ndarray, f: np.ndarray) -> np.nda
     out = np.zeros(len(points))
     tri = v[f]
     for s in range(0, len(points), 200):
-        a = tri[None, :, 0, :] - points[s:s + 200, None, :]
-        b = tri[None, :, 1, :] - points[s:s + 200, None, :]
-        c = tri[None, :, 2, :] - points[s:s + 200, None, :]
+        a = tri[None, :, 0, :] - points[s : s + 200, None, :]
+        b = tri[None, :, 1, :] - points[s : s + 200, None, :]
+        c = tri[None, :, 2, :] - points[s : s + 200, None, :]
         la, lb, lc = (np.linalg.norm(x, axis=2) for x in (a, b, c))
         det = np.einsum("pij,pij->pi", a, np.cross(b, c))
-        den = (la * lb * lc + np.einsum("pij,pij->pi", a, b) * lc + np.einsum("pij,pij->pi", b, c) * la
-               + np.einsum("pij,pij->pi", c, a) * lb)
-        out[s:s + 200] = np.arctan2(det, den).sum(axis=1) / (2 * np.pi)
+        den = (
+            la * lb * lc
+            + np.einsum("pij,pij->pi", a, b) * lc
+            + np.einsum("pij,pij->pi", b, c) * la
+            + np.einsum("pij,pij->pi", c, a) * lb
+        )
+        out[s : s + 200] = np.arctan2(det, den).sum(axis=1) / (2 * np.pi)
     return out
 
 
@@ -52,8 +57,22 @@ def blob_design(tmp_path_factory):
     out = root / "out"
     # seed 1: with seed 0 the realization builds a tooth of part 2 that holds on by an edge inside part 3 (the
     # STEP has it too; the STL then has non-manifold edges there), a realization defect outside this test
-    rc = main(["design", str(shape), "--parts", "3", "--mesh-faces", "2000", "--seed", "1", "--out", str(out),
-               "--formats", "stl,3mf"])
+    rc = main(
+        [
+            "design",
+            str(shape),
+            "--parts",
+            "3",
+            "--mesh-faces",
+            "2000",
+            "--seed",
+            "1",
+            "--out",
+            str(out),
+            "--formats",
+            "stl,3mf",
+        ]
+    )
     assert rc == 0
     return shape, out, json.loads((out / "design.json").read_text())
 
@@ -98,8 +117,10 @@ def test_box_design_verdicts_agree_step_stl_3mf(tmp_path):
     for dirs, want in ((record["directions"], 0), ([[-x for x in t] for t in record["directions"]], 1)):
         f = tmp_path / "d.json"
         f.write_text(json.dumps({"directions": dirs}))
-        got = [main(["verify", *a, "--directions", str(f)])
-               for a in ([str(out / "assembly.step")], stls, [str(out / "assembly.3mf")])]
+        got = [
+            main(["verify", *a, "--directions", str(f)])
+            for a in ([str(out / "assembly.step")], stls, [str(out / "assembly.3mf")])
+        ]
         assert got == [want] * 3
 
 
@@ -136,19 +157,26 @@ def test_corpus_designs_or_is_refused_by_name(mesh, tmp_path, capsys):
         assert json.loads((tmp_path / "o" / "design.json").read_text())["valid"]
     else:
         assert rc == 2 and len(err.strip().splitlines()) == 1
-        assert any(w in err for w in ("open boundary of", "non-manifold", "shells", "encloses no volume",
-                                      "self-intersecting"))
+        assert any(
+            w in err for w in ("open boundary of", "non-manifold", "shells", "encloses no volume", "self-intersecting")
+        )
 
 
 def test_corpus_expected_verdicts(tmp_path, capsys):
     """The README's defects, by name: the flat drawings, the open car body, the monkey with loose eyes."""
-    want = {"alligator": "encloses no volume|open boundary", "woody": "encloses no volume|open boundary",
-            "beetle": "open boundary|non-manifold", "suzanne": "non-manifold|shells|open boundary", "cow": "self-intersecting"}
+    want = {
+        "alligator": "encloses no volume|open boundary",
+        "woody": "encloses no volume|open boundary",
+        "beetle": "open boundary|non-manifold",
+        "suzanne": "non-manifold|shells|open boundary",
+        "cow": "self-intersecting",
+    }
     import re
 
     for name, pattern in want.items():
-        rc = main(["design", str(DATA / f"{name}.obj"), "--parts", "3", "--out", str(tmp_path / name),
-                   "--stage", "kinematic"])
+        rc = main(
+            ["design", str(DATA / f"{name}.obj"), "--parts", "3", "--out", str(tmp_path / name), "--stage", "kinematic"]
+        )
         err = capsys.readouterr().err
         assert rc == 2 and re.search(pattern, err), (name, err)
 

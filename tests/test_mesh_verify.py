@@ -9,6 +9,7 @@ only move along d_i - d_j: by construction (independently of the design code) th
 along its own d_k.  Without one bar, pairs (1, 2) keep two degrees of freedom: not unique.  The whole is
 turned to a generic attitude and moved 600 mm from the origin, where float32 rounds vertices by 3e-5 mm.
 """
+
 from __future__ import annotations
 
 import json
@@ -71,13 +72,18 @@ def _files(tmp_path, bars):
     """STEP (the double-precision triangles as B-rep faces), STL and 3MF of one assembly, and a directions file."""
     parts, dirs = _wedges(bars)
     labels = [f"part_{k + 1}" for k in range(3)]
-    bd.export_step(bd.Compound([solid_from_part_mesh(v, f, lab) for (v, f), lab in zip(parts, labels)]),
-                   str(tmp_path / "assembly.step"))
+    bd.export_step(
+        bd.Compound([solid_from_part_mesh(v, f, lab) for (v, f), lab in zip(parts, labels)]),
+        str(tmp_path / "assembly.step"),
+    )
     stls = write_mesh_stl(parts, labels, tmp_path)
     write_mesh_3mf(parts, labels, [(1.0, 0.0, 0.0)] * 3, tmp_path)
     (tmp_path / "dirs.json").write_text(json.dumps({"directions": dirs.tolist()}))
-    return {"STEP": [str(tmp_path / "assembly.step")], "STL": [str(p) for p in stls],
-            "3MF": [str(tmp_path / "assembly.3mf")]}, str(tmp_path / "dirs.json")
+    return {
+        "STEP": [str(tmp_path / "assembly.step")],
+        "STL": [str(p) for p in stls],
+        "3MF": [str(tmp_path / "assembly.3mf")],
+    }, str(tmp_path / "dirs.json")
 
 
 def _verify(capsys, files, dirs):
@@ -124,9 +130,11 @@ def test_snapped_faces_are_planar_and_without_snap_float32_deadlocks():
     for (v0, _), (v1, _) in zip(single, snapped):
         assert np.linalg.norm(v1 - v0, axis=1).max() <= SNAP_LIMIT * rep.tolerance
         moved += int((np.linalg.norm(v1 - v0, axis=1) > 0).sum())
-    assert rep.vertices_moved >= moved > 0 and rep.max_move <= SNAP_LIMIT * rep.tolerance  # (moves below float ulp count too)
+    assert (
+        rep.vertices_moved >= moved > 0 and rep.max_move <= SNAP_LIMIT * rep.tolerance
+    )  # (moves below float ulp count too)
     # each cone plane (through FAR, normal TURN (d_i - d_j)): its vertices in both parts now fit one plane
-    for (i, j) in ((0, 1), (1, 2), (2, 0)):
+    for i, j in ((0, 1), (1, 2), (2, 0)):
         n = TURN @ np.array([np.cos(ANGLES[i]) - np.cos(ANGLES[j]), np.sin(ANGLES[i]) - np.sin(ANGLES[j]), 0.0])
         n /= np.linalg.norm(n)
         residual = {}

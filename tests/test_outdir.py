@@ -1,5 +1,6 @@
 """The output folder (core.io.outdir): checked before work, built whole, swapped in, earlier designs replaced,
 files we did not write kept, nothing left behind on failure.  No geometry: `build` writes plain files."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -25,13 +26,14 @@ def systmp(tmp_path, monkeypatch) -> Path:
 
 def _design(names: list[str], tag: str):
     """A build function writing `names` (design.json last, with its "written" list) and tagging each file."""
+
     def build(stage: Path) -> list[str]:
         for n in names:
             (stage / n).write_text(tag)
         written = sorted(names + ["design.json"])
-        (stage / "design.json").write_text(json.dumps({"format": "coordasm-design/1", "tag": tag,
-                                                       "written": written}))
+        (stage / "design.json").write_text(json.dumps({"format": "coordasm-design/1", "tag": tag, "written": written}))
         return written
+
     return build
 
 
@@ -63,7 +65,7 @@ def test_earlier_design_replaced_user_files_kept(tmp_path, systmp, monkeypatch, 
     monkeypatch.setattr(outdir, "_exchange", spy)
     out = tmp_path / "out"
     write_out_dir(check_out_dir(out), _design(["assembly.step", "part_1.stl", "part_5.stl", "assembly.3mf"], "old"))
-    (out / "notes.txt").write_text("mine")          # a file the user put there
+    (out / "notes.txt").write_text("mine")  # a file the user put there
     plan = check_out_dir(out)
     assert plan.exists and plan.foreign == ["notes.txt"] and "part_5.stl" in plan.previous
     names = write_out_dir(plan, _design(["assembly.step", "part_1.stl"], "new"))
@@ -109,13 +111,15 @@ def test_bad_out_refused_before_any_work(tmp_path):
     (tmp_path / "busy" / "thesis.pdf").write_text("x")
     (tmp_path / "fake").mkdir()
     (tmp_path / "fake" / "design.json").write_text('{"format": "other"}')
-    cases = {tmp_path / "afile": "is a file, not a folder",
-             tmp_path / "afile" / "x": "which is a file, not a folder",
-             tmp_path / "dang": "dangling symbolic link",
-             tmp_path / "busy": "no CoordAsm design.json",
-             tmp_path / "fake": "no CoordAsm design.json",
-             Path("/proc/coordasm_out"): "is not writable",   # read-only even for root
-             "  ": "--out is empty"}
+    cases = {
+        tmp_path / "afile": "is a file, not a folder",
+        tmp_path / "afile" / "x": "which is a file, not a folder",
+        tmp_path / "dang": "dangling symbolic link",
+        tmp_path / "busy": "no CoordAsm design.json",
+        tmp_path / "fake": "no CoordAsm design.json",
+        Path("/proc/coordasm_out"): "is not writable",  # read-only even for root
+        "  ": "--out is empty",
+    }
     for out, match in cases.items():
         with pytest.raises(OutDirError, match=match):
             check_out_dir(out)

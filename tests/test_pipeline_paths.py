@@ -3,6 +3,7 @@
 determinism of a whole design.  Checks use other code than the design's (OCCT distances, hand-made
 meshes, plane distances), so a wrong design cannot pass by agreeing with itself.
 """
+
 from __future__ import annotations
 
 import functools
@@ -149,8 +150,18 @@ def test_protect_moves_the_interface_away(capsys, tmp_path):
     assert _plane_distance(base, 0, 1, ball) < 1e-9
     guarded = tmp_path / "guarded"
     arg = ",".join(f"{x:.6f}" for x in ball) + f",{radius}"
-    rc, _, err = run_cli(capsys, "design", "sphere", "--preset", "tetra4", "--stage", "kinematic",
-                         f"--protect={arg}", "--out", str(guarded))  # = form: the ball may start with "-"
+    rc, _, err = run_cli(
+        capsys,
+        "design",
+        "sphere",
+        "--preset",
+        "tetra4",
+        "--stage",
+        "kinematic",
+        f"--protect={arg}",
+        "--out",
+        str(guarded),
+    )  # = form: the ball may start with "-"
     assert rc == 0, err
     rec = json.loads((guarded / "design.json").read_text())
     assert rec["inputs"]["protect"] is not None
@@ -164,8 +175,9 @@ def test_units_scale_a_mesh(capsys, tmp_path):
     got = {}
     for units in ("mm", "cm"):
         out = tmp_path / units
-        rc, _, err = run_cli(capsys, "design", str(path), "--parts", "3", "--stage", "kinematic", "--units", units,
-                             "--out", str(out))
+        rc, _, err = run_cli(
+            capsys, "design", str(path), "--parts", "3", "--stage", "kinematic", "--units", units, "--out", str(out)
+        )
         assert rc == 0, err
         got[units] = json.loads((out / "design.json").read_text())["inputs"]["shape_info"]
     assert got["mm"]["volume"] == pytest.approx(24.0, rel=1e-9)
@@ -175,8 +187,20 @@ def test_units_scale_a_mesh(capsys, tmp_path):
 
 
 def test_mode_de_designs_a_valid_model(capsys, tmp_path):
-    rc, text, err = run_cli(capsys, "design", "sphere", "--preset", "planar3", "--stage", "kinematic", "--mode", "de",
-                            "--out", str(tmp_path), "--json")
+    rc, text, err = run_cli(
+        capsys,
+        "design",
+        "sphere",
+        "--preset",
+        "planar3",
+        "--stage",
+        "kinematic",
+        "--mode",
+        "de",
+        "--out",
+        str(tmp_path),
+        "--json",
+    )
     assert rc == 0, err
     rec = json.loads((tmp_path / "design.json").read_text())
     assert rec["inputs"]["mode"] == "de" and rec["kinematic"]["mode"] == "de"

@@ -3,6 +3,7 @@
 Models are built by hand (tests/example_model.py: ridge teeth fitted into their half-slabs),
 so these tests do not depend on the kinematic search.
 """
+
 from __future__ import annotations
 
 import copy
@@ -57,8 +58,16 @@ def test_sphere_k4_tiles_and_has_teeth(sphere4):
     assert [p.label for p in r.parts] == [f"part {i}" for i in range(1, 5)]
     assert len({str(p.color) for p in r.parts}) == 4
     assert set(r.timings) >= {"split", "tiling", "total"}
-    assert set(r.checks["ran"]) >= {"teeth", "dihedral", "islands", "tiling", "thickness", "clearance",
-                                    "finite_motion", "self_intersection"}
+    assert set(r.checks["ran"]) >= {
+        "teeth",
+        "dihedral",
+        "islands",
+        "tiling",
+        "thickness",
+        "clearance",
+        "finite_motion",
+        "self_intersection",
+    }
     assert r.checks["self_intersection"]["bad_parts"] == []
 
 
@@ -107,6 +116,7 @@ def test_motion_stays_unique_along_the_first_part_of_the_path(sphere4):
 
 def test_sphere_k4_unique_coordinate_motion_on_realized_parts(sphere4):
     from core.verifier import verify
+
     shape, model, r = sphere4
     rep = verify(r.nominal_parts, directions=TETRA).to_dict()
     assert rep["unique_coordinate_motion"] is True, rep["reason"]
@@ -143,8 +153,11 @@ def test_bowl_k4_tiles():
 
 def _plain_model(directions, center, radius=5.0) -> InterfaceModel:
     part = cone_partition(directions, center)
-    return InterfaceModel(directions, ReferenceSphere(center, radius),
-                          [PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs])
+    return InterfaceModel(
+        directions,
+        ReferenceSphere(center, radius),
+        [PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs],
+    )
 
 
 def _ushape() -> bd.Solid:
@@ -156,7 +169,7 @@ def _ushape() -> bd.Solid:
 
 def test_islands_are_merged_with_and_without_clearance():
     shape = _ushape()
-    model = _plain_model(OCTA, (0, 0, 10))   # the +z cone meets both pillar tops and a bit of the base
+    model = _plain_model(OCTA, (0, 0, 10))  # the +z cone meets both pillar tops and a bit of the base
     r = realize(shape, model, clearance=0.4, motion_check=False, allow_thin=True, thin_repairs=0)  # islands only
     merged = r.checks["islands"]["merged"]
     assert len(merged) == 2 and all(m["from_part"] == 5 for m in merged)
@@ -193,7 +206,7 @@ def test_bad_teeth_are_repaired_or_dropped():
     pair = model.pairs[0]
     good = pair.teeth[0]
     big = copy.deepcopy(good)
-    big.depth = 60.0                               # far out of its half-slab: pokes into a third cone
+    big.depth = 60.0  # far out of its half-slab: pokes into a third cone
     big.center = big.center + 0.0
     pair.teeth = [big]
     far = model.pairs[1]
@@ -253,8 +266,9 @@ def test_fillet_part_reports_skipped_edges():
     r = realize(shape, _plain_model(TETRA, (0, 0, 0)), motion_check=False)
     p = r.nominal_parts[0]
     # cut faces of a box part: the planes through the centre (the box's own faces are off-centre)
-    planes = [(np.asarray(n, float) / np.linalg.norm(n), 0.0) for n in
-              (np.subtract(TETRA[0], TETRA[k]) for k in (1, 2, 3))]
+    planes = [
+        (np.asarray(n, float) / np.linalg.norm(n), 0.0) for n in (np.subtract(TETRA[0], TETRA[k]) for k in (1, 2, 3))
+    ]
     is_cut = plane_key_faces(p, planes, 1e-6)
     assert sum(is_cut) == 3
     edges = outer_cut_edges(p, is_cut)
@@ -299,7 +313,9 @@ def test_vase_spline_surface_splits_into_sound_parts():
     from core.realize.booleans import volume
 
     shape = builtin_shape("vase")
-    model = InterfaceModel.from_dict(json.loads((Path(__file__).parent / "data" / "vase_tetra4_model.json").read_text()))
+    model = InterfaceModel.from_dict(
+        json.loads((Path(__file__).parent / "data" / "vase_tetra4_model.json").read_text())
+    )
     r = realize(shape, model, motion_check=False)
     att = r.checks["split_attempts"]
     assert att[-1]["ok"] and att[-1]["fuzzy"] > 0
@@ -349,8 +365,12 @@ def test_self_crossing_screen_passes_sound_parts_and_flags_crossing_faces():
 
     sound = bd.Solid.make_torus(20, 8) & bd.Solid.make_box(40, 60, 40).moved(bd.Location((0, -30, -20)))
     assert mesh_self_crossings(to_manifold(sound, 0.05))["crossing_pairs"] == 0
-    assert mesh_self_crossings(to_manifold(sound, 0.05), plane_key_faces(sound, [(np.array([1.0, 0, 0]), 0.0)], 1e-6))[
-        "crossing_pairs"] == 0
+    assert (
+        mesh_self_crossings(to_manifold(sound, 0.05), plane_key_faces(sound, [(np.array([1.0, 0, 0]), 0.0)], 1e-6))[
+            "crossing_pairs"
+        ]
+        == 0
+    )
     # (offset off the diagonals: the triangles of each box face must cross, not just touch at edges)
     bad = _self_intersecting_solid((5, 3.7, 2.9))
     mesh = PartMesh(*merged_tessellation(bad, 0.01))  # not watertight: no manifold
@@ -372,7 +392,9 @@ def test_self_interference_ignores_touching_faces_and_finds_real_crossings():
     from core.realize.tiling import self_interference, self_intersection_free
 
     shape = builtin_shape("pumpkin")
-    model = InterfaceModel.from_dict(json.loads((Path(__file__).parent / "data" / "pumpkin_octa6_model.json").read_text()))
+    model = InterfaceModel.from_dict(
+        json.loads((Path(__file__).parent / "data" / "pumpkin_octa6_model.json").read_text())
+    )
     r = realize(shape, model, motion_check=False, self_check=True, allow_thin=True, thin_repairs=0)
     assert_tiles(r.nominal_parts, shape)
     raw = [self_intersection_free(p) for p in r.parts]
@@ -402,7 +424,9 @@ def test_clearance_on_a_torus_with_six_spread_directions():
     from core.realize.primitives import cone_solid
 
     shape = builtin_shape("torus")
-    model = InterfaceModel.from_dict(json.loads((Path(__file__).parent / "data" / "torus_spread6_model.json").read_text()))
+    model = InterfaceModel.from_dict(
+        json.loads((Path(__file__).parent / "data" / "torus_spread6_model.json").read_text())
+    )
     part = cone_partition(model.directions, model.sphere.center)
     bb = shape.bounding_box()
     lo, hi = np.array(tuple(bb.min)) - 20, np.array(tuple(bb.max)) + 20
@@ -413,7 +437,11 @@ def test_clearance_on_a_torus_with_six_spread_directions():
     # the subject is the clearance split: this candidate's cone faces graze the tube (thin wedges)
     r = realize(shape, model, clearance=0.2, motion_check=False, allow_thin=True, thin_repairs=0)
     cl = r.checks["clearance"]
-    assert cl["tiling"]["ok"] and cl["min_gap"] == pytest.approx(0.2, abs=1e-9) and cl["max_gap"] == pytest.approx(0.2, abs=1e-9)
+    assert (
+        cl["tiling"]["ok"]
+        and cl["min_gap"] == pytest.approx(0.2, abs=1e-9)
+        and cl["max_gap"] == pytest.approx(0.2, abs=1e-9)
+    )
     assert len(r.parts) == 6 and all(len(p.solids()) == 1 for p in r.parts)
 
 

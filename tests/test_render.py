@@ -1,4 +1,5 @@
 """Headless pictures: files exist, are not blank, and show every part and contact class in its colour."""
+
 from __future__ import annotations
 
 import json
@@ -24,7 +25,8 @@ def _quarters():
     for sx in (0, 1):
         for sy in (0, 1):
             cut = bd.Solid.make_box(big, big, big).moved(
-                bd.Location((-big if sx == 0 else 0, -big if sy == 0 else 0, -big / 2)))
+                bd.Location((-big if sx == 0 else 0, -big if sy == 0 else 0, -big / 2))
+            )
             parts.append((b & cut).solids()[0])
     return parts
 
@@ -94,17 +96,20 @@ def test_sequence_frames(parts, tmp_path):
 
 
 def test_contacts_coloured_by_class(parts, tmp_path):
-    regions = [(np.array([[0, -30, -25], [0, 0, -25], [0, 0, 25], [0, -30, 25]]), "sliding", (0, 2)),
-               (np.array([[-40, 0, -25], [0, 0, -25], [0, 0, 25], [-40, 0, 25]]), "separating", (0, 1)),
-               (np.array([[0, 0, -25], [40, 0, -25], [40, 0, 25], [0, 0, 25]]), "blocking", (2, 3))]
+    regions = [
+        (np.array([[0, -30, -25], [0, 0, -25], [0, 0, 25], [0, -30, 25]]), "sliding", (0, 2)),
+        (np.array([[-40, 0, -25], [0, 0, -25], [0, 0, 25], [-40, 0, 25]]), "separating", (0, 1)),
+        (np.array([[0, 0, -25], [40, 0, -25], [40, 0, 25], [0, 0, 25]]), "blocking", (2, 3)),
+    ]
     res = render_contacts(parts, regions, tmp_path / "k.png", width=480, height=360)
     img = _image(res["path"])
     assert res["counts"] == {"sliding": 1, "separating": 1, "blocking": 1}
     assert res["areas"]["sliding"] == pytest.approx(1500.0)
     for cls, rgb in CONTACT_COLOURS.items():
         assert _pixels_of(img, rgb) > 300, f"{cls} colour missing"
-    res2 = render_contacts(parts, regions, tmp_path / "kx.png", translations=TRANSLATIONS, fraction=0.3,
-                           width=480, height=360)
+    res2 = render_contacts(
+        parts, regions, tmp_path / "kx.png", translations=TRANSLATIONS, fraction=0.3, width=480, height=360
+    )
     assert not np.allclose(_image(res2["path"]), img)
 
 
@@ -148,8 +153,17 @@ def test_cli_render_design_folder(parts, tmp_path, capsys):
     assert cli_main(["render", str(folder), "--out", str(out), "--frames", "3", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["assembled.png", "contact_forces.png", "contacts.png", "exploded.png", "sequence.png",
-                     "sequence_00.png", "sequence_01.png", "sequence_02.png", "tilt_range.png"]
+    assert names == [
+        "assembled.png",
+        "contact_forces.png",
+        "contacts.png",
+        "exploded.png",
+        "sequence.png",
+        "sequence_00.png",
+        "sequence_01.png",
+        "sequence_02.png",
+        "tilt_range.png",
+    ]
     assert summary["directions_from"].endswith("design.json")
     # the quarters slide apart diagonally: every contact face separates
     assert summary["contact_counts"]["separating"] == 4 and summary["contact_counts"]["blocking"] == 0

@@ -1,15 +1,36 @@
 """Built-in analytic shapes: each builds one valid closed solid with the expected genus."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import trimesh
 
-from core.shapes import (BUILTIN_DIRECTIONS, BUILTIN_GENUS, BUILTIN_SHAPES, builtin_directions, builtin_shape,
-                         double_torus, pumpkin)
+from core.shapes import (
+    BUILTIN_DIRECTIONS,
+    BUILTIN_GENUS,
+    BUILTIN_SHAPES,
+    builtin_directions,
+    builtin_shape,
+    double_torus,
+    pumpkin,
+)
 
-TABLE1_SHAPES = ["sphere", "torus", "bowl", "double_torus", "genus4", "vase", "house", "teddy", "pumpkin",
-                 "joint_corner3", "joint_cross4", "joint_post4", "joint_tetra4"]
+TABLE1_SHAPES = [
+    "sphere",
+    "torus",
+    "bowl",
+    "double_torus",
+    "genus4",
+    "vase",
+    "house",
+    "teddy",
+    "pumpkin",
+    "joint_corner3",
+    "joint_cross4",
+    "joint_post4",
+    "joint_tetra4",
+]
 
 
 def _genus(solid) -> float:
@@ -50,8 +71,19 @@ def test_genus(built, name):
 
 def test_origin_inside_where_expected(built):
     # the reference sphere goes near the origin: it must be material there (torus and bowl excepted)
-    for name in ["sphere", "double_torus", "genus4", "vase", "house", "teddy", "pumpkin",
-                 "joint_corner3", "joint_cross4", "joint_post4", "joint_tetra4"]:
+    for name in [
+        "sphere",
+        "double_torus",
+        "genus4",
+        "vase",
+        "house",
+        "teddy",
+        "pumpkin",
+        "joint_corner3",
+        "joint_cross4",
+        "joint_post4",
+        "joint_tetra4",
+    ]:
         assert built[name].is_inside((0, 0, 0)), name
 
 

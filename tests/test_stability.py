@@ -3,6 +3,7 @@
 The second formulation of mu* (a second-order cone solved by Clarabel, bisection on feasibility) shares
 only the equilibrium rows with the LP; the cone, the solver and the search are its own.
 """
+
 from __future__ import annotations
 
 import json
@@ -44,6 +45,7 @@ DRAWER_DIRS = [[0.0, 0, 0], [1.0, 0, 0]]
 
 
 # ------------------------------------------------------------------------------------------ by hand
+
 
 @pytest.mark.parametrize("theta", [10.0, 25.0, 40.0])
 def test_block_on_incline_needs_tan_theta(theta):
@@ -128,15 +130,17 @@ def test_nested_drawers_sliding_out_together_need_tan_tilt():
     cab = box((-50, -30, -30), (50, 30, 30)).cut(box((-40, -20, -20), (50, 20, 20))).solids()[0]
     d1 = box((-40, -20 + g, -20), (50, 20 - g, 20 - g)).cut(box((-30, -10, -10), (50, 10, 10))).solids()[0]
     d2 = box((-30, -10 + g, -10), (50, 10 - g, 10 - g))
-    r = core.stability([cab, d1, d2], directions=[[0, 0, 0], [1.0, 0, 0], [2.0, 0, 0]],
-                       up=tilted_up(tilt, (-1, 0, 0)), gap=g)
+    r = core.stability(
+        [cab, d1, d2], directions=[[0, 0, 0], [1.0, 0, 0], [2.0, 0, 0]], up=tilted_up(tilt, (-1, 0, 0)), gap=g
+    )
     assert r.min_friction == pytest.approx(np.tan(np.radians(tilt)), rel=0.01)
     assert not r.checks["settled_state_unbalanced"]
     v2 = 80 * (20 - 2 * g) * (20 - g)
     v1 = 90 * (40 - 2 * g) * (40 - g) - 80 * 20 * 20
     load = {tuple(p["pair"]): p["normal_force"] for p in r.contact_forces}
-    assert load == pytest.approx({(1, 2): (v1 + v2) * np.cos(np.radians(tilt)),
-                                  (2, 3): v2 * np.cos(np.radians(tilt))}, rel=1e-3)
+    assert load == pytest.approx(
+        {(1, 2): (v1 + v2) * np.cos(np.radians(tilt)), (2, 3): v2 * np.cos(np.radians(tilt))}, rel=1e-3
+    )
 
 
 def test_long_peg_chain_hits_the_racking_limit():
@@ -167,8 +171,11 @@ def test_long_peg_chain_hits_the_racking_limit():
 
 def test_square_peg_play_is_2g_over_l():
     g, depth, side = 0.25, 8.0, 20.0  # a short wide peg: tilting (2g/L) beats twisting (2g/side)
-    block = box((-30, -30, -20), (30, 30, -20 + 5 + depth)).cut(
-        box((-side / 2 - g, -side / 2 - g, -15), (side / 2 + g, side / 2 + g, 0))).solids()[0]
+    block = (
+        box((-30, -30, -20), (30, 30, -20 + 5 + depth))
+        .cut(box((-side / 2 - g, -side / 2 - g, -15), (side / 2 + g, side / 2 + g, 0)))
+        .solids()[0]
+    )
     peg = box((-side / 2, -side / 2, -15), (side / 2, side / 2, 5))
     r = core.stability([block, peg], directions=[[0, 0, 0], [0, 0, 1]], gap=g)
     (pp,) = r.play
@@ -202,6 +209,7 @@ def test_closed_form_tilt_margin_matches_bisection():
 
 
 # ------------------------------------------------------------------------------- second formulation
+
 
 def socp_min_friction(system, rtol: float = 1e-3) -> float | None:
     """mu* with the exact Coulomb cone |tau| <= mu lambda (Clarabel), by bisection on feasibility."""
@@ -247,8 +255,7 @@ def test_min_friction_against_second_order_cone(case):
     if case == "incline":
         r = core.stability(incline(), held=[0], up=tilted_up(25.0, (0.6, 0.8, 0)))
     elif case == "drawer":
-        r = core.stability(cabinet_and_drawer(0.5), directions=DRAWER_DIRS, up=tilted_up(15.0, (-0.8, 0.6, 0)),
-                           gap=0.5)
+        r = core.stability(cabinet_and_drawer(0.5), directions=DRAWER_DIRS, up=tilted_up(15.0, (-0.8, 0.6, 0)), gap=0.5)
     else:
         built = three_part()
         r = core.stability(built.solids, held=[2], up=tilted_up(35.0, (0.6, -0.8, 0)))
@@ -258,6 +265,7 @@ def test_min_friction_against_second_order_cone(case):
 
 
 # ------------------------------------------------------------------------------------------- the CLI
+
 
 def _cli(capsys, *args):
     """Run `coordasm stability ARGS` in-process: (exit status, stdout, stderr)."""
@@ -287,14 +295,17 @@ def test_cli_exit_status_and_json(drawer_step, capsys):
     assert code == 1 and "DOES NOT HOLD" in out and "needs mu >= 0.50" in out
 
 
-@pytest.mark.parametrize("args, word", [
-    (["--held", "1", "--up", "0,0,0"], "up"),
-    (["--held", "1", "--friction", "-0.1"], "friction"),
-    (["--held", "1", "--density", "0"], "density"),
-    (["--held", "3"], "held"),
-    (["--held", "1", "--ground"], "--ground"),
-    (["--up", "1,2"], "--up"),
-])
+@pytest.mark.parametrize(
+    "args, word",
+    [
+        (["--held", "1", "--up", "0,0,0"], "up"),
+        (["--held", "1", "--friction", "-0.1"], "friction"),
+        (["--held", "1", "--density", "0"], "density"),
+        (["--held", "3"], "held"),
+        (["--held", "1", "--ground"], "--ground"),
+        (["--up", "1,2"], "--up"),
+    ],
+)
 def test_cli_bad_input_exits_2_with_one_line(drawer_step, capsys, args, word):
     code, out, err = _cli(capsys, str(drawer_step), *args)
     assert code == 2 and out == ""
@@ -321,6 +332,7 @@ def test_api_bad_input_raises_input_error():
 
 # ------------------------------------------------------------------------------ design and pictures
 
+
 def test_design_has_a_stability_section_and_ranks_by_it():
     plain = core.design("box", preset="planar3")
     sec = plain.record["stability"]
@@ -328,12 +340,12 @@ def test_design_has_a_stability_section_and_ranks_by_it():
     assert plain.summary()["stability"]["holds"] == sec["holds"]
     json.dumps(plain.record["stability"], allow_nan=False)
     # tipped 60 degrees the box cannot stand on its lowest edge: it goes on a stand, and ranking compares
-    ranked = core.design("box", preset="planar3", up=tilted_up(60.0, (0.6, 0.8, 0)), friction=0.2,
-                         rank_stability=True)
+    ranked = core.design("box", preset="planar3", up=tilted_up(60.0, (0.6, 0.8, 0)), friction=0.2, rank_stability=True)
     rsec = ranked.record["stability"]
     assert rsec["support"].startswith("stand")
-    scores = [((0 if r["holds"] else 1), np.inf if r["min_friction"] is None else r["min_friction"])
-              for r in rsec["ranked"]]
+    scores = [
+        ((0 if r["holds"] else 1), np.inf if r["min_friction"] is None else r["min_friction"]) for r in rsec["ranked"]
+    ]
     chosen = (0 if rsec["holds"] else 1, np.inf if rsec["min_friction"] is None else rsec["min_friction"])
     assert len(scores) >= 2 and chosen == min(scores)
 

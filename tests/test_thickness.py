@@ -2,6 +2,7 @@
 hand (a plate, a box, a wedge of known angle), against OCCT's exact ray/shape intersection and
 point classification, and on the mug whose old design left fins (realize rejects or repairs it,
 allow_thin keeps it and says where).  Lengths in mm."""
+
 from __future__ import annotations
 
 import json
@@ -62,13 +63,13 @@ def wedge(alpha_deg: float, length: float, width: float) -> bd.Solid:
 def wedge_thickness(p: np.ndarray, n: np.ndarray, a: float, length: float, width: float) -> float:
     """Inward-normal thickness of the wedge at surface point p with outward normal n, by hand."""
     ta = math.tan(a)
-    if n[2] < -0.5 or n[2] > 0.5:           # end caps
+    if n[2] < -0.5 or n[2] > 0.5:  # end caps
         return width
-    if n[1] < -0.5:                          # bottom y = 0: up to the slope y = x tan a
+    if n[1] < -0.5:  # bottom y = 0: up to the slope y = x tan a
         return p[0] * ta
-    if n[0] > 0.5:                           # the end x = L: back to the slope x = y / tan a
+    if n[0] > 0.5:  # the end x = L: back to the slope x = y / tan a
         return length - p[1] / ta
-    s = math.hypot(p[0], p[1])               # the slope, s from the apex: to the bottom, or to x = L
+    s = math.hypot(p[0], p[1])  # the slope, s from the apex: to the bottom, or to x = L
     return min(s * ta, (length - s * math.cos(a)) / math.sin(a))
 
 
@@ -232,8 +233,10 @@ def test_cli_allow_thin_writes_the_design_and_says_where(capsys, tmp_path):
     rec = json.loads((out / "design.json").read_text(), parse_constant=lambda c: pytest.fail(c))
     thin = rec["thin_material"]
     assert rec["valid"] is True and rec["inputs"]["allow_thin"] is True and thin["ok"] is False
-    assert thin["tau"] == pytest.approx(0.02 * np.linalg.norm(np.subtract(rec["inputs"]["shape_info"]["bbox_max"],
-                                                                          rec["inputs"]["shape_info"]["bbox_min"])))
+    assert thin["tau"] == pytest.approx(
+        0.02
+        * np.linalg.norm(np.subtract(rec["inputs"]["shape_info"]["bbox_max"], rec["inputs"]["shape_info"]["bbox_min"]))
+    )
     for p in thin["parts"]:
         assert p["excess"] == pytest.approx(p["share"] - thin["input_share"])
     bad = [p for p in thin["parts"] if p["part"] in thin["thin_parts"]]

@@ -1,6 +1,7 @@
 """The thin-material pre-screen (core/realize/thin_prescreen.py), the cone centre moved off slivers, and
 island contact areas from shared faces (core/realize/island_contacts.py).  Hand-made boxes, whose thin
 shares and contact areas are counted by hand."""
+
 from __future__ import annotations
 
 import build123d as bd
@@ -20,7 +21,7 @@ from core.realize.island_contacts import IslandContacts
 from core.realize.thin_prescreen import sliver_free_centre, thin_prescreen
 
 BOX = (100.0, 60.0, 60.0)
-DIRS = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])   # one cone plane x = centre_x
+DIRS = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])  # one cone plane x = centre_x
 
 
 def _box(x0, y0, z0, x1, y1, z1) -> bd.Solid:
@@ -29,14 +30,17 @@ def _box(x0, y0, z0, x1, y1, z1) -> bd.Solid:
 
 def _bare(centre) -> tuple[InterfaceModel, object]:
     part = cone_partition(DIRS, centre)
-    return InterfaceModel(DIRS, ReferenceSphere(np.asarray(centre, float), 5.0),
-                          [PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs]), part
+    return InterfaceModel(
+        DIRS,
+        ReferenceSphere(np.asarray(centre, float), 5.0),
+        [PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs],
+    ), part
 
 
 def test_a_plane_0_02_mm_from_a_face_is_refused_before_any_boolean(monkeypatch):
     box = _box(0, 0, 0, *BOX)
-    tau = default_tau(box.bounding_box().diagonal)           # 2.62 mm
-    model, part = _bare([BOX[0] - 0.02, 30.0, 30.0])         # part 1 (+x) would be a 0.02 mm slab
+    tau = default_tau(box.bounding_box().diagonal)  # 2.62 mm
+    model, part = _bare([BOX[0] - 0.02, 30.0, 30.0])  # part 1 (+x) would be a 0.02 mm slab
     pre = thin_prescreen(box, model, part, tau)
     # by hand: the slab is thin everywhere but on its 0.02 mm rim (4.8 of 7204.8 mm^2); the rest is a box
     assert pre.report.parts[0].share >= 0.99 and pre.report.parts[0].min_thickness == pytest.approx(0.02, abs=1e-6)
@@ -56,7 +60,7 @@ def test_the_final_rule_agrees_with_the_prescreen_on_the_slab():
     real = realize(box, model, allow_thin=True, thin_repairs=0, motion_check=False)
     thin = real.checks["thickness"]
     assert not thin["ok"] and thin["thin_parts"] == [1] and thin["parts"][0]["share"] >= 0.99
-    assert real.checks["thin_prescreen"]["ran"] is False   # allow_thin: only the final rule reports
+    assert real.checks["thin_prescreen"]["ran"] is False  # allow_thin: only the final rule reports
 
 
 def test_the_centre_moves_so_no_slab_is_left():
@@ -73,23 +77,27 @@ def test_the_centre_moves_so_no_slab_is_left():
 def _brute_contact(a: bd.Solid, b: bd.Solid, tol: float) -> float:
     """The old rule: a's faces whose sample point lies within tol of b's boundary (BRepExtrema)."""
     shell = bd.Compound(b.faces())
-    return sum(s[1] for f in a.faces() if (s := face_sample(f)) is not None
-               and shell.distance_to(bd.Vector(*s[0])) <= tol)
+    return sum(
+        s[1] for f in a.faces() if (s := face_sample(f)) is not None and shell.distance_to(bd.Vector(*s[0])) <= tol
+    )
 
 
 def test_island_contact_areas_from_shared_faces():
     island = _box(0, 0, 0, 10, 10, 10)
-    whole = _box(10, 0, 0, 20, 10, 10)            # shares the face x = 10 (100 mm^2)
-    half = _box(0, 10, 0, 10, 20, 5)              # shares half the face y = 10 (a 10 x 5 face of its own)
-    corner = _box(10, 10, 0, 20, 20, 10)          # touches the island along an edge only
+    whole = _box(10, 0, 0, 20, 10, 10)  # shares the face x = 10 (100 mm^2)
+    half = _box(0, 10, 0, 10, 20, 5)  # shares half the face y = 10 (a 10 x 5 face of its own)
+    corner = _box(10, 10, 0, 20, 20, 10)  # touches the island along an edge only
     # the split's planes: x = 10, y = 10 (so the island's faces on them are cut faces)
     planes = [(np.array([1.0, 0.0, 0.0]), 10.0), (np.array([0.0, 1.0, 0.0]), 10.0)]
     is_cut = plane_key_faces(island, planes, 1e-6)
     got = IslandContacts(1e-6).areas(island, is_cut, [[island], [whole], [half, corner]], owner=0)
     # the island's y = 10 face is one 100 mm^2 face whose sample point may or may not lie on `half`;
     # the brute-force rule decides the same way
-    want = [0.0, _brute_contact(island, whole, 1e-6),
-            _brute_contact(island, half, 1e-6) + _brute_contact(island, corner, 1e-6)]
+    want = [
+        0.0,
+        _brute_contact(island, whole, 1e-6),
+        _brute_contact(island, half, 1e-6) + _brute_contact(island, corner, 1e-6),
+    ]
     assert got == pytest.approx(want) and got[1] == pytest.approx(100.0)
 
 
@@ -103,4 +111,4 @@ def test_joint_post2_cnc3_is_made_without_allow_thin():
     # the diagonal cone plane ran through the post's edge at the node: the centre moved along beam x
     centre = np.array(result.record["sphere"]["center"])
     assert centre[0] > node[0] + 30 and centre[1:] == pytest.approx(node[1:])
-    assert sum(p.volume for p in result.parts) < result.shape.volume   # the clearance gaps
+    assert sum(p.volume for p in result.parts) < result.shape.volume  # the clearance gaps

@@ -4,6 +4,7 @@ Positive cases (a unique coordinate motion), negative cases (each for its own re
 same verdict after scaling by 1e-3 and 1e3, moving 1e4 model sizes away, rotating (with the
 directions), and a STEP write/read (which tilts walls by round-off).
 """
+
 from __future__ import annotations
 
 import functools
@@ -67,7 +68,7 @@ def test_without_directions_the_motion_is_still_found():
 TRANSFORMS = {
     "scale_1e-3": dict(scale=1e-3),
     "scale_1e3": dict(scale=1e3),
-    "far": dict(translation=(1e4, -2e4, 0.5e4)),      # in model sizes, scaled below
+    "far": dict(translation=(1e4, -2e4, 0.5e4)),  # in model sizes, scaled below
     "rotated": dict(rotation=random_rotation(3)),
 }
 
@@ -115,10 +116,13 @@ def test_overlapping_parts_are_refused():
         verify([peg, b.solids[1]])
 
 
-@pytest.mark.parametrize("name, pair, axis", [
-    ("three_part_open_slot", (0, 1), lambda d: np.array([0.5, np.sqrt(3) / 2, 0.0])),   # radial tooth
-    ("four_part_open_slot", (1, 2), lambda d: np.cross(d[1] - d[2], d[0])),             # see assemblies
-])
+@pytest.mark.parametrize(
+    "name, pair, axis",
+    [
+        ("three_part_open_slot", (0, 1), lambda d: np.array([0.5, np.sqrt(3) / 2, 0.0])),  # radial tooth
+        ("four_part_open_slot", (1, 2), lambda d: np.cross(d[1] - d[2], d[0])),  # see assemblies
+    ],
+)
 def test_open_slot_escapes_along_the_tooth(name, pair, axis):
     """The freed motion of an open slot is the key pair sliding along the tooth (plus separation)."""
     b = built(name)
@@ -130,7 +134,7 @@ def test_open_slot_escapes_along_the_tooth(name, pair, axis):
     a = a / np.linalg.norm(a)
     n = b.directions[i] - b.directions[j]
     n = n / np.linalg.norm(n)
-    assert np.abs(esc[:, 3:]).max() <= 1e-6 * np.abs(esc).max()      # no rotation
-    assert abs(rel @ a) >= 0.5 * np.linalg.norm(rel)                   # mostly along the tooth
+    assert np.abs(esc[:, 3:]).max() <= 1e-6 * np.abs(esc).max()  # no rotation
+    assert abs(rel @ a) >= 0.5 * np.linalg.norm(rel)  # mostly along the tooth
     off = rel - (rel @ a) * a - (rel @ n) * n
-    assert np.linalg.norm(off) <= 1e-6 * np.linalg.norm(rel)          # nothing else
+    assert np.linalg.norm(off) <= 1e-6 * np.linalg.norm(rel)  # nothing else

@@ -1,4 +1,5 @@
 """Helpers shared by the GUI commands: selection, error dialogs."""
+
 from __future__ import annotations
 
 import FreeCAD

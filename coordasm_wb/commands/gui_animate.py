@@ -1,4 +1,5 @@
 """Command: animate the disassembly of the selected assembly (slider and play button)."""
+
 from __future__ import annotations
 
 import FreeCADGui
@@ -9,9 +10,11 @@ from coordasm_wb.commands.common import selected_assembly, show_error
 
 class CommandAnimate:
     def GetResources(self):
-        return {"Pixmap": resources.icon("CoordAsm_Animate"),
-                "MenuText": "Animate disassembly",
-                "ToolTip": "Move the parts of the selected assembly along its disassembly motion"}
+        return {
+            "Pixmap": resources.icon("CoordAsm_Animate"),
+            "MenuText": "Animate disassembly",
+            "ToolTip": "Move the parts of the selected assembly along its disassembly motion",
+        }
 
     def IsActive(self):
         asm = selected_assembly()

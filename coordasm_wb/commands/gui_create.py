@@ -1,4 +1,5 @@
 """Command: create a coordinate-motion assembly from the selected solid (opens the task panel)."""
+
 from __future__ import annotations
 
 import FreeCAD
@@ -17,11 +18,13 @@ def _usable_base(o) -> bool:
 
 class CommandCreate:
     def GetResources(self):
-        return {"Pixmap": resources.icon("CoordAsm_Create"),
-                "MenuText": "Create assembly",
-                "ToolTip": "Split the selected solid (Part object, PartDesign Body or Mesh) into parts that come "
-                           "apart by one coordinate motion: every part along its own direction. With 2-6 "
-                           "solids selected (beams, boards that meet): one part per member"}
+        return {
+            "Pixmap": resources.icon("CoordAsm_Create"),
+            "MenuText": "Create assembly",
+            "ToolTip": "Split the selected solid (Part object, PartDesign Body or Mesh) into parts that come "
+            "apart by one coordinate motion: every part along its own direction. With 2-6 "
+            "solids selected (beams, boards that meet): one part per member",
+        }
 
     def IsActive(self):
         sel = selected_objects()

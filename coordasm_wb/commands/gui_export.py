@@ -1,4 +1,5 @@
 """Commands: export the selected assembly (or parts) to STEP, IGES or STL."""
+
 from __future__ import annotations
 
 import os
@@ -9,8 +10,11 @@ import FreeCADGui
 from coordasm_wb import resources
 from coordasm_wb.commands.common import selected_assembly, selected_objects, show_error
 
-FILTERS = {"STEP": "STEP with part names and colours (*.step *.stp)", "IGES": "IGES (*.iges *.igs)",
-           "STL": "STL mesh (*.stl)"}
+FILTERS = {
+    "STEP": "STEP with part names and colours (*.step *.stp)",
+    "IGES": "IGES (*.iges *.igs)",
+    "STL": "STL mesh (*.stl)",
+}
 SUFFIX = {"STEP": ".step", "IGES": ".iges", "STL": ".stl"}
 
 
@@ -19,9 +23,11 @@ class CommandExport:
         self.fmt = fmt
 
     def GetResources(self):
-        return {"Pixmap": resources.icon(f"CoordAsm_Export{self.fmt}"),
-                "MenuText": f"Export {self.fmt}",
-                "ToolTip": f"Write the parts of the selected assembly to {FILTERS[self.fmt]}"}
+        return {
+            "Pixmap": resources.icon(f"CoordAsm_Export{self.fmt}"),
+            "MenuText": f"Export {self.fmt}",
+            "ToolTip": f"Write the parts of the selected assembly to {FILTERS[self.fmt]}",
+        }
 
     def IsActive(self):
         return selected_assembly() is not None or bool(selected_objects())
@@ -34,10 +40,12 @@ class CommandExport:
         asm = selected_assembly()
         objects = [asm] if asm is not None else selected_objects()
         name = (asm.Label if asm is not None else objects[0].Label).replace(" ", "_")
-        start = os.path.join(os.path.dirname(FreeCAD.ActiveDocument.FileName or "") or os.path.expanduser("~"),
-                             name + SUFFIX[self.fmt])
-        path, _ = QtWidgets.QFileDialog.getSaveFileName(FreeCADGui.getMainWindow(), f"Export {self.fmt}", start,
-                                                        FILTERS[self.fmt])
+        start = os.path.join(
+            os.path.dirname(FreeCAD.ActiveDocument.FileName or "") or os.path.expanduser("~"), name + SUFFIX[self.fmt]
+        )
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(
+            FreeCADGui.getMainWindow(), f"Export {self.fmt}", start, FILTERS[self.fmt]
+        )
         if not path:
             return
         if not os.path.splitext(path)[1]:
@@ -48,9 +56,15 @@ class CommandExport:
             elif self.fmt == "IGES":
                 written = [export.export_iges(objects, path)]
             else:
-                per_part = QtWidgets.QMessageBox.question(
-                    FreeCADGui.getMainWindow(), "Export STL", "One STL file per part (for printing)?",
-                    QtWidgets.QMessageBox.Yes | QtWidgets.QMessageBox.No) == QtWidgets.QMessageBox.Yes
+                per_part = (
+                    QtWidgets.QMessageBox.question(
+                        FreeCADGui.getMainWindow(),
+                        "Export STL",
+                        "One STL file per part (for printing)?",
+                        QtWidgets.QMessageBox.Yes | QtWidgets.QMessageBox.No,
+                    )
+                    == QtWidgets.QMessageBox.Yes
+                )
                 written = export.export_stl(objects, path, per_part=per_part)
         except Exception as exc:
             show_error(f"export {self.fmt}", exc)

@@ -1,4 +1,5 @@
 """Command: verify the selected parts (or an assembly) and colour their contact faces."""
+
 from __future__ import annotations
 
 import FreeCADGui
@@ -9,10 +10,12 @@ from coordasm_wb.commands.common import selected_assembly, selected_objects, sho
 
 class CommandVerify:
     def GetResources(self):
-        return {"Pixmap": resources.icon("CoordAsm_Verify"),
-                "MenuText": "Verify motion",
-                "ToolTip": "Does the selection come apart by a unique coordinate motion? Colours every contact "
-                           "face sliding (blue), separating (green) or blocking (red) and shows the report"}
+        return {
+            "Pixmap": resources.icon("CoordAsm_Verify"),
+            "MenuText": "Verify motion",
+            "ToolTip": "Does the selection come apart by a unique coordinate motion? Colours every contact "
+            "face sliding (blue), separating (green) or blocking (red) and shows the report",
+        }
 
     def IsActive(self):
         return selected_assembly() is not None or len(selected_objects()) >= 2

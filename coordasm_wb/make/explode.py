@@ -1,4 +1,5 @@
 """`explode`: move an assembly's parts along its disassembly motion (the animation, and exploded views)."""
+
 from __future__ import annotations
 
 import json

@@ -4,6 +4,7 @@ STEP: with the GUI up, `ImportGui.export` writes names and the view colours.  He
 names but drops colours in 0.20, so there the parts go through core's writer (build123d, labels and colours
 kept).  IGES keeps no part names in any route.
 """
+
 from __future__ import annotations
 
 import os
@@ -105,8 +106,10 @@ def export_stl(objects, path: str, per_part: bool = False, deflection: float | N
     for o in parts:
         box.add(o.Shape.BoundBox)
     lin = float(deflection) if deflection else 1e-3 * box.DiagonalLength
-    meshes = [MeshPart.meshFromShape(Shape=_placed_shape(o), LinearDeflection=lin, AngularDeflection=0.35,
-                                     Relative=False) for o in parts]
+    meshes = [
+        MeshPart.meshFromShape(Shape=_placed_shape(o), LinearDeflection=lin, AngularDeflection=0.35, Relative=False)
+        for o in parts
+    ]
     if not per_part:
         merged = Mesh.Mesh()
         for m in meshes:

@@ -1,4 +1,5 @@
 """`make_assembly`: the scriptable form of the Create command (FreeCAD console and freecadcmd scripts)."""
+
 from __future__ import annotations
 
 import contextlib
@@ -6,7 +7,6 @@ import contextlib
 import FreeCAD
 
 from coordasm_wb import bridge, gui_hooks, presets
-
 
 
 @contextlib.contextmanager
@@ -26,10 +26,23 @@ def transaction(doc, title: str):
             doc.commitTransaction()
 
 
-def make_assembly(base, directions=None, *, preset: str | None = None, part_count: int = 5, max_faces: int = 3,
-                  seed: int = 0, clearance: float = 0.0, fillet: float = 0.0, protected=None,
-                  name: str = "CoordinateMotionAssembly", recompute: bool = True, process: str = "default",
-                  tool_radius: float = 3.0, max_setups: int = 3):
+def make_assembly(
+    base,
+    directions=None,
+    *,
+    preset: str | None = None,
+    part_count: int = 5,
+    max_faces: int = 3,
+    seed: int = 0,
+    clearance: float = 0.0,
+    fillet: float = 0.0,
+    protected=None,
+    name: str = "CoordinateMotionAssembly",
+    recompute: bool = True,
+    process: str = "default",
+    tool_radius: float = 3.0,
+    max_setups: int = 3,
+):
     """Create a coordinate-motion assembly feature on `base` and return it.
 
     base:        a Part object, PartDesign Body or Mesh object of the active document.
@@ -101,5 +114,3 @@ def recompute_assembly(obj) -> bool:
     if not ok:
         FreeCAD.Console.PrintWarning(f"CoordAsm: {obj.Label} did not recompute: {obj.Status}\n")
     return ok
-
-

@@ -6,6 +6,7 @@
 One part per member, in member order: the assembly's shape is the members' union, each part keeps its
 member's Label (prefixed by the assembly's) and ShapeColor, and the members are hidden, not deleted.
 """
+
 from __future__ import annotations
 
 import FreeCAD

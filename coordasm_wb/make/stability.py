@@ -1,4 +1,5 @@
 """`stability`: core.stability on FreeCAD objects, with an optional per-face colouring by contact force."""
+
 from __future__ import annotations
 
 import FreeCAD
@@ -7,8 +8,9 @@ from coordasm_wb import gui_hooks
 from coordasm_wb.make.verify import analysis_inputs
 
 
-def stability(objects, up=(0.0, 0.0, 1.0), friction: float = 0.4, directions=None, gap: float | None = None,
-              color: bool = False) -> dict:
+def stability(
+    objects, up=(0.0, 0.0, 1.0), friction: float = 0.4, directions=None, gap: float | None = None, color: bool = False
+) -> dict:
     """Does this assembly hold under gravity along -up?
 
     objects: one CoordAsm assembly or several solid objects (as verify).  up: the upward direction;

@@ -1,4 +1,5 @@
 """`verify`: Algorithm 1 (core.verify) on FreeCAD objects, with per-face contact classes for colouring."""
+
 from __future__ import annotations
 
 import FreeCAD

@@ -4,6 +4,7 @@ Inputs are properties (base solid, directions, options); a recompute runs `core.
 child Part::Feature per part (named and coloured).  The module path and class name are written into saved
 files (``module="coordasm_wb.objects.assembly" class="CoordinateMotionAssembly"``): keep them stable.
 """
+
 from __future__ import annotations
 
 import json
@@ -110,8 +111,9 @@ class CoordinateMotionAssembly:
         obj.Valid = valid
         obj.Report = json.dumps(report, default=_json_default, sort_keys=True)
         seconds = time.perf_counter() - t0
-        obj.Status = (f"{'Valid' if valid else 'Not valid'}: {len(shapes)} parts in {seconds:.2f} s"
-                      + ("" if valid else f" ({verdict.get('reason') or report.get('reason') or 'see Report'})"))
+        obj.Status = f"{'Valid' if valid else 'Not valid'}: {len(shapes)} parts in {seconds:.2f} s" + (
+            "" if valid else f" ({verdict.get('reason') or report.get('reason') or 'see Report'})"
+        )
 
 
 def _preset_triples(obj) -> list[list[float]]:
@@ -120,14 +122,19 @@ def _preset_triples(obj) -> list[list[float]]:
 
 def _reason(exc: BaseException) -> str:
     if isinstance(exc, ModuleNotFoundError) and (exc.name or "").startswith("core."):
-        return (f"a stage of the design pipeline ({exc.name}) is not part of this checkout yet; update the "
-                "checkout (git pull) and run `make setup`")
+        return (
+            f"a stage of the design pipeline ({exc.name}) is not part of this checkout yet; update the "
+            "checkout (git pull) and run `make setup`"
+        )
     text = str(exc).strip() or type(exc).__name__
     if text.startswith("CoordAsm: "):
-        text = text[len("CoordAsm: "):]
+        text = text[len("CoordAsm: ") :]
     name = type(exc).__name__
-    return text if name in ("RuntimeError", "CoreUnavailable", "InputError", "ValueError", "DirectionsError") \
+    return (
+        text
+        if name in ("RuntimeError", "CoreUnavailable", "InputError", "ValueError", "DirectionsError")
         else f"{name}: {text}"
+    )
 
 
 def _json_default(o):
@@ -172,7 +179,6 @@ class _Progress:
             self._bar = None
 
 
-
 def _run_design(obj, progress: _Progress):
     """(list of build123d parts, report dict) from the feature's properties, via core's design pipeline."""
     from coordasm_wb import env
@@ -181,12 +187,18 @@ def _run_design(obj, progress: _Progress):
     pipeline = env.require_stage("core.pipeline", "design pipeline")
     directions = bridge.triples(obj.Directions)
     if len(directions) < 2:
-        raise ValueError(f"{len(directions)} direction(s) given; an assembly needs one direction per part, at "
-                         "least 2 (pick a preset or add rows in the direction table)")
+        raise ValueError(
+            f"{len(directions)} direction(s) given; an assembly needs one direction per part, at "
+            "least 2 (pick a preset or add rows in the direction table)"
+        )
     progress.step("reading the base shape")
     protect = protected_faces(obj)
-    kwargs = dict(max_faces=int(obj.MaxFaces), seed=int(obj.Seed), clearance=float(obj.Clearance.Value),
-                  fillet=float(obj.Fillet.Value))
+    kwargs = dict(
+        max_faces=int(obj.MaxFaces),
+        seed=int(obj.Seed),
+        clearance=float(obj.Clearance.Value),
+        fillet=float(obj.Fillet.Value),
+    )
     if protect:
         kwargs["protect"] = protect
     kwargs.update(process_kwargs(obj))
@@ -225,8 +237,12 @@ def protected_faces(obj) -> list[dict]:
                 raise ValueError(f"protected element {linked.Label}.{sub} is not a face; pick faces")
             bb = linked.Shape.getElement(sub).BoundBox
             pad = 0.01 * (diag or bb.DiagonalLength)
-            out.append({"min": [bb.XMin - pad, bb.YMin - pad, bb.ZMin - pad],
-                        "max": [bb.XMax + pad, bb.YMax + pad, bb.ZMax + pad]})
+            out.append(
+                {
+                    "min": [bb.XMin - pad, bb.YMin - pad, bb.ZMin - pad],
+                    "max": [bb.XMax + pad, bb.YMax + pad, bb.ZMax + pad],
+                }
+            )
     return out
 
 
@@ -281,10 +297,10 @@ def sync_children(obj, parts, report: dict) -> list:
     doc = obj.Document
     shapes = [bridge.b3d_to_fc(p) for p in parts]
     kids = parts_of(obj)
-    for extra in kids[len(shapes):]:
+    for extra in kids[len(shapes) :]:
         obj.removeObject(extra)
         doc.removeObject(extra.Name)
-    kids = kids[:len(shapes)]
+    kids = kids[: len(shapes)]
     directions = list(obj.Directions)
     for i in range(len(kids), len(shapes)):
         child = doc.addObject("Part::Feature", f"{obj.Name}_Part{i + 1:02d}")

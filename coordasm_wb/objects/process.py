@@ -1,8 +1,9 @@
 """The fabrication process properties of an assembly feature (Process, ToolRadius, MaxSetups) as
 core.design keyword arguments.  The rules and their checks live in core.process.options."""
+
 from __future__ import annotations
 
-PROCESSES = ["default", "cnc3"]   # the first is the default of a new or migrated feature
+PROCESSES = ["default", "cnc3"]  # the first is the default of a new or migrated feature
 
 
 def process_kwargs(obj) -> dict:

@@ -2,6 +2,7 @@
 
 Tool radius and max setups apply to cnc3 only and are disabled otherwise; the values are validated by
 core when the feature recomputes (core.process.options), so the panel shows core's one-line reason."""
+
 from __future__ import annotations
 
 from PySide import QtGui
@@ -41,8 +42,11 @@ class ProcessFields:
 
     def values(self) -> dict:
         """make_assembly's keyword arguments."""
-        return {"process": self.process.currentText(), "tool_radius": self.tool_radius.value(),
-                "max_setups": self.max_setups.value()}
+        return {
+            "process": self.process.currentText(),
+            "tool_radius": self.tool_radius.value(),
+            "max_setups": self.max_setups.value(),
+        }
 
     def apply(self, obj) -> None:
         v = self.values()

@@ -1,4 +1,5 @@
 """Task panel: a slider and a play button that move an assembly's parts along its disassembly motion."""
+
 from __future__ import annotations
 
 import FreeCADGui

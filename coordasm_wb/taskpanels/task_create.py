@@ -5,6 +5,7 @@ direction becomes (0, 0, 0)), "from selection" to take a direction from a select
 face (its normal), the options, and the protected faces.  OK applies
 everything in one undo step and recomputes; Cancel changes nothing.
 """
+
 from __future__ import annotations
 
 import FreeCAD
@@ -55,8 +56,11 @@ class TaskCreate:
         w = QtWidgets.QWidget()
         w.setWindowTitle("Coordinate-motion assembly" if self.obj is None else f"Edit {self.obj.Label}")
         lay = QtWidgets.QVBoxLayout(w)
-        what = (f"Members: <b>{', '.join(m.Label for m in self.members)}</b>" if self.members
-                else f"Base: <b>{self.base.Label if self.base else '(none)'}</b>")
+        what = (
+            f"Members: <b>{', '.join(m.Label for m in self.members)}</b>"
+            if self.members
+            else f"Base: <b>{self.base.Label if self.base else '(none)'}</b>"
+        )
         lay.addWidget(QtWidgets.QLabel(what))
 
         box = QtWidgets.QGroupBox("Directions (one per part)")
@@ -71,16 +75,19 @@ class TaskCreate:
         g.addWidget(self.count, 0, 2)
         self.table = QtWidgets.QTableWidget(0, 4)
         self.table.setHorizontalHeaderLabels(["x", "y", "z", "stays put"])
-        self.table.horizontalHeaderItem(STAYS).setToolTip("Hold this part: it does not move (direction 0, 0, 0); "
-                                                          "the other parts leave it")
+        self.table.horizontalHeaderItem(STAYS).setToolTip(
+            "Hold this part: it does not move (direction 0, 0, 0); the other parts leave it"
+        )
         self.table.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.Stretch)
         self.table.setMinimumHeight(140)
         g.addWidget(self.table, 1, 0, 1, 3)
         self.add_btn = QtWidgets.QPushButton("Add")
         self.del_btn = QtWidgets.QPushButton("Remove")
         self.pick_btn = QtWidgets.QPushButton("From selection")
-        self.pick_btn.setToolTip("Selected edge: its direction; selected face: its normal. Replaces the current "
-                                 "row, or adds one when no row is selected")
+        self.pick_btn.setToolTip(
+            "Selected edge: its direction; selected face: its normal. Replaces the current "
+            "row, or adds one when no row is selected"
+        )
         g.addWidget(self.add_btn, 2, 0)
         g.addWidget(self.del_btn, 2, 1)
         g.addWidget(self.pick_btn, 2, 2)
@@ -281,15 +288,29 @@ class TaskCreate:
             if self.obj is None and self.members:
                 from coordasm_wb.make.make_joint import make_joint
 
-                self.obj = make_joint(self.members, dirs, max_faces=self.max_faces.value(), seed=self.seed.value(),
-                                      clearance=self.clearance.value(), fillet=self.fillet.value())
+                self.obj = make_joint(
+                    self.members,
+                    dirs,
+                    max_faces=self.max_faces.value(),
+                    seed=self.seed.value(),
+                    clearance=self.clearance.value(),
+                    fillet=self.fillet.value(),
+                )
             elif self.obj is None:
                 doc = self.base.Document
                 with transaction(doc, "Create coordinate-motion assembly"):
-                    self.obj = make_assembly(self.base, dirs, max_faces=self.max_faces.value(),
-                                             seed=self.seed.value(), clearance=self.clearance.value(),
-                                             fillet=self.fillet.value(), protected=self.protected,
-                                             part_count=self.count.value(), recompute=False, **self.fab.values())
+                    self.obj = make_assembly(
+                        self.base,
+                        dirs,
+                        max_faces=self.max_faces.value(),
+                        seed=self.seed.value(),
+                        clearance=self.clearance.value(),
+                        fillet=self.fillet.value(),
+                        protected=self.protected,
+                        part_count=self.count.value(),
+                        recompute=False,
+                        **self.fab.values(),
+                    )
                     if preset != presets.CUSTOM:
                         self.obj.Proxy._updating = True
                         self.obj.Preset = preset  # the table came from this preset

@@ -1,4 +1,5 @@
 """View provider of the coordinate-motion assembly (kept in saved GUI files: keep the path stable)."""
+
 from __future__ import annotations
 
 import FreeCADGui
@@ -51,8 +52,11 @@ class ViewProviderAssembly:
     def setupContextMenu(self, vobj, menu):
         from PySide import QtGui
 
-        for text, cmd in (("Edit design…", "edit"), ("Verify", "CoordAsm_Verify"),
-                          ("Animate disassembly", "CoordAsm_Animate")):
+        for text, cmd in (
+            ("Edit design…", "edit"),
+            ("Verify", "CoordAsm_Verify"),
+            ("Animate disassembly", "CoordAsm_Animate"),
+        ):
             action = menu.addAction(QtGui.QIcon(resources.icon("CoordAsm_Create")), text)
             if cmd == "edit":
                 action.triggered.connect(lambda o=vobj.Object: FreeCADGui.ActiveDocument.setEdit(o.Name, 0))
@@ -121,5 +125,3 @@ def set_face_colors(obj, colors) -> None:
     if vo is None:
         return
     vo.DiffuseColor = [tuple(c)[:3] + (0.0,) for c in colors]
-
-

@@ -4,6 +4,7 @@ Exit status: 0 success, 1 a "no" verdict or a failed design, 2 bad input (one li
 stopped by SIGINT / SIGTERM.  No traceback ever: an unexpected failure is one line and exit 1
 (COORDASM_DEBUG=1 shows the traceback).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -22,7 +23,8 @@ _COMMAND_NAMES = {m.removesuffix("_cmd") for m in SUBCOMMAND_MODULES}  # the mes
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="coordasm",
-        description="Design and verify coordinate-motion assemblies (parts that come apart by one motion only).")
+        description="Design and verify coordinate-motion assemblies (parts that come apart by one motion only).",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in SUBCOMMAND_MODULES:
         try:
@@ -47,8 +49,10 @@ def main(argv: list[str] | None = None) -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         if not getattr(args, "handler", None):
-            print("coordasm: error: give a command: " + ", ".join(_commands(parser))
-                  + " (see coordasm --help)", file=sys.stderr)
+            print(
+                "coordasm: error: give a command: " + ", ".join(_commands(parser)) + " (see coordasm --help)",
+                file=sys.stderr,
+            )
             return 2
         prog = f"coordasm {args.command}"
         return int(args.handler(args))
@@ -71,8 +75,10 @@ def main(argv: list[str] | None = None) -> int:
             return stopped.code
         if os.environ.get("COORDASM_DEBUG"):
             raise
-        print(f"{prog}: failed: {type(exc).__name__}: {_one_line(exc)} (COORDASM_DEBUG=1 shows the traceback)",
-              file=sys.stderr)
+        print(
+            f"{prog}: failed: {type(exc).__name__}: {_one_line(exc)} (COORDASM_DEBUG=1 shows the traceback)",
+            file=sys.stderr,
+        )
         return 1
 
 

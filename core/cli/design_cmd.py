@@ -3,6 +3,7 @@
 Exit 0: a valid design was written; 1: no valid design (nothing written, the reason on stderr);
 2: bad input (one line on stderr, nothing written).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,62 +20,148 @@ DEFAULT_FORMATS = "step"
 
 def add_design_options(p: argparse.ArgumentParser) -> None:
     """Options shared by `design` and `demo`."""
-    p.add_argument("--max-faces", type=int, default=3, metavar="M",
-                   help="most sliding faces per neighbouring pair the search may use (default 3)")
+    p.add_argument(
+        "--max-faces",
+        type=int,
+        default=3,
+        metavar="M",
+        help="most sliding faces per neighbouring pair the search may use (default 3)",
+    )
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed of the search (default 0)")
-    p.add_argument("--clearance", type=float, default=0.0, metavar="MM",
-                   help="play between mating faces in mm (each face moves back by half; default 0)")
-    p.add_argument("--fillet", type=float, default=0.0, metavar="MM",
-                   help="round edges that keep the motion with this radius in mm (default 0: none)")
-    p.add_argument("--process", default="default", metavar="P",
-                   help="fabrication process the design is chosen for: default, or cnc3 (each part cut alone on a "
-                        "3-axis machine with a flat end mill; needs --tool-radius; writes DIR/cnc/part_N.step)")
-    p.add_argument("--tool-radius", type=float, default=None, metavar="MM",
-                   help="cnc3: radius of the flat end mill in mm (teeth >= 2R + C wide, inside corners rounded R)")
-    p.add_argument("--max-setups", type=int, default=None, metavar="N",
-                   help="cnc3: most setups (tool-axis directions) per part, 1..6 (default 3)")
-    p.add_argument("--min-thickness", type=float, default=None, metavar="MM",
-                   help="thinnest material the cut may make, in mm (default 2 %% of the bounding-box diagonal)")
-    p.add_argument("--allow-thin", action="store_true",
-                   help="write a design that breaks the thin-material rule (the summary says where it is thin)")
-    p.add_argument("--formats", default=DEFAULT_FORMATS, metavar="LIST",
-                   help="comma-separated extra outputs among step,iges,stl,3mf (assembly.step is always written)")
-    p.add_argument("--explode", type=float, default=None, metavar="MM",
-                   help="also write assembly_exploded.step with the parts moved this far along their directions")
-    p.add_argument("--mesh-faces", type=int, default=5000, metavar="N",
-                   help="decimate mesh inputs to about N triangles (default 5000)")
-    p.add_argument("--up", default=None, metavar="X,Y,Z",
-                   help="the design's upward direction for its stability section (default 0,0,1); given, with "
-                        "--friction, candidates that hold come first, lower mu* better. Negative: --up=-1,0,0")
-    p.add_argument("--friction", type=float, default=None, metavar="MU",
-                   help="Coulomb mu for the stability verdict (default 0.4); given, candidates are ranked by it")
+    p.add_argument(
+        "--clearance",
+        type=float,
+        default=0.0,
+        metavar="MM",
+        help="play between mating faces in mm (each face moves back by half; default 0)",
+    )
+    p.add_argument(
+        "--fillet",
+        type=float,
+        default=0.0,
+        metavar="MM",
+        help="round edges that keep the motion with this radius in mm (default 0: none)",
+    )
+    p.add_argument(
+        "--process",
+        default="default",
+        metavar="P",
+        help="fabrication process the design is chosen for: default, or cnc3 (each part cut alone on a "
+        "3-axis machine with a flat end mill; needs --tool-radius; writes DIR/cnc/part_N.step)",
+    )
+    p.add_argument(
+        "--tool-radius",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="cnc3: radius of the flat end mill in mm (teeth >= 2R + C wide, inside corners rounded R)",
+    )
+    p.add_argument(
+        "--max-setups",
+        type=int,
+        default=None,
+        metavar="N",
+        help="cnc3: most setups (tool-axis directions) per part, 1..6 (default 3)",
+    )
+    p.add_argument(
+        "--min-thickness",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="thinnest material the cut may make, in mm (default 2 %% of the bounding-box diagonal)",
+    )
+    p.add_argument(
+        "--allow-thin",
+        action="store_true",
+        help="write a design that breaks the thin-material rule (the summary says where it is thin)",
+    )
+    p.add_argument(
+        "--formats",
+        default=DEFAULT_FORMATS,
+        metavar="LIST",
+        help="comma-separated extra outputs among step,iges,stl,3mf (assembly.step is always written)",
+    )
+    p.add_argument(
+        "--explode",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="also write assembly_exploded.step with the parts moved this far along their directions",
+    )
+    p.add_argument(
+        "--mesh-faces",
+        type=int,
+        default=5000,
+        metavar="N",
+        help="decimate mesh inputs to about N triangles (default 5000)",
+    )
+    p.add_argument(
+        "--up",
+        default=None,
+        metavar="X,Y,Z",
+        help="the design's upward direction for its stability section (default 0,0,1); given, with "
+        "--friction, candidates that hold come first, lower mu* better. Negative: --up=-1,0,0",
+    )
+    p.add_argument(
+        "--friction",
+        type=float,
+        default=None,
+        metavar="MU",
+        help="Coulomb mu for the stability verdict (default 0.4); given, candidates are ranked by it",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object (paths, valid, verification, timings)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "design", help="split a solid into parts that come apart by one coordinate motion",
+        "design",
+        help="split a solid into parts that come apart by one coordinate motion",
         description="Split SHAPE into K parts joined by planar contact faces so that the assembly comes apart by "
-                    "exactly one motion (every part along its own direction at once). Writes DIR/assembly.step "
-                    "(one named, coloured solid per part) and DIR/design.json. Exit 0 valid design written, 1 no "
-                    "valid design (nothing written), 2 bad input.")
-    p.add_argument("shape", metavar="SHAPE", nargs="+",
-                   help="STEP, BREP, STL, OBJ or PLY file, or a built-in shape name (sphere, torus, bowl, ...); or "
-                        "2-6 member files (one solid each, one part per member) or a gallery joint (joint_l, ...)")
+        "exactly one motion (every part along its own direction at once). Writes DIR/assembly.step "
+        "(one named, coloured solid per part) and DIR/design.json. Exit 0 valid design written, 1 no "
+        "valid design (nothing written), 2 bad input.",
+    )
+    p.add_argument(
+        "shape",
+        metavar="SHAPE",
+        nargs="+",
+        help="STEP, BREP, STL, OBJ or PLY file, or a built-in shape name (sphere, torus, bowl, ...); or "
+        "2-6 member files (one solid each, one part per member) or a gallery joint (joint_l, ...)",
+    )
     p.add_argument("--directions", metavar="FILE", help='JSON {"directions": [[x, y, z], ...]}, one per part')
     p.add_argument("--preset", metavar="NAME", help="planar3, tetra4, octa6 or sphereN (N evenly spread directions)")
-    p.add_argument("--parts", type=int, metavar="K",
-                   help="K evenly spread directions; with --directions or --preset: the part count they must have")
+    p.add_argument(
+        "--parts",
+        type=int,
+        metavar="K",
+        help="K evenly spread directions; with --directions or --preset: the part count they must have",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="folder to write into (created)")
-    p.add_argument("--protect", nargs="+", metavar="X,Y,Z[,R]", default=None,
-                   help="protected regions: points x,y,z or balls x,y,z,r (mm) that cuts should avoid")
+    p.add_argument(
+        "--protect",
+        nargs="+",
+        metavar="X,Y,Z[,R]",
+        default=None,
+        help="protected regions: points x,y,z or balls x,y,z,r (mm) that cuts should avoid",
+    )
     p.add_argument("--units", default="mm", metavar="U", help="unit of mesh/BREP files: mm (default), cm, m, in")
-    p.add_argument("--stage", choices=("kinematic", "full"), default="full",
-                   help="kinematic: contact model only (design.json); full (default): B-rep parts too")
-    p.add_argument("--mode", choices=("fast", "de"), default="fast",
-                   help="kinematic search: fast (default) or de (the paper's differential evolution, slower)")
-    p.add_argument("--allow-self-intersection", action="store_true",
-                   help="use a mesh whose triangles cross each other instead of refusing it (cuts there may fail)")
+    p.add_argument(
+        "--stage",
+        choices=("kinematic", "full"),
+        default="full",
+        help="kinematic: contact model only (design.json); full (default): B-rep parts too",
+    )
+    p.add_argument(
+        "--mode",
+        choices=("fast", "de"),
+        default="fast",
+        help="kinematic search: fast (default) or de (the paper's differential evolution, slower)",
+    )
+    p.add_argument(
+        "--allow-self-intersection",
+        action="store_true",
+        help="use a mesh whose triangles cross each other instead of refusing it (cuts there may fail)",
+    )
     add_design_options(p)
     _one_line_errors(p, "design")
     p.set_defaults(handler=run)
@@ -89,7 +176,9 @@ def parse_protect(items: list[str] | None) -> list[dict[str, Any]] | None:
         try:
             vals = [float(v) for v in item.split(",")]
         except ValueError:
-            raise InputError(f"--protect {item!r}: give x,y,z or x,y,z,r in mm (a point or ball cuts should avoid)") from None
+            raise InputError(
+                f"--protect {item!r}: give x,y,z or x,y,z,r in mm (a point or ball cuts should avoid)"
+            ) from None
         if len(vals) not in (3, 4) or not all(abs(v) < float("inf") for v in vals) or (len(vals) == 4 and vals[3] <= 0):
             raise InputError(f"--protect {item!r}: give three or four finite numbers x,y,z[,r] with r > 0 (mm)")
         out.append({"center": vals[:3], "radius": vals[3]} if len(vals) == 4 else {"center": vals[:3]})
@@ -115,8 +204,10 @@ def resolve_cli_directions(args: argparse.Namespace) -> dict[str, Any]:
     if args.directions:
         d = read_directions(args.directions)
         if args.parts is not None and len(d) != args.parts:
-            raise InputError(f"the directions file {args.directions} has {len(d)} directions but --parts is "
-                             f"{args.parts}; give one direction per part")
+            raise InputError(
+                f"the directions file {args.directions} has {len(d)} directions but --parts is "
+                f"{args.parts}; give one direction per part"
+            )
         return {"directions": d}
     if args.preset:
         if args.parts is not None:
@@ -131,8 +222,17 @@ def resolve_cli_directions(args: argparse.Namespace) -> dict[str, Any]:
     raise InputError("give the directions: --directions FILE, --preset NAME or --parts K")
 
 
-def run_design(shape, dir_kwargs: dict[str, Any], args: argparse.Namespace, *, stage: str = "full",
-               units: str = "mm", protect=None, allow_self_intersection: bool = False, mode: str = "fast") -> int:
+def run_design(
+    shape,
+    dir_kwargs: dict[str, Any],
+    args: argparse.Namespace,
+    *,
+    stage: str = "full",
+    units: str = "mm",
+    protect=None,
+    allow_self_intersection: bool = False,
+    mode: str = "fast",
+) -> int:
     """Run the pipeline and export; shared by `design` and `demo`.  Returns the exit code."""
     from core import design  # a list of members goes to core.joints.design_members
     from core.cli.jsonout import print_json
@@ -145,11 +245,26 @@ def run_design(shape, dir_kwargs: dict[str, Any], args: argparse.Namespace, *, s
     plan = check_out_dir(args.out)  # before any work: a bad --out costs nothing
     out = plan.path
     try:
-        result = design(shape, **dir_kwargs, max_faces=args.max_faces, seed=args.seed, clearance=args.clearance,
-                        fillet=args.fillet, protect=protect, units=units, stage=stage, mesh_faces=args.mesh_faces,
-                        allow_self_intersection=allow_self_intersection, mode=mode, process=args.process,
-                        tool_radius=args.tool_radius, max_setups=args.max_setups, **stability_options(args),
-                        min_thickness=args.min_thickness, allow_thin=args.allow_thin)
+        result = design(
+            shape,
+            **dir_kwargs,
+            max_faces=args.max_faces,
+            seed=args.seed,
+            clearance=args.clearance,
+            fillet=args.fillet,
+            protect=protect,
+            units=units,
+            stage=stage,
+            mesh_faces=args.mesh_faces,
+            allow_self_intersection=allow_self_intersection,
+            mode=mode,
+            process=args.process,
+            tool_radius=args.tool_radius,
+            max_setups=args.max_setups,
+            **stability_options(args),
+            min_thickness=args.min_thickness,
+            allow_thin=args.allow_thin,
+        )
     except DesignFailed as exc:
         summary = exc.result.summary()
         if args.json:
@@ -178,12 +293,15 @@ def stability_options(args: argparse.Namespace) -> dict[str, Any]:
 
 def format_summary(result, written: dict[str, Any], out: Path) -> str:
     t = result.record.get("timings", {})
-    lines = [f"{'valid' if result.valid else 'NOT valid'} design of {len(result.directions)} parts "
-             f"({result.stage} stage): {result.reason}"]
+    lines = [
+        f"{'valid' if result.valid else 'NOT valid'} design of {len(result.directions)} parts "
+        f"({result.stage} stage): {result.reason}"
+    ]
     fil = result.summary()["fillet"]
     if fil:
-        lines.append(f"fillets: {fil['filleted_edges']} of {fil['requested_edges']} edges rounded at "
-                     f"{fil['radius']:g} mm")
+        lines.append(
+            f"fillets: {fil['filleted_edges']} of {fil['requested_edges']} edges rounded at {fil['radius']:g} mm"
+        )
     for p, stays in zip(result.parts, result.record["held"]):
         lines.append(f"  {p.label}: volume {p.volume:.6g} mm^3" + (" (stays put: zero direction)" if stays else ""))
     if result.machining is not None:
@@ -200,9 +318,14 @@ def format_summary(result, written: dict[str, Any], out: Path) -> str:
     thin = result.record.get("thin_material")
     if thin:
         worst = max((p["share"] for p in thin["parts"]), default=0.0)
-        lines.append(f"thin material (< {thin['tau']:.3g} mm): " + (
-            f"within the rule (largest part share {100 * worst:.1f} %, input {100 * thin['input_share']:.1f} %)"
-            if thin["ok"] else f"BREAKS the rule, allowed by --allow-thin: {thin['where']}"))
+        lines.append(
+            f"thin material (< {thin['tau']:.3g} mm): "
+            + (
+                f"within the rule (largest part share {100 * worst:.1f} %, input {100 * thin['input_share']:.1f} %)"
+                if thin["ok"]
+                else f"BREAKS the rule, allowed by --allow-thin: {thin['where']}"
+            )
+        )
     lines.append(f"wrote into {out.resolve()}:")
     for kind, value in written.items():
         for path in value if isinstance(value, list) else [value]:
@@ -220,6 +343,13 @@ def run(args: argparse.Namespace) -> int:
         shape, dir_kwargs = member_inputs(args)
     else:
         shape, dir_kwargs = args.shape[0], resolve_cli_directions(args)
-    return run_design(shape, dir_kwargs, args, stage=args.stage, units=args.units,
-                      protect=parse_protect(args.protect), allow_self_intersection=args.allow_self_intersection,
-                      mode=args.mode)
+    return run_design(
+        shape,
+        dir_kwargs,
+        args,
+        stage=args.stage,
+        units=args.units,
+        protect=parse_protect(args.protect),
+        allow_self_intersection=args.allow_self_intersection,
+        mode=args.mode,
+    )

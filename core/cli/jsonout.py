@@ -1,4 +1,5 @@
 """`--json` output: one strictly valid JSON object on stdout (no NaN or Infinity: those become null)."""
+
 from __future__ import annotations
 
 import json

@@ -7,6 +7,7 @@ A design folder holds assembly.step (one solid per part, in part order) and desi
 "directions").  Directions come from --directions, else design.json, else the motion that
 `verify` finds.  Contacts are found and classified on the B-rep by `core.verify`.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -20,8 +21,12 @@ from core.errors import InputError
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("render", help="write PNG pictures of a design (headless)",
-                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = subparsers.add_parser(
+        "render",
+        help="write PNG pictures of a design (headless)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("design", help="a design folder (assembly.step + design.json) or a STEP/BREP file of parts")
     p.add_argument("--directions", help='JSON file {"directions": [[x, y, z], ...]}, one per part')
     p.add_argument("--out", required=True, help="folder for the PNG files")
@@ -35,8 +40,10 @@ def _inputs(design: str) -> tuple[Path, Path | None]:
     if p.is_dir():
         step = p / "assembly.step"
         if not step.is_file():
-            raise InputError(f"{p} is a folder without assembly.step; give a design folder written by "
-                             "`coordasm design` or a STEP file")
+            raise InputError(
+                f"{p} is a folder without assembly.step; give a design folder written by "
+                "`coordasm design` or a STEP file"
+            )
         meta = p / "design.json"
         return step, (meta if meta.is_file() else None)
     if not p.is_file():
@@ -105,9 +112,14 @@ def run(args) -> int:
     if "contacts" in pics:
         written.append(pics["contacts"])
     written += _stability_pictures(solids, directions, meta, args.out, title)
-    summary = {"written": written, "directions_from": source,
-               "unique_coordinate_motion": bool(report.unique_coordinate_motion), "reason": report.reason,
-               "contact_counts": pics.get("contact_counts"), "contact_areas_mm2": pics.get("contact_areas")}
+    summary = {
+        "written": written,
+        "directions_from": source,
+        "unique_coordinate_motion": bool(report.unique_coordinate_motion),
+        "reason": report.reason,
+        "contact_counts": pics.get("contact_counts"),
+        "contact_areas_mm2": pics.get("contact_areas"),
+    }
     if args.json:
         print_json(summary)
     else:

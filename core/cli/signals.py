@@ -5,6 +5,7 @@ The handlers raise `Interrupted` (a BaseException, so no `except Exception` in a
 Forked workers (the fillet attempts) get the default handlers back, so a Ctrl-C that reaches the whole
 process group ends them silently instead of printing their tracebacks; `stop_children` ends the rest.
 """
+
 from __future__ import annotations
 
 import multiprocessing

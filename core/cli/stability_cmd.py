@@ -3,6 +3,7 @@
 
 Exit 0: the assembly holds at --friction; 1: it does not; 2: bad input (one line on stderr).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,25 +38,50 @@ def register(sub: argparse._SubParsersAction) -> None:
     from core.cli.design_cmd import _one_line_errors
 
     p = sub.add_parser(
-        "stability", help="does an assembly hold under its own weight, with how much friction, and how loose is it",
+        "stability",
+        help="does an assembly hold under its own weight, with how much friction, and how loose is it",
         description="Gravity along -up on parts of uniform density: equilibrium of the contact forces (compressive, "
-                    "Coulomb friction), the least friction coefficient mu* that holds it, the energy slope of the "
-                    "disassembly motion, how far up may tilt, and the play of every part within the gaps. Exit 0 "
-                    "holds at --friction, 1 does not hold, 2 bad input. Write negative vectors as --up=-1,0,0.")
-    p.add_argument("parts", nargs="+", metavar="PARTS", help="STEP file with several solids, or several STEP/BREP files")
-    p.add_argument("--directions", metavar="FILE",
-                   help='JSON {"directions": [[x, y, z], ...]}, one per part; a zero direction holds that part')
+        "Coulomb friction), the least friction coefficient mu* that holds it, the energy slope of the "
+        "disassembly motion, how far up may tilt, and the play of every part within the gaps. Exit 0 "
+        "holds at --friction, 1 does not hold, 2 bad input. Write negative vectors as --up=-1,0,0.",
+    )
+    p.add_argument(
+        "parts", nargs="+", metavar="PARTS", help="STEP file with several solids, or several STEP/BREP files"
+    )
+    p.add_argument(
+        "--directions",
+        metavar="FILE",
+        help='JSON {"directions": [[x, y, z], ...]}, one per part; a zero direction holds that part',
+    )
     p.add_argument("--up", default="0,0,1", metavar="X,Y,Z", help="the upward direction (default 0,0,1)")
     support = p.add_mutually_exclusive_group()
     support.add_argument("--held", metavar="I,J", help="parts held still, numbered from 1")
-    support.add_argument("--ground", action="store_true",
-                         help="rest the assembly on a floor under its lowest points (the default when nothing is held)")
-    p.add_argument("--friction", type=float, default=0.4, metavar="MU",
-                   help="Coulomb friction coefficient for the verdict (default 0.4, about wood on wood)")
-    p.add_argument("--density", type=float, default=1.0, metavar="RHO",
-                   help="mass per mm^3 (default 1: forces in weights of 1 mm^3)")
-    p.add_argument("--gap", type=float, default=0.0, metavar="MM",
-                   help="faces up to this far apart are contacts with that clearance (as verify); sets the play")
+    support.add_argument(
+        "--ground",
+        action="store_true",
+        help="rest the assembly on a floor under its lowest points (the default when nothing is held)",
+    )
+    p.add_argument(
+        "--friction",
+        type=float,
+        default=0.4,
+        metavar="MU",
+        help="Coulomb friction coefficient for the verdict (default 0.4, about wood on wood)",
+    )
+    p.add_argument(
+        "--density",
+        type=float,
+        default=1.0,
+        metavar="RHO",
+        help="mass per mm^3 (default 1: forces in weights of 1 mm^3)",
+    )
+    p.add_argument(
+        "--gap",
+        type=float,
+        default=0.0,
+        metavar="MM",
+        help="faces up to this far apart are contacts with that clearance (as verify); sets the play",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     _one_line_errors(p, "stability")
     p.set_defaults(handler=run)
@@ -68,8 +94,16 @@ def run(args: argparse.Namespace) -> int:
     up = parse_vector(args.up, "--up")
     held = parse_held(args.held) if args.held else None
     directions = read_directions(args.directions) if args.directions else None
-    report = stability(args.parts, directions=directions, up=up, held=held, ground=True if args.ground else None,
-                       friction=args.friction, density=args.density, gap=args.gap)
+    report = stability(
+        args.parts,
+        directions=directions,
+        up=up,
+        held=held,
+        ground=True if args.ground else None,
+        friction=args.friction,
+        density=args.density,
+        gap=args.gap,
+    )
     d = report.to_dict()
     if args.json:
         from core.cli.jsonout import print_json
@@ -89,24 +123,36 @@ def format_report(d: dict) -> str:
 
     support = "floor under the lowest points" if d["ground"] else f"parts {', '.join(map(str, d['held']))} held"
     slope = d["energy_slope"]
-    lines = [f"stability: {verdict_line(d)}",
-             f"  up {tuple(round(x, 4) for x in d['up'])}, support: {support}",
-             f"  without friction: {'stable' if d['stable_without_friction'] else 'not stable'}"
-             + ("" if slope is None else f"; energy slope dU/dlambda = {slope:.6g} (weight x mm per mm of motion; "
-                                         f"{'gravity drives the disassembly' if slope < 0 else 'gravity resists it'})"),
-             f"  tilt margin: {_f(d['tilt_margin_deg'], '.2f')} deg"
-             + (" (closed form)" if d["motion_unique"] else " (numeric)"),
-             f"  contacts: {d['n_contacts']} points, {d['checks']['settled_contacts']} settled, "
-             f"{d['n_carrying']} carry force:"]
+    lines = [
+        f"stability: {verdict_line(d)}",
+        f"  up {tuple(round(x, 4) for x in d['up'])}, support: {support}",
+        f"  without friction: {'stable' if d['stable_without_friction'] else 'not stable'}"
+        + (
+            ""
+            if slope is None
+            else f"; energy slope dU/dlambda = {slope:.6g} (weight x mm per mm of motion; "
+            f"{'gravity drives the disassembly' if slope < 0 else 'gravity resists it'})"
+        ),
+        f"  tilt margin: {_f(d['tilt_margin_deg'], '.2f')} deg"
+        + (" (closed form)" if d["motion_unique"] else " (numeric)"),
+        f"  contacts: {d['n_contacts']} points, {d['checks']['settled_contacts']} settled, "
+        f"{d['n_carrying']} carry force:",
+    ]
     for e in d["contact_forces"]:
         a, b = e["labels"]
-        lines.append(f"    {a} - {b}: normal {e['normal_force']:.4g}, friction {e['friction_force']:.4g}, "
-                     f"{e['carrying']} of {e['points']} points carry force")
-    lines.append(f"  play (others held): max rotation {_f(d['max_play_rotation_deg'], '.3g', 'unbounded')} deg, "
-                 f"max translation {_f(d['max_play_translation_mm'], '.3g', 'unbounded')} mm")
+        lines.append(
+            f"    {a} - {b}: normal {e['normal_force']:.4g}, friction {e['friction_force']:.4g}, "
+            f"{e['carrying']} of {e['points']} points carry force"
+        )
+    lines.append(
+        f"  play (others held): max rotation {_f(d['max_play_rotation_deg'], '.3g', 'unbounded')} deg, "
+        f"max translation {_f(d['max_play_translation_mm'], '.3g', 'unbounded')} mm"
+    )
     for pl in d["play"]:
-        lines.append(f"    part {pl['part']}: rotation {_f(pl['rotation_deg'], '.3g', 'unbounded')} deg, "
-                     f"translation {_f(pl['translation_mm'], '.3g', 'unbounded')} mm")
+        lines.append(
+            f"    part {pl['part']}: rotation {_f(pl['rotation_deg'], '.3g', 'unbounded')} deg, "
+            f"translation {_f(pl['translation_mm'], '.3g', 'unbounded')} mm"
+        )
     if not d["checks"]["agree"]:
         lines.append("  warning: the closed form and the equilibrium LP disagree on frictionless stability")
     lines.append(f"time: {d['timings']['total']:.3f} s")

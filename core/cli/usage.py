@@ -1,4 +1,5 @@
 """Usage errors are one line on stderr and exit 2 (argparse alone prints its usage block plus a line)."""
+
 from __future__ import annotations
 
 import argparse

@@ -16,6 +16,7 @@ to the closest pair of points; it is accepted when that pair is within `tol` wit
 (BRepExtrema_DistShapeShape did the same job but took about a second per pair of torus patches
 that share an edge.)
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -85,8 +86,14 @@ class _Probe:
         """S, S_u, S_v, S_uu, S_uv, S_vv of the surface at (u, v), as arrays (curved faces)."""
         props = BRepLProp_SLProps(self.adaptor, u, v, 2, 1e-12)
         vec = lambda g: np.array([g.X(), g.Y(), g.Z()])  # noqa: E731
-        return (vec(props.Value()), vec(props.D1U()), vec(props.D1V()), vec(props.D2U()), vec(props.DUV()),
-                vec(props.D2V()))
+        return (
+            vec(props.Value()),
+            vec(props.D1U()),
+            vec(props.D1V()),
+            vec(props.D2U()),
+            vec(props.DUV()),
+            vec(props.D2V()),
+        )
 
     def nodes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Mesh nodes of a curved face (mm), their (u, v) and the exact outward normals (NaN if undefined)."""
@@ -117,8 +124,11 @@ class _Probe:
                     pts.append((q.X(), q.Y(), q.Z()))
                     uvs.append((u, v))
                     nor.append(n)
-        self._nodes = (np.array(pts, dtype=float).reshape(-1, 3), np.array(uvs, dtype=float).reshape(-1, 2),
-                       np.array(nor, dtype=float).reshape(-1, 3))
+        self._nodes = (
+            np.array(pts, dtype=float).reshape(-1, 3),
+            np.array(uvs, dtype=float).reshape(-1, 2),
+            np.array(nor, dtype=float).reshape(-1, 3),
+        )
         return self._nodes
 
 
@@ -149,6 +159,7 @@ def _closest_pair(pa: _Probe, pb: _Probe, uv: np.ndarray, steps: int = 40):
         hess = np.array([[nb @ suu, nb @ suv], [nb @ suv, nb @ svv]])
         step = -np.linalg.lstsq(hess, grad, rcond=1e-9)[0]
         step = np.clip(step, -0.25 * span, 0.25 * span)
+
         # b's own curvature is missing from the Hessian (two touching cylinders: the step is twice
         # too long): take the minimum of a parabola through alpha = 0, 1/2, 1, then backtrack
         def at(alpha: float) -> tuple[float, float, float]:
@@ -188,8 +199,9 @@ def _enters(solid_b, p: np.ndarray, n_a: np.ndarray, d: float, step: float) -> b
     return BRepClass3d_SolidClassifier(solid_b, gp_Pnt(*x), 0.01 * step).State() == TopAbs_IN
 
 
-def _touch_point(pa: _Probe, pb: _Probe, box_b: np.ndarray, tol: float, solid_b=None,
-                 step: float = 0.0) -> tuple[np.ndarray, float] | None:
+def _touch_point(
+    pa: _Probe, pb: _Probe, box_b: np.ndarray, tol: float, solid_b=None, step: float = 0.0
+) -> tuple[np.ndarray, float] | None:
     """A point where curved face a and face b are within tol with opposite normals, else None.
 
     With solid_b given, a candidate point must also pass `_enters` (step mm beyond the gap)."""
@@ -227,9 +239,15 @@ def _touch_point(pa: _Probe, pb: _Probe, box_b: np.ndarray, tol: float, solid_b=
             continue
         p, q, na, nb = res
         d = float(np.linalg.norm(p - q))
-        if (d <= tol and na is not None and nb is not None and float(na @ nb) <= _OPPOSITE_COS
-                and pa.inside(p, tol) and pb.inside(q, tol)
-                and (solid_b is None or _enters(solid_b, p, na, d, step))):
+        if (
+            d <= tol
+            and na is not None
+            and nb is not None
+            and float(na @ nb) <= _OPPOSITE_COS
+            and pa.inside(p, tol)
+            and pb.inside(q, tol)
+            and (solid_b is None or _enters(solid_b, p, na, d, step))
+        ):
             return 0.5 * (p + q), d
     return None
 
@@ -283,7 +301,12 @@ def _radial(ad: BRepAdaptor_Surface, p: np.ndarray) -> tuple[np.ndarray, tuple] 
         q_perp = q - float(q @ d) * d
         if np.linalg.norm(q_perp) == 0.0:
             return None
-        return p - o - g.MajorRadius() * q_perp / np.linalg.norm(q_perp), ("torus", o, d, (g.MajorRadius(), g.MinorRadius()))
+        return p - o - g.MajorRadius() * q_perp / np.linalg.norm(q_perp), (
+            "torus",
+            o,
+            d,
+            (g.MajorRadius(), g.MinorRadius()),
+        )
     return None
 
 
@@ -407,8 +430,14 @@ def touching_curved_faces(table: FaceTable, tol: float) -> list[dict[str, Any]]:
             if hit is None:
                 continue
             fa, fb = (a, b) if table.part[a] < table.part[b] else (b, a)
-            out.append({
-                "part_i": int(table.part[fa]), "part_j": int(table.part[fb]),
-                "surface_i": surface_type_name(table.faces[fa]), "surface_j": surface_type_name(table.faces[fb]),
-                "location": hit[0].tolist(), "distance": hit[1]})
+            out.append(
+                {
+                    "part_i": int(table.part[fa]),
+                    "part_j": int(table.part[fb]),
+                    "surface_i": surface_type_name(table.faces[fa]),
+                    "surface_j": surface_type_name(table.faces[fb]),
+                    "location": hit[0].tolist(),
+                    "distance": hit[1],
+                }
+            )
     return out

@@ -3,6 +3,7 @@
 Plain data for the contact finders.  Everything is in model units (mm); normals are the
 outward normals of the face as oriented in its solid.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -109,8 +110,7 @@ def face_table(solids: list[TopoDS_Shape]) -> FaceTable:
         if pl is not None:
             planar[k] = True
             normal[k], origin[k] = pl
-    return FaceTable(faces, np.asarray(part, dtype=int), planar, normal, origin, boxes, center, length,
-                     list(solids))
+    return FaceTable(faces, np.asarray(part, dtype=int), planar, normal, origin, boxes, center, length, list(solids))
 
 
 def _edge_points(edge, angular: float, chord: float) -> np.ndarray:

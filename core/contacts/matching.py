@@ -6,6 +6,7 @@ fixed generic vector, offset from the model centre / length), keys are hashed in
 tolerance size, neighbouring occupied cells are merged into plane clusters, and inside a cluster
 only faces of opposite sides are compared (dense numpy tests: normals, separation, boxes).
 """
+
 from __future__ import annotations
 
 import itertools
@@ -19,7 +20,7 @@ _GENERIC = np.array([0.5377, 0.8339, 0.1257])
 _GENERIC = _GENERIC / np.linalg.norm(_GENERIC)
 _OFFSETS = np.array(list(itertools.product((-1, 0, 1), repeat=4)))
 # row codes must fit an int64: beyond this product of distinct values per column, rows are sorted
-_MAX_CODE = 2.0 ** 62
+_MAX_CODE = 2.0**62
 
 
 def _clusters(keys: np.ndarray, h: float) -> np.ndarray:
@@ -66,8 +67,7 @@ def _row_ids(rows: np.ndarray) -> np.ndarray:
     return np.unique(code, return_inverse=True)[1].reshape(-1)
 
 
-def candidate_face_pairs(table: FaceTable, angle: float, distance: float, gap: float,
-                         sliver: float) -> np.ndarray:
+def candidate_face_pairs(table: FaceTable, angle: float, distance: float, gap: float, sliver: float) -> np.ndarray:
     """(P, 2) face index pairs (f, g), different parts, f < g, that may touch over an area.
 
     angle (rad): normals this close to opposite; distance (mm): planes this close coincide;
@@ -102,7 +102,7 @@ def candidate_face_pairs(table: FaceTable, angle: float, distance: float, gap: f
             continue
         f, g = idx[plus], idx[minus]
         for chunk in range(0, len(f), 256):  # dense tests in chunks: |F+| x |F-| per plane
-            ff = f[chunk:chunk + 256]
+            ff = f[chunk : chunk + 256]
             pair = _dense_test(table, ff, g, angle, distance, gap, sliver)
             if len(pair):
                 found.append(pair)
@@ -113,13 +113,17 @@ def candidate_face_pairs(table: FaceTable, angle: float, distance: float, gap: f
     return np.unique(pairs, axis=0)
 
 
-def _dense_test(table: FaceTable, f: np.ndarray, g: np.ndarray, angle: float, distance: float, gap: float,
-                sliver: float) -> np.ndarray:
+def _dense_test(
+    table: FaceTable, f: np.ndarray, g: np.ndarray, angle: float, distance: float, gap: float, sliver: float
+) -> np.ndarray:
     nf, ng = table.normal[f][:, None, :], table.normal[g][None, :, :]
     ok = table.part[f][:, None] != table.part[g][None, :]
     ok &= np.linalg.norm(nf + ng, axis=2) <= 2.0 * np.sin(0.5 * angle) + 1e-15
-    sep = np.einsum("abk,abk->ab", np.broadcast_to(nf, (len(f), len(g), 3)),
-                    table.origin[g][None, :, :] - table.origin[f][:, None, :])
+    sep = np.einsum(
+        "abk,abk->ab",
+        np.broadcast_to(nf, (len(f), len(g), 3)),
+        table.origin[g][None, :, :] - table.origin[f][:, None, :],
+    )
     ok &= (sep >= -distance) & (sep <= gap + distance)
     if not ok.any():
         return np.zeros((0, 2), dtype=int)
@@ -130,6 +134,6 @@ def _dense_test(table: FaceTable, f: np.ndarray, g: np.ndarray, angle: float, di
     # an area overlap at least 2*sliver wide projects onto axis k with length >= 2*sliver*sqrt(1 - n_k^2)
     # (the faces' planes are up to gap + distance apart, which shifts their boxes by that times |n_k|)
     nk = np.abs(table.normal[ff])
-    need = 0.5 * sliver * np.sqrt(np.clip(1.0 - nk ** 2, 0.0, 1.0)) - (gap + distance) * nk - distance
+    need = 0.5 * sliver * np.sqrt(np.clip(1.0 - nk**2, 0.0, 1.0)) - (gap + distance) * nk - distance
     keep = np.all(ext > need, axis=1)
     return np.column_stack([ff[keep], gg[keep]])

@@ -1,4 +1,5 @@
 """Pairwise common volume of parts: parts of an assembly may touch but must not overlap."""
+
 from __future__ import annotations
 
 from typing import Any

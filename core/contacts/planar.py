@@ -11,6 +11,7 @@ equivalent to the whole region.
 Faces are matched by plane clusters and bounding boxes (core.contacts.matching), so the cost
 grows about linearly with the face count.
 """
+
 from __future__ import annotations
 
 import time
@@ -31,11 +32,11 @@ from core.kinematics.contact_set import PointContacts
 class ContactTolerances:
     """Tolerances used, all derived from the model length (bbox diagonal, mm)."""
 
-    length: float        # bbox diagonal of all parts (mm)
-    distance: float      # planes this close (mm) count as coincident
-    angle: float         # normals this close to opposite (rad) count as opposite
-    gap: float           # user clearance (mm): faces up to this far apart count
-    sliver: float        # overlap regions thinner than this (mm) are round-off, not contact
+    length: float  # bbox diagonal of all parts (mm)
+    distance: float  # planes this close (mm) count as coincident
+    angle: float  # normals this close to opposite (rad) count as opposite
+    gap: float  # user clearance (mm): faces up to this far apart count
+    sliver: float  # overlap regions thinner than this (mm) are round-off, not contact
 
     def to_dict(self) -> dict[str, float]:
         return dict(self.__dict__)
@@ -96,20 +97,40 @@ def _region_records(table: FaceTable, fr, reg) -> tuple[list[dict[str, Any]], Po
     records: list[dict[str, Any]] = []
     for r, (p, area, pts) in enumerate(zip(reg.pair.tolist(), reg.area.tolist(), reg.points)):
         f, g = int(fr.f[p]), int(fr.g[p])
-        records.append({"part_i": int(table.part[f]), "part_j": int(table.part[g]), "normal": fr.n_j[p].tolist(),
-                        "area": float(area), "points": pts.tolist(), "separation": float(fr.sep[p]),
-                        "faces": [int(local[f]), int(local[g])]})
+        records.append(
+            {
+                "part_i": int(table.part[f]),
+                "part_j": int(table.part[g]),
+                "normal": fr.n_j[p].tolist(),
+                "area": float(area),
+                "points": pts.tolist(),
+                "separation": float(fr.sep[p]),
+                "faces": [int(local[f]), int(local[g])],
+            }
+        )
     if not reg.points:
         return records, PointContacts(np.zeros((0, 3)), np.zeros((0, 3)), [], [], [])
     counts = np.array([len(x) for x in reg.points])
     p = np.repeat(reg.pair, counts)
-    contacts = PointContacts(np.vstack(reg.points), fr.n_j[p], table.part[fr.f[p]], table.part[fr.g[p]],
-                             np.repeat(np.arange(len(reg.points)), counts))
+    contacts = PointContacts(
+        np.vstack(reg.points),
+        fr.n_j[p],
+        table.part[fr.f[p]],
+        table.part[fr.g[p]],
+        np.repeat(np.arange(len(reg.points)), counts),
+    )
     return records, contacts
 
 
-def detect_contacts(solids, gap: float = 0.0, *, distance_rel: float = 1e-7, angle: float = 1e-7,
-                    sliver_rel: float = 1e-6, curved: bool = True) -> ContactDetection:
+def detect_contacts(
+    solids,
+    gap: float = 0.0,
+    *,
+    distance_rel: float = 1e-7,
+    angle: float = 1e-7,
+    sliver_rel: float = 1e-6,
+    curved: bool = True,
+) -> ContactDetection:
     """Planar point contacts between parts, and touching curved faces (reported, not used).
 
     solids: one solid per part (build123d Solid or OCP TopoDS_Shape), part index = list index.
@@ -140,6 +161,11 @@ def detect_contacts(solids, gap: float = 0.0, *, distance_rel: float = 1e-7, ang
     t3 = time.perf_counter()
     unsupported = touching_curved_faces(table, tol.distance + tol.gap) if curved else []
     t4 = time.perf_counter()
-    return ContactDetection(contacts, regions, unsupported, tol, len(table.faces),
-                            {"faces": t1 - t0, "match": t2 - t1, "overlap": t3 - t2, "curved": t4 - t3,
-                             "total": t4 - t0})
+    return ContactDetection(
+        contacts,
+        regions,
+        unsupported,
+        tol,
+        len(table.faces),
+        {"faces": t1 - t0, "match": t2 - t1, "overlap": t3 - t2, "curved": t4 - t3, "total": t4 - t0},
+    )

@@ -6,6 +6,7 @@ piece is cleaned by a morphological opening (erode then dilate by `sliver`, mitr
 corners come back exactly), which removes round-off slivers and spikes where edges of the two
 faces nearly coincide; its convex hull's vertices (collinear ones dropped) are the contact points.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -130,8 +131,12 @@ def overlap_regions(table: FaceTable, fr: PairFrames, sliver: float) -> Regions:
     parts, owner = shapely.get_parts(inter, return_index=True)
     keep = (shapely.get_type_id(parts) == _POLYGON) & (shapely.area(parts) > 0)
     parts, owner = parts[keep], owner[keep]
-    opened = shapely.buffer(shapely.buffer(parts, -sliver, join_style="mitre", mitre_limit=50.0),
-                            sliver, join_style="mitre", mitre_limit=50.0)
+    opened = shapely.buffer(
+        shapely.buffer(parts, -sliver, join_style="mitre", mitre_limit=50.0),
+        sliver,
+        join_style="mitre",
+        mitre_limit=50.0,
+    )
     pieces, idx = shapely.get_parts(opened, return_index=True)
     owner = owner[idx]
     keep = (shapely.get_type_id(pieces) == _POLYGON) & (shapely.area(pieces) > 0)
@@ -145,7 +150,6 @@ def overlap_regions(table: FaceTable, fr: PairFrames, sliver: float) -> Regions:
     last = np.r_[ring[1:] != ring[:-1], True]  # drop each ring's closing point
     xy, ring = _drop_collinear(xy[~last], ring[~last], 0.1 * sliver)
     p = owner[ring]
-    pts3 = (fr.origin[p] + 0.5 * fr.sep[p][:, None] * fr.n_f[p]
-            + xy[:, :1] * fr.u[p] + xy[:, 1:2] * fr.v[p])
+    pts3 = fr.origin[p] + 0.5 * fr.sep[p][:, None] * fr.n_f[p] + xy[:, :1] * fr.u[p] + xy[:, 1:2] * fr.v[p]
     split = np.flatnonzero(np.diff(ring)) + 1
     return Regions(owner, shapely.area(pieces), np.split(pts3, split))

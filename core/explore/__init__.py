@@ -7,6 +7,7 @@ Stages: candidates (core.explore.candidates) -> one task per candidate in a Dask
 core.design, export, picture) -> rows in DIR/results.parquet (table) as they arrive -> Pareto set over
 the objectives (ranking) -> DIR/pareto/ folders and DIR/contact_sheet.png (sheet).
 """
+
 from __future__ import annotations
 
 import sys

@@ -8,6 +8,7 @@ Each set is then combined with the seeds and teeth-per-pair counts (`max_faces` 
 first seed and count first.  Generation is deterministic for a given `rng_seed`, so a resumed run finds
 the same candidates; a candidate's id is a hash of its parameters (`candidate_id`).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -20,11 +21,11 @@ import numpy as np
 
 from core.errors import InputError
 
-NEIGHBOUR_DEG = 12.0     # tilt of a member axis in a neighbouring set (degrees)
-SPREAD_DRAWS = 64        # random draws per well-spread set; the best-spread one is kept
-MIN_SPREAD_DEG = 25.0    # a random set whose closest two directions are nearer than this is not used
-MIN_FACET_DEG = 8.0      # hull facets nearer coplanar than this leave the contact graph flexible (presets.py)
-ID_DECIMALS = 9          # directions are rounded to this many decimals before hashing
+NEIGHBOUR_DEG = 12.0  # tilt of a member axis in a neighbouring set (degrees)
+SPREAD_DRAWS = 64  # random draws per well-spread set; the best-spread one is kept
+MIN_SPREAD_DEG = 25.0  # a random set whose closest two directions are nearer than this is not used
+MIN_FACET_DEG = 8.0  # hull facets nearer coplanar than this leave the contact graph flexible (presets.py)
+ID_DECIMALS = 9  # directions are rounded to this many decimals before hashing
 
 
 @dataclass(frozen=True)
@@ -53,14 +54,22 @@ class Candidate:
 
     def params(self) -> dict[str, Any]:
         """The parameters that define the candidate (and its id): JSON-ready."""
-        return {"parts": self.parts,
-                "directions": [[round(float(x), ID_DECIMALS) + 0.0 for x in d] for d in self.directions],
-                "seed": int(self.seed), "max_faces": int(self.max_faces), **dict(self.options)}
+        return {
+            "parts": self.parts,
+            "directions": [[round(float(x), ID_DECIMALS) + 0.0 for x in d] for d in self.directions],
+            "seed": int(self.seed),
+            "max_faces": int(self.max_faces),
+            **dict(self.options),
+        }
 
     def design_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of core.design for this candidate (the shape aside)."""
-        return {"directions": [list(d) for d in self.directions], "seed": int(self.seed),
-                "max_faces": int(self.max_faces), **dict(self.options)}
+        return {
+            "directions": [list(d) for d in self.directions],
+            "seed": int(self.seed),
+            "max_faces": int(self.max_faces),
+            **dict(self.options),
+        }
 
 
 def candidate_id(params: dict[str, Any]) -> str:
@@ -146,8 +155,9 @@ def tilted(axes: np.ndarray, rng: np.random.Generator, degrees: float = NEIGHBOU
     return np.array(out)
 
 
-def direction_sets(k: int, rng: np.random.Generator, member_axes: np.ndarray | None = None
-                   ) -> Iterator[tuple[str, np.ndarray]]:
+def direction_sets(
+    k: int, rng: np.random.Generator, member_axes: np.ndarray | None = None
+) -> Iterator[tuple[str, np.ndarray]]:
     """Direction sets for k parts (module docstring order), endless: presets, member sets, then random ones."""
     if member_axes is not None:
         yield "members", _unit(np.asarray(member_axes, float))
@@ -167,9 +177,16 @@ def direction_sets(k: int, rng: np.random.Generator, member_axes: np.ndarray | N
         yield f"random {n}", random_spread(k, rng)
 
 
-def generate(parts: list[int], budget: int, *, seeds: list[int] | None = None,
-             max_faces: list[int] | None = None, options: dict[str, Any] | None = None,
-             member_axes: np.ndarray | None = None, rng_seed: int = 0) -> list[Candidate]:
+def generate(
+    parts: list[int],
+    budget: int,
+    *,
+    seeds: list[int] | None = None,
+    max_faces: list[int] | None = None,
+    options: dict[str, Any] | None = None,
+    member_axes: np.ndarray | None = None,
+    rng_seed: int = 0,
+) -> list[Candidate]:
     """The first `budget` distinct candidates over the part counts (round robin over K).
 
     Every direction set is tried with the first seed and teeth count before any set gets a second

@@ -5,6 +5,7 @@ with SIGINT ignored so that Ctrl-C reaches only the client, which then stops the
 scheduler reruns a task whose worker died once (`ALLOWED_FAILURES`); on the second death the candidate
 is recorded as failed.  A remote scheduler is checked with a short TCP connect before any work.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -17,8 +18,8 @@ from urllib.parse import urlparse
 
 from core.errors import InputError
 
-CONNECT_TIMEOUT = 3.0   # s, for the reachability check of --scheduler
-ALLOWED_FAILURES = 1    # worker deaths a task survives; the next one marks it failed (KilledWorker)
+CONNECT_TIMEOUT = 3.0  # s, for the reachability check of --scheduler
+ALLOWED_FAILURES = 1  # worker deaths a task survives; the next one marks it failed (KilledWorker)
 
 
 def check_scheduler(address: str) -> tuple[str, int]:
@@ -30,8 +31,10 @@ def check_scheduler(address: str) -> tuple[str, int]:
         with socket.create_connection((u.hostname, u.port), timeout=CONNECT_TIMEOUT):
             pass
     except OSError as exc:
-        raise InputError(f"--scheduler {address}: cannot connect ({exc.strerror or exc}); start it with "
-                         "`dask scheduler` or run without --scheduler") from None
+        raise InputError(
+            f"--scheduler {address}: cannot connect ({exc.strerror or exc}); start it with "
+            "`dask scheduler` or run without --scheduler"
+        ) from None
     return u.hostname, u.port
 
 
@@ -57,8 +60,9 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # the worker processes inherit "ignore"
     try:
         with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                   silence_logs=logging.ERROR)
+            cluster = LocalCluster(
+                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR
+            )
     finally:
         signal.signal(signal.SIGINT, previous)
     try:

@@ -5,6 +5,7 @@ None, never a guess: setups/cuttable need the cnc3 process; mu*/holds come from 
 section (up +Z unless `up` is given).
 Areas in mm^2, lengths in mm, shares as fractions of surface area, times in s.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -13,19 +14,19 @@ from typing import Any
 METRIC_TYPES: dict[str, str] = {
     "valid": "bool",
     "reason": "str",
-    "sliding_area": "float",      # mm^2, sum of the sliding contact regions of the final parts
-    "contact_area": "float",      # mm^2, all contact regions
-    "n_contacts": "int",          # point contacts classified by the verifier
-    "thin_ok": "bool",            # the realization's thickness check passed
-    "thin_parts": "int",          # parts with material thinner than tau
-    "min_thickness": "float",     # mm, thinnest sampled wall below tau (null: none thinner)
-    "thin_excess": "float",       # largest share of a part thinner than tau, over the input's share
-    "setups": "int",              # cnc3: setups over all parts
-    "max_setups": "int",          # cnc3: setups of the part that needs most
-    "cuttable": "bool",           # cnc3: the machining check passed
-    "mu_star": "float",           # stability: least friction coefficient that holds the design
-    "holds": "bool",              # stability: the design holds under gravity along -up
-    "design_time": "float",       # s, core.design's own total
+    "sliding_area": "float",  # mm^2, sum of the sliding contact regions of the final parts
+    "contact_area": "float",  # mm^2, all contact regions
+    "n_contacts": "int",  # point contacts classified by the verifier
+    "thin_ok": "bool",  # the realization's thickness check passed
+    "thin_parts": "int",  # parts with material thinner than tau
+    "min_thickness": "float",  # mm, thinnest sampled wall below tau (null: none thinner)
+    "thin_excess": "float",  # largest share of a part thinner than tau, over the input's share
+    "setups": "int",  # cnc3: setups over all parts
+    "max_setups": "int",  # cnc3: setups of the part that needs most
+    "cuttable": "bool",  # cnc3: the machining check passed
+    "mu_star": "float",  # stability: least friction coefficient that holds the design
+    "holds": "bool",  # stability: the design holds under gravity along -up
+    "design_time": "float",  # s, core.design's own total
 }
 
 
@@ -51,14 +52,20 @@ def _thin_metrics(record: dict) -> dict[str, Any]:
     th = _dig(record, "realization", "checks", "thickness")
     if isinstance(th, dict) and th.get("ran", True):
         # rays stop at tau, so a part's min_thickness exists only where it has material thinner than tau
-        mins = [p["min_thickness"] for p in th.get("parts") or [] if isinstance(p, dict)
-                and p.get("min_thickness") is not None]
-        out.update(thin_ok=th.get("ok"), thin_parts=len(th.get("thin_parts") or []),
-                   min_thickness=min(mins) if mins else None)
+        mins = [
+            p["min_thickness"]
+            for p in th.get("parts") or []
+            if isinstance(p, dict) and p.get("min_thickness") is not None
+        ]
+        out.update(
+            thin_ok=th.get("ok"), thin_parts=len(th.get("thin_parts") or []), min_thickness=min(mins) if mins else None
+        )
     # the thin-material rule (share above the input's), where the record has it
     thin = record.get("thin_material") or _dig(record, "realization", "checks", "thin_material")
     if isinstance(thin, dict):
-        excess = [p.get("excess") for p in thin.get("parts") or [] if isinstance(p, dict) and p.get("excess") is not None]
+        excess = [
+            p.get("excess") for p in thin.get("parts") or [] if isinstance(p, dict) and p.get("excess") is not None
+        ]
         if excess:
             out["thin_excess"] = max(float(e) for e in excess)
         if thin.get("ok") is not None:

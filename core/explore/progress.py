@@ -1,4 +1,5 @@
 """The progress line of an exploration on stderr: done / failed / running, and the best so far."""
+
 from __future__ import annotations
 
 import sys
@@ -22,9 +23,12 @@ class Progress:
         n = self.done + self.failed
         width = 24
         fill = int(width * n / self.total) if self.total else width
-        return (f"explore [{'#' * fill}{'.' * (width - fill)}] {n}/{self.total} done {self.done}, failed "
-                f"{self.failed}, running {self.running}" + (f", resumed {self.skipped}" if self.skipped else "")
-                + f" | best: {self.best} | {time.perf_counter() - self.t0:.0f} s")
+        return (
+            f"explore [{'#' * fill}{'.' * (width - fill)}] {n}/{self.total} done {self.done}, failed "
+            f"{self.failed}, running {self.running}"
+            + (f", resumed {self.skipped}" if self.skipped else "")
+            + f" | best: {self.best} | {time.perf_counter() - self.t0:.0f} s"
+        )
 
     def update(self, **state) -> None:
         for k, v in state.items():

@@ -3,6 +3,7 @@
 An objective is a metric column and a sense.  Only valid designs that have every objective's metric
 take part (a metric a run lacks, such as setups without the cnc3 process, leaves the row out).
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -100,7 +101,7 @@ UNITS = {"sliding_area": " mm2", "contact_area": " mm2", "time": " s", "min_thic
 
 
 def describe(row: dict[str, Any], objectives: list[str], sep: str = ", ") -> str:
-    """"sliding_area 1234 mm2, time 8.1 s" for a row."""
+    """ "sliding_area 1234 mm2, time 8.1 s" for a row."""
     parts = []
     for name in objectives:
         v = row.get(OBJECTIVES[name][0])

@@ -3,6 +3,7 @@
 The client only generates candidates, sends the shape once, writes results as they arrive and ranks
 them; every design (and its export and picture) runs in a worker (core.explore.task.run_candidate).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -25,9 +26,9 @@ from core.explore.progress import Progress
 from core.explore.table import PARQUET, ResultsTable, param_columns
 from core.explore.task import ShapePayload, run_candidate
 
-RETRIES = 2             # reruns of a task that raised (a worker that died is rerun by the scheduler)
+RETRIES = 2  # reruns of a task that raised (a worker that died is rerun by the scheduler)
 DESIGNS, PARETO, SHEET = "designs", "pareto", "contact_sheet.png"
-SHEET_SIZE = 8          # designs on the contact sheet
+SHEET_SIZE = 8  # designs on the contact sheet
 
 
 class ExploreInterrupted(KeyboardInterrupt):
@@ -61,15 +62,26 @@ class ExploreResult:
     interrupted: bool = False
 
     def to_dict(self) -> dict[str, Any]:
-        return {"out": str(self.out), "objectives": self.objectives, "candidates": len(self.rows),
-                "new": self.new, "skipped": self.skipped, "failed": self.failed,
-                "valid": sum(1 for r in self.rows if r.get("valid")), "interrupted": self.interrupted,
-                "table": str(self.out / PARQUET), "pareto": [{**r, "folder": f} for r, f in zip(self.pareto, self.folders)],
-                "contact_sheet": self.sheet, "wall_s": self.wall, "client_cpu_s": self.client_cpu,
-                "worker_cpu_s": self.worker_cpu}
+        return {
+            "out": str(self.out),
+            "objectives": self.objectives,
+            "candidates": len(self.rows),
+            "new": self.new,
+            "skipped": self.skipped,
+            "failed": self.failed,
+            "valid": sum(1 for r in self.rows if r.get("valid")),
+            "interrupted": self.interrupted,
+            "table": str(self.out / PARQUET),
+            "pareto": [{**r, "folder": f} for r, f in zip(self.pareto, self.folders)],
+            "contact_sheet": self.sheet,
+            "wall_s": self.wall,
+            "client_cpu_s": self.client_cpu,
+            "worker_cpu_s": self.worker_cpu,
+        }
 
 
 # ------------------------------------------------------------------------------------------ inputs
+
 
 def _check_int_list(name: str, values, low: int) -> list[int]:
     vals = [values] if isinstance(values, (int, np.integer)) and not isinstance(values, bool) else list(values)
@@ -127,8 +139,13 @@ def shape_payload(shape, units: str = "mm", mesh_faces: int | None = 5000) -> Sh
     solid, info = load_shape(shape, units=units, max_faces=mesh_faces)
     if info["kind"] == "mesh":
         data = Path(info["source"]).read_bytes()
-        return ShapePayload("mesh", data, _digest(data, units.encode(), str(mesh_faces).encode()),
-                            Path(info["source"]).suffix.lower(), units)
+        return ShapePayload(
+            "mesh",
+            data,
+            _digest(data, units.encode(), str(mesh_faces).encode()),
+            Path(info["source"]).suffix.lower(),
+            units,
+        )
     with tempfile.TemporaryDirectory(prefix="coordasm-explore-") as tmp:
         p = Path(tmp) / "shape.brep"
         bd.export_brep(solid, str(p))
@@ -151,14 +168,17 @@ def _members(items, tool_radius: float | None) -> tuple[Any, np.ndarray, dict[st
     joint = joint_from_members(members_of(list(items)))
     if tool_radius is not None:
         check_tool_fits(joint, float(tool_radius))
-    opts: dict[str, Any] = {"labels": list(joint.labels),
-                            "colors": [list(c) if c is not None else None for c in joint.colors]}
+    opts: dict[str, Any] = {
+        "labels": list(joint.labels),
+        "colors": [list(c) if c is not None else None for c in joint.colors],
+    }
     if joint.node is not None:
         opts["sphere"] = [float(x) for x in joint.node]
     return joint.shape, np.asarray(joint.directions, float), opts
 
 
 # ---------------------------------------------------------------------------------------- outputs
+
 
 def _write_folder(target: Path, files: dict[str, bytes]) -> None:
     """Write files into target atomically (temp folder, then rename)."""
@@ -183,7 +203,9 @@ def _row(c: Candidate, digest: str, res: dict[str, Any] | None, error: str | Non
     return row
 
 
-def _write_pareto(out: Path, rows: list[dict[str, Any]], objectives: list[str]) -> tuple[list[dict], list[str], str | None]:
+def _write_pareto(
+    out: Path, rows: list[dict[str, Any]], objectives: list[str]
+) -> tuple[list[dict], list[str], str | None]:
     """DIR/pareto/NN-ID/ design folders of the Pareto set, and DIR/contact_sheet.png of the best designs
     (the Pareto set, then the next fronts)."""
     from core.explore.sheet import contact_sheet
@@ -210,19 +232,31 @@ def _write_pareto(out: Path, rows: list[dict[str, Any]], objectives: list[str]) 
 
 # -------------------------------------------------------------------------------------------- run
 
+
 def _running(client, keys: set[str]) -> int:
     return sum(1 for ks in client.processing().values() for k in ks if k in keys)
 
 
-def _run_tasks(client, payload: ShapePayload, todo: list[Candidate], table: ResultsTable, out: Path,
-               progress: Progress, objectives: list[str]) -> tuple[int, float, bool]:
+def _run_tasks(
+    client,
+    payload: ShapePayload,
+    todo: list[Candidate],
+    table: ResultsTable,
+    out: Path,
+    progress: Progress,
+    objectives: list[str],
+) -> tuple[int, float, bool]:
     """Submit every candidate, record each result as it arrives.  Returns (failed, worker CPU s, interrupted)."""
     from distributed import as_completed
 
     shared = client.scatter(payload, broadcast=True, hash=False)  # the shape travels once per worker
     tag = uuid.uuid4().hex[:8]  # keys unique per run: a resumed run never meets an old run's tasks
-    futures = {client.submit(run_candidate, shared, c.design_kwargs(), key=f"coordasm-explore-{c.id}-{tag}",
-                             retries=RETRIES, pure=False): c for c in todo}
+    futures = {
+        client.submit(
+            run_candidate, shared, c.design_kwargs(), key=f"coordasm-explore-{c.id}-{tag}", retries=RETRIES, pure=False
+        ): c
+        for c in todo
+    }
     keys = {f.key for f in futures}
     done = failed = 0
     cpu = 0.0
@@ -246,19 +280,42 @@ def _run_tasks(client, payload: ShapePayload, todo: list[Candidate], table: Resu
                 table.add(_row(c, payload.digest, None, f"{type(exc).__name__}: {exc}"))
             fut.release()
             b = ranking.best(table.rows, objectives)
-            progress.update(done=done, failed=failed, running=_running(client, keys),
-                            best="-" if b is None else f"{b['id'][:8]} ({ranking.describe(b, objectives)})")
+            progress.update(
+                done=done,
+                failed=failed,
+                running=_running(client, keys),
+                best="-" if b is None else f"{b['id'][:8]} ({ranking.describe(b, objectives)})",
+            )
     except KeyboardInterrupt:
         client.cancel(list(futures))
         return failed, cpu, True
     return failed, cpu, False
 
 
-def explore(shape=None, members=None, *, parts=None, out, budget: int = 20, objectives=None, process: str | None = None,
-            tool_radius: float | None = None, up=None, friction: float | None = None, clearance: float = 0.0, seeds=(0, 1), teeth=(3, 4),
-            workers: int | None = None, scheduler: str | None = None, client=None, resume: bool = False,
-            rng_seed: int = 0, units: str = "mm", mesh_faces: int | None = 5000, progress: bool = True
-            ) -> ExploreResult:
+def explore(
+    shape=None,
+    members=None,
+    *,
+    parts=None,
+    out,
+    budget: int = 20,
+    objectives=None,
+    process: str | None = None,
+    tool_radius: float | None = None,
+    up=None,
+    friction: float | None = None,
+    clearance: float = 0.0,
+    seeds=(0, 1),
+    teeth=(3, 4),
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client=None,
+    resume: bool = False,
+    rng_seed: int = 0,
+    units: str = "mm",
+    mesh_faces: int | None = 5000,
+    progress: bool = True,
+) -> ExploreResult:
     """Explore the designs of `shape` (or of `members`, 2-6 solids that meet): run `budget` complete designs
     on Dask and rank them.
 
@@ -308,8 +365,9 @@ def explore(shape=None, members=None, *, parts=None, out, budget: int = 20, obje
         opts["mesh_faces"] = mesh_faces
     objs = ranking.parse_objectives(objectives, opts)
     payload = shape_payload(shape, units=units, mesh_faces=mesh_faces)
-    cands = generate(ks, int(budget), seeds=seeds_l, max_faces=teeth_l, options=opts, member_axes=axes,
-                     rng_seed=rng_seed)
+    cands = generate(
+        ks, int(budget), seeds=seeds_l, max_faces=teeth_l, options=opts, member_axes=axes, rng_seed=rng_seed
+    )
     table = ResultsTable(out)
     if resume:
         table.load(payload.digest)
@@ -333,9 +391,17 @@ def explore(shape=None, members=None, *, parts=None, out, budget: int = 20, obje
     else:
         table.write()
     bar.close()
-    result = ExploreResult(out=out, objectives=objs, rows=[r for r in table.rows if r["id"] in wanted],
-                           new=len(table.rows) - len(table_before), skipped=len(done_ids),
-                           failed=failed, client_cpu=ccpu, worker_cpu=wcpu, interrupted=interrupted)
+    result = ExploreResult(
+        out=out,
+        objectives=objs,
+        rows=[r for r in table.rows if r["id"] in wanted],
+        new=len(table.rows) - len(table_before),
+        skipped=len(done_ids),
+        failed=failed,
+        client_cpu=ccpu,
+        worker_cpu=wcpu,
+        interrupted=interrupted,
+    )
     if interrupted:
         result.wall = time.perf_counter() - t0
         raise ExploreInterrupted(result)

@@ -1,4 +1,5 @@
 """The contact sheet: the best designs' exploded views in a grid, each captioned with its metrics."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,7 +8,7 @@ from typing import Any
 from core.explore.ranking import describe
 
 COLUMNS = 4
-CAPTION_PX = 84   # caption height under each picture
+CAPTION_PX = 84  # caption height under each picture
 FONT_PX = 15
 
 
@@ -16,9 +17,11 @@ def _caption(row: dict[str, Any], rank: int, front: int, objectives: list[str]) 
         return "-" if v is None else (f"{v:.4g}" if isinstance(v, float) else str(v))
 
     where = "Pareto set" if front == 1 else f"front {front}"
-    lines = [f"#{rank} {row['id'][:8]} ({where})  K={row['parts']}  seed {row['seed']}  teeth {row['max_faces']}",
-             f"{row['source']}",
-             describe(row, objectives, sep="  ")]
+    lines = [
+        f"#{rank} {row['id'][:8]} ({where})  K={row['parts']}  seed {row['seed']}  teeth {row['max_faces']}",
+        f"{row['source']}",
+        describe(row, objectives, sep="  "),
+    ]
     extra = [(k, row.get(k)) for k in ("thin_parts", "setups", "mu_star") if row.get(k) is not None]
     if extra:
         lines.append("  ".join(f"{k} {fmt(v)}" for k, v in extra))
@@ -38,8 +41,12 @@ def contact_sheet(pictures: list[tuple[dict[str, Any], int, Path]], objectives: 
     sheet = Image.new("RGB", (cols * w, title_px + rows * (h + CAPTION_PX)), "white")
     draw = ImageDraw.Draw(sheet)
     font = ImageFont.load_default(size=FONT_PX)
-    draw.text((10, 8), f"best {len(images)} designs by {', '.join(objectives)}",
-              fill="black", font=ImageFont.load_default(size=20))
+    draw.text(
+        (10, 8),
+        f"best {len(images)} designs by {', '.join(objectives)}",
+        fill="black",
+        font=ImageFont.load_default(size=20),
+    )
     for n, ((row, front, _), im) in enumerate(zip(pictures, images)):
         x, y = (n % cols) * w, title_px + (n // cols) * (h + CAPTION_PX)
         sheet.paste(im, (x, y))

@@ -4,6 +4,7 @@ Every write makes new files next to the old ones and moves them in with os.repla
 run killed mid-write) only ever sees a complete table.  Columns: the candidate's parameters, then the
 metrics (core.explore.metrics.METRIC_TYPES), then how the run went.
 """
+
 from __future__ import annotations
 
 import json
@@ -15,16 +16,22 @@ from core.errors import InputError
 from core.explore.metrics import METRIC_TYPES
 
 PARAM_TYPES: dict[str, str] = {
-    "id": "str", "parts": "int", "source": "str", "directions": "str", "seed": "int", "max_faces": "int",
-    "options": "str", "shape_digest": "str",
+    "id": "str",
+    "parts": "int",
+    "source": "str",
+    "directions": "str",
+    "seed": "int",
+    "max_faces": "int",
+    "options": "str",
+    "shape_digest": "str",
 }
 RUN_TYPES: dict[str, str] = {
-    "status": "str",        # "done" (a finished design, valid or not) or "failed" (crashed; see error)
+    "status": "str",  # "done" (a finished design, valid or not) or "failed" (crashed; see error)
     "error": "str",
-    "time": "float",        # s, wall time of the task in its worker
-    "cpu": "float",         # s, CPU time of the task in its worker
-    "worker": "str",        # host:pid of the worker that ran it
-    "folder": "str",        # the design folder (valid designs), relative to DIR
+    "time": "float",  # s, wall time of the task in its worker
+    "cpu": "float",  # s, CPU time of the task in its worker
+    "worker": "str",  # host:pid of the worker that ran it
+    "folder": "str",  # the design folder (valid designs), relative to DIR
 }
 COLUMNS: dict[str, str] = {**PARAM_TYPES, **METRIC_TYPES, **RUN_TYPES}
 PARQUET, CSV = "results.parquet", "results.csv"
@@ -39,10 +46,16 @@ def _schema():
 
 def param_columns(candidate, shape_digest: str) -> dict[str, Any]:
     """The parameter columns of a candidate (core.explore.candidates.Candidate)."""
-    return {"id": candidate.id, "parts": candidate.parts, "source": candidate.source,
-            "directions": json.dumps(candidate.params()["directions"]), "seed": candidate.seed,
-            "max_faces": candidate.max_faces, "options": json.dumps(dict(candidate.options), sort_keys=True),
-            "shape_digest": shape_digest}
+    return {
+        "id": candidate.id,
+        "parts": candidate.parts,
+        "source": candidate.source,
+        "directions": json.dumps(candidate.params()["directions"]),
+        "seed": candidate.seed,
+        "max_faces": candidate.max_faces,
+        "options": json.dumps(dict(candidate.options), sort_keys=True),
+        "shape_digest": shape_digest,
+    }
 
 
 class ResultsTable:

@@ -5,6 +5,7 @@ worker process (`_SHAPES` cache).  A design that fails (no valid candidate, or i
 refuses for these directions) is a finished row with valid False and its reason; any other exception
 propagates, so that Dask retries the task and the client records the error when the retries are spent.
 """
+
 from __future__ import annotations
 
 import os
@@ -96,5 +97,11 @@ def run_candidate(payload: ShapePayload, design_kwargs: dict[str, Any], export: 
             png = Path(tmp) / "exploded.png"
             render_exploded(result.parts, result.directions, png, width=PICTURE_SIZE[0], height=PICTURE_SIZE[1])
             picture = png.read_bytes()
-    return {"metrics": metrics, "time": time.perf_counter() - t0, "cpu": time.process_time() - c0,
-            "worker": f"{socket.gethostname()}:{os.getpid()}", "files": files, "picture": picture}
+    return {
+        "metrics": metrics,
+        "time": time.perf_counter() - t0,
+        "cpu": time.process_time() - c0,
+        "worker": f"{socket.gethostname()}:{os.getpid()}",
+        "files": files,
+        "picture": picture,
+    }

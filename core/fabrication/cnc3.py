@@ -6,6 +6,7 @@ B-rep part, the input shape (to tell cut faces from the input's own surface) and
 shares no code with the design stages.  Rules and tolerances: docs/design.md, "cnc3: the
 cuttability rules".  Face and setup indices are 0-based (faces() order, setup list order).
 """
+
 from __future__ import annotations
 
 import itertools
@@ -113,14 +114,23 @@ def _judge_faces(geo: PartGeometry, setups: list[np.ndarray]) -> list[FaceCut]:
             note = next((c.note for c in classes if "concave" in c.note), classes[0].note)
             out.append(FaceCut(i, "uncuttable", None, g.area, False, note))
             continue
-        good = next((s for s, c in enumerate(classes) if c.kind is not None and geo.blocked_at(i, setups[s]) is None),
-                    None)
+        good = next(
+            (s for s, c in enumerate(classes) if c.kind is not None and geo.blocked_at(i, setups[s]) is None), None
+        )
         if good is not None:
             out.append(FaceCut(i, classes[good].kind, good, g.area, True))
         else:
             p = geo.blocked_at(i, setups[first_class])
-            out.append(FaceCut(i, classes[first_class].kind, first_class, g.area, False,
-                               f"the tool from {_fmt(setups[first_class])} is blocked above {_fmt(p)}"))
+            out.append(
+                FaceCut(
+                    i,
+                    classes[first_class].kind,
+                    first_class,
+                    g.area,
+                    False,
+                    f"the tool from {_fmt(setups[first_class])} is blocked above {_fmt(p)}",
+                )
+            )
     return out
 
 
@@ -132,9 +142,14 @@ def _small_rounds(geo: PartGeometry, setups: list[np.ndarray]) -> list[dict]:
         if not (g.is_cut and g.surface != "plane" and g.concave_radius < geo.tool_radius - geo.tol):
             continue
         n = g.samples.normals
-        s = next((s for s, d in enumerate(setups)
-                  if (abs(g.axis @ d) >= COS_TOL if g.surface == "cylinder" else np.all(np.abs(n @ d) <= SIN_TOL))),
-                 None)
+        s = next(
+            (
+                s
+                for s, d in enumerate(setups)
+                if (abs(g.axis @ d) >= COS_TOL if g.surface == "cylinder" else np.all(np.abs(n @ d) <= SIN_TOL))
+            ),
+            None,
+        )
         if s is not None:
             out.append({"face": i, "radius": g.concave_radius, "setup": s, "point": g.samples.points[0].tolist()})
     return out
@@ -149,20 +164,27 @@ def _problems(faces: list[FaceCut], res: PartCuttability, setups: list[np.ndarra
         elif not f.reachable:
             lines.append(f"face {f.index} ({f.area:.4g} mm^2), a {f.kind} of setup {_fmt(setups[f.setup])}: {f.note}")
     for c in res.sharp_corners:
-        lines.append(f"sharp inside corner from {_fmt(c['p0'])} to {_fmt(c['p1'])} (faces {c['faces'][0]} and "
-                     f"{c['faces'][1]}) along setup {_fmt(setups[c['setup']])}: make it a round of radius >= {R:.4g} mm")
+        lines.append(
+            f"sharp inside corner from {_fmt(c['p0'])} to {_fmt(c['p1'])} (faces {c['faces'][0]} and "
+            f"{c['faces'][1]}) along setup {_fmt(setups[c['setup']])}: make it a round of radius >= {R:.4g} mm"
+        )
     for s in res.narrow_slots:
-        lines.append(f"slot between faces {s['faces'][0]} and {s['faces'][1]} is {s['width']:.4g} mm wide near "
-                     f"{_fmt(s['point'])}; a tool of radius {R:.4g} mm with clearance {C:.4g} mm needs "
-                     f">= {2 * R + C:.4g} mm")
+        lines.append(
+            f"slot between faces {s['faces'][0]} and {s['faces'][1]} is {s['width']:.4g} mm wide near "
+            f"{_fmt(s['point'])}; a tool of radius {R:.4g} mm with clearance {C:.4g} mm needs "
+            f">= {2 * R + C:.4g} mm"
+        )
     for t in res.thin_teeth:
-        lines.append(f"tooth between faces {t['faces'][0]} and {t['faces'][1]} is {t['width']:.4g} mm thick near "
-                     f"{_fmt(t['point'])}; it must be >= 2R = {2 * R:.4g} mm")
+        lines.append(
+            f"tooth between faces {t['faces'][0]} and {t['faces'][1]} is {t['width']:.4g} mm thick near "
+            f"{_fmt(t['point'])}; it must be >= 2R = {2 * R:.4g} mm"
+        )
     return lines
 
 
-def check_part(part, input_shape, setups, tool_radius: float, clearance: float = 0.0, *,
-               tol: float | None = None) -> PartCuttability:
+def check_part(
+    part, input_shape, setups, tool_radius: float, clearance: float = 0.0, *, tol: float | None = None
+) -> PartCuttability:
     """Judge one part: every cut face cuttable in one of `setups` (floor, wall or round, and
     reachable from +d), no sharp inside corner along a setup axis, no slot narrower than
     2 tool_radius + clearance, no tooth thinner than 2 tool_radius, no concave round below
@@ -179,12 +201,20 @@ def check_part(part, input_shape, setups, tool_radius: float, clearance: float =
             per_setup[f.setup] += f.area
     slots, teeth = slots_and_teeth(geo, units, clearance)
     res = PartCuttability(
-        ok=False, setups=[u.tolist() for u in units], tool_radius=float(tool_radius), clearance=float(clearance),
-        cut_area=sum(f.area for f in faces if f.kind != "input"), cut_area_per_setup=per_setup,
+        ok=False,
+        setups=[u.tolist() for u in units],
+        tool_radius=float(tool_radius),
+        clearance=float(clearance),
+        cut_area=sum(f.area for f in faces if f.kind != "input"),
+        cut_area_per_setup=per_setup,
         uncuttable_area=sum(f.area for f in faces if f.kind == "uncuttable"),
         unreachable_area=sum(f.area for f in faces if f.kind not in ("input", "uncuttable") and not f.reachable),
-        sharp_corners=sharp_corners(geo, units), narrow_slots=slots, thin_teeth=teeth,
-        small_rounds=_small_rounds(geo, units), faces=faces)
+        sharp_corners=sharp_corners(geo, units),
+        narrow_slots=slots,
+        thin_teeth=teeth,
+        small_rounds=_small_rounds(geo, units),
+        faces=faces,
+    )
     res.problems = _problems(faces, res, units)
     res.ok = not res.problems
     return res
@@ -240,8 +270,14 @@ def propose_setups(part, input_shape, tool_radius: float, max_setups: int = 3) -
     for n in range(1, len(chosen)):
         if math.comb(len(cands), n) > EXACT_COVER_LIMIT:
             break
-        best = next((c for c in itertools.combinations(range(len(cands)), n)
-                     if frozenset().union(*(covers[k] for k in c)) >= done), None)
+        best = next(
+            (
+                c
+                for c in itertools.combinations(range(len(cands)), n)
+                if frozenset().union(*(covers[k] for k in c)) >= done
+            ),
+            None,
+        )
         if best is not None:
             chosen = list(best)
             break

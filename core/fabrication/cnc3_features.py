@@ -3,6 +3,7 @@ narrower than 2R + C and teeth thinner than 2R (lengths in mm; see docs/design.m
 cuttability rules").  Setups are unit tool axes; indices are 0-based into the part's faces() and
 the setup list.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -89,8 +90,13 @@ def sharp_corners(geo: PartGeometry, setups: list[np.ndarray]) -> list[dict]:
         if np.linalg.norm(p1 - p0) <= geo.tol:
             continue
         tan = (p1 - p0) / np.linalg.norm(p1 - p0)
-        along = [s for s, d in enumerate(setups) if abs(tan @ d) >= COS_TOL
-                 and geo.face_class(a, d).kind in ("wall", "round") and geo.face_class(b, d).kind in ("wall", "round")]
+        along = [
+            s
+            for s, d in enumerate(setups)
+            if abs(tan @ d) >= COS_TOL
+            and geo.face_class(a, d).kind in ("wall", "round")
+            and geo.face_class(b, d).kind in ("wall", "round")
+        ]
         if not along:
             continue
         tm = 0.5 * (t0 + t1)
@@ -101,8 +107,7 @@ def sharp_corners(geo: PartGeometry, setups: list[np.ndarray]) -> list[dict]:
         if not _is_concave(geo, pm, na, nb) or _floor_against_wall(geo, a, b, setups):
             continue
         ang = float(np.degrees(np.arccos(np.clip(na @ nb, -1.0, 1.0))))
-        out.append({"faces": [a, b], "p0": p0.tolist(), "p1": p1.tolist(), "setup": along[0],
-                    "turn_deg": ang})
+        out.append({"faces": [a, b], "p0": p0.tolist(), "p1": p1.tolist(), "setup": along[0], "turn_deg": ang})
     return out
 
 
@@ -144,8 +149,13 @@ def slots_and_teeth(geo: PartGeometry, setups: list[np.ndarray], clearance: floa
     for x in np.nonzero(cut)[0]:
         i = int(planes[x])
         sep = (origin - origin[x]) @ normal[x]  # > 0: j is in front of i (facing)
-        near = ((normal @ normal[x] <= -COS_TOL) & (np.abs(sep) > tol) & (sep < 2 * R + clearance - tol)
-                & (-sep < 2 * R - tol) & ((np.arange(len(planes)) > x) | ~cut))
+        near = (
+            (normal @ normal[x] <= -COS_TOL)
+            & (np.abs(sep) > tol)
+            & (sep < 2 * R + clearance - tol)
+            & (-sep < 2 * R - tol)
+            & ((np.arange(len(planes)) > x) | ~cut)
+        )
         s = _wall_setup(geo, i, setups) if near.any() else None
         if s is None:
             continue

@@ -10,6 +10,7 @@ setups.  Its *mate*: a convex cylinder face of another part on the same axis lin
 radius r - C (within tol).  A round with no part within C + tol of its axis line faces empty
 space or the input's own surface: nothing must fit it, so it needs no mate.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
@@ -54,18 +55,27 @@ def survey_corners(parts, input_shape, setups_per_part, tool_radius: float, clea
         res = check_part(parts[i], input_shape, setups, tool_radius, clearance)
         out.sharp += [{"part": i + 1, **c} for c in res.sharp_corners]
         for k, g in enumerate(geo.faces):
-            if not (g.is_cut and g.surface == "cylinder" and g.concave
-                    and any(abs(g.axis @ d) >= COS_TOL for d in units)):
+            if not (
+                g.is_cut and g.surface == "cylinder" and g.concave and any(abs(g.axis @ d) >= COS_TOL for d in units)
+            ):
                 continue
             out.rounds += 1
             mate = None
             for j, other in enumerate(geos):
                 if j == i:
                     continue
-                mate = next((m for m, h in enumerate(other.faces)
-                             if h.surface == "cylinder" and not h.concave and abs(h.axis @ g.axis) >= COS_TOL
-                             and _line_distance(h.origin, g.origin, g.axis) <= 10 * tol
-                             and abs(h.radius - (g.radius - clearance)) <= 10 * tol), None)
+                mate = next(
+                    (
+                        m
+                        for m, h in enumerate(other.faces)
+                        if h.surface == "cylinder"
+                        and not h.concave
+                        and abs(h.axis @ g.axis) >= COS_TOL
+                        and _line_distance(h.origin, g.origin, g.axis) <= 10 * tol
+                        and abs(h.radius - (g.radius - clearance)) <= 10 * tol
+                    ),
+                    None,
+                )
                 if mate is not None:
                     break
             if mate is not None:
@@ -76,11 +86,22 @@ def survey_corners(parts, input_shape, setups_per_part, tool_radius: float, clea
             p = g.samples.points
             heights = (p - g.origin) @ g.axis
             probes_on_axis = g.origin + heights[:, None] * g.axis
-            touched = [j + 1 for j, other in enumerate(geos) if j != i
-                       and any(is_inside(other.part.wrapped, q, 0.1 * tol) for q in probes_on_axis)]
+            touched = [
+                j + 1
+                for j, other in enumerate(geos)
+                if j != i and any(is_inside(other.part.wrapped, q, 0.1 * tol) for q in probes_on_axis)
+            ]
             if touched:
-                out.unmated.append({"part": i + 1, "face": k, "radius": g.radius, "axis": g.axis.tolist(),
-                                    "point": p[0].tolist(), "neighbours": touched})
+                out.unmated.append(
+                    {
+                        "part": i + 1,
+                        "face": k,
+                        "radius": g.radius,
+                        "axis": g.axis.tolist(),
+                        "point": p[0].tolist(),
+                        "neighbours": touched,
+                    }
+                )
             else:
                 out.free += 1
     return out

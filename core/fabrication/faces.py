@@ -5,6 +5,7 @@ Computed from the classified contact regions of a `core.verify` report (report.e
 each region is one planar overlap of two parts' faces with its area, its convex-hull vertices and
 the class of its worst point (sliding / separating / blocking) under the found or requested motion.
 """
+
 from __future__ import annotations
 
 import math
@@ -84,9 +85,18 @@ def interface_metrics(report) -> list[dict[str, Any]]:
     pairs: dict[tuple[int, int], dict[str, Any]] = {}
     for r in extra["regions"]:
         key = (int(r["part_i"]), int(r["part_j"]))
-        m = pairs.setdefault(key, {"parts": list(key), "area": 0.0, **{f"{c}_area": 0.0 for c in CLASSES},
-                                   "classified": True, "regions": 0, "min_section_width": math.inf,
-                                   "min_section_area": math.inf})
+        m = pairs.setdefault(
+            key,
+            {
+                "parts": list(key),
+                "area": 0.0,
+                **{f"{c}_area": 0.0 for c in CLASSES},
+                "classified": True,
+                "regions": 0,
+                "min_section_width": math.inf,
+                "min_section_area": math.inf,
+            },
+        )
         area = float(r["area"])
         m["area"] += area
         m["regions"] += 1

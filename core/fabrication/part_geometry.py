@@ -9,6 +9,7 @@ classes (see docs/design.md, "cnc3: the cuttability rules"):
 Concave curvature tighter than R (a round of radius < R, a curved wall bending the same way) is
 no class at all: a flat end mill of radius R cannot make it.
 """
+
 from __future__ import annotations
 
 import math
@@ -26,11 +27,11 @@ from core.errors import InputError
 from core.fabrication import probes
 from core.geometry.topology import raw_faces
 
-ANGLE_TOL = 1e-4   # rad: a floor's normal, a wall's normals, a round's axis are this close to d (or to 90 deg)
+ANGLE_TOL = 1e-4  # rad: a floor's normal, a wall's normals, a round's axis are this close to d (or to 90 deg)
 SIN_TOL = math.sin(ANGLE_TOL)
 COS_TOL = math.cos(ANGLE_TOL)
 LENGTH_TOL_REL = 1e-6  # of the input's bbox diagonal: on the input's surface, and the slack of every length rule
-CUT_TEST_SAMPLES = 7   # interior samples per face tested against the input's surface
+CUT_TEST_SAMPLES = 7  # interior samples per face tested against the input's surface
 
 
 def as_shape(shape, what: str) -> bd.Shape:
@@ -87,10 +88,10 @@ class PartGeometry:
 
     part: bd.Shape
     tool_radius: float
-    length: float                       # the input's bbox diagonal (mm): the scale of every tolerance
-    tol: float                          # mm: on-surface distance and slack of the length rules
+    length: float  # the input's bbox diagonal (mm): the scale of every tolerance
+    tol: float  # mm: on-surface distance and slack of the length rules
     faces: list[FaceGeometry]
-    caster: probes.RayCaster            # over the part's faces, hits by face index
+    caster: probes.RayCaster  # over the part's faces, hits by face index
     _reach: dict = field(default_factory=dict)
 
     @property
@@ -110,8 +111,11 @@ class PartGeometry:
                 return FaceClass("floor")
             if abs(c) <= SIN_TOL:
                 return FaceClass("wall")
-            return FaceClass(None, f"plane at {math.degrees(math.acos(max(-1.0, min(1.0, c)))):.2f} deg "
-                                   "to the tool axis (neither floor nor wall)")
+            return FaceClass(
+                None,
+                f"plane at {math.degrees(math.acos(max(-1.0, min(1.0, c)))):.2f} deg "
+                "to the tool axis (neither floor nor wall)",
+            )
         if g.surface == "cylinder" and abs(float(g.axis @ d)) >= COS_TOL:
             if g.concave and g.radius < R - self.tol:
                 return FaceClass(None, f"concave round of radius {g.radius:.4g} mm < tool radius {R:.4g} mm")
@@ -119,8 +123,9 @@ class PartGeometry:
         n = g.samples.normals
         if len(n) and np.all(np.abs(n @ d) <= SIN_TOL):
             if g.concave_radius < R - self.tol:
-                return FaceClass(None, f"curved wall with a concave radius of {g.concave_radius:.4g} mm "
-                                       f"< tool radius {R:.4g} mm")
+                return FaceClass(
+                    None, f"curved wall with a concave radius of {g.concave_radius:.4g} mm < tool radius {R:.4g} mm"
+                )
             return FaceClass("wall")
         return FaceClass(None, f"{g.surface} surface whose normals are not all perpendicular to the tool axis")
 
@@ -131,8 +136,9 @@ class PartGeometry:
         if key not in self._reach:
             g = self.faces[i]
             origins = g.samples.points + self.ray_offset * g.samples.normals
-            self._reach[key] = next((p for p, hit in zip(g.samples.points, self.caster.hits(origins, d))
-                                     if hit is not None), None)
+            self._reach[key] = next(
+                (p for p, hit in zip(g.samples.points, self.caster.hits(origins, d)) if hit is not None), None
+            )
         return self._reach[key]
 
     def cuttable(self, i: int, d: np.ndarray) -> bool:

@@ -7,6 +7,7 @@
 * is_inside:        point-in-solid classification (BRepClass3d).
 None of them knows about parts, cuts or tools: the rules live in core.fabrication.cnc3.
 """
+
 from __future__ import annotations
 
 import math
@@ -103,8 +104,9 @@ def _uv_triangles(face: TopoDS_Face) -> tuple[np.ndarray, np.ndarray, np.ndarray
         return None
     trsf = loc.Transformation()
     uv = np.array([(q.X(), q.Y()) for q in (tri.UVNode(i) for i in range(1, tri.NbNodes() + 1))])
-    xyz = np.array([(q.X(), q.Y(), q.Z()) for q in
-                    (tri.Node(i).Transformed(trsf) for i in range(1, tri.NbNodes() + 1))])
+    xyz = np.array(
+        [(q.X(), q.Y(), q.Z()) for q in (tri.Node(i).Transformed(trsf) for i in range(1, tri.NbNodes() + 1))]
+    )
     tris = np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)], dtype=int) - 1
     return uv, xyz, tris
 
@@ -134,8 +136,12 @@ def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 150, pull
     if mesh is not None:
         uv, xyz, tris = mesh
         edge = np.max(np.linalg.norm(xyz[tris] - xyz[np.roll(tris, 1, axis=1)], axis=2), axis=1)
-        area = 0.5 * np.linalg.norm(np.cross(xyz[tris[:, 1]] - xyz[tris[:, 0]], xyz[tris[:, 2]] - xyz[tris[:, 0]]),
-                                    axis=1).sum()
+        area = (
+            0.5
+            * np.linalg.norm(
+                np.cross(xyz[tris[:, 1]] - xyz[tris[:, 0]], xyz[tris[:, 2]] - xyz[tris[:, 0]]), axis=1
+            ).sum()
+        )
         # a face too big for max_samples at this spacing gets a coarser one (about 2 samples per h^2)
         h = max(spacing, math.sqrt(2.0 * area / max_samples))
         for t, L in zip(tris, edge):

@@ -13,6 +13,7 @@ The rule: per part, the share of sampled area thinner than tau may exceed the in
 (same sampler, on the input shape) by at most MAX_EXCESS (2 percentage points: room for the strips
 along acute edges, which the dihedral rule keeps short).
 """
+
 from __future__ import annotations
 
 import itertools
@@ -24,10 +25,10 @@ from scipy.spatial import cKDTree
 
 from core.errors import InputError
 
-TAU_RATIO = 0.02        # default tau: 2 % of the bounding-box diagonal (the paper's fabrication limit)
-MAX_EXCESS = 0.02       # a part's thin share may exceed the input's by 2 percentage points
+TAU_RATIO = 0.02  # default tau: 2 % of the bounding-box diagonal (the paper's fabrication limit)
+MAX_EXCESS = 0.02  # a part's thin share may exceed the input's by 2 percentage points
 DEFAULT_SAMPLES = 2000  # per part: the share's standard error is <= 1.1 percentage points (0.5 at 5 %)
-MAX_SPOTS = 5           # representative places reported per part
+MAX_SPOTS = 5  # representative places reported per part
 
 
 class ThicknessInputError(InputError):
@@ -46,16 +47,20 @@ def check_min_thickness(value, diagonal: float) -> float:
     except (TypeError, ValueError):
         raise ThicknessInputError(f"--min-thickness must be a number of mm, got {value!r}") from None
     if not math.isfinite(tau) or tau <= 0 or tau >= diagonal:
-        raise ThicknessInputError(f"--min-thickness must be a finite length > 0 and below the shape's bounding-box "
-                                  f"diagonal {diagonal:.4g} mm, got {value}; the default is 2 % of it "
-                                  f"({default_tau(diagonal):.4g} mm)")
+        raise ThicknessInputError(
+            f"--min-thickness must be a finite length > 0 and below the shape's bounding-box "
+            f"diagonal {diagonal:.4g} mm, got {value}; the default is 2 % of it "
+            f"({default_tau(diagonal):.4g} mm)"
+        )
     return tau
 
 
 # ------------------------------------------------------------------------------------------ the measure
 
-def surface_samples(vertices: np.ndarray, triangles: np.ndarray, n: int, seed: int
-                    ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+
+def surface_samples(
+    vertices: np.ndarray, triangles: np.ndarray, n: int, seed: int
+) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
     """n points drawn uniformly by area on the triangles (outward-oriented), their outward unit
     normals (each its own triangle's), the total area (mm^2) and each point's triangle index."""
     tri = vertices[triangles]
@@ -92,8 +97,9 @@ def _moller_trumbore(o: np.ndarray, d: np.ndarray, tri: np.ndarray) -> np.ndarra
     return np.where(ok & (u >= 0) & (v >= 0) & (u + v <= 1), t, np.inf)
 
 
-def _candidate_pairs(points: np.ndarray, normals: np.ndarray, tri: np.ndarray, cap: float
-                     ) -> tuple[np.ndarray, np.ndarray]:
+def _candidate_pairs(
+    points: np.ndarray, normals: np.ndarray, tri: np.ndarray, cap: float
+) -> tuple[np.ndarray, np.ndarray]:
     """(ray, triangle) pairs that may meet within (0, cap): every true hit is among them.
 
     The ray from p along -n, cap long, lies within cap / 2 of its midpoint m = p - n cap / 2, and
@@ -121,8 +127,9 @@ def _candidate_pairs(points: np.ndarray, normals: np.ndarray, tri: np.ndarray, c
     return np.concatenate(rays), np.concatenate(tris)
 
 
-def ray_thickness(points: np.ndarray, normals: np.ndarray, vertices: np.ndarray, triangles: np.ndarray,
-                  cap: float, skip: float = 0.0) -> np.ndarray:
+def ray_thickness(
+    points: np.ndarray, normals: np.ndarray, vertices: np.ndarray, triangles: np.ndarray, cap: float, skip: float = 0.0
+) -> np.ndarray:
     """Distance (mm) from each point along -normal to the first triangle hit, inf when none is hit
     closer than cap.  Hits nearer than 1e-7 of the surface's size are the point's own face (or the
     edge it sits on); so are hits nearer than `skip` (mm: rays from another tessellation of it)."""
@@ -169,12 +176,18 @@ class SurfaceThinness:
     area: float
 
     def to_dict(self) -> dict:
-        return {"share": float(self.share), "min_thickness": self.min_thickness,
-                "spots": [s.to_dict() for s in self.spots], "samples": self.samples, "area": float(self.area)}
+        return {
+            "share": float(self.share),
+            "min_thickness": self.min_thickness,
+            "spots": [s.to_dict() for s in self.spots],
+            "samples": self.samples,
+            "area": float(self.area),
+        }
 
 
-def surface_thinness(vertices: np.ndarray, triangles: np.ndarray, tau: float, samples: int = DEFAULT_SAMPLES,
-                     seed: int = 0) -> SurfaceThinness:
+def surface_thinness(
+    vertices: np.ndarray, triangles: np.ndarray, tau: float, samples: int = DEFAULT_SAMPLES, seed: int = 0
+) -> SurfaceThinness:
     """The thin share of one watertight, outward-oriented triangulated surface (mm)."""
     return _measure(vertices, triangles, tau, samples, seed)[0]
 
@@ -184,8 +197,13 @@ def _measure(vertices: np.ndarray, triangles: np.ndarray, tau: float, samples: i
     pts, nrm, area, tri = surface_samples(vertices, triangles, samples, seed)
     d = ray_thickness(pts, nrm, vertices, triangles, tau)
     thin = np.flatnonzero(d < tau)
-    res = SurfaceThinness(share=len(thin) / samples, min_thickness=float(d[thin].min()) if len(thin) else None,
-                          spots=_spots(pts[thin], d[thin], samples, 5 * tau), samples=samples, area=area)
+    res = SurfaceThinness(
+        share=len(thin) / samples,
+        min_thickness=float(d[thin].min()) if len(thin) else None,
+        spots=_spots(pts[thin], d[thin], samples, 5 * tau),
+        samples=samples,
+        area=area,
+    )
     return res, pts[thin], nrm[thin], tri[thin]
 
 
@@ -205,6 +223,7 @@ def _spots(pts: np.ndarray, d: np.ndarray, n: int, reach: float) -> list[ThinSpo
 
 # ------------------------------------------------------------------------------------------ the rule
 
+
 @dataclass
 class PartThinness(SurfaceThinness):
     """SurfaceThinness of part `part` (1-based).  inherited: the share of its area that lies on the
@@ -216,8 +235,12 @@ class PartThinness(SurfaceThinness):
     excess: float = 0.0
 
     def to_dict(self) -> dict:
-        return {"part": self.part, **super().to_dict(), "inherited": float(self.inherited),
-                "excess": float(self.excess)}
+        return {
+            "part": self.part,
+            **super().to_dict(),
+            "inherited": float(self.inherited),
+            "excess": float(self.excess),
+        }
 
 
 @dataclass
@@ -257,23 +280,41 @@ class ThinReport:
         the rule holds)."""
         bad = sorted((p for p in self.parts if p.excess > self.max_excess), key=lambda p: -p.excess)
         more = f"; {len(bad) - limit} more part(s)" if limit is not None and len(bad) > limit else ""
-        return "; ".join(
-            f"part {p.part}: {100 * p.share:.1f} % of its area thinner than {self.tau:.3g} mm (input "
-            f"{100 * self.input_share:.1f} %), min {p.min_thickness:.3g} mm near "
-            f"{[round(x, 1) for x in p.spots[0].point]}" for p in bad[:limit]) + more
+        return (
+            "; ".join(
+                f"part {p.part}: {100 * p.share:.1f} % of its area thinner than {self.tau:.3g} mm (input "
+                f"{100 * self.input_share:.1f} %), min {p.min_thickness:.3g} mm near "
+                f"{[round(x, 1) for x in p.spots[0].point]}"
+                for p in bad[:limit]
+            )
+            + more
+        )
 
     def to_dict(self) -> dict:
         worst = self.worst
-        return {"ok": self.ok, "tau": float(self.tau), "input_share": float(self.input_share),
-                "max_excess": float(self.max_excess), "thin_parts": self.thin_parts,
-                "worst_part": worst.part if worst is not None else None,
-                "worst_excess": float(worst.excess) if worst is not None else None,
-                "where": self.describe(), "input": self.input.to_dict(), "parts": [p.to_dict() for p in self.parts],
-                "seed": self.seed, "method": self.method}
+        return {
+            "ok": self.ok,
+            "tau": float(self.tau),
+            "input_share": float(self.input_share),
+            "max_excess": float(self.max_excess),
+            "thin_parts": self.thin_parts,
+            "worst_part": worst.part if worst is not None else None,
+            "worst_excess": float(worst.excess) if worst is not None else None,
+            "where": self.describe(),
+            "input": self.input.to_dict(),
+            "parts": [p.to_dict() for p in self.parts],
+            "seed": self.seed,
+            "method": self.method,
+        }
 
 
-def input_thinness(shape, tau: float, *, samples: int = DEFAULT_SAMPLES, seed: int = 0,
-                   ) -> tuple[SurfaceThinness, tuple[np.ndarray, np.ndarray, float]]:
+def input_thinness(
+    shape,
+    tau: float,
+    *,
+    samples: int = DEFAULT_SAMPLES,
+    seed: int = 0,
+) -> tuple[SurfaceThinness, tuple[np.ndarray, np.ndarray, float]]:
     """The measure on the input shape (build123d Solid), tessellated at 1e-3 of its diagonal, and
     that tessellation (vertices, triangles, deflection mm); cached for the last few shapes, since
     every candidate of a design compares against the same input."""
@@ -295,8 +336,16 @@ def input_thinness(shape, tau: float, *, samples: int = DEFAULT_SAMPLES, seed: i
 _INPUT_CACHE: dict[tuple, tuple] = {}
 
 
-def thin_material(parts, input_shape, tau: float | None = None, *, samples: int = DEFAULT_SAMPLES, seed: int = 0,
-                  meshes=None, cut_faces=None) -> ThinReport:
+def thin_material(
+    parts,
+    input_shape,
+    tau: float | None = None,
+    *,
+    samples: int = DEFAULT_SAMPLES,
+    seed: int = 0,
+    meshes=None,
+    cut_faces=None,
+) -> ThinReport:
     """The thin-material rule on `parts` (build123d Solids) cut from `input_shape` (a Solid).
 
     tau: mm (default 2 % of the input's bounding-box diagonal).  samples: points per surface.
@@ -323,8 +372,16 @@ def thin_material(parts, input_shape, tau: float | None = None, *, samples: int 
     return thin_rule(surfaces, input_shape, tau, samples=int(samples), seed=seed, deflection=defl)
 
 
-def thin_rule(surfaces, input_shape, tau: float, *, samples: int = DEFAULT_SAMPLES, seed: int = 0,
-              deflection: float = 0.0, max_excess: float = MAX_EXCESS) -> ThinReport:
+def thin_rule(
+    surfaces,
+    input_shape,
+    tau: float,
+    *,
+    samples: int = DEFAULT_SAMPLES,
+    seed: int = 0,
+    deflection: float = 0.0,
+    max_excess: float = MAX_EXCESS,
+) -> ThinReport:
     """The rule on parts given as triangulated surfaces (the one place it is computed).
 
     surfaces: per part (vertices (n, 3) mm, outward triangles (m, 3), cut (m,) bool or None): cut
@@ -345,6 +402,16 @@ def thin_rule(surfaces, input_shape, tau: float, *, samples: int = DEFAULT_SAMPL
                 # both tessellations may lie up to their deflections off the faces they share
                 d_in = ray_thickness(pts[own], nrm[own], iv, it, tau, skip=2 * (deflection + idefl))
                 inherited = float(np.sum(d_in < tau)) / samples
-        out.append(PartThinness(s.share, s.min_thickness, s.spots, s.samples, s.area, part=i + 1,
-                                inherited=inherited, excess=s.share - max(ref.share, inherited)))
+        out.append(
+            PartThinness(
+                s.share,
+                s.min_thickness,
+                s.spots,
+                s.samples,
+                s.area,
+                part=i + 1,
+                inherited=inherited,
+                excess=s.share - max(ref.share, inherited),
+            )
+        )
     return ThinReport(tau=tau, input=ref, parts=out, max_excess=max_excess, seed=seed)

@@ -7,14 +7,15 @@ sharing several cells is reported once: in the cell that holds the low corner of
 intersection.  Triangles whose box covers more than MAX_CELLS cells (a few long ones) are paired with
 every triangle by box tests instead.  Lengths in the mesh's units.
 """
+
 from __future__ import annotations
 
 from typing import Iterator
 
 import numpy as np
 
-CELL_FACTOR = 2.0   # cell edge / median box size: a triangle covers about 1-8 cells, a cell holds ~10
-MAX_CELLS = 64      # boxes covering more cells are paired by brute force (rare: long needles, big facets)
+CELL_FACTOR = 2.0  # cell edge / median box size: a triangle covers about 1-8 cells, a cell holds ~10
+MAX_CELLS = 64  # boxes covering more cells are paired by brute force (rare: long needles, big facets)
 
 Pairs = Iterator[tuple[np.ndarray, np.ndarray]]
 
@@ -29,7 +30,7 @@ def masked_box_pairs(lo: np.ndarray, hi: np.ndarray, among: np.ndarray, chunk: i
     n = len(lo)
     rows = max(1, chunk // max(n, 1))
     for k in range(0, len(sel), rows):
-        s = sel[k:k + rows]
+        s = sel[k : k + rows]
         meet = np.all((lo[s, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[s, None, :]), axis=2)
         a, j = np.nonzero(meet)
         fi, fj = s[a], j

@@ -4,6 +4,7 @@
 Candidates come from bounding-box overlap (a uniform grid, core.geometry.box_pairs, or a mask of triangles);
 each candidate pair is decided by segment/triangle tests (Moeller-Trumbore).  Coordinates in mm.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -11,8 +12,9 @@ import numpy as np
 from core.geometry.box_pairs import box_pairs, masked_box_pairs
 
 
-def _segments_hit_triangles(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray,
-                            eps: float = 1e-9) -> np.ndarray:
+def _segments_hit_triangles(
+    p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray, eps: float = 1e-9
+) -> np.ndarray:
     """Row-wise: does segment p->q cross the interior of triangle abc (Moeller-Trumbore, strict)?"""
     d = q - p
     e1, e2 = b - a, c - a
@@ -34,7 +36,7 @@ def _crossing(tri: np.ndarray, faces: np.ndarray, fi: np.ndarray, fj: np.ndarray
     manifold they can only overlap coplanarly), pairs sharing one vertex test their opposite edges."""
     found = [np.zeros((0, 2), dtype=np.int64)]
     A, B = faces[fi], faces[fj]
-    shared = (A[:, :, None] == B[:, None, :])
+    shared = A[:, :, None] == B[:, None, :]
     n_shared = shared.sum(axis=(1, 2))
     # no shared vertex: any of the six edges crossing the other triangle
     sel = np.flatnonzero(n_shared == 0)
@@ -57,14 +59,16 @@ def _crossing(tri: np.ndarray, faces: np.ndarray, fi: np.ndarray, fj: np.ndarray
         r = np.arange(len(sel))
         pa, qa = ta[r, (ka + 1) % 3], ta[r, (ka + 2) % 3]
         pb, qb = tb[r, (kb + 1) % 3], tb[r, (kb + 2) % 3]
-        hit = (_segments_hit_triangles(pa, qa, tb[:, 0], tb[:, 1], tb[:, 2])
-               | _segments_hit_triangles(pb, qb, ta[:, 0], ta[:, 1], ta[:, 2]))
+        hit = _segments_hit_triangles(pa, qa, tb[:, 0], tb[:, 1], tb[:, 2]) | _segments_hit_triangles(
+            pb, qb, ta[:, 0], ta[:, 1], ta[:, 2]
+        )
         found.append(np.stack([fi[sel[hit]], fj[sel[hit]]], axis=1))
     return np.concatenate(found)
 
 
-def self_intersecting_pairs(vertices: np.ndarray, faces: np.ndarray, *, among: np.ndarray | None = None,
-                            chunk: int = 400_000) -> np.ndarray:
+def self_intersecting_pairs(
+    vertices: np.ndarray, faces: np.ndarray, *, among: np.ndarray | None = None, chunk: int = 400_000
+) -> np.ndarray:
     """Triangle index pairs (k, 2) whose triangles cross each other.
 
     among: optional boolean mask over the triangles; then only pairs with at least one triangle in it
@@ -74,8 +78,9 @@ def self_intersecting_pairs(vertices: np.ndarray, faces: np.ndarray, *, among: n
     tri = vertices[faces]
     pad = 1e-9 * float(np.linalg.norm(np.ptp(vertices, axis=0))) if len(vertices) else 0.0
     lo, hi = tri.min(axis=1) - pad, tri.max(axis=1) + pad
-    cands = (box_pairs(lo, hi, chunk) if among is None
-             else masked_box_pairs(lo, hi, np.asarray(among, dtype=bool), chunk))
+    cands = (
+        box_pairs(lo, hi, chunk) if among is None else masked_box_pairs(lo, hi, np.asarray(among, dtype=bool), chunk)
+    )
     found = [np.zeros((0, 2), dtype=np.int64)]
     for fi, fj in cands:
         if len(fi):

@@ -3,6 +3,7 @@
 Used by the finite-motion, tiling, overlap and thickness checks (watertight manifold3d meshes for booleans
 and volumes) and by the pictures (coloured, labelled triangles).  Lengths in mm, volumes in mm^3.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -52,8 +53,9 @@ class PartMesh:
         return self.vertices.mean(axis=0)
 
 
-def triangulate(part, deflection: float, angle: float = 0.2, parallel: bool = True, strict: bool = False
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def triangulate(
+    part, deflection: float, angle: float = 0.2, parallel: bool = True, strict: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Vertices (n, 3), outward-oriented triangles (m, 3) and, per triangle, the index of its face in
     part.faces() (m,), from an OCCT mesh of the part (a build123d Shape or an OCP TopoDS_Shape).
 
@@ -89,12 +91,16 @@ def triangulate(part, deflection: float, angle: float = 0.2, parallel: bool = Tr
         else:
             ids.extend((base + a, base + b, base + c) for a, b, c in corners)
         owners.extend([index] * m)
-    return (np.array(pts, dtype=float).reshape(-1, 3), np.array(ids, dtype=np.int64).reshape(-1, 3),
-            np.array(owners, dtype=np.int64))
+    return (
+        np.array(pts, dtype=float).reshape(-1, 3),
+        np.array(ids, dtype=np.int64).reshape(-1, 3),
+        np.array(owners, dtype=np.int64),
+    )
 
 
-def merge_vertices(vertices: np.ndarray, triangles: np.ndarray, quantum: float | None = None
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def merge_vertices(
+    vertices: np.ndarray, triangles: np.ndarray, quantum: float | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Vertices at one position (equal, or equal after rounding to `quantum` mm) merged into one, so adjacent
     triangles share indices; degenerate triangles dropped.  Returns vertices, triangles and the indices of
     the kept triangles (to carry per-triangle data along)."""

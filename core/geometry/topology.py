@@ -5,6 +5,7 @@ build123d wraps and down-casts every sub-shape (about 40 us each): 0.3 s per pas
 1.5k-face mesh-made part.  Checks that only need the OCCT shapes use these; indices agree with
 faces() and edges().
 """
+
 from __future__ import annotations
 
 import build123d as bd

@@ -1,4 +1,5 @@
 """Directions files: JSON {"directions": [[x, y, z], ...]}, one direction per part, in part order."""
+
 from __future__ import annotations
 
 import json
@@ -29,5 +30,3 @@ def read_directions(path: str | Path) -> np.ndarray:
     if d.ndim != 2 or d.shape[1] != 3:
         raise InputError(f"directions file {p}: every direction must be three numbers [x, y, z]")
     return d
-
-

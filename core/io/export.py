@@ -5,6 +5,7 @@ All lengths are millimetres.  STEP keeps each part's name and colour only when t
 builds exactly that.  IGES keeps no names in any reader we tried; it is written for CAM programs that
 want it.  Mesh formats (STL, 3MF) are tessellated with a deflection relative to the part size.
 """
+
 from __future__ import annotations
 
 import json
@@ -24,8 +25,9 @@ def part_labels(n: int) -> list[str]:
     return [f"part_{k + 1}" for k in range(n)]
 
 
-def labelled_parts(solids: Sequence, labels: Sequence[str] | None = None,
-                   colors: Sequence[tuple[float, float, float]] | None = None) -> list:
+def labelled_parts(
+    solids: Sequence, labels: Sequence[str] | None = None, colors: Sequence[tuple[float, float, float]] | None = None
+) -> list:
     """Copies of the solids carrying .label and .color (build123d Color), in part order."""
     import build123d as bd
 
@@ -139,8 +141,10 @@ def check_explode(distance: float, parts: Sequence) -> None:
 
         diag = bd.Compound(children=[bd.Solid(p.wrapped) for p in parts]).bounding_box().diagonal
         if distance > EXPLODE_MAX_DIAGONALS * diag:
-            raise InputError(f"--explode {distance:g} mm is more than {EXPLODE_MAX_DIAGONALS:g} x the assembly's "
-                             f"diagonal ({diag:.4g} mm); give at most {EXPLODE_MAX_DIAGONALS * diag:.4g}")
+            raise InputError(
+                f"--explode {distance:g} mm is more than {EXPLODE_MAX_DIAGONALS:g} x the assembly's "
+                f"diagonal ({diag:.4g} mm); give at most {EXPLODE_MAX_DIAGONALS * diag:.4g}"
+            )
 
 
 def exploded(parts: Sequence, directions: np.ndarray, distance: float) -> list:
@@ -168,9 +172,16 @@ def write_json(record: dict[str, Any], path: str | Path) -> Path:
     return path
 
 
-def export_assembly(parts: Sequence, folder: str | Path, *, formats: Iterable[str] = ("step",),
-                    directions: np.ndarray | None = None, explode: float | None = None,
-                    record: dict[str, Any] | None = None, meshes=None) -> dict[str, Any]:
+def export_assembly(
+    parts: Sequence,
+    folder: str | Path,
+    *,
+    formats: Iterable[str] = ("step",),
+    directions: np.ndarray | None = None,
+    explode: float | None = None,
+    record: dict[str, Any] | None = None,
+    meshes=None,
+) -> dict[str, Any]:
     """Write the labelled parts into `folder` (created) and return {kind: path or [paths]}.
 
     formats: any of step, iges, stl, 3mf; `assembly.step` is always written.  explode (mm, with directions)
@@ -206,8 +217,11 @@ def export_assembly(parts: Sequence, folder: str | Path, *, formats: Iterable[st
     if explode is not None and explode > 0:
         if directions is None:
             raise ValueError("an exploded STEP needs the directions")
-        written["exploded_step"] = str(write_step(exploded(parts, directions, explode),
-                                                  folder / "assembly_exploded.step", label="coordasm_exploded"))
+        written["exploded_step"] = str(
+            write_step(
+                exploded(parts, directions, explode), folder / "assembly_exploded.step", label="coordasm_exploded"
+            )
+        )
     if record is not None:
         written["design_json"] = str(write_json(record, folder / "design.json"))
     return written

@@ -24,6 +24,7 @@ edges).  The solid's volume is checked against the mesh volume.
 
 All lengths are millimetres after the `units` scaling.
 """
+
 from __future__ import annotations
 
 import os
@@ -82,6 +83,7 @@ class MeshReport:
 
 # ----------------------------------------------------------------------------------------------- reading
 
+
 def read_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (n, 3) float64 and triangles (m, 3) int64 of an STL/OBJ/PLY file, in file units."""
     import trimesh
@@ -93,7 +95,9 @@ def read_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
     try:
         mesh = trimesh.load(path, force="mesh", process=False)
     except Exception as exc:  # trimesh raises many types for unreadable files
-        raise InputError(f"cannot read mesh file {path!r}: {exc}; check that it is a valid STL, OBJ or PLY file") from exc
+        raise InputError(
+            f"cannot read mesh file {path!r}: {exc}; check that it is a valid STL, OBJ or PLY file"
+        ) from exc
     vertices = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float).reshape(-1, 3)
     faces = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
     if len(faces) == 0 or len(vertices) < 4:
@@ -110,6 +114,7 @@ def _obj_vertex_count(path: str) -> int:
 
 
 # ------------------------------------------------------------------------------------------ edge helpers
+
 
 def _directed_edges(faces: np.ndarray) -> np.ndarray:
     return np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
@@ -153,6 +158,7 @@ def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
 
 
 # ------------------------------------------------------------------------------------------------ repair
+
 
 def _merge_vertices(vertices: np.ndarray, faces: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, int]:
     grid = np.round(vertices / tol).astype(np.int64)
@@ -203,8 +209,10 @@ def _fix_winding(faces: np.ndarray) -> tuple[np.ndarray, int]:
                     flip[g] = want
                     queue.append(g)
                 elif flip[g] != want:
-                    raise InputError("the surface is not orientable (a Moebius-like band): it cannot bound a solid; "
-                                     "repair the mesh in a mesh editor")
+                    raise InputError(
+                        "the surface is not orientable (a Moebius-like band): it cannot bound a solid; "
+                        "repair the mesh in a mesh editor"
+                    )
     out = faces.copy()
     sel = flip == 1
     out[sel] = out[sel][:, ::-1]
@@ -219,8 +227,10 @@ def _boundary_loops(faces: np.ndarray) -> list[list[int]]:
         return []
     starts, n_out = np.unique(b[:, 0], return_counts=True)
     if np.any(n_out > 1):
-        raise InputError(f"open boundary of {len(b)} edges that touches itself at {int(np.sum(n_out > 1))} vertices; "
-                         "holes cannot be filled automatically; close the mesh in a mesh editor")
+        raise InputError(
+            f"open boundary of {len(b)} edges that touches itself at {int(np.sum(n_out > 1))} vertices; "
+            "holes cannot be filled automatically; close the mesh in a mesh editor"
+        )
     nxt = dict(zip(b[:, 0].tolist(), b[:, 1].tolist()))
     seen: set[int] = set()
     loops = []
@@ -232,8 +242,9 @@ def _boundary_loops(faces: np.ndarray) -> list[list[int]]:
         x = nxt[s]
         while x != s:
             if x in seen or x not in nxt:
-                raise InputError(f"open boundary of {len(b)} edges that does not form closed loops; "
-                                 "close the mesh in a mesh editor")
+                raise InputError(
+                    f"open boundary of {len(b)} edges that does not form closed loops; close the mesh in a mesh editor"
+                )
             loop.append(x)
             seen.add(x)
             x = nxt[x]
@@ -276,8 +287,9 @@ def _fill_loop(vertices: np.ndarray, loop: list[int]) -> tuple[np.ndarray, np.nd
     return None
 
 
-def _fill_holes(vertices: np.ndarray, faces: np.ndarray, max_hole: float, diag: float
-                ) -> tuple[np.ndarray, np.ndarray, list[dict[str, Any]]]:
+def _fill_holes(
+    vertices: np.ndarray, faces: np.ndarray, max_hole: float, diag: float
+) -> tuple[np.ndarray, np.ndarray, list[dict[str, Any]]]:
     loops = _boundary_loops(faces)
     if not loops:
         return vertices, faces, []
@@ -288,15 +300,18 @@ def _fill_holes(vertices: np.ndarray, faces: np.ndarray, max_hole: float, diag: 
         raise InputError(
             f"open boundary of {n_edges} edges in {len(loops)} hole(s); the largest spans "
             f"{100 * max(spans) / diag:.0f} % of the model's size, more than the {100 * max_hole:.0f} % that is "
-            "filled automatically; close the mesh in a mesh editor (e.g. MeshLab: Close Holes)")
+            "filled automatically; close the mesh in a mesh editor (e.g. MeshLab: Close Holes)"
+        )
     filled = []
     new_v, new_f = [vertices], [faces]
     n_v = len(vertices)
     for loop, span in zip(loops, spans):
         patch = _fill_loop(vertices, loop)
         if patch is None:
-            raise InputError(f"open boundary of {n_edges} edges: a hole of {len(loop)} edges is too twisted to fill "
-                             "safely; close the mesh in a mesh editor")
+            raise InputError(
+                f"open boundary of {n_edges} edges: a hole of {len(loop)} edges is too twisted to fill "
+                "safely; close the mesh in a mesh editor"
+            )
         pv, pf = patch
         if len(pv):  # re-index the fan centre after the vertices added so far
             pf = np.where(pf == len(vertices), n_v, pf)
@@ -308,8 +323,9 @@ def _fill_holes(vertices: np.ndarray, faces: np.ndarray, max_hole: float, diag: 
     return np.concatenate(new_v), np.concatenate(new_f).astype(np.int64), filled
 
 
-def repair_mesh(vertices: np.ndarray, faces: np.ndarray, report: MeshReport, *, max_hole: float = DEFAULT_MAX_HOLE
-                ) -> tuple[np.ndarray, np.ndarray]:
+def repair_mesh(
+    vertices: np.ndarray, faces: np.ndarray, report: MeshReport, *, max_hole: float = DEFAULT_MAX_HOLE
+) -> tuple[np.ndarray, np.ndarray]:
     """The safe repairs listed in the module docstring; InputError for what cannot be repaired."""
     diag = float(np.linalg.norm(np.ptp(vertices, axis=0)))
     if not diag > 0:
@@ -328,12 +344,16 @@ def repair_mesh(vertices: np.ndarray, faces: np.ndarray, report: MeshReport, *, 
 
     _, _, counts = edge_counts(faces)
     if np.any(counts > 2):
-        raise InputError(f"non-manifold surface: {int(np.sum(counts > 2))} edges are shared by more than two "
-                         "triangles; repair the mesh (e.g. separate touching shells) in a mesh editor")
+        raise InputError(
+            f"non-manifold surface: {int(np.sum(counts > 2))} edges are shared by more than two "
+            "triangles; repair the mesh (e.g. separate touching shells) in a mesh editor"
+        )
     n_shells, _ = _face_components(faces)
     if n_shells > 1:
-        raise InputError(f"the mesh has several shells ({n_shells} separate surfaces); give one closed surface "
-                         "per file (delete or merge the extra pieces in a mesh editor)")
+        raise InputError(
+            f"the mesh has several shells ({n_shells} separate surfaces); give one closed surface "
+            "per file (delete or merge the extra pieces in a mesh editor)"
+        )
     faces, report.winding_flipped_faces = _fix_winding(faces)
     vertices, faces, report.holes_filled = _fill_holes(vertices, faces, max_hole, diag)
     vol = signed_volume(vertices, faces)
@@ -342,22 +362,27 @@ def repair_mesh(vertices: np.ndarray, faces: np.ndarray, report: MeshReport, *, 
         report.inverted = True
     report.volume_repaired = abs(vol)
     report.faces_repaired = len(faces)
-    for name, n in (("merged coincident vertices", report.merged_vertices),
-                    ("removed degenerate triangles", report.degenerate_faces_removed),
-                    ("removed duplicate triangles", report.duplicate_faces_removed),
-                    ("removed unreferenced vertices", report.unreferenced_vertices_removed),
-                    ("flipped triangles to a consistent winding", report.winding_flipped_faces)):
+    for name, n in (
+        ("merged coincident vertices", report.merged_vertices),
+        ("removed degenerate triangles", report.degenerate_faces_removed),
+        ("removed duplicate triangles", report.duplicate_faces_removed),
+        ("removed unreferenced vertices", report.unreferenced_vertices_removed),
+        ("flipped triangles to a consistent winding", report.winding_flipped_faces),
+    ):
         if n:
             report.actions.append(f"{name}: {n}")
     if report.holes_filled:
-        report.actions.append(f"filled {len(report.holes_filled)} hole(s) of "
-                              f"{sum(h['edges'] for h in report.holes_filled)} boundary edges")
+        report.actions.append(
+            f"filled {len(report.holes_filled)} hole(s) of "
+            f"{sum(h['edges'] for h in report.holes_filled)} boundary edges"
+        )
     if report.inverted:
         report.actions.append("turned the surface outward (it was inside out)")
     return vertices, faces
 
 
 # ----------------------------------------------------------------------------------------------- B-rep
+
 
 def mesh_to_solid(vertices: np.ndarray, faces: np.ndarray):
     """One build123d Solid bounded by the triangles (closed, outward-oriented input), one face each.
@@ -405,6 +430,7 @@ def mesh_to_solid(vertices: np.ndarray, faces: np.ndarray):
 
 # -------------------------------------------------------------------------------------------- pipeline
 
+
 @dataclass
 class PreparedMesh:
     """A mesh file after repair: the full surface (what the mesh outputs tile) and the simplified copy the
@@ -417,20 +443,37 @@ class PreparedMesh:
     report: MeshReport
 
 
-def prepare_mesh(path: str, *, units: str = "mm", max_faces: int | None = DEFAULT_MAX_FACES,
-                 max_hole: float = DEFAULT_MAX_HOLE, check_self_intersection: bool = True,
-                 allow_self_intersection: bool = False) -> tuple[np.ndarray, np.ndarray, MeshReport]:
+def prepare_mesh(
+    path: str,
+    *,
+    units: str = "mm",
+    max_faces: int | None = DEFAULT_MAX_FACES,
+    max_hole: float = DEFAULT_MAX_HOLE,
+    check_self_intersection: bool = True,
+    allow_self_intersection: bool = False,
+) -> tuple[np.ndarray, np.ndarray, MeshReport]:
     """Read, scale to mm, repair, simplify and check a mesh file: (vertices, faces, report) of the
     simplified surface (prepare_full_mesh also gives the full one)."""
-    m = prepare_full_mesh(path, units=units, max_faces=max_faces, max_hole=max_hole,
-                          check_self_intersection=check_self_intersection,
-                          allow_self_intersection=allow_self_intersection)
+    m = prepare_full_mesh(
+        path,
+        units=units,
+        max_faces=max_faces,
+        max_hole=max_hole,
+        check_self_intersection=check_self_intersection,
+        allow_self_intersection=allow_self_intersection,
+    )
     return m.vertices, m.faces, m.report
 
 
-def prepare_full_mesh(path: str, *, units: str = "mm", max_faces: int | None = DEFAULT_MAX_FACES,
-                      max_hole: float = DEFAULT_MAX_HOLE, check_self_intersection: bool = True,
-                      allow_self_intersection: bool = False) -> PreparedMesh:
+def prepare_full_mesh(
+    path: str,
+    *,
+    units: str = "mm",
+    max_faces: int | None = DEFAULT_MAX_FACES,
+    max_hole: float = DEFAULT_MAX_HOLE,
+    check_self_intersection: bool = True,
+    allow_self_intersection: bool = False,
+) -> PreparedMesh:
     """Read, scale to mm, repair, check and simplify a mesh file (core.io.mesh_simplify)."""
     scale = unit_scale(units)
     report = MeshReport(source=str(path), units=units, scale=scale)
@@ -450,8 +493,9 @@ def prepare_full_mesh(path: str, *, units: str = "mm", max_faces: int | None = D
         report.actions = [a for a in report.actions if not a.startswith("removed unreferenced")]
         report.actions.insert(0, f"removed unreferenced vertices: {report.unreferenced_vertices_removed}")
     if max_faces is not None and max_faces < 100:
-        raise InputError(f"max_faces={max_faces} is too small to keep the shape; use at least 100 (default "
-                         f"{DEFAULT_MAX_FACES})")
+        raise InputError(
+            f"max_faces={max_faces} is too small to keep the shape; use at least 100 (default {DEFAULT_MAX_FACES})"
+        )
     if not signed_volume(vertices, faces) > 0:
         raise InputError(f"mesh {report.source!r} encloses no volume after repair; it cannot be a solid")
     t2 = time.perf_counter()
@@ -461,8 +505,9 @@ def prepare_full_mesh(path: str, *, units: str = "mm", max_faces: int | None = D
     t3 = time.perf_counter()
     full_v, full_f = vertices, faces
     if max_faces is not None and len(faces) > max_faces:
-        vertices, faces = _simplify(vertices, faces, int(max_faces), report,
-                                    check_self_intersection and not report.self_intersections)
+        vertices, faces = _simplify(
+            vertices, faces, int(max_faces), report, check_self_intersection and not report.self_intersections
+        )
     if not report.decimated:  # the user's own triangles become the B-rep: its slivers go as a candidate's do
         vertices, faces = _without_slivers(vertices, faces, report)
     t4 = time.perf_counter()
@@ -480,37 +525,51 @@ def _check_crossings(vertices: np.ndarray, faces: np.ndarray, report: MeshReport
         return
     at = ", ".join(f"{x:.3g}" for x in where)
     if not allow:
-        raise InputError(f"self-intersecting surface: {n} triangle pair(s) cross each other, e.g. near ({at}) mm; "
-                         "repair the mesh in a mesh editor (or accept the risk with --allow-self-intersection)")
-    report.actions.append(f"kept {n} crossing triangle pair(s) near ({at}) mm as asked; cuts through that "
-                          "region may fail")
+        raise InputError(
+            f"self-intersecting surface: {n} triangle pair(s) cross each other, e.g. near ({at}) mm; "
+            "repair the mesh in a mesh editor (or accept the risk with --allow-self-intersection)"
+        )
+    report.actions.append(
+        f"kept {n} crossing triangle pair(s) near ({at}) mm as asked; cuts through that region may fail"
+    )
 
 
-def _simplify(vertices: np.ndarray, faces: np.ndarray, target: int, report: MeshReport, check: bool
-              ) -> tuple[np.ndarray, np.ndarray]:
+def _simplify(
+    vertices: np.ndarray, faces: np.ndarray, target: int, report: MeshReport, check: bool
+) -> tuple[np.ndarray, np.ndarray]:
     """The simplified surface for the B-rep, with the fallbacks of core.io.mesh_simplify, reported."""
     from core.io.mesh_simplify import simplify_closed
 
     s = simplify_closed(vertices, faces, target, check_self_intersection=check, max_target=MAX_BREP_FACES)
     if s.method == "full mesh" and len(faces) > MAX_BREP_FACES:
         why = "; ".join(f"{a['method']} at {a['target']}: {a['refused']}" for a in s.attempts if "refused" in a)
-        raise InputError(f"mesh {report.source!r}: no simplification kept the surface closed ({why}), and its "
-                         f"{len(faces)} triangles are too many for the B-rep path (at most {MAX_BREP_FACES}); "
-                         "simplify it in a mesh editor")
+        raise InputError(
+            f"mesh {report.source!r}: no simplification kept the surface closed ({why}), and its "
+            f"{len(faces)} triangles are too many for the B-rep path (at most {MAX_BREP_FACES}); "
+            "simplify it in a mesh editor"
+        )
     report.simplifier, report.simplify_attempts = s.method, s.attempts
     report.deviation = s.deviation.to_dict() if s.deviation is not None else None
     if s.method == "full mesh":
-        report.actions.append(f"kept all {len(faces)} triangles for the B-rep: no simplification kept the surface "
-                              f"closed and within {100 * DEVIATION_LIMIT:.1f} %")
+        report.actions.append(
+            f"kept all {len(faces)} triangles for the B-rep: no simplification kept the surface "
+            f"closed and within {100 * DEVIATION_LIMIT:.1f} %"
+        )
         return vertices, faces
     report.decimated, report.target_faces = True, int(s.target)
-    report.volume_change_decimation = (signed_volume(s.vertices, s.faces) - report.volume_repaired) / report.volume_repaired
-    report.actions.append(f"decimated {len(faces)} -> {len(s.faces)} triangles with {s.method} (Hausdorff deviation "
-                          f"{100 * s.deviation.share:.3f} % of the diagonal, volume change "
-                          f"{100 * report.volume_change_decimation:+.2f} %)")
+    report.volume_change_decimation = (
+        signed_volume(s.vertices, s.faces) - report.volume_repaired
+    ) / report.volume_repaired
+    report.actions.append(
+        f"decimated {len(faces)} -> {len(s.faces)} triangles with {s.method} (Hausdorff deviation "
+        f"{100 * s.deviation.share:.3f} % of the diagonal, volume change "
+        f"{100 * report.volume_change_decimation:+.2f} %)"
+    )
     if s.deviation.share > DEVIATION_LIMIT:
-        report.actions.append(f"warning: the STEP's surface deviates {100 * s.deviation.share:.3f} % from the mesh, "
-                              f"more than {100 * DEVIATION_LIMIT:.1f} % (the mesh outputs are at full resolution)")
+        report.actions.append(
+            f"warning: the STEP's surface deviates {100 * s.deviation.share:.3f} % from the mesh, "
+            f"more than {100 * DEVIATION_LIMIT:.1f} % (the mesh outputs are at full resolution)"
+        )
     return s.vertices, s.faces
 
 
@@ -520,21 +579,30 @@ def _without_slivers(vertices: np.ndarray, faces: np.ndarray, report: MeshReport
 
     v, f, cleaned = clean_for_brep(vertices, faces)
     if cleaned.slivers:
-        report.actions.append(f"removed {cleaned.slivers - cleaned.left} sliver triangle(s) for the B-rep "
-                              f"({cleaned.collapsed} edges collapsed, {cleaned.flipped} flipped)")
+        report.actions.append(
+            f"removed {cleaned.slivers - cleaned.left} sliver triangle(s) for the B-rep "
+            f"({cleaned.collapsed} edges collapsed, {cleaned.flipped} flipped)"
+        )
     return v, f
 
 
-def load_mesh(path: str, *, units: str = "mm", max_faces: int | None = DEFAULT_MAX_FACES,
-              max_hole: float = DEFAULT_MAX_HOLE, allow_self_intersection: bool = False):
+def load_mesh(
+    path: str,
+    *,
+    units: str = "mm",
+    max_faces: int | None = DEFAULT_MAX_FACES,
+    max_hole: float = DEFAULT_MAX_HOLE,
+    allow_self_intersection: bool = False,
+):
     """A mesh file as one build123d Solid in mm, and the MeshReport of what was done.
 
     units: the file's length unit (mm, cm, m, in); max_faces: decimation target (None keeps every triangle);
     max_hole: largest hole filled, as a fraction of the bbox diagonal; allow_self_intersection: keep going
     (with a note in the report) when triangles cross each other instead of refusing the mesh.
     """
-    vertices, faces, report = prepare_mesh(path, units=units, max_faces=max_faces, max_hole=max_hole,
-                                           allow_self_intersection=allow_self_intersection)
+    vertices, faces, report = prepare_mesh(
+        path, units=units, max_faces=max_faces, max_hole=max_hole, allow_self_intersection=allow_self_intersection
+    )
     return solid_from_prepared(vertices, faces, report), report
 
 
@@ -544,13 +612,17 @@ def solid_from_prepared(vertices: np.ndarray, faces: np.ndarray, report: MeshRep
     try:
         solid = mesh_to_solid(vertices, faces)
     except RuntimeError as exc:  # OCCT refused the triangles (degenerate ones are skipped, leaving gaps)
-        raise InputError(f"mesh {report.source!r} cannot be made a B-rep solid ({exc}); remove degenerate "
-                         "triangles in a mesh editor or change --mesh-faces") from None
+        raise InputError(
+            f"mesh {report.source!r} cannot be made a B-rep solid ({exc}); remove degenerate "
+            "triangles in a mesh editor or change --mesh-faces"
+        ) from None
     report.volume_solid = float(solid.volume)
     report.timings["convert"] = time.perf_counter() - t0
     rel = abs(report.volume_solid - report.volume_mesh) / report.volume_mesh
     if rel > 1e-6:  # also catches a solid that OCCT turned inside out (negative volume)
-        raise RuntimeError(f"B-rep volume {report.volume_solid:.6g} differs from mesh volume "
-                           f"{report.volume_mesh:.6g} (relative {rel:.2e})")
+        raise RuntimeError(
+            f"B-rep volume {report.volume_solid:.6g} differs from mesh volume "
+            f"{report.volume_mesh:.6g} (relative {rel:.2e})"
+        )
     report.timings["total"] = sum(report.timings.values())
     return solid

@@ -14,16 +14,17 @@ An operation is done only when the surface stays a closed 2-manifold (edge colla
 flip: the new edge does not exist yet) and no remaining triangle turns over (its normal keeps its side).
 Lengths in mm.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 
-SLIVER_RATIO = 1e-4    # height / longest edge below this is a sliver whatever the size
-HEIGHT_SHARE = 1e-6    # of the bounding-box diagonal: lower triangles are slivers (0.1 um on 100 mm)
-NEEDLE_SHARE = 0.05    # shortest edge below this share of the longest: collapse it (else flip the long edge)
-MAX_PASSES = 8         # a flip can leave a new sliver next to it: a few passes settle it
+SLIVER_RATIO = 1e-4  # height / longest edge below this is a sliver whatever the size
+HEIGHT_SHARE = 1e-6  # of the bounding-box diagonal: lower triangles are slivers (0.1 um on 100 mm)
+NEEDLE_SHARE = 0.05  # shortest edge below this share of the longest: collapse it (else flip the long edge)
+MAX_PASSES = 8  # a flip can leave a new sliver next to it: a few passes settle it
 
 
 @dataclass
@@ -134,7 +135,7 @@ class _Surface:
         if lengths[ks] > max(edge_tol, NEEDLE_SHARE * lengths[kl]):
             order.reverse()  # a cap: its vertex lies inside the long edge, flip that first
         for what, (a, b) in order:
-            if (self.collapse(a, b) if what == "collapsed" else self.flip(a, b)):
+            if self.collapse(a, b) if what == "collapsed" else self.flip(a, b):
                 return what
         return None
 
@@ -146,8 +147,9 @@ class _Surface:
         return self.v[used], remap[f]
 
 
-def remove_slivers(v: np.ndarray, f: np.ndarray, height_tol: float, edge_tol: float | None = None
-                   ) -> tuple[np.ndarray, np.ndarray, CleanReport]:
+def remove_slivers(
+    v: np.ndarray, f: np.ndarray, height_tol: float, edge_tol: float | None = None
+) -> tuple[np.ndarray, np.ndarray, CleanReport]:
     """The mesh with its slivers removed (see the module doc), and what was done.
 
     height_tol: mm, a triangle lower than this over its longest edge is a sliver; edge_tol: mm, a shorter
@@ -163,7 +165,7 @@ def remove_slivers(v: np.ndarray, f: np.ndarray, height_tol: float, edge_tol: fl
     for _ in range(MAX_PASSES):
         done = 0
         for i in bad:
-            if s.alive[i] and sliver_mask(s.v, s.f[i:i + 1], height_tol)[0]:
+            if s.alive[i] and sliver_mask(s.v, s.f[i : i + 1], height_tol)[0]:
                 what = s.fix(int(i), height_tol, edge_tol)
                 if what == "collapsed":
                     report.collapsed += 1

@@ -8,6 +8,7 @@ reported value is the exact Hausdorff distance of the samples.
 
 Lengths are mm; `share` is the distance as a fraction of the bounding-box diagonal of the reference.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
@@ -21,11 +22,11 @@ DEVIATION_LIMIT = 0.002  # largest accepted Hausdorff distance / bbox diagonal (
 class Deviation:
     """Two-sided distance between two closed surfaces (mm), and the max as a share of the diagonal."""
 
-    hausdorff: float        # max of the two one-sided distances, mm
-    to_simplified: float    # largest distance from a point of the reference to the simplified surface, mm
-    to_reference: float     # largest distance from a point of the simplified surface to the reference, mm
-    share: float            # hausdorff / bounding-box diagonal of the reference
-    samples: int            # samples per surface
+    hausdorff: float  # max of the two one-sided distances, mm
+    to_simplified: float  # largest distance from a point of the reference to the simplified surface, mm
+    to_reference: float  # largest distance from a point of the simplified surface to the reference, mm
+    share: float  # hausdorff / bounding-box diagonal of the reference
+    samples: int  # samples per surface
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -54,8 +55,9 @@ def surface_samples(vertices: np.ndarray, faces: np.ndarray, count: int, seed: i
     return np.concatenate([vertices[used], _area_points(vertices, faces, count, seed)[0]])
 
 
-def distance_to_surface(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, k: int = 12,
-                        chunk: int = 200_000, seed: int = 7) -> np.ndarray:
+def distance_to_surface(
+    points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, k: int = 12, chunk: int = 200_000, seed: int = 7
+) -> np.ndarray:
     """Upper bound of each point's distance to the surface: exact point-triangle distances to the
     triangles of the k nearest of the surface's site points (every centroid plus area-weighted points,
     so that a large triangle is found from anywhere above it)."""
@@ -71,12 +73,12 @@ def distance_to_surface(points: np.ndarray, vertices: np.ndarray, faces: np.ndar
     out = np.empty(len(points))
     step = max(1, chunk // k)
     for s in range(0, len(points), step):
-        p = points[s:s + step]
+        p = points[s : s + step]
         _, idx = tree.query(p, k=k)
         cand = owners[np.asarray(idx).reshape(len(p), k)]
         q = np.repeat(p, k, axis=0)
         c = closest_point(tri[cand.ravel()], q)
-        out[s:s + step] = np.linalg.norm(c - q, axis=1).reshape(len(p), k).min(axis=1)
+        out[s : s + step] = np.linalg.norm(c - q, axis=1).reshape(len(p), k).min(axis=1)
     return out
 
 
@@ -101,8 +103,12 @@ def max_distance(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray) ->
     return best
 
 
-def hausdorff(reference: tuple[np.ndarray, np.ndarray], simplified: tuple[np.ndarray, np.ndarray],
-              samples: int = 20_000, seed: int = 0) -> Deviation:
+def hausdorff(
+    reference: tuple[np.ndarray, np.ndarray],
+    simplified: tuple[np.ndarray, np.ndarray],
+    samples: int = 20_000,
+    seed: int = 0,
+) -> Deviation:
     """Two-sided sampled Hausdorff distance between two triangle meshes ((vertices, faces) each, mm)."""
     (va, fa), (vb, fb) = reference, simplified
     pa = surface_samples(va, fa, samples, seed)

@@ -4,6 +4,7 @@ Used for mesh inputs, whose parts are cut at full resolution (core.io.mesh_parts
 single-precision coordinates (STL by definition, 3MF through lib3mf), about 1e-7 of the model size.
 Names follow core.io.export: `<label>.stl`, `<label>.3mf`, `assembly.3mf` with one object per part.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -19,8 +20,9 @@ def _name(label: str) -> str:
     return _safe_name(label)
 
 
-def write_mesh_stl(meshes: Sequence[tuple[np.ndarray, np.ndarray]], labels: Sequence[str], folder: str | Path
-                   ) -> list[Path]:
+def write_mesh_stl(
+    meshes: Sequence[tuple[np.ndarray, np.ndarray]], labels: Sequence[str], folder: str | Path
+) -> list[Path]:
     """One binary STL per part, named after its label."""
     import trimesh
 
@@ -49,8 +51,12 @@ def _add_object(mesher, v: np.ndarray, f: np.ndarray, label: str, rgb: tuple[flo
     mesher.model.AddBuildItem(obj, mesher.wrapper.GetIdentityTransform())
 
 
-def write_mesh_3mf(meshes: Sequence[tuple[np.ndarray, np.ndarray]], labels: Sequence[str],
-                   colors: Sequence[tuple[float, float, float]], folder: str | Path) -> list[Path]:
+def write_mesh_3mf(
+    meshes: Sequence[tuple[np.ndarray, np.ndarray]],
+    labels: Sequence[str],
+    colors: Sequence[tuple[float, float, float]],
+    folder: str | Path,
+) -> list[Path]:
     """One 3MF per part and `assembly.3mf` with one named, coloured object per part."""
     import build123d as bd
 

@@ -13,6 +13,7 @@ Then the islands: a piece of region i that is not its largest component goes to 
 (nominal parts, tessellated) overlaps it most, as the realization merged it (nearest part when it
 overlaps none: a sliver the simplified surface did not have).  Lengths mm, volumes mm^3.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -30,25 +31,36 @@ class MeshParts:
 
     vertices: list[np.ndarray]
     faces: list[np.ndarray]
-    source_volume: float                 # the full mesh's volume, mm^3
-    volumes: list[float]                 # per part, mm^3 (signed volume of its triangles)
-    shells: list[int]                    # connected components per part
-    volume_rel_error: float              # (sum of parts - source) / source; ~0 without clearance
+    source_volume: float  # the full mesh's volume, mm^3
+    volumes: list[float]  # per part, mm^3 (signed volume of its triangles)
+    shells: list[int]  # connected components per part
+    volume_rel_error: float  # (sum of parts - source) / source; ~0 without clearance
     islands_moved: list[dict[str, Any]] = field(default_factory=list)
-    flat_shells_dropped: int = 0         # zero-volume shells the booleans left along coplanar facets
+    flat_shells_dropped: int = 0  # zero-volume shells the booleans left along coplanar facets
     timings: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"resolution": "full", "source_volume": self.source_volume, "volumes": self.volumes,
-                "faces": [len(f) for f in self.faces], "shells": self.shells,
-                "volume_rel_error": self.volume_rel_error, "islands_moved": self.islands_moved,
-                "flat_shells_dropped": self.flat_shells_dropped, "timings": self.timings}
+        return {
+            "resolution": "full",
+            "source_volume": self.source_volume,
+            "volumes": self.volumes,
+            "faces": [len(f) for f in self.faces],
+            "shells": self.shells,
+            "volume_rel_error": self.volume_rel_error,
+            "islands_moved": self.islands_moved,
+            "flat_shells_dropped": self.flat_shells_dropped,
+            "timings": self.timings,
+        }
 
 
 def manifold_of(vertices: np.ndarray, faces: np.ndarray) -> mf.Manifold:
     """A double-precision manifold3d solid; RuntimeError when the triangles are not a closed manifold."""
-    m = mf.Manifold(mf.Mesh64(vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
-                              tri_verts=np.ascontiguousarray(faces, dtype=np.uint64)))
+    m = mf.Manifold(
+        mf.Mesh64(
+            vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
+            tri_verts=np.ascontiguousarray(faces, dtype=np.uint64),
+        )
+    )
     if m.status() != mf.Error.NoError:
         raise RuntimeError(f"the mesh is not a closed manifold for manifold3d ({m.status()})")
     return m
@@ -57,8 +69,10 @@ def manifold_of(vertices: np.ndarray, faces: np.ndarray) -> mf.Manifold:
 def triangles_of(m: mf.Manifold) -> tuple[np.ndarray, np.ndarray]:
     """(vertices (n, 3) float64, faces (m, 3) int64) of a manifold3d solid."""
     mesh = m.to_mesh64()
-    return (np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3].copy(),
-            np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3))
+    return (
+        np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3].copy(),
+        np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3),
+    )
 
 
 def _hull(solid) -> mf.Manifold:
@@ -117,18 +131,24 @@ def _solids(piece: mf.Manifold, sliver: float) -> tuple[list[mf.Manifold], int]:
     holes: list[list[mf.Manifold]] = [[] for _ in outer]
     for c in inner:
         lo, hi = np.array(c.bounding_box()[:3]), np.array(c.bounding_box()[3:])
-        hosts = [k for k, o in enumerate(outer)
-                 if np.all(np.array(o.bounding_box()[:3]) <= lo) and np.all(hi <= np.array(o.bounding_box()[3:]))]
+        hosts = [
+            k
+            for k, o in enumerate(outer)
+            if np.all(np.array(o.bounding_box()[:3]) <= lo) and np.all(hi <= np.array(o.bounding_box()[3:]))
+        ]
         if not hosts:
             raise RuntimeError("a cavity of a cut piece lies in none of its solids")
         holes[min(hosts, key=lambda k: outer[k].volume())].append(c)
-    solids = [o if not h else o - mf.Manifold.batch_boolean([_turned(c) for c in h], mf.OpType.Add)
-              for o, h in zip(outer, holes)]
+    solids = [
+        o if not h else o - mf.Manifold.batch_boolean([_turned(c) for c in h], mf.OpType.Add)
+        for o, h in zip(outer, holes)
+    ]
     return sorted(solids, key=lambda c: -c.volume()), dropped
 
 
-def cut_full_mesh(vertices: np.ndarray, faces: np.ndarray, model, nominal_parts: list, clearance: float = 0.0
-                  ) -> MeshParts:
+def cut_full_mesh(
+    vertices: np.ndarray, faces: np.ndarray, model, nominal_parts: list, clearance: float = 0.0
+) -> MeshParts:
     """The full mesh (closed, outward, mm) cut into the parts of a realized design.
 
     model: the realization's InterfaceModel (Realization.model: the teeth built, after repairs);
@@ -184,12 +204,22 @@ def cut_full_mesh(vertices: np.ndarray, faces: np.ndarray, model, nominal_parts:
         shells.append(len(m.decompose()))
     src_vol = signed_volume(vertices, faces)
     t3 = time.perf_counter()
-    return MeshParts(parts_v, parts_f, src_vol, vols, shells, (sum(vols) - src_vol) / src_vol, moved, slivers,
-                     {"regions": t1 - t0, "cut": t2 - t1, "islands": t3 - t2})
+    return MeshParts(
+        parts_v,
+        parts_f,
+        src_vol,
+        vols,
+        shells,
+        (sum(vols) - src_vol) / src_vol,
+        moved,
+        slivers,
+        {"regions": t1 - t0, "cut": t2 - t1, "islands": t3 - t2},
+    )
 
 
-def mesh_outputs(full_mesh: tuple[np.ndarray, np.ndarray], real, shape_info: dict[str, Any], clearance: float,
-                 fillet: float) -> tuple[MeshParts | None, dict[str, Any]]:
+def mesh_outputs(
+    full_mesh: tuple[np.ndarray, np.ndarray], real, shape_info: dict[str, Any], clearance: float, fillet: float
+) -> tuple[MeshParts | None, dict[str, Any]]:
     """The pipeline's mesh outputs for a mesh input: (MeshParts or None, the design.json record).
 
     The STEP's deviation from the mesh (core.io.mesh_deviation) is reported either way.  With fillets
@@ -197,9 +227,11 @@ def mesh_outputs(full_mesh: tuple[np.ndarray, np.ndarray], real, shape_info: dic
     tessellated B-rep parts (None here) and the record says so; likewise when the cut itself fails.
     """
     mesh_info = shape_info.get("mesh") or {}
-    rec: dict[str, Any] = {"step_source": "simplified" if mesh_info.get("decimated") else "full mesh",
-                           "simplifier": mesh_info.get("simplifier") or None,
-                           "deviation": mesh_info.get("deviation")}
+    rec: dict[str, Any] = {
+        "step_source": "simplified" if mesh_info.get("decimated") else "full mesh",
+        "simplifier": mesh_info.get("simplifier") or None,
+        "deviation": mesh_info.get("deviation"),
+    }
     milled = bool((getattr(real, "checks", None) or {}).get("milling"))
     if fillet > 0 or milled:
         rec.update(resolution="tessellated B-rep", why="the fillets/rounds exist only on the B-rep parts")

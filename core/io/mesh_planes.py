@@ -19,27 +19,28 @@ planes are found again and the vertices put back on them:
 A triangle belongs to a face when the face has several triangles or a mate in another part; the triangles
 of a curved surface stay singletons and keep their vertices (unless the vertex is on a face).  Lengths mm.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 
-FLOAT32_ULPS = 4.0      # tolerance: this many float32 rounding steps (2^-24 relative each) of the largest coordinate
-MATE_ANGLE = 1e-4       # rad: faces whose fitted planes differ less than this (and lie within 4 tol) are one plane
-SNAP_LIMIT = 8.0        # a vertex moves at most this many tolerances; farther, its planes do not meet there
+FLOAT32_ULPS = 4.0  # tolerance: this many float32 rounding steps (2^-24 relative each) of the largest coordinate
+MATE_ANGLE = 1e-4  # rad: faces whose fitted planes differ less than this (and lie within 4 tol) are one plane
+SNAP_LIMIT = 8.0  # a vertex moves at most this many tolerances; farther, its planes do not meet there
 
 
 @dataclass
 class PlaneSnap:
     """What snap_planar_faces did (lengths mm)."""
 
-    tolerance: float = 0.0        # coplanarity tolerance used
-    faces: int = 0                # planar faces of several triangles or with a mate
-    mated_planes: int = 0         # planes shared by faces of two or more parts
+    tolerance: float = 0.0  # coplanarity tolerance used
+    faces: int = 0  # planar faces of several triangles or with a mate
+    mated_planes: int = 0  # planes shared by faces of two or more parts
     vertices_moved: int = 0
     max_move: float = 0.0
-    vertices_kept: int = 0        # on faces whose planes do not meet within SNAP_LIMIT: left as read
+    vertices_kept: int = 0  # on faces whose planes do not meet within SNAP_LIMIT: left as read
 
     def to_dict(self) -> dict[str, float]:
         return dict(self.__dict__)
@@ -48,7 +49,7 @@ class PlaneSnap:
 def float32_tolerance(parts: list[tuple[np.ndarray, np.ndarray]]) -> float:
     """Coplanarity tolerance of parts read from single-precision files, mm."""
     biggest = max(float(np.abs(v).max()) for v, _ in parts)
-    return FLOAT32_ULPS * 2.0 ** -24 * biggest
+    return FLOAT32_ULPS * 2.0**-24 * biggest
 
 
 def _fit(points: np.ndarray) -> tuple[np.ndarray, float]:
@@ -82,8 +83,9 @@ def _edge_pairs(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     return face_of[i0], face_of[i1], f[face_of[i0], corner[i0]], f[face_of[i1], corner[i1]]
 
 
-def _grow(seed: int, members: set[int], f: np.ndarray, v: np.ndarray, a2: np.ndarray, nbrs: dict[int, list[int]],
-          tol: float) -> list[int]:
+def _grow(
+    seed: int, members: set[int], f: np.ndarray, v: np.ndarray, a2: np.ndarray, nbrs: dict[int, list[int]], tol: float
+) -> list[int]:
     """One face grown from `seed` inside `members`: triangles whose vertices are within tol of the plane,
     refitted each time the face doubles."""
     n, d = _fit(v[f[seed]])
@@ -111,8 +113,9 @@ def planar_faces(v: np.ndarray, f: np.ndarray, tol: float) -> list[np.ndarray]:
     n, d, a2 = _triangle_planes(v, f)
     a, b, va, vb = _edge_pairs(f)
     # each far vertex against the other triangle's plane: a needle's own plane may be off, so either way
-    flat = (np.abs(np.einsum("ij,ij->i", n[a], v[vb]) - d[a]) <= tol) | \
-           (np.abs(np.einsum("ij,ij->i", n[b], v[va]) - d[b]) <= tol)
+    flat = (np.abs(np.einsum("ij,ij->i", n[a], v[vb]) - d[a]) <= tol) | (
+        np.abs(np.einsum("ij,ij->i", n[b], v[va]) - d[b]) <= tol
+    )
     m = len(f)
     g = coo_matrix((np.ones(int(flat.sum())), (a[flat], b[flat])), shape=(m, m))
     _, label = connected_components(g, directed=False)
@@ -161,10 +164,10 @@ def _groups(keys: np.ndarray, radius: float) -> list[np.ndarray]:
 class _Face:
     part: int
     triangles: np.ndarray
-    points: np.ndarray     # its distinct vertices (k, 3)
-    normal: np.ndarray     # outward (from the triangles' winding), unit
-    offset: float          # normal . x on the plane
-    shared: bool = False   # its plane was fitted together with parallel faces or mates
+    points: np.ndarray  # its distinct vertices (k, 3)
+    normal: np.ndarray  # outward (from the triangles' winding), unit
+    offset: float  # normal . x on the plane
+    shared: bool = False  # its plane was fitted together with parallel faces or mates
 
     @property
     def extent(self) -> float:
@@ -231,8 +234,9 @@ def _adopt(faces: list[_Face], tol: float) -> None:
             q.normal, q.offset, q.shared = s * normals[k], s * offsets[k], True
 
 
-def snap_planar_faces(parts: list[tuple[np.ndarray, np.ndarray]], tol: float | None = None
-                      ) -> tuple[list[tuple[np.ndarray, np.ndarray]], PlaneSnap]:
+def snap_planar_faces(
+    parts: list[tuple[np.ndarray, np.ndarray]], tol: float | None = None
+) -> tuple[list[tuple[np.ndarray, np.ndarray]], PlaneSnap]:
     """The parts (closed, outward meshes, mm) with their planar faces' vertices back on common planes."""
     tol = float32_tolerance(parts) if tol is None else float(tol)
     report = PlaneSnap(tolerance=tol)

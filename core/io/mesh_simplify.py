@@ -15,6 +15,7 @@ Candidates, in order: quadric edge collapse (fast-simplification), then fast qua
 (pyfqmr), each at the target face count; then both again at 2x, 4x, ... the target (less simplification);
 and finally the full mesh itself.  Lengths in mm.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -32,8 +33,11 @@ def fast_simplification_decimate(vertices: np.ndarray, faces: np.ndarray, target
     """Quadric decimation to about `target` triangles (fast-simplification)."""
     import fast_simplification
 
-    v, f = fast_simplification.simplify(np.ascontiguousarray(vertices, dtype=float),
-                                        np.ascontiguousarray(faces, dtype=np.int64), target_count=int(target))
+    v, f = fast_simplification.simplify(
+        np.ascontiguousarray(vertices, dtype=float),
+        np.ascontiguousarray(faces, dtype=np.int64),
+        target_count=int(target),
+    )
     return np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64)
 
 
@@ -49,7 +53,9 @@ def pyfqmr_decimate(vertices: np.ndarray, faces: np.ndarray, target: int) -> Mes
 
 
 SIMPLIFIERS: list[tuple[str, Callable[[np.ndarray, np.ndarray, int], Mesh]]] = [
-    ("fast-simplification", fast_simplification_decimate), ("pyfqmr", pyfqmr_decimate)]
+    ("fast-simplification", fast_simplification_decimate),
+    ("pyfqmr", pyfqmr_decimate),
+]
 
 
 @dataclass
@@ -58,9 +64,9 @@ class Simplified:
 
     vertices: np.ndarray
     faces: np.ndarray
-    method: str                      # a simplifier's name, or "full mesh"
-    target: int                      # face count asked of that simplifier (full mesh: its own count)
-    deviation: Deviation | None      # None for the full mesh (no deviation)
+    method: str  # a simplifier's name, or "full mesh"
+    target: int  # face count asked of that simplifier (full mesh: its own count)
+    deviation: Deviation | None  # None for the full mesh (no deviation)
     attempts: list[dict[str, Any]] = field(default_factory=list)
 
 
@@ -103,10 +109,16 @@ def _defect(v: np.ndarray, f: np.ndarray, check_self_intersection: bool) -> str 
     return bad
 
 
-def simplify_closed(vertices: np.ndarray, faces: np.ndarray, target: int, *, check_self_intersection: bool = True,
-                    limit: float = DEVIATION_LIMIT, max_target: int = 20_000,
-                    simplifiers: list[tuple[str, Callable[[np.ndarray, np.ndarray, int], Mesh]]] | None = None
-                    ) -> Simplified:
+def simplify_closed(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    target: int,
+    *,
+    check_self_intersection: bool = True,
+    limit: float = DEVIATION_LIMIT,
+    max_target: int = 20_000,
+    simplifiers: list[tuple[str, Callable[[np.ndarray, np.ndarray, int], Mesh]]] | None = None,
+) -> Simplified:
     """The first acceptable candidate (see the module doc) for a closed manifold mesh of > target faces.
 
     Targets double up to `max_target` faces.  When no closed candidate stays within `limit`, the full mesh
@@ -129,8 +141,11 @@ def simplify_closed(vertices: np.ndarray, faces: np.ndarray, target: int, *, che
             v, f, cleaned = clean_for_brep(v, f)
             entry["faces"] = len(f)
             if cleaned.slivers:
-                entry["slivers"] = {"found": cleaned.slivers, "collapsed": cleaned.collapsed,
-                                    "flipped": cleaned.flipped}
+                entry["slivers"] = {
+                    "found": cleaned.slivers,
+                    "collapsed": cleaned.collapsed,
+                    "flipped": cleaned.flipped,
+                }
             bad = _defect(v, f, check_self_intersection)
             if bad is not None:
                 entry["refused"] = bad

@@ -10,6 +10,7 @@ each part is made one B-rep face per triangle (BRepBuilderAPI_MakeShapeOnMesh); 
 (Merging them into B-rep faces with ShapeUpgrade_UnifySameDomain took 5 s per 1.5k-triangle part and gave
 invalid solids at the tolerances single-precision files need.)  Lengths mm.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -17,7 +18,6 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import InputError
-
 
 
 def _triangles_3mf(path: Path) -> list[tuple[str | None, np.ndarray, np.ndarray]]:
@@ -80,8 +80,10 @@ def solid_from_part_mesh(vertices: np.ndarray, faces: np.ndarray, what: str):
     except RuntimeError as exc:  # mesh_to_solid names the OCCT step that failed
         raise InputError(f"part mesh {what}: {exc}; re-export the part") from None
     if abs(solid.volume - vol) > 1e-6 * vol:
-        raise InputError(f"part mesh {what}: its B-rep's volume {solid.volume:.6g} mm^3 differs from the mesh's "
-                         f"{vol:.6g} mm^3; re-export the part")
+        raise InputError(
+            f"part mesh {what}: its B-rep's volume {solid.volume:.6g} mm^3 differs from the mesh's "
+            f"{vol:.6g} mm^3; re-export the part"
+        )
     return solid
 
 

@@ -17,6 +17,7 @@ Rules (docs/design.md, "Outputs and errors"):
     new files are renamed in and design.json comes last, so a design.json present always matches its parts.
   SIGINT/SIGTERM are blocked during the commit, so an interrupted run leaves the old folder or the new one.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -98,8 +99,9 @@ def check_out_dir(out: str | os.PathLike) -> OutDirPlan:
         raise OutDirError("--out is empty; give a folder path")
     p = Path(os.path.abspath(raw))
     if os.path.islink(p) and not p.exists():
-        raise OutDirError(f"--out {raw} is a dangling symbolic link (to {os.readlink(p)}); remove it or give "
-                          "another folder")
+        raise OutDirError(
+            f"--out {raw} is a dangling symbolic link (to {os.readlink(p)}); remove it or give another folder"
+        )
     if p.exists() and not p.is_dir():
         raise OutDirError(f"--out {raw} is a file, not a folder; give a folder path")
     anc = _nearest_existing(p.parent)
@@ -117,15 +119,18 @@ def check_out_dir(out: str | os.PathLike) -> OutDirPlan:
     entries = sorted(e.name for e in os.scandir(p) if not e.name.startswith(STAGING_PREFIX))
     previous = _earlier_design(p)
     if entries and previous is None:
-        raise OutDirError(f"--out {raw} holds {len(entries)} entries but no CoordAsm design.json; give an empty "
-                          "or new folder (files CoordAsm did not write are never replaced)")
-    ours = {Path(n).parts[0] for n in previous or []}   # a sub-folder we wrote (cnc/) is ours too
+        raise OutDirError(
+            f"--out {raw} holds {len(entries)} entries but no CoordAsm design.json; give an empty "
+            "or new folder (files CoordAsm did not write are never replaced)"
+        )
+    ours = {Path(n).parts[0] for n in previous or []}  # a sub-folder we wrote (cnc/) is ours too
     foreign = [e for e in entries if e not in ours]
     swap = parent_ok
     if swap and any(not os.path.isfile(p / f) or os.path.islink(p / f) for f in foreign):
         swap = False  # a foreign folder or link cannot be hard-linked into the new folder: replace in place
-    return OutDirPlan(path=p, exists=True, previous=[f for f in (previous or []) if (p / f).exists()],
-                      foreign=foreign, swap=swap)
+    return OutDirPlan(
+        path=p, exists=True, previous=[f for f in (previous or []) if (p / f).exists()], foreign=foreign, swap=swap
+    )
 
 
 def _staging_root(plan: OutDirPlan) -> Path:

@@ -6,6 +6,7 @@ Assembly, OCP TopoDS_Shape).  Every solid becomes one part, in input order (and,
 or compound, in the order the file lists them).  Labels come from the STEP product names or
 build123d/CadQuery labels when there are any, else "part 1".."part K".
 """
+
 from __future__ import annotations
 
 import os
@@ -131,7 +132,8 @@ def _from_object(obj: Any) -> list[tuple[str | None, bd.Solid]]:
             return [(None, s) for s in _solids_of_topods(obj.wrapped)]
     raise InputError(
         f"cannot use an object of type {type(obj).__name__} as a part; pass a STEP/BREP file path or a "
-        "build123d, CadQuery or OCP shape")
+        "build123d, CadQuery or OCP shape"
+    )
 
 
 def unreadable_message(path: Path, kind: str) -> str:
@@ -150,7 +152,8 @@ def _from_file(path: Path) -> list[tuple[str | None, bd.Solid]]:
     if suffix not in STEP_SUFFIXES + BREP_SUFFIXES:
         raise InputError(
             f"unknown file type {path.suffix or '(none)'!r} for {path}; give a STEP (.step/.stp) or BREP (.brep) "
-            "file, or meshes (.stl/.obj/.ply one part per file, .3mf one object per part)")
+            "file, or meshes (.stl/.obj/.ply one part per file, .3mf one object per part)"
+        )
     try:
         with kernel_stdout_to_stderr():
             shape = bd.import_step(str(path)) if suffix in STEP_SUFFIXES else bd.import_brep(str(path))
@@ -229,5 +232,7 @@ def _check_volume(solid: bd.Solid, k: int, name: str, source: str) -> None:
 def require_closed(vol: float, k: int, name: str, source: str) -> None:
     """InputError unless the volume (mm^3) of part k is positive and finite."""
     if not np.isfinite(vol) or vol <= 0:
-        raise InputError(f"part {k + 1} ({name}, from {source}) is not a valid closed solid (volume {vol:.6g} mm^3); "
-                         "repair or re-export it")
+        raise InputError(
+            f"part {k + 1} ({name}, from {source}) is not a valid closed solid (volume {vol:.6g} mm^3); "
+            "repair or re-export it"
+        )

@@ -1,6 +1,7 @@
 """Keep kernel chatter off stdout: OCCT's STEP reader prints `**** ERR StepFile` lines with C++ std::cout,
 which would break `--json` output.  `kernel_stdout_to_stderr()` points file descriptor 1 at stderr while a
 reader runs (the Python-level sys.stdout is flushed first, so nothing of ours is reordered)."""
+
 from __future__ import annotations
 
 import contextlib

@@ -7,6 +7,7 @@ Units: STEP files carry their own unit and OCCT reads them in millimetres, so `u
 them; BREP and mesh files carry none, and `units` (mm, cm, m, in) says what one file unit is.  Built-in
 shapes are in millimetres.
 """
+
 from __future__ import annotations
 
 import os
@@ -28,8 +29,10 @@ SHAPE_SUFFIXES = STEP_SUFFIXES + BREP_SUFFIXES + MESH_SUFFIXES
 def _check_solid(solid, what: str):
     """Refuse solids that booleans would silently get wrong: invalid or empty."""
     if not solid.is_valid:
-        raise InputError(f"{what} is not a valid solid (BRepCheck fails); repair it in your CAD program "
-                         "(e.g. FreeCAD Part > Check geometry / Refine shape)")
+        raise InputError(
+            f"{what} is not a valid solid (BRepCheck fails); repair it in your CAD program "
+            "(e.g. FreeCAD Part > Check geometry / Refine shape)"
+        )
     if not solid.volume > 0:
         raise InputError(f"{what} encloses no volume (volume {solid.volume:.3g} mm^3); give a closed solid")
     return solid
@@ -44,8 +47,10 @@ def _one_solid(shape, what: str):
         faces = shape.faces() if shape is not None else []
         found = f"{len(shells)} shell(s)" if shells else f"{len(faces)} face(s)"
         raise InputError(f"{what} contains no solid (only {found}); export a closed solid, not a surface")
-    raise InputError(f"{what} contains {len(solids)} solids; give exactly one solid (the global shape to split), "
-                     "e.g. fuse them first")
+    raise InputError(
+        f"{what} contains {len(solids)} solids; give exactly one solid (the global shape to split), "
+        "e.g. fuse them first"
+    )
 
 
 def _scaled(solid, scale: float):
@@ -54,8 +59,15 @@ def _scaled(solid, scale: float):
     return solid.scale(scale)
 
 
-def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_MAX_FACES,
-               max_hole: float = DEFAULT_MAX_HOLE, allow_self_intersection: bool = False, keep_mesh: bool = False):
+def load_shape(
+    spec: Any,
+    *,
+    units: str = "mm",
+    max_faces: int | None = DEFAULT_MAX_FACES,
+    max_hole: float = DEFAULT_MAX_HOLE,
+    allow_self_intersection: bool = False,
+    keep_mesh: bool = False,
+):
     """The global shape as (build123d Solid in mm, info dict).
 
     spec: a path (STEP/BREP/STL/OBJ/PLY), a built-in shape name (core.shapes: sphere, torus, bowl, box, ...),
@@ -87,21 +99,32 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
         if folder and text in BUILTIN_SHAPES:
             info["notes"] = [f"{text!r} is both a folder here and a built-in shape; took the built-in shape"]
         elif folder:
-            raise InputError(f"shape {text!r} is a folder, not a shape file; give a STEP, BREP, STL, OBJ or PLY "
-                             "file or a built-in shape name")
+            raise InputError(
+                f"shape {text!r} is a folder, not a shape file; give a STEP, BREP, STL, OBJ or PLY "
+                "file or a built-in shape name"
+            )
         if not folder and (suffix in SHAPE_SUFFIXES or path.exists() or os.sep in text):
             if not path.is_file():
-                raise InputError(f"shape file {text!r} does not exist; give a STEP, BREP, STL, OBJ or PLY file "
-                                 "or a built-in shape name")
+                raise InputError(
+                    f"shape file {text!r} does not exist; give a STEP, BREP, STL, OBJ or PLY file "
+                    "or a built-in shape name"
+                )
             if suffix not in SHAPE_SUFFIXES:
-                raise InputError(f"unknown shape file type {path.suffix or '(none)'!r} for {text!r}; use one of "
-                                 f"{', '.join(SHAPE_SUFFIXES)}")
+                raise InputError(
+                    f"unknown shape file type {path.suffix or '(none)'!r} for {text!r}; use one of "
+                    f"{', '.join(SHAPE_SUFFIXES)}"
+                )
             if os.path.getsize(path) == 0:
                 raise InputError(f"shape file {text!r} is empty (0 bytes)")
             info["source"] = str(path)
             if suffix in MESH_SUFFIXES:
-                prepared = prepare_full_mesh(text, units=units, max_faces=max_faces, max_hole=max_hole,
-                                             allow_self_intersection=allow_self_intersection)
+                prepared = prepare_full_mesh(
+                    text,
+                    units=units,
+                    max_faces=max_faces,
+                    max_hole=max_hole,
+                    allow_self_intersection=allow_self_intersection,
+                )
                 vertices, faces, report = prepared.vertices, prepared.faces, prepared.report
                 solid = solid_from_prepared(vertices, faces, report)
                 # measured during the conversion (volume, one face per triangle): 0.2 s on 3k faces
@@ -116,7 +139,9 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
                     with kernel_stdout_to_stderr():
                         shape = bd.import_step(text) if kind == "STEP" else bd.import_brep(text)
                 except Exception as exc:  # OCCT readers raise several types for damaged files
-                    raise InputError(f"cannot read {text!r} as a {kind} file ({exc}); is it a valid {kind} file?") from None
+                    raise InputError(
+                        f"cannot read {text!r} as a {kind} file ({exc}); is it a valid {kind} file?"
+                    ) from None
                 if shape is None or not shape.faces():
                     from core.io.parts import unreadable_message
 
@@ -133,21 +158,32 @@ def load_shape(spec: Any, *, units: str = "mm", max_faces: int | None = DEFAULT_
             from core.shapes import builtin_shape
 
             if text not in BUILTIN_SHAPES:
-                raise InputError(f"{text!r} is neither a shape file nor a built-in shape; built-ins: "
-                                 f"{', '.join(sorted(BUILTIN_SHAPES))}")
-            solid = _check_solid(_one_solid(builtin_shape(text), f"built-in shape {text!r}"), f"built-in shape {text!r}")
+                raise InputError(
+                    f"{text!r} is neither a shape file nor a built-in shape; built-ins: "
+                    f"{', '.join(sorted(BUILTIN_SHAPES))}"
+                )
+            solid = _check_solid(
+                _one_solid(builtin_shape(text), f"built-in shape {text!r}"), f"built-in shape {text!r}"
+            )
             info.update(kind="builtin", source=text, scale=1.0, units="mm")
     else:
         from core.io.parts import load_parts
 
         parts = load_parts([spec])
         if len(parts) != 1:
-            raise InputError(f"the {type(spec).__name__} given as the shape holds {len(parts)} solids; give exactly one")
+            raise InputError(
+                f"the {type(spec).__name__} given as the shape holds {len(parts)} solids; give exactly one"
+            )
         solid = _check_solid(parts[0].solid, f"the {type(spec).__name__} given as the shape")
         info.update(kind="object", source=f"<{type(spec).__name__}>", scale=1.0, units="mm")
     bb = solid.bounding_box()
     check_scale(float(bb.diagonal), f"the shape {info['source']}")
     vol, n_faces = known if known is not None else (float(solid.volume), len(solid.faces()))
-    info.update(volume=vol, bbox_min=list(tuple(bb.min)), bbox_max=list(tuple(bb.max)),
-                faces=n_faces, load_time=time.perf_counter() - t0)
+    info.update(
+        volume=vol,
+        bbox_min=list(tuple(bb.min)),
+        bbox_max=list(tuple(bb.max)),
+        faces=n_faces,
+        load_time=time.perf_counter() - t0,
+    )
     return solid, info

@@ -1,4 +1,5 @@
 """Length units of input files.  Everything inside CoordAsm is in millimetres."""
+
 from __future__ import annotations
 
 from core.errors import InputError

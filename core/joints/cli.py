@@ -4,6 +4,7 @@ One member per file (label: the solid's name in the file, else the file stem; co
 or the members of a gallery joint by name.  Directions default to the member axes; --directions FILE gives
 one per member (a zero row holds that member).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,8 +26,10 @@ def member_inputs(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any]]:
     from core.io.directions import read_directions
 
     if args.preset or args.parts is not None:
-        raise MemberError("--preset and --parts do not apply to members: each member is one part (directions "
-                          "default to the member axes; give others with --directions FILE)")
+        raise MemberError(
+            "--preset and --parts do not apply to members: each member is one part (directions "
+            "default to the member axes; give others with --directions FILE)"
+        )
     shapes = list(args.shape)
     if len(shapes) > MAX_MEMBERS:
         raise MemberError(f"{len(shapes)} members given; a joint takes 2 to {MAX_MEMBERS} members (one file each)")
@@ -35,6 +38,8 @@ def member_inputs(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any]]:
     if args.directions:
         directions = read_directions(args.directions)
         if len(directions) != len(members):
-            raise MemberError(f"the directions file {args.directions} has {len(directions)} directions for "
-                              f"{len(members)} members; give one per member")
+            raise MemberError(
+                f"the directions file {args.directions} has {len(directions)} directions for "
+                f"{len(members)} members; give one per member"
+            )
     return members, {"directions": directions}

@@ -5,6 +5,7 @@
 Each item is a core.joints.Member, a build123d Solid or a STEP/BREP file with one solid (label: the solid's
 name in the file, else the file stem; colour: the file's colour, if any).
 """
+
 from __future__ import annotations
 
 import os
@@ -55,8 +56,9 @@ def members_of(items) -> list[Member]:
     """Members from Members, Solids and file paths, in order."""
     if isinstance(items, (str, os.PathLike)) or not isinstance(items, (list, tuple)):
         raise MemberError("give the members as a list (Members, build123d Solids or STEP file paths)")
-    return [load_member(it, k) if isinstance(it, (str, os.PathLike)) else as_member(it, k)
-            for k, it in enumerate(items)]
+    return [
+        load_member(it, k) if isinstance(it, (str, os.PathLike)) else as_member(it, k) for k, it in enumerate(items)
+    ]
 
 
 def design_members(members, directions=None, **options):
@@ -82,11 +84,12 @@ def design_members(members, directions=None, **options):
         # cones centred where the members meet (part i stays near member i), moved along a member's axis
         # when the cone faces there leave thin material (a held post's diagonal plane through its edge)
         options["sphere"] = node_centre(joint, options.get("min_thickness"))
-    return _finish(joint, lambda: design(joint.shape, joint.directions, labels=joint.labels,
-                                         colors=joint.colors, **options))
+    return _finish(
+        joint, lambda: design(joint.shape, joint.directions, labels=joint.labels, colors=joint.colors, **options)
+    )
 
 
-NODE_SHIFTS = (0.75, 1.0, 1.5, 2.0)   # node moves tried, in member sections along each moving member's axis
+NODE_SHIFTS = (0.75, 1.0, 1.5, 2.0)  # node moves tried, in member sections along each moving member's axis
 
 
 def node_centre(joint: Joint, min_thickness=None) -> np.ndarray:
@@ -98,8 +101,15 @@ def node_centre(joint: Joint, min_thickness=None) -> np.ndarray:
 
     diag = joint.shape.bounding_box(optimal=False).diagonal
     tau = default_tau(diag) if min_thickness is None else check_min_thickness(min_thickness, diag)
-    moves = sorted(((s * f.section, k) for s in NODE_SHIFTS for k, f in enumerate(joint.frames)
-                    if np.linalg.norm(joint.directions[k]) > 0), key=lambda m: m[0])
+    moves = sorted(
+        (
+            (s * f.section, k)
+            for s in NODE_SHIFTS
+            for k, f in enumerate(joint.frames)
+            if np.linalg.norm(joint.directions[k]) > 0
+        ),
+        key=lambda m: m[0],
+    )
     shifted = [joint.node + dist * joint.directions[k] / np.linalg.norm(joint.directions[k]) for dist, k in moves]
     centres = [joint.node] + [c for c in shifted if joint.shape.is_inside(tuple(c))]
     return sliver_free_centre(joint.shape, joint.directions, centres, tau)[0]
@@ -123,4 +133,3 @@ def _finish(joint: Joint, run):
     result.record["members"] = joint.to_dict()
     result.record["inputs"]["shape"] = f"joint of {len(joint.labels)} members: {', '.join(joint.labels)}"
     return result
-

@@ -9,19 +9,28 @@ layer above the bar, so the two never meet.  Graph: 4-cycle + one opposite pair,
 Layers along the plane's normal a (share of the rail height H, from the node): bar BAR_LAYER, teeth
 TOOTH_LAYER; each leaves >= H/5 of rail above and below it.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
-from core.joints.held_node import (HeldNode, HeldNodeError, _oriented_box, _span, beam_part, cone_cells,
-                                   cycle_teeth, style)
+from core.joints.held_node import (
+    HeldNode,
+    HeldNodeError,
+    _oriented_box,
+    _span,
+    beam_part,
+    cone_cells,
+    cycle_teeth,
+    style,
+)
 from core.joints.members import Joint
 from core.model.rigidity import translation_dof
 
-BAR_LAYER = (-0.3, -0.1)     # bar's extent along a, share of the rail height
-TOOTH_LAYER = (0.1, 0.3)     # cycle teeth's extent along a, share of the rail height
-BAR_WIDTH = 0.2              # bar width across its rail, share of the rail width
-BAR_REACH = 0.6              # how far the bar enters the opposite cell, share of the rail's half width
+BAR_LAYER = (-0.3, -0.1)  # bar's extent along a, share of the rail height
+TOOTH_LAYER = (0.1, 0.3)  # cycle teeth's extent along a, share of the rail height
+BAR_WIDTH = 0.2  # bar width across its rail, share of the rail width
+BAR_REACH = 0.6  # how far the bar enters the opposite cell, share of the rail's half width
 COPLANAR = 1e-6
 
 
@@ -32,7 +41,7 @@ def is_flat_cross(directions) -> bool:
         return False
     u = d / np.linalg.norm(d, axis=1)[:, None]
     other = next((v for v in u[1:] if np.linalg.norm(np.cross(u[0], v)) > 1e-3), None)
-    if other is None:   # all along one line: not a cross (the pipeline refuses the repeats)
+    if other is None:  # all along one line: not a cross (the pipeline refuses the repeats)
         return False
     a = np.cross(u[0], other)
     a /= np.linalg.norm(a)
@@ -63,8 +72,16 @@ def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0) -
     cells = cone_cells(joint.shape, c, t, 4 * joint.shape.bounding_box().diagonal, clearance)
     layer = {k: (TOOTH_LAYER[0] * height[k], TOOTH_LAYER[1] * height[k]) for k in beams}
     received, owned, teeth, cycle = cycle_teeth(
-        c, t, beams, width, axis, {k: (lo + g, hi - g) for k, (lo, hi) in layer.items()}, min_feature,
-        {k: (lo - g, hi + g) for k, (lo, hi) in layer.items()}, clearance)
+        c,
+        t,
+        beams,
+        width,
+        axis,
+        {k: (lo + g, hi - g) for k, (lo, hi) in layer.items()},
+        min_feature,
+        {k: (lo - g, hi + g) for k, (lo, hi) in layer.items()},
+        clearance,
+    )
     p = 0
     q = next(k for k in beams if t[k] @ t[p] < -1 + 1e-9)
     ew = np.cross(axis, t[p])
@@ -75,16 +92,21 @@ def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0) -
     slot = _oriented_box(c, (t[p], ew, axis), (x0 - g, -bw / 2 - g, lo - g), (bw, bw / 2 + g, hi + g))
     for k in beams:
         if k != p:
-            received[k].append(slot)   # it crosses the node: out of every other rail's cell it touches
+            received[k].append(slot)  # it crosses the node: out of every other rail's cell it touches
     owned[p].append(bar)
     parts = [beam_part(cells[k], received[k], owned[k], f"rail {k + 1} ({joint.labels[k]})") for k in beams]
     style(parts, joint)
     edges = cycle + [(p, q)]
     dof = translation_dof(d, edges)
-    record = {"partition": "flat cross",
-              "why": "four rails in one plane in opposite pairs: the cone partition's contact graph (a 4-cycle) "
-                     "is flexible, so rail 1 also reaches through the node into the opposite rail's cell with a "
-                     f"bar sliding along its direction (contact graph translation DOF {dof})",
-              "held": None, "teeth": teeth, "bar": {"owner": p + 1, "into": q + 1, "width_mm": bw},
-              "contact_graph": [[a + 1, b + 1] for a, b in edges], "translation_dof": dof}
+    record = {
+        "partition": "flat cross",
+        "why": "four rails in one plane in opposite pairs: the cone partition's contact graph (a 4-cycle) "
+        "is flexible, so rail 1 also reaches through the node into the opposite rail's cell with a "
+        f"bar sliding along its direction (contact graph translation DOF {dof})",
+        "held": None,
+        "teeth": teeth,
+        "bar": {"owner": p + 1, "into": q + 1, "width_mm": bw},
+        "contact_graph": [[a + 1, b + 1] for a, b in edges],
+        "translation_dof": dof,
+    }
     return HeldNode(parts, d, -1, edges, dof, record)

@@ -5,6 +5,7 @@ union of each under the same name, so `coordasm design joint_l --out DIR` design
 member.  Beams are 60 x 60 mm, 250-400 mm long (short enough for quick tests); boards are 18 mm thick.
 Members overlap where they meet (a beam runs through the node), as a framer draws them before cutting.
 """
+
 from __future__ import annotations
 
 from typing import Callable
@@ -51,19 +52,25 @@ def joint_splice() -> list[Member]:
 
 def joint_corner() -> list[Member]:
     """A three-beam corner (a table-frame corner): beams along +x, +y, +z through the corner cube."""
-    return [Member(_box(0, 0, 0, 300, S, S), "rail x"), Member(_box(0, 0, 0, S, 300, S), "rail y"),
-            Member(_box(0, 0, 0, S, S, 300), "leg")]
+    return [
+        Member(_box(0, 0, 0, 300, S, S), "rail x"),
+        Member(_box(0, 0, 0, S, 300, S), "rail y"),
+        Member(_box(0, 0, 0, S, S, 300), "leg"),
+    ]
 
 
 def joint_post2() -> list[Member]:
     """A post with two beams: a 400 mm post held in place, beams along +x and +y at mid height."""
     post = _box(0, 0, 0, S, S, 400)
-    return [Member(post, "post", held=True), Member(_box(0, 0, 170, 300, S, 170 + S), "beam x"),
-            Member(_box(0, 0, 170, S, 300, 170 + S), "beam y")]
+    return [
+        Member(post, "post", held=True),
+        Member(_box(0, 0, 170, 300, S, 170 + S), "beam x"),
+        Member(_box(0, 0, 170, S, 300, 170 + S), "beam y"),
+    ]
 
 
 POST = 120.0  # a held post's section (mm): a framer's post is wider than the beams it takes
-BEAM = 80.0   # the beams of a held post (mm); mortises take 60 mm of the post, its walls keep 30 mm
+BEAM = 80.0  # the beams of a held post (mm); mortises take 60 mm of the post, its walls keep 30 mm
 
 
 def joint_post4_held() -> list[Member]:
@@ -72,8 +79,10 @@ def joint_post4_held() -> list[Member]:
     The post's zero direction lies inside the hull of the beam directions: core.joints.held_node
     partitions it."""
     post = _box(-POST / 2, -POST / 2, 0, POST / 2, POST / 2, 300)
-    beams = [Member(_level_beam(a, 180, 110, BEAM), f"beam {name}") for a, name in
-             ((0.0, "+x"), (90.0, "+y"), (180.0, "-x"), (270.0, "-y"))]
+    beams = [
+        Member(_level_beam(a, 180, 110, BEAM), f"beam {name}")
+        for a, name in ((0.0, "+x"), (90.0, "+y"), (180.0, "-x"), (270.0, "-y"))
+    ]
     return [Member(post, "post", held=True)] + beams
 
 
@@ -81,17 +90,25 @@ def joint_post4_two_heights() -> list[Member]:
     """joint_post4_held with its beams at two heights: the pair along +-x low (bottom 60 mm), the pair along
     +-y 90 degrees around and 1.5 sections (120 mm) higher."""
     post = _box(-POST / 2, -POST / 2, 0, POST / 2, POST / 2, 300)
-    beams = [Member(_level_beam(a, 180, z0, BEAM), f"beam {name}") for a, z0, name in
-             ((0.0, 60.0, "+x low"), (90.0, 60.0 + 1.5 * BEAM, "+y high"), (180.0, 60.0, "-x low"),
-              (270.0, 60.0 + 1.5 * BEAM, "-y high"))]
+    beams = [
+        Member(_level_beam(a, 180, z0, BEAM), f"beam {name}")
+        for a, z0, name in (
+            (0.0, 60.0, "+x low"),
+            (90.0, 60.0 + 1.5 * BEAM, "+y high"),
+            (180.0, 60.0, "-x low"),
+            (270.0, 60.0 + 1.5 * BEAM, "-y high"),
+        )
+    ]
     return [Member(post, "post", held=True)] + beams
 
 
 def joint_cross4_flat() -> list[Member]:
     """A flat cross of four rails at one height (no post): rails along +x, +y, -x, -y, 180 mm from the
     centre, each running through the node.  Their cone graph is flexible: core.joints.flat_cross."""
-    return [Member(_level_beam(a, 180, 0), f"rail {name}") for a, name in
-            ((0.0, "+x"), (90.0, "+y"), (180.0, "-x"), (270.0, "-y"))]
+    return [
+        Member(_level_beam(a, 180, 0), f"rail {name}")
+        for a, name in ((0.0, "+x"), (90.0, "+y"), (180.0, "-x"), (270.0, "-y"))
+    ]
 
 
 def joint_node4() -> list[Member]:
@@ -102,8 +119,9 @@ def joint_node4() -> list[Member]:
         v = bd.Vector(*d).normalized()
         helper = bd.Vector(0, 0, 1) if abs(v.Z) < 0.9 else bd.Vector(1, 0, 0)
         box = _box(-S / 2, -S / 2, -S / 2, 250, S / 2, S / 2)
-        out.append(Member(box.moved(bd.Location(bd.Plane(origin=(0, 0, 0), x_dir=v, z_dir=v.cross(helper)))),
-                          f"strut {k + 1}"))
+        out.append(
+            Member(box.moved(bd.Location(bd.Plane(origin=(0, 0, 0), x_dir=v, z_dir=v.cross(helper)))), f"strut {k + 1}")
+        )
     return out
 
 

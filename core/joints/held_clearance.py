@@ -6,13 +6,14 @@ pockets, beams cut by the held member grown by C).  `clearance_check` measures t
 BRepExtrema instead of trusting the construction: every pair of final parts at least C apart.
 Lengths in mm.
 """
+
 from __future__ import annotations
 
 from typing import Any
 
 import build123d as bd
 
-DIST_TOL = 1e-6   # relative: a pair closer than C (1 - DIST_TOL) fails the check
+DIST_TOL = 1e-6  # relative: a pair closer than C (1 - DIST_TOL) fails the check
 
 
 class ClearanceError(RuntimeError):
@@ -29,13 +30,16 @@ def grown_solid(solid: bd.Solid, by: float, what: str) -> bd.Solid:
 
     mk = BRepOffsetAPI_MakeOffsetShape()
     # coplanar faces merged first (the same solid): a cnc3 held part keeps them apart, which the offset trips on
-    mk.PerformByJoin(bd.Solid(solid.wrapped).clean().wrapped, by, 1e-7, BRepOffset_Skin, False, False, GeomAbs_Intersection, False)
+    mk.PerformByJoin(
+        bd.Solid(solid.wrapped).clean().wrapped, by, 1e-7, BRepOffset_Skin, False, False, GeomAbs_Intersection, False
+    )
     if not mk.IsDone() or mk.Shape().IsNull():
         raise ClearanceError(f"the clearance offset of {what} failed; try a smaller --clearance or none")
     grown = bd.Solid(mk.Shape())
     if not grown.is_valid or grown.volume <= solid.volume:
-        raise ClearanceError(f"the clearance offset of {what} is not a valid larger solid; try a smaller "
-                             "--clearance or none")
+        raise ClearanceError(
+            f"the clearance offset of {what} is not a valid larger solid; try a smaller --clearance or none"
+        )
     return grown
 
 
@@ -56,5 +60,9 @@ def clearance_check(nominal: list[bd.Solid], final: list[bd.Solid], clearance: f
             touch = BRepExtrema_DistShapeShape(nominal[a].wrapped, nominal[b].wrapped)
             if touch.IsDone() and touch.Value() < 1e-6:
                 pairs.append({"pair": [a + 1, b + 1], "gap_mm": d.Value()})
-    return {"clearance_mm": clearance, "min_distance_mm": worst, "contact_pairs": pairs,
-            "ok": bool(worst >= clearance * (1 - DIST_TOL))}
+    return {
+        "clearance_mm": clearance,
+        "min_distance_mm": worst,
+        "contact_pairs": pairs,
+        "ok": bool(worst >= clearance * (1 - DIST_TOL)),
+    }

@@ -11,13 +11,14 @@ Setups (tool axes d, the tool comes from +d; unit vectors in the model frame):
   span the tenon's height, so a pocket has no inside corner along that axis).
 A part with more than max_setups of them is refused with one line.  Lengths in mm.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from core.joints.held_node import HeldNode
 
-PARALLEL = 1 - 1e-9   # cosine above which two tool axes are one line
+PARALLEL = 1 - 1e-9  # cosine above which two tool axes are one line
 
 
 def held_setups(node: HeldNode) -> list[list[np.ndarray]]:
@@ -52,31 +53,61 @@ def machine_held(node: HeldNode, nominal_parts, shape, process, shape_volume: fl
     counts = [len(s) for s in setups]
     worst = int(np.argmax(counts))
     if counts[worst] > process.max_setups:
-        return Machining(False, f"cnc3: part {worst + 1} needs {counts[worst]} setups > --max-setups "
-                                f"{process.max_setups} (one per cone neighbour and one for its tenon); raise "
-                                "--max-setups", stop=True)
+        return Machining(
+            False,
+            f"cnc3: part {worst + 1} needs {counts[worst]} setups > --max-setups "
+            f"{process.max_setups} (one per cone neighbour and one for its tenon); raise "
+            "--max-setups",
+            stop=True,
+        )
     parts = node.parts
-    report = check_assembly(list(parts), shape, [[v.tolist() for v in s] for s in setups], process.tool_radius,
-                            clearance=process.clearance)
+    report = check_assembly(
+        list(parts), shape, [[v.tolist() for v in s] for s in setups], process.tool_radius, clearance=process.clearance
+    )
     nominal_vol = float(sum(p.volume for p in nominal_parts))
     final_vol = float(sum(p.volume for p in parts))
-    volumes = {"shape": shape_volume, "nominal_parts": nominal_vol, "final_parts": final_vol,
-               # the mortises' rounds are shared by H and the tenons: they remove nothing from the tiling
-               "removed_by_rounds_and_dogbones": shape_volume - nominal_vol, "clearance_gaps": nominal_vol - final_vol}
+    volumes = {
+        "shape": shape_volume,
+        "nominal_parts": nominal_vol,
+        "final_parts": final_vol,
+        # the mortises' rounds are shared by H and the tenons: they remove nothing from the tiling
+        "removed_by_rounds_and_dogbones": shape_volume - nominal_vol,
+        "clearance_gaps": nominal_vol - final_vol,
+    }
     per_part = []
     for i, (s, pc) in enumerate(zip(setups, report.parts)):
-        per_part.append({
-            "part": i + 1, "setups": [v.tolist() for v in s], "tool_radius": process.tool_radius,
-            "max_setups": process.max_setups, "clearance": process.clearance,
-            "cut_area_per_setup": [float(a) for a in pc.cut_area_per_setup], "cut_area": float(pc.cut_area),
-            "mortise_round_radius": process.tool_radius,
-            "dogbones": [],   # inside corners along a tool axis are rounds by construction, never dogbones
-            "check_ok": bool(pc.ok), "check": pc.to_dict()})
+        per_part.append(
+            {
+                "part": i + 1,
+                "setups": [v.tolist() for v in s],
+                "tool_radius": process.tool_radius,
+                "max_setups": process.max_setups,
+                "clearance": process.clearance,
+                "cut_area_per_setup": [float(a) for a in pc.cut_area_per_setup],
+                "cut_area": float(pc.cut_area),
+                "mortise_round_radius": process.tool_radius,
+                "dogbones": [],  # inside corners along a tool axis are rounds by construction, never dogbones
+                "check_ok": bool(pc.ok),
+                "check": pc.to_dict(),
+            }
+        )
     if not report.ok:
         bad = [m["part"] for m in per_part if not m["check_ok"]]
         first = next(pc for pc in report.parts if not pc.ok)
-        return Machining(False, f"cnc3 check failed on part(s) {bad}: {'; '.join(first.problems[:2])}", per_part,
-                         [], report.to_dict(), volumes)
-    return Machining(True, f"cnc3: every part cuttable with a {process.tool_radius:g} mm radius flat end mill in "
-                           f"at most {max(counts)} setups (checked on the final parts)", per_part, [],
-                     report.to_dict(), volumes)
+        return Machining(
+            False,
+            f"cnc3 check failed on part(s) {bad}: {'; '.join(first.problems[:2])}",
+            per_part,
+            [],
+            report.to_dict(),
+            volumes,
+        )
+    return Machining(
+        True,
+        f"cnc3: every part cuttable with a {process.tool_radius:g} mm radius flat end mill in "
+        f"at most {max(counts)} setups (checked on the final parts)",
+        per_part,
+        [],
+        report.to_dict(),
+        volumes,
+    )

@@ -9,6 +9,7 @@ directions, thin material (the rule of every design, core.fabrication.thickness)
 asked (core.joints.held_cnc3: the independent checker core.fabrication.cnc3), and the stability section
 of every design (core.physics.design_section).
 """
+
 from __future__ import annotations
 
 import time
@@ -45,19 +46,24 @@ def _options(partition: str, options: dict):
     from core.process import make_process
 
     if float(options.get("fillet") or 0.0) != 0.0:
-        raise InputError(f"--fillet is not built for a {partition} (a partition beyond cones): its rounds would "
-                         "have to be checked against the mortises and teeth; leave it at 0")
+        raise InputError(
+            f"--fillet is not built for a {partition} (a partition beyond cones): its rounds would "
+            "have to be checked against the mortises and teeth; leave it at 0"
+        )
     if (options.get("stage") or "full") != "full":
         raise InputError(f"a {partition} is designed in one step; use --stage full")
     clearance = float(options.get("clearance") or 0.0)
     if not np.isfinite(clearance) or clearance < 0:
         raise InputError(f"--clearance must be a non-negative number of millimetres, got {clearance}")
-    proc = make_process(options.get("process") or "default", options.get("tool_radius"), options.get("max_setups"),
-                        clearance, 0.0)
+    proc = make_process(
+        options.get("process") or "default", options.get("tool_radius"), options.get("max_setups"), clearance, 0.0
+    )
     if proc.cnc3 and partition == "flat cross":
-        raise InputError("the cnc3 process is not available for a flat cross: its teeth and bar end inside the "
-                         "rails, leaving inside corners along the tool axis that this construction does not round; "
-                         "design it in the default process")
+        raise InputError(
+            "the cnc3 process is not available for a flat cross: its teeth and bar end inside the "
+            "rails, leaving inside corners along the tool axis that this construction does not round; "
+            "design it in the default process"
+        )
     up = design_section.check_options(options.get("up"), float(options.get("friction", 0.4)))
     return proc, clearance, up
 
@@ -68,9 +74,8 @@ def _stability(parts, directions, up, friction: float, gap: float, report) -> di
     from core.physics.equilibrium import EquilibriumError
 
     try:
-        rep, support = design_section.design_stability(parts, directions, up, friction, gap,
-                                                       contacts=report.detection)
-    except EquilibriumError as exc:   # the design stands; its stability is reported as not computed
+        rep, support = design_section.design_stability(parts, directions, up, friction, gap, contacts=report.detection)
+    except EquilibriumError as exc:  # the design stands; its stability is reported as not computed
         return {"support": None, "error": f"not computed: {exc}"}
     return design_section.section(rep, support)
 
@@ -107,7 +112,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     problems = []
     try:
         node = build(gap)
-    except ClearanceError as exc:   # the held member's offset failed: a failed design, not bad input
+    except ClearanceError as exc:  # the held member's offset failed: a failed design, not bad input
         problems.append(str(exc))
         node = build(0.0)
     nominal_node = build(0.0) if gap > 0 and not problems else node
@@ -120,7 +125,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     nominal_tiling = tiling_check(nominal_node.parts, volume) if gap > 0 else None
     motion = finite_motion(parts, node.directions, meshes=meshes)
     thin = _thin(parts, joint.shape, meshes, tau)
-    curved = not proc.cnc3   # the mortises' rounds are offsets of each other: judged on the planar contacts
+    curved = not proc.cnc3  # the mortises' rounds are offsets of each other: judged on the planar contacts
     report = core.verify(parts, directions=node.directions, gap=gap, curved=curved)
     nominal = core.verify(nominal_node.parts, directions=node.directions, gap=0.0, curved=curved) if gap > 0 else None
     clear = clearance_check(nominal_node.parts, parts, gap) if gap > 0 and not problems else None
@@ -128,8 +133,9 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     rep = report.to_dict()
     if not rep["unique_coordinate_motion"] or rep.get("matches_directions") is not True:
         problems.append(f"Algorithm 1 on the final B-rep: {report.reason}")
-    if nominal is not None and (not nominal.unique_coordinate_motion or
-                                nominal.to_dict().get("matches_directions") is not True):
+    if nominal is not None and (
+        not nominal.unique_coordinate_motion or nominal.to_dict().get("matches_directions") is not True
+    ):
         problems.append(f"Algorithm 1 on the nominal parts (no clearance): {nominal.reason}")
     for name, til in (("", tiling), ("nominal ", nominal_tiling)):
         if til is not None and not til["ok"]:
@@ -148,28 +154,54 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
         if not mach.ok:
             problems.append(mach.reason)
     valid = not problems
-    reason = (f"valid: unique coordinate motion along the requested directions ({partition} partition, "
-              "verified on the final B-rep)") if valid else "; ".join(problems)
+    reason = (
+        (
+            f"valid: unique coordinate motion along the requested directions ({partition} partition, "
+            "verified on the final B-rep)"
+        )
+        if valid
+        else "; ".join(problems)
+    )
     held = [not np.any(row) for row in node.directions]
-    record = {"valid": valid, "reason": reason, "stage": "full", "held": held, "process": proc.to_dict(),
-              "directions": node.directions.tolist(), "inputs": {"shape": "joint", "clearance": gap},
-              "kinematic": node.record, "contact_graph": node.record["contact_graph"],
-              "verification": rep, "verification_nominal": nominal.to_dict() if nominal is not None else None,
-              "tiling": tiling, "tiling_nominal": nominal_tiling, "finite_motion": motion, "thin_material": thin,
-              "clearance": clear,
-              "parts": [{"label": p.label, "volume": float(p.volume), "held": h} for p, h in zip(parts, held)],
-              "timings": {"realize": t_real, "checks": t_check}}
+    record = {
+        "valid": valid,
+        "reason": reason,
+        "stage": "full",
+        "held": held,
+        "process": proc.to_dict(),
+        "directions": node.directions.tolist(),
+        "inputs": {"shape": "joint", "clearance": gap},
+        "kinematic": node.record,
+        "contact_graph": node.record["contact_graph"],
+        "verification": rep,
+        "verification_nominal": nominal.to_dict() if nominal is not None else None,
+        "tiling": tiling,
+        "tiling_nominal": nominal_tiling,
+        "finite_motion": motion,
+        "thin_material": thin,
+        "clearance": clear,
+        "parts": [{"label": p.label, "volume": float(p.volume), "held": h} for p, h in zip(parts, held)],
+        "timings": {"realize": t_real, "checks": t_check},
+    }
     if valid:
         ts = time.perf_counter()
-        record["stability"] = _stability(parts, node.directions, up, float(options.get("friction", 0.4)), gap,
-                                         report)
+        record["stability"] = _stability(parts, node.directions, up, float(options.get("friction", 0.4)), gap, report)
         record["timings"]["stability"] = time.perf_counter() - ts
     if mach is not None and mach.per_part:
         record["machining"] = {"ok": mach.ok, "reason": mach.reason, "volumes": mach.volumes, "check": mach.check}
         for rec, part in zip(mach.per_part, record["parts"]):
             part["machining"] = rec
-    result = DesignResult(parts, node.directions, valid, reason, report, record, stage="full",
-                          shape=joint.shape, machining=mach if valid else None)
+    result = DesignResult(
+        parts,
+        node.directions,
+        valid,
+        reason,
+        report,
+        record,
+        stage="full",
+        shape=joint.shape,
+        machining=mach if valid else None,
+    )
     if not valid:
         raise DesignFailed(reason, result)
     return result

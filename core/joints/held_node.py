@@ -24,6 +24,7 @@ reaches (docs/design.md section 11).  Clearance and the cnc3 tool's rounds are m
 Supported: one held member whose long axis a is perpendicular to every beam direction (level beams at one
 or two heights; each beam's section centred on the post's axis).  Lengths in mm.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -37,10 +38,10 @@ from core.joints.members import Joint
 from core.model.cones import cone_partition, has_cell
 from core.model.rigidity import translation_dof
 
-TENON = 0.5          # tenon section / beam height (along the post axis) and / post width (across the beam)
-TOOTH_DEPTH = 0.97   # tooth depth in thirds of the interface length (< 1: the tooth stays in the owner's channel)
+TENON = 0.5  # tenon section / beam height (along the post axis) and / post width (across the beam)
+TOOTH_DEPTH = 0.97  # tooth depth in thirds of the interface length (< 1: the tooth stays in the owner's channel)
 PERPENDICULAR = 1e-6  # |t_i . a| below this: the beam is perpendicular to the post axis
-AXIS_TOL = 1e-3      # a beam centre this share of the post length off the node's height: not at one height
+AXIS_TOL = 1e-3  # a beam centre this share of the post length off the node's height: not at one height
 
 
 class HeldNodeError(InputError):
@@ -79,8 +80,9 @@ def _oriented_box(c: np.ndarray, axes: tuple[np.ndarray, np.ndarray, np.ndarray]
     """The box c + sum_k x_k axes[k], lo[k] <= x_k <= hi[k] (axes orthonormal, right-handed)."""
     e0, _, e2 = axes
     corner = c + sum(lo[k] * axes[k] for k in range(3))
-    return bd.Solid.make_box(*(np.asarray(hi) - np.asarray(lo)),
-                             bd.Plane(origin=tuple(corner), x_dir=tuple(e0), z_dir=tuple(e2)))
+    return bd.Solid.make_box(
+        *(np.asarray(hi) - np.asarray(lo)), bd.Plane(origin=tuple(corner), x_dir=tuple(e0), z_dir=tuple(e2))
+    )
 
 
 def _mortise(c: np.ndarray, axes, lo, hi, radius: float) -> bd.Solid:
@@ -104,8 +106,10 @@ def _one_solid(shape, what: str) -> bd.Solid:
     shape = _shape(shape)
     solids = shape.solids() if shape is not None else []
     if len(solids) != 1:
-        raise HeldNodeError(f"the held-node partition made {what} as {len(solids)} solids, not one; the beams "
-                            "must each enter the held member at the node")
+        raise HeldNodeError(
+            f"the held-node partition made {what} as {len(solids)} solids, not one; the beams "
+            "must each enter the held member at the node"
+        )
     return solids[0]
 
 
@@ -117,8 +121,9 @@ def _span(frame, e: np.ndarray) -> float:
 def _extent(solid: bd.Solid, c: np.ndarray, e: np.ndarray) -> float:
     """How far the solid reaches from c along unit e (mm), from its bounding-box corners."""
     bb = solid.bounding_box()
-    corners = np.array([[x, y, z] for x in (bb.min.X, bb.max.X) for y in (bb.min.Y, bb.max.Y)
-                        for z in (bb.min.Z, bb.max.Z)])
+    corners = np.array(
+        [[x, y, z] for x in (bb.min.X, bb.max.X) for y in (bb.min.Y, bb.max.Y) for z in (bb.min.Z, bb.max.Z)]
+    )
     return float(((corners - c) @ e).max())
 
 
@@ -146,32 +151,50 @@ def tooth_size(lam: float, min_feature: float, pair: tuple[int, int]) -> tuple[f
     q = lam / 3.0
     if TOOTH_DEPTH * q < min_feature:
         i, j = pair
-        raise HeldNodeError(f"the tenons at the node are too small for teeth of {min_feature:.3g} mm between members "
-                            f"{i + 1} and {j + 1} (they leave {TOOTH_DEPTH * q:.3g} mm): the channels they slide in must "
-                            f"be {3 * min_feature / TOOTH_DEPTH / lam:.2f} times as wide (a held member's mortises "
-                            "take half its width, at most the beam's), or give a smaller --min-thickness")
+        raise HeldNodeError(
+            f"the tenons at the node are too small for teeth of {min_feature:.3g} mm between members "
+            f"{i + 1} and {j + 1} (they leave {TOOTH_DEPTH * q:.3g} mm): the channels they slide in must "
+            f"be {3 * min_feature / TOOTH_DEPTH / lam:.2f} times as wide (a held member's mortises "
+            "take half its width, at most the beam's), or give a smaller --min-thickness"
+        )
     return q, 2.0 * q, TOOTH_DEPTH * q
 
 
-def _corner_fillet(c: np.ndarray, axes, corner: tuple[float, float], toward: tuple[int, int], r: float,
-                   n_range: tuple[float, float]) -> bd.Solid:
+def _corner_fillet(
+    c: np.ndarray, axes, corner: tuple[float, float], toward: tuple[int, int], r: float, n_range: tuple[float, float]
+) -> bd.Solid:
     """The fillet region at a right-angled corner, swept along axes[1] over n_range (mm): in the plane of
     axes[0] (s) and axes[2] (z), the r x r square from corner towards (sign s, sign z) = toward, minus the
     disc of radius r centred at its far corner.  Added to a concave corner it is a round of radius r;
     removed from a convex one, likewise."""
     (sc, zc), (ds, dz) = corner, toward
     far = (sc + ds * r, zc + dz * r)
-    box = _oriented_box(c, axes, (min(sc, far[0]), n_range[0], min(zc, far[1])),
-                        (max(sc, far[0]), n_range[1], max(zc, far[1])))
+    box = _oriented_box(
+        c, axes, (min(sc, far[0]), n_range[0], min(zc, far[1])), (max(sc, far[0]), n_range[1], max(zc, far[1]))
+    )
     u, n, e3 = axes
-    disc = bd.Solid.make_cylinder(r, n_range[1] - n_range[0] + 2.0, bd.Plane(
-        origin=tuple(c + far[0] * u + (n_range[0] - 1.0) * n + far[1] * e3), x_dir=tuple(u), z_dir=tuple(n)))
+    disc = bd.Solid.make_cylinder(
+        r,
+        n_range[1] - n_range[0] + 2.0,
+        bd.Plane(origin=tuple(c + far[0] * u + (n_range[0] - 1.0) * n + far[1] * e3), x_dir=tuple(u), z_dir=tuple(n)),
+    )
     return _one_solid(box.cut(disc), "a tooth's round")
 
 
-def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np.ndarray, layer: dict,
-                min_feature: float, pocket: dict | None = None, clearance: float = 0.0,
-                owner_side: dict | None = None, radius: float = 0.0, owner_clip: dict | None = None):
+def cycle_teeth(
+    c: np.ndarray,
+    t: dict,
+    beams: list[int],
+    widths: dict,
+    axis: np.ndarray,
+    layer: dict,
+    min_feature: float,
+    pocket: dict | None = None,
+    clearance: float = 0.0,
+    owner_side: dict | None = None,
+    radius: float = 0.0,
+    owner_clip: dict | None = None,
+):
     """One tooth per neighbouring beam pair (module docstring): (received, owned, records, edges).
 
     widths[k]: the width (mm) of the channel beam k pulls its teeth out through; layer[k]: the tooth's
@@ -193,34 +216,38 @@ def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np
     for a, b in part.pairs:
         i, j = beams[a], beams[b]
         if float(np.cross(t[i], t[j]) @ axis) < 0:
-            i, j = j, i                     # j is i's counterclockwise successor: j owns the tooth
-        n = (t[i] - t[j]) / np.linalg.norm(t[i] - t[j])   # into i's cell
+            i, j = j, i  # j is i's counterclockwise successor: j owns the tooth
+        n = (t[i] - t[j]) / np.linalg.norm(t[i] - t[j])  # into i's cell
         u = (t[i] + t[j]) / np.linalg.norm(t[i] + t[j])
         e_perp = t[i] - (t[i] @ t[j]) * t[j]
-        e_perp /= np.linalg.norm(e_perp)                   # across j's channel, towards i
-        lam = (widths[j] / 2) / float(u @ e_perp)          # where the plane meets the edge of j's channel
+        e_perp /= np.linalg.norm(e_perp)  # across j's channel, towards i
+        lam = (widths[j] / 2) / float(u @ e_perp)  # where the plane meets the edge of j's channel
         s0, s1, depth = tooth_size(lam, min_feature, (i, j))
         # the tooth's far corner must stay inside j's channel, or j could not pull it out
         if float((s1 * u + depth * n) @ e_perp) > widths[j] / 2 + 1e-9:
-            raise HeldNodeError(f"no tooth fits between members {i + 1} and {j + 1} at the node (their directions "
-                                "are too far from perpendicular for the channel)")
+            raise HeldNodeError(
+                f"no tooth fits between members {i + 1} and {j + 1} at the node (their directions "
+                "are too far from perpendicular for the channel)"
+            )
         e3 = np.cross(u, n)
 
-        def along(band):   # (low, high) along axis -> along e3
+        def along(band):  # (low, high) along axis -> along e3
             return band if float(e3 @ axis) > 0 else (-band[1], -band[0])
 
         lo, hi = along(layer[j])
         if hi - lo < min_feature:
-            raise HeldNodeError(f"the tooth between members {i + 1} and {j + 1} would be {hi - lo:.3g} mm high, "
-                                f"below {min_feature:.3g} mm: make the members taller, or give a smaller "
-                                "--min-thickness")
+            raise HeldNodeError(
+                f"the tooth between members {i + 1} and {j + 1} would be {hi - lo:.3g} mm high, "
+                f"below {min_feature:.3g} mm: make the members taller, or give a smaller "
+                "--min-thickness"
+            )
         frame = (u, n, e3)
         tooth = _oriented_box(c, frame, (s0 + g, -g, lo), (s1 - g, depth - g, hi))
         plo, phi = along(pocket[j])
         hole = _oriented_box(c, frame, (s0 - g, -g, plo), (s1 + g, depth + g, phi))
         extra_owned, extra_cut = [], []
         if owner_side is not None and radius > 0:
-            e = owner_side[j] * (1 if float(e3 @ axis) > 0 else -1)   # the owner's end along e3
+            e = owner_side[j] * (1 if float(e3 @ axis) > 0 else -1)  # the owner's end along e3
             zo, zr, zpr = (hi, lo, plo) if e > 0 else (lo, hi, phi)
             cut_t, cut_h = [], []
             for sig, st, sp in ((1, s1 - g, s1 + g), (-1, s0 + g, s0 - g)):
@@ -229,16 +256,18 @@ def cycle_teeth(c: np.ndarray, t: dict, beams: list[int], widths: dict, axis: np
                     fil = _shape(fil.intersect(half))
                 if fil is not None and fil.volume > 0:
                     extra_owned.append(fil)
-                extra_cut.append(_corner_fillet(c, frame, (sp, zo - e * clearance), (sig, -e), radius - clearance,
-                                                (-g, depth + g)))
+                extra_cut.append(
+                    _corner_fillet(c, frame, (sp, zo - e * clearance), (sig, -e), radius - clearance, (-g, depth + g))
+                )
                 cut_t.append(_corner_fillet(c, frame, (st, zr), (-sig, e), radius - clearance, (-g - 1, depth)))
                 cut_h.append(_corner_fillet(c, frame, (sp, zpr), (-sig, e), radius, (-g - 1, depth + 1)))
             tooth = _one_solid(tooth.cut(*cut_t), "a rounded tooth")
             hole = _one_solid(hole.cut(*cut_h), "a rounded pocket")
         received[i].extend([hole] + extra_cut)
         owned[j].extend([tooth] + extra_owned)
-        records.append({"pair": [i + 1, j + 1], "owner": j + 1, "width_mm": s1 - s0, "depth_mm": depth,
-                        "height_mm": hi - lo})
+        records.append(
+            {"pair": [i + 1, j + 1], "owner": j + 1, "width_mm": s1 - s0, "depth_mm": depth, "height_mm": hi - lo}
+        )
         edges.append((i, j))
     return received, owned, records, edges
 
@@ -310,15 +339,21 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
     axis = pf.axes[int(np.argmax(pf.half))]
     t = {k: d[k] / np.linalg.norm(d[k]) for k in beams}
     if any(abs(float(t[k] @ axis)) > PERPENDICULAR for k in beams):
-        raise HeldNodeError("the held-node partition takes beams perpendicular to the held member's long axis "
-                            "(level beams); give such directions")
+        raise HeldNodeError(
+            "the held-node partition takes beams perpendicular to the held member's long axis "
+            "(level beams); give such directions"
+        )
     levels, hs = _levels(joint, beams, c, axis, _span(pf, axis))
     if len(levels) > 2:
-        raise HeldNodeError(f"the beams meet the held member at {len(levels)} heights; the held-node partition "
-                            "takes beams at one or two heights")
+        raise HeldNodeError(
+            f"the beams meet the held member at {len(levels)} heights; the held-node partition "
+            "takes beams at one or two heights"
+        )
     # tenon bands along the axis (from c); every tooth lives in one layer all four tenons reach
-    band = {k: (hs[k] - TENON * _span(joint.frames[k], axis) / 2, hs[k] + TENON * _span(joint.frames[k], axis) / 2)
-            for k in beams}
+    band = {
+        k: (hs[k] - TENON * _span(joint.frames[k], axis) / 2, hs[k] + TENON * _span(joint.frames[k], axis) / 2)
+        for k in beams
+    }
     if len(levels) == 1:
         layer = {k: band[k] for k in beams}
         reach_z = band
@@ -326,10 +361,12 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
         low, high = levels[0][1], levels[1][1]
         gap = (max(band[k][1] for k in low), min(band[k][0] for k in high))
         if gap[1] - gap[0] < min_feature:
-            raise HeldNodeError(f"the tenons of the two beam heights are {gap[1] - gap[0]:.3g} mm apart, below "
-                                f"{min_feature:.3g} mm: set the second pair further up (1.5 sections is the "
-                                "gallery's), or give a smaller --min-thickness")
-        layer = {k: gap for k in beams}   # the teeth fill the layer between the two heights' tenons
+            raise HeldNodeError(
+                f"the tenons of the two beam heights are {gap[1] - gap[0]:.3g} mm apart, below "
+                f"{min_feature:.3g} mm: set the second pair further up (1.5 sections is the "
+                "gallery's), or give a smaller --min-thickness"
+            )
+        layer = {k: gap for k in beams}  # the teeth fill the layer between the two heights' tenons
         pockets = dict(layer)
         # a tool's rounds at a mortise's far end stay R beyond the layer, so inside it both pairs' mortises
         # have the same straight section (a cone cell then lies in its own beam's mortise)
@@ -344,22 +381,31 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
         ew = np.cross(axis, t[k])
         width = min(TENON * _span(pf, ew), _span(joint.frames[k], ew))
         if (_span(pf, ew) - width) / 2 < min_feature:
-            raise HeldNodeError(f"the held member is too narrow for a mortise of member {k + 1} "
-                                f"({joint.labels[k]}): its walls beside it would be {(_span(pf, ew) - width) / 2:.3g} mm, "
-                                f"below {min_feature:.3g} mm; use a held member at least {4 * min_feature:.4g} mm wide "
-                                "(its mortises take half its width), or a smaller --min-thickness")
+            raise HeldNodeError(
+                f"the held member is too narrow for a mortise of member {k + 1} "
+                f"({joint.labels[k]}): its walls beside it would be {(_span(pf, ew) - width) / 2:.3g} mm, "
+                f"below {min_feature:.3g} mm; use a held member at least {4 * min_feature:.4g} mm wide "
+                "(its mortises take half its width), or a smaller --min-thickness"
+            )
         widths[k] = width
         reach = _extent(post, c, t[k]) + 1.0 + 2 * clearance
         if min(width, reach_z[k][1] - reach_z[k][0]) < 2 * tool_radius + min_feature:
-            raise HeldNodeError(f"the mortise of member {k + 1} ({joint.labels[k]}) is too small for the tool: "
-                                f"make its tenon at least 2R + {min_feature:.3g} mm across, or use a smaller tool")
+            raise HeldNodeError(
+                f"the mortise of member {k + 1} ({joint.labels[k]}) is too small for the tool: "
+                f"make its tenon at least 2R + {min_feature:.3g} mm across, or use a smaller tool"
+            )
         boxes[k] = ((t[k], ew, axis), (0.0, -width / 2, reach_z[k][0]), (reach, width / 2, reach_z[k][1]))
 
     def mortise(k: int, grow: float = 0.0) -> bd.Solid:
         """Beam k's mortise grown by `grow` mm across the beam (its rounds too; < 0 shrinks)."""
         axes, lo, hi = boxes[k]
-        return _mortise(c, axes, (lo[0], lo[1] - grow, lo[2] - grow), (hi[0], hi[1] + grow, hi[2] + grow),
-                        tool_radius + grow if tool_radius > 0 else 0.0)
+        return _mortise(
+            c,
+            axes,
+            (lo[0], lo[1] - grow, lo[2] - grow),
+            (hi[0], hi[1] + grow, hi[2] + grow),
+            tool_radius + grow if tool_radius > 0 else 0.0,
+        )
 
     mortises = [mortise(k) for k in beams]
     if tool_radius > 0:
@@ -375,9 +421,10 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
     if clearance > 0:
         from core.joints.held_clearance import grown_solid
 
-        keep_off_h = _one_solid(grown_solid(post, clearance, "the held member").cut(
-                                *[mortise(k, -clearance) for k in beams]),
-                                "the held member grown by the clearance")
+        keep_off_h = _one_solid(
+            grown_solid(post, clearance, "the held member").cut(*[mortise(k, -clearance) for k in beams]),
+            "the held member grown by the clearance",
+        )
     if len(levels) == 1:
         pockets = layer
         cells = cone_cells(rest, c, t, size, clearance)
@@ -392,39 +439,63 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
         mid = cone_cells(_shape(rest.intersect(_slab(c, axis, lay_lo, lay_hi, size))), c, t, size, clearance)
         cells = {k: [] for k in beams}
         group_edges = []
-        for (lo, hi), group, other, trim in (((-size, lay_lo), low, high, (lay_lo, lay_lo + clearance)),
-                                             ((lay_hi, size), high, low, (lay_hi - clearance, lay_hi))):
+        for (lo, hi), group, other, trim in (
+            ((-size, lay_lo), low, high, (lay_lo, lay_lo + clearance)),
+            ((lay_hi, size), high, low, (lay_hi - clearance, lay_hi)),
+        ):
             region = _shape(rest.intersect(_slab(c, axis, lo, hi, size)))
-            own_m = [mortise(k, -clearance) for k in group]   # the clearance off H also where the other pair's
+            own_m = [mortise(k, -clearance) for k in group]  # the clearance off H also where the other pair's
             # mortise ends beside it (no lip of width C along the wall)
             grown_m = [mortise(k, clearance) for k in group]
-            own = _shape(region.cut(_shape(post.cut(*own_m))))           # outside the post, or in the pair's mortises
+            own = _shape(region.cut(_shape(post.cut(*own_m))))  # outside the post, or in the pair's mortises
             strip = _shape(_shape(region.intersect(post)).cut(*grown_m))  # in the post beyond them: the other pair's
-            for cut_cells, grp in ((cone_cells(own, c, {k: t[k] for k in group}, size, clearance), group),
-                                   (cone_cells(strip, c, {k: t[k] for k in other}, size, clearance), other)):
+            for cut_cells, grp in (
+                (cone_cells(own, c, {k: t[k] for k in group}, size, clearance), group),
+                (cone_cells(strip, c, {k: t[k] for k in other}, size, clearance), other),
+            ):
                 for k in grp:
                     cells[k].append(cut_cells[k])
-            for k in other:   # the other pair's layer pieces keep the clearance off this slab's pair
+            for k in other:  # the other pair's layer pieces keep the clearance off this slab's pair
                 piece = mid[k]
                 if clearance > 0:
-                    piece = _shape(piece.cut(_shape(_slab(c, axis, *trim, size).intersect(
-                        _shape(grown_m[0].fuse(*grown_m[1:])) if len(grown_m) > 1 else grown_m[0]))))
+                    piece = _shape(
+                        piece.cut(
+                            _shape(
+                                _slab(c, axis, *trim, size).intersect(
+                                    _shape(grown_m[0].fuse(*grown_m[1:])) if len(grown_m) > 1 else grown_m[0]
+                                )
+                            )
+                        )
+                    )
                 cells[k].append(piece)
                 layer[k] = (lay_lo, lay_hi - clearance) if k in low else (lay_lo + clearance, lay_hi)
             if len(group) > 1:
                 part = cone_partition(np.array([t[k] for k in group]), c)
                 group_edges += [(group[a], group[b]) for a, b in part.pairs]
-        cells = {k: _shape(pieces[0].fuse(*pieces[1:])) for k, pieces in
-                 ((k, [p for p in ps if p is not None and p.volume > 0]) for k, ps in cells.items())}
+        cells = {
+            k: _shape(pieces[0].fuse(*pieces[1:]))
+            for k, pieces in ((k, [p for p in ps if p is not None and p.volume > 0]) for k, ps in cells.items())
+        }
     # with a tool the teeth stay R inside the channel: the mortise's rounds do not reach them
     channel = {k: widths[k] - 2 * tool_radius for k in beams}
     # at two heights each tooth's owner has its own tenon beyond the layer: above it for the high beams
     sides = None if len(levels) == 1 else {k: (1 if k in levels[1][1] else -1) for k in beams}
-    clip = None if len(levels) == 1 else {
-        k: [_half_space(c + clearance / 2 * (t[k] - t[m]) / np.linalg.norm(t[k] - t[m]), t[k] - t[m], size)
-            for m in grp if m != k] for _, grp in levels for k in grp}
-    received, owned, teeth, cycle = cycle_teeth(c, t, beams, channel, axis, layer, min_feature, pockets, clearance,
-                                                sides, tool_radius, clip)
+    clip = (
+        None
+        if len(levels) == 1
+        else {
+            k: [
+                _half_space(c + clearance / 2 * (t[k] - t[m]) / np.linalg.norm(t[k] - t[m]), t[k] - t[m], size)
+                for m in grp
+                if m != k
+            ]
+            for _, grp in levels
+            for k in grp
+        }
+    )
+    received, owned, teeth, cycle = cycle_teeth(
+        c, t, beams, channel, axis, layer, min_feature, pockets, clearance, sides, tool_radius, clip
+    )
     edges = [(h, k) for k in beams] + cycle + group_edges
     parts: list[bd.Solid | None] = [None] * len(d)
     parts[h] = hp
@@ -432,16 +503,26 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
         parts[k] = beam_part(cells[k], received[k], owned[k], f"beam {k + 1} ({joint.labels[k]})", keep_off_h)
     style(parts, joint)
     dof = translation_dof(d, edges)
-    where = ("at one height" if len(levels) == 1 else
-             f"at two heights {levels[1][0] - levels[0][0]:.4g} mm apart (the tenons reach the layer between them, "
-             "where the teeth are)")
-    record = {"partition": "held node",
-              "why": f"member {h + 1} ({joint.labels[h]}) is held and lies inside the convex hull of the beam "
-                     "directions, so the cone partition gives it no cell; it keeps the node with one mortise "
-                     f"per beam (beams {where}), the beams share the rest by the cone partition of their own "
-                     "directions, with one tooth per neighbouring beam pair (contact graph translation DOF "
-                     f"{dof})",
-              "held": h + 1, "tenon_share": TENON, "heights": len(levels), "teeth": teeth,
-              "min_feature_mm": min_feature, "mortise_round_mm": tool_radius,
-              "contact_graph": [[a + 1, b + 1] for a, b in edges], "translation_dof": dof}
+    where = (
+        "at one height"
+        if len(levels) == 1
+        else f"at two heights {levels[1][0] - levels[0][0]:.4g} mm apart (the tenons reach the layer between them, "
+        "where the teeth are)"
+    )
+    record = {
+        "partition": "held node",
+        "why": f"member {h + 1} ({joint.labels[h]}) is held and lies inside the convex hull of the beam "
+        "directions, so the cone partition gives it no cell; it keeps the node with one mortise "
+        f"per beam (beams {where}), the beams share the rest by the cone partition of their own "
+        "directions, with one tooth per neighbouring beam pair (contact graph translation DOF "
+        f"{dof})",
+        "held": h + 1,
+        "tenon_share": TENON,
+        "heights": len(levels),
+        "teeth": teeth,
+        "min_feature_mm": min_feature,
+        "mortise_round_mm": tool_radius,
+        "contact_graph": [[a + 1, b + 1] for a, b in edges],
+        "translation_dof": dof,
+    }
     return HeldNode(parts, d, h, edges, dof, record)

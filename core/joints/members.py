@@ -8,6 +8,7 @@ member.  Part i of the design is member i: it keeps the member's label and colou
 
 All lengths are millimetres.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -90,10 +91,14 @@ class Joint:
 
     def to_dict(self) -> dict:
         """The record of design.json's "members" entry."""
-        return {"labels": self.labels, "directions": self.directions.tolist(), "why": self.why,
-                "held": [bool(np.linalg.norm(d) == 0) for d in self.directions],
-                "sections_mm": [f.section for f in self.frames],
-                "node": None if self.node is None else self.node.tolist()}
+        return {
+            "labels": self.labels,
+            "directions": self.directions.tolist(),
+            "why": self.why,
+            "held": [bool(np.linalg.norm(d) == 0) for d in self.directions],
+            "sections_mm": [f.section for f in self.frames],
+            "node": None if self.node is None else self.node.tolist(),
+        }
 
 
 def member_frame(solid: bd.Solid) -> Frame:
@@ -120,8 +125,10 @@ def _check_member(m: Member, k: int) -> None:
         raise MemberError(f"member {k + 1} ({m.label}) is not a solid; give each member as one closed solid")
     closed = all(sh.is_manifold for sh in m.solid.shells())  # every edge between two faces: no hole
     if not m.solid.is_valid or not closed or not m.solid.volume > 0:
-        raise MemberError(f"member {k + 1} ({m.label}) is not a valid closed solid (volume {m.solid.volume:.6g} "
-                          "mm^3); repair it (Part > Check geometry) or re-export it")
+        raise MemberError(
+            f"member {k + 1} ({m.label}) is not a valid closed solid (volume {m.solid.volume:.6g} "
+            "mm^3); repair it (Part > Check geometry) or re-export it"
+        )
 
 
 def _check_touching(members: list[Member], tol: float) -> None:
@@ -130,8 +137,10 @@ def _check_touching(members: list[Member], tol: float) -> None:
         others = bd.Compound([o.solid for j, o in enumerate(members) if j != k])
         gap = m.solid.distance_to(others)
         if gap > tol:
-            raise MemberError(f"member {k + 1} ({m.label}) does not touch the others (gap {gap:.4g} mm); move it "
-                              "so that it meets them")
+            raise MemberError(
+                f"member {k + 1} ({m.label}) does not touch the others (gap {gap:.4g} mm); move it "
+                "so that it meets them"
+            )
 
 
 def fuse_members(members: list[Member]) -> bd.Solid:
@@ -169,8 +178,9 @@ def joint_node(shape: bd.Solid, pieces: list[tuple[float, np.ndarray]]) -> np.nd
     """Where the members meet (mm): the centroid of all common pieces if it lies in the union, else the
     inside piece centroid nearest to it (an L of boards has its centroid in the air), else None."""
     mean = _centroid(pieces)
-    inside = [c for _, c in sorted(pieces, key=lambda p: float(np.linalg.norm(p[1] - mean)))
-              if shape.is_inside(tuple(c))]
+    inside = [
+        c for _, c in sorted(pieces, key=lambda p: float(np.linalg.norm(p[1] - mean))) if shape.is_inside(tuple(c))
+    ]
     if shape.is_inside(tuple(mean)):
         return mean
     return inside[0] if inside else None
@@ -200,13 +210,19 @@ def direction_candidates(frame: Frame, common: np.ndarray) -> list[tuple[float, 
     for a in sorted(order, key=lambda a: (a not in cands, -rel[a])):
         d = frame.axes[a] * (1.0 if offset[a] >= 0 else -1.0) + 0.0  # + 0.0: no -0 in reports
         why = kind if a in cands else "next box axis (a member nearer its end took the first choice)"
-        out.append((float(rel[a]) + (1.0 if a in cands else 0.0), d,
-                    f"{why} {np.round(d, 4).tolist()}, away from where the others meet it"))
+        out.append(
+            (
+                float(rel[a]) + (1.0 if a in cands else 0.0),
+                d,
+                f"{why} {np.round(d, 4).tolist()}, away from where the others meet it",
+            )
+        )
     return out
 
 
-def assign_directions(candidates: list[list[tuple[float, np.ndarray, str]]], taken: list[np.ndarray],
-                      names: list[str]) -> list[tuple[np.ndarray, str]]:
+def assign_directions(
+    candidates: list[list[tuple[float, np.ndarray, str]]], taken: list[np.ndarray], names: list[str]
+) -> list[tuple[np.ndarray, str]]:
     """One candidate per member, no two parallel (nor parallel to a `taken` direction): the member with the
     clearest first choice picks first.  names: for the message, one per candidate list."""
     picks: dict[int, tuple[np.ndarray, str]] = {}
@@ -218,8 +234,9 @@ def assign_directions(candidates: list[list[tuple[float, np.ndarray, str]]], tak
                 used.append(d)
                 break
         else:
-            raise MemberError(f"{names[k]}: every side of it points where another member already moves; "
-                              "give the directions")
+            raise MemberError(
+                f"{names[k]}: every side of it points where another member already moves; give the directions"
+            )
     return [picks[k] for k in range(len(candidates))]
 
 
@@ -231,8 +248,10 @@ def as_member(item, k: int) -> Member:
         label = item.label if isinstance(item.label, str) and item.label.strip() else f"member {k + 1}"
         color = tuple(item.color)[:3] if getattr(item, "color", None) is not None else None
         return Member(item, label, color)
-    raise MemberError(f"member {k + 1} is a {type(item).__name__}; give build123d Solids, core.joints.Member "
-                      "objects or STEP file paths")
+    raise MemberError(
+        f"member {k + 1} is a {type(item).__name__}; give build123d Solids, core.joints.Member "
+        "objects or STEP file paths"
+    )
 
 
 def joint_from_members(members, directions=None) -> Joint:
@@ -260,8 +279,11 @@ def joint_from_members(members, directions=None) -> Joint:
     why: list[str] = []
     for k, m in enumerate(members):
         given = directions[k] if directions is not None else None
-        d = np.asarray(given if given is not None else m.direction, dtype=float) \
-            if given is not None or m.direction is not None else None
+        d = (
+            np.asarray(given if given is not None else m.direction, dtype=float)
+            if given is not None or m.direction is not None
+            else None
+        )
         if d is not None and (d.shape != (3,) or not np.all(np.isfinite(d))):
             raise MemberError(f"direction of member {k + 1} ({m.label}) must be three finite numbers [x, y, z]")
         if m.held or (d is not None and not np.linalg.norm(d) > 0):
@@ -285,8 +307,9 @@ def joint_from_members(members, directions=None) -> Joint:
     for k, (d, reason) in zip(free, assign_directions(cands, fixed, names)):
         dirs[k], why[k] = d, reason
     node = joint_node(shape, [p for pieces in near for p in pieces])
-    return Joint(shape, members, np.array(dirs), [m.label for m in members], [m.color for m in members], why,
-                 frames, node)
+    return Joint(
+        shape, members, np.array(dirs), [m.label for m in members], [m.color for m in members], why, frames, node
+    )
 
 
 def check_tool_fits(joint: Joint, tool_radius: float) -> None:
@@ -295,6 +318,8 @@ def check_tool_fits(joint: Joint, tool_radius: float) -> None:
         raise MemberError(f"--tool-radius must be a positive number of millimetres, got {tool_radius}")
     for k, (m, f) in enumerate(zip(joint.members, joint.frames)):
         if not 2 * tool_radius < f.section:
-            raise MemberError(f"tool radius {tool_radius:g} mm is too large for member {k + 1} ({m.label}): its "
-                              f"smallest section is {f.section:.4g} mm, the tool needs 2R < {f.section:.4g} mm; "
-                              "use a smaller tool")
+            raise MemberError(
+                f"tool radius {tool_radius:g} mm is too large for member {k + 1} ({m.label}): its "
+                f"smallest section is {f.section:.4g} mm, the tool needs 2R < {f.section:.4g} mm; "
+                "use a smaller tool"
+            )

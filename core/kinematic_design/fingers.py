@@ -26,6 +26,7 @@ Construction, per pair, in the pair's half slabs (exact for convex prisms, as ev
 * selection: greedily by wall area inside the shape (exact probe), owners alternating, up to max_faces
   per pair, SEPARATION x tau apart.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -33,15 +34,15 @@ import numpy as np
 from core.kinematic_design.grow import _slab_ok
 from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, ray_intervals, rects_apart
 
-N_ANGLES = 17                 # ray angles per pair
+N_ANGLES = 17  # ray angles per pair
 INNER_REACH = (1.5, 4.0, 8.0)  # reach before the wall's inner surface, x tau
-WIDTH = 1.0                   # finger half width across the ray, x tau (width 2 tau)
-DEPTH_MAX = 0.6               # largest depth, x the finger's reach from C (as search.DEPTH_MAX)
-CAP_DEG = 20.0                # largest tilt of the surface from the sweep where it crosses the cap
-SQUARE_DEG = 20.0             # largest tilt of a surface from square to the finger's walls
-OUTER_REACH = 1.5             # reach beyond the other surface, x tau
-END_CLEAR = 1.0               # end walls this x tau outside the shape
-WALL_GRID = 6                 # wall samples per side for the exact area
+WIDTH = 1.0  # finger half width across the ray, x tau (width 2 tau)
+DEPTH_MAX = 0.6  # largest depth, x the finger's reach from C (as search.DEPTH_MAX)
+CAP_DEG = 20.0  # largest tilt of the surface from the sweep where it crosses the cap
+SQUARE_DEG = 20.0  # largest tilt of a surface from square to the finger's walls
+OUTER_REACH = 1.5  # reach beyond the other surface, x tau
+END_CLEAR = 1.0  # end walls this x tau outside the shape
+WALL_GRID = 6  # wall samples per side for the exact area
 
 
 def _batch(ctx: DesignContext, pair, side, center, axis_u, lo, hi, half_v) -> TeethBatch:
@@ -54,8 +55,19 @@ def _batch(ctx: DesignContext, pair, side, center, axis_u, lo, hi, half_v) -> Te
     c = np.asarray(center, float) + (0.5 * (lo + hi))[:, None] * au
     sweep = np.where(side[:, None] == 0, -n, n)
     S = len(pair)
-    return TeethBatch(pair, side, c, au, np.cross(n, au), sweep, 0.5 * (hi - lo), np.asarray(half_v, float),
-                      np.zeros(S), np.ones(S, bool), np.zeros(S))
+    return TeethBatch(
+        pair,
+        side,
+        c,
+        au,
+        np.cross(n, au),
+        sweep,
+        0.5 * (hi - lo),
+        np.asarray(half_v, float),
+        np.zeros(S),
+        np.ones(S, bool),
+        np.zeros(S),
+    )
 
 
 def _gradient(ctx: DesignContext, pts: np.ndarray) -> np.ndarray:
@@ -63,8 +75,9 @@ def _gradient(ctx: DesignContext, pts: np.ndarray) -> np.ndarray:
     0 where it vanishes."""
     h = 0.25 * ctx.tau_nominal
     offs = np.vstack([np.eye(3), -np.eye(3)]) * h
-    sd = ctx.probe.signed_distance((pts[:, None, :] + offs[None]).reshape(-1, 3),
-                                   cap=4 * ctx.tau_nominal).reshape(len(pts), 6)
+    sd = ctx.probe.signed_distance((pts[:, None, :] + offs[None]).reshape(-1, 3), cap=4 * ctx.tau_nominal).reshape(
+        len(pts), 6
+    )
     g = sd[:, :3] - sd[:, 3:]
     norm = np.linalg.norm(g, axis=1, keepdims=True)
     return np.where(norm > 1e-12, g / np.maximum(norm, 1e-300), 0.0)
@@ -97,9 +110,12 @@ def _cap_square(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
     g = WALL_GRID
     a = np.linspace(-1.0, 1.0, g)
     A, B = (x.reshape(-1) for x in np.meshgrid(a, a, indexing="ij"))
-    cap = (b.center[:, None, :] + (A[None, :, None] * b.half_u[:, None, None]) * b.axis_u[:, None, :]
-           + (B[None, :, None] * b.half_v[:, None, None]) * b.axis_v[:, None, :]
-           + (b.depth[:, None, None] * b.sweep[:, None, :])).reshape(-1, 3)
+    cap = (
+        b.center[:, None, :]
+        + (A[None, :, None] * b.half_u[:, None, None]) * b.axis_u[:, None, :]
+        + (B[None, :, None] * b.half_v[:, None, None]) * b.axis_v[:, None, :]
+        + (b.depth[:, None, None] * b.sweep[:, None, :])
+    ).reshape(-1, 3)
     half = 0.5 * np.repeat(ctx.pair_tau[b.pair], g * g)
     near = _within(ctx, cap, half) & ~_within(ctx, cap, -half)
     ok = np.ones(len(cap), dtype=bool)
@@ -149,10 +165,13 @@ def _exact_wall_area(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
 def finger_pool(ctx: DesignContext) -> list[TeethBatch | None]:
     """Per pair, the buildable fingers (see module docstring), best wall area first, in ctx.frames order."""
     mids, pair_of = [], []
-    for f in ctx.frames:   # wall positions: the middles of the stretches of rays from C inside the shape
+    for f in ctx.frames:  # wall positions: the middles of the stretches of rays from C inside the shape
         full = f.phi1 - f.phi0 >= 2 * np.pi - 1e-9
-        phis = (np.linspace(f.phi0, f.phi1, N_ANGLES, endpoint=False) if full
-                else np.linspace(f.phi0, f.phi1, N_ANGLES + 2)[1:-1])
+        phis = (
+            np.linspace(f.phi0, f.phi1, N_ANGLES, endpoint=False)
+            if full
+            else np.linspace(f.phi0, f.phi1, N_ANGLES + 2)[1:-1]
+        )
         dirs = np.cos(phis)[:, None] * f.u + np.sin(phis)[:, None] * f.v
         for r, iv in zip(dirs, ray_intervals(ctx.probe, ctx.center, dirs)):
             for a, b in iv:
@@ -185,9 +204,11 @@ def finger_pool(ctx: DesignContext) -> list[TeethBatch | None]:
     rows = []
     for k in np.nonzero(square)[0]:
         tau = float(ctx.pair_tau[pair_of[k]])
-        for e in INNER_REACH:          # the reach beyond one surface or the other (the wall may curve either way)
-            for lo, hi in ((-ext[k, 1] - e * tau, ext[k, 0] + OUTER_REACH * tau),
-                           (-ext[k, 1] - OUTER_REACH * tau, ext[k, 0] + e * tau)):
+        for e in INNER_REACH:  # the reach beyond one surface or the other (the wall may curve either way)
+            for lo, hi in (
+                (-ext[k, 1] - e * tau, ext[k, 0] + OUTER_REACH * tau),
+                (-ext[k, 1] - OUTER_REACH * tau, ext[k, 0] + e * tau),
+            ):
                 for s in (0, 1):
                     rows.append((pair_of[k], s, k, lo, hi))
     pair = np.array([r[0] for r in rows])
@@ -199,7 +220,7 @@ def finger_pool(ctx: DesignContext) -> list[TeethBatch | None]:
     _deepest(ctx, b, DEPTH_MAX * reach)
     b = b.take(np.nonzero(b.depth >= tau)[0])
     area = _exact_wall_area(ctx, b)
-    b.violation = -area                    # pool order (lower first), as in search.build_pools
+    b.violation = -area  # pool order (lower first), as in search.build_pools
     pools: list[TeethBatch | None] = []
     for p in range(ctx.n_pairs):
         sel = np.nonzero((b.pair == p) & (area > 0))[0]
@@ -207,8 +228,9 @@ def finger_pool(ctx: DesignContext) -> list[TeethBatch | None]:
     return pools
 
 
-def finger_design(ctx: DesignContext, design: TeethBatch, pools: list[TeethBatch | None],
-                  max_faces: int) -> TeethBatch | None:
+def finger_design(
+    ctx: DesignContext, design: TeethBatch, pools: list[TeethBatch | None], max_faces: int
+) -> TeethBatch | None:
     """The design with each pair's teeth replaced by up to max_faces non-overlapping fingers from the
     pool, where the pair has at least two (one cannot lock its pair); other pairs keep their teeth.
     None when no pair gets fingers."""
@@ -238,7 +260,6 @@ def finger_design(ctx: DesignContext, design: TeethBatch, pools: list[TeethBatch
     return TeethBatch(*(np.concatenate([getattr(b, f) for b in out]) for f in fields))
 
 
-
 def skin_area(ctx: DesignContext, b: TeethBatch, grid: int = WALL_GRID) -> np.ndarray:
     """(S,) sliding wall area (mm^2) with less than tau of material behind it: wall samples inside the
     shape whose point tau further out (along the wall's outward normal, into the non-owner) is not.
@@ -248,7 +269,7 @@ def skin_area(ctx: DesignContext, b: TeethBatch, grid: int = WALL_GRID) -> np.nd
         return np.zeros(0)
     G = grid * grid
     tau = ctx.pair_tau[b.pair]
-    pts, nrm, _ = ctx.wall_grid(b, grid, inset=0.5 / grid)             # nrm: into the tooth
+    pts, nrm, _ = ctx.wall_grid(b, grid, inset=0.5 / grid)  # nrm: into the tooth
     behind = pts - tau[:, None, None, None] * nrm[:, :, None, :]
     zero = np.zeros(2 * len(b) * 4 * G)
     ins = _within(ctx, np.concatenate([pts.reshape(-1, 3), behind.reshape(-1, 3)]), zero).reshape(2, len(b), 4, G)

@@ -37,6 +37,7 @@ conditioned ones are discounted in proportion.  Validity itself is never traded:
 is re-checked with Algorithm 1 on rebuilt contacts, and a grown design that fails falls back to the
 search's own teeth.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -46,10 +47,10 @@ from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, r
 GROW_ROUNDS = 10
 STEP_SCALES = (1.0, 4.0)  # each move is tried at step x these
 WALL_GRID = 4
-GROW_MAX = 0.6            # largest half extent / depth, as a fraction of the bounding-box diagonal
+GROW_MAX = 0.6  # largest half extent / depth, as a fraction of the bounding-box diagonal
 RATIO_KEEP = 0.5
 SIGMA_GOOD = 0.02
-EXTRA_MIN_FRACTION = 0.5   # an added tooth is kept if its wall area >= this x the pair's largest
+EXTRA_MIN_FRACTION = 0.5  # an added tooth is kept if its wall area >= this x the pair's largest
 
 
 def robustness_score(sigma_ratio: float, area: float) -> float:
@@ -120,7 +121,7 @@ def _add_pool_teeth(ctx: DesignContext, b: TeethBatch, pools: list[TeethBatch | 
             continue
         idx = np.arange(len(pool))
         gap = SEPARATION * ctx.pair_tau[p]
-        free = rects_apart(pool, idx[:, None], b, own[None, :], gap).all(axis=1)   # clear of the design's teeth
+        free = rects_apart(pool, idx[:, None], b, own[None, :], gap).all(axis=1)  # clear of the design's teeth
         picked: list[int] = []
         for s in idx:
             if have >= max_faces:
@@ -128,14 +129,15 @@ def _add_pool_teeth(ctx: DesignContext, b: TeethBatch, pools: list[TeethBatch | 
             if free[s]:
                 picked.append(int(s))
                 have += 1
-                free &= rects_apart(pool, idx, pool, s, gap)                         # and of the new one
+                free &= rects_apart(pool, idx, pool, s, gap)  # and of the new one
         if picked:
             extra.append(pool.take(np.array(picked)))
     return _concat([b] + extra) if extra else b
 
 
-def grow_designs(ctx: DesignContext, batches: list[TeethBatch], max_faces: int,
-                 pools: list[TeethBatch | None] | None = None) -> list[TeethBatch]:
+def grow_designs(
+    ctx: DesignContext, batches: list[TeethBatch], max_faces: int, pools: list[TeethBatch | None] | None = None
+) -> list[TeethBatch]:
     """Grown copies of the designs (see module docstring); the inputs are left unchanged."""
     parts, group_of, added_of = [], [], []
     P = ctx.n_pairs
@@ -161,18 +163,18 @@ def grow_designs(ctx: DesignContext, batches: list[TeethBatch], max_faces: int,
     floor = np.maximum(RATIO_KEEP * ratio0, 1e-6)
     area = wall_area_inside(ctx, g)
     step = np.maximum(np.maximum(g.half_u, g.half_v), g.depth)
-    multi = np.bincount(group)[group] > 1          # teeth that share their pair with another
+    multi = np.bincount(group)[group] > 1  # teeth that share their pair with another
     scales = np.array(STEP_SCALES)
     moves = 5 * len(scales)
     min_step = 0.5 * ctx.pair_tau[g.pair]
     for _ in range(GROW_ROUNDS):
-        act = np.nonzero(step >= min_step)[0]      # teeth whose step is still worth a try
+        act = np.nonzero(step >= min_step)[0]  # teeth whose step is still worth a try
         if len(act) == 0:
             break
         rep = np.repeat(act, moves)
         mv = np.tile(np.arange(moves), len(act))
         cand = g.take(rep)
-        st = step[rep] * scales[mv // 5]          # each move at every scale (jumps over air gaps)
+        st = step[rep] * scales[mv // 5]  # each move at every scale (jumps over air gaps)
         mv = mv % 5
         for k, (axis, sign) in enumerate(((0, 1), (0, -1), (1, 1), (1, -1))):
             sel = mv == k
@@ -185,9 +187,9 @@ def grow_designs(ctx: DesignContext, batches: list[TeethBatch], max_faces: int,
         cand.depth[mv == 4] += st[mv == 4]
         ok = _slab_ok(ctx, cand) & (cand.half_u <= lim) & (cand.half_v <= lim) & (cand.depth <= lim)
         new_area = np.full(len(cand), -1.0)
-        fits = np.nonzero(ok)[0]    # most moves leave the half slab: judge the wall area of the rest only
+        fits = np.nonzero(ok)[0]  # most moves leave the half slab: judge the wall area of the rest only
         new_area[fits] = wall_area_inside(ctx, cand.take(fits))
-        better = ok & (new_area > area[rep] * (1 + 1e-3) + 1e-12 * ctx.length ** 2)
+        better = ok & (new_area > area[rep] * (1 + 1e-3) + 1e-12 * ctx.length**2)
         sc = np.where(better, new_area, -1.0).reshape(len(act), moves)
         best = np.zeros(S, dtype=int)
         best[act] = sc.argmax(axis=1)
@@ -196,7 +198,7 @@ def grow_designs(ctx: DesignContext, batches: list[TeethBatch], max_faces: int,
         pos = np.full(S, -1)
         pos[act] = np.arange(len(act))
         idx = np.nonzero(moved)[0]
-        if len(idx):   # the tooth's own lock, judged for the chosen move only
+        if len(idx):  # the tooth's own lock, judged for the chosen move only
             r = _ratio(ctx, cand.take(pos[idx] * moves + best[idx]))
             moved[idx[r < floor[idx]]] = False
         # apply all moves, then undo those that bring two teeth of a pair closer than tau (in order,

@@ -69,6 +69,7 @@ busy machine).
 
 Bad input raises InputError; a request that cannot be met returns valid=False with a reason.
 """
+
 from __future__ import annotations
 
 import time
@@ -82,8 +83,7 @@ from core.kinematic_design.presets import preset_directions
 from core.kinematic_design.fingers import finger_design, finger_pool, skin_area
 from core.kinematic_design.grow import grow_designs, robustness_score, wall_area_inside
 from core.kinematic_design.search import Candidate, de_search, fast_search, rank_test, thin_pairs
-from core.kinematic_design.teeth import (DesignContext, interface_faces, model_contacts,
-                                        model_from_batch, thin_teeth)
+from core.kinematic_design.teeth import DesignContext, interface_faces, model_contacts, model_from_batch, thin_teeth
 from core.errors import InputError
 from core.kinematics.lp import LPFailure
 from core.kinematics.motion import analyze
@@ -94,14 +94,14 @@ from core.model.shape_probe import ShapeProbe
 from core.model import sphere as sphere_rule
 from core.versions import versions
 
-TAU_FRACTION = 0.02            # fabrication thickness: 2 % of the bounding-box diagonal
+TAU_FRACTION = 0.02  # fabrication thickness: 2 % of the bounding-box diagonal
 MARGIN_STEPS = (1.0, 0.5, 0.25)
 FAST_SEEDS = 3
 DE_SEEDS = 3
-REPORT_GRID = 16               # wall grid for the reported sliding area
-SKIN_FINGERS = 0.2             # skin share of the sliding walls above which a grown design gets a finger variant and ranks last
-GROW_CANDIDATES = 2            # how many of the best search candidates are grown and ranked by score
-SLAB_CHECK_TOL = 1e-9          # relative to the diagonal: in_half_slab must hold with this margin
+REPORT_GRID = 16  # wall grid for the reported sliding area
+SKIN_FINGERS = 0.2  # skin share of the sliding walls above which a grown design gets a finger variant and ranks last
+GROW_CANDIDATES = 2  # how many of the best search candidates are grown and ranked by score
+SLAB_CHECK_TOL = 1e-9  # relative to the diagonal: in_half_slab must hold with this margin
 
 
 @dataclass
@@ -156,16 +156,26 @@ class KinematicResult:
         cands = [InterfaceModel.from_dict(m) for m in d.get("candidates", [])]
         model = None if d.get("model") is None else InterfaceModel.from_dict(d["model"])
         if model is not None and cands and d["candidates"][0] == d["model"]:
-            model = cands[0]   # keep "the best model is the first candidate" as one object
+            model = cands[0]  # keep "the best model is the first candidate" as one object
         return KinematicResult(
-            valid=bool(d["valid"]), reason=d["reason"],
+            valid=bool(d["valid"]),
+            reason=d["reason"],
             model=model,
             candidates=cands,
-            report=d.get("report"), candidate_reports=list(d.get("candidate_reports", [])),
-            objective=dict(d.get("objective", {})), seeds=list(d.get("seeds", [])),
-            timings=dict(d.get("timings", {})), mode=d.get("mode", "fast"), max_faces=int(d.get("max_faces", 3)),
-            margin=d.get("margin"), contact_graph=[list(p) for p in d.get("contact_graph", [])],
-            protected=dict(d.get("protected", {})), inputs=dict(d.get("inputs", {})), thin=dict(d.get("thin", {})))
+            report=d.get("report"),
+            candidate_reports=list(d.get("candidate_reports", [])),
+            objective=dict(d.get("objective", {})),
+            seeds=list(d.get("seeds", [])),
+            timings=dict(d.get("timings", {})),
+            mode=d.get("mode", "fast"),
+            max_faces=int(d.get("max_faces", 3)),
+            margin=d.get("margin"),
+            contact_graph=[list(p) for p in d.get("contact_graph", [])],
+            protected=dict(d.get("protected", {})),
+            inputs=dict(d.get("inputs", {})),
+            thin=dict(d.get("thin", {})),
+        )
+
 
 # --------------------------------------------------------------------------- input handling
 def _directions(directions) -> np.ndarray:
@@ -191,8 +201,10 @@ def _sphere_override(sphere) -> tuple[Any, Any]:
         return sphere[0], sphere[1]
     if np.ndim(sphere) == 1 and len(sphere) == 3:
         return sphere, None
-    raise InputError("sphere override: give a ReferenceSphere, {'center': [x, y, z], 'radius': r}, "
-                     "(center, radius) or a centre [x, y, z]")
+    raise InputError(
+        "sphere override: give a ReferenceSphere, {'center': [x, y, z], 'radius': r}, "
+        "(center, radius) or a centre [x, y, z]"
+    )
 
 
 def _choose_centre(probe: ShapeProbe, regions, directions) -> ReferenceSphere:
@@ -204,7 +216,7 @@ def _choose_centre(probe: ShapeProbe, regions, directions) -> ReferenceSphere:
     depth = sphere_rule.inscribed_depth(probe, pts)
     top = depth.max()
     cands = [best.center] + [p for p, dp in zip(pts, depth) if dp >= 0.7 * top][:40]
-    base = cone_partition(directions, best.center)   # the contact graph does not depend on the centre
+    base = cone_partition(directions, best.center)  # the contact graph does not depend on the centre
     scored = []
     for idx, c in enumerate(cands):
         r = sphere_rule.RADIUS_FRACTION * float(sphere_rule.inscribed_depth(probe, np.asarray(c)[None])[0])
@@ -221,19 +233,29 @@ class _BareContext:
 
     def __init__(self, probe, partition, sphere):
         from core.model.cones import boundary_arc
+
         self.probe, self.partition, self.center, self.n_parts = probe, partition, sphere.center, partition.n_parts
         self.frames = []
         for i, j in partition.pairs:
             u, v, _, _ = boundary_arc(partition, i, j)
-            self.frames.append(type("F", (), {"i": i, "j": j, "u": u, "v": v,
-                                              "normal": partition.pair_normal(i, j)}))
+            self.frames.append(type("F", (), {"i": i, "j": j, "u": u, "v": v, "normal": partition.pair_normal(i, j)}))
 
 
 # --------------------------------------------------------------------------- main entry
-def design_kinematic(shape, directions, *, max_faces: int = 3, seed: int = 0, mode: str = "fast",
-                     protect=None, sphere=None, n_candidates: int = 3,
-                     time_limit: float | None = None, grow: bool = True,
-                     min_feature: float = 0.0) -> KinematicResult:
+def design_kinematic(
+    shape,
+    directions,
+    *,
+    max_faces: int = 3,
+    seed: int = 0,
+    mode: str = "fast",
+    protect=None,
+    sphere=None,
+    n_candidates: int = 3,
+    time_limit: float | None = None,
+    grow: bool = True,
+    min_feature: float = 0.0,
+) -> KinematicResult:
     """Design the interface teeth of a coordinate-motion assembly (see module docstring).
 
     shape:      build123d Solid, ShapeProbe, or (vertices, faces) of a closed mesh (mm).
@@ -254,14 +276,26 @@ def design_kinematic(shape, directions, *, max_faces: int = 3, seed: int = 0, mo
     # BLAS threads: on a busy 2-core machine multithreaded OpenBLAS made one 1000 x 84 SVD take 1.8 s
     # instead of 3 ms; every matrix here is small, so one thread is always faster.
     from threadpoolctl import threadpool_limits
+
     with threadpool_limits(limits=1):
-        return _design_kinematic(shape, directions, max_faces=max_faces, seed=seed, mode=mode, protect=protect,
-                                 sphere=sphere, n_candidates=n_candidates, time_limit=time_limit, grow=grow,
-                                 min_feature=min_feature)
+        return _design_kinematic(
+            shape,
+            directions,
+            max_faces=max_faces,
+            seed=seed,
+            mode=mode,
+            protect=protect,
+            sphere=sphere,
+            n_candidates=n_candidates,
+            time_limit=time_limit,
+            grow=grow,
+            min_feature=min_feature,
+        )
 
 
-def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphere, n_candidates,
-                      time_limit, grow, min_feature) -> KinematicResult:
+def _design_kinematic(
+    shape, directions, *, max_faces, seed, mode, protect, sphere, n_candidates, time_limit, grow, min_feature
+) -> KinematicResult:
     t0 = time.perf_counter()
     c0 = time.process_time()
     if mode not in ("fast", "de"):
@@ -276,6 +310,7 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
         raise InputError(f"min_feature must be a finite length >= 0 mm, got {min_feature!r}")
     d = _directions(directions)
     from core.model.cones import check_directions
+
     d = check_directions(d)
     probe = ShapeProbe.from_any(shape)
     regions = prot.parse_regions(protect, probe.diagonal)
@@ -287,32 +322,74 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
     partition = cone_partition(d, ref.center)
     tau0 = max(TAU_FRACTION * probe.diagonal, float(min_feature))
     graph = [[i, j] for i, j in partition.pairs]
-    inputs = {"directions": d.tolist(), "sphere": ref.to_dict(), "protect": [r.to_dict() for r in regions],
-              "seed": int(seed), "n_candidates": int(n_candidates), "grow": bool(grow), "shape": probe.to_dict()}
+    inputs = {
+        "directions": d.tolist(),
+        "sphere": ref.to_dict(),
+        "protect": [r.to_dict() for r in regions],
+        "seed": int(seed),
+        "n_candidates": int(n_candidates),
+        "grow": bool(grow),
+        "shape": probe.to_dict(),
+    }
     if min_feature > 0:
         inputs["min_feature"] = float(min_feature)
-    ctx = DesignContext(probe, partition, ref, tau0)   # arcs, ray exits: part of initialization
-    ctx.build_sd_grid()                                 # sampled signed distance for the tooth growth
+    ctx = DesignContext(probe, partition, ref, tau0)  # arcs, ray exits: part of initialization
+    ctx.build_sd_grid()  # sampled signed distance for the tooth growth
     t_init = time.perf_counter() - t0
     c_init = time.process_time() - c0
 
     c_kin = None
 
-    def result(valid, reason, model=None, cands=(), report=None, creports=(), objective=None, seeds=(),
-               t_kin=0.0, margin=None, protected=None, t_all=None, thin=None) -> KinematicResult:
-        timings = {"init": t_init, "kinematic": t_kin, "candidates": max(t_all - t_kin, 0.0) if t_all else 0.0,
-                   "init_cpu": c_init, "kinematic_cpu": c_kin if c_kin is not None else 0.0}
-        return KinematicResult(valid, reason, model, list(cands), report, list(creports), objective or {},
-                               list(seeds), timings, mode, int(max_faces), margin,
-                               graph, protected or {"areas": [], "total": 0.0, "crossing": False}, inputs,
-                               thin or {})
+    def result(
+        valid,
+        reason,
+        model=None,
+        cands=(),
+        report=None,
+        creports=(),
+        objective=None,
+        seeds=(),
+        t_kin=0.0,
+        margin=None,
+        protected=None,
+        t_all=None,
+        thin=None,
+    ) -> KinematicResult:
+        timings = {
+            "init": t_init,
+            "kinematic": t_kin,
+            "candidates": max(t_all - t_kin, 0.0) if t_all else 0.0,
+            "init_cpu": c_init,
+            "kinematic_cpu": c_kin if c_kin is not None else 0.0,
+        }
+        return KinematicResult(
+            valid,
+            reason,
+            model,
+            list(cands),
+            report,
+            list(creports),
+            objective or {},
+            list(seeds),
+            timings,
+            mode,
+            int(max_faces),
+            margin,
+            graph,
+            protected or {"areas": [], "total": 0.0, "crossing": False},
+            inputs,
+            thin or {},
+        )
 
     dof = translation_dof(partition.directions, partition.pairs)
     if dof != 1:
-        return result(False, f"impossible: the contact graph of these directions is flexible ({dof} independent "
-                             "translation motions keep every neighbour pair sliding along its own direction "
-                             "difference), so no interface can make the motion unique; avoid 4 or more coplanar "
-                             "directions on a face of their convex hull")
+        return result(
+            False,
+            f"impossible: the contact graph of these directions is flexible ({dof} independent "
+            "translation motions keep every neighbour pair sliding along its own direction "
+            "difference), so no interface can make the motion unique; avoid 4 or more coplanar "
+            "directions on a face of their convex hull",
+        )
     t1 = time.perf_counter()
     c1 = time.process_time()
     found: list[Candidate] = []
@@ -335,31 +412,50 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
         finger variant (core.kinematic_design.fingers: pairs with two or more fingers across the wall
         take them instead of their teeth), kept on the same terms."""
         grown = grow_designs(ctx, [c.batch for c in top], int(max_faces), pools=getattr(ctx, "pools", None))
-        fpools = None   # fingers only where growth left skins (thin walls): elsewhere nothing changes
+        fpools = None  # fingers only where growth left skins (thin walls): elsewhere nothing changes
         out = []
         for c, gb in zip(top, grown):
             area0 = float(wall_area_inside(ctx, c.batch).sum())
-            c.extra.update({"sliding_area_search": area0, "score": robustness_score(c.sigma_ratio, area0),
-                            "skin_share": skin_share(c.batch)})
+            c.extra.update(
+                {
+                    "sliding_area_search": area0,
+                    "score": robustness_score(c.sigma_ratio, area0),
+                    "skin_share": skin_share(c.batch),
+                }
+            )
             variants = [(gb, False)]
             skins = skin_share(gb)
             if skins > SKIN_FINGERS:
                 fpools = finger_pool(ctx) if fpools is None else fpools
                 fb = finger_design(ctx, gb, fpools, int(max_faces))
-                same = any(e[0].extra.get("fingers") and len(e[0].batch) == len(fb)
-                           and np.allclose(e[0].batch.center, fb.center) for e in out) if fb is not None else True
-                if not same:   # fingers replace every pair's teeth: two candidates often give one design
+                same = (
+                    any(
+                        e[0].extra.get("fingers")
+                        and len(e[0].batch) == len(fb)
+                        and np.allclose(e[0].batch.center, fb.center)
+                        for e in out
+                    )
+                    if fb is not None
+                    else True
+                )
+                if not same:  # fingers replace every pair's teeth: two candidates often give one design
                     variants.append((fb, True))
             kept = False
             for vb, fingers in variants:
-                ok, ratio = rank_test(ctx, vb, in_shape="fast")   # for ranking; Algorithm 1 re-judges exactly
+                ok, ratio = rank_test(ctx, vb, in_shape="fast")  # for ranking; Algorithm 1 re-judges exactly
                 pen = prot.penalty(prot.design_area(ctx, regions, vb), ctx.length) if regions else 0.0
                 if ok and pen <= c.penalty + 1e-12:
                     g = Candidate(vb, True, float(ratio), pen, c.n_per_pair, c.objective, c.seed, dict(c.extra))
                     area = float(wall_area_inside(ctx, vb).sum())
-                    g.extra.update({"grown": True, "fingers": fingers, "sliding_area": area,
-                                    "score": robustness_score(ratio, area),
-                                    "skin_share": skins if not fingers else skin_share(vb)})
+                    g.extra.update(
+                        {
+                            "grown": True,
+                            "fingers": fingers,
+                            "sliding_area": area,
+                            "score": robustness_score(ratio, area),
+                            "skin_share": skins if not fingers else skin_share(vb),
+                        }
+                    )
                     out.append((g, c, True))
                     kept = True
             if not kept:
@@ -371,19 +467,27 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
         """Grow the best candidates, rank by robustness score, Algorithm 1 on rebuilt contacts, best first;
         a grown design that fails falls back to the search's own teeth; stop at n_candidates verified."""
         nonlocal t_kin, c_kin, failed_rebuilt
-        ranked = sorted([c for c in cands if c.valid],
-                        key=lambda c: (int(c.extra.get("thin", 0)), round(c.penalty, 12), -c.sigma_ratio, len(c.batch)))
-        top = ranked[:min(max(int(n_candidates), 1), GROW_CANDIDATES)] if grow else []
+        ranked = sorted(
+            [c for c in cands if c.valid],
+            key=lambda c: (int(c.extra.get("thin", 0)), round(c.penalty, 12), -c.sigma_ratio, len(c.batch)),
+        )
+        top = ranked[: min(max(int(n_candidates), 1), GROW_CANDIDATES)] if grow else []
         entries = grown_entries(top) if top else []
         # a design whose walls are mostly skins goes after the others: the thin-material rule refuses it
-        entries.sort(key=lambda e: (int(e[0].extra.get("thin", 0)), e[0].extra.get("skin_share", 0.0) > SKIN_FINGERS,
-                                    round(e[0].penalty, 12), -e[0].extra["score"]))
-        order = [(g, c) for g, c, _ in entries] + [(c, c) for c in ranked[len(top):]]
+        entries.sort(
+            key=lambda e: (
+                int(e[0].extra.get("thin", 0)),
+                e[0].extra.get("skin_share", 0.0) > SKIN_FINGERS,
+                round(e[0].penalty, 12),
+                -e[0].extra["score"],
+            )
+        )
+        order = [(g, c) for g, c, _ in entries] + [(c, c) for c in ranked[len(top) :]]
         for g, c in order:
             if len(checked) >= n_candidates:
                 break
-            for cand in ((g, c) if g is not c else (c,)):
-                if any(cand is k for k, _ in checked):   # both variants of c failed: c is in once
+            for cand in (g, c) if g is not c else (c,):
+                if any(cand is k for k, _ in checked):  # both variants of c failed: c is in once
                     break
                 model = model_from_batch(ctx, cand.batch)
                 ok, _why, rep = verify_model(ctx, model)
@@ -429,70 +533,123 @@ def _design_kinematic(shape, directions, *, max_faces, seed, mode, protect, sphe
             verify_ranked(cands)
             if checked:
                 break
-    if checked:   # the smallest margin of the pairs the chosen design has teeth on
+    if checked:  # the smallest margin of the pairs the chosen design has teeth on
         used = np.unique(checked[0][0].batch.pair)
         margin = float(ctx.pair_tau[used].min()) if len(used) else float(tau0)
     t_all = time.perf_counter() - t1
     if t_kin is None:
         t_kin = t_all
         c_kin = time.process_time() - c1
-    objective = {"candidates": [{"valid": c.valid, "verified": c.extra.get("verified"),
-                                 "sigma_ratio": c.sigma_ratio, "penalty": c.penalty,
-                                 "objective": c.objective, "teeth": len(c.batch), "teeth_per_pair": c.n_per_pair,
-                                 "seed": c.seed, "grown": c.extra.get("grown"), "fingers": bool(c.extra.get("fingers")),
-                                 "skin_share": c.extra.get("skin_share"), "thin_pairs": int(c.extra.get("thin", 0)),
-                                 "sliding_area": c.extra.get("sliding_area"), "score": c.extra.get("score")}
-                                for c in found]}
+    objective = {
+        "candidates": [
+            {
+                "valid": c.valid,
+                "verified": c.extra.get("verified"),
+                "sigma_ratio": c.sigma_ratio,
+                "penalty": c.penalty,
+                "objective": c.objective,
+                "teeth": len(c.batch),
+                "teeth_per_pair": c.n_per_pair,
+                "seed": c.seed,
+                "grown": c.extra.get("grown"),
+                "fingers": bool(c.extra.get("fingers")),
+                "skin_share": c.extra.get("skin_share"),
+                "thin_pairs": int(c.extra.get("thin", 0)),
+                "sliding_area": c.extra.get("sliding_area"),
+                "score": c.extra.get("score"),
+            }
+            for c in found
+        ]
+    }
     if not checked:
         empty = _unfit_pairs(ctx, found)
         why = "no valid design found"
         if failed_rebuilt:
-            why += (f": {failed_rebuilt} candidate(s) passed the proxy rank test but failed Algorithm 1 on the "
-                    "rebuilt contacts")
+            why += (
+                f": {failed_rebuilt} candidate(s) passed the proxy rank test but failed Algorithm 1 on the "
+                "rebuilt contacts"
+            )
         elif empty:
-            why += (f": no buildable tooth fits between parts {', '.join(f'{i + 1}-{j + 1}' for i, j in empty)} "
-                    "(their cone face is too thin inside the shape); try other directions, a different sphere "
-                    "centre or more faces")
+            why += (
+                f": no buildable tooth fits between parts {', '.join(f'{i + 1}-{j + 1}' for i, j in empty)} "
+                "(their cone face is too thin inside the shape); try other directions, a different sphere "
+                "centre or more faces"
+            )
         else:
             why += f" with up to {max_faces} teeth per pair over seeds {seeds_tried}; raise max_faces or the seeds"
         return result(False, why, objective=objective, seeds=seeds_tried, t_kin=t_kin, margin=margin)
     best, model = checked[0]
     areas = prot.design_area(ctx, regions, best.batch) if regions else np.zeros(0)
-    protected = {"areas": [float(a) for a in areas], "total": float(np.sum(areas)),
-                 "crossing": bool(np.sum(areas) > 0), "unit": "mm^2",
-                 "penalty": prot.penalty(areas, ctx.length)}
-    objective.update({k: best.extra[k] for k in ("E", "rank_deficiency", "violation", "evaluations", "lp_failures")
-                      if k in best.extra})
-    objective.update({"pair_margins": {f"{f.i + 1}-{f.j + 1}": float(ctx.pair_tau[f.index]) for f in ctx.frames},
-                      "sigma_ratio": best.sigma_ratio, "penalty": best.penalty, "objective": best.objective,
-                      "teeth": len(best.batch), "teeth_per_pair": best.n_per_pair,
-                      "max_teeth_per_pair": int(np.bincount(best.batch.pair).max()) if len(best.batch) else 0,
-                      "grown": bool(best.extra.get("grown")), "fingers": bool(best.extra.get("fingers")),
-                      # reported on a finer wall grid than the ranking used (after the answer was ready)
-                      "sliding_area": float(wall_area_inside(ctx, best.batch, grid=REPORT_GRID).sum()),
-                      "sliding_area_ranking": best.extra.get("sliding_area"),
-                      "sliding_area_search": best.extra.get("sliding_area_search"),
-                      "sliding_area_unit": "mm^2 (tooth walls inside the shape, sampled estimate)",
-                      "score": best.extra.get("score")})
+    protected = {
+        "areas": [float(a) for a in areas],
+        "total": float(np.sum(areas)),
+        "crossing": bool(np.sum(areas) > 0),
+        "unit": "mm^2",
+        "penalty": prot.penalty(areas, ctx.length),
+    }
+    objective.update(
+        {
+            k: best.extra[k]
+            for k in ("E", "rank_deficiency", "violation", "evaluations", "lp_failures")
+            if k in best.extra
+        }
+    )
+    objective.update(
+        {
+            "pair_margins": {f"{f.i + 1}-{f.j + 1}": float(ctx.pair_tau[f.index]) for f in ctx.frames},
+            "sigma_ratio": best.sigma_ratio,
+            "penalty": best.penalty,
+            "objective": best.objective,
+            "teeth": len(best.batch),
+            "teeth_per_pair": best.n_per_pair,
+            "max_teeth_per_pair": int(np.bincount(best.batch.pair).max()) if len(best.batch) else 0,
+            "grown": bool(best.extra.get("grown")),
+            "fingers": bool(best.extra.get("fingers")),
+            # reported on a finer wall grid than the ranking used (after the answer was ready)
+            "sliding_area": float(wall_area_inside(ctx, best.batch, grid=REPORT_GRID).sum()),
+            "sliding_area_ranking": best.extra.get("sliding_area"),
+            "sliding_area_search": best.extra.get("sliding_area_search"),
+            "sliding_area_unit": "mm^2 (tooth walls inside the shape, sampled estimate)",
+            "score": best.extra.get("score"),
+        }
+    )
     reason = "valid: unique coordinate motion along the requested directions (Algorithm 1 on rebuilt contacts)"
     n_thin = int(thin_teeth(ctx, best.batch, tau0).sum())
     if margin is not None and margin < tau0:
         reason += f"; tooth margin relaxed to {margin:.3g} mm (below the fabrication thickness {tau0:.3g} mm)"
     if n_thin:
-        reason += (f"; {n_thin} tooth/teeth make walls thinner than {tau0:.3g} mm (no valid design without them "
-                   "was found)")
+        reason += (
+            f"; {n_thin} tooth/teeth make walls thinner than {tau0:.3g} mm (no valid design without them was found)"
+        )
     relaxed = set(thin_pairs(ctx).tolist())
-    thin = {"tau": float(tau0), "teeth": n_thin,
-            "fallback": bool(best.extra.get("thin")) or n_thin > 0,
-            "pairs_relaxed": [[ctx.frames[p].i + 1, ctx.frames[p].j + 1] for p in sorted(relaxed)],
-            "pairs_relaxed_used": [[ctx.frames[p].i + 1, ctx.frames[p].j + 1] for p in sorted(relaxed)
-                                   if np.any(best.batch.pair == p)],
-            "rule": "a tooth is thin when its width or depth < 0.98 tau, it comes nearer than 0.96 tau to a "
-                    "third part's cone plane, or its footprint nearer than tau to another tooth of its pair "
-                    "(core.realize.teeth.thin_reasons); teeth are built to keep tau, pairs where none fits "
-                    "are left plain unless no valid design exists without them"}
-    return result(True, reason, model, [m for _, m in checked], reports[0], reports, objective, seeds_tried, t_kin,
-                  margin, protected, t_all, thin)
+    thin = {
+        "tau": float(tau0),
+        "teeth": n_thin,
+        "fallback": bool(best.extra.get("thin")) or n_thin > 0,
+        "pairs_relaxed": [[ctx.frames[p].i + 1, ctx.frames[p].j + 1] for p in sorted(relaxed)],
+        "pairs_relaxed_used": [
+            [ctx.frames[p].i + 1, ctx.frames[p].j + 1] for p in sorted(relaxed) if np.any(best.batch.pair == p)
+        ],
+        "rule": "a tooth is thin when its width or depth < 0.98 tau, it comes nearer than 0.96 tau to a "
+        "third part's cone plane, or its footprint nearer than tau to another tooth of its pair "
+        "(core.realize.teeth.thin_reasons); teeth are built to keep tau, pairs where none fits "
+        "are left plain unless no valid design exists without them",
+    }
+    return result(
+        True,
+        reason,
+        model,
+        [m for _, m in checked],
+        reports[0],
+        reports,
+        objective,
+        seeds_tried,
+        t_kin,
+        margin,
+        protected,
+        t_all,
+        thin,
+    )
 
 
 def _unfit_pairs(ctx, found: list[Candidate]) -> list[tuple[int, int]]:
@@ -513,7 +670,7 @@ def _unfit_pairs(ctx, found: list[Candidate]) -> list[tuple[int, int]]:
 def verify_model(ctx: DesignContext, model: InterfaceModel) -> tuple[bool, str, dict[str, Any]]:
     """Algorithm 1 on contacts rebuilt from the model's teeth, plus the half-slab check of every tooth."""
     part = ctx.partition
-    tol = SLAB_CHECK_TOL * ctx.probe.diagonal   # round-off allowance: base vertices lie exactly on Pi_ij
+    tol = SLAB_CHECK_TOL * ctx.probe.diagonal  # round-off allowance: base vertices lie exactly on Pi_ij
     pair_tau = {(f.i, f.j): float(ctx.pair_tau[f.index]) for f in ctx.frames}
     for p in model.pairs:
         for t in p.teeth:
@@ -529,7 +686,7 @@ def verify_model(ctx: DesignContext, model: InterfaceModel) -> tuple[bool, str, 
     contacts = model_contacts(ctx, model)
     try:
         rep = analyze(contacts, ctx.n_parts, directions=part.directions, reference=ctx.center, length=ctx.length)
-    except LPFailure as exc:   # the solver gave no answer: this candidate is not shown valid
+    except LPFailure as exc:  # the solver gave no answer: this candidate is not shown valid
         return False, f"verification LP failed: {exc}", {}
     d = rep.to_dict()
     ok = bool(d["unique_coordinate_motion"]) and d["matches_directions"] is True and d["contacts"]["blocking"] == 0

@@ -10,6 +10,7 @@ the hull leaves the contact graph flexible (its edges can be rescaled independen
 assembly.  So the relaxation length is the first of 200, 100, 50, 20, 0 steps whose hull has
 no two adjacent facets within 8 degrees of coplanar (else the one with the largest such angle).
 """
+
 from __future__ import annotations
 
 import re

@@ -11,6 +11,7 @@ Measure: the interface *area* (mm^2) inside each region and inside the shape -- 
 per face patch.  The paper penalizes interface length on its 2-D curves; our interfaces are surfaces,
 so their area plays that role.  Penalty (Eq. 7, L2): sum over regions of (area / R^2)^2.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -26,9 +27,9 @@ GRID = 16
 
 @dataclass
 class Region:
-    kind: str                 # "sphere" or "box"
-    a: np.ndarray             # centre (sphere) or min corner (box)
-    b: np.ndarray | float     # radius (sphere) or max corner (box)
+    kind: str  # "sphere" or "box"
+    a: np.ndarray  # centre (sphere) or min corner (box)
+    b: np.ndarray | float  # radius (sphere) or max corner (box)
 
     def contains(self, pts: np.ndarray) -> np.ndarray:
         if self.kind == "sphere":
@@ -57,8 +58,9 @@ def parse_regions(protect, diagonal: float) -> list[Region]:
     """Regions from the user's list (see module docstring); InputError on anything else."""
     if protect is None:
         return []
-    if isinstance(protect, dict) or (np.ndim(protect) == 1 and len(protect) in (3, 4)
-                                     and all(np.isscalar(v) for v in protect)):
+    if isinstance(protect, dict) or (
+        np.ndim(protect) == 1 and len(protect) in (3, 4) and all(np.isscalar(v) for v in protect)
+    ):
         protect = [protect]
     out = []
     for item in protect:
@@ -84,8 +86,9 @@ def parse_regions(protect, diagonal: float) -> list[Region]:
             elif a.shape == (4,) and np.all(np.isfinite(a)) and a[3] > 0:
                 out.append(Region("sphere", a[:3], float(a[3])))
             else:
-                raise InputError(f"protected region {item!r}: give [x, y, z], [x, y, z, r], a center/radius or "
-                                 "a min/max box")
+                raise InputError(
+                    f"protected region {item!r}: give [x, y, z], [x, y, z, r], a center/radius or a min/max box"
+                )
     return out
 
 
@@ -115,7 +118,7 @@ def plane_area(ctx, regions: list[Region], pair: int, tooth_bases: list[tuple] =
         for k in range(ctx.n_parts):
             if k not in (f.i, f.j):
                 keep &= (x @ (d[f.i] - d[k]) >= 0) & (x @ (d[f.j] - d[k]) >= 0)
-        for (bc, bu, bv, hu, hv) in tooth_bases:
+        for bc, bu, bv, hu, hv in tooth_bases:
             rel = pts - bc
             keep &= ~((np.abs(rel @ bu) <= hu) & (np.abs(rel @ bv) <= hv))
         if keep.any():
@@ -168,4 +171,4 @@ def penalty(areas: np.ndarray, radius: float) -> float:
     """Eq. 7's L2 penalty on interface amount inside protected regions (dimensionless)."""
     if len(areas) == 0:
         return 0.0
-    return float(np.sum((np.asarray(areas) / radius ** 2) ** 2))
+    return float(np.sum((np.asarray(areas) / radius**2) ** 2))

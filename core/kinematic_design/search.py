@@ -25,6 +25,7 @@ buildability violation (mm / R), + the protected-region penalty, all on the teet
 others are left out of the design); valid iff E's LP part is 0 and the rank is full.  scipy's differential_evolution, several seeds, n raised up to
 max_faces; it stops as soon as a valid design is found.
 """
+
 from __future__ import annotations
 
 import time
@@ -35,23 +36,30 @@ from scipy.optimize import differential_evolution
 
 from core.kinematic_design import protect as prot
 from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, rects_apart
-from core.kinematics.lp import (RANK_RTOL, LPFailure, max_opening, numerical_rank, orthogonal_complement,
-                                singular_values, sliding_lock_test)
+from core.kinematics.lp import (
+    RANK_RTOL,
+    LPFailure,
+    max_opening,
+    numerical_rank,
+    orthogonal_complement,
+    singular_values,
+    sliding_lock_test,
+)
 from core.kinematics.matrix import contact_matrix
 from core.model.rigidity import translation_dof
 
-RHO_RANGE = (0.35, 0.95)     # tooth centre distance from C, as a fraction of the shape's extent along gamma
-HALF_MAX = 0.35              # largest half extent, fraction of the pair's size
-DEPTH_MAX = 0.6              # largest depth, fraction of the pair's size
-HALF_MIN = 0.6               # smallest half extent of a proposed tooth, x the pair's margin tau
+RHO_RANGE = (0.35, 0.95)  # tooth centre distance from C, as a fraction of the shape's extent along gamma
+HALF_MAX = 0.35  # largest half extent, fraction of the pair's size
+DEPTH_MAX = 0.6  # largest depth, fraction of the pair's size
+HALF_MIN = 0.6  # smallest half extent of a proposed tooth, x the pair's margin tau
 # tight proposals (pairs where the normal ones found nothing): the realization calls a tooth thin
 # below a width of 0.98 tau (core.realize.teeth.thin_reasons); 2 x 0.51 tau leaves room for a
 # B-rep diagonal a little longer than the probe's
 HALF_MIN_TIGHT = 0.51
-HALF_MAX_TIGHT = 1.5         # x tau
-DEPTH_TIGHT = 1.5            # x tau
-TIGHT_PER_ROUND = 48         # tight proposals per pair and round
-VIOLATION_WEIGHT = 0.1       # DE: weight of the not-fitting amount (mm / R) against the LP objective
+HALF_MAX_TIGHT = 1.5  # x tau
+DEPTH_TIGHT = 1.5  # x tau
+TIGHT_PER_ROUND = 48  # tight proposals per pair and round
+VIOLATION_WEIGHT = 0.1  # DE: weight of the not-fitting amount (mm / R) against the LP objective
 
 
 @dataclass
@@ -83,8 +91,9 @@ def rank_test(ctx: DesignContext, batch: TeethBatch, in_shape: bool | str = Fals
     if len(batch) == 0:
         return False, 0.0
     # in_shape: proxies of ridges (True: exact probe, "fast": sampled grid; see DesignContext.wall_proxies_in_shape)
-    rows = contact_matrix(ctx.sliding_contacts(batch, in_shape=in_shape), ctx.n_parts, reference=ctx.center,
-                          length=ctx.length).rows
+    rows = contact_matrix(
+        ctx.sliding_contacts(batch, in_shape=in_shape), ctx.n_parts, reference=ctx.center, length=ctx.length
+    ).rows
     m, n = rows.shape
     if m < n - 1:
         return False, 0.0
@@ -112,8 +121,9 @@ def _sample(ctx: DesignContext, rng: np.random.Generator, pairs: np.ndarray, tig
 UNIT_DIM = 8
 
 
-def teeth_from_unit(ctx: DesignContext, pairs: np.ndarray, z: np.ndarray, side: np.ndarray,
-                    tight: bool = False) -> TeethBatch:
+def teeth_from_unit(
+    ctx: DesignContext, pairs: np.ndarray, z: np.ndarray, side: np.ndarray, tight: bool = False
+) -> TeethBatch:
     """Teeth from numbers in [0, 1]^8 each (the sampler's and DE's common parametrization):
     angle index, angle jitter, stretch, theta, half_u, half_v, rho, depth (see _sample).
 
@@ -125,16 +135,16 @@ def teeth_from_unit(ctx: DesignContext, pairs: np.ndarray, z: np.ndarray, side: 
     pairs = np.asarray(pairs, dtype=int)
     z = np.clip(np.asarray(z, dtype=float).reshape(len(pairs), UNIT_DIM), 0.0, 1.0)
     tau = ctx.pair_tau[pairs]
-    size = np.full(len(pairs), ctx.tau_nominal) if tight else tau   # scale of the extents
+    size = np.full(len(pairs), ctx.tau_nominal) if tight else tau  # scale of the extents
     k = np.minimum(np.searchsorted(ctx.ang_cdf, z[:, 0]), len(ctx.ang_cdf) - 1)
     phi = ctx.phis[pairs, k] + ctx.spacing[pairs] * (z[:, 1] - 0.5)
-    cdf = ctx.iv_cdf[pairs, k]                                   # (n, m_iv)
+    cdf = ctx.iv_cdf[pairs, k]  # (n, m_iv)
     c = np.minimum((cdf < z[:, 2:3]).sum(axis=1), cdf.shape[1] - 1)
     a_in, a_out = ctx.iv[pairs, k, c, 0], ctx.iv[pairs, k, c, 1]
     ext = a_out - a_in
     theta = np.pi * z[:, 3]
     hmin = (HALF_MIN_TIGHT if tight else HALF_MIN) * size
-    end = (1.0 if tight else 1.5) * tau   # room kept from the stretch's ends (the vertices must be tau inside)
+    end = (1.0 if tight else 1.5) * tau  # room kept from the stretch's ends (the vertices must be tau inside)
     hmax = np.maximum(HALF_MAX * np.maximum(ext, a_out * (a_in == 0)), hmin * 1.01)
     if tight:
         hmax = np.minimum(hmax, np.maximum(HALF_MAX_TIGHT * size, hmin * 1.01))
@@ -146,12 +156,12 @@ def teeth_from_unit(ctx: DesignContext, pairs: np.ndarray, z: np.ndarray, side: 
     reach_t = hu * sn + hv * cs
     start = a_in == 0
     rho_lo = np.where(start, RHO_RANGE[0] * a_out + 0.5 * reach_r, a_in + end + reach_r)
-    if tight:   # and no nearer C than the smallest such tooth needs to clear the other cone planes
+    if tight:  # and no nearer C than the smallest such tooth needs to clear the other cone planes
         rho_lo = np.maximum(rho_lo, _rho_min_tight(ctx, pairs, side, phi, theta, hmin, size, tau))
     rho_hi = np.maximum(a_out - end - reach_r, rho_lo)
     rho = rho_lo + (rho_hi - rho_lo) * z[:, 6]
     far = np.hypot(rho + reach_r, reach_t)
-    dmax = np.where(start, np.sqrt(np.maximum((a_out - end) ** 2 - far ** 2, 0.0)), 0.5 * ext)
+    dmax = np.where(start, np.sqrt(np.maximum((a_out - end) ** 2 - far**2, 0.0)), 0.5 * ext)
     dmax = np.minimum(dmax, DEPTH_MAX * a_out)
     if tight:
         dmax = np.minimum(dmax, DEPTH_TIGHT * size)
@@ -167,15 +177,18 @@ def _rho_min_tight(ctx: DesignContext, pairs, side, phi, theta, hmin, depth, mar
     at rho x r(phi)); 0 where no plane limits it."""
     n, r, au, av = ctx.tooth_axes(pairs, phi, theta)
     w = np.where(side[:, None] == 0, -n, n)
-    m = ctx.slab_m[pairs, side]                                   # (S, k, 3)
+    m = ctx.slab_m[pairs, side]  # (S, k, 3)
     mask = ctx.slab_mask[pairs, side]
     mr = np.einsum("skd,sd->sk", m, r)
-    need = (margin[:, None] + depth[:, None] * np.maximum(1.0 - np.einsum("skd,sd->sk", m, w), 0.0)
-            + hmin[:, None] * (np.abs(np.einsum("skd,sd->sk", m, au)) + np.abs(np.einsum("skd,sd->sk", m, av))))
+    need = (
+        margin[:, None]
+        + depth[:, None] * np.maximum(1.0 - np.einsum("skd,sd->sk", m, w), 0.0)
+        + hmin[:, None] * (np.abs(np.einsum("skd,sd->sk", m, au)) + np.abs(np.einsum("skd,sd->sk", m, av)))
+    )
     with np.errstate(divide="ignore", invalid="ignore"):
         lo = np.where(mask & (mr > 1e-12), need / mr, np.where(mask, np.inf, 0.0))
     lo = lo.max(axis=1) if lo.shape[1] else np.zeros(len(pairs))
-    return np.where(np.isfinite(lo), lo, 0.0)   # a plane the ray never clears: the fit rejects the tooth
+    return np.where(np.isfinite(lo), lo, 0.0)  # a plane the ray never clears: the fit rejects the tooth
 
 
 def _concat(batches: list[TeethBatch]) -> TeethBatch:
@@ -186,12 +199,18 @@ def _concat(batches: list[TeethBatch]) -> TeethBatch:
 def _tooth_penalty(ctx, regions, batch: TeethBatch) -> np.ndarray:
     if not regions:
         return np.zeros(len(batch))
-    return (prot.teeth_area(ctx, regions, batch) / ctx.length ** 2).sum(axis=1)
+    return (prot.teeth_area(ctx, regions, batch) / ctx.length**2).sum(axis=1)
 
 
-def build_pools(ctx: DesignContext, rng: np.random.Generator, regions, target: int,
-                per_round: int = 8, rounds_per_margin: int = 3,
-                margin_steps: tuple[float, ...] = (1.0, 0.5, 0.25)) -> list[TeethBatch | None]:
+def build_pools(
+    ctx: DesignContext,
+    rng: np.random.Generator,
+    regions,
+    target: int,
+    per_round: int = 8,
+    rounds_per_margin: int = 3,
+    margin_steps: tuple[float, ...] = (1.0, 0.5, 0.25),
+) -> list[TeethBatch | None]:
     """Per pair, a pool of buildable teeth ranked by (penalty, -pair sigma ratio).
 
     A pair in which nothing fits after `rounds_per_margin` rounds first gets as many rounds of
@@ -206,8 +225,9 @@ def build_pools(ctx: DesignContext, rng: np.random.Generator, regions, target: i
     counts = np.zeros(P, dtype=int)
     # full margin (normal, then tight proposals); then each relaxed margin with tight proposals first
     # (sizes still >= tau: only the walls to the third parts get thinner), then the normal ones
-    levels = [(margin_steps[0], False), (margin_steps[0], True)] + [(m, t) for m in margin_steps[1:]
-                                                                    for t in (True, False)]
+    levels = [(margin_steps[0], False), (margin_steps[0], True)] + [
+        (m, t) for m in margin_steps[1:] for t in (True, False)
+    ]
     for level, (step, tight) in enumerate(levels):
         if level > 0:
             empty = counts == 0
@@ -299,8 +319,9 @@ def _fewest_relaxed(ctx: DesignContext, pools, relaxed: set[int]) -> set[int] | 
     relaxed pairs in the order of their best tooth, each taken if it removes a motion; None if even
     all of them do not suffice."""
     have = [p for p, pool in enumerate(pools) if pool is not None and len(pool) and p not in relaxed]
-    spare = sorted((p for p in relaxed if pools[p] is not None and len(pools[p])),
-                   key=lambda p: (float(pools[p].violation[0]), p))
+    spare = sorted(
+        (p for p in relaxed if pools[p] is not None and len(pools[p])), key=lambda p: (float(pools[p].violation[0]), p)
+    )
     dof = rigidity_dof(ctx, have)
     used: set[int] = set()
     for p in spare:
@@ -313,8 +334,9 @@ def _fewest_relaxed(ctx: DesignContext, pools, relaxed: set[int]) -> set[int] | 
     return used if dof == 1 else None
 
 
-def fast_search(ctx: DesignContext, seed: int, regions, max_faces: int, n_candidates: int,
-                thin: bool = False) -> list[Candidate]:
+def fast_search(
+    ctx: DesignContext, seed: int, regions, max_faces: int, n_candidates: int, thin: bool = False
+) -> list[Candidate]:
     """Candidates from per-pair pools (see module docstring).
 
     thin=False samples the pools (kept in ctx.pools) and leaves out the pairs whose margin was
@@ -326,7 +348,7 @@ def fast_search(ctx: DesignContext, seed: int, regions, max_faces: int, n_candid
     if not thin:
         rng = np.random.default_rng(seed)
         ctx.pools = build_pools(ctx, rng, regions, target=max(n_candidates, 3))
-    pools = ctx.pools   # the growth stage adds teeth from these (core.kinematic_design.grow)
+    pools = ctx.pools  # the growth stage adds teeth from these (core.kinematic_design.grow)
     relaxed = set(thin_pairs(ctx).tolist())
     if not thin:
         variants = [set()]
@@ -340,20 +362,30 @@ def fast_search(ctx: DesignContext, seed: int, regions, max_faces: int, n_candid
         vp = [None if (p in relaxed and p not in use) else pool for p, pool in enumerate(pools)]
         used = sorted(p for p in use if vp[p] is not None and len(vp[p]))
         if not pairs_rigid(ctx, [p for p, pool in enumerate(vp) if pool is not None and len(pool)]):
-            continue   # every candidate would fail the rank test: skip them
+            continue  # every candidate would fail the rank test: skip them
         found: list[Candidate] = []
         for n_per in range(1, max_faces + 1):
             for c in range(max(n_candidates, 1) * 2):
                 batch = _pick(vp, c, n_per, SEPARATION * ctx.tau)
                 if batch is None:
                     break
-                if any(len(x.batch) == len(batch) and np.array_equal(x.batch.center, batch.center)
-                       for x in out + found):
+                if any(
+                    len(x.batch) == len(batch) and np.array_equal(x.batch.center, batch.center) for x in out + found
+                ):
                     continue  # pools shorter than c repeat their teeth: same design as an earlier candidate
                 valid, ratio = rank_test(ctx, batch)
                 pen = prot.penalty(prot.design_area(ctx, regions, batch), ctx.length) if regions else 0.0
-                found.append(Candidate(batch, bool(valid), float(ratio), pen, n_per, seed=seed,
-                                       extra={"thin": len(used), "thin_pairs": used}))
+                found.append(
+                    Candidate(
+                        batch,
+                        bool(valid),
+                        float(ratio),
+                        pen,
+                        n_per,
+                        seed=seed,
+                        extra={"thin": len(used), "thin_pairs": used},
+                    )
+                )
                 if sum(x.valid for x in found) >= n_candidates:
                     break
             if any(x.valid for x in found):
@@ -387,7 +419,11 @@ class DEProblem:
             idx = np.nonzero(self.pairs == p)[0]
             for a_pos, a in enumerate(idx):
                 earlier = idx[:a_pos][b.ok[idx[:a_pos]]]
-                if b.ok[a] and len(earlier) and not rects_apart(b, a, b, earlier, SEPARATION * self.ctx.pair_tau[p]).all():
+                if (
+                    b.ok[a]
+                    and len(earlier)
+                    and not rects_apart(b, a, b, earlier, SEPARATION * self.ctx.pair_tau[p]).all()
+                ):
                     b.ok[a] = False
                     b.violation[a] += self.ctx.pair_tau[p]
         return b
@@ -427,8 +463,16 @@ class DEProblem:
         return val, bool(valid), fit
 
 
-def de_search(ctx: DesignContext, seeds: list[int], regions, max_faces: int, n_candidates: int,
-              popsize: int = 12, maxiter: int = 40, time_limit: float | None = None) -> tuple[list[Candidate], list[int]]:
+def de_search(
+    ctx: DesignContext,
+    seeds: list[int],
+    regions,
+    max_faces: int,
+    n_candidates: int,
+    popsize: int = 12,
+    maxiter: int = 40,
+    time_limit: float | None = None,
+) -> tuple[list[Candidate], list[int]]:
     """Returns the candidates and the seeds actually run (it stops at the first seed that finds a valid design)."""
     out: list[Candidate] = []
     ran: list[int] = []
@@ -447,17 +491,39 @@ def de_search(ctx: DesignContext, seeds: list[int], regions, max_faces: int, n_c
                 over = time_limit is not None and time.perf_counter() - t0 > time_limit
                 return bool(prob.valid_seen) or over
 
-            res = differential_evolution(f, [(0.0, 1.0)] * prob.dim, init=init, maxiter=maxiter, seed=seed,
-                                         polish=False, tol=0.0, callback=stop, updating="immediate")
+            res = differential_evolution(
+                f,
+                [(0.0, 1.0)] * prob.dim,
+                init=init,
+                maxiter=maxiter,
+                seed=seed,
+                polish=False,
+                tol=0.0,
+                callback=stop,
+                updating="immediate",
+            )
             # keep the best few distinct valid designs met during the run (else the best one found)
-            pool = sorted(prob.valid_seen, key=lambda v: v[0])[:max(n_candidates, 1)] or [(res.fun, res.x)]
+            pool = sorted(prob.valid_seen, key=lambda v: v[0])[: max(n_candidates, 1)] or [(res.fun, res.x)]
             for _, x in pool:
                 val, valid, fit = prob.evaluate(x)
                 ratio = global_test(ctx, fit)[1] if valid else 0.0
                 pen = prot.penalty(prot.design_area(ctx, regions, fit), ctx.length) if regions else 0.0
-                out.append(Candidate(fit, bool(valid), float(ratio), pen, n_per, objective=float(val), seed=seed,
-                                     extra={"evaluations": prob.evals, "lp_failures": prob.lp_failures,
-                                            **getattr(prob, "last_terms", {})}))
+                out.append(
+                    Candidate(
+                        fit,
+                        bool(valid),
+                        float(ratio),
+                        pen,
+                        n_per,
+                        objective=float(val),
+                        seed=seed,
+                        extra={
+                            "evaluations": prob.evals,
+                            "lp_failures": prob.lp_failures,
+                            **getattr(prob, "last_terms", {}),
+                        },
+                    )
+                )
             if any(c.valid for c in out):
                 return out, ran
             if time_limit is not None and time.perf_counter() - t0 > time_limit:

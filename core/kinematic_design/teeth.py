@@ -23,6 +23,7 @@ its 4 corners are point contacts with the wall's inward normal (from the non-own
 The walls contain n_ij, so these rows are sliding under the target motion; one tooth alone is a
 prismatic joint (pair rank 5), the basis of the per-pair decoupling in the search.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -39,8 +40,8 @@ PROXY_INSET = 0.05
 # teeth of one pair keep SEPARATION x the pair's margin apart: the realization measures that gap
 # against its own tau (from the B-rep bounding box, ~0.05 % longer than the probe's) without slack
 SEPARATION = 1.02
-PROXY_GRID = 5                 # in-shape proxies: grid per wall (see wall_proxies_in_shape)
-SD_GRID_CELLS = 32             # sampled signed distance for the tooth growth: cells per diagonal
+PROXY_GRID = 5  # in-shape proxies: grid per wall (see wall_proxies_in_shape)
+SD_GRID_CELLS = 32  # sampled signed distance for the tooth growth: cells per diagonal
 _SIGNS = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)], dtype=float)  # Tooth.vertices order
 
 
@@ -51,15 +52,15 @@ class PairFrame:
     index: int
     i: int
     j: int
-    normal: np.ndarray          # n_ij, F_i on the + side
+    normal: np.ndarray  # n_ij, F_i on the + side
     u: np.ndarray
     v: np.ndarray
     phi0: float
     phi1: float
-    phis: np.ndarray            # sample angles along the arc
-    length: float               # characteristic size of the pair: the median distance from C to the
-                                # shape's surface along r(phi) at those angles (mm)
-    intervals: list = None      # per angle: (m, 2) array of [rho_in, rho_out] where the ray is inside the shape
+    phis: np.ndarray  # sample angles along the arc
+    length: float  # characteristic size of the pair: the median distance from C to the
+    # shape's surface along r(phi) at those angles (mm)
+    intervals: list = None  # per angle: (m, 2) array of [rho_in, rho_out] where the ray is inside the shape
 
 
 @dataclass
@@ -68,15 +69,15 @@ class TeethBatch:
 
     pair: np.ndarray
     side: np.ndarray
-    center: np.ndarray          # (S, 3)
-    axis_u: np.ndarray          # (S, 3)
-    axis_v: np.ndarray          # (S, 3)
-    sweep: np.ndarray           # (S, 3) unit, into the non-owner's cone
+    center: np.ndarray  # (S, 3)
+    axis_u: np.ndarray  # (S, 3)
+    axis_v: np.ndarray  # (S, 3)
+    sweep: np.ndarray  # (S, 3) unit, into the non-owner's cone
     half_u: np.ndarray
     half_v: np.ndarray
     depth: np.ndarray
-    ok: np.ndarray              # bool: fits the slab (and, after check_shape, the shape)
-    violation: np.ndarray       # >= 0, how far from fitting (mm), for graded penalties
+    ok: np.ndarray  # bool: fits the slab (and, after check_shape, the shape)
+    violation: np.ndarray  # >= 0, how far from fitting (mm), for graded penalties
 
     def __len__(self) -> int:
         return len(self.pair)
@@ -112,14 +113,15 @@ def ray_intervals(probe: ShapeProbe, origin: np.ndarray, dirs: np.ndarray) -> li
 class DesignContext:
     """Everything fixed during the search: shape probe, partition, sphere, margins, pair frames."""
 
-    def __init__(self, probe: ShapeProbe, partition: ConePartition, sphere: ReferenceSphere,
-                 tau: float, n_arc_samples: int = 9) -> None:
+    def __init__(
+        self, probe: ShapeProbe, partition: ConePartition, sphere: ReferenceSphere, tau: float, n_arc_samples: int = 9
+    ) -> None:
         self.probe = probe
         self.partition = partition
         self.sphere = sphere
         self.center = sphere.center
         self.tau_nominal = float(tau)
-        self.length = float(sphere.radius)   # characteristic length for conditioning
+        self.length = float(sphere.radius)  # characteristic length for conditioning
         self.n_parts = partition.n_parts
         d = partition.directions
         frames = []
@@ -132,8 +134,9 @@ class DesignContext:
             dirs = np.cos(phis)[:, None] * u + np.sin(phis)[:, None] * v
             ivals = ray_intervals(probe, self.center, dirs)
             rho = np.array([iv[0, 1] if len(iv) else 0.0 for iv in ivals])
-            frames.append(PairFrame(idx, i, j, partition.pair_normal(i, j), u, v, p0, p1, phis,
-                                    float(np.median(rho)), ivals))
+            frames.append(
+                PairFrame(idx, i, j, partition.pair_normal(i, j), u, v, p0, p1, phis, float(np.median(rho)), ivals)
+            )
         self.frames = frames
         # padded slab constraints: [pair, side] -> inward unit normals m_qk of the non-owner q's other planes
         kmax = max(1, max((len(partition.neighbours(q)) - 1 for q in range(self.n_parts)), default=1))
@@ -147,7 +150,7 @@ class DesignContext:
                     m = d[q] - d[k]
                     self.slab_m[f.index, side, c] = m / np.linalg.norm(m)
                     self.slab_mask[f.index, side, c] = True
-        self.pair_tau = np.full(P, float(tau))   # per-pair margin (relaxed pair by pair when nothing fits)
+        self.pair_tau = np.full(P, float(tau))  # per-pair margin (relaxed pair by pair when nothing fits)
         self.normals = np.array([f.normal for f in frames]).reshape(-1, 3)
         # padded sampling tables: [pair, angle] weights and [pair, angle, stretch] inside-intervals
         n_phi = n_arc_samples
@@ -161,8 +164,8 @@ class DesignContext:
         for f in frames:
             for k, iv in enumerate(f.intervals):
                 if len(iv):
-                    self.iv[f.index, k, :len(iv)] = iv
-                    iv_w[f.index, k, :len(iv)] = (iv[:, 1] - iv[:, 0]) * (iv[:, 1] + iv[:, 0])
+                    self.iv[f.index, k, : len(iv)] = iv
+                    iv_w[f.index, k, : len(iv)] = (iv[:, 1] - iv[:, 0]) * (iv[:, 1] + iv[:, 0])
         tot = iv_w.sum(axis=2, keepdims=True)
         self.iv_cdf = np.where(tot > 0, np.cumsum(iv_w, axis=2) / np.where(tot > 0, tot, 1.0), 1.0)
         self.owner = np.array([[f.i, f.j] for f in frames], dtype=int).reshape(-1, 2)
@@ -199,8 +202,19 @@ class DesignContext:
         au = np.cos(theta)[:, None] * r + np.sin(theta)[:, None] * t
         return n, r, au, np.cross(n, au)
 
-    def make_teeth(self, pair, side, phi, rho, theta, half_u, half_v, depth,
-                   min_half: np.ndarray | None = None, min_depth: np.ndarray | None = None) -> TeethBatch:
+    def make_teeth(
+        self,
+        pair,
+        side,
+        phi,
+        rho,
+        theta,
+        half_u,
+        half_v,
+        depth,
+        min_half: np.ndarray | None = None,
+        min_depth: np.ndarray | None = None,
+    ) -> TeethBatch:
         """Build and fit teeth from search parameters (see module docstring); nothing is grown.
         min_half, min_depth (mm, per tooth): the smallest half extent and depth fit may keep (default
         0.6 x and 1 x the pair's margin)."""
@@ -209,28 +223,40 @@ class DesignContext:
         n, r, au, av = self.tooth_axes(pair, phi, theta)
         center = self.center + np.asarray(rho)[:, None] * r
         sweep = np.where(side[:, None] == 0, -n, n)
-        return self.fit(TeethBatch(pair, side, center, au, av, sweep, np.asarray(half_u, float).copy(),
-                                   np.asarray(half_v, float).copy(), np.asarray(depth, float).copy(),
-                                   np.ones(len(pair), dtype=bool), np.zeros(len(pair))), min_half=min_half,
-                        min_depth=min_depth)
+        return self.fit(
+            TeethBatch(
+                pair,
+                side,
+                center,
+                au,
+                av,
+                sweep,
+                np.asarray(half_u, float).copy(),
+                np.asarray(half_v, float).copy(),
+                np.asarray(depth, float).copy(),
+                np.ones(len(pair), dtype=bool),
+                np.zeros(len(pair)),
+            ),
+            min_half=min_half,
+            min_depth=min_depth,
+        )
 
-    def fit(self, b: TeethBatch, min_half: np.ndarray | None = None,
-            min_depth: np.ndarray | None = None) -> TeethBatch:
+    def fit(self, b: TeethBatch, min_half: np.ndarray | None = None, min_depth: np.ndarray | None = None) -> TeethBatch:
         """Shrink the base rectangle and clip the depth so the tooth lies in its half slab with margin tau.
 
         min_half, min_depth (mm, per tooth; default 0.6 tau and tau) are the smallest half extent and
         depth kept.  Given, min_depth marks tight proposals: their depth may keep min_depth of the
         centre's room (not only half of it)."""
-        tau = self.pair_tau[b.pair]                # (S,)
+        tau = self.pair_tau[b.pair]  # (S,)
         tight = min_depth is not None
         min_half = 0.6 * tau if min_half is None else min_half
         min_depth = tau if min_depth is None else min_depth
         tk = tau[:, None]
-        m = self.slab_m[b.pair, b.side]            # (S, k, 3)
-        mask = self.slab_mask[b.pair, b.side]      # (S, k)
+        m = self.slab_m[b.pair, b.side]  # (S, k, 3)
+        mask = self.slab_mask[b.pair, b.side]  # (S, k)
         gc = np.einsum("skd,sd->sk", m, b.center - self.center)
-        wm = np.einsum("skd,sd->sk", m, b.sweep)                 # (S, k)
-        slope = np.maximum(1.0 - wm, 1e-12)                      # depth cost per plane: s (1 - w.m)
+        wm = np.einsum("skd,sd->sk", m, b.sweep)  # (S, k)
+        slope = np.maximum(1.0 - wm, 1e-12)  # depth cost per plane: s (1 - w.m)
         # reserve depth first: at most half of the room the centre has, so the base keeps some width
         d_centre = np.where(mask, (gc - tk) / slope, np.inf).min(axis=1)
         keep = np.maximum(0.5 * d_centre, min_depth) if tight else 0.5 * d_centre
@@ -249,8 +275,8 @@ class DesignContext:
                 mh = np.broadcast_to(min_half, hu.shape)[:, None]
                 hv_given = np.where(mask & (cv > 0), (room - cu * mh) / cv, np.inf).min(axis=1)
                 hu_given = np.where(mask & (cu > 0), (room - cv * mh) / cu, np.inf).min(axis=1)
-                a_hv = np.minimum(hv_given, b.half_v)   # option A: hu = min_half
-                a_hu = np.minimum(hu_given, b.half_u)   # option B: hv = min_half
+                a_hv = np.minimum(hv_given, b.half_v)  # option A: hu = min_half
+                a_hu = np.minimum(hu_given, b.half_u)  # option B: hv = min_half
                 mh1 = mh[:, 0]
                 use_a = a_hv >= a_hu
                 new_hu = np.where(use_a, mh1, a_hu)
@@ -263,7 +289,7 @@ class DesignContext:
         centre_gap = np.where(mask, tk - gc, -np.inf).max(axis=1)
         viol += np.maximum(centre_gap, 0.0)
         # depth: s <= (g_k(b) - tau) / (1 - w.m_k) over the 4 base corners
-        corners = self.base_corners(b)                           # (S, 4, 3)
+        corners = self.base_corners(b)  # (S, 4, 3)
         g = np.einsum("skd,scd->sck", m, corners - self.center)  # (S, 4, k)
         smax = np.where(mask[:, None, :], (g - tk[:, :, None]) / slope[:, None, :], np.inf).min(axis=(1, 2))
         b.depth = np.minimum(b.depth, smax)
@@ -274,8 +300,11 @@ class DesignContext:
 
     @staticmethod
     def base_corners(b: TeethBatch) -> np.ndarray:
-        return (b.center[:, None, :] + _SIGNS[None, :, 0:1] * (b.half_u[:, None] * b.axis_u)[:, None, :] * 1.0
-                + _SIGNS[None, :, 1:2] * (b.half_v[:, None] * b.axis_v)[:, None, :])
+        return (
+            b.center[:, None, :]
+            + _SIGNS[None, :, 0:1] * (b.half_u[:, None] * b.axis_u)[:, None, :] * 1.0
+            + _SIGNS[None, :, 1:2] * (b.half_v[:, None] * b.axis_v)[:, None, :]
+        )
 
     def vertices(self, b: TeethBatch) -> np.ndarray:
         base = self.base_corners(b)
@@ -289,14 +318,18 @@ class DesignContext:
         au, av, hu, hv = b.axis_u, b.axis_v, b.half_u, b.half_v
         eu, ev = PROXY_INSET * hu, PROXY_INSET * hv
         s_lo, s_hi = PROXY_INSET * b.depth, (1 - PROXY_INSET) * b.depth
-        axis = np.stack([au, au, av, av], axis=1)                     # (S, 4, 3) across each wall
-        offset = np.stack([hu, -hu, hv, -hv], axis=1)                 # (S, 4) the wall's position on it
+        axis = np.stack([au, au, av, av], axis=1)  # (S, 4, 3) across each wall
+        offset = np.stack([hu, -hu, hv, -hv], axis=1)  # (S, 4) the wall's position on it
         other = np.stack([av, av, au, au], axis=1)
         reach = np.stack([hv - ev, hv - ev, hu - eu, hu - eu], axis=1)
-        along = np.stack([-reach, -reach, reach, reach], axis=2)      # (S, 4, 4) per corner
-        sweep = np.stack([s_lo, s_hi, s_lo, s_hi], axis=1)            # (S, 4)
-        pts = (b.center[:, None, None, :] + (offset[:, :, None] * axis)[:, :, None, :]
-               + along[..., None] * other[:, :, None, :] + (sweep[:, None, :, None] * b.sweep[:, None, None, :]))
+        along = np.stack([-reach, -reach, reach, reach], axis=2)  # (S, 4, 4) per corner
+        sweep = np.stack([s_lo, s_hi, s_lo, s_hi], axis=1)  # (S, 4)
+        pts = (
+            b.center[:, None, None, :]
+            + (offset[:, :, None] * axis)[:, :, None, :]
+            + along[..., None] * other[:, :, None, :]
+            + (sweep[:, None, :, None] * b.sweep[:, None, None, :])
+        )
         return pts.reshape(len(b), 16, 3), np.repeat(np.stack([-au, au, -av, av], axis=1), 4, axis=1)
 
     def check_shape(self, b: TeethBatch) -> TeethBatch:
@@ -329,10 +362,10 @@ class DesignContext:
         todo = np.nonzero(~skip)[0]
         if len(todo):
             sd[todo] = self.probe.signed_distance(pts[todo], cap=cap)
-        viol = np.maximum(sd[:8 * S].reshape(S, 8) + tau[:, None], 0.0).max(axis=1)
+        viol = np.maximum(sd[: 8 * S].reshape(S, 8) + tau[:, None], 0.0).max(axis=1)
         if proxies:
-            sd_p = np.full((S, 16), cap)          # teeth with a vertex proven outside fail anyway
-            sd_p[maybe] = sd[8 * S:].reshape(len(maybe), 16)
+            sd_p = np.full((S, 16), cap)  # teeth with a vertex proven outside fail anyway
+            sd_p[maybe] = sd[8 * S :].reshape(len(maybe), 16)
             inner = np.nonzero(viol <= 0)[0]
             viol[inner] += np.maximum(sd_p[inner] + 0.5 * tau[inner, None], 0.0).max(axis=1)
         b.violation = b.violation + viol
@@ -364,15 +397,14 @@ class DesignContext:
         other = np.repeat(self.non_owner_of(b.pair, b.side), 16)
         region = np.repeat(np.arange(len(b)) * 4, 16) + np.tile(np.repeat(np.arange(4), 4), len(b))
         keep = ok.reshape(-1).copy()
-        if in_shape:   # a wall with few points inside can pick one point for two extremes: one row is enough
+        if in_shape:  # a wall with few points inside can pick one point for two extremes: one row is enough
             for w in range(4):
                 for c in range(1, 4):
                     for d in range(c):
                         a, e = 4 * w + c, 4 * w + d
                         same = ok[:, a] & ok[:, e] & np.all(pts[:, a] == pts[:, e], axis=1)
                         keep.reshape(len(b), 16)[same, a] = False
-        return PointContacts(pts.reshape(-1, 3)[keep], nrm.reshape(-1, 3)[keep], owner[keep], other[keep],
-                             region[keep])
+        return PointContacts(pts.reshape(-1, 3)[keep], nrm.reshape(-1, 3)[keep], owner[keep], other[keep], region[keep])
 
     # ----------------------------------------------------------------- ridges (teeth beyond the shape)
     def build_sd_grid(self, cells: int = SD_GRID_CELLS) -> None:
@@ -390,7 +422,7 @@ class DesignContext:
         n = np.ceil((np.asarray(hi, float) + 2 * h - lo) / h).astype(int) + 1
         axes = [lo[a] + h * np.arange(n[a]) for a in range(3)]
         pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        self._sd_cap = 3 * h       # > every margin asked (tau <= 2 % of the diagonal < 3 h): see _grid_decision
+        self._sd_cap = 3 * h  # > every margin asked (tau <= 2 % of the diagonal < 3 h): see _grid_decision
         self._sd = self.probe.signed_distance(pts, cap=self._sd_cap).reshape(*n)
         self._sd_lo, self._sd_h, self._sd_n = lo, h, n
         self._sd_cell_ok = self._lipschitz_cells()
@@ -404,12 +436,12 @@ class DesignContext:
         sphere and torus, 20 on the pumpkin; before the probe's pseudo-normal signs, dozens more on the
         teddy, pumpkin and vase, whose wrong signs this caught)."""
         tol = self._sd_h * (1 + 1e-9)
-        ex, ey, ez = (np.abs(np.diff(self._sd, axis=k)) <= tol for k in range(3))   # edges along x, y, z
+        ex, ey, ez = (np.abs(np.diff(self._sd, axis=k)) <= tol for k in range(3))  # edges along x, y, z
         n0, n1, n2 = np.asarray(self._sd.shape) - 1
         ok = np.ones((n0, n1, n2), dtype=bool)
-        for a in (0, 1):               # a cell has 4 parallel edges along each axis
+        for a in (0, 1):  # a cell has 4 parallel edges along each axis
             for b in (0, 1):
-                ok &= ex[:, a:a + n1, b:b + n2] & ey[a:a + n0, :, b:b + n2] & ez[a:a + n0, b:b + n1, :]
+                ok &= ex[:, a : a + n1, b : b + n2] & ey[a : a + n0, :, b : b + n2] & ez[a : a + n0, b : b + n1, :]
         return ok
 
     def sd_fast(self, pts: np.ndarray) -> np.ndarray:
@@ -432,7 +464,7 @@ class DesignContext:
         frac = x - np.floor(x)
         cell = np.clip(np.floor(x).astype(int), 0, np.asarray(self._sd_cell_ok.shape) - 1)
         err = self._sd_h * np.sqrt((frac * (1.0 - frac)).sum(axis=1))
-        err[~self._sd_cell_ok[cell[:, 0], cell[:, 1], cell[:, 2]]] = np.inf   # see _lipschitz_cells
+        err[~self._sd_cell_ok[cell[:, 0], cell[:, 1], cell[:, 2]]] = np.inf  # see _lipschitz_cells
         return np.where(inside, out, self._sd_cap), np.where(inside, err, self._sd_h)
 
     def _sd_grid_coords(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -474,13 +506,16 @@ class DesignContext:
         A, Sg = np.meshgrid(a, s, indexing="ij")
         A, Sg = A.reshape(-1), Sg.reshape(-1)
         au, av, hu, hv = b.axis_u, b.axis_v, b.half_u, b.half_v
-        axis = np.stack([au, au, av, av], axis=1)                     # (S, 4, 3) across each wall
-        offset = np.stack([hu, -hu, hv, -hv], axis=1)                 # (S, 4) the wall's position on it
+        axis = np.stack([au, au, av, av], axis=1)  # (S, 4, 3) across each wall
+        offset = np.stack([hu, -hu, hv, -hv], axis=1)  # (S, 4) the wall's position on it
         other = np.stack([av, av, au, au], axis=1)
         ohalf = np.stack([hv, hv, hu, hu], axis=1)
-        pts = (b.center[:, None, None, :] + (offset[:, :, None, None] * axis[:, :, None, :])
-               + (A[None, None, :] * ohalf[:, :, None])[..., None] * other[:, :, None, :]
-               + (Sg[None, :] * b.depth[:, None])[:, None, :, None] * b.sweep[:, None, None, :])
+        pts = (
+            b.center[:, None, None, :]
+            + (offset[:, :, None, None] * axis[:, :, None, :])
+            + (A[None, None, :] * ohalf[:, :, None])[..., None] * other[:, :, None, :]
+            + (Sg[None, :] * b.depth[:, None])[:, None, :, None] * b.sweep[:, None, None, :]
+        )
         nrm = np.stack([-au, au, -av, av], axis=1)
         coords = np.column_stack([A / max(1 - inset, 1e-12), (2 * Sg - 1) / max(1 - 2 * inset, 1e-12)])
         return pts, nrm, coords
@@ -502,9 +537,9 @@ class DesignContext:
             inside = self.inside_with_margin(flat, marg).reshape(S, 4, G * G)
         # per wall and corner direction (+-a +-s, in wall_proxies' order) the extreme inside point
         keys = np.stack([sa * co[:, 0] + ss * co[:, 1] for sa in (-1.0, 1.0) for ss in (-1.0, 1.0)])  # (4, G^2)
-        sc = np.where(inside[:, :, None, :], keys[None, None], -np.inf)                                # (S, 4, 4, G^2)
+        sc = np.where(inside[:, :, None, :], keys[None, None], -np.inf)  # (S, 4, 4, G^2)
         pick = sc.argmax(axis=3)
-        chosen = np.take_along_axis(pts[:, :, None], pick[..., None, None], axis=3)[:, :, :, 0, :]    # (S, 4, 4, 3)
+        chosen = np.take_along_axis(pts[:, :, None], pick[..., None, None], axis=3)[:, :, :, 0, :]  # (S, 4, 4, 3)
         out_ok = np.repeat(inside.any(axis=2), 4, axis=1)
         return chosen.reshape(S, 16, 3), np.repeat(nrm, 4, axis=1), out_ok
 
@@ -515,10 +550,10 @@ def rects_apart(b1: TeethBatch, i, b2: TeethBatch, j, gap: float):
     i and j may be index arrays (broadcast against each other): then one bool per pair of indices,
     so the growth can test a whole pool at once instead of tooth by tooth.  Written as a few
     stacked products: the search and growth call it hundreds of times on single teeth."""
-    e1 = np.stack([b1.axis_u[i], b1.axis_v[i]], axis=-2)             # (..., 2, 3) rectangle axes
+    e1 = np.stack([b1.axis_u[i], b1.axis_v[i]], axis=-2)  # (..., 2, 3) rectangle axes
     e2 = np.stack([b2.axis_u[j], b2.axis_v[j]], axis=-2)
     e1, e2 = np.broadcast_arrays(e1, e2)
-    axes = np.concatenate([e1, e2], axis=-2)                         # (..., 4, 3) candidate separating axes
+    axes = np.concatenate([e1, e2], axis=-2)  # (..., 4, 3) candidate separating axes
     h1 = np.stack([b1.half_u[i], b1.half_v[i]], axis=-1)[..., None, :]
     h2 = np.stack([b2.half_u[j], b2.half_v[j]], axis=-1)[..., None, :]
     r1 = (np.abs(axes @ np.swapaxes(e1, -1, -2)) * h1).sum(axis=-1)  # (..., 4) half widths on each axis
@@ -540,8 +575,12 @@ def thin_teeth(ctx: DesignContext, b: TeethBatch, tau: float) -> np.ndarray:
     mask = ctx.slab_mask[b.pair, b.side]
     gc = np.einsum("skd,sd->sk", m, b.center - ctx.center)
     slope = np.maximum(1.0 - np.einsum("skd,sd->sk", m, b.sweep), 0.0)
-    worst = (gc - np.abs(np.einsum("skd,sd->sk", m, b.axis_u)) * b.half_u[:, None]
-             - np.abs(np.einsum("skd,sd->sk", m, b.axis_v)) * b.half_v[:, None] - b.depth[:, None] * slope)
+    worst = (
+        gc
+        - np.abs(np.einsum("skd,sd->sk", m, b.axis_u)) * b.half_u[:, None]
+        - np.abs(np.einsum("skd,sd->sk", m, b.axis_v)) * b.half_v[:, None]
+        - b.depth[:, None] * slope
+    )
     out |= np.any(mask & (worst < 0.96 * tau), axis=1)
     idx = np.arange(len(b))
     for p in np.unique(b.pair):
@@ -564,8 +603,10 @@ def batch_from_model(ctx: DesignContext, model: InterfaceModel) -> TeethBatch:
 def model_from_batch(ctx: DesignContext, b: TeethBatch) -> InterfaceModel:
     pairs = []
     for f in ctx.frames:
-        teeth = [Tooth(b.center[s], b.axis_u[s], b.half_u[s], b.half_v[s], b.depth[s],
-                       f.i if b.side[s] == 0 else f.j) for s in np.nonzero(b.pair == f.index)[0]]
+        teeth = [
+            Tooth(b.center[s], b.axis_u[s], b.half_u[s], b.half_v[s], b.depth[s], f.i if b.side[s] == 0 else f.j)
+            for s in np.nonzero(b.pair == f.index)[0]
+        ]
         pairs.append(PairInterface(f.i, f.j, f.normal, teeth))
     return InterfaceModel(ctx.partition.directions, ctx.sphere, pairs)
 
@@ -585,23 +626,26 @@ def model_contacts(ctx: DesignContext, model: InterfaceModel, n_plane: int = 2) 
         owner = ctx.owner_of(b.pair, b.side)
         other = ctx.non_owner_of(b.pair, b.side)
         if inside.any():
-            sets.append(PointContacts(cp[inside], cn[inside], owner[inside], other[inside],
-                                      np.arange(len(b))[inside]))
+            sets.append(PointContacts(cp[inside], cn[inside], owner[inside], other[inside], np.arange(len(b))[inside]))
     r = 0.5 * ctx.sphere.radius
     for f in ctx.frames:
         full = f.phi1 - f.phi0 >= 2 * np.pi - 1e-9
-        phis = (np.linspace(f.phi0, f.phi1, n_plane, endpoint=False) if full
-                else np.linspace(f.phi0, f.phi1, n_plane + 2)[1:-1])
+        phis = (
+            np.linspace(f.phi0, f.phi1, n_plane, endpoint=False)
+            if full
+            else np.linspace(f.phi0, f.phi1, n_plane + 2)[1:-1]
+        )
         pts = ctx.center + r * (np.cos(phis)[:, None] * f.u + np.sin(phis)[:, None] * f.v)
         keep = np.ones(len(pts), dtype=bool)
         for s in np.nonzero(b.pair == f.index)[0]:
             rel = pts - b.center[s]
-            keep &= ~((np.abs(rel @ b.axis_u[s]) <= b.half_u[s] + ctx.tau * 0.1)
-                      & (np.abs(rel @ b.axis_v[s]) <= b.half_v[s] + ctx.tau * 0.1))
+            keep &= ~(
+                (np.abs(rel @ b.axis_u[s]) <= b.half_u[s] + ctx.tau * 0.1)
+                & (np.abs(rel @ b.axis_v[s]) <= b.half_v[s] + ctx.tau * 0.1)
+            )
         if keep.any():
             k = int(keep.sum())
-            sets.append(PointContacts(pts[keep], np.repeat(f.normal[None], k, axis=0), [f.i] * k, [f.j] * k,
-                                      [0] * k))
+            sets.append(PointContacts(pts[keep], np.repeat(f.normal[None], k, axis=0), [f.i] * k, [f.j] * k, [0] * k))
     return PointContacts.concatenate(sets)
 
 
@@ -621,13 +665,23 @@ def _model_batch(model: InterfaceModel) -> tuple[TeethBatch, list[tuple[int, int
     side_a = np.array(side, dtype=int)
     n = np.array(normals).reshape(-1, 3)
     au_a = np.array(au).reshape(-1, 3)
-    b = TeethBatch(np.array(pair, dtype=int), side_a, np.array(center).reshape(-1, 3), au_a, np.cross(n, au_a),
-                   np.where(side_a[:, None] == 0, -n, n), np.array(hu, float), np.array(hv, float),
-                   np.array(depth, float), np.ones(len(pair), dtype=bool), np.zeros(len(pair)))
+    b = TeethBatch(
+        np.array(pair, dtype=int),
+        side_a,
+        np.array(center).reshape(-1, 3),
+        au_a,
+        np.cross(n, au_a),
+        np.where(side_a[:, None] == 0, -n, n),
+        np.array(hu, float),
+        np.array(hv, float),
+        np.array(depth, float),
+        np.ones(len(pair), dtype=bool),
+        np.zeros(len(pair)),
+    )
     return b, [(p.i, p.j) for p in model.pairs]
 
 
-WALLS = [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]]   # vertex indices of the 4 side walls
+WALLS = [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]]  # vertex indices of the 4 side walls
 CAP = [4, 5, 6, 7]
 BASE = [0, 1, 2, 3]
 
@@ -646,9 +700,20 @@ def interface_faces(model: InterfaceModel) -> list[dict]:
         p = model.pairs[b.pair[s]]
         t = p.teeth[[k for k in range(len(b)) if b.pair[k] == b.pair[s]].index(s)]
         verts = p.tooth_vertices(t)
-        out.append({"pair": [i + 1, j + 1], "owner": int(t.owner) + 1,
-                    "into": (j if t.owner == i else i) + 1,
-                    "vertices": verts.tolist(), "sliding_walls": WALLS, "separating_cap": CAP, "base": BASE,
-                    "proxies": {"points": pts[s].tolist(), "normals": nrm[s].tolist(),
-                                "normal_points": "from the part it pokes into, into the owner"}})
+        out.append(
+            {
+                "pair": [i + 1, j + 1],
+                "owner": int(t.owner) + 1,
+                "into": (j if t.owner == i else i) + 1,
+                "vertices": verts.tolist(),
+                "sliding_walls": WALLS,
+                "separating_cap": CAP,
+                "base": BASE,
+                "proxies": {
+                    "points": pts[s].tolist(),
+                    "normals": nrm[s].tolist(),
+                    "normal_points": "from the part it pokes into, into the owner",
+                },
+            }
+        )
     return out

@@ -4,6 +4,7 @@ A point contact between parts i and j sits at position r with unit normal n that
 points from part j into part i (it is the outward normal of part j's face there).
 Moving part i along +n relative to part j opens the contact; along -n it collides.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -38,7 +39,9 @@ class PointContacts:
             self.region = np.arange(m)
         self.region = np.asarray(self.region, dtype=int).reshape(-1)
         if not (len(self.normals) == len(self.part_i) == len(self.part_j) == len(self.region) == m):
-            raise ValueError("point contacts: positions, normals, part_i, part_j and region must have one row per contact")
+            raise ValueError(
+                "point contacts: positions, normals, part_i, part_j and region must have one row per contact"
+            )
         if m and np.any(self.part_i == self.part_j):
             raise ValueError("point contacts: a contact must join two different parts (part_i == part_j found)")
         if not np.all(np.isfinite(self.positions)) or not np.all(np.isfinite(self.normals)):

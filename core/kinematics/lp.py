@@ -10,6 +10,7 @@
 * `sliding_lock_test`: the validity test of the kinematic search on sliding rows (docs/design.md section 8,
   "Measured facts the code relies on").
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -17,10 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-SLACK = 1e-8          # allowed penetration per row, relative to an opening of 1
-LAMBDA_BOUND = 1e6    # certificates need 1 <= lambda <= this: bounded LPs end cleanly, and a larger
-                      # spread would prove nothing useful (openings up to slack * |lambda|_1)
-RANK_RTOL = 1e-6      # singular values below RANK_RTOL * sigma_max count as zero
+SLACK = 1e-8  # allowed penetration per row, relative to an opening of 1
+LAMBDA_BOUND = 1e6  # certificates need 1 <= lambda <= this: bounded LPs end cleanly, and a larger
+# spread would prove nothing useful (openings up to slack * |lambda|_1)
+RANK_RTOL = 1e-6  # singular values below RANK_RTOL * sigma_max count as zero
 OPEN_THRESHOLD = 1e-5  # a row with b.Y >= this (rows unit, B.Y <= 1) is opened by the motion
 
 
@@ -43,10 +44,10 @@ def _linprog(c, retry_infeasible: bool = False, **problem):
 
 @dataclass
 class OpeningResult:
-    value: float         # sum of t
-    y: np.ndarray        # the motion (columns of B)
-    t: np.ndarray        # per-row opening, 0..1
-    opened: np.ndarray   # bool per row: t >= OPEN_THRESHOLD
+    value: float  # sum of t
+    y: np.ndarray  # the motion (columns of B)
+    t: np.ndarray  # per-row opening, 0..1
+    opened: np.ndarray  # bool per row: t >= OPEN_THRESHOLD
 
 
 def max_opening(rows: np.ndarray, slack: float = SLACK) -> OpeningResult:
@@ -119,14 +120,14 @@ def orthogonal_complement(y: np.ndarray) -> np.ndarray:
     """Orthonormal basis E (n x n-1) of the plane perpendicular to y."""
     y = y / np.linalg.norm(y)
     q, _ = np.linalg.qr(np.column_stack([y, np.eye(len(y))]))
-    return q[:, 1:len(y)]
+    return q[:, 1 : len(y)]
 
 
 @dataclass
 class GordanCertificate:
     found: bool
-    weights: np.ndarray      # lambda >= 1, one per row (empty when not found)
-    residual: float          # |B^T lambda|_1 / |lambda|_1
+    weights: np.ndarray  # lambda >= 1, one per row (empty when not found)
+    residual: float  # |B^T lambda|_1 / |lambda|_1
 
     @property
     def opening_bound(self) -> float:
@@ -144,8 +145,7 @@ def gordan_certificate(rows: np.ndarray, tol: float = 1e-9) -> GordanCertificate
         return GordanCertificate(False, np.zeros(0), float("inf"))
     ones = np.ones((n, m))
     a_ub = np.vstack([rows.T - tol * ones, -rows.T - tol * ones])
-    res = _linprog(np.ones(m), retry_infeasible=True, A_ub=a_ub, b_ub=np.zeros(2 * n),
-                   bounds=[(1.0, LAMBDA_BOUND)] * m)
+    res = _linprog(np.ones(m), retry_infeasible=True, A_ub=a_ub, b_ub=np.zeros(2 * n), bounds=[(1.0, LAMBDA_BOUND)] * m)
     if res.status == 2:
         return GordanCertificate(False, np.zeros(0), float("inf"))
     if res.status != 0 or res.x is None:

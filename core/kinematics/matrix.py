@@ -8,6 +8,7 @@ gives the row  n . [(t_i - t_j) + (w_i - w_j) x (r - c)] >= 0,  i.e. the coeffic
 The fixed part's columns are dropped (its twist is zero).  Rows are normalised to unit length
 so tolerances on B.Y are relative.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -40,7 +41,7 @@ class ContactMatrix:
         """(K, 6) conditioned twists of all parts from a column vector (fixed part: zeros)."""
         out = np.zeros((self.n_parts, 6))
         for col, k in enumerate(self.moving_parts()):
-            out[k] = y[6 * col:6 * col + 6]
+            out[k] = y[6 * col : 6 * col + 6]
         return out
 
     def vector(self, twists: np.ndarray) -> np.ndarray:
@@ -62,8 +63,9 @@ class ContactMatrix:
         return self.vector(tw)
 
 
-def contact_matrix(contacts: PointContacts, n_parts: int, fixed_part: int | None = None,
-                   reference=None, length: float | None = None) -> ContactMatrix:
+def contact_matrix(
+    contacts: PointContacts, n_parts: int, fixed_part: int | None = None, reference=None, length: float | None = None
+) -> ContactMatrix:
     """Build B from point contacts.
 
     reference: the point c (mm); default the centroid of the contact points.
@@ -92,8 +94,9 @@ def contact_matrix(contacts: PointContacts, n_parts: int, fixed_part: int | None
     for sign, parts in ((1.0, contacts.part_i), (-1.0, contacts.part_j)):
         for k, col in col_of.items():
             sel = parts == k
-            rows[sel, 6 * col:6 * col + 6] += sign * coeff[sel]
+            rows[sel, 6 * col : 6 * col + 6] += sign * coeff[sel]
     norms = np.linalg.norm(rows, axis=1)
     norms[norms == 0] = 1.0
-    return ContactMatrix(rows / norms[:, None], n_parts, fixed, c, float(length),
-                         contacts.part_i.copy(), contacts.part_j.copy())
+    return ContactMatrix(
+        rows / norms[:, None], n_parts, fixed, c, float(length), contacts.part_i.copy(), contacts.part_j.copy()
+    )

@@ -18,6 +18,7 @@ Steps, on the contact matrix B with the last part fixed (paper Section 3):
 
 The disassembly DOF is dim span W = ncols - rank(B restricted to the rows Y* cannot open).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -26,21 +27,27 @@ from typing import Any
 import numpy as np
 
 from core.kinematics.contact_set import PointContacts
-from core.kinematics.lp import (gordan_certificate, max_opening, null_space, numerical_rank,
-                                orthogonal_complement, singular_values)
+from core.kinematics.lp import (
+    gordan_certificate,
+    max_opening,
+    null_space,
+    numerical_rank,
+    orthogonal_complement,
+    singular_values,
+)
 from core.kinematics.matrix import ContactMatrix, contact_matrix
 
-CLASS_TOL = 1e-6       # |b.Y| <= CLASS_TOL |Y| counts as sliding (rows are unit)
+CLASS_TOL = 1e-6  # |b.Y| <= CLASS_TOL |Y| counts as sliding (rows are unit)
 SAME_TWIST_TOL = 1e-6  # twists closer than this (relative to the largest) are "the same motion"
-MATCH_TOL = 1e-5       # 1 - cos(angle) between found and requested motion
+MATCH_TOL = 1e-5  # 1 - cos(angle) between found and requested motion
 
 
 @dataclass
 class Classification:
     """Contacts classified under one motion."""
 
-    labels: np.ndarray                     # per contact: "sliding" | "separating" | "blocking"
-    under: str                             # "found" or "requested"
+    labels: np.ndarray  # per contact: "sliding" | "separating" | "blocking"
+    under: str  # "found" or "requested"
 
     def counts(self) -> dict[str, int]:
         return {c: int(np.sum(self.labels == c)) for c in ("sliding", "separating", "blocking")}
@@ -63,8 +70,8 @@ class MotionReport:
     unique: bool
     dof: int
     reason: str
-    motion: np.ndarray | None                   # (K, 6) world twists [t, w], fixed part zero
-    escaping_motion: np.ndarray | None          # (K, 6) a second motion when not unique
+    motion: np.ndarray | None  # (K, 6) world twists [t, w], fixed part zero
+    escaping_motion: np.ndarray | None  # (K, 6) a second motion when not unique
     matches_directions: bool | None
     classification: Classification | None
     requested_classification: Classification | None
@@ -72,7 +79,7 @@ class MotionReport:
     part_j: np.ndarray
     n_contacts: int
     certificate: dict[str, Any] = field(default_factory=dict)
-    sigma_ratio: float = 0.0                    # sigma_min / sigma_max of the projected sliding rows
+    sigma_ratio: float = 0.0  # sigma_min / sigma_max of the projected sliding rows
     extra: dict[str, Any] = field(default_factory=dict)
     # core.verify's ContactDetection (polygons and point contacts), for callers that reuse it; not in to_dict
     detection: Any = field(default=None, repr=False, compare=False)
@@ -81,8 +88,10 @@ class MotionReport:
         return self.unique_coordinate_motion
 
     def __repr__(self) -> str:  # the arrays make the dataclass repr unreadable
-        return (f"MotionReport(unique_coordinate_motion={self.unique_coordinate_motion}, dof={self.dof}, "
-                f"n_parts={self.n_parts}, n_contacts={self.n_contacts}, reason={self.reason!r})")
+        return (
+            f"MotionReport(unique_coordinate_motion={self.unique_coordinate_motion}, dof={self.dof}, "
+            f"n_parts={self.n_parts}, n_contacts={self.n_contacts}, reason={self.reason!r})"
+        )
 
     def contact_counts(self) -> dict[str, Any]:
         cls = self.classification or self.requested_classification
@@ -105,6 +114,7 @@ class MotionReport:
     def to_dict(self) -> dict[str, Any]:
         def twists(m):
             return None if m is None else [[float(v) for v in row] for row in m]
+
         d = {
             "unique_coordinate_motion": bool(self.unique_coordinate_motion),
             "deadlock": bool(self.deadlock),
@@ -160,8 +170,9 @@ def requested_vector(cm: ContactMatrix, directions) -> np.ndarray:
     return cm.conditioned_from_translations(d)
 
 
-def analyze(contacts: PointContacts, n_parts: int, directions=None, reference=None,
-            length: float | None = None) -> MotionReport:
+def analyze(
+    contacts: PointContacts, n_parts: int, directions=None, reference=None, length: float | None = None
+) -> MotionReport:
     """Run Algorithm 1 on point contacts between n_parts parts (the last one is held fixed)."""
     cm = contact_matrix(contacts, n_parts, reference=reference, length=length)
     rows, n = cm.rows, cm.n_columns
@@ -171,18 +182,32 @@ def analyze(contacts: PointContacts, n_parts: int, directions=None, reference=No
         req_cls = classify(rows, y_req, "requested")
 
     def report(**kw) -> MotionReport:
-        base = dict(n_parts=n_parts, unique_coordinate_motion=False, deadlock=False, coordinate=False,
-                    unique=False, motion=None, escaping_motion=None, matches_directions=None,
-                    classification=None, requested_classification=req_cls, part_i=cm.part_i,
-                    part_j=cm.part_j, n_contacts=len(rows))
+        base = dict(
+            n_parts=n_parts,
+            unique_coordinate_motion=False,
+            deadlock=False,
+            coordinate=False,
+            unique=False,
+            motion=None,
+            escaping_motion=None,
+            matches_directions=None,
+            classification=None,
+            requested_classification=req_cls,
+            part_i=cm.part_i,
+            part_j=cm.part_j,
+            n_contacts=len(rows),
+        )
         base.update(kw)
         if y_req is not None and base["matches_directions"] is None:
             base["matches_directions"] = False
         return MotionReport(**base)
 
     if len(rows) == 0:
-        return report(dof=n, reason="no contacts: the parts do not touch, so every part moves freely",
-                      escaping_motion=_scaled_world(cm, np.eye(n)[0]))
+        return report(
+            dof=n,
+            reason="no contacts: the parts do not touch, so every part moves freely",
+            escaping_motion=_scaled_world(cm, np.eye(n)[0]),
+        )
 
     opening = max_opening(rows)
     sliding = ~opening.opened
@@ -192,14 +217,20 @@ def analyze(contacts: PointContacts, n_parts: int, directions=None, reference=No
         rank = numerical_rank(rows)
         if rank == n:
             cert = gordan_certificate(rows)
-            return report(deadlock=True, dof=0, certificate=_certificate_record("gordan", cert),
-                          reason="deadlock: no motion opens any contact; the assembly cannot come apart"
-                                 + _blocked_note(req_cls))
+            return report(
+                deadlock=True,
+                dof=0,
+                certificate=_certificate_record("gordan", cert),
+                reason="deadlock: no motion opens any contact; the assembly cannot come apart" + _blocked_note(req_cls),
+            )
         free = null_space(rows, n)
-        return report(dof=n - rank, escaping_motion=_scaled_world(cm, free[:, 0]),
-                      reason=f"no separating contact: the only motions ({n - rank} DOF) slide along every "
-                             "contact without opening any (e.g. a drawer in a closed slot or a peg turning "
-                             "in a round hole)")
+        return report(
+            dof=n - rank,
+            escaping_motion=_scaled_world(cm, free[:, 0]),
+            reason=f"no separating contact: the only motions ({n - rank} DOF) slide along every "
+            "contact without opening any (e.g. a drawer in a closed slot or a peg turning "
+            "in a round hole)",
+        )
 
     y_star = _polish(opening.y, rows[sliding], rows[opening.opened])
     cls = classify(rows, y_star, "found")
@@ -219,9 +250,13 @@ def analyze(contacts: PointContacts, n_parts: int, directions=None, reference=No
     deviations = null_space(projected, n - 1) if len(projected) else np.eye(n - 1)
     if deviations.shape[1] > 0:
         escape = e @ deviations[:, 0]
-        return report(**common, sigma_ratio=sigma_ratio, escaping_motion=_scaled_world(cm, escape),
-                      reason=f"not unique: the sliding contacts leave {deviations.shape[1]} deviation(s) from the "
-                             f"motion free (disassembly DOF {dof})")
+        return report(
+            **common,
+            sigma_ratio=sigma_ratio,
+            escaping_motion=_scaled_world(cm, escape),
+            reason=f"not unique: the sliding contacts leave {deviations.shape[1]} deviation(s) from the "
+            f"motion free (disassembly DOF {dof})",
+        )
     # Full rank and lambda > 0 with B_s^T lambda = 0 prove B~ in deadlock (Gordan); only without such a
     # certificate is the LP asked for a deviation that opens a sliding row
     cert = gordan_certificate(rows[sliding])
@@ -229,9 +264,13 @@ def analyze(contacts: PointContacts, n_parts: int, directions=None, reference=No
         dev_open = max_opening(projected)
         if dev_open.opened.any():
             escape = e @ dev_open.y
-            return report(**common, sigma_ratio=sigma_ratio, escaping_motion=_scaled_world(cm, escape),
-                          reason="not unique: the sliding condition fails, a deviation from the motion opens "
-                                 f"{int(dev_open.opened.sum())} sliding contact(s)")
+            return report(
+                **common,
+                sigma_ratio=sigma_ratio,
+                escaping_motion=_scaled_world(cm, escape),
+                reason="not unique: the sliding condition fails, a deviation from the motion opens "
+                f"{int(dev_open.opened.sum())} sliding contact(s)",
+            )
     certificate = _certificate_record("gordan-projected", cert)
 
     groups = _same_twist_groups(cm, y_star)
@@ -245,25 +284,47 @@ def analyze(contacts: PointContacts, n_parts: int, directions=None, reference=No
         detail = "; ".join(f"parts {_part_list(g)} move as one" for g in groups)
         if len(moving) == 1:
             detail = f"only part {moving[0] + 1} moves, the others stay together"
-        return report(**common, unique=True, matches_directions=matches, certificate=certificate,
-                      sigma_ratio=sigma_ratio,
-                      reason=f"unique but not coordinate: {detail} (a sequential step, not a coordinate motion)")
+        return report(
+            **common,
+            unique=True,
+            matches_directions=matches,
+            certificate=certificate,
+            sigma_ratio=sigma_ratio,
+            reason=f"unique but not coordinate: {detail} (a sequential step, not a coordinate motion)",
+        )
     if matches is False:
-        return report(**common, unique=True, coordinate=True, matches_directions=False, certificate=certificate,
-                      sigma_ratio=sigma_ratio,
-                      reason="the unique coordinate motion does not match the requested directions"
-                             + _blocked_note(req_cls))
-    return report(**common, unique=True, coordinate=True, matches_directions=matches, certificate=certificate,
-                  sigma_ratio=sigma_ratio, unique_coordinate_motion=True,
-                  reason="unique coordinate motion" + (" along the requested directions" if matches else ""))
+        return report(
+            **common,
+            unique=True,
+            coordinate=True,
+            matches_directions=False,
+            certificate=certificate,
+            sigma_ratio=sigma_ratio,
+            reason="the unique coordinate motion does not match the requested directions" + _blocked_note(req_cls),
+        )
+    return report(
+        **common,
+        unique=True,
+        coordinate=True,
+        matches_directions=matches,
+        certificate=certificate,
+        sigma_ratio=sigma_ratio,
+        unique_coordinate_motion=True,
+        reason="unique coordinate motion" + (" along the requested directions" if matches else ""),
+    )
 
 
 def _certificate_record(kind: str, cert) -> dict[str, Any]:
     """JSON form of a Gordan certificate: lambda >= 1 with B^T lambda ~ 0 (on the named rows)."""
     if not cert.found:
         return {"kind": kind, "found": False}
-    return {"kind": kind, "found": True, "relative_residual": cert.residual,
-            "lambda_sum": cert.opening_bound, "lambda_max": float(cert.weights.max())}
+    return {
+        "kind": kind,
+        "found": True,
+        "relative_residual": cert.residual,
+        "lambda_sum": cert.opening_bound,
+        "lambda_max": float(cert.weights.max()),
+    }
 
 
 def _polish(y: np.ndarray, sliding_rows: np.ndarray, opened_rows: np.ndarray) -> np.ndarray:

@@ -9,6 +9,7 @@ The medial slab M_ij is the part of F_i union F_j whose nearest cone plane is Pi
 (M_ij inside F_i, M_ij inside F_j) is a convex polyhedral cone, so a convex tooth lies in
 it iff all of its vertices do.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,8 +25,8 @@ class DirectionsError(InputError):
     """The directions cannot define an assembly (NaN, repeated, all equal, or an empty cell)."""
 
 
-ZERO_REL = 1e-9           # a direction shorter than this share of the largest is exactly zero (held)
-ORDINARY_EXP = 20         # largest |component| outside [2^-20, 2^20]: rescaled by an exact power of two
+ZERO_REL = 1e-9  # a direction shorter than this share of the largest is exactly zero (held)
+ORDINARY_EXP = 20  # largest |component| outside [2^-20, 2^20]: rescaled by an exact power of two
 
 
 def check_directions(directions) -> np.ndarray:
@@ -50,20 +51,23 @@ def check_directions(directions) -> np.ndarray:
         raise DirectionsError("directions contain NaN or infinite values")
     top = float(np.abs(d).max())
     if top == 0.0:
-        raise DirectionsError("every direction is zero, so no part moves; give the moving parts non-zero "
-                              "directions (a zero direction holds a part)")
+        raise DirectionsError(
+            "every direction is zero, so no part moves; give the moving parts non-zero "
+            "directions (a zero direction holds a part)"
+        )
     exp = np.frexp(top)[1]
     if abs(exp) > ORDINARY_EXP:
         d = np.ldexp(d, -exp)
-    u = d / np.abs(d).max()       # largest |component| 1: the norms below cannot overflow
+    u = d / np.abs(d).max()  # largest |component| 1: the norms below cannot overflow
     size = np.linalg.norm(u, axis=1)
     d[size < ZERO_REL * size.max()] = 0.0
     u = d / np.abs(d).max()
     ref = np.linalg.norm(u, axis=1).max()
     same = [[np.linalg.norm(u[a] - u[b]) <= ZERO_REL * ref for b in range(k)] for a in range(k)]
     if k > 2 and all(same[0]):
-        raise DirectionsError(f"all {k} directions are the same, so the parts would move as one; give each part "
-                              "its own direction")
+        raise DirectionsError(
+            f"all {k} directions are the same, so the parts would move as one; give each part its own direction"
+        )
     for a in range(k):
         for b in range(a + 1, k):
             if same[a][b]:
@@ -132,8 +136,15 @@ def _adjacent(directions: np.ndarray, i: int, j: int) -> bool:
         for p in (i, j):
             a_ub.append(np.append(-(d[p] - d[k]), 1.0))
     a_eq = [np.append(d[i] - d[j], 0.0)]
-    res = linprog(np.append(np.zeros(n), -1.0), A_ub=np.array(a_ub), b_ub=np.zeros(len(a_ub)),
-                  A_eq=np.array(a_eq), b_eq=[0.0], bounds=[(-1, 1)] * n + [(None, 1)], method="highs-ds")
+    res = linprog(
+        np.append(np.zeros(n), -1.0),
+        A_ub=np.array(a_ub),
+        b_ub=np.zeros(len(a_ub)),
+        A_eq=np.array(a_eq),
+        b_eq=[0.0],
+        bounds=[(-1, 1)] * n + [(None, 1)],
+        method="highs-ds",
+    )
     return res.status == 0 and -res.fun > 1e-9
 
 
@@ -141,8 +152,13 @@ def _cell_nonempty(directions: np.ndarray, i: int) -> bool:
     scale = np.abs(directions).max()
     d = directions / scale
     rows = [np.append(-(d[i] - d[k]), 1.0) for k in range(len(d)) if k != i]
-    res = linprog(np.append(np.zeros(3), -1.0), A_ub=np.array(rows), b_ub=np.zeros(len(rows)),
-                  bounds=[(-1, 1)] * 3 + [(None, 1)], method="highs-ds")
+    res = linprog(
+        np.append(np.zeros(3), -1.0),
+        A_ub=np.array(rows),
+        b_ub=np.zeros(len(rows)),
+        bounds=[(-1, 1)] * 3 + [(None, 1)],
+        method="highs-ds",
+    )
     return res.status == 0 and -res.fun > 1e-9
 
 
@@ -165,10 +181,12 @@ def cone_partition(directions, center) -> ConePartition:
                     f"part {i + 1} is held (zero direction) but lies inside the convex hull of the other "
                     "directions, so the cone partition gives it no region; give the joint as members with this one "
                     "held (core.design([post, beam, ...]), a held-node partition) or put the other directions "
-                    "on one side of a plane through the origin")
+                    "on one side of a plane through the origin"
+                )
             raise DirectionsError(
                 f"direction {i + 1} lies inside the convex hull of the others, so part {i + 1} would get no "
-                "region; move it outward or change its magnitude")
+                "region; move it outward or change its magnitude"
+            )
     pairs = [(i, j) for i in range(len(d)) for j in range(i + 1, len(d)) if _adjacent(d, i, j)]
     return ConePartition(d, np.asarray(center, dtype=float).reshape(3), pairs)
 

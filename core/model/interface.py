@@ -15,6 +15,7 @@ Geometry of the construction (docs/design.md sections 4.1 "Initialisation" and 4
 
 All lengths are in model units (millimetres by default).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -76,13 +77,23 @@ class Tooth:
         n = _vec(pair_normal)
         v = np.cross(n, self.axis_u)
         sweep = -n if owner_is_i else n
-        base = np.array([self.center + su * self.half_u * self.axis_u + sv * self.half_v * v
-                         for su, sv in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+        base = np.array(
+            [
+                self.center + su * self.half_u * self.axis_u + sv * self.half_v * v
+                for su, sv in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+            ]
+        )
         return np.vstack([base, base + self.depth * sweep])
 
     def to_dict(self) -> dict[str, Any]:
-        return {"center": self.center.tolist(), "axis_u": self.axis_u.tolist(), "half_u": self.half_u,
-                "half_v": self.half_v, "depth": self.depth, "owner": self.owner}
+        return {
+            "center": self.center.tolist(),
+            "axis_u": self.axis_u.tolist(),
+            "half_u": self.half_u,
+            "half_v": self.half_v,
+            "depth": self.depth,
+            "owner": self.owner,
+        }
 
     @staticmethod
     def from_dict(d: dict[str, Any]) -> "Tooth":
@@ -130,10 +141,14 @@ class InterfaceModel:
         return len(self.directions)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"directions": self.directions.tolist(), "sphere": self.sphere.to_dict(),
-                "pairs": [p.to_dict() for p in self.pairs]}
+        return {
+            "directions": self.directions.tolist(),
+            "sphere": self.sphere.to_dict(),
+            "pairs": [p.to_dict() for p in self.pairs],
+        }
 
     @staticmethod
     def from_dict(d: dict[str, Any]) -> "InterfaceModel":
-        return InterfaceModel(d["directions"], ReferenceSphere.from_dict(d["sphere"]),
-                              [PairInterface.from_dict(p) for p in d["pairs"]])
+        return InterfaceModel(
+            d["directions"], ReferenceSphere.from_dict(d["sphere"]), [PairInterface.from_dict(p) for p in d["pairs"]]
+        )

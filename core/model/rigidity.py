@@ -7,6 +7,7 @@ it is the only one up to scale: translation DOF 1.  The graph's edges need not b
 held part (t = 0) in contact with beam i forces v_i parallel to t_i (a mortise), and opposite members
 layered through a centre can touch (issue 15: partitions beyond cones).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -41,8 +42,8 @@ def translation_dof(directions, edges) -> int:
             raise ValueError(f"parts {i + 1} and {j + 1} have the same direction: no sliding contact can join them")
         for vec in _perpendicular_pair(diff):
             r = np.zeros(3 * k)
-            r[3 * i:3 * i + 3] += vec
-            r[3 * j:3 * j + 3] -= vec
+            r[3 * i : 3 * i + 3] += vec
+            r[3 * j : 3 * j + 3] -= vec
             rows.append(r[:n])
     if not rows:
         return n

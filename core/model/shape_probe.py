@@ -12,6 +12,7 @@ Conventions: lengths in model units (mm); signed_distance < 0 inside, > 0 outsid
 The sign is approximate for points closer than the tessellation tolerance to the surface;
 callers that need "well inside" ask for signed_distance <= -margin with a margin larger than that.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -22,8 +23,9 @@ from scipy.spatial import cKDTree
 from core.errors import InputError
 
 
-def _closest_points_on_triangles(p: np.ndarray, a: np.ndarray, b: np.ndarray,
-                                 c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _closest_points_on_triangles(
+    p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Closest point on triangle (a, b, c) to p; all (N, 3) arrays (Ericson, Real-Time Collision Detection 5.1.5),
     and the feature it lies on (N,): 0 face, 1 edge ab, 2 edge bc, 3 edge ca, 4 vertex a, 5 vertex b, 6 vertex c."""
     ab, ac, ap = b - a, c - a, p - a
@@ -78,8 +80,9 @@ class ShapeProbe:
         v = np.asarray(vertices, dtype=float).reshape(-1, 3)
         f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
         if len(v) < 4 or len(f) < 4:
-            raise InputError(f"the shape's mesh is empty or degenerate ({len(v)} vertices, {len(f)} triangles); "
-                             "give a closed solid")
+            raise InputError(
+                f"the shape's mesh is empty or degenerate ({len(v)} vertices, {len(f)} triangles); give a closed solid"
+            )
         if not np.all(np.isfinite(v)):
             raise InputError("the shape's mesh has NaN or infinite vertex coordinates")
         if f.min() < 0 or f.max() >= len(v):
@@ -100,8 +103,10 @@ class ShapeProbe:
         _, uses = np.unique(edges, axis=0, return_counts=True)
         open_edges = int(np.sum(uses == 1))
         if open_edges:
-            raise InputError(f"the shape's mesh is not closed ({open_edges} boundary edges): inside and outside are "
-                             "undefined; close its holes first (e.g. the mesh repair of `coordasm design`)")
+            raise InputError(
+                f"the shape's mesh is not closed ({open_edges} boundary edges): inside and outside are "
+                "undefined; close its holes first (e.g. the mesh repair of `coordasm design`)"
+            )
         vol6 = float(np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum())
         if vol6 < 0:  # inward-oriented mesh: flip so normals point out
             f = f[:, [0, 2, 1]]
@@ -143,12 +148,13 @@ class ShapeProbe:
         edge_id = edge_id.reshape(-1)
         edge_sum = np.zeros((edge_id.max() + 1, 3))
         np.add.at(edge_sum, edge_id, np.repeat(normals, 3, axis=0))
-        corner = v[f]                                                  # (nf, 3, 3)
+        corner = v[f]  # (nf, 3, 3)
         e1 = np.roll(corner, -1, axis=1) - corner
         e2 = np.roll(corner, 1, axis=1) - corner
         cosang = np.einsum("tkd,tkd->tk", e1, e2) / np.maximum(
-            np.linalg.norm(e1, axis=2) * np.linalg.norm(e2, axis=2), 1e-300)
-        angle = np.arccos(np.clip(cosang, -1.0, 1.0))                  # (nf, 3) interior angle at each corner
+            np.linalg.norm(e1, axis=2) * np.linalg.norm(e2, axis=2), 1e-300
+        )
+        angle = np.arccos(np.clip(cosang, -1.0, 1.0))  # (nf, 3) interior angle at each corner
         vert_sum = np.zeros((len(v), 3))
         np.add.at(vert_sum, f.reshape(-1), (angle[:, :, None] * normals[:, None, :]).reshape(-1, 3))
         out = np.concatenate([normals[:, None, :], edge_sum[edge_id].reshape(nf, 3, 3), vert_sum[f]], axis=1)
@@ -170,7 +176,7 @@ class ShapeProbe:
         # samples at spacing <= half a voxel (vertices, centroids, subdivisions of longer triangles):
         # they give the candidate triangles and mark the voxels the surface passes through
         level = np.clip(np.ceil(longest / self._cell).astype(int), 1, 64)
-        self._h = float(0.6 * (longest / level).max())   # surface point -> nearest sample (conservative)
+        self._h = float(0.6 * (longest / level).max())  # surface point -> nearest sample (conservative)
         self._h_occ = self._h
         pts, owner = self._subdivide(tri, level)
         flat = self.faces.reshape(-1)
@@ -184,6 +190,7 @@ class ShapeProbe:
         self._tree = cKDTree(self._samples)
         # voxel labels
         from scipy import ndimage
+
         g = self._cell
         self._grid_origin = self.bbox_min - 2 * g
         shape = np.ceil((self.bbox_max - self.bbox_min) / g).astype(int) + 5
@@ -192,8 +199,18 @@ class ShapeProbe:
         occ[ijk[:, 0], ijk[:, 1], ijk[:, 2]] = True
         near = ndimage.binary_dilation(occ, structure=np.ones((3, 3, 3), dtype=bool))
         labels, _ = ndimage.label(~near)
-        border = np.unique(np.concatenate([labels[0].ravel(), labels[-1].ravel(), labels[:, 0].ravel(),
-                                           labels[:, -1].ravel(), labels[:, :, 0].ravel(), labels[:, :, -1].ravel()]))
+        border = np.unique(
+            np.concatenate(
+                [
+                    labels[0].ravel(),
+                    labels[-1].ravel(),
+                    labels[:, 0].ravel(),
+                    labels[:, -1].ravel(),
+                    labels[:, :, 0].ravel(),
+                    labels[:, :, -1].ravel(),
+                ]
+            )
+        )
         outside = np.isin(labels, border[border > 0])
         # -1 inside-far, +1 outside-far, 0 near the surface
         self._grid = np.where(near, 0, np.where(outside, 1, -1)).astype(np.int8)
@@ -211,7 +228,7 @@ class ShapeProbe:
         order = np.lexsort((key[:, 1], key[:, 0]))
         key, opposite, tri_of = key[order], opposite[order], tri_of[order]
         same = np.all(key[1:] == key[:-1], axis=1)
-        a = np.nonzero(same)[0]           # edge a and a + 1 are the two sides of one mesh edge
+        a = np.nonzero(same)[0]  # edge a and a + 1 are the two sides of one mesh edge
         if len(a) == 0:
             return float("inf")
         p_a, p_b = self.vertices[opposite[a + 1]], self.vertices[opposite[a]]
@@ -273,8 +290,9 @@ class ShapeProbe:
             return ShapeProbe(shape.vertices, shape.faces)
         if isinstance(shape, (tuple, list)) and len(shape) == 2:
             return ShapeProbe(shape[0], shape[1])
-        raise InputError(f"cannot use a {type(shape).__name__} as a shape; give a build123d Solid, a ShapeProbe "
-                         "or (vertices, faces)")
+        raise InputError(
+            f"cannot use a {type(shape).__name__} as a shape; give a build123d Solid, a ShapeProbe or (vertices, faces)"
+        )
 
     # ----------------------------------------------------------------- queries
     @property
@@ -366,5 +384,11 @@ class ShapeProbe:
         return self.signed_distance(points, cap=max(2 * margin, self._cell)) <= -margin
 
     def to_dict(self) -> dict[str, Any]:
-        return {"n_triangles": self.n_triangles, "volume": self.volume, "centroid": self.centroid.tolist(),
-                "bbox_min": self.bbox_min.tolist(), "bbox_max": self.bbox_max.tolist(), "diagonal": self.diagonal}
+        return {
+            "n_triangles": self.n_triangles,
+            "volume": self.volume,
+            "centroid": self.centroid.tolist(),
+            "bbox_min": self.bbox_min.tolist(),
+            "bbox_max": self.bbox_max.tolist(),
+            "diagonal": self.diagonal,
+        }

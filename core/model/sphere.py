@@ -15,6 +15,7 @@ Rule (our decision; the paper only says "a sphere inside the shape"):
 * Refused (InputError) when the best depth is below 1e-3 of the bounding-box diagonal: the
   shape is too thin to host a junction of cones.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -61,15 +62,19 @@ def reference_sphere(probe: ShapeProbe, center=None, radius: float | None = None
         if not np.isfinite(r) or r <= 0:
             raise InputError(f"sphere radius must be a positive number, got {radius!r}")
         if r > depth * (1 + 1e-9):
-            raise InputError(f"a sphere of radius {r:.4g} around {c.tolist()} does not fit in the shape (the surface "
-                             f"is {depth:.4g} away); use a radius <= {depth:.4g} or move the centre inward")
+            raise InputError(
+                f"a sphere of radius {r:.4g} around {c.tolist()} does not fit in the shape (the surface "
+                f"is {depth:.4g} away); use a radius <= {depth:.4g} or move the centre inward"
+            )
         return ReferenceSphere(c, r)
     if radius is not None:
         raise InputError("a sphere radius was given without a centre; give both, or neither to use the rule")
     pts, score = candidate_centres(probe)
     if len(pts) == 0:
-        raise InputError("no point of the grid lies inside the shape: the shape is too thin or not closed; "
-                         "give a closed solid or a sphere centre")
+        raise InputError(
+            "no point of the grid lies inside the shape: the shape is too thin or not closed; "
+            "give a closed solid or a sphere centre"
+        )
 
     def neg_score(x):
         d = inscribed_depth(probe, x[None])[0]
@@ -78,12 +83,22 @@ def reference_sphere(probe: ShapeProbe, center=None, radius: float | None = None
     start = pts[0]
     step = probe.diagonal / (GRID + 1)
     simplex = np.vstack([start, start + np.diag([step * 0.5] * 3)])
-    res = minimize(neg_score, start, method="Nelder-Mead",
-                   options={"initial_simplex": simplex, "xatol": 1e-4 * probe.diagonal,
-                            "fatol": 1e-6 * probe.diagonal, "maxiter": 300})
+    res = minimize(
+        neg_score,
+        start,
+        method="Nelder-Mead",
+        options={
+            "initial_simplex": simplex,
+            "xatol": 1e-4 * probe.diagonal,
+            "fatol": 1e-6 * probe.diagonal,
+            "maxiter": 300,
+        },
+    )
     c = res.x if res.fun <= neg_score(start) else start
     depth = float(inscribed_depth(probe, c[None])[0])
     if depth < MIN_DEPTH_FRACTION * probe.diagonal:
-        raise InputError(f"the shape is too thin for a reference sphere (deepest point {depth:.3g} from the "
-                         "surface); give a thicker solid")
+        raise InputError(
+            f"the shape is too thin for a reference sphere (deepest point {depth:.3g} from the "
+            "surface); give a thicker solid"
+        )
     return ReferenceSphere(c, RADIUS_FRACTION * depth)

@@ -5,6 +5,7 @@ directions) when there are any; else the floor under its lowest points when the 
 there (its centre of mass above the convex hull of its floor points); else it sits on a stand, i.e. the
 part with the lowest point is held (a sphere cannot stand on a floor, but it can come apart on a stand).
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -47,8 +48,9 @@ def _lowest_part(geom: PartGeometry, up: np.ndarray) -> int:
     return int(np.argmin([float((c @ up).min()) if len(c) else np.inf for c in clouds]))
 
 
-def design_stability(solids, directions, up, friction: float, gap: float, floor: bool = True,
-                     contacts=None) -> tuple[StabilityReport, str]:
+def design_stability(
+    solids, directions, up, friction: float, gap: float, floor: bool = True, contacts=None
+) -> tuple[StabilityReport, str]:
     """(the report, the support in words) for designed parts; floor=False skips the floor (for the tilt
     range of the joint itself: a frictionless floor lets any tilt slide the whole assembly).
     contacts: the parts' ContactDetection at this gap when already known (the design's final verify)."""
@@ -78,8 +80,18 @@ def section(report: StabilityReport, support: str) -> dict[str, Any]:
 
 def summary(sec: dict[str, Any]) -> dict[str, Any]:
     """The short form for `design --json`'s summary."""
-    keys = ("support", "up", "friction", "holds", "min_friction", "stable_without_friction", "energy_slope",
-            "tilt_margin_deg", "max_play_rotation_deg", "max_play_translation_mm")
+    keys = (
+        "support",
+        "up",
+        "friction",
+        "holds",
+        "min_friction",
+        "stable_without_friction",
+        "energy_slope",
+        "tilt_margin_deg",
+        "max_play_rotation_deg",
+        "max_play_translation_mm",
+    )
     out = {k: sec.get(k) for k in keys}
     if "error" in sec:
         out["error"] = sec["error"]
@@ -93,8 +105,11 @@ def summary_line(sec: dict[str, Any]) -> str:
     slope = sec["energy_slope"]
     tail = "" if slope is None else f", energy slope {slope:.6g} per mm of the design's motion"
     if slope is not None and slope < 0:
-        tail += (" (gravity drives the motion, but the support blocks it)"
-                 if sec["checks"].get("motion_blocked_by_support") else " (gravity drives the disassembly)")
+        tail += (
+            " (gravity drives the motion, but the support blocks it)"
+            if sec["checks"].get("motion_blocked_by_support")
+            else " (gravity drives the disassembly)"
+        )
     return f"stability (up {tuple(round(x, 3) for x in sec['up'])}, {sec['support']}): {verdict_line(sec)}{tail}"
 
 
@@ -110,13 +125,14 @@ def choose(valid: list[tuple], evaluate) -> tuple:
     for cand in valid:
         try:
             report, support = evaluate(list(cand[2].parts), cand[3])
-        except EquilibriumError as exc:   # the design stands; its stability is reported as not computed
+        except EquilibriumError as exc:  # the design stands; its stability is reported as not computed
             scored.append(((2, float("inf")), cand, {"support": None, "error": f"not computed: {exc}"}))
             continue
         scored.append((rank_key(report), cand, section(report, support)))
     best = min(range(len(scored)), key=lambda k: scored[k][0])
     _, cand, sec = scored[best]
     if len(scored) > 1:
-        sec["ranked"] = [{"candidate": c[0], "holds": s.get("holds"), "min_friction": s.get("min_friction")}
-                         for _, c, s in scored]
+        sec["ranked"] = [
+            {"candidate": c[0], "holds": s.get("holds"), "min_friction": s.get("min_friction")} for _, c, s in scored
+        ]
     return (*cand, sec)

@@ -11,6 +11,7 @@ whose tangential force leaves the true cone by more than CUT_TOL gets planes at 
 either side, until none does.  So "infeasible" is exact (the outer polygon contains the cone), and "feasible" holds in the true cone
 with mu (1 + CUT_TOL).  mu* is bracketed by bisection to MU_RTOL.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -21,14 +22,14 @@ from scipy.optimize import linprog
 
 from core.physics.setting import Setting
 
-CUT_TOL = 3e-3        # a tangential force within (1 + CUT_TOL) mu lambda counts as inside the cone
-CUT_ABS = 1e-6        # ... or within this much of W (HiGHS keeps rows feasible to ~1e-7 absolute)
-MU_RTOL = 4e-3        # bisection stops when hi / lo <= 1 + MU_RTOL (with CUT_TOL: mu* within 1 %)
-MU_CAP = 1e4          # mu above this is reported as "no friction makes it hold"
-INITIAL_CUTS = 16     # planes per contact before refinement (a 16-gon around the cone)
+CUT_TOL = 3e-3  # a tangential force within (1 + CUT_TOL) mu lambda counts as inside the cone
+CUT_ABS = 1e-6  # ... or within this much of W (HiGHS keeps rows feasible to ~1e-7 absolute)
+MU_RTOL = 4e-3  # bisection stops when hi / lo <= 1 + MU_RTOL (with CUT_TOL: mu* within 1 %)
+MU_CAP = 1e4  # mu above this is reported as "no friction makes it hold"
+INITIAL_CUTS = 16  # planes per contact before refinement (a 16-gon around the cone)
 MAX_CUT_ROUNDS = 100
 CUT_FAN = np.radians([0.0, -4.0, 4.0])  # planes added per violation: at its angle and either side
-FORCE_TOL = 1e-7      # a contact carries force when lambda > FORCE_TOL W
+FORCE_TOL = 1e-7  # a contact carries force when lambda > FORCE_TOL W
 
 
 class EquilibriumError(RuntimeError):
@@ -82,15 +83,16 @@ def _columns(setting: Setting, index: np.ndarray, vectors: np.ndarray) -> sp.csr
             vals.append(wrench[:, d])
     if not rows:
         return sp.csr_matrix((6 * f, len(index)))
-    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(6 * f, len(index)))
+    return sp.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(6 * f, len(index))
+    )
 
 
 def weight_rhs(setting: Setting, up: np.ndarray) -> np.ndarray:
     """The wrench the contacts must supply: each free part's weight [m_k up / W; 0]."""
     rhs = np.zeros(6 * setting.n_free)
     for b, part in enumerate(setting.free):
-        rhs[6 * b:6 * b + 3] = setting.mass[part] * up / setting.weight
+        rhs[6 * b : 6 * b + 3] = setting.mass[part] * up / setting.weight
     return rhs
 
 
@@ -102,15 +104,25 @@ def force_system(setting: Setting, index=None) -> ForceSystem:
     e1, e2 = _tangents(n) if len(index) else (np.zeros((0, 3)), np.zeros((0, 3)))
     rhs = weight_rhs(setting, setting.up)
     angles = np.linspace(0.0, 2 * np.pi, INITIAL_CUTS, endpoint=False)
-    return ForceSystem(setting, index, _columns(setting, index, n), _columns(setting, index, e1),
-                       _columns(setting, index, e2), rhs, e1, e2, [angles.copy() for _ in range(len(index))])
+    return ForceSystem(
+        setting,
+        index,
+        _columns(setting, index, n),
+        _columns(setting, index, e1),
+        _columns(setting, index, e2),
+        rhs,
+        e1,
+        e2,
+        [angles.copy() for _ in range(len(index))],
+    )
 
 
 def _solve(c, a_eq, b_eq, a_ub=None, b_ub=None, bounds=None):
     res = linprog(c, A_eq=a_eq, b_eq=b_eq, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs-ds")
     if res.status == 4:  # numerical trouble: once more without presolve
-        res = linprog(c, A_eq=a_eq, b_eq=b_eq, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs-ds",
-                      options={"presolve": False})
+        res = linprog(
+            c, A_eq=a_eq, b_eq=b_eq, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs-ds", options={"presolve": False}
+        )
     if res.status == 4:  # still unknown (HiGHS status 15 on near-degenerate contact sets): interior point
         res = linprog(c, A_eq=a_eq, b_eq=b_eq, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs-ipm")
     if res.status == 2:
@@ -125,7 +137,7 @@ class Forces:
     """One equilibrium: per contact of the system, normal and tangential force (units of W)."""
 
     normal: np.ndarray
-    tangential: np.ndarray   # (m, 3) world vectors
+    tangential: np.ndarray  # (m, 3) world vectors
 
     def carrying(self) -> np.ndarray:
         return self.normal > FORCE_TOL
@@ -169,7 +181,7 @@ def with_friction(system: ForceSystem, mu: float | None) -> Forces | None:
         x = _solve(c, a_eq, system.rhs, a_ub, b_ub, bounds)
         if x is None:
             return None
-        lam, t1, t2 = x[:m], x[m:2 * m], x[2 * m:]
+        lam, t1, t2 = x[:m], x[m : 2 * m], x[2 * m :]
         if mu is not None:
             mag = np.hypot(t1, t2)
             out = np.flatnonzero(mag > mu * lam * (1 + CUT_TOL) + CUT_ABS)

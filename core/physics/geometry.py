@@ -9,6 +9,7 @@ of triangular faces).  Only points within `tol` of the lowest point matter, so a
 geometric bounding box lies wholly above the lowest vertex + tol is not tessellated (on a sphere design
 most faces): the points kept are exactly those of the full cloud that can be within tol of the lowest.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -55,8 +56,9 @@ class PartGeometry:
             vertices = [_vertices(s) for s in self.solids]
             cut = min(float((v @ up).min()) for v in vertices if len(v)) + tol
             deflection = CLOUD_REL_DEFLECTION * self.length
-            self._clouds[key] = [np.vstack([v, _curved_nodes(s, deflection, up, cut)])
-                                 for s, v in zip(self.solids, vertices)]
+            self._clouds[key] = [
+                np.vstack([v, _curved_nodes(s, deflection, up, cut)]) for s, v in zip(self.solids, vertices)
+            ]
         return self._clouds[key]
 
 

@@ -10,6 +10,7 @@ translation) keeps one warm-started model of its polytope (core.physics.small_lp
 lengths bounds it, and a value on the box means the gaps do not bound that motion at first order (the part lifts
 off, or nothing holds it): reported as unbounded.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -19,7 +20,7 @@ from core.physics.setting import Setting
 from core.physics.small_lp import Polytope
 
 REFINE_STEPS = 3
-FREE_BOX = 1e3      # |t| and |w| L are boxed at FREE_BOX * L: beyond first order, i.e. unbounded
+FREE_BOX = 1e3  # |t| and |w| L are boxed at FREE_BOX * L: beyond first order, i.e. unbounded
 UNBOUNDED = np.inf
 
 
@@ -37,11 +38,15 @@ class PartPlay:
     def to_dict(self) -> dict:
         def num(v):
             return None if not np.isfinite(v) else float(v)
-        return {"part": self.part + 1, "rotation_deg": num(self.rotation_deg),
-                "rotation_axis": [float(x) for x in self.rotation_axis],
-                "rotation_about_xyz_deg": [num(v) for v in self.rotation_about_xyz_deg],
-                "translation_mm": num(self.translation_mm),
-                "translation_dir": [float(x) for x in self.translation_dir]}
+
+        return {
+            "part": self.part + 1,
+            "rotation_deg": num(self.rotation_deg),
+            "rotation_axis": [float(x) for x in self.rotation_axis],
+            "rotation_about_xyz_deg": [num(v) for v in self.rotation_about_xyz_deg],
+            "translation_mm": num(self.translation_mm),
+            "translation_dir": [float(x) for x in self.translation_dir],
+        }
 
 
 def _part_rows(setting: Setting, part: int) -> tuple[np.ndarray, np.ndarray]:
@@ -151,8 +156,17 @@ def play(setting: Setting, directions: dict[int, np.ndarray | None]) -> list[Par
 
         def bound(v: float) -> float:
             return UNBOUNDED if v >= limit else v
+
         about = np.array([bound(v) for v in rot.per_axis])
         axis = rot.best_dir if rot.best_dir is not None else np.zeros(3)
-        out.append(PartPlay(p, float(np.degrees(bound(rot.best) / scale)), axis, np.degrees(about / scale),
-                            bound(tr.best), tr.best_dir if tr.best_dir is not None else np.zeros(3)))
+        out.append(
+            PartPlay(
+                p,
+                float(np.degrees(bound(rot.best) / scale)),
+                axis,
+                np.degrees(about / scale),
+                bound(tr.best),
+                tr.best_dir if tr.best_dir is not None else np.zeros(3),
+            )
+        )
     return out

@@ -5,6 +5,7 @@ never moves: the held parts merged into one, and/or the floor of `--ground`.  Co
 held parts are internal to the support and dropped.  Gravity points along -up; masses are volume
 times density, so forces are in weight units of (density x mm^3), i.e. "g" with density 1.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -15,9 +16,9 @@ from core.errors import InputError
 from core.kinematics.contact_set import PointContacts
 from core.physics.geometry import PartGeometry
 
-GROUND_REL_TOL = 3e-3   # points within this fraction of the bbox diagonal of the lowest one touch the floor
-                        # (a scanned base is flat only to scan precision: the bunny's two base parts differ by 0.5 mm)
-GROUND = -1             # "part index" of the floor in reports
+GROUND_REL_TOL = 3e-3  # points within this fraction of the bbox diagonal of the lowest one touch the floor
+# (a scanned base is flat only to scan precision: the bunny's two base parts differ by 0.5 mm)
+GROUND = -1  # "part index" of the floor in reports
 
 
 @dataclass
@@ -55,7 +56,6 @@ class Setting:
         return float(self.mass[self.free].sum())
 
 
-
 def unit_up(up) -> np.ndarray:
     """`up` as a unit 3-vector; InputError when it is not one non-zero finite vector."""
     u = np.asarray(up, dtype=float).reshape(-1)
@@ -70,9 +70,11 @@ def held_parts(n_parts: int, directions: np.ndarray | None, held) -> list[int]:
     if held is not None:
         for h in held:
             if isinstance(h, bool) or int(h) != h or not 0 <= int(h) < n_parts:
-                raise InputError(f"held part index {h!r} (part {h + 1 if isinstance(h, int) else h} on the command "
-                                 f"line) is out of range: the assembly has {n_parts} parts, numbered 1..{n_parts} "
-                                 f"(0..{n_parts - 1} in Python)")
+                raise InputError(
+                    f"held part index {h!r} (part {h + 1 if isinstance(h, int) else h} on the command "
+                    f"line) is out of range: the assembly has {n_parts} parts, numbered 1..{n_parts} "
+                    f"(0..{n_parts - 1} in Python)"
+                )
             out.add(int(h))
     if directions is not None:
         out |= {k for k in range(n_parts) if np.linalg.norm(directions[k]) < 1e-12}
@@ -101,15 +103,25 @@ def floor_contacts(geom: PartGeometry, up: np.ndarray) -> tuple[list[np.ndarray]
         try:
             idx = ConvexHull(uv).vertices
         except (QhullError, ValueError):  # fewer than 3 points or collinear: an edge or a point on the floor
-            idx = np.unique([int(np.argmin(uv[:, 0])), int(np.argmax(uv[:, 0])), int(np.argmin(uv[:, 1])),
-                             int(np.argmax(uv[:, 1]))])
+            idx = np.unique(
+                [int(np.argmin(uv[:, 0])), int(np.argmax(uv[:, 0])), int(np.argmin(uv[:, 1])), int(np.argmax(uv[:, 1]))]
+            )
         hulls.append(flat[idx])
         parts.append(k)
     return hulls, parts
 
 
-def build_setting(geom: PartGeometry, contacts: PointContacts, region_gap: np.ndarray, *, directions, held,
-                  ground: bool, up, density: float) -> Setting:
+def build_setting(
+    geom: PartGeometry,
+    contacts: PointContacts,
+    region_gap: np.ndarray,
+    *,
+    directions,
+    held,
+    ground: bool,
+    up,
+    density: float,
+) -> Setting:
     """Merge held parts into the support body, add the floor contacts, compute masses."""
     k = len(geom.solids)
     up = unit_up(up)
@@ -119,8 +131,10 @@ def build_setting(geom: PartGeometry, contacts: PointContacts, region_gap: np.nd
     if ground and hold:
         raise InputError("give either held parts (--held, or zero directions) or --ground, not both")
     if not ground and not hold:
-        raise InputError("nothing supports the assembly: hold parts (--held I,J or a zero direction) or rest "
-                         "it on the floor (--ground)")
+        raise InputError(
+            "nothing supports the assembly: hold parts (--held I,J or a zero direction) or rest "
+            "it on the floor (--ground)"
+        )
     if len(hold) == k:
         raise InputError("every part is held; leave at least one part free")
     free = np.array([p for p in range(k) if p not in hold], dtype=int)
@@ -149,7 +163,18 @@ def build_setting(geom: PartGeometry, contacts: PointContacts, region_gap: np.nd
             gap.append(np.zeros(len(hull)))
             region.append(np.full(len(hull), next_region))
             next_region += 1
-    pc = PointContacts(np.vstack(pos), np.vstack(nrm), np.concatenate(b_i), np.concatenate(b_j),
-                       np.concatenate(region))
-    return Setting(k, free, hold, bool(ground), mass, centroid, up, pc, np.concatenate(gap),
-                   np.concatenate(p_i), np.concatenate(p_j), length)
+    pc = PointContacts(np.vstack(pos), np.vstack(nrm), np.concatenate(b_i), np.concatenate(b_j), np.concatenate(region))
+    return Setting(
+        k,
+        free,
+        hold,
+        bool(ground),
+        mass,
+        centroid,
+        up,
+        pc,
+        np.concatenate(gap),
+        np.concatenate(p_i),
+        np.concatenate(p_j),
+        length,
+    )

@@ -13,6 +13,7 @@ gaps per free part stops a part that gravity drives out without friction (it the
 The KKT multipliers of this LP are a frictionless equilibrium on the closed contacts, which is why a
 design that holds without friction keeps holding on its settled contacts.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -22,10 +23,10 @@ from scipy.optimize import linprog
 from core.physics.equilibrium import EquilibriumError, _columns
 from core.physics.setting import Setting
 
-VIRTUAL_GAP = 1e-4   # zero gaps settle as this fraction of the model length
-BOX_GAPS = 50.0      # the twist box, in largest gaps per free part
-PENALTY = 1e-4       # L1 weight of the twist, relative to the lightest free part's energy coefficient
-CLOSED_RTOL = 1e-3   # a contact with slack below this fraction of its gap is closed (HiGHS is feasible to ~1e-7)
+VIRTUAL_GAP = 1e-4  # zero gaps settle as this fraction of the model length
+BOX_GAPS = 50.0  # the twist box, in largest gaps per free part
+PENALTY = 1e-4  # L1 weight of the twist, relative to the lightest free part's energy coefficient
+CLOSED_RTOL = 1e-3  # a contact with slack below this fraction of its gap is closed (HiGHS is feasible to ~1e-7)
 
 
 def settled_gaps(setting: Setting) -> np.ndarray:
@@ -44,7 +45,7 @@ def settle(setting: Setting) -> tuple[np.ndarray, np.ndarray]:
     rows = _columns(setting, np.arange(m), pc.normals).T.tocsr()
     energy = np.zeros(6 * f)
     for b, part in enumerate(setting.free):
-        energy[6 * b:6 * b + 3] = setting.mass[part] * setting.up / setting.weight
+        energy[6 * b : 6 * b + 3] = setting.mass[part] * setting.up / setting.weight
     penalty = PENALTY * float(setting.mass[setting.free].min()) / setting.weight
     c = np.concatenate([energy + penalty, -energy + penalty])  # Y = Y+ - Y-
     a_ub = sp.hstack([-rows, rows]).tocsr()
@@ -52,7 +53,7 @@ def settle(setting: Setting) -> tuple[np.ndarray, np.ndarray]:
     res = linprog(c, A_ub=a_ub, b_ub=g, bounds=[(0, box)] * (12 * f), method="highs-ds")
     if res.status != 0 or res.x is None:
         raise EquilibriumError(f"settling LP failed: {res.message}")
-    y = res.x[:6 * f] - res.x[6 * f:]
+    y = res.x[: 6 * f] - res.x[6 * f :]
     slack = rows @ y + g
     closed = slack <= CLOSED_RTOL * g
     tw = y.reshape(f, 6).copy()

@@ -6,6 +6,7 @@ points.  Through scipy.optimize.linprog every call pays HiGHS presolve and SciPy
 model per polytope, whose objective alone changes between calls, restarts dual simplex from the last
 optimal basis and takes a few pivots per objective.
 """
+
 from __future__ import annotations
 
 import highspy
@@ -24,8 +25,8 @@ class Polytope:
         self.n = n
         self._h = highspy.Highs()
         self._h.setOptionValue("output_flag", False)
-        self._h.setOptionValue("presolve", "off")       # tiny dense LPs: presolve costs more than it saves
-        self._h.setOptionValue("simplex_strategy", 1)   # dual simplex, as scipy's "highs-ds"
+        self._h.setOptionValue("presolve", "off")  # tiny dense LPs: presolve costs more than it saves
+        self._h.setOptionValue("simplex_strategy", 1)  # dual simplex, as scipy's "highs-ds"
         lp = highspy.HighsLp()
         lp.num_col_, lp.num_row_ = n, m
         lp.col_cost_ = np.zeros(n)

@@ -5,6 +5,7 @@ it wobble?  The model is in docs/design.md, "Stability: the model".
           -> motion (directions or Algorithm 1 on the supported contacts) -> energy slope, tilt margin
           -> frictionless equilibrium LP -> settled contacts -> mu* on them -> play per part
 """
+
 from __future__ import annotations
 
 import time
@@ -93,20 +94,27 @@ class StabilityReport:
     def to_dict(self) -> dict[str, Any]:
         """Strictly finite JSON: infinities and undefined values are None."""
         return {
-            "holds": bool(self.holds), "friction": float(self.friction),
-            "min_friction": _num(self.min_friction), "min_friction_lower": _num(self.min_friction_lower),
+            "holds": bool(self.holds),
+            "friction": float(self.friction),
+            "min_friction": _num(self.min_friction),
+            "min_friction_lower": _num(self.min_friction_lower),
             "stable_without_friction": bool(self.stable_without_friction),
-            "energy_slope": _num(self.energy_slope), "motion_unique": bool(self.motion_unique),
+            "energy_slope": _num(self.energy_slope),
+            "motion_unique": bool(self.motion_unique),
             "tilt_margin_deg": _num(self.tilt_margin_deg),
-            "up": [float(x) for x in self.up], "held": [h + 1 for h in self.held], "ground": bool(self.ground),
+            "up": [float(x) for x in self.up],
+            "held": [h + 1 for h in self.held],
+            "ground": bool(self.ground),
             "masses": [float(m) for m in self.masses],
             "motion": None if self.motion is None else [[float(v) for v in row] for row in self.motion],
-            "n_contacts": int(self.n_contacts), "n_carrying": int(self.n_carrying),
+            "n_contacts": int(self.n_contacts),
+            "n_carrying": int(self.n_carrying),
             "contact_forces": self.contact_forces,
             "play": [p.to_dict() for p in self.play],
             "max_play_rotation_deg": self.max_play_rotation_deg,
             "max_play_translation_mm": self.max_play_translation_mm,
-            "checks": self.checks, "timings": self.timings,
+            "checks": self.checks,
+            "timings": self.timings,
         }
 
 
@@ -116,8 +124,11 @@ def verdict_line(d: dict[str, Any]) -> str:
     if d["checks"].get("settled_state_unbalanced"):
         need = "mu* unknown: its settled contacts cannot carry the moments of the load (the racking limit)"
     else:
-        need = "no friction needed" if mu == 0 else ("no friction coefficient makes it hold" if mu is None
-                                                      else f"needs mu >= {mu:.3g}")
+        need = (
+            "no friction needed"
+            if mu == 0
+            else ("no friction coefficient makes it hold" if mu is None else f"needs mu >= {mu:.3g}")
+        )
     return f"{'HOLDS' if d['holds'] else 'DOES NOT HOLD'} at mu = {d['friction']:g} ({need})"
 
 
@@ -203,10 +214,19 @@ def _pair_forces(setting: Setting, forces: Forces, index: np.ndarray, labels: li
     for row, c in enumerate(index.tolist()):
         a, b = int(setting.part_i[c]), int(setting.part_j[c])
         key = (a, b)
-        e = out.setdefault(key, {"pair": [a + 1 if a >= 0 else "floor", b + 1 if b >= 0 else "floor"],
-                                 "labels": [name[a], name[b]], "force_on_first": np.zeros(3),
-                                 "normal_force": 0.0, "friction_force": 0.0, "points": 0, "carrying": 0,
-                                 "carrying_points": []})
+        e = out.setdefault(
+            key,
+            {
+                "pair": [a + 1 if a >= 0 else "floor", b + 1 if b >= 0 else "floor"],
+                "labels": [name[a], name[b]],
+                "force_on_first": np.zeros(3),
+                "normal_force": 0.0,
+                "friction_force": 0.0,
+                "points": 0,
+                "carrying": 0,
+                "carrying_points": [],
+            },
+        )
         vec = (forces.normal[row] * pc.normals[c] + forces.tangential[row]) * w
         e["force_on_first"] = e["force_on_first"] + vec
         e["normal_force"] += float(forces.normal[row] * w)
@@ -220,9 +240,19 @@ def _pair_forces(setting: Setting, forces: Forces, index: np.ndarray, labels: li
     return [out[k] for k in sorted(out, key=lambda p: (p[0] < 0, p[0], p[1] < 0, p[1]))]
 
 
-def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: bool | None = None,
-              friction: float = 0.4, density: float = 1.0, gap: float = 0.0, labels: list[str] | None = None,
-              contacts=None, geometry: PartGeometry | None = None) -> StabilityReport:
+def stability(
+    parts,
+    directions=None,
+    up=(0.0, 0.0, 1.0),
+    held=None,
+    ground: bool | None = None,
+    friction: float = 0.4,
+    density: float = 1.0,
+    gap: float = 0.0,
+    labels: list[str] | None = None,
+    contacts=None,
+    geometry: PartGeometry | None = None,
+) -> StabilityReport:
     """Does the assembly hold under gravity (-up)?
 
     parts:      files (STEP with K solids, BREP, several files) and/or shapes, in part order.
@@ -261,16 +291,23 @@ def stability(parts, directions=None, up=(0.0, 0.0, 1.0), held=None, ground: boo
     if geometry is not None:  # load_parts left the closed-solid check to the geometry's volumes
         for k, (vol, part) in enumerate(zip(geom.volumes, loaded)):
             require_closed(float(vol), k, part.label, part.source)
-    setting = build_setting(geom, detection.contacts, region_gap, directions=d, held=held, ground=ground,
-                            up=up, density=density)
+    setting = build_setting(
+        geom, detection.contacts, region_gap, directions=d, held=held, ground=ground, up=up, density=density
+    )
     t_setup = time.perf_counter()
     report = analyse_setting(setting, d, friction, labels, t0, t_setup)
     report.regions = detection.regions
     return report
 
 
-def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, labels: list[str],
-                    t0: float | None = None, t_setup: float | None = None) -> StabilityReport:
+def analyse_setting(
+    setting: Setting,
+    d: np.ndarray | None,
+    friction: float,
+    labels: list[str],
+    t0: float | None = None,
+    t_setup: float | None = None,
+) -> StabilityReport:
     """Everything after the setting is built (also for benchmarks on synthetic contacts); t0 / t_setup are
     perf_counter stamps of the start and of the end of setup (default: now)."""
     from threadpoolctl import threadpool_limits
@@ -281,8 +318,9 @@ def analyse_setting(setting: Setting, d: np.ndarray | None, friction: float, lab
         return _analyse(setting, d, friction, labels, t0, t_setup)
 
 
-def _analyse(setting: Setting, d: np.ndarray | None, friction: float, labels: list[str], t0: float | None,
-             t_setup: float | None) -> StabilityReport:
+def _analyse(
+    setting: Setting, d: np.ndarray | None, friction: float, labels: list[str], t0: float | None, t_setup: float | None
+) -> StabilityReport:
     t_setup = time.perf_counter() if t_setup is None else t_setup
     t0 = t_setup if t0 is None else t0
     twists, unique, motion_info = _motion(setting, d)
@@ -327,22 +365,46 @@ def _analyse(setting: Setting, d: np.ndarray | None, friction: float, labels: li
     t_play = time.perf_counter()
 
     checks: dict[str, Any] = {
-        "motion": motion_info, "motion_blocked_by_support": _blocked_by_support(setting, twists),
-        "closed_form_stable": closed, "equilibrium_lp_stable": lp_stable,
+        "motion": motion_info,
+        "motion_blocked_by_support": _blocked_by_support(setting, twists),
+        "closed_form_stable": closed,
+        "equilibrium_lp_stable": lp_stable,
         "agree": closed is None or closed == lp_stable,
         "tilt_margin_confirmed_by_lp": confirmed,
-        "settled_contacts": int(len(index)), "min_friction_lps": mu.n_lps,
+        "settled_contacts": int(len(index)),
+        "min_friction_lps": mu.n_lps,
         "settled_state_unbalanced": racking,
     }
     contact_forces = _pair_forces(setting, forces, index, labels) if forces is not None else []
     return StabilityReport(
-        holds=holds, friction=float(friction), min_friction=mu.value, min_friction_lower=mu.lower,
-        stable_without_friction=bool(stable), energy_slope=slope, motion_unique=unique,
-        tilt_margin_deg=tilt, up=setting.up, held=setting.held,
-        ground=setting.ground, masses=setting.mass, contact_forces=contact_forces, play=plays,
-        motion=twists, checks=checks, n_contacts=len(setting.contacts),
+        holds=holds,
+        friction=float(friction),
+        min_friction=mu.value,
+        min_friction_lower=mu.lower,
+        stable_without_friction=bool(stable),
+        energy_slope=slope,
+        motion_unique=unique,
+        tilt_margin_deg=tilt,
+        up=setting.up,
+        held=setting.held,
+        ground=setting.ground,
+        masses=setting.mass,
+        contact_forces=contact_forces,
+        play=plays,
+        motion=twists,
+        checks=checks,
+        n_contacts=len(setting.contacts),
         n_carrying=0 if forces is None else int(forces.carrying().sum()),
-        timings={"setup": t_setup - t0, "motion": t_motion - t_setup, "frictionless": t_lp - t_motion,
-                 "friction": t_mu - t_lp, "tilt": t_tilt - t_mu, "play": t_play - t_tilt,
-                 "total": t_play - t0},
-        setting=setting, forces=forces, force_index=index)
+        timings={
+            "setup": t_setup - t0,
+            "motion": t_motion - t_setup,
+            "frictionless": t_lp - t_motion,
+            "friction": t_mu - t_lp,
+            "tilt": t_tilt - t_mu,
+            "play": t_play - t_tilt,
+            "total": t_play - t0,
+        },
+        setting=setting,
+        forces=forces,
+        force_index=index,
+    )

@@ -7,6 +7,7 @@ not hold).  Numerically: tilt `up` along a great circle and bisect the angle at 
 equilibrium LP changes its answer; with a unique motion along the steepest circle (towards -T), else the
 smallest over AZIMUTHS circles.  The contacts (and the floor) tilt with the assembly.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -65,8 +66,9 @@ def _perpendicular(up: np.ndarray, v: np.ndarray | None) -> np.ndarray:
     return p / np.linalg.norm(p)
 
 
-def numeric_margin(setting: Setting, total: np.ndarray | None, system: ForceSystem | None = None,
-                   holds: bool | None = None) -> float | None:
+def numeric_margin(
+    setting: Setting, total: np.ndarray | None, system: ForceSystem | None = None, holds: bool | None = None
+) -> float | None:
     """The margin by bisection on the equilibrium LP (degrees; negative: how far to tilt until it holds).
 
     Without a unique motion (total None) the steepest circle is unknown: the smallest margin over AZIMUTHS
@@ -90,13 +92,16 @@ def numeric_margin(setting: Setting, total: np.ndarray | None, system: ForceSyst
     else:
         e1 = _perpendicular(up, None)
         e2 = np.cross(up, e1)
-        angle = min(_boundary(system, up, np.cos(a) * e1 + np.sin(a) * e2, holds0)
-                    for a in np.linspace(0, 2 * np.pi, AZIMUTHS, endpoint=False))
+        angle = min(
+            _boundary(system, up, np.cos(a) * e1 + np.sin(a) * e2, holds0)
+            for a in np.linspace(0, 2 * np.pi, AZIMUTHS, endpoint=False)
+        )
     return angle if holds0 else -angle
 
 
-def confirm_margin(setting: Setting, total: np.ndarray, margin: float, delta: float = CONFIRM_DEG,
-                   system: ForceSystem | None = None) -> bool:
+def confirm_margin(
+    setting: Setting, total: np.ndarray, margin: float, delta: float = CONFIRM_DEG, system: ForceSystem | None = None
+) -> bool:
     """The numerical check of a closed-form margin: along the steepest circle the equilibrium LP holds at
     margin - delta degrees of tilt and fails at margin + delta (two LPs instead of a bisection).
     system: force_system(setting) when already built."""
@@ -104,12 +109,14 @@ def confirm_margin(setting: Setting, total: np.ndarray, margin: float, delta: fl
     system = force_system(setting) if system is None else system
     towards = _perpendicular(up, -total)
     # tilting by a towards -T lowers the angle to the boundary: holds while a < margin
-    return (holds_frictionless(system, _tilted(up, towards, margin - delta))
-            and not holds_frictionless(system, _tilted(up, towards, margin + delta)))
+    return holds_frictionless(system, _tilted(up, towards, margin - delta)) and not holds_frictionless(
+        system, _tilted(up, towards, margin + delta)
+    )
 
 
-def sphere_map(setting: Setting, total: np.ndarray | None, n_lat: int = 19, n_lon: int = 36
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def sphere_map(
+    setting: Setting, total: np.ndarray | None, n_lat: int = 19, n_lon: int = 36
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Frictionless verdict on a latitude/longitude grid of up directions (for the tilt picture).
 
     Returns (lat deg (n_lat,), lon deg (n_lon,), holds (n_lat, n_lon) bool).  With a unique motion the

@@ -10,6 +10,7 @@ part must need at most N setups, and the independent checker core.fabrication.cn
 must pass on the final parts (clearance and rounds included).  A candidate that fails is rejected.
 Lengths in mm, areas mm^2, volumes mm^3.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -24,7 +25,7 @@ from core.model.interface import InterfaceModel
 from core.process.options import Process
 from core.process.setups import PartSetups, cut_face_flags, in_setup_frame, part_setups
 
-WIDTH_SLACK = 1e-6   # relative: a width computed as 2R + C in floating point is 2R + C
+WIDTH_SLACK = 1e-6  # relative: a width computed as 2R + C in floating point is 2R + C
 
 
 @dataclass
@@ -38,13 +39,19 @@ class Machining:
     setups: list[PartSetups] = field(default_factory=list)
     check: dict[str, Any] | None = None
     volumes: dict[str, float] = field(default_factory=dict)
-    stop: bool = False   # the failure holds for every candidate of these directions (setup count)
+    stop: bool = False  # the failure holds for every candidate of these directions (setup count)
 
     def summary(self) -> dict[str, Any]:
         """The `--json` / human summary: per part its setups, cut area per setup and checker verdict."""
-        return {"ok": self.ok, "reason": self.reason, "volumes": self.volumes,
-                "parts": [{k: m[k] for k in ("part", "setups", "cut_area_per_setup", "dogbones", "check_ok")}
-                          for m in self.per_part]}
+        return {
+            "ok": self.ok,
+            "reason": self.reason,
+            "volumes": self.volumes,
+            "parts": [
+                {k: m[k] for k in ("part", "setups", "cut_area_per_setup", "dogbones", "check_ok")}
+                for m in self.per_part
+            ],
+        }
 
 
 def tooth_problems(model: InterfaceModel, process: Process) -> list[str]:
@@ -59,13 +66,17 @@ def tooth_problems(model: InterfaceModel, process: Process) -> list[str]:
         for k, t in enumerate(p.teeth):
             w = 2 * min(t.half_u, t.half_v)
             if w < w_min:
-                out.append(f"tooth {k + 1} of pair {p.i + 1}-{p.j + 1} is {w:.4g} mm wide < 2R + C = "
-                           f"{process.min_tooth_width:.4g} mm")
+                out.append(
+                    f"tooth {k + 1} of pair {p.i + 1}-{p.j + 1} is {w:.4g} mm wide < 2R + C = "
+                    f"{process.min_tooth_width:.4g} mm"
+                )
             for m in range(k):
                 gap = polys[k].distance(polys[m])
                 if gap < s_min:
-                    out.append(f"teeth {m + 1} and {k + 1} of pair {p.i + 1}-{p.j + 1} are {gap:.4g} mm apart "
-                               f"< 2R = {process.min_tooth_spacing:.4g} mm")
+                    out.append(
+                        f"teeth {m + 1} and {k + 1} of pair {p.i + 1}-{p.j + 1} are {gap:.4g} mm apart "
+                        f"< 2R = {process.min_tooth_spacing:.4g} mm"
+                    )
     return out
 
 
@@ -75,63 +86,97 @@ def machine(real, shape: bd.Solid, process: Process, shape_volume: float) -> Mac
 
     problems = tooth_problems(real.model, process)
     if problems:
-        return Machining(False, f"cnc3: {problems[0]}" + (f" (and {len(problems) - 1} more)" if len(problems) > 1
-                                                          else ""))
+        return Machining(
+            False, f"cnc3: {problems[0]}" + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else "")
+        )
     partition = cone_partition(real.model.directions, real.model.sphere.center)
     tol = 1e-5 * float(shape.bounding_box().diagonal)
     setups = [part_setups(p, cut_face_flags(p, shape, tol), partition, i) for i, p in enumerate(real.parts)]
     counts = [len(s.setups) for s in setups]
     worst = int(np.argmax(counts))
     if counts[worst] > process.max_setups:
-        return Machining(False, f"cnc3: part {worst + 1} has {counts[worst]} distinct interface normals, so it needs "
-                                f"{counts[worst]} setups > --max-setups {process.max_setups}; raise --max-setups or "
-                                "choose directions that give each part fewer neighbours", setups=setups, stop=True)
-    report = check_assembly(list(real.parts), shape, [[d.tolist() for d in s.setups] for s in setups],
-                            process.tool_radius, clearance=process.clearance)
+        return Machining(
+            False,
+            f"cnc3: part {worst + 1} has {counts[worst]} distinct interface normals, so it needs "
+            f"{counts[worst]} setups > --max-setups {process.max_setups}; raise --max-setups or "
+            "choose directions that give each part fewer neighbours",
+            setups=setups,
+            stop=True,
+        )
+    report = check_assembly(
+        list(real.parts),
+        shape,
+        [[d.tolist() for d in s.setups] for s in setups],
+        process.tool_radius,
+        clearance=process.clearance,
+    )
     check = report.to_dict()
     nominal_vol = float(sum(p.volume for p in real.nominal_parts))
     final_vol = float(sum(p.volume for p in real.parts))
-    volumes = {"shape": shape_volume, "nominal_parts": nominal_vol, "final_parts": final_vol,
-               # the rounds are exact mates (tooth r0, pocket r0 at C = 0), so they remove nothing from the
-               # nominal tiling; what the final parts lack is the clearance gaps
-               "removed_by_rounds_and_dogbones": shape_volume - nominal_vol,
-               "clearance_gaps": nominal_vol - final_vol}
+    volumes = {
+        "shape": shape_volume,
+        "nominal_parts": nominal_vol,
+        "final_parts": final_vol,
+        # the rounds are exact mates (tooth r0, pocket r0 at C = 0), so they remove nothing from the
+        # nominal tiling; what the final parts lack is the clearance gaps
+        "removed_by_rounds_and_dogbones": shape_volume - nominal_vol,
+        "clearance_gaps": nominal_vol - final_vol,
+    }
     per_part = []
     for i, (s, pc) in enumerate(zip(setups, report.parts)):
-        per_part.append({
-            "part": i + 1, "setups": [d.tolist() for d in s.setups], "tool_radius": process.tool_radius,
-            "max_setups": process.max_setups, "clearance": process.clearance,
-            "cut_area_per_setup": [float(a) for a in s.cut_area_per_setup], "cut_area": s.cut_area,
-            "cut_area_no_setup": s.unassigned_area,
-            "setup_neighbours": [k + 1 for k in s.neighbours],
-            "tooth_corner_radius": process.tool_radius - process.clearance,
-            "pocket_corner_radius": process.tool_radius,
-            # every concave corner along a tool axis is a tooth pocket, rounded by construction; a
-            # corner the checker still finds sharp rejects the candidate instead of getting a dogbone
-            "dogbones": [],
-            "check_ok": bool(pc.ok), "check": pc.to_dict()})
+        per_part.append(
+            {
+                "part": i + 1,
+                "setups": [d.tolist() for d in s.setups],
+                "tool_radius": process.tool_radius,
+                "max_setups": process.max_setups,
+                "clearance": process.clearance,
+                "cut_area_per_setup": [float(a) for a in s.cut_area_per_setup],
+                "cut_area": s.cut_area,
+                "cut_area_no_setup": s.unassigned_area,
+                "setup_neighbours": [k + 1 for k in s.neighbours],
+                "tooth_corner_radius": process.tool_radius - process.clearance,
+                "pocket_corner_radius": process.tool_radius,
+                # every concave corner along a tool axis is a tooth pocket, rounded by construction; a
+                # corner the checker still finds sharp rejects the candidate instead of getting a dogbone
+                "dogbones": [],
+                "check_ok": bool(pc.ok),
+                "check": pc.to_dict(),
+            }
+        )
     bad = [m["part"] for m in per_part if not m["check_ok"]]
     if not report.ok:
         first = next((pc for pc in report.parts if not pc.ok), None)
         why = "; ".join(str(x) for x in (first.problems[:2] if first is not None else []))
         return Machining(False, f"cnc3 check failed on part(s) {bad}: {why}", per_part, setups, check, volumes)
-    return Machining(True, f"cnc3: every part cuttable with a {process.tool_radius:g} mm radius flat end mill in "
-                           f"at most {max(counts)} setups (checked on the final parts)", per_part, setups, check,
-                     volumes)
+    return Machining(
+        True,
+        f"cnc3: every part cuttable with a {process.tool_radius:g} mm radius flat end mill in "
+        f"at most {max(counts)} setups (checked on the final parts)",
+        per_part,
+        setups,
+        check,
+        volumes,
+    )
 
 
 def format_machining(mach: Machining) -> list[str]:
     """The human CLI summary: one line for the verdict, one per part (setups, cut area per setup)."""
     lines = [mach.reason]
     for m in mach.per_part:
-        setups = ", ".join(f"[{d[0]:.3f}, {d[1]:.3f}, {d[2]:.3f}] {a:.0f} mm^2"
-                           for d, a in zip(m["setups"], m["cut_area_per_setup"]))
-        lines.append(f"  part {m['part']}: {len(m['setups'])} setup(s): {setups}"
-                     + (f"; dogbones {len(m['dogbones'])}" if m["dogbones"] else ""))
+        setups = ", ".join(
+            f"[{d[0]:.3f}, {d[1]:.3f}, {d[2]:.3f}] {a:.0f} mm^2" for d, a in zip(m["setups"], m["cut_area_per_setup"])
+        )
+        lines.append(
+            f"  part {m['part']}: {len(m['setups'])} setup(s): {setups}"
+            + (f"; dogbones {len(m['dogbones'])}" if m["dogbones"] else "")
+        )
     v = mach.volumes
     if v:
-        lines.append(f"  volume removed by rounds and dogbones {v['removed_by_rounds_and_dogbones']:.3g} mm^3, "
-                     f"clearance gaps {v['clearance_gaps']:.4g} mm^3")
+        lines.append(
+            f"  volume removed by rounds and dogbones {v['removed_by_rounds_and_dogbones']:.3g} mm^3, "
+            f"clearance gaps {v['clearance_gaps']:.4g} mm^3"
+        )
     return lines
 
 

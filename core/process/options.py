@@ -8,6 +8,7 @@ cnc3 (a flat end mill of radius R, clearance C, at most N setups per part) asks 
   r0 + C/2 = R (what the tool leaves), the tooth r0 - C/2 = R - C about the same axes (the gap stays C).
 Lengths in mm.
 """
+
 from __future__ import annotations
 
 import math
@@ -17,7 +18,7 @@ from typing import Any
 from core.errors import InputError
 
 PROCESSES = ("default", "cnc3")
-MAX_SETUPS_LIMIT = 6   # a part fixed in more setups than the 6 axis directions is no 3-axis job
+MAX_SETUPS_LIMIT = 6  # a part fixed in more setups than the 6 axis directions is no 3-axis job
 DEFAULT_MAX_SETUPS = 3
 
 
@@ -57,15 +58,26 @@ class Process:
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"name": self.name}
         if self.cnc3:
-            d.update(tool_radius=self.tool_radius, max_setups=self.max_setups, clearance=self.clearance,
-                     min_tooth_width=self.min_tooth_width, min_tooth_spacing=self.min_tooth_spacing,
-                     tooth_corner_radius=self.tooth_corner, pocket_corner_radius=self.tool_radius,
-                     tooth_convex_corner_radius=self.tool_radius - self.clearance)
+            d.update(
+                tool_radius=self.tool_radius,
+                max_setups=self.max_setups,
+                clearance=self.clearance,
+                min_tooth_width=self.min_tooth_width,
+                min_tooth_spacing=self.min_tooth_spacing,
+                tooth_corner_radius=self.tooth_corner,
+                pocket_corner_radius=self.tool_radius,
+                tooth_convex_corner_radius=self.tool_radius - self.clearance,
+            )
         return d
 
 
-def make_process(name: str = "default", tool_radius: float | None = None, max_setups: int | None = None,
-                 clearance: float = 0.0, fillet: float = 0.0) -> Process:
+def make_process(
+    name: str = "default",
+    tool_radius: float | None = None,
+    max_setups: int | None = None,
+    clearance: float = 0.0,
+    fillet: float = 0.0,
+) -> Process:
     """A validated Process; InputError (one line naming the option and the fix) on bad values."""
     if name not in PROCESSES:
         raise InputError(f"--process {name!r} is unknown; use one of {', '.join(PROCESSES)}")
@@ -75,18 +87,26 @@ def make_process(name: str = "default", tool_radius: float | None = None, max_se
         return Process()
     if tool_radius is None:
         raise InputError("--process cnc3 needs --tool-radius R (the end mill's radius in mm)")
-    if isinstance(tool_radius, bool) or not isinstance(tool_radius, (int, float)) or not math.isfinite(tool_radius) \
-            or tool_radius <= 0:
+    if (
+        isinstance(tool_radius, bool)
+        or not isinstance(tool_radius, (int, float))
+        or not math.isfinite(tool_radius)
+        or tool_radius <= 0
+    ):
         raise InputError(f"--tool-radius must be a finite length > 0 mm, got {tool_radius!r}")
     n = DEFAULT_MAX_SETUPS if max_setups is None else max_setups
     if isinstance(n, bool) or not isinstance(n, (int, float)) or n != int(n) or not 1 <= n <= MAX_SETUPS_LIMIT:
         raise InputError(f"--max-setups must be a whole number from 1 to {MAX_SETUPS_LIMIT}, got {max_setups!r}")
     if fillet > 0:
-        raise InputError("--fillet cannot be used with --process cnc3: the rounds come from the tool radius "
-                         "(a flat end mill cannot make convex rounds across its axis); drop --fillet")
+        raise InputError(
+            "--fillet cannot be used with --process cnc3: the rounds come from the tool radius "
+            "(a flat end mill cannot make convex rounds across its axis); drop --fillet"
+        )
     if not math.isfinite(clearance) or clearance < 0:
         raise InputError(f"--clearance must be a non-negative number of millimetres, got {clearance}")
     if clearance >= tool_radius:
-        raise InputError(f"--clearance {clearance} mm must be smaller than --tool-radius {tool_radius} mm "
-                         "(a tooth keeps a corner of radius R - C)")
+        raise InputError(
+            f"--clearance {clearance} mm must be smaller than --tool-radius {tool_radius} mm "
+            "(a tooth keeps a corner of radius R - C)"
+        )
     return Process("cnc3", float(tool_radius), int(n), float(clearance))

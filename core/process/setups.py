@@ -10,6 +10,7 @@ into it, ordered by the cut area each can make (largest first: the first setup i
 This module is the design's own bookkeeping; whether the parts really can be cut (reach, radii,
 slot widths) is decided by the independent checker core.fabrication.cnc3.  Lengths in mm, areas mm^2.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -22,7 +23,7 @@ from OCP.TopAbs import TopAbs_REVERSED
 
 from core.model.cones import ConePartition
 
-PARALLEL_TOL = 1e-6   # |cos| within this of 1 (or 0): parallel (perpendicular)
+PARALLEL_TOL = 1e-6  # |cos| within this of 1 (or 0): parallel (perpendicular)
 
 
 @dataclass
@@ -42,7 +43,7 @@ class PartSetups:
     cut_area_per_setup: list[float]
     unassigned_area: float
     cut_area: float
-    neighbours: list[int] = field(default_factory=list)   # 0-based neighbour of each setup
+    neighbours: list[int] = field(default_factory=list)  # 0-based neighbour of each setup
 
 
 def face_kind(face: bd.Face) -> FaceKind:
@@ -84,20 +85,21 @@ def part_setups(part: bd.Shape, is_cut: list[bool], partition: ConePartition, i:
     cands: list[tuple[int, np.ndarray]] = []
     for k, d in interface_directions(partition, i):
         has_floor = any(fk.kind == "plane" and float(fk.vector @ d) > 1 - PARALLEL_TOL for fk in kinds)
-        if has_floor and not any(float(d @ e) > 1 - PARALLEL_TOL for _, e in cands):   # dedupe parallel ones
+        if has_floor and not any(float(d @ e) > 1 - PARALLEL_TOL for _, e in cands):  # dedupe parallel ones
             cands.append((k, d))
     reach = [sum(fk.area for fk in kinds if makes(fk, d)) for _, d in cands]
     order = sorted(range(len(cands)), key=lambda s: (-reach[s], s))
     areas = [0.0] * len(order)
     left = 0.0
-    for fk in kinds:   # each face to the first setup (in order) that makes it
+    for fk in kinds:  # each face to the first setup (in order) that makes it
         slot = next((r for r, s in enumerate(order) if makes(fk, cands[s][1])), None)
         if slot is None:
             left += fk.area
         else:
             areas[slot] += fk.area
-    return PartSetups([cands[s][1] for s in order], areas, left, float(sum(fk.area for fk in kinds)),
-                      [cands[s][0] for s in order])
+    return PartSetups(
+        [cands[s][1] for s in order], areas, left, float(sum(fk.area for fk in kinds)), [cands[s][0] for s in order]
+    )
 
 
 def cut_face_flags(part: bd.Shape, shape: bd.Shape, tol: float) -> list[bool]:

@@ -5,6 +5,7 @@ A builder that is not done raises BooleanFailure.  OCCT warnings (BOPAlgo_AlertS
 the silent failure of docs/design.md section 8, "Booleans") are not reachable through OCP 7.9's bindings, so callers
 must check volumes and solid counts after every boolean.
 """
+
 from __future__ import annotations
 
 import build123d as bd

@@ -6,6 +6,7 @@
 (the thin-material rule, on the final parts, is core.fabrication.thickness.)
 Mutual intersections are the tiling check's pairwise overlaps; self-intersections are BRepCheck's.
 """
+
 from __future__ import annotations
 
 import math
@@ -144,5 +145,3 @@ def small_dihedrals(part: bd.Shape, is_cut: list[bool], min_deg: float) -> list[
         if ang is not None and ang < min_deg:
             out.append({"point": [p.X(), p.Y(), p.Z()], "angle_deg": ang})
     return out
-
-

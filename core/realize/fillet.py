@@ -8,6 +8,7 @@ once), all at r/2 where OCCT failed, then edge by edge at r/2 while the stage's 
 edges that fail every try (or get no time) are reported as skipped.  After a fillet the part
 must still be one valid solid that lost less than `max_loss` of its volume.  Lengths in mm.
 """
+
 from __future__ import annotations
 
 import multiprocessing as mp
@@ -95,22 +96,25 @@ class _Attempt:
         return solids[0], "ok", seconds
 
 
-def try_fillet(part: bd.Shape, edge_ids: list[int], radius: float, time_limit: float,
-               max_loss: float = 0.05) -> tuple[bd.Shape | None, str]:
+def try_fillet(
+    part: bd.Shape, edge_ids: list[int], radius: float, time_limit: float, max_loss: float = 0.05
+) -> tuple[bd.Shape | None, str]:
     """One attempt in a forked child; returns (result or None, status)."""
     res, st, _ = _Attempt(part, edge_ids, radius).finish(time_limit, max_loss)
     return res, st
 
 
-def fillet_part(part: bd.Shape, edge_ids: list[int], radius: float, time_limit: float,
-                budget: float) -> tuple[bd.Shape, dict]:
+def fillet_part(
+    part: bd.Shape, edge_ids: list[int], radius: float, time_limit: float, budget: float
+) -> tuple[bd.Shape, dict]:
     """Round as many of edge_ids as possible within `budget` seconds (see fillet_parts)."""
     out, info = fillet_parts([part], [edge_ids], radius, time_limit, budget)
     return out[0], info[0]
 
 
-def fillet_parts(parts: list[bd.Shape], edge_lists: list[list[int]], radius: float, time_limit: float,
-                 budget: float) -> tuple[list[bd.Shape], list[dict]]:
+def fillet_parts(
+    parts: list[bd.Shape], edge_lists: list[list[int]], radius: float, time_limit: float, budget: float
+) -> tuple[list[bd.Shape], list[dict]]:
     """Fillet every part: all edges at r for all parts at once (children run in parallel), then
     r/2 where OCCT failed (a timeout means slow, not impossible, so r/2 is not retried then), then
     edge by edge at r/2 while the budget (s, for the whole stage) lasts."""

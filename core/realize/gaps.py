@@ -5,6 +5,7 @@ the gap is BRepExtrema's distance between the two faces, which equals the plane 
 exactly when the faces overlap seen along the normal.  Planar face pairs are cheap for
 BRepExtrema, whole curved solids are not (seconds each).
 """
+
 from __future__ import annotations
 
 import build123d as bd

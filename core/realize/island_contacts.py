@@ -12,6 +12,7 @@ hundreds of point-to-shell distance calls (599 BRepExtrema calls, 15 s on the bu
   other piece can touch it;
 * a curved face (a cnc3 tooth round, a curved input face) keeps the distance test.
 """
+
 from __future__ import annotations
 
 import build123d as bd
@@ -24,7 +25,7 @@ from OCP.gp import gp_Pnt
 
 from core.realize.fabrication import face_sample
 
-PARALLEL = 1e-9   # |1 - |n1.n2|| below this: the same plane direction (as plane_key_faces)
+PARALLEL = 1e-9  # |1 - |n1.n2|| below this: the same plane direction (as plane_key_faces)
 
 
 def _plane(face: bd.Face) -> tuple[np.ndarray, float] | None:

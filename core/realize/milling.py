@@ -7,6 +7,7 @@ from ours, and a round of radius r - c about the same axis keeps the gap exactly
 convex edge only removes material, so it is done first; a concave round (which adds material)
 is kept only where its mating convex round succeeded, so no collision can appear.  Lengths in mm.
 """
+
 from __future__ import annotations
 
 import math
@@ -53,8 +54,9 @@ def _mates(a: dict, b: dict, reach: float) -> bool:
     return min(s[1], q[1]) - max(s[0], q[0]) > 1e-9 * max(1.0, s[1] - s[0])
 
 
-def milling_pairs(parts: list[bd.Shape], cut_flags: list[list[bool]], clearance: float, tol: float
-                  ) -> tuple[list[dict], list[list[dict]]]:
+def milling_pairs(
+    parts: list[bd.Shape], cut_flags: list[list[bool]], clearance: float, tol: float
+) -> tuple[list[dict], list[list[dict]]]:
     """Concave cut edges and, for each, the mating convex edge on another part.
 
     Returns (pairs, edges): pairs [{"concave": (part, edge), "convex": (part, edge)}], and per
@@ -76,8 +78,15 @@ def milling_pairs(parts: list[bd.Shape], cut_flags: list[list[bool]], clearance:
     return pairs, edges
 
 
-def mill(parts: list[bd.Shape], cut_flags: list[list[bool]], radius: float, clearance: float, tol: float,
-         time_limit: float, budget: float) -> tuple[list[bd.Shape], dict]:
+def mill(
+    parts: list[bd.Shape],
+    cut_flags: list[list[bool]],
+    radius: float,
+    clearance: float,
+    tol: float,
+    time_limit: float,
+    budget: float,
+) -> tuple[list[bd.Shape], dict]:
     """Round concave cut edges at `radius` and their mates at radius - clearance (see module doc).
 
     Stage 1 rounds the mating convex edges of every part (radius - c, else half of it); stage 2
@@ -86,6 +95,7 @@ def mill(parts: list[bd.Shape], cut_flags: list[list[bool]], radius: float, clea
     from core.realize.fillet import _Attempt
 
     import time as _time
+
     t0 = _time.perf_counter()
     info: dict = {"radius": radius, "pairs": 0, "convex_rounded": 0, "concave_rounded": 0, "skipped": []}
     if radius <= clearance:
@@ -116,7 +126,9 @@ def mill(parts: list[bd.Shape], cut_flags: list[list[bool]], radius: float, clea
                 info["convex_rounded"] += len(convex[q])
     for q in convex:
         if q not in achieved:
-            info["skipped"].append({"part": q + 1, "edges": len(convex[q]), "reason": "convex mates could not be rounded"})
+            info["skipped"].append(
+                {"part": q + 1, "edges": len(convex[q]), "reason": "convex mates could not be rounded"}
+            )
     # stage 2: concave edges whose mates were rounded, found again on the (possibly) modified parts
     concave: dict[int, list[tuple[dict, float]]] = {}
     for pr in pairs:

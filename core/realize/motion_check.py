@@ -7,6 +7,7 @@ double-precision manifold3d meshes of the parts (milliseconds per boolean, where
 seconds on the torus): contacts are planar, so tessellation never creates false overlap there.
 Lengths in mm, volumes in mm^3.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -23,8 +24,7 @@ def _boxes_meet(va: np.ndarray, vb: np.ndarray, sa: np.ndarray, sb: np.ndarray) 
     return bool(np.all(lo_a <= hi_b) and np.all(lo_b <= hi_a))
 
 
-def finite_motion(parts: list[bd.Shape], directions, n_samples: int = 6, rel_tol: float = 1e-5,
-                  meshes=None) -> dict:
+def finite_motion(parts: list[bd.Shape], directions, n_samples: int = 6, rel_tol: float = 1e-5, meshes=None) -> dict:
     """Collision volumes along the path and the displacement at which every pair is free.
 
     meshes: precomputed part_meshes(parts) (shared with the tiling check)."""
@@ -55,11 +55,18 @@ def finite_motion(parts: list[bd.Shape], directions, n_samples: int = 6, rel_tol
             if vol > rel_tol * vmin:
                 collisions.append({"s": s, "pair": [a + 1, b + 1], "volume": vol})
     speed = float(np.linalg.norm(d, axis=1).max())
-    return {"ok": not collisions, "free_at_s": s_free, "free_distance": s_free * speed,
-            "first_pair_free_at_s": min(free.values()),
-            "pair_free_distance": {f"{a + 1}-{b + 1}": v * speed for (a, b), v in free.items()},
-            "samples": n_samples, "pair_checks": checked, "max_common_volume": worst,
-            "collisions": collisions, "method": "manifold3d meshes, deflection %.3g mm" % defl}
+    return {
+        "ok": not collisions,
+        "free_at_s": s_free,
+        "free_distance": s_free * speed,
+        "first_pair_free_at_s": min(free.values()),
+        "pair_free_distance": {f"{a + 1}-{b + 1}": v * speed for (a, b), v in free.items()},
+        "samples": n_samples,
+        "pair_checks": checked,
+        "max_common_volume": worst,
+        "collisions": collisions,
+        "method": "manifold3d meshes, deflection %.3g mm" % defl,
+    }
 
 
 def path_uniqueness(parts: list[bd.Shape], directions, s_values) -> list[dict]:
@@ -95,6 +102,14 @@ def path_uniqueness(parts: list[bd.Shape], directions, s_values) -> list[dict]:
         along = float(np.linalg.norm(ns.T @ y_req)) if ns.size else 0.0
         blocking = int(np.sum(b @ y_req < -1e-6))
         unique = dof == 1 and along > 1 - 1e-6 and blocking == 0
-        out.append({"s": float(s), "contacts": int(len(b)), "dof": int(dof), "requested_in_null_space": along,
-                    "blocking": blocking, "unique": bool(unique)})
+        out.append(
+            {
+                "s": float(s),
+                "contacts": int(len(b)),
+                "dof": int(dof),
+                "requested_in_null_space": along,
+                "blocking": blocking,
+                "unique": bool(unique),
+            }
+        )
     return out

@@ -4,13 +4,18 @@ Two entry points: `convex_from_points` (the hull of a point set, e.g. a tooth pr
 `convex_from_halfspaces` (a bounded intersection of half-spaces a.x <= b, e.g. a cone cut by a box).
 Coplanar hull facets are merged so each plane is one polygonal face.  Lengths in model units (mm).
 """
+
 from __future__ import annotations
 
 import build123d as bd
 import numpy as np
 from OCP.BRep import BRep_Builder
-from OCP.BRepBuilderAPI import (BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeVertex,
-                                BRepBuilderAPI_MakeWire)
+from OCP.BRepBuilderAPI import (
+    BRepBuilderAPI_MakeEdge,
+    BRepBuilderAPI_MakeFace,
+    BRepBuilderAPI_MakeVertex,
+    BRepBuilderAPI_MakeWire,
+)
 from OCP.gp import gp_Dir, gp_Pln, gp_Pnt
 from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 from scipy.optimize import linprog
@@ -77,8 +82,7 @@ def convex_from_points(points) -> bd.Solid:
         if not any(np.linalg.norm(n - m) < 1e-9 and abs(d - e) < 1e-9 * scale for m, e in planes):
             planes.append((n, d))
     verts = pts[hull.vertices]
-    faces = _polygon_faces(verts, np.array([p[0] for p in planes]), np.array([p[1] for p in planes]),
-                           scale * 1e3)
+    faces = _polygon_faces(verts, np.array([p[0] for p in planes]), np.array([p[1] for p in planes]), scale * 1e3)
     return _solid_from_faces(faces, hull.volume)
 
 
@@ -90,8 +94,13 @@ def halfspace_vertices(normals, offsets) -> tuple[np.ndarray, np.ndarray, np.nda
     norms = np.linalg.norm(a, axis=1)
     a, b = a / norms[:, None], b / norms
     # Chebyshev centre: the interior point HalfspaceIntersection needs
-    res = linprog([0, 0, 0, -1], A_ub=np.hstack([a, np.ones((len(a), 1))]), b_ub=b,
-                  bounds=[(None, None)] * 3 + [(0, None)], method="highs-ds")
+    res = linprog(
+        [0, 0, 0, -1],
+        A_ub=np.hstack([a, np.ones((len(a), 1))]),
+        b_ub=b,
+        bounds=[(None, None)] * 3 + [(0, None)],
+        method="highs-ds",
+    )
     if res.status != 0 or res.x[3] <= 0:
         raise PolyhedronError("half-spaces have no common interior (or are unbounded)")
     hs = HalfspaceIntersection(np.hstack([a, -b[:, None]]), res.x[:3])

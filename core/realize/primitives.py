@@ -13,6 +13,7 @@ around the shape.  With clearance c every mating plane is moved back by c/2 befo
 Coordinates of a tooth: s measured from Pi_ij along the sweep w (into the non-owner's cone).
 Lengths in model units (mm).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -86,8 +87,9 @@ def box_halfspaces(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return np.vstack([np.eye(3), -np.eye(3)]), np.concatenate([hi, -lo])
 
 
-def cone_solid(partition: ConePartition, i: int, lo: np.ndarray, hi: np.ndarray, shift: float,
-               cap_three: bool = True) -> bd.Solid:
+def cone_solid(
+    partition: ConePartition, i: int, lo: np.ndarray, hi: np.ndarray, shift: float, cap_three: bool = True
+) -> bd.Solid:
     """F_i shifted in by `shift` (mm) and cut to the box; shifted cones get an apex cap (_apex_cap).
 
     cap_three=False caps only cones of 4+ planes: 3 shifted planes still meet in one vertex (no
@@ -100,7 +102,9 @@ def cone_solid(partition: ConePartition, i: int, lo: np.ndarray, hi: np.ndarray,
     return convex_from_halfspaces(a, b)
 
 
-def _apex_cap(a: np.ndarray, b: np.ndarray, center: np.ndarray, shift: float, n_cone: int) -> tuple[np.ndarray, np.ndarray]:
+def _apex_cap(
+    a: np.ndarray, b: np.ndarray, center: np.ndarray, shift: float, n_cone: int
+) -> tuple[np.ndarray, np.ndarray]:
     """The half-spaces plus one that cuts off the apex of a shifted cone.
 
     Four or more cone planes meet at C; shifted by the clearance they no longer meet in one point
@@ -153,8 +157,10 @@ def _rounded_prism(f: ToothFrame, hu: float, hv: float, s0: float, s1: float, r:
         return gp_Pnt(*map(float, o + a * f.u + b * y))
 
     centres = [(hu - r, hv - r), (r - hu, hv - r), (r - hu, r - hv), (hu - r, r - hv)]
-    arcs = [[(cx + r * np.cos(0.5 * np.pi * (k + t)), cy + r * np.sin(0.5 * np.pi * (k + t))) for t in (0.0, 0.5, 1.0)]
-            for k, (cx, cy) in enumerate(centres)]
+    arcs = [
+        [(cx + r * np.cos(0.5 * np.pi * (k + t)), cy + r * np.sin(0.5 * np.pi * (k + t))) for t in (0.0, 0.5, 1.0)]
+        for k, (cx, cy) in enumerate(centres)
+    ]
     wire = BRepBuilderAPI_MakeWire()
     for k, (p0, pm, p1) in enumerate(arcs):
         wire.Add(BRepBuilderAPI_MakeEdge(GC_MakeArcOfCircle(pnt(*p0), pnt(*pm), pnt(*p1)).Value()).Edge())
@@ -173,8 +179,14 @@ class Primitives:
     box: tuple[np.ndarray, np.ndarray]
 
 
-def build_primitives(model: InterfaceModel, partition: ConePartition, lo: np.ndarray, hi: np.ndarray,
-                     clearance: float = 0.0, corner: float = 0.0) -> Primitives:
+def build_primitives(
+    model: InterfaceModel,
+    partition: ConePartition,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    clearance: float = 0.0,
+    corner: float = 0.0,
+) -> Primitives:
     """Exact convex solids for every cone and tooth; lo/hi bound the box B (mm).
 
     corner (mm): nominal corner radius r0 of every tooth footprint; the tooth keeps r0 - c/2 and its
@@ -188,10 +200,12 @@ def build_primitives(model: InterfaceModel, partition: ConePartition, lo: np.nda
         # the hole's base goes past the non-owner's shifted plane (s = +c/2) into the owner's side
         ext = h + 0.25 * min(tooth.half_u, tooth.half_v, tooth.depth)
         f = tooth_frame(pair, tooth)
-        own[ref.owner].append(frame_box(f, tooth.half_u - h, tooth.half_v - h, -h, tooth.depth - h,
-                                        corner - h if corner > 0 else 0.0))
-        holes[ref.other].append(frame_box(f, tooth.half_u + h, tooth.half_v + h, -ext, tooth.depth + h,
-                                          corner + h if corner > 0 else 0.0))
+        own[ref.owner].append(
+            frame_box(f, tooth.half_u - h, tooth.half_v - h, -h, tooth.depth - h, corner - h if corner > 0 else 0.0)
+        )
+        holes[ref.other].append(
+            frame_box(f, tooth.half_u + h, tooth.half_v + h, -ext, tooth.depth + h, corner + h if corner > 0 else 0.0)
+        )
     return Primitives(cones, own, holes, (lo, hi))
 
 

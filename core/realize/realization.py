@@ -21,6 +21,7 @@ Stages (docs/design.md section 4.4, "Realization"), each recorded in Realization
               allow_thin)                                  [core/fabrication/thickness.py, thin_repair.py]
 Lengths in model units (mm), times in seconds.
 """
+
 from __future__ import annotations
 
 import copy
@@ -64,7 +65,7 @@ class Realization:
 
     parts: list[bd.Solid]
     nominal_parts: list[bd.Solid]
-    model: InterfaceModel          # the teeth actually built, after repairs
+    model: InterfaceModel  # the teeth actually built, after repairs
     checks: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
     clearance: float = 0.0
@@ -76,10 +77,15 @@ class Realization:
 
     def to_dict(self) -> dict:
         """JSON-able record: the model built (after repairs), every check, timings (s), volumes (mm^3)."""
-        return {"clearance": self.clearance, "fillet": self.fillet, "model": self.model.to_dict(),
-                "checks": self.checks, "timings": self.timings,
-                "part_volumes": [float(p.volume) for p in self.parts],
-                "nominal_part_volumes": [float(p.volume) for p in self.nominal_parts]}
+        return {
+            "clearance": self.clearance,
+            "fillet": self.fillet,
+            "model": self.model.to_dict(),
+            "checks": self.checks,
+            "timings": self.timings,
+            "part_volumes": [float(p.volume) for p in self.parts],
+            "nominal_part_volumes": [float(p.volume) for p in self.nominal_parts],
+        }
 
 
 def translated(model: InterfaceModel, offset: np.ndarray) -> InterfaceModel:
@@ -103,8 +109,16 @@ def _as_solid(shape) -> bd.Solid:
     raise InputError(f"the shape must be a build123d Solid, got {type(shape).__name__}")
 
 
-def _check_inputs(shape: bd.Solid, model: InterfaceModel, clearance: float, fillet: float,
-                  mill_radius: float, diag: float, shape_vol: float, input_checked: bool) -> None:
+def _check_inputs(
+    shape: bd.Solid,
+    model: InterfaceModel,
+    clearance: float,
+    fillet: float,
+    mill_radius: float,
+    diag: float,
+    shape_vol: float,
+    input_checked: bool,
+) -> None:
     for name, v in (("clearance", clearance), ("fillet", fillet), ("mill_radius", mill_radius)):
         if not np.isfinite(v) or v < 0:
             raise InputError(f"{name} must be a finite length >= 0 mm, got {v}")
@@ -113,12 +127,22 @@ def _check_inputs(shape: bd.Solid, model: InterfaceModel, clearance: float, fill
     if not shape.is_inside(bd.Vector(*model.sphere.center)):
         raise InputError("the reference-sphere centre lies outside the shape; the model does not belong to it")
     if clearance >= 0.1 * diag:
-        raise InputError(f"clearance {clearance} mm is too large for a shape of diagonal {diag:.4g} mm; "
-                         "use less than 10 % of it")
+        raise InputError(
+            f"clearance {clearance} mm is too large for a shape of diagonal {diag:.4g} mm; use less than 10 % of it"
+        )
 
 
-def _split(shape: bd.Solid, model: InterfaceModel, part: ConePartition, lo, hi, clearance: float,
-           method: str = "general_fuse", fuzzy: float = 0.0, corner: float = 0.0) -> tuple[list[bd.Compound], list]:
+def _split(
+    shape: bd.Solid,
+    model: InterfaceModel,
+    part: ConePartition,
+    lo,
+    hi,
+    clearance: float,
+    method: str = "general_fuse",
+    fuzzy: float = 0.0,
+    corner: float = 0.0,
+) -> tuple[list[bd.Compound], list]:
     """shape & G_i for every part, and the primitives' planes (to tell cut faces from the surface).
 
     method: "splitter" (each region boundary face once; regions must tile, so clearance 0),
@@ -140,8 +164,16 @@ def _split(shape: bd.Solid, model: InterfaceModel, part: ConePartition, lo, hi, 
     return pieces, primitive_planes(prims)
 
 
-def _clearance_split(shape: bd.Solid, model: InterfaceModel, part: ConePartition, lo, hi, clearance: float,
-                     diag: float, corner: float = 0.0) -> tuple[list[bd.Compound], list, list[dict]]:
+def _clearance_split(
+    shape: bd.Solid,
+    model: InterfaceModel,
+    part: ConePartition,
+    lo,
+    hi,
+    clearance: float,
+    diag: float,
+    corner: float = 0.0,
+) -> tuple[list[bd.Compound], list, list[dict]]:
     """The split with every mating plane moved back by clearance / 2, retried like the nominal one
     when OCCT silently loses a part (torus K = 6: the general fuse left two parts empty): one
     general fuse, then Commons, then Commons with a fuzzy value far below the clearance.  The
@@ -155,12 +187,14 @@ def _clearance_split(shape: bd.Solid, model: InterfaceModel, part: ConePartition
             continue
         empty = [i + 1 for i, c in enumerate(pieces) if not c.solids()]
         valid = all(BRepCheck_Analyzer(s.wrapped).IsValid() for c in pieces for s in c.solids())
-        attempts.append({"method": method, "fuzzy": fuzzy, "ok": not empty and valid, "empty_parts": empty,
-                         "valid": valid})
+        attempts.append(
+            {"method": method, "fuzzy": fuzzy, "ok": not empty and valid, "empty_parts": empty, "valid": valid}
+        )
         if not empty and valid:
             return pieces, planes, attempts
-    raise RealizationError(f"the split with clearance {clearance} mm failed {len(attempts)} times "
-                           f"(empty or invalid parts): {attempts[-1]}")
+    raise RealizationError(
+        f"the split with clearance {clearance} mm failed {len(attempts)} times (empty or invalid parts): {attempts[-1]}"
+    )
 
 
 def _region_of(piece: bd.Solid, regions: list[bd.Shape], step: float) -> int:
@@ -191,8 +225,9 @@ def _region_of(piece: bd.Solid, regions: list[bd.Shape], step: float) -> int:
     raise BooleanFailure("no point inside a piece of the split was found")
 
 
-def _neighbour_of_island(island: bd.Solid, parts: list[list[bd.Solid]], owner: int, contacts: IslandContacts,
-                         is_cut: list[bool]) -> tuple[int, float]:
+def _neighbour_of_island(
+    island: bd.Solid, parts: list[list[bd.Solid]], owner: int, contacts: IslandContacts, is_cut: list[bool]
+) -> tuple[int, float]:
     best, best_a = -1, 0.0
     for q, a in enumerate(contacts.areas(island, is_cut, parts, owner)):
         if q != owner and a > best_a:
@@ -220,12 +255,27 @@ def _drop_tooth(model: InterfaceModel, pi: int, ti: int) -> InterfaceModel:
     return m
 
 
-def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: float = 0.0,
-            min_thickness: float | None = None, min_dihedral_deg: float = 18.0, motion_check: bool = True,
-            fillet_time_limit: float = 20.0, fillet_budget: float = 40.0, max_retries: int = 4,
-            max_repairs: int = 4, allow_thin: bool = False, thin_repairs: int = 2, path_check: bool = False,
-            mill_radius: float = 0.0, self_check: bool = False, input_checked: bool = False,
-            tooth_corner: float = 0.0) -> Realization:
+def realize(
+    shape,
+    model: InterfaceModel,
+    *,
+    clearance: float = 0.0,
+    fillet: float = 0.0,
+    min_thickness: float | None = None,
+    min_dihedral_deg: float = 18.0,
+    motion_check: bool = True,
+    fillet_time_limit: float = 20.0,
+    fillet_budget: float = 40.0,
+    max_retries: int = 4,
+    max_repairs: int = 4,
+    allow_thin: bool = False,
+    thin_repairs: int = 2,
+    path_check: bool = False,
+    mill_radius: float = 0.0,
+    self_check: bool = False,
+    input_checked: bool = False,
+    tooth_corner: float = 0.0,
+) -> Realization:
     """Exact parts that tile `shape` (mm) following `model`; see the module doc for the stages.
 
     min_thickness: tau, the thinnest material the cut may make (mm; default 2 % of the bbox diagonal).
@@ -261,13 +311,17 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     part = cone_partition(model.directions, model.sphere.center)
     want = {(p.i, p.j) for p in model.pairs}
     if not want <= set(part.pairs):
-        raise RealizationError(f"the model has interfaces between parts that are not neighbours: "
-                               f"{sorted((a + 1, b + 1) for a, b in want - set(part.pairs))}")
+        raise RealizationError(
+            f"the model has interfaces between parts that are not neighbours: "
+            f"{sorted((a + 1, b + 1) for a, b in want - set(part.pairs))}"
+        )
     # the model may omit pairs without teeth; every neighbouring pair still gets its cone face
     full_pairs = {(p.i, p.j): p for p in model.pairs}
-    model = InterfaceModel(model.directions, model.sphere,
-                           [full_pairs.get((i, j)) or PairInterface(i, j, part.pair_normal(i, j), [])
-                            for i, j in part.pairs])
+    model = InterfaceModel(
+        model.directions,
+        model.sphere,
+        [full_pairs.get((i, j)) or PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs],
+    )
 
     t0 = time.perf_counter()
     model, teeth_rep = repair_teeth(model, part, tau, clearance, slab_margin=clearance + 1e-4 * diag)
@@ -275,19 +329,31 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     if tooth_corner > 0:
         if tooth_corner < clearance / 2:
             raise InputError(f"tooth corner radius {tooth_corner} mm is below half the clearance {clearance} mm")
-        narrow = [(p.i + 1, p.j + 1) for p in model.pairs for t in p.teeth
-                  if min(t.half_u, t.half_v) <= tooth_corner * (1 + 1e-9)]
+        narrow = [
+            (p.i + 1, p.j + 1)
+            for p in model.pairs
+            for t in p.teeth
+            if min(t.half_u, t.half_v) <= tooth_corner * (1 + 1e-9)
+        ]
         if narrow:
-            raise RealizationError(f"a tooth of pair {narrow[0][0]}-{narrow[0][1]} is too narrow for corners of radius "
-                                   f"{tooth_corner:.4g} mm (after the half-slab repair)")
+            raise RealizationError(
+                f"a tooth of pair {narrow[0][0]}-{narrow[0][1]} is too narrow for corners of radius "
+                f"{tooth_corner:.4g} mm (after the half-slab repair)"
+            )
     timings["teeth"] = time.perf_counter() - t0
 
     # ---- thin material predicted on a mesh split: a doomed candidate costs no B-rep boolean
     t0 = time.perf_counter()
     checks["thin_prescreen"], model, doomed, used = screen_candidate(
-        shape, model, part, tau, allow_thin=allow_thin, thin_repairs=thin_repairs,
-        tooth_near=lambda m: (lambda p: _tooth_near(m, p, 2 * tau)))
-    thin_repairs -= used   # the rounds the pre-screen spent moving teeth
+        shape,
+        model,
+        part,
+        tau,
+        allow_thin=allow_thin,
+        thin_repairs=thin_repairs,
+        tooth_near=lambda m: lambda p: _tooth_near(m, p, 2 * tau),
+    )
+    thin_repairs -= used  # the rounds the pre-screen spent moving teeth
     timings["thin_prescreen"] = time.perf_counter() - t0
     if doomed:
         raise RealizationError(doomed)
@@ -321,8 +387,9 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             try:
                 pieces, planes = _split(shape, m_try, p_try, lo - pad, hi + pad, 0.0, method, fuzzy, tooth_corner)
             except BooleanFailure as exc:
-                attempts.append({"offset": off.tolist(), "method": method, "fuzzy": fuzzy, "ok": False,
-                                 "reason": str(exc)})
+                attempts.append(
+                    {"offset": off.tolist(), "method": method, "fuzzy": fuzzy, "ok": False, "reason": str(exc)}
+                )
                 continue
             empty = [i + 1 for i, c in enumerate(pieces) if not c.solids()]
             solids_now = [s for c in pieces for s in c.solids()]
@@ -333,18 +400,31 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             measured = {hash(s): f for s, f in zip(solids_now, facts)}
             if not empty and abs(rel) <= 1e-6 and valid:
                 nominal, used_offset, nominal_planes = pieces, off, planes
-                attempts.append({"offset": off.tolist(), "method": method, "fuzzy": fuzzy, "ok": True,
-                                 "volume_rel_error": rel})
+                attempts.append(
+                    {"offset": off.tolist(), "method": method, "fuzzy": fuzzy, "ok": True, "volume_rel_error": rel}
+                )
                 break
-            attempts.append({"offset": off.tolist(), "method": method, "fuzzy": fuzzy, "ok": False,
-                             "volume_rel_error": rel,
-                             "empty_parts": empty, "valid": valid})
+            attempts.append(
+                {
+                    "offset": off.tolist(),
+                    "method": method,
+                    "fuzzy": fuzzy,
+                    "ok": False,
+                    "volume_rel_error": rel,
+                    "empty_parts": empty,
+                    "valid": valid,
+                }
+            )
             # (the splitter's silent failure looks the same: it leaves the shape uncut, in one region)
             if empty and abs(rel) <= 1e-6 and valid and method != "splitter":
-                raise RealizationError(f"part(s) {empty} get no material: their cones miss the shape; "
-                                       "move the reference centre or change the directions")
+                raise RealizationError(
+                    f"part(s) {empty} get no material: their cones miss the shape; "
+                    "move the reference centre or change the directions"
+                )
         if nominal is None:
-            raise RealizationError(f"the split failed {max_retries + 1} times (volume or validity check): {attempts[-1]}")
+            raise RealizationError(
+                f"the split failed {max_retries + 1} times (volume or validity check): {attempts[-1]}"
+            )
         offset = used_offset
         if np.any(offset):
             model = translated(model, offset)
@@ -364,10 +444,17 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
         if near is None:
             raise RealizationError(
                 f"cone faces of part {i + 1} meet at {d['angle_deg']:.1f} deg < {min_dihedral_deg} deg near "
-                f"{np.round(d['point'], 3).tolist()}; choose directions that are farther apart")
-        repairs.append({"check": "dihedral", "part": i + 1, "angle_deg": d["angle_deg"], "point": d["point"],
-                        "action": f"dropped tooth {near[1]} of pair {model.pairs[near[0]].i + 1}-"
-                                  f"{model.pairs[near[0]].j + 1}"})
+                f"{np.round(d['point'], 3).tolist()}; choose directions that are farther apart"
+            )
+        repairs.append(
+            {
+                "check": "dihedral",
+                "part": i + 1,
+                "angle_deg": d["angle_deg"],
+                "point": d["point"],
+                "action": f"dropped tooth {near[1]} of pair {model.pairs[near[0]].i + 1}-{model.pairs[near[0]].j + 1}",
+            }
+        )
         model = _drop_tooth(model, *near)
     else:
         raise RealizationError(f"dihedral repairs did not converge after {max_repairs} tooth drops")
@@ -377,6 +464,7 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
 
     # ---- islands: merge every non-largest solid of a part into the part it touches most
     t0 = time.perf_counter()
+
     def size(s: bd.Solid) -> float:
         return measured[hash(s)]["volume"] if hash(s) in measured else s.volume
 
@@ -392,21 +480,34 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             merged, _ = fuse(solids[q][0], [island])
             if len(merged.solids()) != 1:
                 raise RealizationError(f"merging an island of part {i + 1} into part {q + 1} did not give one solid")
-            merges.append({"from_part": i + 1, "to_part": q + 1, "volume": island.volume, "contact_area": area,
-                           "point": list(tuple(island.center())), "island": island, "target": solids[q][0]})
+            merges.append(
+                {
+                    "from_part": i + 1,
+                    "to_part": q + 1,
+                    "volume": island.volume,
+                    "contact_area": area,
+                    "point": list(tuple(island.center())),
+                    "island": island,
+                    "target": solids[q][0],
+                }
+            )
             solids[q][0] = merged.solids()[0]
     nominal_parts = [s[0] for s in solids]
-    checks["islands"] = {"ran": True, "merged": [{k: v for k, v in m.items() if k not in ("island", "target")}
-                                          for m in merges]}
+    checks["islands"] = {
+        "ran": True,
+        "merged": [{k: v for k, v in m.items() if k not in ("island", "target")} for m in merges],
+    }
     timings["islands"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     nominal_meshes = part_meshes(nominal_parts)
-    checks["tiling"] = tiling_check(nominal_parts, shape_vol, expect_full=True, meshes=nominal_meshes,
-                                    measured=measured)
+    checks["tiling"] = tiling_check(
+        nominal_parts, shape_vol, expect_full=True, meshes=nominal_meshes, measured=measured
+    )
     if not checks["tiling"]["ok"]:
-        raise RealizationError(f"the nominal parts do not tile the shape: "
-                               f"{ {k: v for k, v in checks['tiling'].items() if k != 'parts'} }")
+        raise RealizationError(
+            f"the nominal parts do not tile the shape: { {k: v for k, v in checks['tiling'].items() if k != 'parts'} }"
+        )
     timings["tiling"] = time.perf_counter() - t0
 
     # ---- clearance
@@ -415,8 +516,9 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     meshes = nominal_meshes
     if clearance > 0:
         t0 = time.perf_counter()
-        pieces, planes, c_attempts = _clearance_split(shape, model, part, lo - pad, hi + pad, clearance, diag,
-                                                      tooth_corner)
+        pieces, planes, c_attempts = _clearance_split(
+            shape, model, part, lo - pad, hi + pad, clearance, diag, tooth_corner
+        )
         csolids = [sorted(c.solids(), key=lambda s: -s.volume) for c in pieces]
         # the same merges as the nominal parts: find each island's shrunk copy by overlap, not by size
         # (equal-sized pieces may sort differently), then join it across the gap with bridge slabs
@@ -430,11 +532,15 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
             bridge = _bridge(m["island"], m["target"], clearance, tol, shape)
             merged, _ = fuse(target, [c_island] + bridge)
             if len(merged.solids()) != 1:
-                raise RealizationError(f"with clearance, the island of part {i + 1} could not be joined to part {q + 1}")
+                raise RealizationError(
+                    f"with clearance, the island of part {i + 1} could not be joined to part {q + 1}"
+                )
             csolids[q] = [merged.solids()[0]] + [c for c in csolids[q] if c is not target]
         if any(len(s) != 1 for s in csolids):
-            raise RealizationError(f"with clearance {clearance} mm some part is not one solid: "
-                                   f"{[len(s) for s in csolids]}; use a smaller clearance")
+            raise RealizationError(
+                f"with clearance {clearance} mm some part is not one solid: "
+                f"{[len(s) for s in csolids]}; use a smaller clearance"
+            )
         parts = [s[0] for s in csolids]
         meshes = part_meshes(parts)
         gaps = {}
@@ -445,10 +551,18 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
                 g = mating_gaps(parts[a], parts[b], clearance, 10 * tol, pl_cl[a], pl_cl[b])
                 gaps[f"{a + 1}-{b + 1}"] = {"faces": len(g), "min": min(g, default=None), "max": max(g, default=None)}
         vals = [v for g in gaps.values() for v in (g["min"], g["max"]) if v is not None]
-        checks["clearance"] = {"clearance": clearance, "split_attempts": c_attempts, "mating_pairs": gaps,
-                               "min_gap": min(vals, default=None), "max_gap": max(vals, default=None),
-                               "tiling": {k: v for k, v in tiling_check(parts, shape_vol, expect_full=False,
-                                                                        meshes=meshes).items() if k != "parts"}}
+        checks["clearance"] = {
+            "clearance": clearance,
+            "split_attempts": c_attempts,
+            "mating_pairs": gaps,
+            "min_gap": min(vals, default=None),
+            "max_gap": max(vals, default=None),
+            "tiling": {
+                k: v
+                for k, v in tiling_check(parts, shape_vol, expect_full=False, meshes=meshes).items()
+                if k != "parts"
+            },
+        }
         if not checks["clearance"]["tiling"]["ok"]:
             raise RealizationError(f"with clearance the parts are unsound: {checks['clearance']['tiling']}")
         timings["clearance"] = time.perf_counter() - t0
@@ -480,9 +594,12 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
                 s["point"] = list(tuple(all_edges[s["edge"]].center()))
             info.append({"part": i + 1, **rep})
         parts = filleted
-        checks["fillet"] = {"radius": fillet, "per_part": info,
-                            "filleted_edges": sum(r["filleted"] for r in info),
-                            "skipped_edges": sum(len(r["skipped"]) for r in info)}
+        checks["fillet"] = {
+            "radius": fillet,
+            "per_part": info,
+            "filleted_edges": sum(r["filleted"] for r in info),
+            "skipped_edges": sum(len(r["skipped"]) for r in info),
+        }
         timings["fillet"] = time.perf_counter() - t0
 
     if mill_radius > 0:
@@ -513,12 +630,18 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
         reports[i] = self_interference(p, shape, 10 * tol, cut_planes=None if modified else planes)
     bad = [i + 1 for i, r in reports.items() if not r["ok"]]
     checks["self_intersection"] = {
-        "ran": True, "method": "tessellation screen (crossing triangles), then BRepAlgoAPI_Check "
-                               "(self-interference, reports classified) on the parts it flags",
+        "ran": True,
+        "method": "tessellation screen (crossing triangles), then BRepAlgoAPI_Check "
+        "(self-interference, reports classified) on the parts it flags",
         "screened": {str(i + 1): sc for i, sc in screens.items()},
-        "parts_checked_exactly": [i + 1 for i in reports], "bad_parts": bad,
-        "per_part": {str(i + 1): {k: v for k, v in r.items() if k != "ok"} for i, r in reports.items()
-                     if r["real"] or r["inherited"] or r["touching"]}}
+        "parts_checked_exactly": [i + 1 for i in reports],
+        "bad_parts": bad,
+        "per_part": {
+            str(i + 1): {k: v for k, v in r.items() if k != "ok"}
+            for i, r in reports.items()
+            if r["real"] or r["inherited"] or r["touching"]
+        },
+    }
     timings["self_intersection"] = time.perf_counter() - t0
     if bad:
         raise RealizationError(f"part(s) {bad} intersect themselves after clearance/fillets")
@@ -529,31 +652,66 @@ def realize(shape, model: InterfaceModel, *, clearance: float = 0.0, fillet: flo
     if not thin.ok:
         fix = repair_thin(model, thin, lambda p: _tooth_near(model, p, 2 * tau)) if thin_repairs > 0 else None
         lost = unlocks(shape, *fix) if fix is not None else None
-        if lost is not None:   # not rebuilt: its parts could not pass the verification
+        if lost is not None:  # not rebuilt: its parts could not pass the verification
             checks["thickness"]["repair_failed"] = f"the repair drops a tooth the lock needs ({lost})"
         if fix is not None and lost is None:
             try:
-                again = realize(shape, fix[0], clearance=clearance, fillet=fillet, min_thickness=tau,
-                                min_dihedral_deg=min_dihedral_deg, motion_check=motion_check,
-                                fillet_time_limit=fillet_time_limit, fillet_budget=fillet_budget,
-                                max_retries=max_retries, max_repairs=max_repairs, allow_thin=False,
-                                thin_repairs=thin_repairs - 1, path_check=path_check, mill_radius=mill_radius,
-                                self_check=self_check, input_checked=True, tooth_corner=tooth_corner)
-                again.checks["thickness"]["repairs"][:0] = [{"round_excess": thin.worst.excess,
-                                                             "changes": fix[1]}]
+                again = realize(
+                    shape,
+                    fix[0],
+                    clearance=clearance,
+                    fillet=fillet,
+                    min_thickness=tau,
+                    min_dihedral_deg=min_dihedral_deg,
+                    motion_check=motion_check,
+                    fillet_time_limit=fillet_time_limit,
+                    fillet_budget=fillet_budget,
+                    max_retries=max_retries,
+                    max_repairs=max_repairs,
+                    allow_thin=False,
+                    thin_repairs=thin_repairs - 1,
+                    path_check=path_check,
+                    mill_radius=mill_radius,
+                    self_check=self_check,
+                    input_checked=True,
+                    tooth_corner=tooth_corner,
+                )
+                again.checks["thickness"]["repairs"][:0] = [{"round_excess": thin.worst.excess, "changes": fix[1]}]
                 return again
             except RealizationError as exc:
                 # a repair that does not reach the rule only costs teeth (and often the lock):
                 # with allow_thin the unrepaired parts are kept
                 checks["thickness"]["repair_failed"] = str(exc)
         if not allow_thin:
-            raise RealizationError(f"thin material: {thin.describe(limit=1)}; "
-                                   + ("dropping the teeth beside it would unlock the motion" if lost is not None
-                                      else "the teeth beside it could not be repaired" if fix is not None
-                                      else "too little of it lies beside teeth to repair (cone faces made it)"))
-    checks["ran"] = [k for k in ("teeth", "thin_prescreen", "split_attempts", "dihedral", "islands", "tiling",
-                                 "clearance", "fillet", "milling", "finite_motion", "path_uniqueness",
-                                 "self_intersection", "thickness") if k in checks]
+            raise RealizationError(
+                f"thin material: {thin.describe(limit=1)}; "
+                + (
+                    "dropping the teeth beside it would unlock the motion"
+                    if lost is not None
+                    else "the teeth beside it could not be repaired"
+                    if fix is not None
+                    else "too little of it lies beside teeth to repair (cone faces made it)"
+                )
+            )
+    checks["ran"] = [
+        k
+        for k in (
+            "teeth",
+            "thin_prescreen",
+            "split_attempts",
+            "dihedral",
+            "islands",
+            "tiling",
+            "clearance",
+            "fillet",
+            "milling",
+            "finite_motion",
+            "path_uniqueness",
+            "self_intersection",
+            "thickness",
+        )
+        if k in checks
+    ]
 
     for i, p in enumerate(parts):
         p.label = f"part {i + 1}"

@@ -12,6 +12,7 @@ A tooth owned by o on the pair (o, q) is a convex prism reaching into F_q.  It i
 sound; `repair_teeth` applies the geometric part of that to a whole model, logs each change and
 lists the thin walls.  Lengths in mm.
 """
+
 from __future__ import annotations
 
 import copy
@@ -24,15 +25,19 @@ from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel, PairInterface, Tooth
 
 
-def slab_violation(part: ConePartition, pair: PairInterface, tooth: Tooth, margin: float,
-                   grow: float = 0.0) -> float:
+def slab_violation(part: ConePartition, pair: PairInterface, tooth: Tooth, margin: float, grow: float = 0.0) -> float:
     """How far (mm) the tooth's worst vertex misses the margin-tightened half-slab (<= 0: inside).
 
     grow (mm) enlarges the prism's sides and cap first (the hole a clearance cuts).
     """
     other = pair.j if tooth.owner == pair.i else pair.i
-    t = tooth if grow == 0 else Tooth(tooth.center, tooth.axis_u, tooth.half_u + grow, tooth.half_v + grow,
-                                      tooth.depth + grow, tooth.owner)
+    t = (
+        tooth
+        if grow == 0
+        else Tooth(
+            tooth.center, tooth.axis_u, tooth.half_u + grow, tooth.half_v + grow, tooth.depth + grow, tooth.owner
+        )
+    )
     pts = pair.tooth_vertices(t)
     dist = part.plane_distances(other, pts)
     d_own = dist[tooth.owner]
@@ -44,9 +49,11 @@ def slab_violation(part: ConePartition, pair: PairInterface, tooth: Tooth, margi
     return worst
 
 
-def fit_tooth(part: ConePartition, pair: PairInterface, tooth: Tooth, margin: float,
-              min_size: float = 0.0, grow: float = 0.0) -> Tooth | None:
+def fit_tooth(
+    part: ConePartition, pair: PairInterface, tooth: Tooth, margin: float, min_size: float = 0.0, grow: float = 0.0
+) -> Tooth | None:
     """The largest shrink of `tooth` that is sound (see module doc), or None if none is."""
+
     def ok(t: Tooth) -> bool:
         # 2 % slack on the margin: a wall 0.98 tau thick is no fabrication defect, and models made
         # with a slightly different diagonal (mesh probe vs B-rep) should not be shrunk for it
@@ -86,8 +93,9 @@ def fit_tooth(part: ConePartition, pair: PairInterface, tooth: Tooth, margin: fl
             return cand
         cand.depth = lo_size
         if ok(cand):
-            return fit_tooth(part, pair, Tooth(cand.center, cand.axis_u, hu, t.half_v, t.depth, t.owner),
-                             margin, min_size, grow)
+            return fit_tooth(
+                part, pair, Tooth(cand.center, cand.axis_u, hu, t.half_v, t.depth, t.owner), margin, min_size, grow
+            )
     return None
 
 
@@ -129,8 +137,9 @@ def thin_reasons(part: ConePartition, pair: PairInterface, tooth: Tooth, tau: fl
     return out
 
 
-def repair_teeth(model: InterfaceModel, part: ConePartition, tau: float, clearance: float,
-                 slab_margin: float) -> tuple[InterfaceModel, TeethReport]:
+def repair_teeth(
+    model: InterfaceModel, part: ConePartition, tau: float, clearance: float, slab_margin: float
+) -> tuple[InterfaceModel, TeethReport]:
     """A copy of `model` whose teeth can all be built; every shrink, drop and thin wall is logged.
 
     Repairs are limited to what geometry needs: a tooth that leaves its half-slab (kept
@@ -158,13 +167,20 @@ def repair_teeth(model: InterfaceModel, part: ConePartition, tau: float, clearan
                 rep.dropped.append({**where, "reason": "cannot be shrunk into its half-slab"})
                 continue
             if fitted is not tooth:
-                rep.shrunk.append({**where, "reason": "left its half-slab (with the clearance margin)",
-                                   "before": [tooth.half_u, tooth.half_v, tooth.depth],
-                                   "after": [fitted.half_u, fitted.half_v, fitted.depth]})
+                rep.shrunk.append(
+                    {
+                        **where,
+                        "reason": "left its half-slab (with the clearance margin)",
+                        "before": [tooth.half_u, tooth.half_v, tooth.depth],
+                        "after": [fitted.half_u, fitted.half_v, fitted.depth],
+                    }
+                )
             poly = footprint(pair, fitted)
             dists = [footprint(pair, t).distance(poly) for t in kept]
             if any(d <= clearance for d in dists):
-                rep.dropped.append({**where, "reason": "overlaps another tooth of its pair (or is within the clearance)"})
+                rep.dropped.append(
+                    {**where, "reason": "overlaps another tooth of its pair (or is within the clearance)"}
+                )
                 continue
             why = thin_reasons(part, pair, fitted, tau)
             close = [m for m, d in enumerate(dists) if d < tau]

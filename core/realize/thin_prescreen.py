@@ -15,6 +15,7 @@ thins the walls, so a candidate that fails here fails the final rule too.  The r
 rejects it at once (unless the thin spots lie beside teeth the final rule would repair, or
 allow_thin).  Lengths in mm, shares are fractions of surface area.
 """
+
 from __future__ import annotations
 
 import time
@@ -30,8 +31,8 @@ from core.model.interface import InterfaceModel
 from core.realize.polyhedra import halfspace_vertices
 from core.realize.primitives import box_halfspaces, box_points, cone_halfspaces, iter_teeth, tooth_frame
 
-MARGIN = 0.03          # decide only when the predicted excess passes the allowance by 3 points
-SLIVER_REL = 1e-9      # shells below this share of the input's volume are boolean round-off
+MARGIN = 0.03  # decide only when the predicted excess passes the allowance by 3 points
+SLIVER_REL = 1e-9  # shells below this share of the input's volume are boolean round-off
 
 
 @dataclass
@@ -49,11 +50,18 @@ class ThinPrescreen:
 
     def to_dict(self) -> dict:
         rep = self.report.to_dict()
-        return {"ran": True, "on": "input tessellation cut by the nominal regions (manifold3d)",
-                "fails": self.fails, "allowance": float(self.report.max_excess), "where": rep["where"],
-                "parts": [{k: p[k] for k in ("part", "share", "inherited", "excess", "min_thickness")}
-                          for p in rep["parts"]],
-                "islands_moved": self.islands_moved, "seconds": self.seconds}
+        return {
+            "ran": True,
+            "on": "input tessellation cut by the nominal regions (manifold3d)",
+            "fails": self.fails,
+            "allowance": float(self.report.max_excess),
+            "where": rep["where"],
+            "parts": [
+                {k: p[k] for k in ("part", "share", "inherited", "excess", "min_thickness")} for p in rep["parts"]
+            ],
+            "islands_moved": self.islands_moved,
+            "seconds": self.seconds,
+        }
 
 
 def _tooth_extension(tooth) -> float:
@@ -76,8 +84,9 @@ def regions(model: InterfaceModel, partition: ConePartition, lo: np.ndarray, hi:
     own: list[list[mf.Manifold]] = [[] for _ in cones]
     holes: list[list[mf.Manifold]] = [[] for _ in cones]
     for ref, pair, tooth in iter_teeth(model):
-        prism = mf.Manifold.hull_points(box_points(tooth_frame(pair, tooth), tooth.half_u, tooth.half_v,
-                                                   -_tooth_extension(tooth), tooth.depth))
+        prism = mf.Manifold.hull_points(
+            box_points(tooth_frame(pair, tooth), tooth.half_u, tooth.half_v, -_tooth_extension(tooth), tooth.depth)
+        )
         own[ref.owner].append(prism)
         holes[ref.other].append(prism)
     out = []
@@ -98,8 +107,12 @@ def region_of(model: InterfaceModel, partition: ConePartition, points: np.ndarra
         f = tooth_frame(pair, tooth)
         d = pts - f.p0
         s = d @ f.w
-        inside = ((np.abs(d @ f.u) <= tooth.half_u) & (np.abs(d @ f.v) <= tooth.half_v)
-                  & (s >= -_tooth_extension(tooth)) & (s <= tooth.depth))
+        inside = (
+            (np.abs(d @ f.u) <= tooth.half_u)
+            & (np.abs(d @ f.v) <= tooth.half_v)
+            & (s >= -_tooth_extension(tooth))
+            & (s <= tooth.depth)
+        )
         out[inside] = ref.owner
     return out
 
@@ -113,12 +126,13 @@ def _cut_mask(mesh: mf.Manifold, source_id: int) -> tuple[np.ndarray, np.ndarray
     cut = np.ones(len(t), dtype=bool)
     for k, oid in enumerate(ids):
         if oid == source_id:
-            cut[starts[k] // 3:starts[k + 1] // 3] = False
+            cut[starts[k] // 3 : starts[k + 1] // 3] = False
     return v, t, cut
 
 
-def _contact_parts(comp: mf.Manifold, source_id: int, model: InterfaceModel, partition: ConePartition,
-                   step: float) -> np.ndarray:
+def _contact_parts(
+    comp: mf.Manifold, source_id: int, model: InterfaceModel, partition: ConePartition, step: float
+) -> np.ndarray:
     """Area (mm^2) of a component's cut triangles facing each part's region (just beyond the face)."""
     v, t, cut = _cut_mask(comp, source_id)
     tri = v[t[cut]]
@@ -130,8 +144,9 @@ def _contact_parts(comp: mf.Manifold, source_id: int, model: InterfaceModel, par
     return np.bincount(beyond, weights=area[keep], minlength=model.n_parts)
 
 
-def thin_prescreen(shape, model: InterfaceModel, partition: ConePartition, tau: float, *,
-                   samples: int = DEFAULT_SAMPLES, seed: int = 0) -> ThinPrescreen:
+def thin_prescreen(
+    shape, model: InterfaceModel, partition: ConePartition, tau: float, *, samples: int = DEFAULT_SAMPLES, seed: int = 0
+) -> ThinPrescreen:
     """The thin-material rule predicted for `model` on `shape` (a build123d Solid), see the module doc.
 
     Raises RuntimeError when manifold3d cannot take the input's tessellation (the caller then
@@ -147,11 +162,11 @@ def thin_prescreen(shape, model: InterfaceModel, partition: ConePartition, tau: 
     for g in regions(model, partition, lo - pad, hi + pad)[:-1]:
         inside, rest = rest.split(g)
         pieces.append(inside)
-    pieces.append(rest)   # the regions tile space: the last part keeps what is left
+    pieces.append(rest)  # the regions tile space: the last part keeps what is left
     groups: list[list[mf.Manifold]] = [[] for _ in pieces]
     moved = []
     for i, piece in enumerate(pieces):
-        comps, _ = _solids(piece, SLIVER_REL * source.volume())   # largest first, cavities kept inside
+        comps, _ = _solids(piece, SLIVER_REL * source.volume())  # largest first, cavities kept inside
         if not comps:
             continue
         groups[i].append(comps[0])
@@ -161,20 +176,30 @@ def thin_prescreen(shape, model: InterfaceModel, partition: ConePartition, tau: 
             q = int(np.argmax(area)) if area.max() > 0 else i
             groups[q].append(c)
             if q != i:
-                moved.append({"from_part": i + 1, "to_part": q + 1, "volume": float(c.volume()),
-                              "contact_area": float(area[q])})
+                moved.append(
+                    {"from_part": i + 1, "to_part": q + 1, "volume": float(c.volume()), "contact_area": float(area[q])}
+                )
     surfaces = []
     for g in groups:
         if not g:
             raise RuntimeError("a part gets no material from the mesh split")
         surfaces.append(_cut_mask(g[0] if len(g) == 1 else mf.Manifold.batch_boolean(g, mf.OpType.Add), sid))
-    report = thin_rule(surfaces, shape, tau, samples=samples, seed=seed, deflection=idefl,
-                       max_excess=MAX_EXCESS + MARGIN)
+    report = thin_rule(
+        surfaces, shape, tau, samples=samples, seed=seed, deflection=idefl, max_excess=MAX_EXCESS + MARGIN
+    )
     return ThinPrescreen(report, moved, time.perf_counter() - t0)
 
 
-def screen_candidate(shape, model: InterfaceModel, partition: ConePartition, tau: float, *, allow_thin: bool,
-                     thin_repairs: int, tooth_near) -> tuple[dict, InterfaceModel, str | None, int]:
+def screen_candidate(
+    shape,
+    model: InterfaceModel,
+    partition: ConePartition,
+    tau: float,
+    *,
+    allow_thin: bool,
+    thin_repairs: int,
+    tooth_near,
+) -> tuple[dict, InterfaceModel, str | None, int]:
     """The realization's pre-screen: (record for checks["thin_prescreen"], the model to build,
     rejection reason or None, repair rounds used).
 
@@ -190,7 +215,7 @@ def screen_candidate(shape, model: InterfaceModel, partition: ConePartition, tau
     for used in range(thin_repairs + 1):
         try:
             pre = thin_prescreen(shape, model, partition, tau)
-        except RuntimeError as exc:   # the final rule still judges the B-rep parts
+        except RuntimeError as exc:  # the final rule still judges the B-rep parts
             record.update(ran=bool(record["repairs"]), why=f"the mesh split failed: {exc}")
             return record, model, None, used
         record.update(pre.to_dict(), repairs=record["repairs"])
@@ -201,10 +226,20 @@ def screen_candidate(shape, model: InterfaceModel, partition: ConePartition, tau
             break
         record["repairs"].append({"round_excess": pre.report.worst.excess, "changes": fix[1]})
         model = fix[0]
-    return record, model, (f"thin material (predicted on a mesh split, before the B-rep): "
-                           f"{pre.report.describe(limit=1)}; "
-                           + ("the teeth beside it could not be repaired" if record["repairs"]
-                              else "too little of it lies beside teeth to repair (cone faces made it)")), used
+    return (
+        record,
+        model,
+        (
+            f"thin material (predicted on a mesh split, before the B-rep): "
+            f"{pre.report.describe(limit=1)}; "
+            + (
+                "the teeth beside it could not be repaired"
+                if record["repairs"]
+                else "too little of it lies beside teeth to repair (cone faces made it)"
+            )
+        ),
+        used,
+    )
 
 
 def bare_cones_fail(shape, directions, centre, tau: float) -> bool:
@@ -215,8 +250,11 @@ def bare_cones_fail(shape, directions, centre, tau: float) -> bool:
     from core.model.interface import PairInterface, ReferenceSphere
 
     part = cone_partition(directions, centre)
-    bare = InterfaceModel(part.directions, ReferenceSphere(np.asarray(centre, dtype=float), 1.0),
-                          [PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs])
+    bare = InterfaceModel(
+        part.directions,
+        ReferenceSphere(np.asarray(centre, dtype=float), 1.0),
+        [PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs],
+    )
     return thin_prescreen(shape, bare, part, tau).fails
 
 

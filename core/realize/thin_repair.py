@@ -5,6 +5,7 @@ A thin spot next to a tooth is a skin between the tooth's prism and the part's s
 tooth itself.  The repair pulls back the prism's side (or cap) that faces the spot by tau, which
 thickens that skin by tau; a tooth that would get narrower or shallower than tau is dropped.
 """
+
 from __future__ import annotations
 
 import copy
@@ -42,8 +43,9 @@ def pull_back(tooth: Tooth, normal: np.ndarray, owner_is_i: bool, spot: np.ndarr
     return t
 
 
-def repair_thin(model: InterfaceModel, report: ThinReport,
-                tooth_near: Callable[[np.ndarray], tuple[int, int] | None]) -> tuple[InterfaceModel, list[dict]] | None:
+def repair_thin(
+    model: InterfaceModel, report: ThinReport, tooth_near: Callable[[np.ndarray], tuple[int, int] | None]
+) -> tuple[InterfaceModel, list[dict]] | None:
     """A model whose teeth next to the thin spots of the parts that break the rule are pulled back
     or dropped, with the log of changes; None when the thin material beside teeth is too little to
     bring some part within the rule (cone faces made the rest: the candidate is rejected).  tooth_near(point) -> (pair index, tooth index) or None."""
@@ -73,8 +75,9 @@ def repair_thin(model: InterfaceModel, report: ThinReport,
             log.append({**where, "action": "dropped (pulling it back would leave it thinner than tau)"})
         else:
             pair.teeth[ti] = new
-            log.append({**where, "action": f"pulled back by {report.tau:.4g} mm",
-                        "after": [new.half_u, new.half_v, new.depth]})
+            log.append(
+                {**where, "action": f"pulled back by {report.tau:.4g} mm", "after": [new.half_u, new.half_v, new.depth]}
+            )
     for pi, ti in sorted(drops, reverse=True):
         del m.pairs[pi].teeth[ti]
     return m, log

@@ -3,6 +3,7 @@
 OCCT booleans can fail silently (docs/design.md section 8, "Booleans": empty Commons that still pass BRepCheck,
 merged parts), so these run after every split.  Volumes in mm^3.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -120,8 +121,9 @@ def mesh_self_crossings(mesh, cut_faces: list[bool] | None = None) -> dict:
     return {"crossing_pairs": int(len(pairs)), "tested": "all pairs" if among is None else "pairs with a cut face"}
 
 
-def self_interference(shape: bd.Shape, surface: bd.Shape | None = None, tol: float = 1e-6,
-                      cut_planes: list | None = None) -> dict:
+def self_interference(
+    shape: bd.Shape, surface: bd.Shape | None = None, tol: float = 1e-6, cut_planes: list | None = None
+) -> dict:
     """Real self-intersections of a part (BRepAlgoAPI_Check), without OCCT's false positives.
 
     Every sub-shape pair that BOPAlgo reports as self-interfering is classified:
@@ -173,7 +175,8 @@ def self_interference(shape: bd.Shape, surface: bd.Shape | None = None, tol: flo
                     on_surface[key] = face_on_input(sub)
                 else:
                     on_surface[key] = shell is not None and all(
-                        shell.distance_to(bd.Vector(*p)) <= tol for p in _sample_points(sub))
+                        shell.distance_to(bd.Vector(*p)) <= tol for p in _sample_points(sub)
+                    )
             else:
                 m = ancestors[TopAbs_EDGE if isinstance(sub, bd.Edge) else TopAbs_VERTEX]
                 faces = list(m.FindFromKey(sub.wrapped)) if m.Contains(sub.wrapped) else []
@@ -209,8 +212,9 @@ def one_solid(shape: bd.Shape) -> bool:
 
 def _bbox_overlap(a: bd.Shape, b: bd.Shape, pad: float) -> bool:
     ba, bb = a.bounding_box(), b.bounding_box()
-    return all(tuple(ba.min)[k] - pad <= tuple(bb.max)[k] and tuple(bb.min)[k] - pad <= tuple(ba.max)[k]
-               for k in range(3))
+    return all(
+        tuple(ba.min)[k] - pad <= tuple(bb.max)[k] and tuple(bb.min)[k] - pad <= tuple(ba.max)[k] for k in range(3)
+    )
 
 
 def pairwise_overlaps(parts: list[bd.Shape], pad: float = 0.0) -> dict[tuple[int, int], float]:
@@ -266,9 +270,16 @@ def mesh_overlaps(parts: list[bd.Shape], meshes=None) -> dict[tuple[int, int], f
     return out
 
 
-def tiling_check(parts: list[bd.Shape], shape_volume: float, *, expect_full: bool = True,
-                 rel_tol: float = 1e-6, exact_overlap: bool = False, meshes=None,
-                 measured: dict | None = None) -> dict:
+def tiling_check(
+    parts: list[bd.Shape],
+    shape_volume: float,
+    *,
+    expect_full: bool = True,
+    rel_tol: float = 1e-6,
+    exact_overlap: bool = False,
+    meshes=None,
+    measured: dict | None = None,
+) -> dict:
     """The numbers and verdicts of the tiling conditions (docs/design.md section 4.4, "Realization").
 
     expect_full: parts should fill the shape (no clearance); with a clearance only "not more" holds.
@@ -293,9 +304,16 @@ def tiling_check(parts: list[bd.Shape], shape_volume: float, *, expect_full: boo
     ok_solids = all(r["solids"] == 1 and r["valid"] and r["closed"] for r in reports)
     ok_volume = abs(rel) <= rel_tol if expect_full else rel <= rel_tol
     ok_overlap = worst <= limit
-    return {"ok": bool(ok_solids and ok_volume and ok_overlap), "volume_rel_error": float(rel),
-            "volume_sum": float(total), "shape_volume": float(shape_volume), **method,
-            "max_pair_overlap": float(worst),
-            "overlapping_pairs": {f"{a + 1}-{b + 1}": v for (a, b), v in pair.items() if v > limit},
-            "parts": reports, "one_valid_solid_each": bool(ok_solids), "volume_ok": bool(ok_volume),
-            "overlap_ok": bool(ok_overlap)}
+    return {
+        "ok": bool(ok_solids and ok_volume and ok_overlap),
+        "volume_rel_error": float(rel),
+        "volume_sum": float(total),
+        "shape_volume": float(shape_volume),
+        **method,
+        "max_pair_overlap": float(worst),
+        "overlapping_pairs": {f"{a + 1}-{b + 1}": v for (a, b), v in pair.items() if v > limit},
+        "parts": reports,
+        "one_valid_solid_each": bool(ok_solids),
+        "volume_ok": bool(ok_volume),
+        "overlap_ok": bool(ok_overlap),
+    }

@@ -1,4 +1,5 @@
 """Plain-data preparation for rendering: tessellated parts, colours, bounds, motion scale (mm)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -98,7 +99,7 @@ def choose_view(translations, default=(0.9, -1.25, 0.75)) -> np.ndarray:
             candidates.append(np.array([np.cos(elev) * np.cos(az), np.cos(elev) * np.sin(az), np.sin(elev)]))
     for d in candidates:
         along = u @ d
-        seen = np.sqrt(np.clip(1.0 - along ** 2, 0.0, 1.0))
+        seen = np.sqrt(np.clip(1.0 - along**2, 0.0, 1.0))
         worst = float(np.min(seen - 0.25 * np.clip(-along, 0.0, None)))
         score = min(worst, 0.5) + 0.1 * float(d @ d0)
         if score > best_score + 1e-12:

@@ -1,4 +1,5 @@
 """All the pictures of one design in a folder: assembled, exploded, sequence (+ frames), contacts."""
+
 from __future__ import annotations
 
 import os
@@ -78,8 +79,9 @@ def regions_for_render(regions: list[dict[str, Any]], solids=None) -> list[tuple
     return out
 
 
-def render_design(solids, translations, out_dir, *, frames: int = 4, regions=None, title: str | None = None,
-                  prefix: str = "") -> dict[str, Any]:
+def render_design(
+    solids, translations, out_dir, *, frames: int = 4, regions=None, title: str | None = None, prefix: str = ""
+) -> dict[str, Any]:
     """Write `<prefix>assembled.png`, `exploded.png`, `sequence.png` (+ `sequence_NN.png`), `contacts.png`.
 
     translations: (K, 3) mm per unit of motion, or None (then only the assembled view and contacts).
@@ -100,8 +102,15 @@ def render_design(solids, translations, out_dir, *, frames: int = 4, regions=Non
         seq = render_sequence(meshes, translations, name("sequence"), frames=frames, view=view)
         out["sequence"], out["frames"] = seq.strip, seq.frames
     if regions:
-        res = render_contacts(meshes, regions, name("contacts"), translations=translations,
-                              fraction=0.4 if translations is not None else 0.0, title=title, view=view)
+        res = render_contacts(
+            meshes,
+            regions,
+            name("contacts"),
+            translations=translations,
+            fraction=0.4 if translations is not None else 0.0,
+            title=title,
+            view=view,
+        )
         out["contacts"] = res["path"]
         out["contact_counts"], out["contact_areas"] = res["counts"], res["areas"]
     return out

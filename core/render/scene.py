@@ -2,6 +2,7 @@
 
 Uses VTK's EGL render window (no X display needed); falls back to VTK's default off-screen window.
 """
+
 from __future__ import annotations
 
 import os
@@ -17,8 +18,14 @@ from vtkmodules.vtkCommonTransforms import vtkTransform
 from vtkmodules.vtkFiltersCore import vtkCleanPolyData, vtkFeatureEdges, vtkPolyDataNormals, vtkTriangleFilter
 from vtkmodules.vtkFiltersGeneral import vtkTransformPolyDataFilter
 from vtkmodules.vtkFiltersSources import vtkArrowSource
-from vtkmodules.vtkRenderingCore import (vtkActor, vtkLight, vtkPolyDataMapper, vtkRenderer, vtkTextActor,
-                                         vtkWindowToImageFilter)
+from vtkmodules.vtkRenderingCore import (
+    vtkActor,
+    vtkLight,
+    vtkPolyDataMapper,
+    vtkRenderer,
+    vtkTextActor,
+    vtkWindowToImageFilter,
+)
 
 from core.geometry.tessellation import PartMesh
 
@@ -69,8 +76,9 @@ class Scene:
         self._framed = False
 
     # --- content -------------------------------------------------------------------------------
-    def add_mesh(self, mesh: PartMesh, opacity: float = 1.0, outline: bool = True, color=None,
-                 on_top: bool = False) -> None:
+    def add_mesh(
+        self, mesh: PartMesh, opacity: float = 1.0, outline: bool = True, color=None, on_top: bool = False
+    ) -> None:
         """A shaded triangle mesh with its sharp and boundary edges; `on_top` wins over coplanar faces."""
         poly = _polydata(mesh.vertices, mesh.triangles)
         clean = vtkCleanPolyData()  # weld the per-face vertices so normals and outlines see one surface
@@ -119,8 +127,9 @@ class Scene:
         step = max(1, len(mesh.vertices) // 4000)  # enough points to frame the silhouette tightly
         self._bounds_pts.append(mesh.vertices[::step])
 
-    def add_arrow(self, start, vector, color, shaft_radius: float = 0.035, tip_radius: float = 0.09,
-                  tip_length: float = 0.28) -> None:
+    def add_arrow(
+        self, start, vector, color, shaft_radius: float = 0.035, tip_radius: float = 0.09, tip_length: float = 0.28
+    ) -> None:
         """Arrow from `start` along `vector` (mm); radii relative to its length."""
         start = np.asarray(start, float)
         vec = np.asarray(vector, float)
@@ -229,7 +238,9 @@ class Scene:
         right = np.cross(-d, upv)  # the camera looks along -d: this is screen right
         sx, sy, sz = pts @ right, pts @ upv, pts @ d
         # centre of the projected extents, placed at the middle depth
-        centre = right * 0.5 * (sx.min() + sx.max()) + upv * 0.5 * (sy.min() + sy.max()) + d * 0.5 * (sz.min() + sz.max())
+        centre = (
+            right * 0.5 * (sx.min() + sx.max()) + upv * 0.5 * (sy.min() + sy.max()) + d * 0.5 * (sz.min() + sz.max())
+        )
         half_w = 0.5 * (sx.max() - sx.min()) + 1e-9
         half_h = 0.5 * (sy.max() - sy.min()) + 1e-9
         aspect = self.width / self.height
@@ -248,8 +259,11 @@ class Scene:
         self._framed = True
         self.renderer.RemoveAllLights()
         # key light above-left of the camera, fill from the right, a weak rim light from behind
-        for direction, intensity in ((d + 0.3 * upv - 0.45 * right, 0.75), (d + 0.1 * upv + 1.0 * right, 0.5),
-                                     (-d + upv, 0.15)):
+        for direction, intensity in (
+            (d + 0.3 * upv - 0.45 * right, 0.75),
+            (d + 0.1 * upv + 1.0 * right, 0.5),
+            (-d + upv, 0.15),
+        ):
             light = vtkLight()
             light.SetLightTypeToSceneLight()
             light.SetPositional(False)
@@ -301,5 +315,5 @@ def montage(images: list[np.ndarray], columns: int, pad: int = 8, background=255
     for k, im in enumerate(images):
         r, q = divmod(k, columns)
         y, x = pad + r * (h + pad), pad + q * (w + pad)
-        out[y:y + h, x:x + w] = im
+        out[y : y + h, x : x + w] = im
     return out

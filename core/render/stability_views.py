@@ -7,6 +7,7 @@
   assembly holds without friction, red where it does not; the design's up is a black star.  With a unique
   motion the closed form decides each cell (u . T >= 0) and the boundary great circle is drawn.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -43,8 +44,12 @@ def render_contact_forces(parts, report: StabilityReport, path, *, title: str | 
             n_arrows += 1
     d = report.to_dict()
     scene.add_text(verdict_line(d), 14, 40, size=20, bold=True)
-    scene.add_text(f"{n_arrows} contact points carry force (arrow: force on the part it points into, "
-                   "blue low, red high)", 14, 14, size=16)
+    scene.add_text(
+        f"{n_arrows} contact points carry force (arrow: force on the part it points into, blue low, red high)",
+        14,
+        14,
+        size=16,
+    )
     if title:
         scene.add_text(title, 14, HEIGHT - 34, size=22, bold=True)
     if view is not None:
@@ -67,20 +72,36 @@ def render_tilt_range(report: StabilityReport, path, *, title: str | None = None
         total = (setting.mass[:, None] * v)[setting.free].sum(axis=0)
     lat, lon, holds = sphere_map(setting, total)
     fig, ax = plt.subplots(figsize=(9, 5), dpi=100)
-    ax.pcolormesh(lon, lat, holds.astype(float), cmap=ListedColormap([(0.85, 0.3, 0.3), (0.35, 0.75, 0.4)]),
-                  vmin=0, vmax=1, shading="nearest")
+    ax.pcolormesh(
+        lon,
+        lat,
+        holds.astype(float),
+        cmap=ListedColormap([(0.85, 0.3, 0.3), (0.35, 0.75, 0.4)]),
+        vmin=0,
+        vmax=1,
+        shading="nearest",
+    )
     if total is not None and np.linalg.norm(total) > 0:
         # the boundary u . T = 0, as the zero contour of u . T on a fine grid
-        la, lo = np.meshgrid(np.radians(np.linspace(-90, 90, 181)), np.radians(np.linspace(-180, 180, 361)),
-                             indexing="ij")
-        dot = (np.cos(la) * np.cos(lo) * total[0] + np.cos(la) * np.sin(lo) * total[1] + np.sin(la) * total[2])
+        la, lo = np.meshgrid(
+            np.radians(np.linspace(-90, 90, 181)), np.radians(np.linspace(-180, 180, 361)), indexing="ij"
+        )
+        dot = np.cos(la) * np.cos(lo) * total[0] + np.cos(la) * np.sin(lo) * total[1] + np.sin(la) * total[2]
         ax.contour(np.degrees(lo), np.degrees(la), dot, levels=[0.0], colors="k", linewidths=1.2)
     up = report.up
-    ax.plot(np.degrees(np.arctan2(up[1], up[0])), np.degrees(np.arcsin(np.clip(up[2], -1, 1))), "k*", ms=16,
-            label="the design's up")
+    ax.plot(
+        np.degrees(np.arctan2(up[1], up[0])),
+        np.degrees(np.arcsin(np.clip(up[2], -1, 1))),
+        "k*",
+        ms=16,
+        label="the design's up",
+    )
     margin = report.tilt_margin_deg
-    ax.set_title((title + ": " if title else "") + "up directions that hold without friction (green)"
-                 + ("" if margin is None else f"; margin {margin:.1f} deg"))
+    ax.set_title(
+        (title + ": " if title else "")
+        + "up directions that hold without friction (green)"
+        + ("" if margin is None else f"; margin {margin:.1f} deg")
+    )
     ax.set_xlabel("longitude of up (deg, from +x towards +y)")
     ax.set_ylabel("latitude of up (deg, +z = 90)")
     ax.set_xlim(-180, 180)

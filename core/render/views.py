@@ -5,6 +5,7 @@ Inputs are plain: build123d solids (their `.color` and `.label` are used when se
 vector per part in mm per unit of motion (the part's disassembly direction, magnitude included), and
 output PNG paths.  Everything renders off screen (VTK with EGL), no display needed.
 """
+
 from __future__ import annotations
 
 import os
@@ -15,8 +16,14 @@ import numpy as np
 from core.colours import CONTACT_COLOURS
 from core.errors import InputError
 from core.geometry.tessellation import PartMesh
-from core.render.geometry import (assembly_diagonal, check_translations,
-                                  choose_view, explode_scale, extent_along, tessellate_parts)
+from core.render.geometry import (
+    assembly_diagonal,
+    check_translations,
+    choose_view,
+    explode_scale,
+    extent_along,
+    tessellate_parts,
+)
 from core.render.scene import Scene, montage, write_png
 
 WIDTH, HEIGHT = 900, 700
@@ -40,8 +47,9 @@ def _title(scene: Scene, title: str | None, height: int) -> None:
         scene.add_text(title, 14, height - 34, size=22, bold=True)
 
 
-def render_assembled(parts, path, *, title: str | None = None, width: int = WIDTH, height: int = HEIGHT,
-                     view=None) -> str:
+def render_assembled(
+    parts, path, *, title: str | None = None, width: int = WIDTH, height: int = HEIGHT, view=None
+) -> str:
     """The assembled design, each part in its colour with its outline. Returns the PNG path."""
     meshes = tessellate_parts(parts)
     scene = Scene(width, height)
@@ -53,8 +61,18 @@ def render_assembled(parts, path, *, title: str | None = None, width: int = WIDT
     return write_png(scene.render_array(), path)
 
 
-def render_exploded(parts, translations, path, *, fraction: float = 0.45, arrows: bool = True,
-                    title: str | None = None, width: int = WIDTH, height: int = HEIGHT, view=None) -> str:
+def render_exploded(
+    parts,
+    translations,
+    path,
+    *,
+    fraction: float = 0.45,
+    arrows: bool = True,
+    title: str | None = None,
+    width: int = WIDTH,
+    height: int = HEIGHT,
+    view=None,
+) -> str:
     """Parts moved along their translations so the fastest moves `fraction` of the assembly diagonal."""
     meshes = tessellate_parts(parts)
     t = check_translations(translations, len(meshes))
@@ -81,8 +99,19 @@ class SequenceImages:
     motion: list[float] = field(default_factory=list)  # motion parameter s of each frame
 
 
-def render_sequence(parts, translations, path, *, frames: int = 4, fraction: float = 0.6, columns: int | None = None,
-                    title: str | None = None, width: int = 640, height: int = 520, view=None) -> SequenceImages:
+def render_sequence(
+    parts,
+    translations,
+    path,
+    *,
+    frames: int = 4,
+    fraction: float = 0.6,
+    columns: int | None = None,
+    title: str | None = None,
+    width: int = 640,
+    height: int = 520,
+    view=None,
+) -> SequenceImages:
     """Disassembly sequence: `frames` states from assembled to apart, with arrows for the motion.
 
     Writes `path` (all frames side by side) and `<stem>_NN.png` per frame, all framed by one camera so
@@ -143,7 +172,9 @@ def _parse_contacts(contacts):
     out = []
     for k, entry in enumerate(contacts):
         if len(entry) not in (2, 3):
-            raise InputError(f"contact {k}: expected (points, class) or (points, class, (i, j)), got {len(entry)} items")
+            raise InputError(
+                f"contact {k}: expected (points, class) or (points, class, (i, j)), got {len(entry)} items"
+            )
         cls = str(entry[1])
         if cls not in CONTACT_COLOURS:
             raise InputError(f"contact {k}: unknown class {cls!r}; use one of {', '.join(CONTACT_COLOURS)}")
@@ -161,8 +192,19 @@ def _parse_contacts(contacts):
     return out
 
 
-def render_contacts(parts, contacts, path, *, translations=None, fraction: float = 0.0, opacity: float = 0.2,
-                    title: str | None = None, width: int = WIDTH, height: int = HEIGHT, view=None) -> dict:
+def render_contacts(
+    parts,
+    contacts,
+    path,
+    *,
+    translations=None,
+    fraction: float = 0.0,
+    opacity: float = 0.2,
+    title: str | None = None,
+    width: int = WIDTH,
+    height: int = HEIGHT,
+    view=None,
+) -> dict:
     """Contact regions coloured by class (sliding green, separating blue, blocking red), parts see-through.
 
     contacts: list of (polygon points (n, 3) mm, class) or (points, class, (part_i, part_j)) with
@@ -199,8 +241,14 @@ def render_contacts(parts, contacts, path, *, translations=None, fraction: float
                 scene.add_polygon(geom + off, CONTACT_COLOURS[cls])
     y = 14
     for cls in reversed(list(CONTACT_COLOURS)):
-        scene.add_text(f"{cls}: {counts[cls]} regions, {areas[cls]:.0f} mm\u00b2", 14, y, size=18,
-                       color=CONTACT_COLOURS[cls], bold=True)
+        scene.add_text(
+            f"{cls}: {counts[cls]} regions, {areas[cls]:.0f} mm\u00b2",
+            14,
+            y,
+            size=18,
+            color=CONTACT_COLOURS[cls],
+            bold=True,
+        )
         y += 26
     _title(scene, title, height)
     if view is None and translations is not None:

@@ -7,6 +7,7 @@ waits for the recompute, runs Verify (contact colours) and saves screenshots.  R
 COORDASM_GUI_OUT (default: a temp folder): gui_result.json and *.png.  Exit status 0 only if every step
 passed; FreeCAD is left with os._exit so no dialog can hang the run.
 """
+
 import json
 import os
 import sys
@@ -106,8 +107,18 @@ def run():
     wb = FreeCADGui.activeWorkbench()
     log(f"workbench {wb.name() if hasattr(wb, 'name') else type(wb).__name__} active")
     cmds = FreeCADGui.listCommands()
-    missing = [c for c in ("CoordAsm_Create", "CoordAsm_Verify", "CoordAsm_Animate", "CoordAsm_ExportSTEP",
-                           "CoordAsm_ExportIGES", "CoordAsm_ExportSTL") if c not in cmds]
+    missing = [
+        c
+        for c in (
+            "CoordAsm_Create",
+            "CoordAsm_Verify",
+            "CoordAsm_Animate",
+            "CoordAsm_ExportSTEP",
+            "CoordAsm_ExportIGES",
+            "CoordAsm_ExportSTL",
+        )
+        if c not in cmds
+    ]
     if missing:
         raise AssertionError(f"commands not registered: {missing}")
     doc = FreeCAD.newDocument("GuiTest")
@@ -126,12 +137,16 @@ def run():
     combos[0].setCurrentText("Planar 3")  # K = 3: a 2 s design keeps the test short
     tables = task_widgets(QtWidgets.QTableWidget)
     if not tables or tables[0].rowCount() != 3:
-        raise AssertionError(f"the direction table should show 3 rows for Planar 3, has "
-                             f"{tables[0].rowCount() if tables else 'no table'}")
+        raise AssertionError(
+            f"the direction table should show 3 rows for Planar 3, has {tables[0].rowCount() if tables else 'no table'}"
+        )
     check_stays_put_box(tables[0], combos[0])
     press_ok_in_task_panel()
-    wait_until(lambda: [o for o in doc.Objects if o.TypeId == "Part::FeaturePython"] and
-               not FreeCADGui.Control.activeDialog(), "the assembly to be created", TIMEOUT_S)
+    wait_until(
+        lambda: [o for o in doc.Objects if o.TypeId == "Part::FeaturePython"] and not FreeCADGui.Control.activeDialog(),
+        "the assembly to be created",
+        TIMEOUT_S,
+    )
     asm = [o for o in doc.Objects if o.TypeId == "Part::FeaturePython"][0]
     log(f"assembly {asm.Label}: {asm.Status}; {len(asm.Group)} parts")
     RESULT["status"] = asm.Status
@@ -184,8 +199,12 @@ def run():
     FreeCADGui.SendMsgToActiveView("ViewFit")
     screenshot("verify.png")
     coordasm_wb.explode(asm, 0.0)
-    close = [b for box in task_widgets(QtWidgets.QDialogButtonBox)
-             for b in [box.button(QtWidgets.QDialogButtonBox.Close)] if b is not None]
+    close = [
+        b
+        for box in task_widgets(QtWidgets.QDialogButtonBox)
+        for b in [box.button(QtWidgets.QDialogButtonBox.Close)]
+        if b is not None
+    ]
     if not close:
         raise AssertionError("no Close button in the verify panel")
     close[0].click()  # restores the part colours
@@ -336,8 +355,10 @@ def check_headless_file():
         got = tuple(round(c, 2) for c in k.ViewObject.ShapeColor[:3])
         if want != got:
             raise AssertionError(f"{k.Label}: colour {got} instead of {want}")
-    log(f"headless file: active {FreeCADGui.ActiveDocument.Document.Name}, visibility "
-        f"{[(o.Name, o.ViewObject.Visibility) for o in doc.Objects]}")
+    log(
+        f"headless file: active {FreeCADGui.ActiveDocument.Document.Name}, visibility "
+        f"{[(o.Name, o.ViewObject.Visibility) for o in doc.Objects]}"
+    )
     FreeCADGui.updateGui()
     FreeCADGui.SendMsgToActiveView("ViewFit")
     screenshot("headless_file.png")

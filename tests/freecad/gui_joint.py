@@ -6,6 +6,7 @@ Two coloured beams that meet in an L are selected, Create opens the panel with o
 it: each part keeps its member's colour (ShapeColor) and label, the members are hidden, not deleted.  The
 result goes to COORDASM_GUI_OUT/gui_joint_result.json; exit 0 only if every check passed.
 """
+
 import json
 import os
 import sys
@@ -67,13 +68,17 @@ def run():
     mw = FreeCADGui.getMainWindow()
     tables = [w for w in mw.findChildren(QtWidgets.QTableWidget) if w.isVisible()]
     if not tables or tables[0].rowCount() != 2:
-        raise AssertionError(f"the panel should show one row per member (2), has "
-                             f"{tables[0].rowCount() if tables else 'no table'}")
+        raise AssertionError(
+            f"the panel should show one row per member (2), has {tables[0].rowCount() if tables else 'no table'}"
+        )
     log("joint panel open with 2 rows")
     ok = [b.button(QtWidgets.QDialogButtonBox.Ok) for b in mw.findChildren(QtWidgets.QDialogButtonBox)]
     next(b for b in ok if b is not None and b.isVisible() and b.isEnabled()).click()
-    wait_until(lambda: [o for o in doc.Objects if o.TypeId == "Part::FeaturePython"] and
-               not FreeCADGui.Control.activeDialog(), "the joint to be created", TIMEOUT_S)
+    wait_until(
+        lambda: [o for o in doc.Objects if o.TypeId == "Part::FeaturePython"] and not FreeCADGui.Control.activeDialog(),
+        "the joint to be created",
+        TIMEOUT_S,
+    )
     asm = [o for o in doc.Objects if o.TypeId == "Part::FeaturePython"][0]
     log(f"{asm.Label}: {asm.Status}")
     if not asm.Valid:
@@ -83,8 +88,9 @@ def run():
     for part, member in zip(parts_of(asm), members):
         got = tuple(round(c, 2) for c in part.ViewObject.ShapeColor[:3])
         if got != COLOURS[member.Label] or not part.Label.endswith(member.Label):
-            raise AssertionError(f"part {part.Label} has colour {got}; member {member.Label} has "
-                                 f"{COLOURS[member.Label]}")
+            raise AssertionError(
+                f"part {part.Label} has colour {got}; member {member.Label} has {COLOURS[member.Label]}"
+            )
         if member.ViewObject.Visibility or doc.getObject(member.Name) is None:
             raise AssertionError(f"member {member.Label} should be hidden and kept")
     log("parts keep the members' labels and colours; members hidden")

@@ -4,6 +4,7 @@
 
 tests/test_freecad_integration.py runs this with a fresh HOME.  rc 1 on any failure.
 """
+
 import json
 import math
 import os
@@ -46,8 +47,11 @@ class TestEnvironment(Timed):
         self.assertTrue(state.ok, state.problems)
         self.assertEqual(os.path.realpath(state.venv), os.path.join(env.checkout_dir(), ".venv"))
         sp = state.site_packages
-        first_system = next(i for i, p in enumerate(sys.path) if os.path.basename(os.path.normpath(p))
-                            in ("dist-packages", "site-packages") and p != sp)
+        first_system = next(
+            i
+            for i, p in enumerate(sys.path)
+            if os.path.basename(os.path.normpath(p)) in ("dist-packages", "site-packages") and p != sp
+        )
         self.assertLess(sys.path.index(sp), first_system, "venv must come before Debian's dist-packages")
         mod = next(i for i, p in enumerate(sys.path) if os.path.realpath(p) == env.checkout_dir())
         self.assertLess(mod, sys.path.index(sp), "our Mod folder must come before the venv")
@@ -304,9 +308,14 @@ class TestAssembly(Timed):
             level = coordasm_wb.stability([a, b], directions=[(0, 0, 0), (0, 0, 1)])
             self.assertTrue(level["holds"])
             self.assertEqual(level["min_friction"], 0.0)
-            tipped = coordasm_wb.stability([a, b], up=(math.sin(math.radians(20)), 0, math.cos(math.radians(20))),
-                                           directions=[(0, 0, 0), (0, 0, 1)])
-            self.assertAlmostEqual(tipped["min_friction"], math.tan(math.radians(20)), delta=0.01 * math.tan(math.radians(20)))
+            tipped = coordasm_wb.stability(
+                [a, b],
+                up=(math.sin(math.radians(20)), 0, math.cos(math.radians(20))),
+                directions=[(0, 0, 0), (0, 0, 1)],
+            )
+            self.assertAlmostEqual(
+                tipped["min_friction"], math.tan(math.radians(20)), delta=0.01 * math.tan(math.radians(20))
+            )
             loaded = [f for row in tipped["face_forces"].values() for f in row if f > 0]
             self.assertEqual(len(loaded), 2)  # the top face of Base and the bottom face of Top
         finally:
@@ -381,15 +390,15 @@ class TestAssembly(Timed):
             report = json.loads(asm.Report)
             self.assertEqual(report["inputs"]["process"]["tool_radius"], 3.0)
             for p in report["parts"]:
-                self.assertEqual(len(p["machining"]["setups"]), 2)   # two interface normals per part
+                self.assertEqual(len(p["machining"]["setups"]), 2)  # two interface normals per part
                 self.assertTrue(p["machining"]["check_ok"])
-            asm.MaxSetups = 1   # a property change recomputes with it
+            asm.MaxSetups = 1  # a property change recomputes with it
             doc.recompute()
             self.assertFalse(asm.Valid)
             self.assertIn("distinct interface normals", asm.Status)
             self.assertIn("--max-setups 1", asm.Status)
             for name in ("Process", "ToolRadius", "MaxSetups"):
-                asm.removeProperty(name)   # as if saved before the fabrication properties existed
+                asm.removeProperty(name)  # as if saved before the fabrication properties existed
             asm.Proxy.onDocumentRestored(asm)
             self.assertEqual((asm.Process, asm.ToolRadius.Value, asm.MaxSetups), ("default", 3.0, 3))
             with self.assertRaises(ValueError):
@@ -417,8 +426,11 @@ class TestAssembly(Timed):
         doc3 = App.newDocument("Reimport")
         try:
             Import.insert(step, doc3.Name, merge=False)
-            solids = [o for o in doc3.Objects if o.isDerivedFrom("Part::Feature") and o.Shape.Solids
-                      and len(o.Shape.Solids) == 1]
+            solids = [
+                o
+                for o in doc3.Objects
+                if o.isDerivedFrom("Part::Feature") and o.Shape.Solids and len(o.Shape.Solids) == 1
+            ]
             self.assertEqual(len(solids), 3)
             self.assertAlmostEqual(sum(o.Shape.Volume for o in solids) / self.ball.Shape.Volume, 1.0, delta=1e-5)
             self.assertTrue({k.Label for k in kids} <= {o.Label for o in doc3.Objects})

@@ -4,6 +4,7 @@
 
 Two beams that meet in an L -> make_joint: one part per member, labels kept, members hidden, not deleted.
 """
+
 import sys
 import time
 import unittest
@@ -40,7 +41,7 @@ class TestJoint(unittest.TestCase):
         self.assertEqual(len(kids), 2)
         self.assertTrue(kids[0].Label.endswith("Rail") and kids[1].Label.endswith("Leg"), [k.Label for k in kids])
         union = self.rail.Shape.fuse(self.leg.Shape).Volume  # 2 * 250*60*60 - 60^3
-        self.assertAlmostEqual(union, 2 * 250 * 60 * 60 - 60 ** 3, delta=1e-3)
+        self.assertAlmostEqual(union, 2 * 250 * 60 * 60 - 60**3, delta=1e-3)
         self.assertAlmostEqual(sum(k.Shape.Volume for k in kids) / union, 1.0, delta=1e-6)
 
     def test_default_directions_are_the_member_axes(self):
