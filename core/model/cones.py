@@ -99,6 +99,11 @@ class ConePartition:
     def neighbours(self, i: int) -> list[int]:
         return [b if a == i else a for a, b in self.pairs if i in (a, b)]
 
+    def cell_of(self, points) -> np.ndarray:
+        """Index of the cone containing each point (ties go to the lower index)."""
+        x = np.asarray(points, dtype=float).reshape(-1, 3) - self.center
+        return np.argmax(x @ self.directions.T, axis=1)
+
     def plane_distances(self, i: int, points) -> dict[int, np.ndarray]:
         """Signed distance of points to Pi_ik for each neighbour k of i (>= 0 inside F_i)."""
         x = np.asarray(points, dtype=float).reshape(-1, 3) - self.center
