@@ -47,7 +47,7 @@ def machine_held(node: HeldNode, nominal_parts, shape, process, shape_volume: fl
     """core.process.cnc3.Machining of the held node's final parts (node.parts): setups by construction, the
     checker's verdict per part, and the volumes (shape, nominal parts, final parts)."""
     from core.fabrication.cnc3 import check_assembly
-    from core.process.cnc3 import Machining
+    from core.process.cnc3 import Machining, checked_machining, machining_volumes
 
     setups = held_setups(node)
     counts = [len(s) for s in setups]
@@ -64,16 +64,7 @@ def machine_held(node: HeldNode, nominal_parts, shape, process, shape_volume: fl
     report = check_assembly(
         list(parts), shape, [[v.tolist() for v in s] for s in setups], process.tool_radius, clearance=process.clearance
     )
-    nominal_vol = float(sum(p.volume for p in nominal_parts))
-    final_vol = float(sum(p.volume for p in parts))
-    volumes = {
-        "shape": shape_volume,
-        "nominal_parts": nominal_vol,
-        "final_parts": final_vol,
-        # the mortises' rounds are shared by H and the tenons: they remove nothing from the tiling
-        "removed_by_rounds_and_dogbones": shape_volume - nominal_vol,
-        "clearance_gaps": nominal_vol - final_vol,
-    }
+    volumes = machining_volumes(shape_volume, nominal_parts, parts)  # the mortises' rounds: H's and the tenons'
     per_part = []
     for i, (s, pc) in enumerate(zip(setups, report.parts)):
         per_part.append(
@@ -91,23 +82,4 @@ def machine_held(node: HeldNode, nominal_parts, shape, process, shape_volume: fl
                 "check": pc.to_dict(),
             }
         )
-    if not report.ok:
-        bad = [m["part"] for m in per_part if not m["check_ok"]]
-        first = next(pc for pc in report.parts if not pc.ok)
-        return Machining(
-            False,
-            f"cnc3 check failed on part(s) {bad}: {'; '.join(first.problems[:2])}",
-            per_part,
-            [],
-            report.to_dict(),
-            volumes,
-        )
-    return Machining(
-        True,
-        f"cnc3: every part cuttable with a {process.tool_radius:g} mm radius flat end mill in "
-        f"at most {max(counts)} setups (checked on the final parts)",
-        per_part,
-        [],
-        report.to_dict(),
-        volumes,
-    )
+    return checked_machining(report, per_part, [], max(counts), process, volumes)

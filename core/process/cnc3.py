@@ -110,18 +110,7 @@ def machine(real, shape: bd.Solid, process: Process, shape_volume: float) -> Mac
         process.tool_radius,
         clearance=process.clearance,
     )
-    check = report.to_dict()
-    nominal_vol = float(sum(p.volume for p in real.nominal_parts))
-    final_vol = float(sum(p.volume for p in real.parts))
-    volumes = {
-        "shape": shape_volume,
-        "nominal_parts": nominal_vol,
-        "final_parts": final_vol,
-        # the rounds are exact mates (tooth r0, pocket r0 at C = 0), so they remove nothing from the
-        # nominal tiling; what the final parts lack is the clearance gaps
-        "removed_by_rounds_and_dogbones": shape_volume - nominal_vol,
-        "clearance_gaps": nominal_vol - final_vol,
-    }
+    volumes = machining_volumes(shape_volume, real.nominal_parts, real.parts)
     per_part = []
     for i, (s, pc) in enumerate(zip(setups, report.parts)):
         per_part.append(
@@ -144,15 +133,38 @@ def machine(real, shape: bd.Solid, process: Process, shape_volume: float) -> Mac
                 "check": pc.to_dict(),
             }
         )
-    bad = [m["part"] for m in per_part if not m["check_ok"]]
+    return checked_machining(report, per_part, setups, max(counts), process, volumes)
+
+
+def machining_volumes(shape_volume: float, nominal_parts, parts) -> dict[str, float]:
+    """The machining record's volumes (mm^3): the shape, the nominal and the final parts.  Rounds are exact
+    mates (a tooth's or tenon's convex round fills its pocket's concave one at C = 0), so they remove
+    nothing from the nominal tiling; what the final parts lack is the clearance gaps."""
+    nominal_vol = float(sum(p.volume for p in nominal_parts))
+    final_vol = float(sum(p.volume for p in parts))
+    return {
+        "shape": shape_volume,
+        "nominal_parts": nominal_vol,
+        "final_parts": final_vol,
+        "removed_by_rounds_and_dogbones": shape_volume - nominal_vol,
+        "clearance_gaps": nominal_vol - final_vol,
+    }
+
+
+def checked_machining(
+    report, per_part: list[dict[str, Any]], setups: list, most_setups: int, process: Process, volumes: dict[str, float]
+) -> Machining:
+    """The Machining of final parts judged by the independent checker's report (one verdict line)."""
+    check = report.to_dict()
     if not report.ok:
+        bad = [m["part"] for m in per_part if not m["check_ok"]]
         first = next((pc for pc in report.parts if not pc.ok), None)
         why = "; ".join(str(x) for x in (first.problems[:2] if first is not None else []))
         return Machining(False, f"cnc3 check failed on part(s) {bad}: {why}", per_part, setups, check, volumes)
     return Machining(
         True,
         f"cnc3: every part cuttable with a {process.tool_radius:g} mm radius flat end mill in "
-        f"at most {max(counts)} setups (checked on the final parts)",
+        f"at most {most_setups} setups (checked on the final parts)",
         per_part,
         setups,
         check,
