@@ -34,9 +34,9 @@ def _distance(a, b) -> float:
 
 
 def _strip_times(x):
-    """The record without what may differ between two identical runs (timings, load times)."""
+    """The record without what may differ between two identical runs (timings, load times, a check's seconds)."""
     if isinstance(x, dict):
-        return {k: _strip_times(v) for k, v in x.items() if k not in ("timings", "load_time")}
+        return {k: _strip_times(v) for k, v in x.items() if k not in ("timings", "load_time", "seconds")}
     if isinstance(x, list):
         return [_strip_times(v) for v in x]
     return x
