@@ -54,7 +54,7 @@ def test_qt_only_through_freecads_pyside_shim():
     direct = [
         f"{p.relative_to(ROOT)}:{n.lineno}"
         for p in SOURCES
-        for n in ast.walk(ast.parse(p.read_text()))
+        for n in ast.walk(ast.parse(p.read_text(encoding="utf-8")))
         if isinstance(n, (ast.Import, ast.ImportFrom))
         and any(
             m.split(".")[0] in ("PySide2", "PySide6", "PyQt5", "PyQt6")
