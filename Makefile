@@ -7,8 +7,10 @@ setup:
 demo: setup
 	.venv/bin/coordasm demo
 
+# Two processes (this machine has 2 cores); --dist loadfile keeps each file's tests, fixtures and FreeCAD
+# sessions in one process.
 test: setup
-	.venv/bin/python -m pytest -q tests
+	.venv/bin/python -m pytest -q -n 2 --dist loadfile tests
 
 # Style, dead code and the public API's types (config in pyproject.toml; tools pinned in requirements-dev.txt).
 lint: setup
