@@ -8,6 +8,12 @@ layer above the bar, so the two never meet.  Graph: 4-cycle + one opposite pair,
 
 Layers along the plane's normal a (share of the rail height H, from the node): bar BAR_LAYER, teeth
 TOOTH_LAYER; each leaves >= H/5 of rail above and below it.
+
+cnc3 (tool radius R > 0; docs/design.md section 11): the cycle teeth's pockets are blind pockets in the setup
+along their cone plane's normal, so their four edges along it are rounds R (the teeth convex R - C); the
+bar's slot is a blind slot in the opposite rail and a through groove across the two other rails' wedges,
+all cut along the bar's line, so its four edges along the bar are rounds R (the bar convex R - C; sharp
+grooves would leave voids beside the bar's rounds, and the nominal parts would not tile).
 """
 
 from __future__ import annotations
@@ -17,7 +23,7 @@ import numpy as np
 from core.joints.held_node import (
     HeldNode,
     HeldNodeError,
-    _oriented_box,
+    _mortise,
     _span,
     beam_part,
     cone_cells,
@@ -50,12 +56,29 @@ def is_flat_cross(directions) -> bool:
     return all(np.min(u @ u[k]) < -1 + 1e-9 for k in range(4))
 
 
-def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0) -> HeldNode:
+def _check_tool(height: float, width: float, min_feature: float, clearance: float, tool_radius: float) -> None:
+    """cnc3: the bar (width x its layer) and the teeth's layer, less the clearance, must keep min_feature
+    (tau and 2R + C, plus the clearance); one-line HeldNodeError naming the rail section needed."""
+    sizes = {"the bar's width": BAR_WIDTH * width, "the bar's height": np.diff(BAR_LAYER)[0] * height}
+    sizes["the teeth's height"] = np.diff(TOOTH_LAYER)[0] * height
+    what, size = min(sizes.items(), key=lambda kv: kv[1])
+    if size - clearance < min_feature:
+        share = size / (width if what == "the bar's width" else height)
+        raise HeldNodeError(
+            f"the rails are too small for a {tool_radius:g} mm tool at the flat cross: {what} would be "
+            f"{size - clearance:.3g} mm, below {min_feature:.3g} mm (2R + C and tau, plus the clearance); use "
+            f"rails at least {(min_feature + clearance) / share:.4g} mm in section, or a smaller --tool-radius"
+        )
+
+
+def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0, tool_radius: float = 0.0) -> HeldNode:
     """Split the four rails' union (module docstring); `held` is -1 (no part stays put).
 
     min_feature: the smallest tooth size (mm; tau plus the clearance; core.joints.held_node.tooth_size).
     clearance: gaps (mm) on every contact, by construction: cells keep clearance/2 off their cone planes,
-    teeth and the bar are clearance/2 smaller on each face than their pockets are larger."""
+    teeth and the bar are clearance/2 smaller on each face than their pockets are larger.
+    tool_radius: > 0 for the cnc3 process (mm): the teeth's pockets and the bar's blind slot get rounds of
+    that radius along their setup axes, the teeth and the bar convex rounds tool_radius - clearance."""
     d = np.asarray(joint.directions, dtype=float)
     if not is_flat_cross(d):
         raise HeldNodeError("the flat-cross partition takes four rails in one plane, in opposite pairs")
@@ -69,6 +92,8 @@ def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0) -
     height = {k: _span(joint.frames[k], axis) for k in beams}
     width = {k: _span(joint.frames[k], np.cross(axis, t[k])) for k in beams}
     g = clearance / 2
+    if tool_radius > 0:
+        _check_tool(min(height.values()), min(width.values()), min_feature, clearance, tool_radius)
     cells = cone_cells(joint.shape, c, t, 4 * joint.shape.bounding_box().diagonal, clearance)
     layer = {k: (TOOTH_LAYER[0] * height[k], TOOTH_LAYER[1] * height[k]) for k in beams}
     received, owned, teeth, cycle = cycle_teeth(
@@ -81,6 +106,7 @@ def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0) -
         min_feature,
         {k: (lo - g, hi + g) for k, (lo, hi) in layer.items()},
         clearance,
+        corner_radius=tool_radius,
     )
     p = 0
     q = next(k for k in beams if t[k] @ t[p] < -1 + 1e-9)
@@ -88,8 +114,9 @@ def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0) -
     bw = BAR_WIDTH * width[p]
     lo, hi = BAR_LAYER[0] * height[p], BAR_LAYER[1] * height[p]
     x0 = -BAR_REACH * width[q] / 2
-    bar = _oriented_box(c, (t[p], ew, axis), (x0 + g, -bw / 2 + g, lo + g), (bw, bw / 2 - g, hi - g))
-    slot = _oriented_box(c, (t[p], ew, axis), (x0 - g, -bw / 2 - g, lo - g), (bw, bw / 2 + g, hi + g))
+    frame = (t[p], ew, axis)
+    bar = _mortise(c, frame, (x0 + g, -bw / 2 + g, lo + g), (bw, bw / 2 - g, hi - g), tool_radius - clearance)
+    slot = _mortise(c, frame, (x0 - g, -bw / 2 - g, lo - g), (bw, bw / 2 + g, hi + g), tool_radius)
     for k in beams:
         if k != p:
             received[k].append(slot)  # it crosses the node: out of every other rail's cell it touches
@@ -106,6 +133,7 @@ def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0) -
         "held": None,
         "teeth": teeth,
         "bar": {"owner": p + 1, "into": q + 1, "width_mm": bw},
+        "tool_round_mm": tool_radius,
         "contact_graph": [[a + 1, b + 1] for a, b in edges],
         "translation_dof": dof,
     }

@@ -58,12 +58,6 @@ def _options(partition: str, options: dict):
     proc = make_process(
         options.get("process") or "default", options.get("tool_radius"), options.get("max_setups"), clearance, 0.0
     )
-    if proc.cnc3 and partition == "flat cross":
-        raise InputError(
-            "the cnc3 process is not available for a flat cross: its teeth and bar end inside the "
-            "rails, leaving inside corners along the tool axis that this construction does not round; "
-            "design it in the default process"
-        )
     up = design_section.check_options(options.get("up"), float(options.get("friction", 0.4)))
     return proc, clearance, up
 
@@ -86,7 +80,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     partition: "held node" (a held member without a cone cell) or "flat cross" (four rails in one plane).
 
     options: core.design's keywords.  Honoured: clearance (gaps of that many mm on every contact:
-    core.joints.held_clearance), process="cnc3" with tool_radius / max_setups (held node at one height:
+    core.joints.held_clearance), process="cnc3" with tool_radius / max_setups (held node, flat cross:
     core.joints.held_cnc3), up / friction (the stability section), min_thickness and allow_thin (the
     thin-material rule).  Refused with one line: fillet, a stage other than "full".  The record's
     "kinematic" entry says which partition was used and why.
@@ -107,7 +101,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     def build(clearance: float):
         if partition == "held node":
             return held_node_parts(joint, min_feature, tool_radius=proc.tool_radius, clearance=clearance)
-        return flat_cross_parts(joint, min_feature, clearance=clearance)
+        return flat_cross_parts(joint, min_feature, clearance=clearance, tool_radius=proc.tool_radius)
 
     problems = []
     try:
