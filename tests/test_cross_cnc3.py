@@ -1,0 +1,99 @@
+"""Issue 15 item 2 for the flat cross: cnc3 cuttability with R = 3 mm and C = 0.2 mm, on four small rails
+(40 mm section, 60 mm from the centre) given as one STEP file per member.  The exported parts are judged
+by the independent checker (core.fabrication.cnc3) in the setups the design wrote, by Algorithm 1 on the
+final B-rep, and the gaps are measured here with BRepExtrema, round against round too (every concave
+round R has its convex mate R - C at exactly C)."""
+
+from __future__ import annotations
+
+import json
+
+import build123d as bd
+import numpy as np
+import pytest
+from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+
+import core
+from core.joints.gallery import _level_beam
+from tests.cli_run import run_cli as _run
+
+R, C = 3.0, 0.2
+SECTION, LENGTH = 40.0, 60.0
+RAIL_DIRS = [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]
+
+
+def _rail_files(tmp_path) -> list[str]:
+    files = []
+    for k, angle in enumerate((0.0, 90.0, 180.0, 270.0)):
+        path = tmp_path / f"rail{k + 1}.step"
+        bd.export_step(_level_beam(angle, LENGTH, 0.0, SECTION), str(path))
+        files.append(str(path))
+    return files
+
+
+def _distance(a, b) -> float:
+    d = BRepExtrema_DistShapeShape(a.wrapped, b.wrapped)
+    assert d.IsDone()
+    return d.Value()
+
+
+def _design(tmp, capsys):
+    out = tmp / "out"
+    args = ["design", *_rail_files(tmp), "--out", str(out), "--process", "cnc3", "--tool-radius", str(R)]
+    rc, _, err = _run(capsys, *args, "--clearance", str(C), "--json")
+    assert rc == 0, err
+    record = json.loads((out / "design.json").read_text())
+    solids = bd.import_step(str(out / "assembly.step")).solids()
+    # each rail is the part reaching furthest along its direction
+    parts = [max(solids, key=lambda s: float(np.dot(tuple(s.center()), t))) for t in RAIL_DIRS]
+    assert len({id(p) for p in parts}) == 4
+    return out, record, parts
+
+
+def test_flat_cross_in_cnc3_is_cuttable_verified_and_gapped(tmp_path, capsys):
+    from core.fabrication.cnc3 import check_assembly
+
+    out, record, parts = _design(tmp_path, capsys)
+    assert record["valid"] and record["kinematic"]["partition"] == "flat cross"
+    assert record["machining"]["ok"] and all(p["machining"]["check_ok"] for p in record["parts"])
+    setups = [p["machining"]["setups"] for p in record["parts"]]
+    assert all(len(s) == 3 for s in setups)
+    assert len(list((out / "cnc").glob("*.step"))) == 4
+    # the rounds are exact mates at C = 0: the nominal parts tile, and no volume goes to rounds or dogbones
+    assert record["tiling_nominal"]["ok"]
+    assert abs(record["machining"]["volumes"]["removed_by_rounds_and_dogbones"]) < 1e-3
+    rails = [_level_beam(a, LENGTH, 0.0, SECTION) for a in (0.0, 90.0, 180.0, 270.0)]
+    shape = rails[0].fuse(*rails[1:]).clean()
+    # the independent checker on the parts read back from the STEP, in the setups the design wrote
+    rep = check_assembly(parts, shape, setups, R, clearance=C)
+    assert rep.ok, [p.problems[:2] for p in rep.parts]
+    # Algorithm 1 on the final B-rep (contacts within the gap C)
+    ver = core.verify(parts, directions=RAIL_DIRS, gap=C, curved=False)
+    assert ver.unique_coordinate_motion and ver.to_dict()["matches_directions"] is True
+    # the gaps, measured: C to both neighbours, C between the bar's owner (+x) and the rail it enters (-x)
+    for k in range(4):
+        assert _distance(parts[k], parts[(k + 1) % 4]) == pytest.approx(C, abs=1e-5)
+    assert _distance(parts[0], parts[2]) == pytest.approx(C, abs=1e-5)
+    assert _distance(parts[1], parts[3]) >= C - 1e-5
+    # every concave round R faces a convex round R - C of another part exactly C away
+    rounds = []
+    for k, p in enumerate(parts):
+        for f in p.faces():
+            if f.geom_type == bd.GeomType.CYLINDER:
+                rounds.append((k, BRepAdaptor_Surface(f.wrapped).Cylinder().Radius(), f))
+    concave = [(k, f) for k, r, f in rounds if abs(r - R) < 1e-6]
+    convex = [(k, f) for k, r, f in rounds if abs(r - (R - C)) < 1e-6]
+    assert len(concave) >= 16 and convex
+    for k, f in concave:
+        assert min(_distance(f, g) for m, g in convex if m != k) == pytest.approx(C, abs=1e-5)
+
+
+def test_tool_too_large_for_the_rails_exits_2_with_one_line(tmp_path, capsys):
+    out = tmp_path / "x"
+    rc, _, err = _run(
+        capsys, "design", *_rail_files(tmp_path), "--out", str(out), "--process", "cnc3", "--tool-radius", "5"
+    )
+    assert rc == 2 and len(err.strip().splitlines()) == 1, err
+    assert "flat cross" in err and "--tool-radius" in err and "Traceback" not in err
+    assert not out.exists()
