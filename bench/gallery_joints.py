@@ -3,8 +3,8 @@
     .venv/bin/python bench/gallery_joints.py [--only joint_l,joint_t] [--tool-radius 3] [--clearance 0.2]
 
 --only reruns those joints and keeps the other rows of docs/joints.json (rerun all after changing R or C).
-A joint whose partition refuses cnc3 (beams at two heights, the flat cross) is designed in the default
-process with the same clearance, and its row says so and why.
+A joint whose partition refuses cnc3 is designed in the default process with the same clearance, and its
+row says so and why.
 
 Each joint is built from its members (core/joints/gallery.py), designed with
 `core.design(members, process="cnc3", tool_radius=R, clearance=C)`, and every valid design is pictured

@@ -38,6 +38,19 @@ def _distance(a, b) -> float:
     return d.Value()
 
 
+def _boxes_within(a, b, margin: float) -> bool:
+    """The two shapes' bounding boxes come within margin mm (a cheap screen before BRepExtrema)."""
+    ba, bb = a.bounding_box(), b.bounding_box()
+    return all(
+        lo_a - margin <= hi_b and lo_b - margin <= hi_a
+        for lo_a, hi_a, lo_b, hi_b in (
+            (ba.min.X, ba.max.X, bb.min.X, bb.max.X),
+            (ba.min.Y, ba.max.Y, bb.min.Y, bb.max.Y),
+            (ba.min.Z, ba.max.Z, bb.min.Z, bb.max.Z),
+        )
+    )
+
+
 def _design(tmp, capsys):
     out = tmp / "out"
     args = ["design", *_rail_files(tmp), "--out", str(out), "--process", "cnc3", "--tool-radius", str(R)]
@@ -72,10 +85,10 @@ def test_flat_cross_in_cnc3_is_cuttable_verified_and_gapped(tmp_path, capsys):
     ver = core.verify(parts, directions=RAIL_DIRS, gap=C, curved=False)
     assert ver.unique_coordinate_motion and ver.to_dict()["matches_directions"] is True
     # the gaps, measured: C to both neighbours, C between the bar's owner (+x) and the rail it enters (-x)
+    # (the design measured every pair: record["clearance"])
     for k in range(4):
         assert _distance(parts[k], parts[(k + 1) % 4]) == pytest.approx(C, abs=1e-5)
     assert _distance(parts[0], parts[2]) == pytest.approx(C, abs=1e-5)
-    assert _distance(parts[1], parts[3]) >= C - 1e-5
     # every concave round R faces a convex round R - C of another part exactly C away
     rounds = []
     for k, p in enumerate(parts):
@@ -86,7 +99,8 @@ def test_flat_cross_in_cnc3_is_cuttable_verified_and_gapped(tmp_path, capsys):
     convex = [(k, f) for k, r, f in rounds if abs(r - (R - C)) < 1e-6]
     assert len(concave) >= 16 and convex
     for k, f in concave:
-        assert min(_distance(f, g) for m, g in convex if m != k) == pytest.approx(C, abs=1e-5)
+        near = [g for m, g in convex if m != k and _boxes_within(f, g, 1.0)]
+        assert near and min(_distance(f, g) for g in near) == pytest.approx(C, abs=1e-5)
 
 
 def test_tool_too_large_for_the_rails_exits_2_with_one_line(tmp_path, capsys):

@@ -139,11 +139,3 @@ def test_post4_with_clearance_in_cnc3(tmp_path, capsys):
     assert rep.ok, [p.problems[:2] for p in rep.parts]
     rep = core.verify(order, directions=[[0, 0, 0]] + BEAM_DIRS, gap=0.2, curved=False)
     assert rep.unique_coordinate_motion and rep.to_dict()["matches_directions"] is True
-
-
-def test_cnc3_for_the_flat_cross_is_refused_with_one_line(tmp_path, capsys):
-    rc, _, err = _run(
-        capsys, "design", "joint_cross4_flat", "--out", str(tmp_path / "x"), "--process", "cnc3", "--tool-radius", "3"
-    )
-    assert rc == 2 and len(err.strip().splitlines()) == 1 and "flat cross" in err and "Traceback" not in err
-    assert not (tmp_path / "x").exists()
