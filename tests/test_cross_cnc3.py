@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+from OCP.Extrema import Extrema_ExtFlag_MIN
 
 import core
 from core.joints.gallery import _level_beam
@@ -33,7 +34,12 @@ def _rail_files(tmp_path) -> list[str]:
 
 
 def _distance(a, b) -> float:
-    d = BRepExtrema_DistShapeShape(a.wrapped, b.wrapped)
+    """The smallest distance (mm) between two shapes, by BRepExtrema (minima only: faster, the same value)."""
+    d = BRepExtrema_DistShapeShape()
+    d.LoadS1(a.wrapped)
+    d.LoadS2(b.wrapped)
+    d.SetFlag(Extrema_ExtFlag_MIN)
+    d.Perform()
     assert d.IsDone()
     return d.Value()
 
