@@ -77,8 +77,9 @@ def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0, t
     min_feature: the smallest tooth size (mm; tau plus the clearance; core.joints.held_node.tooth_size).
     clearance: gaps (mm) on every contact, by construction: cells keep clearance/2 off their cone planes,
     teeth and the bar are clearance/2 smaller on each face than their pockets are larger.
-    tool_radius: > 0 for the cnc3 process (mm): the teeth's pockets and the bar's blind slot get rounds of
-    that radius along their setup axes, the teeth and the bar convex rounds tool_radius - clearance."""
+    tool_radius: > 0 for the cnc3 process (mm): the teeth's pockets and the bar's slot (blind in the opposite
+    rail, a groove across the two others) get rounds of that radius along their setup axes, the teeth and
+    the bar convex rounds tool_radius - clearance."""
     d = np.asarray(joint.directions, dtype=float)
     if not is_flat_cross(d):
         raise HeldNodeError("the flat-cross partition takes four rails in one plane, in opposite pairs")
