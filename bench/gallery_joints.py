@@ -54,19 +54,20 @@ def run_joint(name: str, tool_radius: float, clearance: float, pictures: Path) -
     """Design one joint in cnc3 mode and render it; a JSON-able row."""
     import core
     from core.errors import InputError
-    from core.joints.gallery import GALLERY
+    from core.joints.gallery import GALLERY, OPTIONS
     from core.pipeline import DesignFailed
     from core.render.pictures import regions_for_render, render_design
 
-    row: dict = {"joint": name, "title": TITLES[name], "process": "cnc3"}
+    opts = OPTIONS.get(name, {})  # the joint's own options (the cabinet's boards: its tau)
+    row: dict = {"joint": name, "title": TITLES[name], "process": "cnc3", "options": opts}
     t0 = time.perf_counter()
     try:
         try:
-            result = core.design(GALLERY[name](), process="cnc3", tool_radius=tool_radius, clearance=clearance)
+            result = core.design(GALLERY[name](), process="cnc3", tool_radius=tool_radius, clearance=clearance, **opts)
         except InputError as exc:  # cnc3 refused for this joint's partition: the row shows the default process
             row.update(process="default", cnc3_refused=str(exc))
             t0 = time.perf_counter()
-            result = core.design(GALLERY[name](), clearance=clearance)
+            result = core.design(GALLERY[name](), clearance=clearance, **opts)
     except DesignFailed as exc:
         row.update(
             valid=False, reason=exc.result.reason if exc.result is not None else str(exc), wall=time.perf_counter() - t0
@@ -87,6 +88,8 @@ def run_joint(name: str, tool_radius: float, clearance: float, pictures: Path) -
             else len(rec["kinematic"]["teeth"])
         ),  # a partition beyond cones lists its teeth there
         thin=(rec.get("thin_material") or {}).get("ok"),
+        tau=(rec.get("thin_material") or {}).get("tau"),
+        smallest_section=(rec.get("holding") or {}).get("min_section_width"),  # narrowest contact region (mm)
     )
     regions = result.report.extra.get("regions", [])
     pics = render_design(
@@ -109,6 +112,11 @@ def _setups(m: dict) -> str:
     return "; ".join(
         f"({', '.join(f'{x:.2f}' for x in s)}) {a:.0f} mm²" for s, a in zip(m["setups"], m["cut_area_per_setup"])
     )
+
+
+def _flags(opts: dict) -> str:
+    """core.design options as CLI flags: {"min_thickness": 6} -> `--min-thickness 6`."""
+    return " ".join(f"`--{k.replace('_', '-')} {v:g}`" for k, v in opts.items())
 
 
 def write_doc(rows: list[dict], tool_radius: float, clearance: float, path: Path) -> None:
@@ -143,6 +151,8 @@ def write_doc(rows: list[dict], tool_radius: float, clearance: float, path: Path
                 f"Designed in the default process with the same clearance; cnc3 is refused: {r['cnc3_refused']}",
                 "",
             ]
+        if r.get("options"):
+            lines += [f"Designed with {_flags(r['options'])} (core/joints/gallery.py OPTIONS says why).", ""]
         lines += [f"{r['reason']}. Directions: {r['directions']}.", ""]
         lines += ["| part | held | setups (tool axis) and cut area |", "|---|---|---|"]
         for k, (label, m) in enumerate(zip(r["labels"], r["machining"])):
@@ -166,7 +176,12 @@ def main(argv: list[str] | None = None) -> int:
     kept = {r["joint"]: r for r in json.loads(table.read_text())} if table.exists() else {}
     for name in args.only.split(","):
         row = run_joint(name, args.tool_radius, args.clearance, pictures)
-        print(f"{name:24s} valid={row['valid']!s:5s} {row['wall']:6.1f} s  {row['reason'][:110]}", flush=True)
+        setups = [len(m["setups"]) for m in row.get("machining") or [] if m]
+        print(
+            f"{name:24s} valid={row['valid']!s:5s} {row['wall']:6.1f} s  setups={setups} "
+            f"smallest section={row.get('smallest_section')} tau={row.get('tau')}  {row['reason'][:90]}",
+            flush=True,
+        )
         kept[name] = row
     rows = [kept[n] for n in JOINTS if n in kept]
     table.write_text(json.dumps(rows, indent=1))

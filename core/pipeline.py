@@ -415,6 +415,7 @@ def design(
         protect=protect,
         mode=mode,
         min_feature=proc.min_feature,
+        tau=min_thickness,
         sphere=sphere,
     )
     t_kin = time.perf_counter()
@@ -550,6 +551,7 @@ def design(
             protect=protect,
             mode=mode,
             min_feature=proc.min_feature,
+            tau=min_thickness,
             sphere=sphere,
         )
         timings["kinematic"] += time.perf_counter() - tk

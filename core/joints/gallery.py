@@ -142,6 +142,13 @@ def joint_cabinet() -> list[Member]:
     return [Member(side, "side"), Member(top, "top"), Member(back, "back")]
 
 
+BOARD_TAU = BOARD / 3  # tau for boards (mm): a 6 mm tenon in an 18 mm board keeps 6 mm walls beside it
+
+OPTIONS: dict[str, dict] = {"joint_cabinet": {"min_thickness": BOARD_TAU}}
+"""core.design options a gallery joint is designed with (bench/gallery_joints.py).  The cabinet's boards
+take tau = a third of their thickness: the default, 2 % of its 660 mm diagonal = 13.2 mm, cannot hold in an
+18 mm board (a 6.2 mm tooth with 13.2 mm walls beside it needs 32.6 mm; docs/design.md section 6.1)."""
+
 GALLERY: dict[str, Callable[[], list[Member]]] = {
     "joint_l": joint_l,
     "joint_t": joint_t,

@@ -241,6 +241,13 @@ class _BareContext:
             self.frames.append(type("F", (), {"i": i, "j": j, "u": u, "v": v, "normal": partition.pair_normal(i, j)}))
 
 
+def _user_tau(tau) -> float:
+    """The user's tau (mm), refused unless finite and > 0."""
+    if not np.isfinite(tau) or tau <= 0:
+        raise InputError(f"tau must be a finite length > 0 mm, got {tau!r}")
+    return float(tau)
+
+
 # --------------------------------------------------------------------------- main entry
 def design_kinematic(
     shape,
@@ -255,6 +262,7 @@ def design_kinematic(
     time_limit: float | None = None,
     grow: bool = True,
     min_feature: float = 0.0,
+    tau: float | None = None,
 ) -> KinematicResult:
     """Design the interface teeth of a coordinate-motion assembly (see module docstring).
 
@@ -272,6 +280,8 @@ def design_kinematic(
     min_feature: mm; the fabrication thickness tau becomes max(2 % of the diagonal, min_feature), so tooth
                 widths, depths, the spacing between teeth of a pair and the junction margins all keep it
                 (a fabrication process's bound, e.g. cnc3: 2 R + C for a tool of radius R; 0: the default).
+    tau:        mm; the thin-material rule's tau (--min-thickness) the walls keep instead of 2 % of the
+                diagonal (None: 2 %), so the search sizes for the rule the final parts are judged by.
     """
     # BLAS threads: on a busy 2-core machine multithreaded OpenBLAS made one 1000 x 84 SVD take 1.8 s
     # instead of 3 ms; every matrix here is small, so one thread is always faster.
@@ -290,11 +300,12 @@ def design_kinematic(
             time_limit=time_limit,
             grow=grow,
             min_feature=min_feature,
+            tau=tau,
         )
 
 
 def _design_kinematic(
-    shape, directions, *, max_faces, seed, mode, protect, sphere, n_candidates, time_limit, grow, min_feature
+    shape, directions, *, max_faces, seed, mode, protect, sphere, n_candidates, time_limit, grow, min_feature, tau
 ) -> KinematicResult:
     t0 = time.perf_counter()
     c0 = time.process_time()
@@ -320,7 +331,7 @@ def _design_kinematic(
     else:
         ref = _choose_centre(probe, regions, d)
     partition = cone_partition(d, ref.center)
-    tau0 = max(TAU_FRACTION * probe.diagonal, float(min_feature))
+    tau0 = max(TAU_FRACTION * probe.diagonal if tau is None else _user_tau(tau), float(min_feature))
     graph = [[i, j] for i, j in partition.pairs]
     inputs = {
         "directions": d.tolist(),
@@ -333,6 +344,8 @@ def _design_kinematic(
     }
     if min_feature > 0:
         inputs["min_feature"] = float(min_feature)
+    if tau is not None:
+        inputs["tau"] = float(tau)
     ctx = DesignContext(probe, partition, ref, tau0)  # arcs, ray exits: part of initialization
     ctx.build_sd_grid()  # sampled signed distance for the tooth growth
     t_init = time.perf_counter() - t0
