@@ -15,7 +15,7 @@ import build123d as bd
 import numpy as np
 
 from core.joints.flat_cross import is_flat_cross
-from core.joints.held_node import needs_held_node
+from core.joints.held_node import houses_beams, needs_held_node
 from core.joints.members import Joint, Member, MemberError, as_member, check_tool_fits, joint_from_members
 
 
@@ -76,7 +76,8 @@ def design_members(members, directions=None, **options):
     joint: Joint = joint_from_members(members_of(members), directions)
     if options.get("tool_radius") is not None:  # the cnc3 process: the tool must fit every member's section
         check_tool_fits(joint, float(options["tool_radius"]))
-    if needs_held_node(joint.directions):  # the held member has no cone cell: partition beyond cones
+    if needs_held_node(joint.directions) or houses_beams(joint):  # no cone cell for the held member, or the
+        # beams are housed in it (their interfaces on the members' faces): partition beyond cones
         return _beyond_cones(joint, "held node", options)
     if is_flat_cross(joint.directions):  # four rails in a plane: the cone graph is flexible
         return _beyond_cones(joint, "flat cross", options)

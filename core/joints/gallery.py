@@ -59,18 +59,21 @@ def joint_corner() -> list[Member]:
     ]
 
 
-def joint_post2() -> list[Member]:
-    """A post with two beams: a 400 mm post held in place, beams along +x and +y at mid height."""
-    post = _box(0, 0, 0, S, S, 400)
-    return [
-        Member(post, "post", held=True),
-        Member(_box(0, 0, 170, 300, S, 170 + S), "beam x"),
-        Member(_box(0, 0, 170, S, 300, 170 + S), "beam y"),
-    ]
-
-
 POST = 120.0  # a held post's section (mm): a framer's post is wider than the beams it takes
 BEAM = 80.0  # the beams of a held post (mm); mortises take 60 mm of the post, its walls keep 30 mm
+
+
+def joint_post2() -> list[Member]:
+    """A corner post with two beams: a 120 mm square post 300 mm tall held in place, 80 mm beams along +x and
+    +y at mid height, 180 mm from the post's axis (a framer's proportions, as joint_post4_held).  The
+    post has a cone cell, but core.joints.held_node houses the beams in it, so the interfaces lie on the
+    members' faces."""
+    post = _box(-POST / 2, -POST / 2, 0, POST / 2, POST / 2, 300)
+    return [
+        Member(post, "post", held=True),
+        Member(_level_beam(0.0, 180, 110, BEAM), "beam x"),
+        Member(_level_beam(90.0, 180, 110, BEAM), "beam y"),
+    ]
 
 
 def joint_post4_held() -> list[Member]:

@@ -21,6 +21,11 @@ Beams at two heights: the teeth live in the layer between the two pairs' tenons,
 reaches (docs/design.md section 11).  Clearance and the cnc3 tool's rounds are made by construction too
 (held_node_parts).
 
+Housed beams: when the beams leave the held member on one side (it has a cone cell: a corner post with
+two beams), each beam is housed with its full section from its own end, not a half-size tenon from c: the
+housings' walls are the beam's own faces and the post's faces, and the beams meet each other only inside
+the post (their cone plane and the tooth: the lock, which needs walls across their relative motion).
+
 Supported: one held member whose long axis a is perpendicular to every beam direction (level beams at one
 or two heights; each beam's section centred on the post's axis).  Lengths in mm.
 """
@@ -64,6 +69,19 @@ def needs_held_node(directions) -> bool:
     """A held part (zero direction) that the cone partition leaves without a cell."""
     d = np.asarray(directions, dtype=float)
     return any(not np.any(row) and not has_cell(d, i) for i, row in enumerate(d))
+
+
+def houses_beams(joint: Joint) -> bool:
+    """One held member that HAS a cone cell, with two or more beams all perpendicular to its long axis (a
+    corner post with level beams): the held node houses the beams, so the interfaces lie on the members'
+    faces instead of cone planes through the post (a cone cell would give a beam a strip along the post)."""
+    d = np.asarray(joint.directions, dtype=float)
+    held = [k for k, row in enumerate(d) if not np.any(row)]
+    if len(held) != 1 or len(d) < 3 or not has_cell(d, held[0]):
+        return False
+    pf = joint.frames[held[0]]
+    axis = pf.axes[int(np.argmax(pf.half))]
+    return all(abs(float(row @ axis)) <= PERPENDICULAR * np.linalg.norm(row) for row in np.delete(d, held[0], 0))
 
 
 def _half_space(c: np.ndarray, n: np.ndarray, size: float) -> bd.Solid:
@@ -321,6 +339,25 @@ def _slab(c: np.ndarray, axis: np.ndarray, lo: float, hi: float, size: float) ->
     return _oriented_box(c, (xd, np.cross(axis, xd), axis), (-size, -size, lo), (size, size, hi))
 
 
+def _back_corner(c: np.ndarray, t: dict, beams: list[int], boxes: dict, side: float, size: float):
+    """For two perpendicular housed beams: grow -> the post's block behind both housings (mm, side `side`
+    shrunk by grow), which the housings leave to the post.  Their cone plane meets the housings' back
+    corner at 45 degrees, so without it each beam would end in a 45 degree wedge there (strips thinner than
+    tau); with it every beam corner there is 90 or 135 degrees.  None for other beam sets."""
+    if len(beams) != 2 or abs(float(t[beams[0]] @ t[beams[1]])) > PERPENDICULAR:
+        return None
+    a, b = beams
+    e3 = np.cross(t[a], t[b])
+    sa, sb = boxes[a][1][0], boxes[b][1][0]  # the housings' ends along t_a, t_b (from c)
+
+    def block(grow: float) -> bd.Solid:
+        return _oriented_box(
+            c, (t[a], t[b], e3), (sa - 1.0, sb - 1.0, -size), (sa + side - grow, sb + side - grow, size)
+        )
+
+    return block
+
+
 def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, clearance: float = 0.0) -> HeldNode:
     """Split the joint's shape into H and the beams (module docstring); raises HeldNodeError.
 
@@ -345,6 +382,9 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
     c = np.asarray(joint.node, dtype=float)
     pf = joint.frames[h]
     axis = pf.axes[int(np.argmax(pf.half))]
+    housed = has_cell(d, h)  # beams on one side of the held member: housed with their full sections
+    if housed:  # the cone plane between the beams runs through the post's axis (the housings' mid-lines)
+        c = pf.center + float((c - pf.center) @ axis) * axis
     t = {k: d[k] / np.linalg.norm(d[k]) for k in beams}
     if any(abs(float(t[k] @ axis)) > PERPENDICULAR for k in beams):
         raise HeldNodeError(
@@ -358,8 +398,9 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
             "takes beams at one or two heights"
         )
     # tenon bands along the axis (from c); every tooth lives in one layer all four tenons reach
+    share = 1.0 if housed else TENON
     band = {
-        k: (hs[k] - TENON * _span(joint.frames[k], axis) / 2, hs[k] + TENON * _span(joint.frames[k], axis) / 2)
+        k: (hs[k] - share * _span(joint.frames[k], axis) / 2, hs[k] + share * _span(joint.frames[k], axis) / 2)
         for k in beams
     }
     if len(levels) == 1:
@@ -387,7 +428,7 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
     widths, boxes = {}, {}
     for k in beams:
         ew = np.cross(axis, t[k])
-        width = min(TENON * _span(pf, ew), _span(joint.frames[k], ew))
+        width = _span(joint.frames[k], ew) if housed else min(TENON * _span(pf, ew), _span(joint.frames[k], ew))
         if (_span(pf, ew) - width) / 2 < min_feature:
             raise HeldNodeError(
                 f"the held member is too narrow for a mortise of member {k + 1} "
@@ -397,23 +438,39 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
             )
         widths[k] = width
         reach = _extent(post, c, t[k]) + 1.0 + 2 * clearance
+        start = -_extent(joint.members[k].solid, c, -t[k]) if housed else 0.0  # the housing from the beam's end
+        if housed and _extent(post, c, -t[k]) + start < min_feature:
+            raise HeldNodeError(
+                f"the held member is too short behind member {k + 1} ({joint.labels[k]}): its wall behind "
+                f"the housing would be {_extent(post, c, -t[k]) + start:.3g} mm, below {min_feature:.3g} mm; "
+                "end the beam further inside the post, or give a smaller --min-thickness"
+            )
         if min(width, reach_z[k][1] - reach_z[k][0]) < 2 * tool_radius + min_feature:
             raise HeldNodeError(
                 f"the mortise of member {k + 1} ({joint.labels[k]}) is too small for the tool: "
                 f"make its tenon at least 2R + {min_feature:.3g} mm across, or use a smaller tool"
             )
-        boxes[k] = ((t[k], ew, axis), (0.0, -width / 2, reach_z[k][0]), (reach, width / 2, reach_z[k][1]))
+        boxes[k] = ((t[k], ew, axis), (start, -width / 2, reach_z[k][0]), (reach, width / 2, reach_z[k][1]))
+
+    corner = _back_corner(c, t, beams, boxes, min_feature, size) if housed else None
 
     def mortise(k: int, grow: float = 0.0) -> bd.Solid:
-        """Beam k's mortise grown by `grow` mm across the beam (its rounds too; < 0 shrinks)."""
+        """Beam k's mortise grown by `grow` mm across the beam (its rounds too; < 0 shrinks); housed, also
+        at its end, within the beam's cone cell and without the post's block behind the housings."""
         axes, lo, hi = boxes[k]
-        return _mortise(
+        m = _mortise(
             c,
             axes,
-            (lo[0], lo[1] - grow, lo[2] - grow),
+            (lo[0] - (grow if housed else 0.0), lo[1] - grow, lo[2] - grow),
             (hi[0], hi[1] + grow, hi[2] + grow),
             tool_radius + grow if tool_radius > 0 else 0.0,
         )
+        if not housed:
+            return m
+        # only within the beam's own cone cell: a housing's sharp end inside the other beam's housing would
+        # otherwise leave the beam a sharp edge that its own housing's rounds collide with as it slides out
+        m = cone_cells(m, c, t, size)[k]
+        return _one_solid(m if corner is None else m.cut(corner(grow)), f"the housing of member {k + 1}")
 
     mortises = [mortise(k) for k in beams]
     if tool_radius > 0:
@@ -517,15 +574,21 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
         else f"at two heights {levels[1][0] - levels[0][0]:.4g} mm apart (the tenons reach the layer between them, "
         "where the teeth are)"
     )
+    why = (
+        "is held with its beams on one side: each beam is housed in it with its full section (the "
+        "interfaces lie on the members' faces)"
+        if housed
+        else "is held and lies inside the convex hull of the beam directions, so the cone partition gives it "
+        "no cell; it keeps the node with one mortise per beam"
+    )
     record = {
         "partition": "held node",
-        "why": f"member {h + 1} ({joint.labels[h]}) is held and lies inside the convex hull of the beam "
-        "directions, so the cone partition gives it no cell; it keeps the node with one mortise "
-        f"per beam (beams {where}), the beams share the rest by the cone partition of their own "
-        "directions, with one tooth per neighbouring beam pair (contact graph translation DOF "
-        f"{dof})",
+        "why": f"member {h + 1} ({joint.labels[h]}) {why} (beams {where}), the beams share the rest by the cone "
+        "partition of their own directions, with one tooth per neighbouring beam pair (contact graph "
+        f"translation DOF {dof})",
+        "housed": housed,
         "held": h + 1,
-        "tenon_share": TENON,
+        "tenon_share": share,
         "heights": len(levels),
         "teeth": teeth,
         "min_feature_mm": min_feature,
