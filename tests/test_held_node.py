@@ -12,7 +12,7 @@ import pytest
 import core
 from tests.cli_run import run_cli as _run
 from core.joints.gallery import _level_beam, joint_post2, joint_post4_held
-from core.joints.held_node import HeldNodeError, needs_held_node
+from core.joints.held_node import HeldNodeError, houses_beams, needs_held_node
 from core.joints.members import Member, joint_from_members
 
 BEAM_DIRS = [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]
@@ -22,6 +22,8 @@ def test_held_node_is_chosen_only_without_a_cone_cell():
     assert needs_held_node([[0, 0, 0]] + BEAM_DIRS)
     assert not needs_held_node([[0, 0, 0], [1, 0, 0], [0, 1, 0]])  # joint_post2: the post has a cell
     assert not needs_held_node(joint_from_members(joint_post2()).directions)
+    assert houses_beams(joint_from_members(joint_post2()))  # ... but its beams are housed in the post
+    assert not houses_beams(joint_from_members(joint_post4_held()))  # no cone cell: mortises, not housings
 
 
 def test_post_with_four_beams_end_to_end(tmp_path, capsys):

@@ -128,8 +128,7 @@ def test_gallery_full_design_splice_and_held_post():
     assert result.valid, result.reason
     assert result.labels == [m.label for m in GALLERY["joint_splice"]()]
     assert result.report.unique_coordinate_motion
-    # the held post: at the node the diagonal cone plane runs through the post's edge (two 45 degree
-    # wedges along 400 mm, refused by the thin rule); the centre moves along beam x and the design keeps it
+    # the held corner post: its beams are housed in it (core.joints.held_node), also in the default process
     result = core.design(GALLERY["joint_post2"]())
     assert result.valid and result.report.unique_coordinate_motion
     assert result.record["thin_material"]["ok"]

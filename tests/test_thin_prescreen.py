@@ -10,8 +10,7 @@ import pytest
 
 import core
 from core.fabrication.thickness import default_tau
-from core.joints.gallery import GALLERY
-from core.joints.members import joint_from_members
+from core.joints.members import Member, joint_from_members
 from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
 from core.realize import RealizationError, realize
@@ -101,11 +100,23 @@ def test_island_contact_areas_from_shared_faces():
     assert got == pytest.approx(want) and got[1] == pytest.approx(100.0)
 
 
-def test_joint_post2_cnc3_is_made_without_allow_thin():
-    members = GALLERY["joint_post2"]()
+def _flush_corner_post() -> list[Member]:
+    """A 60 mm post held, two 60 mm beams flush with it along +x and +y at mid height (joint_post2 before
+    it took a framer's proportions): no room to house the beams, so the cone partition makes it."""
+    box = bd.Solid.make_box
+    return [
+        Member(box(60, 60, 400), "post", held=True),
+        Member(box(300, 60, 60).moved(bd.Location((0, 0, 170))), "beam x"),
+        Member(box(60, 300, 60).moved(bd.Location((0, 0, 170))), "beam y"),
+    ]
+
+
+def test_flush_corner_post_cnc3_is_made_without_allow_thin():
+    members = _flush_corner_post()
     node = joint_from_members(members).node
     result = core.design(members, process="cnc3", tool_radius=3.0, clearance=0.2)
     assert result.valid and result.report.extra.get("planar_unique_coordinate_motion", True)
+    assert result.record["members"]["housing"].startswith("not housed: the held member is too narrow")
     assert result.record["thin_material"]["ok"] and not result.record["inputs"]["allow_thin"]
     assert result.labels == [m.label for m in members]
     # the diagonal cone plane ran through the post's edge at the node: the centre moved along beam x

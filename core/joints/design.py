@@ -15,7 +15,7 @@ import build123d as bd
 import numpy as np
 
 from core.joints.flat_cross import is_flat_cross
-from core.joints.held_node import houses_beams, needs_held_node
+from core.joints.held_node import HeldNodeError, houses_beams, needs_held_node
 from core.joints.members import Joint, Member, MemberError, as_member, check_tool_fits, joint_from_members
 
 
@@ -76,9 +76,14 @@ def design_members(members, directions=None, **options):
     joint: Joint = joint_from_members(members_of(members), directions)
     if options.get("tool_radius") is not None:  # the cnc3 process: the tool must fit every member's section
         check_tool_fits(joint, float(options["tool_radius"]))
-    if needs_held_node(joint.directions) or houses_beams(joint):  # no cone cell for the held member, or the
-        # beams are housed in it (their interfaces on the members' faces): partition beyond cones
+    if needs_held_node(joint.directions):  # the held member has no cone cell: partition beyond cones
         return _beyond_cones(joint, "held node", options)
+    housing = None
+    if houses_beams(joint):  # a held post with its beams on one side: housed, interfaces on member faces
+        try:
+            return _beyond_cones(joint, "held node", options)
+        except HeldNodeError as exc:  # the housings do not fit (a post as wide as its beams): cone cells
+            housing = f"not housed: {exc}"
     if is_flat_cross(joint.directions):  # four rails in a plane: the cone graph is flexible
         return _beyond_cones(joint, "flat cross", options)
     if options.get("sphere") is None and joint.node is not None:
@@ -86,7 +91,9 @@ def design_members(members, directions=None, **options):
         # when the cone faces there leave thin material (a held post's diagonal plane through its edge)
         options["sphere"] = node_centre(joint, options.get("min_thickness"))
     return _finish(
-        joint, lambda: design(joint.shape, joint.directions, labels=joint.labels, colors=joint.colors, **options)
+        joint,
+        lambda: design(joint.shape, joint.directions, labels=joint.labels, colors=joint.colors, **options),
+        housing,
     )
 
 
@@ -122,15 +129,17 @@ def _beyond_cones(joint: Joint, partition: str, options):
     return _finish(joint, lambda: design_beyond_cones(joint, partition, **options))
 
 
-def _finish(joint: Joint, run):
-    """Run a design and put the members' record into its result (also into a failed one)."""
+def _finish(joint: Joint, run, housing: str | None = None):
+    """Run a design and put the members' record into its result (also into a failed one); housing: why a
+    held post's beams were not housed (record["members"]["housing"])."""
     from core.pipeline import DesignFailed
 
+    members = joint.to_dict() | ({"housing": housing} if housing else {})
     try:
         result = run()
     except DesignFailed as exc:
-        exc.result.record["members"] = joint.to_dict()
+        exc.result.record["members"] = members
         raise
-    result.record["members"] = joint.to_dict()
+    result.record["members"] = members
     result.record["inputs"]["shape"] = f"joint of {len(joint.labels)} members: {', '.join(joint.labels)}"
     return result
