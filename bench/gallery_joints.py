@@ -89,7 +89,7 @@ def run_joint(name: str, tool_radius: float, clearance: float, pictures: Path) -
         ),  # a partition beyond cones lists its teeth there
         thin=(rec.get("thin_material") or {}).get("ok"),
         tau=(rec.get("thin_material") or {}).get("tau"),
-        smallest_section=(rec.get("holding") or {}).get("min_section_width"),  # narrowest contact region (mm)
+        smallest_section=_smallest_section(rec),
     )
     regions = result.report.extra.get("regions", [])
     pics = render_design(
@@ -106,6 +106,16 @@ def run_joint(name: str, tool_radius: float, clearance: float, pictures: Path) -
         if k in ("assembled", "exploded", "sequence", "contacts")
     }
     return row
+
+
+def _smallest_section(rec: dict) -> float | None:
+    """The narrowest contact region (mm, core.fabrication.holding); a partition beyond cones: its smallest
+    tooth width or depth (its record's teeth)."""
+    width = (rec.get("holding") or {}).get("min_section_width")
+    teeth = [t for t in rec.get("kinematic", {}).get("teeth", []) if isinstance(t, dict) and "width_mm" in t]
+    if width is None and teeth:
+        width = min(min(t["width_mm"], t["depth_mm"]) for t in teeth)
+    return width
 
 
 def _setups(m: dict) -> str:
