@@ -59,18 +59,21 @@ def joint_corner() -> list[Member]:
     ]
 
 
-def joint_post2() -> list[Member]:
-    """A post with two beams: a 400 mm post held in place, beams along +x and +y at mid height."""
-    post = _box(0, 0, 0, S, S, 400)
-    return [
-        Member(post, "post", held=True),
-        Member(_box(0, 0, 170, 300, S, 170 + S), "beam x"),
-        Member(_box(0, 0, 170, S, 300, 170 + S), "beam y"),
-    ]
-
-
 POST = 120.0  # a held post's section (mm): a framer's post is wider than the beams it takes
 BEAM = 80.0  # the beams of a held post (mm); mortises take 60 mm of the post, its walls keep 30 mm
+
+
+def joint_post2() -> list[Member]:
+    """A corner post with two beams: a 120 mm square post 300 mm tall held in place, 80 mm beams along +x and
+    +y at mid height, 180 mm from the post's axis (a framer's proportions, as joint_post4_held).  The
+    post has a cone cell, but core.joints.held_node houses the beams in it, so the interfaces lie on the
+    members' faces."""
+    post = _box(-POST / 2, -POST / 2, 0, POST / 2, POST / 2, 300)
+    return [
+        Member(post, "post", held=True),
+        Member(_level_beam(0.0, 180, 110, BEAM), "beam x"),
+        Member(_level_beam(90.0, 180, 110, BEAM), "beam y"),
+    ]
 
 
 def joint_post4_held() -> list[Member]:
@@ -141,6 +144,13 @@ def joint_cabinet() -> list[Member]:
     back = _box(0, 300, 0, 400, 300 + BOARD, 400 + BOARD)
     return [Member(side, "side"), Member(top, "top"), Member(back, "back")]
 
+
+BOARD_TAU = BOARD / 3  # tau for boards (mm): a 6 mm tenon in an 18 mm board keeps 6 mm walls beside it
+
+OPTIONS: dict[str, dict] = {"joint_cabinet": {"min_thickness": BOARD_TAU}}
+"""core.design options a gallery joint is designed with (bench/gallery_joints.py).  The cabinet's boards
+take tau = a third of their thickness: the default, 2 % of its 660 mm diagonal = 13.2 mm, cannot hold in an
+18 mm board (a 6.2 mm tooth with 13.2 mm walls beside it needs 32.6 mm; docs/design.md section 6.1)."""
 
 GALLERY: dict[str, Callable[[], list[Member]]] = {
     "joint_l": joint_l,
