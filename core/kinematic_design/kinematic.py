@@ -82,6 +82,8 @@ from core.kinematic_design import protect as prot
 from core.kinematic_design.presets import preset_directions
 from core.kinematic_design.fingers import finger_design, finger_pool, skin_area
 from core.kinematic_design.grow import grow_designs, robustness_score, wall_area_inside
+from core.kinematic_design.holding_predict import HoldingPredictor
+from core.fabrication.holding import holding_key
 from core.kinematic_design.search import Candidate, de_search, fast_search, rank_test, thin_pairs
 from core.kinematic_design.teeth import DesignContext, interface_faces, model_contacts, model_from_batch, thin_teeth
 from core.errors import InputError
@@ -348,6 +350,7 @@ def _design_kinematic(
         inputs["tau"] = float(tau)
     ctx = DesignContext(probe, partition, ref, tau0)  # arcs, ray exits: part of initialization
     ctx.build_sd_grid()  # sampled signed distance for the tooth growth
+    predictor = HoldingPredictor(probe)  # ranks the grown candidates by predicted sliding share
     t_init = time.perf_counter() - t0
     c_init = time.process_time() - c0
 
@@ -486,12 +489,16 @@ def _design_kinematic(
         )
         top = ranked[: min(max(int(n_candidates), 1), GROW_CANDIDATES)] if grow else []
         entries = grown_entries(top) if top else []
-        # a design whose walls are mostly skins goes after the others: the thin-material rule refuses it
+        for e in entries:  # predicted from the model alone (docs/design.md section 15)
+            e[0].extra["predicted"] = predictor.predict(model_from_batch(ctx, e[0].batch)).as_section()
+        # a design whose walls are mostly skins goes after the others: the thin-material rule refuses it;
+        # then the larger predicted sliding share (then wider narrowest tooth), then the robustness score
         entries.sort(
             key=lambda e: (
                 int(e[0].extra.get("thin", 0)),
                 e[0].extra.get("skin_share", 0.0) > SKIN_FINGERS,
                 round(e[0].penalty, 12),
+                *holding_key(e[0].extra["predicted"]),
                 -e[0].extra["score"],
             )
         )
@@ -567,6 +574,7 @@ def _design_kinematic(
                 "grown": c.extra.get("grown"),
                 "fingers": bool(c.extra.get("fingers")),
                 "skin_share": c.extra.get("skin_share"),
+                "predicted_sliding_share": c.extra.get("predicted", {}).get("sliding_share"),
                 "thin_pairs": int(c.extra.get("thin", 0)),
                 "sliding_area": c.extra.get("sliding_area"),
                 "score": c.extra.get("score"),
