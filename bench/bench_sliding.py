@@ -1,13 +1,14 @@
 """Joints that hold by their faces (issue #10 item 7): sliding contact area and share, before and after
-the pipeline ranks its valid candidates by them.
+the pipeline ranks its valid candidates by them, and the share predicted from the kinematic model.
 
     .venv/bin/python bench/bench_sliding.py                    # every row
     .venv/bin/python bench/bench_sliding.py --only bowl sphere6
 
 Per row, `core.design` is run once; every valid candidate it built is listed with its holding section
 (core.fabrication.holding, measured on the final parts).  "before" is the first valid candidate in
-kinematic order (what the pipeline kept before the ranking), "after" the one it keeps now (largest
-sliding share, then widest smallest tooth section).  The bowl is compared with its mortise-and-tenon
+kinematic order, "after" the one it keeps (largest sliding share, then widest smallest tooth section).
+"predicted" is the chosen candidate's share predicted from its interface model alone
+(core.kinematic_design.holding_predict, which orders the kinematic candidates), next to the measured one.  The bowl is compared with its mortise-and-tenon
 cut (core.shapes.mortise_tenon_bowl, the paper's Fig. 13: 14.7 / 3.1 = 4.74x).  Gallery joints run in
 cnc3 mode (R 3 mm, C 0.2 mm), where every tooth must be >= 2R wide.
 """
@@ -34,6 +35,7 @@ ROWS = {  # key: (title, shape, options)
         {"preset": "planar3", "sphere": {"center": [0.0, 0.0, -43.0], "radius": 4.0}},
     ),
     "sphere6": ("sphere K=6", "sphere", {"preset": "octa6"}),
+    "bunny": ("bunny demo K=3", "bunny", {}),
     "joint_l": ("L corner, cnc3", "joint_l", {"process": "cnc3", "tool_radius": R, "clearance": C}),
     "joint_corner": ("3-beam corner, cnc3", "joint_corner", {"process": "cnc3", "tool_radius": R, "clearance": C}),
     "joint_node4": ("space node, cnc3", "joint_node4", {"process": "cnc3", "tool_radius": R, "clearance": C}),
@@ -54,7 +56,13 @@ def run_row(key: str) -> dict:
     from core.joints.gallery import GALLERY
     from core.pipeline import DesignFailed
 
+    from core.cli.demo_cmd import BUNNY, BUNNY_DIRECTIONS
+    from core.kinematic_design.holding_predict import predict_holding
+    from core.model.shape_probe import ShapeProbe
+
     title, shape, opts = ROWS[key]
+    if shape == "bunny":  # the demo's mesh and directions
+        shape, opts = str(BUNNY), {**opts, "directions": BUNNY_DIRECTIONS}
     shape = GALLERY[shape]() if shape in GALLERY else shape
     t0 = time.perf_counter()
     try:
@@ -63,6 +71,10 @@ def run_row(key: str) -> dict:
         return {"key": key, "title": title, "failed": str(exc)[:160], "time": time.perf_counter() - t0}
     rec = res.record
     valid = [t for t in rec["candidates_tried"] if t["result"] == "valid"]
+    models = [*res.kinematic.candidates]
+    if res.kinematic.model is not None and not any(m is res.kinematic.model for m in models):
+        models.insert(0, res.kinematic.model)  # as the pipeline lists them (core.pipeline._candidate_models)
+    pred = predict_holding(models[rec["chosen_candidate"]], ShapeProbe.from_any(res.shape))
     return {
         "key": key,
         "title": title,
@@ -72,6 +84,8 @@ def run_row(key: str) -> dict:
         "after": rec["holding"]["sliding_share"],
         "holding": rec["holding"],
         "chosen": rec["chosen_candidate"],
+        "predicted": pred.sliding_share,
+        "predicted_area": pred.sliding_area,
     }
 
 
@@ -82,19 +96,19 @@ def main(argv=None) -> int:
     keys = args.only or list(ROWS)
     rows = [run_row(k) for k in keys]
     print(
-        "| design | valid candidates: sliding share (area mm²) | before | after | sliding mm² | "
+        "| design | valid candidates: sliding share | before | after | predicted (sliding mm²) | sliding mm² | "
         "contact mm² | worst interface | smallest section (mm) | time (s) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         if "failed" in r:
-            print(f"| {r['title']} | failed: {r['failed']} | – | – | – | – | – | – | {r['time']:.1f} |")
+            print(f"| {r['title']} | failed: {r['failed']} | – | – | – | – | – | – | – | {r['time']:.1f} |")
             continue
         h = r["holding"]
         cands = "; ".join(f"#{c['rank'] + 1} {100 * c['sliding_share']:.0f} %" for c in r["candidates"])
         print(
             f"| {r['title']} | {cands} | {100 * r['before']:.0f} % | {100 * r['after']:.0f} % | "
-            f"{h['sliding_area']:.0f} | {h['area']:.0f} | {100 * h['min_sliding_share']:.0f} % | "
+            f"{100 * r['predicted']:.0f} % ({r['predicted_area']:.0f}) | {h['sliding_area']:.0f} | {h['area']:.0f} | {100 * h['min_sliding_share']:.0f} % | "
             f"{h['min_section_width']:.3g} | {r['time']:.1f} |"
         )
     by = {r["key"]: r for r in rows}

@@ -13,7 +13,8 @@ design is mostly skin, and ranks skinny designs last).
 
 Construction, per pair, in the pair's half slabs (exact for convex prisms, as every tooth):
 
-* positions: the middles of the stretches inside the shape of N_ANGLES rays from C in the pair plane;
+* positions: the middles of the stretches inside the shape of max(N_ANGLES, ANGLES_PER_FINGER x max_faces
+  + 1) rays from C in the pair plane;
 * across: the signed distance's gradient there, projected into the plane (axis_u); the wall's extent
   along +-axis_u by a march of tau / 4 steps; kept only where both surfaces are within SQUARE_DEG of
   square to the finger's walls (a wall turning a corner would leave strips of tau / tan(angle));
@@ -34,7 +35,10 @@ import numpy as np
 from core.kinematic_design.grow import _slab_ok
 from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, ray_intervals, rects_apart
 
-N_ANGLES = 17  # ray angles per pair
+N_ANGLES = 17  # ray angles per pair (at least)
+# and at least this many per finger a pair may get: owners alternate and neighbours must keep apart, so a
+# pair gets about one finger per four positions (bowl, centre on its axis: 17 angles give 4 fingers a pair)
+ANGLES_PER_FINGER = 4
 INNER_REACH = (1.5, 4.0, 8.0)  # reach before the wall's inner surface, x tau
 WIDTH = 1.0  # finger half width across the ray, x tau (width 2 tau)
 DEPTH_MAX = 0.6  # largest depth, x the finger's reach from C (as search.DEPTH_MAX)
@@ -162,15 +166,17 @@ def _exact_wall_area(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
     return (inside.mean(axis=2) * wall).sum(axis=1)
 
 
-def finger_pool(ctx: DesignContext) -> list[TeethBatch | None]:
-    """Per pair, the buildable fingers (see module docstring), best wall area first, in ctx.frames order."""
+def finger_pool(ctx: DesignContext, max_faces: int = 3) -> list[TeethBatch | None]:
+    """Per pair, the buildable fingers (see module docstring), best wall area first, in ctx.frames order;
+    max_faces: the most fingers a pair may get (sets the number of positions tried)."""
     mids, pair_of = [], []
+    n_angles = max(N_ANGLES, ANGLES_PER_FINGER * int(max_faces) + 1)
     for f in ctx.frames:  # wall positions: the middles of the stretches of rays from C inside the shape
         full = f.phi1 - f.phi0 >= 2 * np.pi - 1e-9
         phis = (
-            np.linspace(f.phi0, f.phi1, N_ANGLES, endpoint=False)
+            np.linspace(f.phi0, f.phi1, n_angles, endpoint=False)
             if full
-            else np.linspace(f.phi0, f.phi1, N_ANGLES + 2)[1:-1]
+            else np.linspace(f.phi0, f.phi1, n_angles + 2)[1:-1]
         )
         dirs = np.cos(phis)[:, None] * f.u + np.sin(phis)[:, None] * f.v
         for r, iv in zip(dirs, ray_intervals(ctx.probe, ctx.center, dirs)):

@@ -51,7 +51,9 @@ Decisions where the paper is vague:
   ascent on its sliding wall area inside the shape, still in its half slab with the junction margin,
   possibly reaching beyond the shape as a ridge (then its proxies are the wall points >= tau / 2 inside
   the shape) -- and given more teeth from the search's pools, up to max_faces per pair, where they fit
-  without overlap.  Candidates are ranked by (protected-region penalty, -robustness score), score =
+  without overlap.  Candidates are ranked by (protected-region penalty, predicted holding,
+  -robustness score): predicted holding = core.fabrication.holding.holding_key on the sliding share and
+  narrowest tooth predicted from the model (core.kinematic_design.holding_predict), score =
   min(sigma_ratio / 0.02, 1) x sliding wall area inside the shape (grow.robustness_score); a grown
   design is returned only if Algorithm 1 on its rebuilt contacts passes, else the search's own teeth.
   Where growth lays fins along a thin wall (skins: more than SKIN_FINGERS of the sliding walls have
@@ -442,7 +444,7 @@ def _design_kinematic(
             variants = [(gb, False)]
             skins = skin_share(gb)
             if skins > SKIN_FINGERS:
-                fpools = finger_pool(ctx) if fpools is None else fpools
+                fpools = finger_pool(ctx, int(max_faces)) if fpools is None else fpools
                 fb = finger_design(ctx, gb, fpools, int(max_faces))
                 same = (
                     any(
