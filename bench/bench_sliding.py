@@ -25,14 +25,16 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 R, C = 3.0, 0.2
+PREDICTION_TOL = 0.03  # stated tolerance of the predicted sliding share against the B-rep's (share, not %)
+BOWL_FACES = 8  # fingers per pair of the bowl (max_faces; the default 3 gives 2.6x, 8 gives 4.4x)
 ROWS = {  # key: (title, shape, options)
-    "bowl": ("dog bowl K=3", "bowl", {"preset": "planar3"}),
+    "bowl": ("dog bowl K=3", "bowl", {"preset": "planar3", "max_faces": BOWL_FACES}),
     # the reference sphere on the bowl's axis: the mortise-and-tenon cut's sector planes (the default
     # centre sits in the base-wall corner, where the plain cone cut is already thin)
     "bowl_axis": (
         "dog bowl K=3, centre on its axis",
         "bowl",
-        {"preset": "planar3", "sphere": {"center": [0.0, 0.0, -43.0], "radius": 4.0}},
+        {"preset": "planar3", "max_faces": BOWL_FACES, "sphere": {"center": [0.0, 0.0, -43.0], "radius": 4.0}},
     ),
     "sphere6": ("sphere K=6", "sphere", {"preset": "octa6"}),
     "bunny": ("bunny demo K=3", "bunny", {}),
@@ -121,6 +123,13 @@ def main(argv=None) -> int:
             f"\nFig. 13: {by[k]['title']}: {ours if ours is None else round(ours)} mm² sliding against the "
             f"mortise-and-tenon cut's {mt:.0f} mm²: {ratio} (paper 4.74x)"
         )
+    for r in rows:  # the kinematic stage ranks by the prediction: how far is it from what is built?
+        if "holding" in r:
+            err = abs(r["predicted"] - r["after"])
+            print(
+                f"{r['title']}: predicted share {100 * r['predicted']:.1f} %, measured {100 * r['after']:.1f} % "
+                f"({'within' if err <= PREDICTION_TOL else 'OUTSIDE'} {100 * PREDICTION_TOL:.0f} points)"
+            )
     for r in rows:
         if "process" in ROWS[r["key"]][2] and "holding" in r:
             w = r["holding"]["min_section_width"]

@@ -69,7 +69,16 @@ ROWS = [
     Row("house", "house", "house", "octa6", 2.91, "K our choice"),
     Row("teddy", "teddy-like", "teddy", "sphere5", 0.46, "K our choice; fused spheres"),
     Row("pumpkin", "pumpkin", "pumpkin", "octa6", 1.43, "K our choice"),
-    Row("bowl", "dog bowl", "bowl", "planar3", 1.80, "K our choice (same directions as the mortise-and-tenon cut)"),
+    Row(
+        "bowl",
+        "dog bowl",
+        "bowl",
+        "planar3",
+        1.80,
+        "K our choice (same directions as the mortise-and-tenon cut); up to 8 fingers per pair "
+        "(docs/design.md section 15)",
+        {"max_faces": 8},
+    ),
     Row("bunny", "bunny", "@bunny", "planar3", 0.95, "scan, repaired and decimated by the loader"),
     Row(
         "cow",
@@ -145,7 +154,7 @@ def run_row(key: str, gallery: Path | None, seed: int, max_faces: int) -> dict:
         kwargs["preset"] = row.preset
     else:
         kwargs["directions"] = BUILTIN_DIRECTIONS[row.shape]
-    out: dict = {"key": key, "shape": shape, "preset": row.preset, "seed": seed, "max_faces": max_faces}
+    out: dict = {"key": key, "shape": shape, "preset": row.preset, "seed": seed, "max_faces": kwargs["max_faces"]}
     t0 = time.perf_counter()
     try:
         from core.pipeline import DesignFailed, design

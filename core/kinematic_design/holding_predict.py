@@ -121,7 +121,7 @@ def _rect_samples(origin, e1, len1: float, e2, len2: float, h: float) -> tuple[n
 
 def _tooth_faces(p: PairInterface, t: Tooth, h: float) -> tuple[list[tuple[np.ndarray, float]], tuple, tuple]:
     """Samples of a tooth's 4 side walls, its cap and its footprint on Pi_ij, each as (points, cell area)."""
-    v0, v1, v2, v3, c0, _c1, _c2, c3 = p.tooth_vertices(t)
+    v0, v1, _v2, v3, c0 = p.tooth_vertices(t)[:5]
     au, av = t.axis_u, np.cross(p.normal, t.axis_u)
     sweep = c0 - v0
     w, d = 2 * t.half_u, t.depth
