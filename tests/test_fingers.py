@@ -31,6 +31,11 @@ def test_fingers_cross_the_shell_and_rank_before_the_fins(bowl_fingers):
     fins = [c for c in cands if c["verified"] and not c["fingers"]]
     fingers = [c for c in cands if c["verified"] and c["fingers"]]
     assert fingers and fins and max(c["skin_share"] for c in fingers) < min(c["skin_share"] for c in fins)
+    # the fins predict the larger sliding share (core.kinematic_design.holding_predict), yet the fingers
+    # come first: the skin tier ranks before the predicted holding
+    fin_shares = [c["predicted_sliding_share"] for c in fins if c["grown"]]
+    finger_shares = [c["predicted_sliding_share"] for c in fingers]
+    assert fin_shares and min(fin_shares) > max(finger_shares) > 0.4
     tau = kin.thin["tau"]
     # independent of the design's probe: OCCT's classifier on the B-rep input
     for pair in kin.model.pairs:
