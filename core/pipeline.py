@@ -28,6 +28,7 @@ import numpy as np
 
 from core import api_args
 from core.errors import InputError
+from core.kinematic_design.thin_aware import thin_aware_centre
 from core.limits import check_part_count
 from core.versions import versions
 
@@ -406,6 +407,8 @@ def design(
         min_thickness = check_min_thickness(min_thickness, solid.bounding_box(optimal=False).diagonal)
     full_mesh = info.pop("full_triangles", None)
     t_load = time.perf_counter()
+    # cone faces grazing the surface leave thin material no tooth repairs: move the centre first
+    sphere, centre_search = thin_aware_centre(solid, probe_shape, d, min_thickness, sphere=sphere, protect=protect)
     kin = _call(
         design_kinematic,
         probe_shape,
@@ -425,6 +428,7 @@ def design(
         "init": float(kin_t.get("init", 0.0)),
         "kinematic": float(kin_t.get("kinematic", (t_kin - t_load) - float(kin_t.get("init", 0.0)))),
     }
+    timings["init"] += (centre_search or {}).get("seconds", 0.0)  # choosing the centre is initialisation
     inputs = {
         "shape": str(shape) if isinstance(shape, (str, os.PathLike)) else f"<{type(shape).__name__}>",
         "shape_info": info,
@@ -456,6 +460,7 @@ def design(
         "kinematic": _sd(kin),
         "versions": versions(),
     }
+    record["centre_search"] = centre_search  # None: the user gave the centre or protected regions
     common = dict(directions=d, record=record, kinematic=kin, shape=solid, shape_info=info, stage=stage)
     run_seed = int(seed)
 

@@ -242,20 +242,26 @@ def screen_candidate(
     )
 
 
-def bare_cones_fail(shape, directions, centre, tau: float) -> bool:
-    """Do the cone faces alone around `centre` (mm) clearly break the thin rule on `shape`?  Teeth
-    cannot repair thin material the cone faces make (a cone plane through a convex edge of the input
-    leaves two acute wedges along it)."""
-    from core.model.cones import cone_partition
+def bare_cones(shape, base: ConePartition, centre, tau: float) -> ThinPrescreen:
+    """The prediction for the cone faces alone (no teeth) of `base`'s directions and contact graph
+    around `centre` (mm): teeth cannot repair thin material the cone faces make (a cone plane through
+    a convex edge of the input leaves two acute wedges along it; one grazing a curved wall, a strip)."""
     from core.model.interface import PairInterface, ReferenceSphere
 
-    part = cone_partition(directions, centre)
+    part = ConePartition(base.directions, np.asarray(centre, dtype=float), list(base.pairs))
     bare = InterfaceModel(
         part.directions,
-        ReferenceSphere(np.asarray(centre, dtype=float), 1.0),
+        ReferenceSphere(part.center, 1.0),
         [PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs],
     )
-    return thin_prescreen(shape, bare, part, tau).fails
+    return thin_prescreen(shape, bare, part, tau)
+
+
+def bare_cones_fail(shape, directions, centre, tau: float) -> bool:
+    """Do the cone faces alone around `centre` (mm) clearly break the thin rule on `shape`?"""
+    from core.model.cones import cone_partition
+
+    return bare_cones(shape, cone_partition(directions, centre), centre, tau).fails
 
 
 def sliver_free_centre(shape, directions, centres, tau: float) -> tuple[np.ndarray, list[dict]]:

@@ -1,0 +1,94 @@
+"""A cone centre whose bare cone faces leave no thin material (docs/design.md section 7, "Cone centres
+chosen against thin material").
+
+The cone planes all pass through the centre C and their orientations come from the directions, so C
+alone decides where they meet the input's surface.  Around the sphere rule's C (deepest point near the
+centroid) they often graze it: a diagonal plane of octa6 runs 0.25 mm beside a house's vertical edge
+(two 45 deg wedges 60 mm long), tetra4's planes through a torus's tube cut its far side at a glancing
+angle, a cow's legs are sliced lengthwise.  Teeth cannot repair that (the realization's pre-screen
+refuses every candidate with "cone faces made it"), so the centre is chosen before the kinematic
+search: when the bare cones around the rule's C clearly break the thin rule (the pre-screen's test,
+core.realize.thin_prescreen.bare_cones_fail), other centres from the rule's own grid are tried in the
+rule's order, spread at least SPACING of the diagonal apart, and the first whose bare cones leave
+at most TARGET of excess thin area wins (else the least thin one, if it is not a clear failure).
+A centre that passes is never moved, so designs whose cones were fine stay identical.  Lengths in mm.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from core.model import sphere as sphere_rule
+from core.model.cones import ConePartition, cone_partition
+from core.model.shape_probe import ShapeProbe
+
+MAX_TRIES = 12  # centres tried after the rule's (each a mesh split of the input and the rule, 0.3-3 s)
+DEPTH_FLOOR = 0.4  # a centre must lie at least this share of the grid's deepest point inside the shape
+SPACING = 0.06  # tried centres are at least this share of the bounding-box diagonal apart
+TARGET = 0.01  # excess thin share (fraction of a part's area) of the bare cones that ends the search:
+# half the rule's 2 points, leaving room for the strips the teeth add
+
+
+def _bare_excess(solid, base: ConePartition, centre, tau: float) -> tuple[float, bool]:
+    """(worst part's excess thin share, clear failure) of the bare cone faces around `centre` (mm)."""
+    from core.realize.thin_prescreen import bare_cones
+
+    pre = bare_cones(solid, base, centre, tau)
+    worst = pre.report.worst
+    return (0.0 if worst is None else float(worst.excess)), pre.fails
+
+
+def _spread(points: np.ndarray, first: np.ndarray, spacing: float, limit: int) -> list[np.ndarray]:
+    """Up to `limit` of `points` (kept in their order) at least `spacing` mm from `first` and each other."""
+    kept: list[np.ndarray] = []
+    for p in points:
+        if len(kept) >= limit:
+            break
+        if np.linalg.norm(p - first) >= spacing and all(np.linalg.norm(p - q) >= spacing for q in kept):
+            kept.append(p)
+    return kept
+
+
+def thin_aware_centre(
+    solid, probe_shape, directions, min_thickness=None, *, sphere=None, protect=None
+) -> tuple[object, dict | None]:
+    """The sphere override to design with (the caller's `sphere`, a centre in mm, or None for the
+    sphere rule's) and the search's log for design.json["centre_search"] (None when not searched:
+    the caller gave a centre, or protected regions, whose own centre rule then applies).
+
+    solid: the input (build123d Solid, the thin rule's reference); probe_shape: what the kinematic
+    stage probes (the solid, or a mesh input's triangles); directions: (K, 3) checked directions;
+    min_thickness: tau in mm (None: 2 % of the bounding-box diagonal)."""
+    if sphere is not None or protect:
+        return sphere, None
+    from core.fabrication.thickness import default_tau
+
+    t0 = time.perf_counter()
+    probe = ShapeProbe.from_any(probe_shape)
+    tau = default_tau(solid.bounding_box().diagonal) if min_thickness is None else float(min_thickness)
+    rule = sphere_rule.reference_sphere(probe).center
+    base = cone_partition(directions, rule)  # the contact graph does not depend on the centre
+    excess, fails = _bare_excess(solid, base, rule, tau)
+    log: dict = {"rule_centre": rule.tolist(), "rule_excess": excess, "tried": []}
+    chosen = None
+    if fails:
+        pts, _ = sphere_rule.candidate_centres(probe)
+        depth = sphere_rule.inscribed_depth(probe, pts)
+        deep = pts[depth >= DEPTH_FLOOR * depth.max()]
+        # nearest the centroid first: on a body of revolution that is near its axis, where the cone
+        # planes are meridians and meet the surface square
+        deep = deep[np.argsort(np.linalg.norm(deep - probe.centroid, axis=1), kind="stable")]
+        best = (excess, None)
+        for c in _spread(deep, rule, SPACING * probe.diagonal, MAX_TRIES):
+            e, f = _bare_excess(solid, base, c, tau)
+            log["tried"].append({"centre": c.tolist(), "excess": e, "clear_failure": f})
+            if not f and e < best[0]:
+                best = (e, c)
+            if e <= TARGET:
+                break
+        chosen = best[1]
+    log["centre"] = None if chosen is None else chosen.tolist()
+    log["seconds"] = time.perf_counter() - t0
+    return chosen, log
