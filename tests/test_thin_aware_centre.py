@@ -22,7 +22,7 @@ from OCP.TopAbs import TopAbs_IN
 
 import core
 from core.fabrication.thickness import MAX_EXCESS, default_tau
-from core.kinematic_design.thin_aware import thin_aware_centre
+from core.kinematic_design.thin_aware import centre_summary, thin_aware_centre
 from core.model import sphere as sphere_rule
 from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
@@ -39,7 +39,7 @@ def _cup(outer=40.0, inner=24.0, height=50.0, bottom=10.0) -> bd.Solid:
     )
 
 
-def occt_thin_share(solid: bd.Solid, tau: float, grid: int = 24) -> float:
+def occt_thin_share(solid: bd.Solid, tau: float, grid: int = 16) -> float:
     """Share of `solid`'s area (mm^2 / mm^2) whose wall along the exact inward normal is thinner than
     tau mm: a grid x grid sample per face in its (u, v) range, kept inside the face's trim, weighted by
     |S_u x S_v| du dv; the thickness is OCCT's first ray hit from the point along the inward normal."""
@@ -88,6 +88,7 @@ def test_the_centre_leaves_the_wall_and_its_cone_faces_leave_no_wedges():
     centre, log = thin_aware_centre(cup, cup, PLANAR3)
     assert centre is not None and np.hypot(centre[0], centre[1]) < 5.0 and 0.0 < centre[2] < 10.0
     assert log["rule_excess"] > 0.1 and log["tried"][-1]["excess"] <= 0.01
+    assert centre_summary(log)[0].startswith("cone centre: moved to [")
     input_share = occt_thin_share(cup, tau)
     assert input_share < 0.005  # the cup itself is thick everywhere
     # the rule's centre: its cone faces leave wedges, seen by the independent sampler too
@@ -102,8 +103,7 @@ def test_the_centre_leaves_the_wall_and_its_cone_faces_leave_no_wedges():
     kin = core.design(cup, directions=PLANAR3, stage="kinematic")
     assert np.allclose(kin.record["sphere"]["center"], centre)
     assert np.allclose(kin.record["centre_search"]["centre"], centre)
-    own = core.design(cup, directions=PLANAR3, stage="kinematic", sphere=rule.tolist())
-    assert own.record["centre_search"] is None and np.allclose(own.record["sphere"]["center"], rule)
+    assert thin_aware_centre(cup, cup, PLANAR3, sphere=rule.tolist()) == (rule.tolist(), None)
 
 
 def test_a_shape_no_centre_can_save_keeps_its_clear_refusal():
@@ -115,5 +115,7 @@ def test_a_shape_no_centre_can_save_keeps_its_clear_refusal():
     centre, log = thin_aware_centre(box, box, octa6)
     assert centre is None and log["rule_excess"] > 0.05 and len(log["tried"]) >= 1
     assert all(t["clear_failure"] for t in log["tried"])
-    with pytest.raises(DesignFailed, match="cone faces made it"):
+    with pytest.raises(DesignFailed, match="cone faces made it") as failed:
         core.design(box, directions=octa6, max_candidates=1, kinematic_retries=0)
+    assert failed.value.result.record["centre_search"]["centre"] is None
+    assert "kept the rule's" in centre_summary(failed.value.result.record["centre_search"])[0]

@@ -315,6 +315,9 @@ def format_summary(result, written: dict[str, Any], out: Path) -> str:
     from core.fabrication.holding import holding_summary
 
     lines.extend(holding_summary(result.record.get("holding")))
+    from core.kinematic_design.thin_aware import centre_summary
+
+    lines.extend(centre_summary(result.record.get("centre_search")))
     thin = result.record.get("thin_material")
     if thin:
         worst = max((p["share"] for p in thin["parts"]), default=0.0)

@@ -92,3 +92,19 @@ def thin_aware_centre(
     log["centre"] = None if chosen is None else chosen.tolist()
     log["seconds"] = time.perf_counter() - t0
     return chosen, log
+
+
+def centre_summary(log: dict | None) -> list[str]:
+    """The CLI summary's line about the centre search (none when the rule's centre was kept unsearched)."""
+    if not log or not log["tried"]:
+        return []
+    where = (
+        "kept the rule's"
+        if log["centre"] is None
+        else "moved to [" + ", ".join(f"{x:.4g}" for x in log["centre"]) + "]"
+    )
+    best = min(t["excess"] for t in log["tried"])
+    return [
+        f"cone centre: {where} (the rule's cone faces left {100 * log['rule_excess']:.1f} % of a part thin; "
+        f"{len(log['tried'])} other centre(s) tried, least {100 * best:.1f} %)"
+    ]
