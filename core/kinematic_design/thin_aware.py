@@ -24,7 +24,7 @@ from core.model import sphere as sphere_rule
 from core.model.cones import ConePartition, cone_partition
 from core.model.shape_probe import ShapeProbe
 
-MAX_TRIES = 12  # centres tried after the rule's (each a mesh split of the input and the rule, 0.3-3 s)
+MAX_TRIES = 6  # centres tried after the rule's (each a mesh split of the input and the rule, 0.3-3 s)
 DEPTH_FLOOR = 0.4  # a centre must lie at least this share of the grid's deepest point inside the shape
 SPACING = 0.06  # tried centres are at least this share of the bounding-box diagonal apart
 TARGET = 0.01  # excess thin share (fraction of a part's area) of the bare cones that ends the search:
