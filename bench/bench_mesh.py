@@ -57,6 +57,8 @@ def _run(argv: list[str]) -> tuple[float, float, dict]:
     t0, c0 = time.perf_counter(), _cpu()
     rc = main(argv)
     wall, cpu = time.perf_counter() - t0, _cpu() - c0
+    if rc == 1:  # a refused design (e.g. a full-resolution part in pieces): its row says so
+        return wall, cpu, {}
     if rc != 0:
         raise SystemExit(f"bench: {' '.join(argv)} exited {rc}")
     return wall, cpu, json.loads((out / "design.json").read_text())
@@ -89,6 +91,10 @@ def main() -> int:
         for k in range(args.runs):
             rows.append(_run(argv + [str(tmp / f"out_{len(name)}_{k}")]))
         rec = rows[-1][2]
+        if not rec:
+            walls, cpus = (statistics.median(r[k] for r in rows) for k in (0, 1))
+            print(f"| {name} | refused (exit 1) | - | {walls:.1f} | {cpus:.1f} | - | - | - | - | - | - |", flush=True)
+            continue
         mesh = rec["inputs"]["shape_info"]["mesh"]
         mo = rec.get("mesh_outputs") or {}
         dev = mo.get("deviation")
