@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 import trimesh
 
+from core.io.mesh_export import write_mesh_3mf
 from core.io.mesh_parts import SeveralShells, cut_full_mesh, mesh_outputs, triangles_of
+from core.io.mesh_solids import mesh_part_triangles
 from core.model.interface import InterfaceModel
 from tests.test_mesh_full import _organic_mesh, _winding_numbers
 
@@ -29,9 +31,10 @@ def _box(lo, hi) -> bd.Solid:
 def test_teeth_that_touch_their_cone_by_round_off_stay_on_their_part(tmp_path):
     """The blob's seed-1 model (design.json "interface" of `design blob.stl --parts 3 --mesh-faces 2000
     --seed 1`, tests/data/blob_seed1_model.json): two teeth of part 1 meet its cone only to 1e-15 mm, and
-    the cut gave part 1 and part 3 two shells each ([2, 1, 2]) although the B-rep parts are one solid."""
+    the cut gave part 1 two shells (main's shells [2, 1, 1] here, [2, 1, 2] in that design) although its B-rep
+    part is one solid.  The teeth lie inside the blob at any resolution: 5,120 triangles reproduce it."""
     model = InterfaceModel.from_dict(json.loads((DATA / "blob_seed1_model.json").read_text()))
-    src = trimesh.load(str(_organic_mesh(tmp_path / "blob.stl", subdiv=5)), force="mesh")  # 20,480 triangles
+    src = trimesh.load(str(_organic_mesh(tmp_path / "blob.stl", subdiv=4)), force="mesh")
     v, f = np.asarray(src.vertices, dtype=float), np.asarray(src.faces, dtype=np.int64)
     # only the nominal parts' bounding box is used when no island needs an owner (asserted below)
     stand_ins = [_box(src.bounds[0], src.bounds[1])] * 3
@@ -53,6 +56,14 @@ def test_teeth_that_touch_their_cone_by_round_off_stay_on_their_part(tmp_path):
     centres = centres[_winding_numbers(centres, v, f) > 0.5]
     assert len(centres) >= 2
     assert np.all(_winding_numbers(centres, np.asarray(meshes[0].vertices), np.asarray(meshes[0].faces)) > 0.5)
+    # the 3MF writer (numpy buffers into lib3mf) stores exactly these triangles, read back by lib3mf
+    labels = ["part_1", "part_2", "part_3"]
+    write_mesh_3mf(list(zip(parts.vertices, parts.faces)), labels, [(1, 0, 0), (0, 1, 0), (0, 0, 1)], tmp_path)
+    back = mesh_part_triangles(tmp_path / "assembly.3mf")
+    assert [name for name, _, _ in back] == labels
+    for (_, bv, bf), pv, pf in zip(back, parts.vertices, parts.faces):
+        # 3MF stores the coordinates as decimal text of about 7 digits
+        assert np.array_equal(bf, pf) and np.abs(bv - pv).max() <= 1e-6 * np.abs(pv).max()
 
 
 def _u_shape() -> tuple[np.ndarray, np.ndarray]:
