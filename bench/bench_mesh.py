@@ -2,10 +2,11 @@
 
     PYTHONPATH=. .venv/bin/python bench/bench_mesh.py [--runs 3] [--only TEXT] [--big]
 
-Cases: the bundled bunny demo (3k triangles, `coordasm demo`), and spot.obj (tests/data/meshes, scaled to
-~170 mm) subdivided twice (94k triangles) and, with --big, four times (1.5M), made here, never in a test.
-spot's K = 3 candidates all break the thin-material rule (a realization matter), so the spot cases run with
---allow-thin: the mesh-side stages are what this measures.  Prints one row per case: median wall seconds
+Cases: the bundled bunny demo (3k triangles, `coordasm demo`), spot.obj (tests/data/meshes, scaled to
+~170 mm) subdivided twice (94k triangles) and, with --big, four times (1.5M), and the bumpy blob of the tests
+at 82k triangles, made here, never in a test.  spot's K = 3 candidates all break the thin-material rule (a
+realization matter), so the spot cases run with --allow-thin, and at 94k its full-resolution part 2 is
+pinched, so that design is refused (a row saying so); the blob designs validly.  Prints one row per case: median wall seconds
 of the whole command and of its stages (load = read + repair + crossing test + simplify + slivers +
 B-rep conversion; design = kinematic + realize + verify + stability; mesh cut = the full-resolution parts;
 export = writing the files), the process CPU seconds (this process and its children: on a loaded machine
@@ -42,6 +43,18 @@ def _spot(folder: Path, times: int) -> Path:
     return path
 
 
+def _blob(folder: Path, subdiv: int) -> Path:
+    """The bumpy blob of tests/test_mesh_full.py (icosphere, radius ~30 mm), 20 * 4**subdiv triangles, as STL."""
+    import trimesh
+
+    m = trimesh.creation.icosphere(subdiv, radius=30.0)
+    d = m.vertices / np.linalg.norm(m.vertices, axis=1)[:, None]
+    r = 30.0 * (1 + 0.12 * np.sin(3 * d[:, 0]) * np.cos(2 * d[:, 1]) + 0.08 * d[:, 2] ** 2)
+    path = folder / f"blob_{len(m.faces) // 1000}k.stl"
+    trimesh.Trimesh(d * r[:, None], m.faces, process=False).export(str(path))
+    return path
+
+
 def _cpu() -> float:
     """CPU seconds of this process and its finished children."""
     import resource
@@ -72,9 +85,11 @@ def main() -> int:
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench_mesh_"))
     spot = ["--parts", "3", "--allow-thin", "--formats", "stl"]
+    blob = ["--parts", "3", "--mesh-faces", "2000", "--seed", "1", "--formats", "stl"]  # valid without --allow-thin
     cases = {
         "bunny demo (3k)": lambda: ["demo", "--out"],
         "spot x16 (94k), K=3": lambda: ["design", str(_spot(tmp, 2)), *spot, "--out"],
+        "blob (82k), K=3": lambda: ["design", str(_blob(tmp, 6)), *blob, "--out"],
     }
     if args.big:
         cases["spot x256 (1.5M), K=3"] = lambda: ["design", str(_spot(tmp, 4)), *spot, "--out"]
