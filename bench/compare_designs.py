@@ -3,7 +3,7 @@
 Each job runs `coordasm design` (or `coordasm demo`) in a fresh interpreter on this checkout's code and writes
 DIR/JOB/ (design.json, assembly.step) plus DIR/JOB/run.json (exit code, wall seconds).  Two folders compare
 equal for a job when the exit codes match, design.json is equal apart from timings, versions and paths
-(exact, floats included) and the part volumes read back from assembly.step agree to 1e-9 relative.
+(exact, floats included; a refused job: the same one-line reason) and the part volumes read back from assembly.step agree to 1e-9 relative.
 Run:  .venv/bin/python bench/compare_designs.py run OUT [--only box3,sphere6]
       .venv/bin/python bench/compare_designs.py compare BASE OUT
 """
@@ -29,6 +29,7 @@ JOBS: dict[str, list[str]] = {
     "joint_l_cnc3": ["design", "joint_l", "--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"],
     "post4_held": ["design", "joint_post4_held"],
     "spot_mesh": ["design", str(MESHES / "spot.obj"), "--units", "cm", "--mesh-faces", "1500", "--parts", "3"],
+    "suzanne_mesh": ["design", str(MESHES / "suzanne.obj"), "--mesh-faces", "1500", "--parts", "3", "--allow-thin"],
 }
 # record keys that differ between two identical runs or two checkouts
 IGNORED_KEYS = {"timings", "load_time", "seconds", "versions", "written"}
@@ -51,19 +52,22 @@ def run_jobs(out: Path, only: list[str]) -> None:
             text=True,
         )
         seconds = time.perf_counter() - t0
-        (job_dir / "run.json").write_text(json.dumps({"rc": proc.returncode, "seconds": seconds, "argv": argv}))
+        (job_dir / "run.json").write_text(
+            json.dumps({"rc": proc.returncode, "seconds": seconds, "argv": argv, "root": str(ROOT)})
+        )
         (job_dir / "stderr.txt").write_text(proc.stderr)
         print(f"{name:18s} rc {proc.returncode}  {seconds:7.1f} s", flush=True)
 
 
-def _normalized(x, job_dir: str):
-    """The record without timings, versions and written paths; the job's own folder replaced by <OUT>."""
+def _normalized(x, job_dir: str, root: str):
+    """The record without timings, versions and written paths; the job's folder and the checkout it
+    ran from replaced by <OUT> and <ROOT> (input meshes are read from the checkout)."""
     if isinstance(x, dict):
-        return {k: _normalized(v, job_dir) for k, v in x.items() if k not in IGNORED_KEYS}
+        return {k: _normalized(v, job_dir, root) for k, v in x.items() if k not in IGNORED_KEYS}
     if isinstance(x, list):
-        return [_normalized(v, job_dir) for v in x]
+        return [_normalized(v, job_dir, root) for v in x]
     if isinstance(x, str):
-        return x.replace(job_dir, "<OUT>")
+        return x.replace(job_dir, "<OUT>").replace(root, "<ROOT>")
     return x
 
 
@@ -103,9 +107,13 @@ def compare_job(base: Path, new: Path) -> str | None:
     recs = [d / "design.json" for d in (base, new)]
     if recs[0].is_file() != recs[1].is_file():
         return "design.json written by one run only"
-    if not recs[0].is_file():
-        return None
-    a, b = (_normalized(json.loads(r.read_text()), str(r.parent)) for r in recs)
+    if not recs[0].is_file():  # a refused job: its one-line reason must be the same
+        errs = [
+            _normalized((d / "stderr.txt").read_text(), str(d), run["root"]).strip().splitlines()[-1:]
+            for d, run in zip((base, new), runs)
+        ]
+        return None if errs[0] == errs[1] else f"stderr {errs[0]!r:.60} vs {errs[1]!r:.60}"
+    a, b = (_normalized(json.loads(r.read_text()), str(r.parent), run["root"]) for r, run in zip(recs, runs))
     diff = first_difference(a, b)
     if diff:
         return diff
