@@ -372,7 +372,7 @@ def design(
     from core.model.cones import held_parts
     from core.io.export import labelled_parts, part_labels
     from core.io.shape_input import load_shape
-    from core.realize import RealizationError, realize
+    from core.realize import RealizationError, name_parts, realize
     from core.fabrication.holding import HOLD_CANDIDATES, holding_key, holding_section
     from core.physics import design_section
     from core.verifier import verify
@@ -498,6 +498,7 @@ def design(
                 t_real += time.perf_counter() - ta
                 tried.append({**label, "result": "realization failed", "reason": str(exc)})
                 continue
+            name_parts(real)  # "part 1" .. and palette colours: the verification reports name them
             tb = time.perf_counter()
             t_real += tb - ta
             skip = _skip_curved(clearance, fillet, proc)

@@ -15,7 +15,7 @@ import pytest
 from core.errors import InputError
 from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
-from core.realize import RealizationError, realize
+from core.realize import RealizationError, name_parts, realize
 from tests.example_model import example_model
 from core.realize.fabrication import plane_key_faces, small_dihedrals
 from core.realize.fillet import fillet_part, outer_cut_edges
@@ -55,7 +55,9 @@ def test_sphere_k4_tiles_and_has_teeth(sphere4):
     assert r.checks["tiling"]["ok"] and abs(r.checks["tiling"]["volume_rel_error"]) < 1e-6
     # teeth make the parts more than plain cones: many more faces than 1 sphere patch + 3 planes
     assert all(len(p.faces()) > 10 for p in r.nominal_parts)
-    assert [p.label for p in r.parts] == [f"part {i}" for i in range(1, 5)]
+    assert all(p.label in ("", None) for p in r.parts)  # realize() neither names nor colours
+    name_parts(r)
+    assert [p.label for p in r.parts + r.nominal_parts] == [f"part {i}" for i in range(1, 5)] * 2
     assert len({str(p.color) for p in r.parts}) == 4
     assert set(r.timings) >= {"split", "tiling", "total"}
     assert set(r.checks["ran"]) >= {
@@ -280,10 +282,10 @@ def test_fillet_part_reports_skipped_edges():
 
 
 def test_failed_split_is_retried_general_fuse_commons_fuzzy_then_with_a_moved_centre(monkeypatch):
-    import core.realize.realization as rr
+    import core.realize.split_steps as rr
 
     calls = []
-    real_split = rr._split
+    real_split = rr.split_shape
 
     def flaky(shape, model, part, lo, hi, clearance, method="general_fuse", fuzzy=0.0, corner=0.0):
         pieces, planes = real_split(shape, model, part, lo, hi, clearance, method, fuzzy, corner)
@@ -292,7 +294,7 @@ def test_failed_split_is_retried_general_fuse_commons_fuzzy_then_with_a_moved_ce
             pieces[1] = bd.Compound([])
         return pieces, planes
 
-    monkeypatch.setattr(rr, "_split", flaky)
+    monkeypatch.setattr(rr, "split_shape", flaky)
     shape = builtin_shape("sphere")
     r = realize(shape, _plain_model(TETRA, (0, 0, 0)), motion_check=False)
     att = r.checks["split_attempts"]

@@ -15,7 +15,7 @@ from core.joints.members import joint_from_members
 from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
 from core.realize import RealizationError, realize
-from core.realize import realization
+from core.realize import split_steps
 from core.realize.fabrication import face_sample, plane_key_faces
 from core.realize.island_contacts import IslandContacts
 from core.realize.thin_prescreen import sliver_free_centre, thin_prescreen
@@ -49,7 +49,7 @@ def test_a_plane_0_02_mm_from_a_face_is_refused_before_any_boolean(monkeypatch):
     def no_split(*args, **kwargs):
         raise AssertionError("the B-rep split ran for a candidate the pre-screen refuses")
 
-    monkeypatch.setattr(realization, "_split", no_split)
+    monkeypatch.setattr(split_steps, "split_shape", no_split)
     with pytest.raises(RealizationError, match="predicted on a mesh split"):
         realize(box, model)
 
