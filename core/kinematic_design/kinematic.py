@@ -80,13 +80,18 @@ import numpy as np
 
 from core.kinematic_design import protect as prot
 from core.kinematic_design.presets import preset_directions
-from core.kinematic_design.fingers import finger_design, finger_pool, skin_area
-from core.kinematic_design.grow import grow_designs, robustness_score, wall_area_inside
-from core.kinematic_design.search import Candidate, de_search, fast_search, rank_test, thin_pairs
-from core.kinematic_design.teeth import DesignContext, interface_faces, model_contacts, model_from_batch, thin_teeth
+from core.kinematic_design.grow import wall_area_inside
+from core.kinematic_design.search import Candidate, thin_pairs
+from core.kinematic_design.search_steps import (
+    KinematicOptions,
+    KinematicSearch,
+    candidate_table,
+    search_de,
+    search_fast,
+    verify_model,
+)
+from core.kinematic_design.teeth import DesignContext, interface_faces, thin_teeth
 from core.errors import InputError
-from core.kinematics.lp import LPFailure
-from core.kinematics.motion import analyze
 from core.model.cones import ConePartition, cone_partition
 from core.model.rigidity import translation_dof
 from core.model.interface import InterfaceModel, ReferenceSphere
@@ -95,13 +100,7 @@ from core.model import sphere as sphere_rule
 from core.versions import versions
 
 TAU_FRACTION = 0.02  # fabrication thickness: 2 % of the bounding-box diagonal
-MARGIN_STEPS = (1.0, 0.5, 0.25)
-FAST_SEEDS = 3
-DE_SEEDS = 3
 REPORT_GRID = 16  # wall grid for the reported sliding area
-SKIN_FINGERS = 0.2  # skin share of the sliding walls above which a grown design gets a finger variant and ranks last
-GROW_CANDIDATES = 2  # how many of the best search candidates are grown and ranked by score
-SLAB_CHECK_TOL = 1e-9  # relative to the diagonal: in_half_slab must hold with this margin
 
 
 @dataclass
@@ -296,8 +295,46 @@ def design_kinematic(
 def _design_kinematic(
     shape, directions, *, max_faces, seed, mode, protect, sphere, n_candidates, time_limit, grow, min_feature
 ) -> KinematicResult:
+    """design_kinematic's steps (one BLAS thread): the options checked, the search context built, the
+    contact graph's rigidity checked, the fast or DE search run, its best verified candidate reported."""
     t0 = time.perf_counter()
     c0 = time.process_time()
+    opts = _checked_options(max_faces, seed, mode, n_candidates, time_limit, grow, min_feature)
+    s = start_search(shape, directions, protect, sphere, opts, t0, c0)
+    partition = s.ctx.partition
+    dof = translation_dof(partition.directions, partition.pairs)
+    if dof != 1:
+        return _result(
+            s,
+            False,
+            f"impossible: the contact graph of these directions is flexible ({dof} independent "
+            "translation motions keep every neighbour pair sliding along its own direction "
+            "difference), so no interface can make the motion unique; avoid 4 or more coplanar "
+            "directions on a face of their convex hull",
+        )
+    s.t1 = time.perf_counter()
+    s.c1 = time.process_time()
+    if opts.mode == "fast":
+        search_fast(s)
+    else:
+        search_de(s)
+    margin = None
+    if s.checked:  # the smallest margin of the pairs the chosen design has teeth on
+        used = np.unique(s.checked[0][0].batch.pair)
+        margin = float(s.ctx.pair_tau[used].min()) if len(used) else float(s.tau0)
+    t_all = time.perf_counter() - s.t1
+    if s.t_kin is None:
+        s.t_kin = t_all
+        s.c_kin = time.process_time() - s.c1
+    objective: dict[str, Any] = {"candidates": candidate_table(s.found)}
+    if not s.checked:
+        why = _failure_reason(s)
+        return _result(s, False, why, objective=objective, seeds=s.seeds_tried, t_kin=s.t_kin, margin=margin)
+    return _success(s, objective, margin, t_all)
+
+
+def _checked_options(max_faces, seed, mode, n_candidates, time_limit, grow, min_feature) -> KinematicOptions:
+    """design_kinematic's options as a KinematicOptions; InputError naming the first bad one."""
     if mode not in ("fast", "de"):
         raise InputError(f"unknown mode {mode!r}; use 'fast' or 'de'")
     if not isinstance(max_faces, (int, np.integer)) or isinstance(max_faces, bool) or max_faces < 1:
@@ -308,10 +345,16 @@ def _design_kinematic(
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
     if not np.isfinite(min_feature) or min_feature < 0:
         raise InputError(f"min_feature must be a finite length >= 0 mm, got {min_feature!r}")
-    d = _directions(directions)
+    return KinematicOptions(max_faces, seed, mode, n_candidates, time_limit, grow, min_feature)
+
+
+def start_search(shape, directions, protect, sphere, opts: KinematicOptions, t0: float, c0: float) -> KinematicSearch:
+    """The search context: directions checked, the shape probed, protected regions parsed, the
+    reference sphere (given or chosen), its cone partition, tau0 (mm), the inputs record, and the
+    DesignContext with its sampled signed distance.  t0 / c0: wall / CPU clock at the stage's start."""
     from core.model.cones import check_directions
 
-    d = check_directions(d)
+    d = check_directions(_directions(directions))
     probe = ShapeProbe.from_any(shape)
     regions = prot.parse_regions(protect, probe.diagonal)
     center, radius = _sphere_override(sphere)
@@ -320,266 +363,95 @@ def _design_kinematic(
     else:
         ref = _choose_centre(probe, regions, d)
     partition = cone_partition(d, ref.center)
-    tau0 = max(TAU_FRACTION * probe.diagonal, float(min_feature))
-    graph = [[i, j] for i, j in partition.pairs]
+    tau0 = max(TAU_FRACTION * probe.diagonal, float(opts.min_feature))
     inputs = {
         "directions": d.tolist(),
         "sphere": ref.to_dict(),
         "protect": [r.to_dict() for r in regions],
-        "seed": int(seed),
-        "n_candidates": int(n_candidates),
-        "grow": bool(grow),
+        "seed": int(opts.seed),
+        "n_candidates": int(opts.n_candidates),
+        "grow": bool(opts.grow),
         "shape": probe.to_dict(),
     }
-    if min_feature > 0:
-        inputs["min_feature"] = float(min_feature)
+    if opts.min_feature > 0:
+        inputs["min_feature"] = float(opts.min_feature)
     ctx = DesignContext(probe, partition, ref, tau0)  # arcs, ray exits: part of initialization
     ctx.build_sd_grid()  # sampled signed distance for the tooth growth
-    t_init = time.perf_counter() - t0
-    c_init = time.process_time() - c0
+    graph = [[i, j] for i, j in partition.pairs]
+    t_init, c_init = time.perf_counter() - t0, time.process_time() - c0
+    return KinematicSearch(opts, ctx, regions, tau0, graph, inputs, t_init, c_init)
 
-    c_kin = None
 
-    def result(
+def _result(
+    s: KinematicSearch,
+    valid,
+    reason,
+    model=None,
+    cands=(),
+    report=None,
+    creports=(),
+    objective=None,
+    seeds=(),
+    t_kin=0.0,
+    margin=None,
+    protected=None,
+    t_all=None,
+    thin=None,
+) -> KinematicResult:
+    """The KinematicResult of a search (times in seconds; protected areas in mm^2)."""
+    timings = {
+        "init": s.t_init,
+        "kinematic": t_kin,
+        "candidates": max(t_all - t_kin, 0.0) if t_all else 0.0,
+        "init_cpu": s.c_init,
+        "kinematic_cpu": s.c_kin if s.c_kin is not None else 0.0,
+    }
+    return KinematicResult(
         valid,
         reason,
-        model=None,
-        cands=(),
-        report=None,
-        creports=(),
-        objective=None,
-        seeds=(),
-        t_kin=0.0,
-        margin=None,
-        protected=None,
-        t_all=None,
-        thin=None,
-    ) -> KinematicResult:
-        timings = {
-            "init": t_init,
-            "kinematic": t_kin,
-            "candidates": max(t_all - t_kin, 0.0) if t_all else 0.0,
-            "init_cpu": c_init,
-            "kinematic_cpu": c_kin if c_kin is not None else 0.0,
-        }
-        return KinematicResult(
-            valid,
-            reason,
-            model,
-            list(cands),
-            report,
-            list(creports),
-            objective or {},
-            list(seeds),
-            timings,
-            mode,
-            int(max_faces),
-            margin,
-            graph,
-            protected or {"areas": [], "total": 0.0, "crossing": False},
-            inputs,
-            thin or {},
+        model,
+        list(cands),
+        report,
+        list(creports),
+        objective or {},
+        list(seeds),
+        timings,
+        s.opts.mode,
+        int(s.opts.max_faces),
+        margin,
+        s.graph,
+        protected or {"areas": [], "total": 0.0, "crossing": False},
+        s.inputs,
+        thin or {},
+    )
+
+
+def _failure_reason(s: KinematicSearch) -> str:
+    """Why the search found no valid design: rebuilt contacts failed, a pair fits no tooth, or none found."""
+    empty = _unfit_pairs(s.ctx, s.found)
+    why = "no valid design found"
+    if s.failed_rebuilt:
+        why += (
+            f": {s.failed_rebuilt} candidate(s) passed the proxy rank test but failed Algorithm 1 on the "
+            "rebuilt contacts"
         )
-
-    dof = translation_dof(partition.directions, partition.pairs)
-    if dof != 1:
-        return result(
-            False,
-            f"impossible: the contact graph of these directions is flexible ({dof} independent "
-            "translation motions keep every neighbour pair sliding along its own direction "
-            "difference), so no interface can make the motion unique; avoid 4 or more coplanar "
-            "directions on a face of their convex hull",
+    elif empty:
+        why += (
+            f": no buildable tooth fits between parts {', '.join(f'{i + 1}-{j + 1}' for i, j in empty)} "
+            "(their cone face is too thin inside the shape); try other directions, a different sphere "
+            "centre or more faces"
         )
-    t1 = time.perf_counter()
-    c1 = time.process_time()
-    found: list[Candidate] = []
-    seeds_tried: list[int] = []
-    margin = None
-    checked: list[tuple[Candidate, InterfaceModel]] = []
-    reports: list[dict[str, Any]] = []
-    t_kin = None
-    failed_rebuilt = 0
-
-    def skin_share(batch) -> float:
-        """Share of the design's sliding wall area inside the shape that is skin (fingers.skin_area)."""
-        area = float(wall_area_inside(ctx, batch).sum())
-        return float(skin_area(ctx, batch).sum()) / area if area > 0 else 0.0
-
-    def grown_entries(top: list[Candidate]) -> list[tuple[Candidate, Any, bool]]:
-        """Grow the top candidates (core.kinematic_design.grow); keep a grown design only if it still
-        passes the rank test on its in-shape proxies and crosses protected regions no more.  A grown
-        design whose sliding walls are more than SKIN_FINGERS skin (fins along a thin wall) also gets a
-        finger variant (core.kinematic_design.fingers: pairs with two or more fingers across the wall
-        take them instead of their teeth), kept on the same terms."""
-        grown = grow_designs(ctx, [c.batch for c in top], int(max_faces), pools=getattr(ctx, "pools", None))
-        fpools = None  # fingers only where growth left skins (thin walls): elsewhere nothing changes
-        out = []
-        for c, gb in zip(top, grown):
-            area0 = float(wall_area_inside(ctx, c.batch).sum())
-            c.extra.update(
-                {
-                    "sliding_area_search": area0,
-                    "score": robustness_score(c.sigma_ratio, area0),
-                    "skin_share": skin_share(c.batch),
-                }
-            )
-            variants = [(gb, False)]
-            skins = skin_share(gb)
-            if skins > SKIN_FINGERS:
-                fpools = finger_pool(ctx) if fpools is None else fpools
-                fb = finger_design(ctx, gb, fpools, int(max_faces))
-                same = (
-                    any(
-                        e[0].extra.get("fingers")
-                        and len(e[0].batch) == len(fb)
-                        and np.allclose(e[0].batch.center, fb.center)
-                        for e in out
-                    )
-                    if fb is not None
-                    else True
-                )
-                if not same:  # fingers replace every pair's teeth: two candidates often give one design
-                    variants.append((fb, True))
-            kept = False
-            for vb, fingers in variants:
-                ok, ratio = rank_test(ctx, vb, in_shape="fast")  # for ranking; Algorithm 1 re-judges exactly
-                pen = prot.penalty(prot.design_area(ctx, regions, vb), ctx.length) if regions else 0.0
-                if ok and pen <= c.penalty + 1e-12:
-                    g = Candidate(vb, True, float(ratio), pen, c.n_per_pair, c.objective, c.seed, dict(c.extra))
-                    area = float(wall_area_inside(ctx, vb).sum())
-                    g.extra.update(
-                        {
-                            "grown": True,
-                            "fingers": fingers,
-                            "sliding_area": area,
-                            "score": robustness_score(ratio, area),
-                            "skin_share": skins if not fingers else skin_share(vb),
-                        }
-                    )
-                    out.append((g, c, True))
-                    kept = True
-            if not kept:
-                c.extra.update({"grown": False, "sliding_area": area0})
-                out.append((c, c, False))
-        return out
-
-    def verify_ranked(cands: list[Candidate]) -> None:
-        """Grow the best candidates, rank by robustness score, Algorithm 1 on rebuilt contacts, best first;
-        a grown design that fails falls back to the search's own teeth; stop at n_candidates verified."""
-        nonlocal t_kin, c_kin, failed_rebuilt
-        ranked = sorted(
-            [c for c in cands if c.valid],
-            key=lambda c: (int(c.extra.get("thin", 0)), round(c.penalty, 12), -c.sigma_ratio, len(c.batch)),
-        )
-        top = ranked[: min(max(int(n_candidates), 1), GROW_CANDIDATES)] if grow else []
-        entries = grown_entries(top) if top else []
-        # a design whose walls are mostly skins goes after the others: the thin-material rule refuses it
-        entries.sort(
-            key=lambda e: (
-                int(e[0].extra.get("thin", 0)),
-                e[0].extra.get("skin_share", 0.0) > SKIN_FINGERS,
-                round(e[0].penalty, 12),
-                -e[0].extra["score"],
-            )
-        )
-        order = [(g, c) for g, c, _ in entries] + [(c, c) for c in ranked[len(top) :]]
-        for g, c in order:
-            if len(checked) >= n_candidates:
-                break
-            for cand in (g, c) if g is not c else (c,):
-                if any(cand is k for k, _ in checked):  # both variants of c failed: c is in once
-                    break
-                model = model_from_batch(ctx, cand.batch)
-                ok, _why, rep = verify_model(ctx, model)
-                cand.extra["verified"] = bool(ok)
-                if ok:
-                    if "sliding_area" not in cand.extra:
-                        cand.extra["sliding_area"] = float(wall_area_inside(ctx, cand.batch).sum())
-                        cand.extra["score"] = robustness_score(cand.sigma_ratio, cand.extra["sliding_area"])
-                    cand.extra.setdefault("sliding_area_search", cand.extra["sliding_area"])
-                    cand.extra["grown"] = cand is not c
-                    checked.append((cand, model))
-                    reports.append(rep)
-                    found.append(cand) if cand is not c else None
-                    if t_kin is None:  # the stage's answer is ready; the rest are verified fallbacks
-                        t_kin = time.perf_counter() - t1
-                        c_kin = time.process_time() - c1
-                    break
-                failed_rebuilt += 1
-
-    if mode == "fast":
-        # margins are relaxed pair by pair inside the search (see search.build_pools); the candidates
-        # leave those pairs out first, and take them (thin teeth) only when that finds no valid design
-        for s in [seed + k for k in range(FAST_SEEDS)]:
-            seeds_tried.append(s)
-            ctx.tau = tau0
-            cands = fast_search(ctx, s, regions, int(max_faces), int(n_candidates))
-            found.extend(cands)
-            verify_ranked(cands)
-            if not checked and len(thin_pairs(ctx)):
-                cands = fast_search(ctx, s, regions, int(max_faces), int(n_candidates), thin=True)
-                found.extend(cands)
-                verify_ranked(cands)
-            if checked:
-                break
     else:
-        for step in MARGIN_STEPS:
-            ctx.tau = tau0 * step
-            seeds = [seed + k for k in range(DE_SEEDS)]
-            left = None if time_limit is None else max(float(time_limit) - (time.perf_counter() - t1), 0.0)
-            cands, ran = de_search(ctx, seeds, regions, int(max_faces), int(n_candidates), time_limit=left)
-            found.extend(cands)
-            seeds_tried.extend(ran)
-            verify_ranked(cands)
-            if checked:
-                break
-    if checked:  # the smallest margin of the pairs the chosen design has teeth on
-        used = np.unique(checked[0][0].batch.pair)
-        margin = float(ctx.pair_tau[used].min()) if len(used) else float(tau0)
-    t_all = time.perf_counter() - t1
-    if t_kin is None:
-        t_kin = t_all
-        c_kin = time.process_time() - c1
-    objective = {
-        "candidates": [
-            {
-                "valid": c.valid,
-                "verified": c.extra.get("verified"),
-                "sigma_ratio": c.sigma_ratio,
-                "penalty": c.penalty,
-                "objective": c.objective,
-                "teeth": len(c.batch),
-                "teeth_per_pair": c.n_per_pair,
-                "seed": c.seed,
-                "grown": c.extra.get("grown"),
-                "fingers": bool(c.extra.get("fingers")),
-                "skin_share": c.extra.get("skin_share"),
-                "thin_pairs": int(c.extra.get("thin", 0)),
-                "sliding_area": c.extra.get("sliding_area"),
-                "score": c.extra.get("score"),
-            }
-            for c in found
-        ]
-    }
-    if not checked:
-        empty = _unfit_pairs(ctx, found)
-        why = "no valid design found"
-        if failed_rebuilt:
-            why += (
-                f": {failed_rebuilt} candidate(s) passed the proxy rank test but failed Algorithm 1 on the "
-                "rebuilt contacts"
-            )
-        elif empty:
-            why += (
-                f": no buildable tooth fits between parts {', '.join(f'{i + 1}-{j + 1}' for i, j in empty)} "
-                "(their cone face is too thin inside the shape); try other directions, a different sphere "
-                "centre or more faces"
-            )
-        else:
-            why += f" with up to {max_faces} teeth per pair over seeds {seeds_tried}; raise max_faces or the seeds"
-        return result(False, why, objective=objective, seeds=seeds_tried, t_kin=t_kin, margin=margin)
-    best, model = checked[0]
-    areas = prot.design_area(ctx, regions, best.batch) if regions else np.zeros(0)
+        why += f" with up to {s.opts.max_faces} teeth per pair over seeds {s.seeds_tried}; raise max_faces or the seeds"
+    return why
+
+
+def _success(s: KinematicSearch, objective: dict[str, Any], margin: float | None, t_all: float) -> KinematicResult:
+    """The result of a search that verified a candidate: the best one's protected-area record, its
+    objective terms, the reason (with any margin relaxed or thin teeth taken) and the thin record."""
+    ctx, tau0 = s.ctx, s.tau0
+    best, model = s.checked[0]
+    areas = prot.design_area(ctx, s.regions, best.batch) if s.regions else np.zeros(0)
     protected = {
         "areas": [float(a) for a in areas],
         "total": float(np.sum(areas)),
@@ -587,32 +459,7 @@ def _design_kinematic(
         "unit": "mm^2",
         "penalty": prot.penalty(areas, ctx.length),
     }
-    objective.update(
-        {
-            k: best.extra[k]
-            for k in ("E", "rank_deficiency", "violation", "evaluations", "lp_failures")
-            if k in best.extra
-        }
-    )
-    objective.update(
-        {
-            "pair_margins": {f"{f.i + 1}-{f.j + 1}": float(ctx.pair_tau[f.index]) for f in ctx.frames},
-            "sigma_ratio": best.sigma_ratio,
-            "penalty": best.penalty,
-            "objective": best.objective,
-            "teeth": len(best.batch),
-            "teeth_per_pair": best.n_per_pair,
-            "max_teeth_per_pair": int(np.bincount(best.batch.pair).max()) if len(best.batch) else 0,
-            "grown": bool(best.extra.get("grown")),
-            "fingers": bool(best.extra.get("fingers")),
-            # reported on a finer wall grid than the ranking used (after the answer was ready)
-            "sliding_area": float(wall_area_inside(ctx, best.batch, grid=REPORT_GRID).sum()),
-            "sliding_area_ranking": best.extra.get("sliding_area"),
-            "sliding_area_search": best.extra.get("sliding_area_search"),
-            "sliding_area_unit": "mm^2 (tooth walls inside the shape, sampled estimate)",
-            "score": best.extra.get("score"),
-        }
-    )
+    objective.update(_best_objective(ctx, best))
     reason = "valid: unique coordinate motion along the requested directions (Algorithm 1 on rebuilt contacts)"
     n_thin = int(thin_teeth(ctx, best.batch, tau0).sum())
     if margin is not None and margin < tau0:
@@ -635,21 +482,48 @@ def _design_kinematic(
         "(core.realize.teeth.thin_reasons); teeth are built to keep tau, pairs where none fits "
         "are left plain unless no valid design exists without them",
     }
-    return result(
+    models = [m for _, m in s.checked]
+    return _result(
+        s,
         True,
         reason,
         model,
-        [m for _, m in checked],
-        reports[0],
-        reports,
+        models,
+        s.reports[0],
+        s.reports,
         objective,
-        seeds_tried,
-        t_kin,
+        s.seeds_tried,
+        s.t_kin,
         margin,
         protected,
         t_all,
         thin,
     )
+
+
+def _best_objective(ctx: DesignContext, best: Candidate) -> dict[str, Any]:
+    """The chosen candidate's objective terms, margins per pair (mm) and sliding area (mm^2)."""
+    terms = {
+        k: best.extra[k] for k in ("E", "rank_deficiency", "violation", "evaluations", "lp_failures") if k in best.extra
+    }
+    return {
+        **terms,
+        "pair_margins": {f"{f.i + 1}-{f.j + 1}": float(ctx.pair_tau[f.index]) for f in ctx.frames},
+        "sigma_ratio": best.sigma_ratio,
+        "penalty": best.penalty,
+        "objective": best.objective,
+        "teeth": len(best.batch),
+        "teeth_per_pair": best.n_per_pair,
+        "max_teeth_per_pair": int(np.bincount(best.batch.pair).max()) if len(best.batch) else 0,
+        "grown": bool(best.extra.get("grown")),
+        "fingers": bool(best.extra.get("fingers")),
+        # reported on a finer wall grid than the ranking used (after the answer was ready)
+        "sliding_area": float(wall_area_inside(ctx, best.batch, grid=REPORT_GRID).sum()),
+        "sliding_area_ranking": best.extra.get("sliding_area"),
+        "sliding_area_search": best.extra.get("sliding_area_search"),
+        "sliding_area_unit": "mm^2 (tooth walls inside the shape, sampled estimate)",
+        "score": best.extra.get("score"),
+    }
 
 
 def _unfit_pairs(ctx, found: list[Candidate]) -> list[tuple[int, int]]:
@@ -665,32 +539,6 @@ def _unfit_pairs(ctx, found: list[Candidate]) -> list[tuple[int, int]]:
     for c in found:
         used.update(int(p) for p in c.batch.pair)
     return [(f.i, f.j) for f in ctx.frames if f.index not in used]
-
-
-def verify_model(ctx: DesignContext, model: InterfaceModel) -> tuple[bool, str, dict[str, Any]]:
-    """Algorithm 1 on contacts rebuilt from the model's teeth, plus the half-slab check of every tooth."""
-    part = ctx.partition
-    tol = SLAB_CHECK_TOL * ctx.probe.diagonal  # round-off allowance: base vertices lie exactly on Pi_ij
-    pair_tau = {(f.i, f.j): float(ctx.pair_tau[f.index]) for f in ctx.frames}
-    for p in model.pairs:
-        for t in p.teeth:
-            non_owner = p.j if t.owner == p.i else p.i
-            verts = p.tooth_vertices(t)
-            if not np.all(part.in_half_slab(non_owner, t.owner, verts, tol=tol)):
-                return False, f"a tooth of pair {p.i + 1}-{p.j + 1} leaves its half slab", {}
-            # and the junction margin: every vertex nearer Pi_ij than any other plane by >= 0.99 tau
-            dist = part.plane_distances(non_owner, verts)
-            for k, dk in dist.items():
-                if k != t.owner and np.any(dk - dist[t.owner] < 0.99 * pair_tau[(p.i, p.j)] - tol):
-                    return False, f"a tooth of pair {p.i + 1}-{p.j + 1} comes closer than the margin to a junction", {}
-    contacts = model_contacts(ctx, model)
-    try:
-        rep = analyze(contacts, ctx.n_parts, directions=part.directions, reference=ctx.center, length=ctx.length)
-    except LPFailure as exc:  # the solver gave no answer: this candidate is not shown valid
-        return False, f"verification LP failed: {exc}", {}
-    d = rep.to_dict()
-    ok = bool(d["unique_coordinate_motion"]) and d["matches_directions"] is True and d["contacts"]["blocking"] == 0
-    return ok, d["reason"], d
 
 
 def verify_result_model(shape, model: InterfaceModel) -> dict[str, Any]:
