@@ -21,9 +21,7 @@ from core.shapes import builtin_shape
 def ctx(request) -> DesignContext:
     probe = ShapeProbe.from_solid(builtin_shape(request.param))
     ref = reference_sphere(probe)
-    c = DesignContext(probe, cone_partition(preset_directions(6), ref.center), ref, 0.02 * probe.diagonal)
-    c.build_sd_grid()
-    return c
+    return DesignContext(probe, cone_partition(preset_directions(6), ref.center), ref, 0.02 * probe.diagonal)
 
 
 def _points(ctx: DesignContext, n: int = 20000) -> np.ndarray:
@@ -34,47 +32,50 @@ def _points(ctx: DesignContext, n: int = 20000) -> np.ndarray:
 
 def test_grid_error_bound_holds(ctx):
     pts = _points(ctx)
-    fast, err = ctx.sd_fast_bounded(pts)
-    exact = np.clip(ctx.probe.signed_distance(pts), -ctx._sd_cap, ctx._sd_cap)
+    grid = ctx.sd_grid()
+    fast, err = grid.fast_bounded(pts)
+    exact = np.clip(ctx.probe.signed_distance(pts), -grid.cap, grid.cap)
     assert np.all(np.abs(fast - exact) <= err)
     # the bound is per point and tight at the nodes: no wider than half a cell diagonal, except in
     # the few cells whose samples are not 1-Lipschitz (left to the exact probe: infinite bound)
     finite = np.isfinite(err)
     assert finite.mean() > 0.99
-    assert err[finite].max() <= 0.5 * np.sqrt(3.0) * ctx._sd_h * (1 + 1e-12)
-    assert err[finite].mean() < 0.8 * ctx._sd_h
+    assert err[finite].max() <= 0.5 * np.sqrt(3.0) * grid.h * (1 + 1e-12)
+    assert err[finite].mean() < 0.8 * grid.h
 
 
 def test_cells_with_a_wrong_sample_are_left_to_the_exact_probe(ctx):
     """A sign error of the probe at one grid node (seen on some meshes) must not become a proof."""
-    node = tuple(np.argwhere(ctx._sd <= -0.5 * ctx._sd_cap)[0])  # a node well inside the shape
-    saved_sd, saved_ok = ctx._sd.copy(), ctx._sd_cell_ok
+    grid = ctx.sd_grid()
+    node = tuple(np.argwhere(grid.values <= -0.5 * grid.cap)[0])  # a node well inside the shape
+    saved_sd, saved_ok = grid.values.copy(), grid.cell_ok
     try:
-        ctx._sd[node] = ctx._sd_cap  # flipped: "outside"
-        ctx._sd_cell_ok = ctx._lipschitz_cells()
+        grid.values[node] = grid.cap  # flipped: "outside"
+        grid.cell_ok = grid.lipschitz_cells()
         around = [tuple(np.subtract(node, d)) for d in np.ndindex(2, 2, 2)]
-        assert not any(ctx._sd_cell_ok[c] for c in around)
-        p = ctx._sd_lo + ctx._sd_h * (np.asarray(node) - 0.5)  # centre of one of those cells
-        assert np.isinf(ctx.sd_fast_bounded(p[None])[1][0])
-        assert ctx.inside_with_margin(p[None], 0.01 * ctx.probe.diagonal)[0] == (
+        assert not any(grid.cell_ok[c] for c in around)
+        p = grid.lo + grid.h * (np.asarray(node) - 0.5)  # centre of one of those cells
+        assert np.isinf(grid.fast_bounded(p[None])[1][0])
+        assert grid.inside_with_margin(p[None], 0.01 * ctx.probe.diagonal)[0] == (
             ctx.probe.signed_distance(p[None], cap=0.02 * ctx.probe.diagonal)[0] <= -0.01 * ctx.probe.diagonal
         )
     finally:
-        ctx._sd, ctx._sd_cell_ok = saved_sd, saved_ok
+        grid.values, grid.cell_ok = saved_sd, saved_ok
 
 
 def test_grid_decisions_equal_the_exact_probe(ctx):
     pts = _points(ctx)
+    grid = ctx.sd_grid()
     for frac in (0.005, 0.01, 0.02):
         margin = frac * ctx.probe.diagonal
         truth = ctx.probe.signed_distance(pts, cap=2 * margin) <= -margin
-        assert np.array_equal(ctx.inside_with_margin(pts, margin), truth)
-        proven, unsure = ctx._grid_decision(pts, np.full(len(pts), margin))
+        assert np.array_equal(grid.inside_with_margin(pts, margin), truth)
+        proven, unsure = grid.decision(pts, np.full(len(pts), margin))
         assert not np.any(proven & ~truth)  # never proves a point that is not inside
         assert not np.any(~proven & ~unsure & truth)  # nor one outside that is inside
         assert proven.any()  # and does decide some alone
     # a margin the clipped grid cannot judge is never proven
-    proven, unsure = ctx._grid_decision(pts, np.full(len(pts), 2 * ctx._sd_cap))
+    proven, unsure = grid.decision(pts, np.full(len(pts), 2 * grid.cap))
     assert not proven.any() and unsure.all()
 
 

@@ -128,8 +128,8 @@ def _cap_square(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
 
 def _within(ctx: DesignContext, pts: np.ndarray, dist: np.ndarray) -> np.ndarray:
     """Exactly probe.signed_distance(p) <= dist (mm, per point; > 0: outside by at most dist, < 0:
-    inside by at least -dist), asking the exact probe only where the sampled grid cannot decide (DesignContext._grid_decision)."""
-    out, unsure = ctx._grid_decision(pts, -dist)
+    inside by at least -dist), asking the exact probe only where the sampled grid cannot decide (SignedDistanceGrid.decision)."""
+    out, unsure = ctx.sd_grid().decision(pts, -dist)
     idx = np.nonzero(unsure)[0]
     if len(idx):
         cap = 2.0 * float(np.abs(dist[idx]).max()) + 1e-9 * ctx.probe.diagonal
@@ -157,7 +157,7 @@ def _exact_wall_area(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
         return np.zeros(0)
     g = WALL_GRID
     pts, _, _ = ctx.wall_grid(b, g, inset=0.5 / g)
-    inside = ctx.inside_with_margin(pts.reshape(-1, 3), 0.0).reshape(len(b), 4, g * g)
+    inside = ctx.sd_grid().inside_with_margin(pts.reshape(-1, 3), 0.0).reshape(len(b), 4, g * g)
     wall = np.stack([2 * b.half_v, 2 * b.half_v, 2 * b.half_u, 2 * b.half_u], axis=1) * b.depth[:, None]
     return (inside.mean(axis=2) * wall).sum(axis=1)
 

@@ -68,7 +68,7 @@ def wall_area_inside(ctx: DesignContext, b: TeethBatch, grid: int = WALL_GRID) -
     if len(b) == 0:
         return np.zeros(0)
     pts, _, _ = ctx.wall_grid(b, grid, inset=0.5 / grid)
-    sd = ctx.sd_fast(pts.reshape(-1, 3)).reshape(len(b), 4, grid * grid)
+    sd = ctx.sd_grid().fast(pts.reshape(-1, 3)).reshape(len(b), 4, grid * grid)
     frac = (sd < 0).mean(axis=2)
     wall = np.stack([2 * b.half_v, 2 * b.half_v, 2 * b.half_u, 2 * b.half_u], axis=1) * b.depth[:, None]
     return (frac * wall).sum(axis=1)
@@ -215,6 +215,23 @@ def grow_designs(
                 moved[s] = False
         area[moved] = new_area[src[moved]]
         step = np.where(moved, 1.5 * step, 0.5 * step)
+    return _settle(ctx, g, start_state, area, group, added, parts)
+
+
+def _settle(
+    ctx: DesignContext,
+    g: TeethBatch,
+    start_state: TeethBatch,
+    area: np.ndarray,
+    group: np.ndarray,
+    added: np.ndarray,
+    parts: list[TeethBatch],
+) -> list[TeethBatch]:
+    """The grown teeth `g` (all designs concatenated) checked and split back into one batch per design:
+    a tooth whose lock the exact probe no longer finds goes back to `start_state`, and an added tooth
+    whose wall area (mm^2, `area`) stayed below EXTRA_MIN_FRACTION of its pair's best is left out.
+    group: design * n_pairs + pair of each tooth; added: the tooth came from the pools."""
+    S = len(g)
     # the moves were judged on the sampled grid, which is coarse next to a thin wall (a small tooth in
     # the base of a bowl): the tooth's own lock is judged again with the exact probe, on the proxies
     # Algorithm 1 will use, and a tooth that lost it goes back to its size before growing (which

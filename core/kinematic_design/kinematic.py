@@ -376,7 +376,7 @@ def start_search(shape, directions, protect, sphere, opts: KinematicOptions, t0:
     if opts.min_feature > 0:
         inputs["min_feature"] = float(opts.min_feature)
     ctx = DesignContext(probe, partition, ref, tau0)  # arcs, ray exits: part of initialization
-    ctx.build_sd_grid()  # sampled signed distance for the tooth growth
+    ctx.sd_grid()  # sample the signed distance for the tooth growth now: part of initialization
     graph = [[i, j] for i, j in partition.pairs]
     t_init, c_init = time.perf_counter() - t0, time.process_time() - c0
     return KinematicSearch(opts, ctx, regions, tau0, graph, inputs, t_init, c_init)

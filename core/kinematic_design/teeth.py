@@ -29,8 +29,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.ndimage import map_coordinates
 
+from core.kinematic_design.sd_grid import SignedDistanceGrid
 from core.kinematics.contact_set import PointContacts
 from core.model.cones import ConePartition, boundary_arc
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere, Tooth
@@ -41,7 +41,6 @@ PROXY_INSET = 0.05
 # against its own tau (from the B-rep bounding box, ~0.05 % longer than the probe's) without slack
 SEPARATION = 1.02
 PROXY_GRID = 5  # in-shape proxies: grid per wall (see wall_proxies_in_shape)
-SD_GRID_CELLS = 32  # sampled signed distance for the tooth growth: cells per diagonal
 _SIGNS = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)], dtype=float)  # Tooth.vertices order
 
 
@@ -169,6 +168,7 @@ class DesignContext:
         tot = iv_w.sum(axis=2, keepdims=True)
         self.iv_cdf = np.where(tot > 0, np.cumsum(iv_w, axis=2) / np.where(tot > 0, tot, 1.0), 1.0)
         self.owner = np.array([[f.i, f.j] for f in frames], dtype=int).reshape(-1, 2)
+        self._sd_grid: SignedDistanceGrid | None = None  # sd_grid(), sampled on first use
 
     @property
     def tau(self) -> float:
@@ -345,7 +345,7 @@ class DesignContext:
         cap = 2.0 * float(tau.max())
         verts = self.vertices(b).reshape(-1, 3)
         v_margin = np.repeat(tau, 8)
-        v_in, v_unsure = self._grid_decision(verts, v_margin)
+        v_in, v_unsure = self.sd_grid().decision(verts, v_margin)
         pts, margin, skip = [verts], [v_margin], [v_in]
         # in a convex shape the signed distance is convex, so proxy corners (inside the prism, the hull
         # of the vertices) are at least tau inside too; else the proxies of every tooth that may pass
@@ -356,7 +356,7 @@ class DesignContext:
             p_margin = np.repeat(0.5 * tau[maybe], 16)
             pts.append(prox)
             margin.append(p_margin)
-            skip.append(self._grid_decision(prox, p_margin)[0])
+            skip.append(self.sd_grid().decision(prox, p_margin)[0])
         pts, skip = np.concatenate(pts), np.concatenate(skip)
         sd = np.full(len(pts), -cap)
         todo = np.nonzero(~skip)[0]
@@ -407,94 +407,11 @@ class DesignContext:
         return PointContacts(pts.reshape(-1, 3)[keep], nrm.reshape(-1, 3)[keep], owner[keep], other[keep], region[keep])
 
     # ----------------------------------------------------------------- ridges (teeth beyond the shape)
-    def build_sd_grid(self, cells: int = SD_GRID_CELLS) -> None:
-        """Sample the signed distance (capped) on a regular grid over the bounding box, once per context.
-
-        Used by the tooth growth (core.kinematic_design.grow) to judge many wall points quickly (an
-        estimate), and by check_shape and inside_with_margin to skip the exact probe only where the
-        grid's error bound already decides (sd_fast_bounded), so their answers are the exact probe's
-        wherever its samples are consistent (_lipschitz_cells)."""
-        if getattr(self, "_sd", None) is not None:
-            return
-        lo, hi = self.probe.bbox
-        h = self.probe.diagonal / cells
-        lo = np.asarray(lo, float) - 2 * h
-        n = np.ceil((np.asarray(hi, float) + 2 * h - lo) / h).astype(int) + 1
-        axes = [lo[a] + h * np.arange(n[a]) for a in range(3)]
-        pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        self._sd_cap = 3 * h  # > every margin asked (tau <= 2 % of the diagonal < 3 h): see _grid_decision
-        self._sd = self.probe.signed_distance(pts, cap=self._sd_cap).reshape(*n)
-        self._sd_lo, self._sd_h, self._sd_n = lo, h, n
-        self._sd_cell_ok = self._lipschitz_cells()
-
-    def _lipschitz_cells(self) -> np.ndarray:
-        """(nx-1, ny-1, nz-1) bool: the cell's 12 edges change the sampled value by at most h.
-
-        The error bound of sd_fast_bounded assumes 1-Lipschitz samples.  A probe value can be off where
-        its KD-tree candidates miss the nearest triangle, which shows as a jump larger than h between
-        neighbours; cells touching one are left to the exact probe (measured: 4 of ~10^4 cells on the
-        sphere and torus, 20 on the pumpkin; before the probe's pseudo-normal signs, dozens more on the
-        teddy, pumpkin and vase, whose wrong signs this caught)."""
-        tol = self._sd_h * (1 + 1e-9)
-        ex, ey, ez = (np.abs(np.diff(self._sd, axis=k)) <= tol for k in range(3))  # edges along x, y, z
-        n0, n1, n2 = np.asarray(self._sd.shape) - 1
-        ok = np.ones((n0, n1, n2), dtype=bool)
-        for a in (0, 1):  # a cell has 4 parallel edges along each axis
-            for b in (0, 1):
-                ok &= ex[:, a : a + n1, b : b + n2] & ey[a : a + n0, :, b : b + n2] & ez[a : a + n0, b : b + n1, :]
-        return ok
-
-    def sd_fast(self, pts: np.ndarray) -> np.ndarray:
-        """Trilinear interpolation of the sampled signed distance (mm); outside the grid: +cap."""
-        x, inside = self._sd_grid_coords(pts)
-        return np.where(inside, map_coordinates(self._sd, x.T, order=1, mode="nearest"), self._sd_cap)
-
-    def sd_fast_bounded(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """sd_fast and, per point, a bound (mm) on how far it is from the capped signed distance.
-
-        Why the bound holds: the grid samples a 1-Lipschitz function (the signed distance clipped at
-        +-cap), so the trilinear value at p is off by at most sum_i w_i |c_i - p| over the 8 cell
-        corners c_i, which is <= sqrt(sum_i w_i |c_i - p|^2) = h sqrt(sum_a x_a (1 - x_a)) (Jensen; the
-        trilinear weights are a product of Bernoulli laws in the fractional cell coordinates x_a): at most
-        sqrt(3) / 2 h at a cell centre, 0 at the nodes.  The tighter the bound, the fewer points need the
-        exact probe.  Cells whose samples break that assumption get an infinite bound (_lipschitz_cells);
-        points beyond the grid are >= 2 h outside the bounding box (bound h)."""
-        x, inside = self._sd_grid_coords(pts)
-        out = map_coordinates(self._sd, x.T, order=1, mode="nearest")
-        frac = x - np.floor(x)
-        cell = np.clip(np.floor(x).astype(int), 0, np.asarray(self._sd_cell_ok.shape) - 1)
-        err = self._sd_h * np.sqrt((frac * (1.0 - frac)).sum(axis=1))
-        err[~self._sd_cell_ok[cell[:, 0], cell[:, 1], cell[:, 2]]] = np.inf  # see _lipschitz_cells
-        return np.where(inside, out, self._sd_cap), np.where(inside, err, self._sd_h)
-
-    def _sd_grid_coords(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(N, 3) points in the sampled grid's index coordinates and whether each lies within the grid."""
-        self.build_sd_grid()
-        x = (np.asarray(pts, float).reshape(-1, 3) - self._sd_lo) / self._sd_h
-        return x, np.all((x >= 0) & (x <= self._sd_n - 1), axis=1)
-
-    def _grid_decision(self, pts: np.ndarray, margin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(proven, unsure) masks for "probe.signed_distance(p) <= -margin" from the sampled grid alone:
-        proven where the trilinear value is below -margin by more than its error bound, unsure where it
-        is within the bound (the rest is proven outside).  Clipping the grid at +-cap cannot fake either
-        answer while margin < cap; larger margins are left unsure."""
-        fast, err = self.sd_fast_bounded(pts)
-        decidable = margin < self._sd_cap
-        proven = decidable & (fast <= -margin - err)
-        unsure = ~proven & (~decidable | (fast <= -margin + err))
-        return proven, unsure
-
-    def inside_with_margin(self, pts: np.ndarray, margin) -> np.ndarray:
-        """Exactly probe.signed_distance(p) <= -margin, asking the exact probe only where the sampled grid
-        cannot decide (see _grid_decision)."""
-        pts = np.asarray(pts, float).reshape(-1, 3)
-        margin = np.broadcast_to(np.asarray(margin, float), (len(pts),))
-        out, unsure = self._grid_decision(pts, margin)
-        idx = np.nonzero(unsure)[0]
-        if len(idx):
-            cap = max(2.0 * float(margin[idx].max()), 1e-12)
-            out[idx] = self.probe.signed_distance(pts[idx], cap=cap) <= -margin[idx]
-        return out
+    def sd_grid(self) -> SignedDistanceGrid:
+        """The probe's sampled signed distance (core/kinematic_design/sd_grid.py), built on first use."""
+        if self._sd_grid is None:
+            self._sd_grid = SignedDistanceGrid.sample(self.probe)
+        return self._sd_grid
 
     @staticmethod
     def wall_grid(b: TeethBatch, grid: int, inset: float = PROXY_INSET) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -532,9 +449,9 @@ class DesignContext:
         flat = pts.reshape(-1, 3)
         marg = np.repeat(0.5 * tau, 4 * G * G)
         if fast:
-            inside = (self.sd_fast(flat) <= -marg).reshape(S, 4, G * G)
+            inside = (self.sd_grid().fast(flat) <= -marg).reshape(S, 4, G * G)
         else:
-            inside = self.inside_with_margin(flat, marg).reshape(S, 4, G * G)
+            inside = self.sd_grid().inside_with_margin(flat, marg).reshape(S, 4, G * G)
         # per wall and corner direction (+-a +-s, in wall_proxies' order) the extreme inside point
         keys = np.stack([sa * co[:, 0] + ss * co[:, 1] for sa in (-1.0, 1.0) for ss in (-1.0, 1.0)])  # (4, G^2)
         sc = np.where(inside[:, :, None, :], keys[None, None], -np.inf)  # (S, 4, 4, G^2)
