@@ -330,30 +330,9 @@ def explore(
     ExploreInterrupted on Ctrl-C (every finished row kept).
     """
     t0 = time.perf_counter()
-    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
-        raise InputError(f"--budget must be a whole number of designs >= 1, got {budget!r}")
-    if (shape is None) == (not members):
-        raise InputError("give either a SHAPE or members (2-6 solids that meet), not both or neither")
-    if parts is None and not members:
-        raise InputError("--parts K[,K2...] is needed for a shape (members give one part each)")
-    ks = _check_int_list("--parts", parts if parts is not None else len(members), 2)
-    seeds_l = _check_int_list("--seeds", seeds, 0)
-    teeth_l = _check_int_list("--teeth", teeth, 2)
-    if scheduler is not None and workers is not None:
-        raise InputError("give either --workers (a local cluster) or --scheduler (an existing one), not both")
-    if scheduler is not None:
-        from core.explore.cluster import check_scheduler
-
-        check_scheduler(scheduler)
-    elif workers is not None:
-        from core.explore.cluster import check_workers
-
-        check_workers(workers)
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out} exists and is not a folder; give a folder path")
-    if (out / PARQUET).exists() and not resume:
-        raise InputError(f"{out} already holds results; add --resume to continue it or give another --out")
+    ks, seeds_l, teeth_l, out = _checked_inputs(
+        shape, members, parts, budget, seeds, teeth, workers, scheduler, out, resume
+    )
     extra: dict[str, Any] = {}
     axes = None
     if members:
@@ -408,3 +387,35 @@ def explore(
     result.pareto, result.folders, result.sheet = _write_pareto(out, table.rows, objs)
     result.wall = time.perf_counter() - t0
     return result
+
+
+def _checked_inputs(
+    shape, members, parts, budget, seeds, teeth, workers, scheduler, out, resume: bool
+) -> tuple[list[int], list[int], list[int], Path]:
+    """explore()'s inputs checked before any work (InputError names the bad one): the part counts,
+    seeds and teeth per pair as lists, and the output folder."""
+    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
+        raise InputError(f"--budget must be a whole number of designs >= 1, got {budget!r}")
+    if (shape is None) == (not members):
+        raise InputError("give either a SHAPE or members (2-6 solids that meet), not both or neither")
+    if parts is None and not members:
+        raise InputError("--parts K[,K2...] is needed for a shape (members give one part each)")
+    ks = _check_int_list("--parts", parts if parts is not None else len(members), 2)
+    seeds_l = _check_int_list("--seeds", seeds, 0)
+    teeth_l = _check_int_list("--teeth", teeth, 2)
+    if scheduler is not None and workers is not None:
+        raise InputError("give either --workers (a local cluster) or --scheduler (an existing one), not both")
+    if scheduler is not None:
+        from core.explore.cluster import check_scheduler
+
+        check_scheduler(scheduler)
+    elif workers is not None:
+        from core.explore.cluster import check_workers
+
+        check_workers(workers)
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out} exists and is not a folder; give a folder path")
+    if (out / PARQUET).exists() and not resume:
+        raise InputError(f"{out} already holds results; add --resume to continue it or give another --out")
+    return ks, seeds_l, teeth_l, out

@@ -86,7 +86,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     "kinematic" entry says which partition was used and why.
     """
     import core
-    from core.joints.held_clearance import ClearanceError, clearance_check
+    from core.joints.held_clearance import clearance_check
     from core.pipeline import DesignFailed, DesignResult
     from core.geometry.tessellation import part_meshes
     from core.realize.motion_check import finite_motion
@@ -98,18 +98,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     min_feature = max(tau, proc.min_feature) + gap
     t0 = time.perf_counter()
 
-    def build(clearance: float):
-        if partition == "held node":
-            return held_node_parts(joint, min_feature, tool_radius=proc.tool_radius, clearance=clearance)
-        return flat_cross_parts(joint, min_feature, clearance=clearance, tool_radius=proc.tool_radius)
-
-    problems = []
-    try:
-        node = build(gap)
-    except ClearanceError as exc:  # the held member's offset failed: a failed design, not bad input
-        problems.append(str(exc))
-        node = build(0.0)
-    nominal_node = build(0.0) if gap > 0 and not problems else node
+    node, nominal_node, problems = _build(joint, partition, min_feature, proc.tool_radius, gap)
     parts = node.parts
     t_real = time.perf_counter() - t0
     t1 = time.perf_counter()
@@ -125,21 +114,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     clear = clearance_check(nominal_node.parts, parts, gap) if gap > 0 and not problems else None
     t_check = time.perf_counter() - t1
     rep = report.to_dict()
-    if not rep["unique_coordinate_motion"] or rep.get("matches_directions") is not True:
-        problems.append(f"Algorithm 1 on the final B-rep: {report.reason}")
-    if nominal is not None and (
-        not nominal.unique_coordinate_motion or nominal.to_dict().get("matches_directions") is not True
-    ):
-        problems.append(f"Algorithm 1 on the nominal parts (no clearance): {nominal.reason}")
-    for name, til in (("", tiling), ("nominal ", nominal_tiling)):
-        if til is not None and not til["ok"]:
-            problems.append(f"the {name}parts do not tile the shape (volume error {til['volume_rel_error']:.3g})")
-    if not motion["ok"]:
-        problems.append(f"the finite motion collides ({len(motion['collisions'])} sampled collisions)")
-    if clear is not None and not clear["ok"]:
-        problems.append(f"the clearance gaps are {clear['min_distance_mm']:.4g} mm, not {gap:g} mm")
-    if not thin["ok"] and not options.get("allow_thin"):
-        problems.append(f"thin material: {thin['where']}")
+    problems += _problems(rep, report, nominal, tiling, nominal_tiling, motion, clear, thin, gap, options)
     mach = None
     if proc.cnc3 and not problems:
         from core.joints.held_cnc3 import machine_held
@@ -199,3 +174,49 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     if not valid:
         raise DesignFailed(reason, result)
     return result
+
+
+def _build(joint: Joint, partition: str, min_feature: float, tool_radius: float, gap: float):
+    """(node, nominal node, problems): the partition built with the clearance gap (mm), and without it
+    for the nominal checks; a held member whose offset fails is built without it and the failure
+    becomes a problem (a failed design, not bad input)."""
+    from core.joints.held_clearance import ClearanceError
+
+    def build(clearance: float):
+        if partition == "held node":
+            return held_node_parts(joint, min_feature, tool_radius=tool_radius, clearance=clearance)
+        return flat_cross_parts(joint, min_feature, clearance=clearance, tool_radius=tool_radius)
+
+    problems = []
+    try:
+        node = build(gap)
+    except ClearanceError as exc:  # the held member's offset failed: a failed design, not bad input
+        problems.append(str(exc))
+        node = build(0.0)
+    nominal_node = build(0.0) if gap > 0 and not problems else node
+    return node, nominal_node, problems
+
+
+def _problems(
+    rep: dict, report, nominal, tiling, nominal_tiling, motion, clear, thin, gap: float, options
+) -> list[str]:
+    """Why the final parts are not a valid design (one line each; none: valid): Algorithm 1 on the
+    final and the nominal parts, tiling, finite motion, clearance gaps (mm), thin material (unless
+    options allow_thin)."""
+    problems = []
+    if not rep["unique_coordinate_motion"] or rep.get("matches_directions") is not True:
+        problems.append(f"Algorithm 1 on the final B-rep: {report.reason}")
+    if nominal is not None and (
+        not nominal.unique_coordinate_motion or nominal.to_dict().get("matches_directions") is not True
+    ):
+        problems.append(f"Algorithm 1 on the nominal parts (no clearance): {nominal.reason}")
+    for name, til in (("", tiling), ("nominal ", nominal_tiling)):
+        if til is not None and not til["ok"]:
+            problems.append(f"the {name}parts do not tile the shape (volume error {til['volume_rel_error']:.3g})")
+    if not motion["ok"]:
+        problems.append(f"the finite motion collides ({len(motion['collisions'])} sampled collisions)")
+    if clear is not None and not clear["ok"]:
+        problems.append(f"the clearance gaps are {clear['min_distance_mm']:.4g} mm, not {gap:g} mm")
+    if not thin["ok"] and not options.get("allow_thin"):
+        problems.append(f"thin material: {thin['where']}")
+    return problems

@@ -334,6 +334,65 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
     it, rounds R - clearance); beam cells keep clearance/2 off their cone planes, teeth are clearance
     smaller than their pockets, and at two heights the layer's pieces keep the clearance off the other
     height's tenons."""
+    lay = _layout(joint, min_feature, tool_radius, clearance)
+    hp, rest, keep_off_h = _held_part(lay)
+    if len(lay.levels) == 1:
+        cells = cone_cells(rest, lay.c, lay.t, lay.size, clearance)
+        group_edges: list[tuple[int, int]] = []
+    else:
+        cells, group_edges = _cells_two_heights(lay, rest)
+    received, owned, teeth, cycle = _teeth(lay)
+    h, d = lay.h, lay.d
+    edges = [(h, k) for k in lay.beams] + cycle + group_edges
+    parts: list[bd.Solid | None] = [None] * len(d)
+    parts[h] = hp
+    for k in lay.beams:
+        parts[k] = beam_part(cells[k], received[k], owned[k], f"beam {k + 1} ({joint.labels[k]})", keep_off_h)
+    style(parts, joint)
+    dof = translation_dof(d, edges)
+    return HeldNode(parts, d, h, edges, dof, _record(lay, edges, dof, teeth))
+
+
+@dataclass
+class NodeLayout:
+    """The held node's layout before any boolean (lengths in mm, along the post axis from the node c)."""
+
+    joint: Joint
+    d: np.ndarray  # the members' directions (the held one zero)
+    h: int  # the held member
+    beams: list[int]
+    c: np.ndarray  # the node centre
+    axis: np.ndarray  # the held member's long axis (unit)
+    t: dict[int, np.ndarray]  # each beam's unit direction
+    levels: list[tuple[float, list[int]]]  # (height, beams) of each beam height, low first
+    min_feature: float
+    tool_radius: float
+    clearance: float
+    band: dict[int, tuple[float, float]]  # each beam's tenon band
+    layer: dict[int, tuple[float, float]]  # where each beam's teeth live (its piece of the layer)
+    pockets: dict[int, tuple[float, float]]  # where the pockets of those teeth reach
+    reach_z: dict[int, tuple[float, float]]  # each mortise's extent along the axis
+    gap: tuple[float, float] | None  # two heights: the layer between the heights' tenons
+    size: float  # a length beyond the whole joint (half-spaces, slabs)
+    widths: dict[int, float] = field(default_factory=dict)  # each mortise's width across its beam
+    boxes: dict[int, tuple] = field(default_factory=dict)  # each mortise's (axes, lo, hi) box from c
+
+    def mortise(self, k: int, grow: float = 0.0) -> bd.Solid:
+        """Beam k's mortise grown by `grow` mm across the beam (its rounds too; < 0 shrinks)."""
+        axes, lo, hi = self.boxes[k]
+        return _mortise(
+            self.c,
+            axes,
+            (lo[0], lo[1] - grow, lo[2] - grow),
+            (hi[0], hi[1] + grow, hi[2] + grow),
+            self.tool_radius + grow if self.tool_radius > 0 else 0.0,
+        )
+
+
+def _layout(joint: Joint, min_feature: float, tool_radius: float, clearance: float) -> NodeLayout:
+    """The node's centre, axis, beam heights, tenon bands and the teeth's layer; HeldNodeError for members
+    this partition cannot make.  Tenon bands run along the axis (from c); every tooth lives in one layer
+    all four tenons reach."""
     d = np.asarray(joint.directions, dtype=float)
     held = [k for k, row in enumerate(d) if not np.any(row)]
     if len(held) != 1:
@@ -357,14 +416,14 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
             f"the beams meet the held member at {len(levels)} heights; the held-node partition "
             "takes beams at one or two heights"
         )
-    # tenon bands along the axis (from c); every tooth lives in one layer all four tenons reach
     band = {
         k: (hs[k] - TENON * _span(joint.frames[k], axis) / 2, hs[k] + TENON * _span(joint.frames[k], axis) / 2)
         for k in beams
     }
+    gap = None
     if len(levels) == 1:
         layer = {k: band[k] for k in beams}
-        reach_z = band
+        reach_z, pockets = band, layer
     else:
         low, high = levels[0][1], levels[1][1]
         gap = (max(band[k][1] for k in low), min(band[k][0] for k in high))
@@ -380,13 +439,39 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
         # have the same straight section (a cone cell then lies in its own beam's mortise)
         ext = tool_radius
         reach_z = {k: (band[k][0], gap[1] + ext) if k in low else (gap[0] - ext, band[k][1]) for k in beams}
-    post = joint.members[h].solid
     size = 4 * joint.shape.bounding_box().diagonal
-    # mortises: tenon section swept from c along t_i out through the post (at two heights, up or down to
-    # the teeth's layer too, so that every tenon reaches it)
-    widths, boxes = {}, {}
-    for k in beams:
-        ew = np.cross(axis, t[k])
+    lay = NodeLayout(
+        joint,
+        d,
+        h,
+        beams,
+        c,
+        axis,
+        t,
+        levels,
+        min_feature,
+        tool_radius,
+        clearance,
+        band,
+        layer,
+        pockets,
+        reach_z,
+        gap,
+        size,
+    )
+    _mortise_boxes(lay)
+    return lay
+
+
+def _mortise_boxes(lay: NodeLayout) -> None:
+    """Mortises: the tenon section swept from c along t_i out through the post (at two heights, up or
+    down to the teeth's layer too, so that every tenon reaches it).  Fills lay.widths and lay.boxes;
+    HeldNodeError when the post's walls beside a mortise or the mortise for the tool would be too thin."""
+    joint, h, axis, min_feature, tool_radius = lay.joint, lay.h, lay.axis, lay.min_feature, lay.tool_radius
+    pf = joint.frames[h]
+    post = joint.members[h].solid
+    for k in lay.beams:
+        ew = np.cross(axis, lay.t[k])
         width = min(TENON * _span(pf, ew), _span(joint.frames[k], ew))
         if (_span(pf, ew) - width) / 2 < min_feature:
             raise HeldNodeError(
@@ -395,28 +480,23 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
                 f"below {min_feature:.3g} mm; use a held member at least {4 * min_feature:.4g} mm wide "
                 "(its mortises take half its width), or a smaller --min-thickness"
             )
-        widths[k] = width
-        reach = _extent(post, c, t[k]) + 1.0 + 2 * clearance
-        if min(width, reach_z[k][1] - reach_z[k][0]) < 2 * tool_radius + min_feature:
+        lay.widths[k] = width
+        reach = _extent(post, lay.c, lay.t[k]) + 1.0 + 2 * lay.clearance
+        rz = lay.reach_z[k]
+        if min(width, rz[1] - rz[0]) < 2 * tool_radius + min_feature:
             raise HeldNodeError(
                 f"the mortise of member {k + 1} ({joint.labels[k]}) is too small for the tool: "
                 f"make its tenon at least 2R + {min_feature:.3g} mm across, or use a smaller tool"
             )
-        boxes[k] = ((t[k], ew, axis), (0.0, -width / 2, reach_z[k][0]), (reach, width / 2, reach_z[k][1]))
+        lay.boxes[k] = ((lay.t[k], ew, axis), (0.0, -width / 2, rz[0]), (reach, width / 2, rz[1]))
 
-    def mortise(k: int, grow: float = 0.0) -> bd.Solid:
-        """Beam k's mortise grown by `grow` mm across the beam (its rounds too; < 0 shrinks)."""
-        axes, lo, hi = boxes[k]
-        return _mortise(
-            c,
-            axes,
-            (lo[0], lo[1] - grow, lo[2] - grow),
-            (hi[0], hi[1] + grow, hi[2] + grow),
-            tool_radius + grow if tool_radius > 0 else 0.0,
-        )
 
-    mortises = [mortise(k) for k in beams]
-    if tool_radius > 0:
+def _held_part(lay: NodeLayout) -> tuple[bd.Solid, bd.Shape, bd.Solid | None]:
+    """(H, the rest of the shape, what the beams must keep off H): H is the held member minus its
+    mortises; with a clearance the beams keep off the post grown by it minus the mortises shrunk by it."""
+    post = lay.joint.members[lay.h].solid
+    mortises = [lay.mortise(k) for k in lay.beams]
+    if lay.tool_radius > 0:
         # one mortise at a time, faces kept apart: the cnc3 checker judges each face in one setup
         with bd.SkipClean():
             hp = post
@@ -424,102 +504,124 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
                 hp = _one_solid(hp.cut(m), "the held member")
     else:
         hp = _one_solid(post.cut(*mortises), "the held member")
-    rest = _shape(joint.shape.cut(hp))
+    rest = _shape(lay.joint.shape.cut(hp))
     keep_off_h = None
-    if clearance > 0:
+    if lay.clearance > 0:
         from core.joints.held_clearance import grown_solid
 
         keep_off_h = _one_solid(
-            grown_solid(post, clearance, "the held member").cut(*[mortise(k, -clearance) for k in beams]),
+            grown_solid(post, lay.clearance, "the held member").cut(
+                *[lay.mortise(k, -lay.clearance) for k in lay.beams]
+            ),
             "the held member grown by the clearance",
         )
-    if len(levels) == 1:
-        pockets = layer
-        cells = cone_cells(rest, c, t, size, clearance)
-        group_edges: list[tuple[int, int]] = []
-    else:
-        # between the heights all beams share the layer by the cone partition of all their directions; below
-        # and above it each height's beams share their slab by the cone partition of their own, except in the
-        # post outside their mortises (the other pair's mortise ends there).  With a clearance, inside the
-        # other pair's mortises a layer piece stops the clearance short of that pair's slab; teeth span their
-        # owner's piece, pockets the whole layer
-        lay_lo, lay_hi = gap
-        mid = cone_cells(_shape(rest.intersect(_slab(c, axis, lay_lo, lay_hi, size))), c, t, size, clearance)
-        cells = {k: [] for k in beams}
-        group_edges = []
-        for (lo, hi), group, other, trim in (
-            ((-size, lay_lo), low, high, (lay_lo, lay_lo + clearance)),
-            ((lay_hi, size), high, low, (lay_hi - clearance, lay_hi)),
+    return hp, rest, keep_off_h
+
+
+def _cells_two_heights(lay: NodeLayout, rest: bd.Shape) -> tuple[dict, list[tuple[int, int]]]:
+    """Each beam's cell and the extra contact-graph edges at two heights.  Between the heights all beams
+    share the layer by the cone partition of all their directions; below and above it each height's beams
+    share their slab by the cone partition of their own, except in the post outside their mortises (the
+    other pair's mortise ends there).  With a clearance, inside the other pair's mortises a layer piece
+    stops the clearance short of that pair's slab (lay.layer shrinks to match); teeth span their owner's
+    piece, pockets the whole layer."""
+    c, axis, t, size, clearance = lay.c, lay.axis, lay.t, lay.size, lay.clearance
+    post = lay.joint.members[lay.h].solid
+    low, high = lay.levels[0][1], lay.levels[1][1]
+    lay_lo, lay_hi = lay.gap or (0.0, 0.0)  # set at two heights
+    mid = cone_cells(_shape(rest.intersect(_slab(c, axis, lay_lo, lay_hi, size))), c, t, size, clearance)
+    cells: dict[int, list] = {k: [] for k in lay.beams}
+    group_edges = []
+    for (lo, hi), group, other, trim in (
+        ((-size, lay_lo), low, high, (lay_lo, lay_lo + clearance)),
+        ((lay_hi, size), high, low, (lay_hi - clearance, lay_hi)),
+    ):
+        region = _shape(rest.intersect(_slab(c, axis, lo, hi, size)))
+        own_m = [lay.mortise(k, -clearance) for k in group]  # the clearance off H also where the other pair's
+        # mortise ends beside it (no lip of width C along the wall)
+        grown_m = [lay.mortise(k, clearance) for k in group]
+        own = _shape(region.cut(_shape(post.cut(*own_m))))  # outside the post, or in the pair's mortises
+        strip = _shape(_shape(region.intersect(post)).cut(*grown_m))  # in the post beyond them: the other pair's
+        for cut_cells, grp in (
+            (cone_cells(own, c, {k: t[k] for k in group}, size, clearance), group),
+            (cone_cells(strip, c, {k: t[k] for k in other}, size, clearance), other),
         ):
-            region = _shape(rest.intersect(_slab(c, axis, lo, hi, size)))
-            own_m = [mortise(k, -clearance) for k in group]  # the clearance off H also where the other pair's
-            # mortise ends beside it (no lip of width C along the wall)
-            grown_m = [mortise(k, clearance) for k in group]
-            own = _shape(region.cut(_shape(post.cut(*own_m))))  # outside the post, or in the pair's mortises
-            strip = _shape(_shape(region.intersect(post)).cut(*grown_m))  # in the post beyond them: the other pair's
-            for cut_cells, grp in (
-                (cone_cells(own, c, {k: t[k] for k in group}, size, clearance), group),
-                (cone_cells(strip, c, {k: t[k] for k in other}, size, clearance), other),
-            ):
-                for k in grp:
-                    cells[k].append(cut_cells[k])
-            for k in other:  # the other pair's layer pieces keep the clearance off this slab's pair
-                piece = mid[k]
-                if clearance > 0:
-                    piece = _shape(
-                        piece.cut(
-                            _shape(
-                                _slab(c, axis, *trim, size).intersect(
-                                    _shape(grown_m[0].fuse(*grown_m[1:])) if len(grown_m) > 1 else grown_m[0]
-                                )
+            for k in grp:
+                cells[k].append(cut_cells[k])
+        for k in other:  # the other pair's layer pieces keep the clearance off this slab's pair
+            piece = mid[k]
+            if clearance > 0:
+                piece = _shape(
+                    piece.cut(
+                        _shape(
+                            _slab(c, axis, *trim, size).intersect(
+                                _shape(grown_m[0].fuse(*grown_m[1:])) if len(grown_m) > 1 else grown_m[0]
                             )
                         )
                     )
-                cells[k].append(piece)
-                layer[k] = (lay_lo, lay_hi - clearance) if k in low else (lay_lo + clearance, lay_hi)
-            if len(group) > 1:
-                part = cone_partition(np.array([t[k] for k in group]), c)
-                group_edges += [(group[a], group[b]) for a, b in part.pairs]
-        cells = {
-            k: _shape(pieces[0].fuse(*pieces[1:]))
-            for k, pieces in ((k, [p for p in ps if p is not None and p.volume > 0]) for k, ps in cells.items())
-        }
-    # with a tool the teeth stay R inside the channel: the mortise's rounds do not reach them
-    channel = {k: widths[k] - 2 * tool_radius for k in beams}
-    # at two heights each tooth's owner has its own tenon beyond the layer: above it for the high beams
-    sides = None if len(levels) == 1 else {k: (1 if k in levels[1][1] else -1) for k in beams}
+                )
+            cells[k].append(piece)
+            lay.layer[k] = (lay_lo, lay_hi - clearance) if k in low else (lay_lo + clearance, lay_hi)
+        if len(group) > 1:
+            part = cone_partition(np.array([t[k] for k in group]), c)
+            group_edges += [(group[a], group[b]) for a, b in part.pairs]
+    fused = {
+        k: _shape(pieces[0].fuse(*pieces[1:]))
+        for k, pieces in ((k, [p for p in ps if p is not None and p.volume > 0]) for k, ps in cells.items())
+    }
+    return fused, group_edges
+
+
+def _teeth(lay: NodeLayout):
+    """The cycle of teeth between neighbouring beams (cycle_teeth): (received, owned, tooth records,
+    cycle edges).  With a tool the teeth stay R inside the channel, so the mortise's rounds do not reach
+    them; at two heights each tooth's owner has its own tenon beyond the layer (above it for the high
+    beams) and the teeth keep clearance/2 off the other beams of their height."""
+    c, t, clearance = lay.c, lay.t, lay.clearance
+    channel = {k: lay.widths[k] - 2 * lay.tool_radius for k in lay.beams}
+    one = len(lay.levels) == 1
+    sides = None if one else {k: (1 if k in lay.levels[1][1] else -1) for k in lay.beams}
     clip = (
         None
-        if len(levels) == 1
+        if one
         else {
             k: [
-                _half_space(c + clearance / 2 * (t[k] - t[m]) / np.linalg.norm(t[k] - t[m]), t[k] - t[m], size)
+                _half_space(c + clearance / 2 * (t[k] - t[m]) / np.linalg.norm(t[k] - t[m]), t[k] - t[m], lay.size)
                 for m in grp
                 if m != k
             ]
-            for _, grp in levels
+            for _, grp in lay.levels
             for k in grp
         }
     )
-    received, owned, teeth, cycle = cycle_teeth(
-        c, t, beams, channel, axis, layer, min_feature, pockets, clearance, sides, tool_radius, clip
+    return cycle_teeth(
+        c,
+        t,
+        lay.beams,
+        channel,
+        lay.axis,
+        lay.layer,
+        lay.min_feature,
+        lay.pockets,
+        clearance,
+        sides,
+        lay.tool_radius,
+        clip,
     )
-    edges = [(h, k) for k in beams] + cycle + group_edges
-    parts: list[bd.Solid | None] = [None] * len(d)
-    parts[h] = hp
-    for k in beams:
-        parts[k] = beam_part(cells[k], received[k], owned[k], f"beam {k + 1} ({joint.labels[k]})", keep_off_h)
-    style(parts, joint)
-    dof = translation_dof(d, edges)
+
+
+def _record(lay: NodeLayout, edges: list[tuple[int, int]], dof: int, teeth: list) -> dict[str, Any]:
+    """The partition's record (design.json "kinematic")."""
+    h, labels, levels = lay.h, lay.joint.labels, lay.levels
     where = (
         "at one height"
         if len(levels) == 1
         else f"at two heights {levels[1][0] - levels[0][0]:.4g} mm apart (the tenons reach the layer between them, "
         "where the teeth are)"
     )
-    record = {
+    return {
         "partition": "held node",
-        "why": f"member {h + 1} ({joint.labels[h]}) is held and lies inside the convex hull of the beam "
+        "why": f"member {h + 1} ({labels[h]}) is held and lies inside the convex hull of the beam "
         "directions, so the cone partition gives it no cell; it keeps the node with one mortise "
         f"per beam (beams {where}), the beams share the rest by the cone partition of their own "
         "directions, with one tooth per neighbouring beam pair (contact graph translation DOF "
@@ -528,9 +630,8 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
         "tenon_share": TENON,
         "heights": len(levels),
         "teeth": teeth,
-        "min_feature_mm": min_feature,
-        "mortise_round_mm": tool_radius,
+        "min_feature_mm": lay.min_feature,
+        "mortise_round_mm": lay.tool_radius,
         "contact_graph": [[a + 1, b + 1] for a, b in edges],
         "translation_dof": dof,
     }
-    return HeldNode(parts, d, h, edges, dof, record)

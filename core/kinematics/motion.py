@@ -21,8 +21,9 @@ The disassembly DOF is dim span W = ncols - rank(B restricted to the rows Y* can
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -180,28 +181,7 @@ def analyze(
     req_cls = None
     if y_req is not None and np.linalg.norm(y_req) > 0 and len(rows):
         req_cls = classify(rows, y_req, "requested")
-
-    def report(**kw) -> MotionReport:
-        base = dict(
-            n_parts=n_parts,
-            unique_coordinate_motion=False,
-            deadlock=False,
-            coordinate=False,
-            unique=False,
-            motion=None,
-            escaping_motion=None,
-            matches_directions=None,
-            classification=None,
-            requested_classification=req_cls,
-            part_i=cm.part_i,
-            part_j=cm.part_j,
-            n_contacts=len(rows),
-        )
-        base.update(kw)
-        if y_req is not None and base["matches_directions"] is None:
-            base["matches_directions"] = False
-        return MotionReport(**base)
-
+    report = functools.partial(_report, cm, n_parts, y_req, req_cls)
     if len(rows) == 0:
         return report(
             dof=n,
@@ -235,16 +215,53 @@ def analyze(
     y_star = _polish(opening.y, rows[sliding], rows[opening.opened])
     cls = classify(rows, y_star, "found")
     dof = n - numerical_rank(rows[sliding])
-    motion = _scaled_world(cm, y_star)
-    common = dict(motion=motion, classification=cls, dof=dof)
-
+    common = dict(motion=_scaled_world(cm, y_star), classification=cls, dof=dof)
     n_block = int(np.sum(cls.labels == "blocking"))
     if n_block:  # Eq. 4 cannot return this beyond its slack; guard against solver trouble
         return report(**common, reason=f"the motion found penetrates {n_block} contact(s): solver inconsistency")
+    return _judge_motion(report, cm, rows[sliding], y_star, y_req, req_cls, common)
 
-    # Prop. 3.3 on the sliding rows projected onto Y*-perp
+
+def _report(cm: ContactMatrix, n_parts: int, y_req, req_cls, **kw) -> MotionReport:
+    """A MotionReport with Algorithm 1's defaults (no motion, nothing unique) overridden by kw; with
+    requested directions, matches_directions is False unless kw says otherwise."""
+    base = dict(
+        n_parts=n_parts,
+        unique_coordinate_motion=False,
+        deadlock=False,
+        coordinate=False,
+        unique=False,
+        motion=None,
+        escaping_motion=None,
+        matches_directions=None,
+        classification=None,
+        requested_classification=req_cls,
+        part_i=cm.part_i,
+        part_j=cm.part_j,
+        n_contacts=len(cm.rows),
+    )
+    base.update(kw)
+    if y_req is not None and base["matches_directions"] is None:
+        base["matches_directions"] = False
+    return MotionReport(**base)
+
+
+def _judge_motion(
+    report: Callable[..., MotionReport],
+    cm: ContactMatrix,
+    sliding_rows: np.ndarray,
+    y_star: np.ndarray,
+    y_req: np.ndarray | None,
+    req_cls,
+    common: dict[str, Any],
+) -> MotionReport:
+    """Algorithm 1 after the opening motion y_star was found: is it unique (Prop. 3.3 on the sliding
+    rows projected onto Y*-perp, with a Gordan certificate or the LP), coordinate (no parts moving as
+    one), and along the requested motion y_req (req_cls: the contacts classified under it)?  common: the
+    report fields already known."""
+    n, n_parts = cm.n_columns, cm.n_parts
     e = orthogonal_complement(y_star)
-    projected = rows[sliding] @ e
+    projected = sliding_rows @ e
     sv = singular_values(projected)
     sigma_ratio = float(sv[n - 2] / sv[0]) if len(sv) >= n - 1 and sv[0] > 0 else 0.0
     deviations = null_space(projected, n - 1) if len(projected) else np.eye(n - 1)
@@ -255,11 +272,11 @@ def analyze(
             sigma_ratio=sigma_ratio,
             escaping_motion=_scaled_world(cm, escape),
             reason=f"not unique: the sliding contacts leave {deviations.shape[1]} deviation(s) from the "
-            f"motion free (disassembly DOF {dof})",
+            f"motion free (disassembly DOF {common['dof']})",
         )
     # Full rank and lambda > 0 with B_s^T lambda = 0 prove B~ in deadlock (Gordan); only without such a
     # certificate is the LP asked for a deviation that opens a sliding row
-    cert = gordan_certificate(rows[sliding])
+    cert = gordan_certificate(sliding_rows)
     if not cert.found:
         dev_open = max_opening(projected)
         if dev_open.opened.any():
