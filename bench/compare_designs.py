@@ -29,7 +29,15 @@ JOBS: dict[str, list[str]] = {
     "joint_l_cnc3": ["design", "joint_l", "--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"],
     "post4_held": ["design", "joint_post4_held"],
     "spot_mesh": ["design", str(MESHES / "spot.obj"), "--units", "cm", "--mesh-faces", "1500", "--parts", "3"],
-    "bunny6k_mesh": ["design", str(MESHES / "stanford-bunny-6k.obj"), "--mesh-faces", "1500", "--parts", "3", "--allow-thin"],
+    "bunny6k_mesh": [
+        "design",
+        str(MESHES / "stanford-bunny-6k.obj"),
+        "--mesh-faces",
+        "1500",
+        "--parts",
+        "3",
+        "--allow-thin",
+    ],
 }
 # record keys that differ between two identical runs or two checkouts
 IGNORED_KEYS = {"timings", "load_time", "seconds", "versions", "written"}
