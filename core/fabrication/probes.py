@@ -10,6 +10,7 @@ None of them knows about parts, cuts or tools: the rules live in core.fabricatio
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -111,9 +112,10 @@ def _uv_triangles(face: TopoDS_Face) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return uv, xyz, tris
 
 
+@functools.lru_cache(maxsize=64)
 def _sub_centroids(n: int) -> np.ndarray:
     """Barycentric coordinates (m, 3) of the centroids of the n^2 sub-triangles of a triangle split n
-    times along each side."""
+    times along each side (cached: a face asks for the same few n once per triangle; read-only)."""
     out = []
     for i in range(n):
         for j in range(n - i):
@@ -121,7 +123,23 @@ def _sub_centroids(n: int) -> np.ndarray:
             if i + j <= n - 2:
                 out.append(((i + 2 / 3) / n, (j + 2 / 3) / n))
     b = np.array(out)
-    return np.column_stack([1 - b.sum(axis=1), b])
+    b = np.column_stack([1 - b.sum(axis=1), b])
+    b.flags.writeable = False
+    return b
+
+
+def _triangle_samples(uv: np.ndarray, tris: np.ndarray, splits: np.ndarray) -> np.ndarray:
+    """uv points (m, 2) of the sub-triangle centroids of every triangle (tris (t, 3) into uv), triangle
+    k split splits[k] times, in triangle order: all triangles of one split count at once."""
+    chunks, owner = [], []
+    for n in np.unique(splits):
+        ks = np.nonzero(splits == n)[0]
+        bary = _sub_centroids(int(n))
+        chunks.append(np.matmul(bary[None], uv[tris[ks]]).reshape(-1, 2))
+        owner.append(np.repeat(ks, len(bary)))
+    # a stable sort by triangle restores the order of one triangle at a time
+    order = np.argsort(np.concatenate(owner), kind="stable")
+    return np.vstack(chunks)[order]
 
 
 def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 150, pull: float = 0.02) -> FaceSamples:
@@ -144,15 +162,15 @@ def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 150, pull
         )
         # a face too big for max_samples at this spacing gets a coarser one (about 2 samples per h^2)
         h = max(spacing, math.sqrt(2.0 * area / max_samples))
-        for t, L in zip(tris, edge):
-            bary = _sub_centroids(max(1, min(int(math.ceil(L / h)), 30)))
-            uv_pts.append(bary @ uv[t])
-            interior.append(np.ones(len(bary), dtype=bool))
-        first = {}
-        for t in tris:
-            for k in t:
-                first.setdefault(int(k), t)
-        verts = np.array([uv[k] + pull * (uv[t].mean(axis=0) - uv[k]) for k, t in first.items()])
+        splits = np.clip(np.ceil(edge / h).astype(int), 1, 30)
+        inner_uv = _triangle_samples(uv, tris, splits)
+        uv_pts.append(inner_uv)
+        interior.append(np.ones(len(inner_uv), dtype=bool))
+        # each mesh vertex, in order of first use, pulled towards the first triangle that uses it
+        _, first = np.unique(tris.ravel(), return_index=True)
+        first = np.sort(first)
+        k, t = tris.ravel()[first], tris[first // 3]
+        verts = uv[k] + pull * (uv[t].mean(axis=1) - uv[k])
         uv_pts.append(verts)
         interior.append(np.zeros(len(verts), dtype=bool))
     else:
@@ -266,28 +284,38 @@ class RayCaster:
         meets = (np.abs(rate)[None] > 1e-12) & (t_pl >= 0.0) & (t_pl <= self._length) & in_box
         crossed = np.where(self._planar[None], meets, crossed)
         t_near = np.where(self._planar[None], t_pl, t_near)
-        for r in range(len(o)):
-            cand = np.nonzero(crossed[r])[0]
-            yield self._nearest(o[r, 0], d, cand[np.argsort(t_near[r, cand])], t_near[r]) if len(cand) else None
+        # per ray its candidate faces nearest first, for all rays at once (a stable sort: equal
+        # distances keep face order)
+        counts = crossed.sum(axis=1).tolist()
+        order = np.argsort(np.where(crossed, t_near, np.inf), axis=1, kind="stable")
+        d_dir = gp_Dir(*d.tolist())
+        for r, n in enumerate(counts):
+            if not n:
+                yield None
+                continue
+            ks = order[r, :n]
+            yield self._nearest(o[r, 0], d_dir, ks.tolist(), t_near[r, ks].tolist())
 
-    def _nearest(self, origin: np.ndarray, d: np.ndarray, order: np.ndarray, t_near: np.ndarray):
-        line = gp_Lin(gp_Pnt(*map(float, origin)), gp_Dir(*map(float, d)))
+    def _nearest(self, origin: np.ndarray, d: gp_Dir, order: list[int], t_near: list[float]):
+        """The nearest hit along the line from origin, trying faces `order` (with their distances
+        t_near) nearest first and stopping once the next face lies beyond the best hit."""
+        line = gp_Lin(gp_Pnt(*origin.tolist()), d)
         best: tuple[float, int] | None = None
-        for k in order:
-            if best is not None and t_near[k] > best[0]:
+        for k, t in zip(order, t_near):
+            if best is not None and t > best[0]:
                 break
-            ix = self._ix.get(int(k))
+            ix = self._ix.get(k)
             if ix is None:
-                ix = self._ix[int(k)] = IntCurvesFace_Intersector(self._faces[int(k)], self._tol)
+                ix = self._ix[k] = IntCurvesFace_Intersector(self._faces[k], self._tol)
             ix.Perform(line, 0.0, self._length)
             if not ix.IsDone():
-                raise RuntimeError(f"OCCT ray intersection failed on face {int(k)}")
+                raise RuntimeError(f"OCCT ray intersection failed on face {k}")
             for i in range(1, ix.NbPnt() + 1):
                 w = ix.WParameter(i)
                 # a point ON the face's boundary (within tol) is a ray grazing an edge along a wall,
                 # not a face in the way: material the ray enters there has a face it crosses inside
                 if w >= 0 and ix.State(i) != TopAbs_ON and (best is None or w < best[0]):
-                    best = (float(w), int(k))
+                    best = (float(w), k)
         return best
 
 
