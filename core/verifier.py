@@ -70,7 +70,7 @@ def _verify(parts, directions, gap: float, reference, curved: bool = True) -> Mo
     if gap < 0 or not np.isfinite(gap):
         raise InputError(f"--gap must be a non-negative number of millimetres, got {gap}")
     t_load = time.perf_counter()
-    overlaps = overlap_volumes(solids, OVERLAP_REL_TOL)
+    overlaps = overlap_volumes(solids, OVERLAP_REL_TOL, gap=gap)
     if overlaps:
         i, j, vol = overlaps[0]
         raise InputError(

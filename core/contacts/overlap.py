@@ -55,10 +55,13 @@ def _common_volume(a, b, box_a: np.ndarray, box_b: np.ndarray) -> float | None:
     return None
 
 
-def overlap_volumes(solids, rel_tol: float = 1e-6) -> list[tuple[int, int, float]]:
+def overlap_volumes(solids, rel_tol: float = 1e-6, gap: float = 0.0) -> list[tuple[int, int, float]]:
     """Pairs of parts whose common volume is more than rel_tol times the smaller part's volume.
 
     solids: one solid per part (build123d Solid or OCP TopoDS_Shape).
+    gap: mm, the clearance the parts are meant to keep (0: they may touch); the mesh screen is then
+    made finer than half of it, so a concave face's chords, which bulge into the gap by at most the
+    deflection, do not reach its mate and send the pair to the exact boolean.
     Returns [(i, j, volume_mm3)] with i < j, in pair order.  Pairs whose bounding boxes do not
     overlap are skipped without a boolean.  A failed boolean raises RuntimeError (never guessed).
     """
@@ -67,11 +70,12 @@ def overlap_volumes(solids, rel_tol: float = 1e-6) -> list[tuple[int, int, float
     vols = [_volume(s) for s in shapes]
     lo, hi = boxes[:, :3].min(axis=0), boxes[:, 3:].max(axis=0)
     centre, size = 0.5 * (lo + hi), float(np.linalg.norm(hi - lo))
+    deflection = min(1e-3 * size, 0.5 * gap) if gap > 0 else 1e-3 * size
     meshes: dict[int, Any] = {}
 
     def mesh(k: int):
         if k not in meshes:
-            meshes[k] = _manifold(shapes[k], centre, 1e-3 * size)
+            meshes[k] = _manifold(shapes[k], centre, deflection)
         return meshes[k]
 
     out: list[tuple[int, int, float]] = []
@@ -102,8 +106,9 @@ def _manifold(shape, centre: np.ndarray, deflection: float):
         v, t, _ = triangulate(shape, deflection, angle=0.5, parallel=False, strict=True)
         if not len(v):
             return None
-        # faces share their edges' nodes exactly: merge equal positions into one vertex
-        v, t, _ = merge_vertices(v - centre, t)
+        # each face has its own copies of its edges' nodes, equal only to round-off on curved edges
+        # (rounded teeth): merge positions equal to 1e-4 of the deflection, as the tessellation does
+        v, t, _ = merge_vertices(v - centre, t, 1e-4 * deflection)
         m = closed_manifold(v, t)
     except MeshingError:
         return None

@@ -8,6 +8,8 @@ BRepExtrema, whole curved solids are not (seconds each).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import build123d as bd
 import numpy as np
 from OCP.BRepAdaptor import BRepAdaptor_Surface
@@ -36,14 +38,13 @@ def planes_of(part: bd.Shape) -> list[tuple[bd.Face, np.ndarray, float]]:
     return _planes(part)
 
 
-def mating_gaps(a: bd.Shape, b: bd.Shape, max_gap: float, tol: float, planes_a=None, planes_b=None) -> list[float]:
-    """Gaps (mm) of every facing planar face pair of a and b whose planes are <= max_gap apart.
-
-    planes_a / planes_b: planes_of(a) / planes_of(b) when the caller measures many pairs."""
+def _mating(a: bd.Shape, b: bd.Shape, max_gap: float, tol: float, planes_a=None, planes_b=None) -> Iterator[float]:
+    """The gaps of mating_gaps, one facing face pair at a time (BRepExtrema per pair: lazy, so a
+    caller that only asks whether two parts mate stops at the first pair)."""
     pa = planes_a if planes_a is not None else _planes(a)
     pb = planes_b if planes_b is not None else _planes(b)
     if not pa or not pb:
-        return []
+        return
     na = np.array([x[1] for x in pa])
     nb = np.array([x[1] for x in pb])
     da = np.array([x[2] for x in pa])
@@ -52,11 +53,22 @@ def mating_gaps(a: bd.Shape, b: bd.Shape, max_gap: float, tol: float, planes_a=N
     # BRepExtrema only on the few candidate pairs (mesh-made parts have thousands of planar faces)
     sep = -(da[:, None] + db[None, :])
     cand = np.argwhere((na @ nb.T <= -1 + 1e-9) & (sep >= -tol) & (sep <= max_gap + tol))
-    out = []
     for i, j in cand:
         fa, fb, sp = pa[i][0], pb[j][0], sep[i, j]
         ext = BRepExtrema_DistShapeShape(fa.wrapped, fb.wrapped)
         ext.Perform()
         if ext.IsDone() and abs(ext.Value() - max(sp, 0.0)) <= tol:
-            out.append(float(ext.Value()))
-    return out
+            yield float(ext.Value())
+
+
+def mating_gaps(a: bd.Shape, b: bd.Shape, max_gap: float, tol: float, planes_a=None, planes_b=None) -> list[float]:
+    """Gaps (mm) of every facing planar face pair of a and b whose planes are <= max_gap apart.
+
+    planes_a / planes_b: planes_of(a) / planes_of(b) when the caller measures many pairs."""
+    return list(_mating(a, b, max_gap, tol, planes_a, planes_b))
+
+
+def mate(a: bd.Shape, b: bd.Shape, max_gap: float, tol: float, planes_a=None, planes_b=None) -> bool:
+    """Do a and b have a facing planar face pair <= max_gap apart?  (bool(mating_gaps(...)) without
+    measuring the pairs after the first.)"""
+    return next(_mating(a, b, max_gap, tol, planes_a, planes_b), None) is not None

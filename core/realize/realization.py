@@ -43,7 +43,7 @@ from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
 from core.realize.booleans import BooleanFailure, common, fuse, split_by_faces, split_by_regions, volume
 from core.fabrication.thickness import check_min_thickness, default_tau, thin_material
 from core.realize.fabrication import plane_key_faces, small_dihedrals
-from core.realize.gaps import mating_gaps, planes_of
+from core.realize.gaps import mate, mating_gaps, planes_of
 from core.realize.island_contacts import IslandContacts
 from core.realize.fillet import fillet_parts, outer_cut_edges
 from core.realize.motion_check import finite_motion, path_uniqueness
@@ -547,7 +547,7 @@ def realize(
         pl_nom = [planes_of(p) for p in nominal_parts]
         pl_cl = [planes_of(p) for p in parts]
         for a, b in part.pairs:
-            if mating_gaps(nominal_parts[a], nominal_parts[b], 0.0, 10 * tol, pl_nom[a], pl_nom[b]):
+            if mate(nominal_parts[a], nominal_parts[b], 0.0, 10 * tol, pl_nom[a], pl_nom[b]):
                 g = mating_gaps(parts[a], parts[b], clearance, 10 * tol, pl_cl[a], pl_cl[b])
                 gaps[f"{a + 1}-{b + 1}"] = {"faces": len(g), "min": min(g, default=None), "max": max(g, default=None)}
         vals = [v for g in gaps.values() for v in (g["min"], g["max"]) if v is not None]
