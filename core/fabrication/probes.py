@@ -124,7 +124,7 @@ def _sub_centroids(n: int) -> np.ndarray:
                 out.append(((i + 2 / 3) / n, (j + 2 / 3) / n))
     b = np.array(out)
     b = np.column_stack([1 - b.sum(axis=1), b])
-    b.flags.writeable = False
+    b.setflags(write=False)
     return b
 
 
