@@ -19,7 +19,7 @@ from core.realize.booleans import BooleanFailure, common, fuse
 from core.realize.context import RealizationError, RealizeContext
 from core.realize.fabrication import face_sample, plane_key_faces
 from core.realize.fillet import fillet_parts, outer_cut_edges
-from core.realize.gaps import mating_gaps, planes_of
+from core.realize.gaps import mate, mating_gaps, planes_of
 from core.realize.island_contacts import IslandContacts
 from core.realize.milling import mill
 from core.realize.split_steps import split_shape
@@ -139,7 +139,7 @@ def _mating_gaps(ctx: RealizeContext) -> dict[str, dict]:
     pl_cl = [planes_of(p) for p in ctx.parts]
     nom, parts = ctx.nominal_parts, ctx.parts
     for a, b in ctx.part.pairs:
-        if mating_gaps(nom[a], nom[b], 0.0, 10 * tol, pl_nom[a], pl_nom[b]):
+        if mate(nom[a], nom[b], 0.0, 10 * tol, pl_nom[a], pl_nom[b]):
             g = mating_gaps(parts[a], parts[b], ctx.opts.clearance, 10 * tol, pl_cl[a], pl_cl[b])
             gaps[f"{a + 1}-{b + 1}"] = {"faces": len(g), "min": min(g, default=None), "max": max(g, default=None)}
     return gaps
