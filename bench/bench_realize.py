@@ -50,7 +50,7 @@ def shape_and_directions(name: str, k: int):
         from core.cli.demo_cmd import BUNNY, BUNNY_DIRECTIONS
         from core.io.shape_input import load_shape
 
-        return load_shape(str(BUNNY))[0], BUNNY_DIRECTIONS
+        return load_shape(str(BUNNY)).solid, BUNNY_DIRECTIONS
     return builtin_shape(name), k
 
 

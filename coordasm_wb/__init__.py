@@ -3,7 +3,7 @@
 Scripting (FreeCAD Python console or `freecadcmd` scripts), one function per GUI command:
 
     import coordasm_wb
-    asm = coordasm_wb.make_assembly(base, [(1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1)], max_faces=3)
+    asm = coordasm_wb.make_assembly(base, [(1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1)], teeth_per_pair=3)
     asm.Group                              # the parts, in part order
     report = coordasm_wb.verify([asm])     # core.verify's report (dict) + per-face contact classes
     joint = coordasm_wb.make_joint([rail, post])   # one part per member, directions = member axes

@@ -17,22 +17,32 @@ or an interruption never leaves a partial or mixed design behind.
 
 from __future__ import annotations
 
-import inspect
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Iterable
+from typing import TYPE_CHECKING, Any, Iterable, NamedTuple, Sequence
 
 import numpy as np
 
 from core import api_args
+from core.api_args import DesignOptions, Mode, Stage
 from core.errors import InputError
 from core.kinematic_design.thin_aware import thin_aware_centre
 from core.limits import check_part_count
-from core.versions import versions
+from core.process.options import Process
 
-STAGES = ("kinematic", "full")
+if TYPE_CHECKING:  # the stage modules load OCCT: imported where used, so `import core` stays fast
+    import build123d as bd
+
+    from core.io.mesh_parts import MeshParts
+    from core.io.shape_input import LoadedShape
+    from core.kinematic_design.kinematic import KinematicResult
+    from core.kinematics.motion import MotionReport
+    from core.model.interface import InterfaceModel
+    from core.process.cnc3 import Machining
+    from core.realize import Realization
+
 SEED_STRIDE = 1000  # seed offset of a kinematic rerun (the fast search itself uses seed, seed+1, seed+2)
 
 
@@ -52,25 +62,26 @@ class DesignResult:
     directions: (K, 3) directions in part order (as given; magnitudes kept).
     valid:      True only if the final geometry passed Algorithm 1 with the requested directions.
     reason:     one line: what was found, or why no candidate was valid.
-    report:     the MotionReport of the final geometry (None if nothing was realized).
+    report:     the MotionReport of the final geometry (None if nothing was realized; stage "kinematic":
+                the model's own verification is record["verification"]).
     record:     the design.json dict (inputs, directions, sphere, contact graph, interfaces, timings,
                 verification, versions).
     kinematic, realization, shape, shape_info: the stage results, for scripts that want more.
     """
 
-    parts: list
+    parts: list[bd.Solid]
     directions: np.ndarray
     valid: bool
     reason: str
-    report: Any
+    report: MotionReport | None
     record: dict[str, Any]
-    stage: str = "full"
-    kinematic: Any = None
-    realization: Any = None
-    shape: Any = None
+    stage: Stage = Stage.FULL
+    kinematic: KinematicResult | None = None
+    realization: Realization | None = None
+    shape: bd.Solid | None = None
     shape_info: dict[str, Any] = field(default_factory=dict)
-    machining: Any = None  # core.process.cnc3.Machining of a cnc3 design
-    mesh_parts: Any = None  # core.io.mesh_parts.MeshParts: a mesh input's parts at full resolution
+    machining: Machining | None = None  # cnc3 designs: setups, cut areas, the checker's verdict
+    mesh_parts: MeshParts | None = None  # a mesh input's parts at full resolution
 
     @property
     def labels(self) -> list[str]:
@@ -214,28 +225,84 @@ def resolve_directions(directions=None, preset: str | None = None, parts: int | 
     return check_directions(d), source
 
 
-# ---------------------------------------------------------------------------------------- stage calls
+# ------------------------------------------------------------------------------------ run state
 
 
-def _call(func, *args, **kwargs):
-    """Call a stage with the keyword arguments it accepts (stages may not take every option)."""
-    params = inspect.signature(func).parameters
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
-        return func(*args, **kwargs)
-    return func(*args, **{k: v for k, v in kwargs.items() if k in params})
+class ValidCandidate(NamedTuple):
+    """A candidate whose final parts passed: its rank in its search, the model, the parts and verdicts."""
+
+    rank: int
+    model: InterfaceModel
+    real: Realization
+    report: MotionReport
+    nominal: MotionReport | None
+    reason: str
 
 
-def _candidate_models(kin) -> list:
+@dataclass
+class DesignInput:
+    """The checked inputs of one run: directions (K, 3), part styles, the loaded shape and tau (mm)."""
+
+    directions: np.ndarray
+    source: dict[str, Any]  # how the directions were given (record "directions_source")
+    part_names: list[str] | None
+    part_colors: list | None
+    loaded: LoadedShape
+    min_thickness: float | None
+    sphere: Any = None  # the reference sphere every search uses (kinematic_step: thin_aware_centre's)
+
+    @property
+    def probe(self) -> Any:
+        """What the kinematic stage probes: a mesh input's triangles (the solid has exactly these; skips
+        re-tessellating thousands of B-rep faces: bunny init 3.4 s -> 0.6 s, same result), else the solid."""
+        return self.loaded.triangles or self.loaded.solid
+
+
+@dataclass
+class DesignRun:
+    """One run's state, handed from step to step of `design` (times in s from t0)."""
+
+    opts: DesignOptions
+    inp: DesignInput
+    t0: float
+    timings: dict[str, float]
+    record: dict[str, Any]
+    kin: KinematicResult
+    models: list[InterfaceModel]
+    tried: list[dict[str, Any]] = field(default_factory=list)
+    valid: list[ValidCandidate] = field(default_factory=list)
+    mach_of: dict[int, Machining | None] = field(default_factory=dict)  # cnc3: per valid realization (id)
+    hold_of: dict[int, dict[str, Any]] = field(default_factory=dict)  # holding section per valid realization
+    stop: bool = False  # a failure that no other candidate of these directions can avoid (cnc3 setups)
+    t_real: float = 0.0
+    t_ver: float = 0.0
+
+    def common(self) -> dict[str, Any]:
+        """The DesignResult fields every outcome shares."""
+        return dict(
+            directions=self.inp.directions,
+            record=self.record,
+            kinematic=self.kin,
+            shape=self.inp.loaded.solid,
+            shape_info=self.inp.loaded.info,
+            stage=self.opts.stage,
+        )
+
+
+# ------------------------------------------------------------------------------------------ helpers
+
+
+def _candidate_models(kin: KinematicResult) -> list[InterfaceModel]:
     """The ranked candidate interface models of a KinematicResult (best first)."""
-    cands = list(getattr(kin, "candidates", None) or [])
-    models = [getattr(c, "model", c) for c in cands]
-    best = getattr(kin, "model", None)
-    if best is not None and not any(m is best for m in models):
-        models.insert(0, best)
+    models = list(kin.candidates)
+    if kin.model is not None and not any(m is kin.model for m in models):
+        models.insert(0, kin.model)
     return models
 
 
-def _accept(final, nominal, real, clearance: float, fillet: float, rounds: bool = False) -> tuple[bool, str]:
+def _accept(
+    final: MotionReport, nominal: MotionReport | None, real: Realization, rounds: bool = False
+) -> tuple[bool, str]:
     """Is a realized candidate a valid design?  (verdict, one-line reason)
 
     * The final parts (clearance and fillets included) must pass Algorithm 1 with the requested directions,
@@ -253,34 +320,29 @@ def _accept(final, nominal, real, clearance: float, fillet: float, rounds: bool 
     """
     ok = bool(final.unique_coordinate_motion)
     reason = final.reason
-    if ok and final.extra.get("curved_contacts") == "not analysed":
+    if ok and final.curved_analysed is False:
         reason += (
             f" (on the planar contacts; the curved {'tooth rounds' if rounds else 'fillet faces'} "
             "within the clearance gap are not contacts)"
         )
     if ok and nominal is not None and not nominal.unique_coordinate_motion:
         return False, f"nominal parts: {nominal.reason}"
-    motion = (getattr(real, "checks", None) or {}).get("finite_motion")
+    motion = real.checks.get("finite_motion")
     if ok and isinstance(motion, dict) and motion.get("ok") is False:
         return False, f"parts collide along the disassembly path: {motion.get('collisions')}"
     return ok, reason
 
 
-def _skip_curved(clearance: float, fillet: float, process) -> bool:
+def _skip_curved(clearance: float, fillet: float, process: Process) -> bool:
     """Do the final parts' curved faces come only from rounds the design made (see _accept)?"""
     return process.cnc3 or (clearance > 0 and fillet > 0)
 
 
-def _contact_graph(kin, model) -> list[list[int]]:
+def _contact_graph(kin: KinematicResult, model: InterfaceModel | None) -> list[list[int]]:
     """Neighbouring part pairs (0-based): the kinematic stage's graph, else the model's pairs."""
-    graph = getattr(kin, "contact_graph", None)
-    if graph:
-        return [[int(a), int(b)] for a, b in graph]
-    return [[p.i, p.j] for p in getattr(model, "pairs", [])]
-
-
-def _model_dict(model) -> dict[str, Any] | None:
-    return model.to_dict() if model is not None and hasattr(model, "to_dict") else None
+    if kin.contact_graph:
+        return [[int(a), int(b)] for a, b in kin.contact_graph]
+    return [] if model is None else [[p.i, p.j] for p in model.pairs]
 
 
 def _part_styles(labels, colors, k: int) -> tuple[list[str] | None, list | None]:
@@ -299,56 +361,59 @@ def _part_styles(labels, colors, k: int) -> tuple[list[str] | None, list | None]
     return names, rgb
 
 
-def _sd(x):
-    return x.to_dict() if x is not None and hasattr(x, "to_dict") else x
-
-
 # ------------------------------------------------------------------------------------------- pipeline
+
+OPTION_NAMES = ("directions", "preset", "parts", "labels", "colors", "tool_radius", "max_setups") + tuple(
+    f.name for f in fields(DesignOptions)
+)
 
 
 def design(
-    shape,
-    directions=None,
+    shape: Any,
+    directions: Any = None,
     *,
     preset: str | None = None,
     parts: int | None = None,
-    max_faces: int = 3,
+    teeth_per_pair: int | None = None,
     seed: int = 0,
     clearance: float = 0.0,
     fillet: float = 0.0,
-    protect=None,
+    protect: Any = None,
     units: str = "mm",
-    stage: str = "full",
+    stage: Stage | str = Stage.FULL,
     mesh_faces: int | None = 5000,
     allow_self_intersection: bool = False,
     max_candidates: int | None = None,
     kinematic_retries: int = 1,
-    mode: str = "fast",
+    mode: Mode | str = Mode.FAST,
     process: str = "default",
     tool_radius: float | None = None,
     max_setups: int | None = None,
-    labels=None,
-    colors=None,
-    sphere=None,
-    up=None,
+    labels: Sequence[str] | None = None,
+    colors: Sequence[Any] | None = None,
+    sphere: Any = None,
+    up: Any = None,
     friction: float = 0.4,
     rank_stability: bool = False,
     min_thickness: float | None = None,
     allow_thin: bool = False,
+    max_faces: int | None = None,
+    **unknown: Any,
 ) -> DesignResult:
     """Design a coordinate-motion assembly of `shape`.
 
     shape:      file path (STEP/BREP/STL/OBJ/PLY), built-in name (sphere, torus, bowl, ...) or a solid.
     directions: (K, 3) disassembly directions in part order; or `preset` (planar3, tetra4, octa6, sphereN)
                 or `parts` (K evenly spread directions).  Exactly one of the three.
-    max_faces:  largest number of sliding faces per neighbouring pair the kinematic search may use (paper M).
+    teeth_per_pair: most teeth per neighbouring pair the kinematic search may use (paper M; default 3;
+                bounds in core.api_args).  max_faces: its deprecated old name (DeprecationWarning).
     seed:       random seed of the kinematic search (same seed, same result).
     clearance:  mm of play between mating faces (each face moved back by clearance/2).
     fillet:     mm radius for the edges where rounding keeps the motion (skipped edges are reported).
     protect:    protected regions for the kinematic stage (passed through).
-    units:      unit of mesh/BREP files (mm, cm, m, in).  mesh_faces: decimation target for meshes.
-    stage:      "full" (B-rep parts) or "kinematic" (contact model only).
-    mode:       kinematic search: "fast" (default) or "de" (the paper's differential evolution).
+    units:      unit of mesh/BREP files (mm, cm, m, in).  mesh_faces: decimation target for meshes (triangles).
+    stage:      Stage.FULL / "full" (B-rep parts) or Stage.KINEMATIC / "kinematic" (contact model only).
+    mode:       kinematic search: Mode.FAST / "fast" (default) or Mode.DE / "de" (differential evolution).
     max_candidates: try at most this many ranked candidates per kinematic search (None: all);
     kinematic_retries: when every candidate fails on the real geometry, search again this many times with
                 the seed moved by SEED_STRIDE.
@@ -364,263 +429,332 @@ def design(
     min_thickness: tau (mm), the thinnest material the cut may make (default 2 % of the bbox diagonal);
     allow_thin: accept a candidate that breaks the thin-material rule (core.fabrication.thickness); the
                 record's "thin_material" then says where the thin material is.
-    Returns a DesignResult; raises InputError on bad input and DesignFailed when no candidate is valid.
+    Returns a DesignResult; raises InputError on bad input (an unknown option too) and DesignFailed when
+    no candidate is valid.
     """
     # stage modules are imported before the clock starts: the timings measure work, not imports
     import build123d  # noqa: F401
 
-    from core.kinematic_design.kinematic import design_kinematic
-    from core.model.cones import held_parts
-    from core.io.export import labelled_parts, part_labels
-    from core.io.shape_input import load_shape
-    from core.realize import RealizationError, name_parts, realize
-    from core.fabrication.holding import HOLD_CANDIDATES, holding_key, holding_section
-    from core.physics import design_section
-    from core.verifier import verify
+    import core.kinematic_design.kinematic  # noqa: F401
+    import core.realize  # noqa: F401
+    import core.verifier  # noqa: F401
 
     t0 = time.perf_counter()
-    clearance, fillet = api_args.number("clearance", clearance), api_args.number("fillet", fillet)
-    max_faces, seed = api_args.whole("max_faces", max_faces), api_args.whole("seed", seed)
-    stage, mode, units = (api_args.text(n, v) for n, v in (("stage", stage), ("mode", mode), ("units", units)))
-    up = design_section.check_options(up, friction)
-    if stage not in STAGES:
-        raise InputError(f"unknown stage {stage!r}; use one of {', '.join(STAGES)}")
-    for name, val in (("clearance", clearance), ("fillet", fillet)):
-        if not np.isfinite(val) or val < 0:
-            raise InputError(f"--{name} must be a non-negative number of millimetres, got {val}")
-    if isinstance(max_faces, bool) or int(max_faces) != max_faces or max_faces < 2:
-        raise InputError(f"--max-faces must be a whole number >= 2 (faces per pair), got {max_faces}")
-    from core.process import make_process
+    api_args.unknown_options(unknown, OPTION_NAMES)
+    opts = api_args.design_options(
+        teeth_per_pair=api_args.teeth_alias(teeth_per_pair, max_faces),
+        seed=seed,
+        clearance=clearance,
+        fillet=fillet,
+        protect=protect,
+        units=units,
+        stage=stage,
+        mesh_faces=mesh_faces,
+        allow_self_intersection=allow_self_intersection,
+        max_candidates=max_candidates,
+        kinematic_retries=kinematic_retries,
+        mode=mode,
+        process=process,
+        tool_radius=tool_radius,
+        max_setups=max_setups,
+        sphere=sphere,
+        up=up,
+        friction=friction,
+        rank_stability=rank_stability,
+        min_thickness=min_thickness,
+        allow_thin=allow_thin,
+    )
+    return design_with(shape, opts, directions, preset=preset, parts=parts, labels=labels, colors=colors, t0=t0)
 
-    proc = make_process(process, tool_radius, max_setups, float(clearance), float(fillet))
+
+def design_with(
+    shape: Any,
+    opts: DesignOptions,
+    directions: Any = None,
+    *,
+    preset: str | None = None,
+    parts: int | None = None,
+    labels: Sequence[str] | None = None,
+    colors: Sequence[Any] | None = None,
+    t0: float | None = None,
+) -> DesignResult:
+    """`design` with options already checked (api_args.design_options): the steps in order."""
+    t0 = time.perf_counter() if t0 is None else t0
+    inp = load_step(shape, opts, directions, preset, parts, labels, colors)
+    run = kinematic_step(shape, opts, inp, t0)
+    if opts.stage is Stage.KINEMATIC:
+        return kinematic_only(run)
+    realize_candidates(run)
+    if not run.valid:
+        raise failed(run)
+    return record_step(run)
+
+
+def load_step(shape, opts: DesignOptions, directions, preset, parts, labels, colors) -> DesignInput:
+    """Step 1: directions, part styles and the loaded shape (tau checked before the search, not after)."""
+    from core.io.shape_input import load_shape
+
     d, dir_source = resolve_directions(directions, preset, parts)
     part_names, part_colors = _part_styles(labels, colors, len(d))
-    solid, info = load_shape(
-        shape, units=units, max_faces=mesh_faces, allow_self_intersection=allow_self_intersection, keep_mesh=True
+    loaded = load_shape(
+        shape, units=opts.units, mesh_faces=opts.mesh_faces, allow_self_intersection=opts.allow_self_intersection
     )
-    # a mesh input's solid has exactly these triangles: the kinematic stage probes them directly, which
-    # skips re-tessellating thousands of B-rep faces (bunny: init 3.4 s -> 0.6 s, same sphere and result)
-    probe_shape = info.pop("triangles", None) or solid
-    if min_thickness is not None:  # refused before the search, not after it
+    tau = opts.min_thickness
+    if tau is not None:
         from core.fabrication.thickness import check_min_thickness
 
-        min_thickness = check_min_thickness(min_thickness, solid.bounding_box(optimal=False).diagonal)
-    full_mesh = info.pop("full_triangles", None)
+        tau = check_min_thickness(tau, loaded.solid.bounding_box(optimal=False).diagonal)
+    return DesignInput(d, dir_source, part_names, part_colors, loaded, tau)
+
+
+def search(inp: DesignInput, opts: DesignOptions, seed: int) -> KinematicResult:
+    """One kinematic search of the run's shape and directions with this seed."""
+    from core.kinematic_design.kinematic import design_kinematic
+
+    return design_kinematic(
+        inp.probe,
+        inp.directions,
+        max_faces=opts.teeth_per_pair,
+        seed=seed,
+        protect=opts.protect,
+        mode=opts.mode.value,
+        min_feature=opts.process.min_feature,
+        tau=inp.min_thickness,
+        sphere=inp.sphere,
+    )
+
+
+def kinematic_step(shape, opts: DesignOptions, inp: DesignInput, t0: float) -> DesignRun:
+    """Step 2: the kinematic search, its timings and the record's inputs and contact model."""
+    from core.model.cones import held_parts
+    from core.versions import versions
+
     t_load = time.perf_counter()
     # cone faces grazing the surface leave thin material no tooth repairs: move the centre first
-    sphere, centre_search = thin_aware_centre(solid, probe_shape, d, min_thickness, sphere=sphere, protect=protect)
-    kin = _call(
-        design_kinematic,
-        probe_shape,
-        d,
-        max_faces=int(max_faces),
-        seed=int(seed),
-        protect=protect,
-        mode=mode,
-        min_feature=proc.min_feature,
-        tau=min_thickness,
-        sphere=sphere,
+    inp.sphere, centre_search = thin_aware_centre(
+        inp.loaded.solid, inp.probe, inp.directions, inp.min_thickness, sphere=opts.sphere, protect=opts.protect
     )
+    kin = search(inp, opts, opts.seed)
     t_kin = time.perf_counter()
-    kin_t = dict(getattr(kin, "timings", {}) or {})
-    timings: dict[str, float] = {
+    init = float(kin.timings.get("init", 0.0))
+    timings = {
         "load": t_load - t0,
-        "init": float(kin_t.get("init", 0.0)),
-        "kinematic": float(kin_t.get("kinematic", (t_kin - t_load) - float(kin_t.get("init", 0.0)))),
+        "init": init,
+        "kinematic": float(kin.timings.get("kinematic", (t_kin - t_load) - init)),
     }
     timings["init"] += (centre_search or {}).get("seconds", 0.0)  # choosing the centre is initialisation
-    inputs = {
-        "shape": str(shape) if isinstance(shape, (str, os.PathLike)) else f"<{type(shape).__name__}>",
-        "shape_info": info,
-        "directions_source": dir_source,
-        "max_faces": int(max_faces),
-        "seed": int(seed),
-        "clearance": float(clearance),
-        "fillet": float(fillet),
-        "protect": protect,
-        "units": units,
-        "stage": stage,
-        "mesh_faces": mesh_faces,
-        "mode": mode,
-        "min_thickness": min_thickness,
-        "allow_thin": bool(allow_thin),
-    }
-    if proc.cnc3:
-        inputs["process"] = proc.to_dict()
     models = _candidate_models(kin)
-    best_model = models[0] if models else None
+    best = models[0] if models else None
     record: dict[str, Any] = {
         "format": "coordasm-design/1",
-        "inputs": inputs,
-        "directions": d.tolist(),
-        "held": held_parts(d),  # per part: zero direction, the part stays put
-        "sphere": _sd(getattr(best_model, "sphere", None)),
-        "contact_graph": _contact_graph(kin, best_model),
-        "interface": _model_dict(best_model),
-        "kinematic": _sd(kin),
+        "inputs": _inputs_record(shape, opts, inp),
+        "directions": inp.directions.tolist(),
+        "held": held_parts(inp.directions),  # per part: zero direction, the part stays put
+        "sphere": None if best is None else best.sphere.to_dict(),
+        "contact_graph": _contact_graph(kin, best),
+        "interface": None if best is None else best.to_dict(),
+        "kinematic": kin.to_dict(),
         "versions": versions(),
     }
     record["centre_search"] = centre_search  # None: the user gave the centre or protected regions
-    common = dict(directions=d, record=record, kinematic=kin, shape=solid, shape_info=info, stage=stage)
-    run_seed = int(seed)
+    return DesignRun(opts, inp, t0, timings, record, kin, models)
 
-    if stage == "kinematic":
-        kin_valid = bool(getattr(kin, "valid", best_model is not None))
-        reason = getattr(kin, "reason", None) or ("kinematic model found" if kin_valid else "no valid contact model")
-        timings["total"] = time.perf_counter() - t0
-        record.update(timings=timings, valid=kin_valid, reason=reason, verification=_sd(getattr(kin, "report", None)))
-        result = DesignResult(parts=[], valid=kin_valid, reason=reason, report=getattr(kin, "report", None), **common)
-        if not kin_valid:
-            raise DesignFailed(f"kinematic stage found no valid contact model: {reason}", result)
-        return result
 
-    tried: list[dict[str, Any]] = []
-    t_real = t_ver = 0.0
-    chosen = None
-    valid_found: list = []
-    rounds = 0
-    mach = None
-    mach_of: dict[int, Any] = {}  # cnc3: the machining record of each valid candidate's realization
-    hold_of: dict[int, Any] = {}  # each valid candidate's holding section (core.fabrication.holding)
-    stop = False
+def _inputs_record(shape, opts: DesignOptions, inp: DesignInput) -> dict[str, Any]:
+    """design.json "inputs": what was asked, as checked."""
+    inputs = {
+        "shape": str(shape) if isinstance(shape, (str, os.PathLike)) else f"<{type(shape).__name__}>",
+        "shape_info": inp.loaded.info,
+        "directions_source": inp.source,
+        "teeth_per_pair": opts.teeth_per_pair,
+        "seed": opts.seed,
+        "clearance": opts.clearance,
+        "fillet": opts.fillet,
+        "protect": opts.protect,
+        "units": opts.units,
+        "stage": opts.stage.value,
+        "mesh_faces": opts.mesh_faces,
+        "mode": opts.mode.value,
+        "min_thickness": inp.min_thickness,
+        "allow_thin": opts.allow_thin,
+    }
+    if opts.process.cnc3:
+        inputs["process"] = opts.process.to_dict()
+    return inputs
+
+
+def kinematic_only(run: DesignRun) -> DesignResult:
+    """stage "kinematic": the contact model and its verification on the model's own contacts."""
+    kin = run.kin
+    reason = kin.reason or ("kinematic model found" if kin.valid else "no valid contact model")
+    run.timings["total"] = time.perf_counter() - run.t0
+    run.record.update(timings=run.timings, valid=kin.valid, reason=reason, verification=kin.report)
+    result = DesignResult(parts=[], valid=kin.valid, reason=reason, report=None, **run.common())
+    if not kin.valid:
+        raise DesignFailed(f"kinematic stage found no valid contact model: {reason}", result)
+    return result
+
+
+def realize_candidates(run: DesignRun) -> None:
+    """Step 3: realize and verify the ranked candidates; when all of a search fail, search again with the
+    seed moved by SEED_STRIDE (kinematic_retries times).  Fills run.valid, run.tried and the timings."""
+    from core.fabrication.holding import holding_key
+
+    opts, rounds, run_seed = run.opts, 0, run.opts.seed
     while True:
-        limit = len(models) if max_candidates is None else min(len(models), int(max_candidates))
-        for rank, model in enumerate(models[:limit]):
-            ta = time.perf_counter()
-            label = {"seed": run_seed, "rank": rank}
-            try:
-                real = _call(
-                    realize,
-                    solid,
-                    model,
-                    clearance=float(clearance),
-                    fillet=float(fillet),
-                    input_checked=True,
-                    tooth_corner=proc.tooth_corner,
-                    min_thickness=min_thickness,
-                    allow_thin=bool(allow_thin),
-                )
-            except RealizationError as exc:
-                t_real += time.perf_counter() - ta
-                tried.append({**label, "result": "realization failed", "reason": str(exc)})
-                continue
-            name_parts(real)  # "part 1" .. and palette colours: the verification reports name them
-            tb = time.perf_counter()
-            t_real += tb - ta
-            skip = _skip_curved(clearance, fillet, proc)
-            report = verify(list(real.parts), directions=d, gap=float(clearance), curved=not skip)
-            nominal = None
-            passed = report.unique_coordinate_motion or report.extra.get("planar_unique_coordinate_motion")
-            if clearance > 0 and passed and getattr(real, "nominal_parts", None):
-                # nominal parts have no fillets; cnc3's have their touching tooth rounds
-                nominal = verify(list(real.nominal_parts), directions=d, gap=0.0, curved=not proc.cnc3)
-            ok, why = _accept(report, nominal, real, clearance, fillet, rounds=proc.cnc3)
-            entry = {**label, "result": "valid" if ok else "verification failed", "reason": why}
-            if nominal is not None:
-                entry["nominal_reason"] = nominal.reason
-            if ok and proc.cnc3:
-                from core.process.cnc3 import machine
-
-                mach = machine(real, solid, proc, float(info["volume"]))
-                if not mach.ok:
-                    ok, stop = False, mach.stop
-                    entry.update(result="not cuttable", reason=mach.reason)
-            t_ver += time.perf_counter() - tb
-            tried.append(entry)
-            if ok:
-                valid_found.append((rank, model, real, report, nominal, why))
-                mach_of[id(real)] = mach
-                hold_of[id(real)] = holding_section(report)
-                entry["sliding_share"] = hold_of[id(real)]["sliding_share"]
-                wanted = design_section.RANK_CANDIDATES if rank_stability else 1
-                if len(valid_found) >= max(wanted, HOLD_CANDIDATES):
-                    break
-            if stop:  # the setup count comes from the directions: no other candidate can do better
-                break
-        if valid_found:
-            # the face-holding one first (sliding share, then tooth section); stability ranking, when
-            # asked, decides among them and keeps this order on ties (docs/design.md section 15)
-            valid_found.sort(key=lambda v: holding_key(hold_of[id(v[2])]))
-            chosen = valid_found[0]
-        if chosen is not None or stop or rounds >= kinematic_retries or not models:
+        limit = len(run.models) if opts.max_candidates is None else min(len(run.models), opts.max_candidates)
+        for rank, model in enumerate(run.models[:limit]):
+            if try_candidate(run, run_seed, rank, model) or run.stop:
+                break  # enough valid ones, or (stop) no other candidate can do better
+        if run.valid or run.stop or rounds >= opts.kinematic_retries or not run.models:
             break
         # every candidate of this search failed on the real geometry: search again with other seeds
         rounds += 1
-        run_seed = int(seed) + SEED_STRIDE * rounds
+        run_seed = opts.seed + SEED_STRIDE * rounds
         tk = time.perf_counter()
-        kin = _call(
-            design_kinematic,
-            probe_shape,
-            d,
-            max_faces=int(max_faces),
-            seed=run_seed,
-            protect=protect,
-            mode=mode,
-            min_feature=proc.min_feature,
-            tau=min_thickness,
-            sphere=sphere,
+        run.kin = search(run.inp, opts, run_seed)
+        run.timings["kinematic"] += time.perf_counter() - tk
+        run.models = _candidate_models(run.kin)
+        run.record["kinematic_reruns"] = run.record.get("kinematic_reruns", []) + [run.kin.to_dict()]
+    if run.valid:
+        # the face-holding one first (sliding share, then tooth section); stability ranking, when
+        # asked, decides among them and keeps this order on ties (docs/design.md section 15)
+        run.valid.sort(key=lambda v: holding_key(run.hold_of[id(v.real)]))
+    run.timings.update(realize=run.t_real, verify=run.t_ver, total=time.perf_counter() - run.t0)
+    run.record.update(timings=run.timings, candidates_tried=run.tried)
+
+
+def try_candidate(run: DesignRun, run_seed: int, rank: int, model: InterfaceModel) -> bool:
+    """Realize one candidate and verify its final parts; True when enough valid candidates are found."""
+    from core.fabrication.holding import HOLD_CANDIDATES, holding_section
+    from core.physics import design_section
+    from core.realize import RealizationError, name_parts, realize
+
+    opts, d = run.opts, run.inp.directions
+    proc = opts.process
+    ta = time.perf_counter()
+    label = {"seed": run_seed, "rank": rank}
+    try:
+        real = realize(
+            run.inp.loaded.solid,
+            model,
+            clearance=opts.clearance,
+            fillet=opts.fillet,
+            input_checked=True,
+            tooth_corner=proc.tooth_corner,
+            min_thickness=run.inp.min_thickness,
+            allow_thin=opts.allow_thin,
         )
-        timings["kinematic"] += time.perf_counter() - tk
-        models = _candidate_models(kin)
-        record["kinematic_reruns"] = record.get("kinematic_reruns", []) + [_sd(kin)]
-    timings.update(realize=t_real, verify=t_ver, total=time.perf_counter() - t0)
-    record.update(timings=timings, candidates_tried=tried)
+    except RealizationError as exc:
+        run.t_real += time.perf_counter() - ta
+        run.tried.append({**label, "result": "realization failed", "reason": str(exc)})
+        return False
+    name_parts(real)  # "part 1" .. and palette colours: the verification reports name them
+    tb = time.perf_counter()
+    run.t_real += tb - ta
+    report, nominal = verify_candidate(real, d, opts, proc)
+    ok, why = _accept(report, nominal, real, rounds=proc.cnc3)
+    entry = {**label, "result": "valid" if ok else "verification failed", "reason": why}
+    if nominal is not None:
+        entry["nominal_reason"] = nominal.reason
+    mach = None
+    if ok and proc.cnc3:
+        from core.process.cnc3 import machine
 
-    if chosen is None:
-        if not models:
-            reason = f"the kinematic stage found no valid contact model ({getattr(kin, 'reason', 'no candidates')})"
-        else:
-            why = "; ".join(f"seed {t['seed']} #{t['rank'] + 1}: {t['result']} ({t['reason']})" for t in tried)
-            reason = f"none of {len(tried)} candidate(s) gave valid parts: {why}"
-        record.update(valid=False, reason=reason, verification=None)
-        result = DesignResult(parts=[], valid=False, reason=reason, report=None, **common)
-        raise DesignFailed(reason, result)
+        mach = machine(real, run.inp.loaded.solid, proc, float(run.inp.loaded.info["volume"]))
+        if not mach.ok:
+            ok, run.stop = False, mach.stop
+            entry.update(result="not cuttable", reason=mach.reason)
+    run.t_ver += time.perf_counter() - tb
+    run.tried.append(entry)
+    if not ok:
+        return False
+    run.valid.append(ValidCandidate(rank, model, real, report, nominal, why))
+    run.mach_of[id(real)] = mach
+    run.hold_of[id(real)] = holding_section(report)
+    entry["sliding_share"] = run.hold_of[id(real)]["sliding_share"]
+    wanted = design_section.RANK_CANDIDATES if opts.rank_stability else 1
+    return len(run.valid) >= max(wanted, HOLD_CANDIDATES)
 
+
+def verify_candidate(
+    real: Realization, d: np.ndarray, opts: DesignOptions, proc: Process
+) -> tuple[MotionReport, MotionReport | None]:
+    """Algorithm 1 on the final parts (within the clearance gap) and, with a clearance, on the nominal ones."""
+    from core.verifier import verify
+
+    skip = _skip_curved(opts.clearance, opts.fillet, proc)
+    report = verify(list(real.parts), directions=d, gap=opts.clearance, curved=not skip)
+    passed = report.unique_coordinate_motion or report.planar_unique_coordinate_motion
+    if opts.clearance > 0 and passed and real.nominal_parts:
+        # nominal parts have no fillets; cnc3's have their touching tooth rounds
+        return report, verify(list(real.nominal_parts), directions=d, gap=0.0, curved=not proc.cnc3)
+    return report, None
+
+
+def failed(run: DesignRun) -> DesignFailed:
+    """No valid candidate: the DesignFailed whose result says why for each one tried."""
+    if not run.models:
+        reason = f"the kinematic stage found no valid contact model ({run.kin.reason})"
+    else:
+        why = "; ".join(f"seed {t['seed']} #{t['rank'] + 1}: {t['result']} ({t['reason']})" for t in run.tried)
+        reason = f"none of {len(run.tried)} candidate(s) gave valid parts: {why}"
+    run.record.update(valid=False, reason=reason, verification=None)
+    return DesignFailed(reason, DesignResult(parts=[], valid=False, reason=reason, report=None, **run.common()))
+
+
+def record_step(run: DesignRun) -> DesignResult:
+    """Step 4: the kept candidate (stability ranking when asked), its labelled parts and the full record."""
+    from core.io.export import labelled_parts, part_labels
+    from core.physics import design_section
+
+    opts, d = run.opts, run.inp.directions
     ts = time.perf_counter()
-    rank, model, real, report, nominal, reason, stab = design_section.choose(
-        valid_found if rank_stability else valid_found[:1],
+    rank, _, real, report, nominal, reason, stab = design_section.choose(
+        run.valid if opts.rank_stability else run.valid[:1],
         lambda parts, rep: design_section.design_stability(
-            parts, d, up, friction, float(clearance), contacts=rep.detection
+            parts, d, opts.up, opts.friction, opts.clearance, contacts=rep.detection
         ),
     )
-    timings["stability"] = time.perf_counter() - ts
-    timings["total"] = time.perf_counter() - t0
-    common["kinematic"] = kin  # the search whose candidate was built (a rerun's, if there was one)
-    model = getattr(real, "model", None) or model  # the teeth actually built, after the realization's repairs
-    solids = labelled_parts(list(real.parts), part_names or part_labels(len(real.parts)), part_colors)
+    run.timings["stability"] = time.perf_counter() - ts
+    run.timings["total"] = time.perf_counter() - run.t0
+    model = real.model  # the teeth actually built, after the realization's repairs
+    solids = labelled_parts(list(real.parts), run.inp.part_names or part_labels(len(real.parts)), run.inp.part_colors)
     thin = real.checks.get("thickness", {})
     if thin and not thin["ok"]:
         reason += f"; thin material allowed (--allow-thin) in part(s) {thin['thin_parts']}"
-    record.update(
+    run.record.update(
         valid=True,
         reason=reason,
         chosen_candidate=rank,
-        sphere=_sd(model.sphere),
-        contact_graph=_contact_graph(kin, model),
-        interface=_model_dict(model),
-        kinematic=_sd(kin),
+        sphere=model.sphere.to_dict(),
+        contact_graph=_contact_graph(run.kin, model),
+        interface=model.to_dict(),
+        kinematic=run.kin.to_dict(),
         verification=report.to_dict(),
         verification_nominal=nominal.to_dict() if nominal is not None else None,
-        realization={"checks": _sd(getattr(real, "checks", None)), "timings": dict(getattr(real, "timings", {}) or {})},
+        realization={"checks": real.checks, "timings": dict(real.timings)},
         thin_material=thin or None,
         parts=[
             {"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume), "held": held}
-            for s, held in zip(solids, record["held"])
+            for s, held in zip(solids, run.record["held"])
         ],
-        shape_volume=float(info["volume"]),
+        shape_volume=float(run.inp.loaded.info["volume"]),
         stability=stab,
-        holding=hold_of[id(real)],
+        holding=run.hold_of[id(real)],
     )
-    mach = mach_of.get(id(real))  # the chosen candidate's (stability ranking may pick another valid one)
+    mach = run.mach_of.get(id(real))  # the chosen candidate's (stability ranking may pick another valid one)
     if mach is not None:
-        record["machining"] = {"ok": mach.ok, "reason": mach.reason, "volumes": mach.volumes, "check": mach.check}
-        for rec, part in zip(mach.per_part, record["parts"]):
+        run.record["machining"] = {"ok": mach.ok, "reason": mach.reason, "volumes": mach.volumes, "check": mach.check}
+        for rec, part in zip(mach.per_part, run.record["parts"]):
             part["machining"] = rec
     mesh_parts = None
-    if full_mesh is not None:
+    if run.inp.loaded.full_triangles is not None:
         from core.io.mesh_parts import mesh_outputs
 
-        mesh_parts, record["mesh_outputs"] = mesh_outputs(full_mesh, real, info, clearance, fillet)
+        mesh_parts, run.record["mesh_outputs"] = mesh_outputs(
+            run.inp.loaded.full_triangles, real, run.inp.loaded.info, opts.clearance, opts.fillet
+        )
     return DesignResult(
         parts=solids,
         valid=True,
@@ -629,5 +763,5 @@ def design(
         realization=real,
         machining=mach,
         mesh_parts=mesh_parts,
-        **common,
+        **run.common(),
     )

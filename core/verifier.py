@@ -35,7 +35,7 @@ def verify(parts, directions=None, gap: float = 0.0, reference=None, curved: boo
     curved:     look for touching curved faces (a "yes" is withheld while any exist).  False skips that
                 search, for callers that know their curved faces are rounds offset within the gap whose
                 normals lie across the motion (they can only remove motions); the report then says
-                extra["curved_contacts"] == "not analysed".
+                curved_analysed False.
     """
     from threadpoolctl import threadpool_limits
 
@@ -83,13 +83,13 @@ def _verify(parts, directions, gap: float, reference, curved: bool = True) -> Mo
     t_lp = time.perf_counter()
     _withhold_for_unsupported(report, detection.unsupported)
     report.detection = detection
+    report.curved_analysed = bool(curved)
     report.extra.update(
         {
             "labels": [p.label for p in loaded],
             "unsupported_contacts": detection.unsupported,
             "regions": _classified_regions(report, detection),
             "gap": gap,
-            "curved_contacts": "analysed" if curved else "not analysed",
             "timings": {
                 "load": t_load - t0,
                 "contacts": t_contacts - t_load,
@@ -109,7 +109,7 @@ def _withhold_for_unsupported(report: MotionReport, unsupported: list[dict[str, 
         "supported); the verdict covers the planar contacts only"
     )
     # the verdict on the planar contacts alone, for callers that know where the curved faces come from
-    report.extra["planar_unique_coordinate_motion"] = bool(report.unique_coordinate_motion)
+    report.planar_unique_coordinate_motion = bool(report.unique_coordinate_motion)
     if report.unique_coordinate_motion:
         report.unique_coordinate_motion = False
         report.reason = f"not proven: {note}"

@@ -96,14 +96,18 @@ def test_unknown_format_and_nan_json_refused(tmp_path):
 def test_load_shape_step_brep_builtin_and_refusals(tmp_path):
     box = bd.Solid.make_box(10, 20, 30)
     bd.export_step(box, str(tmp_path / "one.step"))
-    s, info = load_shape(str(tmp_path / "one.step"))
+    loaded = load_shape(str(tmp_path / "one.step"))
+    s, info = loaded.solid, loaded.info
     assert info["kind"] == "step" and s.volume == pytest.approx(6000, rel=1e-9)
     bd.export_brep(box, str(tmp_path / "one.brep"))
-    s, info = load_shape(str(tmp_path / "one.brep"), units="cm")
+    loaded = load_shape(str(tmp_path / "one.brep"), units="cm")
+    s, info = loaded.solid, loaded.info
     assert s.volume == pytest.approx(6000e3, rel=1e-9) and info["scale"] == 10.0
-    s, info = load_shape("sphere")
+    loaded = load_shape("sphere")
+    s, info = loaded.solid, loaded.info
     assert info["kind"] == "builtin" and s.volume == pytest.approx(4 / 3 * math.pi * 50**3, rel=1e-6)
-    s, info = load_shape(bd.Solid.make_sphere(3))
+    loaded = load_shape(bd.Solid.make_sphere(3))
+    s, info = loaded.solid, loaded.info
     assert info["kind"] == "object"
     two = bd.Compound(children=[box, bd.Solid.make_box(1, 1, 1).moved(bd.Location((50, 0, 0)))])
     bd.export_step(two, str(tmp_path / "two.step"))

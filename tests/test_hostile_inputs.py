@@ -160,7 +160,8 @@ def test_folder_named_like_a_builtin_takes_the_builtin(tmp_path, monkeypatch):
 
     monkeypatch.chdir(tmp_path)
     (tmp_path / "sphere").mkdir()
-    solid, info = load_shape("sphere")
+    loaded = load_shape("sphere")
+    solid, info = loaded.solid, loaded.info
     assert info["kind"] == "builtin" and solid.volume == pytest.approx(4 / 3 * np.pi * 50**3, rel=1e-3)
     assert info["notes"] == ["'sphere' is both a folder here and a built-in shape; took the built-in shape"]
 

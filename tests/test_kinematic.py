@@ -247,7 +247,7 @@ def test_bad_options_raise(sphere_probe):
         design_kinematic(sphere_probe, "tetra4", sphere={"center": [0, 0, 0], "radius": 60})
     with pytest.raises(InputError, match="mode"):
         design_kinematic(sphere_probe, "tetra4", mode="annealing")
-    with pytest.raises(InputError, match="max_faces"):
+    with pytest.raises(InputError, match="teeth-per-pair must be a whole number from 1"):
         design_kinematic(sphere_probe, "tetra4", max_faces=0)
     with pytest.raises(InputError, match="protected"):
         design_kinematic(sphere_probe, "tetra4", protect=[[1, 2]])

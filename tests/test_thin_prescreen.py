@@ -115,7 +115,7 @@ def test_flush_corner_post_cnc3_is_made_without_allow_thin():
     members = _flush_corner_post()
     node = joint_from_members(members).node
     result = core.design(members, process="cnc3", tool_radius=3.0, clearance=0.2)
-    assert result.valid and result.report.extra.get("planar_unique_coordinate_motion", True)
+    assert result.valid and result.report.planar_unique_coordinate_motion in (None, True)
     assert result.record["members"]["housing"].startswith("not housed: the held member is too narrow")
     assert result.record["thin_material"]["ok"] and not result.record["inputs"]["allow_thin"]
     assert result.labels == [m.label for m in members]

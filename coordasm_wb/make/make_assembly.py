@@ -32,7 +32,7 @@ def make_assembly(
     *,
     preset: str | None = None,
     part_count: int = 5,
-    max_faces: int = 3,
+    teeth_per_pair: int | None = None,
     seed: int = 0,
     clearance: float = 0.0,
     fillet: float = 0.0,
@@ -42,6 +42,7 @@ def make_assembly(
     process: str = "default",
     tool_radius: float = 3.0,
     max_setups: int = 3,
+    max_faces: int | None = None,
 ):
     """Create a coordinate-motion assembly feature on `base` and return it.
 
@@ -49,7 +50,8 @@ def make_assembly(
     directions:  one direction per part (App.Vector or (x, y, z)), (0, 0, 0) for a part that stays put; or
                  None and `preset`
                  ("Planar 3", "Tetrahedral 4", "Octahedral 6", "Spread n" with `part_count`).
-    max_faces:   maximum sliding faces per pair of neighbouring parts; seed: search seed.
+    teeth_per_pair: most teeth per pair of neighbouring parts (default 3; core.api_args's bounds);
+                 max_faces: its deprecated old name (DeprecationWarning).  seed: search seed.
     clearance, fillet: mm.  protected: [(object, ["Face3", ...]), ...] faces the cuts should avoid.
     process:     "default" or "cnc3" (tool_radius mm, max_setups per part; core.process.options checks them).
     recompute:   run the design now.  If it fails, the feature stays in the document with the reason in its
@@ -70,8 +72,10 @@ def make_assembly(
         env.require_stage("core.model.cones", "direction rules").check_directions(bridge.triples(dirs))
     if preset is not None and preset not in presets.PRESETS:
         raise ValueError(f"unknown preset {preset!r}; choose one of: {', '.join(presets.PRESETS)}")
-    if int(max_faces) < 2:
-        raise ValueError(f"max_faces must be at least 2 (one face per pair never locks), got {max_faces}")
+    from coordasm_wb import env
+
+    api_args = env.require_stage("core.api_args", "design options")
+    teeth = api_args.teeth_per_pair_value(api_args.teeth_alias(teeth_per_pair, max_faces))  # InputError: ValueError
     if clearance < 0 or fillet < 0:
         raise ValueError("clearance and fillet are lengths in mm and cannot be negative")
     from coordasm_wb.objects.process import PROCESSES
@@ -92,7 +96,7 @@ def make_assembly(
             obj.Directions = dirs
         else:
             obj.Preset = preset
-        obj.MaxFaces = int(max_faces)
+        obj.TeethPerPair = teeth
         obj.Seed = int(seed)
         obj.Clearance = float(clearance)
         obj.Fillet = float(fillet)

@@ -50,7 +50,7 @@ def make_joint(members, directions=None, **options):
     members:    2-6 Part objects or PartDesign Bodies (one solid each) of one document.
     directions: one per member (App.Vector or (x, y, z); (0, 0, 0) holds that member), or None for the
                 member axes.  Editable afterwards in the assembly's Directions.
-    options:    make_assembly's (max_faces, seed, clearance, fillet, name, recompute).
+    options:    make_assembly's (teeth_per_pair, seed, clearance, fillet, name, recompute).
     """
     from coordasm_wb.make.make_assembly import make_assembly, recompute_assembly, transaction
 

@@ -194,7 +194,7 @@ def _run_design(obj, progress: _Progress):
     progress.step("reading the base shape")
     protect = protected_faces(obj)
     kwargs = dict(
-        max_faces=int(obj.MaxFaces),
+        teeth_per_pair=int(obj.TeethPerPair),
         seed=int(obj.Seed),
         clearance=float(obj.Clearance.Value),
         fillet=float(obj.Fillet.Value),

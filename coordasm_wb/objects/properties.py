@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from coordasm_wb import presets
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: MaxFaces renamed TeethPerPair
 
 READ_ONLY = 1  # PropertyType flags of addProperty's 5th argument
 HIDDEN = 4
@@ -49,7 +49,7 @@ ASSEMBLY_PROPERTIES = [
         0,
         None,
     ),
-    ("App::PropertyInteger", "MaxFaces", "Design", "Maximum sliding faces per pair of neighbouring parts (M)", 0, 3),
+    ("App::PropertyInteger", "TeethPerPair", "Design", "Most teeth per pair of neighbouring parts (M)", 0, 3),
     ("App::PropertyInteger", "Seed", "Design", "Random seed of the kinematic search", 0, 0),
     (
         "App::PropertyLength",
@@ -144,6 +144,9 @@ def ensure_assembly_properties(obj) -> list[str]:
     added = _ensure(obj, ASSEMBLY_PROPERTIES)
     if "Preset" in added:
         obj.Preset = presets.CUSTOM if len(obj.Directions) else "Tetrahedral 4"
+    if "MaxFaces" in obj.PropertiesList:  # schema 1 files: the value moves to its new name
+        obj.TeethPerPair = int(obj.MaxFaces)
+        obj.removeProperty("MaxFaces")
     return added
 
 

@@ -12,7 +12,7 @@ import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui as QtWidgets  # FreeCAD's shim: its QtGui holds the widgets too
 
-from coordasm_wb import bridge, preferences, presets
+from coordasm_wb import bridge, env, preferences, presets
 from coordasm_wb.taskpanels.process_fields import ProcessFields
 
 STAYS = 3  # table column of the "stays put" check box
@@ -95,8 +95,9 @@ class TaskCreate:
 
         opt = QtWidgets.QGroupBox("Options")
         f = QtWidgets.QFormLayout(opt)
-        self.max_faces = QtWidgets.QSpinBox()
-        self.max_faces.setRange(2, 12)
+        self.teeth = QtWidgets.QSpinBox()
+        bounds = env.require_stage("core.api_args", "design options")  # the one set of bounds
+        self.teeth.setRange(bounds.TEETH_PER_PAIR_MIN, bounds.TEETH_PER_PAIR_MAX)
         self.seed = QtWidgets.QSpinBox()
         self.seed.setRange(0, 1_000_000)
         self.clearance = QtWidgets.QDoubleSpinBox()
@@ -107,7 +108,7 @@ class TaskCreate:
         self.fillet.setRange(0.0, 100.0)
         self.fillet.setDecimals(3)
         self.fillet.setSuffix(" mm")
-        f.addRow("Sliding faces per pair (M)", self.max_faces)
+        f.addRow("Teeth per pair (M)", self.teeth)
         f.addRow("Seed", self.seed)
         f.addRow("Clearance", self.clearance)
         f.addRow("Fillet radius", self.fillet)
@@ -137,7 +138,7 @@ class TaskCreate:
             self.preset.setCurrentText(o.Preset)
             self.count.setValue(max(2, o.PartCount))
             self._fill_table(bridge.triples(o.Directions))
-            self.max_faces.setValue(o.MaxFaces)
+            self.teeth.setValue(o.TeethPerPair)
             self.seed.setValue(o.Seed)
             self.clearance.setValue(o.Clearance.Value)
             self.fillet.setValue(o.Fillet.Value)
@@ -147,7 +148,7 @@ class TaskCreate:
             name = str(preferences.get("DefaultPreset"))
             self.preset.setCurrentText(name if name in presets.PRESETS else "Tetrahedral 4")
             self.count.setValue(5)
-            self.max_faces.setValue(int(preferences.get("DefaultMaxFaces")))
+            self.teeth.setValue(int(preferences.get("DefaultMaxFaces")))
             self.seed.setValue(int(preferences.get("DefaultSeed")))
             if self.members:  # one row per member: its axis, pointing away from the others
                 from coordasm_wb.make.make_joint import default_directions
@@ -291,7 +292,7 @@ class TaskCreate:
                 self.obj = make_joint(
                     self.members,
                     dirs,
-                    max_faces=self.max_faces.value(),
+                    teeth_per_pair=self.teeth.value(),
                     seed=self.seed.value(),
                     clearance=self.clearance.value(),
                     fillet=self.fillet.value(),
@@ -302,7 +303,7 @@ class TaskCreate:
                     self.obj = make_assembly(
                         self.base,
                         dirs,
-                        max_faces=self.max_faces.value(),
+                        teeth_per_pair=self.teeth.value(),
                         seed=self.seed.value(),
                         clearance=self.clearance.value(),
                         fillet=self.fillet.value(),
@@ -326,7 +327,7 @@ class TaskCreate:
                         o.Directions = bridge.vector_list(dirs)
                     finally:
                         o.Proxy._updating = False
-                    o.MaxFaces = self.max_faces.value()
+                    o.TeethPerPair = self.teeth.value()
                     o.Seed = self.seed.value()
                     o.Clearance = self.clearance.value()
                     o.Fillet = self.fillet.value()

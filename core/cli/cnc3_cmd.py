@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     from core.io.shape_input import load_shape
 
     parts = load_parts(args.parts)
-    shape, _ = load_shape(args.shape)
+    shape = load_shape(args.shape).solid
     if args.max_setups < 1:
         raise InputError(f"--max-setups must be an integer >= 1, got {args.max_setups}")
     solids = [q.solid for q in parts]

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from core.cli.usage import one_line_usage_errors as _one_line_errors
+from core.api_args import DEFAULT_TEETH_PER_PAIR, TEETH_PER_PAIR_MAX, TEETH_PER_PAIR_MIN
 from core.errors import InputError
 
 DEFAULT_FORMATS = "step"
@@ -21,12 +22,14 @@ DEFAULT_FORMATS = "step"
 def add_design_options(p: argparse.ArgumentParser) -> None:
     """Options shared by `design` and `demo`."""
     p.add_argument(
-        "--max-faces",
+        "--teeth-per-pair",
         type=int,
-        default=3,
+        default=None,
         metavar="M",
-        help="most sliding faces per neighbouring pair the search may use (default 3)",
+        help=f"most teeth per neighbouring pair the search may use, {TEETH_PER_PAIR_MIN}..{TEETH_PER_PAIR_MAX} "
+        f"(default {DEFAULT_TEETH_PER_PAIR})",
     )
+    p.add_argument("--max-faces", type=int, default=None, metavar="M", help="deprecated old name of --teeth-per-pair")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed of the search (default 0)")
     p.add_argument(
         "--clearance",
@@ -248,7 +251,7 @@ def run_design(
         result = design(
             shape,
             **dir_kwargs,
-            max_faces=args.max_faces,
+            teeth_per_pair=cli_teeth_per_pair(args),
             seed=args.seed,
             clearance=args.clearance,
             fillet=args.fillet,
@@ -337,9 +340,17 @@ def format_summary(result, written: dict[str, Any], out: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def cli_teeth_per_pair(args: argparse.Namespace) -> int | None:
+    """--teeth-per-pair, or its deprecated alias --max-faces (one warning line on stderr); core.design checks it."""
+    if args.max_faces is None:
+        return args.teeth_per_pair
+    if args.teeth_per_pair is not None:
+        raise InputError("give --teeth-per-pair only; --max-faces is its deprecated old name")
+    print(f"coordasm {args.command}: --max-faces is deprecated; use --teeth-per-pair", file=sys.stderr)
+    return args.max_faces
+
+
 def run(args: argparse.Namespace) -> int:
-    if args.max_faces < 2:
-        raise InputError(f"--max-faces must be at least 2, got {args.max_faces}")
     from core.joints.cli import member_inputs, wants_members
 
     if wants_members(args.shape):

@@ -74,7 +74,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--teeth",
         default="3,4",
         metavar="M[,M2...]",
-        help="teeth (sliding faces) per neighbouring pair to try (design's --max-faces; default 3,4)",
+        help="teeth (sliding faces) per neighbouring pair to try (design's --teeth-per-pair; default 3,4)",
     )
     p.add_argument("--process", choices=("cnc3",), default=None, help="fabrication process of every design")
     p.add_argument("--tool-radius", type=float, default=None, metavar="R", help="cnc3 end mill radius (mm)")

@@ -34,7 +34,8 @@ class Candidate:
 
     directions: (K, 3) unit vectors, part order; source: how they were made ("preset tetra4",
     "rotation 2 of octa6", "random 3", "members", "members tilt 1"); seed: the kinematic search's seed;
-    max_faces: teeth (sliding faces) per neighbouring pair; options: the design options common to the run
+    max_faces: teeth per neighbouring pair (core.design's teeth_per_pair; the name stays, it is in the ids
+    and tables of earlier runs); options: the design options common to the run
     (process, tool_radius, up, clearance, ...), part of the id.
     """
 
@@ -67,7 +68,7 @@ class Candidate:
         return {
             "directions": [list(d) for d in self.directions],
             "seed": int(self.seed),
-            "max_faces": int(self.max_faces),
+            "teeth_per_pair": int(self.max_faces),
             **dict(self.options),
         }
 
@@ -208,7 +209,8 @@ def generate(
         for j in range(per_k):
             for i in range(len(parts)):
                 source, d = sets[i][j]
-                c = Candidate(tuple(tuple(float(x) for x in v) for v in d), source, seed, mf, opts)
+                dirs = tuple((float(v[0]), float(v[1]), float(v[2])) for v in d)
+                c = Candidate(dirs, source, seed, mf, opts)
                 seen.setdefault(c.id, c)
                 if len(seen) >= budget:
                     return list(seen.values())

@@ -7,7 +7,6 @@ them; every design (and its export and picture) runs in a worker (core.explore.t
 from __future__ import annotations
 
 import hashlib
-import inspect
 import os
 import shutil
 import tempfile
@@ -19,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from core import api_args
 from core.errors import InputError
 from core.explore import ranking
 from core.explore.candidates import Candidate, generate
@@ -91,10 +91,9 @@ def _check_int_list(name: str, values, low: int) -> list[int]:
 
 
 def _design_options(process, tool_radius, up, friction, clearance: float, extra: dict[str, Any]) -> dict[str, Any]:
-    """core.design options common to every candidate; refuses ones this build's core.design lacks."""
-    from core.pipeline import design
+    """core.design options common to every candidate; refuses ones core.design lacks (api_args checks)."""
+    from core.pipeline import OPTION_NAMES
 
-    accepted = inspect.signature(design).parameters
     opts: dict[str, Any] = {"clearance": float(clearance)} if clearance else {}
     if not np.isfinite(clearance) or clearance < 0:
         raise InputError(f"--clearance must be a non-negative number of millimetres, got {clearance}")
@@ -116,9 +115,7 @@ def _design_options(process, tool_radius, up, friction, clearance: float, extra:
             raise InputError(f"--friction must be a number >= 0 (Coulomb mu), got {friction}")
         opts["friction"] = float(friction)
     opts.update(extra)
-    missing = [k for k in opts if k not in accepted]
-    if missing:
-        raise InputError(f"this CoordAsm's design has no option {', '.join(missing)}; drop it")
+    api_args.unknown_options({k: v for k, v in opts.items() if k not in OPTION_NAMES}, OPTION_NAMES)
     return opts
 
 
@@ -136,7 +133,8 @@ def shape_payload(shape, units: str = "mm", mesh_faces: int | None = 5000) -> Sh
 
     from core.io.shape_input import load_shape
 
-    solid, info = load_shape(shape, units=units, max_faces=mesh_faces)
+    loaded = load_shape(shape, units=units, mesh_faces=mesh_faces)
+    solid, info = loaded.solid, loaded.info
     if info["kind"] == "mesh":
         data = Path(info["source"]).read_bytes()
         return ShapePayload(
@@ -322,7 +320,7 @@ def explore(
     parts: part count K or a list of counts (members: their number, the default); budget: candidates in all (N >= 1);
     objectives: "sliding_area,time" style names (core.explore.ranking.OBJECTIVES); process/tool_radius
     (mm)/up/friction/clearance (mm): core.design options for every candidate; seeds, teeth: the kinematic seeds and
-    teeth per pair (max_faces) to combine with the direction sets; workers: local worker processes
+    teeth per pair (teeth_per_pair) to combine with the direction sets; workers: local worker processes
     (default: the cores); scheduler: tcp://HOST:PORT of a running cluster; client: an open
     distributed.Client to use instead; resume: skip candidates already in out/results.parquet.
     Writes out/results.parquet and .csv, out/designs/ID/ (every valid design), out/pareto/NN-ID/ (the
@@ -402,7 +400,7 @@ def _checked_inputs(
         raise InputError("--parts K[,K2...] is needed for a shape (members give one part each)")
     ks = _check_int_list("--parts", parts if parts is not None else len(members), 2)
     seeds_l = _check_int_list("--seeds", seeds, 0)
-    teeth_l = _check_int_list("--teeth", teeth, 2)
+    teeth_l = [api_args.teeth_per_pair_value(t) for t in _check_int_list("--teeth", teeth, 0)]
     if scheduler is not None and workers is not None:
         raise InputError("give either --workers (a local cluster) or --scheduler (an existing one), not both")
     if scheduler is not None:

@@ -41,6 +41,7 @@ from core.io.units import unit_scale
 
 MESH_SUFFIXES = (".stl", ".obj", ".ply")
 DEFAULT_MAX_FACES = 5000
+MIN_MESH_FACES = 100  # fewer triangles than this no longer keep the shape
 DEFAULT_MAX_HOLE = 0.30
 MAX_BREP_FACES = 20_000  # the full mesh as the B-rep only up to this (booleans slow down, docs/design.md section 8)
 
@@ -492,9 +493,10 @@ def prepare_full_mesh(
         report.unreferenced_vertices_removed += dropped_on_read
         report.actions = [a for a in report.actions if not a.startswith("removed unreferenced")]
         report.actions.insert(0, f"removed unreferenced vertices: {report.unreferenced_vertices_removed}")
-    if max_faces is not None and max_faces < 100:
+    if max_faces is not None and max_faces < MIN_MESH_FACES:
         raise InputError(
-            f"max_faces={max_faces} is too small to keep the shape; use at least 100 (default {DEFAULT_MAX_FACES})"
+            f"max_faces={max_faces} is too small to keep the shape; use at least {MIN_MESH_FACES} "
+            f"(default {DEFAULT_MAX_FACES})"
         )
     if not signed_volume(vertices, faces) > 0:
         raise InputError(f"mesh {report.source!r} encloses no volume after repair; it cannot be a solid")

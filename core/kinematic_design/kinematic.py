@@ -94,6 +94,7 @@ from core.kinematic_design.search_steps import (
     verify_model,
 )
 from core.kinematic_design.teeth import DesignContext, interface_faces, thin_teeth
+from core import api_args
 from core.errors import InputError
 from core.model.cones import ConePartition, cone_partition
 from core.model.rigidity import translation_dof
@@ -349,10 +350,8 @@ def _design_kinematic(
 
 def _checked_options(max_faces, seed, mode, n_candidates, time_limit, grow, min_feature, tau) -> KinematicOptions:
     """design_kinematic's options as a KinematicOptions; InputError naming the first bad one."""
-    if mode not in ("fast", "de"):
-        raise InputError(f"unknown mode {mode!r}; use 'fast' or 'de'")
-    if not isinstance(max_faces, (int, np.integer)) or isinstance(max_faces, bool) or max_faces < 1:
-        raise InputError(f"max_faces must be a positive integer, got {max_faces!r}")
+    mode = api_args.choice(api_args.Mode, "--mode", mode).value
+    max_faces = api_args.teeth_per_pair_value(max_faces)  # the one set of bounds (core.api_args)
     if not isinstance(n_candidates, (int, np.integer)) or n_candidates < 1:
         raise InputError(f"n_candidates must be a positive integer, got {n_candidates!r}")
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:

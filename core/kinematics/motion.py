@@ -82,6 +82,10 @@ class MotionReport:
     certificate: dict[str, Any] = field(default_factory=dict)
     sigma_ratio: float = 0.0  # sigma_min / sigma_max of the projected sliding rows
     extra: dict[str, Any] = field(default_factory=dict)
+    # set by core.verify (None where no contact detection ran): were touching curved faces searched for,
+    # and the verdict on the planar contacts alone when curved ones withheld a "yes"
+    curved_analysed: bool | None = None
+    planar_unique_coordinate_motion: bool | None = None
     # core.verify's ContactDetection (polygons and point contacts), for callers that reuse it; not in to_dict
     detection: Any = field(default=None, repr=False, compare=False)
 
@@ -132,6 +136,10 @@ class MotionReport:
             "sigma_ratio": float(self.sigma_ratio),
         }
         d.update(self.extra)
+        if self.curved_analysed is not None:
+            d["curved_contacts"] = "analysed" if self.curved_analysed else "not analysed"
+        if self.planar_unique_coordinate_motion is not None:
+            d["planar_unique_coordinate_motion"] = self.planar_unique_coordinate_motion
         return d
 
 
@@ -225,7 +233,7 @@ def analyze(
 def _report(cm: ContactMatrix, n_parts: int, y_req, req_cls, **kw) -> MotionReport:
     """A MotionReport with Algorithm 1's defaults (no motion, nothing unique) overridden by kw; with
     requested directions, matches_directions is False unless kw says otherwise."""
-    base = dict(
+    base: dict[str, Any] = dict(
         n_parts=n_parts,
         unique_coordinate_motion=False,
         deadlock=False,

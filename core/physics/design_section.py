@@ -8,7 +8,7 @@ part with the lowest point is held (a sphere cannot stand on a floor, but it can
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -113,7 +113,7 @@ def summary_line(sec: dict[str, Any]) -> str:
     return f"stability (up {tuple(round(x, 3) for x in sec['up'])}, {sec['support']}): {verdict_line(sec)}{tail}"
 
 
-def choose(valid: list[tuple], evaluate) -> tuple:
+def choose(valid: Sequence[tuple], evaluate) -> tuple:
     """The valid candidate to keep, with its stability section appended.
 
     valid: (rank, model, realization, report, nominal, reason) tuples in kinematic rank order;

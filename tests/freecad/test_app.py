@@ -111,7 +111,7 @@ class TestAssembly(Timed):
         cls.ball.Radius = RADIUS
         cls.doc.recompute()
         # K = 3 in a plane: about 2 s per design (K = 4 about 10 s; it is tested once, in the change test)
-        cls.asm = coordasm_wb.make_assembly(cls.ball, PLANAR, max_faces=3, seed=0)
+        cls.asm = coordasm_wb.make_assembly(cls.ball, PLANAR, teeth_per_pair=3, seed=0)
         sys.stderr.write(f"\nTIMING TestAssembly.setUpClass {time.perf_counter() - t0:.2f} s\n")
 
     @classmethod
@@ -217,7 +217,7 @@ class TestAssembly(Timed):
         with self.assertRaises(ValueError):
             coordasm_wb.make_assembly(self.ball, [(1, 0, 0), (0, 0, 0), (0, 0, 0)])  # two held parts: duplicates
         with self.assertRaises(ValueError):
-            coordasm_wb.make_assembly(self.ball, TETRA, max_faces=1)
+            coordasm_wb.make_assembly(self.ball, TETRA, teeth_per_pair=0)
         with self.assertRaises(ValueError):
             coordasm_wb.make_assembly(self.ball, preset="Dodecahedral 12")
         self.assertEqual(len([o for o in self.doc.Objects if hasattr(o, "Proxy")]), 1)
