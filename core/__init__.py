@@ -13,25 +13,36 @@ The public entry points import their stage lazily, so `import core` stays cheap:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from core.errors import InputError  # noqa: F401  (the API's bad-input error: `except core.InputError`)
+
+if TYPE_CHECKING:  # the stages load OCCT: imported where called
+    from core.kinematic_design.kinematic import KinematicResult
+    from core.kinematics.motion import MotionReport
+    from core.physics.stability import StabilityReport
+    from core.pipeline import DesignResult
 
 __version__ = "0.1.0"
 COORDASM_CORE = True  # marker so the FreeCAD side can tell our `core` from a foreign one
 
 
-def verify(*args, **kwargs):
+def verify(*args: Any, **kwargs: Any) -> MotionReport:
+    """core.verifier.verify (its docstring has the arguments)."""
     from core.verifier import verify as _verify
 
     return _verify(*args, **kwargs)
 
 
-def design_kinematic(*args, **kwargs):
+def design_kinematic(*args: Any, **kwargs: Any) -> KinematicResult:
+    """core.kinematic_design.kinematic.design_kinematic."""
     from core.kinematic_design.kinematic import design_kinematic as _design_kinematic
 
     return _design_kinematic(*args, **kwargs)
 
 
-def design(*args, **kwargs):
+def design(*args: Any, **kwargs: Any) -> DesignResult:
+    """core.pipeline.design, or core.joints.design.design_members for a list of members."""
     shape = args[0] if args else kwargs.get("shape")
     if isinstance(shape, (list, tuple)):  # a list of members: one part per member
         from core.joints.design import design_members
@@ -44,13 +55,14 @@ def design(*args, **kwargs):
     return _design(*args, **kwargs)
 
 
-def stability(*args, **kwargs):
+def stability(*args: Any, **kwargs: Any) -> StabilityReport:
+    """core.physics.stability.stability."""
     from core.physics.stability import stability as _stability
 
     return _stability(*args, **kwargs)
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     # `core.explore` is a package and, called, its explore(): importing it here keeps `import core` cheap
     if name == "explore":
         import importlib

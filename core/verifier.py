@@ -14,7 +14,7 @@ import numpy as np
 
 from core import api_args
 from core.errors import InputError
-from core.kinematics.motion import MotionReport, analyze
+from core.kinematics.motion import MotionReport, analyze, worst_class
 from core.model.cones import check_directions
 
 OVERLAP_REL_TOL = 1e-6  # common volume above this fraction of the smaller part means overlap
@@ -125,8 +125,6 @@ def _classified_regions(report: MotionReport, detection) -> list[dict[str, Any]]
         entry = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in region.items()}
         if cls is not None:
             labels = set(cls.labels[detection.contacts.region == idx])
-            entry["class"] = (
-                "blocking" if "blocking" in labels else "separating" if "separating" in labels else "sliding"
-            )
+            entry["class"] = worst_class(labels)
         regions.append(entry)
     return regions

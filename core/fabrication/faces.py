@@ -14,8 +14,9 @@ from typing import Any
 import numpy as np
 
 from core.errors import InputError
+from core.kinematics.motion import CONTACT_CLASSES
 
-CLASSES = ("sliding", "separating", "blocking")
+CLASSES = CONTACT_CLASSES
 
 
 def _plane_coords(points: np.ndarray, normal: np.ndarray) -> np.ndarray:

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any, Callable
 
 import numpy as np
@@ -43,20 +44,41 @@ SAME_TWIST_TOL = 1e-6  # twists closer than this (relative to the largest) are "
 MATCH_TOL = 1e-5  # 1 - cos(angle) between found and requested motion
 
 
+class ContactClass(StrEnum):
+    """A contact point's class under a motion (section 3; the paper's Fig. 4): its normal speed is zero
+    (sliding), opening (separating) or closing (blocking)."""
+
+    SLIDING = "sliding"
+    SEPARATING = "separating"
+    BLOCKING = "blocking"
+
+
+CONTACT_CLASSES = tuple(c.value for c in ContactClass)  # in report order
+
+
+def worst_class(labels) -> str:
+    """The class of a region from its points' classes: blocking beats separating beats sliding."""
+    for c in (ContactClass.BLOCKING, ContactClass.SEPARATING):
+        if c in labels:
+            return c.value
+    return ContactClass.SLIDING.value
+
+
 @dataclass
 class Classification:
     """Contacts classified under one motion."""
 
-    labels: np.ndarray  # per contact: "sliding" | "separating" | "blocking"
+    labels: np.ndarray  # per contact: a ContactClass value (numpy strings)
     under: str  # "found" or "requested"
 
     def counts(self) -> dict[str, int]:
-        return {c: int(np.sum(self.labels == c)) for c in ("sliding", "separating", "blocking")}
+        return {c: int(np.sum(self.labels == c)) for c in CONTACT_CLASSES}
 
 
 def classify(rows: np.ndarray, y: np.ndarray, under: str) -> Classification:
     s = rows @ (y / np.linalg.norm(y))
-    labels = np.where(s > CLASS_TOL, "separating", np.where(s < -CLASS_TOL, "blocking", "sliding"))
+    sliding, separating, blocking = CONTACT_CLASSES
+    labels = np.where(s > CLASS_TOL, separating, np.where(s < -CLASS_TOL, blocking, sliding))
     return Classification(labels, under)
 
 
@@ -102,14 +124,14 @@ class MotionReport:
         cls = self.classification or self.requested_classification
         out: dict[str, Any] = {"classified_under": cls.under if cls else None, "total": self.n_contacts}
         if cls is None:
-            out.update({"sliding": 0, "separating": 0, "blocking": 0, "by_pair": {}})
+            out.update({**dict.fromkeys(CONTACT_CLASSES, 0), "by_pair": {}})
             return out
         out.update(cls.counts())
         by_pair: dict[str, dict[str, int]] = {}
         for a, b, lab in zip(self.part_i, self.part_j, cls.labels):
             lo, hi = sorted((int(a), int(b)))
             key = f"{lo + 1}-{hi + 1}"
-            entry = by_pair.setdefault(key, {"sliding": 0, "separating": 0, "blocking": 0})
+            entry = by_pair.setdefault(key, dict.fromkeys(CONTACT_CLASSES, 0))
             entry[str(lab)] += 1
         out["by_pair"] = dict(sorted(by_pair.items()))
         if self.requested_classification is not None and cls is not self.requested_classification:
@@ -224,7 +246,7 @@ def analyze(
     cls = classify(rows, y_star, "found")
     dof = n - numerical_rank(rows[sliding])
     common = dict(motion=_scaled_world(cm, y_star), classification=cls, dof=dof)
-    n_block = int(np.sum(cls.labels == "blocking"))
+    n_block = int(np.sum(cls.labels == ContactClass.BLOCKING))
     if n_block:  # Eq. 4 cannot return this beyond its slack; guard against solver trouble
         return report(**common, reason=f"the motion found penetrates {n_block} contact(s): solver inconsistency")
     return _judge_motion(report, cm, rows[sliding], y_star, y_req, req_cls, common)
@@ -373,5 +395,5 @@ def _polish(y: np.ndarray, sliding_rows: np.ndarray, opened_rows: np.ndarray) ->
 def _blocked_note(req_cls: Classification | None) -> str:
     if req_cls is None:
         return ""
-    n_block = req_cls.counts()["blocking"]
+    n_block = req_cls.counts()[ContactClass.BLOCKING]
     return f"; the requested motion is blocked by {n_block} contact(s)" if n_block else ""

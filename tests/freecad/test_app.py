@@ -222,6 +222,28 @@ class TestAssembly(Timed):
             coordasm_wb.make_assembly(self.ball, preset="Dodecahedral 12")
         self.assertEqual(len([o for o in self.doc.Objects if hasattr(o, "Proxy")]), 1)
 
+    def test_teeth_per_pair_bounds_and_migration(self):
+        from coordasm_wb.objects import properties
+
+        with self.assertRaises(ValueError) as wb:  # the same words as the API and the CLI
+            coordasm_wb.make_assembly(self.ball, TETRA, teeth_per_pair=13)
+        import core  # the checkout's, on the path once make_assembly asked env for it
+
+        with self.assertRaises(core.InputError) as api:
+            core.design("box", parts=3, teeth_per_pair=13)
+        self.assertEqual(str(wb.exception), str(api.exception))
+        asm = coordasm_wb.make_assembly(self.ball, PLANAR, name="OldFile", recompute=False, max_faces=2)
+        try:
+            self.assertEqual(asm.TeethPerPair, 2)  # the deprecated keyword still works
+            asm.removeProperty("TeethPerPair")  # as if saved by schema 1, before the rename
+            asm.addProperty("App::PropertyInteger", "MaxFaces", "Design", "old name")
+            asm.MaxFaces = 5
+            properties.ensure_assembly_properties(asm)  # what onDocumentRestored runs
+            self.assertEqual(asm.TeethPerPair, 5)
+            self.assertNotIn("MaxFaces", asm.PropertiesList)
+        finally:
+            self.doc.removeObject(asm.Name)
+
     def test_undo_redo(self):
         names = {o.Name for o in self.doc.Objects}
         asm = coordasm_wb.make_assembly(self.ball, PLANAR, name="UndoMe")  # designs: creates 3 parts
