@@ -18,8 +18,6 @@ from core.api_args import Mode, Stage
 from core.errors import InputError
 from tests.cli_run import run_cli
 
-MESHES = Path(__file__).parent / "data" / "meshes"
-
 
 class Reached(InputError):
     """Raised by the recorder in place of the design work."""
@@ -124,19 +122,48 @@ def test_mesh_faces_bound_is_the_mesh_loaders():
     assert api_args.mesh_faces_value(None) is None and api_args.mesh_faces_value(MIN_MESH_FACES) == MIN_MESH_FACES
 
 
-def test_loaded_shape_carries_the_mesh_triangles():
+def _icosphere_obj(path: Path, radius: float = 20.0) -> Path:
+    """An icosahedron subdivided once (80 triangles, outward), radius mm, as an OBJ file."""
+    t = (1 + 5**0.5) / 2
+    v = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t)]
+    v += [(0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
+    f = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2)]
+    f += [(10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5)]
+    f += [(2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1)]
+    verts = [np.array(p, float) / np.linalg.norm(p) for p in v]
+    mid: dict[tuple[int, int], int] = {}
+
+    def middle(a: int, b: int) -> int:
+        key = (min(a, b), max(a, b))
+        if key not in mid:
+            m = verts[a] + verts[b]
+            verts.append(m / np.linalg.norm(m))
+            mid[key] = len(verts) - 1
+        return mid[key]
+
+    faces = []
+    for a, b, c in f:
+        ab, bc, ca = middle(a, b), middle(b, c), middle(c, a)
+        faces += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
+    lines = [f"v {x * radius} {y * radius} {z * radius}" for x, y, z in verts]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_loaded_shape_carries_the_mesh_triangles(tmp_path):
     from core.io.shape_input import load_shape
 
-    loaded = load_shape(str(MESHES / "spot.obj"), units="cm", mesh_faces=600)
-    assert loaded.triangles is not None and loaded.full_triangles is not None
+    loaded = load_shape(str(_icosphere_obj(tmp_path / "ball.obj")), mesh_faces=None)
+    assert loaded.info["kind"] == "mesh" and loaded.triangles is not None and loaded.full_triangles is not None
     v, f = loaded.triangles
-    assert v.ndim == 2 and v.shape[1] == 3 and f.shape[1] == 3
+    assert v.shape == (42, 3) and f.shape == (80, 3)
     assert len(f) == loaded.info["faces"] == len(loaded.solid.faces())  # one B-rep face per triangle
-    assert len(loaded.full_triangles[1]) >= len(f)
+    assert len(loaded.full_triangles[1]) == 80  # nothing simplified: the full mesh is the same surface
     assert "triangles" not in loaded.info  # info stays JSON
     # independent check: the triangles' area (numpy cross products) is the solid's (OCCT)
     a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
     area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum()
-    assert area == pytest.approx(loaded.solid.area, rel=1e-6)
+    assert area == pytest.approx(loaded.solid.area, rel=1e-9)
     builtin = load_shape("box")
     assert builtin.triangles is None and builtin.full_triangles is None and builtin.info["kind"] == "builtin"
