@@ -149,7 +149,7 @@ def run_row(key: str, gallery: Path | None, seed: int, max_faces: int) -> dict:
         return run_mortise_tenon(gallery)
     row = ROW_BY_KEY[key]
     shape = _shape_arg(row)
-    kwargs = {"seed": seed, "max_faces": max_faces, **(row.options or {})}
+    kwargs = {"seed": seed, "teeth_per_pair": max_faces, **(row.options or {})}
     if row.preset is not None:
         kwargs["preset"] = row.preset
     else:
