@@ -11,7 +11,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 LIMIT = 100
 # (file, function) still being split on branch `typed` (issue #13 item 1); remove each when it lands
-PENDING = {("core/pipeline.py", "design"), ("core/io/shape_input.py", "load_shape")}
+PENDING: set[tuple[str, str]] = set()  # design() and load_shape() are steps now (branch typed)
 
 
 def long_functions(source: str, limit: int = LIMIT) -> list[tuple[str, int, int]]:
