@@ -26,15 +26,15 @@ if str(ROOT) not in sys.path:
 
 R, C = 3.0, 0.2
 PREDICTION_TOL = 0.03  # stated tolerance of the predicted sliding share against the B-rep's (share, not %)
-BOWL_FACES = 8  # fingers per pair of the bowl (max_faces; the default 3 gives 2.6x, 8 gives 4.4x)
+BOWL_FACES = 8  # fingers per pair of the bowl (teeth_per_pair; the default 3 gives 2.6x, 8 gives 4.4x)
 ROWS = {  # key: (title, shape, options)
-    "bowl": ("dog bowl K=3", "bowl", {"preset": "planar3", "max_faces": BOWL_FACES}),
+    "bowl": ("dog bowl K=3", "bowl", {"preset": "planar3", "teeth_per_pair": BOWL_FACES}),
     # the reference sphere on the bowl's axis: the mortise-and-tenon cut's sector planes (the default
     # centre sits in the base-wall corner, where the plain cone cut is already thin)
     "bowl_axis": (
         "dog bowl K=3, centre on its axis",
         "bowl",
-        {"preset": "planar3", "max_faces": BOWL_FACES, "sphere": {"center": [0.0, 0.0, -43.0], "radius": 4.0}},
+        {"preset": "planar3", "teeth_per_pair": BOWL_FACES, "sphere": {"center": [0.0, 0.0, -43.0], "radius": 4.0}},
     ),
     "sphere6": ("sphere K=6", "sphere", {"preset": "octa6"}),
     "bunny": ("bunny demo K=3", "bunny", {}),

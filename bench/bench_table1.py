@@ -3,7 +3,7 @@
     .venv/bin/python bench/bench_table1.py                 # all rows, writes docs/table1.md + docs/gallery.md
     .venv/bin/python bench/bench_table1.py --only sphere6 bowl mortise_tenon --no-docs
 
-Each row runs `core.design(shape, directions | preset, seed, max_faces)` in its own child process
+Each row runs `core.design(shape, directions | preset, seed, teeth_per_pair)` in its own child process
 (a crash or hang in OCCT costs one row, not the table; `--timeout` seconds per row) and reports
 K, M (faces per pair allowed, the paper's M), teeth (sliding-face prisms in the chosen model), the
 stage times T_I (initialisation: reference sphere, cones), T_K (kinematic search), T_R (B-rep
@@ -77,7 +77,7 @@ ROWS = [
         1.80,
         "K our choice (same directions as the mortise-and-tenon cut); up to 8 fingers per pair "
         "(docs/design.md section 15)",
-        {"max_faces": 8},
+        {"teeth_per_pair": 8},
     ),
     Row("bunny", "bunny", "@bunny", "planar3", 0.95, "scan, repaired and decimated by the loader"),
     Row(
@@ -139,7 +139,7 @@ def _areas(regions) -> dict[str, float]:
 # ------------------------------------------------------------------------------------- child side
 
 
-def run_row(key: str, gallery: Path | None, seed: int, max_faces: int) -> dict:
+def run_row(key: str, gallery: Path | None, seed: int, teeth_per_pair: int) -> dict:
     """Design one row (in this process) and render its pictures; returns a JSON-able result."""
     import numpy as np
 
@@ -149,12 +149,18 @@ def run_row(key: str, gallery: Path | None, seed: int, max_faces: int) -> dict:
         return run_mortise_tenon(gallery)
     row = ROW_BY_KEY[key]
     shape = _shape_arg(row)
-    kwargs = {"seed": seed, "teeth_per_pair": max_faces, **(row.options or {})}
+    kwargs = {"seed": seed, "teeth_per_pair": teeth_per_pair, **(row.options or {})}
     if row.preset is not None:
         kwargs["preset"] = row.preset
     else:
         kwargs["directions"] = BUILTIN_DIRECTIONS[row.shape]
-    out: dict = {"key": key, "shape": shape, "preset": row.preset, "seed": seed, "max_faces": kwargs["max_faces"]}
+    out: dict = {
+        "key": key,
+        "shape": shape,
+        "preset": row.preset,
+        "seed": seed,
+        "teeth_per_pair": kwargs["teeth_per_pair"],
+    }
     t0 = time.perf_counter()
     try:
         from core.pipeline import DesignFailed, design
@@ -245,7 +251,16 @@ def _render(parts, directions, regions, folder: Path, title: str) -> dict:
 
 def run_child(key: str, args) -> dict:
     """Run one row in a fresh interpreter so a crash or hang costs only that row."""
-    cmd = [sys.executable, __file__, "--row", key, "--seed", str(args.seed), "--max-faces", str(args.max_faces)]
+    cmd = [
+        sys.executable,
+        __file__,
+        "--row",
+        key,
+        "--seed",
+        str(args.seed),
+        "--teeth-per-pair",
+        str(args.teeth_per_pair),
+    ]
     if not args.no_docs:
         cmd += ["--gallery", str(args.docs / "gallery")]
     t0 = time.perf_counter()
@@ -305,7 +320,7 @@ def table_rows(results: list[dict]) -> list[list[str]]:
             [
                 row.title,
                 str(res.get("K", "–")),
-                str(res.get("max_faces", "–")),
+                str(res.get("teeth_per_pair", "–")),
                 str(res.get("teeth", "–")),
                 _fmt(t.get("init"), 3),
                 _fmt(t.get("kinematic"), 3),
@@ -469,7 +484,7 @@ def main(argv: list[str] | None = None) -> int:
         "--only", nargs="+", metavar="KEY", help=f"rows to run: {', '.join([r.key for r in ROWS] + list(SPECIAL))}"
     )
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--max-faces", type=int, default=3, help="paper M: sliding faces per pair allowed (default 3)")
+    ap.add_argument("--teeth-per-pair", type=int, default=3, help="paper M: sliding faces per pair allowed (default 3)")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per row (default 900)")
     ap.add_argument("--docs", type=Path, default=ROOT / "docs", help="where table1.md, gallery.md, gallery/ go")
     ap.add_argument("--no-docs", action="store_true", help="print only; write no docs and no pictures")
@@ -489,7 +504,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     if args.row:
-        res = run_row(args.row, args.gallery, args.seed, args.max_faces)
+        res = run_row(args.row, args.gallery, args.seed, args.teeth_per_pair)
         print(json.dumps(res))
         return 0
 

@@ -514,7 +514,7 @@ def search(inp: DesignInput, opts: DesignOptions, seed: int) -> KinematicResult:
     return design_kinematic(
         inp.probe,
         inp.directions,
-        max_faces=opts.teeth_per_pair,
+        teeth_per_pair=opts.teeth_per_pair,
         seed=seed,
         protect=opts.protect,
         mode=opts.mode.value,

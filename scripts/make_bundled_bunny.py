@@ -31,7 +31,7 @@ def main() -> int:
     ap.add_argument("--faces", type=int, default=3000)
     ap.add_argument("--out", default=str(TARGET))
     args = ap.parse_args()
-    v, f, report = prepare_mesh(args.source, units="m", max_faces=args.faces)
+    v, f, report = prepare_mesh(args.source, units="m", mesh_faces=args.faces)
     lines = [
         "# Stanford bunny (Stanford 3D Scanning Repository), holes filled and decimated by CoordAsm",
         f"# scripts/make_bundled_bunny.py: {report.faces_in} -> {len(f)} triangles, millimetres",

@@ -29,7 +29,7 @@ def _ico(subdiv: int = 2, radius: float = 10.0):
 
 
 def test_bunny_holes_filled_closed_and_volume_sane():
-    v, f, rep = prepare_mesh(str(BUNNY), units="m", max_faces=2000)
+    v, f, rep = prepare_mesh(str(BUNNY), units="m", mesh_faces=2000)
     assert len(rep.holes_filled) == 5
     assert sum(h["edges"] for h in rep.holes_filled) == 223
     assert boundary_edge_count(f) == 0
@@ -52,7 +52,7 @@ def test_bundled_bunny_is_clean_and_converts():
 
 
 def test_spot_seams_merged_and_loads():
-    solid, rep = load_mesh(str(MESHES / "spot.obj"), units="cm", max_faces=3000)
+    solid, rep = load_mesh(str(MESHES / "spot.obj"), units="cm", mesh_faces=3000)
     assert rep.merged_vertices > 0  # texture seams repeat vertices; merged, the surface is closed
     assert len(solid.faces()) == rep.faces_out
     assert abs(solid.volume - rep.volume_mesh) <= 1e-6 * rep.volume_mesh
@@ -60,8 +60,8 @@ def test_spot_seams_merged_and_loads():
 
 def test_cow_tail_self_intersects_refused_unless_allowed():
     with pytest.raises(InputError, match=r"self-intersecting surface: \d+ triangle pair"):
-        prepare_mesh(str(MESHES / "cow.obj"), units="cm", max_faces=None)
-    solid, rep = load_mesh(str(MESHES / "cow.obj"), units="cm", max_faces=3000, allow_self_intersection=True)
+        prepare_mesh(str(MESHES / "cow.obj"), units="cm", mesh_faces=None)
+    solid, rep = load_mesh(str(MESHES / "cow.obj"), units="cm", mesh_faces=3000, allow_self_intersection=True)
     assert rep.self_intersections > 0 and any("crossing triangle" in a for a in rep.actions)
     assert abs(solid.volume - rep.volume_mesh) <= 1e-6 * rep.volume_mesh
 

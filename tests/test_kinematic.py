@@ -182,7 +182,7 @@ def test_mesh_input_and_box(box_probe):
 
 
 def test_de_mode_finds_valid(sphere_probe):
-    result = design_kinematic(sphere_probe, "tetra4", seed=0, mode="de", max_faces=1)
+    result = design_kinematic(sphere_probe, "tetra4", seed=0, mode="de", teeth_per_pair=1)
     _check_design(sphere_probe, result)
     assert result.mode == "de"
     best = result.objective
@@ -248,7 +248,7 @@ def test_bad_options_raise(sphere_probe):
     with pytest.raises(InputError, match="mode"):
         design_kinematic(sphere_probe, "tetra4", mode="annealing")
     with pytest.raises(InputError, match="teeth-per-pair must be a whole number from 1"):
-        design_kinematic(sphere_probe, "tetra4", max_faces=0)
+        design_kinematic(sphere_probe, "tetra4", teeth_per_pair=0)
     with pytest.raises(InputError, match="protected"):
         design_kinematic(sphere_probe, "tetra4", protect=[[1, 2]])
     with pytest.raises(InputError):
@@ -316,7 +316,7 @@ def test_grown_teeth_have_more_sliding_area(sphere_probe, bowl_probe, shape, dir
     # the reported objective is the in-shape wall area (sampled estimate within 25 % of a fine count)
     assert big.objective["sliding_area"] == pytest.approx(a_big, rel=0.25)
     assert big.objective["sliding_area_search"] < big.objective["sliding_area"]
-    assert big.objective["score"] > 0 and big.objective["max_teeth_per_pair"] <= big.max_faces
+    assert big.objective["score"] > 0 and big.objective["max_teeth_per_pair"] <= big.teeth_per_pair
     # teeth of one pair never come closer than the margin (base rectangles, separating axes)
     from core.kinematic_design.teeth import rects_apart
     from core.kinematic_design.teeth import _model_batch
@@ -335,6 +335,6 @@ def test_bowl_ridges_reach_beyond_the_shape(bowl_probe):
     outside = [np.any(bowl_probe.signed_distance(p.tooth_vertices(t)) > 0) for p in big.model.pairs for t in p.teeth]
     assert any(outside), "no tooth grew into a ridge"
     assert max(len(p.teeth) for p in big.model.pairs) >= 2  # more than one tooth per pair where they fit
-    one = design_kinematic(bowl_probe, "planar3", seed=0, max_faces=1)
+    one = design_kinematic(bowl_probe, "planar3", seed=0, teeth_per_pair=1)
     _check_design(bowl_probe, one)
     assert max(len(p.teeth) for p in one.model.pairs) == 1

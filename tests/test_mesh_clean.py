@@ -88,7 +88,7 @@ def test_decimated_subdivided_mesh_converts_after_cleaning(tmp_path):
     v, f = trimesh.remesh.subdivide(v, f)
     path = tmp_path / "spot_23k.stl"
     trimesh.Trimesh(v, f, process=False).export(str(path))
-    m = prepare_full_mesh(str(path), max_faces=4000)
+    m = prepare_full_mesh(str(path), mesh_faces=4000)
     first = m.report.simplify_attempts[0]
     assert first["method"] == "fast-simplification" and "refused" not in first and m.report.decimated
     assert first["slivers"]["found"] >= 10 and first["faces"] == len(m.faces)

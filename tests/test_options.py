@@ -50,7 +50,7 @@ def test_cli_and_api_give_the_same_refusal(capsys, tmp_path, value):
     from core.kinematic_design.kinematic import design_kinematic
 
     with pytest.raises(InputError) as kin:
-        design_kinematic("not reached", "tetra4", max_faces=value)
+        design_kinematic("not reached", "tetra4", teeth_per_pair=value)
     assert str(kin.value) == str(api.value)
     assert str(api.value) == (
         f"--teeth-per-pair must be a whole number from 1 to 12 (teeth per neighbouring pair), got {value!r}"

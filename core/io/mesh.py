@@ -15,7 +15,7 @@ What we refuse, with an InputError naming the defect: an empty file, an open bou
 to guess (reported as "open boundary of N edges"), edges shared by more than two triangles, several shells,
 and a self-intersecting surface (triangles crossing each other; coplanar overlaps are not detected).
 
-Then the mesh is simplified to about `max_faces` triangles (core.io.mesh_simplify: two quadric simplifiers,
+Then the mesh is simplified to about `mesh_faces` triangles (core.io.mesh_simplify: two quadric simplifiers,
 less simplification, the full mesh; each candidate closed, uncrossed and within 0.2 % Hausdorff distance) so
 that the OCCT booleans of the realization stay fast and reliable (docs/design.md section 8, "Booleans": they
 fail silently at 70k faces); the full surface is kept for the mesh outputs (core.io.mesh_parts).  The simplified copy is
@@ -40,7 +40,7 @@ from core.io.mesh_deviation import DEVIATION_LIMIT
 from core.io.units import unit_scale
 
 MESH_SUFFIXES = (".stl", ".obj", ".ply")
-DEFAULT_MAX_FACES = 5000
+DEFAULT_MESH_FACES = 5000
 MIN_MESH_FACES = 100  # fewer triangles than this no longer keep the shape
 DEFAULT_MAX_HOLE = 0.30
 MAX_BREP_FACES = 20_000  # the full mesh as the B-rep only up to this (booleans slow down, docs/design.md section 8)
@@ -448,7 +448,7 @@ def prepare_mesh(
     path: str,
     *,
     units: str = "mm",
-    max_faces: int | None = DEFAULT_MAX_FACES,
+    mesh_faces: int | None = DEFAULT_MESH_FACES,
     max_hole: float = DEFAULT_MAX_HOLE,
     check_self_intersection: bool = True,
     allow_self_intersection: bool = False,
@@ -458,7 +458,7 @@ def prepare_mesh(
     m = prepare_full_mesh(
         path,
         units=units,
-        max_faces=max_faces,
+        mesh_faces=mesh_faces,
         max_hole=max_hole,
         check_self_intersection=check_self_intersection,
         allow_self_intersection=allow_self_intersection,
@@ -470,7 +470,7 @@ def prepare_full_mesh(
     path: str,
     *,
     units: str = "mm",
-    max_faces: int | None = DEFAULT_MAX_FACES,
+    mesh_faces: int | None = DEFAULT_MESH_FACES,
     max_hole: float = DEFAULT_MAX_HOLE,
     check_self_intersection: bool = True,
     allow_self_intersection: bool = False,
@@ -493,10 +493,10 @@ def prepare_full_mesh(
         report.unreferenced_vertices_removed += dropped_on_read
         report.actions = [a for a in report.actions if not a.startswith("removed unreferenced")]
         report.actions.insert(0, f"removed unreferenced vertices: {report.unreferenced_vertices_removed}")
-    if max_faces is not None and max_faces < MIN_MESH_FACES:
+    if mesh_faces is not None and mesh_faces < MIN_MESH_FACES:
         raise InputError(
-            f"max_faces={max_faces} is too small to keep the shape; use at least {MIN_MESH_FACES} "
-            f"(default {DEFAULT_MAX_FACES})"
+            f"mesh_faces={mesh_faces} is too small to keep the shape; use at least {MIN_MESH_FACES} "
+            f"(default {DEFAULT_MESH_FACES})"
         )
     if not signed_volume(vertices, faces) > 0:
         raise InputError(f"mesh {report.source!r} encloses no volume after repair; it cannot be a solid")
@@ -506,9 +506,9 @@ def prepare_full_mesh(
         _check_crossings(vertices, faces, report, allow_self_intersection)
     t3 = time.perf_counter()
     full_v, full_f = vertices, faces
-    if max_faces is not None and len(faces) > max_faces:
+    if mesh_faces is not None and len(faces) > mesh_faces:
         vertices, faces = _simplify(
-            vertices, faces, int(max_faces), report, check_self_intersection and not report.self_intersections
+            vertices, faces, int(mesh_faces), report, check_self_intersection and not report.self_intersections
         )
     if not report.decimated:  # the user's own triangles become the B-rep: its slivers go as a candidate's do
         vertices, faces = _without_slivers(vertices, faces, report)
@@ -592,18 +592,18 @@ def load_mesh(
     path: str,
     *,
     units: str = "mm",
-    max_faces: int | None = DEFAULT_MAX_FACES,
+    mesh_faces: int | None = DEFAULT_MESH_FACES,
     max_hole: float = DEFAULT_MAX_HOLE,
     allow_self_intersection: bool = False,
 ):
     """A mesh file as one build123d Solid in mm, and the MeshReport of what was done.
 
-    units: the file's length unit (mm, cm, m, in); max_faces: decimation target (None keeps every triangle);
+    units: the file's length unit (mm, cm, m, in); mesh_faces: decimation target (None keeps every triangle);
     max_hole: largest hole filled, as a fraction of the bbox diagonal; allow_self_intersection: keep going
     (with a note in the report) when triangles cross each other instead of refusing the mesh.
     """
     vertices, faces, report = prepare_mesh(
-        path, units=units, max_faces=max_faces, max_hole=max_hole, allow_self_intersection=allow_self_intersection
+        path, units=units, mesh_faces=mesh_faces, max_hole=max_hole, allow_self_intersection=allow_self_intersection
     )
     return solid_from_prepared(vertices, faces, report), report
 

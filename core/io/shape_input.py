@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from core.errors import InputError
-from core.io.mesh import DEFAULT_MAX_FACES, DEFAULT_MAX_HOLE, MESH_SUFFIXES, prepare_full_mesh, solid_from_prepared
+from core.io.mesh import DEFAULT_MESH_FACES, DEFAULT_MAX_HOLE, MESH_SUFFIXES, prepare_full_mesh, solid_from_prepared
 from core.io.quiet import kernel_stdout_to_stderr
 from core.io.units import unit_scale
 from core.limits import check_scale
@@ -89,7 +89,7 @@ def load_shape(
     spec: Any,
     *,
     units: str = "mm",
-    mesh_faces: int | None = DEFAULT_MAX_FACES,
+    mesh_faces: int | None = DEFAULT_MESH_FACES,
     max_hole: float = DEFAULT_MAX_HOLE,
     allow_self_intersection: bool = False,
 ) -> LoadedShape:
@@ -179,7 +179,7 @@ def _load_mesh(text: str, units: str, mesh: MeshOptions, info: dict[str, Any]) -
     prepared = prepare_full_mesh(
         text,
         units=units,
-        max_faces=mesh.faces,
+        mesh_faces=mesh.faces,
         max_hole=mesh.max_hole,
         allow_self_intersection=mesh.allow_self_intersection,
     )

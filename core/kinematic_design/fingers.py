@@ -13,7 +13,7 @@ design is mostly skin, and ranks skinny designs last).
 
 Construction, per pair, in the pair's half slabs (exact for convex prisms, as every tooth):
 
-* positions: the middles of the stretches inside the shape of max(N_ANGLES, ANGLES_PER_FINGER x max_faces
+* positions: the middles of the stretches inside the shape of max(N_ANGLES, ANGLES_PER_FINGER x teeth_per_pair
   + 1) rays from C in the pair plane;
 * across: the signed distance's gradient there, projected into the plane (axis_u); the wall's extent
   along +-axis_u by a march of tau / 4 steps; kept only where both surfaces are within SQUARE_DEG of
@@ -24,7 +24,7 @@ Construction, per pair, in the pair's half slabs (exact for convex prisms, as ev
 * depth: the largest (bisection) with all 8 vertices in the half slab, both end walls END_CLEAR x tau
   outside the shape and the surface within CAP_DEG of the sweep where it crosses the cap, at most
   DEPTH_MAX x the finger's reach from C; both owners are tried;
-* selection: greedily by wall area inside the shape (exact probe), owners alternating, up to max_faces
+* selection: greedily by wall area inside the shape (exact probe), owners alternating, up to teeth_per_pair
   per pair, SEPARATION x tau apart.
 """
 
@@ -166,11 +166,11 @@ def _exact_wall_area(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
     return (inside.mean(axis=2) * wall).sum(axis=1)
 
 
-def finger_pool(ctx: DesignContext, max_faces: int = 3) -> list[TeethBatch | None]:
+def finger_pool(ctx: DesignContext, teeth_per_pair: int = 3) -> list[TeethBatch | None]:
     """Per pair, the buildable fingers (see module docstring), best wall area first, in ctx.frames order;
-    max_faces: the most fingers a pair may get (sets the number of positions tried)."""
+    teeth_per_pair: the most fingers a pair may get (sets the number of positions tried)."""
     mids, pair_of = [], []
-    n_angles = max(N_ANGLES, ANGLES_PER_FINGER * int(max_faces) + 1)
+    n_angles = max(N_ANGLES, ANGLES_PER_FINGER * int(teeth_per_pair) + 1)
     for f in ctx.frames:  # wall positions: the middles of the stretches of rays from C inside the shape
         full = f.phi1 - f.phi0 >= 2 * np.pi - 1e-9
         phis = (
@@ -235,9 +235,9 @@ def finger_pool(ctx: DesignContext, max_faces: int = 3) -> list[TeethBatch | Non
 
 
 def finger_design(
-    ctx: DesignContext, design: TeethBatch, pools: list[TeethBatch | None], max_faces: int
+    ctx: DesignContext, design: TeethBatch, pools: list[TeethBatch | None], teeth_per_pair: int
 ) -> TeethBatch | None:
-    """The design with each pair's teeth replaced by up to max_faces non-overlapping fingers from the
+    """The design with each pair's teeth replaced by up to teeth_per_pair non-overlapping fingers from the
     pool, where the pair has at least two (one cannot lock its pair); other pairs keep their teeth.
     None when no pair gets fingers."""
     out, changed = [], False
@@ -248,7 +248,7 @@ def finger_design(
         if pool is not None:
             gap = SEPARATION * ctx.pair_tau[p]
             for s in range(len(pool)):
-                if len(picked) >= max_faces:
+                if len(picked) >= teeth_per_pair:
                     break
                 # owners alternate: each part gets fingers and pockets, not one part all the pockets
                 if picked and pool.side[s] == pool.side[picked[-1]]:

@@ -2,7 +2,7 @@
 
 The search (core.kinematic_design.search) finds small teeth that lie wholly inside the shape.  Their
 sliding walls are small, so the joints are weak.  `grow_designs` then enlarges every tooth of the
-given designs, and adds more teeth (up to max_faces per pair) from the search's pools where they fit
+given designs, and adds more teeth (up to teeth_per_pair per pair) from the search's pools where they fit
 without overlap.  Rules (docs/design.md section 4.2 "Interface model"; tiling and non-blocking stay exact):
 
 * Buildable: all 8 prism vertices stay in the non-owner's half slab with the pair's junction margin
@@ -106,9 +106,11 @@ def _overlaps(b: TeethBatch, group: np.ndarray, a: int, gap: float) -> bool:
     return len(others) > 0 and not rects_apart(b, a, b, others, gap).all()
 
 
-def _add_pool_teeth(ctx: DesignContext, b: TeethBatch, pools: list[TeethBatch | None], max_faces: int) -> TeethBatch:
+def _add_pool_teeth(
+    ctx: DesignContext, b: TeethBatch, pools: list[TeethBatch | None], teeth_per_pair: int
+) -> TeethBatch:
     """b plus, per pair with teeth, pool teeth in pool order that keep tau from every tooth placed so far
-    (up to max_faces per pair).  The separations are tested for the whole pool at once.  Pairs whose
+    (up to teeth_per_pair per pair).  The separations are tested for the whole pool at once.  Pairs whose
     margin was relaxed below the nominal tau get none: their teeth may make thin walls, and a design
     takes as few of them as its lock needs."""
     extra = []
@@ -117,14 +119,14 @@ def _add_pool_teeth(ctx: DesignContext, b: TeethBatch, pools: list[TeethBatch | 
         pool = pools[p] if p < len(pools) else None
         own = np.nonzero(b.pair == p)[0]
         have = len(own)
-        if pool is None or have == 0 or have >= max_faces or relaxed[p]:
+        if pool is None or have == 0 or have >= teeth_per_pair or relaxed[p]:
             continue
         idx = np.arange(len(pool))
         gap = SEPARATION * ctx.pair_tau[p]
         free = rects_apart(pool, idx[:, None], b, own[None, :], gap).all(axis=1)  # clear of the design's teeth
         picked: list[int] = []
         for s in idx:
-            if have >= max_faces:
+            if have >= teeth_per_pair:
                 break
             if free[s]:
                 picked.append(int(s))
@@ -136,7 +138,7 @@ def _add_pool_teeth(ctx: DesignContext, b: TeethBatch, pools: list[TeethBatch | 
 
 
 def grow_designs(
-    ctx: DesignContext, batches: list[TeethBatch], max_faces: int, pools: list[TeethBatch | None] | None = None
+    ctx: DesignContext, batches: list[TeethBatch], teeth_per_pair: int, pools: list[TeethBatch | None] | None = None
 ) -> list[TeethBatch]:
     """Grown copies of the designs (see module docstring); the inputs are left unchanged."""
     parts, group_of, added_of = [], [], []
@@ -145,7 +147,7 @@ def grow_designs(
         b = b.take(np.arange(len(b)))
         n_own = len(b)
         if pools is not None:  # more teeth per pair from the search's pools, where they fit
-            b = _add_pool_teeth(ctx, b, pools, max_faces)
+            b = _add_pool_teeth(ctx, b, pools, teeth_per_pair)
         added_of.append(np.arange(len(b)) >= n_own)
         parts.append(b)
         group_of.append(d * P + b.pair)

@@ -1,10 +1,10 @@
 """Kinematic design stage: from a shape and K directions to the teeth that lock every deviation.
 
-    result = design_kinematic(shape, directions, max_faces=3, seed=0, mode="fast", protect=None,
+    result = design_kinematic(shape, directions, teeth_per_pair=3, seed=0, mode="fast", protect=None,
                               sphere=None, n_candidates=3, time_limit=None)
 
 Construction (docs/design.md sections 4.1-4.3, "teeth"): cones F_i around the reference-sphere centre C; every
-neighbouring pair (i, j) meets on the cone plane Pi_ij and gets up to max_faces teeth, convex prisms
+neighbouring pair (i, j) meets on the cone plane Pi_ij and gets up to teeth_per_pair teeth, convex prisms
 over rectangles in Pi_ij swept into the non-owner's cone (see core.kinematic_design.teeth).  Tooth side walls
 contain n_ij and slide (they are the paper's sliding faces, the rectangle's in-plane angle its theta);
 caps and the remaining cone plane separate, so no connecting face can block the target motion.
@@ -43,14 +43,14 @@ Decisions where the paper is vague:
   the returned teeth geometry: wall proxies, cap centres inside the shape, cone-plane points.
   A pair may end up without teeth (its face too thin for one, or DE left it out): it stays a plain,
   separating cone face, and the other pairs must lock the motion on their own (Algorithm 1 decides).
-* max_faces counts teeth per pair (each has 4 sliding walls).  In fast mode one tooth per pair is a
+* teeth_per_pair counts teeth per pair (each has 4 sliding walls).  In fast mode one tooth per pair is a
   prismatic joint, so the search almost always stops at n = 1; n is raised only when no candidate has
   full rank.
 * Long sliding walls (grow=True, the default; core.kinematic_design.grow): the GROW_CANDIDATES best
   valid candidates of the search are grown -- each tooth's rectangle and depth enlarged by coordinate
   ascent on its sliding wall area inside the shape, still in its half slab with the junction margin,
   possibly reaching beyond the shape as a ridge (then its proxies are the wall points >= tau / 2 inside
-  the shape) -- and given more teeth from the search's pools, up to max_faces per pair, where they fit
+  the shape) -- and given more teeth from the search's pools, up to teeth_per_pair of them, where they fit
   without overlap.  Candidates are ranked by (protected-region penalty, predicted holding,
   -robustness score): predicted holding = core.fabrication.holding.holding_key on the sliding share and
   narrowest tooth predicted from the model (core.kinematic_design.holding_predict), score =
@@ -121,7 +121,7 @@ class KinematicResult:
     seeds: list[int]
     timings: dict[str, float]
     mode: str
-    max_faces: int
+    teeth_per_pair: int
     margin: float | None
     contact_graph: list[list[int]]
     protected: dict[str, Any]
@@ -138,7 +138,7 @@ class KinematicResult:
             "reason": self.reason,
             "inputs": self.inputs,
             "mode": self.mode,
-            "max_faces": self.max_faces,
+            "teeth_per_pair": self.teeth_per_pair,
             "margin": self.margin,
             "contact_graph": self.contact_graph,
             "model": None if self.model is None else self.model.to_dict(),
@@ -171,7 +171,7 @@ class KinematicResult:
             seeds=list(d.get("seeds", [])),
             timings=dict(d.get("timings", {})),
             mode=d.get("mode", "fast"),
-            max_faces=int(d.get("max_faces", 3)),
+            teeth_per_pair=int(d.get("teeth_per_pair", d.get("max_faces", 3))),  # max_faces: records before 0.5
             margin=d.get("margin"),
             contact_graph=[list(p) for p in d.get("contact_graph", [])],
             protected=dict(d.get("protected", {})),
@@ -256,7 +256,7 @@ def design_kinematic(
     shape,
     directions,
     *,
-    max_faces: int = 3,
+    teeth_per_pair: int = 3,
     seed: int = 0,
     mode: str = "fast",
     protect=None,
@@ -271,7 +271,7 @@ def design_kinematic(
 
     shape:      build123d Solid, ShapeProbe, or (vertices, faces) of a closed mesh (mm).
     directions: (K, 3) disassembly directions (magnitudes allowed) or a preset name / integer K.
-    max_faces:  most teeth per neighbouring pair (each tooth has 4 sliding walls).
+    teeth_per_pair:  most teeth per neighbouring pair (each tooth has 4 sliding walls).
     seed:       base seed; results are deterministic per seed.
     mode:       "fast" (batched sampling, default) or "de" (the paper's differential evolution).
     protect:    protected regions (see core.kinematic_design.protect.parse_regions).
@@ -279,7 +279,7 @@ def design_kinematic(
     n_candidates: how many valid candidates to return, best first.
     time_limit: seconds after which the DE mode stops searching (None: no limit; fast mode ignores it).
     grow:       grow the teeth of the best candidates into long sliding walls and add teeth up to
-                max_faces per pair (core.kinematic_design.grow); False returns the search's own teeth.
+                teeth_per_pair per pair (core.kinematic_design.grow); False returns the search's own teeth.
     min_feature: mm; the fabrication thickness tau becomes max(2 % of the diagonal, min_feature), so tooth
                 widths, depths, the spacing between teeth of a pair and the junction margins all keep it
                 (a fabrication process's bound, e.g. cnc3: 2 R + C for a tool of radius R; 0: the default).
@@ -294,7 +294,7 @@ def design_kinematic(
         return _design_kinematic(
             shape,
             directions,
-            max_faces=max_faces,
+            teeth_per_pair=teeth_per_pair,
             seed=seed,
             mode=mode,
             protect=protect,
@@ -308,13 +308,13 @@ def design_kinematic(
 
 
 def _design_kinematic(
-    shape, directions, *, max_faces, seed, mode, protect, sphere, n_candidates, time_limit, grow, min_feature, tau
+    shape, directions, *, teeth_per_pair, seed, mode, protect, sphere, n_candidates, time_limit, grow, min_feature, tau
 ) -> KinematicResult:
     """design_kinematic's steps (one BLAS thread): the options checked, the search context built, the
     contact graph's rigidity checked, the fast or DE search run, its best verified candidate reported."""
     t0 = time.perf_counter()
     c0 = time.process_time()
-    opts = _checked_options(max_faces, seed, mode, n_candidates, time_limit, grow, min_feature, tau)
+    opts = _checked_options(teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, tau)
     s = start_search(shape, directions, protect, sphere, opts, t0, c0)
     partition = s.ctx.partition
     dof = translation_dof(partition.directions, partition.pairs)
@@ -348,10 +348,10 @@ def _design_kinematic(
     return _success(s, objective, margin, t_all)
 
 
-def _checked_options(max_faces, seed, mode, n_candidates, time_limit, grow, min_feature, tau) -> KinematicOptions:
+def _checked_options(teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, tau) -> KinematicOptions:
     """design_kinematic's options as a KinematicOptions; InputError naming the first bad one."""
     mode = api_args.choice(api_args.Mode, "--mode", mode).value
-    max_faces = api_args.teeth_per_pair_value(max_faces)  # the one set of bounds (core.api_args)
+    teeth_per_pair = api_args.teeth_per_pair_value(teeth_per_pair)  # the one set of bounds (core.api_args)
     if not isinstance(n_candidates, (int, np.integer)) or n_candidates < 1:
         raise InputError(f"n_candidates must be a positive integer, got {n_candidates!r}")
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
@@ -359,7 +359,7 @@ def _checked_options(max_faces, seed, mode, n_candidates, time_limit, grow, min_
     if not np.isfinite(min_feature) or min_feature < 0:
         raise InputError(f"min_feature must be a finite length >= 0 mm, got {min_feature!r}")
     user_tau = None if tau is None else _user_tau(tau)
-    return KinematicOptions(max_faces, seed, mode, n_candidates, time_limit, grow, min_feature, user_tau)
+    return KinematicOptions(teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, user_tau)
 
 
 def start_search(shape, directions, protect, sphere, opts: KinematicOptions, t0: float, c0: float) -> KinematicSearch:
@@ -434,7 +434,7 @@ def _result(
         list(seeds),
         timings,
         s.opts.mode,
-        int(s.opts.max_faces),
+        int(s.opts.teeth_per_pair),
         margin,
         s.graph,
         protected or {"areas": [], "total": 0.0, "crossing": False},
@@ -459,7 +459,7 @@ def _failure_reason(s: KinematicSearch) -> str:
             "centre or more faces"
         )
     else:
-        why += f" with up to {s.opts.max_faces} teeth per pair over seeds {s.seeds_tried}; raise max_faces or the seeds"
+        why += f" with up to {s.opts.teeth_per_pair} teeth per pair over seeds {s.seeds_tried}; raise --teeth-per-pair or the seeds"
     return why
 
 
@@ -543,11 +543,9 @@ def _best_objective(ctx: DesignContext, best: Candidate) -> dict[str, Any]:
     }
 
 
-def _unfit_pairs(ctx, found: list[Candidate]) -> list[tuple[int, int]]:
+def _unfit_pairs(ctx: DesignContext, found: list[Candidate]) -> list[tuple[int, int]]:
     """Pairs in which no buildable tooth was found (fast mode: empty pools; DE: no candidate used them)."""
-    if ctx is None:
-        return []
-    pools = getattr(ctx, "pools", None)
+    pools = ctx.pools
     if pools is not None:
         return [(f.i, f.j) for f in ctx.frames if pools[f.index] is None or len(pools[f.index]) == 0]
     if not found:

@@ -13,7 +13,7 @@ designs from the pools; each candidate gets the rank half of the test (SVD of al
 sliding rows, `rank_test`) and the candidates are ranked by (penalty, global sigma ratio).  The
 final judge is Algorithm 1 on contacts rebuilt from the teeth (core.kinematic_design.kinematic), which runs
 the LPs; so no candidate pays for two LPs.  If no candidate has full rank with n teeth per pair,
-n is raised (adding non-overlapping teeth) up to max_faces.  Pools of pairs whose margin had to be
+n is raised (adding non-overlapping teeth) up to teeth_per_pair.  Pools of pairs whose margin had to be
 relaxed below tau (thin teeth) are left out of the candidates unless fast_search(thin=True) is
 asked for them: the fallback when no candidate without them is valid.
 
@@ -23,7 +23,7 @@ theta, half extents, depth), for n teeth per pair; objective E = optimum of the 
 `max_opening`) on the sliding rows projected onto Y*-perp, + (ncols - 1 - rank), + 0.1 x the
 buildability violation (mm / R), + the protected-region penalty, all on the teeth that fit (the
 others are left out of the design); valid iff E's LP part is 0 and the rank is full.  scipy's differential_evolution, several seeds, n raised up to
-max_faces; it stops as soon as a valid design is found.
+teeth_per_pair; it stops as soon as a valid design is found.
 """
 
 from __future__ import annotations
@@ -335,7 +335,7 @@ def _fewest_relaxed(ctx: DesignContext, pools, relaxed: set[int]) -> set[int] | 
 
 
 def fast_search(
-    ctx: DesignContext, seed: int, regions, max_faces: int, n_candidates: int, thin: bool = False
+    ctx: DesignContext, seed: int, regions, teeth_per_pair: int, n_candidates: int, thin: bool = False
 ) -> list[Candidate]:
     """Candidates from per-pair pools (see module docstring).
 
@@ -364,7 +364,7 @@ def fast_search(
         if not pairs_rigid(ctx, [p for p, pool in enumerate(vp) if pool is not None and len(pool)]):
             continue  # every candidate would fail the rank test: skip them
         found: list[Candidate] = []
-        for n_per in range(1, max_faces + 1):
+        for n_per in range(1, teeth_per_pair + 1):
             for c in range(max(n_candidates, 1) * 2):
                 batch = _pick(vp, c, n_per, SEPARATION * ctx.tau)
                 if batch is None:
@@ -467,7 +467,7 @@ def de_search(
     ctx: DesignContext,
     seeds: list[int],
     regions,
-    max_faces: int,
+    teeth_per_pair: int,
     n_candidates: int,
     popsize: int = 12,
     maxiter: int = 40,
@@ -477,7 +477,7 @@ def de_search(
     out: list[Candidate] = []
     ran: list[int] = []
     t0 = time.perf_counter()
-    for n_per in range(1, max_faces + 1):
+    for n_per in range(1, teeth_per_pair + 1):
         for seed in seeds:
             ran.append(seed)
             prob = DEProblem(ctx, n_per, regions)

@@ -37,7 +37,7 @@ SLAB_CHECK_TOL = 1e-9  # relative to the diagonal: in_half_slab must hold with t
 class KinematicOptions:
     """design_kinematic()'s options, checked (its docstring says what each does)."""
 
-    max_faces: int  # most teeth per neighbouring pair
+    teeth_per_pair: int  # most teeth per neighbouring pair
     seed: int
     mode: str  # "fast" or "de"
     n_candidates: int
@@ -79,11 +79,11 @@ def search_fast(s: KinematicSearch) -> None:
     for seed in [o.seed + k for k in range(FAST_SEEDS)]:
         s.seeds_tried.append(seed)
         ctx.tau = s.tau0
-        cands = fast_search(ctx, seed, s.regions, int(o.max_faces), int(o.n_candidates))
+        cands = fast_search(ctx, seed, s.regions, int(o.teeth_per_pair), int(o.n_candidates))
         s.found.extend(cands)
         verify_ranked(s, cands)
         if not s.checked and len(thin_pairs(ctx)):
-            cands = fast_search(ctx, seed, s.regions, int(o.max_faces), int(o.n_candidates), thin=True)
+            cands = fast_search(ctx, seed, s.regions, int(o.teeth_per_pair), int(o.n_candidates), thin=True)
             s.found.extend(cands)
             verify_ranked(s, cands)
         if s.checked:
@@ -98,7 +98,7 @@ def search_de(s: KinematicSearch) -> None:
         ctx.tau = s.tau0 * step
         seeds = [o.seed + k for k in range(DE_SEEDS)]
         left = None if o.time_limit is None else max(float(o.time_limit) - (time.perf_counter() - s.t1), 0.0)
-        cands, ran = de_search(ctx, seeds, s.regions, int(o.max_faces), int(o.n_candidates), time_limit=left)
+        cands, ran = de_search(ctx, seeds, s.regions, int(o.teeth_per_pair), int(o.n_candidates), time_limit=left)
         s.found.extend(cands)
         s.seeds_tried.extend(ran)
         verify_ranked(s, cands)
@@ -169,8 +169,8 @@ def grown_entries(s: KinematicSearch, top: list[Candidate]) -> list[tuple[Candid
     finger variant (core.kinematic_design.fingers: pairs with two or more fingers across the wall
     take them instead of their teeth), kept on the same terms.  Entries: (design, its search
     candidate, grown?)."""
-    ctx, max_faces = s.ctx, int(s.opts.max_faces)
-    grown = grow_designs(ctx, [c.batch for c in top], max_faces, pools=getattr(ctx, "pools", None))
+    ctx, teeth_per_pair = s.ctx, int(s.opts.teeth_per_pair)
+    grown = grow_designs(ctx, [c.batch for c in top], teeth_per_pair, pools=ctx.pools)
     fpools = None  # fingers only where growth left skins (thin walls): elsewhere nothing changes
     out: list[tuple[Candidate, Candidate, bool]] = []
     for c, gb in zip(top, grown):
@@ -185,8 +185,8 @@ def grown_entries(s: KinematicSearch, top: list[Candidate]) -> list[tuple[Candid
         variants = [(gb, False)]
         skins = _skin_share(ctx, gb)
         if skins > SKIN_FINGERS:
-            fpools = finger_pool(ctx, int(max_faces)) if fpools is None else fpools
-            fb = finger_design(ctx, gb, fpools, max_faces)
+            fpools = finger_pool(ctx, int(teeth_per_pair)) if fpools is None else fpools
+            fb = finger_design(ctx, gb, fpools, teeth_per_pair)
             same = (
                 any(
                     e[0].extra.get("fingers")

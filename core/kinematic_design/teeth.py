@@ -169,6 +169,7 @@ class DesignContext:
         self.iv_cdf = np.where(tot > 0, np.cumsum(iv_w, axis=2) / np.where(tot > 0, tot, 1.0), 1.0)
         self.owner = np.array([[f.i, f.j] for f in frames], dtype=int).reshape(-1, 2)
         self._sd_grid: SignedDistanceGrid | None = None  # sd_grid(), sampled on first use
+        self.pools: list[TeethBatch | None] | None = None  # the fast search's tooth pools (search.build_pools)
 
     @property
     def tau(self) -> float:
