@@ -20,6 +20,13 @@ from core.errors import InputError
 
 CONNECT_TIMEOUT = 3.0  # s, for the reachability check of --scheduler
 ALLOWED_FAILURES = 1  # worker deaths a task survives; the next one marks it failed (KilledWorker)
+# The local workers share the terminal's stderr.  On Ctrl-C the scheduler (in this process) closes while they
+# still send heartbeats, and each would log a multi-line ERROR traceback there.  A candidate's failure reaches
+# the client as its future's exception (recorded in its row), so nothing below CRITICAL needs the terminal.
+# `silence_logs` sets only the nanny's logger in a worker process; the workers' own loggers take their level
+# from the dask config they read from the environment when they start (spawned, so they copy os.environ).
+QUIET_LOG_LEVEL = logging.CRITICAL
+_WORKER_LOG_ENV = "DASK_DISTRIBUTED__LOGGING__DISTRIBUTED"
 
 
 def check_scheduler(address: str) -> tuple[str, int]:
@@ -46,6 +53,20 @@ def check_workers(workers: int | None) -> int:
 
 
 @contextlib.contextmanager
+def _worker_env(name: str, value: str) -> Iterator[None]:
+    """`name`=`value` in os.environ while the worker processes are spawned; the caller's value restored after."""
+    before = os.environ.get(name)
+    os.environ[name] = value
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ[name]
+        else:
+            os.environ[name] = before
+
+
+@contextlib.contextmanager
 def open_client(workers: int | None = None, scheduler: str | None = None) -> Iterator:
     """A distributed.Client on a new LocalCluster (`workers` processes) or on `scheduler`; closed on exit."""
     import dask
@@ -59,9 +80,16 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     n = check_workers(workers)
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # the worker processes inherit "ignore"
     try:
-        with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
+        with (
+            _worker_env(_WORKER_LOG_ENV, "critical"),
+            dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}),
+        ):
             cluster = LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",
+                silence_logs=QUIET_LOG_LEVEL,
             )
     finally:
         signal.signal(signal.SIGINT, previous)
