@@ -225,6 +225,17 @@ def resolve_cli_directions(args: argparse.Namespace) -> dict[str, Any]:
     raise InputError("give the directions: --directions FILE, --preset NAME or --parts K")
 
 
+def preflight(args: argparse.Namespace) -> tuple[list[str], Any]:
+    """(formats, OutDirPlan): the checks that need no shape, run before OCCT is even imported, so a bad
+    --formats, --explode or --out is refused in a fraction of a second and costs nothing."""
+    from core.io.outdir import check_out_dir
+
+    fmts = parse_formats(args.formats)
+    if args.explode is not None and not (math.isfinite(args.explode) and args.explode > 0):
+        raise InputError(f"--explode must be a finite positive distance in mm, got {args.explode}")
+    return fmts, check_out_dir(args.out)
+
+
 def run_design(
     shape,
     dir_kwargs: dict[str, Any],
@@ -235,17 +246,16 @@ def run_design(
     protect=None,
     allow_self_intersection: bool = False,
     mode: str = "fast",
+    checked: tuple[list[str], Any] | None = None,
 ) -> int:
-    """Run the pipeline and export; shared by `design` and `demo`.  Returns the exit code."""
+    """Run the pipeline and export; shared by `design` and `demo`.  Returns the exit code.
+    checked: what `preflight(args)` returned, when the caller ran it already."""
     from core import design  # a list of members goes to core.joints.design_members
     from core.cli.jsonout import print_json
-    from core.io.outdir import check_out_dir, replaced_note
+    from core.io.outdir import replaced_note
     from core.pipeline import DesignFailed
 
-    fmts = parse_formats(args.formats)
-    if args.explode is not None and not (math.isfinite(args.explode) and args.explode > 0):
-        raise InputError(f"--explode must be a finite positive distance in mm, got {args.explode}")
-    plan = check_out_dir(args.out)  # before any work: a bad --out costs nothing
+    fmts, plan = checked or preflight(args)
     out = plan.path
     try:
         result = design(
@@ -351,6 +361,7 @@ def cli_teeth_per_pair(args: argparse.Namespace) -> int | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    checked = preflight(args)  # the member path below imports build123d (seconds)
     from core.joints.cli import member_inputs, wants_members
 
     if wants_members(args.shape):
@@ -366,4 +377,5 @@ def run(args: argparse.Namespace) -> int:
         protect=parse_protect(args.protect),
         allow_self_intersection=args.allow_self_intersection,
         mode=args.mode,
+        checked=checked,
     )

@@ -1,0 +1,46 @@
+"""Findings of the issue 11 / issue 10 item 5 audit that the other hostile-input tests did not cover.
+
+Each test runs the real command (in-process or as a subprocess where only a fresh interpreter shows it).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# the refusal runs in a fresh interpreter, which then says whether OCCT was ever imported
+_PROBE = "import sys, core.cli as c; rc = c.main(sys.argv[1:]); print(rc, 'OCP' in sys.modules)"
+
+
+@pytest.mark.parametrize(
+    "extra,needle",
+    [
+        (["--out", "{afile}"], "is a file, not a folder"),
+        (["--out", "{tmp}/o", "--explode", "inf"], "finite positive distance"),
+    ],
+)
+@pytest.mark.parametrize("shape", [["sphere"], ["a.step", "b.step"]])
+def test_bad_out_and_flags_refused_before_occt_is_imported(tmp_path, shape, extra, needle):
+    """A bad --out, --explode or --formats costs a fraction of a second, for shapes and members alike
+    (the member path imported build123d first: 40 s under load before the one-line refusal)."""
+    (tmp_path / "afile").write_text("x")
+    argv = ["design", *shape, "--parts", "3", *[a.format(afile=tmp_path / "afile", tmp=tmp_path) for a in extra]]
+    if len(shape) > 1:
+        argv.remove("--parts"), argv.remove("3")
+    p = subprocess.run(
+        [sys.executable, "-c", _PROBE, *argv],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+        timeout=120,
+    )
+    lines = p.stderr.strip().splitlines()
+    assert p.stdout.split() == ["2", "False"], (p.stdout, p.stderr)
+    assert len(lines) == 1 and needle in lines[0], lines
+    assert not (tmp_path / "o").exists()
