@@ -238,8 +238,10 @@ def test_json_stdout_is_strict_and_kernel_chatter_is_not_on_it(files, capfd):
     rc = main(["verify", str(files["garbage_step"]), str(files["garbage_step"]), "--json"])
     out, err = capfd.readouterr()
     assert rc == 2 and out == "" and "Traceback" not in err
-    assert "ERR StepFile" in err  # the kernel's chatter went to stderr, not into the JSON stream
-    assert err.strip().splitlines()[-1].startswith("coordasm verify: error: cannot read")
+    # the kernel's chatter is neither in the JSON stream nor a line of its own: its first error is quoted
+    (line,) = err.strip().splitlines()
+    assert line.startswith("coordasm verify: error: cannot read") and "\x1b" not in line and "****" not in line
+    assert "the reader said: ERR StepFile : Undefined Parsing: Line " in line, line
 
 
 def _handlers_installed(pid: int) -> bool:

@@ -23,7 +23,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
 from core.errors import InputError
-from core.io.quiet import kernel_stdout_to_stderr
+from core.io.quiet import kernel_chatter
 
 PART_MESH_SUFFIXES = (".stl", ".obj", ".ply", ".3mf")  # core.io.mesh_solids
 STEP_SUFFIXES = (".step", ".stp")
@@ -136,9 +136,10 @@ def _from_object(obj: Any) -> list[tuple[str | None, bd.Solid]]:
     )
 
 
-def unreadable_message(path: Path, kind: str) -> str:
-    """The one message for a STEP/BREP file the reader finds nothing in (design and verify say the same)."""
-    return f"cannot read {path}: no shape found in it (damaged, empty, or not a {kind} file); re-export it"
+def unreadable_message(path: Path, kind: str, said: str = "") -> str:
+    """The one message for a STEP/BREP file the reader finds nothing in (design and verify say the same);
+    said: the reader's own first error (`Chatter.said()`)."""
+    return f"cannot read {path}: no shape found in it (damaged, empty, or not a {kind} file); re-export it{said}"
 
 
 def _from_file(path: Path) -> list[tuple[str | None, bd.Solid]]:
@@ -155,13 +156,13 @@ def _from_file(path: Path) -> list[tuple[str | None, bd.Solid]]:
             "file, or meshes (.stl/.obj/.ply one part per file, .3mf one object per part)"
         )
     try:
-        with kernel_stdout_to_stderr():
+        with kernel_chatter() as chatter:
             shape = bd.import_step(str(path)) if suffix in STEP_SUFFIXES else bd.import_brep(str(path))
     except (ValueError, RuntimeError, OSError) as exc:
         kind = "STEP" if suffix in STEP_SUFFIXES else "BREP"
         raise InputError(f"cannot read {path} as a {kind} file ({exc}); is it a valid {kind} file?") from None
     if shape is None or _topods(shape) is None or not shape.faces():
-        raise InputError(unreadable_message(path, "STEP" if suffix in STEP_SUFFIXES else "BREP"))
+        raise InputError(unreadable_message(path, "STEP" if suffix in STEP_SUFFIXES else "BREP", chatter.said()))
     return _walk_build123d(shape, None)
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from core.errors import InputError
 from core.io.mesh import DEFAULT_MESH_FACES, DEFAULT_MAX_HOLE, MESH_SUFFIXES, prepare_full_mesh, solid_from_prepared
-from core.io.quiet import kernel_stdout_to_stderr
+from core.io.quiet import kernel_chatter
 from core.io.units import unit_scale
 from core.limits import check_scale
 
@@ -196,14 +196,14 @@ def _read_cad(text: str, kind: str) -> bd.Solid:
     import build123d as bd
 
     try:
-        with kernel_stdout_to_stderr():
+        with kernel_chatter() as chatter:
             shape = bd.import_step(text) if kind == "STEP" else bd.import_brep(text)
     except Exception as exc:  # OCCT readers raise several types for damaged files
         raise InputError(f"cannot read {text!r} as a {kind} file ({exc}); is it a valid {kind} file?") from None
     if shape is None or not shape.faces():
         from core.io.parts import unreadable_message
 
-        raise InputError(unreadable_message(Path(text), kind))
+        raise InputError(unreadable_message(Path(text), kind, chatter.said()))
     return _one_solid(shape, f"{kind} file {text!r}")
 
 
