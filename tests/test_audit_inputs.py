@@ -44,3 +44,18 @@ def test_bad_out_and_flags_refused_before_occt_is_imported(tmp_path, shape, extr
     assert p.stdout.split() == ["2", "False"], (p.stdout, p.stderr)
     assert len(lines) == 1 and needle in lines[0], lines
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("radius", [1e10, 1e-5])
+def test_mesh_at_extreme_scale_refused_with_the_sizes_that_work(tmp_path, capsys, radius):
+    """A closed icosphere STL at 1e10 mm was 'cannot be made a B-rep solid (StdFail_NotDone)'."""
+    import trimesh
+
+    from tests.cli_run import run_cli
+
+    trimesh.creation.icosphere(2, radius=radius).export(str(tmp_path / "ball.stl"))
+    rc, out, err = run_cli(capsys, "design", str(tmp_path / "ball.stl"), "--parts", "3", "--out", str(tmp_path / "o"))
+    lines = err.strip().splitlines()
+    assert rc == 2 and len(lines) == 1, err
+    assert "mm across (bounding-box diagonal); CoordAsm handles 0.01 to 1e+08 mm" in lines[0], lines[0]
+    assert not (tmp_path / "o").exists()

@@ -184,6 +184,9 @@ def _load_mesh(text: str, units: str, mesh: MeshOptions, info: dict[str, Any]) -
         allow_self_intersection=mesh.allow_self_intersection,
     )
     report = prepared.report
+    # the size check before OCCT sees the triangles: at 1e10 mm the B-rep conversion itself fails
+    span = np.ptp(np.asarray(prepared.full_vertices, dtype=float), axis=0)
+    check_scale(float(np.linalg.norm(span)), f"the shape {info['source']}")
     solid = solid_from_prepared(prepared.vertices, prepared.faces, report)
     info.update(kind="mesh", mesh=report.to_dict())
     # measured during the conversion (volume, one face per triangle): 0.2 s on 3k faces
