@@ -59,3 +59,25 @@ def test_mesh_at_extreme_scale_refused_with_the_sizes_that_work(tmp_path, capsys
     assert rc == 2 and len(lines) == 1, err
     assert "mm across (bounding-box diagonal); CoordAsm handles 0.01 to 1e+08 mm" in lines[0], lines[0]
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    "argv,line",
+    [
+        (
+            ["design", "sphere", "--parts", "3", "--out", "o", "--frob"],
+            "coordasm design: error: unrecognized arguments: --frob (see coordasm design --help)",
+        ),
+        (
+            ["verify", "a.step", "--frob", "3"],
+            "coordasm verify: error: unrecognized arguments: --frob 3 (see coordasm verify --help)",
+        ),
+        (["--frob"], "coordasm: error: unrecognized arguments: --frob (see coordasm --help)"),
+    ],
+)
+def test_unknown_option_is_named_by_its_command(capsys, argv, line):
+    """The top-level parser used to answer for every command ("coordasm: error: ... see coordasm --help")."""
+    from tests.cli_run import run_cli
+
+    rc, out, err = run_cli(capsys, *argv)
+    assert rc == 2 and out == "" and err.strip().splitlines() == [line]

@@ -47,7 +47,9 @@ def main(argv: list[str] | None = None) -> int:
     prog = f"coordasm {argv[0]}" if argv and argv[0] in _COMMAND_NAMES else "coordasm"
     try:
         parser = build_parser()
-        args = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
+        if extra:  # said by the command's own parser, so the line names `coordasm design` and its --help
+            _command_parser(parser, getattr(args, "command", None)).error(f"unrecognized arguments: {' '.join(extra)}")
         if not getattr(args, "handler", None):
             print(
                 "coordasm: error: give a command: " + ", ".join(_commands(parser)) + " (see coordasm --help)",
@@ -97,6 +99,13 @@ def _interruption(exc: BaseException):
 
 def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _command_parser(parser: argparse.ArgumentParser, command: str | None) -> argparse.ArgumentParser:
+    """The sub-parser of `command`, or `parser` itself when no command was given."""
+    for action in parser._subparsers._group_actions if parser._subparsers and command else []:
+        return action.choices[command]
+    return parser
 
 
 def _commands(parser: argparse.ArgumentParser) -> list[str]:
