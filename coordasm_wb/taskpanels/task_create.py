@@ -17,8 +17,6 @@ from coordasm_wb.taskpanels.process_fields import ProcessFields
 
 STAYS = 3  # table column of the "stays put" check box
 
-STAYS = 3  # table column of the "stays put" check box
-
 
 def direction_from_selection() -> "FreeCAD.Vector":
     """The direction of the selected straight edge, or the normal of the selected face (at its centre)."""
