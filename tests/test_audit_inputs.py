@@ -81,3 +81,24 @@ def test_unknown_option_is_named_by_its_command(capsys, argv, line):
 
     rc, out, err = run_cli(capsys, *argv)
     assert rc == 2 and out == "" and err.strip().splitlines() == [line]
+
+
+def test_member_without_a_name_is_called_by_its_file(tmp_path, capsys):
+    """build123d writes an unnamed solid as "COMPOUND": the member is then its file's stem, in messages and
+    part labels (the message said "member 1 (COMPOUND) does not touch the others")."""
+    import build123d as bd
+
+    from core.joints.design import load_member
+    from tests.cli_run import run_cli
+
+    bd.export_step(bd.Box(10, 10, 10), str(tmp_path / "left_post.step"))
+    bd.export_step(bd.Box(10, 10, 10).moved(bd.Location((30, 0, 0))), str(tmp_path / "far.step"))
+    named = bd.Box(10, 10, 10)
+    named.label = "rail"
+    bd.export_step(named, str(tmp_path / "r.step"))
+    assert [load_member(tmp_path / n, 0).label for n in ("left_post.step", "r.step")] == ["left_post", "rail"]
+    rc, _, err = run_cli(capsys, "design", str(tmp_path / "left_post.step"), str(tmp_path / "far.step"), "--out", "o")
+    assert rc == 2 and err.strip().splitlines() == [
+        "coordasm design: error: member 1 (left_post) does not touch the others (gap 20 mm); move it so that it "
+        "meets them"
+    ]

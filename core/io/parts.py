@@ -46,7 +46,8 @@ class LoadedPart:
     source: str
 
 
-def _real_label(label: Any) -> str | None:
+def real_label(label: Any) -> str | None:
+    """A solid's name, or None for none or a STEP writer's generic one (SOLID, COMPOUND, ...)."""
     if not isinstance(label, str):
         return None
     s = label.strip()
@@ -70,7 +71,7 @@ def _solids_of_topods(shape: TopoDS_Shape) -> list[bd.Solid]:
 
 def _walk_build123d(shape: bd.Shape, inherited: str | None) -> list[tuple[str | None, bd.Solid]]:
     """Solids of a build123d shape with the nearest real label on the way down the tree."""
-    label = _real_label(getattr(shape, "label", None)) or inherited
+    label = real_label(getattr(shape, "label", None)) or inherited
     if isinstance(shape, bd.Solid):
         return [(label, shape)]
     children = list(getattr(shape, "children", ()) or ())

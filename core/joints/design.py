@@ -38,16 +38,18 @@ def _named_solids(shape: bd.Shape) -> list[bd.Solid]:
 
 def load_member(path: str | os.PathLike, k: int) -> Member:
     """Member k (0-based) from a STEP or BREP file holding one solid."""
-    from core.io.parts import _from_file  # one place checks existence, type and readability of part files
+    from core.io.parts import _from_file, real_label  # one place checks existence, type and readability
+    from core.io.quiet import kernel_chatter
 
     p = Path(path)
     _from_file(p)
-    shape = bd.import_step(str(p)) if p.suffix.lower() in (".step", ".stp") else bd.import_brep(str(p))
+    with kernel_chatter():  # the file was read once already: what the reader says now is no news
+        shape = bd.import_step(str(p)) if p.suffix.lower() in (".step", ".stp") else bd.import_brep(str(p))
     solids = _named_solids(shape)
     if len(solids) != 1:
         raise MemberError(f"member {k + 1}: {p} holds {len(solids)} solids; give one member (one solid) per file")
     s = solids[0]
-    label = s.label.strip() if isinstance(s.label, str) and s.label.strip().upper() not in ("", "SOLID") else p.stem
+    label = real_label(s.label) or p.stem  # a writer's generic "COMPOUND" is no name
     color = tuple(s.color)[:3] if getattr(s, "color", None) is not None else None
     return Member(s, label, color)
 
