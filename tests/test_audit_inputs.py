@@ -102,3 +102,30 @@ def test_member_without_a_name_is_called_by_its_file(tmp_path, capsys):
         "coordasm design: error: member 1 (left_post) does not touch the others (gap 20 mm); move it so that it "
         "meets them"
     ]
+
+
+CORPUS = sorted((Path(__file__).resolve().parent / "data" / "meshes").glob("*.obj"))
+
+
+# the corpus meshes that cannot be made closed (shared/data/meshes/README.md: flat, large holes, several
+# shells); the bunny's small holes are filled, so it designs
+OPEN = [m for m in CORPUS if m.stem in ("alligator", "beetle", "suzanne", "woody")]
+
+
+@pytest.mark.parametrize("mesh", OPEN, ids=[p.stem for p in OPEN])
+def test_stability_and_explore_never_print_a_traceback_on_the_corpus(mesh, tmp_path, capsys):
+    """With tests/test_mesh_full.py (design, verify, render on every corpus mesh), every command meets the
+    corpus.  Only the meshes that must be refused run here: a closed one reaches stability through verify's
+    part loader (covered there) and explore through design's (a full design in a Dask worker, minutes).
+    Explore refuses with the design loader's own line."""
+    from core.errors import InputError
+    from core.io.shape_input import load_shape
+    from tests.cli_run import run_cli
+
+    rc, out, err = run_cli(capsys, "stability", str(mesh), "--json")
+    assert rc == 2 and out == "" and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    with pytest.raises(InputError) as refused:
+        load_shape(str(mesh))
+    rc, out, err = run_cli(capsys, "explore", str(mesh), "--parts", "3", "--budget", "1", "--out", "o")
+    assert rc == 2 and err.strip().splitlines() == [f"coordasm explore: error: {' '.join(str(refused.value).split())}"]
+    assert not (tmp_path / "o").exists()
