@@ -232,6 +232,6 @@ def design_options(
         up=unit_up,
         friction=float(friction),
         rank_stability=bool(rank_stability),
-        min_thickness=min_thickness,
+        min_thickness=None if min_thickness is None else number("min_thickness", min_thickness),
         allow_thin=bool(allow_thin),
     )

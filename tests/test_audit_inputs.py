@@ -129,3 +129,20 @@ def test_stability_and_explore_never_print_a_traceback_on_the_corpus(mesh, tmp_p
     rc, out, err = run_cli(capsys, "explore", str(mesh), "--parts", "3", "--budget", "1", "--out", "o")
     assert rc == 2 and err.strip().splitlines() == [f"coordasm explore: error: {' '.join(str(refused.value).split())}"]
     assert not (tmp_path / "o").exists()
+
+
+def test_api_arguments_of_the_wrong_type_are_input_errors(tmp_path):
+    """stability(up="x") was a ValueError, friction="a" a TypeError; design(min_thickness="1") ran a whole
+    design with a string (every other number refuses one)."""
+    import build123d as bd
+
+    import core
+    from core.errors import InputError
+
+    a, b = bd.Box(10, 10, 10), bd.Box(10, 10, 10).moved(bd.Location((0, 0, 10)))
+    for kwargs in ({"up": "x"}, {"up": [[0, 0], [1]]}, {"friction": "a"}, {"gap": "1"}, {"density": [1]}):
+        with pytest.raises(InputError):
+            core.stability([a, b], **kwargs)
+    assert core.stability([a, b], directions=[(0, 0, 0), (0, 0, 1)]).holds  # the plain call still answers
+    with pytest.raises(InputError, match="min_thickness must be a number"):
+        core.design("sphere", parts=3, min_thickness="1")

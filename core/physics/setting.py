@@ -58,7 +58,10 @@ class Setting:
 
 def unit_up(up) -> np.ndarray:
     """`up` as a unit 3-vector; InputError when it is not one non-zero finite vector."""
-    u = np.asarray(up, dtype=float).reshape(-1)
+    try:
+        u = np.asarray(up, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"up must be a non-zero vector X,Y,Z (gravity points along -up), got {up!r}") from None
     if u.shape != (3,) or not np.all(np.isfinite(u)) or np.linalg.norm(u) < 1e-12:
         raise InputError(f"up must be a non-zero vector X,Y,Z (gravity points along -up), got {[float(x) for x in u]}")
     return u / np.linalg.norm(u)

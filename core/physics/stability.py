@@ -269,7 +269,10 @@ def stability(
     from core.contacts.planar import detect_contacts
     from core.io.parts import load_parts, require_closed
 
+    from core.api_args import number
+
     t0 = time.perf_counter()
+    friction, gap, density = (number(n, v) for n, v in (("friction", friction), ("gap", gap), ("density", density)))
     if not np.isfinite(friction) or friction < 0:
         raise InputError(f"friction must be a number >= 0 (Coulomb mu), got {friction}")
     if not np.isfinite(gap) or gap < 0:
