@@ -252,6 +252,7 @@ def run():
     check_gui_step_export(asm)
     check_preference_page()
     check_edit_and_delete(doc, asm, base)
+    check_stays_put_round_trip()
     check_headless_file()
     finish(True)
 
@@ -273,6 +274,32 @@ def check_stays_put_box(table, preset_box):
     if table.item(2, 3).checkState() != QtCore.Qt.Unchecked or table.item(2, 0).text() == "0":
         raise AssertionError("choosing Planar 3 again should give back its three moving directions")
     log("'stays put' zeroes and locks a row; the preset restores it")
+
+
+def check_stays_put_round_trip():
+    """A ticked "stays put" row reaches the object's Directions as (0, 0, 0), and the edit panel shows it
+    ticked and locked again (panels built off-screen, object not recomputed: no design runs)."""
+    from coordasm_wb.make.make_assembly import make_assembly
+    from coordasm_wb.taskpanels.task_create import STAYS, TaskCreate
+
+    doc = FreeCAD.newDocument("StaysPut")
+    try:
+        box = doc.addObject("Part::Box", "Drawer")
+        doc.recompute()
+        panel = TaskCreate(base=box)
+        panel.preset.setCurrentText("Planar 3")
+        panel.table.item(2, STAYS).setCheckState(QtCore.Qt.Checked)
+        asm = make_assembly(box, panel.directions(), recompute=False)
+        got = [[v.x, v.y, v.z] for v in asm.Directions]
+        if got[2] != [0.0, 0.0, 0.0] or not all(any(v) for v in got[:2]):
+            raise AssertionError(f"the held row should reach the object as (0, 0, 0): {got}")
+        edit = TaskCreate(obj=asm)
+        ticked = [edit.table.item(r, STAYS).checkState() == QtCore.Qt.Checked for r in range(edit.table.rowCount())]
+        if ticked != [False, False, True] or edit.table.item(2, 0).flags() & QtCore.Qt.ItemIsEditable:
+            raise AssertionError(f"the edit panel should show only row 3 held and locked: {ticked}")
+    finally:
+        FreeCAD.closeDocument(doc.Name)
+    log("'stays put' round-trips: panel -> Directions (0, 0, 0) -> edit panel ticked")
 
 
 def check_edit_and_delete(doc, asm, base):
