@@ -146,3 +146,21 @@ def test_api_arguments_of_the_wrong_type_are_input_errors(tmp_path):
     assert core.stability([a, b], directions=[(0, 0, 0), (0, 0, 1)]).holds  # the plain call still answers
     with pytest.raises(InputError, match="min_thickness must be a number"):
         core.design("sphere", parts=3, min_thickness="1")
+
+
+def test_directions_from_a_pipe(tmp_path):
+    """`--directions <(echo ...)` is a pipe, not a regular file: it was "does not exist"."""
+    import os
+
+    from core.errors import InputError
+    from core.io.directions import read_directions
+
+    r, w = os.pipe()
+    os.write(w, b'{"directions": [[1, 0, 0], [0, 0, 0]]}')
+    os.close(w)
+    try:
+        assert read_directions(f"/dev/fd/{r}").tolist() == [[1, 0, 0], [0, 0, 0]]
+    finally:
+        os.close(r)
+    with pytest.raises(InputError, match="does not exist"):
+        read_directions(tmp_path / "nope.json")

@@ -15,7 +15,7 @@ def read_directions(path: str | Path) -> np.ndarray:
     p = Path(path)
     if p.is_dir():
         raise InputError(f"directions file {p} is a folder, not a directions file; give a JSON file")
-    if not p.is_file():
+    if not p.exists():  # a pipe is fine: `--directions <(...)`, /dev/stdin
         raise InputError(f"directions file {p} does not exist")
     try:
         data = json.loads(p.read_text())
