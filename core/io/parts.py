@@ -23,7 +23,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
 from core.errors import InputError
-from core.io.quiet import kernel_stdout_to_stderr
+from core.io.quiet import kernel_chatter
 
 PART_MESH_SUFFIXES = (".stl", ".obj", ".ply", ".3mf")  # core.io.mesh_solids
 STEP_SUFFIXES = (".step", ".stp")
@@ -46,7 +46,8 @@ class LoadedPart:
     source: str
 
 
-def _real_label(label: Any) -> str | None:
+def real_label(label: Any) -> str | None:
+    """A solid's name, or None for none or a STEP writer's generic one (SOLID, COMPOUND, ...)."""
     if not isinstance(label, str):
         return None
     s = label.strip()
@@ -70,7 +71,7 @@ def _solids_of_topods(shape: TopoDS_Shape) -> list[bd.Solid]:
 
 def _walk_build123d(shape: bd.Shape, inherited: str | None) -> list[tuple[str | None, bd.Solid]]:
     """Solids of a build123d shape with the nearest real label on the way down the tree."""
-    label = _real_label(getattr(shape, "label", None)) or inherited
+    label = real_label(getattr(shape, "label", None)) or inherited
     if isinstance(shape, bd.Solid):
         return [(label, shape)]
     children = list(getattr(shape, "children", ()) or ())
@@ -136,9 +137,10 @@ def _from_object(obj: Any) -> list[tuple[str | None, bd.Solid]]:
     )
 
 
-def unreadable_message(path: Path, kind: str) -> str:
-    """The one message for a STEP/BREP file the reader finds nothing in (design and verify say the same)."""
-    return f"cannot read {path}: no shape found in it (damaged, empty, or not a {kind} file); re-export it"
+def unreadable_message(path: Path, kind: str, said: str = "") -> str:
+    """The one message for a STEP/BREP file the reader finds nothing in (design and verify say the same);
+    said: the reader's own first error (`Chatter.said()`)."""
+    return f"cannot read {path}: no shape found in it (damaged, empty, or not a {kind} file); re-export it{said}"
 
 
 def _from_file(path: Path) -> list[tuple[str | None, bd.Solid]]:
@@ -155,13 +157,13 @@ def _from_file(path: Path) -> list[tuple[str | None, bd.Solid]]:
             "file, or meshes (.stl/.obj/.ply one part per file, .3mf one object per part)"
         )
     try:
-        with kernel_stdout_to_stderr():
+        with kernel_chatter() as chatter:
             shape = bd.import_step(str(path)) if suffix in STEP_SUFFIXES else bd.import_brep(str(path))
     except (ValueError, RuntimeError, OSError) as exc:
         kind = "STEP" if suffix in STEP_SUFFIXES else "BREP"
         raise InputError(f"cannot read {path} as a {kind} file ({exc}); is it a valid {kind} file?") from None
     if shape is None or _topods(shape) is None or not shape.faces():
-        raise InputError(unreadable_message(path, "STEP" if suffix in STEP_SUFFIXES else "BREP"))
+        raise InputError(unreadable_message(path, "STEP" if suffix in STEP_SUFFIXES else "BREP", chatter.said()))
     return _walk_build123d(shape, None)
 
 
