@@ -39,6 +39,21 @@ JOBS: dict[str, list[str]] = {
         "--allow-thin",
     ],
 }
+CNC3 = ["--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"]
+# the gallery joints in cnc3 (R 3, C 0.2), as bench/gallery_joints.py designs them (the cabinet aside)
+for _joint in (
+    "l",
+    "t",
+    "splice",
+    "corner",
+    "post2",
+    "post4_held",
+    "post4_two_heights",
+    "cross4_flat",
+    "node4",
+    "post120",
+):
+    JOBS[f"g_{_joint}"] = ["design", f"joint_{_joint}", *CNC3]
 # record keys that differ between two identical runs or two checkouts
 IGNORED_KEYS = {"timings", "load_time", "seconds", "versions", "written"}
 VOLUME_RTOL = 1e-9

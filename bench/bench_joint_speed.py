@@ -1,0 +1,91 @@
+"""The gallery joints end to end in cnc3, as a user runs them: `coordasm design JOINT --process cnc3
+--tool-radius 3 --clearance 0.2 --out DIR` in a fresh interpreter (imports, design, verification, the
+cuttability check, export), on this checkout and optionally on a baseline checkout in the same run.
+
+Per joint and checkout: the medians over --runs of the child process's CPU seconds (user + system: the
+steady number on a shared machine) and wall seconds; the runs of the two checkouts alternate, so both see
+the same load.  Target (issue 10 item 6): every joint <= 10 s end to end.
+Run:  .venv/bin/python bench/bench_joint_speed.py [--runs 3] [--only joint_l,joint_t] [--baseline-dir DIR]
+(DIR: another checkout, e.g. `git archive main | tar -x -C /tmp/main`; it runs with this venv.)
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+JOINTS = [
+    "joint_l",
+    "joint_t",
+    "joint_splice",
+    "joint_corner",
+    "joint_post2",
+    "joint_post4_held",
+    "joint_post4_two_heights",
+    "joint_cross4_flat",
+    "joint_node4",
+    "joint_post120",
+]
+CNC3 = ["--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"]
+TARGET_S = 10.0
+
+
+def _children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def run_once(root: Path, joint: str) -> tuple[float, float, int]:
+    """(CPU s, wall s, exit code) of one `coordasm design` of the joint with root's code."""
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = ["design", joint, *CNC3, "--out", str(Path(tmp) / "out")]
+        code = f"from core.cli import main; raise SystemExit(main({argv!r}))"
+        c0, w0 = _children_cpu(), time.perf_counter()
+        proc = subprocess.run(
+            [sys.executable, "-c", code],
+            cwd=root,
+            env={
+                "PYTHONPATH": str(root),
+                "PATH": "/usr/bin:/bin",
+                "HOME": str(Path.home()),
+                "PYTHONDONTWRITEBYTECODE": "1",
+            },
+            capture_output=True,
+        )
+        return _children_cpu() - c0, time.perf_counter() - w0, proc.returncode
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--only", default=",".join(JOINTS), help="comma list of joint names")
+    ap.add_argument("--baseline-dir", type=Path, default=None, help="another checkout, timed in the same run")
+    args = ap.parse_args(argv)
+    roots = {"this": ROOT} | ({"base": args.baseline_dir.resolve()} if args.baseline_dir else {})
+    print(f"coordasm design JOINT {' '.join(CNC3)}: medians of {args.runs} run(s), seconds (CPU: user + system)")
+    head = f"{'joint':24s}" + "".join(f" {k + ' cpu':>9s} {k + ' wall':>10s}" for k in roots)
+    print(head + (f" {'cpu ratio':>9s}" if len(roots) > 1 else "") + f"  <= {TARGET_S:g} s cpu  exit codes")
+    for joint in [j for j in args.only.split(",") if j]:
+        samples: dict[str, list[tuple[float, float, int]]] = {k: [] for k in roots}
+        for _ in range(args.runs):
+            for k, root in roots.items():  # alternate the checkouts: both see the same load
+                samples[k].append(run_once(root, joint))
+        med = {k: (statistics.median(s[0] for s in v), statistics.median(s[1] for s in v)) for k, v in samples.items()}
+        line = f"{joint:24s}" + "".join(f" {med[k][0]:9.2f} {med[k][1]:10.2f}" for k in roots)
+        if len(roots) > 1:
+            line += f" {med['this'][0] / med['base'][0]:9.2f}"
+        codes = {k: sorted({s[2] for s in v}) for k, v in samples.items()}
+        line += f"  {'yes' if med['this'][0] <= TARGET_S else 'NO':>11s}  {codes}"
+        print(line, flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
