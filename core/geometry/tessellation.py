@@ -141,11 +141,21 @@ def part_meshes(parts: list[bd.Shape], rel_deflection: float = 1e-3) -> list[Par
 
 def face_triangles(face: bd.Face) -> tuple[np.ndarray, np.ndarray]:
     """Centroids (m, 3) and areas (m,) of the triangles of a fine mesh of one face (1e-3 of its diagonal);
-    empty arrays for a face that does not mesh.  For picking points well inside a face."""
-    verts, tris = face.tessellate(1e-3 * max(face.bounding_box().diagonal, 1e-9))
-    if not tris:
+    empty arrays for a face that does not mesh.  For picking points well inside a face.
+
+    The mesh is build123d's Face.tessellate (the same BRepMesh call, so the same triangles), read here
+    without one build123d Vector per node: a third of the thin-material check's time on a held node."""
+    tol = 1e-3 * max(face.bounding_box().diagonal, 1e-9)
+    face.mesh(tol)  # what Face.tessellate(tol) meshes with (angular 0.1)
+    loc = TopLoc_Location()
+    poly = BRep_Tool.Triangulation_s(face.wrapped, loc)
+    if poly is None or poly.NbTriangles() == 0:
         return np.zeros((0, 3)), np.zeros(0)
-    v = np.array([tuple(p) for p in verts])
-    t = np.array(tris)
+    trsf = loc.Transformation()
+    nodes = (poly.Node(i).Transformed(trsf) for i in range(1, poly.NbNodes() + 1))
+    v = np.array([(p.X(), p.Y(), p.Z()) for p in nodes], dtype=float)
+    t = np.array([tr.Get() for tr in poly.Triangles()], dtype=np.int64) - 1
+    if face.wrapped.Orientation() == TopAbs_REVERSED:  # tessellate's corner order (it decides the centroid's sum)
+        t = t[:, [0, 2, 1]]
     area = 0.5 * np.linalg.norm(np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]), axis=1)
     return v[t].mean(axis=1), area
