@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 import build123d as bd
+import numpy as np
 
 DIST_TOL = 1e-6  # relative: a pair closer than C (1 - DIST_TOL) fails the check
 
@@ -43,18 +44,98 @@ def grown_solid(solid: bd.Solid, by: float, what: str) -> bd.Solid:
     return grown
 
 
-def _min_distance(a: bd.Solid, b: bd.Solid):
-    """BRepExtrema's smallest distance between two solids, performed (the maxima are not searched: a
-    quarter less time on rounded parts, the same minimum)."""
+TOUCH = 1e-6  # mm: nominal parts closer than this touch
+FIRST_PAIRS = 8  # _touch: face pairs tried alone before all near faces together
+CLASSIFY_TOL = 1e-7  # mm: the point-in-solid tolerance (OCCT's confusion)
+
+
+def _boundary(solid: bd.Solid, keep=None):
+    """The solid's faces (those whose index is in keep, default all) as one compound, in face order."""
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    comp, builder = TopoDS_Compound(), BRep_Builder()
+    builder.MakeCompound(comp)
+    for k, f in enumerate(solid.faces()):
+        if keep is None or k in keep:
+            builder.Add(comp, f.wrapped)
+    return comp
+
+
+def _contains(outer: bd.Solid, inner: bd.Solid) -> bool:
+    """Does a vertex of some shell of `inner` lie strictly inside `outer`?  Asked when the boundaries do
+    not meet: then each shell of inner lies wholly inside or wholly outside outer."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+    from OCP.TopAbs import TopAbs_IN
+
+    for shell in inner.shells():
+        point = BRep_Tool.Pnt_s(shell.vertices()[0].wrapped)
+        if BRepClass3d_SolidClassifier(outer.wrapped, point, CLASSIFY_TOL).State() == TopAbs_IN:
+            return True
+    return False
+
+
+def _boundary_distance(a, b) -> float | None:
+    """BRepExtrema's smallest distance (mm) between two face compounds (the maxima are not searched: a
+    quarter less time on rounded parts, the same minimum); None when it fails."""
     from OCP.BRepExtrema import BRepExtrema_DistShapeShape
     from OCP.Extrema import Extrema_ExtFlag_MIN
 
     d = BRepExtrema_DistShapeShape()
-    d.LoadS1(a.wrapped)
-    d.LoadS2(b.wrapped)
+    d.LoadS1(a)
+    d.LoadS2(b)
     d.SetFlag(Extrema_ExtFlag_MIN)
     d.Perform()
-    return d
+    return float(d.Value()) if d.IsDone() else None
+
+
+def _min_distance(a: bd.Solid, b: bd.Solid, what: str) -> float:
+    """The smallest distance (mm) between two solids: between their boundaries (BRepExtrema on their
+    faces), 0 when one lies inside the other.  BRepExtrema on the solids themselves finds the same value
+    but classifies every vertex of each in the other first: half its time on a held node's parts."""
+    dist = _boundary_distance(_boundary(a), _boundary(b))
+    if dist is None:
+        raise ClearanceError(f"the distance between {what} could not be measured")
+    return 0.0 if dist > 0 and (_contains(a, b) or _contains(b, a)) else dist
+
+
+def _face_boxes(solid: bd.Solid) -> np.ndarray:
+    """(n, 6) axis-aligned boxes (min xyz, max xyz; mm) of the solid's faces, from their exact geometry
+    (no mesh: a box never misses a face's point)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    out = []
+    for f in solid.faces():
+        box = Bnd_Box()
+        BRepBndLib.Add_s(f.wrapped, box, False)
+        out.append(box.Get())
+    return np.array(out, dtype=float).reshape(-1, 6)
+
+
+def _touch(a: bd.Solid, b: bd.Solid) -> bool:
+    """Do two (nominal) solids touch (closer than TOUCH)?  Only faces whose boxes come within TOUCH of a
+    box of the other's faces can: the closest such face pairs are tried one by one first (touching parts
+    have one among them: their contact faces), then BRepExtrema runs on all those faces at once."""
+    ba, bb = _face_boxes(a), _face_boxes(b)
+    # per face pair, the gap between their boxes along each axis (<= 0 where they overlap)
+    gaps = np.maximum(ba[:, None, :3] - bb[None, :, 3:], bb[None, :, :3] - ba[:, None, 3:]).max(axis=2)
+    near = gaps <= TOUCH
+    if near.any():
+        fa, fb = a.faces(), b.faces()
+        order = np.argsort(gaps, axis=None, kind="stable")[: min(FIRST_PAIRS, int(near.sum()))]
+        for i, j in zip(*np.unravel_index(order, gaps.shape)):
+            dist = _boundary_distance(fa[int(i)].wrapped, fb[int(j)].wrapped)
+            if dist is not None and dist < TOUCH:
+                return True
+        ka, kb = set(np.flatnonzero(near.any(axis=1)).tolist()), set(np.flatnonzero(near.any(axis=0)).tolist())
+        dist = _boundary_distance(_boundary(a, ka), _boundary(b, kb))
+        if dist is None:  # not measured: not counted as a contact pair (as before)
+            return False
+        if dist < TOUCH:
+            return True
+    return _contains(a, b) or _contains(b, a)
 
 
 def clearance_check(nominal: list[bd.Solid], final: list[bd.Solid], clearance: float) -> dict[str, Any]:
@@ -65,13 +146,10 @@ def clearance_check(nominal: list[bd.Solid], final: list[bd.Solid], clearance: f
     pairs, worst = [], float("inf")
     for a in range(len(final)):
         for b in range(a + 1, len(final)):
-            d = _min_distance(final[a], final[b])
-            if not d.IsDone():
-                raise ClearanceError(f"the distance between parts {a + 1} and {b + 1} could not be measured")
-            worst = min(worst, d.Value())
-            touch = _min_distance(nominal[a], nominal[b])
-            if touch.IsDone() and touch.Value() < 1e-6:
-                pairs.append({"pair": [a + 1, b + 1], "gap_mm": d.Value()})
+            d = _min_distance(final[a], final[b], f"parts {a + 1} and {b + 1}")
+            worst = min(worst, d)
+            if _touch(nominal[a], nominal[b]):
+                pairs.append({"pair": [a + 1, b + 1], "gap_mm": d})
     return {
         "clearance_mm": clearance,
         "min_distance_mm": worst,
