@@ -87,3 +87,15 @@ def test_face_triangles_are_those_of_face_tessellate():
         assert np.array_equal(
             areas, 0.5 * np.linalg.norm(np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]), axis=1)
         )
+
+
+def test_cut_faces_flags_the_faces_inside_the_shape():
+    """A box cut in two: each half's face on the cut plane (inside the box) is a cut face, its five
+    others lie on the box's surface."""
+    from core.realize.fabrication import cut_faces
+
+    box = bd.Solid.make_box(20, 10, 10)
+    half = bd.Solid.make_box(10, 10, 10)
+    flags = cut_faces(half, box, 1e-6)
+    centres = [f.center() for f in half.faces()]
+    assert flags == [abs(c.X - 10) < 1e-9 for c in centres] and sum(flags) == 1

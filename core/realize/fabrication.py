@@ -33,11 +33,15 @@ def face_sample(face: bd.Face) -> tuple[np.ndarray, float] | None:
 
 
 def cut_faces(part: bd.Shape, surface: bd.Shape, tol: float) -> list[bool]:
-    """For each face of `part`: True when it is a cut (interface) face, i.e. off the shape's surface."""
+    """For each face of `part`: True when it is a cut (interface) face, i.e. off the shape's surface.
+
+    The distance is to the shape's faces: to a solid itself, a point inside it is 0 away, which made every
+    face inside the shape look like one of its own (and was slower: BRepExtrema classifies the point first)."""
+    boundary = bd.Compound(list(surface.faces()))
     out = []
     for f in part.faces():
         s = face_sample(f)
-        out.append(bool(s is not None and surface.distance_to(bd.Vector(*s[0])) > tol))
+        out.append(bool(s is not None and boundary.distance_to(bd.Vector(*s[0])) > tol))
     return out
 
 
