@@ -14,6 +14,7 @@ from pathlib import Path
 import build123d as bd
 import numpy as np
 
+from core.joints.board_joint import BoardJointError, board_route
 from core.joints.flat_cross import is_flat_cross
 from core.joints.held_node import HeldNodeError, houses_beams, needs_held_node
 from core.joints.members import Joint, Member, MemberError, as_member, check_tool_fits, joint_from_members
@@ -76,6 +77,12 @@ def design_members(members, directions=None, **options):
     joint: Joint = joint_from_members(members_of(members), directions)
     if options.get("tool_radius") is not None:  # the cnc3 process: the tool must fit every member's section
         check_tool_fits(joint, float(options["tool_radius"]))
+    boards, not_boards = board_route(joint, options)  # boards meeting at their edges: fingers and keys
+    if boards is not None:
+        try:
+            return _beyond_cones(boards, "board joint", options)
+        except BoardJointError as exc:  # the boards cannot take them: the cone route, with the reason
+            not_boards = f"not a board joint: {exc}"
     if needs_held_node(joint.directions):  # the held member has no cone cell: partition beyond cones
         return _beyond_cones(joint, "held node", options)
     housing = None
@@ -94,6 +101,7 @@ def design_members(members, directions=None, **options):
         joint,
         lambda: design(joint.shape, joint.directions, labels=joint.labels, colors=joint.colors, **options),
         housing,
+        not_boards,
     )
 
 
@@ -129,12 +137,13 @@ def _beyond_cones(joint: Joint, partition: str, options):
     return _finish(joint, lambda: design_beyond_cones(joint, partition, **options))
 
 
-def _finish(joint: Joint, run, housing: str | None = None):
+def _finish(joint: Joint, run, housing: str | None = None, board: str | None = None):
     """Run a design and put the members' record into its result (also into a failed one); housing: why a
-    held post's beams were not housed (record["members"]["housing"])."""
+    held post's beams were not housed (record["members"]["housing"]); board: why boards got no board joint
+    (record["members"]["board_joint"])."""
     from core.pipeline import DesignFailed
 
-    members = joint.to_dict() | ({"housing": housing} if housing else {})
+    members = joint.to_dict() | ({"housing": housing} if housing else {}) | ({"board_joint": board} if board else {})
     try:
         result = run()
     except DesignFailed as exc:

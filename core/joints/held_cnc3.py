@@ -64,7 +64,7 @@ def machine_held(node: HeldNode, nominal_parts, shape, process, shape_volume: fl
     from core.fabrication.cnc3 import check_assembly
     from core.process.cnc3 import Machining, checked_machining, machining_volumes
 
-    setups = held_setups(node)
+    setups = node.setups if node.setups is not None else held_setups(node)
     counts = [len(s) for s in setups]
     worst = int(np.argmax(counts))
     if counts[worst] > process.max_setups:
@@ -92,7 +92,9 @@ def machine_held(node: HeldNode, nominal_parts, shape, process, shape_volume: fl
                 "cut_area_per_setup": [float(a) for a in pc.cut_area_per_setup],
                 "cut_area": float(pc.cut_area),
                 "mortise_round_radius": process.tool_radius,
-                "dogbones": [],  # inside corners along a tool axis are rounds by construction, never dogbones
+                # inside corners along a tool axis are rounds by construction, except where the partition made
+                # dogbones (a board joint's finger slots)
+                "dogbones": node.dogbones[i] if node.dogbones is not None else [],
                 "check_ok": bool(pc.ok),
                 "check": pc.to_dict(),
             }

@@ -17,6 +17,7 @@ import time
 import numpy as np
 
 from core.errors import InputError
+from core.joints.board_joint import board_joint_parts
 from core.joints.flat_cross import flat_cross_parts
 from core.joints.held_node import held_node_parts
 from core.joints.members import Joint
@@ -104,8 +105,9 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     t1 = time.perf_counter()
     volume = float(joint.shape.volume)
     meshes = part_meshes(parts)
-    tiling = tiling_check(parts, volume, expect_full=gap == 0, meshes=meshes)
-    nominal_tiling = tiling_check(nominal_node.parts, volume) if gap > 0 else None
+    cut_more = gap > 0 or nominal_node is not node  # a clearance or dogbones: the final parts fill less
+    tiling = tiling_check(parts, volume, expect_full=not cut_more, meshes=meshes)
+    nominal_tiling = tiling_check(nominal_node.parts, volume) if cut_more else None
     motion = finite_motion(parts, node.directions, meshes=meshes)
     thin = _thin(parts, joint.shape, meshes, tau)
     curved = not proc.cnc3  # the mortises' rounds are offsets of each other: judged on the planar contacts
@@ -182,9 +184,11 @@ def _build(joint: Joint, partition: str, min_feature: float, tool_radius: float,
     becomes a problem (a failed design, not bad input)."""
     from core.joints.held_clearance import ClearanceError
 
-    def build(clearance: float):
+    def build(clearance: float, final: bool = True):
         if partition == "held node":
             return held_node_parts(joint, min_feature, tool_radius=tool_radius, clearance=clearance)
+        if partition == "board joint":  # the nominal parts (no clearance) without the finger slots' dogbones
+            return board_joint_parts(joint, min_feature, tool_radius, clearance, dogbones=final)
         return flat_cross_parts(joint, min_feature, clearance=clearance, tool_radius=tool_radius)
 
     problems = []
@@ -193,7 +197,7 @@ def _build(joint: Joint, partition: str, min_feature: float, tool_radius: float,
     except ClearanceError as exc:  # the held member's offset failed: a failed design, not bad input
         problems.append(str(exc))
         node = build(0.0)
-    nominal_node = build(0.0) if gap > 0 and not problems else node
+    nominal_node = build(0.0, final=False) if (gap > 0 or any(node.dogbones or [])) and not problems else node
     return node, nominal_node, problems
 
 

@@ -63,6 +63,8 @@ class HeldNode:
     edges: list[tuple[int, int]]
     dof: int
     record: dict[str, Any] = field(default_factory=dict)
+    setups: list | None = None  # cnc3 tool axes per part when the partition chooses them (else held_setups)
+    dogbones: list | None = None  # per part, the dogbones it got (records), when the partition makes any
 
 
 def needs_held_node(directions) -> bool:

@@ -1,0 +1,434 @@
+"""Board joints: the corner of a carcass, boards meeting at their edges (issue 10 items 3-4).
+
+When every member is a board (BOARD_RATIO: its thickness at most a third of its next side), the boards have
+one thickness T, their thickness axes are pairwise perpendicular and every pair meets at an edge with flush
+outer faces (the pair's corner prism, union ∩ both boards' slabs, is a full T x T square along the edge),
+each part IS its board plus what a carcass joint gives it:
+
+* Box-joint fingers along each shared edge: the corner prism is cut into segments along the edge, owned in
+  turn by the two boards, each through the full section (fingers FINGER_SHARE x T long, at least
+  min_feature).  The corner cube of three boards goes to the first board.
+* One key segment per edge, in its middle: the prism is mitred there (the plane of equal depth from both
+  outer faces, normal t_i - t_j) and the segment's owner has a key on the mitre, a box across the edge
+  (min_feature wide, KEY_DEPTH of what the receiver's walls leave) in a pocket of the receiver.
+
+Directions: each board moves out along its outer face normal (away from the others).  Why keys: with only
+axis-aligned contacts (box fingers) the motion cone contains every per-axis rescaling of the motion, so
+three boards never have a unique motion (docs/design.md, "Board joints").  A key's walls are parallel to
+t_i - t_j and to the edge, so per edge the relative motion is fixed up to its speed; the fingers' walls
+across the edge fix it once more, and the contact graph's translation DOF (core.model.rigidity) is 1.
+
+cnc3 (tool radius R): setups per board: -t_k (the fingers, cut from the board's inner face) and per edge
+the mitre's outward normal (the mitre, the key or its pocket).  The pocket's four edges along that axis are
+rounds R (the key's convex R - C); a finger slot's two inside corners along -t_k get dogbones of radius R
+(the mating finger stays square).  Clearance C: every part loses what lies within C/2 of its neighbours
+(core.joints.held_clearance.grown_solid), so every contact is a gap of C.  Lengths in mm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import build123d as bd
+import numpy as np
+
+from core.joints.held_node import HeldNode, HeldNodeError, _mortise, _one_solid, _oriented_box, _shape, style
+from core.joints.members import Joint
+from core.model.rigidity import translation_dof
+
+BOARD_RATIO = 3.0  # a board: its thickness is at most this share of its next side
+FINGER_SHARE = 2.0  # target finger length along an edge, in board thicknesses
+KEY_MIN_DEPTH = 0.5  # a key at least this share of min_feature deep, or the boards are too thin for one
+SAME = 1e-6  # relative: equal thicknesses, perpendicular axes, flush faces, full corner squares
+
+
+class BoardJointError(HeldNodeError):
+    """Boards that the board joint cannot make (one line: which boards and why)."""
+
+
+@dataclass
+class Board:
+    """A board: its outward unit normal o (away from the others), the offset of its outer face (o . p, mm)
+    and its thickness T (mm).  a(p) = outer - o . p is a point's depth below the outer face."""
+
+    o: np.ndarray
+    outer: float
+    thickness: float
+
+
+@dataclass
+class Edge:
+    """Where boards i and j meet: the edge direction e (o_i x o_j), the outer corner line's point at e = 0,
+    and the segments (e0, e1, kind, owner) along e (mm): kind "finger" or "key"."""
+
+    i: int
+    j: int
+    e: np.ndarray
+    origin: np.ndarray
+    segments: list[tuple[float, float, str, int]] = field(default_factory=list)
+
+
+def is_board(frame) -> bool:
+    """A member whose smallest side is at most 1/BOARD_RATIO of its next side."""
+    h = np.sort(2 * frame.half)
+    return bool(h[0] * BOARD_RATIO <= h[1])
+
+
+def boards_of(joint: Joint) -> list[Board] | None:
+    """The boards of a joint of 2-3 boards (None when some member is no board: not this construction);
+    BoardJointError when they are boards that do not form a carcass corner."""
+    if not 2 <= len(joint.members) <= 3 or not all(is_board(f) for f in joint.frames):
+        return None
+    out = []
+    for k, f in enumerate(joint.frames):
+        a = int(np.argmin(f.half))
+        n, t = f.axes[a], 2 * float(f.half[a])
+        others = np.mean([g.center for m, g in enumerate(joint.frames) if m != k], axis=0)
+        side = float(n @ (others - f.center))
+        if abs(side) <= t / 2:
+            raise BoardJointError(
+                f"board {k + 1} ({joint.labels[k]}) has the others on both faces, not on one side: a board "
+                "joint takes boards meeting at their edges (a carcass corner)"
+            )
+        o = -np.sign(side) * n
+        out.append(Board(o, float(o @ f.center) + t / 2, t))
+    t0 = out[0].thickness
+    for k, b in enumerate(out):
+        if abs(b.thickness - t0) > SAME * t0:
+            raise BoardJointError(
+                f"board {k + 1} ({joint.labels[k]}) is {b.thickness:.4g} mm thick, board 1 {t0:.4g} mm: the "
+                "board joint's mitred keys take boards of one thickness"
+            )
+        for m in range(k):
+            if abs(float(b.o @ out[m].o)) > SAME:
+                raise BoardJointError(
+                    f"boards {m + 1} and {k + 1} are not perpendicular: the board joint takes boards at right angles"
+                )
+    return out
+
+
+def board_directions(joint: Joint, boards: list[Board]) -> Joint:
+    """The joint with each board's direction its outer face normal; BoardJointError when a member's given
+    direction is another one (the user's choice is kept: the cone route designs it)."""
+    dirs, why = joint.directions.copy(), list(joint.why)
+    for k, b in enumerate(boards):
+        if why[k] in ("given", "held: stays put"):
+            if not np.allclose(dirs[k], b.o, atol=1e-9):
+                raise BoardJointError(
+                    f"member {k + 1} ({joint.labels[k]}) was given direction {np.round(dirs[k], 4).tolist()}: the "
+                    f"board joint moves each board out along its outer face normal, {np.round(b.o, 4).tolist()} "
+                    "here; give that direction or none"
+                )
+            continue
+        dirs[k] = b.o + 0.0
+        why[k] = f"board: its outer face normal {np.round(b.o, 4).tolist()}, away from the others"
+    return replace(joint, directions=dirs, why=why)
+
+
+def _slab(joint: Joint, b: Board) -> bd.Solid:
+    """The board's slab {outer - T <= o . p <= outer}, wider than the whole joint."""
+    c = np.asarray(tuple(joint.shape.center()), dtype=float)
+    size = 4 * joint.shape.bounding_box().diagonal
+    xd = np.cross(b.o, np.eye(3)[int(np.argmin(np.abs(b.o)))])
+    xd /= np.linalg.norm(xd)
+    lo, hi = b.outer - b.thickness - float(b.o @ c), b.outer - float(b.o @ c)
+    return _oriented_box(c, (xd, np.cross(b.o, xd), b.o), (-size, -size, lo), (size, size, hi))
+
+
+def _extent(solid: bd.Shape, e: np.ndarray) -> tuple[float, float]:
+    """(min, max) of e . p over the solid's vertices (mm; exact for the boxes met here)."""
+    s = np.array([tuple(v) for v in solid.vertices()]) @ e
+    return float(s.min()), float(s.max())
+
+
+def _segments(lo: float, hi: float, i: int, j: int, t: float, min_feature: float) -> list:
+    """Segments of [lo, hi] along an edge: an odd count of equal ones near FINGER_SHARE x t long (at least
+    3), owned in turn from i, the middle one the key segment (owned by whoever the turn gives it)."""
+    n = max(3, int(round((hi - lo) / (FINGER_SHARE * t))))
+    n += 1 - n % 2
+    step = (hi - lo) / n
+    if step < min_feature:
+        raise BoardJointError(
+            f"the edge of boards {i + 1} and {j + 1} is {hi - lo:.4g} mm long: too short for 3 fingers of "
+            f"{min_feature:.3g} mm (2R + C and tau, plus the clearance)"
+        )
+    return [(lo + s * step, lo + (s + 1) * step, "key" if s == n // 2 else "finger", (i, j)[s % 2]) for s in range(n)]
+
+
+def _edges(joint: Joint, boards: list[Board], slabs: list, min_feature: float) -> tuple[list[Edge], bd.Shape | None]:
+    """Every pair's Edge with its segments, and the corner cube of three boards (None for two); BoardJointError
+    when a pair does not meet at an edge with flush outer faces."""
+    t = boards[0].thickness
+    pairs = [(i, j) for i in range(len(boards)) for j in range(i + 1, len(boards))]
+    prisms = {}
+    for i, j in pairs:
+        q = _shape(_shape(joint.shape.intersect(slabs[i])).intersect(slabs[j]))
+        e = np.cross(boards[i].o, boards[j].o)
+        lo, hi = _extent(q, e) if q is not None and q.volume > 0 else (0.0, 0.0)
+        if q is None or abs(q.volume - t * t * (hi - lo)) > SAME * t * t * max(hi - lo, t):
+            raise BoardJointError(
+                f"boards {i + 1} and {j + 1} ({joint.labels[i]}, {joint.labels[j]}) do not meet at an edge with "
+                "flush outer faces (their corner is not a full square of their thickness); a board joint "
+                "takes carcass corners"
+            )
+        prisms[(i, j)] = (q, e, lo, hi)
+    cube = None
+    if len(boards) == 3:
+        cube = _shape(prisms[(0, 1)][0].intersect(slabs[2]))
+        if cube is None or abs(cube.volume - t**3) > SAME * t**3:
+            raise BoardJointError(
+                "the three boards do not share a corner cube of their thickness; let them meet at one corner"
+            )
+    edges = []
+    for i, j in pairs:
+        q, e, lo, hi = prisms[(i, j)]
+        if cube is not None:  # the segments stop at the cube
+            c0, c1 = _extent(cube, e)
+            lo, hi = (lo, c0) if abs(c1 - hi) < abs(c0 - lo) else (c1, hi)
+        a = np.array([boards[i].o, boards[j].o, e])
+        origin = np.linalg.solve(a, [boards[i].outer, boards[j].outer, 0.0])
+        edges.append(Edge(i, j, e, origin, _segments(lo, hi, i, j, t, min_feature)))
+    return edges, cube
+
+
+def _segment_box(edge: Edge, boards: list[Board], e0: float, e1: float, g: float = 0.0) -> bd.Solid:
+    """The corner prism of the edge between e0 and e1 (mm along e), both boards' full thickness, grown by g
+    across the edge and into the boards (and a thickness out past their outer faces, where there is air)."""
+    t = boards[edge.i].thickness
+    axes = (edge.e, boards[edge.i].o, boards[edge.j].o)
+    return _oriented_box(edge.origin, axes, (e0 - g, -t - g, -t - g), (e1 + g, t, t))
+
+
+def _depth_space(joint: Joint, b: Board, depth: float, beyond: bool) -> bd.Solid:
+    """{a <= depth} (within depth mm of the board's outer face, air outside included), or with beyond
+    {a >= depth}: a half space as a box wider than the joint."""
+    from core.joints.held_node import _half_space
+
+    c = np.asarray(tuple(joint.shape.center()), dtype=float)
+    point = c + (b.outer - depth - float(b.o @ c)) * b.o
+    return _half_space(point, -b.o if beyond else b.o, 4 * joint.shape.bounding_box().diagonal)
+
+
+def key_size(thickness: float, min_feature: float) -> tuple[float, float, float]:
+    """(m1, m2, depth) mm of a key on the mitre: m along the mitre from the outer corner, depth from it into
+    the receiver.  The receiver keeps min_feature to its inner corner (m2 = sqrt2 T - f) and to its outer
+    face (m1 - depth = sqrt2 f), the key is f wide; BoardJointError when that leaves less than KEY_MIN_DEPTH f."""
+    f, r2 = min_feature, np.sqrt(2.0)
+    m2 = r2 * thickness - f
+    m1 = m2 - f
+    depth = m1 - r2 * f
+    if depth < KEY_MIN_DEPTH * f:
+        need = (2 * f + r2 * f + KEY_MIN_DEPTH * f) / r2
+        raise BoardJointError(
+            f"{thickness:.4g} mm boards are too thin for a mitred key of {f:.3g} mm (tau and 2R + C, plus the "
+            f"clearance): it would be {depth:.3g} mm deep; use boards at least {need:.4g} mm thick, or a smaller "
+            "--min-thickness"
+        )
+    return m1, m2, depth
+
+
+def _key_pieces(edge: Edge, boards: list[Board], seg, min_feature: float, radius: float, g: float = 0.0):
+    """(owner, owner's pieces, receiver, receiver's pieces, key record) of the key segment seg, each piece
+    grown by g mm (0: the exact ones)."""
+    from core.joints.held_node import _half_space
+
+    e0, e1, _, owner = seg
+    recv = edge.j if owner == edge.i else edge.i
+    oo, orr = boards[owner].o, boards[recv].o
+    u = (orr - oo) / np.linalg.norm(orr - oo)  # the mitre's normal, into the receiver
+    w = -(oo + orr) / np.linalg.norm(oo + orr)  # along the mitre, from the outer corner inwards
+    box = _segment_box(edge, boards, e0, e1, g)
+    size = 4 * box.bounding_box().diagonal
+    m1, m2, depth = key_size(boards[owner].thickness, min_feature)
+    v3 = np.cross(u, w)
+    s = float(v3 @ edge.e)
+    lo, hi = np.array([-1.0, m1, min(s * e0, s * e1)]), np.array([depth, m2, max(s * e0, s * e1)])
+
+    def key(grow: float) -> bd.Solid:
+        return _mortise(edge.origin, (u, w, v3), lo - grow, hi + grow, radius + grow if radius > 0 else 0.0)
+
+    own = [_shape(box.intersect(_half_space(edge.origin + g * u, -u, size))), key(g)]
+    rec = [_shape(_shape(box.intersect(_half_space(edge.origin - g * u, u, size))).cut(key(-g)))]
+    record = {"owner": owner + 1, "width_mm": m2 - m1, "depth_mm": depth, "length_mm": e1 - e0}
+    return owner, own, recv, rec, record
+
+
+def _dogbones(edge: Edge, boards: list[Board], radius: float, gap: float, cube_owner: int | None, ends):
+    """Per finger slot (a segment of one board), the dogbones of the other board: (board, cylinder, record)
+    at each slot end where that board has material beyond it (a finger, the key segment, its cube); centred
+    R from the slot's inside corner (clearance included) along the bisector into the slot."""
+    out = []
+    segs = edge.segments
+    for n, (e0, e1, kind, owner) in enumerate(segs):
+        if kind != "finger":
+            continue
+        k = edge.j if owner == edge.i else edge.i  # the board with the slot
+        ok, oj = boards[k].o, boards[owner].o
+        t = boards[k].thickness
+        for end, ec, sgn, beyond in ((0, e0 - gap, 1.0, n > 0), (1, e1 + gap, -1.0, n < len(segs) - 1)):
+            if not (beyond or ends[end] == k):
+                continue
+            # the corner: at the slot's end, on its floor (the owner's inner face plane, gap below it)
+            corner = edge.origin + ec * edge.e - (t + gap) * oj
+            centre = corner + radius * (sgn * edge.e + oj) / np.sqrt(2.0)
+            start = centre + 1.0 * ok  # from 1 mm outside the board's outer face, through it
+            cyl = bd.Solid.make_cylinder(
+                radius, t + 2.0, bd.Plane(origin=tuple(start), x_dir=tuple(edge.e), z_dir=tuple(-ok))
+            )
+            out.append(
+                (k, cyl, {"edge": [edge.i + 1, edge.j + 1], "corner_mm": corner.tolist(), "axis": (-ok).tolist()})
+            )
+    return out
+
+
+def _pieces(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: float, radius: float, g: float):
+    """Per board the solids whose union (within the shape) is its part, each grown by g mm (0: exact, they
+    tile the shape): its own slab beyond the others' inner faces, its segments of every corner prism and,
+    for board 1, the corner cube; and the keys' records."""
+    t = boards[0].thickness
+    pieces: list[list] = []
+    for k, b in enumerate(boards):
+        base = _depth_space(joint, b, t + g, beyond=False)
+        for m, other in enumerate(boards):
+            if m != k:
+                base = _shape(base.intersect(_depth_space(joint, other, t - g, beyond=True)))
+        pieces.append([base])
+    if len(boards) == 3:  # the corner cube: within T (+ g) of all three outer faces
+        cube = _depth_space(joint, boards[0], t + g, beyond=False)
+        for b in boards[1:]:
+            cube = _shape(cube.intersect(_depth_space(joint, b, t + g, beyond=False)))
+        pieces[0].append(cube)
+    keys = []
+    for edge in edges:
+        for seg in edge.segments:
+            if seg[2] == "finger":
+                pieces[seg[3]].append(_segment_box(edge, boards, seg[0], seg[1], g))
+                continue
+            owner, own, recv, rec, record = _key_pieces(edge, boards, seg, min_feature, radius, g)
+            pieces[owner] += own
+            pieces[recv] += rec
+            keys.append({"edge": [edge.i + 1, edge.j + 1]} | record)
+    return pieces, keys
+
+
+def _parts(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: float, radius: float, gap: float):
+    """(parts, key records): the exact parts, and with a gap (mm) each less its neighbours' pieces grown by
+    gap/2 (so every contact is a gap of C = gap: the grown pieces contain the grown parts)."""
+    exact, keys = _pieces(joint, boards, edges, min_feature, radius, 0.0)
+    parts = [
+        _one_solid(_shape(_shape(ps[0].fuse(*ps[1:])).intersect(joint.shape)).clean(), f"board {k + 1}")
+        for k, ps in enumerate(exact)
+    ]
+    if gap > 0:
+        grown, _ = _pieces(joint, boards, edges, min_feature, radius, gap / 2)
+        parts = [
+            _one_solid(p.cut(*[s for m, ps in enumerate(grown) if m != k for s in ps]), f"board {k + 1}")
+            for k, p in enumerate(parts)
+        ]
+    return parts, keys
+
+
+def _edge_ends(edge: Edge, cube, cube_owner: int) -> tuple[int | None, int | None]:
+    """Which board has material beyond each end of the edge's segments: the cube's owner at the cube's end."""
+    if cube is None:
+        return None, None
+    c0, c1 = _extent(cube, edge.e)
+    lo, hi = edge.segments[0][0], edge.segments[-1][1]
+    return (cube_owner, None) if abs(c1 - lo) < abs(c0 - hi) else (None, cube_owner)
+
+
+def board_setups(boards: list[Board], edges: list[Edge]) -> list[list[np.ndarray]]:
+    """Per board: -o_k (its fingers, cut from its inner face) and each mitre's outward normal."""
+    out = []
+    for k, b in enumerate(boards):
+        axes = [-b.o + 0.0]
+        for edge in edges:
+            if k in (edge.i, edge.j):
+                other = boards[edge.j if k == edge.i else edge.i].o
+                axes.append((other - b.o) / np.linalg.norm(other - b.o) + 0.0)
+        out.append(axes)
+    return out
+
+
+def _check_boards(joint: Joint, parts: list) -> None:
+    """Each part lies within its board's box grown by the board's thickness (the parts ARE the boards)."""
+    for k, (p, m) in enumerate(zip(parts, joint.members)):
+        a, b = p.bounding_box(), m.solid.bounding_box()
+        t = 2 * float(joint.frames[k].half.min()) + 1e-6
+        if any(getattr(a.min, c) < getattr(b.min, c) - t or getattr(a.max, c) > getattr(b.max, c) + t for c in "XYZ"):
+            raise BoardJointError(
+                f"part {k + 1} ({joint.labels[k]}) reaches beyond its board by more than the board's thickness: "
+                "the boards do not form a carcass corner"
+            )
+
+
+def board_joint_parts(
+    joint: Joint, min_feature: float, tool_radius: float = 0.0, clearance: float = 0.0, dogbones: bool = True
+) -> HeldNode:
+    """Split the boards' union into the boards with fingers and keys (module docstring); BoardJointError.
+
+    min_feature: the smallest finger, key and wall (mm; tau and 2R + C, plus the clearance).
+    tool_radius: > 0 for cnc3 (mm): the key's pocket gets rounds R along its setup axis (the key R - C), and,
+    with dogbones, every finger slot's inside corners dogbones of radius R.
+    clearance: the gap (mm) on every contact (each part loses what lies within clearance/2 of the others)."""
+    boards = boards_of(joint)
+    if boards is None:
+        raise BoardJointError("the board joint takes 2-3 members that are all boards")
+    joint = board_directions(joint, boards)
+    d = np.asarray(joint.directions, dtype=float)
+    pairs = [(i, j) for i in range(len(boards)) for j in range(i + 1, len(boards))]
+    dof = translation_dof(d, pairs)
+    if dof != 1:  # the lock, before any boolean: keys on every edge fix each pair's relative motion
+        raise BoardJointError(f"the keyed edges leave the boards' contact graph {dof} translation DOF, not 1")
+    slabs = [_slab(joint, b) for b in boards]
+    edges, cube = _edges(joint, boards, slabs, min_feature)
+    parts, keys = _parts(joint, boards, edges, min_feature, tool_radius, clearance)
+    bones: list[list[dict]] = [[] for _ in boards]
+    if dogbones and tool_radius > 0:
+        cuts: list[list] = [[] for _ in boards]
+        for edge in edges:
+            for k, cyl, rec in _dogbones(edge, boards, tool_radius, clearance / 2, 0, _edge_ends(edge, cube, 0)):
+                cuts[k].append(cyl)
+                bones[k].append(rec | {"radius_mm": tool_radius})
+        parts = [_one_solid(p.cut(*c), f"board {k + 1}") if c else p for k, (p, c) in enumerate(zip(parts, cuts))]
+    _check_boards(joint, parts)
+    style(parts, joint)
+    record = {
+        "partition": "board joint",
+        "why": "every member is a board and they meet at their edges (a carcass corner): each part is its "
+        "board with box-joint fingers along each shared edge and a mitred key in the middle of it (keys' "
+        f"walls fix each pair's relative motion; contact graph translation DOF {dof})",
+        "held": None,
+        "edges": [
+            {
+                "boards": [e.i + 1, e.j + 1],
+                "segments": len(e.segments),
+                "finger_mm": e.segments[0][1] - e.segments[0][0],
+            }
+            for e in edges
+        ],
+        "keys": keys,
+        "dogbones": sum(len(b) for b in bones),
+        "min_feature_mm": min_feature,
+        "contact_graph": [[a + 1, b + 1] for a, b in pairs],
+        "translation_dof": dof,
+    }
+    node = HeldNode(parts, d, -1, pairs, dof, record)
+    node.setups = board_setups(boards, edges)
+    node.dogbones = bones
+    return node
+
+
+def board_route(joint: Joint, options: dict) -> tuple[Joint | None, str | None]:
+    """(the joint with board directions, None) when core.joints.design should build a board joint; (None,
+    why not) for boards this construction refuses (the cone route designs them); (None, None) when the
+    members are not all boards.  A board joint is designed in one step without --fillet."""
+    try:
+        boards = boards_of(joint)
+        if boards is None:
+            return None, None
+        if (options.get("stage") or "full") != "full" or float(options.get("fillet") or 0.0) != 0.0:
+            return None, "not a board joint: it is designed in one step (--stage full) without --fillet"
+        return board_directions(joint, boards), None
+    except BoardJointError as exc:
+        return None, f"not a board joint: {exc}"
