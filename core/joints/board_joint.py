@@ -21,8 +21,8 @@ across the edge fix it once more, and the contact graph's translation DOF (core.
 cnc3 (tool radius R): setups per board: -t_k (the fingers, cut from the board's inner face) and per edge
 the mitre's outward normal (the mitre, the key or its pocket).  The pocket's four edges along that axis are
 rounds R (the key's convex R - C); a finger slot's two inside corners along -t_k get dogbones of radius R
-(the mating finger stays square).  Clearance C: every part loses what lies within C/2 of its neighbours
-(core.joints.held_clearance.grown_solid), so every contact is a gap of C.  Lengths in mm.
+(the mating finger stays square).  Clearance C: each board loses what lies within C of the boards before it
+(their pieces grown by C), so every contact is a gap of C.  Lengths in mm.
 """
 
 from __future__ import annotations
@@ -253,7 +253,7 @@ def _key_pieces(edge: Edge, boards: list[Board], seg, min_feature: float, radius
     return owner, own, recv, rec, record
 
 
-def _dogbones(edge: Edge, boards: list[Board], radius: float, gap: float, cube_owner: int | None, ends):
+def _dogbones(edge: Edge, boards: list[Board], radius: float, gap: float, ends):
     """Per finger slot (a segment of one board), the dogbones of the other board: (board, cylinder, record)
     at each slot end where that board has material beyond it (a finger, the key segment, its cube); centred
     R from the slot's inside corner (clearance included) along the bisector into the slot."""
@@ -265,11 +265,12 @@ def _dogbones(edge: Edge, boards: list[Board], radius: float, gap: float, cube_o
         k = edge.j if owner == edge.i else edge.i  # the board with the slot
         ok, oj = boards[k].o, boards[owner].o
         t = boards[k].thickness
-        for end, ec, sgn, beyond in ((0, e0 - gap, 1.0, n > 0), (1, e1 + gap, -1.0, n < len(segs) - 1)):
+        g = gap if k > owner else 0.0  # the later board gives way: its slot is the clearance larger
+        for end, ec, sgn, beyond in ((0, e0 - g, 1.0, n > 0), (1, e1 + g, -1.0, n < len(segs) - 1)):
             if not (beyond or ends[end] == k):
                 continue
             # the corner: at the slot's end, on its floor (the owner's inner face plane, gap below it)
-            corner = edge.origin + ec * edge.e - (t + gap) * oj
+            corner = edge.origin + ec * edge.e - (t + g) * oj
             centre = corner + radius * (sgn * edge.e + oj) / np.sqrt(2.0)
             start = centre + 1.0 * ok  # from 1 mm outside the board's outer face, through it
             cyl = bd.Solid.make_cylinder(
@@ -312,18 +313,20 @@ def _pieces(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: f
 
 
 def _parts(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: float, radius: float, gap: float):
-    """(parts, key records): the exact parts, and with a gap (mm) each less its neighbours' pieces grown by
-    gap/2 (so every contact is a gap of C = gap: the grown pieces contain the grown parts)."""
+    """(parts, key records): the exact parts, and with a gap (mm) each less the pieces of the boards before
+    it grown by the gap (they contain those boards grown by it, so every pair is at least C = gap apart; a
+    later board gives way)."""
     exact, keys = _pieces(joint, boards, edges, min_feature, radius, 0.0)
     parts = [
         _one_solid(_shape(_shape(ps[0].fuse(*ps[1:])).intersect(joint.shape)).clean(), f"board {k + 1}")
         for k, ps in enumerate(exact)
     ]
     if gap > 0:
-        grown, _ = _pieces(joint, boards, edges, min_feature, radius, gap / 2)
-        parts = [
-            _one_solid(p.cut(*[s for m, ps in enumerate(grown) if m != k for s in ps]), f"board {k + 1}")
+        grown, _ = _pieces(joint, boards, edges, min_feature, radius, gap)
+        parts = [parts[0]] + [
+            _one_solid(p.cut(*[s for ps in grown[:k] for s in ps]), f"board {k + 1}")
             for k, p in enumerate(parts)
+            if k > 0
         ]
     return parts, keys
 
@@ -370,7 +373,7 @@ def board_joint_parts(
     min_feature: the smallest finger, key and wall (mm; tau and 2R + C, plus the clearance).
     tool_radius: > 0 for cnc3 (mm): the key's pocket gets rounds R along its setup axis (the key R - C), and,
     with dogbones, every finger slot's inside corners dogbones of radius R.
-    clearance: the gap (mm) on every contact (each part loses what lies within clearance/2 of the others)."""
+    clearance: the gap (mm) on every contact (each board loses what lies within it of the boards before it)."""
     boards = boards_of(joint)
     if boards is None:
         raise BoardJointError("the board joint takes 2-3 members that are all boards")
@@ -387,7 +390,7 @@ def board_joint_parts(
     if dogbones and tool_radius > 0:
         cuts: list[list] = [[] for _ in boards]
         for edge in edges:
-            for k, cyl, rec in _dogbones(edge, boards, tool_radius, clearance / 2, 0, _edge_ends(edge, cube, 0)):
+            for k, cyl, rec in _dogbones(edge, boards, tool_radius, clearance, _edge_ends(edge, cube, 0)):
                 cuts[k].append(cyl)
                 bones[k].append(rec | {"radius_mm": tool_radius})
         parts = [_one_solid(p.cut(*c), f"board {k + 1}") if c else p for k, (p, c) in enumerate(zip(parts, cuts))]
