@@ -49,7 +49,8 @@ class BoardJointError(HeldNodeError):
 @dataclass
 class Board:
     """A board: its outward unit normal o (away from the others), the offset of its outer face (o . p, mm)
-    and its thickness T (mm).  a(p) = outer - o . p is a point's depth below the outer face."""
+    and its thickness T (mm).  a(p) = outer - o . p is a point's depth below the outer face (no point of the
+    union lies above it: corner_prisms checks)."""
 
     o: np.ndarray
     outer: float
@@ -155,39 +156,54 @@ def _segments(lo: float, hi: float, i: int, j: int, t: float, min_feature: float
     return [(lo + s * step, lo + (s + 1) * step, "key" if s == n // 2 else "finger", (i, j)[s % 2]) for s in range(n)]
 
 
-def _edges(joint: Joint, boards: list[Board], slabs: list, min_feature: float) -> tuple[list[Edge], bd.Shape | None]:
-    """Every pair's Edge with its segments, and the corner cube of three boards (None for two); BoardJointError
-    when a pair does not meet at an edge with flush outer faces."""
+def corner_prisms(joint: Joint, boards: list[Board]) -> tuple[dict, bd.Shape | None]:
+    """Per pair (i, j): (its corner prism: the union within both slabs, e = o_i x o_j, its extent along e mm),
+    and the corner cube of three boards (None for two); BoardJointError when a pair does not meet at an edge
+    with flush outer faces (the prism is no full T x T square along the edge)."""
     t = boards[0].thickness
-    pairs = [(i, j) for i in range(len(boards)) for j in range(i + 1, len(boards))]
-    prisms = {}
-    for i, j in pairs:
-        q = _shape(_shape(joint.shape.intersect(slabs[i])).intersect(slabs[j]))
-        e = np.cross(boards[i].o, boards[j].o)
-        lo, hi = _extent(q, e) if q is not None and q.volume > 0 else (0.0, 0.0)
-        if q is None or abs(q.volume - t * t * (hi - lo)) > SAME * t * t * max(hi - lo, t):
+    verts = np.array([tuple(v) for v in joint.shape.vertices()])
+    for k, b in enumerate(boards):
+        past = float((verts @ b.o).max()) - b.outer
+        if past > SAME * t:
             raise BoardJointError(
-                f"boards {i + 1} and {j + 1} ({joint.labels[i]}, {joint.labels[j]}) do not meet at an edge with "
-                "flush outer faces (their corner is not a full square of their thickness); a board joint "
-                "takes carcass corners"
+                f"the others reach {past:.4g} mm past the outer face of board {k + 1} ({joint.labels[k]}): a board "
+                "joint takes carcass corners with flush outer faces"
             )
-        prisms[(i, j)] = (q, e, lo, hi)
+    slabs = [_slab(joint, b) for b in boards]
+    prisms = {}
+    for i in range(len(boards)):
+        for j in range(i + 1, len(boards)):
+            q = _shape(_shape(joint.shape.intersect(slabs[i])).intersect(slabs[j]))
+            e = np.cross(boards[i].o, boards[j].o)
+            lo, hi = _extent(q, e) if q is not None and q.volume > 0 else (0.0, 0.0)
+            if q is None or abs(q.volume - t * t * (hi - lo)) > SAME * t * t * max(hi - lo, t):
+                raise BoardJointError(
+                    f"boards {i + 1} and {j + 1} ({joint.labels[i]}, {joint.labels[j]}) do not meet at an edge "
+                    "with flush outer faces (their corner is not a full square of their thickness); a board "
+                    "joint takes carcass corners"
+                )
+            prisms[(i, j)] = (e, lo, hi)
     cube = None
     if len(boards) == 3:
-        cube = _shape(prisms[(0, 1)][0].intersect(slabs[2]))
+        cube = _shape(_shape(_shape(joint.shape.intersect(slabs[0])).intersect(slabs[1])).intersect(slabs[2]))
         if cube is None or abs(cube.volume - t**3) > SAME * t**3:
             raise BoardJointError(
                 "the three boards do not share a corner cube of their thickness; let them meet at one corner"
             )
+    return prisms, cube
+
+
+def _edges(joint: Joint, boards: list[Board], min_feature: float) -> tuple[list[Edge], bd.Shape | None]:
+    """Every pair's Edge with its segments (stopping at the corner cube), and the cube (None for two boards)."""
+    prisms, cube = corner_prisms(joint, boards)
     edges = []
-    for i, j in pairs:
-        q, e, lo, hi = prisms[(i, j)]
+    for (i, j), (e, lo, hi) in prisms.items():
         if cube is not None:  # the segments stop at the cube
             c0, c1 = _extent(cube, e)
             lo, hi = (lo, c0) if abs(c1 - hi) < abs(c0 - lo) else (c1, hi)
         a = np.array([boards[i].o, boards[j].o, e])
         origin = np.linalg.solve(a, [boards[i].outer, boards[j].outer, 0.0])
-        edges.append(Edge(i, j, e, origin, _segments(lo, hi, i, j, t, min_feature)))
+        edges.append(Edge(i, j, e, origin, _segments(lo, hi, i, j, boards[0].thickness, min_feature)))
     return edges, cube
 
 
@@ -249,7 +265,7 @@ def _key_pieces(edge: Edge, boards: list[Board], seg, min_feature: float, radius
 
     own = [_shape(box.intersect(_half_space(edge.origin + g * u, -u, size))), key(g)]
     rec = [_shape(_shape(box.intersect(_half_space(edge.origin - g * u, u, size))).cut(key(-g)))]
-    record = {"owner": owner + 1, "width_mm": m2 - m1, "depth_mm": depth, "length_mm": e1 - e0}
+    record = {"kind": "mitred key", "owner": owner + 1, "width_mm": m2 - m1, "depth_mm": depth, "length_mm": e1 - e0}
     return owner, own, recv, rec, record
 
 
@@ -383,8 +399,7 @@ def board_joint_parts(
     dof = translation_dof(d, pairs)
     if dof != 1:  # the lock, before any boolean: keys on every edge fix each pair's relative motion
         raise BoardJointError(f"the keyed edges leave the boards' contact graph {dof} translation DOF, not 1")
-    slabs = [_slab(joint, b) for b in boards]
-    edges, cube = _edges(joint, boards, slabs, min_feature)
+    edges, cube = _edges(joint, boards, min_feature)
     parts, keys = _parts(joint, boards, edges, min_feature, tool_radius, clearance)
     bones: list[list[dict]] = [[] for _ in boards]
     if dogbones and tool_radius > 0:
@@ -395,6 +410,13 @@ def board_joint_parts(
                 bones[k].append(rec | {"radius_mm": tool_radius})
         parts = [_one_solid(p.cut(*c), f"board {k + 1}") if c else p for k, (p, c) in enumerate(zip(parts, cuts))]
     _check_boards(joint, parts)
+    t = boards[0].thickness  # a finger is as deep as its board is thick
+    fingers = [
+        {"edge": [e.i + 1, e.j + 1], "kind": "finger", "owner": seg[3] + 1, "width_mm": seg[1] - seg[0], "depth_mm": t}
+        for e in edges
+        for seg in e.segments
+        if seg[2] == "finger"
+    ]
     style(parts, joint)
     record = {
         "partition": "board joint",
@@ -410,7 +432,7 @@ def board_joint_parts(
             }
             for e in edges
         ],
-        "keys": keys,
+        "teeth": keys + fingers,
         "dogbones": sum(len(b) for b in bones),
         "min_feature_mm": min_feature,
         "contact_graph": [[a + 1, b + 1] for a, b in pairs],
@@ -430,6 +452,7 @@ def board_route(joint: Joint, options: dict) -> tuple[Joint | None, str | None]:
         boards = boards_of(joint)
         if boards is None:
             return None, None
+        corner_prisms(joint, boards)
         if (options.get("stage") or "full") != "full" or float(options.get("fillet") or 0.0) != 0.0:
             return None, "not a board joint: it is designed in one step (--stage full) without --fillet"
         return board_directions(joint, boards), None

@@ -1,0 +1,141 @@
+"""Issue 10 items 3-4: a carcass corner of three 18 mm boards (120 x 100) designed end to end through the CLI in
+cnc3 (R 3, C 0.2) by the board joint (core.joints.board_joint), judged on the exported B-rep by code that
+does not share the design's assumptions: bounding boxes, OCCT distances, core.verify, the cnc3 checker,
+and the per-axis rescaling that box fingers alone cannot stop."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import build123d as bd
+import numpy as np
+import pytest
+
+import core
+from core.cli import main
+from core.fabrication.cnc3 import check_assembly
+from core.io.parts import load_parts
+from core.joints.board_joint import BoardJointError, board_route, key_size
+from core.joints.gallery import _box
+from core.joints.members import Member, joint_from_members
+
+R, C, T = 3.0, 0.2, 18.0
+OUTER = np.array([[-1.0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])  # side out, top up, back out the back
+
+
+def _boards() -> list[Member]:
+    """A small carcass corner: an 18 mm side (100 deep, 120 high), a top on it, a back over both."""
+    return [
+        Member(_box(0, 0, 0, T, 100, 120), "side"),
+        Member(_box(0, 0, 120, 120, 100, 120 + T), "top"),
+        Member(_box(0, 100, 0, 120, 100 + T, 120 + T), "back"),
+    ]
+
+
+@pytest.fixture(scope="module")
+def designed(tmp_path_factory):
+    """The CLI run on three STEP files: (design.json, the final solids in part order, the members)."""
+    tmp = tmp_path_factory.mktemp("cabinet")
+    members = _boards()
+    files = []
+    for m in members:
+        m.solid.label = m.label
+        bd.export_step(bd.Compound(children=[m.solid]), str(tmp / f"{m.label}.step"))
+        files.append(str(tmp / f"{m.label}.step"))
+    out, err = io.StringIO(), io.StringIO()
+    argv = ["design", *files, "--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"]
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(argv + ["--out", str(tmp / "out"), "--json"])
+    assert rc == 0, err.getvalue()
+    record = json.loads((tmp / "out" / "design.json").read_text())
+    by_label = {p.label: p.solid for p in load_parts([str(tmp / "out" / "assembly.step")])}
+    return record, [bd.Solid(by_label[m.label].wrapped) for m in members], members
+
+
+def test_the_board_joint_designs_the_corner(designed):
+    record, solids, _ = designed
+    assert record["valid"], record["reason"]
+    kin = record["kinematic"]
+    assert kin["partition"] == "board joint" and kin["translation_dof"] == 1
+    np.testing.assert_allclose(record["directions"], OUTER, atol=1e-12)
+    keys = [t for t in kin["teeth"] if t["kind"] == "mitred key"]
+    assert len(keys) == 3 and all(k["width_mm"] >= 2 * R + C and k["depth_mm"] > 0 for k in keys)
+    assert all(f["width_mm"] >= 2 * R + C and f["depth_mm"] == T for f in kin["teeth"] if f["kind"] == "finger")
+    for part in record["parts"]:  # fingers from the inner face, one setup per mitre: 3
+        assert len(part["machining"]["setups"]) == 3
+    assert sum(len(p["machining"]["dogbones"]) for p in record["parts"]) == kin["dogbones"] > 0
+    assert record["thin_material"]["ok"] and record["finite_motion"]["ok"] and record["tiling_nominal"]["ok"]
+
+
+def test_parts_are_the_boards(designed):
+    _, solids, members = designed
+    union = members[0].solid.fuse(members[1].solid, members[2].solid)
+    for s, m in zip(solids, members):
+        assert s.is_valid and len(s.solids()) == 1
+        a, b = s.bounding_box(), m.solid.bounding_box()
+        for c in "XYZ":  # within the board's box grown by a finger's reach (one board thickness)
+            assert getattr(a.min, c) >= getattr(b.min, c) - T - 1e-6
+            assert getattr(a.max, c) <= getattr(b.max, c) + T + 1e-6
+        # what a board gains or loses is in its corner prisms: at most T^2 per mm of its two edges
+        edges = sum(sorted(2 * np.array(tuple(b.size)))[1:]) / 2
+        assert abs(s.volume - m.solid.volume) <= T * T * edges
+    # no overlaps, at least the clearance apart (OCCT's distance), and together less than the union by gaps only
+    for i in range(3):
+        for j in range(i + 1, 3):
+            assert solids[i].distance_to(solids[j]) >= C * (1 - 1e-6)
+    total = sum(s.volume for s in solids)
+    assert union.volume - 0.02 * union.volume < total < union.volume
+
+
+def test_unique_motion_on_the_final_brep(designed):
+    _, solids, _ = designed
+    rep = core.verify(solids, directions=OUTER, gap=C, curved=False)
+    assert rep.unique_coordinate_motion and rep.to_dict()["matches_directions"] is True, rep.reason
+    assert not core.verify(solids, directions=OUTER, gap=0.0, curved=False).unique  # the gaps are real
+
+
+def test_cnc3_checker_passes(designed):
+    record, solids, members = designed
+    union = members[0].solid.fuse(members[1].solid, members[2].solid).clean()
+    setups = [p["machining"]["setups"] for p in record["parts"]]
+    report = check_assembly(solids, union, setups, R, clearance=C)
+    assert report.ok, report.to_dict()
+
+
+def test_contacts_lie_on_board_faces_but_for_the_keys(designed):
+    """Every contact plane is parallel to a board face, except the keyed mitres' (normals at 45 degrees
+    between two boards' normals).  Those are needed: the motion with each axis rescaled (x1, y2, z3)
+    opens or slides every axis-parallel contact, so box fingers alone would let the boards go that way; a
+    key's contact blocks it."""
+    _, solids, _ = designed
+    rep = core.verify(solids, directions=OUTER, gap=C, curved=False)
+    det = rep.detection.contacts
+    n = det.normals
+    axis = np.isclose(np.abs(n).max(axis=1), 1.0, atol=1e-9)
+    inclined = ~axis
+    assert inclined.any()
+    two = np.sort(np.abs(n[inclined]), axis=1)  # (0, 1/sqrt2, 1/sqrt2): between two board normals
+    np.testing.assert_allclose(two, np.tile([0, 2**-0.5, 2**-0.5], (len(two), 1)), atol=1e-9)
+    scaled = OUTER * np.array([1.0, 2.0, 3.0])
+    opening = np.einsum("ij,ij->i", scaled[det.part_i] - scaled[det.part_j], n)  # >= 0: no penetration
+    assert np.all(opening[axis] >= -1e-9)
+    assert opening[inclined].min() < -1e-3
+
+
+def test_boards_that_do_not_form_a_corner_fall_back_with_one_line():
+    side, top, back = _boards()
+    overhang = Member(_box(-20, 0, 120, 120, 100, 120 + T), "top")  # the top overhangs the side
+    joint = joint_from_members([side, overhang])
+    boards, why = board_route(joint, {})
+    assert boards is None and "past the outer face of board 1 (side)" in why and "\n" not in why
+    result = core.design([side, overhang], stage="kinematic")  # the cone route designs it, with the reason
+    assert result.record["members"]["board_joint"] == why
+    given = joint_from_members([side, top, back], directions=[None, (1, 0, 0), None])
+    boards, why = board_route(given, {})
+    assert boards is None and "member 2 (top) was given direction" in why
+    beam = Member(_box(0, 0, 0, 60, 60, 300), "leg")  # not all boards: not this construction, no reason
+    assert board_route(joint_from_members([side, beam]), {}) == (None, None)
+    with pytest.raises(BoardJointError, match="at least .* mm thick"):
+        key_size(12.0, 6.4)
