@@ -96,7 +96,9 @@ def test_cabinet_corner_designs_in_cnc3_and_passes_the_checker():
     assert result.valid, result.reason
     rec = result.record
     assert rec["thin_material"]["ok"] and rec["thin_material"]["tau"] == pytest.approx(6.0)
-    assert rec["kinematic"]["inputs"]["tau"] == pytest.approx(6.0)  # the search sized for that tau
+    # the board joint (core.joints.board_joint): its fingers and keys sized for that tau, plus the clearance
+    assert rec["kinematic"]["partition"] == "board joint"
+    assert rec["kinematic"]["min_feature_mm"] == pytest.approx(6.0 + 2 * C)
     setups = [p["machining"]["setups"] for p in rec["parts"]]
     assert all(1 <= len(s) <= 3 for s in setups)
     # the independent checker on the final parts (rounds, clearance) in the recorded setups

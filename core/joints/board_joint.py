@@ -333,10 +333,12 @@ def _parts(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: fl
     it grown by the gap (they contain those boards grown by it, so every pair is at least C = gap apart; a
     later board gives way)."""
     exact, keys = _pieces(joint, boards, edges, min_feature, radius, 0.0)
-    parts = [
-        _one_solid(_shape(_shape(ps[0].fuse(*ps[1:])).intersect(joint.shape)).clean(), f"board {k + 1}")
-        for k, ps in enumerate(exact)
-    ]
+    with bd.SkipClean():  # a finger's faces stay apart from its board's (input) faces: the cnc3 checker
+        # tells cut faces from the input's own surface face by face
+        parts = [
+            _one_solid(_shape(ps[0].fuse(*ps[1:])).intersect(joint.shape), f"board {k + 1}")
+            for k, ps in enumerate(exact)
+        ]
     if gap > 0:
         grown, _ = _pieces(joint, boards, edges, min_feature, radius, gap)
         parts = [parts[0]] + [
@@ -402,13 +404,16 @@ def board_joint_parts(
     edges, cube = _edges(joint, boards, min_feature)
     parts, keys = _parts(joint, boards, edges, min_feature, tool_radius, clearance)
     bones: list[list[dict]] = [[] for _ in boards]
+    bone_volume = 0.0
     if dogbones and tool_radius > 0:
         cuts: list[list] = [[] for _ in boards]
         for edge in edges:
             for k, cyl, rec in _dogbones(edge, boards, tool_radius, clearance, _edge_ends(edge, cube, 0)):
                 cuts[k].append(cyl)
                 bones[k].append(rec | {"radius_mm": tool_radius})
-        parts = [_one_solid(p.cut(*c), f"board {k + 1}") if c else p for k, (p, c) in enumerate(zip(parts, cuts))]
+        cut = [_one_solid(p.cut(*c), f"board {k + 1}") if c else p for k, (p, c) in enumerate(zip(parts, cuts))]
+        bone_volume = float(sum(p.volume - q.volume for p, q in zip(parts, cut)))
+        parts = cut
     _check_boards(joint, parts)
     t = boards[0].thickness  # a finger is as deep as its board is thick
     fingers = [
@@ -434,6 +439,7 @@ def board_joint_parts(
         ],
         "teeth": keys + fingers,
         "dogbones": sum(len(b) for b in bones),
+        "dogbone_volume_mm3": bone_volume,
         "min_feature_mm": min_feature,
         "contact_graph": [[a + 1, b + 1] for a, b in pairs],
         "translation_dof": dof,
