@@ -105,9 +105,8 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     t1 = time.perf_counter()
     volume = float(joint.shape.volume)
     meshes = part_meshes(parts)
-    cut_more = gap > 0 or nominal_node is not node  # a clearance or dogbones: the final parts fill less
-    tiling = tiling_check(parts, volume, expect_full=not cut_more, meshes=meshes)
-    nominal_tiling = tiling_check(nominal_node.parts, volume) if cut_more else None
+    tiling = tiling_check(parts, volume, expect_full=gap == 0 and nominal_node is node, meshes=meshes)  # dogbones
+    nominal_tiling = tiling_check(nominal_node.parts, volume) if gap > 0 or nominal_node is not node else None
     motion = finite_motion(parts, node.directions, meshes=meshes)
     thin = _thin(parts, joint.shape, meshes, tau)
     curved = not proc.cnc3  # the mortises' rounds are offsets of each other: judged on the planar contacts
