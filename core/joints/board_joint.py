@@ -341,11 +341,12 @@ def _parts(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: fl
         ]
     if gap > 0:
         grown, _ = _pieces(joint, boards, edges, min_feature, radius, gap)
-        parts = [parts[0]] + [
-            _one_solid(p.cut(*[s for ps in grown[:k] for s in ps]), f"board {k + 1}")
-            for k, p in enumerate(parts)
-            if k > 0
-        ]
+        with bd.SkipClean():
+            parts = [parts[0]] + [
+                _one_solid(p.cut(*[s for ps in grown[:k] for s in ps]), f"board {k + 1}")
+                for k, p in enumerate(parts)
+                if k > 0
+            ]
     return parts, keys
 
 
@@ -411,7 +412,8 @@ def board_joint_parts(
             for k, cyl, rec in _dogbones(edge, boards, tool_radius, clearance, _edge_ends(edge, cube, 0)):
                 cuts[k].append(cyl)
                 bones[k].append(rec | {"radius_mm": tool_radius})
-        cut = [_one_solid(p.cut(*c), f"board {k + 1}") if c else p for k, (p, c) in enumerate(zip(parts, cuts))]
+        with bd.SkipClean():  # as in _parts: faces stay apart
+            cut = [_one_solid(p.cut(*c), f"board {k + 1}") if c else p for k, (p, c) in enumerate(zip(parts, cuts))]
         bone_volume = float(sum(p.volume - q.volume for p, q in zip(parts, cut)))
         parts = cut
     _check_boards(joint, parts)
