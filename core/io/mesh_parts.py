@@ -110,9 +110,14 @@ def region_manifolds(model, lo: np.ndarray, hi: np.ndarray, clearance: float) ->
     partition = cone_partition(model.directions, model.sphere.center)
     prims = build_primitives(model, partition, lo, hi, clearance)
     own = _own_teeth(model, clearance, SEAT_REL * float(np.linalg.norm(hi - lo)))
+    cones = [_hull(c) for c in prims.convex]
+    if model.steps:
+        from core.realize.thin_steps import stepped_cones_manifold
+
+        cones = stepped_cones_manifold(cones, partition, model.steps, lo, hi, clearance)
     out = []
     for i in range(model.n_parts):
-        g = _hull(prims.cones[i])
+        g = cones[i]
         if prims.holes[i]:
             g = g - mf.Manifold.batch_boolean([_hull(s) for s in prims.holes[i]], mf.OpType.Add)
         if own[i]:

@@ -126,12 +126,42 @@ class PairInterface:
 
 
 @dataclass
+class SeparatingStep:
+    """Material of part `loser` inside the convex wedge W = {x : normals[k].x <= offsets[k]} (mm) goes to
+    part `gainer` (docs/design.md section 7, "Separating steps"; planned by core.realize.thin_steps).
+    Every outward normal u of W has (t_loser - t_gainer).u >= 0, so each new contact separates or slides."""
+
+    loser: int
+    gainer: int
+    normals: np.ndarray  # (m, 3) unit outward normals of W
+    offsets: np.ndarray  # (m,) mm
+
+    def __post_init__(self) -> None:
+        self.normals = np.asarray(self.normals, dtype=float).reshape(-1, 3)
+        self.offsets = np.asarray(self.offsets, dtype=float).reshape(-1)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "loser": self.loser,
+            "gainer": self.gainer,
+            "normals": self.normals.tolist(),
+            "offsets": self.offsets.tolist(),
+        }
+
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> "SeparatingStep":
+        return SeparatingStep(d["loser"], d["gainer"], d["normals"], d["offsets"])
+
+
+@dataclass
 class InterfaceModel:
-    """Directions, reference sphere and the interfaces of all neighbouring pairs."""
+    """Directions, reference sphere and the interfaces of all neighbouring pairs; `steps`: separating
+    steps against thin wedges (empty unless the cone faces alone make thin material)."""
 
     directions: np.ndarray
     sphere: ReferenceSphere
     pairs: list[PairInterface]
+    steps: list[SeparatingStep] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.directions = np.asarray(self.directions, dtype=float).reshape(-1, 3)
@@ -145,10 +175,14 @@ class InterfaceModel:
             "directions": self.directions.tolist(),
             "sphere": self.sphere.to_dict(),
             "pairs": [p.to_dict() for p in self.pairs],
+            **({"steps": [s.to_dict() for s in self.steps]} if self.steps else {}),
         }
 
     @staticmethod
     def from_dict(d: dict[str, Any]) -> "InterfaceModel":
         return InterfaceModel(
-            d["directions"], ReferenceSphere.from_dict(d["sphere"]), [PairInterface.from_dict(p) for p in d["pairs"]]
+            d["directions"],
+            ReferenceSphere.from_dict(d["sphere"]),
+            [PairInterface.from_dict(p) for p in d["pairs"]],
+            [SeparatingStep.from_dict(s) for s in d.get("steps", [])],
         )

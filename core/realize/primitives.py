@@ -171,12 +171,13 @@ def _rounded_prism(f: ToothFrame, hu: float, hv: float, s0: float, s1: float, r:
 
 @dataclass
 class Primitives:
-    """Per part: its shifted cone, the tooth solids it keeps and the holes it gets."""
+    """Per part: its shifted cone (with its separating steps), the tooth solids it keeps and the holes it gets."""
 
     cones: list[bd.Solid]
     own: list[list[bd.Solid]]
     holes: list[list[bd.Solid]]
     box: tuple[np.ndarray, np.ndarray]
+    convex: list[bd.Solid]  # the cones before separating steps (the same solids when there are none)
 
 
 def build_primitives(
@@ -193,7 +194,12 @@ def build_primitives(
     hole gets r0 + c/2 about the same axes, so the gap stays c around the rounds too."""
     k = model.n_parts
     h = clearance / 2
-    cones = [cone_solid(partition, i, lo, hi, h, cap_three=corner <= 0) for i in range(k)]  # corner > 0: cnc3
+    convex = [cone_solid(partition, i, lo, hi, h, cap_three=corner <= 0) for i in range(k)]  # corner > 0: cnc3
+    cones = convex
+    if model.steps:  # separating steps against thin wedges (core.realize.thin_steps)
+        from core.realize.thin_steps import stepped_cones_brep
+
+        cones = stepped_cones_brep(convex, partition, model.steps, lo, hi, clearance)
     own: list[list[bd.Solid]] = [[] for _ in range(k)]
     holes: list[list[bd.Solid]] = [[] for _ in range(k)]
     for ref, pair, tooth in iter_teeth(model):
@@ -206,7 +212,7 @@ def build_primitives(
         holes[ref.other].append(
             frame_box(f, tooth.half_u + h, tooth.half_v + h, -ext, tooth.depth + h, corner + h if corner > 0 else 0.0)
         )
-    return Primitives(cones, own, holes, (lo, hi))
+    return Primitives(cones, own, holes, (lo, hi), convex)
 
 
 def primitive_planes(prims: Primitives) -> list[tuple[np.ndarray, float]]:

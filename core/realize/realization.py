@@ -45,6 +45,7 @@ from core.realize.part_steps import apply_clearance, apply_rounds, merge_islands
 from core.realize.split_steps import split_and_repair_dihedrals
 from core.realize.teeth import repair_teeth
 from core.realize.thin_prescreen import screen_candidate
+from core.realize.thin_steps import retry_with_steps
 
 __all__ = ["Realization", "RealizationError", "RealizeOptions", "name_parts", "realize"]
 
@@ -234,6 +235,7 @@ def start(shape, model: InterfaceModel, opts: RealizeOptions) -> RealizeContext:
         model.directions,
         model.sphere,
         [full_pairs.get((i, j)) or PairInterface(i, j, part.pair_normal(i, j), []) for i, j in part.pairs],
+        list(model.steps),
     )
     lo, hi = np.array(tuple(bb.min)), np.array(tuple(bb.max))
     return RealizeContext(shape, opts, model, part, lo, hi, diag, shape_vol, tau, opts.thin_repairs)
@@ -271,15 +273,20 @@ def prescreen_thin(ctx: RealizeContext) -> None:
     rounds it spent are taken from ctx.thin_repairs."""
     t0 = time.perf_counter()
     tau = ctx.tau
-    ctx.checks["thin_prescreen"], ctx.model, doomed, used = screen_candidate(
-        ctx.shape,
-        ctx.model,
-        ctx.part,
-        tau,
-        allow_thin=ctx.opts.allow_thin,
-        thin_repairs=ctx.thin_repairs,
-        tooth_near=lambda m: lambda p: tooth_near(m, p, 2 * tau),
-    )
+
+    def screen(model: InterfaceModel) -> tuple:
+        return screen_candidate(
+            ctx.shape,
+            model,
+            ctx.part,
+            tau,
+            allow_thin=ctx.opts.allow_thin,
+            thin_repairs=ctx.thin_repairs,
+            tooth_near=lambda m: lambda p: tooth_near(m, p, 2 * tau),
+        )
+
+    verdict = retry_with_steps(ctx.shape, ctx.model, ctx.part, tau, screen, screen(ctx.model))
+    ctx.checks["thin_prescreen"], ctx.model, doomed, used = verdict
     ctx.thin_repairs -= used
     ctx.timings["thin_prescreen"] = time.perf_counter() - t0
     if doomed:

@@ -190,4 +190,4 @@ def repair_teeth(
                 rep.thin.append({**where, "reasons": why})
             kept.append(fitted)
         new_pairs.append(PairInterface(pair.i, pair.j, pair.normal, kept))
-    return InterfaceModel(model.directions.copy(), copy.deepcopy(model.sphere), new_pairs), rep
+    return InterfaceModel(model.directions.copy(), copy.deepcopy(model.sphere), new_pairs, list(model.steps)), rep

@@ -81,6 +81,10 @@ def regions(model: InterfaceModel, partition: ConePartition, lo: np.ndarray, hi:
         a, b = cone_halfspaces(partition, i, 0.0)
         pts, _, _ = halfspace_vertices(np.vstack([a, box_a]), np.concatenate([b, box_b]))
         cones.append(mf.Manifold.hull_points(pts))
+    if model.steps:
+        from core.realize.thin_steps import stepped_cones_manifold
+
+        cones = stepped_cones_manifold(cones, partition, model.steps, lo, hi)
     own: list[list[mf.Manifold]] = [[] for _ in cones]
     holes: list[list[mf.Manifold]] = [[] for _ in cones]
     for ref, pair, tooth in iter_teeth(model):
@@ -103,6 +107,10 @@ def region_of(model: InterfaceModel, partition: ConePartition, points: np.ndarra
     """The part whose nominal region holds each point: a tooth's owner inside its prism, else the cone's."""
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     out = partition.cell_of(pts)
+    if model.steps:
+        from core.realize.thin_steps import owner_with_steps
+
+        out = owner_with_steps(model.steps, out, pts)
     for ref, pair, tooth in iter_teeth(model):
         f = tooth_frame(pair, tooth)
         d = pts - f.p0
