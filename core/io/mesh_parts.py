@@ -97,7 +97,9 @@ def _own_teeth(model, clearance: float, seat: float) -> list[list[mf.Manifold]]:
     h = clearance / 2
     own: list[list[mf.Manifold]] = [[] for _ in range(model.n_parts)]
     for ref, pair, tooth in iter_teeth(model):
-        pts = box_points(tooth_frame(pair, tooth), tooth.half_u - h, tooth.half_v - h, -h - seat, tooth.depth - h)
+        # with separating steps the base reaches as far as the hole's (core.realize.primitives.build_primitives)
+        base = -0.25 * min(tooth.half_u, tooth.half_v, tooth.depth) - seat if model.steps else -h - seat
+        pts = box_points(tooth_frame(pair, tooth), tooth.half_u - h, tooth.half_v - h, base, tooth.depth - h)
         own[ref.owner].append(mf.Manifold.hull_points(pts))
     return own
 

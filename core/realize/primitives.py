@@ -206,8 +206,11 @@ def build_primitives(
         # the hole's base goes past the non-owner's shifted plane (s = +c/2) into the owner's side
         ext = h + 0.25 * min(tooth.half_u, tooth.half_v, tooth.depth)
         f = tooth_frame(pair, tooth)
+        # a separating step may give the hole's base (in the owner's cone) to the other part: the tooth
+        # then keeps its base there too, so the regions still tile
+        base = h - ext if model.steps else -h
         own[ref.owner].append(
-            frame_box(f, tooth.half_u - h, tooth.half_v - h, -h, tooth.depth - h, corner - h if corner > 0 else 0.0)
+            frame_box(f, tooth.half_u - h, tooth.half_v - h, base, tooth.depth - h, corner - h if corner > 0 else 0.0)
         )
         holes[ref.other].append(
             frame_box(f, tooth.half_u + h, tooth.half_v + h, -ext, tooth.depth + h, corner + h if corner > 0 else 0.0)

@@ -28,7 +28,7 @@ from core.model.interface import InterfaceModel, SeparatingStep
 MAX_ANGLE = 60.0  # wedges at the surface below this angle get a step (cot 60 = 0.58: narrower strips are left)
 MIN_ANGLE = 10.0  # a grazing plane's strip is capped at tau cot 10 = 5.7 tau
 WIDEN = 1.25  # the step lies this much beyond the strip where the wedge is exactly tau thick
-FACET_DEG = 12.0  # surface normals of one step's stretch differ by at most this
+FACET_DEG = 20.0  # surface normals of one step's stretch differ by at most this
 SEAT_REL = 1e-5  # a mesh S reaches this share of the box diagonal into its gainer's cone (a union of
 # two merely touching meshes can stay two shells)
 
@@ -238,15 +238,18 @@ def stepped_cones_brep(cones: list, partition: ConePartition, steps: list[Separa
 
     removed, gained = step_polytopes(partition, steps, lo, hi, clearance)
     out = list(cones)
-    for i, ws in removed.items():
+    for i, ws in removed.items():  # one boolean per part: its W's together
         out[i] = single(cut(out[i], [convex_from_halfspaces(*w) for w in ws if _bounded(*w)])[0])
+    gains: dict[int, list] = {}
     for gainer, piece, minus in gained:
         if not _bounded(*piece):
             continue
         s = convex_from_halfspaces(*piece)
         if minus:
             s = single(cut(s, [convex_from_halfspaces(*w) for w in minus if _bounded(*w)])[0])
-        out[gainer] = single(fuse(out[gainer], [s])[0])
+        gains.setdefault(gainer, []).append(s)
+    for gainer, pieces in gains.items():
+        out[gainer] = single(fuse(out[gainer], pieces)[0])
     return out
 
 
