@@ -297,11 +297,13 @@ def retry_with_steps(shape, model: InterfaceModel, partition: ConePartition, tau
         return first
     stepped = copy.deepcopy(model)
     stepped.steps = steps
+    cleared = clear_teeth(stepped, tau)
     record, new_model, reason, used = screen(stepped)
     record["separating_steps"] = {
         "steps": len(steps),
         "bare_cones_excess": float(bare.report.worst.excess),
         "without_steps": first[2],
+        "teeth_moved": cleared,
     }
     return record, new_model, reason, used
 
@@ -317,3 +319,49 @@ def owner_with_steps(steps: list[SeparatingStep], cells: np.ndarray, points: np.
         out[inside] = st.gainer
         taken |= inside
     return out
+
+
+def clear_teeth(model: InterfaceModel, tau: float) -> list[dict]:
+    """Move the loser's teeth off its steps, in place: a tooth of pair (loser, gainer) owned by the loser
+    whose footprint on Pi_AB meets a step's W would stand in the gainer's material on both sides (its base
+    face against S blocks the motion).  Its side towards the step is pulled back (the far side stays) until
+    the footprint is 0.25 tau clear of the step plane; a tooth left narrower than tau / 2 is dropped (the
+    verification then judges whether the rest still locks the motion).  Returns what was changed."""
+    log = []
+    for st in model.steps:
+        m, s = st.normals[0], st.offsets[0]  # the step plane (outward normal m, towards the loser's bulk)
+        for pair in model.pairs:
+            if {pair.i, pair.j} != {st.loser, st.gainer}:
+                continue
+            kept = []
+            for t in pair.teeth:
+                corners = _footprint(pair.normal, t)
+                outside = np.any(np.all(corners @ st.normals.T > st.offsets, axis=0))
+                if t.owner != st.loser or outside:
+                    kept.append(t)
+                    continue
+                v = np.cross(pair.normal, t.axis_u)
+                axes = [(t.axis_u, "half_u"), (v, "half_v")]
+                axis, name = max(axes, key=lambda a: abs(float(a[0] @ m)))
+                lack = s + 0.25 * tau - float((corners @ m).min())
+                length = lack / abs(float(axis @ m))
+                half = getattr(t, name) - 0.5 * length
+                if half < 0.25 * tau:
+                    log.append({"pair": [pair.i + 1, pair.j + 1], "tooth": t.center.tolist(), "action": "dropped"})
+                    continue
+                setattr(t, name, half)
+                t.center = t.center + 0.5 * length * np.sign(float(axis @ m)) * axis
+                log.append(
+                    {"pair": [pair.i + 1, pair.j + 1], "tooth": t.center.tolist(), "action": f"{name} {half:.4g}"}
+                )
+                kept.append(t)
+            pair.teeth = kept
+    return log
+
+
+def _footprint(normal: np.ndarray, tooth) -> np.ndarray:
+    """The 4 corners (mm) of a tooth's rectangle on its pair's plane."""
+    v = np.cross(normal, tooth.axis_u)
+    return np.array(
+        [tooth.center + a * tooth.half_u * tooth.axis_u + b * tooth.half_v * v for a in (-1, 1) for b in (-1, 1)]
+    )
