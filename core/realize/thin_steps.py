@@ -301,7 +301,7 @@ def retry_with_steps(shape, model: InterfaceModel, partition: ConePartition, tau
     record, new_model, reason, used = screen(stepped)
     record["separating_steps"] = {
         "steps": len(steps),
-        "bare_cones_excess": float(bare.report.worst.excess),
+        "bare_cones_excess": float(bare.report.worst.excess) if bare.report.worst else 0.0,
         "without_steps": first[2],
         "teeth_moved": cleared,
     }
