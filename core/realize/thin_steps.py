@@ -29,6 +29,8 @@ MAX_ANGLE = 60.0  # wedges at the surface below this angle get a step (cot 60 = 
 MIN_ANGLE = 10.0  # a grazing plane's strip is capped at tau cot 10 = 5.7 tau
 WIDEN = 1.25  # the step lies this much beyond the strip where the wedge is exactly tau thick
 FACET_DEG = 20.0  # surface normals of one step's stretch differ by at most this
+MAX_STEPS = 12  # more steps than this (curved interface curves) are not built: each B-rep realization of a
+# curved shape with 15-30 stepped cone faces took minutes (torus, teddy), and its candidates still failed
 SEAT_REL = 1e-5  # a mesh S reaches this share of the box diagonal into its gainer's cone (a union of
 # two merely touching meshes can stay two shells)
 
@@ -293,7 +295,8 @@ def retry_with_steps(shape, model: InterfaceModel, partition: ConePartition, tau
     if not bare.fails:
         return first
     steps = plan_steps(shape, model, partition, tau)
-    if not steps:
+    if not steps or len(steps) > MAX_STEPS:
+        first[0]["separating_steps"] = {"steps": len(steps), "built": False, "max_steps": MAX_STEPS}
         return first
     stepped = copy.deepcopy(model)
     stepped.steps = steps
@@ -301,6 +304,7 @@ def retry_with_steps(shape, model: InterfaceModel, partition: ConePartition, tau
     record, new_model, reason, used = screen(stepped)
     record["separating_steps"] = {
         "steps": len(steps),
+        "built": True,
         "bare_cones_excess": float(bare.report.worst.excess) if bare.report.worst else 0.0,
         "without_steps": first[2],
         "teeth_moved": cleared,
