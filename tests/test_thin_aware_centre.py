@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import build123d as bd
 import numpy as np
-import pytest
 from OCP.BRepGProp import BRepGProp_Face
 from OCP.BRepTools import BRepTools
 from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
@@ -27,7 +26,6 @@ from core.model import sphere as sphere_rule
 from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere
 from core.model.shape_probe import ShapeProbe
-from core.pipeline import DesignFailed
 from core.realize import realize
 
 PLANAR3 = np.array([[1.0, 0.0, 0.0], [-0.5, np.sqrt(3) / 2, 0.0], [-0.5, -np.sqrt(3) / 2, 0.0]])
@@ -106,16 +104,19 @@ def test_the_centre_leaves_the_wall_and_its_cone_faces_leave_no_wedges():
     assert thin_aware_centre(cup, cup, PLANAR3, sphere=rule.tolist()) == (rule.tolist(), None)
 
 
-def test_a_shape_no_centre_can_save_keeps_its_clear_refusal():
+def test_a_shape_no_centre_can_save_is_saved_by_separating_steps():
     """A box cut by the six axis directions' cones (the house's octa6): every cone plane meets the box's
     faces at 45 degrees wherever the centre is, so each cut leaves a strip tau wide on both faces of
-    its acute side.  No centre passes, the rule's is kept, and the design is refused, saying why."""
+    its acute side.  No centre passes and the rule's is kept; the separating steps
+    (core/realize/thin_steps.py) then give the wedges to the neighbours and the design is valid."""
     box = bd.Solid.make_box(100.0, 60.0, 60.0)
     octa6 = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
     centre, log = thin_aware_centre(box, box, octa6)
     assert centre is None and log["rule_excess"] > 0.05 and len(log["tried"]) >= 1
     assert all(t["clear_failure"] for t in log["tried"])
-    with pytest.raises(DesignFailed, match="cone faces made it") as failed:
-        core.design(box, directions=octa6, max_candidates=1, kinematic_retries=0)
-    assert failed.value.result.record["centre_search"]["centre"] is None
-    assert "kept the rule's" in centre_summary(failed.value.result.record["centre_search"])[0]
+    result = core.design(box, directions=octa6, max_candidates=1, kinematic_retries=0)
+    assert result.report.unique_coordinate_motion
+    assert result.record["centre_search"]["centre"] is None
+    assert "kept the rule's" in centre_summary(result.record["centre_search"])[0]
+    assert result.realization.checks["thin_prescreen"]["separating_steps"]["built"]
+    assert result.realization.model.steps and result.realization.checks["thickness"]["ok"]
