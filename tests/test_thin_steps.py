@@ -54,8 +54,8 @@ def _thin_share(solid: bd.Solid, tau: float, n: int = 1500) -> float:
 def test_the_step_lies_where_the_wedge_is_1_25_tau_thick_and_has_no_blocking_face():
     plate = _plate()
     tau = default_tau(plate.bounding_box().diagonal)
-    model, part = _bare()
-    steps = plan_steps(plate, model, part, tau)
+    _, part = _bare()
+    steps = plan_steps(plate, part, tau)
     # by hand: the middle part (index 1) loses both top corners, one to each side part
     assert sorted((s.loser, s.gainer) for s in steps) == [(1, 0), (1, 2)]
     for s in steps:

@@ -119,7 +119,7 @@ def _wedge(n: np.ndarray, ends: np.ndarray, normals: np.ndarray, tau: float) -> 
     return rows, rows @ p0 + np.array([s, cap, hi, -lo])
 
 
-def plan_steps(shape, model: InterfaceModel, partition: ConePartition, tau: float) -> list[SeparatingStep]:
+def plan_steps(shape, partition: ConePartition, tau: float) -> list[SeparatingStep]:
     """The separating steps for every acute wedge (< MAX_ANGLE) the cone planes of `partition` leave on
     `shape`'s surface (build123d Solid, measured on the tessellation the thin rule uses), in a fixed
     order: pairs as in the partition, then stretches longest first."""
@@ -294,7 +294,7 @@ def retry_with_steps(shape, model: InterfaceModel, partition: ConePartition, tau
     bare = bare_cones(shape, partition, partition.center, tau)
     if not bare.fails:
         return first
-    steps = plan_steps(shape, model, partition, tau)
+    steps = plan_steps(shape, partition, tau)
     if not steps or len(steps) > MAX_STEPS:
         first[0]["separating_steps"] = {"steps": len(steps), "built": False, "max_steps": MAX_STEPS}
         return first
