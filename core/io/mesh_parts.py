@@ -97,7 +97,9 @@ def _own_teeth(model, clearance: float, seat: float) -> list[list[mf.Manifold]]:
     h = clearance / 2
     own: list[list[mf.Manifold]] = [[] for _ in range(model.n_parts)]
     for ref, pair, tooth in iter_teeth(model):
-        pts = box_points(tooth_frame(pair, tooth), tooth.half_u - h, tooth.half_v - h, -h - seat, tooth.depth - h)
+        # with separating steps the base reaches as far as the hole's (core.realize.primitives.build_primitives)
+        base = -0.25 * min(tooth.half_u, tooth.half_v, tooth.depth) - seat if model.steps else -h - seat
+        pts = box_points(tooth_frame(pair, tooth), tooth.half_u - h, tooth.half_v - h, base, tooth.depth - h)
         own[ref.owner].append(mf.Manifold.hull_points(pts))
     return own
 
@@ -110,9 +112,14 @@ def region_manifolds(model, lo: np.ndarray, hi: np.ndarray, clearance: float) ->
     partition = cone_partition(model.directions, model.sphere.center)
     prims = build_primitives(model, partition, lo, hi, clearance)
     own = _own_teeth(model, clearance, SEAT_REL * float(np.linalg.norm(hi - lo)))
+    cones = [_hull(c) for c in prims.convex]
+    if model.steps:
+        from core.realize.thin_steps import stepped_cones_manifold
+
+        cones = stepped_cones_manifold(cones, partition, model.steps, lo, hi, clearance)
     out = []
     for i in range(model.n_parts):
-        g = _hull(prims.cones[i])
+        g = cones[i]
         if prims.holes[i]:
             g = g - mf.Manifold.batch_boolean([_hull(s) for s in prims.holes[i]], mf.OpType.Add)
         if own[i]:
