@@ -25,7 +25,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 R, C = 3.0, 0.2
-PREDICTION_TOL = 0.03  # stated tolerance of the predicted sliding share against the B-rep's (share, not %)
+PREDICTION_TOL = 0.02  # stated tolerance of the predicted sliding share against the B-rep's (share, not %)
 BOWL_FACES = 8  # fingers per pair of the bowl (teeth_per_pair; the default 3 gives 2.6x, 8 gives 4.4x)
 ROWS = {  # key: (title, shape, options)
     "bowl": ("dog bowl K=3", "bowl", {"preset": "planar3", "teeth_per_pair": BOWL_FACES}),
@@ -61,6 +61,7 @@ def run_row(key: str) -> dict:
     from core.cli.demo_cmd import BUNNY, BUNNY_DIRECTIONS
     from core.kinematic_design.holding_predict import predict_holding
     from core.model.shape_probe import ShapeProbe
+    from core.process.options import make_process
 
     title, shape, opts = ROWS[key]
     if shape == "bunny":  # the demo's mesh and directions
@@ -76,7 +77,14 @@ def run_row(key: str) -> dict:
     models = [*res.kinematic.candidates]
     if res.kinematic.model is not None and not any(m is res.kinematic.model for m in models):
         models.insert(0, res.kinematic.model)  # as the pipeline lists them (core.pipeline._candidate_models)
-    pred = predict_holding(models[rec["chosen_candidate"]], ShapeProbe.from_any(res.shape))
+    # as the kinematic stage predicts it: for the teeth the realization builds (cnc3's rounded corners)
+    proc = make_process(opts.get("process", "default"), opts.get("tool_radius"), clearance=opts.get("clearance", 0.0))
+    pred = predict_holding(
+        models[rec["chosen_candidate"]],
+        ShapeProbe.from_any(res.shape),
+        tooth_corner=proc.tooth_corner,
+        clearance=opts.get("clearance", 0.0),
+    )
     return {
         "key": key,
         "title": title,

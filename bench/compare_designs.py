@@ -27,6 +27,7 @@ JOBS: dict[str, list[str]] = {
     "bunny_demo": ["demo"],
     "sphere_clearance": ["design", "sphere", "--preset", "octa6", "--clearance", "0.2"],
     "joint_l_cnc3": ["design", "joint_l", "--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"],
+    "bowl_planar3": ["design", "bowl", "--preset", "planar3", "--teeth-per-pair", "8"],
     "post4_held": ["design", "joint_post4_held"],
     "spot_mesh": ["design", str(MESHES / "spot.obj"), "--units", "cm", "--mesh-faces", "1500", "--parts", "3"],
     "bunny6k_mesh": [

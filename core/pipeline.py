@@ -521,6 +521,8 @@ def search(inp: DesignInput, opts: DesignOptions, seed: int) -> KinematicResult:
         min_feature=opts.process.min_feature,
         tau=inp.min_thickness,
         sphere=inp.sphere,
+        tooth_corner=opts.process.tooth_corner,
+        clearance=opts.clearance,
     )
 
 

@@ -74,3 +74,30 @@ def test_prediction_agrees_with_the_brep():
     assert pred.sliding_share == pytest.approx(slide / total, abs=0.02)
     assert pred.sliding_area == pytest.approx(slide, rel=0.03)
     assert pred.area == pytest.approx(total, rel=0.03)
+
+
+def test_prediction_of_cnc3_teeth_agrees_with_the_measured_holding():
+    """cnc3 teeth (R 3 mm, C 0.2 mm: footprint corners R - C/2, the tooth C/2 smaller and its hole C/2
+    larger) of the minimum width 2R + C: only the walls' straight sides are planar contact.  The prediction
+    against core.fabrication.holding on the final parts (contacts found by core.verify within the gap,
+    curved rounds left out, as the pipeline measures a cnc3 design), within 1.5 points of share; the
+    square-tooth model, blind to the rounds, is more than 3 points off."""
+    import core
+    from core.fabrication.holding import holding_section
+
+    R, C = 3.0, 0.2
+    ball = bd.Solid.make_sphere(30)
+    model = _model(
+        Tooth([0, -12, 0], [0, 0, 1], 40, R + C / 2, 14, owner=0),  # a 6.2 mm ridge through the surface
+        Tooth([0, 10, 0], [0, 0, 1], R + C / 2, R + C / 2, 10, owner=1),  # a 6.2 mm square peg: rounds only
+    )
+    real = realize(ball, model, clearance=C, tooth_corner=R - C / 2)
+    measured = holding_section(core.verify(list(real.parts), directions=DIRS, gap=C, curved=False))
+    probe = ShapeProbe.from_any(ball)
+    pred = predict_holding(model, probe, tooth_corner=R - C / 2, clearance=C)
+    assert measured["sliding_area"] > 500  # the ridge's long walls were built and touch
+    assert pred.sliding_share == pytest.approx(measured["sliding_share"], abs=0.015)
+    assert pred.sliding_area == pytest.approx(measured["sliding_area"], rel=0.05)
+    assert pred.min_section_width == pytest.approx(2 * R)  # the built tooth: 2R + C less the clearance
+    square = predict_holding(model, probe)
+    assert abs(square.sliding_share - measured["sliding_share"]) > 0.03

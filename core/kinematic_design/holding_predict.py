@@ -9,15 +9,23 @@ Per neighbouring pair (i, j) the realized parts touch on (docs/design.md section
 * each tooth's cap (its rectangle moved by depth along the sweep), where inside the shape: separating;
 * each tooth's four side walls, where inside the shape: sliding (they contain n_ij, the relative motion).
 
+The teeth are taken as the realization builds them (core.realize.primitives.build_primitives): with a
+clearance c the tooth shrinks by c/2 and its hole grows by c/2, and with rounded footprint corners (cnc3:
+radius R - C/2, so the pocket gets R and the tooth R - C) only the walls' straight sides are planar
+contact; the rounds are curved and the contact classification (core.fabrication.holding) leaves them out.
+A cnc3 tooth of the minimum width 2R + C thus slides on its long walls only (joint_corner: 16.1 %
+predicted, 15.3 % measured; the square-tooth model said 22.6 %).
+
 All are sampled on square grids of spacing SPACING_FRACTION x the probe's bounding-box diagonal (cell
 centres, probe.contains); a HoldingPredictor keeps each cone face's samples, which every candidate of one
-partition shares, so a further candidate costs only its teeth's samples.  The prediction ignores what the
-realization adds afterwards (clearance, tooth rounds, thin repairs, fillets); tests/test_holding_predict.py
-and bench/bench_sliding.py measure how far that moves the share on the final B-rep.
+partition shares, so a further candidate costs only its teeth's samples.  The prediction ignores the
+realization's repairs (half-slab shrinks, thin repairs, dihedral drops) and default-mode fillets;
+tests/test_holding_predict.py and bench/bench_sliding.py measure the share against the final B-rep.
 
-The predicted section is the narrowest tooth extent (width along either rectangle side, or depth): the
-size the cnc3 rule holds to >= 2R.  `as_section()` has the keys of core.fabrication.holding.holding_section
-that its `holding_key` reads, so predicted and measured designs rank by the same rule.
+The predicted section is the narrowest built tooth extent (width along either rectangle side, or depth,
+less the clearance): the size the cnc3 rule holds to >= 2R.  `as_section()` has the keys of
+core.fabrication.holding.holding_section that its `holding_key` reads, so predicted and measured designs
+rank by the same rule.
 """
 
 from __future__ import annotations
@@ -119,21 +127,44 @@ def _rect_samples(origin, e1, len1: float, e2, len2: float, h: float) -> tuple[n
     return pts.reshape(-1, 3), (len1 / n1) * (len2 / n2)
 
 
-def _tooth_faces(p: PairInterface, t: Tooth, h: float) -> tuple[list[tuple[np.ndarray, float]], tuple, tuple]:
-    """Samples of a tooth's 4 side walls, its cap and its footprint on Pi_ij, each as (points, cell area)."""
-    v0, v1, _v2, v3, c0 = p.tooth_vertices(t)[:5]
-    au, av = t.axis_u, np.cross(p.normal, t.axis_u)
-    sweep = c0 - v0
-    w, d = 2 * t.half_u, t.depth
-    hv = 2 * t.half_v
-    e = sweep / d
+def _rounded_rect_samples(centre, e1, a: float, e2, b: float, r: float, h: float) -> tuple[np.ndarray, float]:
+    """Cell centres (grid of about h) of the rounded rectangle centre + [-a, a] e1 + [-b, b] e2 with
+    corner radius r (mm; 0: square), and the area of one cell (mm^2)."""
+    pts, cell = _rect_samples(centre - a * e1 - b * e2, e1, 2 * a, e2, 2 * b, h)
+    if r > 0:
+        x, y = np.abs((pts - centre) @ e1) - (a - r), np.abs((pts - centre) @ e2) - (b - r)
+        pts = pts[(x <= 0) | (y <= 0) | (x * x + y * y <= r * r)]
+    return pts, cell
+
+
+def _tooth_faces(
+    p: PairInterface, t: Tooth, h: float, corner: float, clearance: float
+) -> tuple[list[tuple[np.ndarray, float]], tuple, tuple]:
+    """Samples of the contact a tooth makes once built (core.realize.primitives.build_primitives): the
+    planar parts of its 4 side walls, its cap, and its hole's mouth on Pi_ij, each as (points, cell area).
+
+    With footprint corners of radius `corner` and clearance c, the tooth keeps (half extents - c/2,
+    corner - c/2) and its hole gets (+ c/2, corner + c/2) about the same axes: their walls face each
+    other, c apart, only along the straight sides (half extent - corner from the axis), and only over
+    the depth both span (c/2 .. depth - c/2 from Pi_ij); the rounds are curved, which the contact
+    classification leaves out.  The cap touches over the tooth's smaller rounded rectangle; the cone
+    face loses the hole's larger one."""
+    u = t.axis_u
+    v = np.cross(p.normal, u)
+    w = -p.normal if t.owner == p.i else p.normal  # the sweep, into the non-owner's cone
+    hu, hv, d, r, c2 = t.half_u, t.half_v, t.depth, corner, 0.5 * clearance
+    lu, lv, ld = 2 * (hu - r), 2 * (hv - r), d - clearance  # the straight sides, the shared depth
+    o = t.center + c2 * w
     walls = [
-        _rect_samples(v0, au, w, e, d, h),  # v = -half_v
-        _rect_samples(v3, au, w, e, d, h),  # v = +half_v
-        _rect_samples(v0, av, hv, e, d, h),  # u = -half_u
-        _rect_samples(v1, av, hv, e, d, h),  # u = +half_u
+        _rect_samples(o + sv * hv * v - (hu - r) * u, u, lu, w, ld, h)
+        for sv in (-1, 1)  # v = -+half_v
+    ] + [
+        _rect_samples(o + su * hu * u - (hv - r) * v, v, lv, w, ld, h)
+        for su in (-1, 1)  # u = -+half_u
     ]
-    return walls, _rect_samples(c0, au, w, av, hv, h), _rect_samples(v0, au, w, av, hv, h)
+    cap = _rounded_rect_samples(t.center + (d - c2) * w, u, hu - c2, v, hv - c2, max(r - c2, 0.0), h)
+    mouth = _rounded_rect_samples(t.center, u, hu + c2, v, hv + c2, r + c2 if r > 0 else 0.0, h)
+    return walls, cap, mouth
 
 
 def _inside_area(probe: ShapeProbe, samples: tuple[np.ndarray, float]) -> float:
@@ -162,10 +193,15 @@ def _cone_face(model: InterfaceModel, p: PairInterface, probe: ShapeProbe, h: fl
 class HoldingPredictor:
     """Predicts candidates' holding on one shape; cone-face samples are kept per (centre, directions, pair).
 
-    spacing: sample spacing (mm); default SPACING_FRACTION x the probe's bounding-box diagonal."""
+    spacing: sample spacing (mm); default SPACING_FRACTION x the probe's bounding-box diagonal.
+    tooth_corner, clearance: mm, the teeth as the realization builds them (_tooth_faces; cnc3: R - C/2, C);
+    the caller checks them (core.kinematic_design.kinematic)."""
 
-    def __init__(self, probe: ShapeProbe, spacing: float | None = None) -> None:
+    def __init__(
+        self, probe: ShapeProbe, spacing: float | None = None, tooth_corner: float = 0.0, clearance: float = 0.0
+    ) -> None:
         self.probe = probe
+        self.tooth_corner, self.clearance = float(tooth_corner), float(clearance)
         self.spacing = float(spacing) if spacing is not None else SPACING_FRACTION * float(probe.diagonal)
         if not self.spacing > 0:
             raise ValueError(f"spacing must be > 0 mm, got {self.spacing}")
@@ -187,10 +223,11 @@ class HoldingPredictor:
             separating, sliding = float(len(face)) * cell, 0.0
             sections = []
             for t in p.teeth:
-                walls, cap, foot = _tooth_faces(p, t, h)
+                walls, cap, mouth = _tooth_faces(p, t, h, self.tooth_corner, self.clearance)
                 sliding += sum(_inside_area(self.probe, s) for s in walls)
-                separating += _inside_area(self.probe, cap) - _inside_area(self.probe, foot)
-                sections.append(min(2 * t.half_u, 2 * t.half_v, t.depth))
+                separating += _inside_area(self.probe, cap) - _inside_area(self.probe, mouth)
+                # the built tooth: each extent loses the clearance (the cnc3 rule wants >= 2R)
+                sections.append(min(2 * t.half_u, 2 * t.half_v, t.depth) - self.clearance)
             out.append(PredictedInterface((p.i, p.j), sliding, separating, min(sections) if sections else None))
         return PredictedHolding(out, h)
 
@@ -200,6 +237,13 @@ class HoldingPredictor:
         return holding_key(self.predict(model).as_section())
 
 
-def predict_holding(model: InterfaceModel, probe: ShapeProbe, spacing: float | None = None) -> PredictedHolding:
-    """The predicted contact of every neighbouring pair of `model` on the shape `probe` describes."""
-    return HoldingPredictor(probe, spacing).predict(model)
+def predict_holding(
+    model: InterfaceModel,
+    probe: ShapeProbe,
+    spacing: float | None = None,
+    tooth_corner: float = 0.0,
+    clearance: float = 0.0,
+) -> PredictedHolding:
+    """The predicted contact of every neighbouring pair of `model` on the shape `probe` describes, built
+    with tooth footprint corners of radius `tooth_corner` and gap `clearance` (mm; see _tooth_faces)."""
+    return HoldingPredictor(probe, spacing, tooth_corner, clearance).predict(model)

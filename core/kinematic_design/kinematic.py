@@ -266,6 +266,8 @@ def design_kinematic(
     grow: bool = True,
     min_feature: float = 0.0,
     tau: float | None = None,
+    tooth_corner: float = 0.0,
+    clearance: float = 0.0,
 ) -> KinematicResult:
     """Design the interface teeth of a coordinate-motion assembly (see module docstring).
 
@@ -285,6 +287,9 @@ def design_kinematic(
                 (a fabrication process's bound, e.g. cnc3: 2 R + C for a tool of radius R; 0: the default).
     tau:        mm; the thin-material rule's tau (--min-thickness) the walls keep instead of 2 % of the
                 diagonal (None: 2 %), so the search sizes for the rule the final parts are judged by.
+    tooth_corner, clearance: mm; what the realization will do to the teeth (corner radius of their
+                footprints, e.g. cnc3's R - C/2; the gap), so the predicted holding that ranks the grown
+                candidates is that of the built parts (core.kinematic_design.holding_predict).
     """
     # BLAS threads: on a busy 2-core machine multithreaded OpenBLAS made one 1000 x 84 SVD take 1.8 s
     # instead of 3 ms; every matrix here is small, so one thread is always faster.
@@ -304,17 +309,31 @@ def design_kinematic(
             grow=grow,
             min_feature=min_feature,
             tau=tau,
+            built=(tooth_corner, clearance),
         )
 
 
 def _design_kinematic(
-    shape, directions, *, teeth_per_pair, seed, mode, protect, sphere, n_candidates, time_limit, grow, min_feature, tau
+    shape,
+    directions,
+    *,
+    teeth_per_pair,
+    seed,
+    mode,
+    protect,
+    sphere,
+    n_candidates,
+    time_limit,
+    grow,
+    min_feature,
+    tau,
+    built,
 ) -> KinematicResult:
     """design_kinematic's steps (one BLAS thread): the options checked, the search context built, the
     contact graph's rigidity checked, the fast or DE search run, its best verified candidate reported."""
     t0 = time.perf_counter()
     c0 = time.process_time()
-    opts = _checked_options(teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, tau)
+    opts = _checked_options(teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, tau, built)
     s = start_search(shape, directions, protect, sphere, opts, t0, c0)
     partition = s.ctx.partition
     dof = translation_dof(partition.directions, partition.pairs)
@@ -348,7 +367,9 @@ def _design_kinematic(
     return _success(s, objective, margin, t_all)
 
 
-def _checked_options(teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, tau) -> KinematicOptions:
+def _checked_options(
+    teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, tau, built=(0.0, 0.0)
+) -> KinematicOptions:
     """design_kinematic's options as a KinematicOptions; InputError naming the first bad one."""
     mode = api_args.choice(api_args.Mode, "--mode", mode).value
     teeth_per_pair = api_args.teeth_per_pair_value(teeth_per_pair)  # the one set of bounds (core.api_args)
@@ -358,8 +379,17 @@ def _checked_options(teeth_per_pair, seed, mode, n_candidates, time_limit, grow,
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
     if not np.isfinite(min_feature) or min_feature < 0:
         raise InputError(f"min_feature must be a finite length >= 0 mm, got {min_feature!r}")
+    corner, clearance = (float(x) for x in built)
+    if not (np.isfinite(clearance) and clearance >= 0):
+        raise InputError(f"clearance must be a finite length >= 0 mm, got {clearance!r}")
+    if not (np.isfinite(corner) and (corner == 0 or corner >= clearance / 2)):
+        raise InputError(
+            f"tooth_corner must be 0 or at least half the clearance ({clearance / 2:g} mm), got {corner!r}"
+        )
     user_tau = None if tau is None else _user_tau(tau)
-    return KinematicOptions(teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, user_tau)
+    return KinematicOptions(
+        teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, user_tau, corner, clearance
+    )
 
 
 def start_search(shape, directions, protect, sphere, opts: KinematicOptions, t0: float, c0: float) -> KinematicSearch:
@@ -393,7 +423,8 @@ def start_search(shape, directions, protect, sphere, opts: KinematicOptions, t0:
         inputs["tau"] = float(opts.tau)
     ctx = DesignContext(probe, partition, ref, tau0)  # arcs, ray exits: part of initialization
     ctx.sd_grid()  # sample the signed distance for the tooth growth now: part of initialization
-    predictor = HoldingPredictor(probe)  # ranks the grown candidates by predicted sliding share
+    # ranks the grown candidates by the sliding share predicted for the built teeth
+    predictor = HoldingPredictor(probe, tooth_corner=opts.tooth_corner, clearance=opts.clearance)
     graph = [[i, j] for i, j in partition.pairs]
     t_init, c_init = time.perf_counter() - t0, time.process_time() - c0
     return KinematicSearch(opts, ctx, regions, tau0, graph, inputs, t_init, c_init, predictor)

@@ -45,6 +45,8 @@ class KinematicOptions:
     grow: bool
     min_feature: float  # mm
     tau: float | None = None  # mm: the thin rule's tau (--min-thickness); None: 2 % of the diagonal
+    tooth_corner: float = 0.0  # mm: the realization's tooth footprint corner radius (cnc3: R - C/2)
+    clearance: float = 0.0  # mm: the realization's gap between parts
 
 
 @dataclass
