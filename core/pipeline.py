@@ -17,6 +17,7 @@ or an interruption never leaves a partial or mixed design behind.
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 from dataclasses import dataclass, field, fields
@@ -251,11 +252,14 @@ class DesignInput:
     min_thickness: float | None
     sphere: Any = None  # the reference sphere every search uses (kinematic_step: thin_aware_centre's)
 
-    @property
+    @functools.cached_property
     def probe(self) -> Any:
-        """What the kinematic stage probes: a mesh input's triangles (the solid has exactly these; skips
-        re-tessellating thousands of B-rep faces: bunny init 3.4 s -> 0.6 s, same result), else the solid."""
-        return self.loaded.triangles or self.loaded.solid
+        """The ShapeProbe of what the kinematic stage probes: a mesh input's triangles (the solid has exactly
+        these; skips re-tessellating thousands of B-rep faces: bunny init 3.4 s -> 0.6 s, same result), else
+        the solid.  Built once: the thin-aware centre search and every kinematic search share it."""
+        from core.model.shape_probe import ShapeProbe
+
+        return ShapeProbe.from_any(self.loaded.triangles or self.loaded.solid)
 
 
 @dataclass

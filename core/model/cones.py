@@ -12,6 +12,7 @@ it iff all of its vertices do.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -179,6 +180,17 @@ def cone_partition(directions, center) -> ConePartition:
     (its cone would be empty).
     """
     d = check_directions(directions)
+    pairs = _neighbour_pairs(np.ascontiguousarray(d, dtype=float).tobytes(), len(d))
+    return ConePartition(d, np.asarray(center, dtype=float).reshape(3), list(pairs))
+
+
+@functools.lru_cache(maxsize=8)
+def _neighbour_pairs(key: bytes, k: int) -> tuple[tuple[int, int], ...]:
+    """The neighbouring pairs of the K checked directions in `key` (their float64 bytes); DirectionsError
+    when a cone is empty.  They do not depend on the centre: cached, since the thin-aware centre search,
+    the kinematic stage and every realization partition around the same directions (one LP per pair,
+    about 0.1 s each for K = 6)."""
+    d = np.frombuffer(key, dtype=float).reshape(k, 3)
     for i in range(len(d)):
         if not _cell_nonempty(d, i):
             if not d[i].any():
@@ -192,8 +204,7 @@ def cone_partition(directions, center) -> ConePartition:
                 f"direction {i + 1} lies inside the convex hull of the others, so part {i + 1} would get no "
                 "region; move it outward or change its magnitude"
             )
-    pairs = [(i, j) for i in range(len(d)) for j in range(i + 1, len(d)) if _adjacent(d, i, j)]
-    return ConePartition(d, np.asarray(center, dtype=float).reshape(3), pairs)
+    return tuple((i, j) for i in range(len(d)) for j in range(i + 1, len(d)) if _adjacent(d, i, j))
 
 
 def boundary_arc(part: ConePartition, i: int, j: int, n_samples: int = 0):

@@ -69,6 +69,22 @@ def reference_sphere(probe: ShapeProbe, center=None, radius: float | None = None
         return ReferenceSphere(c, r)
     if radius is not None:
         raise InputError("a sphere radius was given without a centre; give both, or neither to use the rule")
+    hit = _RULE_CACHE.get(id(probe))
+    if hit is None or hit[0] is not probe:
+        if len(_RULE_CACHE) >= 4:
+            _RULE_CACHE.pop(next(iter(_RULE_CACHE)))
+        hit = _RULE_CACHE[id(probe)] = (probe, _rule_sphere(probe))
+    return ReferenceSphere(hit[1].center.copy(), hit[1].radius)
+
+
+# probe id -> (probe, its rule sphere): the thin-aware centre search and the kinematic stage ask for the
+# rule's sphere of the same probe (a Nelder-Mead over signed distances, 1-3 s); the probe is kept so its
+# id is not reused while cached
+_RULE_CACHE: dict[int, tuple[ShapeProbe, ReferenceSphere]] = {}
+
+
+def _rule_sphere(probe: ShapeProbe) -> ReferenceSphere:
+    """The module's rule: the best grid point refined by Nelder-Mead, radius RADIUS_FRACTION x its depth."""
     pts, score = candidate_centres(probe)
     if len(pts) == 0:
         raise InputError(

@@ -75,12 +75,7 @@ def regions(model: InterfaceModel, partition: ConePartition, lo: np.ndarray, hi:
     """Nominal G_i = (F_i minus neighbours' teeth) union own teeth, as manifolds in the box lo..hi (mm).
     Every piece is a convex hull of exact vertices (cones from their half-spaces, teeth from their
     corners); tooth corners stay square (cnc3's rounds change the area by far less than MARGIN)."""
-    box_a, box_b = box_halfspaces(lo, hi)
-    cones = []
-    for i in range(model.n_parts):
-        a, b = cone_halfspaces(partition, i, 0.0)
-        pts, _, _ = halfspace_vertices(np.vstack([a, box_a]), np.concatenate([b, box_b]))
-        cones.append(mf.Manifold.hull_points(pts))
+    cones = _cones(partition, lo, hi)
     if model.steps:
         from core.realize.thin_steps import stepped_cones_manifold
 
@@ -101,6 +96,47 @@ def regions(model: InterfaceModel, partition: ConePartition, lo: np.ndarray, hi:
             g = mf.Manifold.batch_boolean([g] + o, mf.OpType.Add)
         out.append(g)
     return out
+
+
+def _cones(partition: ConePartition, lo: np.ndarray, hi: np.ndarray) -> list[mf.Manifold]:
+    """The cones F_i cut to the box lo..hi (mm) as manifolds, cached by directions, centre and box: the
+    thin-aware centre search's bare-cone check and every candidate's pre-screen of a design cut the same
+    input tessellation around the same centre (manifolds are immutable, so sharing them is safe)."""
+    key = (
+        partition.directions.tobytes(),
+        tuple(partition.pairs),
+        partition.center.tobytes(),
+        lo.tobytes(),
+        hi.tobytes(),
+    )
+    if key not in _CONES:
+        if len(_CONES) >= 8:
+            _CONES.pop(next(iter(_CONES)))
+        box_a, box_b = box_halfspaces(lo, hi)
+        cones = []
+        for i in range(len(partition.directions)):
+            a, b = cone_halfspaces(partition, i, 0.0)
+            pts, _, _ = halfspace_vertices(np.vstack([a, box_a]), np.concatenate([b, box_b]))
+            cones.append(mf.Manifold.hull_points(pts))
+        _CONES[key] = cones
+    return _CONES[key]
+
+
+_CONES: dict[tuple, list[mf.Manifold]] = {}
+
+
+def _source(iv: np.ndarray, it: np.ndarray) -> mf.Manifold:
+    """The input's tessellation (input_thinness's cached arrays) as one original manifold, built once per
+    tessellation for the same reason as _cones; the arrays are kept so their id is not reused."""
+    hit = _SOURCES.get(id(iv))
+    if hit is None or hit[0] is not iv or hit[1] is not it:
+        if len(_SOURCES) >= 4:
+            _SOURCES.pop(next(iter(_SOURCES)))
+        hit = _SOURCES[id(iv)] = (iv, it, manifold_of(iv, it).as_original())
+    return hit[2]
+
+
+_SOURCES: dict[int, tuple[np.ndarray, np.ndarray, mf.Manifold]] = {}
 
 
 def region_of(model: InterfaceModel, partition: ConePartition, points: np.ndarray) -> np.ndarray:
@@ -161,7 +197,7 @@ def thin_prescreen(
     relies on the final rule alone)."""
     t0 = time.perf_counter()
     _, (iv, it, idefl) = input_thinness(shape, tau, samples=samples, seed=seed)
-    source = manifold_of(iv, it).as_original()
+    source = _source(iv, it)
     sid = source.original_id()
     lo, hi = iv.min(axis=0), iv.max(axis=0)
     diag = float(np.linalg.norm(hi - lo))
