@@ -30,16 +30,21 @@ def test_the_cached_mesh_split_gives_the_fresh_answer(house):
     centre = sphere.reference_sphere(probe).center
     part = cones.cone_partition(d, centre)
     tau = default_tau(house.bounding_box().diagonal)
-    tp._CONES.clear()
     tp._SOURCES.clear()
     fresh = tp.bare_cones(house, part, centre, tau).to_dict()
-    assert tp._CONES and tp._SOURCES  # the split's cone regions and the input's manifold were kept
+    (entry,) = tp._SOURCES.values()  # the input's manifold was kept, with the split's cone regions
+    assert len(entry[3]) == 1
     again = tp.bare_cones(house, part, centre, tau).to_dict()
     fresh.pop("seconds"), again.pop("seconds")
     assert again == fresh
-    # another centre gets its own cone regions
+    # another centre gets its own cone regions, cut from the same manifold
     tp.bare_cones(house, part, centre + np.array([5.0, 0.0, 0.0]), tau)
-    assert len(tp._CONES) == 2
+    assert len(tp._SOURCES) == 1 and len(entry[3]) == 2
+    # a cached source with cones made afresh after it gives the same answer (creation order kept)
+    entry[3].clear()
+    third = tp.bare_cones(house, part, centre, tau).to_dict()
+    third.pop("seconds")
+    assert third == fresh
 
 
 def test_the_rule_sphere_is_computed_once_per_probe_and_copied_out(house):

@@ -71,11 +71,14 @@ def _tooth_extension(tooth) -> float:
     return 0.25 * min(tooth.half_u, tooth.half_v, tooth.depth)
 
 
-def regions(model: InterfaceModel, partition: ConePartition, lo: np.ndarray, hi: np.ndarray) -> list[mf.Manifold]:
+def regions(
+    model: InterfaceModel, partition: ConePartition, lo: np.ndarray, hi: np.ndarray, cones_cache: dict | None = None
+) -> list[mf.Manifold]:
     """Nominal G_i = (F_i minus neighbours' teeth) union own teeth, as manifolds in the box lo..hi (mm).
     Every piece is a convex hull of exact vertices (cones from their half-spaces, teeth from their
-    corners); tooth corners stay square (cnc3's rounds change the area by far less than MARGIN)."""
-    cones = _cones(partition, lo, hi)
+    corners); tooth corners stay square (cnc3's rounds change the area by far less than MARGIN).
+    cones_cache: where the cone manifolds of a partition and box are kept (_source's, per input manifold)."""
+    cones = _cones(partition, lo, hi, {} if cones_cache is None else cones_cache)
     if model.steps:
         from core.realize.thin_steps import stepped_cones_manifold
 
@@ -98,10 +101,10 @@ def regions(model: InterfaceModel, partition: ConePartition, lo: np.ndarray, hi:
     return out
 
 
-def _cones(partition: ConePartition, lo: np.ndarray, hi: np.ndarray) -> list[mf.Manifold]:
-    """The cones F_i cut to the box lo..hi (mm) as manifolds, cached by directions, centre and box: the
-    thin-aware centre search's bare-cone check and every candidate's pre-screen of a design cut the same
-    input tessellation around the same centre (manifolds are immutable, so sharing them is safe)."""
+def _cones(partition: ConePartition, lo: np.ndarray, hi: np.ndarray, cache: dict) -> list[mf.Manifold]:
+    """The cones F_i cut to the box lo..hi (mm) as manifolds, kept in `cache` by directions, centre and box:
+    the thin-aware centre search's bare-cone check and every candidate's pre-screen of a design cut the
+    same input tessellation around the same centre (manifolds are immutable, so sharing them is safe)."""
     key = (
         partition.directions.tobytes(),
         tuple(partition.pairs),
@@ -109,34 +112,34 @@ def _cones(partition: ConePartition, lo: np.ndarray, hi: np.ndarray) -> list[mf.
         lo.tobytes(),
         hi.tobytes(),
     )
-    if key not in _CONES:
-        if len(_CONES) >= 8:
-            _CONES.pop(next(iter(_CONES)))
+    if key not in cache:
+        if len(cache) >= 8:
+            cache.pop(next(iter(cache)))
         box_a, box_b = box_halfspaces(lo, hi)
         cones = []
         for i in range(len(partition.directions)):
             a, b = cone_halfspaces(partition, i, 0.0)
             pts, _, _ = halfspace_vertices(np.vstack([a, box_a]), np.concatenate([b, box_b]))
             cones.append(mf.Manifold.hull_points(pts))
-        _CONES[key] = cones
-    return _CONES[key]
+        cache[key] = cones
+    return cache[key]
 
 
-_CONES: dict[tuple, list[mf.Manifold]] = {}
-
-
-def _source(iv: np.ndarray, it: np.ndarray) -> mf.Manifold:
+def _source(iv: np.ndarray, it: np.ndarray) -> tuple[mf.Manifold, dict]:
     """The input's tessellation (input_thinness's cached arrays) as one original manifold, built once per
-    tessellation for the same reason as _cones; the arrays are kept so their id is not reused."""
+    tessellation for the same reason as _cones, and the cache of cone manifolds cut from it.  The cones
+    live and die with their source: a split's triangle order follows the operands' creation order (seen:
+    joint_l's pre-screen share 2.15 % with cones made after the source, 1.3 % before), and the rule's
+    samples follow that order.  The arrays are kept so their id is not reused."""
     hit = _SOURCES.get(id(iv))
     if hit is None or hit[0] is not iv or hit[1] is not it:
         if len(_SOURCES) >= 4:
             _SOURCES.pop(next(iter(_SOURCES)))
-        hit = _SOURCES[id(iv)] = (iv, it, manifold_of(iv, it).as_original())
-    return hit[2]
+        hit = _SOURCES[id(iv)] = (iv, it, manifold_of(iv, it).as_original(), {})
+    return hit[2], hit[3]
 
 
-_SOURCES: dict[int, tuple[np.ndarray, np.ndarray, mf.Manifold]] = {}
+_SOURCES: dict[int, tuple[np.ndarray, np.ndarray, mf.Manifold, dict]] = {}
 
 
 def region_of(model: InterfaceModel, partition: ConePartition, points: np.ndarray) -> np.ndarray:
@@ -197,13 +200,13 @@ def thin_prescreen(
     relies on the final rule alone)."""
     t0 = time.perf_counter()
     _, (iv, it, idefl) = input_thinness(shape, tau, samples=samples, seed=seed)
-    source = _source(iv, it)
+    source, cones_cache = _source(iv, it)
     sid = source.original_id()
     lo, hi = iv.min(axis=0), iv.max(axis=0)
     diag = float(np.linalg.norm(hi - lo))
     pad = 0.1 * diag
     rest, pieces = source, []
-    for g in regions(model, partition, lo - pad, hi + pad)[:-1]:
+    for g in regions(model, partition, lo - pad, hi + pad, cones_cache)[:-1]:
         inside, rest = rest.split(g)
         pieces.append(inside)
     pieces.append(rest)  # the regions tile space: the last part keeps what is left
