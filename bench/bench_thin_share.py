@@ -8,7 +8,7 @@ input's manifold and the cone regions of the mesh split (core.realize.thin_presc
 
 Per case, REPEATS fresh interpreters each run the kinematic stage (`core.design(..., stage="kinematic")`, which
 includes the centre search) and then realize its first candidate (`core.realize`, which includes the
-pre-screen), timing each with process_time (CPU seconds: steadier than wall time on a shared machine).
+pre-screen; the bunny's first candidate is refused by it, as in the pipeline, which goes on to the next), timing each with process_time (CPU seconds: steadier than wall time on a shared machine).
 The table gives medians.  Run it on two checkouts to compare:
 
     .venv/bin/python bench/bench_thin_share.py [--only sphere6 bunny] [--repeats 3]
@@ -30,7 +30,7 @@ CASES = {"sphere6": "sphere K=6 (octa6)", "bunny": "bunny demo K=3"}
 CHILD = """
 import json, sys, time
 import core
-from core.realize import realize
+from core.realize import RealizationError, realize
 key = sys.argv[1]
 if key == "bunny":
     from core.cli.demo_cmd import BUNNY, BUNNY_DIRECTIONS
@@ -41,10 +41,14 @@ else:
 c0 = time.process_time()
 res = core.design(*args, **kw, stage="kinematic")
 c1 = time.process_time()
-realize(res.shape, res.kinematic.model, input_checked=True)
+try:
+    realize(res.shape, res.kinematic.model, input_checked=True)
+    refused = False
+except RealizationError:  # the bunny's first candidate: its pre-screen refuses it before any B-rep boolean
+    refused = True
 c2 = time.process_time()
 centre = res.record.get("centre_search") or {}
-print(json.dumps({"kinematic": c1 - c0, "realize": c2 - c1, "centre_wall": centre.get("seconds")}))
+print(json.dumps({"kinematic": c1 - c0, "realize": c2 - c1, "refused": refused, "centre_wall": centre.get("seconds")}))
 """
 
 
@@ -76,7 +80,8 @@ def main(argv=None) -> int:
         kin = statistics.median(r["kinematic"] for r in runs)
         real = statistics.median(r["realize"] for r in runs)
         both = statistics.median(r["kinematic"] + r["realize"] for r in runs)
-        print(f"| {CASES[key]} | {kin:.2f} | {real:.2f} | {both:.2f} | {len(runs)} |", flush=True)
+        note = " (refused by its pre-screen)" if runs[0]["refused"] else ""
+        print(f"| {CASES[key]} | {kin:.2f} | {real:.2f}{note} | {both:.2f} | {len(runs)} |", flush=True)
     return 0
 
 
