@@ -190,6 +190,11 @@ def finger_pool(ctx: DesignContext, teeth_per_pair: int = 3) -> list[TeethBatch 
     if not mids:
         return [None] * ctx.n_pairs
     mids, pair_of = np.array(mids), np.array(pair_of)
+    # one position per cell of tau / 4: rays from a centre inside a wall give nearly the same middle
+    # many times over (the bowl's base around C), and every position costs a bisection of 12 rows
+    cell = np.column_stack([pair_of, np.round((mids - ctx.center) / (0.25 * ctx.tau_nominal))]).astype(np.int64)
+    first = np.sort(np.unique(cell, axis=0, return_index=True)[1])
+    mids, pair_of = mids[first], pair_of[first]
     au = _across(ctx, mids, ctx.normals[pair_of])
     good = np.linalg.norm(au, axis=1) > 0
     mids, pair_of, au = mids[good], pair_of[good], au[good]
