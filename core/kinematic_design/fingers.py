@@ -38,11 +38,7 @@ from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, r
 N_ANGLES = 17  # ray angles per pair (at least)
 # and at least this many per finger a pair may get: owners alternate and neighbours must keep apart, so a
 # pair gets about one finger per four positions (bowl, centre on its axis: 17 angles give 4 fingers a pair)
-ANGLES_PER_FINGER = 6
-# fingers of opposite owners may stand this x tau apart (closer than SEPARATION): the material between
-# them is the root of one of them, so no wall of either part is thinner there (a box joint's comb)
-OPPOSITE_GAP = 0.25
-SKIN_MAX = 0.1  # pool fingers whose sliding walls are more skin than this (a wall just under a rim) are not used
+ANGLES_PER_FINGER = 4
 INNER_REACH = (1.5, 4.0, 8.0)  # reach before the wall's inner surface, x tau
 WIDTH = 1.0  # finger half width across the ray, x tau (width 2 tau)
 DEPTH_MAX = 0.6  # largest depth, x the finger's reach from C (as search.DEPTH_MAX)
@@ -190,11 +186,6 @@ def finger_pool(ctx: DesignContext, teeth_per_pair: int = 3) -> list[TeethBatch 
     if not mids:
         return [None] * ctx.n_pairs
     mids, pair_of = np.array(mids), np.array(pair_of)
-    # one position per cell of tau / 4: rays from a centre inside a wall give nearly the same middle
-    # many times over (the bowl's base around C), and every position costs a bisection of 12 rows
-    cell = np.column_stack([pair_of, np.round((mids - ctx.center) / (0.25 * ctx.tau_nominal))]).astype(np.int64)
-    first = np.sort(np.unique(cell, axis=0, return_index=True)[1])
-    mids, pair_of = mids[first], pair_of[first]
     au = _across(ctx, mids, ctx.normals[pair_of])
     good = np.linalg.norm(au, axis=1) > 0
     mids, pair_of, au = mids[good], pair_of[good], au[good]
@@ -243,45 +234,27 @@ def finger_pool(ctx: DesignContext, teeth_per_pair: int = 3) -> list[TeethBatch 
     return pools
 
 
-def _pick(ctx: DesignContext, pool: TeethBatch, p: int, teeth_per_pair: int) -> list[int]:
-    """Pool indices of pair p's fingers: greedily by wall area, up to teeth_per_pair, each owner at most one
-    ahead of the other (each part gets fingers and pockets, not one part all the pockets), rectangles
-    SEPARATION x tau apart from the same owner's and OPPOSITE_GAP x tau from the other owner's (a comb),
-    and no finger whose walls are more than SKIN_MAX skin."""
-    gap, near = SEPARATION * ctx.pair_tau[p], OPPOSITE_GAP * ctx.pair_tau[p]
-    area = -pool.violation
-    picked: list[int] = []
-    count = [0, 0]
-    for s in range(len(pool)):
-        if len(picked) >= teeth_per_pair:
-            break
-        side = int(pool.side[s])
-        if count[side] > count[1 - side]:
-            continue
-        others = np.array(picked, dtype=int)
-        apart = np.where(pool.side[others] == side, gap, near)[:, None]
-        if picked and not rects_apart(pool, s, pool, others, apart).all():
-            continue
-        # a sliding wall a little inside a surface parallel to it (a finger just under the bowl's rim)
-        # leaves a skin of the non-owner there, which the thin rule's repair would drop the finger for
-        if skin_area(ctx, pool.take([s]))[0] > SKIN_MAX * area[s]:
-            continue
-        picked.append(s)
-        count[side] += 1
-    return picked
-
-
 def finger_design(
     ctx: DesignContext, design: TeethBatch, pools: list[TeethBatch | None], teeth_per_pair: int
 ) -> TeethBatch | None:
     """The design with each pair's teeth replaced by up to teeth_per_pair non-overlapping fingers from the
-    pool (_pick), where the pair has at least two (one cannot lock its pair); other pairs keep their teeth.
+    pool, where the pair has at least two (one cannot lock its pair); other pairs keep their teeth.
     None when no pair gets fingers."""
     out, changed = [], False
     for p in range(ctx.n_pairs):
         own = design.take(np.nonzero(design.pair == p)[0])
         pool = pools[p] if p < len(pools) else None
-        picked = _pick(ctx, pool, p, teeth_per_pair) if pool is not None else []
+        picked: list[int] = []
+        if pool is not None:
+            gap = SEPARATION * ctx.pair_tau[p]
+            for s in range(len(pool)):
+                if len(picked) >= teeth_per_pair:
+                    break
+                # owners alternate: each part gets fingers and pockets, not one part all the pockets
+                if picked and pool.side[s] == pool.side[picked[-1]]:
+                    continue
+                if not picked or rects_apart(pool, s, pool, np.array(picked), gap).all():
+                    picked.append(s)
         if len(picked) >= 2:
             out.append(pool.take(np.array(picked)))
             changed = True

@@ -495,7 +495,7 @@ def _success(s: KinematicSearch, objective: dict[str, Any], margin: float | None
             [ctx.frames[p].i + 1, ctx.frames[p].j + 1] for p in sorted(relaxed) if np.any(best.batch.pair == p)
         ],
         "rule": "a tooth is thin when its width or depth < 0.98 tau, it comes nearer than 0.96 tau to a "
-        "third part's cone plane, or its footprint nearer than tau to another tooth of its pair and owner "
+        "third part's cone plane, or its footprint nearer than tau to another tooth of its pair "
         "(core.realize.teeth.thin_reasons); teeth are built to keep tau, pairs where none fits "
         "are left plain unless no valid design exists without them",
     }

@@ -485,7 +485,7 @@ def thin_teeth(ctx: DesignContext, b: TeethBatch, tau: float) -> np.ndarray:
     """(S,) bool: the teeth that make walls thinner than tau (mm) by the realization's own rules
     (core.realize.teeth.thin_reasons and repair_teeth, with their 2 % slack): width 2 min(half) or
     depth < 0.98 tau, a vertex nearer than 0.96 tau to another cone plane of the non-owner than to
-    Pi_ij, or a footprint nearer than tau to another tooth of the same pair and owner."""
+    Pi_ij, or a footprint nearer than tau to another tooth of the same pair."""
     if len(b) == 0:
         return np.zeros(0, dtype=bool)
     out = (2 * np.minimum(b.half_u, b.half_v) < 0.98 * tau) | (b.depth < 0.98 * tau)
@@ -504,9 +504,7 @@ def thin_teeth(ctx: DesignContext, b: TeethBatch, tau: float) -> np.ndarray:
     for p in np.unique(b.pair):
         sel = idx[b.pair == p]
         if len(sel) > 1:
-            # only teeth of one owner: between opposite owners lies the root of one of them, not a wall
-            other = b.side[sel][:, None] != b.side[sel][None, :]
-            apart = rects_apart(b, sel[:, None], b, sel[None, :], tau) | np.eye(len(sel), dtype=bool) | other
+            apart = rects_apart(b, sel[:, None], b, sel[None, :], tau) | np.eye(len(sel), dtype=bool)
             out[sel] |= ~apart.all(axis=1)
     return out
 

@@ -183,8 +183,7 @@ def repair_teeth(
                 )
                 continue
             why = thin_reasons(part, pair, fitted, tau)
-            # a wall between two pockets of one part; opposite owners' teeth have one's root between them
-            close = [m for m, d in enumerate(dists) if d < tau and kept[m].owner == fitted.owner]
+            close = [m for m, d in enumerate(dists) if d < tau]
             if close:
                 why.append(f"{min(dists):.4g} mm from tooth {close[0]} of the pair < {tau:.4g} mm")
             if why:
