@@ -711,6 +711,7 @@ def failed(run: DesignRun) -> DesignFailed:
 
 def record_step(run: DesignRun) -> DesignResult:
     """Step 4: the kept candidate (stability ranking when asked), its labelled parts and the full record."""
+    from core.geometry.mass import volume as mass_volume
     from core.io.export import labelled_parts, part_labels
     from core.physics import design_section
 
@@ -742,7 +743,7 @@ def record_step(run: DesignRun) -> DesignResult:
         realization={"checks": real.checks, "timings": dict(real.timings)},
         thin_material=thin or None,
         parts=[
-            {"label": s.label, "color": list(tuple(s.color))[:3], "volume": float(s.volume), "held": held}
+            {"label": s.label, "color": list(tuple(s.color))[:3], "volume": mass_volume(s), "held": held}
             for s, held in zip(solids, run.record["held"])
         ],
         shape_volume=float(run.inp.loaded.info["volume"]),

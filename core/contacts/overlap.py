@@ -8,19 +8,16 @@ import numpy as np
 from OCP.Bnd import Bnd_Box
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
 from OCP.BRepBndLib import BRepBndLib
-from OCP.BRepGProp import BRepGProp
-from OCP.GProp import GProp_GProps
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopTools import TopTools_ListOfShape
 from OCP.gp import gp_Trsf, gp_Vec
 
+from core.geometry.mass import volume
 from core.geometry.tessellation import MeshingError, closed_manifold, merge_vertices, triangulate
 
 
 def _volume(shape) -> float:
-    props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(shape, props)
-    return abs(props.Mass())
+    return abs(volume(shape))
 
 
 def _bbox(shape) -> np.ndarray:

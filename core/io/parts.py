@@ -16,13 +16,12 @@ from typing import Any, Iterable
 
 import build123d as bd
 import numpy as np
-from OCP.BRepGProp import BRepGProp
-from OCP.GProp import GProp_GProps
 from OCP.TopAbs import TopAbs_SOLID
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
 from core.errors import InputError
+from core.geometry.mass import volume
 from core.io.quiet import kernel_chatter
 
 PART_MESH_SUFFIXES = (".stl", ".obj", ".ply", ".3mf")  # core.io.mesh_solids
@@ -226,9 +225,7 @@ def load_parts(inputs: Iterable[Any] | Any, check_volume: bool = True) -> list[L
 def _check_volume(solid: bd.Solid, k: int, name: str, source: str) -> None:
     """A solid with no positive volume is open, inside out or corrupt (seen: a rotated sphere far
     from the origin written to STEP came back with a face of 1000 times the sphere's area)."""
-    props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(solid.wrapped, props)
-    require_closed(props.Mass(), k, name, source)
+    require_closed(volume(solid), k, name, source)
 
 
 def require_closed(vol: float, k: int, name: str, source: str) -> None:

@@ -31,17 +31,14 @@ class PartGeometry:
 
     @classmethod
     def of(cls, solids) -> "PartGeometry":
-        from OCP.BRepGProp import BRepGProp
-        from OCP.GProp import GProp_GProps
+        from core.geometry.mass import mass_properties
 
         solids = list(solids)
         vols, cents, lo, hi = [], [], [], []
         for s in solids:
-            props = GProp_GProps()
-            BRepGProp.VolumeProperties_s(s.wrapped, props)
-            c = props.CentreOfMass()
-            vols.append(props.Mass())
-            cents.append((c.X(), c.Y(), c.Z()))
+            vol, centre = mass_properties(s)
+            vols.append(vol)
+            cents.append(centre)
             box = s.bounding_box()
             lo.append(tuple(box.min))
             hi.append(tuple(box.max))

@@ -12,6 +12,8 @@ import build123d as bd
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Common, BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
 from OCP.TopTools import TopTools_ListOfShape
 
+from core.geometry.mass import mass_properties
+
 
 class BooleanFailure(RuntimeError):
     """OCCT reported an error in a boolean operation."""
@@ -52,9 +54,7 @@ def volume(shape: bd.Shape) -> float:
     planar faces only (mesh-made parts) integrate exactly by default, and the adaptive
     integration would cost seconds on their thousands of faces, so they keep the default."""
     from OCP.BRepAdaptor import BRepAdaptor_Surface
-    from OCP.BRepGProp import BRepGProp
     from OCP.GeomAbs import GeomAbs_Plane
-    from OCP.GProp import GProp_GProps
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS
@@ -64,11 +64,7 @@ def volume(shape: bd.Shape) -> float:
     while exp.More() and not curved:
         curved = BRepAdaptor_Surface(TopoDS.Face_s(exp.Current())).GetType() != GeomAbs_Plane
         exp.Next()
-    if not curved:
-        return float(shape.volume)
-    props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(shape.wrapped, props, 1e-9)
-    return float(props.Mass())
+    return mass_properties(shape, 0.0 if not curved else 1e-9)[0]
 
 
 def cut(a: bd.Shape, tools: list[bd.Shape]) -> tuple[bd.Compound, bool]:

@@ -21,6 +21,7 @@ import numpy as np
 from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
 from OCP.TopoDS import TopoDS
 
+from core.geometry.mass import volume
 from core.realize.tiling import one_solid
 from core.geometry.topology import two_face_edges
 
@@ -88,7 +89,8 @@ class _Attempt:
         solids = res.solids()
         if len(solids) != 1 or not one_solid(solids[0]):
             return None, "result not one valid solid", seconds
-        loss = (self.part.volume - solids[0].volume) / self.part.volume
+        before = volume(self.part)
+        loss = (before - volume(solids[0])) / before
         if self.adds_material:
             loss = -loss
         if not (0.0 <= loss <= max_loss):

@@ -23,8 +23,8 @@ from core.geometry.tessellation import face_triangles
 from core.realize.booleans import common, volume
 
 
-def solid_report(shape: bd.Shape, measured: dict | None = None) -> dict:
-    """Solids, shells, BRepCheck validity, closedness and volume of one part.
+def solid_report(shape: bd.Shape, measured: dict | None = None, with_volume: bool = True) -> dict:
+    """Solids, shells, BRepCheck validity, closedness and (with_volume) volume of one part.
 
     measured: {hash(solid): {"valid", "volume"}} of solids already checked (BRepCheck costs seconds
     on mesh-made parts, the precise volume a tenth of a second on a torus part), not redone."""
@@ -41,7 +41,7 @@ def solid_report(shape: bd.Shape, measured: dict | None = None) -> dict:
         valid, vol = known["valid"], known["volume"]
     else:
         valid = bool(BRepCheck_Analyzer(shape.wrapped).IsValid())
-        vol = float(sum(volume(s) for s in solids))
+        vol = float(sum(volume(s) for s in solids)) if with_volume else None
     return {"solids": len(solids), "shells": n_shells, "closed": shells_closed, "valid": valid, "volume": vol}
 
 
@@ -206,7 +206,8 @@ def self_interference(
 
 
 def one_solid(shape: bd.Shape) -> bool:
-    r = solid_report(shape)
+    """One valid closed solid (its volume is not needed, and costs a second on rounded parts)."""
+    r = solid_report(shape, with_volume=False)
     return r["solids"] == 1 and r["valid"] and r["closed"]
 
 

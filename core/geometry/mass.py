@@ -1,0 +1,51 @@
+"""Volume and centre of mass of B-rep shapes (OCCT's BRepGProp), computed once per shape.
+
+A design measures its final parts' volumes many times: after each fillet, in the verification (the
+closed-solid check and the overlap screen), in the stability section and in the record.  On rounded parts
+one pass costs about 0.1 s a part (blend surfaces), so the results are kept for the shapes seen last.
+A TopoDS_Shape's geometry never changes in place (booleans, fillets and moves make new shapes), and
+the entry holds the shape itself, so a key cannot be reused by another shape while it is kept; a hit
+needs the same TShape, location and orientation (IsEqual).  Volumes in mm^3, points in mm.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+from OCP.BRepGProp import BRepGProp
+from OCP.GProp import GProp_GProps
+
+KEEP = 256  # shapes remembered (a design has 2K parts at a time; a few rounds of fillets and checks)
+
+_seen: OrderedDict[tuple[int, float], list[tuple[object, float, tuple[float, float, float]]]] = OrderedDict()
+
+
+def mass_properties(shape, eps: float = 0.0) -> tuple[float, tuple[float, float, float]]:
+    """(signed volume mm^3, centre of mass mm) of a solid or compound (build123d Shape or TopoDS_Shape).
+
+    eps: 0 for OCCT's default Gauss integration (what build123d's `.volume` returns), else the relative
+    precision of the adaptive integration (BRepGProp.VolumeProperties with Eps)."""
+    topo = getattr(shape, "wrapped", shape)
+    key = (hash(topo), float(eps))
+    entries = _seen.get(key, [])
+    for known, vol, centre in entries:
+        if known.IsEqual(topo):
+            _seen.move_to_end(key)
+            return vol, centre
+    props = GProp_GProps()
+    if eps > 0:
+        BRepGProp.VolumeProperties_s(topo, props, eps)
+    else:
+        BRepGProp.VolumeProperties_s(topo, props)
+    c = props.CentreOfMass()
+    vol, centre = float(props.Mass()), (c.X(), c.Y(), c.Z())
+    _seen[key] = entries + [(topo, vol, centre)]
+    _seen.move_to_end(key)
+    while len(_seen) > KEEP:
+        _seen.popitem(last=False)
+    return vol, centre
+
+
+def volume(shape) -> float:
+    """The default-integration volume (mm^3, signed) of a shape: build123d's `.volume`, remembered."""
+    return mass_properties(shape)[0]
