@@ -4,8 +4,8 @@ A design measures its final parts' volumes many times: after each fillet, in the
 closed-solid check and the overlap screen), in the stability section and in the record.  On rounded parts
 one pass costs about 0.1 s a part (blend surfaces), so the results are kept for the shapes seen last.
 A TopoDS_Shape's geometry never changes in place (booleans, fillets and moves make new shapes), and
-the entry holds the shape itself, so a key cannot be reused by another shape while it is kept; a hit
-needs the same TShape, location and orientation (IsEqual).  Volumes in mm^3, points in mm.
+the entry holds a copy of the shape, so a key cannot be reused by another shape while it is kept; a
+hit needs the same TShape, location and orientation (IsEqual).  Volumes in mm^3, points in mm.
 """
 
 from __future__ import annotations
@@ -39,7 +39,8 @@ def mass_properties(shape, eps: float = 0.0) -> tuple[float, tuple[float, float,
         BRepGProp.VolumeProperties_s(topo, props)
     c = props.CentreOfMass()
     vol, centre = float(props.Mass()), (c.X(), c.Y(), c.Z())
-    _seen[key] = entries + [(topo, vol, centre)]
+    # a copy: an in-place Move / Reverse of the caller's TopoDS_Shape must not change the entry's key
+    _seen[key] = entries + [(topo.Oriented(topo.Orientation()), vol, centre)]
     _seen.move_to_end(key)
     while len(_seen) > KEEP:
         _seen.popitem(last=False)

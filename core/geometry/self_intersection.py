@@ -31,15 +31,32 @@ def _segments_hit_triangles(
     return ok & (uu > eps) & (vv > eps) & (uu + vv < 1 - eps) & (tt > eps) & (tt < 1 - eps)
 
 
-def _crossing(tri: np.ndarray, faces: np.ndarray, fi: np.ndarray, fj: np.ndarray) -> np.ndarray:
+def _apart(ta: np.ndarray, tb: np.ndarray, margin: float) -> np.ndarray:
+    """Row-wise: do all points ta (k, m, 3) lie farther than margin (mm) on one side of tb's plane?  For
+    a triangle ta, no edge of either triangle can then cross the other's interior (the Moeller-Trumbore
+    tests below would find t outside [0, 1] by at least margin / edge length, far beyond their eps); for
+    a segment, it cannot cross tb.  Degenerate tb: no."""
+    n = np.cross(tb[:, 1] - tb[:, 0], tb[:, 2] - tb[:, 0])
+    norm = np.linalg.norm(n, axis=1)
+    h = np.einsum("ikj,ij->ik", ta - tb[:, :1], n)  # corner heights times |n|
+    lim = margin * norm[:, None]
+    return (norm > 0) & (np.all(h > lim, axis=1) | np.all(h < -lim, axis=1))
+
+
+def _crossing(tri: np.ndarray, faces: np.ndarray, fi: np.ndarray, fj: np.ndarray, margin: float) -> np.ndarray:
     """The candidate pairs (k, 2) whose triangles cross.  Pairs sharing an edge are skipped (on a
-    manifold they can only overlap coplanarly), pairs sharing one vertex test their opposite edges."""
+    manifold they can only overlap coplanarly), pairs sharing one vertex test their opposite edges.
+    margin (mm): pairs with one triangle wholly that far on one side of the other's plane are not
+    tested (they cannot cross; most candidate pairs of a fine mesh are such neighbours)."""
     found = [np.zeros((0, 2), dtype=np.int64)]
     A, B = faces[fi], faces[fj]
     shared = A[:, :, None] == B[:, None, :]
     n_shared = shared.sum(axis=(1, 2))
     # no shared vertex: any of the six edges crossing the other triangle
     sel = np.flatnonzero(n_shared == 0)
+    if len(sel):
+        ta, tb = tri[fi[sel]], tri[fj[sel]]
+        sel = sel[~(_apart(ta, tb, margin) | _apart(tb, ta, margin))]
     if len(sel):
         ta, tb = tri[fi[sel]], tri[fj[sel]]
         hit = np.zeros(len(sel), dtype=bool)
@@ -59,6 +76,9 @@ def _crossing(tri: np.ndarray, faces: np.ndarray, fi: np.ndarray, fj: np.ndarray
         r = np.arange(len(sel))
         pa, qa = ta[r, (ka + 1) % 3], ta[r, (ka + 2) % 3]
         pb, qb = tb[r, (kb + 1) % 3], tb[r, (kb + 2) % 3]
+        # each opposite edge wholly off the other's plane: neither test below can hit
+        test = ~(_apart(np.stack([pa, qa], axis=1), tb, margin) & _apart(np.stack([pb, qb], axis=1), ta, margin))
+        sel, ta, tb, pa, qa, pb, qb = sel[test], ta[test], tb[test], pa[test], qa[test], pb[test], qb[test]
         hit = _segments_hit_triangles(pa, qa, tb[:, 0], tb[:, 1], tb[:, 2]) | _segments_hit_triangles(
             pb, qb, ta[:, 0], ta[:, 1], ta[:, 2]
         )
@@ -76,7 +96,8 @@ def self_intersecting_pairs(
     triangles are not wanted there, and skipping them is what makes the test cheap).
     """
     tri = vertices[faces]
-    pad = 1e-9 * float(np.linalg.norm(np.ptp(vertices, axis=0))) if len(vertices) else 0.0
+    diag = float(np.linalg.norm(np.ptp(vertices, axis=0))) if len(vertices) else 0.0
+    pad = 1e-9 * diag
     lo, hi = tri.min(axis=1) - pad, tri.max(axis=1) + pad
     cands = (
         box_pairs(lo, hi, chunk) if among is None else masked_box_pairs(lo, hi, np.asarray(among, dtype=bool), chunk)
@@ -84,7 +105,7 @@ def self_intersecting_pairs(
     found = [np.zeros((0, 2), dtype=np.int64)]
     for fi, fj in cands:
         if len(fi):
-            found.append(_crossing(tri, faces, fi, fj))
+            found.append(_crossing(tri, faces, fi, fj, 1e-7 * diag))
     return np.concatenate(found)
 
 
