@@ -26,6 +26,10 @@ JOBS: dict[str, list[str]] = {
     "box3": ["design", "box", "--parts", "3"],
     "bunny_demo": ["demo"],
     "sphere_clearance": ["design", "sphere", "--preset", "octa6", "--clearance", "0.2"],
+    # issue 10 item 6: clearance with rounds, against the plain and clearance-only designs
+    "sphere6": ["design", "sphere", "--parts", "6"],
+    "sphere6_clearance": ["design", "sphere", "--parts", "6", "--clearance", "0.2"],
+    "sphere6_clearance_fillet": ["design", "sphere", "--parts", "6", "--clearance", "0.2", "--fillet", "1"],
     "joint_l_cnc3": ["design", "joint_l", "--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"],
     "bowl_planar3": ["design", "bowl", "--preset", "planar3", "--teeth-per-pair", "8"],
     "post4_held": ["design", "joint_post4_held"],
