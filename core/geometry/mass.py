@@ -14,10 +14,11 @@ from collections import OrderedDict
 
 from OCP.BRepGProp import BRepGProp
 from OCP.GProp import GProp_GProps
+from OCP.TopoDS import TopoDS_Shape
 
 KEEP = 256  # shapes remembered (a design has 2K parts at a time; a few rounds of fillets and checks)
 
-_seen: OrderedDict[tuple[int, float], list[tuple[object, float, tuple[float, float, float]]]] = OrderedDict()
+_seen: OrderedDict[tuple[int, float], list[tuple[TopoDS_Shape, float, tuple[float, float, float]]]] = OrderedDict()
 
 
 def mass_properties(shape, eps: float = 0.0) -> tuple[float, tuple[float, float, float]]:
