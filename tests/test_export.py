@@ -124,3 +124,20 @@ def test_load_shape_step_brep_builtin_and_refusals(tmp_path):
     (tmp_path / "bad.step").write_text("not a step file")
     with pytest.raises(InputError, match="STEP"):
         load_shape(str(tmp_path / "bad.step"))
+
+
+def test_planar_parts_step_without_pcurves_reads_back_whole(tmp_path):
+    """Parts made only of planes are written without pcurves (faster, half the file); they read back as
+    valid solids of the same volume and faces.  A part with a curved face keeps its pcurves."""
+    wedge = bd.extrude(bd.Polygon((0, 0), (20, 0), (0, 15), align=None), 10).solid()
+    box = bd.Solid.make_box(20, 20, 10).moved(bd.Location((0, 0, 10)))
+    planar = labelled_parts([wedge, box], ["wedge", "box"])
+    text = write_step(planar, tmp_path / "p.step").read_text()
+    assert "PCURVE" not in text
+    kids = list(bd.import_step(str(tmp_path / "p.step")).children)
+    for k, p in zip(kids, planar):
+        assert k.is_valid
+        assert len(k.faces()) == len(p.faces())
+        assert k.volume == pytest.approx(p.volume, rel=1e-9)
+    assert kids[0].volume == pytest.approx(0.5 * 20 * 15 * 10, rel=1e-9)
+    assert "PCURVE" in write_step(_parts(), tmp_path / "c.step").read_text()

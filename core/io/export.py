@@ -56,14 +56,29 @@ def _deflection(parts: Sequence) -> float:
     return max(1e-3 * diag, 1e-4)
 
 
+def _planes_only(parts: Sequence) -> bool:
+    """Is every face of every part a plane?"""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_Plane
+
+    from core.geometry.topology import raw_faces
+
+    return all(BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane for p in parts for f in raw_faces(p))
+
+
 def write_step(parts: Sequence, path: str | Path, label: str = "coordasm_assembly") -> Path:
-    """STEP AP214 with one named, coloured solid per part (parts from `labelled_parts`)."""
+    """STEP AP214 with one named, coloured solid per part (parts from `labelled_parts`).
+
+    Parts made only of planes (every mesh input's) are written without pcurves: an edge's curve on a
+    plane follows from its 3D curve, and OCCT computes it on the fly (readers do too), while writing
+    them doubled the file and the time (3.3k faces: 2.9 -> 1.6 s CPU)."""
     import build123d as bd
     from OCP.Interface import Interface_Static
 
     path = Path(path)
     Interface_Static.SetCVal_s("write.step.schema", "AP214IS")
-    if not bd.export_step(assembly_compound(parts, label), str(path)):
+    pcurves = not _planes_only(parts)
+    if not bd.export_step(assembly_compound(parts, label), str(path), write_pcurves=pcurves):
         raise RuntimeError(f"STEP export to {path} failed")
     return path
 
@@ -152,13 +167,17 @@ def exploded(parts: Sequence, directions: np.ndarray, distance: float) -> list:
 
     Only relative motion matters for the assembly, so the directions are used as given (magnitudes kept).
     """
-    import build123d as bd
+    from OCP.gp import gp_Trsf, gp_Vec
+    from OCP.TopLoc import TopLoc_Location
 
     d = np.asarray(directions, dtype=float).reshape(len(parts), 3)
     scale = distance / max(float(np.linalg.norm(d, axis=1).max()), 1e-300)
     out = []
     for p, t in zip(parts, d):
-        moved = p.moved(bd.Location(tuple((scale * t).tolist())))
+        shift = gp_Trsf()
+        shift.SetTranslation(gp_Vec(*(scale * t).tolist()))
+        # a located view of the same shape: build123d's moved() deep-copies it first (2.6 s for 3.3k faces)
+        moved = type(p)(p.wrapped.Moved(TopLoc_Location(shift)))
         moved.label, moved.color = p.label, p.color
         out.append(moved)
     return out
