@@ -98,13 +98,12 @@ class RealizeContext:
 
 def tooth_near(model: InterfaceModel, point: np.ndarray, reach: float) -> tuple[int, int] | None:
     """The tooth (pair index, tooth index) whose prism comes within reach of point (mm)."""
-    from core.realize.polyhedra import convex_from_points
+    from core.realize.tooth_distance import prism_distance
 
     best = None
     for pi, pair in enumerate(model.pairs):
         for ti, tooth in enumerate(pair.teeth):
-            prism = convex_from_points(pair.tooth_vertices(tooth))
-            d = prism.distance_to(bd.Vector(*point))
+            d = prism_distance(pair.tooth_vertices(tooth), point)
             if d <= reach and (best is None or d < best[0]):
                 best = (d, pi, ti)
     return None if best is None else (best[1], best[2])
