@@ -14,10 +14,11 @@ import manifold3d as mf
 import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepMesh import BRepMesh_IncrementalMesh
+from OCP.BRepTools import BRepTools
 from OCP.TopAbs import TopAbs_REVERSED
 from OCP.TopLoc import TopLoc_Location
 
-from core.geometry.topology import raw_faces
+from core.geometry.topology import planes_only, raw_faces
 
 GREY = (0.7, 0.7, 0.7)
 
@@ -65,7 +66,11 @@ def triangulate(
     triangulation raises MeshingError (else it is left out)."""
     if not isinstance(part, bd.Shape):
         part = bd.Shape.cast(part)
-    BRepMesh_IncrementalMesh(part.wrapped, deflection, False, angle, parallel)
+    # BRepMesh re-examines every face even when each has its mesh already (0.3 s per pass over a
+    # 1.3k-face mesh-made part).  A plane's mesh is exact at any deflection, so BRepMesh would keep it:
+    # skip it when every face is a meshed plane (on curved faces its own test decides)
+    if not (planes_only(part) and BRepTools.Triangulation_s(part.wrapped, deflection, False)):
+        BRepMesh_IncrementalMesh(part.wrapped, deflection, False, angle, parallel)
     # plain Python lists, one numpy conversion at the end: mesh-made parts have thousands of
     # one-triangle faces, where per-face numpy arrays cost more than the nodes themselves
     pts: list[tuple[float, float, float]] = []

@@ -54,3 +54,20 @@ def two_face_edges(shape: bd.Shape) -> Iterator[tuple[int, TopoDS_Edge, int, int
         a, b = (face_index.FindIndex(f) - 1 for f in faces)
         if a >= 0 and b >= 0:
             yield k, TopoDS.Edge_s(e), a, b
+
+
+def planes_only(shape: bd.Shape) -> bool:
+    """Is every face of the shape a plane (as every mesh-made part's)?  Stops at the first other face."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.Geom import Geom_Plane
+    from OCP.GeomAbs import GeomAbs_Plane
+
+    exp = TopExp_Explorer(shape.wrapped, TopAbs_FACE)
+    while exp.More():
+        face = TopoDS.Face_s(exp.Current())
+        # the surface's own type first: the adaptor (which also sees trimmed planes) costs 60 us a face
+        if not isinstance(BRep_Tool.Surface_s(face), Geom_Plane):
+            if BRepAdaptor_Surface(face).GetType() != GeomAbs_Plane:
+                return False
+        exp.Next()
+    return True

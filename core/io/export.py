@@ -56,16 +56,6 @@ def _deflection(parts: Sequence) -> float:
     return max(1e-3 * diag, 1e-4)
 
 
-def _planes_only(parts: Sequence) -> bool:
-    """Is every face of every part a plane?"""
-    from OCP.BRepAdaptor import BRepAdaptor_Surface
-    from OCP.GeomAbs import GeomAbs_Plane
-
-    from core.geometry.topology import raw_faces
-
-    return all(BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane for p in parts for f in raw_faces(p))
-
-
 def write_step(parts: Sequence, path: str | Path, label: str = "coordasm_assembly") -> Path:
     """STEP AP214 with one named, coloured solid per part (parts from `labelled_parts`).
 
@@ -75,9 +65,11 @@ def write_step(parts: Sequence, path: str | Path, label: str = "coordasm_assembl
     import build123d as bd
     from OCP.Interface import Interface_Static
 
+    from core.geometry.topology import planes_only
+
     path = Path(path)
     Interface_Static.SetCVal_s("write.step.schema", "AP214IS")
-    pcurves = not _planes_only(parts)
+    pcurves = not all(planes_only(p) for p in parts)
     if not bd.export_step(assembly_compound(parts, label), str(path), write_pcurves=pcurves):
         raise RuntimeError(f"STEP export to {path} failed")
     return path

@@ -51,20 +51,12 @@ def volume(shape: bd.Shape) -> float:
     off by 2e-5 on spline-revolved faces (vase), more than the 1e-6 tiling tolerance.  Shapes with
     planar faces only (mesh-made parts) integrate exactly by default, and the adaptive
     integration would cost seconds on their thousands of faces, so they keep the default."""
-    from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.BRepGProp import BRepGProp
-    from OCP.GeomAbs import GeomAbs_Plane
     from OCP.GProp import GProp_GProps
-    from OCP.TopAbs import TopAbs_FACE
-    from OCP.TopExp import TopExp_Explorer
-    from OCP.TopoDS import TopoDS
 
-    exp = TopExp_Explorer(shape.wrapped, TopAbs_FACE)
-    curved = False
-    while exp.More() and not curved:
-        curved = BRepAdaptor_Surface(TopoDS.Face_s(exp.Current())).GetType() != GeomAbs_Plane
-        exp.Next()
-    if not curved:
+    from core.geometry.topology import planes_only
+
+    if planes_only(shape):
         return float(shape.volume)
     props = GProp_GProps()
     BRepGProp.VolumeProperties_s(shape.wrapped, props, 1e-9)
