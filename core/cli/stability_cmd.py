@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from core.errors import InputError
 
@@ -88,6 +89,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from core.io.part_files import check_part_file
+
+    for name in args.parts:  # before the kernel import
+        check_part_file(Path(name))
     from core.io.directions import read_directions
     from core.physics.stability import stability
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from core.cli.jsonout import print_json
 from core.io.directions import read_directions
@@ -33,6 +34,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from core.io.part_files import check_part_file
+
+    for name in args.parts:  # before the kernel import
+        check_part_file(Path(name))
     from core.verifier import verify
 
     directions = read_directions(args.directions) if args.directions else None

@@ -23,6 +23,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
 from core.errors import InputError
+from core.io.part_files import check_part_file
 from core.io.quiet import kernel_stdout_to_stderr
 
 PART_MESH_SUFFIXES = (".stl", ".obj", ".ply", ".3mf")  # core.io.mesh_solids
@@ -142,12 +143,7 @@ def unreadable_message(path: Path, kind: str) -> str:
 
 
 def _from_file(path: Path) -> list[tuple[str | None, bd.Solid]]:
-    if not path.exists():
-        raise InputError(f"file not found: {path}; check the path")
-    if path.is_dir():
-        raise InputError(f"{path} is a folder, not a STEP, BREP or mesh file")
-    if not os.access(path, os.R_OK):
-        raise InputError(f"cannot read {path}: permission denied")
+    check_part_file(path)
     suffix = path.suffix.lower()
     if suffix not in STEP_SUFFIXES + BREP_SUFFIXES:
         raise InputError(
