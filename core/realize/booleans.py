@@ -53,18 +53,9 @@ def volume(shape: bd.Shape) -> float:
     off by 2e-5 on spline-revolved faces (vase), more than the 1e-6 tiling tolerance.  Shapes with
     planar faces only (mesh-made parts) integrate exactly by default, and the adaptive
     integration would cost seconds on their thousands of faces, so they keep the default."""
-    from OCP.BRepAdaptor import BRepAdaptor_Surface
-    from OCP.GeomAbs import GeomAbs_Plane
-    from OCP.TopAbs import TopAbs_FACE
-    from OCP.TopExp import TopExp_Explorer
-    from OCP.TopoDS import TopoDS
+    from core.geometry.topology import planes_only
 
-    exp = TopExp_Explorer(shape.wrapped, TopAbs_FACE)
-    curved = False
-    while exp.More() and not curved:
-        curved = BRepAdaptor_Surface(TopoDS.Face_s(exp.Current())).GetType() != GeomAbs_Plane
-        exp.Next()
-    return mass_properties(shape, 0.0 if not curved else 1e-9)[0]
+    return mass_properties(shape, 0.0 if planes_only(shape) else 1e-9)[0]
 
 
 def cut(a: bd.Shape, tools: list[bd.Shape]) -> tuple[bd.Compound, bool]:
