@@ -21,18 +21,10 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-JOINTS = [
-    "joint_l",
-    "joint_t",
-    "joint_splice",
-    "joint_corner",
-    "joint_post2",
-    "joint_post4_held",
-    "joint_post4_two_heights",
-    "joint_cross4_flat",
-    "joint_node4",
-    "joint_post120",
-]
+sys.path.insert(0, str(ROOT / "bench"))
+from gallery_joints import JOINTS as GALLERY  # noqa: E402  (one list of gallery joints)
+
+JOINTS = [j for j in GALLERY if j != "joint_cabinet"]  # the board joint is timed by gallery_joints itself
 CNC3 = ["--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"]
 TARGET_S = 10.0
 
