@@ -121,6 +121,7 @@ class DesignContext:
         self.center = sphere.center
         self.tau_nominal = float(tau)
         self.length = float(sphere.radius)  # characteristic length for conditioning
+        self.centre_in_hole = not bool(probe.contains(np.asarray(sphere.center, dtype=float)[None])[0])
         self.n_parts = partition.n_parts
         d = partition.directions
         frames = []
@@ -554,6 +555,8 @@ def model_contacts(ctx: DesignContext, model: InterfaceModel, n_plane: int = 2) 
             else np.linspace(f.phi0, f.phi1, n_plane + 2)[1:-1]
         )
         pts = ctx.center + r * (np.cos(phis)[:, None] * f.u + np.sin(phis)[:, None] * f.v)
+        if ctx.centre_in_hole:  # a centre in a hole: the face exists only where its rays cross the material
+            pts = _face_points(f, ctx.center, n_plane)
         keep = np.ones(len(pts), dtype=bool)
         for s in np.nonzero(b.pair == f.index)[0]:
             rel = pts - b.center[s]
@@ -565,6 +568,17 @@ def model_contacts(ctx: DesignContext, model: InterfaceModel, n_plane: int = 2) 
             k = int(keep.sum())
             sets.append(PointContacts(pts[keep], np.repeat(f.normal[None], k, axis=0), [f.i] * k, [f.j] * k, [0] * k))
     return PointContacts.concatenate(sets)
+
+
+def _face_points(f: PairFrame, centre: np.ndarray, n: int) -> np.ndarray:
+    """Up to n points (mm) of pair f's cone face inside the shape, for a centre in a hole: the middles of
+    the first inside stretch of its longest sample rays (none when the face misses the material)."""
+    spans = [(float(iv[0, 1] - iv[0, 0]), k) for k, iv in enumerate(f.intervals) if len(iv)]
+    pts = []
+    for _, k in sorted(spans, reverse=True)[:n]:
+        d = np.cos(f.phis[k]) * f.u + np.sin(f.phis[k]) * f.v
+        pts.append(centre + 0.5 * float(f.intervals[k][0].sum()) * d)
+    return np.array(pts).reshape(-1, 3)
 
 
 def _model_batch(model: InterfaceModel) -> tuple[TeethBatch, list[tuple[int, int]]]:

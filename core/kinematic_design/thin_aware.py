@@ -89,9 +89,43 @@ def thin_aware_centre(
             if e <= TARGET:
                 break
         chosen = best[1]
+        if chosen is None:
+            chosen = _hole_centre(solid, probe, base, tau, log)
     log["centre"] = None if chosen is None else chosen.tolist()
     log["seconds"] = time.perf_counter() - t0
     return chosen, log
+
+
+def _hole_centre(solid, probe: ShapeProbe, base: ConePartition, tau: float, log: dict) -> np.ndarray | None:
+    """The ring's own centre when no centre inside the solid will do: its volume centroid, when that lies in
+    a hole (outside the solid, inside its bounding box), if the bare cones around it with their separating
+    steps keep the thin rule (core.realize.thin_steps.bare_plan); else None.  A plane through a point of a
+    tube always runs nearly along the tube somewhere (tetra4's six normals: one within 16 deg of any
+    horizontal tube axis), while planes through the hole only cross the tube (at >= 45 deg for tetra4's
+    tilted planes, square for its vertical ones), which steps repair."""
+    from core.fabrication.thickness import MAX_EXCESS
+    from core.realize.thin_steps import stepped_bare_excess, bare_plan
+
+    c = np.asarray(probe.centroid, dtype=float)
+    if not sphere_rule.in_hole(probe, c):
+        return None
+    part = ConePartition(base.directions, c, list(base.pairs))
+    plan = bare_plan(solid, part, tau)
+    stepped = plan.stepped_excess
+    if stepped is None and plan.steps:  # few steps: bare_plan leaves their measure to the realization
+        stepped = stepped_bare_excess(solid, part, plan.steps, tau)
+    ok = not plan.bare_fails or (stepped is not None and stepped <= MAX_EXCESS)
+    log["tried"].append(
+        {
+            "centre": c.tolist(),
+            "excess": plan.bare_excess,
+            "clear_failure": plan.bare_fails,
+            "in_hole": True,
+            "steps": len(plan.steps),
+            "stepped_excess": stepped,
+        }
+    )
+    return c if ok else None
 
 
 def centre_summary(log: dict | None) -> list[str]:

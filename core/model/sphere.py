@@ -12,6 +12,11 @@ Rule (our decision; the paper only says "a sphere inside the shape"):
   so the cuts near C (where all parts meet) stay well inside and the junction is thick.
 * Override: give `center` (and optionally `radius`); a given sphere must lie inside the shape
   (D(center) >= radius), otherwise InputError.  Without a radius the rule's 0.5 * D(center) is used.
+* A centre in a hole: a centre outside the solid but inside its bounding box (a ring's hole, where
+  its centroid lies) is accepted when the sphere does not touch the solid; its default radius is
+  0.5 x the distance to the surface.  The cones then meet in the hole: no junction is cut, and a
+  part whose cone misses the material is refused by the realization (docs/design.md section 7,
+  "A cone centre in the hole").
 * Refused (InputError) when the best depth is below 1e-3 of the bounding-box diagonal: the
   shape is too thin to host a junction of cones.
 """
@@ -57,7 +62,7 @@ def reference_sphere(probe: ShapeProbe, center=None, radius: float | None = None
             raise InputError(f"sphere centre must be three finite numbers, got {center!r}")
         depth = float(inscribed_depth(probe, c[None])[0])
         if depth <= 0:
-            raise InputError(f"the sphere centre {c.tolist()} lies outside the shape; put it inside the solid")
+            return _hole_sphere(probe, c, radius)
         r = RADIUS_FRACTION * depth if radius is None else float(radius)
         if not np.isfinite(r) or r <= 0:
             raise InputError(f"sphere radius must be a positive number, got {radius!r}")
@@ -75,6 +80,32 @@ def reference_sphere(probe: ShapeProbe, center=None, radius: float | None = None
             _RULE_CACHE.pop(next(iter(_RULE_CACHE)))
         hit = _RULE_CACHE[id(probe)] = (probe, _rule_sphere(probe))
     return ReferenceSphere(hit[1].center.copy(), hit[1].radius)
+
+
+def in_hole(probe: ShapeProbe, c) -> bool:
+    """Is the point c (mm) outside the solid but inside its bounding box (in a hole or a cavity of it)?"""
+    c = np.asarray(c, dtype=float)
+    lo, hi = probe.bbox
+    return bool(np.all(c > lo) and np.all(c < hi) and float(probe.signed_distance(c[None])[0]) > 0)
+
+
+def _hole_sphere(probe: ShapeProbe, c: np.ndarray, radius) -> ReferenceSphere:
+    """The override sphere around a centre c outside the solid: accepted in a hole (inside the bounding
+    box, the sphere clear of the solid), else InputError."""
+    if not in_hole(probe, c):
+        raise InputError(
+            f"the sphere centre {c.tolist()} lies outside the shape; put it inside the solid (or in a hole of it)"
+        )
+    gap = float(probe.signed_distance(c[None])[0])
+    r = RADIUS_FRACTION * gap if radius is None else float(radius)
+    if not np.isfinite(r) or r <= 0:
+        raise InputError(f"sphere radius must be a positive number, got {radius!r}")
+    if r > gap * (1 + 1e-9):
+        raise InputError(
+            f"a sphere of radius {r:.4g} around {c.tolist()} in a hole of the shape touches it (the surface is "
+            f"{gap:.4g} away); use a radius <= {gap:.4g}"
+        )
+    return ReferenceSphere(c, r)
 
 
 # probe id -> (probe, its rule sphere): the thin-aware centre search and the kinematic stage ask for the

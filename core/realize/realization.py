@@ -122,7 +122,9 @@ def _check_inputs(
             raise InputError(f"{name} must be a finite length >= 0 mm, got {v}")
     if shape_vol <= 0 or not (input_checked or shape.is_valid):
         raise InputError("the shape is not a valid closed solid (zero volume or BRepCheck failure); repair it first")
-    if not shape.is_inside(bd.Vector(*model.sphere.center)):
+    c = np.asarray(model.sphere.center, dtype=float)
+    lo, hi = (np.array(tuple(v)) for v in (shape.bounding_box().min, shape.bounding_box().max))
+    if not (shape.is_inside(bd.Vector(*c)) or (np.all(c > lo) and np.all(c < hi))):  # inside, or in a hole
         raise InputError("the reference-sphere centre lies outside the shape; the model does not belong to it")
     if clearance >= 0.1 * diag:
         raise InputError(

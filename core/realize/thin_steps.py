@@ -20,7 +20,11 @@ Lengths in mm, angles in degrees.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+
+from core.fabrication.thickness import MAX_EXCESS
 
 from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel, SeparatingStep
@@ -29,8 +33,9 @@ MAX_ANGLE = 60.0  # wedges at the surface below this angle get a step (cot 60 = 
 MIN_ANGLE = 10.0  # a grazing plane's strip is capped at tau cot 10 = 5.7 tau
 WIDEN = 1.25  # the step lies this much beyond the strip where the wedge is exactly tau thick
 FACET_DEG = 20.0  # surface normals of one step's stretch differ by at most this
-MAX_STEPS = 12  # more steps than this (curved interface curves) are not built: each B-rep realization of a
-# curved shape with 15-30 stepped cone faces took minutes (torus, teddy), and its candidates still failed
+MAX_STEPS = 12  # more steps than this (curved interface curves) are built only when the bare cones with them
+# keep the rule: each B-rep realization of a curved shape with 15-30 stepped cone faces took minutes (torus,
+# teddy at the rule's centre), and its candidates still failed
 SEAT_REL = 1e-5  # a mesh S reaches this share of the box diagonal into its gainer's cone (a union of
 # two merely touching meshes can stay two shells)
 
@@ -284,19 +289,24 @@ def retry_with_steps(shape, model: InterfaceModel, partition: ConePartition, tau
     """The pre-screen's verdict `first` = screen(model) (record, model, reason, rounds), or, when it
     refused the candidate and the bare cone faces alone clearly break the thin rule (teeth cannot
     repair that), screen(model with separating steps).  Candidates the pre-screen passes, and thin
-    material the teeth make, are left alone, so designs that were valid stay identical."""
+    material the teeth make, are left alone, so designs that were valid stay identical.  More than
+    MAX_STEPS steps are built only when the bare cones with their steps keep the rule itself (the
+    B-rep booleans of many steps cost minutes: worth it only where the cone faces then pass)."""
     import copy
-
-    from core.realize.thin_prescreen import bare_cones
 
     if first[2] is None or model.steps:
         return first
-    bare = bare_cones(shape, partition, partition.center, tau)
-    if not bare.fails:
+    plan = bare_plan(shape, partition, tau)
+    if not plan.bare_fails:
         return first
-    steps = plan_steps(shape, partition, tau)
-    if not steps or len(steps) > MAX_STEPS:
-        first[0]["separating_steps"] = {"steps": len(steps), "built": False, "max_steps": MAX_STEPS}
+    steps = plan.steps
+    if not steps or (len(steps) > MAX_STEPS and not plan.stepped_ok):
+        first[0]["separating_steps"] = {
+            "steps": len(steps),
+            "built": False,
+            "max_steps": MAX_STEPS,
+            "stepped_bare_excess": plan.stepped_excess,
+        }
         return first
     stepped = copy.deepcopy(model)
     stepped.steps = steps
@@ -305,11 +315,70 @@ def retry_with_steps(shape, model: InterfaceModel, partition: ConePartition, tau
     record["separating_steps"] = {
         "steps": len(steps),
         "built": True,
-        "bare_cones_excess": float(bare.report.worst.excess) if bare.report.worst else 0.0,
+        "bare_cones_excess": plan.bare_excess,
+        "stepped_bare_excess": plan.stepped_excess,
         "without_steps": first[2],
         "teeth_moved": cleared,
     }
     return record, new_model, reason, used
+
+
+@dataclass
+class BarePlan:
+    """The cone faces alone around a centre: do they clearly break the thin rule (bare_fails), their
+    worst part's excess (fraction), the steps planned for them, and -- only when there are more than
+    MAX_STEPS -- the worst excess with those steps (None: not measured)."""
+
+    bare_fails: bool
+    bare_excess: float
+    steps: list[SeparatingStep]
+    stepped_excess: float | None
+
+    @property
+    def stepped_ok(self) -> bool:
+        """The bare cones with their steps keep the rule itself (not just the pre-screen's allowance)."""
+        return self.stepped_excess is not None and self.stepped_excess <= MAX_EXCESS
+
+
+def bare_plan(shape, partition: ConePartition, tau: float) -> BarePlan:
+    """BarePlan of `partition`'s cone faces on `shape` (build123d Solid), computed once per shape, centre,
+    directions and tau: every candidate of a design shares its cones, so a refused row pays the mesh
+    splits once instead of once per candidate."""
+    from core.realize.thin_prescreen import bare_cones
+
+    key = (id(shape), partition.center.tobytes(), partition.directions.tobytes(), float(tau))
+    hit = _PLANS.get(key)
+    if hit is not None and hit[0] is shape:
+        return hit[1]
+    bare = bare_cones(shape, partition, partition.center, tau)
+    excess = float(bare.report.worst.excess) if bare.report.worst else 0.0
+    steps = plan_steps(shape, partition, tau) if bare.fails else []
+    stepped = None
+    if len(steps) > MAX_STEPS:
+        stepped = stepped_bare_excess(shape, partition, steps, tau)
+    plan = BarePlan(bare.fails, excess, steps, stepped)
+    if len(_PLANS) >= 4:
+        _PLANS.pop(next(iter(_PLANS)))
+    _PLANS[key] = (shape, plan)  # the shape is kept so its id is not reused while cached
+    return plan
+
+
+_PLANS: dict[tuple, tuple] = {}
+
+
+def stepped_bare_excess(shape, partition: ConePartition, steps: list[SeparatingStep], tau: float) -> float:
+    """The worst part's excess thin share (fraction) of the cone faces alone with `steps`, on the mesh split."""
+    from core.model.interface import PairInterface, ReferenceSphere
+    from core.realize.thin_prescreen import thin_prescreen
+
+    bare = InterfaceModel(
+        partition.directions,
+        ReferenceSphere(partition.center, 1.0),
+        [PairInterface(i, j, partition.pair_normal(i, j), []) for i, j in partition.pairs],
+        list(steps),
+    )
+    worst = thin_prescreen(shape, bare, partition, tau).report.worst
+    return float(worst.excess) if worst is not None else 0.0
 
 
 def owner_with_steps(steps: list[SeparatingStep], cells: np.ndarray, points: np.ndarray) -> np.ndarray:
