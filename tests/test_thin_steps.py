@@ -86,3 +86,17 @@ def test_steps_remove_the_wedges_thin_share_counted_independently():
     counts = report.contact_counts()
     requested = counts.get("requested", counts)
     assert requested["blocking"] == 0 and requested["separating"] > 0
+
+
+def test_the_bare_cones_plan_is_made_once_per_design_and_measures_many_steps_only():
+    from core.realize import thin_steps
+
+    plate = _plate()
+    tau = default_tau(plate.bounding_box().diagonal)
+    _, part = _bare()
+    plan = thin_steps.bare_plan(plate, part, tau)
+    assert plan.bare_fails and len(plan.steps) == 2  # the two 45 deg wedges of the middle part
+    assert plan.stepped_excess is None  # <= MAX_STEPS: the realization builds and screens them
+    assert thin_steps.bare_plan(plate, part, tau) is plan  # every candidate shares it
+    # the steps clear the wedges (the test above counts that with trimesh and OCCT rays)
+    assert thin_steps.stepped_bare_excess(plate, part, plan.steps, tau) <= thin_steps.MAX_EXCESS
