@@ -19,7 +19,7 @@ RATIO = 4.3  # measured 4.41x (the Table 1 bowl: 4.38x); the paper's 4.74x is no
 @pytest.fixture(scope="module")
 def small_bowl():
     shape = bowl(60.0 * SCALE, 12.0 * SCALE, 20.0 * SCALE)
-    res = core.design(shape, preset="planar3", teeth_per_pair=8, sphere=AXIS)
+    res = core.design(shape, preset="planar3", teeth_per_pair=12, sphere=AXIS)
     return shape, res
 
 

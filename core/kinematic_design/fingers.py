@@ -40,7 +40,7 @@ N_ANGLES = 17  # ray angles per pair (at least)
 # pair gets about one finger per four positions (bowl, centre on its axis: 17 angles give 4 fingers a pair)
 ANGLES_PER_FINGER = 4
 INNER_REACH = (1.5, 4.0, 8.0)  # reach before the wall's inner surface, x tau
-WIDTH = 1.0  # finger half width across the ray, x tau (width 2 tau)
+WIDTH = 0.7  # finger half width across the ray, x tau (width 1.4 tau: its strips scale with it, its walls do not)
 DEPTH_MAX = 0.6  # largest depth, x the finger's reach from C (as search.DEPTH_MAX)
 CAP_DEG = 20.0  # largest tilt of the surface from the sweep where it crosses the cap
 SQUARE_DEG = 20.0  # largest tilt of a surface from square to the finger's walls
