@@ -26,7 +26,9 @@ if str(ROOT) not in sys.path:
 
 R, C = 3.0, 0.2
 PREDICTION_TOL = 0.02  # stated tolerance of the predicted sliding share against the B-rep's (share, not %)
-BOWL_FACES = 8  # fingers per pair of the bowl (teeth_per_pair; the default 3 gives 2.6x, 8 gives 4.4x)
+BOWL_FACES = (
+    12  # fingers per pair of the bowl (teeth_per_pair; 1.4 tau fingers, centre on the axis: 8 gives 4.1x, 12 5.8x)
+)
 ROWS = {  # key: (title, shape, options)
     "bowl": ("dog bowl K=3", "bowl", {"preset": "planar3", "teeth_per_pair": BOWL_FACES}),
     # the reference sphere on the bowl's axis: the mortise-and-tenon cut's sector planes (the default
