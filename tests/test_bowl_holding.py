@@ -13,7 +13,7 @@ from tests.test_holding import _sliding_area_by_faces
 
 SCALE = 0.5  # half the Table 1 bowl: 60 mm across, a 6 mm shell
 AXIS = {"center": [0.0, 0.0, -43.0 * SCALE], "radius": 4.0 * SCALE}  # the sector planes of the cut below
-RATIO = 4.3  # measured 4.41x (the Table 1 bowl: 4.38x); the paper's 4.74x is not reached (docs/design.md 15)
+RATIO = 4.74  # the paper's Fig. 13 ratio; measured 5.79x (the Table 1 bowl: 5.79x; docs/design.md 15)
 
 
 @pytest.fixture(scope="module")
@@ -51,3 +51,5 @@ def test_small_bowl_slides_on_its_faces_against_its_mortise_and_tenon_cut(small_
     assert ours >= RATIO * theirs, (ours, theirs)
     # the design's own holding section agrees with the faces
     assert res.record["holding"]["sliding_area"] == pytest.approx(ours, rel=1e-3)
+    # the fingers are 1.4 tau wide (core.kinematic_design.fingers.WIDTH): no contact section narrower than tau
+    assert res.record["holding"]["min_section_width"] >= res.record["realization"]["checks"]["thickness"]["tau"]
