@@ -1,43 +1,39 @@
-"""The flat cross: four rails in one plane, no post (issue 15: non-neighbouring pairs in contact).
+"""The flat cross: four rails in one plane, no post (issue 15; held by faces, issue 10 item 7).
 
-Directions +x, +y, -x, -y have a flexible cone contact graph (translation DOF 2).  This partition adds
-one contact between an opposite pair: the first rail owns a bar through the node centre into the
-opposite rail's cell (walls parallel to its direction: they slide, fixing the pair's relative motion
-across it).  The four neighbouring pairs get the held node's cycle teeth (core.joints.held_node) in a
-layer above the bar, so the two never meet.  Graph: 4-cycle + one opposite pair, DOF 1.  Lengths in mm.
+Directions +t1, +t2, -t1, -t2 (two perpendicular lines of rails) have a flexible cone contact graph
+(translation DOF 2).  This partition does without cones: the node (the rails' common block) is cut in three
+layers along the plane's normal a (core.joints.plane_layers), each rail keeping its own arm in every layer:
 
-Layers along the plane's normal a (share of the rail height H, from the node): bar BAR_LAYER, teeth
-TOOTH_LAYER; each leaves >= H/5 of rail above and below it.
+* middle third: the +-t2 rails' tongues, side by side (each takes the half of the node on its own side of
+  the t2 line; their wall, normal t1, slides between them: edge t2 / -t2);
+* top and bottom thirds: the +-t1 rails' half-laps, each the half of the node on one side of the t1 line,
+  +t1 on the +t2 side at the top and on the -t2 side at the bottom (their wall, normal t2, slides: edge t1 /
+  -t1).  The faces between the layers (normal a) slide between every t1 rail and every t2 rail, and the
+  tongues lie between the laps, so the rails cannot move along a;
+* one corner block per neighbouring pair (i, j), in the node's corner between them, owned by the t2 rail
+  and lying in the layer of the t1 rail's lap: its wall against that lap has the normal (t_i + t_j)/sqrt2,
+  so it slides along the pair's relative motion t_i - t_j and ties the two rails' motions together.
 
-cnc3 (tool radius R > 0; docs/design.md section 11): the cycle teeth's pockets are blind pockets in the setup
-along their cone plane's normal, so their four edges along it are rounds R (the teeth convex R - C); the
-bar's slot is a blind slot in the opposite rail and a through groove across the two other rails' wedges,
-all cut along the bar's line, so its four edges along the bar are rounds R (the bar convex R - C; sharp
-grooves would leave voids beside the bar's rounds, and the nominal parts would not tile).
+Contact graph: the 4-cycle of corner blocks plus both opposite pairs, translation DOF 1.  Every wall is
+parallel to a and every layer face perpendicular to it: a rail is cut in 3 setups, +a and -a (walls,
+floors, rounds R along a at every concave corner) and -t_k (its end face a floor, the layer faces walls).
+Lengths in mm.
 """
 
 from __future__ import annotations
 
+import build123d as bd
 import numpy as np
 
-from core.joints.held_node import (
-    HeldNode,
-    HeldNodeError,
-    _mortise,
-    _span,
-    beam_part,
-    cone_cells,
-    cycle_teeth,
-    style,
-)
+from core.joints.held_node import HeldNode, HeldNodeError, _one_solid, _span, style
 from core.joints.members import Joint
+from core.joints.plane_layers import Layer, layered_solids
 from core.model.rigidity import translation_dof
 
-BAR_LAYER = (-0.3, -0.1)  # bar's extent along a, share of the rail height
-TOOTH_LAYER = (0.1, 0.3)  # cycle teeth's extent along a, share of the rail height
-BAR_WIDTH = 0.2  # bar width across its rail, share of the rail width
-BAR_REACH = 0.6  # how far the bar enters the opposite cell, share of the rail's half width
+LAYER = 1 / 3  # each layer's share of the rail height
+CORNER = 0.4  # a corner block's height s (from its hypotenuse), share of the half width (>= the smallest feature)
 COPLANAR = 1e-6
+ALIGN = 1e-3  # rails off one height or one centre by more than this share of their section: refused
 
 
 def is_flat_cross(directions) -> bool:
@@ -56,86 +52,145 @@ def is_flat_cross(directions) -> bool:
     return all(np.min(u @ u[k]) < -1 + 1e-9 for k in range(4))
 
 
-def _check_tool(height: float, width: float, min_feature: float, clearance: float, tool_radius: float) -> None:
-    """cnc3: the bar (width x its layer) and the teeth's layer, less the clearance, must keep min_feature
-    (tau and 2R + C, plus the clearance); one-line HeldNodeError naming the rail section needed."""
-    sizes = {"the bar's width": BAR_WIDTH * width, "the bar's height": np.diff(BAR_LAYER)[0] * height}
-    sizes["the teeth's height"] = np.diff(TOOTH_LAYER)[0] * height
-    what, size = min(sizes.items(), key=lambda kv: kv[1])
-    if size - clearance < min_feature:
-        share = size / (width if what == "the bar's width" else height)
+def _roles(d: np.ndarray) -> tuple[list[int], np.ndarray, np.ndarray, np.ndarray]:
+    """([+t1 rail, +t2 rail, -t1 rail, -t2 rail], t1, t2, a): t1 the first rail's direction, a = t1 x
+    (the other line), t2 = a x t1; HeldNodeError when the two lines are not perpendicular."""
+    t = d / np.linalg.norm(d, axis=1)[:, None]
+    e1 = t[0]
+    other = next(k for k in range(1, 4) if abs(float(t[k] @ e1)) < 1 - 1e-9)
+    if abs(float(t[other] @ e1)) > COPLANAR:
         raise HeldNodeError(
-            f"the rails are too small for a {tool_radius:g} mm tool at the flat cross: {what} would be "
-            f"{size - clearance:.3g} mm, below {min_feature:.3g} mm (2R + C and tau, plus the clearance); use "
-            f"rails at least {(min_feature + clearance) / share:.4g} mm in section, or a smaller --tool-radius"
+            "the flat cross takes two perpendicular lines of rails; give directions at right angles "
+            f"(these meet at {np.degrees(np.arccos(abs(float(t[other] @ e1)))):.4g} degrees)"
         )
+    a = np.cross(e1, t[other])
+    a /= np.linalg.norm(a)
+    e2 = np.cross(a, e1)
+    roles = [int(np.argmax(t @ v)) for v in (e1, e2, -e1, -e2)]
+    return roles, e1, e2, a
+
+
+def _node_frame(joint: Joint, roles: list[int], e1, e2, a) -> tuple[np.ndarray, float, float, float]:
+    """(origin, hx, hy, height): the node's centre (the rails' centre lines' crossing, at mid height), its
+    half extents along t1 (the t2 rails' half width) and t2, and the rails' height (mm); HeldNodeError for
+    rails of different heights, or whose centre lines miss one point."""
+    f = [joint.frames[k] for k in roles]
+    heights = [_span(fr, a) for fr in f]
+    tol = ALIGN * min(_span(fr, e) for fr, e in zip(f, (e2, e1, e2, e1)))
+    mids = [float(fr.center @ a) for fr in f]
+    off1 = [float(f[k].center @ e1) for k in (1, 3)]  # the t2 rails' centres across their line
+    off2 = [float(f[k].center @ e2) for k in (0, 2)]
+    if np.ptp(heights) > tol or np.ptp(mids) > tol or np.ptp(off1) > tol or np.ptp(off2) > tol:
+        raise HeldNodeError(
+            "the flat cross takes four rails of one height whose centre lines cross in one point; "
+            "align the rails (same height and level, each line's two rails on one centre line)"
+        )
+    origin = off1[0] * e1 + off2[0] * e2 + mids[0] * a
+    hx = min(_span(f[k], e1) for k in (1, 3)) / 2
+    hy = min(_span(f[k], e2) for k in (0, 2)) / 2
+    return origin, hx, hy, float(min(heights))
+
+
+def _check_sizes(hx: float, hy: float, height: float, corner: float, min_feature: float) -> None:
+    """Every lap, tongue, layer and corner block at least min_feature (which includes the clearance they lose);
+    one-line HeldNodeError naming the rail section needed."""
+    sizes = {
+        "a layer (a third of the rail height)": LAYER * height,
+        "a lap's root beside its corner block": min(hx, hy) - corner,
+    }
+    what, size = min(sizes.items(), key=lambda kv: kv[1])
+    if size < min_feature - 1e-9:
+        raise HeldNodeError(
+            f"the rails are too small for the flat cross: {what} would be {size:.3g} mm, below "
+            f"{min_feature:.3g} mm (tau, and 2R + C for a tool, plus the clearance); use rails at least "
+            f"{4 * min_feature:.4g} mm wide and {min_feature / LAYER:.4g} mm high, or a smaller "
+            "--tool-radius / --min-thickness"
+        )
+
+
+def _rot(poly):  # 180 degrees about the node: the rails of each line swap
+    return [(-x, -y) for x, y in poly]
+
+
+def _layers(hx: float, hy: float, m: float, s: float, far: float) -> list[Layer]:
+    """The three layers (bottom, middle, top; module docstring) in local coordinates (x along t1, y along
+    t2, z along a from mid height), regions in role order (+t1, +t2, -t1, -t2); `far` lies beyond the shape.
+
+    Outside the node each rail owns the wedge beyond its end of the node, between the diagonal rays from
+    the rails' inner corners, so no region boundary runs along a rail's own side face (a clearance would
+    skim it).  A corner block is the triangle (corner, corner - s (1, 1), corner - 2 s (1, 0)) about an
+    inner corner, turned to it: its hypotenuse lies on its owner's arm, its leg on the diagonal is a mitre
+    (it separates) and the other leg, normal (t_i + t_j)/sqrt2, slides.  The block of pair (i, j) (j after
+    i counterclockwise) is j's with i inside it at the top (the t2 rails' blocks on the laps) and in the
+    middle (the t1 rails' blocks on the tongues), so the pair's wall keeps j from overtaking i and the
+    cycle closes with the opposite pairs; at the bottom i's block on j's... the -t2 and +t2 rails' blocks
+    on the laps again, facing the other way (pairs (-t2, +t1) and (+t2, -t1) then hold on both sides), so
+    no lap ends flush with its own rail's side face."""
+    wedge1 = [(hx + far, -hy - far), (hx + far, hy + far)]  # +t1's wedge, counterclockwise after its inner edge
+    wedge2 = [(hx + far, hy + far), (-hx - far, hy + far)]
+    lap = [(hx, 0.0), (hx, -hy), *wedge1, (hx - s, hy - s), (hx - 2 * s, hy), (-hx, hy), (-hx, 0.0)]
+    block = [(-hx, hy), (hx - 2 * s, hy), (hx - s, hy - s), *wedge2]  # +t2: its wedge and the block at (hx, hy)
+    top = [lap, block, _rot(lap), _rot(block)]
+    beside = [*wedge1, (hx, hy), (hx, 2 * s - hy), (hx - s, s - hy)]  # +t1: its wedge and the block at (hx, -hy)
+    tongue = [(-hx, -hy), (-hx - far, -hy - far), (hx + far, -hy - far), (hx - s, s - hy), (hx, 2 * s - hy)]
+    tongue += [(hx, hy), (0.0, hy), (0.0, -hy)]  # -t2: its wedge and the node's +t1 half, less the block
+    middle = [beside, _rot(tongue), _rot(beside), tongue]
+    half = [*wedge1, (hx, hy), (hx, 0.0), (-hx, 0.0), (-hx, -hy), (hx - 2 * s, -hy), (hx - s, s - hy)]
+    foot = [(-hx, -hy), (-hx - far, -hy - far), (hx + far, -hy - far), (hx - s, s - hy), (hx - 2 * s, -hy)]
+    bottom = [half, _rot(foot), _rot(half), foot]  # +t1 the node's -t2 half, less -t2's block at (hx, -hy)
+    return [Layer((-far, -m), bottom), Layer((-m, m), middle), Layer((m, far), top)]
 
 
 def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0, tool_radius: float = 0.0) -> HeldNode:
     """Split the four rails' union (module docstring); `held` is -1 (no part stays put).
 
     min_feature: the smallest tooth size (mm; tau plus the clearance; core.joints.held_node.tooth_size).
-    clearance: gaps (mm) on every contact, by construction: cells keep clearance/2 off their cone planes,
-    teeth and the bar are clearance/2 smaller on each face than their pockets are larger.
-    tool_radius: > 0 for the cnc3 process (mm): the teeth's pockets and the bar's slot (blind in the opposite
-    rail, a groove across the two others) get rounds of that radius along their setup axes, the teeth and
-    the bar convex rounds tool_radius - clearance."""
+    clearance: gaps (mm) on every contact, by construction (core.joints.plane_layers).
+    tool_radius: > 0 for the cnc3 process (mm): every concave corner along a inside the rails is a round of
+    that radius, its mate a convex round (R -+ C/2 with a clearance); node.setups gives each rail's 3 setups."""
     d = np.asarray(joint.directions, dtype=float)
     if not is_flat_cross(d):
         raise HeldNodeError("the flat-cross partition takes four rails in one plane, in opposite pairs")
-    if joint.node is None:
-        raise HeldNodeError("the rails have no common node inside their union; let them cross")
-    c = np.asarray(joint.node, dtype=float)
-    beams = list(range(4))
-    t = {k: d[k] / np.linalg.norm(d[k]) for k in beams}
-    axis = np.cross(t[0], next(t[k] for k in beams[1:] if abs(t[0] @ t[k]) < 1 - 1e-9))
-    axis /= np.linalg.norm(axis)
-    height = {k: _span(joint.frames[k], axis) for k in beams}
-    width = {k: _span(joint.frames[k], np.cross(axis, t[k])) for k in beams}
-    g = clearance / 2
-    if tool_radius > 0:
-        _check_tool(min(height.values()), min(width.values()), min_feature, clearance, tool_radius)
-    cells = cone_cells(joint.shape, c, t, 4 * joint.shape.bounding_box().diagonal, clearance)
-    layer = {k: (TOOTH_LAYER[0] * height[k], TOOTH_LAYER[1] * height[k]) for k in beams}
-    received, owned, teeth, cycle = cycle_teeth(
-        c,
-        t,
-        beams,
-        width,
-        axis,
-        {k: (lo + g, hi - g) for k, (lo, hi) in layer.items()},
-        min_feature,
-        {k: (lo - g, hi + g) for k, (lo, hi) in layer.items()},
-        clearance,
-        corner_radius=tool_radius,
-    )
-    p = 0
-    q = next(k for k in beams if t[k] @ t[p] < -1 + 1e-9)
-    ew = np.cross(axis, t[p])
-    bw = BAR_WIDTH * width[p]
-    lo, hi = BAR_LAYER[0] * height[p], BAR_LAYER[1] * height[p]
-    x0 = -BAR_REACH * width[q] / 2
-    frame = (t[p], ew, axis)
-    bar = _mortise(c, frame, (x0 + g, -bw / 2 + g, lo + g), (bw, bw / 2 - g, hi - g), tool_radius - clearance)
-    slot = _mortise(c, frame, (x0 - g, -bw / 2 - g, lo - g), (bw, bw / 2 + g, hi + g), tool_radius)
-    for k in beams:
-        if k != p:
-            received[k].append(slot)  # it crosses the node: out of every other rail's cell it touches
-    owned[p].append(bar)
-    parts = [beam_part(cells[k], received[k], owned[k], f"rail {k + 1} ({joint.labels[k]})") for k in beams]
+    roles, e1, e2, a = _roles(d)
+    origin, hx, hy, height = _node_frame(joint, roles, e1, e2, a)
+    corner = max(min_feature, CORNER * min(hx, hy))
+    _check_sizes(hx, hy, height, corner, min_feature)
+    far = 4 * joint.shape.bounding_box().diagonal
+
+    def inside(x: float, y: float) -> bool:  # strictly inside the rails' section (not a cross's inner corner)
+        eps = 1e-9 * far
+        return bool(abs(x) < far / 2 and abs(y) < far / 2 and (abs(x) < hx - eps or abs(y) < hy - eps))
+
+    plane = bd.Plane(origin=tuple(origin), x_dir=tuple(e1), z_dir=tuple(a))
+    layers = _layers(hx, hy, LAYER * height / 2, corner, far)
+    prisms = layered_solids(layers, tool_radius, clearance, inside, plane)
+    parts: list = [None] * 4
+    with bd.SkipClean():  # faces stay split by layer (core.joints.plane_layers.layered_solids)
+        for r, k in enumerate(roles):
+            parts[k] = _one_solid(joint.shape.intersect(prisms[r]), f"rail {k + 1} ({joint.labels[k]})")
     style(parts, joint)
-    edges = cycle + [(p, q)]
+    p1, p2, m1, m2 = roles
+    edges = [(p1, p2), (p2, m1), (m1, m2), (m2, p1), (p1, m1), (p2, m2)]
     dof = translation_dof(d, edges)
+    t = d / np.linalg.norm(d, axis=1)[:, None]
+    blocks = [
+        {"pair": [i + 1, j + 1], "owner": j + 1 if i in (p1, m1) else i + 1, "width_mm": corner * np.sqrt(2)}
+        | {"depth_mm": corner, "height_mm": LAYER * height}
+        for i, j in edges[:4]
+    ]
     record = {
         "partition": "flat cross",
-        "why": "four rails in one plane in opposite pairs: the cone partition's contact graph (a 4-cycle) "
-        "is flexible, so rail 1 also reaches through the node into the opposite rail's cell with a "
-        f"bar sliding along its direction (contact graph translation DOF {dof})",
+        "why": "four rails in one plane in opposite pairs: the cone partition's contact graph (a 4-cycle) is "
+        "flexible, so the node is cut in three layers: the t2 rails' tongues in the middle third, the t1 rails' "
+        "half-laps above and below, and per neighbouring pair a corner block whose wall slides along the "
+        f"pair's relative motion (contact graph translation DOF {dof})",
         "held": None,
-        "teeth": teeth,
-        "bar": {"owner": p + 1, "into": q + 1, "width_mm": bw},
+        "layers_mm": [[-height / 2, -LAYER * height / 2], [-LAYER * height / 2, LAYER * height / 2]]
+        + [[LAYER * height / 2, height / 2]],
+        "teeth": blocks,
         "tool_round_mm": tool_radius,
-        "contact_graph": [[a + 1, b + 1] for a, b in edges],
+        "contact_graph": [[i + 1, j + 1] for i, j in edges],
         "translation_dof": dof,
     }
-    return HeldNode(parts, d, -1, edges, dof, record)
+    setups = [[a, -a, -t[k]] for k in range(4)]
+    return HeldNode(parts, d, -1, edges, dof, record, setups=setups)

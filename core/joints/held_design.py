@@ -87,6 +87,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     "kinematic" entry says which partition was used and why.
     """
     import core
+    from core.fabrication.holding import holding_section
     from core.joints.held_clearance import clearance_check
     from core.pipeline import DesignFailed, DesignResult
     from core.geometry.tessellation import part_meshes
@@ -150,6 +151,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
         "finite_motion": motion,
         "thin_material": thin,
         "clearance": clear,
+        "holding": holding_section(report),  # sliding share and smallest section (docs/design.md section 15)
         "parts": [{"label": p.label, "volume": float(p.volume), "held": h} for p, h in zip(parts, held)],
         "timings": {"realize": t_real, "checks": t_check},
     }
