@@ -91,12 +91,20 @@ def _node_frame(joint: Joint, roles: list[int], e1, e2, a) -> tuple[np.ndarray, 
     return origin, hx, hy, float(min(heights))
 
 
+def _corner(h: float, tool_radius: float) -> float:
+    """A corner block's height s (mm): CORNER of the half width h, less where its round at the far vertex
+    (2 s from the inner corner, on the rail's end) would reach the laps' rounds at the node's centre line
+    (R + R tan 22.5 deg, plus 1 mm): they lie above and below it, and would hide it from both faces' tools."""
+    return min(CORNER * h, (h - tool_radius * (1 + np.tan(np.pi / 8)) - 1.0) / 2)
+
+
 def _check_sizes(hx: float, hy: float, height: float, corner: float, min_feature: float) -> None:
     """Every lap, tongue, layer and corner block at least min_feature (which includes the clearance they lose);
     one-line HeldNodeError naming the rail section needed."""
     sizes = {
         "a layer (a third of the rail height)": LAYER * height,
         "a lap's root beside its corner block": min(hx, hy) - corner,
+        "a corner block": corner,
     }
     what, size = min(sizes.items(), key=lambda kv: kv[1])
     if size < min_feature - 1e-9:
@@ -153,7 +161,7 @@ def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0, t
         raise HeldNodeError("the flat-cross partition takes four rails in one plane, in opposite pairs")
     roles, e1, e2, a = _roles(d)
     origin, hx, hy, height = _node_frame(joint, roles, e1, e2, a)
-    corner = max(min_feature, CORNER * min(hx, hy))
+    corner = _corner(min(hx, hy), tool_radius)
     _check_sizes(hx, hy, height, corner, min_feature)
     far = 4 * joint.shape.bounding_box().diagonal
 
