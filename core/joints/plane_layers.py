@@ -82,7 +82,11 @@ def rounded_regions(regions: list[list[Point]], radius: float, inside) -> list[b
     faces = [_face(poly) for poly in regions]
     if radius <= 0:
         return faces
-    rounds = [(k, corner_round(v, a, b, radius)) for k, poly in enumerate(regions) for v, a, b in concave_corners(poly, inside)]
+    rounds = [
+        (k, corner_round(v, a, b, radius))
+        for k, poly in enumerate(regions)
+        for v, a, b in concave_corners(poly, inside)
+    ]
     for k, piece in rounds:
         faces[k] = _one_face(faces[k].fuse(piece), "a rounded region")
         for j in range(len(faces)):
