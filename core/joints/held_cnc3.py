@@ -9,11 +9,8 @@ Setups (tool axes d, the tool comes from +d; unit vectors in the model frame):
   convex rounds), and per cycle neighbour j the outward normal (t_j - t_k)/|t_j - t_k| of their cone
   plane (the plane and a tooth's cap are floors, the tooth's and the pocket's sides are walls; the teeth
   span the tenon's height, so a pocket has no inside corner along that axis).
-* The flat cross (no held part): rail k its cone-plane normals and the bar's line.  For the bar's owner p
-  that is -t_p (the bar's end, sides and convex rounds), for the rail it enters -t_q = t_p (the blind slot's
-  floor, walls and rounds; their edge's normal is the same), for the two other rails t_p as well (the
-  groove the bar's slot cuts through their wedges: its floor and sides are walls, its rounds are along t_p,
-  cut from the owner's side).  So every rail has 3 setups.
+* A partition that chooses its own setups gives them in node.setups (the flat cross: +-a and -t_k per
+  rail, core.joints.flat_cross; the board joint).
 A part with more than max_setups of them is refused with one line.  Lengths in mm.
 """
 
@@ -24,16 +21,6 @@ import numpy as np
 from core.joints.held_node import HeldNode
 
 PARALLEL = 1 - 1e-9  # cosine above which two tool axes are one line
-
-
-def _line_axis(node: HeldNode, t: dict, k: int) -> np.ndarray:
-    """Beam k's setup along a member line (module docstring): -t_k, except a flat cross's side rail (no held
-    part, k not on the opposite pair's line), whose groove is cut along the bar: t_p of the bar's owner p."""
-    if node.held < 0:
-        owner, into = next((a, b) for a, b in node.edges if float(t[a] @ t[b]) <= -PARALLEL)
-        if k not in (owner, into):
-            return t[owner]
-    return -t[k]
 
 
 def held_setups(node: HeldNode) -> list[list[np.ndarray]]:
@@ -48,7 +35,7 @@ def held_setups(node: HeldNode) -> list[list[np.ndarray]]:
             cands = [t[b] for b in beams]
         else:
             nbrs = [b if a == k else a for a, b in node.edges if k in (a, b) and node.held not in (a, b)]
-            cands = [_line_axis(node, t, k)] + [(t[j] - t[k]) / np.linalg.norm(t[j] - t[k]) for j in nbrs]
+            cands = [-t[k]] + [(t[j] - t[k]) / np.linalg.norm(t[j] - t[k]) for j in nbrs]
         # H: a through mortise is cut from one side, so opposite beams share a setup
         line = k == node.held
         for v in cands:

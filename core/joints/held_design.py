@@ -17,8 +17,10 @@ import time
 import numpy as np
 
 from core.errors import InputError
+from core.fabrication.holding import holding_section
 from core.joints.board_joint import board_joint_parts
 from core.joints.flat_cross import flat_cross_parts
+from core.joints.held_cnc3 import machine_held
 from core.joints.held_node import held_node_parts
 from core.joints.members import Joint
 
@@ -87,7 +89,6 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     "kinematic" entry says which partition was used and why.
     """
     import core
-    from core.fabrication.holding import holding_section
     from core.joints.held_clearance import clearance_check
     from core.pipeline import DesignFailed, DesignResult
     from core.geometry.tessellation import part_meshes
@@ -119,8 +120,6 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     problems += _problems(rep, report, nominal, tiling, nominal_tiling, motion, clear, thin, gap, options)
     mach = None
     if proc.cnc3 and not problems:
-        from core.joints.held_cnc3 import machine_held
-
         mach = machine_held(node, nominal_node.parts, joint.shape, proc, volume)
         if not mach.ok:
             problems.append(mach.reason)

@@ -214,7 +214,6 @@ def cycle_teeth(
     owner_side: dict | None = None,
     radius: float = 0.0,
     owner_clip: dict | None = None,
-    corner_radius: float = 0.0,
 ):
     """One tooth per neighbouring beam pair (module docstring): (received, owned, records, edges).
 
@@ -227,10 +226,7 @@ def cycle_teeth(
     setup axis n are rounded: at its owner's end the owner gets concave rounds R and the receiver convex
     R - C about the same axes; at its receiver's end the pocket keeps concave rounds R and the tooth gets
     convex R - C (gap C around every round).  owner_clip[k]: solids the owner's rounds are cut to (the half
-    spaces of its own tenon beside its pair's: a round ends where the owner's tenon does).
-    corner_radius R > 0 (the cnc3 tool, teeth inside a layer of the members: the flat cross): the pocket is a
-    blind pocket in the setup along n, so its four edges along n are rounds R and the tooth's convex rounds
-    R - C about the same axes (gap C around them)."""
+    spaces of its own tenon beside its pair's: a round ends where the owner's tenon does)."""
     pocket = pocket or layer
     g = clearance / 2
     part = cone_partition(np.array([t[k] for k in beams]), c)
@@ -267,12 +263,8 @@ def cycle_teeth(
             )
         frame = (u, n, e3)
         plo, phi = along(pocket[j])
-        if corner_radius > 0:  # rounded-rectangle footprints across n; (n, e3, u) is the same box, right-handed
-            tooth = _mortise(c, (n, e3, u), (-g, lo, s0 + g), (depth - g, hi, s1 - g), corner_radius - clearance)
-            hole = _mortise(c, (n, e3, u), (-g, plo, s0 - g), (depth + g, phi, s1 + g), corner_radius)
-        else:
-            tooth = _oriented_box(c, frame, (s0 + g, -g, lo), (s1 - g, depth - g, hi))
-            hole = _oriented_box(c, frame, (s0 - g, -g, plo), (s1 + g, depth + g, phi))
+        tooth = _oriented_box(c, frame, (s0 + g, -g, lo), (s1 - g, depth - g, hi))
+        hole = _oriented_box(c, frame, (s0 - g, -g, plo), (s1 + g, depth + g, phi))
         extra_owned, extra_cut = [], []
         if owner_side is not None and radius > 0:
             e = owner_side[j] * (1 if float(e3 @ axis) > 0 else -1)  # the owner's end along e3
