@@ -10,9 +10,9 @@ layers along the plane's normal a (core.joints.plane_layers), each rail keeping 
   +t1 on the +t2 side at the top and on the -t2 side at the bottom (their wall, normal t2, slides: edge t1 /
   -t1).  The faces between the layers (normal a) slide between every t1 rail and every t2 rail, and the
   tongues lie between the laps, so the rails cannot move along a;
-* one corner block per neighbouring pair (i, j), in the node's corner between them, owned by the t2 rail
-  and lying in the layer of the t1 rail's lap: its wall against that lap has the normal (t_i + t_j)/sqrt2,
-  so it slides along the pair's relative motion t_i - t_j and ties the two rails' motions together.
+* corner blocks at the node's inner corners, each on its owner's arm with one wall of normal
+  (t_i + t_j)/sqrt2 that slides along the pair's relative motion and ties the two rails' motions together
+  (_layers says which rail owns which, and why).
 
 Contact graph: the 4-cycle of corner blocks plus both opposite pairs, translation DOF 1.  Every wall is
 parallel to a and every layer face perpendicular to it: a rail is cut in 3 setups, +a and -a (walls,
@@ -98,7 +98,7 @@ def _corner(h: float, tool_radius: float) -> float:
     return min(CORNER * h, (h - tool_radius * (1 + np.tan(np.pi / 8)) - 1.0) / 2)
 
 
-def _check_sizes(hx: float, hy: float, height: float, corner: float, min_feature: float) -> None:
+def _check_sizes(hx: float, hy: float, height: float, corner: float, min_feature: float, tool_radius: float) -> None:
     """Every lap, tongue, layer and corner block at least min_feature (which includes the clearance they lose);
     one-line HeldNodeError naming the rail section needed."""
     sizes = {
@@ -111,7 +111,7 @@ def _check_sizes(hx: float, hy: float, height: float, corner: float, min_feature
         raise HeldNodeError(
             f"the rails are too small for the flat cross: {what} would be {size:.3g} mm, below "
             f"{min_feature:.3g} mm (tau, and 2R + C for a tool, plus the clearance); use rails at least "
-            f"{4 * min_feature:.4g} mm wide and {min_feature / LAYER:.4g} mm high, or a smaller "
+            f"{2 * (2 * min_feature + tool_radius * (1 + np.tan(np.pi / 8)) + 1.0):.4g} mm wide and {min_feature / LAYER:.4g} mm high, or a smaller "
             "--tool-radius / --min-thickness"
         )
 
@@ -130,10 +130,10 @@ def _layers(hx: float, hy: float, m: float, s: float, far: float) -> list[Layer]
     inner corner, turned to it: its hypotenuse lies on its owner's arm, its leg on the diagonal is a mitre
     (it separates) and the other leg, normal (t_i + t_j)/sqrt2, slides.  The block of pair (i, j) (j after
     i counterclockwise) is j's with i inside it at the top (the t2 rails' blocks on the laps) and in the
-    middle (the t1 rails' blocks on the tongues), so the pair's wall keeps j from overtaking i and the
-    cycle closes with the opposite pairs; at the bottom i's block on j's... the -t2 and +t2 rails' blocks
-    on the laps again, facing the other way (pairs (-t2, +t1) and (+t2, -t1) then hold on both sides), so
-    no lap ends flush with its own rail's side face."""
+    middle (the t1 rails' blocks on the tongues), so each wall keeps j from overtaking i and the walls close
+    the cycle with the opposite pairs' (a positive combination of them cancels); at the bottom the t2 rails'
+    blocks on the laps hold the middle's two pairs from the other side, and take the corners where a lap
+    would end flush with its own arm's side face."""
     wedge1 = [(hx + far, -hy - far), (hx + far, hy + far)]  # +t1's wedge, counterclockwise after its inner edge
     wedge2 = [(hx + far, hy + far), (-hx - far, hy + far)]
     lap = [(hx, 0.0), (hx, -hy), *wedge1, (hx - s, hy - s), (hx - 2 * s, hy), (-hx, hy), (-hx, 0.0)]
@@ -162,7 +162,7 @@ def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0, t
     roles, e1, e2, a = _roles(d)
     origin, hx, hy, height = _node_frame(joint, roles, e1, e2, a)
     corner = _corner(min(hx, hy), tool_radius)
-    _check_sizes(hx, hy, height, corner, min_feature)
+    _check_sizes(hx, hy, height, corner, min_feature, tool_radius)
     far = 4 * joint.shape.bounding_box().diagonal
 
     def inside(x: float, y: float) -> bool:  # strictly inside the rails' section (not a cross's inner corner)
