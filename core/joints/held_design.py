@@ -17,8 +17,10 @@ import time
 import numpy as np
 
 from core.errors import InputError
+from core.fabrication.holding import holding_section
 from core.joints.board_joint import board_joint_parts
 from core.joints.flat_cross import flat_cross_parts
+from core.joints.held_cnc3 import machine_held
 from core.joints.held_node import held_node_parts
 from core.joints.members import Joint
 
@@ -118,8 +120,6 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     problems += _problems(rep, report, nominal, tiling, nominal_tiling, motion, clear, thin, gap, options)
     mach = None
     if proc.cnc3 and not problems:
-        from core.joints.held_cnc3 import machine_held
-
         mach = machine_held(node, nominal_node.parts, joint.shape, proc, volume)
         if not mach.ok:
             problems.append(mach.reason)
@@ -150,6 +150,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
         "finite_motion": motion,
         "thin_material": thin,
         "clearance": clear,
+        "holding": holding_section(report),  # sliding share and smallest section (docs/design.md section 15)
         "parts": [{"label": p.label, "volume": float(p.volume), "held": h} for p, h in zip(parts, held)],
         "timings": {"realize": t_real, "checks": t_check},
     }
