@@ -17,6 +17,7 @@ from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_Ind
 
 from core.fabrication import probes
 from core.fabrication.part_geometry import COS_TOL, SIN_TOL, PartGeometry
+from core.geometry.topology import listed
 
 MIN_CORNER_DEG = 1.0  # a concave edge whose faces turn by less than this is tangent, not a corner
 CORNER_PROBE_REL = 1e-4  # of the model's size: how far from an edge its concavity is probed
@@ -69,7 +70,7 @@ def _cut_face_edges(geo: PartGeometry):
             if seen.Contains(e) or BRep_Tool.Degenerated_s(TopoDS.Edge_s(e)):
                 continue
             seen.Add(e)
-            faces = list(anc.FindFromKey(e)) if anc.Contains(e) else []
+            faces = listed(anc.FindFromKey(e)) if anc.Contains(e) else []
             if len(faces) == 2:
                 a, b = (fmap.FindIndex(f) - 1 for f in faces)
                 if a >= 0 and b >= 0 and a != b:

@@ -30,6 +30,20 @@ def _raw(shape: bd.Shape, kind) -> list:
     return list(out.values())
 
 
+def listed(shapes) -> list:
+    """The shapes of a TopTools_ListOfShape, in its order.  Python iteration over an OCP list ends in a
+    C++ stop_iteration exception, about 1 ms each (0.3 s per dihedral pass over a mesh-made part);
+    First() and Last() cover the usual case of an edge's two faces."""
+    n = shapes.Size()
+    if n == 0:
+        return []
+    if n == 1:
+        return [shapes.First()]
+    if n == 2:
+        return [shapes.First(), shapes.Last()]
+    return list(shapes)
+
+
 def raw_faces(shape: bd.Shape) -> list[TopoDS_Face]:
     """The shape's faces as TopoDS_Face, in faces() order."""
     return [TopoDS.Face_s(f) for f in _raw(shape, TopAbs_FACE)]
@@ -48,7 +62,7 @@ def two_face_edges(shape: bd.Shape) -> Iterator[tuple[int, TopoDS_Edge, int, int
     for k, e in enumerate(edges):
         if not ancestors.Contains(e):
             continue
-        faces = list(ancestors.FindFromKey(e))
+        faces = listed(ancestors.FindFromKey(e))
         if len(faces) != 2:
             continue
         a, b = (face_index.FindIndex(f) - 1 for f in faces)

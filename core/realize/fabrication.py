@@ -21,7 +21,7 @@ from OCP.TopoDS import TopoDS
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
 
 from core.geometry.tessellation import face_triangles
-from core.geometry.topology import raw_faces
+from core.geometry.topology import listed, raw_faces
 
 
 def face_sample(face: bd.Face) -> tuple[np.ndarray, float] | None:
@@ -132,7 +132,7 @@ def small_dihedrals(part: bd.Shape, is_cut: list[bool], min_deg: float) -> list[
         if e_i <= 0:
             continue
         edge = TopoDS.Edge_s(emap.FindKey(e_i))
-        anc = list(emap.FindFromIndex(e_i))
+        anc = listed(emap.FindFromIndex(e_i))
         if len(anc) != 2:
             continue
         ks = [fmap.FindIndex(fa) - 1 for fa in anc]

@@ -20,6 +20,7 @@ from OCP.TopoDS import TopoDS
 
 from core.geometry.self_intersection import self_intersecting_pairs
 from core.geometry.tessellation import face_triangles
+from core.geometry.topology import listed
 from core.realize.booleans import common, volume
 
 
@@ -179,7 +180,7 @@ def self_interference(
                     )
             else:
                 m = ancestors[TopAbs_EDGE if isinstance(sub, bd.Edge) else TopAbs_VERTEX]
-                faces = list(m.FindFromKey(sub.wrapped)) if m.Contains(sub.wrapped) else []
+                faces = listed(m.FindFromKey(sub.wrapped)) if m.Contains(sub.wrapped) else []
                 on_surface[key] = any(face_on_input(bd.Face(f)) for f in faces)
         return on_surface[key]
 
