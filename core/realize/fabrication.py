@@ -13,7 +13,9 @@ import math
 
 import build123d as bd
 import numpy as np
+from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+from OCP.Geom import Geom_Plane
 from OCP.GeomAbs import GeomAbs_Plane
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
 from OCP.TopExp import TopExp, TopExp_Explorer
@@ -56,18 +58,32 @@ def plane_key_faces(part: bd.Shape, planes: list[tuple[np.ndarray, float]], tol:
         return [False] * len(faces)
     m = np.array([q[0] for q in planes])
     e = np.array([q[1] for q in planes])
-    out = []
-    for f in faces:
-        ad = BRepAdaptor_Surface(f)
-        if ad.GetType() != GeomAbs_Plane:
-            out.append(False)
-            continue
-        pl = ad.Plane()
-        d, o = pl.Axis().Direction(), pl.Location()
-        n = np.array([d.X(), d.Y(), d.Z()])
-        p = np.array([o.X(), o.Y(), o.Z()])
-        out.append(bool(np.any((np.abs(np.abs(m @ n) - 1) < 1e-9) & (np.abs(m @ p - e) <= tol))))
+    planar = [_plane_of(f) for f in faces]
+    rows = [k for k, pl in enumerate(planar) if pl is not None]
+    out = [False] * len(faces)
+    if rows:
+        n = np.array([planar[k][0] for k in rows])
+        p = np.array([planar[k][1] for k in rows])
+        on = ((np.abs(np.abs(n @ m.T) - 1) < 1e-9) & (np.abs(p @ m.T - e) <= tol)).any(axis=1)
+        for k, hit in zip(rows, on):
+            out[k] = bool(hit)
     return out
+
+
+def _plane_of(face) -> tuple[tuple[float, float, float], tuple[float, float, float]] | None:
+    """A planar face's plane as (axis direction, location), None for other faces.  The surface's own
+    type first: the adaptor (which also sees trimmed planes) costs 150 us a face, thousands per pass
+    over a mesh-made part."""
+    surf = BRep_Tool.Surface_s(face)
+    if isinstance(surf, Geom_Plane):
+        pl = surf.Pln()
+    else:
+        ad = BRepAdaptor_Surface(face)
+        if ad.GetType() != GeomAbs_Plane:
+            return None
+        pl = ad.Plane()
+    d, o = pl.Axis().Direction(), pl.Location()
+    return (d.X(), d.Y(), d.Z()), (o.X(), o.Y(), o.Z())
 
 
 def _plane_normal(face) -> np.ndarray | None:

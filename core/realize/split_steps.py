@@ -17,6 +17,7 @@ from OCP.BRepClass3d import BRepClass3d_SolidClassifier
 from OCP.TopAbs import TopAbs_IN
 from OCP.gp import gp_Pnt
 
+from core.geometry.topology import raw_faces
 from core.model.cones import ConePartition, cone_partition
 from core.model.interface import InterfaceModel
 from core.realize.booleans import BooleanFailure, common, split_by_faces, split_by_regions, volume
@@ -69,7 +70,7 @@ def _region_of(piece: bd.Solid, regions: list[bd.Shape], step: float) -> int:
         return BRepClass3d_SolidClassifier(solid.wrapped, gp_Pnt(*q), 1e-3 * step).State() == TopAbs_IN
 
     context = IntTools_Context()
-    for f in sorted(piece.faces(), key=lambda f: -f.area)[:4]:
+    for f in _largest_faces(piece, 4):
         on, uv = gp_Pnt(), gp_Pnt2d()
         if BOPTools_AlgoTools3D.PointInFace_s(f.wrapped, on, uv, context) != 0:
             continue
@@ -83,6 +84,22 @@ def _region_of(piece: bd.Solid, regions: list[bd.Shape], step: float) -> int:
                         raise BooleanFailure(f"a piece of the split lies in {len(hits)} regions")
                     return hits[0]
     raise BooleanFailure("no point inside a piece of the split was found")
+
+
+def _largest_faces(piece: bd.Solid, count: int) -> list[bd.Face]:
+    """The piece's `count` largest faces, ties in faces() order.  Areas of the raw OCCT faces: build123d
+    wraps every face first (a third of the time on a piece with a thousand mesh triangles)."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    def area(face) -> float:
+        props = GProp_GProps()
+        BRepGProp.SurfaceProperties_s(face, props)
+        return props.Mass()
+
+    faces = raw_faces(piece)
+    order = sorted(range(len(faces)), key=lambda k: -area(faces[k]))
+    return [bd.Face(faces[k]) for k in order[:count]]
 
 
 def split_and_repair_dihedrals(ctx: RealizeContext) -> None:
