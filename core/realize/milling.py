@@ -17,6 +17,7 @@ import numpy as np
 from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.GeomAbs import GeomAbs_Line
 
+from core.realize.attempts import Attempt, CpuBudget
 from core.realize.fabrication import interior_angle
 from core.geometry.topology import raw_faces, two_face_edges
 
@@ -91,12 +92,9 @@ def mill(
 
     Stage 1 rounds the mating convex edges of every part (radius - c, else half of it); stage 2
     rounds each concave edge at (its mate's achieved radius) + c, on parts re-read after stage 1.
+    time_limit / budget: CPU seconds per attempt / for the stage (core.realize.attempts).
     """
-    from core.realize.fillet import _Attempt
-
-    import time as _time
-
-    t0 = _time.perf_counter()
+    cpu = CpuBudget(budget)
     info: dict = {"radius": radius, "pairs": 0, "convex_rounded": 0, "concave_rounded": 0, "skipped": []}
     if radius <= clearance:
         info["skipped"].append({"reason": f"milling radius {radius} mm is not larger than the clearance"})
@@ -115,15 +113,17 @@ def mill(
         convex.setdefault(q, set()).add(e)
     for r in (radius - clearance, 0.5 * (radius - clearance)):
         todo = [q for q in convex if q not in achieved]
-        if not todo or _time.perf_counter() - t0 > budget:
+        if not todo or cpu.left() <= 0:
             break
-        running = {q: _Attempt(parts[q], sorted(convex[q]), r) for q in todo}
-        deadline = _time.perf_counter() + min(time_limit, max(budget - (_time.perf_counter() - t0), 0.0))
+        running = {q: Attempt(parts[q], sorted(convex[q]), r, min(time_limit, cpu.left())) for q in todo}
+        spent = []
         for q, att in running.items():
-            res, st, _ = att.finish(deadline - _time.perf_counter())
+            res, _, sec = att.finish()
+            spent.append(sec)
             if res is not None:
                 out[q], achieved[q] = res, r
                 info["convex_rounded"] += len(convex[q])
+        cpu.charge(spent)
     for q in convex:
         if q not in achieved:
             info["skipped"].append(
@@ -137,8 +137,8 @@ def mill(
             concave.setdefault(p, []).append((by_edge[(p, e)], achieved[q] + clearance))
     jobs = {}
     for p, wanted in concave.items():
-        if _time.perf_counter() - t0 > budget:
-            info["skipped"].append({"part": p + 1, "reason": "time budget spent"})
+        if cpu.left() <= 0:
+            info["skipped"].append({"part": p + 1, "reason": "CPU budget spent"})
             continue
         now = line_edges(out[p], [True] * len(out[p].faces()))
         ids, radii = [], []
@@ -148,10 +148,10 @@ def mill(
                 ids.append(hit["edge"])
                 radii.append(r)
         if ids:
-            jobs[p] = (ids, _Attempt(out[p], ids, radii, adds_material=True))
-    deadline = _time.perf_counter() + min(time_limit, max(budget - (_time.perf_counter() - t0), 1.0))
+            # the concave rounds run side by side with what is left (at least a second: they are the point)
+            jobs[p] = (ids, Attempt(out[p], ids, radii, min(time_limit, max(cpu.left(), 1.0)), adds_material=True))
     for p, (ids, att) in jobs.items():
-        res, st, _ = att.finish(deadline - _time.perf_counter())
+        res, st, _ = att.finish()
         if res is not None:
             out[p] = res
             info["concave_rounded"] += len(ids)

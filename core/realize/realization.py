@@ -156,7 +156,7 @@ def realize(
     """Exact parts that tile `shape` (mm) following `model`; see the module doc for the stages.
 
     min_thickness: tau, the thinnest material the cut may make (mm; default 2 % of the bbox diagonal).
-    fillet_time_limit / fillet_budget: seconds per fillet attempt / for the whole fillet stage.
+    fillet_time_limit / fillet_budget: CPU seconds per fillet attempt / for the whole fillet stage.
     mill_radius: round concave edges between cut faces for a milling tool of this radius (mm), and
             their mating convex edges at mill_radius - clearance (core.realize.milling).
     self_check: run OCCT's exact self-interference test on every final part (by default it runs only
