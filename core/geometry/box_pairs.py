@@ -25,10 +25,6 @@ LEVEL_RATIO = 4.0  # cell edge of one coarser grid / the finer one's
 Pairs = Iterator[tuple[np.ndarray, np.ndarray]]
 
 
-def _meet(lo: np.ndarray, hi: np.ndarray, fi: np.ndarray, fj: np.ndarray) -> np.ndarray:
-    return np.all((lo[fi] <= hi[fj]) & (lo[fj] <= hi[fi]), axis=1)
-
-
 def masked_box_pairs(lo: np.ndarray, hi: np.ndarray, among: np.ndarray, chunk: int) -> Pairs:
     """Pairs (fi, fj) of meeting boxes with at least one triangle of the mask `among`, each pair once."""
     sel = np.flatnonzero(among)
@@ -66,9 +62,14 @@ def _entries(c_lo: np.ndarray, ext: np.ndarray, boxes: np.ndarray) -> tuple[np.n
 
 
 def _kept(lo, hi, origin, cell, fi, fj, cells_i) -> np.ndarray:
-    """Boxes meet, and this cell holds the low corner of their intersection (each pair once)."""
-    corner = np.floor((np.maximum(lo[fi], lo[fj]) - origin) / cell).astype(np.int64)
-    return _meet(lo, hi, fi, fj) & np.all(corner == cells_i, axis=1)
+    """Boxes meet, and this cell holds the low corner of their intersection (each pair once).  The
+    corner is computed only for the pairs that meet (a fifth of a cell's pairs on a fine mesh)."""
+    lo_i, lo_j = lo[fi], lo[fj]
+    ok = np.all((lo_i <= hi[fj]) & (lo_j <= hi[fi]), axis=1)
+    sel = np.flatnonzero(ok)
+    corner = np.floor((np.maximum(lo_i[sel], lo_j[sel]) - origin) / cell).astype(np.int64)
+    ok[sel] = np.all(corner == cells_i[sel], axis=1)
+    return ok
 
 
 def box_pairs(lo: np.ndarray, hi: np.ndarray, chunk: int = 400_000) -> Pairs:
