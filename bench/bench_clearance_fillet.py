@@ -5,8 +5,8 @@ Each run is a fresh interpreter on one checkout's code (imports before the clock
 (run r of every case on every checkout before run r + 1), so a change in the machine's load hits all of
 them alike.  Per case and checkout: medians over --runs of the wall time and of the CPU time (the process
 plus its fillet children), the ratios to the same checkout's plain design, the verification and stability
-stage times (wall), and the fillet outcome of the last run (edges rounded / edges left after a timeout
-or an OCCT failure: the fillet attempts have wall-clock limits, so a loaded machine can round fewer edges).
+stage times (wall), and the fillet outcome of the last run (edges rounded / edges left after a CPU limit
+or an OCCT failure; the limits are CPU time since docs/design.md 17.3, before that a loaded machine rounded fewer).
 
 Run:  .venv/bin/python bench/bench_clearance_fillet.py [--runs 3] [--base /path/to/other/checkout]
 """
