@@ -54,20 +54,19 @@ def run_joint(name: str, tool_radius: float, clearance: float, pictures: Path) -
     """Design one joint in cnc3 mode and render it; a JSON-able row."""
     import core
     from core.errors import InputError
-    from core.joints.gallery import GALLERY, OPTIONS
+    from core.joints.gallery import GALLERY
     from core.pipeline import DesignFailed
     from core.render.pictures import regions_for_render, render_design
 
-    opts = OPTIONS.get(name, {})  # the joint's own options (the cabinet's boards: its tau)
-    row: dict = {"joint": name, "title": TITLES[name], "process": "cnc3", "options": opts}
+    row: dict = {"joint": name, "title": TITLES[name], "process": "cnc3"}
     t0 = time.perf_counter()
     try:
         try:
-            result = core.design(GALLERY[name](), process="cnc3", tool_radius=tool_radius, clearance=clearance, **opts)
+            result = core.design(GALLERY[name](), process="cnc3", tool_radius=tool_radius, clearance=clearance)
         except InputError as exc:  # cnc3 refused for this joint's partition: the row shows the default process
             row.update(process="default", cnc3_refused=str(exc))
             t0 = time.perf_counter()
-            result = core.design(GALLERY[name](), clearance=clearance, **opts)
+            result = core.design(GALLERY[name](), clearance=clearance)
     except DesignFailed as exc:
         row.update(
             valid=False, reason=exc.result.reason if exc.result is not None else str(exc), wall=time.perf_counter() - t0
@@ -124,11 +123,6 @@ def _setups(m: dict) -> str:
     )
 
 
-def _flags(opts: dict) -> str:
-    """core.design options as CLI flags: {"min_thickness": 6} -> `--min-thickness 6`."""
-    return " ".join(f"`--{k.replace('_', '-')} {v:g}`" for k, v in opts.items())
-
-
 def write_doc(rows: list[dict], tool_radius: float, clearance: float, path: Path) -> None:
     lines = [
         "# Joint gallery (cnc3)",
@@ -161,8 +155,6 @@ def write_doc(rows: list[dict], tool_radius: float, clearance: float, path: Path
                 f"Designed in the default process with the same clearance; cnc3 is refused: {r['cnc3_refused']}",
                 "",
             ]
-        if r.get("options"):
-            lines += [f"Designed with {_flags(r['options'])} (core/joints/gallery.py OPTIONS says why).", ""]
         lines += [f"{r['reason']}. Directions: {r['directions']}.", ""]
         lines += ["| part | held | setups (tool axis) and cut area |", "|---|---|---|"]
         for k, (label, m) in enumerate(zip(r["labels"], r["machining"])):

@@ -1,5 +1,6 @@
-"""Issue 10 items 3-4: the cabinet corner designs in cnc3 (R 3, C 0.2) with its boards' tau, and the corner
-post's interfaces lie on the members' own faces (read from the final B-rep, not from the design code)."""
+"""Issue 10 items 3-4: the cabinet corner designs in cnc3 (R 3, C 0.2) at the default tau, its thin share
+measured here with trimesh, and the corner post's interfaces lie on the members' own faces (read from the
+final B-rep, not from the design code)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,9 @@ import pytest
 
 import core
 from core.fabrication.cnc3 import check_assembly
-from core.joints.gallery import BOARD, GALLERY, OPTIONS
+import trimesh
+
+from core.joints.gallery import GALLERY
 
 R, C = 3.0, 0.2
 PLANE_TOL = 1e-6  # mm: a contact plane coincides with a member's face plane
@@ -89,16 +92,43 @@ def test_member_face_test_sees_a_diagonal_contact():
     np.testing.assert_allclose(np.abs(n), [2**-0.5, 2**-0.5, 0], atol=1e-9)
 
 
-def test_cabinet_corner_designs_in_cnc3_and_passes_the_checker():
-    opts = OPTIONS["joint_cabinet"]
-    assert opts["min_thickness"] == pytest.approx(BOARD / 3)
-    result = core.design(GALLERY["joint_cabinet"](), process="cnc3", tool_radius=R, clearance=C, **opts)
+def _thin_share(solid, tau: float, samples: int = 4000) -> float:
+    """Share of the solid's area thinner than tau (mm), measured with trimesh alone: area-weighted samples on
+    OCCT's triangles, a ray from each along its triangle's inward normal, thin when the opposite surface is
+    nearer than tau."""
+    verts, tris = solid.tessellate(1e-3 * solid.bounding_box().diagonal)
+    mesh = trimesh.Trimesh([tuple(v) for v in verts], tris)
+    mesh.fix_normals()  # outward, whatever the triangle order
+    points, face = trimesh.sample.sample_surface(mesh, samples, seed=1)
+    inward = -mesh.face_normals[face]
+    start = points + 1e-6 * solid.bounding_box().diagonal * inward
+    hit, ray, where = mesh.ray.intersects_id(start, inward, multiple_hits=False, return_locations=True)
+    depth = np.full(samples, np.inf)
+    depth[ray] = np.linalg.norm(where - points[ray], axis=1)
+    return float(np.mean(depth < tau))
+
+
+def test_cabinet_corner_designs_in_cnc3_at_the_default_tau():
+    """tau = 2 % of the 660 mm diagonal = 13.2 mm, more than the 18 mm boards' keys and walls can hold: the
+    key is sized by the tool (6.4 mm: 2R + C plus C) and the thin share judges the parts (the old sizing,
+    by tau, refused the board joint).  The share, measured here, stays within the input's + 2 points, and
+    is not zero: the keys and mitres really are thinner than tau."""
+    members = GALLERY["joint_cabinet"]()
+    result = core.design(members, process="cnc3", tool_radius=R, clearance=C)
     assert result.valid, result.reason
     rec = result.record
-    assert rec["thin_material"]["ok"] and rec["thin_material"]["tau"] == pytest.approx(6.0)
-    # the board joint (core.joints.board_joint): its fingers and keys sized for that tau, plus the clearance
+    tau = rec["thin_material"]["tau"]
+    diag = members[0].solid.fuse(members[1].solid, members[2].solid).bounding_box().diagonal
+    assert tau == pytest.approx(0.02 * diag) and tau > 13
     assert rec["kinematic"]["partition"] == "board joint"
-    assert rec["kinematic"]["min_feature_mm"] == pytest.approx(6.0 + 2 * C)
+    assert rec["kinematic"]["min_feature_mm"] == pytest.approx(2 * R + 2 * C)
+    assert all(t["width_mm"] >= 2 * R + C for t in rec["kinematic"]["teeth"])
+    # the thin rule, measured independently: the input (18 mm boards) has no area thinner than tau
+    assert max(_thin_share(m.solid, tau) for m in members) == 0.0
+    shares = [_thin_share(p, tau) for p in result.parts]
+    assert all(0.0 < s <= 0.02 for s in shares), shares
+    reported = [p["share"] for p in rec["thin_material"]["parts"]]
+    np.testing.assert_allclose(shares, reported, atol=0.006)  # 2000 + 4000 samples of ~1 %: s.e. < 0.3 points
     setups = [p["machining"]["setups"] for p in rec["parts"]]
     assert all(1 <= len(s) <= 3 for s in setups)
     # the independent checker on the final parts (rounds, clearance) in the recorded setups

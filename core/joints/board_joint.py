@@ -7,7 +7,7 @@ each part IS its board plus what a carcass joint gives it:
 
 * Box-joint fingers along each shared edge: the corner prism is cut into segments along the edge, owned in
   turn by the two boards, each through the full section (fingers FINGER_SHARE x T long, at least
-  min_feature).  The corner cube of three boards goes to the first board.
+  min_feature, board_feature: the tool's 2R + C plus the clearance).  The corner cube of three boards goes to the first board.
 * One key segment per edge, in its middle: the prism is mitred there (the plane of equal depth from both
   outer faces, normal t_i - t_j) and the segment's owner has a key on the mitre, a box across the edge
   (min_feature wide, KEY_DEPTH of what the receiver's walls leave) in a pocket of the receiver.
@@ -39,11 +39,20 @@ from core.model.rigidity import translation_dof
 BOARD_RATIO = 3.0  # a board: its thickness is at most this share of its next side
 FINGER_SHARE = 2.0  # target finger length along an edge, in board thicknesses
 KEY_MIN_DEPTH = 0.5  # a key at least this share of min_feature deep, or the boards are too thin for one
+PLAIN_SHARE = 1 / 3  # without a tool: fingers, key and walls at least a third of the board (a carpenter's third)
 SAME = 1e-6  # relative: equal thicknesses, perpendicular axes, flush faces, full corner squares
 
 
 class BoardJointError(HeldNodeError):
     """Boards that the board joint cannot make (one line: which boards and why)."""
+
+
+@dataclass
+class BoardNode(HeldNode):
+    """A board joint's parts and, built in the same pass, its nominal parts (no clearance, no dogbones: the
+    exact tiling the checks compare against); nominal_parts None when the parts are the nominal ones."""
+
+    nominal_parts: list[bd.Solid] | None = None
 
 
 @dataclass
@@ -151,7 +160,7 @@ def _segments(lo: float, hi: float, i: int, j: int, t: float, min_feature: float
     if step < min_feature:
         raise BoardJointError(
             f"the edge of boards {i + 1} and {j + 1} is {hi - lo:.4g} mm long: too short for 3 fingers of "
-            f"{min_feature:.3g} mm (2R + C and tau, plus the clearance)"
+            f"{min_feature:.3g} mm (board_feature: the tool's 2R + C or a third of the board, plus the clearance)"
         )
     return [(lo + s * step, lo + (s + 1) * step, "key" if s == n // 2 else "finger", (i, j)[s % 2]) for s in range(n)]
 
@@ -225,6 +234,19 @@ def _depth_space(joint: Joint, b: Board, depth: float, beyond: bool) -> bd.Solid
     return _half_space(point, -b.o if beyond else b.o, 4 * joint.shape.bounding_box().diagonal)
 
 
+def board_feature(joint: Joint, tau: float, tool_feature: float, clearance: float) -> float:
+    """The smallest finger, key and wall of a board joint (mm): cnc3 (tool_feature = 2R + C > 0) the tool's,
+    otherwise tau up to PLAIN_SHARE of the board's thickness; plus the clearance (after it, fingers and keys
+    stay >= 2R wide, slots >= 2R + C).  Not tau in cnc3: tau bounds a SHARE of each part's area (the
+    thin-material rule, docs/design.md section 7), which is judged on the final B-rep; a few hundred mm^2 of
+    key against 1e5 mm^2 of board need not hold tau everywhere (18 mm boards could not: section 18)."""
+    boards = boards_of(joint)
+    if boards is None:
+        raise BoardJointError("the board joint takes 2-3 members that are all boards")
+    plain = min(tau, PLAIN_SHARE * boards[0].thickness)
+    return (tool_feature if tool_feature > 0 else plain) + clearance
+
+
 def key_size(thickness: float, min_feature: float) -> tuple[float, float, float]:
     """(m1, m2, depth) mm of a key on the mitre: m along the mitre from the outer corner, depth from it into
     the receiver.  The receiver keeps min_feature to its inner corner (m2 = sqrt2 T - f) and to its outer
@@ -236,9 +258,9 @@ def key_size(thickness: float, min_feature: float) -> tuple[float, float, float]
     if depth < KEY_MIN_DEPTH * f:
         need = (2 * f + r2 * f + KEY_MIN_DEPTH * f) / r2
         raise BoardJointError(
-            f"{thickness:.4g} mm boards are too thin for a mitred key of {f:.3g} mm (tau and 2R + C, plus the "
-            f"clearance): it would be {depth:.3g} mm deep; use boards at least {need:.4g} mm thick, or a smaller "
-            "--min-thickness"
+            f"{thickness:.4g} mm boards are too thin for a mitred key of {f:.3g} mm (the tool's 2R + C or a third "
+            f"of the board, plus the clearance): it would be {depth:.3g} mm deep; use boards at least {need:.4g} mm "
+            "thick, or a smaller --tool-radius"
         )
     return m1, m2, depth
 
@@ -329,13 +351,13 @@ def _pieces(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: f
 
 
 def _parts(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: float, radius: float, gap: float):
-    """(parts, key records): the exact parts, and with a gap (mm) each less the pieces of the boards before
-    it grown by the gap (they contain those boards grown by it, so every pair is at least C = gap apart; a
-    later board gives way)."""
+    """(parts, exact parts, key records): the exact parts (they tile the shape), and with a gap (mm) each
+    less the pieces of the boards before it grown by the gap (they contain those boards grown by it, so every
+    pair is at least C = gap apart; a later board gives way)."""
     exact, keys = _pieces(joint, boards, edges, min_feature, radius, 0.0)
     with bd.SkipClean():  # a finger's faces stay apart from its board's (input) faces: the cnc3 checker
         # tells cut faces from the input's own surface face by face
-        parts = [
+        parts = exact_parts = [
             _one_solid(_shape(ps[0].fuse(*ps[1:])).intersect(joint.shape), f"board {k + 1}")
             for k, ps in enumerate(exact)
         ]
@@ -347,7 +369,7 @@ def _parts(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: fl
                 for k, p in enumerate(parts)
                 if k > 0
             ]
-    return parts, keys
+    return parts, exact_parts, keys
 
 
 def _edge_ends(edge: Edge, cube, cube_owner: int) -> tuple[int | None, int | None]:
@@ -384,14 +406,12 @@ def _check_boards(joint: Joint, parts: list) -> None:
             )
 
 
-def board_joint_parts(
-    joint: Joint, min_feature: float, tool_radius: float = 0.0, clearance: float = 0.0, dogbones: bool = True
-) -> HeldNode:
+def board_joint_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, clearance: float = 0.0) -> BoardNode:
     """Split the boards' union into the boards with fingers and keys (module docstring); BoardJointError.
 
-    min_feature: the smallest finger, key and wall (mm; tau and 2R + C, plus the clearance).
-    tool_radius: > 0 for cnc3 (mm): the key's pocket gets rounds R along its setup axis (the key R - C), and,
-    with dogbones, every finger slot's inside corners dogbones of radius R.
+    min_feature: the smallest finger, key and wall (mm; board_feature).
+    tool_radius: > 0 for cnc3 (mm): the key's pocket gets rounds R along its setup axis (the key R - C), and
+    every finger slot's inside corners dogbones of radius R.
     clearance: the gap (mm) on every contact (each board loses what lies within it of the boards before it)."""
     boards = boards_of(joint)
     if boards is None:
@@ -403,10 +423,10 @@ def board_joint_parts(
     if dof != 1:  # the lock, before any boolean: keys on every edge fix each pair's relative motion
         raise BoardJointError(f"the keyed edges leave the boards' contact graph {dof} translation DOF, not 1")
     edges, cube = _edges(joint, boards, min_feature)
-    parts, keys = _parts(joint, boards, edges, min_feature, tool_radius, clearance)
+    parts, exact, keys = _parts(joint, boards, edges, min_feature, tool_radius, clearance)
     bones: list[list[dict]] = [[] for _ in boards]
     bone_volume = 0.0
-    if dogbones and tool_radius > 0:
+    if tool_radius > 0:
         cuts: list[list] = [[] for _ in boards]
         for edge in edges:
             for k, cyl, rec in _dogbones(edge, boards, tool_radius, clearance, _edge_ends(edge, cube, 0)):
@@ -425,6 +445,8 @@ def board_joint_parts(
         if seg[2] == "finger"
     ]
     style(parts, joint)
+    if exact is not parts:
+        style(exact, joint)
     record = {
         "partition": "board joint",
         "why": "every member is a board and they meet at their edges (a carcass corner): each part is its "
@@ -446,7 +468,7 @@ def board_joint_parts(
         "contact_graph": [[a + 1, b + 1] for a, b in pairs],
         "translation_dof": dof,
     }
-    node = HeldNode(parts, d, -1, pairs, dof, record)
+    node = BoardNode(parts, d, -1, pairs, dof, record, nominal_parts=None if exact is parts else exact)
     node.setups = board_setups(boards, edges)
     node.dogbones = bones
     return node

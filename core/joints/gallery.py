@@ -145,13 +145,6 @@ def joint_cabinet() -> list[Member]:
     return [Member(side, "side"), Member(top, "top"), Member(back, "back")]
 
 
-BOARD_TAU = BOARD / 3  # tau for boards (mm): a 6 mm tenon in an 18 mm board keeps 6 mm walls beside it
-
-OPTIONS: dict[str, dict] = {"joint_cabinet": {"min_thickness": BOARD_TAU}}
-"""core.design options a gallery joint is designed with (bench/gallery_joints.py).  The cabinet's boards
-take tau = a third of their thickness: the default, 2 % of its 660 mm diagonal = 13.2 mm, cannot hold in an
-18 mm board (the board joint's key with 13.4 mm walls needs 37.1 mm boards; docs/design.md section 18)."""
-
 GALLERY: dict[str, Callable[[], list[Member]]] = {
     "joint_l": joint_l,
     "joint_t": joint_t,

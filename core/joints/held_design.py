@@ -13,12 +13,13 @@ of every design (core.physics.design_section).
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from core.errors import InputError
 from core.fabrication.holding import holding_section
-from core.joints.board_joint import board_joint_parts
+from core.joints.board_joint import board_feature, board_joint_parts
 from core.joints.flat_cross import flat_cross_parts
 from core.joints.held_cnc3 import machine_held
 from core.joints.held_node import held_node_parts
@@ -38,7 +39,7 @@ def _thin(parts, shape, meshes, tau: float) -> dict:
     from core.fabrication.thickness import thin_material
     from core.realize.fabrication import cut_faces
 
-    flags = [cut_faces(p, shape, 1e-4 * tau) for p in parts]
+    flags = [cut_faces(p, shape, 1e-4 * tau, m) for p, m in zip(parts, meshes)]
     return thin_material(parts, shape, tau, meshes=meshes, cut_faces=flags).to_dict()
 
 
@@ -99,6 +100,8 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     tau = _tau(joint.shape, options.get("min_thickness"))
     # every tooth, wall and column at least tau (cnc3: and 2R + C), after the clearance takes its share
     min_feature = max(tau, proc.min_feature) + gap
+    if partition == "board joint":  # sized by the tool; the thin rule (a share) judges the final parts
+        min_feature = board_feature(joint, tau, proc.min_feature, gap)
     t0 = time.perf_counter()
 
     node, nominal_node, problems = _build(joint, partition, min_feature, proc.tool_radius, gap)
@@ -184,11 +187,13 @@ def _build(joint: Joint, partition: str, min_feature: float, tool_radius: float,
     becomes a problem (a failed design, not bad input)."""
     from core.joints.held_clearance import ClearanceError
 
-    def build(clearance: float, final: bool = True):
+    if partition == "board joint":  # one pass: its exact parts are the nominal ones (no gap, no dogbones)
+        node = board_joint_parts(joint, min_feature, tool_radius, gap)
+        return node, node if node.nominal_parts is None else replace(node, parts=node.nominal_parts), []
+
+    def build(clearance: float):
         if partition == "held node":
             return held_node_parts(joint, min_feature, tool_radius=tool_radius, clearance=clearance)
-        if partition == "board joint":  # the nominal parts (no clearance) without the finger slots' dogbones
-            return board_joint_parts(joint, min_feature, tool_radius, clearance, dogbones=final)
         return flat_cross_parts(joint, min_feature, clearance=clearance, tool_radius=tool_radius)
 
     problems = []
@@ -197,7 +202,7 @@ def _build(joint: Joint, partition: str, min_feature: float, tool_radius: float,
     except ClearanceError as exc:  # the held member's offset failed: a failed design, not bad input
         problems.append(str(exc))
         node = build(0.0)
-    nominal_node = build(0.0, final=False) if (gap > 0 or any(node.dogbones or [])) and not problems else node
+    nominal_node = build(0.0) if (gap > 0 or any(node.dogbones or [])) and not problems else node
     return node, nominal_node, problems
 
 
