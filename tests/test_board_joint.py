@@ -139,3 +139,15 @@ def test_boards_that_do_not_form_a_corner_fall_back_with_one_line():
     assert board_route(joint_from_members([side, beam]), {}) == (None, None)
     with pytest.raises(BoardJointError, match="at least .* mm thick"):
         key_size(12.0, 6.4)
+
+
+def test_default_directions_of_a_carcass_corner_are_the_outer_normals():
+    """What the API, CLI and the workbench's create panel show (joint_from_members) is what the board joint
+    designs: each board's outer face normal, away from the others; a beam joint keeps its member axes."""
+    joint = joint_from_members(_boards())
+    np.testing.assert_allclose(joint.directions, OUTER, atol=1e-12)
+    assert all(w.startswith("board: its outer face normal") for w in joint.why)
+    given = joint_from_members(_boards(), directions=[None, (1, 0, 0), None])  # no board joint: member axes
+    assert given.why[0] != joint.why[0] and given.why[1] == "given"
+    rail, leg = Member(_box(0, 0, 0, 250, 60, 60), "rail"), Member(_box(0, 0, 0, 60, 250, 60), "leg")
+    np.testing.assert_allclose(joint_from_members([rail, leg]).directions, [[1, 0, 0], [0, 1, 0]], atol=1e-12)

@@ -135,6 +135,21 @@ def board_directions(joint: Joint, boards: list[Board]) -> Joint:
     return replace(joint, directions=dirs, why=why)
 
 
+def board_defaults(joint: Joint) -> Joint:
+    """The joint with the board joint's directions (board_directions: each board's outer face normal) when
+    the board joint takes its members, else unchanged: the defaults the API, CLI and workbench show are
+    the ones the design uses.  A BoardJointError here only means "no board joint": the member axes stay, and
+    core.joints.design's board_route reports why when the joint is designed."""
+    try:
+        boards = boards_of(joint)
+        if boards is None:
+            return joint
+        corner_prisms(joint, boards)
+        return board_directions(joint, boards)
+    except BoardJointError:
+        return joint
+
+
 def _slab(joint: Joint, b: Board) -> bd.Solid:
     """The board's slab {outer - T <= o . p <= outer}, wider than the whole joint."""
     c = np.asarray(tuple(joint.shape.center()), dtype=float)

@@ -4,7 +4,8 @@
 each member a default disassembly direction: its long axis (the longest side of its optimal oriented
 bounding box; for a board, the in-plane side along which the others sit furthest off-centre), signed so
 that moving along it leaves the common region, i.e. the part of the others that lies in or against the
-member.  Part i of the design is member i: it keeps the member's label and colour.
+member.  Boards that form a carcass corner default to their outer face normals instead, the directions
+their board joint moves them along (core.joints.board_joint.board_defaults).  Part i of the design is member i: it keeps the member's label and colour.
 
 All lengths are millimetres.
 """
@@ -307,9 +308,12 @@ def joint_from_members(members, directions=None) -> Joint:
     for k, (d, reason) in zip(free, assign_directions(cands, fixed, names)):
         dirs[k], why[k] = d, reason
     node = joint_node(shape, [p for pieces in near for p in pieces])
-    return Joint(
+    joint = Joint(
         shape, members, np.array(dirs), [m.label for m in members], [m.color for m in members], why, frames, node
     )
+    from core.joints.board_joint import board_defaults  # late: board_joint builds on this module
+
+    return board_defaults(joint)  # boards of a carcass corner: their outer face normals
 
 
 def check_tool_fits(joint: Joint, tool_radius: float) -> None:

@@ -58,3 +58,29 @@ class TestJoint(unittest.TestCase):
             coordasm_wb.make_joint([self.rail])
         with self.assertRaisesRegex(ValueError, "7 member"):
             coordasm_wb.make_joint([self.rail] * 7)
+
+
+class TestBoardDefaults(unittest.TestCase):
+    """The create panel's member rows (make_joint.default_directions) for a carcass corner: the boards'
+    outer face normals, the directions the board joint designs."""
+
+    def test_panel_defaults_are_the_outer_normals(self):
+        from coordasm_wb.make.make_joint import default_directions
+
+        doc = App.newDocument("CoordAsmBoards")
+        try:
+            boxes = []
+            for name, (x, y, z), (lx, ly, lz) in (
+                ("Side", (0, 0, 0), (18, 100, 120)),
+                ("Top", (0, 0, 120), (120, 100, 18)),
+                ("Back", (0, 100, 0), (120, 18, 138)),
+            ):
+                b = doc.addObject("Part::Box", name)
+                b.Length, b.Width, b.Height = lx, ly, lz
+                b.Placement.Base = App.Vector(x, y, z)
+                boxes.append(b)
+            doc.recompute()
+            dirs = [[round(c, 9) for c in d] for d in default_directions(boxes)]
+            self.assertEqual(dirs, [[-1, 0, 0], [0, 0, 1], [0, 1, 0]])
+        finally:
+            App.closeDocument(doc.Name)
