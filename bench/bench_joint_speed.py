@@ -6,7 +6,10 @@ Per joint and checkout: the medians over --runs of the child process's CPU secon
 steady number on a shared machine) and wall seconds; the runs of the two checkouts alternate, so both see
 the same load.  Target (issue 10 item 6): every joint <= 10 s end to end.
 Run:  .venv/bin/python bench/bench_joint_speed.py [--runs 3] [--only joint_l,joint_t] [--baseline-dir DIR]
-(DIR: another checkout, e.g. `git archive main | tar -x -C /tmp/main`; it runs with this venv.)
+      [--extra="--min-thickness 6"]
+(DIR: another checkout, e.g. `git archive main | tar -x -C /tmp/main`; it runs with this venv.  --extra: more
+`coordasm design` flags for both checkouts, e.g. the tau the cabinet needed before its keys were sized by the
+tool, so both build the same parts.)
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "bench"))
 from gallery_joints import JOINTS as GALLERY  # noqa: E402  (one list of gallery joints)
 
-JOINTS = [j for j in GALLERY if j != "joint_cabinet"]  # the board joint is timed by gallery_joints itself
+JOINTS = GALLERY
 CNC3 = ["--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"]
 TARGET_S = 10.0
 
@@ -34,10 +37,10 @@ def _children_cpu() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
-def run_once(root: Path, joint: str) -> tuple[float, float, int]:
-    """(CPU s, wall s, exit code) of one `coordasm design` of the joint with root's code."""
+def run_once(root: Path, joint: str, extra: list[str]) -> tuple[float, float, int]:
+    """(CPU s, wall s, exit code) of one `coordasm design` of the joint (with the extra flags) with root's code."""
     with tempfile.TemporaryDirectory() as tmp:
-        argv = ["design", joint, *CNC3, "--out", str(Path(tmp) / "out")]
+        argv = ["design", joint, *CNC3, *extra, "--out", str(Path(tmp) / "out")]
         code = f"from core.cli import main; raise SystemExit(main({argv!r}))"
         c0, w0 = _children_cpu(), time.perf_counter()
         proc = subprocess.run(
@@ -59,16 +62,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--only", default=",".join(JOINTS), help="comma list of joint names")
     ap.add_argument("--baseline-dir", type=Path, default=None, help="another checkout, timed in the same run")
+    ap.add_argument("--extra", default="", help="more `coordasm design` flags for both checkouts")
     args = ap.parse_args(argv)
+    extra = args.extra.split()
     roots = {"this": ROOT} | ({"base": args.baseline_dir.resolve()} if args.baseline_dir else {})
-    print(f"coordasm design JOINT {' '.join(CNC3)}: medians of {args.runs} run(s), seconds (CPU: user + system)")
+    print(
+        f"coordasm design JOINT {' '.join(CNC3 + extra)}: medians of {args.runs} run(s), seconds (CPU: user + system)"
+    )
     head = f"{'joint':24s}" + "".join(f" {k + ' cpu':>9s} {k + ' wall':>10s}" for k in roots)
     print(head + (f" {'cpu ratio':>9s}" if len(roots) > 1 else "") + f"  <= {TARGET_S:g} s cpu  exit codes")
     for joint in [j for j in args.only.split(",") if j]:
         samples: dict[str, list[tuple[float, float, int]]] = {k: [] for k in roots}
         for _ in range(args.runs):
             for k, root in roots.items():  # alternate the checkouts: both see the same load
-                samples[k].append(run_once(root, joint))
+                samples[k].append(run_once(root, joint, extra))
         med = {k: (statistics.median(s[0] for s in v), statistics.median(s[1] for s in v)) for k, v in samples.items()}
         line = f"{joint:24s}" + "".join(f" {med[k][0]:9.2f} {med[k][1]:10.2f}" for k in roots)
         if len(roots) > 1:
