@@ -116,11 +116,22 @@ def test_labels_and_colours_reach_the_step(tmp_path):
 
 
 # joint_l runs through the CLI test, joint_splice and joint_post2 are designed in full below
-@pytest.mark.parametrize("name", ["joint_t", "joint_corner", "joint_node4", "joint_post120", "joint_cabinet"])
+@pytest.mark.parametrize("name", ["joint_t", "joint_corner", "joint_node4", "joint_post120"])
 def test_gallery_kinematic_stage(name):
     result = core.design(GALLERY[name](), stage="kinematic")
     assert result.valid, result.reason
     assert builtin_directions(name) == [tuple(v) for v in np.asarray(result.directions).tolist()]
+
+
+def test_cabinet_kinematic_stage_takes_the_member_axes():
+    """A board joint is designed in one step: at stage kinematic the cone route designs the cabinet, with the
+    member axes (the cone route's defaults), not the boards' outer normals (the board joint's defaults)."""
+    result = core.design(GALLERY["joint_cabinet"](), stage="kinematic")
+    assert result.valid, result.reason
+    assert "designed in one step" in result.record["members"]["board_joint"]
+    axes = joint_from_members(GALLERY["joint_cabinet"](), board_joint=False).directions
+    np.testing.assert_allclose(result.directions, axes, atol=1e-12)
+    assert not np.allclose(np.abs(axes), np.abs(joint_from_members(GALLERY["joint_cabinet"]()).directions))
 
 
 def test_gallery_full_design_splice_and_held_post():

@@ -40,6 +40,7 @@ BOARD_RATIO = 3.0  # a board: its thickness is at most this share of its next si
 FINGER_SHARE = 2.0  # target finger length along an edge, in board thicknesses
 KEY_MIN_DEPTH = 0.5  # a key at least this share of min_feature deep, or the boards are too thin for one
 PLAIN_SHARE = 1 / 3  # without a tool: fingers, key and walls at least a third of the board (a carpenter's third)
+BOARD_WHY = "board: its outer face normal"  # a direction the board joint chose (Joint.why)
 SAME = 1e-6  # relative: equal thicknesses, perpendicular axes, flush faces, full corner squares
 
 
@@ -131,7 +132,7 @@ def board_directions(joint: Joint, boards: list[Board]) -> Joint:
                 )
             continue
         dirs[k] = b.o + 0.0
-        why[k] = f"board: its outer face normal {np.round(b.o, 4).tolist()}, away from the others"
+        why[k] = f"{BOARD_WHY} {np.round(b.o, 4).tolist()}, away from the others"
     return replace(joint, directions=dirs, why=why)
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import build123d as bd
 import numpy as np
 
-from core.joints.board_joint import BoardJointError, board_route
+from core.joints.board_joint import BOARD_WHY, BoardJointError, board_route
 from core.joints.flat_cross import is_flat_cross
 from core.joints.held_node import HeldNodeError, houses_beams, needs_held_node
 from core.joints.members import Joint, Member, MemberError, as_member, check_tool_fits, joint_from_members
@@ -76,7 +76,8 @@ def design_members(members, directions=None, **options):
         if options.get(bad) is not None:
             raise MemberError(f"{bad} cannot be given for a joint of members: it has one part per member")
         options.pop(bad, None)
-    joint: Joint = joint_from_members(members_of(members), directions)
+    items = members_of(members)
+    joint: Joint = joint_from_members(items, directions)
     if options.get("tool_radius") is not None:  # the cnc3 process: the tool must fit every member's section
         check_tool_fits(joint, float(options["tool_radius"]))
     boards, not_boards = board_route(joint, options)  # boards meeting at their edges: fingers and keys
@@ -85,6 +86,8 @@ def design_members(members, directions=None, **options):
             return _beyond_cones(boards, "board joint", options)
         except BoardJointError as exc:  # the boards cannot take them: the cone route, with the reason
             not_boards = f"not a board joint: {exc}"
+    if not_boards is not None and any(w.startswith(BOARD_WHY) for w in joint.why):
+        joint = joint_from_members(items, directions, board_joint=False)  # the cone route: the member axes
     if needs_held_node(joint.directions):  # the held member has no cone cell: partition beyond cones
         return _beyond_cones(joint, "held node", options)
     housing = None

@@ -255,12 +255,14 @@ def as_member(item, k: int) -> Member:
     )
 
 
-def joint_from_members(members, directions=None) -> Joint:
+def joint_from_members(members, directions=None, board_joint: bool = True) -> Joint:
     """Fuse 2-6 members into a Joint with one direction per member.
 
     members:    Members or build123d Solids, in part order.
     directions: optional (K, 3) overrides in member order; a row may be None (keep the default).  A member's
                 own `direction` overrides its default too; a held member's direction is zero.
+    board_joint: False: the member axes also for boards of a carcass corner (the cone route's defaults,
+                when the board joint is not built).
     Raises MemberError (an InputError) naming the member at fault.
     """
     members = [as_member(m, k) for k, m in enumerate(members)]
@@ -313,7 +315,7 @@ def joint_from_members(members, directions=None) -> Joint:
     )
     from core.joints.board_joint import board_defaults  # late: board_joint builds on this module
 
-    return board_defaults(joint)  # boards of a carcass corner: their outer face normals
+    return board_defaults(joint) if board_joint else joint  # a carcass corner: its outer face normals
 
 
 def check_tool_fits(joint: Joint, tool_radius: float) -> None:
