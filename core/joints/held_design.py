@@ -43,6 +43,14 @@ def _thin(parts, shape, meshes, tau: float) -> dict:
     return thin_material(parts, shape, tau, meshes=meshes, cut_faces=flags).to_dict()
 
 
+def _min_feature(joint: Joint, partition: str, tau: float, tool_feature: float, gap: float) -> float:
+    """The smallest tooth, wall and column (mm): at least tau (cnc3: and 2R + C), after the clearance (gap mm)
+    takes its share; a board joint's by the tool (board_feature: the thin rule, a share, judges its parts)."""
+    if partition == "board joint":
+        return board_feature(joint, tau, tool_feature, gap)
+    return max(tau, tool_feature) + gap
+
+
 def _options(partition: str, options: dict):
     """The core.design options this partition honours, validated: (process, clearance mm, up); one-line
     refusals for the rest."""
@@ -98,10 +106,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
 
     proc, gap, up = _options(partition, options)
     tau = _tau(joint.shape, options.get("min_thickness"))
-    # every tooth, wall and column at least tau (cnc3: and 2R + C), after the clearance takes its share
-    min_feature = max(tau, proc.min_feature) + gap
-    if partition == "board joint":  # sized by the tool; the thin rule (a share) judges the final parts
-        min_feature = board_feature(joint, tau, proc.min_feature, gap)
+    min_feature = _min_feature(joint, partition, tau, proc.min_feature, gap)
     t0 = time.perf_counter()
 
     node, nominal_node, problems = _build(joint, partition, min_feature, proc.tool_radius, gap)
