@@ -16,6 +16,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from core.errors import InputError  # noqa: F401  (the API's bad-input error: `except core.InputError`)
+from core.deferred_imports import defer_stl_clustering
+
+defer_stl_clustering()  # build123d's eager scikit-learn import, paid only if its STL detector runs
 
 if TYPE_CHECKING:  # the stages load OCCT: imported where called
     from core.kinematic_design.kinematic import KinematicResult
