@@ -99,3 +99,24 @@ def test_cut_faces_flags_the_faces_inside_the_shape():
     flags = cut_faces(half, box, 1e-6)
     centres = [f.center() for f in half.faces()]
     assert flags == [abs(c.X - 10) < 1e-9 for c in centres] and sum(flags) == 1
+
+
+def test_solid_classifier_answers_as_a_fresh_classifier_per_point():
+    """probes.SolidClassifier (loaded once) against a fresh BRepClass3d_SolidClassifier per point, on points
+    within a few tolerances of the rounded pocket's faces and edges (where the corner rule probes)."""
+    from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+    from OCP.TopAbs import TopAbs_IN
+    from OCP.gp import gp_Pnt
+
+    from core.fabrication.probes import SolidClassifier
+
+    block = _rounded_block()
+    rng = np.random.default_rng(3)
+    verts = np.array([tuple(v) for v in block.vertices()])
+    pts = np.vstack([verts + rng.normal(0, 1e-3, verts.shape), rng.uniform((-1, -1, -1), (41, 31, 11), (60, 3))])
+    tol = 1e-5
+    reused = SolidClassifier(block.wrapped)
+    got = [reused.inside(p, tol) for p in pts]
+    fresh = [BRepClass3d_SolidClassifier(block.wrapped, gp_Pnt(*map(float, p)), tol).State() == TopAbs_IN for p in pts]
+    assert got == fresh
+    assert 0 < sum(got) < len(got)  # both answers occur

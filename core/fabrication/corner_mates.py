@@ -19,7 +19,6 @@ import numpy as np
 
 from core.fabrication.cnc3 import _unit_setups, check_part
 from core.fabrication.part_geometry import COS_TOL, part_geometry
-from core.fabrication.probes import is_inside
 
 
 @dataclass
@@ -89,7 +88,7 @@ def survey_corners(parts, input_shape, setups_per_part, tool_radius: float, clea
             touched = [
                 j + 1
                 for j, other in enumerate(geos)
-                if j != i and any(is_inside(other.part.wrapped, q, 0.1 * tol) for q in probes_on_axis)
+                if j != i and any(other.is_inside(q, 0.1 * tol) for q in probes_on_axis)
             ]
             if touched:
                 out.unmated.append(

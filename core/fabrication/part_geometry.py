@@ -93,6 +93,14 @@ class PartGeometry:
     faces: list[FaceGeometry]
     caster: probes.RayCaster  # over the part's faces, hits by face index
     _reach: dict = field(default_factory=dict)
+    _classifier: probes.SolidClassifier | None = None
+
+    def is_inside(self, point: np.ndarray, tol: float) -> bool:
+        """Is the point strictly inside the part (not within tol mm of its boundary)?  One classifier for all
+        the part's points (probes.SolidClassifier)."""
+        if self._classifier is None:
+            self._classifier = probes.SolidClassifier(self.part.wrapped)
+        return self._classifier.inside(point, tol)
 
     @property
     def ray_offset(self) -> float:

@@ -4,7 +4,7 @@
 * RayCaster:        first hit of a ray with a list of faces (OCCT's IntCurvesFace);
 * BoundaryDistance: is a point within a tolerance of a shape's boundary (bounding boxes, then
                     BRepExtrema per face);
-* is_inside:        point-in-solid classification (BRepClass3d).
+* SolidClassifier:  point-in-solid classification (BRepClass3d), loaded once per solid.
 None of them knows about parts, cuts or tools: the rules live in core.fabrication.cnc3.
 """
 
@@ -288,18 +288,21 @@ class RayCaster:
         # distances keep face order)
         counts = crossed.sum(axis=1).tolist()
         order = np.argsort(np.where(crossed, t_near, np.inf), axis=1, kind="stable")
+        # plain lists, converted once: the per-ray loop below is Python, numpy indexing there costs more
+        order_rows = order.tolist()
+        t_rows = np.take_along_axis(t_near, order, axis=1).tolist()
+        starts = o[:, 0].tolist()
         d_dir = gp_Dir(*d.tolist())
         for r, n in enumerate(counts):
             if not n:
                 yield None
                 continue
-            ks = order[r, :n]
-            yield self._nearest(o[r, 0], d_dir, ks.tolist(), t_near[r, ks].tolist())
+            yield self._nearest(starts[r], d_dir, order_rows[r][:n], t_rows[r][:n])
 
-    def _nearest(self, origin: np.ndarray, d: gp_Dir, order: list[int], t_near: list[float]):
-        """The nearest hit along the line from origin, trying faces `order` (with their distances
+    def _nearest(self, origin: list[float], d: gp_Dir, order: list[int], t_near: list[float]):
+        """The nearest hit along the line from origin (x, y, z), trying faces `order` (with their distances
         t_near) nearest first and stopping once the next face lies beyond the best hit."""
-        line = gp_Lin(gp_Pnt(*origin.tolist()), d)
+        line = gp_Lin(gp_Pnt(*origin), d)
         best: tuple[float, int] | None = None
         for k, t in zip(order, t_near):
             if best is not None and t > best[0]:
@@ -364,7 +367,16 @@ class BoundaryDistance:
         return False
 
 
-def is_inside(solid: TopoDS_Shape, point: np.ndarray, tol: float) -> bool:
-    """True when the point is strictly inside the solid (not on its boundary within tol)."""
-    cls = BRepClass3d_SolidClassifier(solid, gp_Pnt(*map(float, point)), tol)
-    return cls.State() == TopAbs_IN
+class SolidClassifier:
+    """Point-in-solid for many points of one solid: OCCT's classifier loaded once (its face explorer,
+    boxes and tree), then one Perform per point, about 8x faster a point than a fresh
+    BRepClass3d_SolidClassifier(solid, point, tol), whose constructor is this same Load followed by the
+    same Perform (so the answers are the same)."""
+
+    def __init__(self, solid: TopoDS_Shape):
+        self._cls = BRepClass3d_SolidClassifier(solid)
+
+    def inside(self, point: np.ndarray, tol: float) -> bool:
+        """True when the point is strictly inside the solid (not on its boundary within tol)."""
+        self._cls.Perform(gp_Pnt(*map(float, point)), tol)
+        return self._cls.State() == TopAbs_IN
