@@ -120,3 +120,19 @@ def test_solid_classifier_answers_as_a_fresh_classifier_per_point():
     fresh = [BRepClass3d_SolidClassifier(block.wrapped, gp_Pnt(*map(float, p)), tol).State() == TopAbs_IN for p in pts]
     assert got == fresh
     assert 0 < sum(got) < len(got)  # both answers occur
+
+
+def test_cut_faces_agree_with_the_distance_to_the_whole_boundary():
+    """cut_faces (only faces whose boxes are near the sample measured) against the slow formulation, the
+    BRepExtrema distance from each face's sample to all the shape's faces, on a rounded pocket's parts."""
+    from core.realize.fabrication import cut_faces, face_sample
+
+    shape = _rounded_block().fuse(_rounded_tenon()).solids()[0]
+    pieces = [_rounded_block(), _rounded_tenon(), bd.Solid.make_box(40, 30, 5)]
+    boundary = bd.Compound(list(shape.faces()))
+    for piece in pieces:
+        slow = [
+            s is not None and boundary.distance_to(bd.Vector(*s[0])) > 1e-6 for s in map(face_sample, piece.faces())
+        ]
+        assert cut_faces(piece, shape, 1e-6) == slow
+    assert any(cut_faces(pieces[2], shape, 1e-6)) and not all(cut_faces(pieces[2], shape, 1e-6))

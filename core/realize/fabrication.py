@@ -54,14 +54,41 @@ def cut_faces(part: bd.Shape, surface: bd.Shape, tol: float, mesh: PartMesh | No
     The distance is to the shape's faces: to a solid itself, a point inside it is 0 away, which made every
     face inside the shape look like one of its own (and was slower: BRepExtrema classifies the point first).
     mesh: the part's PartMesh (its face_ids), whose triangles give the points instead of meshing each face
-    again (three quarters of the time on a board joint's 400 faces)."""
-    boundary = bd.Compound(list(surface.faces()))
+    again (three quarters of the time on a board joint's 400 faces).  Only the shape's faces whose boxes
+    come within tol of a point are measured (the others are farther than tol): the same answers, without
+    BRepExtrema on the whole boundary for every face."""
+    shape_faces = surface.faces()
+    lo, hi = _face_boxes(shape_faces)
     faces = part.faces()
     if mesh is not None and mesh.face_ids is not None:
         points = mesh_face_points(mesh, len(faces))
     else:
         points = [None if (s := face_sample(f)) is None else s[0] for f in faces]
-    return [bool(p is not None and boundary.distance_to(bd.Vector(*p)) > tol) for p in points]
+    out = []
+    for p in points:
+        if p is None:
+            out.append(False)
+            continue
+        near = np.flatnonzero(np.all((lo - tol <= p) & (p <= hi + tol), axis=1))
+        if not len(near):  # farther than tol from every face's box, so from every face
+            out.append(True)
+            continue
+        out.append(bool(bd.Compound([shape_faces[int(k)] for k in near]).distance_to(bd.Vector(*p)) > tol))
+    return out
+
+
+def _face_boxes(faces) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi), each (n, 3) mm: boxes holding each face (its geometry and tolerance; no mesh)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    boxes = []
+    for f in faces:
+        box = Bnd_Box()
+        BRepBndLib.Add_s(f.wrapped, box, False)
+        boxes.append(box.Get())
+    b = np.array(boxes, dtype=float).reshape(-1, 6)
+    return b[:, :3], b[:, 3:]
 
 
 def plane_key_faces(part: bd.Shape, planes: list[tuple[np.ndarray, float]], tol: float) -> list[bool]:
