@@ -3,7 +3,7 @@
 build123d 0.12's `build123d/__init__.py` imports `build123d.brep_from_stl`, whose first lines run
 `from sklearn.cluster import DBSCAN` for its STL primitive detector (`detect_primitives`), which CoordAsm
 does not call.  Importing scikit-learn loads scipy.stats too: about 1.7 s CPU of every `coordasm` run
-(`python -X importtime -c "import build123d"`; docs/design.md section 17.3).
+(`python -X importtime -c "import build123d"`; docs/design.md section 17.4).
 
 `defer_stl_clustering()` adds an import hook for that one module: while `build123d.brep_from_stl` executes,
 `sklearn.cluster` is a placeholder whose `DBSCAN` is a function that imports the real scikit-learn and
