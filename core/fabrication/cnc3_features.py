@@ -36,7 +36,7 @@ def _is_concave(geo: PartGeometry, p: np.ndarray, na: np.ndarray, nb: np.ndarray
     plane, i.e. the wedge of material for a convex edge, its complement for a concave one)."""
     w = na - nb
     q = p + CORNER_PROBE_REL * geo.length * w / np.linalg.norm(w)
-    return probes.is_inside(geo.part.wrapped, q, 0.1 * geo.tol)
+    return geo.is_inside(q, 0.1 * geo.tol)
 
 
 def _floor_against_wall(geo: PartGeometry, a: int, b: int, setups: list[np.ndarray]) -> bool:
