@@ -125,12 +125,12 @@ def test_box_design_verdicts_agree_step_stl_3mf(tmp_path):
 
 
 def test_decimation_that_breaks_the_surface_falls_back():
-    """The cow at 1,000 faces: quadric decimation leaves a non-manifold edge; the fallbacks are used."""
-    m = prepare_full_mesh(str(DATA / "cow.obj"), units="cm", mesh_faces=1000, allow_self_intersection=True)
+    """The cow at 1,200 faces: quadric decimation leaves a non-manifold edge; the fallbacks are used."""
+    m = prepare_full_mesh(str(DATA / "cow.obj"), units="cm", mesh_faces=1200, allow_self_intersection=True)
     attempts = m.report.simplify_attempts
     assert attempts[0]["method"] == "fast-simplification" and "non-manifold" in attempts[0]["refused"]
     assert any(a["method"] == "pyfqmr" for a in attempts)
-    assert m.report.simplifier in ("fast-simplification", "pyfqmr", "full mesh") and m.report.target_faces != 1000
+    assert m.report.simplifier in ("fast-simplification", "pyfqmr", "full mesh") and m.report.target_faces != 1200
     from core.io.mesh_simplify import closed_manifold_defect
 
     assert closed_manifold_defect(m.faces) is None

@@ -551,12 +551,9 @@ def _simplify(
             "simplify it in a mesh editor"
         )
     report.simplifier, report.simplify_attempts = s.method, s.attempts
-    report.deviation = s.deviation.to_dict() if s.deviation is not None else None
+    report.deviation = {**s.deviation.to_dict(), "reason": s.reason} if s.deviation is not None else None
     if s.method == "full mesh":
-        report.actions.append(
-            f"kept all {len(faces)} triangles for the B-rep: no simplification kept the surface "
-            f"closed and within {100 * DEVIATION_LIMIT:.1f} %"
-        )
+        report.actions.append(f"kept all {len(faces)} triangles for the B-rep: {s.reason}")
         return vertices, faces
     report.decimated, report.target_faces = True, int(s.target)
     report.volume_change_decimation = (
@@ -565,7 +562,7 @@ def _simplify(
     report.actions.append(
         f"decimated {len(faces)} -> {len(s.faces)} triangles with {s.method} (Hausdorff deviation "
         f"{100 * s.deviation.share:.3f} % of the diagonal, volume change "
-        f"{100 * report.volume_change_decimation:+.2f} %)"
+        f"{100 * report.volume_change_decimation:+.2f} %; {s.reason})"
     )
     if s.deviation.share > DEVIATION_LIMIT:
         report.actions.append(

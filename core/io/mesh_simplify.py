@@ -7,17 +7,20 @@ simplified copy.  A candidate is accepted only when it is
 * a closed 2-manifold (every edge shared by exactly two triangles) with no sliver triangles once
   core.io.mesh_clean has collapsed or flipped them away (OCCT's mesh-to-B-rep conversion drops slivers),
 * free of crossing triangles (when the caller checks self-intersection),
-* within DEVIATION_LIMIT of the full surface (two-sided sampled Hausdorff, core.io.mesh_deviation);
-  when no closed candidate up to the largest target is, the closest closed one is used and its deviation
-  reported.
+* within DEVIATION_LIMIT of the full surface (two-sided sampled Hausdorff, core.io.mesh_deviation).
 
-Candidates, in order: quadric edge collapse (fast-simplification), then fast quadric mesh reduction
-(pyfqmr), each at the target face count; then both again at 2x, 4x, ... the target (less simplification);
-and finally the full mesh itself.  Lengths in mm.
+The face count comes from that deviation budget (docs/design.md section 20): the first count is the
+caller's target; a closed candidate that deviates too much sets the next count from its deviation
+(next_target), a broken one a slightly larger count; up to `max_target` faces.  At each count, quadric edge
+collapse (fast-simplification), then fast quadric mesh reduction (pyfqmr).  Both run on the mesh scaled to a
+NORMAL_DIAGONAL bounding-box diagonal (their collapse thresholds are absolute), then scaled back.  When no
+closed candidate up to the cap is within the budget, the closest closed one is used and its deviation
+reported; the full mesh when none was closed.  Lengths in mm.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -52,6 +55,12 @@ def pyfqmr_decimate(vertices: np.ndarray, faces: np.ndarray, target: int) -> Mes
     return np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64)
 
 
+# Both simplifiers (sp4cerat's algorithm) collapse every edge whose quadric error (mm^2) is below
+# 1e-9 * (iteration + 3)^aggressiveness, an absolute threshold: on the Stanford bunny's 0.25 mm diagonal
+# every edge passes at once and they collapse in index order (0.77 % deviation at 5,000 faces, 0.23 % at
+# this size; docs/design.md section 20).  So they run on the mesh scaled to this diagonal.
+NORMAL_DIAGONAL = 1000.0
+
 SIMPLIFIERS: list[tuple[str, Callable[[np.ndarray, np.ndarray, int], Mesh]]] = [
     ("fast-simplification", fast_simplification_decimate),
     ("pyfqmr", pyfqmr_decimate),
@@ -67,6 +76,7 @@ class Simplified:
     method: str  # a simplifier's name, or "full mesh"
     target: int  # face count asked of that simplifier (full mesh: its own count)
     deviation: Deviation | None  # None for the full mesh (no deviation)
+    reason: str  # why this face count: the budget met, the cap reached, or no closed candidate
     attempts: list[dict[str, Any]] = field(default_factory=list)
 
 
@@ -109,6 +119,52 @@ def _defect(v: np.ndarray, f: np.ndarray, check_self_intersection: bool) -> str 
     return bad
 
 
+def decimate_normalized(
+    run: Callable[[np.ndarray, np.ndarray, int], Mesh], vertices: np.ndarray, faces: np.ndarray, target: int
+) -> Mesh:
+    """`run` on the mesh centred and scaled to a NORMAL_DIAGONAL diagonal, its output scaled back (mm)."""
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    centre, scale = 0.5 * (lo + hi), NORMAL_DIAGONAL / float(np.linalg.norm(hi - lo))
+    v, f = run((vertices - centre) * scale, faces, target)
+    return v / scale + centre, f
+
+
+def next_target(target: int, share: float, limit: float, cap: int) -> int:
+    """The face count to try after a closed candidate of `target` faces deviated `share` > `limit`.
+
+    A quadric decimation's deviation falls about as 1/faces on a smooth surface (it grows with the
+    squared edge length, and edge^2 ~ area / faces): aim 15 % under the limit, growing 1.25x to 4x."""
+    grow = min(max(share / (0.85 * limit), 1.25), 4.0)
+    return min(math.ceil(target * grow), cap)
+
+
+def _candidate(
+    run: Callable[[np.ndarray, np.ndarray, int], Mesh],
+    mesh: Mesh,
+    t: int,
+    check_self_intersection: bool,
+    entry: dict[str, Any],
+) -> tuple[Mesh, Deviation] | None:
+    """One simplifier at `t` faces: the cleaned candidate and its deviation, or None (why in `entry`)."""
+    try:
+        v, f = decimate_normalized(run, mesh[0], mesh[1], t)
+    except (ValueError, RuntimeError, MemoryError) as exc:  # the libraries' own failures
+        entry["refused"] = f"failed: {exc}"
+        return None
+    v, f = _merged(v, f)
+    v, f, cleaned = clean_for_brep(v, f)
+    entry["faces"] = len(f)
+    if cleaned.slivers:
+        entry["slivers"] = {"found": cleaned.slivers, "collapsed": cleaned.collapsed, "flipped": cleaned.flipped}
+    bad = _defect(v, f, check_self_intersection)
+    if bad is not None:
+        entry["refused"] = bad
+        return None
+    dev = hausdorff(mesh, (v, f))
+    entry["deviation_share"] = dev.share
+    return (v, f), dev
+
+
 def simplify_closed(
     vertices: np.ndarray,
     faces: np.ndarray,
@@ -121,45 +177,42 @@ def simplify_closed(
 ) -> Simplified:
     """The first acceptable candidate (see the module doc) for a closed manifold mesh of > target faces.
 
-    Targets double up to `max_target` faces.  When no closed candidate stays within `limit`, the full mesh
-    is returned if it has at most `max_target` faces, else the closest closed candidate (its deviation says
-    by how much it misses); the full mesh also when no candidate was closed at all."""
+    At each count the simplifiers are tried in turn until one candidate is closed; face counts grow from
+    `target` by next_target from its deviation (by 1.25x after counts where no candidate was closed)
+    up to `max_target` (or `target` when larger).  When no closed candidate stays within `limit`, the full
+    mesh is returned if it has at most `max_target` faces, else the closest closed candidate (its deviation
+    says by how much it misses); the full mesh also when no candidate was closed at all."""
     simplifiers = SIMPLIFIERS if simplifiers is None else simplifiers
     attempts: list[dict[str, Any]] = []
     best: Simplified | None = None
-    t = int(target)
-    while t < len(faces) and t <= max(max_target, int(target)):
+    cap, t, counts = max(max_target, int(target)), int(target), 0
+    while t < len(faces):
+        counts += 1
+        closest: float | None = None  # the deviation of the closed candidate at this count
         for name, run in simplifiers:
             entry: dict[str, Any] = {"method": name, "target": t}
             attempts.append(entry)
-            try:
-                v, f = run(vertices, faces, t)
-            except (ValueError, RuntimeError, MemoryError) as exc:  # the libraries' own failures
-                entry["refused"] = f"failed: {exc}"
+            got = _candidate(run, (vertices, faces), t, check_self_intersection, entry)
+            if got is None:
                 continue
-            v, f = _merged(v, f)
-            v, f, cleaned = clean_for_brep(v, f)
-            entry["faces"] = len(f)
-            if cleaned.slivers:
-                entry["slivers"] = {
-                    "found": cleaned.slivers,
-                    "collapsed": cleaned.collapsed,
-                    "flipped": cleaned.flipped,
-                }
-            bad = _defect(v, f, check_self_intersection)
-            if bad is not None:
-                entry["refused"] = bad
-                continue
-            dev = hausdorff((vertices, faces), (v, f))
-            entry["deviation_share"] = dev.share
-            found = Simplified(v, f, name, t, dev, attempts)
+            (v, f), dev = got
             if dev.share <= limit:
-                return found
+                why = f"face count {t}, the first of {counts} tried within {100 * limit:.2f} %"
+                return Simplified(v, f, name, t, dev, why, attempts)
             entry["refused"] = f"deviation {100 * dev.share:.3f} % > {100 * limit:.2f} %"
-            if best is None or dev.share < best.deviation.share:
-                best = found
-        t *= 2
-    if best is not None and len(faces) > max_target:
+            closest = dev.share
+            if best is None or best.deviation is None or dev.share < best.deviation.share:
+                best = Simplified(v, f, name, t, dev, "", attempts)
+            break  # the fallbacks are for broken candidates: more faces, not another simplifier, cut deviation
+        if t >= cap:
+            break
+        t = next_target(t, closest, limit, cap) if closest is not None else min(math.ceil(1.25 * t), cap)
+    if best is not None and best.deviation is not None and len(faces) > max_target:
+        best.reason = (
+            f"no closed candidate within {100 * limit:.2f} % up to the cap of {cap} faces; the closest "
+            f"({100 * best.deviation.share:.3f} %, face count {best.target}) is used"
+        )
         return best
     attempts.append({"method": "full mesh", "target": len(faces), "faces": len(faces)})
-    return Simplified(vertices, faces, "full mesh", len(faces), None, attempts)
+    why = f"no closed candidate within {100 * limit:.2f} % below {len(faces)} faces: the full mesh is exact"
+    return Simplified(vertices, faces, "full mesh", len(faces), None, why, attempts)
