@@ -96,7 +96,7 @@ def add_design_options(p: argparse.ArgumentParser) -> None:
         type=int,
         default=5000,
         metavar="N",
-        help="decimate mesh inputs to about N triangles (default 5000)",
+        help="decimate mesh inputs to about N triangles, more while the STEP would deviate > 0.2 %% (default 5000)",
     )
     p.add_argument(
         "--up",

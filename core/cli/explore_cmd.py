@@ -89,7 +89,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--clearance", type=float, default=0.0, metavar="MM", help="play between mating faces (mm)")
     p.add_argument("--units", default="mm", metavar="U", help="unit of mesh/BREP files: mm (default), cm, m, in")
-    p.add_argument("--mesh-faces", type=int, default=5000, metavar="N", help="decimate meshes to about N triangles")
+    p.add_argument(
+        "--mesh-faces",
+        type=int,
+        default=5000,
+        metavar="N",
+        help="decimate meshes to about N triangles (more while > 0.2 %% off)",
+    )
     p.add_argument("--rng-seed", type=int, default=0, metavar="S", help="seed of the random direction sets")
     where = p.add_mutually_exclusive_group()
     where.add_argument(
