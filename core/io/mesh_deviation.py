@@ -45,13 +45,17 @@ def _area_points(vertices: np.ndarray, faces: np.ndarray, count: int, seed: int)
     return t[:, 0] + r1[:, None] * (t[:, 1] - t[:, 0]) + r2[:, None] * (t[:, 2] - t[:, 0]), pick
 
 
+MAX_VERTEX_SAMPLES = 250_000  # every vertex of meshes up to ~500k triangles: a scan's spikes are vertices
+
+
 def surface_samples(vertices: np.ndarray, faces: np.ndarray, count: int, seed: int = 0) -> np.ndarray:
-    """Up to `count` of the vertices the triangles use (a random subset of larger meshes) plus `count`
+    """The vertices the triangles use (a random MAX_VERTEX_SAMPLES of larger meshes) plus `count`
     area-weighted uniform points on them (n, 3).  (Simplifiers leave collapsed vertices in the array;
-    those are not on the surface.)"""
+    those are not on the surface.)  A subset of 20k of the bunny's 35k vertices read 0.125 % where
+    every vertex gives 0.154 %: the largest distances sit on single vertices of the scan."""
     used = np.unique(faces)
-    if len(used) > count:
-        used = np.random.default_rng(seed).choice(used, size=count, replace=False)
+    if len(used) > MAX_VERTEX_SAMPLES:
+        used = np.random.default_rng(seed).choice(used, size=MAX_VERTEX_SAMPLES, replace=False)
     return np.concatenate([vertices[used], _area_points(vertices, faces, count, seed)[0]])
 
 
