@@ -271,8 +271,9 @@ def repair_tooth_sizes(ctx: RealizeContext) -> None:
 
 def prescreen_thin(ctx: RealizeContext) -> None:
     """Stage thin pre-screen: the thin-material rule predicted on a mesh split, so a doomed candidate
-    costs no B-rep boolean (RealizationError); the teeth it moved are in ctx.model, the repair
-    rounds it spent are taken from ctx.thin_repairs."""
+    costs no B-rep boolean (RealizationError); the teeth it moved are in ctx.model.  Its repair
+    rounds (mesh splits, no B-rep) are not taken from ctx.thin_repairs, the budget of B-rep rebuilds:
+    with allow_thin it does not run, and the final rule must get the same rounds either way."""
     t0 = time.perf_counter()
     tau = ctx.tau
 
@@ -288,8 +289,7 @@ def prescreen_thin(ctx: RealizeContext) -> None:
         )
 
     verdict = retry_with_steps(ctx.shape, ctx.model, ctx.part, tau, screen, screen(ctx.model))
-    ctx.checks["thin_prescreen"], ctx.model, doomed, used = verdict
-    ctx.thin_repairs -= used
+    ctx.checks["thin_prescreen"], ctx.model, doomed, _rounds = verdict
     ctx.timings["thin_prescreen"] = time.perf_counter() - t0
     if doomed:
         raise RealizationError(doomed)
