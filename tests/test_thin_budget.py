@@ -16,7 +16,7 @@ def test_prescreen_repairs_do_not_spend_the_final_rules_rounds(monkeypatch):
         return {"ran": True, "repairs": [{"round_excess": 0.0525, "changes": []}]}, repaired, None, 1
 
     monkeypatch.setattr(rz, "screen_candidate", screen)
-    monkeypatch.setattr(rz, "retry_with_steps", lambda shape, model, part, tau, scr, first: first)
+    monkeypatch.setattr(rz, "retry_with_steps", lambda *args: args[-1])
     ctx = SimpleNamespace(
         shape=None,
         model=before,
