@@ -63,15 +63,7 @@ def reference_sphere(probe: ShapeProbe, center=None, radius: float | None = None
         depth = float(inscribed_depth(probe, c[None])[0])
         if depth <= 0:
             return _hole_sphere(probe, c, radius)
-        r = RADIUS_FRACTION * depth if radius is None else float(radius)
-        if not np.isfinite(r) or r <= 0:
-            raise InputError(f"sphere radius must be a positive number, got {radius!r}")
-        if r > depth * (1 + 1e-9):
-            raise InputError(
-                f"a sphere of radius {r:.4g} around {c.tolist()} does not fit in the shape (the surface "
-                f"is {depth:.4g} away); use a radius <= {depth:.4g} or move the centre inward"
-            )
-        return ReferenceSphere(c, r)
+        return _fitted(c, radius, depth, "does not fit in the shape", " or move the centre inward")
     if radius is not None:
         raise InputError("a sphere radius was given without a centre; give both, or neither to use the rule")
     hit = _RULE_CACHE.get(id(probe))
@@ -97,13 +89,19 @@ def _hole_sphere(probe: ShapeProbe, c: np.ndarray, radius) -> ReferenceSphere:
             f"the sphere centre {c.tolist()} lies outside the shape; put it inside the solid (or in a hole of it)"
         )
     gap = float(probe.signed_distance(c[None])[0])
-    r = RADIUS_FRACTION * gap if radius is None else float(radius)
+    return _fitted(c, radius, gap, "in a hole of the shape touches it")
+
+
+def _fitted(c: np.ndarray, radius, room: float, clash: str, hint: str = "") -> ReferenceSphere:
+    """The sphere around c with the given radius (default RADIUS_FRACTION of room, the distance in mm from c
+    to the surface), or InputError when the radius is not positive or reaches the surface (`clash` says how)."""
+    r = RADIUS_FRACTION * room if radius is None else float(radius)
     if not np.isfinite(r) or r <= 0:
         raise InputError(f"sphere radius must be a positive number, got {radius!r}")
-    if r > gap * (1 + 1e-9):
+    if r > room * (1 + 1e-9):
         raise InputError(
-            f"a sphere of radius {r:.4g} around {c.tolist()} in a hole of the shape touches it (the surface is "
-            f"{gap:.4g} away); use a radius <= {gap:.4g}"
+            f"a sphere of radius {r:.4g} around {c.tolist()} {clash} (the surface is {room:.4g} away); "
+            f"use a radius <= {room:.4g}{hint}"
         )
     return ReferenceSphere(c, r)
 
