@@ -63,7 +63,7 @@ def thin_aware_centre(
     min_thickness: tau in mm (None: 2 % of the bounding-box diagonal)."""
     if sphere is not None or protect:
         return sphere, None
-    from core.fabrication.thickness import default_tau
+    from core.fabrication.thickness import MAX_EXCESS, default_tau
 
     t0 = time.perf_counter()
     probe = ShapeProbe.from_any(probe_shape)
@@ -91,9 +91,25 @@ def thin_aware_centre(
         chosen = best[1]
         if chosen is None:
             chosen = _hole_centre(solid, probe, base, tau, log)
+    elif excess > MAX_EXCESS:  # not a clear failure, yet the bare cones alone break the rule
+        chosen = _edge_centre(solid, probe, base, rule, tau, log)
     log["centre"] = None if chosen is None else chosen.tolist()
     log["seconds"] = time.perf_counter() - t0
     return chosen, log
+
+
+def _edge_centre(solid, probe: ShapeProbe, base: ConePartition, rule, tau: float, log: dict) -> np.ndarray | None:
+    """The centre whose cone planes pass through the concave edges they run beside (core.kinematic_design.
+    edge_snap: a beam node's planes crossing a beam's face a few mm beside the edge where it meets its
+    neighbour), when its bare cones leave at most TARGET of excess; else None."""
+    from core.kinematic_design.edge_snap import snapped_centre
+
+    c, pairs = snapped_centre(solid, probe, base, rule, tau)
+    if c is None:
+        return None
+    e, f = _bare_excess(solid, base, c, tau)
+    log["tried"].append({"centre": c.tolist(), "excess": e, "clear_failure": f, "onto_edges": pairs})
+    return c if e <= TARGET else None
 
 
 def _hole_centre(solid, probe: ShapeProbe, base: ConePartition, tau: float, log: dict) -> np.ndarray | None:

@@ -19,6 +19,7 @@ from core.model.interface import InterfaceModel
 from core.realize.context import RealizationError, RealizeContext, RealizeOptions, tooth_near
 from core.realize.motion_check import finite_motion, path_uniqueness
 from core.realize.thin_repair import repair_thin, unlocks
+from core.realize.tooth_widening import widen_thin_teeth
 from core.realize.tiling import mesh_self_crossings, self_interference, tiling_check
 
 if TYPE_CHECKING:
@@ -126,6 +127,11 @@ def check_thickness(
         return None
     fix = repair_thin(model, thin, lambda p: tooth_near(model, p, 2 * tau)) if ctx.thin_repairs > 0 else None
     lost = unlocks(ctx.shape, *fix) if fix is not None else None
+    if (fix is None or lost is not None) and ctx.thin_repairs > 0:
+        # pulling back or dropping teeth does not help: widen the teeth the clearance left thinner than tau
+        wide = widen_thin_teeth(model, ctx.part, tau, opts.clearance, ctx.slab_margin)
+        if wide is not None:
+            fix, lost = wide, None
     if lost is not None:  # not rebuilt: its parts could not pass the verification
         record["repair_failed"] = f"the repair drops a tooth the lock needs ({lost})"
     if fix is not None and lost is None:

@@ -83,6 +83,11 @@ class RealizeContext:
         return 1e-6 * self.diag
 
     @property
+    def slab_margin(self) -> float:
+        """How far inside its half-slab every tooth stays (mm): more than half the clearance, for the gaps."""
+        return self.opts.clearance + 1e-4 * self.diag
+
+    @property
     def pad(self) -> float:
         """How far the primitives reach beyond the bounding box (mm)."""
         return 0.1 * self.diag

@@ -248,9 +248,7 @@ def repair_tooth_sizes(ctx: RealizeContext) -> None:
     rounded tooth corners (opts.tooth_corner, mm) that every tooth is wider than its corners."""
     t0 = time.perf_counter()
     clearance, corner = ctx.opts.clearance, ctx.opts.tooth_corner
-    ctx.model, teeth_rep = repair_teeth(
-        ctx.model, ctx.part, ctx.tau, clearance, slab_margin=clearance + 1e-4 * ctx.diag
-    )
+    ctx.model, teeth_rep = repair_teeth(ctx.model, ctx.part, ctx.tau, clearance, slab_margin=ctx.slab_margin)
     ctx.checks["teeth"] = teeth_rep.to_dict()
     if corner > 0:
         if corner < clearance / 2:
