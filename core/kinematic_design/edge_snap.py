@@ -108,4 +108,5 @@ def snapped_centre(
         c = c0 + np.linalg.lstsq(normals, want - normals @ c0, rcond=None)[0]
     if not fixed or not bool(probe.contains(c[None])[0]):
         return None, []
+    c = np.where(np.abs(c) < 1e-12 * probe.diagonal, 0.0, c)  # the solve's round-off off an exact node
     return c, [[base.pairs[k][0] + 1, base.pairs[k][1] + 1] for k in sorted(fixed)]
