@@ -39,3 +39,28 @@ def test_triangles_equal_brepmesh_on_every_call():
                 want = triangulate(b, deflection, angle)
                 for x, y in zip(got, want):
                     assert x.shape == y.shape and np.array_equal(x, y)
+
+
+def _reference_nodes(shape: bd.Shape) -> np.ndarray:
+    """Every face's triangulation nodes, in face order, read one coordinate at a time (X(), Y(), Z())
+    after OCCT's own transformation: a reading apart from triangulate()'s."""
+    from OCP.BRep import BRep_Tool
+    from OCP.TopLoc import TopLoc_Location
+
+    out = []
+    for face in shape.faces():
+        loc = TopLoc_Location()
+        tri = BRep_Tool.Triangulation_s(face.wrapped, loc)
+        for k in range(1, tri.NbNodes() + 1):
+            p = tri.Node(k).Transformed(loc.Transformation())
+            out.append((p.X(), p.Y(), p.Z()))
+    return np.array(out, dtype=float)
+
+
+def test_nodes_are_the_triangulation_nodes_also_on_moved_shapes():
+    """The vertices triangulate() returns are OCCT's nodes bit for bit, with and without a location."""
+    for shape in _shapes() + [bd.Solid.make_sphere(3)]:
+        for placed in (shape, shape.moved(bd.Location((3, -4, 5), (1, 1, 0), 33))):
+            got, _, _ = triangulate(placed, 0.05)
+            want = _reference_nodes(placed)
+            assert got.shape == want.shape and np.array_equal(got, want)
