@@ -21,7 +21,7 @@ from core.realize.fabrication import plane_key_faces, small_dihedrals
 from core.realize.fillet import fillet_part, outer_cut_edges
 from core.realize.gaps import mating_gaps
 from core.realize.motion_check import finite_motion
-from core.realize.tiling import pairwise_overlaps, solid_report
+from core.realize.tiling import pairwise_overlaps, solid_report, tiling_check
 from core.shapes import builtin_shape
 
 TETRA = [[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]
@@ -90,6 +90,11 @@ def test_sphere_k4_clearance_gap_is_exact(sphere4):
     assert max(pairwise_overlaps(r.parts).values()) == pytest.approx(0.0, abs=1e-9 * shape.volume)
     lost = shape.volume - sum(p.volume for p in r.parts)
     assert 0 < lost < 0.05 * shape.volume
+    # the clearance tiling record reuses the split's BRepCheck and volumes: a fresh check agrees
+    fresh = tiling_check(r.parts, shape.volume, expect_full=False)
+    assert {k: v for k, v in fresh.items() if k not in ("parts", "pairs_checked", "max_pair_overlap")} == {
+        k: v for k, v in gaps["tiling"].items() if k not in ("pairs_checked", "max_pair_overlap")
+    }
 
 
 def test_sphere_k4_finite_motion_frees_and_reverse_collides(sphere4):

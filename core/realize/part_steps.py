@@ -15,7 +15,7 @@ from OCP.BRepCheck import BRepCheck_Analyzer
 from core.geometry.tessellation import part_meshes
 from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel
-from core.realize.booleans import BooleanFailure, common, fuse
+from core.realize.booleans import BooleanFailure, common, fuse, volume
 from core.realize.context import RealizationError, RealizeContext
 from core.realize.fabrication import face_sample, plane_key_faces
 from core.realize.fillet import fillet_parts, outer_cut_edges
@@ -89,7 +89,7 @@ def apply_clearance(ctx: RealizeContext) -> None:
         return
     t0 = time.perf_counter()
     tol = ctx.tol
-    pieces, ctx.planes, c_attempts = _clearance_split(
+    pieces, ctx.planes, c_attempts, checked = _clearance_split(
         ctx.shape, ctx.model, ctx.part, ctx.lo - ctx.pad, ctx.hi + ctx.pad, clearance, ctx.diag, ctx.opts.tooth_corner
     )
     csolids = [sorted(c.solids(), key=lambda s: -s.volume) for c in pieces]
@@ -116,7 +116,7 @@ def apply_clearance(ctx: RealizeContext) -> None:
     ctx.meshes = part_meshes(ctx.parts)
     gaps = _mating_gaps(ctx)
     vals = [v for g in gaps.values() for v in (g["min"], g["max"]) if v is not None]
-    tiling = tiling_check(ctx.parts, ctx.shape_vol, expect_full=False, meshes=ctx.meshes)
+    tiling = tiling_check(ctx.parts, ctx.shape_vol, expect_full=False, meshes=ctx.meshes, measured=checked)
     ctx.checks["clearance"] = {
         "clearance": clearance,
         "split_attempts": c_attempts,
@@ -154,11 +154,12 @@ def _clearance_split(
     clearance: float,
     diag: float,
     corner: float = 0.0,
-) -> tuple[list[bd.Compound], list, list[dict]]:
+) -> tuple[list[bd.Compound], list, list[dict], dict[int, dict]]:
     """The split with every mating plane moved back by clearance / 2, retried like the nominal one
     when OCCT silently loses a part (torus K = 6: the general fuse left two parts empty): one
     general fuse, then Commons, then Commons with a fuzzy value far below the clearance.  The
-    centre is never moved here: these parts must match the nominal ones."""
+    centre is never moved here: these parts must match the nominal ones.  Also returns
+    {hash(solid): {"valid", "volume"}} of the pieces' solids, for the tiling check (BRepCheck once)."""
     attempts: list[dict] = []
     for method, fuzzy in (("general_fuse", 0.0), ("common", 0.0), ("common", min(1e-4 * diag, 0.05 * clearance))):
         try:
@@ -167,12 +168,18 @@ def _clearance_split(
             attempts.append({"method": method, "fuzzy": fuzzy, "ok": False, "reason": str(exc)})
             continue
         empty = [i + 1 for i, c in enumerate(pieces) if not c.solids()]
-        valid = all(BRepCheck_Analyzer(s.wrapped).IsValid() for c in pieces for s in c.solids())
+        checked = {
+            hash(s): {"valid": bool(BRepCheck_Analyzer(s.wrapped).IsValid())} for c in pieces for s in c.solids()
+        }
+        valid = all(f["valid"] for f in checked.values())
         attempts.append(
             {"method": method, "fuzzy": fuzzy, "ok": not empty and valid, "empty_parts": empty, "valid": valid}
         )
         if not empty and valid:
-            return pieces, planes, attempts
+            for c in pieces:
+                for s in c.solids():
+                    checked[hash(s)]["volume"] = volume(s)
+            return pieces, planes, attempts, checked
     raise RealizationError(
         f"the split with clearance {clearance} mm failed {len(attempts)} times (empty or invalid parts): {attempts[-1]}"
     )
