@@ -527,6 +527,7 @@ def search(inp: DesignInput, opts: DesignOptions, seed: int) -> KinematicResult:
         sphere=inp.sphere,
         tooth_corner=opts.process.tooth_corner,
         clearance=opts.clearance,
+        min_tooth_width=opts.process.min_wall_tooth_width,
     )
 
 

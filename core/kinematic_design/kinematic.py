@@ -268,6 +268,7 @@ def design_kinematic(
     tau: float | None = None,
     tooth_corner: float = 0.0,
     clearance: float = 0.0,
+    min_tooth_width: float = 0.0,
 ) -> KinematicResult:
     """Design the interface teeth of a coordinate-motion assembly (see module docstring).
 
@@ -290,6 +291,9 @@ def design_kinematic(
     tooth_corner, clearance: mm; what the realization will do to the teeth (corner radius of their
                 footprints, e.g. cnc3's R - C/2; the gap), so the predicted holding that ranks the grown
                 candidates is that of the built parts (core.kinematic_design.holding_predict).
+    min_tooth_width: mm; > 0 sizes every verified candidate's teeth for a tool (cnc3: 4R - C, so each side
+                wall keeps 2R of planar contact between its corner rounds; a cap lies wholly out of the
+                shape or keeps 2R inside it; core.kinematic_design.tool_sizes); 0: tau alone.
     """
     # BLAS threads: on a busy 2-core machine multithreaded OpenBLAS made one 1000 x 84 SVD take 1.8 s
     # instead of 3 ms; every matrix here is small, so one thread is always faster.
@@ -309,7 +313,7 @@ def design_kinematic(
             grow=grow,
             min_feature=min_feature,
             tau=tau,
-            built=(tooth_corner, clearance),
+            built=(tooth_corner, clearance, min_tooth_width),
         )
 
 
@@ -368,7 +372,7 @@ def _design_kinematic(
 
 
 def _checked_options(
-    teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, tau, built=(0.0, 0.0)
+    teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, tau, built=(0.0, 0.0, 0.0)
 ) -> KinematicOptions:
     """design_kinematic's options as a KinematicOptions; InputError naming the first bad one."""
     mode = api_args.choice(api_args.Mode, "--mode", mode).value
@@ -379,7 +383,9 @@ def _checked_options(
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
     if not np.isfinite(min_feature) or min_feature < 0:
         raise InputError(f"min_feature must be a finite length >= 0 mm, got {min_feature!r}")
-    corner, clearance = (float(x) for x in built)
+    corner, clearance, min_width = (float(x) for x in built)
+    if not (np.isfinite(min_width) and min_width >= 0):
+        raise InputError(f"min_tooth_width must be a finite length >= 0 mm, got {min_width!r}")
     if not (np.isfinite(clearance) and clearance >= 0):
         raise InputError(f"clearance must be a finite length >= 0 mm, got {clearance!r}")
     if not (np.isfinite(corner) and (corner == 0 or corner >= clearance / 2)):
@@ -388,7 +394,7 @@ def _checked_options(
         )
     user_tau = None if tau is None else _user_tau(tau)
     return KinematicOptions(
-        teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, user_tau, corner, clearance
+        teeth_per_pair, seed, mode, n_candidates, time_limit, grow, min_feature, user_tau, corner, clearance, min_width
     )
 
 
@@ -422,6 +428,8 @@ def start_search(shape, directions, protect, sphere, opts: KinematicOptions, t0:
     if opts.tau is not None:
         inputs["tau"] = float(opts.tau)
     ctx = DesignContext(probe, partition, ref, tau0)  # arcs, ray exits: part of initialization
+    ctx.min_half = 0.5 * opts.min_tooth_width
+    ctx.built = (opts.tooth_corner, opts.clearance)
     ctx.sd_grid()  # sample the signed distance for the tooth growth now: part of initialization
     # ranks the grown candidates by the sliding share predicted for the built teeth
     predictor = HoldingPredictor(probe, tooth_corner=opts.tooth_corner, clearance=opts.clearance)

@@ -143,7 +143,8 @@ def teeth_from_unit(
     a_in, a_out = ctx.iv[pairs, k, c, 0], ctx.iv[pairs, k, c, 1]
     ext = a_out - a_in
     theta = np.pi * z[:, 3]
-    hmin = (HALF_MIN_TIGHT if tight else HALF_MIN) * size
+    # tight: no narrower than the process allows either (cnc3: 4R - C, DesignContext.min_half)
+    hmin = np.maximum(HALF_MIN_TIGHT * size, ctx.min_half) if tight else HALF_MIN * size
     end = (1.0 if tight else 1.5) * tau  # room kept from the stretch's ends (the vertices must be tau inside)
     hmax = np.maximum(HALF_MAX * np.maximum(ext, a_out * (a_in == 0)), hmin * 1.01)
     if tight:

@@ -21,6 +21,7 @@ from core.kinematic_design.holding_predict import HoldingPredictor
 from core.fabrication.holding import holding_key
 from core.kinematic_design.search import Candidate, de_search, fast_search, rank_test, thin_pairs
 from core.kinematic_design.teeth import DesignContext, model_contacts, model_from_batch
+from core.kinematic_design.tool_sizes import tool_sized
 from core.kinematics.lp import LPFailure
 from core.kinematics.motion import analyze
 from core.model.interface import InterfaceModel
@@ -47,6 +48,7 @@ class KinematicOptions:
     tau: float | None = None  # mm: the thin rule's tau (--min-thickness); None: 2 % of the diagonal
     tooth_corner: float = 0.0  # mm: the realization's tooth footprint corner radius (cnc3: R - C/2)
     clearance: float = 0.0  # mm: the realization's gap between parts
+    min_tooth_width: float = 0.0  # mm: the narrowest tooth kept (cnc3: 4R - C, walls keep 2R of plane)
 
 
 @dataclass
@@ -138,6 +140,7 @@ def verify_ranked(s: KinematicSearch, cands: list[Candidate]) -> None:
         for cand in (g, c) if g is not c else (c,):
             if any(cand is k for k, _ in s.checked):  # both variants of c failed: c is in once
                 break
+            cand.batch = tool_sized(ctx, cand.batch)  # cnc3: widths and caps for the tool (else as is)
             model = model_from_batch(ctx, cand.batch)
             ok, _why, rep = verify_model(ctx, model)
             cand.extra["verified"] = bool(ok)

@@ -151,6 +151,9 @@ class DesignContext:
                     self.slab_m[f.index, side, c] = m / np.linalg.norm(m)
                     self.slab_mask[f.index, side, c] = True
         self.pair_tau = np.full(P, float(tau))  # per-pair margin (relaxed pair by pair when nothing fits)
+        # smallest half extent of a verified candidate's teeth (mm; cnc3: half of 4R - C, core.kinematic_design.tool_sizes)
+        self.min_half = 0.0
+        self.built = (0.0, 0.0)  # (r0, C) mm: the realization's tooth corner radius and clearance
         self.normals = np.array([f.normal for f in frames]).reshape(-1, 3)
         # padded sampling tables: [pair, angle] weights and [pair, angle, stretch] inside-intervals
         n_phi = n_arc_samples

@@ -4,6 +4,9 @@ cnc3 (a flat end mill of radius R, clearance C, at most N setups per part) asks 
 * tooth widths >= 2R + C and teeth of a pair >= 2R apart (nominal), so after the clearance every tooth
   is >= 2R wide and every slot between teeth >= 2R + C: the kinematic stage's fabrication thickness
   tau is raised to min_feature = 2R + C (it bounds widths, depths, spacing and junction margins);
+* tooth widths >= 4R - C (min_wall_tooth_width), so a side wall keeps >= 2R of planar contact between
+  the tooth's two corner rounds (R - C each after the clearance), and a grown tooth's cap lies wholly
+  outside the shape or keeps 2R inside it (core.kinematic_design.tool_sizes);
 * rounded-rectangle tooth footprints with corner radius r0 = R - C/2: the pocket a tooth cuts gets
   r0 + C/2 = R (what the tool leaves), the tooth r0 - C/2 = R - C about the same axes (the gap stays C).
 Lengths in mm.
@@ -44,6 +47,12 @@ class Process:
     def min_tooth_width(self) -> float:
         """Nominal tooth width (mm) that leaves >= 2R after the clearance."""
         return 2 * self.tool_radius + self.clearance if self.cnc3 else 0.0
+
+    @property
+    def min_wall_tooth_width(self) -> float:
+        """Nominal tooth width (mm) whose side walls keep >= 2R of planar contact: after the clearance
+        (width - C) less the two corner rounds 2 (R - C) is 2R at 4R - C."""
+        return 4 * self.tool_radius - self.clearance if self.cnc3 else 0.0
 
     @property
     def min_tooth_spacing(self) -> float:
