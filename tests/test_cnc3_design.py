@@ -1,4 +1,4 @@
-"""cnc3 designs end to end: a small joint designed for a 3 mm end mill with 0.2 mm clearance, checked by the
+"""cnc3 designs end to end: a small joint designed for a 1.5 mm radius end mill with 0.2 mm clearance, checked by the
 independent checker on the exported parts, the gap measured around the rounds, the CAM frames, bad input."""
 
 from __future__ import annotations
@@ -18,13 +18,15 @@ from core.cli import main
 from tests.cli_run import run_cli as _run
 from core.process import make_process
 
-R, C = 3.0, 0.2
+# joint_corner3's 30 mm beams leave no room for the 4R - C = 11.8 mm teeth a 3 mm radius needs (side walls
+# with 2R of plane between their rounds); a 1.5 mm radius needs 5.8 mm
+R, C = 1.5, 0.2
 CORNER3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 
 
 @pytest.fixture(scope="module")
 def designed(tmp_path_factory):
-    """`coordasm design joint_corner3 --process cnc3 --tool-radius 3 --clearance 0.2 --json`."""
+    """`coordasm design joint_corner3 --process cnc3 --tool-radius 1.5 --clearance 0.2 --json`."""
     import contextlib
     import io
 
@@ -215,9 +217,13 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path, argv, match):
 
 
 def test_process_bounds_by_hand():
-    p = make_process("cnc3", 3.0, None, 0.2)
+    R = 3.0
+    p = make_process("cnc3", R, None, C)
     assert p.max_setups == 3
     assert p.min_tooth_width == pytest.approx(6.2) and p.min_tooth_spacing == pytest.approx(6.0)
+    # a side wall of a 4R - C tooth: (11.8 - C) less two corner rounds of R - C is 2R of plane
+    assert p.min_wall_tooth_width == pytest.approx(11.8) and make_process().min_wall_tooth_width == 0.0
+    assert (p.min_wall_tooth_width - C) - 2 * (R - C) == pytest.approx(2 * R)
     # pocket corner r0 + C/2 = R, tooth corner r0 - C/2 = R - C
     assert p.tooth_corner + C / 2 == pytest.approx(R) and p.tooth_corner - C / 2 == pytest.approx(R - C)
     assert make_process().min_feature == 0.0 and make_process().tooth_corner == 0.0
