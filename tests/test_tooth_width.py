@@ -142,3 +142,11 @@ def test_a_narrow_tooth_is_caught():
     assert min(widths) == pytest.approx(4.0, abs=1e-6)
     bounds = {(0, 0.0), (0, 40.0), (1, 0.0), (1, 40.0), (2, 0.0)}  # the block's sides: the tooth's are cut
     assert min(cut_face_widths(part, axis, bounds)) == pytest.approx(4.0, abs=1e-3)
+
+
+def test_a_bad_min_tooth_width_is_one_input_error():
+    from core.errors import InputError
+    from core.kinematic_design.kinematic import design_kinematic
+
+    with pytest.raises(InputError, match="min_tooth_width must be a finite length >= 0 mm"):
+        design_kinematic(bd.Solid.make_box(10, 10, 10), 3, min_tooth_width=-1.0)

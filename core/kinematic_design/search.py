@@ -102,9 +102,7 @@ def rank_test(ctx: DesignContext, batch: TeethBatch, in_shape: bool | str = Fals
     return ratio > RANK_RTOL, ratio
 
 
-def _sample(
-    ctx: DesignContext, rng: np.random.Generator, pairs: np.ndarray, tight: bool = False, floor: bool = True
-) -> TeethBatch:
+def _sample(ctx: DesignContext, rng: np.random.Generator, pairs: np.ndarray, tight: bool = False) -> TeethBatch:
     """Random teeth for the given pair indices (one per entry).
 
     Position: one of the pair's arc angles (jittered), then one stretch of that ray inside the
@@ -117,19 +115,14 @@ def _sample(
     n = len(pairs)
     z = rng.random((n, UNIT_DIM))
     side = rng.integers(0, 2, n)
-    return teeth_from_unit(ctx, pairs, z, side, tight=tight, floor=floor)
+    return teeth_from_unit(ctx, pairs, z, side, tight=tight)
 
 
 UNIT_DIM = 8
 
 
 def teeth_from_unit(
-    ctx: DesignContext,
-    pairs: np.ndarray,
-    z: np.ndarray,
-    side: np.ndarray,
-    tight: bool = False,
-    floor: bool = True,
+    ctx: DesignContext, pairs: np.ndarray, z: np.ndarray, side: np.ndarray, tight: bool = False
 ) -> TeethBatch:
     """Teeth from numbers in [0, 1]^8 each (the sampler's and DE's common parametrization):
     angle index, angle jitter, stretch, theta, half_u, half_v, rho, depth (see _sample).
@@ -150,8 +143,8 @@ def teeth_from_unit(
     a_in, a_out = ctx.iv[pairs, k, c, 0], ctx.iv[pairs, k, c, 1]
     ext = a_out - a_in
     theta = np.pi * z[:, 3]
-    # tight with floor: no narrower than the process's teeth either (cnc3: 4R - C, DesignContext.min_half)
-    hmin = np.maximum(HALF_MIN_TIGHT * size, ctx.min_half if floor else 0.0) if tight else HALF_MIN * size
+    # tight: no narrower than the process allows either (cnc3: 4R - C, DesignContext.min_half)
+    hmin = np.maximum(HALF_MIN_TIGHT * size, ctx.min_half) if tight else HALF_MIN * size
     end = (1.0 if tight else 1.5) * tau  # room kept from the stretch's ends (the vertices must be tau inside)
     hmax = np.maximum(HALF_MAX * np.maximum(ext, a_out * (a_in == 0)), hmin * 1.01)
     if tight:
@@ -232,13 +225,11 @@ def build_pools(
     found: list[list[TeethBatch]] = [[] for _ in range(P)]
     counts = np.zeros(P, dtype=int)
     # full margin (normal, then tight proposals); then each relaxed margin with tight proposals first
-    # (sizes still >= tau: only the walls to the third parts get thinner), then the normal ones.  With a
-    # process floor (cnc3) tight proposals come at its width first, then at their own (tool_sizes widens them)
-    floors = (True, False) if ctx.min_half > 0 else (True,)
-    tight_levels = [(True, f) for f in floors]
-    levels = [(margin_steps[0], False, True)] + [(margin_steps[0], *t) for t in tight_levels]
-    levels += [(m, *t) for m in margin_steps[1:] for t in tight_levels + [(False, True)]]
-    for level, (step, tight, floor) in enumerate(levels):
+    # (sizes still >= tau: only the walls to the third parts get thinner), then the normal ones
+    levels = [(margin_steps[0], False), (margin_steps[0], True)] + [
+        (m, t) for m in margin_steps[1:] for t in (True, False)
+    ]
+    for level, (step, tight) in enumerate(levels):
         if level > 0:
             empty = counts == 0
             if not empty.any():
@@ -254,7 +245,7 @@ def build_pools(
                 break
             k = TIGHT_PER_ROUND if tight else per_round * (1 if rnd < 2 else 3)  # hard pairs get bigger batches
             pairs = np.repeat(need, k)
-            b = _sample(ctx, rng, pairs, tight=tight, floor=floor)
+            b = _sample(ctx, rng, pairs, tight=tight)
             idx = np.nonzero(b.ok)[0]
             if len(idx) == 0:
                 continue
