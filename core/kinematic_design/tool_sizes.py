@@ -24,7 +24,7 @@ from core.fabrication.faces import min_width
 from core.kinematic_design.grow import GROW_MAX, _slab_ok
 from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, rects_apart
 
-CAP_GRID = 24  # cap samples across its short side (cell centres)
+CAP_GRID = 24  # cap samples along each side (cell centres)
 CAP_STEPS = 16  # depths tried each way, a quarter of the tooth width apart
 SHIFT_DIRS = 8  # in-plane directions a widened tooth may move in
 SHIFT_STEPS = (1, 2, 3, 4, 6, 8)  # and how far, x the half width it gains
@@ -43,15 +43,19 @@ def tool_sized(ctx: DesignContext, b: TeethBatch) -> TeethBatch:
     return out
 
 
-def _fits(ctx: DesignContext, b: TeethBatch, s: int, t: TeethBatch, inside: bool) -> bool:
-    """Does t (one tooth replacing tooth s of b) keep its half slab and its pair's separation, and (inside:
-    tooth s lay tau inside the shape, as the search's teeth do) its vertices 0.98 tau inside the shape?"""
+def _fitting(ctx: DesignContext, b: TeethBatch, s: int, t: TeethBatch, inside: bool) -> np.ndarray:
+    """Per tooth of t (each one replacing tooth s of b): does it keep its half slab and its pair's
+    separation, and (inside: tooth s lay tau inside the shape, as the search's teeth do) its vertices 0.98 tau
+    inside the shape?  One probe call for all of them."""
     others = np.nonzero((b.pair == b.pair[s]) & (np.arange(len(b)) != s))[0]
     tau = float(ctx.pair_tau[b.pair[s]])
-    apart = len(others) == 0 or bool(np.all(rects_apart(t, 0, b, others, SEPARATION * tau)))
-    if not (bool(_slab_ok(ctx, t)[0]) and apart):
-        return False
-    return not inside or bool(ctx.probe.contains(ctx.vertices(t), margin=0.98 * tau).all())
+    ok = _slab_ok(ctx, t)
+    if len(others):
+        ok &= rects_apart(t, np.arange(len(t))[:, None], b, others[None, :], SEPARATION * tau).all(axis=1)
+    if inside and ok.any():
+        v = ctx.vertices(t.take(np.nonzero(ok)[0]))
+        ok[ok] = ctx.probe.contains(v.reshape(-1, 3), margin=0.98 * tau).reshape(len(v), 8).all(axis=1)
+    return ok
 
 
 def _shifts(b: TeethBatch, s: int, more: float) -> np.ndarray:
@@ -72,28 +76,28 @@ def _widen(ctx: DesignContext, b: TeethBatch, s: int) -> None:
         more = ctx.min_half - getattr(b, name)[s]
         if more <= 0:
             continue
-        for shift in _shifts(b, s, more):
-            t = b.take([s])
-            getattr(t, name)[0] = ctx.min_half
-            t.center[0] += shift
-            if _fits(ctx, b, s, t, inside):
-                b.center[s], getattr(b, name)[s] = t.center[0], ctx.min_half
-                break
+        shifts = _shifts(b, s, more)
+        t = b.take(np.full(len(shifts), s))
+        getattr(t, name)[:] = ctx.min_half
+        t.center += shifts
+        ok = _fitting(ctx, b, s, t, inside)
+        if ok.any():
+            k = int(np.argmax(ok))  # the shortest move that fits
+            b.center[s], getattr(b, name)[s] = t.center[k], ctx.min_half
 
 
 def _built_cap(ctx: DesignContext, b: TeethBatch, s: int) -> tuple[np.ndarray, float]:
-    """(M, 3) samples (cell centres, mm) of tooth s's cap as built at depth 0: its footprint less C/2 on every
-    side, corners rounded to r0 - C/2 (ctx.built = (r0, C)), and the cell size (mm)."""
+    """(M, 3) samples (CAP_GRID x CAP_GRID cell centres, mm) of tooth s's cap as built at depth 0: its
+    footprint less C/2 on every side, corners rounded to r0 - C/2 (ctx.built = (r0, C)); and the longer
+    cell side (mm)."""
     corner, clearance = ctx.built
     hu, hv = b.half_u[s] - clearance / 2, b.half_v[s] - clearance / 2
     rc = max(corner - clearance / 2, 0.0)
-    cell = 2 * min(hu, hv) / CAP_GRID
-    x = np.arange(-hu + cell / 2, hu, cell)
-    y = np.arange(-hv + cell / 2, hv, cell)
-    X, Y = (a.reshape(-1) for a in np.meshgrid(x, y, indexing="ij"))
+    g = (np.arange(CAP_GRID) + 0.5) / CAP_GRID * 2 - 1
+    X, Y = (a.reshape(-1) for a in np.meshgrid(g * hu, g * hv, indexing="ij"))
     du, dv = np.maximum(np.abs(X) - (hu - rc), 0.0), np.maximum(np.abs(Y) - (hv - rc), 0.0)
     keep = du**2 + dv**2 <= rc**2
-    return b.center[s] + X[keep, None] * b.axis_u[s] + Y[keep, None] * b.axis_v[s], cell
+    return b.center[s] + X[keep, None] * b.axis_u[s] + Y[keep, None] * b.axis_v[s], 2 * max(hu, hv) / CAP_GRID
 
 
 def _cap_ok(ctx: DesignContext, b: TeethBatch, s: int, depths: np.ndarray) -> np.ndarray:
@@ -116,13 +120,15 @@ def _move_cap(ctx: DesignContext, b: TeethBatch, s: int) -> None:
     if _cap_ok(ctx, b, s, np.array([d0]))[0]:
         return
     q = 0.5 * ctx.min_half  # a quarter of the tooth width
-    k = np.arange(1, CAP_STEPS + 1)
-    tries = np.column_stack([d0 + q * k, d0 - q * k]).reshape(-1)  # deeper, shallower, each step
-    t = b.take(np.full(len(tries), s))
-    t.depth = tries
-    room = _slab_ok(ctx, t) & (tries <= GROW_MAX * ctx.probe.diagonal) & (tries >= ctx.pair_tau[b.pair[s]])
-    fine = np.zeros(len(tries), dtype=bool)
-    if room.any():
+    for k in range(1, CAP_STEPS + 1):  # most caps are fine within a step or two: no need to probe all
+        tries = np.array([d0 + q * k, d0 - q * k])
+        t = b.take(np.full(2, s))
+        t.depth = tries
+        room = _slab_ok(ctx, t) & (tries <= GROW_MAX * ctx.probe.diagonal) & (tries >= ctx.pair_tau[b.pair[s]])
+        if not room.any():
+            continue
+        fine = np.zeros(2, dtype=bool)
         fine[room] = _cap_ok(ctx, b, s, tries[room])
-    if fine.any():
-        b.depth[s] = tries[int(np.argmax(fine))]
+        if fine.any():
+            b.depth[s] = tries[int(np.argmax(fine))]
+            return
