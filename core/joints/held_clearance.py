@@ -47,6 +47,7 @@ def grown_solid(solid: bd.Solid, by: float, what: str) -> bd.Solid:
 TOUCH = 1e-6  # mm: nominal parts closer than this touch
 FIRST_PAIRS = 8  # _touch: face pairs tried alone before all near faces together
 CLASSIFY_TOL = 1e-7  # mm: the point-in-solid tolerance (OCCT's confusion)
+BOX_MARGIN = 1e-3  # mm: _contains grows the outer solid's box by this before trusting "outside the box"
 
 
 def _boundary(solid: bd.Solid, keep=None):
@@ -65,12 +66,19 @@ def _boundary(solid: bd.Solid, keep=None):
 def _contains(outer: bd.Solid, inner: bd.Solid) -> bool:
     """Does a vertex of some shell of `inner` lie strictly inside `outer`?  Asked when the boundaries do
     not meet: then each shell of inner lies wholly inside or wholly outside outer."""
+    from OCP.Bnd import Bnd_Box
     from OCP.BRep import BRep_Tool
+    from OCP.BRepBndLib import BRepBndLib
     from OCP.BRepClass3d import BRepClass3d_SolidClassifier
     from OCP.TopAbs import TopAbs_IN
 
+    box = Bnd_Box()  # encloses outer: a vertex outside it is not inside outer, without the classifier
+    BRepBndLib.Add_s(outer.wrapped, box, False)
+    box.Enlarge(BOX_MARGIN)
     for shell in inner.shells():
         point = BRep_Tool.Pnt_s(shell.vertices()[0].wrapped)
+        if box.IsOut(point):
+            continue
         if BRepClass3d_SolidClassifier(outer.wrapped, point, CLASSIFY_TOL).State() == TopAbs_IN:
             return True
     return False

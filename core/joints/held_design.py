@@ -196,9 +196,11 @@ def _build(joint: Joint, partition: str, min_feature: float, tool_radius: float,
         node = board_joint_parts(joint, min_feature, tool_radius, gap)
         return node, node if node.nominal_parts is None else replace(node, parts=node.nominal_parts), []
 
+    shared: dict = {}  # the held node's clearance-independent pieces, made by the first build only
+
     def build(clearance: float):
         if partition == "held node":
-            return held_node_parts(joint, min_feature, tool_radius=tool_radius, clearance=clearance)
+            return held_node_parts(joint, min_feature, tool_radius=tool_radius, clearance=clearance, shared=shared)
         return flat_cross_parts(joint, min_feature, clearance=clearance, tool_radius=tool_radius)
 
     problems = []

@@ -32,6 +32,7 @@ or two heights; each beam's section centred on the post's axis).  Lengths in mm.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -352,7 +353,9 @@ def _back_corner(c: np.ndarray, t: dict, beams: list[int], boxes: dict, side: fl
     return block
 
 
-def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, clearance: float = 0.0) -> HeldNode:
+def held_node_parts(
+    joint: Joint, min_feature: float, tool_radius: float = 0.0, clearance: float = 0.0, shared: dict | None = None
+) -> HeldNode:
     """Split the joint's shape into H and the beams (module docstring); raises HeldNodeError.
 
     min_feature: the smallest wall, tooth and column the partition may make (mm; tau plus the clearance).
@@ -364,8 +367,12 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
     the beams lose what lies within the clearance of H (the post grown by it minus the mortises shrunk by
     it, rounds R - clearance); beam cells keep clearance/2 off their cone planes, teeth are clearance
     smaller than their pockets, and at two heights the layer's pieces keep the clearance off the other
-    height's tenons."""
+    height's tenons.
+    shared: one dict for the builds of one joint and tool with different clearances (the clearance build and
+    the nominal one): the pieces that do not depend on the clearance are made by the first and copied by the
+    others (NodeLayout.reuse)."""
     lay = _layout(joint, min_feature, tool_radius, clearance)
+    lay.shared = shared
     hp, rest, keep_off_h = _held_part(lay)
     if len(lay.levels) == 1:
         cells = cone_cells(rest, lay.c, lay.t, lay.size, clearance)
@@ -382,6 +389,17 @@ def held_node_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, 
     style(parts, joint)
     dof = translation_dof(d, edges)
     return HeldNode(parts, d, h, edges, dof, _record(lay, edges, dof, teeth))
+
+
+def _made_once(cache: dict, key, make):
+    """make() the first time a key is asked (the caller gets that solid), a fresh deep copy of it as made
+    every later time: equal bits as operands of later booleans, but no shared TShape whose tolerances,
+    curves or meshes another caller's booleans and checks could change."""
+    if key not in cache:
+        made = make()
+        cache[key] = copy.deepcopy(made)
+        return made
+    return copy.deepcopy(cache[key])
 
 
 @dataclass
@@ -409,10 +427,24 @@ class NodeLayout:
     widths: dict[int, float] = field(default_factory=dict)  # each mortise's width across its beam
     boxes: dict[int, tuple] = field(default_factory=dict)  # each mortise's (axes, lo, hi) box from c
     corner: Any = None  # housed, two perpendicular beams: grow -> the post's block behind both housings
+    shared: dict | None = None  # clearance-independent pieces shared by the builds of one joint (reuse)
+    mortises: dict = field(default_factory=dict)  # (k, grow) -> the mortise as made
+
+    def reuse(self, key, make):
+        """make() for a piece that does not depend on the clearance, made once per key in self.shared: the
+        first build gets it, the others a copy of it as it was made (a copy: neither build's booleans or
+        meshes touch the other's solids).  Without self.shared, make()."""
+        if self.shared is None:
+            return make()
+        return _made_once(self.shared, key, make)
 
     def mortise(self, k: int, grow: float = 0.0) -> bd.Solid:
         """Beam k's mortise grown by `grow` mm across the beam (its rounds too; < 0 shrinks); housed, also
-        at its end, within the beam's cone cell and without the post's block behind the housings."""
+        at its end, within the beam's cone cell and without the post's block behind the housings.  Made
+        once per (k, grow); later calls get a copy (the pockets and strips ask for the same ones)."""
+        return _made_once(self.mortises, (k, grow), lambda: self._make_mortise(k, grow))
+
+    def _make_mortise(self, k: int, grow: float) -> bd.Solid:
         axes, lo, hi = self.boxes[k]
         m = _mortise(
             self.c,
@@ -553,16 +585,9 @@ def _held_part(lay: NodeLayout) -> tuple[bd.Solid, bd.Shape, bd.Solid | None]:
     """(H, the rest of the shape, what the beams must keep off H): H is the held member minus its
     mortises; with a clearance the beams keep off the post grown by it minus the mortises shrunk by it."""
     post = lay.joint.members[lay.h].solid
-    mortises = [lay.mortise(k) for k in lay.beams]
-    if lay.tool_radius > 0:
-        # one mortise at a time, faces kept apart: the cnc3 checker judges each face in one setup
-        with bd.SkipClean():
-            hp = post
-            for m in mortises:
-                hp = _one_solid(hp.cut(m), "the held member")
-    else:
-        hp = _one_solid(post.cut(*mortises), "the held member")
-    rest = _shape(lay.joint.shape.cut(hp))
+    # H keeps its exact mortises at every clearance (their reach past the post leaves its faces unchanged)
+    hp = lay.reuse("held", lambda: _cut_mortises(lay, post))
+    rest = lay.reuse("rest", lambda: _shape(lay.joint.shape.cut(hp)))
     keep_off_h = None
     if lay.clearance > 0:
         from core.joints.held_clearance import grown_solid
@@ -576,6 +601,19 @@ def _held_part(lay: NodeLayout) -> tuple[bd.Solid, bd.Shape, bd.Solid | None]:
     return hp, rest, keep_off_h
 
 
+def _cut_mortises(lay: NodeLayout, post: bd.Solid) -> bd.Solid:
+    """The held member minus its exact mortises."""
+    mortises = [lay.mortise(k) for k in lay.beams]
+    if lay.tool_radius > 0:
+        # one mortise at a time, faces kept apart: the cnc3 checker judges each face in one setup
+        with bd.SkipClean():
+            hp = post
+            for m in mortises:
+                hp = _one_solid(hp.cut(m), "the held member")
+        return hp
+    return _one_solid(post.cut(*mortises), "the held member")
+
+
 def _cells_two_heights(lay: NodeLayout, rest: bd.Shape) -> tuple[dict, list[tuple[int, int]]]:
     """Each beam's cell and the extra contact-graph edges at two heights.  Between the heights all beams
     share the layer by the cone partition of all their directions; below and above it each height's beams
@@ -587,19 +625,24 @@ def _cells_two_heights(lay: NodeLayout, rest: bd.Shape) -> tuple[dict, list[tupl
     post = lay.joint.members[lay.h].solid
     low, high = lay.levels[0][1], lay.levels[1][1]
     lay_lo, lay_hi = lay.gap or (0.0, 0.0)  # set at two heights
-    mid = cone_cells(_shape(rest.intersect(_slab(c, axis, lay_lo, lay_hi, size))), c, t, size, clearance)
+
+    def in_slab(lo: float, hi: float) -> bd.Shape:  # rest within a slab: the same at every clearance
+        return lay.reuse(("slab", lo, hi), lambda: _shape(rest.intersect(_slab(c, axis, lo, hi, size))))
+
+    mid = cone_cells(in_slab(lay_lo, lay_hi), c, t, size, clearance)
     cells: dict[int, list] = {k: [] for k in lay.beams}
     group_edges = []
     for (lo, hi), group, other, trim in (
         ((-size, lay_lo), low, high, (lay_lo, lay_lo + clearance)),
         ((lay_hi, size), high, low, (lay_hi - clearance, lay_hi)),
     ):
-        region = _shape(rest.intersect(_slab(c, axis, lo, hi, size)))
+        region = in_slab(lo, hi)
         own_m = [lay.mortise(k, -clearance) for k in group]  # the clearance off H also where the other pair's
         # mortise ends beside it (no lip of width C along the wall)
         grown_m = [lay.mortise(k, clearance) for k in group]
         own = _shape(region.cut(_shape(post.cut(*own_m))))  # outside the post, or in the pair's mortises
-        strip = _shape(_shape(region.intersect(post)).cut(*grown_m))  # in the post beyond them: the other pair's
+        in_post = lay.reuse(("post", lo, hi), lambda: _shape(region.intersect(post)))
+        strip = _shape(in_post.cut(*grown_m))  # in the post beyond them: the other pair's
         for cut_cells, grp in (
             (cone_cells(own, c, {k: t[k] for k in group}, size, clearance), group),
             (cone_cells(strip, c, {k: t[k] for k in other}, size, clearance), other),
