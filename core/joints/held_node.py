@@ -151,15 +151,17 @@ def _extent(solid: bd.Solid, c: np.ndarray, e: np.ndarray) -> float:
 def cone_cells(rest: bd.Shape, c: np.ndarray, t: dict, size: float, clearance: float = 0.0) -> dict:
     """rest split by the cone partition of the directions t (dict part -> unit vector) around c; with a
     clearance (mm) every cell stays clearance/2 off each of its cone planes (gap: the clearance)."""
-    cells = {}
-    for k in t:
-        cell = rest
-        for j in t:
-            if j != k:
-                n = (t[k] - t[j]) / np.linalg.norm(t[k] - t[j])
-                cell = _shape(cell.intersect(_half_space(c + clearance / 2 * n, n, size)))
-        cells[k] = cell
-    return cells
+    return {k: cone_cell(rest, c, t, size, k, clearance) for k in t}
+
+
+def cone_cell(rest: bd.Shape, c: np.ndarray, t: dict, size: float, k, clearance: float = 0.0) -> bd.Shape:
+    """Part k's cell of cone_cells alone (the same booleans in the same order)."""
+    cell = rest
+    for j in t:
+        if j != k:
+            n = (t[k] - t[j]) / np.linalg.norm(t[k] - t[j])
+            cell = _shape(cell.intersect(_half_space(c + clearance / 2 * n, n, size)))
+    return cell
 
 
 def tooth_size(lam: float, min_feature: float, pair: tuple[int, int]) -> tuple[float, float, float]:
@@ -457,7 +459,7 @@ class NodeLayout:
             return m
         # only within the beam's own cone cell: a housing's sharp end inside the other beam's housing would
         # otherwise leave the beam a sharp edge that its own housing's rounds collide with as it slides out
-        m = cone_cells(m, self.c, self.t, self.size)[k]
+        m = cone_cell(m, self.c, self.t, self.size, k)
         return _one_solid(m if self.corner is None else m.cut(self.corner(grow)), f"the housing of member {k + 1}")
 
 
