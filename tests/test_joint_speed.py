@@ -136,3 +136,37 @@ def test_cut_faces_agree_with_the_distance_to_the_whole_boundary():
         ]
         assert cut_faces(piece, shape, 1e-6) == slow
     assert any(cut_faces(pieces[2], shape, 1e-6)) and not all(cut_faces(pieces[2], shape, 1e-6))
+
+
+def _fingerprint(solid: bd.Solid) -> list:
+    """A part's volume, then per face (in order) its surface type, area and centroid: equal lists mean
+    the same faces in the same order, to the last bit."""
+    rows: list = [solid.volume]
+    for f in solid.faces():
+        c = f.center(bd.CenterOf.MASS)
+        rows.append((f.geom_type, f.area, c.X, c.Y, c.Z, len(f.edges())))
+    return rows
+
+
+@pytest.mark.parametrize(
+    "name, radius",
+    [("joint_post2", 3.0), ("joint_post4_two_heights", 0.0)],  # housed mortises (cnc3); two heights' slabs
+)
+def test_shared_held_node_builds_equal_fresh_builds(name, radius):
+    """The nominal build that copies the clearance build's pieces (H, the rest, the slabs) makes the parts
+    a build from scratch makes, and it leaves the clearance build's parts as they were."""
+    from core.joints.gallery import GALLERY
+    from core.joints.held_node import held_node_parts
+    from core.joints.members import joint_from_members
+
+    joint = joint_from_members(GALLERY[name]())
+    feature = 0.02 * joint.shape.bounding_box().diagonal + 2 * radius + 0.4
+    shared: dict = {}
+    first = held_node_parts(joint, feature, tool_radius=radius, clearance=0.2, shared=shared)
+    before = [_fingerprint(p) for p in first.parts]
+    second = held_node_parts(joint, feature, tool_radius=radius, clearance=0.0, shared=shared)
+    assert shared  # the second build took its clearance-independent pieces from the first
+    fresh = held_node_parts(joint, feature, tool_radius=radius, clearance=0.0)
+    assert [_fingerprint(p) for p in second.parts] == [_fingerprint(p) for p in fresh.parts]
+    assert [_fingerprint(p) for p in first.parts] == before
+    assert second.parts[second.held] is not first.parts[first.held]  # a copy: no shared meshes or curves
