@@ -122,11 +122,12 @@ def _face_boxes(solid: bd.Solid) -> np.ndarray:
     return np.array(out, dtype=float).reshape(-1, 6)
 
 
-def _touch(a: bd.Solid, b: bd.Solid) -> bool:
+def _touch(a: bd.Solid, b: bd.Solid, boxes: tuple[np.ndarray, np.ndarray] | None = None) -> bool:
     """Do two (nominal) solids touch (closer than TOUCH)?  Only faces whose boxes come within TOUCH of a
     box of the other's faces can: the closest such face pairs are tried one by one first (touching parts
-    have one among them: their contact faces), then BRepExtrema runs on all those faces at once."""
-    ba, bb = _face_boxes(a), _face_boxes(b)
+    have one among them: their contact faces), then BRepExtrema runs on all those faces at once.
+    boxes: the two solids' _face_boxes, when the caller has them."""
+    ba, bb = boxes if boxes is not None else (_face_boxes(a), _face_boxes(b))
     # per face pair, the gap between their boxes along each axis (<= 0 where they overlap)
     gaps = np.maximum(ba[:, None, :3] - bb[None, :, 3:], bb[None, :, :3] - ba[:, None, 3:]).max(axis=2)
     near = gaps <= TOUCH
@@ -152,11 +153,12 @@ def clearance_check(nominal: list[bd.Solid], final: list[bd.Solid], clearance: f
     ok: every pair of final parts is at least clearance (1 - DIST_TOL) apart (pairs that do not touch
     nominally are measured too: a cut must not bring them closer)."""
     pairs, worst = [], float("inf")
+    boxes = [_face_boxes(p) for p in nominal]  # once per part, not once per pair
     for a in range(len(final)):
         for b in range(a + 1, len(final)):
             d = _min_distance(final[a], final[b], f"parts {a + 1} and {b + 1}")
             worst = min(worst, d)
-            if _touch(nominal[a], nominal[b]):
+            if _touch(nominal[a], nominal[b], (boxes[a], boxes[b])):
                 pairs.append({"pair": [a + 1, b + 1], "gap_mm": d})
     return {
         "clearance_mm": clearance,
