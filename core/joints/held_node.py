@@ -372,7 +372,7 @@ def held_node_parts(
     height's tenons.
     shared: one dict for the builds of one joint and tool with different clearances (the clearance build and
     the nominal one): the pieces that do not depend on the clearance are made by the first and copied by the
-    others (NodeLayout.reuse)."""
+    others (NodeLayout.reuse; docs/design.md section 17.5)."""
     lay = _layout(joint, min_feature, tool_radius, clearance)
     lay.shared = shared
     hp, rest, keep_off_h = _held_part(lay)
