@@ -47,6 +47,7 @@ def grown_solid(solid: bd.Solid, by: float, what: str) -> bd.Solid:
 TOUCH = 1e-6  # mm: nominal parts closer than this touch
 FIRST_PAIRS = 8  # _touch: face pairs tried alone before all near faces together
 CLASSIFY_TOL = 1e-7  # mm: the point-in-solid tolerance (OCCT's confusion)
+BOX_MARGIN = 1e-3  # mm: _contains grows the outer solid's box by this before trusting "outside the box"
 
 
 def _boundary(solid: bd.Solid, keep=None):
@@ -65,12 +66,19 @@ def _boundary(solid: bd.Solid, keep=None):
 def _contains(outer: bd.Solid, inner: bd.Solid) -> bool:
     """Does a vertex of some shell of `inner` lie strictly inside `outer`?  Asked when the boundaries do
     not meet: then each shell of inner lies wholly inside or wholly outside outer."""
+    from OCP.Bnd import Bnd_Box
     from OCP.BRep import BRep_Tool
+    from OCP.BRepBndLib import BRepBndLib
     from OCP.BRepClass3d import BRepClass3d_SolidClassifier
     from OCP.TopAbs import TopAbs_IN
 
+    box = Bnd_Box()  # encloses outer: a vertex outside it is not inside outer, without the classifier
+    BRepBndLib.Add_s(outer.wrapped, box, False)
+    box.Enlarge(BOX_MARGIN)
     for shell in inner.shells():
         point = BRep_Tool.Pnt_s(shell.vertices()[0].wrapped)
+        if box.IsOut(point):
+            continue
         if BRepClass3d_SolidClassifier(outer.wrapped, point, CLASSIFY_TOL).State() == TopAbs_IN:
             return True
     return False
@@ -114,11 +122,12 @@ def _face_boxes(solid: bd.Solid) -> np.ndarray:
     return np.array(out, dtype=float).reshape(-1, 6)
 
 
-def _touch(a: bd.Solid, b: bd.Solid) -> bool:
+def _touch(a: bd.Solid, b: bd.Solid, boxes: tuple[np.ndarray, np.ndarray] | None = None) -> bool:
     """Do two (nominal) solids touch (closer than TOUCH)?  Only faces whose boxes come within TOUCH of a
     box of the other's faces can: the closest such face pairs are tried one by one first (touching parts
-    have one among them: their contact faces), then BRepExtrema runs on all those faces at once."""
-    ba, bb = _face_boxes(a), _face_boxes(b)
+    have one among them: their contact faces), then BRepExtrema runs on all those faces at once.
+    boxes: the two solids' _face_boxes, when the caller has them."""
+    ba, bb = boxes if boxes is not None else (_face_boxes(a), _face_boxes(b))
     # per face pair, the gap between their boxes along each axis (<= 0 where they overlap)
     gaps = np.maximum(ba[:, None, :3] - bb[None, :, 3:], bb[None, :, :3] - ba[:, None, 3:]).max(axis=2)
     near = gaps <= TOUCH
@@ -144,11 +153,12 @@ def clearance_check(nominal: list[bd.Solid], final: list[bd.Solid], clearance: f
     ok: every pair of final parts is at least clearance (1 - DIST_TOL) apart (pairs that do not touch
     nominally are measured too: a cut must not bring them closer)."""
     pairs, worst = [], float("inf")
+    boxes = [_face_boxes(p) for p in nominal]  # once per part, not once per pair
     for a in range(len(final)):
         for b in range(a + 1, len(final)):
             d = _min_distance(final[a], final[b], f"parts {a + 1} and {b + 1}")
             worst = min(worst, d)
-            if _touch(nominal[a], nominal[b]):
+            if _touch(nominal[a], nominal[b], (boxes[a], boxes[b])):
                 pairs.append({"pair": [a + 1, b + 1], "gap_mm": d})
     return {
         "clearance_mm": clearance,
