@@ -3,7 +3,9 @@ four small rails (40 mm section, 60 mm from the centre) given as one STEP file p
 parts are judged by the independent checker (core.fabrication.cnc3) in the setups the design wrote, by
 Algorithm 1 on the final B-rep, the gaps are measured here with BRepExtrema, round against round too
 (every concave round R + C/2 has its convex mate R - C/2 at exactly C), and the sliding share is measured
-from the B-rep faces (OCCT Common of facing planar faces), not from the design's contact regions."""
+from the B-rep faces (OCCT Common of facing planar faces), not from the design's contact regions.  No tooth
+and no cut face is narrower than 2R (issue 10 items 1 and 7), measured on the exported parts by rays along
+the faces' inward normals and by each face's extent in every direction, not by the design's numbers."""
 
 from __future__ import annotations
 
@@ -17,9 +19,14 @@ from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepGProp import BRepGProp
 from OCP.Extrema import Extrema_ExtFlag_MIN
+from OCP.BRepClass3d import BRepClass3d_SolidClassifier
 from OCP.GProp import GProp_GProps
+from OCP.gp import gp_Dir, gp_Lin, gp_Pnt
+from OCP.IntCurvesFace import IntCurvesFace_ShapeIntersector
+from OCP.TopAbs import TopAbs_OUT
 
 import core
+from core.cli import main
 from core.joints.gallery import _level_beam
 from tests.cli_run import run_cli as _run
 
@@ -92,23 +99,26 @@ def _sliding_share(parts, directions, gap: float) -> float:
     return sliding / total
 
 
-def _design(tmp, capsys):
+@pytest.fixture(scope="module")
+def designed(tmp_path_factory):
+    """(out dir, design.json, the four rails read back from assembly.step, the input shape): one cnc3 design."""
+    tmp = tmp_path_factory.mktemp("cross")
     out = tmp / "out"
     args = ["design", *_rail_files(tmp), "--out", str(out), "--process", "cnc3", "--tool-radius", str(R)]
-    rc, _, err = _run(capsys, *args, "--clearance", str(C), "--json")
-    assert rc == 0, err
+    assert main([*args, "--clearance", str(C), "--json"]) == 0
     record = json.loads((out / "design.json").read_text())
     solids = bd.import_step(str(out / "assembly.step")).solids()
     # each rail is the part reaching furthest along its direction
     parts = [max(solids, key=lambda s: float(np.dot(tuple(s.center()), t))) for t in RAIL_DIRS]
     assert len({id(p) for p in parts}) == 4
-    return out, record, parts
+    rails = [_level_beam(a, LENGTH, 0.0, SECTION) for a in (0.0, 90.0, 180.0, 270.0)]
+    return out, record, parts, rails[0].fuse(*rails[1:]).clean()
 
 
-def test_flat_cross_in_cnc3_is_cuttable_verified_and_gapped(tmp_path, capsys):
+def test_flat_cross_in_cnc3_is_cuttable_verified_and_gapped(designed):
     from core.fabrication.cnc3 import check_assembly
 
-    out, record, parts = _design(tmp_path, capsys)
+    out, record, parts, shape = designed
     assert record["valid"] and record["kinematic"]["partition"] == "flat cross"
     assert record["machining"]["ok"] and all(p["machining"]["check_ok"] for p in record["parts"])
     setups = [p["machining"]["setups"] for p in record["parts"]]
@@ -117,8 +127,6 @@ def test_flat_cross_in_cnc3_is_cuttable_verified_and_gapped(tmp_path, capsys):
     # the rounds are exact mates at C = 0: the nominal parts tile, and no volume goes to rounds or dogbones
     assert record["tiling_nominal"]["ok"]
     assert abs(record["machining"]["volumes"]["removed_by_rounds_and_dogbones"]) < 1e-3
-    rails = [_level_beam(a, LENGTH, 0.0, SECTION) for a in (0.0, 90.0, 180.0, 270.0)]
-    shape = rails[0].fuse(*rails[1:]).clean()
     # the independent checker on the parts read back from the STEP, in the setups the design wrote
     rep = check_assembly(parts, shape, setups, R, clearance=C)
     assert rep.ok, [p.problems[:2] for p in rep.parts]
@@ -148,6 +156,72 @@ def test_flat_cross_in_cnc3_is_cuttable_verified_and_gapped(tmp_path, capsys):
     share = _sliding_share(parts, RAIL_DIRS, C)
     assert share > 4 * OLD_SLIDING_SHARE
     assert record["holding"]["sliding_share"] == pytest.approx(share, abs=0.01)
+
+
+def _plane_frame(n: np.ndarray) -> np.ndarray:
+    """Two unit vectors spanning the plane normal to n (rows)."""
+    a = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    a /= np.linalg.norm(a)
+    return np.array([a, np.cross(n, a)])
+
+
+def _face_width(face, n: np.ndarray) -> float:
+    """The face's narrowest extent (mm): its boundary sampled, projected on every direction of its plane
+    (quarter degree steps), the smallest spread."""
+    pts = np.array([tuple(e.position_at(t)) for e in face.edges() for t in np.linspace(0.0, 1.0, 9)])
+    uv = pts @ _plane_frame(n).T
+    angles = np.radians(np.arange(0.0, 180.0, 0.25))
+    return float(np.min(np.ptp(uv @ np.array([np.cos(angles), np.sin(angles)]), axis=0)))
+
+
+def _interior_points(face, spacing: float):
+    """Points inside the face: a barycentric grid about `spacing` mm apart in each triangle of its mesh."""
+    verts, tris = face.tessellate(0.1)
+    corners = np.array([tuple(v) for v in verts])
+    for tri in tris:
+        a, b, c = corners[list(tri)]
+        m = max(1, int(np.ceil(max(np.linalg.norm(b - a), np.linalg.norm(c - a), np.linalg.norm(c - b)) / spacing)))
+        for i in range(1, m + 1):
+            for j in range(1, m + 2 - i):
+                k = m + 2 - i - j
+                yield (i * a + j * b + k * c) / (i + j + k)
+
+
+def _material_widths(part, face, n: np.ndarray) -> list[float]:
+    """The part's material (mm) behind the face at its interior points: along the inward normal to where the
+    line leaves the part (OCCT line-face intersections)."""
+    hits = IntCurvesFace_ShapeIntersector()
+    hits.Load(part.wrapped, 1e-7)
+    out = []
+    for p in _interior_points(face, 3.0):
+        hits.Perform(gp_Lin(gp_Pnt(*p), gp_Dir(*(-n))), 1e-6, 1e9)
+        ts = [hits.WParameter(i) for i in range(1, hits.NbPnt() + 1)]
+        out.append(min(t for t in ts if t > 1e-4))
+    return out
+
+
+def test_no_tooth_and_no_cut_face_is_narrower_than_2r(designed):
+    """Issue 10 items 1 and 7 on the exported rails: every planar cut face (the input's material goes on just
+    outside it) is at least 2R across in every direction (no run-out slivers where the clearance slots leave
+    the inner corners), and behind every point of it the rail has at least 2R of material (no thin tooth)."""
+    _, record, parts, shape = designed
+    faces, widths = 0, []
+    for part in parts:
+        for f in part.faces():
+            if f.geom_type != bd.GeomType.PLANE:
+                continue
+            n = np.array(tuple(f.normal_at(f.center())))
+            beyond = BRepClass3d_SolidClassifier(shape.wrapped, gp_Pnt(*(np.array(tuple(f.center())) + 1e-3 * n)), 1e-7)
+            if beyond.State() == TopAbs_OUT:  # on the input's own surface: not cut
+                continue
+            faces += 1
+            assert _face_width(f, n) >= 2 * R, (tuple(f.center()), f.area)
+            widths += _material_widths(part, f, n)
+    assert faces >= 40 and len(widths) > 1000
+    assert min(widths) >= 2 * R
+    # the design's own measure (its narrowest contact region) agrees within C: on these small rails it is a
+    # corner block's top (>= 2R, above) where the lap above it ends C/2 short of the rail's end
+    assert record["holding"]["min_section_width"] >= 2 * R - C
 
 
 def test_tool_too_large_for_the_rails_exits_2_with_one_line(tmp_path, capsys):

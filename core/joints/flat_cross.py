@@ -34,6 +34,10 @@ LAYER = 1 / 3  # each layer's share of the rail height
 CORNER = 0.4  # a corner block's height s (from its hypotenuse), share of the half width (>= the smallest feature)
 COPLANAR = 1e-6
 ALIGN = 1e-3  # rails off one height or one centre by more than this share of their section: refused
+# the partition's node outline lies this share of the clearance C outside the rails' node (see
+# _layers): 1/(2 sqrt2), halfway between (sqrt2 - 1)/2 (the slot clears both arms) and 1/2 (the node's
+# region keeps its corner inside the node)
+RUN_OUT_GROW = 1 / (2 * np.sqrt(2))
 
 
 def is_flat_cross(directions) -> bool:
@@ -133,7 +137,15 @@ def _layers(hx: float, hy: float, m: float, s: float, far: float) -> list[Layer]
     middle (the t1 rails' blocks on the tongues), so each wall keeps j from overtaking i and the walls close
     the cycle with the opposite pairs' (a positive combination of them cancels); at the bottom the t2 rails'
     blocks on the laps hold the middle's two pairs from the other side, and take the corners where a lap
-    would end flush with its own arm's side face."""
+    would end flush with its own arm's side face.
+
+    With a clearance C the caller passes hx, hy grown by RUN_OUT_GROW C (the rails' node stays where it is):
+    where a third rail's region holds the node's corner at an inner corner, the two arms' ends (eroded by
+    C/2) would be only C/sqrt2 apart across the corner, and the C slot along the diagonal between their
+    wedges would cut each a 0.06 mm run-out face.  Grown by d, the arms' ends lie C/2 + d outside the node,
+    (C/2 + d) sqrt2 > C apart and clear of the slot (d >= (sqrt2 - 1) C/2); the third rail's region ends
+    C/2 - d > 0 inside the node, so its corner stays in the material (no face), and its gap to each arm stays C.
+    Where two rails share the corner (a mitre through it) the slot runs straight out between them."""
     wedge1 = [(hx + far, -hy - far), (hx + far, hy + far)]  # +t1's wedge, counterclockwise after its inner edge
     wedge2 = [(hx + far, hy + far), (-hx - far, hy + far)]
     lap = [(hx, 0.0), (hx, -hy), *wedge1, (hx - s, hy - s), (hx - 2 * s, hy), (-hx, hy), (-hx, 0.0)]
@@ -170,10 +182,11 @@ def flat_cross_parts(joint: Joint, min_feature: float, clearance: float = 0.0, t
         return bool(abs(x) < far / 2 and abs(y) < far / 2 and (abs(x) < hx - eps or abs(y) < hy - eps))
 
     plane = bd.Plane(origin=tuple(origin), x_dir=tuple(e1), z_dir=tuple(a))
-    layers = _layers(hx, hy, LAYER * height / 2, corner, far)
+    grow = RUN_OUT_GROW * clearance  # the node outline the partition is drawn on (_layers)
+    layers = _layers(hx + grow, hy + grow, LAYER * height / 2, corner, far)
     prisms = layered_solids(layers, tool_radius, clearance, inside, plane)
     parts: list = [None] * 4
-    with bd.SkipClean():  # faces stay split by layer (core.joints.plane_layers.layered_solids)
+    with bd.SkipClean():  # the prisms' faces stay as layered_solids made them (split by layer, walls merged)
         for r, k in enumerate(roles):
             parts[k] = _one_solid(joint.shape.intersect(prisms[r]), f"rail {k + 1} ({joint.labels[k]})")
     style(parts, joint)

@@ -12,6 +12,10 @@ is cut from +z and -z (walls, floors) plus its end.  Lengths in mm.
   R + C/2, convex ones shrink to R - C/2), and where two layers meet a part keeps C/2 off the other parts
   of the next layer (its prisms stop C/2 short of the layer boundary, and only the common part of its
   two regions, both eroded, crosses it).  Two parts are then C apart on every wall and every layer face.
+* Faces: a wall that runs on in the same plane (or round) across a layer boundary is one face, not three
+  (the lower layer's, the crossing's C high strip, the upper layer's): merged across the boundary's edges
+  only, so the layer faces and every other face keep their own edges.  A C high strip would be a sliver
+  for the CAM, and a contact region C wide between two parts' strips where a mitre runs through two layers.
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ from dataclasses import dataclass
 
 import build123d as bd
 import numpy as np
+from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
+from OCP.TopTools import TopTools_MapOfShape
 
 from core.errors import InputError
 
@@ -106,6 +112,25 @@ def _prism(face: bd.Face, z0: float, z1: float) -> bd.Solid:
     return bd.Solid.extrude(face.moved(bd.Location((0.0, 0.0, z0))), bd.Vector(0.0, 0.0, z1 - z0))
 
 
+def _merged_across(solid: bd.Solid, heights: list[float]) -> bd.Solid:
+    """The solid with its coplanar (or coaxial) faces merged across the horizontal edges at these local
+    heights (mm) and nowhere else: every other edge is kept, so no other faces merge."""
+    tol = 1e-6  # mm: the heights lie C/2 or more apart, C = 0 gives each one twice
+    keep = TopTools_MapOfShape()
+    for e in solid.edges():
+        box = e.bounding_box()
+        flat = box.max.Z - box.min.Z <= tol
+        if not (flat and min(abs(box.min.Z - h) for h in heights) <= tol):
+            keep.Add(e.wrapped)
+    unify = ShapeUpgrade_UnifySameDomain(solid.wrapped, False, True, False)
+    unify.KeepShapes(keep)
+    unify.Build()
+    merged = bd.Solid(unify.Shape())
+    if not merged.is_valid:
+        raise LayerError("the layered partition's faces could not be merged across a layer boundary")
+    return merged
+
+
 def layered_solids(layers: list[Layer], radius: float, clearance: float, inside, plane: bd.Plane) -> list[bd.Solid]:
     """Each part's prisms (module docstring) fused, in the model frame (`plane`: local x, y, z), unclipped.
 
@@ -114,6 +139,7 @@ def layered_solids(layers: list[Layer], radius: float, clearance: float, inside,
     g = clearance / 2
     per_layer = [[_eroded(f, g) for f in rounded_regions(lay.regions, radius, inside)] for lay in layers]
     loc = bd.Location(plane)
+    boundaries = [h for lay in layers[:-1] for h in (lay.z[1] - g, lay.z[1] + g)]
     out = []
     for k in range(len(layers[0].regions)):
         pieces = []
@@ -125,9 +151,9 @@ def layered_solids(layers: list[Layer], radius: float, clearance: float, inside,
                 common = per_layer[i][k].intersect(per_layer[i + 1][k])
                 for f in common.faces() if common is not None else []:
                     pieces.append(_prism(f, lay.z[1] - g, lay.z[1] + g))
-        with bd.SkipClean():  # faces stay split by layer: each is cut in one setup (a merged one may not be)
+        with bd.SkipClean():  # faces stay split by layer but for the walls that run on (module docstring)
             solids = pieces[0].fuse(*pieces[1:]).solids()
         if len(solids) != 1:
             raise LayerError(f"the layered partition made part {k + 1} as {len(solids)} solids, not one")
-        out.append(solids[0].moved(loc))
+        out.append(_merged_across(solids[0], boundaries).moved(loc))
     return out
