@@ -69,35 +69,56 @@ def concave_corners(poly: list[Point], inside) -> list[tuple[np.ndarray, np.ndar
     return out
 
 
-def corner_round(v: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> bd.Face:
-    """The round of radius `radius` (mm) in the wedge between the unit rays a and b from v (angle < 180 deg):
-    the region between v and the arc tangent to both rays.  Added to the region whose concave corner v is,
-    it rounds it; removed from the region in the wedge, it rounds that one's convex corner alike."""
+def corner_round(v: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> tuple[bd.Face, float]:
+    """(round, reach): the round of radius `radius` (mm) in the wedge between the unit rays a and b from v
+    (angle < 180 deg), the region between v and the arc tangent to both rays, built from its two straight
+    edges and the arc; reach (mm): how far its tangent points lie from v (it lies within that of v).  Added
+    to the region whose concave corner v is, it rounds it; removed from the region in the wedge, it rounds
+    that one's convex corner alike."""
     half = 0.5 * float(np.arccos(np.clip(a @ b, -1.0, 1.0)))
     w = (a + b) / np.linalg.norm(a + b)
     centre = v + w * radius / np.sin(half)
     reach = radius / np.tan(half)
-    quad = _face([tuple(v), tuple(v + reach * a), tuple(centre), tuple(v + reach * b)])
-    disc = bd.Face(bd.Wire([bd.Edge.make_circle(radius, bd.Plane(origin=(centre[0], centre[1], 0.0)))]))
-    return _one_face(quad.cut(disc), "a corner round")
+    p, q, mid = (bd.Vector(x, y, 0.0) for x, y in (v + reach * a, v + reach * b, centre - w * radius))
+    corner = bd.Vector(v[0], v[1], 0.0)
+    edges = [bd.Edge.make_line(corner, p), bd.Edge.make_three_point_arc(p, mid, q), bd.Edge.make_line(q, corner)]
+    return bd.Face(bd.Wire(edges)), reach
+
+
+def _near(poly: list[Point], v: np.ndarray, reach: float) -> bool:
+    """Whether the polygon comes within reach (mm) of v: inside it, or an edge that close."""
+    p = np.asarray(poly, dtype=float)
+    q = np.roll(p, -1, axis=0)
+    e = q - p
+    t = np.clip(np.einsum("ij,ij->i", v - p, e) / np.einsum("ij,ij->i", e, e), 0.0, 1.0)
+    if np.min(np.linalg.norm(p + t[:, None] * e - v, axis=1)) <= reach * (1 + 1e-9):
+        return True
+    crossings = (p[:, 1] > v[1]) != (q[:, 1] > v[1])
+    x_at = p[:, 0] + (v[1] - p[:, 1]) * e[:, 0] / np.where(e[:, 1] == 0, 1.0, e[:, 1])
+    return bool(np.count_nonzero(crossings & (x_at > v[0])) % 2)
 
 
 def rounded_regions(regions: list[list[Point]], radius: float, inside) -> list[bd.Face]:
     """The layer's regions as faces, each concave corner inside the shape a round of `radius` (mm; 0: sharp),
-    taken from the region in its outer wedge."""
+    taken from the regions in its outer wedge (those that come within the round's reach of the corner: one
+    fuse and one cut per region, with all its rounds at once)."""
     faces = [_face(poly) for poly in regions]
     if radius <= 0:
         return faces
-    rounds = [
-        (k, corner_round(v, a, b, radius))
-        for k, poly in enumerate(regions)
-        for v, a, b in concave_corners(poly, inside)
-    ]
-    for k, piece in rounds:
-        faces[k] = _one_face(faces[k].fuse(piece), "a rounded region")
-        for j in range(len(faces)):
-            if j != k:
-                faces[j] = _one_face(faces[j].cut(piece), "a region beside a round")
+    added: list[list[bd.Face]] = [[] for _ in regions]
+    taken: list[list[bd.Face]] = [[] for _ in regions]
+    for k, poly in enumerate(regions):
+        for v, a, b in concave_corners(poly, inside):
+            piece, reach = corner_round(v, a, b, radius)
+            added[k].append(piece)
+            for j, other in enumerate(regions):
+                if j != k and _near(other, v, reach):
+                    taken[j].append(piece)
+    for k in range(len(faces)):
+        if added[k]:
+            faces[k] = _one_face(faces[k].fuse(*added[k]), "a rounded region")
+        if taken[k]:
+            faces[k] = _one_face(faces[k].cut(*taken[k]), "a region beside a round")
     return faces
 
 
