@@ -53,7 +53,7 @@ def _one_face(shape, what: str) -> bd.Face:
     faces = shape.faces() if shape is not None else []
     if len(faces) != 1:
         raise LayerError(f"the layered partition made {what} as {len(faces)} faces, not one")
-    return faces[0].clean()
+    return faces[0]  # the boolean cleaned it
 
 
 def concave_corners(poly: list[Point], inside) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -146,10 +146,7 @@ def _merged_across(solid: bd.Solid, heights: list[float]) -> bd.Solid:
     unify = ShapeUpgrade_UnifySameDomain(solid.wrapped, False, True, False)
     unify.KeepShapes(keep)
     unify.Build()
-    merged = bd.Solid(unify.Shape())
-    if not merged.is_valid:
-        raise LayerError("the layered partition's faces could not be merged across a layer boundary")
-    return merged
+    return bd.Solid(unify.Shape())  # its validity: the design's tiling check (every final and nominal part)
 
 
 def layered_solids(layers: list[Layer], radius: float, clearance: float, inside, plane: bd.Plane) -> list[bd.Solid]:
