@@ -32,6 +32,7 @@ from dataclasses import dataclass, field, replace
 import build123d as bd
 import numpy as np
 
+from core.joints.board_faces import merged_faces
 from core.joints.held_node import HeldNode, HeldNodeError, _mortise, _one_solid, _oriented_box, _shape, style
 from core.joints.members import Joint
 from core.model.rigidity import translation_dof
@@ -336,13 +337,20 @@ def _dogbones(edge: Edge, boards: list[Board], radius: float, gap: float, ends):
     return out
 
 
-def _pieces(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: float, radius: float, g: float):
+def _pieces(
+    joint: Joint, boards: list[Board], edges: list[Edge], min_feature: float, radius: float, g: float, skip_last=False
+):
     """Per board the solids whose union (within the shape) is its part, each grown by g mm (0: exact, they
     tile the shape): its own slab beyond the others' inner faces, its segments of every corner prism and,
-    for board 1, the corner cube; and the keys' records."""
+    for board 1, the corner cube; and the keys' records.  skip_last: the last board's list stays empty (the
+    clearance pass cuts no board by it)."""
     t = boards[0].thickness
+    last = len(boards) - 1 if skip_last else None
     pieces: list[list] = []
     for k, b in enumerate(boards):
+        if k == last:
+            pieces.append([])
+            continue
         base = _depth_space(joint, b, t + g, beyond=False)
         for m, other in enumerate(boards):
             if m != k:
@@ -363,6 +371,8 @@ def _pieces(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: f
             pieces[owner] += own
             pieces[recv] += rec
             keys.append({"edge": [edge.i + 1, edge.j + 1]} | record)
+    if last is not None:
+        pieces[last] = []
     return pieces, keys
 
 
@@ -373,12 +383,14 @@ def _parts(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: fl
     exact, keys = _pieces(joint, boards, edges, min_feature, radius, 0.0)
     with bd.SkipClean():  # a finger's faces stay apart from its board's (input) faces: the cnc3 checker
         # tells cut faces from the input's own surface face by face
-        parts = exact_parts = [
+        fused = [
             _one_solid(_shape(ps[0].fuse(*ps[1:])).intersect(joint.shape), f"board {k + 1}")
             for k, ps in enumerate(exact)
         ]
+    # one face per flat and round before the cuts (fewer faces: faster booleans and checks)
+    parts = exact_parts = [merged_faces(p, joint.shape) for p in fused]
     if gap > 0:
-        grown, _ = _pieces(joint, boards, edges, min_feature, radius, gap)
+        grown, _ = _pieces(joint, boards, edges, min_feature, radius, gap, skip_last=True)
         with bd.SkipClean():
             parts = [parts[0]] + [
                 _one_solid(p.cut(*[s for ps in grown[:k] for s in ps]), f"board {k + 1}")
@@ -452,6 +464,8 @@ def board_joint_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0
             cut = [_one_solid(p.cut(*c), f"board {k + 1}") if c else p for k, (p, c) in enumerate(zip(parts, cuts))]
         bone_volume = float(sum(p.volume - q.volume for p, q in zip(parts, cut)))
         parts = cut
+    if parts is not exact:  # the cuts' seams merged too
+        parts = [merged_faces(p, joint.shape) for p in parts]
     _check_boards(joint, parts)
     t = boards[0].thickness  # a finger is as deep as its board is thick
     fingers = [
