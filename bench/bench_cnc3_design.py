@@ -4,8 +4,8 @@ Table 1, per joint: end-to-end core.design time (wall and process CPU, medians o
 process and in cnc3 (tool radius --tool-radius, clearance --clearance in both), the ratio, the setups per
 part and the time the independent cuttability check took.  Targets (issue 10): cnc3 <= 3x default and every
 joint <= 10 s end to end.
-Table 2: per cnc3 design, its concave corners along a tool axis (rounds with a rounded mate, free, unmated,
-sharp): the dogbone evidence.
+Table 2: per cnc3 design, its concave corners along a tool axis (rounds with a rounded mate, free, dogbones
+whose square mate fits, unmated, sharp): the dogbone evidence.
 Table 3: `design sphere --parts 6 --clearance 0.2 --fillet 1` against the same design without fillet and
 without clearance (target: <= 2x the plain design), with the verification time beside.
 
@@ -105,11 +105,15 @@ def corner_table(designs: dict, radius: float, clearance: float) -> None:
     from core.fabrication.corner_mates import survey_corners
 
     print(f"\nconcave corners along a tool axis in the cnc3 designs (R = {radius} mm, C = {clearance} mm)")
-    print(f"{'joint':16s} {'rounds':>6s} {'mated':>6s} {'free':>5s} {'unmated':>7s} {'sharp':>5s}")
+    print(f"{'joint':16s} {'rounds':>6s} {'mated':>6s} {'free':>5s} {'dogbone':>7s} {'unmated':>7s} {'sharp':>5s}")
     for name, res in designs.items():
         # res.parts: the final parts (cone cells and held nodes alike), with their machining records
         s = survey_corners(list(res.parts), res.shape, [m["setups"] for m in res.machining.per_part], radius, clearance)
-        print(f"{name:16s} {s.rounds:6d} {s.mated:6d} {s.free:5d} {len(s.unmated):7d} {len(s.sharp):5d}", flush=True)
+        print(
+            f"{name:16s} {s.rounds:6d} {s.mated:6d} {s.free:5d} {len(s.dogbones):7d} {len(s.unmated):7d} "
+            f"{len(s.sharp):5d}",
+            flush=True,
+        )
 
 
 def _children_cpu() -> float:

@@ -151,3 +151,74 @@ def test_default_directions_of_a_carcass_corner_are_the_outer_normals():
     assert given.why[0] != joint.why[0] and given.why[1] == "given"
     rail, leg = Member(_box(0, 0, 0, 250, 60, 60), "rail"), Member(_box(0, 0, 0, 60, 250, 60), "leg")
     np.testing.assert_allclose(joint_from_members([rail, leg]).directions, [[1, 0, 0], [0, 1, 0]], atol=1e-12)
+
+
+def _tool_side_widths(solid, setups, union_mesh, samples: int = 20000) -> np.ndarray:
+    """The material width behind every cut face the tool's side makes (a wall or round of one of the part's
+    setups: its normal perpendicular to the setup's axis), measured with trimesh alone: area-weighted
+    samples on the part's triangles off the input's surface, a ray from each along its triangle's inward
+    normal, the width the distance to where it leaves the part.  A tooth (finger, key) narrower than 2R
+    shows as a short ray across it."""
+    import trimesh
+
+    verts, tris = solid.tessellate(2e-4 * solid.bounding_box().diagonal, 0.05)
+    mesh = trimesh.Trimesh([tuple(v) for v in verts], tris)
+    mesh.fix_normals()
+    points, face = trimesh.sample.sample_surface(mesh, samples, seed=2)
+    n = mesh.face_normals[face]
+    axes = np.array(setups, dtype=float)
+    side = (np.abs(n @ axes.T) < 1e-6).any(axis=1)
+    _, off, _ = trimesh.proximity.closest_point(union_mesh, points)
+    keep = side & (off > 1e-3)
+    start = points[keep] - 1e-4 * n[keep]
+    hit, ray, where = mesh.ray.intersects_id(start, -n[keep], multiple_hits=False, return_locations=True)
+    width = np.full(int(keep.sum()), np.inf)
+    width[ray] = np.linalg.norm(where - start[ray], axis=1)
+    return width
+
+
+def test_no_finger_or_key_is_narrower_than_2r(designed):
+    """Issue 10: every tooth at least 2R wide in cnc3.  Across every wall and round the tool's side cuts
+    (fingers, the keys, their pockets and dogbones), the material is at least 2R wide: the key is 2R + 2C
+    wide before the clearance (6.4 mm), 2R after it."""
+    import trimesh
+
+    record, solids, members = designed
+    union = members[0].solid.fuse(members[1].solid, members[2].solid).clean()
+    uv, ut = union.tessellate(1e-3)
+    union_mesh = trimesh.Trimesh([tuple(v) for v in uv], ut)
+    for k, (solid, part) in enumerate(zip(solids, record["parts"])):
+        width = _tool_side_widths(solid, part["machining"]["setups"], union_mesh)
+        assert len(width) > 100 and np.isfinite(width).all(), k  # every ray leaves the part
+        assert width.min() >= 2 * R - 0.02, (k, float(width.min()))
+        assert width.min() < 2 * R + 2 * C + 0.02, (k, float(width.min()))  # the key: the narrowest tooth
+
+
+def test_every_round_with_a_square_mate_is_a_reported_dogbone(designed):
+    """Issue 10: where the mate cannot be rounded the corner gets a dogbone and the report says which.  The
+    independent corner survey on the exported parts: every concave round along a tool axis has a rounded
+    mate (the keys' pockets) or is a dogbone whose square mate fits it with the clearance; none is left with
+    a mate that does not fit, none is sharp; and its dogbones are the reported ones, one round each, every
+    reported corner on its round's circle (the bore's axis R from the slot's corner)."""
+    from core.fabrication.corner_mates import survey_corners
+
+    record, solids, members = designed
+    union = members[0].solid.fuse(members[1].solid, members[2].solid).clean()
+    setups = [p["machining"]["setups"] for p in record["parts"]]
+    s = survey_corners(solids, union, setups, R, C)
+    assert s.unmated == [] and s.sharp == [] and s.mated == 4 * 3  # the three keys' pockets: 4 rounds each
+    assert len(s.dogbones) == sum(len(p["machining"]["dogbones"]) for p in record["parts"]) > 0
+    for k, part in enumerate(record["parts"]):
+        reported = part["machining"]["dogbones"]
+        found = [d for d in s.dogbones if d["part"] == k + 1]
+        assert len(found) == len(reported)
+        if not reported:
+            continue
+        for bone in reported:
+            r = np.array(bone["corner_mm"]) - np.array([d["origin"] for d in found])
+            a = np.array([d["axis"] for d in found])
+            dist = np.linalg.norm(r - np.sum(r * a, axis=1)[:, None] * a, axis=1)
+            assert abs(dist.min() - R) < 1e-6
+    assert record["machining"]["volumes"]["removed_by_rounds_and_dogbones"] == pytest.approx(
+        record["kinematic"]["dogbone_volume_mm3"], rel=1e-6
+    )

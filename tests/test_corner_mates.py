@@ -44,3 +44,22 @@ def test_empty_pocket_rounds_need_no_mate_and_sharp_corners_are_listed():
     s = survey_corners([POCKET, sharp_pocket], BLOCK, [[Z], [Z]], R, C)
     assert (s.rounds, s.mated, s.free, s.unmated) == (4, 0, 4, [])
     assert len(s.sharp) == 4 and all(c["part"] == 2 for c in s.sharp)
+
+
+def test_square_tooth_in_a_dogboned_pocket_is_a_dogbone_not_unmated():
+    """Dogbones: a sharp pocket whose four vertical corners are bored out by cylinders of radius R centred R
+    from each corner along its bisector (the circle passes through the corner), a square tooth C smaller: its
+    corners lie R - sqrt2 C from the bore's axis, inside the round by more than C, so it fits."""
+    pocket = BLOCK - box(-15, 15, -10, 10, 5, 15.5)
+    h = R / 2**0.5
+    for x, y in ((15, 10), (-15, 10), (15, -10), (-15, -10)):
+        cx, cy = x - h * (1 if x > 0 else -1), y - h * (1 if y > 0 else -1)
+        pocket -= bd.Pos(cx, cy, 10.25) * bd.Cylinder(R, 10.5)
+    s = survey_corners([pocket, tooth(None)], BLOCK, [[Z], [MZ]], R, C)
+    assert s.rounds == 4 and s.mated == 0 and s.unmated == [] and s.sharp == []
+    assert len(s.dogbones) == 4 and all(d["part"] == 1 and d["mates"] == [2] for d in s.dogbones)
+    # the tooth's corner (14.8, 9.8) lies R - sqrt2 C from the bore's axis
+    d = min(
+        abs(((14.8 - b["origin"][0]) ** 2 + (9.8 - b["origin"][1]) ** 2) ** 0.5 - (R - 2**0.5 * C)) for b in s.dogbones
+    )
+    assert d < 1e-9

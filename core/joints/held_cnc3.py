@@ -66,7 +66,9 @@ def machine_held(node: HeldNode, nominal_parts, shape, process, shape_volume: fl
     report = check_assembly(
         list(parts), shape, [[v.tolist() for v in s] for s in setups], process.tool_radius, clearance=process.clearance
     )
-    volumes = machining_volumes(shape_volume, nominal_parts, parts)  # the mortises' rounds: H's and the tenons'
+    # the mortises' rounds: H's and the tenons'; a board joint's nominal parts have no dogbones: its record
+    # gives their volume
+    volumes = machining_volumes(shape_volume, nominal_parts, parts, float(node.record.get("dogbone_volume_mm3", 0.0)))
     per_part = []
     for i, (s, pc) in enumerate(zip(setups, report.parts)):
         per_part.append(

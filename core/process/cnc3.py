@@ -136,18 +136,19 @@ def machine(real, shape: bd.Solid, process: Process, shape_volume: float) -> Mac
     return checked_machining(report, per_part, setups, max(counts), process, volumes)
 
 
-def machining_volumes(shape_volume: float, nominal_parts, parts) -> dict[str, float]:
+def machining_volumes(shape_volume: float, nominal_parts, parts, dogbones: float = 0.0) -> dict[str, float]:
     """The machining record's volumes (mm^3): the shape, the nominal and the final parts.  Rounds are exact
     mates (a tooth's or tenon's convex round fills its pocket's concave one at C = 0), so they remove
-    nothing from the nominal tiling; what the final parts lack is the clearance gaps."""
+    nothing from the nominal tiling; what the final parts lack is the clearance gaps and, where the nominal
+    parts have none (the board joint's), the dogbones (dogbones: their volume, measured by the caller)."""
     nominal_vol = float(sum(p.volume for p in nominal_parts))
     final_vol = float(sum(p.volume for p in parts))
     return {
         "shape": shape_volume,
         "nominal_parts": nominal_vol,
         "final_parts": final_vol,
-        "removed_by_rounds_and_dogbones": shape_volume - nominal_vol,
-        "clearance_gaps": nominal_vol - final_vol,
+        "removed_by_rounds_and_dogbones": shape_volume - nominal_vol + dogbones,
+        "clearance_gaps": nominal_vol - final_vol - dogbones,
     }
 
 
