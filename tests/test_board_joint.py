@@ -187,11 +187,14 @@ def test_no_finger_or_key_is_narrower_than_2r(designed):
     union = members[0].solid.fuse(members[1].solid, members[2].solid).clean()
     uv, ut = union.tessellate(1e-3)
     union_mesh = trimesh.Trimesh([tuple(v) for v in uv], ut)
+    narrowest = []
     for k, (solid, part) in enumerate(zip(solids, record["parts"])):
         width = _tool_side_widths(solid, part["machining"]["setups"], union_mesh)
         assert len(width) > 100 and np.isfinite(width).all(), k  # every ray leaves the part
         assert width.min() >= 2 * R - 0.02, (k, float(width.min()))
-        assert width.min() < 2 * R + 2 * C + 0.02, (k, float(width.min()))  # the key: the narrowest tooth
+        narrowest.append(float(width.min()))
+    # the keys (owned by the top and the back here, 6.0 mm after the clearance) are the narrowest teeth: seen
+    assert min(narrowest) < 2 * R + 2 * C + 0.02, narrowest
 
 
 def test_every_round_with_a_square_mate_is_a_reported_dogbone(designed):

@@ -182,10 +182,28 @@ def _segments(lo: float, hi: float, i: int, j: int, t: float, min_feature: float
     return [(lo + s * step, lo + (s + 1) * step, "key" if s == n // 2 else "finger", (i, j)[s % 2]) for s in range(n)]
 
 
+PRISMS_KEPT = 4  # corner_prisms results kept: the defaults, the route and the build ask for the same joint's
+_prisms: dict[tuple, tuple[bd.Shape, tuple[dict, bd.Shape | None]]] = {}
+
+
 def corner_prisms(joint: Joint, boards: list[Board]) -> tuple[dict, bd.Shape | None]:
     """Per pair (i, j): (its corner prism: the union within both slabs, e = o_i x o_j, its extent along e mm),
     and the corner cube of three boards (None for two); BoardJointError when a pair does not meet at an edge
-    with flush outer faces (the prism is no full T x T square along the edge)."""
+    with flush outer faces (the prism is no full T x T square along the edge).  Measured once per shape and
+    boards (27 booleans for three boards): board_defaults, board_route and the build ask for the same."""
+    key = (id(joint.shape), tuple((tuple(b.o.tolist()), b.outer, b.thickness) for b in boards))
+    kept = _prisms.get(key)
+    if kept is not None and kept[0] is joint.shape:  # the same object, not a new one at a reused id
+        return kept[1]
+    found = _corner_prisms(joint, boards)
+    if len(_prisms) >= PRISMS_KEPT:
+        _prisms.pop(next(iter(_prisms)))
+    _prisms[key] = (joint.shape, found)
+    return found
+
+
+def _corner_prisms(joint: Joint, boards: list[Board]) -> tuple[dict, bd.Shape | None]:
+    """corner_prisms, measured."""
     t = boards[0].thickness
     verts = np.array([tuple(v) for v in joint.shape.vertices()])
     for k, b in enumerate(boards):
@@ -241,14 +259,30 @@ def _segment_box(edge: Edge, boards: list[Board], e0: float, e1: float, g: float
     return _oriented_box(edge.origin, axes, (e0 - g, -t - g, -t - g), (e1 + g, t, t))
 
 
-def _depth_space(joint: Joint, b: Board, depth: float, beyond: bool) -> bd.Solid:
-    """{a <= depth} (within depth mm of the board's outer face, air outside included), or with beyond
-    {a >= depth}: a half space as a box wider than the joint."""
-    from core.joints.held_node import _half_space
-
+def _depth_box(joint: Joint, boards: list[Board], within: dict[int, float], beyond: dict[int, float]) -> bd.Solid:
+    """{a_k <= within[k]} and {a_m >= beyond[m]} (a: the depth below a board's outer face, air outside
+    included) as one box wider than the joint: the boards' normals are pairwise perpendicular (boards_of),
+    so those half spaces meet in a box of their frame (one box, where intersecting half spaces took a
+    boolean each)."""
     c = np.asarray(tuple(joint.shape.center()), dtype=float)
-    point = c + (b.outer - depth - float(b.o @ c)) * b.o
-    return _half_space(point, -b.o if beyond else b.o, 4 * joint.shape.bounding_box().diagonal)
+    size = 4 * joint.shape.bounding_box().diagonal
+    a0 = boards[0].o
+    a1 = boards[1].o
+    axes = (a0, a1, np.cross(a0, a1))
+    lo = [float(a @ c) - size for a in axes]
+    hi = [float(a @ c) + size for a in axes]
+    for k, b in enumerate(boards):
+        j = int(np.argmax([abs(float(b.o @ a)) for a in axes]))
+        sign = float(np.sign(b.o @ axes[j]))
+        # o . x = outer - a: a <= depth is o . x >= outer - depth (up to size past the outer face)
+        span = None
+        if k in within:
+            span = (b.outer - within[k], b.outer - within[k] + size)
+        elif k in beyond:
+            span = (b.outer - beyond[k] - size, b.outer - beyond[k])
+        if span is not None:
+            lo[j], hi[j] = sorted((sign * span[0], sign * span[1]))
+    return _oriented_box(np.zeros(3), axes, lo, hi)
 
 
 def board_feature(joint: Joint, tau: float, tool_feature: float, clearance: float) -> float:
@@ -351,16 +385,10 @@ def _pieces(
         if k == last:
             pieces.append([])
             continue
-        base = _depth_space(joint, b, t + g, beyond=False)
-        for m, other in enumerate(boards):
-            if m != k:
-                base = _shape(base.intersect(_depth_space(joint, other, t - g, beyond=True)))
-        pieces.append([base])
+        # its slab (within T + g of its outer face) beyond the others' inner faces (less g)
+        pieces.append([_depth_box(joint, boards, {k: t + g}, {m: t - g for m in range(len(boards)) if m != k})])
     if len(boards) == 3:  # the corner cube: within T (+ g) of all three outer faces
-        cube = _depth_space(joint, boards[0], t + g, beyond=False)
-        for b in boards[1:]:
-            cube = _shape(cube.intersect(_depth_space(joint, b, t + g, beyond=False)))
-        pieces[0].append(cube)
+        pieces[0].append(_depth_box(joint, boards, {m: t + g for m in range(3)}, {}))
     keys = []
     for edge in edges:
         for seg in edge.segments:
