@@ -88,7 +88,7 @@ def test_steps_remove_the_wedges_thin_share_counted_independently():
     assert requested["blocking"] == 0 and requested["separating"] > 0
 
 
-def test_the_bare_cones_plan_is_made_once_per_design_and_measures_many_steps_only():
+def test_the_bare_cones_plan_is_made_once_per_design_and_measures_its_steps():
     from core.realize import thin_steps
 
     plate = _plate()
@@ -96,7 +96,6 @@ def test_the_bare_cones_plan_is_made_once_per_design_and_measures_many_steps_onl
     _, part = _bare()
     plan = thin_steps.bare_plan(plate, part, tau)
     assert plan.bare_fails and len(plan.steps) == 2  # the two 45 deg wedges of the middle part
-    assert plan.stepped_excess is None  # <= MAX_STEPS: the realization builds and screens them
     assert thin_steps.bare_plan(plate, part, tau) is plan  # every candidate shares it
     # the steps clear the wedges (the test above counts that with trimesh and OCCT rays)
-    assert thin_steps.stepped_bare_excess(plate, part, plan.steps, tau) <= thin_steps.MAX_EXCESS
+    assert plan.stepped_ok and plan.stepped_excess == thin_steps.stepped_bare_excess(plate, part, plan.steps, tau)

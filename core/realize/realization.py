@@ -46,6 +46,7 @@ from core.realize.split_steps import split_and_repair_dihedrals
 from core.realize.teeth import repair_teeth
 from core.realize.thin_prescreen import screen_candidate
 from core.realize.thin_steps import retry_with_steps
+from core.realize.wide_steps import retry_wider
 
 __all__ = ["Realization", "RealizationError", "RealizeOptions", "name_parts", "realize"]
 
@@ -289,6 +290,7 @@ def prescreen_thin(ctx: RealizeContext) -> None:
         )
 
     verdict = retry_with_steps(ctx.shape, ctx.model, ctx.part, tau, screen, screen(ctx.model))
+    verdict = retry_wider(ctx.shape, ctx.model, ctx.part, tau, screen, verdict)
     ctx.checks["thin_prescreen"], ctx.model, doomed, _rounds = verdict
     ctx.timings["thin_prescreen"] = time.perf_counter() - t0
     if doomed:

@@ -124,8 +124,8 @@ def _wedge(n: np.ndarray, ends: np.ndarray, normals: np.ndarray, tau: float) -> 
     return rows, rows @ p0 + np.array([s, cap, hi, -lo])
 
 
-def plan_steps(shape, partition: ConePartition, tau: float) -> list[SeparatingStep]:
-    """The separating steps for every acute wedge (< MAX_ANGLE) the cone planes of `partition` leave on
+def plan_steps(shape, partition: ConePartition, tau: float, max_angle: float = MAX_ANGLE) -> list[SeparatingStep]:
+    """The separating steps for every acute wedge (< max_angle deg) the cone planes of `partition` leave on
     `shape`'s surface (build123d Solid, measured on the tessellation the thin rule uses), in a fixed
     order: pairs as in the partition, then stretches longest first."""
     from core.fabrication.thickness import input_thinness
@@ -133,7 +133,7 @@ def plan_steps(shape, partition: ConePartition, tau: float) -> list[SeparatingSt
     _, (verts, tris, _defl) = input_thinness(shape, tau)
     centre, dirs = partition.center, partition.directions
     eps = 1e-6 * float(np.linalg.norm(verts.max(axis=0) - verts.min(axis=0)))
-    cos_max = np.cos(np.radians(MAX_ANGLE))
+    cos_max = np.cos(np.radians(max_angle))
     steps: list[SeparatingStep] = []
     for a, b in partition.pairs:
         n_ab = partition.pair_normal(a, b)  # into a
@@ -184,7 +184,7 @@ def _clip_junctions(
     return np.vstack([rows, extra_u]), np.concatenate([offsets, extra_b])
 
 
-def _loser_rows(partition: ConePartition, step: SeparatingStep, clearance: float, seat: float):
+def loser_rows(partition: ConePartition, step: SeparatingStep, clearance: float, seat: float):
     """F_loser's half-spaces for S (rows a.x <= b): moved back by c/2 from every neighbour but the
     gainer, and reaching c + seat beyond Pi_AB into the gainer's side, so S overlaps the gainer's cone."""
     h = clearance / 2
@@ -215,7 +215,7 @@ def step_polytopes(
     for st in steps:
         grown = (np.vstack([st.normals, box_a]), np.concatenate([st.offsets + h, box_b]))
         removed.setdefault(st.loser, []).append(grown)
-        fa, fb = _loser_rows(partition, st, clearance, seat)
+        fa, fb = loser_rows(partition, st, clearance, seat)
         piece = (np.vstack([st.normals, fa, box_a]), np.concatenate([st.offsets - h, fb, box_b]))
         minus = [w for g, w in earlier.get(st.loser, []) if g != st.gainer]
         gained.append((st.gainer, piece, minus))
@@ -223,7 +223,7 @@ def step_polytopes(
     return removed, gained
 
 
-def _bounded(a: np.ndarray, b: np.ndarray) -> bool:
+def has_interior(a: np.ndarray, b: np.ndarray) -> bool:
     """Has {a.x <= b} an interior?  (A step's S may be empty: its wedge lies beyond the loser's cone.)"""
     from scipy.optimize import linprog
 
@@ -246,14 +246,14 @@ def stepped_cones_brep(cones: list, partition: ConePartition, steps: list[Separa
     removed, gained = step_polytopes(partition, steps, lo, hi, clearance)
     out = list(cones)
     for i, ws in removed.items():  # one boolean per part: its W's together
-        out[i] = single(cut(out[i], [convex_from_halfspaces(*w) for w in ws if _bounded(*w)])[0])
+        out[i] = single(cut(out[i], [convex_from_halfspaces(*w) for w in ws if has_interior(*w)])[0])
     gains: dict[int, list] = {}
     for gainer, piece, minus in gained:
-        if not _bounded(*piece):
+        if not has_interior(*piece):
             continue
         s = convex_from_halfspaces(*piece)
         if minus:
-            s = single(cut(s, [convex_from_halfspaces(*w) for w in minus if _bounded(*w)])[0])
+            s = single(cut(s, [convex_from_halfspaces(*w) for w in minus if has_interior(*w)])[0])
         gains.setdefault(gainer, []).append(s)
     for gainer, pieces in gains.items():
         out[gainer] = single(fuse(out[gainer], pieces)[0])
@@ -273,13 +273,13 @@ def stepped_cones_manifold(cones: list, partition: ConePartition, steps: list[Se
     removed, gained = step_polytopes(partition, steps, lo, hi, clearance, seat)
     out = list(cones)
     for i, ws in removed.items():
-        out[i] = out[i] - mf.Manifold.batch_boolean([hull(w) for w in ws if _bounded(*w)], mf.OpType.Add)
+        out[i] = out[i] - mf.Manifold.batch_boolean([hull(w) for w in ws if has_interior(*w)], mf.OpType.Add)
     for gainer, piece, minus in gained:
-        if not _bounded(*piece):
+        if not has_interior(*piece):
             continue
         s = hull(piece)
         for w in minus:
-            if _bounded(*w):
+            if has_interior(*w):
                 s = s - hull(w)
         out[gainer] = out[gainer] + s
     return out
@@ -326,8 +326,8 @@ def retry_with_steps(shape, model: InterfaceModel, partition: ConePartition, tau
 @dataclass
 class BarePlan:
     """The cone faces alone around a centre: do they clearly break the thin rule (bare_fails), their
-    worst part's excess (fraction), the steps planned for them, and -- only when there are more than
-    MAX_STEPS -- the worst excess with those steps (None: not measured)."""
+    worst part's excess (fraction), the steps planned for them, and the worst excess with those steps
+    (None: no steps)."""
 
     bare_fails: bool
     bare_excess: float
@@ -353,9 +353,7 @@ def bare_plan(shape, partition: ConePartition, tau: float) -> BarePlan:
     bare = bare_cones(shape, partition, partition.center, tau)
     excess = float(bare.report.worst.excess) if bare.report.worst else 0.0
     steps = plan_steps(shape, partition, tau) if bare.fails else []
-    stepped = None
-    if len(steps) > MAX_STEPS:
-        stepped = stepped_bare_excess(shape, partition, steps, tau)
+    stepped = stepped_bare_excess(shape, partition, steps, tau) if steps else None
     plan = BarePlan(bare.fails, excess, steps, stepped)
     if len(_PLANS) >= 4:
         _PLANS.pop(next(iter(_PLANS)))
