@@ -29,8 +29,6 @@ DEPTH_FLOOR = 0.4  # a centre must lie at least this share of the grid's deepest
 SPACING = 0.06  # tried centres are at least this share of the bounding-box diagonal apart
 TARGET = 0.01  # excess thin share (fraction of a part's area) of the bare cones that ends the search:
 # half the rule's 2 points, leaving room for the strips the teeth add
-STEPPED_TRIES = 4  # centres whose cones are measured with their steps when no bare cones keep the rule
-# (each 1-3 mesh splits: the 60 deg steps, then the wider ones)
 
 
 def _bare_excess(solid, base: ConePartition, centre, tau: float) -> tuple[float, bool]:
@@ -93,8 +91,6 @@ def thin_aware_centre(
         chosen = best[1]
         if chosen is None:
             chosen = _hole_centre(solid, probe, base, tau, log)
-        if chosen is None:
-            chosen = _stepped_centre(solid, base, rule, tau, log)
     log["centre"] = None if chosen is None else chosen.tolist()
     log["seconds"] = time.perf_counter() - t0
     return chosen, log
@@ -128,26 +124,6 @@ def _hole_centre(solid, probe: ShapeProbe, base: ConePartition, tau: float, log:
         }
     )
     return c if ok else None
-
-
-def _stepped_centre(solid, base: ConePartition, rule: np.ndarray, tau: float, log: dict) -> np.ndarray | None:
-    """When every centre's bare cones clearly break the rule: the first of the rule's C and the tried
-    centres inside the solid (least bare excess first, at most STEPPED_TRIES) whose cones keep the rule
-    with the separating steps the realization will give them (core.realize.wide_steps.stepped_excess).
-    None for the rule's C (the realization steps it as before) or when none keeps it."""
-    from core.fabrication.thickness import MAX_EXCESS
-    from core.realize.wide_steps import stepped_excess
-
-    inside = sorted((t for t in log["tried"] if not t.get("in_hole")), key=lambda t: t["excess"])
-    order = [{"centre": rule.tolist(), "excess": log["rule_excess"]}] + inside
-    log["stepped"] = []
-    for t in order[:STEPPED_TRIES]:
-        c = np.asarray(t["centre"], dtype=float)
-        e = stepped_excess(solid, ConePartition(base.directions, c, list(base.pairs)), tau)
-        log["stepped"].append({"centre": t["centre"], "stepped_excess": e})
-        if e <= MAX_EXCESS:
-            return None if t is order[0] else c
-    return None
 
 
 def centre_summary(log: dict | None) -> list[str]:

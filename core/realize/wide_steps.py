@@ -135,20 +135,3 @@ def retry_wider(shape, model: InterfaceModel, partition: ConePartition, tau: flo
         "teeth_moved": cleared,
     }
     return new_record, new_model, new_reason, used
-
-
-def stepped_excess(shape, partition: ConePartition, tau: float) -> float:
-    """The worst part's excess thin share (fraction) of `partition`'s bare cone faces with the steps the
-    realization would give them: the 60 deg plan's, else (when that breaks the rule) the first wider plan
-    that keeps it; 0 when the bare cones keep the rule without steps."""
-    from core.realize.thin_steps import bare_plan
-
-    plan = bare_plan(shape, partition, tau)
-    if not plan.bare_fails:
-        return 0.0
-    if plan.stepped_ok:
-        return float(plan.stepped_excess)
-    wider = wider_plan(shape, partition, tau)
-    if wider is not None:
-        return wider.stepped_excess
-    return plan.bare_excess if plan.stepped_excess is None else plan.stepped_excess
