@@ -120,7 +120,7 @@ def _hole_centre(solid, probe: ShapeProbe, base: ConePartition, tau: float, log:
     horizontal tube axis), while planes through the hole only cross the tube (at >= 45 deg for tetra4's
     tilted planes, square for its vertical ones), which steps repair."""
     from core.fabrication.thickness import MAX_EXCESS
-    from core.realize.thin_steps import stepped_bare_excess, bare_plan
+    from core.realize.thin_steps import bare_plan
 
     c = np.asarray(probe.centroid, dtype=float)
     if not sphere_rule.in_hole(probe, c):
@@ -128,8 +128,6 @@ def _hole_centre(solid, probe: ShapeProbe, base: ConePartition, tau: float, log:
     part = ConePartition(base.directions, c, list(base.pairs))
     plan = bare_plan(solid, part, tau)
     stepped = plan.stepped_excess
-    if stepped is None and plan.steps:  # few steps: bare_plan leaves their measure to the realization
-        stepped = stepped_bare_excess(solid, part, plan.steps, tau)
     ok = not plan.bare_fails or (stepped is not None and stepped <= MAX_EXCESS)
     log["tried"].append(
         {
