@@ -108,9 +108,11 @@ def test_local_cluster_budget_6_survives_a_killed_worker(tmp_path):
     assert res.client_cpu < res.worker_cpu  # the designs ran in the workers
 
 
-def test_a_candidate_that_crashes_its_worker_twice_is_recorded_as_failed(tmp_path):
+@pytest.mark.parametrize("workers", [2, 1])
+def test_a_candidate_that_crashes_its_worker_twice_is_recorded_as_failed(tmp_path, workers):
     """Two worker deaths on one candidate (cluster.ALLOWED_FAILURES = 1): that row is failed with the error,
-    it was tried exactly twice, and the other candidates are done."""
+    it was tried exactly twice, and the other candidates are done.  With one worker the healthy candidate
+    waits on the very worker that dies twice (and the shape dies with it): neither death may count against it."""
     from explore_faults import CrashOneCandidate
 
     from core.explore.cluster import open_client
@@ -118,7 +120,7 @@ def test_a_candidate_that_crashes_its_worker_twice_is_recorded_as_failed(tmp_pat
     faults = tmp_path / "faults"
     faults.mkdir()
     out = tmp_path / "run"
-    with open_client(workers=2) as client:
+    with open_client(workers=workers) as client:
         client.register_plugin(CrashOneCandidate(str(faults)), name="crash-one-candidate")
         res = core.explore("box", out=out, budget=2, client=client, progress=False, **FAST)
     rows = _rows(out)
@@ -135,7 +137,11 @@ def dask_cluster():
     """`dask scheduler` and two `dask worker` processes on 127.0.0.1, terminated in any case."""
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
-    env = {**_env(), "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1"}
+    env = {
+        **_env(),
+        "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1",
+        "DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION": "1.0",
+    }
     procs = [
         subprocess.Popen(
             [str(VENV_BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],

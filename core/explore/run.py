@@ -24,11 +24,12 @@ from core.explore import ranking
 from core.explore.candidates import Candidate, generate
 from core.explore.progress import Progress
 from core.explore.table import PARQUET, ResultsTable, param_columns
-from core.explore.task import ShapePayload, run_candidate
+from core.explore.task import ShapePayload, keep, run_candidate
 
 RETRIES = 2  # reruns of a task that raised (a worker that died is rerun by the scheduler)
 DESIGNS, PARETO, SHEET = "designs", "pareto", "contact_sheet.png"
 SHEET_SIZE = 8  # designs on the contact sheet
+LARGE_GRAPH = 10_000_000  # bytes of graph besides the shape before Dask warns (its default threshold)
 
 
 class ExploreInterrupted(KeyboardInterrupt):
@@ -235,6 +236,19 @@ def _running(client, keys: set[str]) -> int:
     return sum(1 for ks in client.processing().values() for k in ks if k in keys)
 
 
+def _queued(client, key: str, shape, design_kwargs: dict[str, Any]):
+    """The future of run_candidate(shape, design_kwargs) as a queued task (section 13).
+
+    Marked as a data producer, the task is root-ish: the scheduler keeps it queued until a worker has a free
+    slot (`worker-saturation`, 1.0 on the local cluster) and ignores where `shape` lies.  A single-threaded
+    worker then holds no candidate but the one it runs, so its death counts against that candidate alone
+    (`client.submit` would assign every task at once, several per worker, all blamed for one crash)."""
+    from dask.task_spec import Task, TaskRef
+
+    task = Task(key, run_candidate, TaskRef(shape.key), design_kwargs, _data_producer=True)
+    return client.get({key: task}, key, sync=False, retries=RETRIES, fifo_timeout="100 ms")
+
+
 def _run_tasks(
     client,
     payload: ShapePayload,
@@ -245,16 +259,15 @@ def _run_tasks(
     objectives: list[str],
 ) -> tuple[int, float, bool]:
     """Submit every candidate, record each result as it arrives.  Returns (failed, worker CPU s, interrupted)."""
+    import dask
     from distributed import as_completed
 
-    shared = client.scatter(payload, broadcast=True, hash=False)  # the shape travels once per worker
     tag = uuid.uuid4().hex[:8]  # keys unique per run: a resumed run never meets an old run's tasks
-    futures = {
-        client.submit(
-            run_candidate, shared, c.design_kwargs(), key=f"coordasm-explore-{c.id}-{tag}", retries=RETRIES, pure=False
-        ): c
-        for c in todo
-    }
+    # A computed result, not scattered data: the scheduler recomputes it when every worker holding it died.  The
+    # shape is in this one task's spec on purpose, so a large mesh needs no "large graph" warning.
+    with dask.config.set({"distributed.admin.large-graph-warning-threshold": len(payload.data) + LARGE_GRAPH}):
+        shared = client.submit(keep, payload, key=f"coordasm-explore-shape-{tag}", pure=False)
+    futures = {_queued(client, f"coordasm-explore-{c.id}-{tag}", shared, c.design_kwargs()): c for c in todo}
     keys = {f.key for f in futures}
     done = failed = 0
     cpu = 0.0

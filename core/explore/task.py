@@ -1,7 +1,7 @@
 """The work of one candidate, run inside a Dask worker: a full core.design on the shared shape.
 
-The shape reaches each worker once (`ShapePayload`, scattered by the client) and is parsed once per
-worker process (`_SHAPES` cache).  A design that fails (no valid candidate, or input the pipeline
+The shape reaches each worker once (`ShapePayload`, the result of a `keep` task that every candidate
+depends on) and is parsed once per worker process (`_SHAPES` cache).  A design that fails (no valid candidate, or input the pipeline
 refuses for these directions) is a finished row with valid False and its reason; any other exception
 propagates, so that Dask retries the task and the client records the error when the retries are spent.
 """
@@ -34,6 +34,13 @@ class ShapePayload:
     digest: str
     suffix: str = ".brep"
     units: str = "mm"
+
+
+def keep(payload: ShapePayload) -> ShapePayload:
+    """The payload as a task's result: workers fetch it from one another, and when every worker holding it
+    died the scheduler recomputes it from this task (scattered data would be lost, and with it every
+    candidate still to run)."""
+    return payload
 
 
 def _shape_of(payload: ShapePayload) -> Any:
