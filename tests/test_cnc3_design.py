@@ -1,4 +1,4 @@
-"""cnc3 designs end to end: a small joint designed for a 1.5 mm radius end mill with 0.2 mm clearance, checked by the
+"""cnc3 designs end to end: a small joint designed for a 3 mm radius end mill with 0.2 mm clearance, checked by the
 independent checker on the exported parts, the gap measured around the rounds, the CAM frames, bad input."""
 
 from __future__ import annotations
@@ -18,15 +18,15 @@ from core.cli import main
 from tests.cli_run import run_cli as _run
 from core.process import make_process
 
-# joint_corner3's 30 mm beams leave no room for the 4R - C = 11.8 mm teeth a 3 mm radius needs (side walls
-# with 2R of plane between their rounds); a 1.5 mm radius needs 5.8 mm
-R, C = 1.5, 0.2
+# joint_corner3's 30 mm beams leave no room for the preferred 4R - C = 11.8 mm teeth of a 3 mm radius on some
+# interfaces: those get the widest that fits, down to the tool's bound 2R + C (docs/design.md section 6.1)
+R, C = 3.0, 0.2
 CORNER3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 
 
 @pytest.fixture(scope="module")
 def designed(tmp_path_factory):
-    """`coordasm design joint_corner3 --process cnc3 --tool-radius 1.5 --clearance 0.2 --json`."""
+    """`coordasm design joint_corner3 --process cnc3 --tool-radius 3 --clearance 0.2 --json`."""
     import contextlib
     import io
 
@@ -95,6 +95,25 @@ def test_cnc3_design_is_cuttable_and_recorded(designed):
     assert abs(vol["removed_by_rounds_and_dogbones"]) <= 1e-6 * vol["shape"]
     assert vol["clearance_gaps"] > 0
     assert abs(sum(p.volume for p in parts) - vol["final_parts"]) <= 1e-6 * vol["shape"]
+
+
+def test_every_tooth_is_2r_wide_on_the_brep(designed):
+    """Issue 10's "every tooth is at least 2R wide", on the exported parts with test_tooth_width's rays
+    across back-to-back walls (no design code): at R = 3 some interfaces only fit teeth of 2R + C, not 4R - C."""
+    from tests.test_tooth_width import tooth_widths
+
+    out, _ = designed
+    parts = _parts(out / "assembly.step")
+    t = np.array(CORNER3)
+    widths = [
+        w
+        for i, p in enumerate(parts)
+        for k in range(3)
+        if k != i
+        for w in tooth_widths(p, (t[k] - t[i]) / math.sqrt(2))
+    ]
+    assert len(widths) > 20
+    assert min(widths) >= 2 * R - 1e-3, min(widths)
 
 
 def _cylinders(part: bd.Solid) -> list[tuple[bd.Face, float, np.ndarray, np.ndarray]]:

@@ -429,6 +429,7 @@ def start_search(shape, directions, protect, sphere, opts: KinematicOptions, t0:
         inputs["tau"] = float(opts.tau)
     ctx = DesignContext(probe, partition, ref, tau0)  # arcs, ray exits: part of initialization
     ctx.min_half = 0.5 * opts.min_tooth_width
+    ctx.tool_half = 0.5 * opts.min_feature if opts.min_tooth_width > 0 else 0.0
     ctx.built = (opts.tooth_corner, opts.clearance)
     ctx.sd_grid()  # sample the signed distance for the tooth growth now: part of initialization
     # ranks the grown candidates by the sliding share predicted for the built teeth

@@ -102,7 +102,9 @@ def rank_test(ctx: DesignContext, batch: TeethBatch, in_shape: bool | str = Fals
     return ratio > RANK_RTOL, ratio
 
 
-def _sample(ctx: DesignContext, rng: np.random.Generator, pairs: np.ndarray, tight: bool = False) -> TeethBatch:
+def _sample(
+    ctx: DesignContext, rng: np.random.Generator, pairs: np.ndarray, tight: bool = False, floor: float | None = None
+) -> TeethBatch:
     """Random teeth for the given pair indices (one per entry).
 
     Position: one of the pair's arc angles (jittered), then one stretch of that ray inside the
@@ -110,19 +112,24 @@ def _sample(ctx: DesignContext, rng: np.random.Generator, pairs: np.ndarray, tig
     then rho in it.  The proposal already respects the shape roughly: the rectangle's radial
     reach stays tau-clear of the stretch's ends and, for the stretch that starts at C, the depth
     stays below what a ball of radius (exit - tau) around C allows; the exact slab fit and shape
-    test follow.
+    test follow.  floor: see teeth_from_unit.
     """
     n = len(pairs)
     z = rng.random((n, UNIT_DIM))
     side = rng.integers(0, 2, n)
-    return teeth_from_unit(ctx, pairs, z, side, tight=tight)
+    return teeth_from_unit(ctx, pairs, z, side, tight=tight, floor=floor)
 
 
 UNIT_DIM = 8
 
 
 def teeth_from_unit(
-    ctx: DesignContext, pairs: np.ndarray, z: np.ndarray, side: np.ndarray, tight: bool = False
+    ctx: DesignContext,
+    pairs: np.ndarray,
+    z: np.ndarray,
+    side: np.ndarray,
+    tight: bool = False,
+    floor: float | None = None,
 ) -> TeethBatch:
     """Teeth from numbers in [0, 1]^8 each (the sampler's and DE's common parametrization):
     angle index, angle jitter, stretch, theta, half_u, half_v, rho, depth (see _sample).
@@ -131,7 +138,8 @@ def teeth_from_unit(
     are not thin, whatever the pair's margin (sizes from the nominal tau: half_v HALF_MIN_TIGHT x tau,
     half_u up to HALF_MAX_TIGHT x tau, depth tau to DEPTH_TIGHT x tau, kept so by the fit), centred no
     nearer C than such a tooth needs to clear the other cone planes, and the pair's margin (not 1.5 x
-    it) kept from the stretch's ends."""
+    it) kept from the stretch's ends.  floor (mm): the smallest half extent of tight and normal proposals
+    alike (build_pools's fallback for the tool's bound); None: ctx.min_half for tight ones only."""
     pairs = np.asarray(pairs, dtype=int)
     z = np.clip(np.asarray(z, dtype=float).reshape(len(pairs), UNIT_DIM), 0.0, 1.0)
     tau = ctx.pair_tau[pairs]
@@ -144,7 +152,9 @@ def teeth_from_unit(
     ext = a_out - a_in
     theta = np.pi * z[:, 3]
     # tight: no narrower than the process allows either (cnc3: 4R - C, DesignContext.min_half)
-    hmin = np.maximum(HALF_MIN_TIGHT * size, ctx.min_half) if tight else HALF_MIN * size
+    hmin = np.maximum(HALF_MIN_TIGHT * size, ctx.min_half if floor is None else floor) if tight else HALF_MIN * size
+    if floor is not None and not tight:
+        hmin = np.maximum(hmin, floor)
     end = (1.0 if tight else 1.5) * tau  # room kept from the stretch's ends (the vertices must be tau inside)
     hmax = np.maximum(HALF_MAX * np.maximum(ext, a_out * (a_in == 0)), hmin * 1.01)
     if tight:
@@ -167,8 +177,10 @@ def teeth_from_unit(
     if tight:
         dmax = np.minimum(dmax, DEPTH_TIGHT * size)
     depth = size + np.maximum(dmax - size, 0.0) * z[:, 7]
-    if not tight:
+    if not tight and floor is None:
         return ctx.make_teeth(pairs, side, phi, rho, theta, hu, hv, depth)
+    if not tight:  # the fit keeps the floor too (its own default: 0.6 x the pair's margin)
+        return ctx.make_teeth(pairs, side, phi, rho, theta, hu, hv, depth, min_half=np.maximum(0.6 * tau, floor))
     return ctx.make_teeth(pairs, side, phi, rho, theta, hu, hv, depth, min_half=hmin, min_depth=size)
 
 
@@ -220,10 +232,56 @@ def build_pools(
     the nominal tau: its teeth may then come nearer than tau to a third part's cone plane), where
     tight proposals (width and depth still >= tau) come first and normal ones (scaled by the relaxed
     margin) only for pairs still empty.  ctx.pair_tau keeps each pair's final margin.
+
+    Fallback (ctx.tool_half > 0, cnc3): a pair none of whose teeth is as wide as the tool's bound 2R + C
+    (tight ones held at 4R - C found no room, the relaxed normal ones are narrower) is sampled again from
+    the full margin with every proposal at least 2R + C wide, and takes those teeth if it finds any.  It
+    draws after all the others, so pairs that need no fallback keep their teeth.
     """
     P = ctx.n_pairs
     found: list[list[TeethBatch]] = [[] for _ in range(P)]
     counts = np.zeros(P, dtype=int)
+    fill = (rng, regions, target, per_round, rounds_per_margin, margin_steps)
+    _fill_pools(ctx, *fill, found, counts, np.ones(P, dtype=bool), None)
+    narrow = np.array([not any(_tool_wide(ctx, b).any() for b in found[p]) for p in range(P)])
+    if ctx.tool_half > 0 and narrow.any():
+        kept = (ctx.pair_tau.copy(), [list(f) for f in found], counts.copy())
+        ctx.pair_tau[narrow] = ctx.tau_nominal
+        for p in np.nonzero(narrow)[0]:
+            found[p], counts[p] = [], 0
+        _fill_pools(ctx, *fill, found, counts, narrow, ctx.tool_half)
+        for p in np.nonzero(narrow & (counts == 0))[0]:  # nothing that wide fits: keep what it had
+            ctx.pair_tau[p], found[p], counts[p] = kept[0][p], kept[1][p], kept[2][p]
+    pools: list[TeethBatch | None] = []
+    for p in range(P):
+        if found[p]:
+            pool = _concat(found[p])
+            pools.append(pool.take(np.argsort(pool.violation, kind="stable")))
+        else:
+            pools.append(None)
+    return pools
+
+
+def _tool_wide(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
+    """Per tooth of b: is its short side at least the tool's bound 2 ctx.tool_half?"""
+    return 2 * np.minimum(b.half_u, b.half_v) >= 2 * ctx.tool_half * (1 - 1e-9)
+
+
+def _fill_pools(
+    ctx: DesignContext,
+    rng: np.random.Generator,
+    regions,
+    target: int,
+    per_round: int,
+    rounds_per_margin: int,
+    margin_steps: tuple[float, ...],
+    found: list[list[TeethBatch]],
+    counts: np.ndarray,
+    active: np.ndarray,
+    floor: float | None,
+) -> None:
+    """build_pools's rounds for the active pairs (bool mask): found[p] and counts[p] gain their teeth;
+    floor: teeth_from_unit's."""
     # full margin (normal, then tight proposals); then each relaxed margin with tight proposals first
     # (sizes still >= tau: only the walls to the third parts get thinner), then the normal ones
     levels = [(margin_steps[0], False), (margin_steps[0], True)] + [
@@ -231,12 +289,12 @@ def build_pools(
     ]
     for level, (step, tight) in enumerate(levels):
         if level > 0:
-            empty = counts == 0
+            empty = (counts == 0) & active
             if not empty.any():
                 break
             ctx.pair_tau[empty] = ctx.tau_nominal * step
         for rnd in range(rounds_per_margin):
-            need = np.nonzero(counts < target)[0]
+            need = np.nonzero((counts < target) & active)[0]
             if level > 0:
                 # only the pairs still empty: a pair that found teeth at this margin with tight proposals
                 # keeps those (not thin in width or depth) rather than adding smaller normal ones
@@ -244,8 +302,7 @@ def build_pools(
             if len(need) == 0:
                 break
             k = TIGHT_PER_ROUND if tight else per_round * (1 if rnd < 2 else 3)  # hard pairs get bigger batches
-            pairs = np.repeat(need, k)
-            b = _sample(ctx, rng, pairs, tight=tight)
+            b = _sample(ctx, rng, np.repeat(need, k), tight=tight, floor=floor)
             idx = np.nonzero(b.ok)[0]
             if len(idx) == 0:
                 continue
@@ -263,14 +320,6 @@ def build_pools(
                 sel = np.nonzero(b.pair == p)[0]
                 found[p].append(b.take(sel))
                 counts[p] += len(sel)
-    pools: list[TeethBatch | None] = []
-    for p in range(P):
-        if found[p]:
-            pool = _concat(found[p])
-            pools.append(pool.take(np.argsort(pool.violation, kind="stable")))
-        else:
-            pools.append(None)
-    return pools
 
 
 def _pick(pools, c: int, n_per_pair: int, gap: float) -> TeethBatch | None:

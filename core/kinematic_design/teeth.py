@@ -153,6 +153,9 @@ class DesignContext:
         self.pair_tau = np.full(P, float(tau))  # per-pair margin (relaxed pair by pair when nothing fits)
         # smallest half extent of a verified candidate's teeth (mm; cnc3: half of 4R - C, core.kinematic_design.tool_sizes)
         self.min_half = 0.0
+        # the tool's own bound (mm; cnc3: half of 2R + C): pairs with no tooth that wide get proposals no
+        # narrower (search.build_pools's fallback)
+        self.tool_half = 0.0
         self.built = (0.0, 0.0)  # (r0, C) mm: the realization's tooth corner radius and clearance
         self.normals = np.array([f.normal for f in frames]).reshape(-1, 3)
         # padded sampling tables: [pair, angle] weights and [pair, angle, stretch] inside-intervals

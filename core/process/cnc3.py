@@ -55,12 +55,13 @@ class Machining:
 
 
 def tooth_problems(model: InterfaceModel, process: Process) -> list[str]:
-    """Teeth (as built) narrower than 4R - C (their side walls would keep less than 2R of plane between
-    the corner rounds; 2R + C is the tool's own bound) or nearer than 2R to another tooth of their pair."""
+    """Teeth (as built) narrower than the tool's bound 2R + C (2R of material after the clearance) or nearer
+    than 2R to another tooth of their pair.  The design prefers 4R - C (side walls keep 2R of plane between
+    the corner rounds) and goes below it only where that does not fit (docs/design.md section 6.1)."""
     from core.realize.teeth import footprint
 
     out = []
-    w_min = process.min_wall_tooth_width * (1 - WIDTH_SLACK)
+    w_min = process.min_tooth_width * (1 - WIDTH_SLACK)
     s_min = process.min_tooth_spacing * (1 - WIDTH_SLACK)
     for p in model.pairs:
         polys = [footprint(p, t) for t in p.teeth]
@@ -68,8 +69,8 @@ def tooth_problems(model: InterfaceModel, process: Process) -> list[str]:
             w = 2 * min(t.half_u, t.half_v)
             if w < w_min:
                 out.append(
-                    f"tooth {k + 1} of pair {p.i + 1}-{p.j + 1} is {w:.4g} mm wide < 4R - C = "
-                    f"{process.min_wall_tooth_width:.4g} mm (its side walls keep < 2R of plane)"
+                    f"tooth {k + 1} of pair {p.i + 1}-{p.j + 1} is {w:.4g} mm wide < 2R + C = "
+                    f"{process.min_tooth_width:.4g} mm"
                 )
             for m in range(k):
                 gap = polys[k].distance(polys[m])

@@ -4,9 +4,9 @@ cnc3 (a flat end mill of radius R, clearance C, at most N setups per part) asks 
 * tooth widths >= 2R + C and teeth of a pair >= 2R apart (nominal), so after the clearance every tooth
   is >= 2R wide and every slot between teeth >= 2R + C: the kinematic stage's fabrication thickness
   tau is raised to min_feature = 2R + C (it bounds widths, depths, spacing and junction margins);
-* tooth widths >= 4R - C (min_wall_tooth_width), so a side wall keeps >= 2R of planar contact between
-  the tooth's two corner rounds (R - C each after the clearance), and a grown tooth's cap lies wholly
-  outside the shape or keeps 2R inside it (core.kinematic_design.tool_sizes);
+* tooth widths >= 4R - C where they fit (min_wall_tooth_width; else down to 2R + C), so a side wall keeps
+  >= 2R of planar contact between the tooth's two corner rounds (R - C each after the clearance), and a
+  grown tooth's cap lies wholly outside the shape or keeps 2R inside it (core.kinematic_design.tool_sizes);
 * rounded-rectangle tooth footprints with corner radius r0 = R - C/2: the pocket a tooth cuts gets
   r0 + C/2 = R (what the tool leaves), the tooth r0 - C/2 = R - C about the same axes (the gap stays C).
 Lengths in mm.
