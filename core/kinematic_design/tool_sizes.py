@@ -8,7 +8,7 @@ a 12 mm tooth).  `tool_sized`:
 
 * widens a tooth's short side to min_half (about its centre, else moved a little in its plane), where the
   tooth stays in its half slab and its pair's separation (and a tooth that lay tau inside the shape stays
-  so); a tooth that cannot be widened is left as it is (core.process.cnc3.tooth_problems refuses it under
+  so), else as far towards it as fits (3/4, 1/2, 1/4 of the way); a tooth that cannot be widened is left as it is (core.process.cnc3.tooth_problems refuses it under
   the tool's bound 2R + C; search.build_pools proposes no narrower where 4R - C finds no room);
 * moves a cap whose part inside the shape is narrower than 2R as built (less the clearance, rounded
   corners): deeper until the cap lies wholly outside the shape (a through tooth), else shallower until
@@ -29,6 +29,7 @@ CAP_GRID = 24  # cap samples along each side (cell centres)
 CAP_STEPS = 16  # depths tried each way, a quarter of the tooth width apart
 SHIFT_DIRS = 8  # in-plane directions a widened tooth may move in
 SHIFT_STEPS = (1, 2, 3, 4, 6, 8)  # and how far, x the half width it gains
+PARTIAL_GAINS = (0.75, 0.5, 0.25)  # shares of the way to min_half tried where all of it does not fit
 CLEAR_CELLS = 0.75  # a cap is outside when every sample is this many cells outside (no sliver between them)
 
 
@@ -70,21 +71,25 @@ def _shifts(b: TeethBatch, s: int, more: float) -> np.ndarray:
 
 
 def _widen(ctx: DesignContext, b: TeethBatch, s: int) -> None:
-    """Tooth s of b with each half extent at least min_half, where some placement fits (else unchanged)."""
+    """Tooth s of b with each half extent at least min_half where some placement fits, else the widest of
+    PARTIAL_GAINS of the way there that fits (else unchanged)."""
     tau = float(ctx.pair_tau[b.pair[s]])
     inside = bool(ctx.probe.contains(ctx.vertices(b.take([s])), margin=0.98 * tau).all())
     for name in ("half_u", "half_v"):
-        more = ctx.min_half - getattr(b, name)[s]
-        if more <= 0:
+        half = float(getattr(b, name)[s])
+        if half >= ctx.min_half:
             continue
-        shifts = _shifts(b, s, more)
-        t = b.take(np.full(len(shifts), s))
-        getattr(t, name)[:] = ctx.min_half
-        t.center += shifts
-        ok = _fitting(ctx, b, s, t, inside)
-        if ok.any():
-            k = int(np.argmax(ok))  # the shortest move that fits
-            b.center[s], getattr(b, name)[s] = t.center[k], ctx.min_half
+        for gain in (1.0, *PARTIAL_GAINS):
+            want = half + gain * (ctx.min_half - half)
+            shifts = _shifts(b, s, want - half)
+            t = b.take(np.full(len(shifts), s))
+            getattr(t, name)[:] = want
+            t.center += shifts
+            ok = _fitting(ctx, b, s, t, inside)
+            if ok.any():
+                k = int(np.argmax(ok))  # the shortest move that fits
+                b.center[s], getattr(b, name)[s] = t.center[k], want
+                break
 
 
 def _built_cap(ctx: DesignContext, b: TeethBatch, s: int) -> tuple[np.ndarray, float]:
