@@ -107,7 +107,7 @@ def test_member_without_a_name_is_called_by_its_file(tmp_path, capsys):
 CORPUS = sorted((Path(__file__).resolve().parent / "data" / "meshes").glob("*.obj"))
 
 
-# the corpus meshes that cannot be made closed (shared/data/meshes/README.md: flat, large holes, several
+# the corpus meshes that cannot be made closed (tests/data/meshes/README.md: flat, large holes, several
 # shells); the bunny's small holes are filled, so it designs
 OPEN = [m for m in CORPUS if m.stem in ("alligator", "beetle", "suzanne", "woody")]
 

@@ -8,8 +8,9 @@ a 12 mm tooth).  `tool_sized`:
 
 * widens a tooth's short side to min_half (about its centre, else moved a little in its plane), where the
   tooth stays in its half slab and its pair's separation (and a tooth that lay tau inside the shape stays
-  so), else as far towards it as fits (3/4, 1/2, 1/4 of the way); a tooth that cannot be widened is left as it is (core.process.cnc3.tooth_problems refuses it under
-  the tool's bound 2R + C; search.build_pools proposes no narrower where 4R - C finds no room);
+  so), else as far towards it as fits (3/4, 1/2, 1/4 of the way); a tooth that cannot be widened is left
+  as it is (core.process.cnc3.tooth_problems refuses it under the tool's bound 2R + C;
+  search.build_pools proposes no narrower where 4R - C finds no room);
 * moves a cap whose part inside the shape is narrower than 2R as built (less the clearance, rounded
   corners): deeper until the cap lies wholly outside the shape (a through tooth), else shallower until
   that part is as wide; the nearest such depth, deeper first.

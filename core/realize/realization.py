@@ -255,15 +255,16 @@ def repair_tooth_sizes(ctx: RealizeContext) -> None:
         if corner < clearance / 2:
             raise InputError(f"tooth corner radius {corner} mm is below half the clearance {clearance} mm")
         narrow = [
-            (p.i + 1, p.j + 1)
+            (p.i + 1, p.j + 1, 2 * min(t.half_u, t.half_v))
             for p in ctx.model.pairs
             for t in p.teeth
             if min(t.half_u, t.half_v) <= corner * (1 + 1e-9)
         ]
         if narrow:
+            i, j, width = narrow[0]
             raise RealizationError(
-                f"a tooth of pair {narrow[0][0]}-{narrow[0][1]} is too narrow for corners of radius "
-                f"{corner:.4g} mm (after the half-slab repair)"
+                f"a tooth of pair {i}-{j} is {width:.4g} mm wide, too narrow for corners of radius "
+                f"{corner:.4g} mm (it must be wider than {2 * corner:.4g} mm)"
             )
     ctx.timings["teeth"] = time.perf_counter() - t0
 
