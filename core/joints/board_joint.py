@@ -54,8 +54,6 @@ class BoardNode(HeldNode):
     """A board joint's parts and, built in the same pass, its nominal parts (no clearance, no dogbones: the
     exact tiling the checks compare against); nominal_parts None when the parts are the nominal ones."""
 
-    nominal_parts: list[bd.Solid] | None = None
-
 
 @dataclass
 class Board:

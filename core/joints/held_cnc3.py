@@ -66,9 +66,10 @@ def machine_held(node: HeldNode, nominal_parts, shape, process, shape_volume: fl
     report = check_assembly(
         list(parts), shape, [[v.tolist() for v in s] for s in setups], process.tool_radius, clearance=process.clearance
     )
-    # the mortises' rounds: H's and the tenons'; a board joint's nominal parts have no dogbones: its record
-    # gives their volume
-    volumes = machining_volumes(shape_volume, nominal_parts, parts, float(node.record.get("dogbone_volume_mm3", 0.0)))
+    # the mortises' rounds: H's and the tenons'; a board joint's nominal parts have no dogbones, housed beams'
+    # no rounded arrises: the record gives their volume
+    missing = float(node.record.get("dogbone_volume_mm3", 0.0)) + float(node.record.get("arris_round_volume_mm3", 0.0))
+    volumes = machining_volumes(shape_volume, nominal_parts, parts, missing)
     per_part = []
     for i, (s, pc) in enumerate(zip(setups, report.parts)):
         per_part.append(

@@ -198,9 +198,9 @@ def _build(joint: Joint, partition: str, min_feature: float, tool_radius: float,
 
     shared: dict = {}  # the held node's clearance-independent pieces, made by the first build only
 
-    def build(clearance: float):
+    def build(clearance: float, nominal_only: bool = False):
         if partition == "held node":
-            return held_node_parts(joint, min_feature, tool_radius=tool_radius, clearance=clearance, shared=shared)
+            return held_node_parts(joint, min_feature, tool_radius, clearance, shared=shared, nominal_only=nominal_only)
         return flat_cross_parts(joint, min_feature, clearance=clearance, tool_radius=tool_radius)
 
     problems = []
@@ -209,7 +209,9 @@ def _build(joint: Joint, partition: str, min_feature: float, tool_radius: float,
     except ClearanceError as exc:  # the held member's offset failed: a failed design, not bad input
         problems.append(str(exc))
         node = build(0.0)
-    nominal_node = build(0.0) if (gap > 0 or any(node.dogbones or [])) and not problems else node
+    nominal_node = build(0.0, nominal_only=True) if (gap > 0 or any(node.dogbones or [])) and not problems else node
+    if nominal_node.nominal_parts is not None:  # gap 0, housed beams' rounded arrises: the nominal parts lack them
+        nominal_node = replace(nominal_node, parts=nominal_node.nominal_parts)
     return node, nominal_node, problems
 
 

@@ -66,6 +66,9 @@ class HeldNode:
     record: dict[str, Any] = field(default_factory=dict)
     setups: list | None = None  # cnc3 tool axes per part when the partition chooses them (else held_setups)
     dogbones: list | None = None  # per part, the dogbones it got (records), when the partition makes any
+    # the exact tiling the checks compare against, when the parts lack what no clearance explains (a board
+    # joint's dogbones, housed beams' rounded arrises); None: the parts are the nominal ones
+    nominal_parts: list[bd.Solid] | None = None
 
 
 def needs_held_node(directions) -> bool:
@@ -356,7 +359,12 @@ def _back_corner(c: np.ndarray, t: dict, beams: list[int], boxes: dict, side: fl
 
 
 def held_node_parts(
-    joint: Joint, min_feature: float, tool_radius: float = 0.0, clearance: float = 0.0, shared: dict | None = None
+    joint: Joint,
+    min_feature: float,
+    tool_radius: float = 0.0,
+    clearance: float = 0.0,
+    shared: dict | None = None,
+    nominal_only: bool = False,
 ) -> HeldNode:
     """Split the joint's shape into H and the beams (module docstring); raises HeldNodeError.
 
@@ -372,7 +380,9 @@ def held_node_parts(
     height's tenons.
     shared: one dict for the builds of one joint and tool with different clearances (the clearance build and
     the nominal one): the pieces that do not depend on the clearance are made by the first and copied by the
-    others (NodeLayout.reuse; docs/design.md section 17.5)."""
+    others (NodeLayout.reuse; docs/design.md section 17.5).
+    nominal_only: the nominal parts alone (housed beams keep their square arrises: rounded_arrises), for the
+    checks' exact tiling."""
     lay = _layout(joint, min_feature, tool_radius, clearance)
     lay.shared = shared
     hp, rest, keep_off_h = _held_part(lay)
@@ -388,9 +398,34 @@ def held_node_parts(
     parts[h] = hp
     for k in lay.beams:
         parts[k] = beam_part(cells[k], received[k], owned[k], f"beam {k + 1} ({joint.labels[k]})", keep_off_h)
+    nominal = None
+    arris_volume = 0.0
+    if lay.housed and lay.tool_radius > 0 and not nominal_only:
+        nominal = list(parts)
+        for k in lay.beams:
+            parts[k] = rounded_arrises(lay, k, parts[k])
+        arris_volume = float(sum(n.volume - p.volume for n, p in zip(nominal, parts)))
+        style(nominal, joint)
     style(parts, joint)
     dof = translation_dof(d, edges)
-    return HeldNode(parts, d, h, edges, dof, _record(lay, edges, dof, teeth))
+    record = _record(lay, edges, dof, teeth)
+    if nominal is not None:
+        record["arris_round_mm"] = lay.tool_radius
+        record["arris_round_volume_mm3"] = arris_volume
+    return HeldNode(parts, d, h, edges, dof, record, nominal_parts=nominal)
+
+
+def rounded_arrises(lay: NodeLayout, k: int, beam: bd.Solid) -> bd.Solid:
+    """Housed beam k with its four long arrises rounded (radius R, about the housing's round axes) from just
+    inside the post's face to its end.  Its tenon has the housing's rounds (R - C), so with a square section
+    outside, each corner would end at the post's face in a 3 x 3 mm spandrel bearing on the mouth's round (a
+    2.1 mm contact region at R = 3); rounded on, the beam leaves the mouth as it lies in it."""
+    axes, lo, hi = lay.boxes[k]
+    x0 = _extent(lay.joint.members[lay.h].solid, lay.c, lay.t[k]) - 1.0  # inside the post the tenon is rounded
+    x1 = _extent(lay.joint.members[k].solid, lay.c, lay.t[k]) + 1.0
+    rounded = _mortise(lay.c, axes, (x0, lo[1], lo[2]), (x1, hi[1], hi[2]), lay.tool_radius)
+    frame = _oriented_box(lay.c, axes, (x0, lo[1] - 1.0, lo[2] - 1.0), (x1, hi[1] + 1.0, hi[2] + 1.0)).cut(rounded)
+    return _one_solid(beam.cut(frame), f"beam {k + 1} with rounded arrises")
 
 
 def _made_once(cache: dict, key, make):
