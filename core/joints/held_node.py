@@ -424,8 +424,10 @@ def rounded_arrises(lay: NodeLayout, k: int, beam: bd.Solid) -> bd.Solid:
     x0 = _extent(lay.joint.members[lay.h].solid, lay.c, lay.t[k]) - 1.0  # inside the post the tenon is rounded
     x1 = _extent(lay.joint.members[k].solid, lay.c, lay.t[k]) + 1.0
     rounded = _mortise(lay.c, axes, (x0, lo[1], lo[2]), (x1, hi[1], hi[2]), lay.tool_radius)
-    frame = _oriented_box(lay.c, axes, (x0, lo[1] - 1.0, lo[2] - 1.0), (x1, hi[1] + 1.0, hi[2] + 1.0)).cut(rounded)
-    return _one_solid(beam.cut(frame), f"beam {k + 1} with rounded arrises")
+    # the section's own corners only (the housing's box is the beam's section): material of another member
+    # that the beam's cell holds beside it keeps its faces
+    spandrels = _oriented_box(lay.c, axes, (x0, lo[1], lo[2]), (x1, hi[1], hi[2])).cut(rounded)
+    return _one_solid(beam.cut(spandrels), f"beam {k + 1} with rounded arrises")
 
 
 def _made_once(cache: dict, key, make):
