@@ -147,3 +147,16 @@ def test_post2_contact_regions_are_at_least_2r_wide(designed):
         area = sum(a for _, a in found)
         assert abs(area - rows[(i, j)]["area"]) <= 0.03 * rows[(i, j)]["area"], (i, j, area, rows[(i, j)]["area"])
     assert record["holding"]["min_section_width"] >= 2 * R
+
+
+def test_post2_beams_leave_the_mouth_with_rounded_arrises(designed):
+    """By hand: outside the post (its face x = 60) beam x is its 80 mm section with four R rounds to its end
+    (x = 180); the record's removed volume is those rounds' on both beams, from the grown post's face (60 + C)."""
+    record, parts = designed
+    corner = 4 * (1 - np.pi / 4) * R**2  # the four spandrels of one section (mm^2)
+    outside = parts[1].intersect(bd.Solid.make_box(150, 200, 300).moved(bd.Location((61, -100, 0))))
+    want = (80.0**2 - corner) * (180 - 61)
+    volume = sum(s.volume for s in outside.solids())
+    assert abs(volume - want) <= 1e-6 * want, (volume, want)
+    removed = record["machining"]["volumes"]["removed_by_rounds_and_dogbones"]
+    assert abs(removed - 2 * corner * (180 - 60 - C)) <= 1e-3 * removed, removed
