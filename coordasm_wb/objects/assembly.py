@@ -111,8 +111,9 @@ class CoordinateMotionAssembly:
         obj.Valid = valid
         obj.Report = json.dumps(report, default=_json_default, sort_keys=True)
         seconds = time.perf_counter() - t0
+        why = properties.in_property_names(str(verdict.get("reason") or report.get("reason") or "see Report"))
         obj.Status = f"{'Valid' if valid else 'Not valid'}: {len(shapes)} parts in {seconds:.2f} s" + (
-            "" if valid else f" ({verdict.get('reason') or report.get('reason') or 'see Report'})"
+            "" if valid else f" ({why})"
         )
 
 
@@ -126,15 +127,12 @@ def _reason(exc: BaseException) -> str:
             f"a stage of the design pipeline ({exc.name}) is not part of this checkout yet; update the "
             "checkout (git pull) and run `make setup`"
         )
-    text = str(exc).strip() or type(exc).__name__
+    text = properties.in_property_names(str(exc).strip() or type(exc).__name__)
     if text.startswith("CoordAsm: "):
         text = text[len("CoordAsm: ") :]
     name = type(exc).__name__
-    return (
-        text
-        if name in ("RuntimeError", "CoreUnavailable", "InputError", "ValueError", "DirectionsError")
-        else f"{name}: {text}"
-    )
+    # core's input errors (InputError and its kinds) are ValueErrors whose text says it all
+    return text if isinstance(exc, ValueError) or name in ("RuntimeError", "CoreUnavailable") else f"{name}: {text}"
 
 
 def _json_default(o):

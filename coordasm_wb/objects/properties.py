@@ -6,6 +6,8 @@ a newer version introduced is added with its default to objects read from older 
 
 from __future__ import annotations
 
+import re
+
 from coordasm_wb import presets
 
 SCHEMA_VERSION = 2  # 2: MaxFaces renamed TeethPerPair
@@ -125,6 +127,23 @@ PART_PROPERTIES = [
         None,
     ),
 ]
+
+
+# core's messages name the CLI's flags; in FreeCAD the same inputs are these properties of the feature
+FLAG_PROPERTIES = {
+    "--tool-radius": "ToolRadius",
+    "--max-setups": "MaxSetups",
+    "--process": "Process",
+    "--clearance": "Clearance",
+    "--fillet": "Fillet",
+    "--teeth-per-pair": "TeethPerPair",
+    "--seed": "Seed",
+}
+
+
+def in_property_names(text: str) -> str:
+    """`text` with each CLI flag that a feature property sets replaced by that property's name."""
+    return re.sub(r"--[a-z][a-z-]*", lambda m: FLAG_PROPERTIES.get(m.group(0), m.group(0)), text)
 
 
 def _ensure(obj, table) -> list[str]:

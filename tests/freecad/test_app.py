@@ -418,7 +418,7 @@ class TestAssembly(Timed):
             doc.recompute()
             self.assertFalse(asm.Valid)
             self.assertIn("distinct interface normals", asm.Status)
-            self.assertIn("--max-setups 1", asm.Status)
+            self.assertIn("MaxSetups 1", asm.Status)  # the property, not the CLI flag
             for name in ("Process", "ToolRadius", "MaxSetups"):
                 asm.removeProperty(name)  # as if saved before the fabrication properties existed
             asm.Proxy.onDocumentRestored(asm)

@@ -53,6 +53,29 @@ class TestJoint(unittest.TestCase):
             self.assertIs(self.doc.getObject(m.Name), m)
             self.assertFalse(m.Visibility)
 
+    def test_bad_tool_radius_marks_the_feature(self):
+        """A bad cnc3 input: the feature is marked with one line in the properties' names (not the CLI's flags,
+        not core's exception class), the members and the other joint stay as they were."""
+        names = sorted(o.Name for o in self.doc.Objects)
+        asm = coordasm_wb.make_joint([self.rail, self.leg], process="cnc3", tool_radius=0.0, recompute=False)
+        try:
+            for radius, clearance, reason in (
+                (0.0, 0.0, "ToolRadius must be a positive number of millimetres, got 0.0"),
+                (40.0, 0.0, "tool radius 40 mm is too large for member 1 (Rail): its smallest section is 60 mm"),
+                (3.0, 3.0, "Clearance 3.0 mm must be smaller than ToolRadius 3.0 mm"),
+            ):
+                asm.ToolRadius, asm.Clearance = radius, clearance
+                self.doc.recompute()
+                self.assertIn("Invalid", asm.State)
+                self.assertTrue(asm.Status.startswith("Failed: " + reason), asm.Status)
+                self.assertNotIn("\n", asm.Status)
+                self.assertNotIn("--", asm.Status)
+                self.assertEqual(parts_of(asm), [])
+        finally:
+            self.doc.removeObject(asm.Name)
+        self.assertEqual(sorted(o.Name for o in self.doc.Objects), names)
+        self.assertTrue(self.asm.Valid, self.asm.Status)
+
     def test_bad_member_counts(self):
         with self.assertRaisesRegex(ValueError, "1 member"):
             coordasm_wb.make_joint([self.rail])
