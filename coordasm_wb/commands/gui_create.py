@@ -6,7 +6,7 @@ import FreeCAD
 import FreeCADGui
 
 from coordasm_wb import resources
-from coordasm_wb.commands.common import selected_objects
+from coordasm_wb.commands.common import selected_objects, show_error
 
 
 def _usable_base(o) -> bool:
@@ -31,16 +31,24 @@ class CommandCreate:
         return len(sel) >= 1 and _usable_base(sel[0])
 
     def Activated(self):
-        from coordasm_wb.taskpanels.task_create import TaskCreate
-
-        sel = FreeCADGui.Selection.getSelectionEx()
-        solids = [s.Object for s in sel if not s.Object.isDerivedFrom("Mesh::Feature") and _usable_base(s.Object)]
-        if len(sel) >= 2 and len(solids) == len(sel):  # 2-6 solids that meet: a joint, one part per member
-            FreeCADGui.Control.showDialog(TaskCreate(members=solids))
-            FreeCAD.Console.PrintLog(f"CoordAsm: joint panel opened on {', '.join(o.Label for o in solids)}\n")
+        try:  # the panel asks core for the member axes: too many members, members that do not meet fail here
+            panel, what = _panel_for_selection()
+        except (ValueError, RuntimeError) as exc:  # core's InputError is a ValueError; CoreUnavailable: no venv
+            show_error("create", exc)
             return
-        base = sel[0].Object
-        # faces picked on the base become protected regions
-        faces = [n for s in sel if s.Object == base for n in s.SubElementNames if n.startswith("Face")]
-        FreeCADGui.Control.showDialog(TaskCreate(base=base, protected=[(base, faces)] if faces else None))
-        FreeCAD.Console.PrintLog(f"CoordAsm: create panel opened on {base.Label}\n")
+        FreeCADGui.Control.showDialog(panel)
+        FreeCAD.Console.PrintLog(f"CoordAsm: create panel opened on {what}\n")
+
+
+def _panel_for_selection():
+    """(TaskCreate, what it works on): a joint panel for 2-6 solids, else the panel for the first object."""
+    from coordasm_wb.taskpanels.task_create import TaskCreate
+
+    sel = FreeCADGui.Selection.getSelectionEx()
+    solids = [s.Object for s in sel if not s.Object.isDerivedFrom("Mesh::Feature") and _usable_base(s.Object)]
+    if len(sel) >= 2 and len(solids) == len(sel):  # 2-6 solids that meet: a joint, one part per member
+        return TaskCreate(members=solids), "the members " + ", ".join(o.Label for o in solids)
+    base = sel[0].Object
+    # faces picked on the base become protected regions
+    faces = [n for s in sel if s.Object == base for n in s.SubElementNames if n.startswith("Face")]
+    return TaskCreate(base=base, protected=[(base, faces)] if faces else None), base.Label

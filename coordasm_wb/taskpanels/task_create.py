@@ -294,6 +294,7 @@ class TaskCreate:
                     seed=self.seed.value(),
                     clearance=self.clearance.value(),
                     fillet=self.fillet.value(),
+                    **self.fab.values(),
                 )
             elif self.obj is None:
                 doc = self.base.Document

@@ -3,8 +3,10 @@
     xvfb-run -a -s "-screen 0 1600x1000x24" freecad tests/freecad/gui_joint.py
 
 Two coloured beams that meet in an L are selected, Create opens the panel with one row per member, OK designs
-it: each part keeps its member's colour (ShapeColor) and label, the members are hidden, not deleted.  The
-result goes to COORDASM_GUI_OUT/gui_joint_result.json; exit 0 only if every check passed.
+it: each part keeps its member's colour (ShapeColor) and label, the members are hidden, not deleted.  Then the
+panel's fabrication fields reach a joint (cnc3 with a tool too large for the beams: the feature is marked with
+the reason), and members that do not meet get a one-line message instead of a traceback.  The result goes to
+COORDASM_GUI_OUT/gui_joint_result.json; exit 0 only if every check passed.
 """
 
 import json
@@ -60,11 +62,7 @@ def run():
     doc.recompute()
     for m in members:
         m.ViewObject.ShapeColor = COLOURS[m.Label]
-    FreeCADGui.Selection.clearSelection()
-    for m in members:
-        FreeCADGui.Selection.addSelection(m)
-    FreeCADGui.runCommand("CoordAsm_Create")
-    wait_until(lambda: FreeCADGui.Control.activeDialog(), "the create task panel", 60)
+    open_panel_on(members)
     mw = FreeCADGui.getMainWindow()
     tables = [w for w in mw.findChildren(QtWidgets.QTableWidget) if w.isVisible()]
     if not tables or tables[0].rowCount() != 2:
@@ -72,8 +70,7 @@ def run():
             f"the panel should show one row per member (2), has {tables[0].rowCount() if tables else 'no table'}"
         )
     log("joint panel open with 2 rows")
-    ok = [b.button(QtWidgets.QDialogButtonBox.Ok) for b in mw.findChildren(QtWidgets.QDialogButtonBox)]
-    next(b for b in ok if b is not None and b.isVisible() and b.isEnabled()).click()
+    press_ok()
     wait_until(
         lambda: [o for o in doc.Objects if o.TypeId == "Part::FeaturePython"] and not FreeCADGui.Control.activeDialog(),
         "the joint to be created",
@@ -94,6 +91,84 @@ def run():
         if member.ViewObject.Visibility or doc.getObject(member.Name) is None:
             raise AssertionError(f"member {member.Label} should be hidden and kept")
     log("parts keep the members' labels and colours; members hidden")
+    check_cnc3_from_panel(doc, members)
+    check_members_that_do_not_meet(doc, members[0])
+
+
+def open_panel_on(objects):
+    FreeCADGui.Selection.clearSelection()
+    for o in objects:
+        FreeCADGui.Selection.addSelection(o)
+    FreeCADGui.runCommand("CoordAsm_Create")
+    wait_until(lambda: FreeCADGui.Control.activeDialog(), "the create task panel", 60)
+
+
+def press_ok():
+    mw = FreeCADGui.getMainWindow()
+    ok = [b.button(QtWidgets.QDialogButtonBox.Ok) for b in mw.findChildren(QtWidgets.QDialogButtonBox)]
+    next(b for b in ok if b is not None and b.isVisible() and b.isEnabled()).click()
+
+
+def panel_field(label):
+    """The visible task-panel widget in the form row labelled `label`."""
+    for lay in FreeCADGui.getMainWindow().findChildren(QtWidgets.QFormLayout):
+        for row in range(lay.rowCount()):
+            name = lay.itemAt(row, QtWidgets.QFormLayout.LabelRole)
+            field = lay.itemAt(row, QtWidgets.QFormLayout.FieldRole)
+            if name and field and name.widget() and name.widget().text() == label and field.widget().isVisible():
+                return field.widget()
+    raise AssertionError(f"no visible field {label!r} in the task panel")
+
+
+def check_cnc3_from_panel(doc, members):
+    """cnc3 and a 40 mm tool picked in the panel reach the joint: 2R is more than the 60 mm beams' section, so
+    the feature is marked at once with that reason (nothing designed) and the members stay."""
+    old = {o.Name for o in doc.Objects if o.TypeId == "Part::FeaturePython"}
+
+    def new_joints():
+        return {o.Name for o in doc.Objects if o.TypeId == "Part::FeaturePython"} - old
+
+    open_panel_on(members)
+    panel_field("Process").setCurrentText("cnc3")
+    panel_field("Tool radius").setValue(40.0)
+    press_ok()
+    wait_until(lambda: new_joints() and not FreeCADGui.Control.activeDialog(), "the cnc3 joint to be created", 60)
+    (name,) = new_joints()
+    asm = doc.getObject(name)
+    if (asm.Process, asm.ToolRadius.Value) != ("cnc3", 40.0):
+        raise AssertionError(f"the panel's process did not reach the joint: {asm.Process}, {asm.ToolRadius}")
+    want = "Failed: tool radius 40 mm is too large for member 1 (Rail)"
+    if "Invalid" not in asm.State or not asm.Status.startswith(want) or "\n" in asm.Status:
+        raise AssertionError(f"the joint should be marked with {want!r}: {asm.State}, {asm.Status!r}")
+    if any(doc.getObject(m.Name) is None for m in members):
+        raise AssertionError("a failed joint must keep its members")
+    log(f"cnc3 from the panel reaches the joint: {asm.Status}")
+
+
+def check_members_that_do_not_meet(doc, member):
+    """Create on solids that do not meet: a message box with core's one line, no panel."""
+    far = doc.addObject("Part::Box", "Far")
+    far.Placement.Base = FreeCAD.Vector(1000, 0, 0)
+    doc.recompute()
+    seen = []
+
+    def close_message_box():
+        box = QtWidgets.QApplication.activeModalWidget()
+        if isinstance(box, QtWidgets.QMessageBox):
+            seen.append(box.text())
+            box.accept()
+        elif not seen:
+            QtCore.QTimer.singleShot(200, close_message_box)
+
+    QtCore.QTimer.singleShot(200, close_message_box)
+    FreeCADGui.Selection.clearSelection()
+    for o in (member, far):
+        FreeCADGui.Selection.addSelection(o)
+    FreeCADGui.runCommand("CoordAsm_Create")  # the message box's own event loop runs the timer
+    wait_until(lambda: seen, "a message box", 30)
+    if FreeCADGui.Control.activeDialog() or "does not touch the others" not in seen[0] or "\n" in seen[0]:
+        raise AssertionError(f"members that do not meet: expected one line and no panel, got {seen[0]!r}")
+    log(f"members that do not meet: {seen[0]}")
 
 
 def start():
