@@ -9,12 +9,17 @@ import FreeCAD
 from coordasm_wb import bridge, gui_hooks, presets
 
 
+_OPEN: set[str] = set()  # documents with a `transaction` open: FreeCAD reports one pending only after a change
+
+
 @contextlib.contextmanager
 def transaction(doc, title: str):
     """One undo step for everything inside (unless the caller already has a transaction open)."""
-    own = not doc.HasPendingTransaction if hasattr(doc, "HasPendingTransaction") else True
+    pending = doc.HasPendingTransaction if hasattr(doc, "HasPendingTransaction") else False
+    own = doc.Name not in _OPEN and not pending
     if own:
         doc.openTransaction(title)
+        _OPEN.add(doc.Name)
     try:
         yield
     except BaseException:
@@ -24,6 +29,9 @@ def transaction(doc, title: str):
     else:
         if own:
             doc.commitTransaction()
+    finally:
+        if own:
+            _OPEN.discard(doc.Name)
 
 
 def make_assembly(

@@ -24,6 +24,7 @@ class TestJoint(unittest.TestCase):
         cls.leg = cls.doc.addObject("Part::Box", "Leg")
         cls.leg.Length, cls.leg.Width, cls.leg.Height = 60, 250, 60
         cls.doc.recompute()
+        cls.doc.UndoMode = 1
         t0 = time.perf_counter()
         cls.asm = coordasm_wb.make_joint([cls.rail, cls.leg])
         sys.stderr.write(f"\nTIMING TestJoint.make_joint {time.perf_counter() - t0:.2f} s\n")
@@ -72,7 +73,7 @@ class TestJoint(unittest.TestCase):
                 self.assertNotIn("--", asm.Status)
                 self.assertEqual(parts_of(asm), [])
         finally:
-            self.doc.removeObject(asm.Name)
+            self.doc.undo()  # its creation (the recomputes above open no undo step)
         self.assertEqual(sorted(o.Name for o in self.doc.Objects), names)
         self.assertTrue(self.asm.Valid, self.asm.Status)
 
@@ -81,6 +82,17 @@ class TestJoint(unittest.TestCase):
             coordasm_wb.make_joint([self.rail])
         with self.assertRaisesRegex(ValueError, "7 member"):
             coordasm_wb.make_joint([self.rail] * 7)
+
+    def test_undo_redo_create(self):
+        """Create joint is one undo step: undo takes the feature and its parts and shows the members; redo
+        brings them back (runs last: the other tests use the joint)."""
+        made = sorted(o.Name for o in self.doc.Objects)
+        self.doc.undo()
+        self.assertEqual(sorted(o.Name for o in self.doc.Objects), ["Leg", "Rail"])
+        self.assertTrue(self.rail.Visibility and self.leg.Visibility)
+        self.doc.redo()
+        self.assertEqual(sorted(o.Name for o in self.doc.Objects), made)
+        self.assertFalse(self.rail.Visibility or self.leg.Visibility)
 
 
 class TestBoardDefaults(unittest.TestCase):
