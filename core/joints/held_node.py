@@ -651,18 +651,12 @@ def _cells_two_heights(lay: NodeLayout, rest: bd.Shape) -> tuple[dict, list[tupl
         ):
             for k in grp:
                 cells[k].append(cut_cells[k])
+        trim_off = None  # what the other pair's layer pieces lose: one solid for both pieces
+        if clearance > 0:
+            grown = _shape(grown_m[0].fuse(*grown_m[1:])) if len(grown_m) > 1 else grown_m[0]
+            trim_off = _shape(_slab(c, axis, *trim, size).intersect(grown))
         for k in other:  # the other pair's layer pieces keep the clearance off this slab's pair
-            piece = mid[k]
-            if clearance > 0:
-                piece = _shape(
-                    piece.cut(
-                        _shape(
-                            _slab(c, axis, *trim, size).intersect(
-                                _shape(grown_m[0].fuse(*grown_m[1:])) if len(grown_m) > 1 else grown_m[0]
-                            )
-                        )
-                    )
-                )
+            piece = mid[k] if trim_off is None else _shape(mid[k].cut(trim_off))
             cells[k].append(piece)
             lay.layer[k] = (lay_lo, lay_hi - clearance) if k in low else (lay_lo + clearance, lay_hi)
         if len(group) > 1:
