@@ -69,6 +69,10 @@ def test_cnc3_design_is_cuttable_and_recorded(designed):
     assert summary["valid"] and summary["machining"]["ok"]
     record = json.loads((out / "design.json").read_text())
     assert record["inputs"]["process"]["name"] == "cnc3"
+    # the --json machining summary names the tool and each part's CAM STEP, as design.json does
+    for brief, p in zip(summary["machining"]["parts"], record["parts"]):
+        assert brief["tool_radius"] == R and brief["step"] == p["machining"]["step"]
+        assert (out / brief["step"]).is_file() and brief["setups"] == p["machining"]["setups"]
     parts = _parts(out / "assembly.step")
     setups = []
     t = np.array(CORNER3)
@@ -95,6 +99,20 @@ def test_cnc3_design_is_cuttable_and_recorded(designed):
     assert abs(vol["removed_by_rounds_and_dogbones"]) <= 1e-6 * vol["shape"]
     assert vol["clearance_gaps"] > 0
     assert abs(sum(p.volume for p in parts) - vol["final_parts"]) <= 1e-6 * vol["shape"]
+
+
+def test_summary_shows_tiling_noise_as_zero():
+    """The nominal parts of a cone design tile the shape exactly: a -4.66e-10 mm^3 difference is rounding, and
+    the summary says 0; a real dogbone volume is shown as it is."""
+    from core.process.cnc3 import Machining, format_machining
+
+    vol = {"shape": 1e6, "nominal_parts": 1e6, "final_parts": 999e3, "clearance_gaps": 1e3}
+
+    def line(removed: float) -> str:
+        return format_machining(Machining(True, "ok", volumes={**vol, "removed_by_rounds_and_dogbones": removed}))[-1]
+
+    assert "rounds and dogbones 0 mm^3, clearance gaps 1000 mm^3" in line(-4.66e-10)
+    assert "rounds and dogbones 4.58e+03 mm^3" in line(4579.0)
 
 
 def test_every_tooth_is_2r_wide_on_the_brep(designed):

@@ -26,6 +26,7 @@ from core.process.options import Process
 from core.process.setups import PartSetups, cut_face_flags, in_setup_frame, part_setups
 
 WIDTH_SLACK = 1e-6  # relative: a width computed as 2R + C in floating point is 2R + C
+VOLUME_NOISE = 1e-9  # relative to the shape: a tiling difference below it is floating-point noise, shown as 0
 
 
 @dataclass
@@ -42,15 +43,14 @@ class Machining:
     stop: bool = False  # the failure holds for every candidate of these directions (setup count)
 
     def summary(self) -> dict[str, Any]:
-        """The `--json` / human summary: per part its setups, cut area per setup and checker verdict."""
+        """The `--json` / human summary: per part its setups, tool, cut area per setup, dogbones, checker
+        verdict and (once written) its STEP in the first setup's frame."""
+        keys = ("part", "setups", "tool_radius", "cut_area_per_setup", "dogbones", "check_ok", "step")
         return {
             "ok": self.ok,
             "reason": self.reason,
             "volumes": self.volumes,
-            "parts": [
-                {k: m[k] for k in ("part", "setups", "cut_area_per_setup", "dogbones", "check_ok")}
-                for m in self.per_part
-            ],
+            "parts": [{k: m[k] for k in keys if k in m} for m in self.per_part],
         }
 
 
@@ -188,9 +188,10 @@ def format_machining(mach: Machining) -> list[str]:
         )
     v = mach.volumes
     if v:
+        removed = v["removed_by_rounds_and_dogbones"]
+        removed = 0.0 if abs(removed) <= VOLUME_NOISE * v["shape"] else removed  # no "-4.66e-10 mm^3"
         lines.append(
-            f"  volume removed by rounds and dogbones {v['removed_by_rounds_and_dogbones']:.3g} mm^3, "
-            f"clearance gaps {v['clearance_gaps']:.4g} mm^3"
+            f"  volume removed by rounds and dogbones {removed:.3g} mm^3, clearance gaps {v['clearance_gaps']:.4g} mm^3"
         )
     return lines
 
