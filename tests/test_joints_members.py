@@ -72,6 +72,24 @@ def test_l_union_and_directions_away_from_the_corner():
     np.testing.assert_allclose(swapped.directions, joint.directions[::-1], atol=1e-9)
 
 
+def test_build123d_parts_are_members():
+    """A build123d scripter's `Box(...)` or boolean result is a Part (a Compound of one solid), not a Solid:
+    it is a member with its label and colour; a Part of two solids is refused naming the member."""
+    rail = bd.Pos(125, 30, 30) * bd.Box(250, 60, 60)
+    rail.label, rail.color = "rail", bd.Color(0.8, 0.3, 0.1)
+    leg = bd.Pos(30, 125, 30) * bd.Box(60, 250, 60) - bd.Pos(30, 200, 30) * bd.Cylinder(5, 60)
+    assert not isinstance(rail, bd.Solid) and not isinstance(leg, bd.Solid)
+    joint = joint_from_members([rail, leg])
+    assert joint.labels == ["rail", "member 2"] and joint.colors[1] is None
+    np.testing.assert_allclose(joint.colors[0], (0.8, 0.3, 0.1), atol=1e-6)
+    # hand-computed: the two beams less their shared 60^3 cube and the 5 mm hole through the leg
+    assert joint.shape.volume == pytest.approx(2 * 250 * 60 * 60 - 60**3 - np.pi * 25 * 60, rel=1e-6)
+    np.testing.assert_allclose(joint.directions, [[1, 0, 0], [0, 1, 0]], atol=1e-9)
+    two = bd.Box(10, 10, 10) + bd.Pos(100, 0, 0) * bd.Box(10, 10, 10)
+    with pytest.raises(MemberError, match="member 2 .* holds 2 solids"):
+        joint_from_members([rail, two])
+
+
 def test_butt_joint_and_override_and_held():
     # the leg butts against the rail's side (touching, not overlapping); default: leg leaves along +y
     members = [Member(_box(0, 0, 0, 250, 60, 60), "rail"), Member(_box(0, 60, 0, 60, 300, 60), "leg")]
@@ -218,6 +236,36 @@ def test_api_bad_members():
     with pytest.raises(MemberError, match="only touch along an edge"):  # an edge contact joins nothing
         joint_from_members([beam, _box(250, 60, 0, 500, 120, 60)])
     assert issubclass(MemberError, InputError)
+
+
+def test_member_given_twice_or_inside_another_is_refused():
+    """A member with no material outside the others (the same file given twice, a block inside a beam) would
+    get a part carved from the others' material: refused naming it.  A ball (degenerate pole edges, which
+    build123d's is_manifold counts as holes) is a valid closed member."""
+    rail, leg = _box(0, 0, 0, 250, 60, 60), _box(0, 0, 0, 60, 250, 60)
+    with pytest.raises(MemberError, match=r"member 1 \(member 1\) lies wholly inside the others \(given twice\?\)"):
+        joint_from_members([rail, rail, leg])
+    with pytest.raises(MemberError, match="member 3 .* lies wholly inside"):
+        joint_from_members([rail, leg, _box(100, 10, 10, 200, 50, 50)])
+    ball = bd.Solid.make_sphere(25).moved(bd.Location((250, 30, 30)))  # half of it inside the rail's end
+    joint = joint_from_members([rail, ball])
+    assert joint.shape.volume == pytest.approx(250 * 3600 + 2 / 3 * np.pi * 25**3, rel=1e-6)
+
+
+def test_brep_members_take_the_units_and_step_members_their_own(tmp_path, capsys):
+    """--units says what a BREP member's unit is (BREP files carry none); a STEP member keeps its own."""
+    bd.export_brep(_box(0, 0, 0, 25, 6, 6), str(tmp_path / "rail.brep"))  # cm
+    bd.export_brep(_box(0, 0, 0, 6, 25, 6), str(tmp_path / "leg.brep"))
+    step = _write_member(tmp_path / "post.step", _box(0, 0, 60, 60, 60, 310))  # mm, on top of the corner
+    brep = [str(tmp_path / "rail.brep"), str(tmp_path / "leg.brep")]
+    rc, out, err = _run(
+        capsys, "design", *brep, step, "--units", "cm", "--stage", "kinematic", "--out", str(tmp_path / "o")
+    )
+    assert rc == 0, err
+    record = json.loads((tmp_path / "o" / "design.json").read_text())
+    assert record["members"]["sections_mm"] == pytest.approx([60.0, 60.0, 60.0])
+    assert record["members"]["labels"] == ["rail", "leg", "post"]
+    np.testing.assert_allclose(record["inputs"]["shape_info"]["bbox_max"], [250, 250, 310], atol=1e-6)
 
 
 def test_tool_must_fit_the_sections():

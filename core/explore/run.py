@@ -158,13 +158,13 @@ def shape_payload(shape, units: str = "mm", mesh_faces: int | None = 5000) -> Sh
     return ShapePayload("brep", data, _digest(source))
 
 
-def _members(items, tool_radius: float | None) -> tuple[Any, np.ndarray, dict[str, Any]]:
+def _members(items, tool_radius: float | None, units: str) -> tuple[Any, np.ndarray, dict[str, Any]]:
     """(union solid, member axes, design options) of a joint of members, by core.joints: labels and colours
     per part and the reference sphere at the node, as `design` does for members."""
     from core.joints.design import members_of
     from core.joints.members import check_tool_fits, joint_from_members
 
-    joint = joint_from_members(members_of(list(items)))
+    joint = joint_from_members(members_of(list(items), units))
     if tool_radius is not None:
         check_tool_fits(joint, float(tool_radius))
     opts: dict[str, Any] = {
@@ -347,7 +347,7 @@ def explore(
     extra: dict[str, Any] = {}
     axes = None
     if members:
-        shape, axes, extra = _members(members, tool_radius)
+        shape, axes, extra = _members(members, tool_radius, units)
         if set(ks) != {len(axes)}:
             raise InputError(f"--parts must be {len(axes)} for {len(axes)} members (one part per member)")
     opts = _design_options(process, tool_radius, up, friction, clearance, extra)

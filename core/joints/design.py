@@ -37,30 +37,42 @@ def _named_solids(shape: bd.Shape) -> list[bd.Solid]:
     return out
 
 
-def load_member(path: str | os.PathLike, k: int) -> Member:
-    """Member k (0-based) from a STEP or BREP file holding one solid."""
+def load_member(path: str | os.PathLike, k: int, units: str = "mm") -> Member:
+    """Member k (0-based) from a STEP or BREP file holding one solid.  units: what one unit of a BREP file is
+    (a STEP file carries its own unit and is read in mm)."""
     from core.io.parts import _from_file, real_label  # one place checks existence, type and readability
     from core.io.quiet import kernel_chatter
+    from core.io.units import unit_scale
 
     p = Path(path)
+    scale = unit_scale(units)
     _from_file(p)
+    step = p.suffix.lower() in (".step", ".stp")
     with kernel_chatter():  # the file was read once already: what the reader says now is no news
-        shape = bd.import_step(str(p)) if p.suffix.lower() in (".step", ".stp") else bd.import_brep(str(p))
+        shape = bd.import_step(str(p)) if step else bd.import_brep(str(p))
     solids = _named_solids(shape)
     if len(solids) != 1:
         raise MemberError(f"member {k + 1}: {p} holds {len(solids)} solids; give one member (one solid) per file")
-    s = solids[0]
+    s = solids[0] if step or scale == 1.0 else _scaled(solids[0], scale)
     label = real_label(s.label) or p.stem  # a writer's generic "COMPOUND" is no name
     color = tuple(s.color)[:3] if getattr(s, "color", None) is not None else None
     return Member(s, label, color)
 
 
-def members_of(items) -> list[Member]:
-    """Members from Members, Solids and file paths, in order."""
+def _scaled(solid: bd.Solid, scale: float) -> bd.Solid:
+    """solid scaled by scale about the origin, its label and colour kept."""
+    out = solid.scale(scale)
+    out.label, out.color = solid.label, solid.color
+    return out
+
+
+def members_of(items, units: str = "mm") -> list[Member]:
+    """Members from Members, Solids and file paths (BREP files in `units`), in order."""
     if isinstance(items, (str, os.PathLike)) or not isinstance(items, (list, tuple)):
         raise MemberError("give the members as a list (Members, build123d Solids or STEP file paths)")
     return [
-        load_member(it, k) if isinstance(it, (str, os.PathLike)) else as_member(it, k) for k, it in enumerate(items)
+        load_member(it, k, units) if isinstance(it, (str, os.PathLike)) else as_member(it, k)
+        for k, it in enumerate(items)
     ]
 
 
@@ -76,7 +88,7 @@ def design_members(members, directions=None, **options):
         if options.get(bad) is not None:
             raise MemberError(f"{bad} cannot be given for a joint of members: it has one part per member")
         options.pop(bad, None)
-    items = members_of(members)
+    items = members_of(members, options.get("units", "mm"))
     joint: Joint = joint_from_members(items, directions)
     if options.get("tool_radius") is not None:  # the cnc3 process: the tool must fit every member's section
         check_tool_fits(joint, float(options["tool_radius"]))

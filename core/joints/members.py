@@ -23,6 +23,7 @@ from core.errors import InputError
 
 MIN_MEMBERS = 2
 MAX_MEMBERS = 6
+OWN_SHARE = 1e-6  # of a member's volume: less outside the others is none (a member given twice)
 # a side at least this many times the next one makes it "the" long side (a beam; else a board or a block)
 LONG_RATIO = 1.5
 # common region closer to the member's centre than this share of its length along every candidate axis:
@@ -124,12 +125,22 @@ def _frame_box(frame: Frame, pad: float) -> bd.Solid:
 def _check_member(m: Member, k: int) -> None:
     if not isinstance(m.solid, bd.Solid) or m.solid.wrapped is None or m.solid.wrapped.IsNull():
         raise MemberError(f"member {k + 1} ({m.label}) is not a solid; give each member as one closed solid")
-    closed = all(sh.is_manifold for sh in m.solid.shells())  # every edge between two faces: no hole
-    if not m.solid.is_valid or not closed or not m.solid.volume > 0:
+    if not m.solid.is_valid or not _closed(m.solid) or not m.solid.volume > 0:
         raise MemberError(
             f"member {k + 1} ({m.label}) is not a valid closed solid (volume {m.solid.volume:.6g} "
             "mm^3); repair it (Part > Check geometry) or re-export it"
         )
+
+
+def _closed(solid: bd.Solid) -> bool:
+    """No free edge: every edge between two faces, but for a sphere's or cone's degenerate pole edges (which
+    build123d's is_manifold counts as holes)."""
+    from OCP.ShapeAnalysis import ShapeAnalysis_Shell
+
+    shells = ShapeAnalysis_Shell()
+    shells.LoadShells(solid.wrapped)
+    shells.CheckOrientedShells(solid.wrapped, True)
+    return not shells.HasFreeEdges()
 
 
 def _check_touching(members: list[Member], tol: float) -> None:
@@ -142,6 +153,35 @@ def _check_touching(members: list[Member], tol: float) -> None:
                 f"member {k + 1} ({m.label}) does not touch the others (gap {gap:.4g} mm); move it "
                 "so that it meets them"
             )
+
+
+def _check_own_material(members: list[Member], tol: float) -> None:
+    """Every member must have material outside the others: one given twice, or lying wholly inside another,
+    would get a part carved from the others' material, not its own."""
+    for k, m in enumerate(members):
+        others = [o.solid for j, o in enumerate(members) if j != k]
+        if _vertex_outside(m.solid, others, tol):
+            continue  # the cheap common case: a corner of it lies clear of every other member
+        own = m.solid.cut(*others)
+        if own is None or not own.volume > OWN_SHARE * m.solid.volume:
+            raise MemberError(
+                f"member {k + 1} ({m.label}) lies wholly inside the others (given twice?); each member needs "
+                "material of its own: remove it or extend it"
+            )
+
+
+def _vertex_outside(solid: bd.Solid, others: list[bd.Solid], tol: float) -> bool:
+    """Some vertex of solid lies outside every other solid by more than tol (so solid has material of its own
+    beside it)."""
+    from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+    from OCP.gp import gp_Pnt
+    from OCP.TopAbs import TopAbs_OUT
+
+    for v in solid.vertices():
+        p = gp_Pnt(v.X, v.Y, v.Z)
+        if all(BRepClass3d_SolidClassifier(o.wrapped, p, tol).State() == TopAbs_OUT for o in others):
+            return True
+    return False
 
 
 def fuse_members(members: list[Member]) -> bd.Solid:
@@ -242,17 +282,33 @@ def assign_directions(
 
 
 def as_member(item, k: int) -> Member:
-    """A Member from a Member or a build123d Solid (label from the solid, else "member N")."""
+    """A Member from a Member, a build123d Solid or a build123d shape holding one solid (a `Box(...)` or
+    the result of `a - b` is a Part, not a Solid); label from the shape, else "member N"."""
     if isinstance(item, Member):
         return item
+    solid = _one_solid(item, k)
+    if solid is None:
+        raise MemberError(
+            f"member {k + 1} is a {type(item).__name__}; give build123d Solids, core.joints.Member "
+            "objects or STEP file paths"
+        )
+    label = item.label if isinstance(item.label, str) and item.label.strip() else f"member {k + 1}"
+    color = tuple(item.color)[:3] if getattr(item, "color", None) is not None else None
+    return Member(solid, label, color)
+
+
+def _one_solid(item, k: int) -> bd.Solid | None:
+    """item's one solid (None: item holds no solid); MemberError when it holds several."""
     if isinstance(item, bd.Solid):
-        label = item.label if isinstance(item.label, str) and item.label.strip() else f"member {k + 1}"
-        color = tuple(item.color)[:3] if getattr(item, "color", None) is not None else None
-        return Member(item, label, color)
-    raise MemberError(
-        f"member {k + 1} is a {type(item).__name__}; give build123d Solids, core.joints.Member "
-        "objects or STEP file paths"
-    )
+        return item
+    if not isinstance(item, bd.Shape) or item.is_null:
+        return None
+    solids = item.solids()
+    if len(solids) > 1:
+        raise MemberError(
+            f"member {k + 1} ({type(item).__name__}) holds {len(solids)} solids; give one solid per member"
+        )
+    return solids[0] if solids else None
 
 
 def joint_from_members(members, directions=None, board_joint: bool = True) -> Joint:
@@ -275,6 +331,7 @@ def joint_from_members(members, directions=None, board_joint: bool = True) -> Jo
     frames = [member_frame(m.solid) for m in members]
     scale = max(float(np.linalg.norm(f.half)) for f in frames)
     tol = max(1e-3, 1e-6 * scale)  # mm: touching within modelling tolerance
+    _check_own_material(members, tol)  # first: a member wholly inside another touches no boundary of it
     _check_touching(members, tol)
     shape = fuse_members(members)
     pad = max(0.05, 1e-3 * min(f.section for f in frames))  # mm: catches the others' faces that touch member k
