@@ -29,6 +29,7 @@ def _design(names: list[str], tag: str):
 
     def build(stage: Path) -> list[str]:
         for n in names:
+            (stage / n).parent.mkdir(parents=True, exist_ok=True)
             (stage / n).write_text(tag)
         written = sorted(names + ["design.json"])
         (stage / "design.json").write_text(json.dumps({"format": "coordasm-design/1", "tag": tag, "written": written}))
@@ -74,6 +75,39 @@ def test_earlier_design_replaced_user_files_kept(tmp_path, systmp, monkeypatch, 
     assert replaced_note(plan, names) == f"replaced an earlier design in {out} (removed 2 files)"
     assert not _leftovers(systmp, tmp_path)
     assert swaps == [exchange]  # one swap of the whole folder (renameat2 on this Linux, else two renames)
+
+
+@pytest.mark.parametrize("swap", [True, False], ids=["swap", "in-place"])
+def test_earlier_cnc_steps_removed_user_files_in_cnc_kept(tmp_path, systmp, swap):
+    """A cnc3 design writes cnc/<part>.step: the next design into the folder removes them (they were left,
+    stale, beside it), keeps a file the user put in cnc/, and drops cnc/ when nothing else is in it."""
+    out = tmp_path / "out"
+    write_out_dir(check_out_dir(out), _design(["assembly.step", "cnc/rail_x.step", "cnc/rail_y.step"], "old"))
+    plan = check_out_dir(out)
+    assert plan.previous == ["assembly.step", "cnc/rail_x.step", "cnc/rail_y.step", "design.json"]
+    write_out_dir(dataclasses.replace(plan, swap=swap), _design(["assembly.step", "cnc/leg.step"], "new"))
+    assert sorted(str(p.relative_to(out)) for p in out.rglob("*")) == [
+        "assembly.step",
+        "cnc",
+        "cnc/leg.step",
+        "design.json",
+    ]
+    (out / "cnc" / "toolpath.nc").write_text("mine")
+    plan = check_out_dir(out)
+    assert plan.foreign == ["cnc/toolpath.nc"]
+    write_out_dir(dataclasses.replace(plan, swap=swap), _design(["assembly.step"], "plain"))
+    assert sorted(str(p.relative_to(out)) for p in out.rglob("*")) == [
+        "assembly.step",
+        "cnc",
+        "cnc/toolpath.nc",
+        "design.json",
+    ]
+    assert (out / "cnc" / "toolpath.nc").read_text() == "mine"
+    (out / "cnc" / "toolpath.nc").unlink()
+    write_out_dir(check_out_dir(out), _design(["assembly.step", "cnc/a.step"], "cnc"))
+    write_out_dir(dataclasses.replace(check_out_dir(out), swap=swap), _design(["assembly.step"], "plain"))
+    assert sorted(p.name for p in out.iterdir()) == ["assembly.step", "design.json"]  # the emptied cnc/ too
+    assert not _leftovers(systmp, tmp_path, out)
 
 
 def test_in_place_commit_when_only_out_is_writable(tmp_path, systmp):

@@ -9,12 +9,13 @@ Rules (docs/design.md, "Outputs and errors"):
 * `write_out_dir` builds the new design in a staging folder ``.coordasm-tmp-*`` and commits it:
   - *folder swap* (the parent of --out is writable): the staging folder lives in the system temp dir when
     that is on the same filesystem as --out (else beside --out); files the user added to an earlier
-    design folder are hard-linked into it, then it replaces --out with one atomic rename(2) (exchange
-    with renameat2 when --out exists, falling back to two renames: --out is then briefly absent, never
-    mixed).  The old folder is removed afterwards.
-  - *in place* (only --out itself is writable): the staging folder is inside --out; the old design.json
-    is removed first, the files of the earlier design that the new one does not write are removed, the
-    new files are renamed in and design.json comes last, so a design.json present always matches its parts.
+    design folder (also inside a sub-folder it wrote, such as cnc/) are hard-linked into it, then it
+    replaces --out with one atomic rename(2) (exchange with renameat2 when --out exists, falling back to two
+    renames: --out is then briefly absent, never mixed).  The old folder is removed afterwards.
+  - *in place* (only --out itself is writable, or the user put a folder or link there): the staging folder
+    is inside --out; the old design.json is removed first, the files of the earlier design that the new one
+    does not write are removed (cnc/part.step too; an emptied cnc/ with them), the new files are renamed in
+    and design.json comes last, so a design.json present always matches its parts.
   SIGINT/SIGTERM are blocked during the commit, so an interrupted run leaves the old folder or the new one.
 """
 
@@ -78,8 +79,28 @@ def _earlier_design(out: Path) -> list[str] | None:
         return None
     written = rec.get("written")
     names = [w for w in written if isinstance(w, str)] if isinstance(written, list) else []
-    # only plain names inside the folder count; anything else in the list is not ours to delete
-    return sorted({n for n in names if n == Path(n).name and n not in ("", ".", "..")} | {DESIGN_JSON})
+    # only relative names inside the folder count (cnc/part.step too); anything else is not ours to delete
+    return sorted({n for n in names if _inside(n)} | {DESIGN_JSON})
+
+
+def _inside(name: str) -> bool:
+    """name is a plain relative path below the folder: no root, no "..", no "." or empty parts."""
+    parts = name.split("/")
+    return not os.path.isabs(name) and all(q not in ("", ".", "..") for q in parts)
+
+
+def _foreign(out: Path, entries: list[str], previous: list[str]) -> list[str]:
+    """The entries of out that no earlier design wrote, as relative names; inside a sub-folder a design wrote
+    (cnc/), the user's own entries there count one by one."""
+    ours = set(previous)
+    folders = {n.split("/")[0] for n in previous if "/" in n}
+    foreign = []
+    for e in entries:
+        if e in folders and (out / e).is_dir() and not (out / e).is_symlink():
+            foreign.extend(f"{e}/{c}" for c in sorted(os.listdir(out / e)) if f"{e}/{c}" not in ours)
+        elif e not in ours:
+            foreign.append(e)
+    return foreign
 
 
 def _writable(folder: Path) -> bool:
@@ -123,14 +144,18 @@ def check_out_dir(out: str | os.PathLike) -> OutDirPlan:
             f"--out {raw} holds {len(entries)} entries but no CoordAsm design.json; give an empty "
             "or new folder (files CoordAsm did not write are never replaced)"
         )
-    ours = {Path(n).parts[0] for n in previous or []}  # a sub-folder we wrote (cnc/) is ours too
-    foreign = [e for e in entries if e not in ours]
+    foreign = _foreign(p, entries, previous or [])
     swap = parent_ok
     if swap and any(not os.path.isfile(p / f) or os.path.islink(p / f) for f in foreign):
         swap = False  # a foreign folder or link cannot be hard-linked into the new folder: replace in place
     return OutDirPlan(
-        path=p, exists=True, previous=[f for f in (previous or []) if (p / f).exists()], foreign=foreign, swap=swap
+        path=p, exists=True, previous=[f for f in (previous or []) if _still_ours(p, f)], foreign=foreign, swap=swap
     )
+
+
+def _still_ours(out: Path, name: str) -> bool:
+    """An earlier design's file is still there, and not behind a sub-folder the user replaced by a link."""
+    return (out / name).exists() and not ("/" in name and (out / name.split("/")[0]).is_symlink())
 
 
 def _staging_root(plan: OutDirPlan) -> Path:
@@ -181,6 +206,7 @@ def _commit_swap(plan: OutDirPlan, stage: Path) -> None:
     mode = 0o777 & ~_umask()
     os.chmod(stage, mode)  # mkdtemp makes it 0700; a design folder gets the user's usual mode
     for name in plan.foreign:
+        (stage / name).parent.mkdir(parents=True, exist_ok=True)  # a user's file in cnc/: cnc/ stays
         os.link(out / name, stage / name)
     if not plan.exists:
         os.rename(stage, out)
@@ -201,6 +227,9 @@ def _commit_in_place(plan: OutDirPlan, stage: Path, names: list[str]) -> None:
     for name in plan.previous:
         if name not in names and (out / name).exists():
             os.remove(out / name)
+    for folder in {n.split("/")[0] for n in plan.previous if "/" in n}:
+        if (out / folder).is_dir() and not os.listdir(out / folder):
+            os.rmdir(out / folder)  # a sub-folder of ours (cnc/) the new design does not write
     for name in sorted(names, key=lambda n: n == DESIGN_JSON):
         (out / name).parent.mkdir(parents=True, exist_ok=True)
         os.replace(stage / name, out / name)
