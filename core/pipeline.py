@@ -31,7 +31,7 @@ from core.api_args import DesignOptions, Mode, Stage
 from core.errors import InputError
 from core.kinematic_design.thin_aware import thin_aware_centre
 from core.limits import check_part_count
-from core.process.options import Process
+from core.process.options import Process, check_tool_fits_shape
 
 if TYPE_CHECKING:  # the stage modules load OCCT: imported where used, so `import core` stays fast
     import build123d as bd
@@ -503,11 +503,13 @@ def load_step(shape, opts: DesignOptions, directions, preset, parts, labels, col
     loaded = load_shape(
         shape, units=opts.units, mesh_faces=opts.mesh_faces, allow_self_intersection=opts.allow_self_intersection
     )
+    diagonal = loaded.solid.bounding_box(optimal=False).diagonal
+    check_tool_fits_shape(opts.process, diagonal)
     tau = opts.min_thickness
     if tau is not None:
         from core.fabrication.thickness import check_min_thickness
 
-        tau = check_min_thickness(tau, loaded.solid.bounding_box(optimal=False).diagonal)
+        tau = check_min_thickness(tau, diagonal)
     return DesignInput(d, dir_source, part_names, part_colors, loaded, tau)
 
 

@@ -242,6 +242,7 @@ def test_too_few_setups_is_refused_naming_the_part(capsys, tmp_path):
         (["--process", "cnc3", "--tool-radius", "0.2", "--clearance", "0.2"], "must be smaller than --tool-radius"),
         (["--process", "cnc5", "--tool-radius", "3"], "--process 'cnc5' is unknown"),
         (["--tool-radius", "3"], "need --process cnc3"),
+        (["--process", "cnc3", "--tool-radius", "1e9"], "too large for the shape: a tooth needs 2R + C = 2e+09 mm"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(capsys, tmp_path, argv, match):

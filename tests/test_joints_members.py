@@ -252,6 +252,14 @@ def test_member_given_twice_or_inside_another_is_refused():
     assert joint.shape.volume == pytest.approx(250 * 3600 + 2 / 3 * np.pi * 25**3, rel=1e-6)
 
 
+def test_given_directions_are_judged_by_ratio_not_by_overflowing_norms():
+    """[1e300, 0, 0] has an infinite float norm and [0, 1e-300, 0] a zero one: both are directions (as
+    core.design judges them), not a held member and not "every direction is zero"."""
+    joint = joint_from_members(_l_members(), [[1e300, 0, 0], [0, 1e-300, 0]])
+    np.testing.assert_allclose(joint.directions, [[1, 0, 0], [0, 1, 0]], atol=1e-12)
+    assert joint.why == ["given", "given"]
+
+
 def test_brep_members_take_the_units_and_step_members_their_own(tmp_path, capsys):
     """--units says what a BREP member's unit is (BREP files carry none); a STEP member keeps its own."""
     bd.export_brep(_box(0, 0, 0, 25, 6, 6), str(tmp_path / "rail.brep"))  # cm

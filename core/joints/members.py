@@ -346,11 +346,12 @@ def joint_from_members(members, directions=None, board_joint: bool = True) -> Jo
         )
         if d is not None and (d.shape != (3,) or not np.all(np.isfinite(d))):
             raise MemberError(f"direction of member {k + 1} ({m.label}) must be three finite numbers [x, y, z]")
-        if m.held or (d is not None and not np.linalg.norm(d) > 0):
+        if m.held or (d is not None and not np.max(np.abs(d)) > 0):
             # a zero direction holds the member, as it holds a part in core.design
             dirs.append(np.zeros(3))
             why.append("held: stays put")
         elif d is not None:
+            d = d / np.max(np.abs(d))  # first: the norm of [1e300, 0, 0] overflows (and of 1e-300 underflows)
             dirs.append(d / np.linalg.norm(d))
             why.append("given")
         else:

@@ -119,3 +119,15 @@ def make_process(
             "(a tooth keeps a corner of radius R - C)"
         )
     return Process("cnc3", float(tool_radius), int(n), float(clearance))
+
+
+def check_tool_fits_shape(process: Process, diagonal: float) -> None:
+    """A tooth 2R + C wide must fit inside the shape somewhere: refuse a tool whose 2R + C is not below the
+    shape's bounding-box diagonal (a bound no plane section exceeds; a member's own section is checked by
+    core.joints.check_tool_fits)."""
+    if process.cnc3 and not process.min_tooth_width < diagonal:
+        raise InputError(
+            f"--tool-radius {process.tool_radius:g} mm is too large for the shape: a tooth needs 2R + C = "
+            f"{process.min_tooth_width:.4g} mm, more than the shape's bounding-box diagonal {diagonal:.4g} mm; "
+            "use a smaller tool"
+        )
