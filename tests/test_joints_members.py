@@ -217,6 +217,7 @@ def test_cli_bad_members(tmp_path, capsys):
     _bad(capsys, tmp_path, *[a] * 7, match="7 members given")
     _bad(capsys, tmp_path, a, b, far, match="member 3 (far) does not touch the others")
     _bad(capsys, tmp_path, a, b, "--preset", "tetra4", match="do not apply to members")
+    _bad(capsys, tmp_path, "joint_l", a, match="joint_l is a built-in shape, not a member file; give it alone")
     d = tmp_path / "d.json"
     d.write_text(json.dumps({"directions": [[1, 0, 0]]}))
     _bad(capsys, tmp_path, a, b, "--directions", str(d), match="1 directions for 2 members")

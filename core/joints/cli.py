@@ -33,6 +33,8 @@ def member_inputs(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any]]:
     shapes = list(args.shape)
     if len(shapes) > MAX_MEMBERS:
         raise MemberError(f"{len(shapes)} members given; a joint takes 2 to {MAX_MEMBERS} members (one file each)")
+    if len(shapes) > 1:
+        _no_builtin_among_files(shapes)
     members: list[Any] = GALLERY[shapes[0]]() if len(shapes) == 1 else shapes
     directions = None
     if args.directions:
@@ -43,3 +45,17 @@ def member_inputs(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any]]:
                 f"{len(members)} members; give one per member"
             )
     return members, {"directions": directions}
+
+
+def _no_builtin_among_files(shapes: list[str]) -> None:
+    """A built-in name among member files (not a file of that name) is given alone: say so, not "file not found"."""
+    from pathlib import Path
+
+    from core.shapes import BUILTIN_SHAPES
+
+    for s in shapes:
+        if (s in GALLERY or s in BUILTIN_SHAPES) and not Path(s).exists():
+            raise MemberError(
+                f"{s} is a built-in shape, not a member file; give it alone (coordasm design {s} ...) or give "
+                "2-6 member files"
+            )
