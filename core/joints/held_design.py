@@ -24,6 +24,7 @@ from core.joints.flat_cross import flat_cross_parts
 from core.joints.held_cnc3 import machine_held
 from core.joints.held_node import held_node_parts
 from core.joints.members import Joint
+from core.side_process import SideTask
 
 
 def _tau(shape, min_thickness=None) -> float:
@@ -113,6 +114,8 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     parts = node.parts
     t_real = time.perf_counter() - t0
     t1 = time.perf_counter()
+    # the measured gaps (BRepExtrema, no OCCT thread pool) in a child, beside the other checks
+    clear_task = SideTask(clearance_check, nominal_node.parts, parts, gap) if gap > 0 and not problems else None
     volume = float(joint.shape.volume)
     meshes = part_meshes(parts)
     tiling = tiling_check(parts, volume, expect_full=gap == 0 and nominal_node is node, meshes=meshes)  # dogbones
@@ -122,7 +125,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     curved = not proc.cnc3  # the mortises' rounds are offsets of each other: judged on the planar contacts
     report = core.verify(parts, directions=node.directions, gap=gap, curved=curved)
     nominal = core.verify(nominal_node.parts, directions=node.directions, gap=0.0, curved=curved) if gap > 0 else None
-    clear = clearance_check(nominal_node.parts, parts, gap) if gap > 0 and not problems else None
+    clear = clear_task.result() if clear_task is not None else None
     t_check = time.perf_counter() - t1
     rep = report.to_dict()
     problems += _problems(rep, report, nominal, tiling, nominal_tiling, motion, clear, thin, gap, options)

@@ -1,0 +1,96 @@
+"""One computation in a forked child, side by side with the parent's own work (docs/design.md section 17.7).
+
+The machine the issue times has two cores, and a design's final checks are independent of each other, so
+one of them can run in a child while the parent runs the rest.  Only work that uses no OCCT thread pool
+may go there: a child forked after the parent's parallel booleans or meshes inherits the pool without its
+threads, and a boolean or a parallel BRepMesh in it waits forever (measured: BRepExtrema distances and
+solid classification finish; a boolean and a parallel BRepMesh hang).  So a child that makes no CPU
+progress for STALL_SECONDS is killed, and every failure of the child (an exception, a stall, no fork)
+falls back to computing in the parent: the result, or the exception, is the serial one.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import pickle
+import time
+from collections.abc import Callable
+from typing import Any, Generic, TypeVar
+
+T = TypeVar("T")
+STALL_SECONDS = 20.0  # wall seconds without CPU progress that mark a child as stuck
+_TICK = os.sysconf("SC_CLK_TCK")
+
+
+def cpu_seconds_of(pid: int) -> float | None:
+    """CPU seconds (user + system) process pid has used so far, None once it is gone (Linux /proc)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            fields = fh.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / _TICK
+
+
+def _can_fork() -> bool:
+    """A fork is possible and useful: Linux /proc for the stall guard, more than one core, and not a
+    daemonic process (multiprocessing forbids those children)."""
+    return (
+        "fork" in mp.get_all_start_methods()
+        and os.path.exists(f"/proc/{os.getpid()}/stat")
+        and (os.cpu_count() or 1) > 1
+        and not mp.current_process().daemon
+    )
+
+
+def _child(fn: Callable[..., Any], args: tuple, conn) -> None:
+    try:
+        payload = pickle.dumps(("ok", fn(*args)))
+    except Exception:  # the parent computes it again and raises it with its own traceback
+        payload = pickle.dumps(("failed", None))
+    conn.send_bytes(payload)
+    conn.close()
+
+
+class SideTask(Generic[T]):
+    """fn(*args) started in a forked child; result() returns it (computed in the parent when the child
+    could not give it).  fn's result must pickle; fn must not use OCCT's thread pool (module docstring)."""
+
+    def __init__(self, fn: Callable[..., T], *args: Any):
+        self.fn, self.args = fn, args
+        self.proc = None
+        if _can_fork():
+            ctx = mp.get_context("fork")
+            self.conn, child = ctx.Pipe(duplex=False)
+            self.proc = ctx.Process(target=_child, args=(fn, args, child), daemon=True)
+            self.proc.start()
+            child.close()
+
+    def _message(self) -> tuple | None:
+        """The child's (status, value), or None when it ended without one or stalled."""
+        used, still = 0.0, time.monotonic()
+        while not self.conn.poll(0.05):
+            if not self.proc.is_alive() and not self.conn.poll(0):
+                return None
+            now = cpu_seconds_of(self.proc.pid)
+            if now is not None and now > used:
+                used, still = now, time.monotonic()
+            elif time.monotonic() - still > STALL_SECONDS:
+                return None
+        try:
+            return pickle.loads(self.conn.recv_bytes())
+        except EOFError:
+            return None
+
+    def result(self) -> T:
+        if self.proc is None:
+            return self.fn(*self.args)
+        msg = self._message()
+        if self.proc.is_alive():
+            self.proc.kill()
+        self.proc.join()
+        self.conn.close()
+        if msg is None or msg[0] != "ok":
+            return self.fn(*self.args)
+        return msg[1]

@@ -1,0 +1,51 @@
+"""core.side_process: a check run in a forked child gives the serial result, also when the child fails
+or stalls (an OCCT boolean in a child forked after parallel booleans waits forever)."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import build123d as bd
+import pytest
+
+from core import side_process
+from core.side_process import SideTask
+
+
+def _pid() -> int:
+    return os.getpid()
+
+
+def _distance(a: bd.Shape, b: bd.Shape) -> float:
+    return float(a.distance_to(b))
+
+
+def _cut_volume(a: bd.Shape, b: bd.Shape) -> float:
+    return float((a - b).volume)
+
+
+def _refuse(x: float) -> float:
+    raise ValueError(f"refused {x}")
+
+
+def test_runs_in_a_child_and_gives_the_parents_answer():
+    assert SideTask(_pid).result() != os.getpid()  # this machine has two cores: a child ran it
+    box = bd.Box(10, 10, 10) - bd.Cylinder(2, 20)  # the parent has used OCCT's parallel booleans
+    other = bd.Pos(30, 0, 0) * bd.Box(10, 10, 10)
+    assert SideTask(_distance, box, other).result() == pytest.approx(20.0, abs=1e-9)
+
+
+def test_the_childs_exception_is_raised_by_the_parent():
+    with pytest.raises(ValueError, match="refused 2.5"):
+        SideTask(_refuse, 2.5).result()
+
+
+def test_a_stalled_child_is_killed_and_the_parent_computes_it(monkeypatch):
+    monkeypatch.setattr(side_process, "STALL_SECONDS", 1.0)
+    box = bd.Box(10, 10, 10) - bd.Cylinder(2, 20)  # the parent's thread pool is up
+    t0 = time.monotonic()
+    got = SideTask(_cut_volume, box, bd.Box(5, 5, 20)).result()
+    # the 5 x 5 column contains the radius-2 hole: 10 x 10 x 10 less a 5 x 5 x 10 column, by hand
+    assert got == pytest.approx(1000.0 - 250.0, rel=1e-9)
+    assert time.monotonic() - t0 < 30
