@@ -16,9 +16,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from core.errors import InputError  # noqa: F401  (the API's bad-input error: `except core.InputError`)
-from core.deferred_imports import defer_stl_clustering
+from core.deferred_imports import defer_build123d_imports
 
-defer_stl_clustering()  # build123d's eager scikit-learn import, paid only if its STL detector runs
+defer_build123d_imports()  # build123d's eager imports a design never uses (sklearn, ezdxf, svgpathtools, ...)
 
 if TYPE_CHECKING:  # the stages load OCCT: imported where called
     from core.kinematic_design.kinematic import KinematicResult
