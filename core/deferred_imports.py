@@ -3,7 +3,7 @@
 build123d 0.12.0's `__init__` loads every exporter and importer it has: scikit-learn (brep_from_stl's STL
 primitive detector), ezdxf and svgpathtools (the 2D exporters, the DXF and SVG importers), requests and
 threejs_materials (exporters3d's online-order and glTF-material helpers), IPython's pretty printer
-(`ShapeList.__str__`): about 1.5 s CPU of every `coordasm` process (docs/design.md section 19, "Floor").
+(`ShapeList.__str__`): about 1 s CPU of every `coordasm` process (docs/design.md section 19, "Floor").
 
 `defer_build123d_imports()` (run by `import core`) adds one import hook, active only for that pinned version
 (its dist-info beside the package) and only if build123d is not loaded yet:
