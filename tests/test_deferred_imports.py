@@ -120,3 +120,21 @@ def test_cnc3_design_process_loads_none_of_them():
     argv = ["design", "joint_l", "--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2", "--out"]
     script = f"import sys, tempfile\nfrom core.cli import main\nassert main({argv!r} + [tempfile.mkdtemp()]) == 0"
     assert _run(script + LOADED)[-2:] == ["[]", "[]"]
+
+
+def test_hook_only_for_the_pinned_build123d(tmp_path):
+    """Another build123d (no dist-info of the pinned version beside it) gets no hook; the pin is the one
+    requirements.txt installs, so a version bump fails here until the tables are checked against it."""
+    from importlib.machinery import ModuleSpec
+
+    from core.deferred_imports import PINNED, _is_pinned
+
+    package = tmp_path / "build123d"
+    package.mkdir()
+    spec = ModuleSpec("build123d", None, origin=str(package / "__init__.py"))
+    assert not _is_pinned(spec)
+    (tmp_path / "build123d-0.11.0.dist-info").mkdir()
+    assert not _is_pinned(spec)
+    (tmp_path / f"build123d-{PINNED}.dist-info").mkdir()
+    assert _is_pinned(spec)
+    assert f"build123d=={PINNED}" in (ROOT / "requirements.txt").read_text().splitlines()
