@@ -45,7 +45,7 @@ JOBS: dict[str, list[str]] = {
     ],
 }
 CNC3 = ["--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"]
-# the gallery joints in cnc3 (R 3, C 0.2), as bench/gallery_joints.py designs them (the cabinet aside)
+# the gallery joints in cnc3 (R 3, C 0.2), as bench/gallery_joints.py designs them
 for _joint in (
     "l",
     "t",
@@ -57,6 +57,7 @@ for _joint in (
     "cross4_flat",
     "node4",
     "post120",
+    "cabinet",
 ):
     JOBS[f"g_{_joint}"] = ["design", f"joint_{_joint}", *CNC3]
 # record keys that differ between two identical runs or two checkouts
