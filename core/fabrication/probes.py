@@ -261,43 +261,58 @@ class RayCaster:
         self._lo, self._hi = _face_boxes(faces, tol)
         self._length, self._tol = length, tol
         self._n, self._c, self._planar = _planes(faces)
+        self._flat, self._curved = np.flatnonzero(self._planar), np.flatnonzero(~self._planar)
 
     def hits(self, origins: np.ndarray, direction: np.ndarray) -> Iterator[tuple[float, int] | None]:
         """For each origin (n, 3) in turn, the (distance, face index) of the nearest hit at a positive
         distance along `direction`, or None.  Lazy: a caller may stop at the first answer it needs."""
         d = direction / np.linalg.norm(direction)
-        o = np.asarray(origins, dtype=float)[:, None, :]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t0, t1 = (self._lo[None] - o) / d, (self._hi[None] - o) / d
-        # an axis the ray runs parallel to: all or nothing, by where the origin is
-        flat = np.abs(d) < 1e-300
-        inside = (self._lo[None] <= o) & (o <= self._hi[None])
-        t_near = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(t0, t1)).max(axis=2)
-        t_far = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(t0, t1)).min(axis=2)
-        crossed = (t_far >= np.maximum(t_near, 0.0)) & (t_near <= self._length)
-        # planar faces: where the ray crosses the plane, and only if that point is in the face's box
-        rate = self._n @ d
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t_pl = (self._c[None] - o[:, 0] @ self._n.T) / rate[None]
-            q = o + t_pl[:, :, None] * d  # nan where the ray is parallel to the plane: not in the box
-        in_box = np.all((self._lo[None] <= q) & (q <= self._hi[None]), axis=2)
-        meets = (np.abs(rate)[None] > 1e-12) & (t_pl >= 0.0) & (t_pl <= self._length) & in_box
-        crossed = np.where(self._planar[None], meets, crossed)
-        t_near = np.where(self._planar[None], t_pl, t_near)
+        o = np.asarray(origins, dtype=float)
+        crossed = np.zeros((len(o), len(self._faces)), dtype=bool)
+        t_near = np.zeros(crossed.shape)
+        # each test only on the faces it is for (a planar face's answer is its plane's, any other's its box's):
+        # per ray and face the same arithmetic as on all faces, on a fraction of the elements
+        crossed[:, self._curved], t_near[:, self._curved] = self._box_crossings(o, d, self._curved)
+        crossed[:, self._flat], t_near[:, self._flat] = self._plane_crossings(o, d, self._flat)
         # per ray its candidate faces nearest first, for all rays at once (a stable sort: equal
-        # distances keep face order)
+        # distances keep face order); the candidates come first, so only as many columns as the most
         counts = crossed.sum(axis=1).tolist()
-        order = np.argsort(np.where(crossed, t_near, np.inf), axis=1, kind="stable")
+        order = np.argsort(np.where(crossed, t_near, np.inf), axis=1, kind="stable")[:, : max(counts, default=0)]
         # plain lists, converted once: the per-ray loop below is Python, numpy indexing there costs more
         order_rows = order.tolist()
         t_rows = np.take_along_axis(t_near, order, axis=1).tolist()
-        starts = o[:, 0].tolist()
+        starts = o.tolist()
         d_dir = gp_Dir(*d.tolist())
         for r, n in enumerate(counts):
             if not n:
                 yield None
                 continue
             yield self._nearest(starts[r], d_dir, order_rows[r][:n], t_rows[r][:n])
+
+    def _box_crossings(self, o: np.ndarray, d: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(crossed, t_near), (rays, len(faces)): does the ray from each origin along d cross the face's box
+        within the caster's length, and where it enters the box."""
+        lo, hi, o3 = self._lo[faces][None], self._hi[faces][None], o[:, None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0, t1 = (lo - o3) / d, (hi - o3) / d
+        # an axis the ray runs parallel to: all or nothing, by where the origin is
+        flat = np.abs(d) < 1e-300
+        inside = (lo <= o3) & (o3 <= hi)
+        t_near = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(t0, t1)).max(axis=2)
+        t_far = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(t0, t1)).min(axis=2)
+        return (t_far >= np.maximum(t_near, 0.0)) & (t_near <= self._length), t_near
+
+    def _plane_crossings(self, o: np.ndarray, d: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(crossed, t), (rays, len(faces)) for planar faces: does the ray cross the face's plane within the
+        caster's length at a point in the face's box, and at what distance."""
+        # the products over all faces, as the caster always made them, then the planar faces' columns
+        rate = (self._n @ d)[faces]
+        lo, hi = self._lo[faces][None], self._hi[faces][None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_pl = (self._c[faces][None] - (o @ self._n.T)[:, faces]) / rate[None]
+            q = o[:, None, :] + t_pl[:, :, None] * d  # nan where the ray is parallel to the plane: not in the box
+        in_box = np.all((lo <= q) & (q <= hi), axis=2)
+        return (np.abs(rate)[None] > 1e-12) & (t_pl >= 0.0) & (t_pl <= self._length) & in_box, t_pl
 
     def _nearest(self, origin: list[float], d: gp_Dir, order: list[int], t_near: list[float]):
         """The nearest hit along the line from origin (x, y, z), trying faces `order` (with their distances

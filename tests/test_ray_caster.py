@@ -1,0 +1,74 @@
+"""The cnc3 checker's ray caster (core.fabrication.probes.RayCaster) against brute force: every ray tried on
+every face with OCCT's line intersector, no box or plane screening, the nearest positive hit inside a face
+kept.  A part with planar and cylindrical faces (a block with a round pocket and a hole), rays in the axis
+directions and in oblique ones, from outside, from inside and from the faces themselves."""
+
+from __future__ import annotations
+
+import build123d as bd
+import numpy as np
+from OCP.IntCurvesFace import IntCurvesFace_Intersector
+from OCP.TopAbs import TopAbs_ON
+from OCP.gp import gp_Dir, gp_Lin, gp_Pnt
+
+from core.fabrication.probes import RayCaster
+from core.geometry.topology import raw_faces
+
+LENGTH = 400.0
+TOL = 1e-7
+
+
+def _part() -> bd.Part:
+    block = bd.Box(60, 40, 30)
+    pocket = bd.Pos(-10, 0, 10) * bd.Cylinder(8, 12)
+    hole = bd.Pos(15, 5, 0) * bd.Cylinder(4, 40)
+    slot = bd.Pos(0, -15, -10) * bd.Box(20, 12, 12)
+    return block - pocket - hole - slot
+
+
+def _brute_force(faces, origin: np.ndarray, d: np.ndarray) -> tuple[float, int] | None:
+    line = gp_Lin(gp_Pnt(*origin.tolist()), gp_Dir(*d.tolist()))
+    best = None
+    for k, f in enumerate(faces):
+        ix = IntCurvesFace_Intersector(f, TOL)
+        ix.Perform(line, 0.0, LENGTH)
+        for i in range(1, ix.NbPnt() + 1):
+            w = ix.WParameter(i)
+            if w >= 0 and ix.State(i) != TopAbs_ON and (best is None or w < best[0]):
+                best = (w, k)
+    return best
+
+
+def test_hits_match_brute_force_on_every_face():
+    faces = raw_faces(_part())
+    caster = RayCaster(faces, LENGTH, TOL)
+    rng = np.random.default_rng(7)
+    directions = [np.array(v, dtype=float) for v in ([0, 0, 1], [0, 0, -1], [1, 0, 0], [0, -1, 0])]
+    directions += [v / np.linalg.norm(v) for v in rng.normal(size=(4, 3))]
+    # origins inside the block's box (in material, in the pocket, the hole, the slot) and outside it
+    origins = np.vstack([rng.uniform([-35, -25, -20], [35, 25, 20], size=(60, 3)), [[-10, 0, 12], [15, 5, 0]]])
+    hits, misses = 0, 0
+    for d in directions:
+        got = list(caster.hits(origins, d))
+        assert len(got) == len(origins)
+        for o, g in zip(origins, got):
+            want = _brute_force(faces, o, d)
+            if want is None:
+                assert g is None
+                misses += 1
+                continue
+            assert g is not None
+            assert abs(g[0] - want[0]) < 1e-9
+            # the same face, or another one the ray meets at the same distance (an edge between them)
+            assert g[1] == want[1] or abs(_brute_force([faces[g[1]]], o, d)[0] - want[0]) < 1e-9
+            hits += 1
+    assert hits > 100 and misses > 50  # both kinds of answers were tried
+
+
+def test_hits_stop_early_and_handle_no_rays():
+    faces = raw_faces(_part())
+    caster = RayCaster(faces, LENGTH, TOL)
+    assert list(caster.hits(np.zeros((0, 3)), np.array([0.0, 0.0, 1.0]))) == []
+    # a lazy caller takes the first answer only: from below the block, up into its bottom face
+    first = next(caster.hits(np.array([[20.0, -15.0, -40.0], [0.0, 0.0, 0.0]]), np.array([0.0, 0.0, 1.0])))
+    assert first is not None and abs(first[0] - 25.0) < 1e-9
