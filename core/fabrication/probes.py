@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from OCP.BRep import BRep_Tool
-from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
 from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
 from OCP.BRepClass3d import BRepClass3d_SolidClassifier
@@ -29,11 +29,12 @@ from OCP.BRepTools import BRepTools
 from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
 from OCP.Bnd import Bnd_Box
 from OCP.GProp import GProp_GProps
-from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
+from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Line, GeomAbs_Plane
 from OCP.IntCurvesFace import IntCurvesFace_Intersector
-from OCP.TopAbs import TopAbs_IN, TopAbs_ON, TopAbs_OUT, TopAbs_REVERSED
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_IN, TopAbs_ON, TopAbs_OUT, TopAbs_REVERSED
+from OCP.TopExp import TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
-from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
+from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 from OCP.gp import gp_Dir, gp_Lin, gp_Pnt, gp_Pnt2d, gp_Vec
 
 
@@ -142,12 +143,24 @@ def _triangle_samples(uv: np.ndarray, tris: np.ndarray, splits: np.ndarray) -> n
     return np.vstack(chunks)[order]
 
 
+def straight_boundary(face: TopoDS_Face) -> bool:
+    """Is every edge of the face a straight line in its (u, v) domain (a polygon: planar faces cut by planes,
+    cylinder patches between seams and circles)?  Then its triangulation covers that domain exactly, and
+    every point inside one of its triangles is inside the face: face_samples skips the 2D classifier."""
+    exp = TopExp_Explorer(face, TopAbs_EDGE)
+    while exp.More():
+        if BRepAdaptor_Curve2d(TopoDS.Edge_s(exp.Current()), face).GetType() != GeomAbs_Line:
+            return False
+        exp.Next()
+    return True
+
+
 def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 150, pull: float = 0.02) -> FaceSamples:
     """Points of the face about `spacing` mm apart (at most about max_samples): the centroids of its
     mesh triangles split into sub-triangles no longer than `spacing`, and each mesh vertex moved
     `pull` of the way towards the centroid of a triangle it belongs to.  The shape must have been
     meshed (mesh_shape).  Points are evaluated on the exact surface in (u, v) and kept only where
-    the face's own 2D classifier puts them inside."""
+    the face's own 2D classifier puts them inside (all of them where the face has a straight_boundary)."""
     mesh = _uv_triangles(face)
     uv_pts: list[np.ndarray] = []
     interior: list[np.ndarray] = []
@@ -185,9 +198,10 @@ def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 150, pull
         # finely meshed curved faces: an even subset (the mesh order runs across the face)
         pick = np.linspace(0, len(cand) - 1, max_samples).astype(int)
         cand, inner = cand[pick], inner[pick]
-    fclass = BRepTopAdaptor_FClass2d(face, 1e-9)
-    keep = np.array([fclass.Perform(gp_Pnt2d(float(u), float(v))) != TopAbs_OUT for u, v in cand], dtype=bool)
-    cand, inner = cand[keep], inner[keep]
+    if mesh is None or not straight_boundary(face):
+        fclass = BRepTopAdaptor_FClass2d(face, 1e-9)
+        keep = np.array([fclass.Perform(gp_Pnt2d(float(u), float(v))) != TopAbs_OUT for u, v in cand], dtype=bool)
+        cand, inner = cand[keep], inner[keep]
     pts, nrm = _evaluate(face, cand)
     ok = np.isfinite(nrm).all(axis=1)
     return FaceSamples(pts[ok], nrm[ok], cand[ok], inner[ok])

@@ -1,7 +1,10 @@
-"""The cnc3 checker's ray caster (core.fabrication.probes.RayCaster) against brute force: every ray tried on
-every face with OCCT's line intersector, no box or plane screening, the nearest positive hit inside a face
-kept.  A part with planar and cylindrical faces (a block with a round pocket and a hole), rays in the axis
-directions and in oblique ones, from outside, from inside and from the faces themselves."""
+"""The cnc3 checker's probes (core.fabrication.probes) against brute force, on a part with planar and
+cylindrical faces (a block with a round pocket, a hole and a slot):
+* RayCaster: every ray tried on every face with OCCT's line intersector, no box or plane screening, the
+  nearest positive hit inside a face kept; rays in the axis directions and oblique ones, from outside and
+  from inside;
+* face_samples: the same samples when every candidate point goes through the face's 2D classifier, also on
+  the faces whose straight boundary lets it skip the classifier."""
 
 from __future__ import annotations
 
@@ -11,6 +14,7 @@ from OCP.IntCurvesFace import IntCurvesFace_Intersector
 from OCP.TopAbs import TopAbs_ON
 from OCP.gp import gp_Dir, gp_Lin, gp_Pnt
 
+from core.fabrication import probes
 from core.fabrication.probes import RayCaster
 from core.geometry.topology import raw_faces
 
@@ -72,3 +76,25 @@ def test_hits_stop_early_and_handle_no_rays():
     # a lazy caller takes the first answer only: from below the block, up into its bottom face
     first = next(caster.hits(np.array([[20.0, -15.0, -40.0], [0.0, 0.0, 0.0]]), np.array([0.0, 0.0, 1.0])))
     assert first is not None and abs(first[0] - 25.0) < 1e-9
+
+
+def test_face_samples_without_the_classifier_are_the_classified_ones(monkeypatch):
+    part = _part()
+    probes.mesh_shape(part.wrapped, 0.6)
+    faces = raw_faces(part)
+    straight = [probes.straight_boundary(f) for f in faces]
+    # the pocket's floor, the slot's walls, the cylinders are polygons in (u, v); the top with its round
+    # pocket and hole is not
+    assert 0 < sum(straight) < len(faces)
+    fast = [probes.face_samples(f, 3.0) for f in faces]
+    monkeypatch.setattr(probes, "straight_boundary", lambda face: False)
+    for f, got in zip(faces, fast):
+        want = probes.face_samples(f, 3.0)
+        for name in ("points", "normals", "uv", "interior"):
+            np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+
+
+def test_straight_boundary_tells_arcs_from_lines():
+    assert probes.straight_boundary(bd.Rectangle(20, 10).faces()[0].wrapped)
+    assert not probes.straight_boundary(bd.Circle(5).faces()[0].wrapped)
+    assert not probes.straight_boundary((bd.Rectangle(20, 10) - bd.Circle(3)).faces()[0].wrapped)
