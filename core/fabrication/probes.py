@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from OCP.BRep import BRep_Tool
-from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
 from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
 from OCP.BRepClass3d import BRepClass3d_SolidClassifier
@@ -29,11 +29,12 @@ from OCP.BRepTools import BRepTools
 from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
 from OCP.Bnd import Bnd_Box
 from OCP.GProp import GProp_GProps
-from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
+from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Line, GeomAbs_Plane
 from OCP.IntCurvesFace import IntCurvesFace_Intersector
-from OCP.TopAbs import TopAbs_IN, TopAbs_ON, TopAbs_OUT, TopAbs_REVERSED
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_IN, TopAbs_ON, TopAbs_OUT, TopAbs_REVERSED
+from OCP.TopExp import TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
-from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
+from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 from OCP.gp import gp_Dir, gp_Lin, gp_Pnt, gp_Pnt2d, gp_Vec
 
 
@@ -142,12 +143,24 @@ def _triangle_samples(uv: np.ndarray, tris: np.ndarray, splits: np.ndarray) -> n
     return np.vstack(chunks)[order]
 
 
+def straight_boundary(face: TopoDS_Face) -> bool:
+    """Is every edge of the face a straight line in its (u, v) domain (a polygon: planar faces cut by planes,
+    cylinder patches between seams and circles)?  Then its triangulation covers that domain exactly, and
+    every point inside one of its triangles is inside the face: face_samples skips the 2D classifier."""
+    exp = TopExp_Explorer(face, TopAbs_EDGE)
+    while exp.More():
+        if BRepAdaptor_Curve2d(TopoDS.Edge_s(exp.Current()), face).GetType() != GeomAbs_Line:
+            return False
+        exp.Next()
+    return True
+
+
 def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 150, pull: float = 0.02) -> FaceSamples:
     """Points of the face about `spacing` mm apart (at most about max_samples): the centroids of its
     mesh triangles split into sub-triangles no longer than `spacing`, and each mesh vertex moved
     `pull` of the way towards the centroid of a triangle it belongs to.  The shape must have been
     meshed (mesh_shape).  Points are evaluated on the exact surface in (u, v) and kept only where
-    the face's own 2D classifier puts them inside."""
+    the face's own 2D classifier puts them inside (all of them where the face has a straight_boundary)."""
     mesh = _uv_triangles(face)
     uv_pts: list[np.ndarray] = []
     interior: list[np.ndarray] = []
@@ -185,9 +198,10 @@ def face_samples(face: TopoDS_Face, spacing: float, max_samples: int = 150, pull
         # finely meshed curved faces: an even subset (the mesh order runs across the face)
         pick = np.linspace(0, len(cand) - 1, max_samples).astype(int)
         cand, inner = cand[pick], inner[pick]
-    fclass = BRepTopAdaptor_FClass2d(face, 1e-9)
-    keep = np.array([fclass.Perform(gp_Pnt2d(float(u), float(v))) != TopAbs_OUT for u, v in cand], dtype=bool)
-    cand, inner = cand[keep], inner[keep]
+    if mesh is None or not straight_boundary(face):
+        fclass = BRepTopAdaptor_FClass2d(face, 1e-9)
+        keep = np.array([fclass.Perform(gp_Pnt2d(float(u), float(v))) != TopAbs_OUT for u, v in cand], dtype=bool)
+        cand, inner = cand[keep], inner[keep]
     pts, nrm = _evaluate(face, cand)
     ok = np.isfinite(nrm).all(axis=1)
     return FaceSamples(pts[ok], nrm[ok], cand[ok], inner[ok])
@@ -261,43 +275,58 @@ class RayCaster:
         self._lo, self._hi = _face_boxes(faces, tol)
         self._length, self._tol = length, tol
         self._n, self._c, self._planar = _planes(faces)
+        self._flat, self._curved = np.flatnonzero(self._planar), np.flatnonzero(~self._planar)
 
     def hits(self, origins: np.ndarray, direction: np.ndarray) -> Iterator[tuple[float, int] | None]:
         """For each origin (n, 3) in turn, the (distance, face index) of the nearest hit at a positive
         distance along `direction`, or None.  Lazy: a caller may stop at the first answer it needs."""
         d = direction / np.linalg.norm(direction)
-        o = np.asarray(origins, dtype=float)[:, None, :]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t0, t1 = (self._lo[None] - o) / d, (self._hi[None] - o) / d
-        # an axis the ray runs parallel to: all or nothing, by where the origin is
-        flat = np.abs(d) < 1e-300
-        inside = (self._lo[None] <= o) & (o <= self._hi[None])
-        t_near = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(t0, t1)).max(axis=2)
-        t_far = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(t0, t1)).min(axis=2)
-        crossed = (t_far >= np.maximum(t_near, 0.0)) & (t_near <= self._length)
-        # planar faces: where the ray crosses the plane, and only if that point is in the face's box
-        rate = self._n @ d
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t_pl = (self._c[None] - o[:, 0] @ self._n.T) / rate[None]
-            q = o + t_pl[:, :, None] * d  # nan where the ray is parallel to the plane: not in the box
-        in_box = np.all((self._lo[None] <= q) & (q <= self._hi[None]), axis=2)
-        meets = (np.abs(rate)[None] > 1e-12) & (t_pl >= 0.0) & (t_pl <= self._length) & in_box
-        crossed = np.where(self._planar[None], meets, crossed)
-        t_near = np.where(self._planar[None], t_pl, t_near)
+        o = np.asarray(origins, dtype=float)
+        crossed = np.zeros((len(o), len(self._faces)), dtype=bool)
+        t_near = np.zeros(crossed.shape)
+        # each test only on the faces it is for (a planar face's answer is its plane's, any other's its box's):
+        # per ray and face the same arithmetic as on all faces, on a fraction of the elements
+        crossed[:, self._curved], t_near[:, self._curved] = self._box_crossings(o, d, self._curved)
+        crossed[:, self._flat], t_near[:, self._flat] = self._plane_crossings(o, d, self._flat)
         # per ray its candidate faces nearest first, for all rays at once (a stable sort: equal
-        # distances keep face order)
+        # distances keep face order); the candidates come first, so only as many columns as the most
         counts = crossed.sum(axis=1).tolist()
-        order = np.argsort(np.where(crossed, t_near, np.inf), axis=1, kind="stable")
+        order = np.argsort(np.where(crossed, t_near, np.inf), axis=1, kind="stable")[:, : max(counts, default=0)]
         # plain lists, converted once: the per-ray loop below is Python, numpy indexing there costs more
         order_rows = order.tolist()
         t_rows = np.take_along_axis(t_near, order, axis=1).tolist()
-        starts = o[:, 0].tolist()
+        starts = o.tolist()
         d_dir = gp_Dir(*d.tolist())
         for r, n in enumerate(counts):
             if not n:
                 yield None
                 continue
             yield self._nearest(starts[r], d_dir, order_rows[r][:n], t_rows[r][:n])
+
+    def _box_crossings(self, o: np.ndarray, d: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(crossed, t_near), (rays, len(faces)): does the ray from each origin along d cross the face's box
+        within the caster's length, and where it enters the box."""
+        lo, hi, o3 = self._lo[faces][None], self._hi[faces][None], o[:, None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0, t1 = (lo - o3) / d, (hi - o3) / d
+        # an axis the ray runs parallel to: all or nothing, by where the origin is
+        flat = np.abs(d) < 1e-300
+        inside = (lo <= o3) & (o3 <= hi)
+        t_near = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(t0, t1)).max(axis=2)
+        t_far = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(t0, t1)).min(axis=2)
+        return (t_far >= np.maximum(t_near, 0.0)) & (t_near <= self._length), t_near
+
+    def _plane_crossings(self, o: np.ndarray, d: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(crossed, t), (rays, len(faces)) for planar faces: does the ray cross the face's plane within the
+        caster's length at a point in the face's box, and at what distance."""
+        # the products over all faces, as the caster always made them, then the planar faces' columns
+        rate = (self._n @ d)[faces]
+        lo, hi = self._lo[faces][None], self._hi[faces][None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_pl = (self._c[faces][None] - (o @ self._n.T)[:, faces]) / rate[None]
+            q = o[:, None, :] + t_pl[:, :, None] * d  # nan where the ray is parallel to the plane: not in the box
+        in_box = np.all((lo <= q) & (q <= hi), axis=2)
+        return (np.abs(rate)[None] > 1e-12) & (t_pl >= 0.0) & (t_pl <= self._length) & in_box, t_pl
 
     def _nearest(self, origin: list[float], d: gp_Dir, order: list[int], t_near: list[float]):
         """The nearest hit along the line from origin (x, y, z), trying faces `order` (with their distances
