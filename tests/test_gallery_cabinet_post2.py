@@ -109,10 +109,10 @@ def _thin_share(solid, tau: float, samples: int = 4000) -> float:
 
 
 def test_cabinet_corner_designs_in_cnc3_at_the_default_tau():
-    """tau = 2 % of the 660 mm diagonal = 13.2 mm, more than the 18 mm boards' keys and walls can hold: the
-    key is sized by the tool (6.4 mm: 2R + C plus C) and the thin share judges the parts (the old sizing,
-    by tau, refused the board joint).  The share, measured here, stays within the input's + 2 points, and
-    is not zero: the keys and mitres really are thinner than tau."""
+    """tau = 2 % of the 660 mm diagonal = 13.2 mm, more than the 18 mm boards' tongues and walls can hold:
+    the lock's tongues are sized by the tool (6.4 mm: 2R + C plus C) and the thin share judges the parts (the
+    old sizing, by tau, refused the board joint).  The share, measured here, stays within the input's + 2
+    points, and is not zero: the tongues and mitres really are thinner than tau."""
     members = GALLERY["joint_cabinet"]()
     result = core.design(members, process="cnc3", tool_radius=R, clearance=C)
     assert result.valid, result.reason

@@ -8,20 +8,22 @@ each part IS its board plus what a carcass joint gives it:
 * Box-joint fingers along each shared edge: the corner prism is cut into segments along the edge, owned in
   turn by the two boards, each through the full section (fingers FINGER_SHARE x T long, at least
   min_feature, board_feature: the tool's 2R + C plus the clearance).  The corner cube of three boards goes to the first board.
-* One key segment per edge, in its middle: the prism is mitred there (the plane of equal depth from both
-  outer faces, normal t_i - t_j) and the segment's owner has a key on the mitre, a box across the edge
-  (min_feature wide, KEY_DEPTH of what the receiver's walls leave) in a pocket of the receiver.
+* One lock per edge, near its middle, between fingers of both boards: the prism is mitred there (the plane
+  of equal depth from both outer faces, normal t_i - t_j) and each board has a tongue on the mitre (a lock
+  mitre): a step min_feature high across the mitre, its wall f over the receiver's outer face, reaching
+  through the receiver to its inner face (where the tongue's end shows, flush), in a pocket of the receiver.
 
-Directions: each board moves out along its outer face normal (away from the others).  Why keys: with only
+Directions: each board moves out along its outer face normal (away from the others).  Why tongues: with only
 axis-aligned contacts (box fingers) the motion cone contains every per-axis rescaling of the motion, so
-three boards never have a unique motion (docs/design.md, "Board joints").  A key's walls are parallel to
-t_i - t_j and to the edge, so per edge the relative motion is fixed up to its speed; the fingers' walls
-across the edge fix it once more, and the contact graph's translation DOF (core.model.rigidity) is 1.
+three boards never have a unique motion (docs/design.md, "Board joints").  A tongue's wall is parallel to
+t_i - t_j and to the edge and faces the outer corner: it bounds the boards' speed difference on one side,
+the other board's tongue on the other, so per edge the relative motion is fixed up to its speed; the
+contact graph's translation DOF (core.model.rigidity) is 1.
 
 cnc3 (tool radius R): setups per board: -t_k (the fingers, cut from the board's inner face) and per edge
-the mitre's outward normal (the mitre, the key or its pocket).  The pocket's four edges along that axis are
-rounds R (the key's convex R - C); a finger slot's two inside corners along -t_k get dogbones of radius R
-(the mating finger stays square).  Clearance C: each board loses what lies within C of the boards before it
+the mitre's outward normal (the mitre, the tongues and their pockets).  A pocket's two edges along that axis
+are rounds R (the tongue's convex R - C); a finger slot's two inside corners along -t_k get dogbones of
+radius R (the mating finger stays square).  Clearance C: each board loses what lies within C of the boards before it
 (their pieces grown by C), so every contact is a gap of C.  Lengths in mm.
 """
 
@@ -39,8 +41,8 @@ from core.model.rigidity import translation_dof
 
 BOARD_RATIO = 3.0  # a board: its thickness is at most this share of its next side
 FINGER_SHARE = 2.0  # target finger length along an edge, in board thicknesses
-KEY_MIN_DEPTH = 0.5  # a key at least this share of min_feature deep, or the boards are too thin for one
-PLAIN_SHARE = 1 / 3  # without a tool: fingers, key and walls at least a third of the board (a carpenter's third)
+LOCK_TONGUE = 2.0  # a lock tongue at least this many min_feature long along the edge
+PLAIN_SHARE = 1 / 3  # without a tool: fingers, tongues and walls at least a third of the board (a carpenter's third)
 BOARD_WHY = "board: its outer face normal"  # a direction the board joint chose (Joint.why)
 SAME = 1e-6  # relative: equal thicknesses, perpendicular axes, flush faces, full corner squares
 
@@ -71,7 +73,7 @@ class Board:
 @dataclass
 class Edge:
     """Where boards i and j meet: the edge direction e (o_i x o_j), the outer corner line's point at e = 0,
-    and the segments (e0, e1, kind, owner) along e (mm): kind "finger" or "key"."""
+    and the segments (e0, e1, kind, owner) along e (mm): kind "finger" or "lock"."""
 
     i: int
     j: int
@@ -109,7 +111,7 @@ def boards_of(joint: Joint) -> list[Board] | None:
         if abs(b.thickness - t0) > SAME * t0:
             raise BoardJointError(
                 f"board {k + 1} ({joint.labels[k]}) is {b.thickness:.4g} mm thick, board 1 {t0:.4g} mm: the "
-                "board joint's mitred keys take boards of one thickness"
+                "board joint's lock mitres take boards of one thickness"
             )
         for m in range(k):
             if abs(float(b.o @ out[m].o)) > SAME:
@@ -169,17 +171,29 @@ def _extent(solid: bd.Shape, e: np.ndarray) -> tuple[float, float]:
 
 
 def _segments(lo: float, hi: float, i: int, j: int, t: float, min_feature: float) -> list:
-    """Segments of [lo, hi] along an edge: an odd count of equal ones near FINGER_SHARE x t long (at least
-    3), owned in turn from i, the middle one the key segment (owned by whoever the turn gives it)."""
-    n = max(3, int(round((hi - lo) / (FINGER_SHARE * t))))
+    """Segments (e0, e1, kind, owner) of [lo, hi] along an edge: the lock (kind "lock", lock_length long,
+    owner: the board whose finger flanks it at e0) between an odd count (at least 3) of equal fingers near
+    FINGER_SHARE x t long, owned in turn from i at both ends.  The lock's flanks are fingers of both boards,
+    so each board's tongue (_lock_pieces) lies beside a finger of the other board.  As short as it can be:
+    its mitre's 45 degree strips are thinner than tau (the thin rule, docs/design.md section 18)."""
+    lock = lock_length(min_feature)
+    n = max(3, int(round((hi - lo - lock) / (FINGER_SHARE * t))))
     n += 1 - n % 2
-    step = (hi - lo) / n
+    step = (hi - lo - lock) / n
     if step < min_feature:
         raise BoardJointError(
             f"the edge of boards {i + 1} and {j + 1} is {hi - lo:.4g} mm long: too short for 3 fingers of "
-            f"{min_feature:.3g} mm (board_feature: the tool's 2R + C or a third of the board, plus the clearance)"
+            f"{min_feature:.3g} mm and a lock of {lock:.3g} mm (board_feature: the tool's 2R + C or a third of "
+            "the board, plus the clearance)"
         )
-    return [(lo + s * step, lo + (s + 1) * step, "key" if s == n // 2 else "finger", (i, j)[s % 2]) for s in range(n)]
+    p = n // 2  # fingers before the lock
+    out = []
+    for s in range(n):
+        e0 = lo + s * step + (lock if s >= p else 0.0)
+        if s == p:
+            out.append((e0 - lock, e0, "lock", (i, j)[(p - 1) % 2]))
+        out.append((e0, e0 + step, "finger", (i, j)[s % 2]))
+    return out
 
 
 PRISMS_KEPT = 4  # corner_prisms results kept: the defaults, the route and the build ask for the same joint's
@@ -286,11 +300,11 @@ def _depth_box(joint: Joint, boards: list[Board], within: dict[int, float], beyo
 
 
 def board_feature(joint: Joint, tau: float, tool_feature: float, clearance: float) -> float:
-    """The smallest finger, key and wall of a board joint (mm): cnc3 (tool_feature = 2R + C > 0) the tool's,
-    otherwise tau up to PLAIN_SHARE of the board's thickness; plus the clearance (after it, fingers and keys
+    """The smallest finger, tongue and wall of a board joint (mm): cnc3 (tool_feature = 2R + C > 0) the tool's,
+    otherwise tau up to PLAIN_SHARE of the board's thickness; plus the clearance (after it, fingers and tongues
     stay >= 2R wide, slots >= 2R + C).  Not tau in cnc3: tau bounds a SHARE of each part's area (the
     thin-material rule, docs/design.md section 7), which is judged on the final B-rep; a few hundred mm^2 of
-    key against 1e5 mm^2 of board need not hold tau everywhere (18 mm boards could not: section 18)."""
+    tongue against 1e5 mm^2 of board need not hold tau everywhere (18 mm boards could not: section 18)."""
     boards = boards_of(joint)
     if boards is None:
         raise BoardJointError("the board joint takes 2-3 members that are all boards")
@@ -298,53 +312,116 @@ def board_feature(joint: Joint, tau: float, tool_feature: float, clearance: floa
     return (tool_feature if tool_feature > 0 else plain) + clearance
 
 
-def key_size(thickness: float, min_feature: float) -> tuple[float, float, float]:
-    """(m1, m2, depth) mm of a key on the mitre: m along the mitre from the outer corner, depth from it into
-    the receiver.  The receiver keeps min_feature to its inner corner (m2 = sqrt2 T - f) and to its outer
-    face (m1 - depth = sqrt2 f), the key is f wide; BoardJointError when that leaves less than KEY_MIN_DEPTH f."""
+def lock_size(thickness: float, min_feature: float) -> tuple[float, float]:
+    """(m, h) mm of a lock step: its wall across the mitre m from the outer corner (along the mitre), the
+    owner's tongue h = f high off the mitre; the receiver keeps f over the tongue (m - h = sqrt2 f, to its
+    outer face).  BoardJointError when the wall's top leaves the owner's board (m + h > sqrt2 T)."""
     f, r2 = min_feature, np.sqrt(2.0)
-    m2 = r2 * thickness - f
-    m1 = m2 - f
-    depth = m1 - r2 * f
-    if depth < KEY_MIN_DEPTH * f:
-        need = (2 * f + r2 * f + KEY_MIN_DEPTH * f) / r2
+    h = f
+    m = h + r2 * f
+    if m + h > r2 * thickness:
+        need = (m + h) / r2
         raise BoardJointError(
-            f"{thickness:.4g} mm boards are too thin for a mitred key of {f:.3g} mm (the tool's 2R + C or a third "
-            f"of the board, plus the clearance): it would be {depth:.3g} mm deep; use boards at least {need:.4g} mm "
-            "thick, or a smaller --tool-radius"
+            f"{thickness:.4g} mm boards are too thin for a lock mitre of {f:.3g} mm (the tool's 2R + C or a third "
+            f"of the board, plus the clearance); use boards at least {need:.4g} mm thick, or a smaller --tool-radius"
         )
-    return m1, m2, depth
+    return m, h
 
 
-def _key_pieces(edge: Edge, boards: list[Board], seg, min_feature: float, radius: float, g: float = 0.0):
-    """(owner, owner's pieces, receiver, receiver's pieces, key record) of the key segment seg, each piece
-    grown by g mm (0: the exact ones)."""
-    from core.joints.held_node import _half_space
+def lock_length(min_feature: float) -> float:
+    """The shortest lock (mm along the edge): two tongues LOCK_TONGUE f long (in cnc3 their walls across
+    the mitre stay 2f - 2R = 2R + 4C flat between their rounds R), f apart and f/2 in from the flanking
+    fingers (clear of those slots' dogbones, which reach R (1 - 1/sqrt2) + C into the lock)."""
+    return (2 * LOCK_TONGUE + 2) * min_feature
 
-    e0, e1, _, owner = seg
-    recv = edge.j if owner == edge.i else edge.i
+
+def _tongue(edge: Edge, boards: list[Board], owner: int, recv: int, span, thickness: float, f: float, radius: float):
+    """A function grow -> the owner's tongue across the mitre over span (e0, e1) along the edge, grown by
+    grow mm: u in [-1, h] off the mitre (into the receiver), from the wall at m along the mitre through the
+    receiver to past its inner face; rounds of radius R (+ grow) on its edges along u."""
     oo, orr = boards[owner].o, boards[recv].o
     u = (orr - oo) / np.linalg.norm(orr - oo)  # the mitre's normal, into the receiver
     w = -(oo + orr) / np.linalg.norm(oo + orr)  # along the mitre, from the outer corner inwards
-    box = _segment_box(edge, boards, e0, e1, g)
-    size = 4 * box.bounding_box().diagonal
-    m1, m2, depth = key_size(boards[owner].thickness, min_feature)
     v3 = np.cross(u, w)
     s = float(v3 @ edge.e)
-    lo, hi = np.array([-1.0, m1, min(s * e0, s * e1)]), np.array([depth, m2, max(s * e0, s * e1)])
+    m, h = lock_size(thickness, f)
+    far = np.sqrt(2.0) * thickness + h + radius + 1.0  # past the receiver's inner face (there: air)
+    lo = np.array([-1.0, m, min(s * span[0], s * span[1])])
+    hi = np.array([h, far, max(s * span[0], s * span[1])])
 
-    def key(grow: float) -> bd.Solid:
+    def tongue(grow: float) -> bd.Solid:
         return _mortise(edge.origin, (u, w, v3), lo - grow, hi + grow, radius + grow if radius > 0 else 0.0)
 
-    own = [_shape(box.intersect(_half_space(edge.origin + g * u, -u, size))), key(g)]
-    rec = [_shape(_shape(box.intersect(_half_space(edge.origin - g * u, u, size))).cut(key(-g)))]
-    record = {"kind": "mitred key", "owner": owner + 1, "width_mm": m2 - m1, "depth_mm": depth, "length_mm": e1 - e0}
-    return owner, own, recv, rec, record
+    record = {
+        "kind": "lock step",
+        "owner": owner + 1,
+        "width_mm": span[1] - span[0],
+        "depth_mm": h,
+        "wall_mm": float(m),
+    }
+    return tongue, record
+
+
+def _lock_pieces(edge: Edge, boards: list[Board], seg, f: float, radius: float, g: float = 0.0):
+    """The lock of an edge (a segment of kind "lock"): the segment mitred, and on the mitre two steps with
+    opposite owners (the lock mitre): each a tongue of one board across the mitre into the other, through it
+    to its inner face; the wall where a tongue leaves the mitre faces the outer corner, so each tongue fixes
+    one sign of the boards' speed difference and the two fix it.  Returns ({board: its pieces}, {board: the
+    tongue of the other board to take out of its slab piece}, records); pieces grown by g mm.  Grown (g > 0),
+    only the earlier board's: the later one's grown pieces cut only boards after it, and none comes near
+    the lock (it lies between fingers, away from the corner cube)."""
+    from core.joints.held_node import _half_space
+
+    e0, e1, _, flank = seg
+    x, y = flank, edge.j if flank == edge.i else edge.i  # x's finger flanks the lock at e0, y's at e1
+    t = boards[x].thickness
+    inset = f / 2
+    length = LOCK_TONGUE * f
+    # beside x's finger: y's tongue (inside x, which surrounds it); beside y's finger: x's tongue
+    spans = {y: (e0 + inset, e0 + inset + length), x: (e1 - inset - length, e1 - inset)}
+    tongues, records = {}, []
+    for owner, recv in ((y, x), (x, y)):
+        tongues[owner], rec = _tongue(edge, boards, owner, recv, spans[owner], t, f, radius)
+        records.append(rec)
+    box = _segment_box(edge, boards, e0, e1, g)
+    size = 4 * box.bounding_box().diagonal
+    pieces, taken = {}, {}
+    for k, other in ((x, y), (y, x)):
+        if g > 0 and k > other:
+            continue
+        u = (boards[other].o - boards[k].o) / np.linalg.norm(boards[other].o - boards[k].o)  # k's mitre normal
+        taken[k] = tongues[other](-g)
+        half = _shape(box.intersect(_half_space(edge.origin + g * u, -u, size)))
+        pieces[k] = [_shape(half.cut(taken[k])), tongues[k](g)]
+        if g > 0:  # other, the later board, gives way to k around its tongue's nose
+            span = (spans[other][0] + g, spans[other][1] - g)
+            pieces[k].append(_nose_relief(edge, boards, other, k, span, f, radius, g))
+    return pieces, taken, records
+
+
+def _nose_relief(edge: Edge, boards: list[Board], owner: int, recv: int, span, f: float, radius: float, g: float):
+    """Where a tongue's nose lies flush with its receiver's inner face and the owner gives way: the owner's
+    inner face beside the nose, f out from the receiver's and g deep (rounds R along the owner's normal at
+    its far corners), taken by the receiver's grown pieces.  Without it the owner keeps g less there than
+    beside the receiver's slab elsewhere (where that slab's corner is), a step of g that ends in two sharp
+    corners; taken only g wide, a slot g wide beside the nose."""
+    from core.joints.held_node import _half_space
+
+    t = boards[owner].thickness
+    oo, orr = boards[owner].o, boards[recv].o
+    e3 = np.cross(oo, orr)
+    s = float(e3 @ edge.e)
+    lo = np.array([-(t + 1.0), -(t + f), min(s * span[0], s * span[1])])  # coordinates along (oo, orr, e3)
+    hi = np.array([-(t - g), -t + radius + 1.0, max(s * span[0], s * span[1])])
+    box = _mortise(edge.origin, (oo, orr, e3), lo, hi, radius)
+    on_face = edge.origin - t * orr + 0.5 * (span[0] + span[1]) * edge.e  # on recv's inner face, by the relief
+    beyond = _half_space(on_face, -orr, 4 * box.bounding_box().diagonal)
+    return _shape(box.intersect(beyond))
 
 
 def _dogbones(edge: Edge, boards: list[Board], radius: float, gap: float, ends):
     """Per finger slot (a segment of one board), the dogbones of the other board: (board, cylinder, record)
-    at each slot end where that board has material beyond it (a finger, the key segment, its cube); centred
+    at each slot end where that board has material beyond it (a finger, the lock, its cube); centred
     R from the slot's inside corner (clearance included) along the bisector into the slot."""
     out = []
     segs = edge.segments
@@ -376,7 +453,7 @@ def _pieces(
 ):
     """Per board the solids whose union (within the shape) is its part, each grown by g mm (0: exact, they
     tile the shape): its own slab beyond the others' inner faces, its segments of every corner prism and,
-    for board 1, the corner cube; and the keys' records.  skip_last: the last board's list stays empty (the
+    for board 1, the corner cube; and the tongues' records.  skip_last: the last board's list stays empty (the
     clearance pass cuts no board by it)."""
     t = boards[0].thickness
     last = len(boards) - 1 if skip_last else None
@@ -389,26 +466,35 @@ def _pieces(
         pieces.append([_depth_box(joint, boards, {k: t + g}, {m: t - g for m in range(len(boards)) if m != k})])
     if len(boards) == 3:  # the corner cube: within T (+ g) of all three outer faces
         pieces[0].append(_depth_box(joint, boards, {m: t + g for m in range(3)}, {}))
-    keys = []
+    steps = []
+    into: list[list] = [[] for _ in boards]  # per board: the other boards' tongues through its slab
     for edge in edges:
         for seg in edge.segments:
             if seg[2] == "finger":
                 pieces[seg[3]].append(_segment_box(edge, boards, seg[0], seg[1], g))
                 continue
-            owner, own, recv, rec, record = _key_pieces(edge, boards, seg, min_feature, radius, g)
-            pieces[owner] += own
-            pieces[recv] += rec
-            keys.append({"edge": [edge.i + 1, edge.j + 1]} | record)
+            own, taken, records = _lock_pieces(edge, boards, seg, min_feature, radius, g)
+            for k, ps in own.items():
+                pieces[k] += ps
+                into[k].append(taken[k])
+            steps += [{"edge": [edge.i + 1, edge.j + 1]} | r for r in records]
+    for k, tongues in enumerate(into):  # a tongue reaches through its receiver's slab piece to its inner face
+        if k != last and tongues:
+            if g > 0:  # only within the slab: the slab piece grown past its inner face gives the owner there the
+                # same gap C as beside the tongue (a step of C at the tongue's ends would be a sharp corner)
+                slab = _slab(joint, boards[k])
+                tongues = [_shape(tg.intersect(slab)) for tg in tongues]
+            pieces[k][0] = _shape(pieces[k][0].cut(*tongues))
     if last is not None:
         pieces[last] = []
-    return pieces, keys
+    return pieces, steps
 
 
 def _parts(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: float, radius: float, gap: float):
-    """(parts, exact parts, key records): the exact parts (they tile the shape), and with a gap (mm) each
+    """(parts, exact parts, tongue records): the exact parts (they tile the shape), and with a gap (mm) each
     less the pieces of the boards before it grown by the gap (they contain those boards grown by it, so every
     pair is at least C = gap apart; a later board gives way)."""
-    exact, keys = _pieces(joint, boards, edges, min_feature, radius, 0.0)
+    exact, steps = _pieces(joint, boards, edges, min_feature, radius, 0.0)
     with bd.SkipClean():  # a finger's faces stay apart from its board's (input) faces: the cnc3 checker
         # tells cut faces from the input's own surface face by face
         fused = [
@@ -425,7 +511,7 @@ def _parts(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: fl
                 for k, p in enumerate(parts)
                 if k > 0
             ]
-    return parts, exact_parts, keys
+    return parts, exact_parts, steps
 
 
 def _edge_ends(edge: Edge, cube, cube_owner: int) -> tuple[int | None, int | None]:
@@ -463,10 +549,10 @@ def _check_boards(joint: Joint, parts: list) -> None:
 
 
 def board_joint_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0, clearance: float = 0.0) -> BoardNode:
-    """Split the boards' union into the boards with fingers and keys (module docstring); BoardJointError.
+    """Split the boards' union into the boards with fingers and lock mitres (module docstring); BoardJointError.
 
-    min_feature: the smallest finger, key and wall (mm; board_feature).
-    tool_radius: > 0 for cnc3 (mm): the key's pocket gets rounds R along its setup axis (the key R - C), and
+    min_feature: the smallest finger, tongue and wall (mm; board_feature).
+    tool_radius: > 0 for cnc3 (mm): a tongue's pocket gets rounds R along its setup axis (the tongue R - C), and
     every finger slot's inside corners dogbones of radius R.
     clearance: the gap (mm) on every contact (each board loses what lies within it of the boards before it)."""
     boards = boards_of(joint)
@@ -476,10 +562,10 @@ def board_joint_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0
     d = np.asarray(joint.directions, dtype=float)
     pairs = [(i, j) for i in range(len(boards)) for j in range(i + 1, len(boards))]
     dof = translation_dof(d, pairs)
-    if dof != 1:  # the lock, before any boolean: keys on every edge fix each pair's relative motion
-        raise BoardJointError(f"the keyed edges leave the boards' contact graph {dof} translation DOF, not 1")
+    if dof != 1:  # before any boolean: a lock on every edge fixes each pair's relative motion
+        raise BoardJointError(f"the locked edges leave the boards' contact graph {dof} translation DOF, not 1")
     edges, cube = _edges(joint, boards, min_feature)
-    parts, exact, keys = _parts(joint, boards, edges, min_feature, tool_radius, clearance)
+    parts, exact, steps = _parts(joint, boards, edges, min_feature, tool_radius, clearance)
     bones: list[list[dict]] = [[] for _ in boards]
     bone_volume = 0.0
     if tool_radius > 0:
@@ -508,8 +594,8 @@ def board_joint_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0
     record = {
         "partition": "board joint",
         "why": "every member is a board and they meet at their edges (a carcass corner): each part is its "
-        "board with box-joint fingers along each shared edge and a mitred key in the middle of it (keys' "
-        f"walls fix each pair's relative motion; contact graph translation DOF {dof})",
+        "board with box-joint fingers along each shared edge and a lock mitre near the middle of it (its "
+        f"tongues' walls fix each pair's relative motion; contact graph translation DOF {dof})",
         "held": None,
         "edges": [
             {
@@ -519,7 +605,7 @@ def board_joint_parts(joint: Joint, min_feature: float, tool_radius: float = 0.0
             }
             for e in edges
         ],
-        "teeth": keys + fingers,
+        "teeth": steps + fingers,
         "dogbones": sum(len(b) for b in bones),
         "dogbone_volume_mm3": bone_volume,
         "min_feature_mm": min_feature,
