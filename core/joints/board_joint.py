@@ -349,8 +349,12 @@ def _tongue(edge: Edge, boards: list[Board], owner: int, recv: int, span, thickn
     lo = np.array([-1.0, m, min(s * span[0], s * span[1])])
     hi = np.array([h, far, max(s * span[0], s * span[1])])
 
+    made: dict[float, bd.Solid] = {}  # the exact tongue is both the owner's piece and the receiver's cut
+
     def tongue(grow: float) -> bd.Solid:
-        return _mortise(edge.origin, (u, w, v3), lo - grow, hi + grow, radius + grow if radius > 0 else 0.0)
+        if grow not in made:
+            made[grow] = _mortise(edge.origin, (u, w, v3), lo - grow, hi + grow, radius + grow if radius > 0 else 0.0)
+        return made[grow]
 
     record = {
         "kind": "lock step",
@@ -507,11 +511,23 @@ def _parts(joint: Joint, boards: list[Board], edges: list[Edge], min_feature: fl
         grown, _ = _pieces(joint, boards, edges, min_feature, radius, gap, skip_last=True)
         with bd.SkipClean():
             parts = [parts[0]] + [
-                _one_solid(p.cut(*[s for ps in grown[:k] for s in ps]), f"board {k + 1}")
-                for k, p in enumerate(parts)
-                if k > 0
+                _give_way(p, [s for ps in grown[:k] for s in ps], k) for k, p in enumerate(parts) if k > 0
             ]
     return parts, exact_parts, steps
+
+
+def _give_way(part: bd.Solid, grown: list, k: int) -> bd.Solid:
+    """Board k's part less the earlier boards' grown pieces, cut only by those whose bounding boxes meet the
+    part's: the others cannot touch it, and the boolean's time grows with its tools (the lock and fingers of
+    one edge never meet the third board but at the corner)."""
+    a = part.bounding_box()
+
+    def meets(tool) -> bool:
+        b = tool.bounding_box()
+        return all(getattr(b.min, c) <= getattr(a.max, c) and getattr(a.min, c) <= getattr(b.max, c) for c in "XYZ")
+
+    tools = [s for s in grown if meets(s)]
+    return _one_solid(part.cut(*tools), f"board {k + 1}") if tools else part
 
 
 def _edge_ends(edge: Edge, cube, cube_owner: int) -> tuple[int | None, int | None]:
