@@ -496,7 +496,7 @@ def _failure_reason(s: KinematicSearch) -> str:
         why += (
             f": no buildable tooth fits between parts {', '.join(f'{i + 1}-{j + 1}' for i, j in empty)} "
             "(their cone face is too thin inside the shape); try other directions, a different sphere "
-            "centre or more faces"
+            "centre or a larger --teeth-per-pair"
         )
     else:
         why += f" with up to {s.opts.teeth_per_pair} teeth per pair over seeds {s.seeds_tried}; raise --teeth-per-pair or the seeds"
