@@ -86,8 +86,9 @@ def test_freecad_app_tests(fresh_home, headless_file):
 
 def test_freecad_joint_from_members(fresh_home):
     """tests/freecad/test_app_joints.py: make_joint on two beams (one part per member, members hidden), a bad
-    tool radius marking the feature, undo/redo of the creation, and the create panel's default directions for a carcass corner of boards
-    (their outer face normals)."""
+    tool radius marking the feature, MinThickness refused by the thin rule and kept by AllowThin, undo/redo of
+    the creation, and the create panel's default directions for a carcass corner of boards (their outer face
+    normals)."""
     home, env = fresh_home
     proc = subprocess.run(
         [FREECADCMD, "-t", "test_app_joints", "-M", str(ROOT / "tests" / "freecad")],
@@ -100,7 +101,7 @@ def test_freecad_joint_from_members(fresh_home):
     )
     log = proc.stdout + proc.stderr
     assert proc.returncode == 0, _tail(log)
-    assert "Ran 7 tests" in log and "\nOK" in log, _tail(log)
+    assert "Ran 8 tests" in log and "\nOK" in log, _tail(log)
 
 
 @pytest.mark.gui

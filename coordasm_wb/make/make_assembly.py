@@ -50,6 +50,8 @@ def make_assembly(
     process: str = "default",
     tool_radius: float = 3.0,
     max_setups: int = 3,
+    min_thickness: float = 0.0,
+    allow_thin: bool = False,
     max_faces: int | None = None,
 ):
     """Create a coordinate-motion assembly feature on `base` and return it.
@@ -62,6 +64,8 @@ def make_assembly(
                  max_faces: its deprecated old name (DeprecationWarning).  seed: search seed.
     clearance, fillet: mm.  protected: [(object, ["Face3", ...]), ...] faces the cuts should avoid.
     process:     "default" or "cnc3" (tool_radius mm, max_setups per part; core.process.options checks them).
+    min_thickness: mm, the thinnest material the cuts may leave (0: core's 2 % of the bounding-box diagonal);
+                 allow_thin: keep a design that breaks that rule (Status and Report say where).
     recompute:   run the design now.  If it fails, the feature stays in the document with the reason in its
                  `Status` (and FreeCAD's error mark); fix a property and recompute.
     The parts are the feature's `Group` children, in part order.  One undo step (feature and parts).
@@ -84,8 +88,8 @@ def make_assembly(
 
     api_args = env.require_stage("core.api_args", "design options")
     teeth = api_args.teeth_per_pair_value(api_args.teeth_alias(teeth_per_pair, max_faces))  # InputError: ValueError
-    if clearance < 0 or fillet < 0:
-        raise ValueError("clearance and fillet are lengths in mm and cannot be negative")
+    if clearance < 0 or fillet < 0 or min_thickness < 0:
+        raise ValueError("clearance, fillet and min_thickness are lengths in mm and cannot be negative")
     from coordasm_wb.objects.process import PROCESSES
 
     if process not in PROCESSES:
@@ -109,6 +113,7 @@ def make_assembly(
         obj.Clearance = float(clearance)
         obj.Fillet = float(fillet)
         obj.Process, obj.ToolRadius, obj.MaxSetups = str(process), float(tool_radius), int(max_setups)
+        obj.MinThickness, obj.AllowThin = float(min_thickness), bool(allow_thin)
         if protected:
             obj.Protected = list(protected)
         if FreeCAD.GuiUp and base.ViewObject is not None:

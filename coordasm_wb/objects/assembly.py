@@ -16,6 +16,7 @@ import Part
 
 from coordasm_wb import bridge, gui_hooks, presets
 from coordasm_wb.objects.process import process_kwargs
+from coordasm_wb.objects.thin import thin_hint, thin_kwargs, thin_note
 from coordasm_wb.objects import properties
 
 TYPE = "CoordAsm::CoordinateMotionAssembly"
@@ -98,7 +99,7 @@ class CoordinateMotionAssembly:
             shapes = sync_children(obj, parts, report)
         except Exception as exc:
             progress.stop()
-            reason = _reason(exc)
+            reason = thin_hint(obj, _reason(exc))
             obj.Valid = False
             obj.Status = "Failed: " + reason
             FreeCAD.Console.PrintError(f"CoordAsm: {obj.Label}: {reason}\n")
@@ -111,9 +112,11 @@ class CoordinateMotionAssembly:
         obj.Valid = valid
         obj.Report = json.dumps(report, default=_json_default, sort_keys=True)
         seconds = time.perf_counter() - t0
-        why = properties.in_property_names(str(verdict.get("reason") or report.get("reason") or "see Report"))
+        why = thin_hint(
+            obj, properties.in_property_names(str(verdict.get("reason") or report.get("reason") or "see Report"))
+        )
         obj.Status = f"{'Valid' if valid else 'Not valid'}: {len(shapes)} parts in {seconds:.2f} s" + (
-            "" if valid else f" ({why})"
+            thin_note(report) if valid else f" ({why})"
         )
 
 
@@ -200,6 +203,7 @@ def _run_design(obj, progress: _Progress):
     if protect:
         kwargs["protect"] = protect
     kwargs.update(process_kwargs(obj))
+    kwargs.update(thin_kwargs(obj))
     if obj.Members:  # a joint: one part per member (coordasm_wb.make.make_joint)
         from coordasm_wb.make.make_joint import design_joint
 

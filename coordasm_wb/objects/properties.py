@@ -80,6 +80,22 @@ ASSEMBLY_PROPERTIES = [
         0,
         3,
     ),
+    (
+        "App::PropertyLength",
+        "MinThickness",
+        "Design",
+        "Thinnest material the cuts may leave (the thin-material rule); 0: 2 % of the bounding-box diagonal",
+        0,
+        0.0,
+    ),
+    (
+        "App::PropertyBool",
+        "AllowThin",
+        "Design",
+        "Keep a design that breaks the thin-material rule (Status and Report say where it is thin)",
+        0,
+        False,
+    ),
     ("App::PropertyLinkSubList", "Protected", "Design", "Faces of the base that cuts should stay away from", 0, None),
     (
         "App::PropertyBool",
@@ -138,6 +154,8 @@ FLAG_PROPERTIES = {
     "--fillet": "Fillet",
     "--teeth-per-pair": "TeethPerPair",
     "--seed": "Seed",
+    "--min-thickness": "MinThickness",
+    "--allow-thin": "AllowThin",
 }
 
 

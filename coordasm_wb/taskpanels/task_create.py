@@ -14,6 +14,7 @@ from PySide import QtCore, QtGui as QtWidgets  # FreeCAD's shim: its QtGui holds
 
 from coordasm_wb import bridge, env, preferences, presets
 from coordasm_wb.taskpanels.process_fields import ProcessFields
+from coordasm_wb.taskpanels.thin_fields import ThinFields
 
 STAYS = 3  # table column of the "stays put" check box
 
@@ -111,6 +112,7 @@ class TaskCreate:
         f.addRow("Clearance", self.clearance)
         f.addRow("Fillet radius", self.fillet)
         self.fab = ProcessFields(f)
+        self.thin = ThinFields(f)
         self.protect_label = QtWidgets.QLabel()
         self.protect_btn = QtWidgets.QPushButton("Use selected faces")
         self.protect_btn.setToolTip("Faces of the base that the cuts should stay away from")
@@ -141,6 +143,7 @@ class TaskCreate:
             self.clearance.setValue(o.Clearance.Value)
             self.fillet.setValue(o.Fillet.Value)
             self.fab.load(o)
+            self.thin.load(o)
             self.status.setText(o.Status)
         else:
             name = str(preferences.get("DefaultPreset"))
@@ -295,6 +298,7 @@ class TaskCreate:
                     clearance=self.clearance.value(),
                     fillet=self.fillet.value(),
                     **self.fab.values(),
+                    **self.thin.values(),
                 )
             elif self.obj is None:
                 doc = self.base.Document
@@ -310,6 +314,7 @@ class TaskCreate:
                         part_count=self.count.value(),
                         recompute=False,
                         **self.fab.values(),
+                        **self.thin.values(),
                     )
                     if preset != presets.CUSTOM:
                         self.obj.Proxy._updating = True
@@ -331,6 +336,7 @@ class TaskCreate:
                     o.Clearance = self.clearance.value()
                     o.Fillet = self.fillet.value()
                     self.fab.apply(o)
+                    self.thin.apply(o)
                     o.Protected = self.protected
                     recompute_assembly(o)
         except Exception as exc:

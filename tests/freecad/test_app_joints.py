@@ -5,6 +5,7 @@
 Two beams that meet in an L -> make_joint: one part per member, labels kept, members hidden, not deleted.
 """
 
+import json
 import sys
 import time
 import unittest
@@ -12,7 +13,7 @@ import unittest
 import FreeCAD as App
 
 import coordasm_wb
-from coordasm_wb.objects.assembly import parts_of
+from coordasm_wb.objects.assembly import parts_of, remove_parts
 
 
 class TestJoint(unittest.TestCase):
@@ -56,7 +57,8 @@ class TestJoint(unittest.TestCase):
 
     def test_bad_tool_radius_marks_the_feature(self):
         """A bad cnc3 input: the feature is marked with one line in the properties' names (not the CLI's flags,
-        not core's exception class), the members and the other joint stay as they were."""
+        not core's exception class), the members and the other joint stay as they were.  ToolRadius 29 mm:
+        no tooth fits, and the advice names TeethPerPair (it said "more faces", that option's old name)."""
         names = sorted(o.Name for o in self.doc.Objects)
         asm = coordasm_wb.make_joint([self.rail, self.leg], process="cnc3", tool_radius=0.0, recompute=False)
         try:
@@ -72,10 +74,51 @@ class TestJoint(unittest.TestCase):
                 self.assertNotIn("\n", asm.Status)
                 self.assertNotIn("--", asm.Status)
                 self.assertEqual(parts_of(asm), [])
+            asm.ToolRadius, asm.Clearance = 29.0, 0.0  # 2R < 60 mm fits the section, but no tooth fits the pair
+            self.doc.recompute()
+            self.assertIn("no buildable tooth fits between parts 1-2", asm.Status)
+            self.assertTrue(asm.Status.endswith("or a larger TeethPerPair)"), asm.Status)  # not "more faces"
         finally:
             self.doc.undo()  # its creation (the recomputes above open no undo step)
         self.assertEqual(sorted(o.Name for o in self.doc.Objects), names)
         self.assertTrue(self.asm.Valid, self.asm.Status)
+
+    def test_thin_rule_properties(self):
+        """MinThickness 20 mm on the 60 mm beams: the thin-material rule refuses, the feature is marked with one
+        line naming MinThickness and AllowThin; AllowThin keeps the thin parts (valid, Status says which) and
+        core got tau = 20 (its record); a file without the two properties gets their defaults on load."""
+        names = sorted(o.Name for o in self.doc.Objects)
+        asm = coordasm_wb.make_joint([self.rail, self.leg], min_thickness=20.0, recompute=False)
+        try:
+            self.doc.recompute()
+            self.assertIn("Invalid", asm.State)
+            self.assertTrue(
+                asm.Status.startswith(
+                    "Failed: the thin-material rule refused the parts: lower MinThickness (now 20 mm) or set "
+                    "AllowThin to keep them thin; "
+                ),
+                asm.Status,
+            )
+            self.assertIn("thinner than 20 mm", asm.Status)
+            self.assertNotIn("\n", asm.Status)
+            self.assertEqual(parts_of(asm), [])
+            asm.AllowThin = True
+            self.doc.recompute()
+            self.assertTrue(asm.Valid, asm.Status)
+            self.assertRegex(asm.Status, r"^Valid: 2 parts in .* \(thin material allowed by AllowThin in part\(s\) \[")
+            record = json.loads(asm.Report)
+            self.assertEqual((record["thin_material"]["tau"], record["thin_material"]["ok"]), (20.0, False))
+            self.assertTrue(record["inputs"]["allow_thin"])
+            union = self.rail.Shape.fuse(self.leg.Shape).Volume
+            self.assertAlmostEqual(sum(k.Shape.Volume for k in parts_of(asm)) / union, 1.0, delta=1e-6)
+            for name in ("MinThickness", "AllowThin"):
+                asm.removeProperty(name)  # as if saved before the thin-material properties existed
+            asm.Proxy.onDocumentRestored(asm)
+            self.assertEqual((asm.MinThickness.Value, asm.AllowThin), (0.0, False))
+        finally:
+            remove_parts(asm)  # made by the recompute, outside the creation's undo step
+            self.doc.undo()
+        self.assertEqual(sorted(o.Name for o in self.doc.Objects), names)
 
     def test_bad_member_counts(self):
         with self.assertRaisesRegex(ValueError, "1 member"):
