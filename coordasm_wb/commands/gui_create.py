@@ -40,14 +40,33 @@ class CommandCreate:
         FreeCAD.Console.PrintLog(f"CoordAsm: create panel opened on {what}\n")
 
 
+def not_a_member(o) -> str | None:
+    """Why `o` cannot be a joint's member (one line naming it and the fix), or None for a solid."""
+    if o.isDerivedFrom("Mesh::Feature"):
+        return (
+            f"{o.Label} is a mesh, not a solid: a joint takes 2-6 solids; convert it (Part > Create shape from "
+            "mesh, then Part > Convert to solid) or select it alone to split it"
+        )
+    shape = getattr(o, "Shape", None)
+    if shape is None or shape.isNull():
+        return f"{o.Label} has no shape: a joint takes 2-6 solids; select only solids"
+    if not shape.Solids:
+        return f"{o.Label} is a {shape.ShapeType.lower()} without a solid: a joint takes 2-6 solids; select only solids"
+    return None
+
+
 def _panel_for_selection():
-    """(TaskCreate, what it works on): a joint panel for 2-6 solids, else the panel for the first object."""
+    """(TaskCreate, what it works on): a joint panel for 2 or more objects (all solids: ValueError naming the
+    first that is not), else the panel for the one object."""
     from coordasm_wb.taskpanels.task_create import TaskCreate
 
     sel = FreeCADGui.Selection.getSelectionEx()
-    solids = [s.Object for s in sel if not s.Object.isDerivedFrom("Mesh::Feature") and _usable_base(s.Object)]
-    if len(sel) >= 2 and len(solids) == len(sel):  # 2-6 solids that meet: a joint, one part per member
-        return TaskCreate(members=solids), "the members " + ", ".join(o.Label for o in solids)
+    if len(sel) >= 2:  # 2-6 solids that meet: a joint, one part per member
+        objects = [s.Object for s in sel]
+        why = next((w for w in map(not_a_member, objects) if w), None)
+        if why:
+            raise ValueError(why)
+        return TaskCreate(members=objects), "the members " + ", ".join(o.Label for o in objects)
     base = sel[0].Object
     # faces picked on the base become protected regions
     faces = [n for s in sel if s.Object == base for n in s.SubElementNames if n.startswith("Face")]

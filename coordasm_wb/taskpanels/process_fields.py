@@ -27,7 +27,8 @@ class ProcessFields:
         self.max_setups.setValue(3)
         form.addRow("Process", self.process)
         form.addRow("Tool radius", self.tool_radius)
-        form.addRow("Max setups per part", self.max_setups)
+        self.max_setups.setToolTip("cnc3: most setups (tool-axis directions) per part")
+        form.addRow("Max setups", self.max_setups)
         self.process.currentTextChanged.connect(self._enable)
         self._enable(self.process.currentText())
 

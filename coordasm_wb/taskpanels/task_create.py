@@ -66,6 +66,8 @@ class TaskCreate:
         g = QtWidgets.QGridLayout(box)
         self.preset = QtWidgets.QComboBox()
         self.preset.addItems(presets.PRESETS)
+        self.preset.setSizeAdjustPolicy(QtWidgets.QComboBox.AdjustToMinimumContentsLengthWithIcon)
+        self.preset.setMinimumContentsLength(8)  # FreeCAD's default dock is narrower than "Tetrahedral 4" + the rest
         self.count = QtWidgets.QSpinBox()
         self.count.setRange(2, 30)
         self.count.setToolTip("Number of parts for 'Spread n'")
@@ -77,7 +79,10 @@ class TaskCreate:
         self.table.horizontalHeaderItem(STAYS).setToolTip(
             "Hold this part: it does not move (direction 0, 0, 0); the other parts leave it"
         )
-        self.table.horizontalHeader().setSectionResizeMode(QtWidgets.QHeaderView.Stretch)
+        header = self.table.horizontalHeader()  # x, y, z share what the check box column leaves
+        header.setMinimumSectionSize(36)
+        header.setSectionResizeMode(QtWidgets.QHeaderView.Stretch)
+        header.setSectionResizeMode(STAYS, QtWidgets.QHeaderView.ResizeToContents)
         self.table.setMinimumHeight(140)
         g.addWidget(self.table, 1, 0, 1, 3)
         self.add_btn = QtWidgets.QPushButton("Add")
@@ -87,13 +92,16 @@ class TaskCreate:
             "Selected edge: its direction; selected face: its normal. Replaces the current "
             "row, or adds one when no row is selected"
         )
-        g.addWidget(self.add_btn, 2, 0)
-        g.addWidget(self.del_btn, 2, 1)
-        g.addWidget(self.pick_btn, 2, 2)
+        rows = QtWidgets.QHBoxLayout()  # not in the grid's columns: they would widen the preset's
+        rows.addWidget(self.add_btn)
+        rows.addWidget(self.del_btn)
+        g.addLayout(rows, 2, 0, 1, 3)
+        g.addWidget(self.pick_btn, 3, 0, 1, 3)  # its own row: three buttons side by side overflow the dock
         lay.addWidget(box)
 
         opt = QtWidgets.QGroupBox("Options")
         f = QtWidgets.QFormLayout(opt)
+        f.setRowWrapPolicy(QtWidgets.QFormLayout.DontWrapRows)  # short labels and fields fit the default dock
         self.teeth = QtWidgets.QSpinBox()
         bounds = env.require_stage("core.api_args", "design options")  # the one set of bounds
         self.teeth.setRange(bounds.TEETH_PER_PAIR_MIN, bounds.TEETH_PER_PAIR_MAX)
@@ -107,7 +115,8 @@ class TaskCreate:
         self.fillet.setRange(0.0, 100.0)
         self.fillet.setDecimals(3)
         self.fillet.setSuffix(" mm")
-        f.addRow("Teeth per pair (M)", self.teeth)
+        self.teeth.setToolTip("M: most teeth per pair of neighbouring parts")
+        f.addRow("Teeth per pair", self.teeth)
         f.addRow("Seed", self.seed)
         f.addRow("Clearance", self.clearance)
         f.addRow("Fillet radius", self.fillet)
@@ -116,7 +125,8 @@ class TaskCreate:
         self.protect_label = QtWidgets.QLabel()
         self.protect_btn = QtWidgets.QPushButton("Use selected faces")
         self.protect_btn.setToolTip("Faces of the base that the cuts should stay away from")
-        f.addRow(self.protect_label, self.protect_btn)
+        f.addRow(self.protect_label)
+        f.addRow(self.protect_btn)
         lay.addWidget(opt)
         self.status = QtWidgets.QLabel()
         self.status.setWordWrap(True)

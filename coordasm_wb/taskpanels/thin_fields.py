@@ -11,12 +11,12 @@ class ThinFields:
 
     def __init__(self, form) -> None:
         self.min_thickness = QtGui.QDoubleSpinBox()
-        self.min_thickness.setRange(0.0, 1000.0)
+        self.min_thickness.setRange(0.0, 999.0)  # as wide as the other lengths' fields
         self.min_thickness.setDecimals(3)
         self.min_thickness.setSuffix(" mm")
-        self.min_thickness.setSpecialValueText("2 % of diagonal")  # shown at 0, core's default
+        self.min_thickness.setSpecialValueText("2 % diag")  # shown at 0: core's default, 2 % of the diagonal
         self.min_thickness.setToolTip("Thinnest material the cuts may leave; 0: 2 % of the bounding-box diagonal")
-        self.allow_thin = QtGui.QCheckBox("keep thin parts")
+        self.allow_thin = QtGui.QCheckBox("keep thin")
         self.allow_thin.setToolTip("Keep a design that breaks the thin-material rule (Status says where)")
         form.addRow("Min thickness", self.min_thickness)
         form.addRow("Allow thin", self.allow_thin)

@@ -5,7 +5,8 @@
 Two coloured beams that meet in an L are selected, Create opens the panel with one row per member, OK designs
 it: each part keeps its member's colour (ShapeColor) and label, the members are hidden, not deleted.  Then the
 panel's fabrication fields reach a joint (cnc3 with a tool too large for the beams: the feature is marked with
-the reason), and members that do not meet get a one-line message instead of a traceback.  The result goes to
+the reason), and members that do not meet get a one-line message instead of a traceback.  The panel fits
+FreeCAD's default combo-view width (panel.png); a mesh among the selected objects gets a one-line message.  The result goes to
 COORDASM_GUI_OUT/gui_joint_result.json; exit 0 only if every check passed.
 """
 
@@ -70,6 +71,7 @@ def run():
             f"the panel should show one row per member (2), has {tables[0].rowCount() if tables else 'no table'}"
         )
     log("joint panel open with 2 rows")
+    check_panel_fits()
     press_ok()
     wait_until(
         lambda: [o for o in doc.Objects if o.TypeId == "Part::FeaturePython"] and not FreeCADGui.Control.activeDialog(),
@@ -93,6 +95,7 @@ def run():
     log("parts keep the members' labels and colours; members hidden")
     check_cnc3_from_panel(doc, members)
     check_members_that_do_not_meet(doc, members[0])
+    check_mixed_selection(doc, members[0])
 
 
 def open_panel_on(objects):
@@ -131,12 +134,16 @@ def check_cnc3_from_panel(doc, members):
     open_panel_on(members)
     panel_field("Process").setCurrentText("cnc3")
     panel_field("Tool radius").setValue(40.0)
+    panel_field("Min thickness").setValue(5.0)
+    panel_field("Allow thin").setChecked(True)
     press_ok()
     wait_until(lambda: new_joints() and not FreeCADGui.Control.activeDialog(), "the cnc3 joint to be created", 60)
     (name,) = new_joints()
     asm = doc.getObject(name)
     if (asm.Process, asm.ToolRadius.Value) != ("cnc3", 40.0):
         raise AssertionError(f"the panel's process did not reach the joint: {asm.Process}, {asm.ToolRadius}")
+    if (asm.MinThickness.Value, asm.AllowThin) != (5.0, True):
+        raise AssertionError(f"the panel's thin fields did not reach the joint: {asm.MinThickness}, {asm.AllowThin}")
     want = "Failed: tool radius 40 mm is too large for member 1 (Rail)"
     if "Invalid" not in asm.State or not asm.Status.startswith(want) or "\n" in asm.Status:
         raise AssertionError(f"the joint should be marked with {want!r}: {asm.State}, {asm.Status!r}")
@@ -145,11 +152,38 @@ def check_cnc3_from_panel(doc, members):
     log(f"cnc3 from the panel reaches the joint: {asm.Status}")
 
 
-def check_members_that_do_not_meet(doc, member):
-    """Create on solids that do not meet: a message box with core's one line, no panel."""
-    far = doc.addObject("Part::Box", "Far")
-    far.Placement.Base = FreeCAD.Vector(1000, 0, 0)
-    doc.recompute()
+def check_panel_fits():
+    """At FreeCAD's default combo-view width every button, field and the direction table's "stays put" column
+    of the panel lie inside the task view (they were cut off at its right edge); screenshot panel.png."""
+    mw = FreeCADGui.getMainWindow()
+    table = next(w for w in mw.findChildren(QtWidgets.QTableWidget) if w.isVisible())
+    view = table.parentWidget()
+    while view is not None and not isinstance(view, QtWidgets.QScrollArea):
+        view = view.parentWidget()
+    if view is None:
+        raise AssertionError("the create panel is not inside FreeCAD's task view")
+    port = view.viewport()
+    wait_until(lambda: port.width() > 0, "the task view to be laid out", 10)
+    mw.grab().save(os.path.join(OUT, "panel.png"))
+    panel = view.widget()
+    widgets = [table, *panel.findChildren(QtWidgets.QAbstractButton), *panel.findChildren(QtWidgets.QAbstractSpinBox)]
+    cut = []
+    for w in widgets:
+        if w.isVisible():
+            right = w.mapTo(port, QtCore.QPoint(w.width(), 0)).x()
+            if right > port.width():
+                cut.append(f"{type(w).__name__} {getattr(w, 'text', lambda: '')()!r} ends at {right} px")
+    header = table.horizontalHeader()
+    stays = header.sectionViewportPosition(3) + header.sectionSize(3)
+    if stays > table.viewport().width():
+        cut.append(f"the 'stays put' column ends at {stays} px of {table.viewport().width()}")
+    if cut:
+        raise AssertionError(f"the task view is {port.width()} px wide; cut off: {'; '.join(cut)}")
+    log(f"the panel fits the {port.width()} px task view ({len(widgets)} widgets checked)")
+
+
+def message_box_on_create(objects):
+    """The text of the message box Create shows on these selected objects (AssertionError if a panel opens)."""
     seen = []
 
     def close_message_box():
@@ -162,13 +196,40 @@ def check_members_that_do_not_meet(doc, member):
 
     QtCore.QTimer.singleShot(200, close_message_box)
     FreeCADGui.Selection.clearSelection()
-    for o in (member, far):
+    for o in objects:
         FreeCADGui.Selection.addSelection(o)
     FreeCADGui.runCommand("CoordAsm_Create")  # the message box's own event loop runs the timer
     wait_until(lambda: seen, "a message box", 30)
-    if FreeCADGui.Control.activeDialog() or "does not touch the others" not in seen[0] or "\n" in seen[0]:
-        raise AssertionError(f"members that do not meet: expected one line and no panel, got {seen[0]!r}")
-    log(f"members that do not meet: {seen[0]}")
+    if FreeCADGui.Control.activeDialog():
+        raise AssertionError(f"a panel opened besides the message {seen[0]!r}")
+    return seen[0]
+
+
+def check_members_that_do_not_meet(doc, member):
+    """Create on solids that do not meet: a message box with core's one line, no panel."""
+    far = doc.addObject("Part::Box", "Far")
+    far.Placement.Base = FreeCAD.Vector(1000, 0, 0)
+    doc.recompute()
+    text = message_box_on_create([member, far])
+    if "does not touch the others" not in text or "\n" in text:
+        raise AssertionError(f"members that do not meet: expected one line and no panel, got {text!r}")
+    log(f"members that do not meet: {text}")
+
+
+def check_mixed_selection(doc, member):
+    """A solid and a mesh selected: one line naming the mesh, why and how to fix it, no panel (Create made a
+    single-solid assembly of the first object); nothing is added to the document."""
+    import Mesh
+
+    mesh = doc.addObject("Mesh::Feature", "Scan")
+    mesh.Mesh = Mesh.createBox(40, 40, 40)
+    doc.recompute()
+    names = sorted(o.Name for o in doc.Objects)
+    text = message_box_on_create([member, mesh])
+    want = "Scan is a mesh, not a solid: a joint takes 2-6 solids; convert it"
+    if not text.startswith(want) or "\n" in text or sorted(o.Name for o in doc.Objects) != names:
+        raise AssertionError(f"a mesh among the members: expected {want!r}..., no new object; got {text!r}")
+    log(f"a mesh among the members: {text}")
 
 
 def start():
