@@ -107,7 +107,8 @@ def test_freecad_joint_from_members(fresh_home):
 @pytest.mark.gui
 @pytest.mark.skipif(FREECAD is None or XVFB is None, reason="FreeCAD GUI or xvfb-run is not installed")
 def test_freecad_gui_joint(fresh_home, tmp_path):
-    """tests/freecad/gui_joint.py: Create on two selected solids keeps their colours and labels."""
+    """tests/freecad/gui_joint.py: Create on two selected solids keeps their colours and labels; the panel fits
+    the default dock; a mesh or an edge among the selected objects gets one line naming it, no panel."""
     home, env = fresh_home
     env.update(COORDASM_GUI_OUT=str(tmp_path))
     proc = subprocess.run(

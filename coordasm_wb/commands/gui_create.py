@@ -27,8 +27,8 @@ class CommandCreate:
         }
 
     def IsActive(self):
-        sel = selected_objects()
-        return len(sel) >= 1 and _usable_base(sel[0])
+        sel = selected_objects()  # several objects: Activated says which one is not a solid, if any
+        return len(sel) >= 2 or (len(sel) == 1 and _usable_base(sel[0]))
 
     def Activated(self):
         try:  # the panel asks core for the member axes: too many members, members that do not meet fail here
@@ -51,7 +51,10 @@ def not_a_member(o) -> str | None:
     if shape is None or shape.isNull():
         return f"{o.Label} has no shape: a joint takes 2-6 solids; select only solids"
     if not shape.Solids:
-        return f"{o.Label} is a {shape.ShapeType.lower()} without a solid: a joint takes 2-6 solids; select only solids"
+        return (
+            f"{o.Label} is not a solid (its shape type is {shape.ShapeType}): a joint takes 2-6 solids; select only "
+            "solids"
+        )
     return None
 
 

@@ -218,7 +218,7 @@ def check_members_that_do_not_meet(doc, member):
 
 def check_mixed_selection(doc, member):
     """A solid and a mesh selected: one line naming the mesh, why and how to fix it, no panel (Create made a
-    single-solid assembly of the first object); nothing is added to the document."""
+    single-solid assembly of the first object); nothing is added to the document.  The same for an edge."""
     import Mesh
 
     mesh = doc.addObject("Mesh::Feature", "Scan")
@@ -230,6 +230,12 @@ def check_mixed_selection(doc, member):
     if not text.startswith(want) or "\n" in text or sorted(o.Name for o in doc.Objects) != names:
         raise AssertionError(f"a mesh among the members: expected {want!r}..., no new object; got {text!r}")
     log(f"a mesh among the members: {text}")
+    circle = doc.addObject("Part::Circle", "Ring")  # an edge: a shape without a solid
+    doc.recompute()
+    text = message_box_on_create([member, circle])
+    if not text.startswith("Ring is not a solid (its shape type is Edge): a joint takes 2-6 solids") or "\n" in text:
+        raise AssertionError(f"an edge among the members: expected one line naming Ring, got {text!r}")
+    log(f"an edge among the members: {text}")
 
 
 def start():
