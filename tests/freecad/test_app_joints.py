@@ -111,6 +111,11 @@ class TestJoint(unittest.TestCase):
             self.assertTrue(record["inputs"]["allow_thin"])
             union = self.rail.Shape.fuse(self.leg.Shape).Volume
             self.assertAlmostEqual(sum(k.Shape.Volume for k in parts_of(asm)) / union, 1.0, delta=1e-6)
+            asm.MinThickness = 1000.0  # longer than the joint's diagonal: core's input check, in the property's name
+            self.doc.recompute()
+            self.assertIn("Invalid", asm.State)
+            self.assertTrue(asm.Status.startswith("Failed: MinThickness must be a finite length > 0"), asm.Status)
+            self.assertNotIn("--", asm.Status)
             for name in ("MinThickness", "AllowThin"):
                 asm.removeProperty(name)  # as if saved before the thin-material properties existed
             asm.Proxy.onDocumentRestored(asm)
