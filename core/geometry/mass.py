@@ -39,7 +39,18 @@ def mass_properties(shape, eps: float = 0.0) -> tuple[float, tuple[float, float,
     else:
         BRepGProp.VolumeProperties_s(topo, props)
     c = props.CentreOfMass()
-    vol, centre = float(props.Mass()), (c.X(), c.Y(), c.Z())
+    return _kept(topo, key, float(props.Mass()), (c.X(), c.Y(), c.Z()))
+
+
+def remember(shape, vol: float, centre: tuple[float, float, float]) -> None:
+    """Record the default-integration volume and centre of a shape measured elsewhere (a fillet child
+    measured its result before handing it over, core.realize.attempts)."""
+    topo = getattr(shape, "wrapped", shape)
+    _kept(topo, (hash(topo), 0.0), float(vol), tuple(centre))
+
+
+def _kept(topo: TopoDS_Shape, key: tuple[int, float], vol: float, centre) -> tuple[float, tuple[float, float, float]]:
+    entries = _seen.get(key, [])
     # a copy: an in-place Move / Reverse of the caller's TopoDS_Shape must not change the entry's key
     _seen[key] = entries + [(topo.Oriented(topo.Orientation()), vol, centre)]
     _seen.move_to_end(key)

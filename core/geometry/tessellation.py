@@ -119,10 +119,12 @@ def merge_vertices(
     return verts, tris[keep], np.flatnonzero(keep)
 
 
-def merged_tessellation(part: bd.Shape, deflection: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def merged_tessellation(
+    part: bd.Shape, deflection: float, parallel: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """triangulate() with the faces' copies of shared edge nodes merged (to 1e-4 of the deflection) and
     degenerate triangles dropped: vertices, triangles, face index per triangle."""
-    v, t, owner = triangulate(part, deflection)
+    v, t, owner = triangulate(part, deflection, parallel=parallel)
     verts, tris, kept = merge_vertices(v, t, deflection * 1e-4)
     return verts, tris, owner[kept]
 
@@ -135,16 +137,23 @@ def closed_manifold(vertices: np.ndarray, triangles: np.ndarray) -> mf.Manifold:
     return m
 
 
-def to_manifold(part: bd.Shape, deflection: float) -> PartMesh:
-    """A watertight double-precision mesh of the part; MeshingError if the tessellation is not closed."""
-    verts, tris, owner = merged_tessellation(part, deflection)
+def to_manifold(part: bd.Shape, deflection: float, parallel: bool = True) -> PartMesh:
+    """A watertight double-precision mesh of the part; MeshingError if the tessellation is not closed.
+    parallel: BRepMesh's own threads (not in a forked child: a pool thread's lock, held at fork
+    time, is never released there)."""
+    verts, tris, owner = merged_tessellation(part, deflection, parallel)
     return PartMesh(verts, tris, owner, closed_manifold(verts, tris))
+
+
+def mesh_deflection(parts: list[bd.Shape], rel_deflection: float = 1e-3) -> float:
+    """The chordal deflection (mm) of part_meshes: rel_deflection of the largest part's diagonal."""
+    return rel_deflection * max(p.bounding_box(optimal=False).diagonal for p in parts)
 
 
 def part_meshes(parts: list[bd.Shape], rel_deflection: float = 1e-3) -> list[PartMesh]:
     """to_manifold for every part with one deflection relative to the largest part's diagonal."""
-    diag = max(p.bounding_box(optimal=False).diagonal for p in parts)
-    return [to_manifold(p, rel_deflection * diag) for p in parts]
+    deflection = mesh_deflection(parts, rel_deflection)
+    return [to_manifold(p, deflection) for p in parts]
 
 
 def face_triangles(face: bd.Face) -> tuple[np.ndarray, np.ndarray]:

@@ -20,11 +20,13 @@ import time
 
 import build123d as bd
 import numpy as np
+from OCP.BinTools import BinTools, BinTools_FormatVersion
 from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
-from OCP.TopoDS import TopoDS
+from OCP.TopoDS import TopoDS, TopoDS_Shape
 
-from core.geometry.mass import volume
-from core.realize.tiling import one_solid
+from core.geometry.mass import mass_properties, remember, volume
+from core.geometry.tessellation import MeshingError, PartMesh, closed_manifold, to_manifold
+from core.realize.tiling import mesh_self_crossings, one_solid
 
 CPU_LIMIT_STATUS = "cpu limit"  # the attempt used its CPU-time limit and was stopped
 STALL_SECONDS = 120.0  # wall seconds without any CPU progress that mark a child as stuck
@@ -45,12 +47,52 @@ def fillet_shape(part: bd.Shape, edge_ids: list[int], radius) -> bd.Shape:
     return bd.Compound(mk.Shape())
 
 
-def _child(part: bd.Shape, edge_ids: list[int], radius, cpu_limit: int, path: str, conn) -> None:
-    resource.setrlimit(resource.RLIMIT_CPU, (cpu_limit, cpu_limit + 1))
+def judged(part: bd.Shape, res: bd.Shape, max_loss: float, adds_material: bool) -> tuple[bd.Solid | None, str]:
+    """The fillet result res of part as one valid solid, or None and why not: "result not one valid
+    solid" or a volume change beyond max_loss (a share; adds_material: concave rounds grow the part)."""
+    solids = res.solids()
+    if len(solids) != 1 or not one_solid(solids[0]):
+        return None, "result not one valid solid"
+    before = volume(part)
+    loss = (before - volume(solids[0])) / before
+    if adds_material:
+        loss = -loss
+    if not (0.0 <= loss <= max_loss):
+        return None, f"volume changed by {-loss:.3%}"
+    return solids[0], "ok"
+
+
+def _meshed(solid: bd.Solid, deflection: float, path: str) -> dict:
+    """In the child: the accepted solid written as a binary B-rep with the triangulation made here, its
+    volume and centre of mass, its mesh at `deflection` (mm) as arrays and that mesh's self-crossing
+    screen (None for both when the tessellation is not watertight)."""
+    vol, centre = mass_properties(solid)
     try:
-        res = fillet_shape(part, edge_ids, radius)
-        bd.export_brep(res, path)
-        conn.send(("ok", time.process_time()))
+        mesh = to_manifold(solid, deflection, parallel=False)
+    except MeshingError:
+        mesh = None
+    BinTools.Write_s(solid.wrapped, path, True, False, BinTools_FormatVersion.BinTools_FormatVersion_CURRENT)
+    return {
+        "volume": vol,
+        "centre": centre,
+        "mesh": None if mesh is None else (mesh.vertices, mesh.triangles, mesh.face_ids),
+        "screen": None if mesh is None else mesh_self_crossings(mesh, None),
+    }
+
+
+def _child(att: "Attempt", conn) -> None:
+    resource.setrlimit(resource.RLIMIT_CPU, (att.cpu_limit, att.cpu_limit + 1))
+    try:
+        res = fillet_shape(att.part, att.edge_ids, att.radius)
+        spent = time.process_time()  # the fillet's own CPU, what the stage's budget is charged
+        solid, status = judged(att.part, res, att.max_loss, att.adds_material)
+        if solid is None:
+            conn.send(("bad", spent, status))
+        elif att.mesh_deflection is None:
+            bd.export_brep(res, att.path)
+            conn.send(("ok", spent, None))
+        else:
+            conn.send(("ok", spent, _meshed(solid, att.mesh_deflection, att.path)))
     except Exception as exc:  # reported to the parent as a failed attempt
         conn.send(("fail", time.process_time(), repr(exc)))
     finally:
@@ -68,18 +110,38 @@ def _cpu_of(pid: int) -> float | None:
 
 
 class Attempt:
-    """A fillet running in a forked child under a CPU-time limit; finish() collects it."""
+    """A fillet running in a forked child under a CPU-time limit; finish() collects it.
 
-    def __init__(self, part: bd.Shape, edge_ids: list[int], radius, cpu_limit: float, adds_material: bool = False):
+    The child also judges the result (`judged`: one valid solid, volume change within max_loss), so
+    the checks of parts filleted side by side run side by side.  mesh_deflection (mm): the child
+    also meshes an accepted result and screens that mesh for crossing triangles, and hands the solid
+    over as a binary B-rep (raw doubles; a few come back one unit in the last place off) that
+    carries this triangulation: `mesh`, `screen` and the remembered volume are the result's own,
+    and meshing the parent's solid at that deflection returns the same mesh.  Without it the solid
+    comes back as a text B-rep (rounded in the last digits), as milling's rounds always have."""
+
+    def __init__(
+        self,
+        part: bd.Shape,
+        edge_ids: list[int],
+        radius,
+        cpu_limit: float,
+        adds_material: bool = False,
+        max_loss: float = 0.05,
+        mesh_deflection: float | None = None,
+    ):
         ctx = mp.get_context("fork")
         self.adds_material = adds_material  # concave rounds grow the part, convex ones shrink it
-        self.part, self.edge_ids, self.radius = part, list(edge_ids), radius
+        self.part, self.edge_ids, self.radius, self.max_loss = part, list(edge_ids), radius, max_loss
+        self.mesh_deflection = mesh_deflection
+        self.mesh: PartMesh | None = None
+        self.screen: dict | None = None
         # RLIMIT_CPU counts whole seconds; at least one, so a limit below a second still lets it start
         self.cpu_limit = max(1, math.ceil(cpu_limit))
         self.conn, child = ctx.Pipe(duplex=False)
         fd, self.path = tempfile.mkstemp(suffix=".brep")
         os.close(fd)
-        self.proc = ctx.Process(target=_child, args=(part, self.edge_ids, radius, self.cpu_limit, self.path, child))
+        self.proc = ctx.Process(target=_child, args=(self, child))
         self.proc.start()
         child.close()
 
@@ -99,9 +161,9 @@ class Attempt:
         except EOFError:  # the pipe closed with nothing in it: the kernel stopped the child
             return None
 
-    def finish(self, max_loss: float = 0.05) -> tuple[bd.Shape | None, str, float]:
+    def finish(self) -> tuple[bd.Shape | None, str, float]:
         """(result or None, status, CPU seconds charged).  status: "ok", CPU_LIMIT_STATUS, "occt
-        failed", "result not one valid solid" or a volume change beyond max_loss (a share)."""
+        failed", or judged's reason."""
         msg = self._wait()
         self.proc.join(0.5)
         if self.proc.is_alive():
@@ -111,24 +173,28 @@ class Attempt:
         try:
             if msg is None:
                 return None, CPU_LIMIT_STATUS, float(self.cpu_limit)
-            if msg[0] != "ok":
+            if msg[0] == "fail":
                 return None, "occt failed", msg[1]
-            res = bd.import_brep(self.path)
+            if msg[0] == "bad":
+                return None, msg[2], msg[1]
+            return self._received(msg[2]), "ok", msg[1]
         finally:
             os.unlink(self.path)
-        return (*self._judge(res, max_loss), msg[1])
 
-    def _judge(self, res: bd.Shape, max_loss: float) -> tuple[bd.Shape | None, str]:
-        solids = res.solids()
-        if len(solids) != 1 or not one_solid(solids[0]):
-            return None, "result not one valid solid"
-        before = volume(self.part)
-        loss = (before - volume(solids[0])) / before
-        if self.adds_material:
-            loss = -loss
-        if not (0.0 <= loss <= max_loss):
-            return None, f"volume changed by {-loss:.3%}"
-        return solids[0], "ok"
+    def _received(self, extras: dict | None) -> bd.Solid:
+        """The accepted solid from the child's file; with extras (the exact hand-over) its volume and
+        centre remembered, its mesh and screen kept."""
+        if extras is None:
+            return bd.import_brep(self.path).solids()[0]
+        topo = TopoDS_Shape()
+        BinTools.Read_s(topo, self.path)
+        solid = bd.Solid(topo)
+        remember(solid, extras["volume"], extras["centre"])
+        if extras["mesh"] is not None:
+            verts, tris, owner = extras["mesh"]
+            self.mesh = PartMesh(verts, tris, owner, closed_manifold(verts, tris))
+            self.screen = extras["screen"]
+        return solid
 
 
 class CpuBudget:

@@ -69,14 +69,15 @@ def check_self_intersection(ctx: RealizeContext) -> None:
     t0 = time.perf_counter()
     opts, planes = ctx.opts, ctx.planes
     rounded = opts.fillet > 0 or opts.mill_radius > 0
-    if rounded:
+    if rounded and ctx.round_screens is None:
         ctx.meshes = _meshes_or_none(ctx.parts)
     modified = rounded or opts.tooth_corner > 0  # curved faces the plane flags do not know
     reports, screens = {}, {}
     for i, p in enumerate(ctx.parts):
         if ctx.meshes is not None and not opts.self_check:
             flags = None if modified else ctx.cut_flags(p, planes)
-            screens[i] = mesh_self_crossings(ctx.meshes[i], flags)
+            made = (ctx.round_screens or {}).get(i)
+            screens[i] = made if made is not None else mesh_self_crossings(ctx.meshes[i], flags)
             if screens[i]["crossing_pairs"] == 0:
                 continue
         # OCCT also flags adjacent faces that only touch on their shared edge and crossings the input

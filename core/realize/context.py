@@ -76,6 +76,8 @@ class RealizeContext:
     parts: list[bd.Solid] = field(default_factory=list)
     planes: list = field(default_factory=list)
     meshes: list[PartMesh] | None = None
+    # rounds: the self-crossing screens made with the rounded parts' meshes (None: no meshes made there)
+    round_screens: dict[int, dict] | None = None
 
     @property
     def tol(self) -> float:

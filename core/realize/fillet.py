@@ -30,15 +30,16 @@ def fillet_part(
     return out[0], info[0]
 
 
-def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, infos) -> None:
+def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, infos, meshes, deflection) -> None:
     """All of a part's edges in one attempt, all parts side by side: at r, then at r/2 where OCCT
-    failed (an attempt stopped at its CPU limit is slow, not impossible, so r/2 is not retried then)."""
+    failed (an attempt stopped at its CPU limit is slow, not impossible, so r/2 is not retried then).
+    An accepted result is final: with a deflection its child's mesh and screen go to meshes[k]."""
     todo = [k for k, e in enumerate(edge_lists) if e]
     for r in (radius, radius / 2):
         if not todo or budget.left() <= 0:
             return
         limit = min(time_limit, budget.left())
-        running = {k: Attempt(parts[k], edge_lists[k], r, limit) for k in todo}
+        running = {k: Attempt(parts[k], edge_lists[k], r, limit, mesh_deflection=deflection) for k in todo}
         retry, spent = [], []
         for k, att in running.items():
             res, st, sec = att.finish()
@@ -46,6 +47,7 @@ def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, i
             infos[k]["attempts"].append({"radius": r, "edges": len(edge_lists[k]), "status": st, "seconds": sec})
             if res is not None:
                 out[k] = res
+                meshes[k] = (att.mesh, att.screen)
                 infos[k].update(radius=r, filleted=len(edge_lists[k]))
             elif st != CPU_LIMIT_STATUS:
                 retry.append(k)
@@ -58,13 +60,29 @@ def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, i
 def fillet_parts(
     parts: list[bd.Shape], edge_lists: list[list[int]], radius: float, time_limit: float, budget: float
 ) -> tuple[list[bd.Shape], list[dict]]:
+    """Fillet every part (see fillet_parts_meshed); returns the parts and the per-part records."""
+    out, infos, _ = fillet_parts_meshed(parts, edge_lists, radius, time_limit, budget)
+    return out, infos
+
+
+def fillet_parts_meshed(
+    parts: list[bd.Shape],
+    edge_lists: list[list[int]],
+    radius: float,
+    time_limit: float,
+    budget: float,
+    deflection: float | None = None,
+) -> tuple[list[bd.Shape], list[dict], dict[int, tuple]]:
     """Fillet every part: whole edge sets first (_whole_sets), then edge by edge at r/2 for the parts
     where those failed, while the budget lasts.  time_limit: CPU seconds per attempt; budget: CPU
-    seconds for the whole stage (a round of side-by-side attempts costs its largest one)."""
+    seconds for the whole stage (a round of side-by-side attempts costs its largest one).
+    deflection (mm): the parts rounded by a whole-set attempt come with their mesh at it and its
+    self-crossing screen, made in the attempt's child: {part index: (PartMesh or None, screen)}."""
     cpu = CpuBudget(budget)
     out = list(parts)
     infos = [{"candidates": len(e), "radius": None, "filleted": 0, "skipped": [], "attempts": []} for e in edge_lists]
-    _whole_sets(parts, edge_lists, radius, time_limit, cpu, out, infos)
+    meshes: dict[int, tuple] = {}
+    _whole_sets(parts, edge_lists, radius, time_limit, cpu, out, infos, meshes, deflection)
     r = radius / 2
     for k, info in enumerate(infos):
         if info["filleted"] or not edge_lists[k]:
@@ -82,4 +100,4 @@ def fillet_parts(
                 done.append(e)
                 out[k] = res
         info.update(radius=r if done else None, filleted=len(done))
-    return out, infos
+    return out, infos, meshes if deflection is not None else {}

@@ -12,13 +12,13 @@ import build123d as bd
 import numpy as np
 from OCP.BRepCheck import BRepCheck_Analyzer
 
-from core.geometry.tessellation import part_meshes
+from core.geometry.tessellation import MeshingError, PartMesh, mesh_deflection, part_meshes, to_manifold
 from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel
 from core.realize.booleans import BooleanFailure, common, fuse, volume
 from core.realize.context import RealizationError, RealizeContext
 from core.realize.fabrication import face_sample, plane_key_faces
-from core.realize.fillet import fillet_parts, outer_cut_edges
+from core.realize.fillet import fillet_parts_meshed, outer_cut_edges
 from core.realize.gaps import mate, mating_gaps, planes_of
 from core.realize.island_contacts import IslandContacts
 from core.realize.milling import mill
@@ -199,6 +199,27 @@ def _bridge(island: bd.Solid, target: bd.Solid, clearance: float, tol: float, sh
     return out
 
 
+def _round_meshes(
+    parts: list[bd.Solid], made: dict[int, tuple], deflection: float
+) -> tuple[list[PartMesh] | None, dict[int, dict]]:
+    """Every rounded part's mesh at `deflection` (mm) and the self-crossing screens made with them:
+    the fillet children's where they made one, the others made here; (None, {}) when one part's
+    tessellation is not watertight (the exact self-interference test then runs on every part)."""
+    meshes, screens = [], {}
+    for i, p in enumerate(parts):
+        if i in made:
+            mesh, screens[i] = made[i]
+        else:
+            try:
+                mesh = to_manifold(p, deflection)
+            except MeshingError:
+                mesh = None
+        if mesh is None:
+            return None, {}
+        meshes.append(mesh)
+    return meshes, screens
+
+
 def apply_rounds(ctx: RealizeContext) -> None:
     """Stage rounds: outer cut edges filleted (radius opts.fillet) and, for a milling tool
     (opts.mill_radius), concave edges between cut faces rounded.  Replaces ctx.parts; fills
@@ -207,7 +228,14 @@ def apply_rounds(ctx: RealizeContext) -> None:
     if opts.fillet > 0:
         t0 = time.perf_counter()
         edge_lists = [outer_cut_edges(p, plane_key_faces(p, ctx.planes, 10 * tol)) for p in ctx.parts]
-        filleted, reps = fillet_parts(ctx.parts, edge_lists, opts.fillet, opts.fillet_time_limit, opts.fillet_budget)
+        # the rounded parts' meshes are made in the fillet children, at the deflection of the parts
+        # before rounding (docs/design.md 17.6); not when milling rounds change the parts after
+        deflection = mesh_deflection(ctx.parts) if opts.mill_radius <= 0 else None
+        filleted, reps, made = fillet_parts_meshed(
+            ctx.parts, edge_lists, opts.fillet, opts.fillet_time_limit, opts.fillet_budget, deflection
+        )
+        if deflection is not None:
+            ctx.meshes, ctx.round_screens = _round_meshes(filleted, made, deflection)
         info = []
         for i, (p, rep) in enumerate(zip(ctx.parts, reps)):
             all_edges = p.edges()
