@@ -65,7 +65,9 @@ def check_self_intersection(ctx: RealizeContext) -> None:
     """The final geometry (after clearance and rounds) is free of self-intersections.  BOPAlgo's test
     costs about a second per torus part and seconds on mesh-made parts, so a tessellation screen runs
     first and the exact test only where triangles of new faces cross (or when opts.self_check).
-    Re-tessellates rounded parts into ctx.meshes (None when one is not watertight)."""
+    Rounded parts: their meshes and screens come from the rounds stage (the fillet children,
+    docs/design.md 17.6) when it made them, else they are re-tessellated into ctx.meshes here (None
+    when one is not watertight)."""
     t0 = time.perf_counter()
     opts, planes = ctx.opts, ctx.planes
     rounded = opts.fillet > 0 or opts.mill_radius > 0
