@@ -138,6 +138,7 @@ class Attempt:
         self.screen: dict | None = None
         # RLIMIT_CPU counts whole seconds; at least one, so a limit below a second still lets it start
         self.cpu_limit = max(1, math.ceil(cpu_limit))
+        volume(part)  # judged() needs it: measured once here, every child (and later round) inherits it
         self.conn, child = ctx.Pipe(duplex=False)
         fd, self.path = tempfile.mkstemp(suffix=".brep")
         os.close(fd)
