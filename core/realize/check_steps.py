@@ -65,18 +65,21 @@ def check_self_intersection(ctx: RealizeContext) -> None:
     """The final geometry (after clearance and rounds) is free of self-intersections.  BOPAlgo's test
     costs about a second per torus part and seconds on mesh-made parts, so a tessellation screen runs
     first and the exact test only where triangles of new faces cross (or when opts.self_check).
-    Re-tessellates rounded parts into ctx.meshes (None when one is not watertight)."""
+    Rounded parts: their meshes and screens come from the rounds stage (the fillet children,
+    docs/design.md 17.8) when it made them, else they are re-tessellated into ctx.meshes here (None
+    when one is not watertight)."""
     t0 = time.perf_counter()
     opts, planes = ctx.opts, ctx.planes
     rounded = opts.fillet > 0 or opts.mill_radius > 0
-    if rounded:
+    if rounded and ctx.round_screens is None:
         ctx.meshes = _meshes_or_none(ctx.parts)
     modified = rounded or opts.tooth_corner > 0  # curved faces the plane flags do not know
     reports, screens = {}, {}
     for i, p in enumerate(ctx.parts):
         if ctx.meshes is not None and not opts.self_check:
             flags = None if modified else ctx.cut_flags(p, planes)
-            screens[i] = mesh_self_crossings(ctx.meshes[i], flags)
+            made = (ctx.round_screens or {}).get(i)
+            screens[i] = made if made is not None else mesh_self_crossings(ctx.meshes[i], flags)
             if screens[i]["crossing_pairs"] == 0:
                 continue
         # OCCT also flags adjacent faces that only touch on their shared edge and crossings the input
