@@ -27,10 +27,10 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 from core.geometry.mass import mass_properties, remember, volume
 from core.geometry.tessellation import MeshingError, PartMesh, closed_manifold, to_manifold
 from core.realize.tiling import mesh_self_crossings, one_solid
+from core.side_process import cpu_seconds_of
 
 CPU_LIMIT_STATUS = "cpu limit"  # the attempt used its CPU-time limit and was stopped
 STALL_SECONDS = 120.0  # wall seconds without any CPU progress that mark a child as stuck
-_TICK = os.sysconf("SC_CLK_TCK")
 
 
 def fillet_shape(part: bd.Shape, edge_ids: list[int], radius) -> bd.Shape:
@@ -99,16 +99,6 @@ def _child(att: "Attempt", conn) -> None:
         conn.close()
 
 
-def _cpu_of(pid: int) -> float | None:
-    """CPU seconds (user + system) process pid has used so far, None once it is gone (Linux /proc)."""
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            fields = fh.read().rsplit(")", 1)[1].split()
-    except OSError:
-        return None
-    return (int(fields[11]) + int(fields[12])) / _TICK
-
-
 class Attempt:
     """A fillet running in a forked child under a CPU-time limit; finish() collects it.
 
@@ -152,7 +142,7 @@ class Attempt:
         while not self.conn.poll(1.0):
             if not self.proc.is_alive():
                 return None
-            now = _cpu_of(self.proc.pid)
+            now = cpu_seconds_of(self.proc.pid)
             if now is not None and now > used:
                 used, still = now, time.monotonic()
             elif time.monotonic() - still > STALL_SECONDS:
