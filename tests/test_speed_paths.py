@@ -7,6 +7,8 @@ import math
 
 import build123d as bd
 import numpy as np
+from OCP.BRepMesh import BRepMesh_IncrementalMesh
+from OCP.BRepTools import BRepTools
 
 from core.contacts import overlap
 from core.fabrication import probes
@@ -53,6 +55,36 @@ def test_overlap_screen_still_finds_a_real_overlap_of_rounded_parts():
     assert len(found) == 1 and found[0][:2] == (0, 1)
     assert math.isclose(found[0][2], exact, rel_tol=1e-6)
     assert exact > 0.3 * 5 * 5  # at least the flat end of the wall (5 mm high, >= 5 mm wide)
+
+
+def _with_stale_meshes(part: bd.Part) -> bd.Part:
+    """The part meshed finely, then its cylinders alone re-meshed coarsely: the planes keep edge nodes
+    their round neighbours no longer have, so the meshes on the part do not close (as the lock-mitre
+    cabinet's nominal parts came to the verification)."""
+    BRepMesh_IncrementalMesh(part.wrapped, 0.001, False, 0.1, False)
+    for face in part.faces().filter_by(bd.GeomType.CYLINDER):
+        BRepTools.Clean_s(face.wrapped)
+        BRepMesh_IncrementalMesh(face.wrapped, 0.05, False, 0.5, False)
+    return part
+
+
+def test_overlap_screen_meshes_a_copy_when_the_parts_meshes_do_not_close(monkeypatch):
+    block, tenon = _pocket_and_tenon(2.8)
+    block = _with_stale_meshes(block)
+    assert overlap._closed_mesh(block.wrapped, np.zeros(3), 0.05) is None  # the open mesh on the part
+    calls = _count_booleans(monkeypatch)
+    assert overlap.overlap_volumes([block, tenon], 1e-6, gap=0.2) == []
+    assert calls[0] == 0  # the fresh mesh of the copy closed, the screen decided
+    # the part's own meshes are left as they were (later checks sample on them)
+    assert overlap._closed_mesh(block.wrapped, np.zeros(3), 0.05) is None
+
+
+def test_overlap_screen_on_a_fresh_copy_still_finds_a_real_overlap():
+    block, tenon = _pocket_and_tenon(2.8, shift=0.5)
+    exact = (block & tenon).volume
+    found = overlap.overlap_volumes([_with_stale_meshes(block), tenon], 1e-6, gap=0.2)
+    assert len(found) == 1 and found[0][:2] == (0, 1)
+    assert math.isclose(found[0][2], exact, rel_tol=1e-6) and exact > 0.3 * 5 * 5
 
 
 def test_mate_is_whether_mating_gaps_finds_any():

@@ -8,6 +8,7 @@ import numpy as np
 from OCP.Bnd import Bnd_Box
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
 from OCP.BRepBndLib import BRepBndLib
+from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopTools import TopTools_ListOfShape
 from OCP.gp import gp_Trsf, gp_Vec
@@ -98,7 +99,20 @@ def overlap_volumes(solids, rel_tol: float = 1e-6, gap: float = 0.0) -> list[tup
 
 def _manifold(shape, centre: np.ndarray, deflection: float):
     """The solid's triangulation as a manifold3d mesh (coordinates relative to centre), or None
-    when it is not a closed oriented 2-manifold."""
+    when it is not a closed oriented 2-manifold.
+
+    BRepMesh keeps a face's mesh when it is fine enough, so a face meshed earlier (another deflection
+    or angle) can keep edge nodes its re-meshed neighbour no longer has: an open mesh (the lock-mitre
+    cabinet's nominal parts, whose 45 degree faces kept the nodes the cylinders beside them lost).  Then
+    a copy of the topology without meshes is meshed afresh: the same surfaces, one mesh made at once.
+    The shape's own meshes stay as the first attempt left them (later checks sample on them)."""
+    found = _closed_mesh(shape, centre, deflection)
+    if found is None:
+        found = _closed_mesh(BRepBuilderAPI_Copy(shape, False, False).Shape(), centre, deflection)
+    return found
+
+
+def _closed_mesh(shape, centre: np.ndarray, deflection: float):
     try:
         v, t, _ = triangulate(shape, deflection, angle=0.5, parallel=False, strict=True)
         if not len(v):
