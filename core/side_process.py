@@ -33,6 +33,21 @@ def cpu_seconds_of(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / _TICK
 
 
+def message_ready(proc, conn, poll_seconds: float, stall_seconds: float) -> bool:
+    """Wait for a forked child's message on conn: True when one is ready, False when the child ended
+    without one or made no CPU progress for stall_seconds (stuck, never merely slow)."""
+    used, still = 0.0, time.monotonic()
+    while not conn.poll(poll_seconds):
+        if not proc.is_alive() and not conn.poll(0):
+            return False
+        now = cpu_seconds_of(proc.pid)
+        if now is not None and now > used:
+            used, still = now, time.monotonic()
+        elif time.monotonic() - still > stall_seconds:
+            return False
+    return True
+
+
 def _can_fork() -> bool:
     """A fork is possible and useful: Linux /proc for the stall guard, more than one core, and not a
     daemonic process (multiprocessing forbids those children)."""
@@ -69,15 +84,8 @@ class SideTask(Generic[T]):
 
     def _message(self) -> tuple | None:
         """The child's (status, value), or None when it ended without one or stalled."""
-        used, still = 0.0, time.monotonic()
-        while not self.conn.poll(0.05):
-            if not self.proc.is_alive() and not self.conn.poll(0):
-                return None
-            now = cpu_seconds_of(self.proc.pid)
-            if now is not None and now > used:
-                used, still = now, time.monotonic()
-            elif time.monotonic() - still > STALL_SECONDS:
-                return None
+        if not message_ready(self.proc, self.conn, 0.05, STALL_SECONDS):
+            return None
         try:
             return pickle.loads(self.conn.recv_bytes())
         except EOFError:

@@ -27,7 +27,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 from core.geometry.mass import mass_properties, remember, volume
 from core.geometry.tessellation import MeshingError, PartMesh, closed_manifold, to_manifold
 from core.realize.tiling import mesh_self_crossings, one_solid
-from core.side_process import cpu_seconds_of
+from core.side_process import message_ready
 
 CPU_LIMIT_STATUS = "cpu limit"  # the attempt used its CPU-time limit and was stopped
 STALL_SECONDS = 120.0  # wall seconds without any CPU progress that mark a child as stuck
@@ -138,15 +138,8 @@ class Attempt:
 
     def _wait(self) -> tuple | None:
         """The child's message, or None when it ended without one (stopped at its limit) or stalled."""
-        used, still = 0.0, time.monotonic()
-        while not self.conn.poll(1.0):
-            if not self.proc.is_alive():
-                return None
-            now = cpu_seconds_of(self.proc.pid)
-            if now is not None and now > used:
-                used, still = now, time.monotonic()
-            elif time.monotonic() - still > STALL_SECONDS:
-                return None
+        if not message_ready(self.proc, self.conn, 1.0, STALL_SECONDS):
+            return None
         try:
             return self.conn.recv()
         except EOFError:  # the pipe closed with nothing in it: the kernel stopped the child
