@@ -30,7 +30,8 @@ def _refuse(x: float) -> float:
 
 
 def test_runs_in_a_child_and_gives_the_parents_answer():
-    assert SideTask(_pid).result() != os.getpid()  # this machine has two cores: a child ran it
+    ran_in = SideTask(_pid).result()
+    assert (ran_in != os.getpid()) == ((os.cpu_count() or 1) > 1)  # a child on two cores, the parent on one
     box = bd.Box(10, 10, 10) - bd.Cylinder(2, 20)  # the parent has used OCCT's parallel booleans
     other = bd.Pos(30, 0, 0) * bd.Box(10, 10, 10)
     assert SideTask(_distance, box, other).result() == pytest.approx(20.0, abs=1e-9)
