@@ -32,6 +32,7 @@ from core.errors import InputError
 from core.kinematic_design.thin_aware import thin_aware_centre
 from core.limits import check_part_count
 from core.process.options import Process, check_tool_fits_shape
+from core.process.wall_contact import contacts_wide, wide_models
 
 if TYPE_CHECKING:  # the stage modules load OCCT: imported where used, so `import core` stays fast
     import build123d as bd
@@ -552,7 +553,7 @@ def kinematic_step(shape, opts: DesignOptions, inp: DesignInput, t0: float) -> D
         "kinematic": float(kin.timings.get("kinematic", (t_kin - t_load) - init)),
     }
     timings["init"] += (centre_search or {}).get("seconds", 0.0)  # choosing the centre is initialisation
-    models = _candidate_models(kin)
+    models = wide_models(_candidate_models(kin), inp.probe, opts.process)
     best = models[0] if models else None
     record: dict[str, Any] = {
         "format": "coordasm-design/1",
@@ -623,7 +624,7 @@ def realize_candidates(run: DesignRun) -> None:
         tk = time.perf_counter()
         run.kin = search(run.inp, opts, run_seed)
         run.timings["kinematic"] += time.perf_counter() - tk
-        run.models = _candidate_models(run.kin)
+        run.models = wide_models(_candidate_models(run.kin), run.inp.probe, opts.process)
         run.record["kinematic_reruns"] = run.record.get("kinematic_reruns", []) + [run.kin.to_dict()]
     if run.valid:
         # the face-holding one first (sliding share, then tooth section); stability ranking, when
@@ -674,14 +675,18 @@ def try_candidate(run: DesignRun, run_seed: int, rank: int, model: InterfaceMode
         if not mach.ok:
             ok, run.stop = False, mach.stop
             entry.update(result="not cuttable", reason=mach.reason)
+    hold = holding_section(report) if ok else {}
+    if ok and not contacts_wide(hold, proc):
+        ok = False
+        entry.update(result="narrow contact", reason=f"a contact region {hold['min_section_width']:.3g} mm wide < 2R")
     run.t_ver += time.perf_counter() - tb
     run.tried.append(entry)
     if not ok:
         return False
     run.valid.append(ValidCandidate(rank, model, real, report, nominal, why))
     run.mach_of[id(real)] = mach
-    run.hold_of[id(real)] = holding_section(report)
-    entry["sliding_share"] = run.hold_of[id(real)]["sliding_share"]
+    run.hold_of[id(real)] = hold
+    entry["sliding_share"] = hold["sliding_share"]
     wanted = design_section.RANK_CANDIDATES if opts.rank_stability else 1
     return len(run.valid) >= max(wanted, HOLD_CANDIDATES)
 

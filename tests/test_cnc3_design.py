@@ -18,9 +18,10 @@ from core.cli import main
 from tests.cli_run import run_cli as _run
 from core.process import make_process
 
-# joint_corner3's 30 mm beams leave no room for the preferred 4R - C = 11.8 mm teeth of a 3 mm radius on some
-# interfaces: those get the widest that fits, down to the tool's bound 2R + C (docs/design.md section 6.1)
-R, C = 3.0, 0.2
+# joint_corner3's 30 mm beams leave no room for teeth whose walls keep 2R of plane at R = 3 (4R - C = 11.8 mm):
+# that radius is refused, naming R_FIT, at which the design is made (docs/design.md section 6.1)
+R_FIT, C = 1.4, 0.2
+R = R_FIT
 CORNER3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 
 
@@ -115,9 +116,41 @@ def test_summary_shows_tiling_noise_as_zero():
     assert "rounds and dogbones 4.58e+03 mm^3" in line(4579.0)
 
 
+def test_a_tool_too_large_for_the_beams_is_refused_naming_the_radius_that_fits(capsys, tmp_path):
+    """At R = 3 the widest teeth the kinematic stage finds on corner3's 30 mm beams (7.69 mm) keep 1.89 mm of
+    plane between their corner rounds: one line, exit 2, nothing written, and the radius the fixture uses."""
+    dirs = tmp_path / "d.json"
+    dirs.write_text(json.dumps({"directions": CORNER3}))
+    argv = ["design", "joint_corner3", "--directions", str(dirs), "--process", "cnc3", "--tool-radius", "3"]
+    rc, out, err = _run(capsys, *argv, "--clearance", str(C), "--out", str(tmp_path / "out"))
+    assert rc == 2, (out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert "too large for this shape's teeth" in err and "1.89 mm of planar contact" in err, err
+    assert f"--tool-radius {R_FIT:.1f} or less" in err and not (tmp_path / "out").exists()
+
+
+def test_contact_regions_are_2r_wide_by_the_caliper(designed):
+    """Issue 10 item 7 on the exported parts, by test_post2_teeth's raster caliper (mesh sections, largest
+    disc of each contact region; no design or holding code): every planar contact region is >= 2R wide,
+    and the design's own holding measure says the same."""
+    from tests.test_post2_teeth import EPS, STEP, contact_widths
+
+    out, _ = designed
+    parts = _parts(out / "assembly.step")
+    found = [w for i in range(3) for j in range(i + 1, 3) for w, _ in contact_widths(parts[i], parts[j], C)]
+    assert len(found) >= 3 * 5  # per pair the cone face, a cap and the tooth's walls
+    # the sections EPS off a wall's plane also cut the first sqrt(2 (R - C) EPS) of the tooth's corner rounds
+    # on both sides: a wall strip between rounds reads that much wider (main's R = 3 design: 1.89 read 2.56)
+    rounds = 2 * math.sqrt(2 * (R - C) * EPS)
+    assert min(found) >= 2 * R + rounds - 2 * STEP, sorted(found)[:4]
+    record = json.loads((out / "design.json").read_text())
+    assert record["holding"]["min_section_width"] >= 2 * R - 1e-6
+
+
 def test_every_tooth_is_2r_wide_on_the_brep(designed):
     """Issue 10's "every tooth is at least 2R wide", on the exported parts with test_tooth_width's rays
-    across back-to-back walls (no design code): at R = 3 some interfaces only fit teeth of 2R + C, not 4R - C."""
+    across back-to-back walls (no design code)."""
     from tests.test_tooth_width import tooth_widths
 
     out, _ = designed

@@ -98,6 +98,9 @@ def test_prediction_of_cnc3_teeth_agrees_with_the_measured_holding():
     assert measured["sliding_area"] > 500  # the ridge's long walls were built and touch
     assert pred.sliding_share == pytest.approx(measured["sliding_share"], abs=0.015)
     assert pred.sliding_area == pytest.approx(measured["sliding_area"], rel=0.05)
-    assert pred.min_section_width == pytest.approx(2 * R)  # the built tooth: 2R + C less the clearance
+    # the peg's walls keep 2R + C - 2 (R - C/2) of plane between its rounds (the built tooth: 2R less the
+    # rounds of R - C), as measured; the ridge's end walls lie outside the ball and do not count
+    assert pred.min_section_width == pytest.approx(C + C)
+    assert measured["min_section_width"] == pytest.approx(pred.min_section_width, abs=1e-6)
     square = predict_holding(model, probe)
     assert abs(square.sliding_share - measured["sliding_share"]) > 0.03

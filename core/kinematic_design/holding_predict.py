@@ -22,8 +22,9 @@ partition shares, so a further candidate costs only its teeth's samples.  The pr
 realization's repairs (half-slab shrinks, thin repairs, dihedral drops) and default-mode fillets;
 tests/test_holding_predict.py and bench/bench_sliding.py measure the share against the final B-rep.
 
-The predicted section is the narrowest built tooth extent (width along either rectangle side, or depth,
-less the clearance): the size the cnc3 rule holds to >= 2R.  `as_section()` has the keys of
+The predicted section is the narrowest planar wall a built tooth inside the shape keeps (`tooth_section`:
+the straight side between its corner rounds, or its depth, less the clearance): the width the holding
+measure reports for it, and the one the cnc3 rule holds to >= 2R (core.process.wall_contact).  `as_section()` has the keys of
 core.fabrication.holding.holding_section that its `holding_key` reads, so predicted and measured designs
 rank by the same rule.
 """
@@ -137,6 +138,32 @@ def _rounded_rect_samples(centre, e1, a: float, e2, b: float, r: float, h: float
     return pts, cell
 
 
+WALL_GRID = (8, 4)  # samples along and across a wall's planar strip when only its inside matters
+
+
+def tooth_section(probe: ShapeProbe, p: PairInterface, t: Tooth, corner: float, clearance: float) -> float | None:
+    """The narrowest planar contact (mm) tooth t of pair p makes on its side walls once built: of each wall
+    with a sample inside the shape, the straight side between its footprint's corner rounds (the tooth keeps
+    half extent - C/2 and corners of corner - C/2, so 2 (half extent - max(corner, C/2)) of plane; cnc3:
+    w - 2R + C) and the depth both parts span (depth - C).  None when no wall lies inside the shape."""
+    u = t.axis_u
+    v = np.cross(p.normal, u)
+    w = -p.normal if t.owner == p.i else p.normal
+    flat = max(corner, 0.5 * clearance)
+    o = t.center + 0.5 * clearance * w
+    height = t.depth - clearance
+    sections = []
+    for half, other, e1, e2 in ((t.half_u, t.half_v, u, v), (t.half_v, t.half_u, v, u)):
+        length = max(2 * (half - flat), 0.0)
+        a = ((np.arange(WALL_GRID[0]) + 0.5) / WALL_GRID[0] - 0.5) * length
+        b = (np.arange(WALL_GRID[1]) + 0.5) / WALL_GRID[1] * height
+        strip = a[:, None, None] * e1 + b[None, :, None] * w
+        for side in (-1.0, 1.0):
+            if probe.contains((o + side * other * e2 + strip).reshape(-1, 3)).any():
+                sections.append(min(length, height))
+    return min(sections) if sections else None
+
+
 def _tooth_faces(
     p: PairInterface, t: Tooth, h: float, corner: float, clearance: float
 ) -> tuple[list[tuple[np.ndarray, float]], tuple, tuple]:
@@ -226,9 +253,10 @@ class HoldingPredictor:
                 walls, cap, mouth = _tooth_faces(p, t, h, self.tooth_corner, self.clearance)
                 sliding += sum(_inside_area(self.probe, s) for s in walls)
                 separating += _inside_area(self.probe, cap) - _inside_area(self.probe, mouth)
-                # the built tooth: each extent loses the clearance (the cnc3 rule wants >= 2R)
-                sections.append(min(2 * t.half_u, 2 * t.half_v, t.depth) - self.clearance)
-            out.append(PredictedInterface((p.i, p.j), sliding, separating, min(sections) if sections else None))
+                # the built tooth's planar walls (the cnc3 rule wants >= 2R)
+                sections.append(tooth_section(self.probe, p, t, self.tooth_corner, self.clearance))
+            found = [x for x in sections if x is not None]
+            out.append(PredictedInterface((p.i, p.j), sliding, separating, min(found) if found else None))
         return PredictedHolding(out, h)
 
     def key(self, model: InterfaceModel) -> tuple[float, float]:
