@@ -9,7 +9,8 @@ whose square mate fits, unmated, sharp): the dogbone evidence.
 Table 3: `design sphere --parts 6 --clearance 0.2 --fillet 1` against the same design without fillet and
 without clearance (target: <= 2x the plain design), with the verification time beside.
 
-Joints: the built-in beam nodes (joint_corner3, joint_post4, joint_tetra4, with their builtin directions) and
+Joints: the built-in beam nodes (joint_corner3, joint_post4, joint_tetra4, with their builtin directions; at R 3
+refused: their teeth keep under 2R of planar wall, docs/design.md 6.1; --tool-radius 1.4 or 1.6 fits) and
 the gallery joints of members (core.joints.gallery).  The machine is shared: CPU seconds are the steadier
 number (wall includes waiting for the cores).
 Run:  .venv/bin/python bench/bench_cnc3_design.py [--runs 3] [--only joint_corner3,joint_l] [--no-fillet-table]
@@ -84,7 +85,11 @@ def joint_table(names: list[str], runs: int, radius: float, clearance: float) ->
         except InputError as exc:  # a partition beyond cones takes no clearance (nor cnc3): say so, go on
             print(f"{name:16s} not run: {exc}", flush=True)
             continue
-        cnc = timed(name, runs, clearance=clearance, process="cnc3", tool_radius=radius)
+        try:
+            cnc = timed(name, runs, clearance=clearance, process="cnc3", tool_radius=radius)
+        except InputError as exc:  # the tool too large for its teeth (the beam nodes at R 3): say so, go on
+            print(f"{name:16s} {base['wall']:12.2f} {base['cpu']:6.2f}  cnc3 refused: {exc}", flush=True)
+            continue
         ratio = cnc["cpu"] / base["cpu"] if base["cpu"] > 0 else float("nan")
         note = "" if cnc["valid"] else f"cnc3 failed: {cnc['why']}"
         if not base["valid"]:
