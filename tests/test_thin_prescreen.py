@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import core
+from core.errors import InputError
 from core.fabrication.thickness import default_tau
 from core.joints.members import Member, joint_from_members
 from core.model.cones import cone_partition
@@ -114,8 +115,13 @@ def _flush_corner_post() -> list[Member]:
 def test_flush_corner_post_cnc3_is_made_without_allow_thin():
     members = _flush_corner_post()
     node = joint_from_members(members).node
-    result = core.design(members, process="cnc3", tool_radius=3.0, clearance=0.2)
+    # at R 3 its beam tooth's half slab holds 5.83 mm of depth: walls 5.63 mm high < 2R, refused naming 2.8
+    # (built before that rule, it had a 1.82 mm contact strip); at 2.8 every contact region is 2R wide
+    with pytest.raises(InputError, match="--tool-radius 2.8 or less"):
+        core.design(members, process="cnc3", tool_radius=3.0, clearance=0.2)
+    result = core.design(members, process="cnc3", tool_radius=2.8, clearance=0.2)
     assert result.valid and result.report.planar_unique_coordinate_motion in (None, True)
+    assert result.record["holding"]["min_section_width"] >= 2 * 2.8 - 1e-6
     assert result.record["members"]["housing"].startswith("not housed: the held member is too narrow")
     assert result.record["thin_material"]["ok"] and not result.record["inputs"]["allow_thin"]
     assert result.labels == [m.label for m in members]
