@@ -21,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,11 +38,21 @@ def _children_cpu() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
+def entry_point(root: Path) -> tuple[str, str]:
+    """(module, function) of the `coordasm` command as root's pyproject.toml names it (what the installed
+    script runs: core.cli:main, or core.cli:console, which leaves without the interpreter's teardown)."""
+    with open(root / "pyproject.toml", "rb") as fh:
+        module, func = tomllib.load(fh)["project"]["scripts"]["coordasm"].split(":")
+    return module, func
+
+
 def run_once(root: Path, joint: str, extra: list[str]) -> tuple[float, float, int]:
-    """(CPU s, wall s, exit code) of one `coordasm design` of the joint (with the extra flags) with root's code."""
+    """(CPU s, wall s, exit code) of one `coordasm design` of the joint (with the extra flags) with root's code,
+    run through root's entry point as the installed script runs it."""
     with tempfile.TemporaryDirectory() as tmp:
         argv = ["design", joint, *CNC3, *extra, "--out", str(Path(tmp) / "out")]
-        code = f"from core.cli import main; raise SystemExit(main({argv!r}))"
+        module, func = entry_point(root)
+        code = f"import sys; sys.argv = ['coordasm', *{argv!r}]; from {module} import {func}; sys.exit({func}())"
         c0, w0 = _children_cpu(), time.perf_counter()
         proc = subprocess.run(
             [sys.executable, "-c", code],

@@ -8,9 +8,11 @@ stopped by SIGINT / SIGTERM.  No traceback ever: an unexpected failure is one li
 from __future__ import annotations
 
 import argparse
+import atexit
 import importlib
 import os
 import sys
+from typing import NoReturn
 
 from core.cli.usage import one_line_usage_errors
 from core.errors import InputError
@@ -84,6 +86,22 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+def console() -> NoReturn:
+    """The `coordasm` command (pyproject's entry point): main() on sys.argv, then out of the process without
+    the interpreter's teardown.  Freeing a design's OCCT shapes, meshes and modules one object at a time cost
+    0.6-0.7 s CPU (1.5-2.7 s wall on a loaded machine) after everything was written (docs/design.md section
+    17.9); the exit handlers still run and both streams are flushed.  Tests and scripts call main() instead."""
+    code = main()
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:  # as main() does: the reader of stdout went away, nothing more to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 1
+    sys.stderr.flush()
+    atexit._run_exitfuncs()  # multiprocessing's join of finished children, logging's flush
+    os._exit(code)
+
+
 def _interruption(exc: BaseException):
     """The Interrupted in exc's chain of causes, or None."""
     from core.cli.signals import Interrupted
@@ -115,4 +133,4 @@ def _commands(parser: argparse.ArgumentParser) -> list[str]:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console()
