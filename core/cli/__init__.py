@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import atexit
+import gc
 import importlib
 import os
 import sys
@@ -20,6 +21,7 @@ from core.errors import InputError
 # module name -> registers one subcommand; a module missing here is simply not offered
 SUBCOMMAND_MODULES = ["verify_cmd", "design_cmd", "demo_cmd", "render_cmd", "stability_cmd", "cnc3_cmd", "explore_cmd"]
 _COMMAND_NAMES = {m.removesuffix("_cmd") for m in SUBCOMMAND_MODULES}  # the message prefix before parsing
+GC_YOUNG, GC_OLDER = 20000, 20  # the `coordasm` process's cyclic-GC thresholds (console)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -91,6 +93,9 @@ def console() -> NoReturn:
     the interpreter's teardown.  Freeing a design's OCCT shapes, meshes and modules one object at a time cost
     0.6-0.7 s CPU (1.5-2.7 s wall on a loaded machine) after everything was written (docs/design.md section
     17.9); the exit handlers still run and both streams are flushed.  Tests and scripts call main() instead."""
+    # imports and a design allocate many short-lived wrappers (build123d shapes, vectors, records): at the
+    # default 700 allocations per young collection the cyclic GC ran ~520 times, 0.25 s CPU (now 17, 0.07 s)
+    gc.set_threshold(GC_YOUNG, GC_OLDER, GC_OLDER)
     code = main()
     try:
         sys.stdout.flush()
