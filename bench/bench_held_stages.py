@@ -1,5 +1,6 @@
 """Where a held node's design goes: CPU seconds per stage of `core.design` on a gallery joint of the held-node
-route (core/joints/held_design.py), default process against cnc3, medians of --runs designs in this process.
+or board-joint route (core/joints/held_design.py), default process against cnc3, medians of --runs designs in
+this process.
 
 Stages: the clearance build and the nominal build of the partition (core.joints.held_node), the part meshes,
 the two tilings, the finite motion, the thin rule, the two verifications, the measured clearance, the cnc3
@@ -27,6 +28,7 @@ JOINTS = ["joint_post4_two_heights", "joint_post4_held", "joint_post2"]
 # (module, function, stage): held_design imports the first two at module level, the rest inside its function
 STAGES = [
     ("core.joints.held_design", "held_node_parts", "build"),
+    ("core.joints.held_design", "board_joint_parts", "build"),  # joint_cabinet: one build, its exact parts nominal
     ("core.joints.held_design", "machine_held", "cnc3 checker"),
     ("core.geometry.tessellation", "part_meshes", "part meshes"),
     ("core.realize.tiling", "tiling_check", "tiling"),
