@@ -55,8 +55,8 @@ def _mating(a: bd.Shape, b: bd.Shape, max_gap: float, tol: float, planes_a=None,
     cand = np.argwhere((na @ nb.T <= -1 + 1e-9) & (sep >= -tol) & (sep <= max_gap + tol))
     for i, j in cand:
         fa, fb, sp = pa[i][0], pb[j][0], sep[i, j]
+        # the constructor loads and performs: a second Perform() measured the pair again (half the stage)
         ext = BRepExtrema_DistShapeShape(fa.wrapped, fb.wrapped)
-        ext.Perform()
         if ext.IsDone() and abs(ext.Value() - max(sp, 0.0)) <= tol:
             yield float(ext.Value())
 
