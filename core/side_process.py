@@ -91,6 +91,17 @@ class SideTask(Generic[T]):
         except EOFError:
             return None
 
+    def cancel(self) -> None:
+        """Stop the child without its result (the caller no longer needs it); result() would then compute
+        in the parent."""
+        if self.proc is None:
+            return
+        if self.proc.is_alive():
+            self.proc.kill()
+        self.proc.join()
+        self.conn.close()
+        self.proc = None
+
     def result(self) -> T:
         if self.proc is None:
             return self.fn(*self.args)

@@ -50,3 +50,17 @@ def test_a_stalled_child_is_killed_and_the_parent_computes_it(monkeypatch):
     # the 5 x 5 column contains the radius-2 hole: 10 x 10 x 10 less a 5 x 5 x 10 column, by hand
     assert got == pytest.approx(1000.0 - 250.0, rel=1e-9)
     assert time.monotonic() - t0 < 30
+
+
+def test_a_cancelled_child_is_stopped_and_result_computes_in_the_parent():
+    task = SideTask(time.sleep, 60.0)
+    proc = task.proc
+    t0 = time.monotonic()
+    task.cancel()
+    assert time.monotonic() - t0 < 10  # killed, not waited for
+    assert proc is None or (not proc.is_alive() and proc.exitcode is not None)
+    task.cancel()  # a second cancel is harmless
+    assert SideTask(_pid).result() != 0
+    late = SideTask(_pid)
+    late.cancel()
+    assert late.result() == os.getpid()  # no child left to ask: the parent computes it

@@ -17,6 +17,7 @@ from core.geometry.tessellation import PartMesh
 from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel, ReferenceSphere
 from core.realize.fabrication import plane_key_faces
+from core.side_process import SideTask
 
 
 class RealizationError(RuntimeError):
@@ -76,6 +77,8 @@ class RealizeContext:
     parts: list[bd.Solid] = field(default_factory=list)
     planes: list = field(default_factory=list)
     meshes: list[PartMesh] | None = None
+    # the clearance parts' measured gaps, computing beside the later checks until record_gaps joins them
+    gap_task: SideTask | None = None
     # rounds: the self-crossing screens made with the rounded parts' meshes (None: no meshes made there)
     round_screens: dict[int, dict] | None = None
 

@@ -24,6 +24,7 @@ from core.realize.island_contacts import IslandContacts
 from core.realize.milling import mill
 from core.realize.split_steps import split_shape
 from core.realize.tiling import mesh_overlaps, tiling_check
+from core.side_process import SideTask
 
 
 def merge_islands(ctx: RealizeContext) -> None:
@@ -114,15 +115,12 @@ def apply_clearance(ctx: RealizeContext) -> None:
         )
     ctx.parts = [s[0] for s in csolids]
     ctx.meshes = part_meshes(ctx.parts)
-    gaps = _mating_gaps(ctx)
-    vals = [v for g in gaps.values() for v in (g["min"], g["max"]) if v is not None]
+    # BRepExtrema only (no boolean, no parallel mesh): safe in a child forked here (docs/design.md 17.7)
+    ctx.gap_task = SideTask(_mating_gaps, ctx.nominal_parts, ctx.parts, ctx.part.pairs, clearance, ctx.tol)
     tiling = tiling_check(ctx.parts, ctx.shape_vol, expect_full=False, meshes=ctx.meshes, measured=checked)
     ctx.checks["clearance"] = {
         "clearance": clearance,
         "split_attempts": c_attempts,
-        "mating_pairs": gaps,
-        "min_gap": min(vals, default=None),
-        "max_gap": max(vals, default=None),
         "tiling": {k: v for k, v in tiling.items() if k != "parts"},
     }
     if not ctx.checks["clearance"]["tiling"]["ok"]:
@@ -130,17 +128,44 @@ def apply_clearance(ctx: RealizeContext) -> None:
     ctx.timings["clearance"] = time.perf_counter() - t0
 
 
-def _mating_gaps(ctx: RealizeContext) -> dict[str, dict]:
+def record_gaps(ctx: RealizeContext) -> None:
+    """The measured gaps of apply_clearance's side task, joined into checks["clearance"] once the
+    parts stand (a realization rebuilt by the thin rule never waits for them)."""
+    if ctx.gap_task is None:
+        return
+    t0 = time.perf_counter()
+    gaps, ctx.gap_task = ctx.gap_task.result(), None
+    vals = [v for g in gaps.values() for v in (g["min"], g["max"]) if v is not None]
+    rec = ctx.checks["clearance"]
+    ctx.checks["clearance"] = {
+        "clearance": rec["clearance"],
+        "split_attempts": rec["split_attempts"],
+        "mating_pairs": gaps,
+        "min_gap": min(vals, default=None),
+        "max_gap": max(vals, default=None),
+        "tiling": rec["tiling"],
+    }
+    ctx.timings["clearance"] += time.perf_counter() - t0
+
+
+def drop_gaps(ctx: RealizeContext) -> None:
+    """Stop the gap measure of a realization that will not stand (failed or rebuilt)."""
+    if ctx.gap_task is not None:
+        ctx.gap_task.cancel()
+        ctx.gap_task = None
+
+
+def _mating_gaps(
+    nominal: list[bd.Solid], parts: list[bd.Solid], pairs: list[tuple[int, int]], clearance: float, tol: float
+) -> dict[str, dict]:
     """Per neighbouring pair that mates in the nominal parts: its mating faces' count and smallest and
     largest gap (mm) between the clearance parts."""
-    tol = ctx.tol
     gaps = {}
-    pl_nom = [planes_of(p) for p in ctx.nominal_parts]
-    pl_cl = [planes_of(p) for p in ctx.parts]
-    nom, parts = ctx.nominal_parts, ctx.parts
-    for a, b in ctx.part.pairs:
-        if mate(nom[a], nom[b], 0.0, 10 * tol, pl_nom[a], pl_nom[b]):
-            g = mating_gaps(parts[a], parts[b], ctx.opts.clearance, 10 * tol, pl_cl[a], pl_cl[b])
+    pl_nom = [planes_of(p) for p in nominal]
+    pl_cl = [planes_of(p) for p in parts]
+    for a, b in pairs:
+        if mate(nominal[a], nominal[b], 0.0, 10 * tol, pl_nom[a], pl_nom[b]):
+            g = mating_gaps(parts[a], parts[b], clearance, 10 * tol, pl_cl[a], pl_cl[b])
             gaps[f"{a + 1}-{b + 1}"] = {"faces": len(g), "min": min(g, default=None), "max": max(g, default=None)}
     return gaps
 

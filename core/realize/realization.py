@@ -41,7 +41,7 @@ from core.model.interface import InterfaceModel, PairInterface
 from core.realize.booleans import volume
 from core.realize.check_steps import check_finite_motion, check_self_intersection, check_thickness, check_tiling
 from core.realize.context import RealizationError, RealizeContext, RealizeOptions, tooth_near
-from core.realize.part_steps import apply_clearance, apply_rounds, merge_islands
+from core.realize.part_steps import apply_clearance, apply_rounds, drop_gaps, merge_islands, record_gaps
 from core.realize.split_steps import split_and_repair_dihedrals
 from core.realize.teeth import repair_teeth
 from core.realize.thin_prescreen import screen_candidate
@@ -204,16 +204,26 @@ def realize_steps(shape, model: InterfaceModel, opts: RealizeOptions) -> Realiza
     split_and_repair_dihedrals(ctx)
     merge_islands(ctx)
     check_tiling(ctx)
-    apply_clearance(ctx)
-    check_finite_motion(ctx)
-    apply_rounds(ctx)
-    check_self_intersection(ctx)
-    again = check_thickness(ctx, lambda m, o: realize_steps(ctx.shape, m, o))
-    if again is not None:
-        return again
+    try:
+        apply_clearance(ctx)
+        check_finite_motion(ctx)
+        apply_rounds(ctx)
+        check_self_intersection(ctx)
+        again = check_thickness(ctx, lambda m, o: _rebuilt(ctx, m, o))
+        if again is not None:
+            return again
+        record_gaps(ctx)
+    finally:
+        drop_gaps(ctx)  # a stage raised, or the thin rule rebuilt the parts: their gaps are not wanted
     ctx.checks["ran"] = [k for k in CHECK_ORDER if k in ctx.checks]
     ctx.timings["total"] = time.perf_counter() - t_all
     return Realization(ctx.parts, ctx.nominal_parts, ctx.model, ctx.checks, ctx.timings, opts.clearance, opts.fillet)
+
+
+def _rebuilt(ctx: RealizeContext, model: InterfaceModel, opts: RealizeOptions) -> Realization:
+    """The thin rule's rebuild, after the parts it replaces stopped measuring their gaps."""
+    drop_gaps(ctx)
+    return realize_steps(ctx.shape, model, opts)
 
 
 def start(shape, model: InterfaceModel, opts: RealizeOptions) -> RealizeContext:

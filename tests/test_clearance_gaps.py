@@ -1,0 +1,84 @@
+"""The clearance parts' measured gaps run in a forked child beside the realization's later checks
+(docs/design.md 17.9): the record is the serial measure, and no child outlives a realization that
+stands, raises or is rebuilt by the thin rule."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+
+import pytest
+
+from core.realize import RealizationError, realize
+from core.realize import part_steps, realization
+from core.realize.gaps import mating_gaps
+from core.side_process import SideTask
+from core.shapes import builtin_shape
+from tests.example_model import example_model
+
+TETRA = [[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]
+C = 0.4
+
+
+@pytest.fixture(scope="module")
+def sphere4():
+    shape = builtin_shape("sphere")
+    return shape, example_model(shape, TETRA, teeth_per_pair=2)
+
+
+def test_recorded_gaps_are_the_serial_measure_and_no_child_is_left(sphere4):
+    shape, model = sphere4
+    r = realize(shape, model, clearance=C)
+    assert not mp.active_children()
+    rec = r.checks["clearance"]
+    assert list(rec) == ["clearance", "split_attempts", "mating_pairs", "min_gap", "max_gap", "tiling"]
+    # every neighbouring pair of the tetrahedral partition mates; measured here in this process
+    assert set(rec["mating_pairs"]) == {f"{a}-{b}" for a in range(1, 5) for b in range(a + 1, 5)}
+    for key, got in rec["mating_pairs"].items():
+        a, b = (int(x) - 1 for x in key.split("-"))
+        g = mating_gaps(r.parts[a], r.parts[b], C, 1e-6 * 10 * shape.bounding_box().diagonal)
+        assert got == {"faces": len(g), "min": min(g), "max": max(g)}
+    # the planes are moved back by C / 2 each: every gap is C (by construction, to round-off)
+    assert rec["min_gap"] == pytest.approx(C, abs=1e-6) and rec["max_gap"] == pytest.approx(C, abs=1e-6)
+
+
+def test_a_stage_that_raises_stops_the_gap_child(sphere4, monkeypatch):
+    shape, model = sphere4
+    started: list[SideTask] = []
+    real_task = part_steps.SideTask
+
+    def spy(*args):
+        started.append(real_task(*args))
+        return started[-1]
+
+    def refuse(ctx):
+        raise RealizationError("refused on purpose after the clearance stage")
+
+    monkeypatch.setattr(part_steps, "SideTask", spy)
+    monkeypatch.setattr(realization, "check_finite_motion", refuse)
+    with pytest.raises(RealizationError, match="on purpose"):
+        realize(shape, model, clearance=C)
+    assert len(started) == 1 and started[0].proc is None  # cancelled (or never forked: one core)
+    assert not mp.active_children()
+
+
+def test_a_thin_rebuild_stops_the_replaced_parts_gap_child(sphere4, monkeypatch):
+    shape, model = sphere4
+    started: list[SideTask] = []
+    alive_at_rebuild: list[bool] = []
+    real_task, real_check = part_steps.SideTask, realization.check_thickness
+
+    def spy(*args):
+        started.append(real_task(*args))
+        return started[-1]
+
+    def rebuild_once(ctx, rebuild):
+        if len(started) == 1:  # the first realization: rebuild it as the thin rule does
+            return rebuild(ctx.model, ctx.opts)
+        alive_at_rebuild.append(started[0].proc is not None)
+        return real_check(ctx, rebuild)
+
+    monkeypatch.setattr(part_steps, "SideTask", spy)
+    monkeypatch.setattr(realization, "check_thickness", rebuild_once)
+    r = realize(shape, model, clearance=C)
+    assert len(started) == 2 and alive_at_rebuild == [False]
+    assert r.checks["clearance"]["mating_pairs"] and not mp.active_children()
