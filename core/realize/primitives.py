@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import build123d as bd
 import numpy as np
 
+from core.geometry.topology import raw_faces
 from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel, PairInterface, Tooth
 from core.realize.booleans import cut, fuse, single
@@ -226,8 +227,8 @@ def primitive_planes(prims: Primitives) -> list[tuple[np.ndarray, float]]:
     lo, hi = prims.box
     out: list[tuple[np.ndarray, float]] = []
     for solid in prims.cones + [s for ss in prims.own + prims.holes for s in ss]:
-        for f in solid.faces():
-            ad = BRepAdaptor_Surface(f.wrapped)
+        for f in raw_faces(solid):  # faces() order, without a build123d wrapper per face
+            ad = BRepAdaptor_Surface(f)
             if ad.GetType() != GeomAbs_Plane:
                 continue  # the rounds of rounded teeth (cnc3)
             pl = ad.Plane()
