@@ -86,11 +86,26 @@ def convex_from_points(points) -> bd.Solid:
     return _solid_from_faces(faces, hull.volume)
 
 
+_VERTICES_KEPT = 256  # the cones of a realization and of its thin-rule rebuild (same centre) are asked again
+_vertices: dict[tuple[bytes, bytes], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
 def halfspace_vertices(normals, offsets) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Vertices (deduplicated) of the bounded polyhedron {x : normals[k].x <= offsets[k]}, with the
-    unit normals and offsets."""
+    unit normals and offsets.  A pure function of its inputs' doubles: kept for the last
+    _VERTICES_KEPT inputs (an LP and a qhull run each), handed out as copies."""
     a = np.asarray(normals, dtype=float).reshape(-1, 3)
     b = np.asarray(offsets, dtype=float).reshape(-1)
+    key = (a.tobytes(), b.tobytes())
+    if key not in _vertices:
+        if len(_vertices) >= _VERTICES_KEPT:
+            del _vertices[next(iter(_vertices))]
+        _vertices[key] = _halfspace_vertices(a, b)
+    pts, unit_a, unit_b = _vertices[key]
+    return pts.copy(), unit_a.copy(), unit_b.copy()
+
+
+def _halfspace_vertices(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     norms = np.linalg.norm(a, axis=1)
     a, b = a / norms[:, None], b / norms
     # Chebyshev centre: the interior point HalfspaceIntersection needs
