@@ -42,3 +42,25 @@ def test_flat_prism_distance_is_to_its_rectangle():
     assert prism_distance(corners, [1.0, 1.0, 0.0]) == pytest.approx(0.0)
     assert prism_distance(corners, [1.0, 1.0, 3.0]) == pytest.approx(3.0)
     assert prism_distance(corners, [7.0, 6.0, 0.0]) == pytest.approx(5.0)
+
+
+def test_tooth_near_skips_far_prisms_without_changing_the_answer():
+    from core.model.interface import InterfaceModel, ReferenceSphere
+    from core.realize.context import tooth_near
+
+    rng = np.random.default_rng(11)
+    pairs = [pair for pair, _ in _teeth(rng)]
+    model = InterfaceModel(np.eye(3)[[0, 1]], ReferenceSphere(np.zeros(3), 30.0), pairs, [])
+    found = 0
+    for p in rng.uniform(-30, 30, size=(200, 3)):
+        for reach in (0.5, 3.0, 12.0):
+            # brute force: every prism measured, the nearest within reach
+            dist = [
+                (prism_distance(pr.tooth_vertices(t), p), pi, ti)
+                for pi, pr in enumerate(pairs)
+                for ti, t in enumerate(pr.teeth)
+            ]
+            best = min((d for d in dist if d[0] <= reach), default=None)
+            assert tooth_near(model, p, reach) == (None if best is None else best[1:])
+            found += best is not None
+    assert 20 <= found <= 550  # both answers occur

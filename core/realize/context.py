@@ -111,9 +111,16 @@ def tooth_near(model: InterfaceModel, point: np.ndarray, reach: float) -> tuple[
     from core.realize.tooth_distance import prism_distance
 
     best = None
+    p = np.asarray(point, dtype=float)
     for pi, pair in enumerate(model.pairs):
         for ti, tooth in enumerate(pair.teeth):
-            d = prism_distance(pair.tooth_vertices(tooth), point)
+            corners = pair.tooth_vertices(tooth)
+            # the prism lies in the ball about its corners' mean through the farthest corner: a point
+            # that ball's radius plus reach away cannot be within reach (skips most prisms' triangles)
+            mid = corners.mean(axis=0)
+            if np.linalg.norm(p - mid) - np.linalg.norm(corners - mid, axis=1).max() > reach * (1 + 1e-9) + 1e-9:
+                continue
+            d = prism_distance(corners, point)
             if d <= reach and (best is None or d < best[0]):
                 best = (d, pi, ti)
     return None if best is None else (best[1], best[2])
