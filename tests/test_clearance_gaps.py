@@ -82,3 +82,31 @@ def test_a_thin_rebuild_stops_the_replaced_parts_gap_child(sphere4, monkeypatch)
     r = realize(shape, model, clearance=C)
     assert len(started) == 2 and alive_at_rebuild == [False]
     assert r.checks["clearance"]["mating_pairs"] and not mp.active_children()
+
+
+def test_parts_that_stand_after_a_failed_rebuild_still_get_their_gaps(sphere4, monkeypatch):
+    """allow_thin: the thin rule's rebuild fails and the first parts are kept; their gap child was
+    cancelled for the rebuild, so the gaps are measured in the parent."""
+    shape, model = sphere4
+    started: list[SideTask] = []
+    real_task = part_steps.SideTask
+
+    def spy(*args):
+        started.append(real_task(*args))
+        return started[-1]
+
+    def boom(*args):
+        raise RealizationError("the rebuild failed on purpose")
+
+    def rebuild_fails(ctx, rebuild):
+        monkeypatch.setattr(realization, "realize_steps", boom)
+        with pytest.raises(RealizationError, match="on purpose"):
+            rebuild(ctx.model, ctx.opts)
+        return None  # the unrepaired parts stand, as with allow_thin
+
+    monkeypatch.setattr(part_steps, "SideTask", spy)
+    monkeypatch.setattr(realization, "check_thickness", rebuild_fails)
+    r = realize(shape, model, clearance=C)
+    assert len(started) == 1 and started[0].proc is None and not mp.active_children()
+    rec = r.checks["clearance"]
+    assert len(rec["mating_pairs"]) == 6 and rec["min_gap"] == pytest.approx(C, abs=1e-6)

@@ -221,8 +221,10 @@ def realize_steps(shape, model: InterfaceModel, opts: RealizeOptions) -> Realiza
 
 
 def _rebuilt(ctx: RealizeContext, model: InterfaceModel, opts: RealizeOptions) -> Realization:
-    """The thin rule's rebuild, after the parts it replaces stopped measuring their gaps."""
-    drop_gaps(ctx)
+    """The thin rule's rebuild, after the parts it replaces stopped measuring their gaps in the child
+    (should the rebuild fail and those parts stand, with allow_thin, record_gaps measures them here)."""
+    if ctx.gap_task is not None:
+        ctx.gap_task.cancel()
     return realize_steps(ctx.shape, model, opts)
 
 
