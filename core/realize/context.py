@@ -17,6 +17,7 @@ from core.geometry.tessellation import PartMesh
 from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel, ReferenceSphere
 from core.realize.fabrication import plane_key_faces
+from core.side_process import SideTask
 
 
 class RealizationError(RuntimeError):
@@ -76,6 +77,8 @@ class RealizeContext:
     parts: list[bd.Solid] = field(default_factory=list)
     planes: list = field(default_factory=list)
     meshes: list[PartMesh] | None = None
+    # the clearance parts' measured gaps, computing beside the later checks until record_gaps joins them
+    gap_task: SideTask | None = None
     # rounds: the self-crossing screens made with the rounded parts' meshes (None: no meshes made there)
     round_screens: dict[int, dict] | None = None
 
@@ -108,9 +111,16 @@ def tooth_near(model: InterfaceModel, point: np.ndarray, reach: float) -> tuple[
     from core.realize.tooth_distance import prism_distance
 
     best = None
+    p = np.asarray(point, dtype=float)
     for pi, pair in enumerate(model.pairs):
         for ti, tooth in enumerate(pair.teeth):
-            d = prism_distance(pair.tooth_vertices(tooth), point)
+            corners = pair.tooth_vertices(tooth)
+            # the prism lies in the ball about its corners' mean through the farthest corner: a point
+            # that ball's radius plus reach away cannot be within reach (skips most prisms' triangles)
+            mid = corners.mean(axis=0)
+            if np.linalg.norm(p - mid) - np.linalg.norm(corners - mid, axis=1).max() > reach * (1 + 1e-9) + 1e-9:
+                continue
+            d = prism_distance(corners, point)
             if d <= reach and (best is None or d < best[0]):
                 best = (d, pi, ti)
     return None if best is None else (best[1], best[2])
