@@ -41,6 +41,7 @@ import numpy as np
 
 from core.errors import InputError
 from core.joints.members import Joint
+from core.joints.plane_layers import corner_round
 from core.model.cones import cone_partition, has_cell
 from core.model.rigidity import translation_dof
 
@@ -142,12 +143,17 @@ def _span(frame, e: np.ndarray) -> float:
     return float(2 * frame.half @ np.abs(frame.axes @ e))
 
 
-def _extent(solid: bd.Solid, c: np.ndarray, e: np.ndarray) -> float:
-    """How far the solid reaches from c along unit e (mm), from its bounding-box corners."""
+def _box_corners(solid: bd.Shape) -> np.ndarray:
+    """The 8 corners of the solid's bounding box (mm)."""
     bb = solid.bounding_box()
-    corners = np.array(
+    return np.array(
         [[x, y, z] for x in (bb.min.X, bb.max.X) for y in (bb.min.Y, bb.max.Y) for z in (bb.min.Z, bb.max.Z)]
     )
+
+
+def _extent(solid: bd.Solid, c: np.ndarray, e: np.ndarray) -> float:
+    """How far the solid reaches from c along unit e (mm), from its bounding-box corners."""
+    corners = _box_corners(solid)
     return float(((corners - c) @ e).max())
 
 
@@ -158,13 +164,46 @@ def cone_cells(rest: bd.Shape, c: np.ndarray, t: dict, size: float, clearance: f
 
 
 def cone_cell(rest: bd.Shape, c: np.ndarray, t: dict, size: float, k, clearance: float = 0.0) -> bd.Shape:
-    """Part k's cell of cone_cells alone (the same booleans in the same order)."""
+    """Part k's cell of cone_cells alone: rest within n.(x - c) >= clearance/2 for each n = the unit
+    t_k - t_j.  Level beams' normals share one axis, so their cell is a prism along it (one boolean);
+    otherwise one half space after another."""
+    normals = [(t[k] - t[j]) / np.linalg.norm(t[k] - t[j]) for j in t if j != k]
+    if len(normals) > 1 and np.linalg.matrix_rank(np.array(normals), tol=1e-9) == 2:
+        return _shape(rest.intersect(_wedge_prism(c, normals, clearance / 2, size)))
     cell = rest
-    for j in t:
-        if j != k:
-            n = (t[k] - t[j]) / np.linalg.norm(t[k] - t[j])
-            cell = _shape(cell.intersect(_half_space(c + clearance / 2 * n, n, size)))
+    for n in normals:
+        cell = _shape(cell.intersect(_half_space(c + clearance / 2 * n, n, size)))
     return cell
+
+
+def _wedge_prism(c: np.ndarray, normals: list[np.ndarray], offset: float, size: float) -> bd.Solid:
+    """{x : n.(x - c) >= offset for every n} within size of c, for unit normals perpendicular to one axis:
+    the square of half side size across that axis clipped by each half plane (in 2D), extruded 2 size."""
+    axis = np.linalg.svd(np.array(normals))[2][-1]
+    xd = np.cross(axis, np.eye(3)[np.argmin(np.abs(axis))])
+    xd /= np.linalg.norm(xd)
+    yd = np.cross(axis, xd)
+    poly = [np.array(p, dtype=float) * size for p in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    for n in normals:
+        m = np.array([n @ xd, n @ yd])
+        poly = _clip_half_plane(poly, m, offset)
+    plane = bd.Plane(origin=tuple(c - size * axis), x_dir=tuple(xd), z_dir=tuple(axis))
+    face = bd.Face(bd.Wire.make_polygon([plane.from_local_coords(bd.Vector(x, y, 0.0)) for x, y in poly], close=True))
+    return bd.Solid.extrude(face, bd.Vector(*(2 * size * axis)))
+
+
+def _clip_half_plane(poly: list[np.ndarray], m: np.ndarray, offset: float) -> list[np.ndarray]:
+    """The convex polygon clipped to m.p >= offset (Sutherland-Hodgman, one edge)."""
+    out = []
+    for a, b in zip(poly, poly[1:] + poly[:1]):
+        da, db = float(m @ a) - offset, float(m @ b) - offset
+        if da >= 0:
+            out.append(a)
+        if da * db < 0:
+            out.append(a + (b - a) * da / (da - db))
+    if len(out) < 3:
+        raise HeldNodeError("the beam directions leave a beam no cone cell at the node; spread them further apart")
+    return out
 
 
 def tooth_size(lam: float, min_feature: float, pair: tuple[int, int]) -> tuple[float, float, float]:
@@ -186,25 +225,60 @@ def tooth_size(lam: float, min_feature: float, pair: tuple[int, int]) -> tuple[f
     return q, 2.0 * q, TOOTH_DEPTH * q
 
 
+def _frame_prism(c: np.ndarray, axes, face: bd.Face, n_range: tuple[float, float]) -> bd.Solid:
+    """The prism of a face drawn in local (s, z) = (axes[0], axes[2]) coordinates, swept along axes[1] over
+    n_range (mm): one extrusion, no boolean."""
+    u, n, e3 = axes
+    plane = bd.Plane(origin=tuple(c + n_range[0] * n), x_dir=tuple(u), z_dir=tuple(-n))  # its y axis is e3
+    return bd.Solid.extrude(plane.from_local_coords(face), bd.Vector(*(n * (n_range[1] - n_range[0]))))
+
+
 def _corner_fillet(
     c: np.ndarray, axes, corner: tuple[float, float], toward: tuple[int, int], r: float, n_range: tuple[float, float]
 ) -> bd.Solid:
     """The fillet region at a right-angled corner, swept along axes[1] over n_range (mm): in the plane of
     axes[0] (s) and axes[2] (z), the r x r square from corner towards (sign s, sign z) = toward, minus the
-    disc of radius r centred at its far corner.  Added to a concave corner it is a round of radius r;
-    removed from a convex one, likewise."""
-    (sc, zc), (ds, dz) = corner, toward
-    far = (sc + ds * r, zc + dz * r)
-    box = _oriented_box(
-        c, axes, (min(sc, far[0]), n_range[0], min(zc, far[1])), (max(sc, far[0]), n_range[1], max(zc, far[1]))
-    )
-    u, n, e3 = axes
-    disc = bd.Solid.make_cylinder(
-        r,
-        n_range[1] - n_range[0] + 2.0,
-        bd.Plane(origin=tuple(c + far[0] * u + (n_range[0] - 1.0) * n + far[1] * e3), x_dir=tuple(u), z_dir=tuple(n)),
-    )
-    return _one_solid(box.cut(disc), "a tooth's round")
+    disc of radius r centred at its far corner (plane_layers.corner_round, extruded).  Added to a concave
+    corner it is a round of radius r; removed from a convex one, likewise."""
+    (ds, dz), v = toward, np.asarray(corner, dtype=float)
+    face, _ = corner_round(v, np.array([ds, 0.0]), np.array([0.0, dz]), r)
+    return _frame_prism(c, axes, face, n_range)
+
+
+def _end_rounded_box(
+    c: np.ndarray, axes, s_range: tuple[float, float], n_range, z_end: float, z_far: float, r: float
+) -> bd.Solid:
+    """The box s_range x n_range x [z_end, z_far] (mm, in axes) with its two edges along axes[1] at z = z_end
+    rounds of radius r: one face of lines and two arcs in (s, z), extruded (what box minus two fillet
+    regions gives, without the booleans)."""
+    (s0, s1), e = s_range, (1.0 if z_far > z_end else -1.0)
+    k = r * (1 - np.sqrt(0.5))  # the arcs' midpoints lie this far inside the corners along s and z
+    pts = [
+        ((s1, z_far), (s1, z_end + e * r), None),
+        ((s1, z_end + e * r), (s1 - r, z_end), (s1 - k, z_end + e * k)),
+        ((s1 - r, z_end), (s0 + r, z_end), None),
+        ((s0 + r, z_end), (s0, z_end + e * r), (s0 + k, z_end + e * k)),
+        ((s0, z_end + e * r), (s0, z_far), None),
+        ((s0, z_far), (s1, z_far), None),
+    ]
+
+    def vec(q) -> bd.Vector:
+        return bd.Vector(q[0], q[1], 0.0)
+
+    edges = [
+        bd.Edge.make_line(vec(a), vec(b)) if mid is None else bd.Edge.make_three_point_arc(vec(a), vec(mid), vec(b))
+        for a, b, mid in pts
+    ]
+    return _frame_prism(c, axes, bd.Face(bd.Wire(edges)), n_range)
+
+
+def _beyond(solid: bd.Solid, origin: np.ndarray, normal: np.ndarray) -> float:
+    """0 when the solid's bounding box lies in n.(x - origin) >= 0, else a size (mm) of a half space box
+    (_half_space) at origin that holds all of the solid's part on that side."""
+    corners = _box_corners(solid)
+    if float(((corners - origin) @ normal).min()) >= 0:
+        return 0.0
+    return 2.0 * float(np.linalg.norm(corners - origin, axis=1).max())
 
 
 def cycle_teeth(
@@ -231,7 +305,7 @@ def cycle_teeth(
     (the cnc3 tool, beams at two heights): a tooth's ends meet tenons, so its inside corners along the
     setup axis n are rounded: at its owner's end the owner gets concave rounds R and the receiver convex
     R - C about the same axes; at its receiver's end the pocket keeps concave rounds R and the tooth gets
-    convex R - C (gap C around every round).  owner_clip[k]: solids the owner's rounds are cut to (the half
+    convex R - C (gap C around every round).  owner_clip[k]: (origin, normal) of the half spaces the owner's rounds are cut to (the half
     spaces of its own tenon beside its pair's: a round ends where the owner's tenon does)."""
     pocket = pocket or layer
     g = clearance / 2
@@ -272,23 +346,23 @@ def cycle_teeth(
         tooth = _oriented_box(c, frame, (s0 + g, -g, lo), (s1 - g, depth - g, hi))
         hole = _oriented_box(c, frame, (s0 - g, -g, plo), (s1 + g, depth + g, phi))
         extra_owned, extra_cut = [], []
-        if owner_side is not None and radius > 0:
+        if owner_side is not None and radius > 0:  # its ends meet tenons: rounded (docstring)
             e = owner_side[j] * (1 if float(e3 @ axis) > 0 else -1)  # the owner's end along e3
-            zo, zr, zpr = (hi, lo, plo) if e > 0 else (lo, hi, phi)
-            cut_t, cut_h = [], []
+            zo, zr, zpr, zo_p = (hi, lo, plo, phi) if e > 0 else (lo, hi, phi, plo)
             for sig, st, sp in ((1, s1 - g, s1 + g), (-1, s0 + g, s0 - g)):
                 fil = _corner_fillet(c, frame, (st, zo), (sig, -e), radius, (-g, depth - g))
-                for half in (owner_clip or {}).get(j, []):
-                    fil = _shape(fil.intersect(half))
+                for origin, normal in (owner_clip or {}).get(j, []):
+                    reach = _beyond(fil, origin, normal)
+                    if reach > 0:  # the round reaches past the owner's tenon: cut to it
+                        fil = _shape(fil.intersect(_half_space(origin, normal, reach)))
                 if fil is not None and fil.volume > 0:
                     extra_owned.append(fil)
                 extra_cut.append(
                     _corner_fillet(c, frame, (sp, zo - e * clearance), (sig, -e), radius - clearance, (-g, depth + g))
                 )
-                cut_t.append(_corner_fillet(c, frame, (st, zr), (-sig, e), radius - clearance, (-g - 1, depth)))
-                cut_h.append(_corner_fillet(c, frame, (sp, zpr), (-sig, e), radius, (-g - 1, depth + 1)))
-            tooth = _one_solid(tooth.cut(*cut_t), "a rounded tooth")
-            hole = _one_solid(hole.cut(*cut_h), "a rounded pocket")
+            # the tooth convex R - C at its receiver's end, the pocket concave R at its bottom
+            tooth = _end_rounded_box(c, frame, (s0 + g, s1 - g), (-g, depth - g), zr, zo, radius - clearance)
+            hole = _end_rounded_box(c, frame, (s0 - g, s1 + g), (-g, depth + g), zpr, zo_p, radius)
         received[i].extend([hole] + extra_cut)
         owned[j].extend([tooth] + extra_owned)
         records.append(
@@ -298,16 +372,17 @@ def cycle_teeth(
     return received, owned, records, edges
 
 
-def beam_part(cell: bd.Shape, received: list, owned: list, what: str, keep_off: bd.Shape | None = None) -> bd.Solid:
-    """A beam's cell minus the pockets of the teeth poking into it, plus its own teeth, minus keep_off (a
-    neighbour grown by the clearance), as one solid."""
-    p = cell
-    if received:
-        p = _shape(p.cut(*received))
-    if owned:
-        p = _shape(p.fuse(*owned))
-    if keep_off is not None:
-        p = _shape(p.cut(keep_off))
+def beam_part(pieces: list, received: list, owned: list, what: str, keep_off: bd.Shape | None = None) -> bd.Solid:
+    """A beam's cell (the union of its pieces) plus its own teeth, minus the pockets of the teeth poking
+    into it and keep_off (a neighbour grown by the clearance), as one solid: one fuse and one cut.  The
+    same as cutting the pockets before adding the teeth, since a beam's teeth lie in its predecessor's cell
+    and its pockets in its own (lam/3 or more from the node, more than a tooth is deep: disjoint)."""
+    p = pieces[0]
+    if len(pieces) + len(owned) > 1:
+        p = _shape(p.fuse(*pieces[1:], *owned))
+    cuts = received + ([keep_off] if keep_off is not None else [])
+    if cuts:
+        p = _shape(p.cut(*cuts))
     return _one_solid(_shape(p).clean(), what)
 
 
@@ -387,7 +462,7 @@ def held_node_parts(
     lay.shared = shared
     hp, rest, keep_off_h = _held_part(lay)
     if len(lay.levels) == 1:
-        cells = cone_cells(rest, lay.c, lay.t, lay.size, clearance)
+        cells = {k: [cell] for k, cell in cone_cells(rest, lay.c, lay.t, lay.size, clearance).items()}
         group_edges: list[tuple[int, int]] = []
     else:
         cells, group_edges = _cells_two_heights(lay, rest)
@@ -654,7 +729,8 @@ def _cut_mortises(lay: NodeLayout, post: bd.Solid) -> bd.Solid:
 
 
 def _cells_two_heights(lay: NodeLayout, rest: bd.Shape) -> tuple[dict, list[tuple[int, int]]]:
-    """Each beam's cell and the extra contact-graph edges at two heights.  Between the heights all beams
+    """Each beam's cell (its pieces, fused with its teeth by beam_part) and the extra contact-graph edges at
+    two heights.  Between the heights all beams
     share the layer by the cone partition of all their directions; below and above it each height's beams
     share their slab by the cone partition of their own, except in the post outside their mortises (the
     other pair's mortise ends there).  With a clearance, inside the other pair's mortises a layer piece
@@ -699,11 +775,8 @@ def _cells_two_heights(lay: NodeLayout, rest: bd.Shape) -> tuple[dict, list[tupl
         if len(group) > 1:
             part = cone_partition(np.array([t[k] for k in group]), c)
             group_edges += [(group[a], group[b]) for a, b in part.pairs]
-    fused = {
-        k: _shape(pieces[0].fuse(*pieces[1:]))
-        for k, pieces in ((k, [p for p in ps if p is not None and p.volume > 0]) for k, ps in cells.items())
-    }
-    return fused, group_edges
+    pieces = {k: [p for p in ps if p is not None and p.volume > 0] for k, ps in cells.items()}
+    return pieces, group_edges
 
 
 def _teeth(lay: NodeLayout):
@@ -719,11 +792,7 @@ def _teeth(lay: NodeLayout):
         None
         if one
         else {
-            k: [
-                _half_space(c + clearance / 2 * (t[k] - t[m]) / np.linalg.norm(t[k] - t[m]), t[k] - t[m], lay.size)
-                for m in grp
-                if m != k
-            ]
+            k: [(c + clearance / 2 * (t[k] - t[m]) / np.linalg.norm(t[k] - t[m]), t[k] - t[m]) for m in grp if m != k]
             for _, grp in lay.levels
             for k in grp
         }
