@@ -199,11 +199,16 @@ def _relative(written: dict[str, Any], root: Path) -> list[str]:
 # ------------------------------------------------------------------------------------------ directions
 
 
-def resolve_directions(directions=None, preset: str | None = None, parts: int | None = None) -> tuple[np.ndarray, dict]:
-    """Exactly one of explicit directions, a preset name, or a part count -> ((K, 3) array, source info)."""
+def resolve_directions(
+    directions=None, preset: str | None = None, parts: int | None = None, shape=None
+) -> tuple[np.ndarray, dict]:
+    """Exactly one of explicit directions, a preset name, or a part count -> ((K, 3) array, source info).
+    A built-in shape with directions of its own (a beam node: every beam out along its axis) needs none."""
     from core.model.cones import check_directions
 
     given = [x is not None for x in (directions, preset, parts)]
+    if not any(given) and (own := own_directions(shape)) is not None:
+        return check_directions(api_args.directions(own)), {"kind": "builtin", "shape": shape}
     if sum(given) != 1:
         raise InputError(
             "give exactly one of: directions (--directions FILE), a preset (--preset NAME) or a part count (--parts K)"
@@ -225,6 +230,16 @@ def resolve_directions(directions=None, preset: str | None = None, parts: int | 
             source = {"kind": "parts", "parts": int(parts)}
     check_part_count(len(d))
     return check_directions(d), source
+
+
+def own_directions(shape) -> list[tuple[float, float, float]] | None:
+    """The directions a built-in shape named `shape` comes with (core.shapes.BUILTIN_DIRECTIONS), else None."""
+    if not isinstance(shape, str):
+        return None
+    from core.shapes import BUILTIN_DIRECTIONS
+
+    own = BUILTIN_DIRECTIONS.get(shape)
+    return None if own is None else list(own)
 
 
 # ------------------------------------------------------------------------------------ run state
@@ -499,7 +514,7 @@ def load_step(shape, opts: DesignOptions, directions, preset, parts, labels, col
     """Step 1: directions, part styles and the loaded shape (tau checked before the search, not after)."""
     from core.io.shape_input import load_shape
 
-    d, dir_source = resolve_directions(directions, preset, parts)
+    d, dir_source = resolve_directions(directions, preset, parts, shape)
     part_names, part_colors = _part_styles(labels, colors, len(d))
     loaded = load_shape(
         shape, units=opts.units, mesh_faces=opts.mesh_faces, allow_self_intersection=opts.allow_self_intersection

@@ -107,6 +107,20 @@ def test_stage_kinematic_writes_design_json(capsys, tmp_path):
     assert set(rec["versions"]) >= {"coordasm", "build123d", "OCP", "numpy", "scipy"}
 
 
+def test_beam_node_designs_with_its_own_directions(capsys, tmp_path):
+    """A built-in beam node needs no --directions: every beam moves out along its own axis."""
+    from core.shapes import BUILTIN_DIRECTIONS
+
+    out_dir = tmp_path / "node"
+    rc, out, err = _run(capsys, "design", "joint_corner3", "--stage", "kinematic", "--out", str(out_dir), "--json")
+    assert rc == 0, err
+    rec = json.loads((out_dir / "design.json").read_text())
+    assert rec["inputs"]["directions_source"] == {"kind": "builtin", "shape": "joint_corner3"}
+    own = np.array(BUILTIN_DIRECTIONS["joint_corner3"], float)
+    own /= np.linalg.norm(own, axis=1)[:, None]
+    assert np.allclose(np.array(rec["directions"]), own)
+
+
 def test_full_design_on_sphere_end_to_end(capsys, tmp_path):
     import build123d as bd
 

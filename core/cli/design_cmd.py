@@ -131,7 +131,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="STEP, BREP, STL, OBJ or PLY file, or a built-in shape name (sphere, torus, bowl, ...); or "
         "2-6 member files (one solid each, one part per member) or a gallery joint (joint_l, ...)",
     )
-    p.add_argument("--directions", metavar="FILE", help='JSON {"directions": [[x, y, z], ...]}, one per part')
+    p.add_argument(
+        "--directions",
+        metavar="FILE",
+        help='JSON {"directions": [[x, y, z], ...]}, one per part (the built-in beam nodes joint_corner3, '
+        "joint_cross4, joint_post4 and joint_tetra4 default to their beams' axes)",
+    )
     p.add_argument("--preset", metavar="NAME", help="planar3, tetra4, octa6 or sphereN (N evenly spread directions)")
     p.add_argument(
         "--parts",
@@ -222,6 +227,10 @@ def resolve_cli_directions(args: argparse.Namespace) -> dict[str, Any]:
         return {"preset": args.preset}
     if args.parts is not None:
         return {"parts": args.parts}
+    from core.pipeline import own_directions
+
+    if own_directions(args.shape[0]) is not None:
+        return {}  # core.design takes the built-in shape's own directions
     raise InputError("give the directions: --directions FILE, --preset NAME or --parts K")
 
 
