@@ -26,6 +26,7 @@ from core.model.shape_probe import ShapeProbe
 
 MAX_TRIES = 6  # centres tried after the rule's (each a mesh split of the input and the rule, 0.3-3 s)
 DEPTH_FLOOR = 0.4  # a centre must lie at least this share of the grid's deepest point inside the shape
+AXIS_SAMPLES = 201  # points sampled along an axis of revolution (the rule's grid has 14 a side)
 SPACING = 0.06  # tried centres are at least this share of the bounding-box diagonal apart
 TARGET = 0.01  # excess thin share (fraction of a part's area) of the bare cones that ends the search:
 # half the rule's 2 points, leaving room for the strips the teeth add
@@ -76,14 +77,18 @@ def thin_aware_centre(
     if fails:
         pts, _ = sphere_rule.candidate_centres(probe)
         depth = sphere_rule.inscribed_depth(probe, pts)
-        deep = pts[depth >= DEPTH_FLOOR * depth.max()]
-        # nearest the centroid first: on a body of revolution that is near its axis, where the cone
-        # planes are meridians and meet the surface square
+        floor = DEPTH_FLOOR * depth.max()
+        deep = pts[depth >= floor]
+        # nearest the centroid first (near a body's middle); a body of revolution's own axis before them:
+        # there the cone planes are meridians and meet the surface square
         deep = deep[np.argsort(np.linalg.norm(deep - probe.centroid, axis=1), kind="stable")]
+        axial = _axis_centres(probe, floor, log)
         best = (excess, None)
-        for c in _spread(deep, rule, SPACING * probe.diagonal, MAX_TRIES):
+        for c in _spread(np.vstack([axial, deep]), rule, SPACING * probe.diagonal, MAX_TRIES):
             e, f = _bare_excess(solid, base, c, tau)
             log["tried"].append({"centre": c.tolist(), "excess": e, "clear_failure": f})
+            if len(axial) and np.any(np.all(axial == c, axis=1)):
+                log["tried"][-1]["on_axis"] = True
             if not f and e < best[0]:
                 best = (e, c)
             if e <= TARGET:
@@ -96,6 +101,26 @@ def thin_aware_centre(
     log["centre"] = None if chosen is None else chosen.tolist()
     log["seconds"] = time.perf_counter() - t0
     return chosen, log
+
+
+def _axis_centres(probe: ShapeProbe, floor: float, log: dict) -> np.ndarray:
+    """(N, 3) points of the input's axis of revolution (core.model.revolution) inside it at least `floor`
+    mm deep, best sphere-rule score first; none when it has no such axis (an axis found goes to the log)."""
+    from core.model.revolution import revolution_axis
+
+    axis = revolution_axis(probe)
+    if axis is None:
+        return np.zeros((0, 3))
+    log["revolution_axis"] = {"point": axis.point.tolist(), "direction": axis.direction.tolist()}
+    lo, hi = probe.bbox
+    corners = np.array([[(lo, hi)[b >> k & 1][k] for k in range(3)] for b in range(8)])
+    t = (corners - axis.point) @ axis.direction
+    ts = np.linspace(t.min(), t.max(), AXIS_SAMPLES)
+    pts = axis.point + ts[:, None] * axis.direction
+    depth = sphere_rule.inscribed_depth(probe, pts)
+    keep = depth >= floor
+    pts, depth = pts[keep], depth[keep]
+    return pts[np.argsort(-sphere_rule.rule_score(probe, pts, depth), kind="stable")]
 
 
 def _edge_centre(solid, probe: ShapeProbe, base: ConePartition, rule, tau: float, log: dict) -> np.ndarray | None:

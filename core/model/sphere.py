@@ -41,6 +41,11 @@ def inscribed_depth(probe: ShapeProbe, points) -> np.ndarray:
     return np.maximum(-probe.signed_distance(points), 0.0)
 
 
+def rule_score(probe: ShapeProbe, points: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """S(x) = D(x) - CENTROID_WEIGHT |x - centroid| of points whose depth D is given (mm)."""
+    return depth - CENTROID_WEIGHT * np.linalg.norm(points - probe.centroid, axis=1)
+
+
 def candidate_centres(probe: ShapeProbe, n: int = GRID) -> tuple[np.ndarray, np.ndarray]:
     """Grid points inside the shape and their score S(x) (see module docstring), best first."""
     lo, hi = probe.bbox
@@ -49,7 +54,7 @@ def candidate_centres(probe: ShapeProbe, n: int = GRID) -> tuple[np.ndarray, np.
     depth = inscribed_depth(probe, grid)
     inside = depth > 0
     pts, depth = grid[inside], depth[inside]
-    score = depth - CENTROID_WEIGHT * np.linalg.norm(pts - probe.centroid, axis=1)
+    score = rule_score(probe, pts, depth)
     order = np.argsort(-score, kind="stable")
     return pts[order], score[order]
 
