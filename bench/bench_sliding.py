@@ -26,17 +26,15 @@ if str(ROOT) not in sys.path:
 
 R, C = 3.0, 0.2
 PREDICTION_TOL = 0.02  # stated tolerance of the predicted sliding share against the B-rep's (share, not %)
-BOWL_FACES = (
-    12  # fingers per pair of the bowl (teeth_per_pair; 1.4 tau fingers, centre on the axis: 8 gives 4.1x, 12 5.8x)
-)
 ROWS = {  # key: (title, shape, options)
-    "bowl": ("dog bowl K=3", "bowl", {"preset": "planar3", "teeth_per_pair": BOWL_FACES}),
-    # the reference sphere on the bowl's axis: the mortise-and-tenon cut's sector planes (the default
-    # centre sits in the base-wall corner, where the plain cone cut is already thin)
+    # the bowl with the defaults: the centre search puts the cone centre on its axis of revolution, and a
+    # pair gets as many fingers as fit (core.kinematic_design.fingers.PER_PAIR, whatever teeth_per_pair)
+    "bowl": ("dog bowl K=3", "bowl", {"preset": "planar3"}),
+    # the user's sphere on the bowl's axis: the mortise-and-tenon cut's sector planes, radius 4 (Table 1's row)
     "bowl_axis": (
-        "dog bowl K=3, centre on its axis",
+        "dog bowl K=3, the user's centre on its axis",
         "bowl",
-        {"preset": "planar3", "teeth_per_pair": BOWL_FACES, "sphere": {"center": [0.0, 0.0, -43.0], "radius": 4.0}},
+        {"preset": "planar3", "sphere": {"center": [0.0, 0.0, -43.0], "radius": 4.0}},
     ),
     "sphere6": ("sphere K=6", "sphere", {"preset": "octa6"}),
     "bunny": ("bunny demo K=3", "bunny", {}),

@@ -1,6 +1,7 @@
 """The bowl holds by its faces (issue 10 item 7, the paper's Fig. 13): a small thin-walled bowl designed with
-fingers across its shell has several times the sliding contact of the same bowl cut the traditional way
-(sectors joined by one mortise and tenon each), both measured here from the B-rep faces alone."""
+the defaults (the cone centre found on its axis, fingers across its shell) has several times the sliding
+contact of the same bowl cut the traditional way (sectors joined by one mortise and tenon each), both
+measured here from the B-rep faces alone."""
 
 from __future__ import annotations
 
@@ -12,14 +13,13 @@ from core.shapes import bowl, mortise_tenon_bowl
 from tests.test_holding import _sliding_area_by_faces
 
 SCALE = 0.5  # half the Table 1 bowl: 60 mm across, a 6 mm shell
-AXIS = {"center": [0.0, 0.0, -43.0 * SCALE], "radius": 4.0 * SCALE}  # the sector planes of the cut below
-RATIO = 4.74  # the paper's Fig. 13 ratio; measured 5.79x (the Table 1 bowl: 5.79x; docs/design.md 15)
+RATIO = 4.74  # the paper's Fig. 13 ratio (the Table 1 bowl with the defaults: 5.00x; docs/design.md 15)
 
 
 @pytest.fixture(scope="module")
 def small_bowl():
     shape = bowl(60.0 * SCALE, 12.0 * SCALE, 20.0 * SCALE)
-    res = core.design(shape, preset="planar3", teeth_per_pair=12, sphere=AXIS)
+    res = core.design(shape, preset="planar3")  # no centre, no teeth_per_pair: what a user types
     return shape, res
 
 
@@ -31,6 +31,8 @@ def _sliding(parts, directions) -> float:
 def test_small_bowl_slides_on_its_faces_against_its_mortise_and_tenon_cut(small_bowl):
     shape, res = small_bowl
     assert res.valid, res.reason
+    centre = res.record["sphere"]["center"]
+    assert np.hypot(centre[0], centre[1]) < 0.05 and res.record["centre_search"]["tried"][0]["on_axis"]
     assert res.record["realization"]["checks"]["thickness"]["ok"]  # the thin rule at the default tau
     report = core.verify(list(res.parts), directions=res.directions)  # the final B-rep, verified again
     assert report.unique_coordinate_motion, report.reason

@@ -27,7 +27,7 @@ def add_design_options(p: argparse.ArgumentParser) -> None:
         default=None,
         metavar="M",
         help=f"most teeth per neighbouring pair the search may use, {TEETH_PER_PAIR_MIN}..{TEETH_PER_PAIR_MAX} "
-        f"(default {DEFAULT_TEETH_PER_PAIR})",
+        f"(default {DEFAULT_TEETH_PER_PAIR}; fingers across a thin wall: as many as fit)",
     )
     p.add_argument("--max-faces", type=int, default=None, metavar="M", help="deprecated old name of --teeth-per-pair")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed of the search (default 0)")

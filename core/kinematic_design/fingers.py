@@ -13,7 +13,7 @@ design is mostly skin, and ranks skinny designs last).
 
 Construction, per pair, in the pair's half slabs (exact for convex prisms, as every tooth):
 
-* positions: the middles of the stretches inside the shape of max(N_ANGLES, ANGLES_PER_FINGER x teeth_per_pair
+* positions: the middles of the stretches inside the shape of max(N_ANGLES, ANGLES_PER_FINGER x PER_PAIR
   + 1) rays from C in the pair plane;
 * across: the signed distance's gradient there, projected into the plane (axis_u); the wall's extent
   along +-axis_u by a march of tau / 4 steps; kept only where both surfaces are within SQUARE_DEG of
@@ -24,8 +24,8 @@ Construction, per pair, in the pair's half slabs (exact for convex prisms, as ev
 * depth: the largest (bisection) with all 8 vertices in the half slab, both end walls END_CLEAR x tau
   outside the shape and the surface within CAP_DEG of the sweep where it crosses the cap, at most
   DEPTH_MAX x the finger's reach from C; both owners are tried;
-* selection: greedily by wall area inside the shape (exact probe), owners alternating, up to teeth_per_pair
-  per pair, SEPARATION x tau apart.
+* selection: greedily by wall area inside the shape (exact probe), owners alternating, up to PER_PAIR
+  per pair (the kinematic stage's choice; teeth_per_pair counts teeth, not fingers), SEPARATION x tau apart.
 """
 
 from __future__ import annotations
@@ -35,6 +35,10 @@ import numpy as np
 from core.kinematic_design.grow import _slab_ok
 from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, ray_intervals, rects_apart
 
+# fingers a pair may get, whatever teeth_per_pair (which counts teeth): as many as its interface fits
+# SEPARATION x tau apart, so their number grows with the interface's length (the bowl: 12 a pair, 5.0x the
+# mortise-and-tenon cut's sliding area, against 3.5x with 3; docs/design.md section 15)
+PER_PAIR = 12
 N_ANGLES = 17  # ray angles per pair (at least)
 # and at least this many per finger a pair may get: owners alternate and neighbours must keep apart, so a
 # pair gets about one finger per four positions (bowl, centre on its axis: 17 angles give 4 fingers a pair)
@@ -166,11 +170,11 @@ def _exact_wall_area(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
     return (inside.mean(axis=2) * wall).sum(axis=1)
 
 
-def finger_pool(ctx: DesignContext, teeth_per_pair: int = 3) -> list[TeethBatch | None]:
+def finger_pool(ctx: DesignContext, per_pair: int = PER_PAIR) -> list[TeethBatch | None]:
     """Per pair, the buildable fingers (see module docstring), best wall area first, in ctx.frames order;
-    teeth_per_pair: the most fingers a pair may get (sets the number of positions tried)."""
+    per_pair: the most fingers a pair may get (sets the number of positions tried)."""
     mids, pair_of = [], []
-    n_angles = max(N_ANGLES, ANGLES_PER_FINGER * int(teeth_per_pair) + 1)
+    n_angles = max(N_ANGLES, ANGLES_PER_FINGER * int(per_pair) + 1)
     for f in ctx.frames:  # wall positions: the middles of the stretches of rays from C inside the shape
         full = f.phi1 - f.phi0 >= 2 * np.pi - 1e-9
         phis = (
@@ -235,9 +239,9 @@ def finger_pool(ctx: DesignContext, teeth_per_pair: int = 3) -> list[TeethBatch 
 
 
 def finger_design(
-    ctx: DesignContext, design: TeethBatch, pools: list[TeethBatch | None], teeth_per_pair: int
+    ctx: DesignContext, design: TeethBatch, pools: list[TeethBatch | None], per_pair: int = PER_PAIR
 ) -> TeethBatch | None:
-    """The design with each pair's teeth replaced by up to teeth_per_pair non-overlapping fingers from the
+    """The design with each pair's teeth replaced by up to per_pair non-overlapping fingers from the
     pool, where the pair has at least two (one cannot lock its pair); other pairs keep their teeth.
     None when no pair gets fingers."""
     out, changed = [], False
@@ -248,7 +252,7 @@ def finger_design(
         if pool is not None:
             gap = SEPARATION * ctx.pair_tau[p]
             for s in range(len(pool)):
-                if len(picked) >= teeth_per_pair:
+                if len(picked) >= per_pair:
                     break
                 # owners alternate: each part gets fingers and pockets, not one part all the pockets
                 if picked and pool.side[s] == pool.side[picked[-1]]:

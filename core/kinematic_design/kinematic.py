@@ -58,8 +58,8 @@ Decisions where the paper is vague:
   design is returned only if Algorithm 1 on its rebuilt contacts passes, else the search's own teeth.
   Where growth lays fins along a thin wall (skins: more than SKIN_FINGERS of the sliding walls have
   less than tau of material behind them, core.kinematic_design.fingers.skin_area), the design gets a
-  finger variant (ridges across the wall) and such skinny designs rank after the others, since the
-  thin-material rule refuses them (docs/design.md section 15).
+  finger variant (ridges across the wall, up to fingers.PER_PAIR a pair whatever teeth_per_pair) and such
+  skinny designs rank after the others, since the thin-material rule refuses them (docs/design.md section 15).
   objective["sliding_area"] reports the winner's wall area inside the shape (mm^2, sampled estimate),
   objective["sliding_area_search"] the same for the teeth before growing.
 

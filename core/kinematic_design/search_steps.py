@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from core.kinematic_design import protect as prot
-from core.kinematic_design.fingers import finger_design, finger_pool, skin_area
+from core.kinematic_design.fingers import PER_PAIR, finger_design, finger_pool, skin_area
 from core.kinematic_design.grow import grow_designs, robustness_score, wall_area_inside
 from core.kinematic_design.holding_predict import HoldingPredictor
 from core.fabrication.holding import holding_key
@@ -190,8 +190,8 @@ def grown_entries(s: KinematicSearch, top: list[Candidate]) -> list[tuple[Candid
         variants = [(gb, False)]
         skins = _skin_share(ctx, gb)
         if skins > SKIN_FINGERS:
-            fpools = finger_pool(ctx, int(teeth_per_pair)) if fpools is None else fpools
-            fb = finger_design(ctx, gb, fpools, teeth_per_pair)
+            fpools = finger_pool(ctx, PER_PAIR) if fpools is None else fpools
+            fb = finger_design(ctx, gb, fpools, PER_PAIR)
             same = (
                 any(
                     e[0].extra.get("fingers")
