@@ -77,7 +77,8 @@ ROWS = [
         1.80,
         "K our choice (same directions as the mortise-and-tenon cut); up to 12 fingers per pair (1.4 tau wide), "
         "the cone centre on the bowl's axis as the user can ask (sphere centre (0, 0, -43), radius 4: the "
-        "mortise-and-tenon cut's sector planes; the automatic centre: docs/design.md section 15)",
+        "mortise-and-tenon cut's sector planes; the automatic centre, on the detected axis: 5.00x, "
+        "docs/design.md section 15)",
         {"teeth_per_pair": 12, "sphere": {"center": [0.0, 0.0, -43.0], "radius": 4.0}},
     ),
     Row("bunny", "bunny", "@bunny", "planar3", 0.95, "scan, repaired and decimated by the loader"),
