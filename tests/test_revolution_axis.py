@@ -17,7 +17,7 @@ from core.kinematic_design.presets import preset_directions
 from core.kinematic_design.thin_aware import thin_aware_centre
 from core.model.revolution import revolution_axis
 from core.model.shape_probe import ShapeProbe
-from core.shapes import bowl
+from core.shapes import bowl, vase
 
 
 def _distance_to_line(p, point, direction) -> float:
@@ -40,6 +40,7 @@ def test_round_bodies_have_their_construction_axis():
     cyl, origin, axis = _tilted_cylinder()
     cone = bd.Solid.make_cone(10, 4, 20).moved(bd.Location((-7, 2, 1)))
     cases = [(cyl, origin, axis), (cone, (-7, 2, 1), (0, 0, 1)), (bowl(), (0, 0, 0), (0, 0, 1))]
+    cases.append((vase(), (0, 0, 0), (0, 0, 1)))  # a spline profile revolved about z (coarser tessellation)
     for solid, point, direction in cases:
         probe = ShapeProbe.from_solid(solid)
         found = revolution_axis(probe)

@@ -10,8 +10,8 @@ Detection, on the probe's closed triangle mesh:
   origin), whose principal axes a body of revolution has with two equal moments (within EQUAL_MOMENTS
   of the largest) and a third one apart (a sphere or a cube has three equal ones: no axis is singled out);
 * checked on the surface: mesh vertices, turned about the candidate axis by a few angles
-  that are no fraction of a full turn with a small denominator, must stay on the surface (within
-  ON_SURFACE of the diagonal, a few times the tessellation's deflection).  A square prism or a
+  that are no fraction of a full turn with a small denominator, must stay on the surface (99 % of them
+  within ON_SURFACE of the diagonal, a few times the tessellation's deflection).  A square prism or a
   three-legged stool has two equal moments too and fails here.
 
 Cheap on any input (one pass over the triangles; the surface test only when two moments are equal).
@@ -27,7 +27,9 @@ import numpy as np
 from core.model.shape_probe import ShapeProbe
 
 EQUAL_MOMENTS = 0.01  # two principal moments closer than this share of the largest count as equal
-ON_SURFACE = 0.004  # a turned surface point must lie this share of the diagonal from the surface at most
+ON_SURFACE = 0.004  # a turned surface point must lie this share of the diagonal from the surface at most,
+ON_SURFACE_SHARE = 0.99  # this share of them: a coarse spot of the tessellation (the vase's spline side: 0.67 mm
+# where 0.63 is allowed, its 99th percentile 0.47) is no lack of symmetry, a lug on 6 % of the vertices is
 TURNS = (0.9, 2.3, 4.1)  # test angles (rad): irrational shares of a turn, so no n-fold symmetry passes
 SURFACE_POINTS = 400  # mesh vertices tested (fixed seed)
 
@@ -83,6 +85,6 @@ def revolution_axis(probe: ShapeProbe) -> RevolutionAxis | None:
     cap = 4.0 * ON_SURFACE * probe.diagonal
     for angle in TURNS:
         off = np.abs(probe.signed_distance(_turned(pts, axis, angle), cap=cap))
-        if float(off.max()) > ON_SURFACE * probe.diagonal:
+        if float(np.quantile(off, ON_SURFACE_SHARE)) > ON_SURFACE * probe.diagonal:
             return None
     return axis
