@@ -36,8 +36,8 @@ from core.kinematic_design.grow import _slab_ok
 from core.kinematic_design.teeth import SEPARATION, DesignContext, TeethBatch, ray_intervals, rects_apart
 
 # fingers a pair may get, whatever teeth_per_pair (which counts teeth): as many as its interface fits
-# SEPARATION x tau apart, so their number grows with the interface's length (the bowl: 12 a pair, 5.0x the
-# mortise-and-tenon cut's sliding area, against 3.5x with 3; docs/design.md section 15)
+# SEPARATION x tau apart, so their number grows with the interface's length (the bowl: 6 a pair fit, 5.0x the
+# mortise-and-tenon cut's sliding area, against 3.5x with teeth_per_pair's 3; docs/design.md section 15)
 PER_PAIR = 12
 N_ANGLES = 17  # ray angles per pair (at least)
 # and at least this many per finger a pair may get: owners alternate and neighbours must keep apart, so a
@@ -153,10 +153,21 @@ def _deepest(ctx: DesignContext, b: TeethBatch, dmax: np.ndarray, steps: int = 1
     for _ in range(steps):
         mid = 0.5 * (lo + hi)
         b.depth = mid
-        ok = _slab_ok(ctx, b) & _ends_clear(ctx, b) & _cap_square(ctx, b)
+        ok = _fits(ctx, b)
         lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
     b.depth = lo
     return lo
+
+
+def _fits(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
+    """(S,) _slab_ok & _ends_clear & _cap_square, each probing only the fingers the ones before passed
+    (the probe tests are per point: the same answers, 12 times per bisection on ~1700 rows of a bowl)."""
+    ok = _slab_ok(ctx, b)
+    for test in (_ends_clear, _cap_square):
+        idx = np.nonzero(ok)[0]
+        if len(idx):
+            ok[idx] = test(ctx, b.take(idx))
+    return ok
 
 
 def _exact_wall_area(ctx: DesignContext, b: TeethBatch) -> np.ndarray:
