@@ -31,7 +31,8 @@ class FaceCut:
            "round", or "uncuttable" (no setup gives it a class);
     setup: the first setup where it is cuttable, else the first where it has a class (then
            reachable is False), None for input and uncuttable faces;
-    area:  mm^2; note: why it is not cuttable, if it is not.
+    area:  mm^2 machined (an input face: its whole area; a face partly on the input's surface: its cut part,
+           the only part the rules judge, docs/design.md section 6); note: why it is not cuttable, if it is not.
     """
 
     index: int
@@ -107,31 +108,26 @@ def _judge_faces(geo: PartGeometry, setups: list[np.ndarray]) -> list[FaceCut]:
         if not g.is_cut:
             out.append(FaceCut(i, "input", None, g.area, True, "on the input's surface"))
             continue
-        classes = [geo.face_class(i, d) for d in setups]
-        first_class = next((s for s, c in enumerate(classes) if c.kind is not None), None)
-        if first_class is None:
-            # the most telling reason: a too-tight concave round over "not perpendicular to the axis"
-            note = next((c.note for c in classes if "concave" in c.note), classes[0].note)
-            out.append(FaceCut(i, "uncuttable", None, g.area, False, note))
-            continue
-        good = next(
-            (s for s, c in enumerate(classes) if c.kind is not None and geo.blocked_at(i, setups[s]) is None), None
-        )
-        if good is not None:
-            out.append(FaceCut(i, classes[good].kind, good, g.area, True))
-        else:
-            p = geo.blocked_at(i, setups[first_class])
-            out.append(
-                FaceCut(
-                    i,
-                    classes[first_class].kind,
-                    first_class,
-                    g.area,
-                    False,
-                    f"the tool from {_fmt(setups[first_class])} is blocked above {_fmt(p)}",
-                )
-            )
+        out.append(_judge_cut_face(geo, i, setups))
     return out
+
+
+def _judge_cut_face(geo: PartGeometry, i: int, setups: list[np.ndarray]) -> FaceCut:
+    """A cut face's class and setup; a face partly on the input's surface says how much of it is stock."""
+    g = geo.faces[i]
+    stock = f"; {g.area - g.cut_area:.1f} of its {g.area:.1f} mm^2 on the input's surface" if g.is_partly_cut else ""
+    classes = [geo.face_class(i, d) for d in setups]
+    first_class = next((s for s, c in enumerate(classes) if c.kind is not None), None)
+    if first_class is None:
+        # the most telling reason: a too-tight concave round over "not perpendicular to the axis"
+        note = next((c.note for c in classes if "concave" in c.note), classes[0].note)
+        return FaceCut(i, "uncuttable", None, g.cut_area, False, note + stock)
+    good = next((s for s, c in enumerate(classes) if c.kind is not None and geo.blocked_at(i, setups[s]) is None), None)
+    if good is not None:
+        return FaceCut(i, classes[good].kind, good, g.cut_area, True, stock.removeprefix("; "))
+    p = geo.blocked_at(i, setups[first_class])
+    note = f"the tool from {_fmt(setups[first_class])} is blocked above {_fmt(p)}"
+    return FaceCut(i, classes[first_class].kind, first_class, g.cut_area, False, note + stock)
 
 
 def _small_rounds(geo: PartGeometry, setups: list[np.ndarray]) -> list[dict]:
@@ -234,7 +230,7 @@ def _candidates(geo: PartGeometry) -> list[np.ndarray]:
     """Tool axes worth trying: outward normals of planar cut faces, cut cylinders' axes both ways
     (largest faces first, repeats dropped)."""
     raw = []
-    for g in sorted((g for g in geo.faces if g.is_cut), key=lambda g: -g.area):
+    for g in sorted((g for g in geo.faces if g.is_cut), key=lambda g: -g.cut_area):
         if g.surface == "plane" and g.normal is not None:
             raw.append(g.normal)
         elif g.surface == "cylinder":
@@ -259,7 +255,7 @@ def propose_setups(part, input_shape, tool_radius: float, max_setups: int = 3) -
     if not cut or not cands:
         return []
     covers = [frozenset(i for i in cut if geo.cuttable(i, d)) for d in cands]
-    area = {i: geo.faces[i].area for i in cut}
+    area = {i: geo.faces[i].cut_area for i in cut}
     coverable = frozenset().union(*covers)
     chosen: list[int] = []
     done: frozenset = frozenset()

@@ -17,21 +17,23 @@ from dataclasses import dataclass, field
 
 import build123d as bd
 import numpy as np
+import shapely
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 from OCP.GeomLib import GeomLib_IsPlanarSurface
 from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shape
 
 from core.errors import InputError
 from core.fabrication import probes
+from core.fabrication.input_faces import FaceCover, InputSurface
 from core.geometry.topology import raw_faces
 
 ANGLE_TOL = 1e-4  # rad: a floor's normal, a wall's normals, a round's axis are this close to d (or to 90 deg)
 SIN_TOL = math.sin(ANGLE_TOL)
 COS_TOL = math.cos(ANGLE_TOL)
 LENGTH_TOL_REL = 1e-6  # of the input's bbox diagonal: on the input's surface, and the slack of every length rule
-CUT_TEST_SAMPLES = 7  # interior samples per face tested against the input's surface
 
 
 def as_shape(shape, what: str) -> bd.Shape:
@@ -53,20 +55,32 @@ class FaceGeometry:
               material is outside the cylinder, as in a hole or an inside round);
     concave_radius: smallest radius (mm) of curvature bending towards the outward normal over the
               samples, inf where none (cylinders: radius if concave);
-    is_cut:   False when the face lies on the input's own surface.
+    cut_area: mm^2 of the face off the input's own surface (core.fabrication.input_faces); 0: an input face;
+    reach:    the samples whose rays decide reachability: those on the cut part of a planar face that lies
+              partly on the input's surface (the stock part is not machined), else all samples.
     """
 
     face: TopoDS_Face
     area: float
     surface: str
     samples: probes.FaceSamples
-    is_cut: bool
+    cut_area: float
+    reach: probes.FaceSamples
     normal: np.ndarray | None = None
     origin: np.ndarray | None = None
     axis: np.ndarray | None = None
     radius: float = math.inf
     concave: bool = False
     concave_radius: float = math.inf
+
+    @property
+    def is_cut(self) -> bool:
+        """Some of the face is off the input's surface: it is machined."""
+        return self.cut_area > 0
+
+    @property
+    def is_partly_cut(self) -> bool:
+        return 0 < self.cut_area < self.area
 
 
 @dataclass
@@ -142,10 +156,10 @@ class PartGeometry:
         touches the part again (None: the tool reaches the whole face from +d)."""
         key = (i, tuple(np.round(d, 12)))
         if key not in self._reach:
-            g = self.faces[i]
-            origins = g.samples.points + self.ray_offset * g.samples.normals
+            s = self.faces[i].reach
+            origins = s.points + self.ray_offset * s.normals
             self._reach[key] = next(
-                (p for p, hit in zip(g.samples.points, self.caster.hits(origins, d)) if hit is not None), None
+                (p for p, hit in zip(s.points, self.caster.hits(origins, d)) if hit is not None), None
             )
         return self._reach[key]
 
@@ -169,11 +183,34 @@ def _curvature(g: FaceGeometry) -> None:
     g.concave_radius = 1.0 / k if k > 1e-12 else math.inf
 
 
+def _cut_samples(s: probes.FaceSamples, cover: FaceCover) -> probes.FaceSamples:
+    """The samples on the cut part of a planar face partly on the input's surface, with a point inside each
+    piece of that part (shapely's point_on_surface: a piece between the samples still gets a ray); all
+    samples of any other face."""
+    region = cover.cut_region
+    if region is None or cover.frame is None:
+        return s
+    o, x, y = cover.frame
+    rel = s.points - o
+    keep = shapely.contains_xy(region, rel @ x, rel @ y)
+    pieces = [p for p in getattr(region, "geoms", [region]) if p.area > 0]
+    extra = np.array([p.point_on_surface().coords[0] for p in pieces], dtype=float).reshape(-1, 2)
+    normal = s.normals[0] if len(s.normals) else np.cross(x, y)
+    return probes.FaceSamples(
+        np.vstack([s.points[keep], cover.to_3d(extra)]),
+        np.vstack([s.normals[keep], np.repeat(normal[None], len(extra), axis=0)]),
+        np.vstack([s.uv[keep], extra]),
+        np.concatenate([s.interior[keep], np.ones(len(extra), dtype=bool)]),
+    )
+
+
 def part_geometry(part, input_shape, tool_radius: float, tol: float | None = None) -> PartGeometry:
-    """Sample every face of `part`, decide which are cut faces (some interior sample farther than tol
-    from the input's boundary), and set up the ray caster.  tol defaults to 1e-6 of the input's
+    """Sample every face of `part`, measure how much of each lies off the input's surface
+    (core.fabrication.input_faces: a cut face has some), and set up the ray caster.  tol defaults to 1e-6 of the input's
     bbox diagonal."""
-    part = as_shape(part, "part")
+    # a copy without the caller's triangulation: the samples come from this check's own mesh, whatever meshes
+    # ran before (docs/design.md section 6), and the caller's part keeps its own
+    part = bd.Shape.cast(BRepBuilderAPI_Copy(as_shape(part, "part").wrapped, False, False).Shape())
     inp = as_shape(input_shape, "input shape")
     length = probes.bbox_diagonal(inp.wrapped)
     if not math.isfinite(length) or length <= 0:
@@ -183,18 +220,16 @@ def part_geometry(part, input_shape, tool_radius: float, tol: float | None = Non
     # 1/200 .. 1/20 of the model
     spacing = min(max(tool_radius, length / 200.0), length / 20.0)
     probes.mesh_shape(part.wrapped, 0.2 * spacing)
-    near_input = probes.BoundaryDistance(raw_faces(inp), tol)
+    on_input = InputSurface(raw_faces(inp), tol, COS_TOL)
     faces = []
     raw = raw_faces(part)
     for f in raw:
         s = probes.face_samples(f, spacing)
-        test = s.points[s.interior] if s.interior.any() else s.points
-        pick = test[np.linspace(0, len(test) - 1, min(CUT_TEST_SAMPLES, len(test))).astype(int)] if len(test) else test
-        among = near_input.faces_meeting(pick.min(axis=0), pick.max(axis=0)) if len(pick) else None
-        is_cut = len(pick) == 0 or not all(near_input.near(p, among) for p in pick)
+        area = probes.face_area(f)
+        cover = on_input.cover(f, area)
         surf = BRepAdaptor_Surface(f)
         kind = {GeomAbs_Plane: "plane", GeomAbs_Cylinder: "cylinder"}.get(surf.GetType(), "other")
-        g = FaceGeometry(f, probes.face_area(f), kind, s, is_cut)
+        g = FaceGeometry(f, area, kind, s, cover.cut_area, _cut_samples(s, cover))
         # a plane stored as a spline (STEP from other systems) is a plane
         flat = GeomLib_IsPlanarSurface(BRep_Tool.Surface_s(f), tol) if kind == "other" else None
         if kind == "plane" or (flat is not None and flat.IsPlanar() and len(s.points)):

@@ -1,0 +1,192 @@
+"""How much of each face of a part lies on the input's own surface: the cnc3 checker's cut-face test
+(docs/design.md section 6).  It reads only the faces' exact geometry, never a triangulation on them, so its
+answer does not depend on which meshes ran before.
+
+* A planar face: its region in its plane minus the union of the input's faces in the same plane (shapely),
+  every boundary sampled from its edges' exact curves with a chord error of tol.  What is left off the
+  input is the face's cut area; below the boundary strip's area (2 (tol + chord) x perimeter) it is none.
+* Any other face: a fixed (u, v) grid of points inside the face (its 2D classifier), each within tol of the
+  input's boundary or not; the face is on the input only when every point is (then its cut area is 0,
+  else the whole face's area).
+Lengths in mm, areas in mm^2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
+from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
+from OCP.GCPnts import GCPnts_TangentialDeflection
+from OCP.GeomAbs import GeomAbs_Line, GeomAbs_Plane
+from OCP.TopAbs import TopAbs_IN, TopAbs_REVERSED, TopAbs_WIRE
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopoDS import TopoDS, TopoDS_Face
+from OCP.gp import gp_Pnt2d
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from core.fabrication import probes
+
+GRID = 9  # (u, v) grid per side on a curved face (GRID^2 points, fewer where outside the face)
+FINE_GRID = 33  # a curved face that no GRID point falls in (a sliver) is tried again at this grid
+ANGULAR_DEFLECTION = 0.05  # rad between boundary samples on a curved edge (the chord error tol rules too)
+
+Frame = tuple[np.ndarray, np.ndarray, np.ndarray]  # origin, x and y of a plane (mm)
+
+
+@dataclass
+class FaceCover:
+    """One face against the input's surface: cut_area (mm^2) is off it, 0 when the face lies wholly on it.
+    cut_region: for a planar face only partly on it, the cut part in the plane's (x, y) frame (else None)."""
+
+    cut_area: float
+    cut_region: BaseGeometry | None = None
+    frame: Frame | None = None
+
+    def to_3d(self, xy: np.ndarray) -> np.ndarray:
+        """Points (n, 3) of the face's plane at frame coordinates xy (n, 2)."""
+        assert self.frame is not None
+        o, x, y = self.frame
+        return o + xy[:, :1] * x + xy[:, 1:] * y
+
+
+def _edge_points(edge, chord: float) -> np.ndarray:
+    """Points (n, 3) along the edge in the wire's direction, its last point left off (the next edge's first)."""
+    curve = BRepAdaptor_Curve(edge)
+    t0, t1 = curve.FirstParameter(), curve.LastParameter()
+    if curve.GetType() == GeomAbs_Line:
+        ts = [t0, t1]
+    else:
+        sampler = GCPnts_TangentialDeflection(curve, ANGULAR_DEFLECTION, chord)
+        ts = [sampler.Parameter(i) for i in range(1, sampler.NbPoints() + 1)]
+    pts = np.array([curve.Value(t).Coord() for t in ts])
+    if edge.Orientation() == TopAbs_REVERSED:
+        pts = pts[::-1]
+    return pts[:-1]
+
+
+def boundary_loops(face: TopoDS_Face, chord: float) -> list[np.ndarray]:
+    """The face's wires as closed point loops (n, 3), the outer wire first."""
+    outer = BRepTools.OuterWire_s(face)
+    loops: list[np.ndarray] = []
+    exp = TopExp_Explorer(face, TopAbs_WIRE)
+    while exp.More():
+        wire = TopoDS.Wire_s(exp.Current())
+        exp.Next()
+        walk = BRepTools_WireExplorer(wire, face)
+        chunks = []
+        while walk.More():
+            edge = walk.Current()
+            walk.Next()
+            if not BRep_Tool.Degenerated_s(edge):
+                chunks.append(_edge_points(edge, chord))
+        if chunks:
+            loop = np.vstack(chunks)
+            loops.insert(0, loop) if wire.IsSame(outer) else loops.append(loop)
+    return loops
+
+
+def _region(loops: list[np.ndarray], frame: Frame) -> BaseGeometry:
+    """The area inside the outer loop and outside the others, in the plane's frame."""
+    o, x, y = frame
+
+    def flat(loop: np.ndarray) -> BaseGeometry:
+        rel = loop - o
+        return shapely.make_valid(Polygon(np.column_stack([rel @ x, rel @ y]))) if len(loop) >= 3 else Polygon()
+
+    region = flat(loops[0]) if loops else Polygon()
+    for hole in loops[1:]:
+        region = region.difference(flat(hole))
+    return region
+
+
+def _plane_of(face: TopoDS_Face) -> tuple[Frame, np.ndarray]:
+    """The plane's frame (origin, x, y) and unit normal (its own, not the face's orientation)."""
+    ax3 = BRepAdaptor_Surface(face).Plane().Position()
+    o, x, y = (np.array(v.Coord()) for v in (ax3.Location(), ax3.XDirection(), ax3.YDirection()))
+    return (o, x, y), np.cross(x, y)
+
+
+class InputSurface:
+    """The input's faces, asked face by face how much of a part's face lies on them (module docstring)."""
+
+    def __init__(self, faces: list[TopoDS_Face], tol: float, cos_tol: float):
+        """tol (mm): on-surface distance and boundary chord error; cos_tol: two planes' normals are parallel
+        above this cosine."""
+        self._faces, self._tol, self._cos_tol = faces, tol, cos_tol
+        self._near = probes.BoundaryDistance(faces, tol)
+        self._planes = [_plane_of(f) if BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane else None for f in faces]
+        self._loops: dict[int, list[np.ndarray]] = {}
+
+    def _input_loops(self, k: int) -> list[np.ndarray]:
+        if k not in self._loops:
+            self._loops[k] = boundary_loops(self._faces[k], self._tol)
+        return self._loops[k]
+
+    def cover(self, face: TopoDS_Face, area: float) -> FaceCover:
+        """How much of the part's face (of area mm^2) is off the input's surface."""
+        if BRepAdaptor_Surface(face).GetType() == GeomAbs_Plane:
+            return self._planar_cover(face, area)
+        return FaceCover(0.0 if self._grid_on_input(face) else area)
+
+    def _coplanar(self, loops: list[np.ndarray], normal: np.ndarray) -> list[int]:
+        """The input's planar faces whose plane holds every boundary point of the part's face."""
+        pts = np.vstack(loops)
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        out = []
+        for k in self._near.faces_meeting(lo, hi):
+            plane = self._planes[int(k)]
+            if plane is None or abs(float(plane[1] @ normal)) < self._cos_tol:
+                continue
+            (o, _, _), n = plane
+            if np.all(np.abs((pts - o) @ n) <= self._tol):
+                out.append(int(k))
+        return out
+
+    def _planar_cover(self, face: TopoDS_Face, area: float) -> FaceCover:
+        chord = self._tol
+        loops = boundary_loops(face, chord)
+        if not loops:
+            return FaceCover(area)
+        frame, normal = _plane_of(face)
+        under = self._coplanar(loops, normal)
+        if not under:
+            return FaceCover(area)
+        region = _region(loops, frame)
+        stock = shapely.union_all([_region(self._input_loops(k), frame) for k in under])
+        cut = region.difference(stock)
+        # the strip along the boundary where two samplings of one edge may part: not an area of its own
+        slack = 2.0 * (self._tol + chord) * region.length
+        if cut.area <= slack:
+            return FaceCover(0.0)
+        if region.area - cut.area <= slack:
+            return FaceCover(area)
+        return FaceCover(float(cut.area), cut, frame)
+
+    def _grid_on_input(self, face: TopoDS_Face) -> bool:
+        """Every point of a (u, v) grid inside the face is within tol of the input's boundary."""
+        for n in (GRID, FINE_GRID):
+            pts = _grid_points(face, n)
+            if len(pts):
+                among = self._near.faces_meeting(pts.min(axis=0), pts.max(axis=0))
+                return all(self._near.near(p, among) for p in pts)
+        return False  # no point inside it at all: judged as cut, as a face nothing can be said about
+
+
+def _grid_points(face: TopoDS_Face, n: int) -> np.ndarray:
+    """Points (m, 3) of the face at the centres of an n x n grid over its (u, v) bounds, those inside it."""
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    g = (np.arange(n) + 0.5) / n
+    fclass = BRepTopAdaptor_FClass2d(face, 1e-9)
+    surf = BRepAdaptor_Surface(face)
+    out = []
+    for u in u0 + g * (u1 - u0):
+        for v in v0 + g * (v1 - v0):
+            if fclass.Perform(gp_Pnt2d(float(u), float(v))) == TopAbs_IN:
+                out.append(surf.Value(float(u), float(v)).Coord())
+    return np.array(out, dtype=float).reshape(-1, 3)
