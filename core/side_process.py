@@ -75,6 +75,7 @@ class SideTask(Generic[T]):
     def __init__(self, fn: Callable[..., T], *args: Any):
         self.fn, self.args = fn, args
         self.proc = None
+        self.from_child = False  # result() gave the child's answer (not the parent's fallback)
         if _can_fork():
             ctx = mp.get_context("fork")
             self.conn, child = ctx.Pipe(duplex=False)
@@ -91,6 +92,15 @@ class SideTask(Generic[T]):
         except EOFError:
             return None
 
+    def cancel(self) -> None:
+        """End the child without asking for its result (the parent no longer needs it)."""
+        if self.proc is not None:
+            if self.proc.is_alive():
+                self.proc.kill()
+            self.proc.join()
+            self.conn.close()
+            self.proc = None
+
     def result(self) -> T:
         if self.proc is None:
             return self.fn(*self.args)
@@ -101,4 +111,5 @@ class SideTask(Generic[T]):
         self.conn.close()
         if msg is None or msg[0] != "ok":
             return self.fn(*self.args)
+        self.from_child = True
         return msg[1]

@@ -173,3 +173,17 @@ def test_real_joint_verdict_does_not_depend_on_meshes(held_post):
     for deflection in (0.05, 2.0):
         BRepMesh_IncrementalMesh(post.wrapped, deflection, False, 0.5, False)
         assert [g.cut_area for g in part_geometry(post, inp, 3.0).faces] == fresh
+
+
+def test_checker_beside_the_other_checks_gives_the_serial_record(held_post):
+    """check_assembly in a child forked after the held node's parallel booleans (core.side_process.SideTask,
+    as core.joints.held_design runs it): the same record as in the parent, not a fallback."""
+    from core.fabrication.cnc3 import check_assembly
+    from core.side_process import SideTask
+
+    post, inp = held_post
+    setups = [[[1, 0, 0], [0, 1, 0]]]
+    task = SideTask(check_assembly, [post], inp, setups, 3.0, 0.0)
+    forked = task.proc is not None  # two cores: a child; one core: the parent computes it by design
+    assert task.result().to_dict() == check_assembly([post], inp, setups, 3.0).to_dict()
+    assert task.from_child == forked

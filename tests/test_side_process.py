@@ -50,3 +50,17 @@ def test_a_stalled_child_is_killed_and_the_parent_computes_it(monkeypatch):
     # the 5 x 5 column contains the radius-2 hole: 10 x 10 x 10 less a 5 x 5 x 10 column, by hand
     assert got == pytest.approx(1000.0 - 250.0, rel=1e-9)
     assert time.monotonic() - t0 < 30
+
+
+def _sleep_then(x: float) -> float:
+    time.sleep(60)
+    return x
+
+
+def test_a_cancelled_child_ends_at_once():
+    task = SideTask(_sleep_then, 1.0)
+    proc = task.proc
+    t0 = time.monotonic()
+    task.cancel()
+    assert time.monotonic() - t0 < 10
+    assert proc is None or not proc.is_alive()

@@ -16,9 +16,13 @@ A part with more than max_setups of them is refused with one line.  Lengths in m
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
 from core.joints.held_node import HeldNode
+from core.side_process import SideTask
 
 PARALLEL = 1 - 1e-9  # cosine above which two tool axes are one line
 
@@ -45,27 +49,58 @@ def held_setups(node: HeldNode) -> list[list[np.ndarray]]:
     return out
 
 
-def machine_held(node: HeldNode, nominal_parts, shape, process, shape_volume: float):
-    """core.process.cnc3.Machining of the held node's final parts (node.parts): setups by construction, the
-    checker's verdict per part, and the volumes (shape, nominal parts, final parts)."""
+@dataclass
+class HeldCheck:
+    """held_check's answer: per part its setups, and the checker running beside the other checks, or the
+    refusal (a core.process.cnc3.Machining) when a part needs too many setups."""
+
+    setups: list[list[np.ndarray]]
+    task: SideTask | None = None
+    refusal: Any = None
+
+    def cancel(self) -> None:
+        """The design failed before its verdict was asked for: stop the checker."""
+        if self.task is not None:
+            self.task.cancel()
+
+
+def held_check(node: HeldNode, shape, process) -> HeldCheck:
+    """The setups by construction, and core.fabrication.cnc3.check_assembly of the final parts started in a
+    forked child (core.side_process.SideTask, docs/design.md section 17.7); a one-line refusal instead when a
+    part needs more than --max-setups."""
     from core.fabrication.cnc3 import check_assembly
-    from core.process.cnc3 import Machining, checked_machining, machining_volumes
+    from core.process.cnc3 import Machining
 
     setups = node.setups if node.setups is not None else held_setups(node)
     counts = [len(s) for s in setups]
     worst = int(np.argmax(counts))
     if counts[worst] > process.max_setups:
-        return Machining(
-            False,
-            f"cnc3: part {worst + 1} needs {counts[worst]} setups > --max-setups "
-            f"{process.max_setups} (one per cone neighbour and one for its tenon); raise "
-            "--max-setups",
-            stop=True,
+        return HeldCheck(
+            setups,
+            refusal=Machining(
+                False,
+                f"cnc3: part {worst + 1} needs {counts[worst]} setups > --max-setups "
+                f"{process.max_setups} (one per cone neighbour and one for its tenon); raise "
+                "--max-setups",
+                stop=True,
+            ),
         )
+    as_lists = [[v.tolist() for v in s] for s in setups]
+    task = SideTask(check_assembly, list(node.parts), shape, as_lists, process.tool_radius, process.clearance)
+    return HeldCheck(setups, task)
+
+
+def machine_held(node: HeldNode, nominal_parts, process, shape_volume: float, check: HeldCheck):
+    """core.process.cnc3.Machining of the held node's final parts (node.parts) from held_check's run: setups by
+    construction, the checker's verdict per part, and the volumes (shape, nominal parts, final parts)."""
+    from core.process.cnc3 import checked_machining, machining_volumes
+
+    if check.task is None:
+        return check.refusal
+    report = check.task.result()
+    setups = check.setups
+    counts = [len(s) for s in setups]
     parts = node.parts
-    report = check_assembly(
-        list(parts), shape, [[v.tolist() for v in s] for s in setups], process.tool_radius, clearance=process.clearance
-    )
     # the mortises' rounds: H's and the tenons'; a board joint's nominal parts have no dogbones, housed beams'
     # no rounded arrises: the record gives their volume
     missing = float(node.record.get("dogbone_volume_mm3", 0.0)) + float(node.record.get("arris_round_volume_mm3", 0.0))

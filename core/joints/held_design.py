@@ -21,7 +21,7 @@ from core.errors import InputError
 from core.fabrication.holding import holding_section
 from core.joints.board_joint import board_feature, board_joint_parts
 from core.joints.flat_cross import flat_cross_parts
-from core.joints.held_cnc3 import machine_held
+from core.joints.held_cnc3 import held_check, machine_held
 from core.joints.held_node import held_node_parts
 from core.joints.members import Joint
 from core.side_process import SideTask
@@ -116,6 +116,8 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     t1 = time.perf_counter()
     # the measured gaps (BRepExtrema, no OCCT thread pool) in a child, beside the other checks
     clear_task = SideTask(clearance_check, nominal_node.parts, parts, gap) if gap > 0 and not problems else None
+    # the cnc3 checker too: it meshes its own copies single-threaded and never runs a boolean
+    cnc3_check = held_check(node, joint.shape, proc) if proc.cnc3 and not problems else None
     volume = float(joint.shape.volume)
     meshes = part_meshes(parts)
     tiling = tiling_check(parts, volume, expect_full=gap == 0 and nominal_node is node, meshes=meshes)  # dogbones
@@ -130,10 +132,12 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     rep = report.to_dict()
     problems += _problems(rep, report, nominal, tiling, nominal_tiling, motion, clear, thin, gap, options)
     mach = None
-    if proc.cnc3 and not problems:
-        mach = machine_held(node, nominal_node.parts, joint.shape, proc, volume)
+    if cnc3_check is not None and not problems:
+        mach = machine_held(node, nominal_node.parts, proc, volume, cnc3_check)
         if not mach.ok:
             problems.append(mach.reason)
+    elif cnc3_check is not None:
+        cnc3_check.cancel()
     valid = not problems
     reason = (
         (
