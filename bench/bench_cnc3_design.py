@@ -41,17 +41,19 @@ def _design(name: str, **options):
 
 
 def timed(name: str, runs: int, **options) -> dict:
-    """Medians over runs of wall and CPU seconds; the last run's result facts."""
+    """Medians over runs of wall and CPU seconds (the process's and its forked children's); the last run's
+    result facts."""
     walls, cpus, res, why = [], [], None, ""
     for _ in range(runs):
-        w0, c0 = time.perf_counter(), time.process_time()
+        w0, c0, k0 = time.perf_counter(), time.process_time(), _children_cpu()
         try:
             res = _design(name, **options)
             why = ""
         except DesignFailed as exc:
             res, why = None, str(exc)[:90]
         walls.append(time.perf_counter() - w0)
-        cpus.append(time.process_time() - c0)
+        # the forked checks' CPU too (the measured gaps, the cnc3 checker: core.side_process)
+        cpus.append(time.process_time() - c0 + _children_cpu() - k0)
     out = {
         "wall": statistics.median(walls),
         "cpu": statistics.median(cpus),

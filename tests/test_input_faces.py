@@ -187,3 +187,19 @@ def test_checker_beside_the_other_checks_gives_the_serial_record(held_post):
     forked = task.proc is not None  # two cores: a child; one core: the parent computes it by design
     assert task.result().to_dict() == check_assembly([post], inp, setups, 3.0).to_dict()
     assert task.from_child == forked
+
+
+def test_planar_face_on_an_input_plane_stored_as_a_spline_is_input():
+    """An input whose faces are B-splines (as STEP from other systems gives planes): the part's planar faces
+    on them are input faces, its face inside the input is cut."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_NurbsConvert
+
+    box = bd.Solid.make_box(10, 10, 10)
+    spline_box = bd.Solid(BRepBuilderAPI_NurbsConvert(box.wrapped, True).Shape())
+    assert all(f.geom_type != bd.GeomType.PLANE for f in spline_box.faces())
+    half = bd.Solid.make_box(10, 10, 4)
+    surface = _surface(spline_box)
+    cut = [surface.cover(f.wrapped, f.area).cut_area for f in half.faces()]
+    top = next(k for k, f in enumerate(half.faces()) if abs(f.center().Z - 4) < 1e-9)
+    assert cut[top] == pytest.approx(100.0)
+    assert all(c == 0.0 for k, c in enumerate(cut) if k != top)

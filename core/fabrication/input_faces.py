@@ -5,6 +5,8 @@ answer does not depend on which meshes ran before.
 * A planar face: its region in its plane minus the union of the input's faces in the same plane (shapely),
   every boundary sampled from its edges' exact curves with a chord error of tol.  What is left off the
   input is the face's cut area; below the boundary strip's area (2 (tol + chord) x perimeter) it is none.
+  With no planar input face in its plane but a curved one near (an input plane stored as a spline), it is
+  judged as a curved face is.
 * Any other face: a fixed (u, v) grid of points inside the face (its 2D classifier), each within tol of the
   input's boundary or not; the face is on the input only when every point is (then its cut area is 0,
   else the whole face's area).
@@ -156,7 +158,9 @@ class InputSurface:
         frame, normal = _plane_of(face)
         under = self._coplanar(loops, normal)
         if not under:
-            return FaceCover(area)
+            # no planar input face in its plane; an input plane stored as a spline (STEP from other systems)
+            # is asked point by point, as a curved face is
+            return FaceCover(0.0 if self._near_curved(loops) and self._grid_on_input(face) else area)
         region = _region(loops, frame)
         stock = shapely.union_all([_region(self._input_loops(k), frame) for k in under])
         cut = region.difference(stock)
@@ -167,6 +171,11 @@ class InputSurface:
         if region.area - cut.area <= slack:
             return FaceCover(area)
         return FaceCover(float(cut.area), cut, frame)
+
+    def _near_curved(self, loops: list[np.ndarray]) -> bool:
+        """Some non-planar input face's box meets the box of these boundary points."""
+        pts = np.vstack(loops)
+        return any(self._planes[int(k)] is None for k in self._near.faces_meeting(pts.min(axis=0), pts.max(axis=0)))
 
     def _grid_on_input(self, face: TopoDS_Face) -> bool:
         """Every point of a (u, v) grid inside the face is within tol of the input's boundary."""
