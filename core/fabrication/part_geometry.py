@@ -80,6 +80,7 @@ class FaceGeometry:
 
     @property
     def is_partly_cut(self) -> bool:
+        """Some of the face is on the input's surface and some off it (the rules judge the cut part)."""
         return 0 < self.cut_area < self.area
 
 
