@@ -98,8 +98,12 @@ def _region(loops: list[np.ndarray], frame: Frame) -> BaseGeometry:
     o, x, y = frame
 
     def flat(loop: np.ndarray) -> BaseGeometry:
+        if len(loop) < 3:
+            return Polygon()
         rel = loop - o
-        return shapely.make_valid(Polygon(np.column_stack([rel @ x, rel @ y]))) if len(loop) >= 3 else Polygon()
+        # a loop that touches itself repairs into polygons and stray lines: the area is the polygons'
+        fixed = shapely.get_parts(shapely.make_valid(Polygon(np.column_stack([rel @ x, rel @ y]))))
+        return shapely.union_all([g for g in fixed if g.geom_type in ("Polygon", "MultiPolygon")])
 
     region = flat(loops[0]) if loops else Polygon()
     for hole in loops[1:]:
