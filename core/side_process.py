@@ -75,6 +75,7 @@ class SideTask(Generic[T]):
     def __init__(self, fn: Callable[..., T], *args: Any):
         self.fn, self.args = fn, args
         self.proc = None
+        self.from_child = False  # result() gave the child's answer (not the parent's fallback)
         if _can_fork():
             ctx = mp.get_context("fork")
             self.conn, child = ctx.Pipe(duplex=False)
@@ -112,4 +113,5 @@ class SideTask(Generic[T]):
         self.conn.close()
         if msg is None or msg[0] != "ok":
             return self.fn(*self.args)
+        self.from_child = True
         return msg[1]
