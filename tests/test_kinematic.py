@@ -316,7 +316,11 @@ def test_grown_teeth_have_more_sliding_area(sphere_probe, bowl_probe, shape, dir
     # the reported objective is the in-shape wall area (sampled estimate within 25 % of a fine count)
     assert big.objective["sliding_area"] == pytest.approx(a_big, rel=0.25)
     assert big.objective["sliding_area_search"] < big.objective["sliding_area"]
-    assert big.objective["score"] > 0 and big.objective["max_teeth_per_pair"] <= big.teeth_per_pair
+    # teeth_per_pair counts teeth; a finger design fills its interface up to fingers.PER_PAIR a pair
+    from core.kinematic_design.fingers import PER_PAIR
+
+    cap = PER_PAIR if big.objective["fingers"] else big.teeth_per_pair
+    assert big.objective["score"] > 0 and big.objective["max_teeth_per_pair"] <= cap
     # teeth of one pair never come closer than the margin (base rectangles, separating axes)
     from core.kinematic_design.teeth import rects_apart
     from core.kinematic_design.teeth import _model_batch
@@ -337,4 +341,8 @@ def test_bowl_ridges_reach_beyond_the_shape(bowl_probe):
     assert max(len(p.teeth) for p in big.model.pairs) >= 2  # more than one tooth per pair where they fit
     one = design_kinematic(bowl_probe, "planar3", seed=0, teeth_per_pair=1)
     _check_design(bowl_probe, one)
-    assert max(len(p.teeth) for p in one.model.pairs) == 1
+    # one tooth a pair; where a pair's walls are skins, the finger variant fills the interface instead
+    from core.kinematic_design.fingers import PER_PAIR
+
+    counts = [len(p.teeth) for p in one.model.pairs]
+    assert max(counts) == 1 or (one.objective["fingers"] and 2 <= max(counts) <= PER_PAIR), counts

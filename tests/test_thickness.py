@@ -238,7 +238,8 @@ def test_cli_allow_thin_writes_the_design_and_says_where(capsys, tmp_path):
         * np.linalg.norm(np.subtract(rec["inputs"]["shape_info"]["bbox_max"], rec["inputs"]["shape_info"]["bbox_min"]))
     )
     for p in thin["parts"]:
-        assert p["excess"] == pytest.approx(p["share"] - thin["input_share"])
+        # design.md 7: the part's own uncut surface may be thin where the input is (inherited)
+        assert p["excess"] == pytest.approx(p["share"] - max(thin["input_share"], p["inherited"]))
     bad = [p for p in thin["parts"] if p["part"] in thin["thin_parts"]]
     assert bad and all(p["excess"] > MAX_EXCESS and p["spots"] and p["min_thickness"] < thin["tau"] for p in bad)
     # the written parts, read back from the STEP and sampled with another seed, break the rule in the same parts

@@ -131,19 +131,11 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     t_check = time.perf_counter() - t1
     rep = report.to_dict()
     problems += _problems(rep, report, nominal, tiling, nominal_tiling, motion, clear, thin, gap, options)
-    mach = None
-    if cnc3_check is not None and not problems:
-        mach = machine_held(node, nominal_node.parts, proc, volume, cnc3_check)
-        if not mach.ok:
-            problems.append(mach.reason)
-    elif cnc3_check is not None:
-        cnc3_check.cancel()
+    mach = _machining(cnc3_check, node, nominal_node, proc, volume, problems)
     valid = not problems
     reason = (
-        (
-            f"valid: unique coordinate motion along the requested directions ({partition} partition, "
-            "verified on the final B-rep)"
-        )
+        f"valid: unique coordinate motion along the requested directions ({partition} partition, verified on "
+        "the final B-rep)"
         if valid
         else "; ".join(problems)
     )
@@ -191,6 +183,20 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     if not valid:
         raise DesignFailed(reason, result)
     return result
+
+
+def _machining(cnc3_check, node, nominal_node, proc, volume: float, problems: list[str]):
+    """The cnc3 verdict (machine_held) when every other check passed, its reason added to problems if it
+    fails; None without cnc3 or when the design already failed (the checker's child is then stopped)."""
+    if cnc3_check is None:
+        return None
+    if problems:
+        cnc3_check.cancel()
+        return None
+    mach = machine_held(node, nominal_node.parts, proc, volume, cnc3_check)
+    if not mach.ok:
+        problems.append(mach.reason)
+    return mach
 
 
 def _build(joint: Joint, partition: str, min_feature: float, tool_radius: float, gap: float):
