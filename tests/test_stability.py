@@ -105,6 +105,26 @@ def test_settling_removes_self_stress():
     assert r.min_friction == pytest.approx(np.tan(np.radians(20.0)), rel=0.01)
 
 
+def test_slope_gentler_than_the_settling_penalty_still_settles():
+    """A drawer with 0.5 mm of play behind and beside it, tipped back by 2e-5 rad: gravity pulls it back by
+    2e-5 of its weight per mm, less than the settling's L1 penalty (1e-4).  Without friction it slides
+    onto the back wall, which then carries W sin(a) and the floor W cos(a) (by hand), so mu* = 0.  (The
+    penalised settling alone kept it in front, where only friction, mu* = tan(a), could hold it.)"""
+    gap, a = 0.5, 2e-5
+    cab, _ = cabinet_and_drawer()
+    drawer = box((-40 + gap, -20 + gap, -20), (50, 20 - gap, 20 - gap))
+    up = np.array([np.sin(a), 0.0, np.cos(a)])
+    r = core.stability([cab, drawer], directions=DRAWER_DIRS, up=up, gap=gap)
+    assert r.min_friction == 0.0 and r.holds
+    pc, idx = r.setting.contacts, r.force_index
+    normals = pc.normals[idx]
+    on_drawer = np.where(pc.part_i[idx] == 0, 1.0, -1.0) * r.forces.normal  # body 0: the drawer
+    assert (on_drawer[:, None] * normals).sum(axis=0) == pytest.approx(up, abs=1e-9)
+    back = np.abs(normals[:, 0]) > 0.5
+    assert r.forces.normal[back].sum() == pytest.approx(np.sin(a), rel=1e-6)
+    assert r.forces.normal[~back].sum() == pytest.approx(np.cos(a), rel=1e-9)
+
+
 @pytest.mark.parametrize("layout", ["across", "along"])
 def test_two_blocks_sliding_at_once_need_tan_theta(layout):
     """Two free blocks on one held incline, side by side across the slope or one behind the other along it:

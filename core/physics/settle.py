@@ -10,8 +10,11 @@ settled state are the ones that may carry force; opposite faces of one pair cann
 each would need the part to move by its gap towards the other.  A small L1 penalty on the twist picks
 the settled state with the least motion (no rotation unless a contact forces it), and a box of BOX_GAPS
 gaps per free part stops a part that gravity drives out without friction (it then rests on what it slides along).
-The KKT multipliers of this LP are a frictionless equilibrium on the closed contacts, which is why a
-design that holds without friction keeps holding on its settled contacts.
+The penalty must not cost energy: where it does (a part on a slope gentler than the penalty stays put),
+the settled state is the least motion among the states of least energy instead (a second LP).  So the
+settled state always has the least energy, and the dual of the energy LP (a frictionless equilibrium
+whenever one exists, box aside) lives on contacts closed in every state of least energy, which is why a
+design that holds without friction keeps holding on its settled contacts (docs/design.md 10).
 """
 
 from __future__ import annotations
@@ -26,7 +29,15 @@ from core.physics.setting import Setting
 VIRTUAL_GAP = 1e-4  # zero gaps settle as this fraction of the model length
 BOX_GAPS = 50.0  # the twist box, in largest gaps per free part
 PENALTY = 1e-4  # L1 weight of the twist, relative to the lightest free part's energy coefficient
+ENERGY_RTOL = 1e-9  # a settled state within this share of the least energy is a state of least energy
 CLOSED_RTOL = 1e-3  # a contact with slack below this fraction of its gap is closed (HiGHS is feasible to ~1e-7)
+
+
+def _lp(c, a_ub, b_ub, bounds, what: str):
+    res = linprog(c, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs-ds")
+    if res.status != 0 or res.x is None:
+        raise EquilibriumError(f"{what} LP failed: {res.message}")
+    return res
 
 
 def settled_gaps(setting: Setting) -> np.ndarray:
@@ -47,12 +58,19 @@ def settle(setting: Setting) -> tuple[np.ndarray, np.ndarray]:
     for b, part in enumerate(setting.free):
         energy[6 * b : 6 * b + 3] = setting.mass[part] * setting.up / setting.weight
     penalty = PENALTY * float(setting.mass[setting.free].min()) / setting.weight
-    c = np.concatenate([energy + penalty, -energy + penalty])  # Y = Y+ - Y-
+    c = np.concatenate([energy, -energy])  # Y = Y+ - Y-
     a_ub = sp.hstack([-rows, rows]).tocsr()
     box = BOX_GAPS * float(g.max()) * max(1, f)  # plays add up along a chain of parts
-    res = linprog(c, A_ub=a_ub, b_ub=g, bounds=[(0, box)] * (12 * f), method="highs-ds")
-    if res.status != 0 or res.x is None:
-        raise EquilibriumError(f"settling LP failed: {res.message}")
+    bounds = [(0, box)] * (12 * f)
+    res = _lp(c + penalty, a_ub, g, bounds, "settling")
+    lowest = _lp(c, a_ub, g, bounds, "settling (energy alone)").fun
+    bound = lowest + ENERGY_RTOL * max(abs(lowest), 1.0)
+    if c @ res.x > bound:
+        # the penalty stopped a part short of the energy minimum (a slope gentler than the penalty): the
+        # least motion among the states of least energy instead, whose closed contacts carry a
+        # frictionless equilibrium when one exists
+        least = sp.vstack([a_ub, sp.csr_matrix(c)]).tocsr()
+        res = _lp(np.ones(12 * f), least, np.append(g, bound), bounds, "settling (least motion)")
     y = res.x[: 6 * f] - res.x[6 * f :]
     slack = rows @ y + g
     closed = slack <= CLOSED_RTOL * g
