@@ -2,7 +2,8 @@
 
 Edges rounded: where a cut (interface) face meets the shape's outer surface.  Rounding those
 only removes material at the outside, so no new collision can appear and the contact faces stay
-planar.  Order: all edges at r (all parts at once), all at r/2 where OCCT failed, then edge by edge
+planar.  Order: all edges at r (all parts at once; r/2 on edges without room for r,
+core.realize.round_room), all at r/2 where OCCT failed, then edge by edge
 at r/2 while the stage's CPU budget lasts; edges that fail every try (or get no budget) are reported
 as skipped.  After a fillet the part must still be one valid solid that lost less than `max_loss` of
 its volume.  Limits are CPU seconds, so the rounded parts do not depend on the machine's load.
@@ -15,6 +16,7 @@ import build123d as bd
 
 from core.geometry.topology import two_face_edges
 from core.realize.attempts import CPU_LIMIT_STATUS, Attempt, CpuBudget
+from core.realize.round_room import round_radii
 
 
 def outer_cut_edges(part: bd.Shape, is_cut: list[bool]) -> list[int]:
@@ -30,25 +32,41 @@ def fillet_part(
     return out[0], info[0]
 
 
+def _first_radii(part: bd.Shape, edge_ids: list[int], radius: float) -> tuple[list[float], list[int]]:
+    """The first attempt's radius per edge (round_radii: r/2 where a round of r has no room) and the
+    edges given r/2."""
+    radii = round_radii(part, edge_ids, radius)
+    return radii, [e for e, r in zip(edge_ids, radii) if r < radius]
+
+
 def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, infos, meshes, deflection) -> None:
-    """All of a part's edges in one attempt, all parts side by side: at r, then at r/2 where OCCT
-    failed (an attempt stopped at its CPU limit is slow, not impossible, so r/2 is not retried then).
-    An accepted result is final: with a deflection its child's mesh and screen go to meshes[k]."""
+    """All of a part's edges in one attempt, all parts side by side: at r (r/2 on the edges without
+    room for r), then at r/2 where OCCT failed (an attempt stopped at its CPU limit is slow, not
+    impossible, so r/2 is not retried then).  An accepted result is final: with a deflection its
+    child's mesh and screen go to meshes[k]."""
     todo = [k for k, e in enumerate(edge_lists) if e]
-    for r in (radius, radius / 2):
+    plans = {k: _first_radii(parts[k], edge_lists[k], radius) for k in todo}
+    for first in (True, False):
+        if not first:  # r/2 everywhere, unless the first attempt already was that
+            todo = [k for k in todo if any(r > radius / 2 for r in plans[k][0])]
+            plans = {k: ([radius / 2] * len(edge_lists[k]), []) for k in todo}
         if not todo or budget.left() <= 0:
             return
         limit = min(time_limit, budget.left())
-        running = {k: Attempt(parts[k], edge_lists[k], r, limit, mesh_deflection=deflection) for k in todo}
+        running = {k: Attempt(parts[k], edge_lists[k], plans[k][0], limit, mesh_deflection=deflection) for k in todo}
         retry, spent = [], []
         for k, att in running.items():
             res, st, sec = att.finish()
             spent.append(sec)
-            infos[k]["attempts"].append({"radius": r, "edges": len(edge_lists[k]), "status": st, "seconds": sec})
+            r, half = max(plans[k][0]), plans[k][1]
+            at_half = {"half_radius_edges": half} if half else {}
+            infos[k]["attempts"].append(
+                {"radius": r, "edges": len(edge_lists[k]), **at_half, "status": st, "seconds": sec}
+            )
             if res is not None:
                 out[k] = res
                 meshes[k] = (att.mesh, att.screen)
-                infos[k].update(radius=r, filleted=len(edge_lists[k]))
+                infos[k].update(radius=r, filleted=len(edge_lists[k]), **at_half)
             elif st != CPU_LIMIT_STATUS:
                 retry.append(k)
             else:
