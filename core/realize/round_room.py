@@ -3,8 +3,8 @@
 A round of radius r on an edge whose faces' normals are theta apart (the material angle is
 pi - theta on a convex edge, pi + theta on a concave one) touches each face w = r tan(theta / 2)
 from the edge.  When another edge of one of those faces, not meeting this edge at a vertex, lies
-closer than w, the round's strip runs over it: OCCT then builds a face whose wires cross
-(BRepCheck_IntersectingWires) and the whole part's attempt at r fails.  Such an edge gets r/2 in the
+closer than w, the round's strip runs over it: OCCT then fails, or builds a face whose wires
+cross (BRepCheck_IntersectingWires), and the whole part's attempt at r fails.  Such an edge gets r/2 in the
 first attempt; the others keep r.  Lengths in mm.
 """
 
