@@ -12,7 +12,8 @@ import pytest
 import core.realize.attempts as attempts
 from core.realize.fillet import fillet_parts
 
-# a 1 mm plate (whole sets fail at r and r/2, then edge by edge: some rounds fit, some do not) and a
+# a 1 mm plate (whole sets fail at r, which gives its 8 long edges r/2 for want of room, and at r/2,
+# then edge by edge: some rounds fit, some do not) and a
 # block (r changes its volume too much, r/2 rounds every edge): every branch of the stage
 PLATE, BLOCK = bd.Box(10, 10, 1).solids()[0], bd.Box(10, 8, 6).solids()[0]
 
