@@ -12,9 +12,10 @@ the settled state with the least motion (no rotation unless a contact forces it)
 gaps per free part stops a part that gravity drives out without friction (it then rests on what it slides along).
 The penalty must not cost energy: where it does (a part on a slope gentler than the penalty stays put),
 the settled state is the least motion among the states of least energy instead (a second LP).  So the
-settled state always has the least energy, and the dual of the energy LP (a frictionless equilibrium
-whenever one exists, box aside) lives on contacts closed in every state of least energy, which is why a
-design that holds without friction keeps holding on its settled contacts (docs/design.md 10).
+settled state always has the least energy.  An optimal dual of the energy LP whose box multipliers are
+zero is a frictionless equilibrium (the normal forces balance the weights), and by complementary
+slackness it lives on contacts closed in every state of least energy: that is why a design that holds
+without friction keeps holding on its settled contacts (docs/design.md 10).
 """
 
 from __future__ import annotations
@@ -67,8 +68,8 @@ def settle(setting: Setting) -> tuple[np.ndarray, np.ndarray]:
     bound = lowest + ENERGY_RTOL * max(abs(lowest), 1.0)
     if c @ res.x > bound:
         # the penalty stopped a part short of the energy minimum (a slope gentler than the penalty): the
-        # least motion among the states of least energy instead, whose closed contacts carry a
-        # frictionless equilibrium when one exists
+        # least motion among the states of least energy instead, whose closed contacts carry the energy
+        # LP's dual
         least = sp.vstack([a_ub, sp.csr_matrix(c)]).tocsr()
         res = _lp(np.ones(12 * f), least, np.append(g, bound), bounds, "settling (least motion)")
     y = res.x[: 6 * f] - res.x[6 * f :]
