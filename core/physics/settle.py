@@ -11,7 +11,10 @@ each would need the part to move by its gap towards the other.  A small L1 penal
 the settled state with the least motion (no rotation unless a contact forces it), and a box of BOX_GAPS
 gaps per free part stops a part that gravity drives out without friction (it then rests on what it slides along).
 The penalty must not cost energy: where it does (a part on a slope gentler than the penalty stays put),
-the settled state is the least motion among the states of least energy instead (a second LP).  So the
+the settled state is the least motion among the states of least energy instead (a third LP, after the
+energy LP alone).  Those two run only when the closed contacts carry no frictionless equilibrium: one that
+they carry is a dual of the energy LP complementary to the state (to within CLOSED_RTOL of the gaps), so
+the state has the least energy.  So the
 settled state always has the least energy.  An optimal dual of the energy LP whose box multipliers are
 zero is a frictionless equilibrium (the normal forces balance the weights), and by complementary
 slackness it lives on contacts closed in every state of least energy: that is why a design that holds
@@ -24,7 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
-from core.physics.equilibrium import EquilibriumError, _columns
+from core.physics.equilibrium import EquilibriumError, _columns, force_system, frictionless
 from core.physics.setting import Setting
 
 VIRTUAL_GAP = 1e-4  # zero gaps settle as this fraction of the model length
@@ -46,6 +49,23 @@ def settled_gaps(setting: Setting) -> np.ndarray:
     return np.maximum(setting.gap, VIRTUAL_GAP * setting.length)
 
 
+def _closed(rows: sp.csr_matrix, x: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """The contacts whose slack in the state x = [Y+, Y-] is below CLOSED_RTOL of their gap."""
+    half = len(x) // 2
+    return rows @ (x[:half] - x[half:]) + g <= CLOSED_RTOL * g
+
+
+def _least_energy(c, a_ub, g, bounds, res):
+    """res when its state has the least energy (within ENERGY_RTOL), else the least motion (L1 twist)
+    among the states of least energy, whose closed contacts carry the energy LP's dual."""
+    lowest = _lp(c, a_ub, g, bounds, "settling (energy alone)").fun
+    bound = lowest + ENERGY_RTOL * max(abs(lowest), 1.0)
+    if c @ res.x <= bound:
+        return res
+    least = sp.vstack([a_ub, sp.csr_matrix(c)]).tocsr()
+    return _lp(np.ones(len(c)), least, np.append(g, bound), bounds, "settling (least motion)")
+
+
 def settle(setting: Setting) -> tuple[np.ndarray, np.ndarray]:
     """(closed contacts as a bool mask, the settled twists (F, 6) [t mm, w rad])."""
     pc = setting.contacts
@@ -64,17 +84,12 @@ def settle(setting: Setting) -> tuple[np.ndarray, np.ndarray]:
     box = BOX_GAPS * float(g.max()) * max(1, f)  # plays add up along a chain of parts
     bounds = [(0, box)] * (12 * f)
     res = _lp(c + penalty, a_ub, g, bounds, "settling")
-    lowest = _lp(c, a_ub, g, bounds, "settling (energy alone)").fun
-    bound = lowest + ENERGY_RTOL * max(abs(lowest), 1.0)
-    if c @ res.x > bound:
-        # the penalty stopped a part short of the energy minimum (a slope gentler than the penalty): the
-        # least motion among the states of least energy instead, whose closed contacts carry the energy
-        # LP's dual
-        least = sp.vstack([a_ub, sp.csr_matrix(c)]).tocsr()
-        res = _lp(np.ones(12 * f), least, np.append(g, bound), bounds, "settling (least motion)")
+    closed = _closed(rows, res.x, g)
+    if frictionless(force_system(setting, np.flatnonzero(closed))) is None:
+        # no equilibrium without friction on them: had the penalty stopped a part short of the least energy?
+        res = _least_energy(c, a_ub, g, bounds, res)
+        closed = _closed(rows, res.x, g)
     y = res.x[: 6 * f] - res.x[6 * f :]
-    slack = rows @ y + g
-    closed = slack <= CLOSED_RTOL * g
     tw = y.reshape(f, 6).copy()
     tw[:, 3:] /= setting.length
     return closed, tw
