@@ -79,6 +79,9 @@ def round_radii(part: bd.Shape, edge_ids: list[int], radius: float) -> list[floa
     sides = {k: (a, b) for k, _, a, b in two_face_edges(part)}
     out = []
     for k in edge_ids:
+        if k not in sides:  # a seam or a non-manifold edge: no two faces to measure, OCCT decides
+            out.append(radius)
+            continue
         a, b = sides[k]
         width = strip_width(edges[k], faces[a], faces[b], radius)
         for f in (a, b):
