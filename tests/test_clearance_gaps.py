@@ -41,19 +41,26 @@ def test_recorded_gaps_are_the_serial_measure_and_no_child_is_left(sphere4):
     assert rec["min_gap"] == pytest.approx(C, abs=1e-6) and rec["max_gap"] == pytest.approx(C, abs=1e-6)
 
 
-def test_a_stage_that_raises_stops_the_gap_child(sphere4, monkeypatch):
-    shape, model = sphere4
-    started: list[SideTask] = []
+@pytest.fixture
+def started(monkeypatch) -> list[SideTask]:
+    """Every gap child the realization starts, in order (part_steps.SideTask spied on)."""
+    tasks: list[SideTask] = []
     real_task = part_steps.SideTask
 
     def spy(*args):
-        started.append(real_task(*args))
-        return started[-1]
+        tasks.append(real_task(*args))
+        return tasks[-1]
+
+    monkeypatch.setattr(part_steps, "SideTask", spy)
+    return tasks
+
+
+def test_a_stage_that_raises_stops_the_gap_child(sphere4, started, monkeypatch):
+    shape, model = sphere4
 
     def refuse(ctx):
         raise RealizationError("refused on purpose after the clearance stage")
 
-    monkeypatch.setattr(part_steps, "SideTask", spy)
     monkeypatch.setattr(realization, "check_finite_motion", refuse)
     with pytest.raises(RealizationError, match="on purpose"):
         realize(shape, model, clearance=C)
@@ -61,15 +68,10 @@ def test_a_stage_that_raises_stops_the_gap_child(sphere4, monkeypatch):
     assert not mp.active_children()
 
 
-def test_a_thin_rebuild_stops_the_replaced_parts_gap_child(sphere4, monkeypatch):
+def test_a_thin_rebuild_stops_the_replaced_parts_gap_child(sphere4, started, monkeypatch):
     shape, model = sphere4
-    started: list[SideTask] = []
     alive_at_rebuild: list[bool] = []
-    real_task, real_check = part_steps.SideTask, realization.check_thickness
-
-    def spy(*args):
-        started.append(real_task(*args))
-        return started[-1]
+    real_check = realization.check_thickness
 
     def rebuild_once(ctx, rebuild):
         if len(started) == 1:  # the first realization: rebuild it as the thin rule does
@@ -77,23 +79,16 @@ def test_a_thin_rebuild_stops_the_replaced_parts_gap_child(sphere4, monkeypatch)
         alive_at_rebuild.append(started[0].proc is not None)
         return real_check(ctx, rebuild)
 
-    monkeypatch.setattr(part_steps, "SideTask", spy)
     monkeypatch.setattr(realization, "check_thickness", rebuild_once)
     r = realize(shape, model, clearance=C)
     assert len(started) == 2 and alive_at_rebuild == [False]
     assert r.checks["clearance"]["mating_pairs"] and not mp.active_children()
 
 
-def test_parts_that_stand_after_a_failed_rebuild_still_get_their_gaps(sphere4, monkeypatch):
+def test_parts_that_stand_after_a_failed_rebuild_still_get_their_gaps(sphere4, started, monkeypatch):
     """allow_thin: the thin rule's rebuild fails and the first parts are kept; their gap child was
     cancelled for the rebuild, so the gaps are measured in the parent."""
     shape, model = sphere4
-    started: list[SideTask] = []
-    real_task = part_steps.SideTask
-
-    def spy(*args):
-        started.append(real_task(*args))
-        return started[-1]
 
     def boom(*args):
         raise RealizationError("the rebuild failed on purpose")
@@ -104,7 +99,6 @@ def test_parts_that_stand_after_a_failed_rebuild_still_get_their_gaps(sphere4, m
             rebuild(ctx.model, ctx.opts)
         return None  # the unrepaired parts stand, as with allow_thin
 
-    monkeypatch.setattr(part_steps, "SideTask", spy)
     monkeypatch.setattr(realization, "check_thickness", rebuild_fails)
     r = realize(shape, model, clearance=C)
     assert len(started) == 1 and started[0].proc is None and not mp.active_children()

@@ -8,7 +8,7 @@ import sys
 import tomllib
 from pathlib import Path
 
-import build123d as bd
+from tests.peg_assembly import peg_assembly
 
 ROOT = Path(__file__).resolve().parents[1]
 # runs one command through `how` (console, or main as a plain script would); an exit handler leaves a mark
@@ -20,16 +20,6 @@ sys.argv = ["coordasm", *{argv!r}]
 from core.cli import console, main
 console() if {how!r} == "console" else sys.exit(main())
 """
-
-
-def _peg_assembly(tmp: Path) -> Path:
-    block = bd.Solid.make_box(40, 40, 20).moved(bd.Location((-20, -20, 0)))
-    peg = bd.Solid.make_box(10, 10, 30).moved(bd.Location((-5, -5, 5)))
-    block = (block - peg).solids()[0]
-    peg.label, block.label = "peg", "block"
-    path = tmp / "peg.step"
-    bd.export_step(bd.Compound(children=[peg, block]), str(path))
-    return path
 
 
 def _untimed(text: str) -> list[str]:
@@ -46,7 +36,7 @@ def _run(tmp: Path, how: str, argv: list[str]) -> tuple[subprocess.CompletedProc
 
 
 def test_console_prints_and_exits_as_main(tmp_path):
-    argv = ["verify", str(_peg_assembly(tmp_path))]
+    argv = ["verify", str(peg_assembly(tmp_path))]
     plain, plain_mark = _run(tmp_path, "main", argv)
     fast, fast_mark = _run(tmp_path, "console", argv)
     assert plain.returncode == fast.returncode == 0  # the peg comes out along +z: a unique motion

@@ -11,6 +11,7 @@ import build123d as bd
 import pytest
 
 from core.cli import main
+from tests.peg_assembly import peg_assembly
 
 JSON_KEYS = {
     "unique_coordinate_motion",
@@ -25,16 +26,6 @@ JSON_KEYS = {
 }
 
 
-def _peg_assembly(tmp: Path) -> Path:
-    block = bd.Solid.make_box(40, 40, 20).moved(bd.Location((-20, -20, 0)))
-    peg = bd.Solid.make_box(10, 10, 30).moved(bd.Location((-5, -5, 5)))
-    block = (block - peg).solids()[0]
-    peg.label, block.label = "peg", "block"
-    path = tmp / "peg.step"
-    bd.export_step(bd.Compound(children=[peg, block]), str(path))
-    return path
-
-
 def _dirs(tmp: Path, dirs, name="dirs.json") -> Path:
     p = tmp / name
     p.write_text(json.dumps({"directions": dirs}))
@@ -43,7 +34,7 @@ def _dirs(tmp: Path, dirs, name="dirs.json") -> Path:
 
 @pytest.fixture(scope="module")
 def peg_step(tmp_path_factory) -> Path:
-    return _peg_assembly(tmp_path_factory.mktemp("peg"))
+    return peg_assembly(tmp_path_factory.mktemp("peg"))
 
 
 def run(args, capsys):
