@@ -36,7 +36,8 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-MESHES = Path(os.environ.get("COORDASM_MESHES", "/work/shared/data/meshes"))
+# The repo's own copies (tests/data/meshes/README.md says where they come from); COORDASM_MESHES overrides.
+MESHES = Path(os.environ.get("COORDASM_MESHES", ROOT / "tests" / "data" / "meshes"))
 
 
 @dataclass
@@ -51,8 +52,7 @@ class Row:
 
 
 def _bunny() -> str:
-    bundled = ROOT / "Resources" / "examples" / "bunny.obj"
-    return str(bundled if bundled.is_file() else MESHES / "stanford-bunny.obj")
+    return str(ROOT / "Resources" / "examples" / "bunny.obj")
 
 
 # K for rows the paper's text gives no part count for are our choice (noted in the table).
