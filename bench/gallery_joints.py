@@ -118,8 +118,10 @@ def _smallest_section(rec: dict) -> float | None:
 
 
 def _setups(m: dict) -> str:
+    beds = m.get("bed_area_per_setup") or [None] * len(m["setups"])
     return "; ".join(
-        f"({', '.join(f'{x:.2f}' for x in s)}) {a:.0f} mm²" for s, a in zip(m["setups"], m["cut_area_per_setup"])
+        f"({', '.join(f'{x:.2f}' for x in s)}) {a:.0f} mm²" + (" (fixture)" if bed is not None and bed <= 0 else "")
+        for s, a, bed in zip(m["setups"], m["cut_area_per_setup"], beds)
     )
 
 
@@ -132,7 +134,8 @@ def write_doc(rows: list[dict], tool_radius: float, clearance: float, path: Path
         "end mill of that radius, 3 axes, at most 3 setups per part). Every valid design passed Algorithm 1 on "
         "its final B-rep, the tiling check, the thin-material rule and the independent cuttability checker "
         "(`core/fabrication/cnc3.py`). A setup is a tool-axis direction in the model frame (the tool comes "
-        "from +d); the cut area per setup is what that setup machines.",
+        'from +d); the cut area per setup is what that setup machines; "(fixture)": no flat face of the part lies '
+        "on the bed in that setup (a mitre's or a 45° setup), so it is held on an angle plate or in a vee block.",
         "",
         "| joint | valid | time (s) | parts | setups per part | teeth |",
         "|---|---|---|---|---|---|",

@@ -80,7 +80,8 @@ def test_cnc3_design_is_cuttable_and_recorded(designed):
     for i, p in enumerate(record["parts"]):
         m = p["machining"]
         assert m["tool_radius"] == R and m["dogbones"] == []
-        assert len(m["setups"]) == len(m["cut_area_per_setup"]) <= 3
+        assert len(m["setups"]) == len(m["cut_area_per_setup"]) == len(m["bed_area_per_setup"]) <= 3
+        assert summary["machining"]["parts"][i]["bed_area_per_setup"] == m["bed_area_per_setup"]
         # by hand: part i's setups are its outward normals (t_k - t_i) / sqrt(2) on the two interfaces
         want = {tuple(np.round((t[k] - t[i]) / math.sqrt(2), 9)) for k in range(3) if k != i}
         assert {tuple(np.round(d, 9)) for d in m["setups"]} == want

@@ -94,6 +94,7 @@ def machine_held(node: HeldNode, nominal_parts, process, shape_volume: float, ch
     """core.process.cnc3.Machining of the held node's final parts (node.parts) from held_check's run: setups by
     construction, the checker's verdict per part, and the volumes (shape, nominal parts, final parts)."""
     from core.process.cnc3 import checked_machining, machining_volumes
+    from core.process.setups import bed_area
 
     if check.task is None:
         return check.refusal
@@ -106,7 +107,7 @@ def machine_held(node: HeldNode, nominal_parts, process, shape_volume: float, ch
     missing = float(node.record.get("dogbone_volume_mm3", 0.0)) + float(node.record.get("arris_round_volume_mm3", 0.0))
     volumes = machining_volumes(shape_volume, nominal_parts, parts, missing)
     per_part = []
-    for i, (s, pc) in enumerate(zip(setups, report.parts)):
+    for i, (part, s, pc) in enumerate(zip(parts, setups, report.parts)):
         per_part.append(
             {
                 "part": i + 1,
@@ -115,6 +116,7 @@ def machine_held(node: HeldNode, nominal_parts, process, shape_volume: float, ch
                 "max_setups": process.max_setups,
                 "clearance": process.clearance,
                 "cut_area_per_setup": [float(a) for a in pc.cut_area_per_setup],
+                "bed_area_per_setup": [bed_area(part, v) for v in s],
                 "cut_area": float(pc.cut_area),
                 "mortise_round_radius": process.tool_radius,
                 # inside corners along a tool axis are rounds by construction, except where the partition made

@@ -23,7 +23,7 @@ import numpy as np
 from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel
 from core.process.options import Process
-from core.process.setups import PartSetups, cut_face_flags, in_setup_frame, part_setups
+from core.process.setups import PartSetups, bed_area, cut_face_flags, in_setup_frame, part_setups
 
 WIDTH_SLACK = 1e-6  # relative: a width computed as 2R + C in floating point is 2R + C
 VOLUME_NOISE = 1e-9  # relative to the shape: a tiling difference below it is floating-point noise, shown as 0
@@ -45,7 +45,8 @@ class Machining:
     def summary(self) -> dict[str, Any]:
         """The `--json` / human summary: per part its setups, tool, cut area per setup, dogbones, checker
         verdict and (once written) its STEP in the first setup's frame."""
-        keys = ("part", "setups", "tool_radius", "cut_area_per_setup", "dogbones", "check_ok", "step")
+        keys = ("part", "setups", "tool_radius", "cut_area_per_setup", "bed_area_per_setup", "dogbones", "check_ok")
+        keys += ("step",)
         return {
             "ok": self.ok,
             "reason": self.reason,
@@ -114,7 +115,7 @@ def machine(real, shape: bd.Solid, process: Process, shape_volume: float) -> Mac
     )
     volumes = machining_volumes(shape_volume, real.nominal_parts, real.parts)
     per_part = []
-    for i, (s, pc) in enumerate(zip(setups, report.parts)):
+    for i, (p, s, pc) in enumerate(zip(real.parts, setups, report.parts)):
         per_part.append(
             {
                 "part": i + 1,
@@ -123,6 +124,7 @@ def machine(real, shape: bd.Solid, process: Process, shape_volume: float) -> Mac
                 "max_setups": process.max_setups,
                 "clearance": process.clearance,
                 "cut_area_per_setup": [float(a) for a in s.cut_area_per_setup],
+                "bed_area_per_setup": [bed_area(p, d) for d in s.setups],
                 "cut_area": s.cut_area,
                 "cut_area_no_setup": s.unassigned_area,
                 "setup_neighbours": [k + 1 for k in s.neighbours],
@@ -185,6 +187,7 @@ def format_machining(mach: Machining) -> list[str]:
         lines.append(
             f"  part {m['part']}: {len(m['setups'])} setup(s): {setups}"
             + (f"; dogbones {len(m['dogbones'])}" if m["dogbones"] else "")
+            + _fixture_note(m.get("bed_area_per_setup", []))
         )
     v = mach.volumes
     if v:
@@ -194,6 +197,16 @@ def format_machining(mach: Machining) -> list[str]:
             f"  volume removed by rounds and dogbones {removed:.3g} mm^3, clearance gaps {v['clearance_gaps']:.4g} mm^3"
         )
     return lines
+
+
+def _fixture_note(bed_areas: list[float]) -> str:
+    """The summary line's note on the setups in which no flat face of the part lies on the bed."""
+    tilted = [k + 1 for k, a in enumerate(bed_areas) if a <= 0.0]
+    if not tilted:
+        return ""
+    if len(tilted) == 1:
+        return f"; setup {tilted[0]} needs a fixture (no flat face on the bed)"
+    return f"; setups {', '.join(str(k) for k in tilted)} need a fixture (no flat face on the bed)"
 
 
 def write_cnc_steps(parts: list[bd.Shape], per_part: list[dict[str, Any]], folder: Path) -> list[str]:

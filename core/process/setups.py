@@ -145,6 +145,22 @@ def in_setup_frame(part: bd.Shape, d: np.ndarray) -> tuple[bd.Shape, dict]:
     return moved, {"x": rot[0].tolist(), "y": rot[1].tolist(), "z": rot[2].tolist(), "origin": origin.tolist()}
 
 
+def bed_area(part: bd.Shape, d: np.ndarray) -> float:
+    """mm^2 of the part's planar faces that lie on the machine bed in setup d: outward normal -d, at the
+    part's lowest extent along d (within 1e-6 of its diagonal).  0 means the part rests on an edge or a
+    curved face in that setup (a mitred beam cut along its mitre's normal) and must be held in a fixture."""
+    moved = _transformed(part, setup_frame(d), np.zeros(3))
+    bb = moved.bounding_box(optimal=True)
+    tol = 1e-6 * float(bb.diagonal)
+    area = 0.0
+    for f in moved.faces():
+        if f.geom_type != bd.GeomType.PLANE or f.normal_at().Z > -1 + PARALLEL_TOL:
+            continue
+        if abs(f.center().Z - bb.min.Z) <= tol:
+            area += f.area
+    return float(area)
+
+
 def _transformed(part: bd.Shape, rot: np.ndarray, shift: np.ndarray) -> bd.Shape:
     """q = rot p + shift, as an exact OCCT transformation (a copy)."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Transform
