@@ -149,16 +149,23 @@ def bed_area(part: bd.Shape, d: np.ndarray) -> float:
     """mm^2 of the part's planar faces that lie on the machine bed in setup d: outward normal -d, at the
     part's lowest extent along d (within 1e-6 of its diagonal).  0 means the part rests on an edge or a
     curved face in that setup (a mitred beam cut along its mitre's normal) and must be held in a fixture."""
-    moved = _transformed(part, setup_frame(d), np.zeros(3))
-    bb = moved.bounding_box(optimal=True)
-    tol = 1e-6 * float(bb.diagonal)
-    area = 0.0
-    for f in moved.faces():
-        if f.geom_type != bd.GeomType.PLANE or f.normal_at().Z > -1 + PARALLEL_TOL:
+    d = np.asarray(d, float) / np.linalg.norm(d)
+    down = []  # (offset along d, face) of the planar faces facing the bed; raw faces: wrappers cost 5x
+    for f in part.faces():
+        ad = BRepAdaptor_Surface(f.wrapped)
+        if ad.GetType() != GeomAbs_Plane:
             continue
-        if abs(f.center().Z - bb.min.Z) <= tol:
-            area += f.area
-    return float(area)
+        ax = ad.Plane().Position()
+        n = np.array([ax.Direction().X(), ax.Direction().Y(), ax.Direction().Z()])
+        n = -n if f.wrapped.Orientation() == TopAbs_REVERSED else n
+        if float(n @ d) < -1 + PARALLEL_TOL:
+            o = ax.Location()
+            down.append((float(np.array([o.X(), o.Y(), o.Z()]) @ d), f))
+    if not down:
+        return 0.0
+    bb = _transformed(part, setup_frame(d), np.zeros(3)).bounding_box(optimal=True)  # z = the offset along d
+    tol = 1e-6 * float(bb.diagonal)
+    return float(sum(f.area for h, f in down if abs(h - bb.min.Z) <= tol))
 
 
 def _transformed(part: bd.Shape, rot: np.ndarray, shift: np.ndarray) -> bd.Shape:
