@@ -113,6 +113,19 @@ def _meshes_or_none(parts: list[bd.Solid]) -> list[PartMesh] | None:
         return None
 
 
+def rebuild_options(ctx: RealizeContext) -> RealizeOptions:
+    """The options of a realization rebuilt after a thin-rule repair: the same tau, one repair round
+    fewer, the input already checked, no second prediction (design.md 17.12)."""
+    return replace(
+        ctx.opts,
+        min_thickness=ctx.tau,
+        allow_thin=False,
+        thin_repairs=ctx.thin_repairs - 1,
+        input_checked=True,
+        predict_thin=False,
+    )
+
+
 def check_thickness(
     ctx: RealizeContext, rebuild: Callable[[InterfaceModel, RealizeOptions], Realization]
 ) -> Realization | None:
@@ -138,11 +151,8 @@ def check_thickness(
     if lost is not None:  # not rebuilt: its parts could not pass the verification
         record["repair_failed"] = f"the repair drops a tooth the lock needs ({lost})"
     if fix is not None and lost is None:
-        again_opts = replace(
-            opts, min_thickness=tau, allow_thin=False, thin_repairs=ctx.thin_repairs - 1, input_checked=True
-        )
         try:
-            again = rebuild(fix[0], again_opts)
+            again = rebuild(fix[0], rebuild_options(ctx))
             again.checks["thickness"]["repairs"][:0] = [{"round_excess": thin.worst.excess, "changes": fix[1]}]
             return again
         except RealizationError as exc:

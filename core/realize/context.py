@@ -44,6 +44,9 @@ class RealizeOptions:
     self_check: bool = False
     input_checked: bool = False
     tooth_corner: float = 0.0
+    # predict the thin rule's clearance-driven repair before the first build (design.md 17.12);
+    # off in a realization rebuilt by a thin repair, where the final rule decides as before
+    predict_thin: bool = True
 
 
 @dataclass

@@ -5,6 +5,9 @@ Stages (docs/design.md section 4.4, "Realization"), each recorded in Realization
     thin_prescreen: the thin-material rule predicted on a mesh split of the input; a clear failure
               has the teeth beside it pulled back or dropped as the final rule would, and rejects the
               candidate before any B-rep boolean when that does not clear it     [thin_prescreen.py]
+    thin_prediction: with clearance, the final rule predicted on the clearance regions' mesh split;
+              a clear failure is repaired before the first build and the repaired model realized
+              instead (docs/design.md 17.12)                                       [clearance_thin.py]
  2. nominal : primitives G_i (clearance 0), part_i = shape & G_i, tiling check.  The shape is cut
               once by the G_i's glued boundary faces (booleans.split_by_faces); a split that fails
               the volume / validity checks is retried as one general fuse, as Commons, fuzzy
@@ -40,6 +43,7 @@ from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel, PairInterface
 from core.realize.booleans import volume
 from core.realize.check_steps import check_finite_motion, check_self_intersection, check_thickness, check_tiling
+from core.realize.clearance_thin import repair_predicted_thin
 from core.realize.context import RealizationError, RealizeContext, RealizeOptions, tooth_near
 from core.realize.part_steps import apply_clearance, apply_rounds, drop_gaps, merge_islands, record_gaps
 from core.realize.split_steps import split_and_repair_dihedrals
@@ -54,6 +58,7 @@ __all__ = ["Realization", "RealizationError", "RealizeOptions", "name_parts", "r
 CHECK_ORDER = (
     "teeth",
     "thin_prescreen",
+    "thin_prediction",
     "split_attempts",
     "dihedral",
     "islands",
@@ -201,6 +206,9 @@ def realize_steps(shape, model: InterfaceModel, opts: RealizeOptions) -> Realiza
     ctx = start(shape, model, opts)
     repair_tooth_sizes(ctx)
     prescreen_thin(ctx)
+    predicted = repair_predicted_thin(ctx, lambda m, o: realize_steps(ctx.shape, m, o))
+    if predicted is not None:
+        return predicted
     split_and_repair_dihedrals(ctx)
     merge_islands(ctx)
     check_tiling(ctx)

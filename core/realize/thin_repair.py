@@ -19,9 +19,9 @@ from core.model.interface import InterfaceModel, Tooth
 MIN_SPOT_SHARE = 0.002  # a spot smaller than 0.2 % of its part's area is not worth a tooth
 
 
-def pull_back(tooth: Tooth, normal: np.ndarray, owner_is_i: bool, spot: np.ndarray, tau: float) -> Tooth | None:
-    """The tooth with the side or cap nearest `spot` moved back by tau, or None when that leaves it
-    narrower or shallower than tau (then it is dropped)."""
+def facing_side(tooth: Tooth, normal: np.ndarray, owner_is_i: bool, spot: np.ndarray) -> tuple[str, float]:
+    """The prism's side or cap nearest `spot`: ("u" | "v" | "depth", the sign of the spot's u or v
+    coordinate; +1 for the cap)."""
     v_axis = np.cross(normal, tooth.axis_u)
     sweep = -normal if owner_is_i else normal
     d = spot - tooth.center
@@ -29,15 +29,22 @@ def pull_back(tooth: Tooth, normal: np.ndarray, owner_is_i: bool, spot: np.ndarr
     # how far the spot lies beyond each side of the prism (negative: inside that slab)
     beyond = {"u": abs(u) - tooth.half_u, "v": abs(v) - tooth.half_v, "depth": w - tooth.depth}
     side = max(beyond, key=beyond.get)
+    return side, float(np.sign(u) if side == "u" else np.sign(v) if side == "v" else 1.0)
+
+
+def pull_back(tooth: Tooth, normal: np.ndarray, owner_is_i: bool, spot: np.ndarray, tau: float) -> Tooth | None:
+    """The tooth with the side or cap nearest `spot` moved back by tau, or None when that leaves it
+    narrower or shallower than tau (then it is dropped)."""
+    side, sign = facing_side(tooth, normal, owner_is_i, spot)
     t = copy.deepcopy(tooth)
     if side == "depth":
         t.depth -= tau
     elif side == "u":
         t.half_u -= tau / 2
-        t.center = t.center - np.sign(u) * tau / 2 * t.axis_u
+        t.center = t.center - sign * tau / 2 * t.axis_u
     else:
         t.half_v -= tau / 2
-        t.center = t.center - np.sign(v) * tau / 2 * v_axis
+        t.center = t.center - sign * tau / 2 * np.cross(normal, tooth.axis_u)
     if min(2 * t.half_u, 2 * t.half_v, t.depth) < tau:
         return None
     return t
