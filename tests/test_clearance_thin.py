@@ -10,10 +10,11 @@ import build123d as bd
 import numpy as np
 import pytest
 
-from core.fabrication.thickness import default_tau
+from core.fabrication.thickness import PartThinness, SurfaceThinness, ThinReport, ThinSpot, default_tau
 from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel, PairInterface, ReferenceSphere, Tooth
 from core.realize import split_steps
+from core.realize.clearance_thin import _one_side_per_tooth
 from core.realize.context import RealizeOptions
 from core.realize.realization import realize_steps
 
@@ -86,3 +87,23 @@ def test_a_skin_thick_enough_for_the_clearance_is_built_once(monkeypatch):
     pred = real.checks["thin_prediction"]
     assert pred["ran"] and not pred["clear_failure"] and real.checks["thickness"]["repairs"] == []
     assert real.checks["thickness"]["ok"]
+
+
+def _report(points: list[list[float]], tau: float) -> ThinReport:
+    """Part 2 breaks the rule (excess 3 %) with a thin spot (share 0.5 %) at each point."""
+    spots = [ThinSpot(p, 0.5, 0.005) for p in points]
+    part = PartThinness(0.03, 0.5, spots, 2000, 1e4, part=2, excess=0.03)
+    ok = PartThinness(0.0, None, [], 2000, 1e4, part=1)
+    return ThinReport(tau, SurfaceThinness(0.0, None, [], 2000, 2e4), [ok, part])
+
+
+def test_a_tooth_thin_on_two_sides_is_left_to_the_final_rule():
+    tau = default_tau(float(np.linalg.norm(BOX)))
+    model = _model(tau + 0.3)
+    tooth = model.pairs[0].teeth[0]
+    top = BOX[1] - 0.1  # above the tooth's +y wall (v side), over its middle
+    beside = [45.0, tooth.center[1], 30.0 + HALF_U + 1.0]  # beyond its +z end (u side)
+    # by hand: the +y point lies beyond the v side, the +z point beyond the u side (1 mm out)
+    assert _one_side_per_tooth(model, _report([[45.0, top, 30.0]], tau))
+    assert _one_side_per_tooth(model, _report([[45.0, top, 30.0], [42.0, top, 40.0]], tau))
+    assert not _one_side_per_tooth(model, _report([[45.0, top, 30.0], beside], tau))
