@@ -14,6 +14,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import pickle
+import sys
 import time
 from collections.abc import Callable
 from typing import Any, Generic, TypeVar
@@ -59,6 +60,22 @@ def _can_fork() -> bool:
     )
 
 
+def start_forked(proc) -> None:
+    """proc.start() for a fork-context process.  multiprocessing's child first calls sys.stdin.close(),
+    and FreeCAD's GUI console stream has none: the child died before running anything (every check fell
+    back to the parent, every fillet counted as stopped at its limit).  A child forked while sys.stdin is
+    None skips that step; the parent's stream is put back at once."""
+    stdin = sys.stdin
+    if stdin is None or callable(getattr(stdin, "close", None)):
+        proc.start()
+        return
+    sys.stdin = None  # type: ignore[assignment]
+    try:
+        proc.start()
+    finally:
+        sys.stdin = stdin
+
+
 def _child(fn: Callable[..., Any], args: tuple, conn) -> None:
     try:
         payload = pickle.dumps(("ok", fn(*args)))
@@ -80,7 +97,7 @@ class SideTask(Generic[T]):
             ctx = mp.get_context("fork")
             self.conn, child = ctx.Pipe(duplex=False)
             self.proc = ctx.Process(target=_child, args=(fn, args, child), daemon=True)
-            self.proc.start()
+            start_forked(self.proc)
             child.close()
 
     def _message(self) -> tuple | None:

@@ -65,3 +65,11 @@ def test_a_rounded_realization_records_the_screens_of_its_final_parts():
     fresh = [to_manifold(_fresh(p), deflection) for p in r.parts]
     screened = r.checks["self_intersection"]["screened"]
     assert screened == {str(i + 1): mesh_self_crossings(m, None) for i, m in enumerate(fresh)}
+
+
+def test_a_fillet_child_starts_under_a_stdin_without_close(monkeypatch):
+    """In FreeCAD's GUI sys.stdin has no close(): the child died at its start and every fillet counted as
+    stopped at its CPU limit (core.side_process.start_forked)."""
+    monkeypatch.setattr("sys.stdin", object())  # no close(), like FreeCAD's console stream
+    res, status, _ = Attempt(BLOCK, TOP_EDGES, 2.0, 10.0).finish()
+    assert status == "ok" and res is not None

@@ -4,6 +4,7 @@ or stalls (an OCCT boolean in a child forked after parallel booleans waits forev
 from __future__ import annotations
 
 import os
+import sys
 import time
 
 import build123d as bd
@@ -64,3 +65,15 @@ def test_a_cancelled_child_is_stopped_and_result_computes_in_the_parent():
     late = SideTask(_pid)
     late.cancel()
     assert late.result() == os.getpid()  # no child left to ask: the parent computes it
+
+
+def test_a_child_starts_under_a_stdin_without_close(monkeypatch):
+    """FreeCAD's GUI replaces sys.stdin with a stream that has no close(), which multiprocessing's forked
+    child calls first (util._close_stdin): every child then died before running anything."""
+    console_stdin = object()  # no close(), like FreeCAD's console stream
+    monkeypatch.setattr("sys.stdin", console_stdin)
+    task = SideTask(_pid)
+    ran_in = task.result()
+    assert task.from_child == ((os.cpu_count() or 1) > 1)
+    assert (ran_in != os.getpid()) == task.from_child
+    assert sys.stdin is console_stdin  # the parent's stream is put back

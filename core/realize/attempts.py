@@ -27,7 +27,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 from core.geometry.mass import mass_properties, remember, volume
 from core.geometry.tessellation import MeshingError, PartMesh, closed_manifold, to_manifold
 from core.realize.tiling import mesh_self_crossings, one_solid
-from core.side_process import message_ready
+from core.side_process import message_ready, start_forked
 
 CPU_LIMIT_STATUS = "cpu limit"  # the attempt used its CPU-time limit and was stopped
 STALL_SECONDS = 120.0  # wall seconds without any CPU progress that mark a child as stuck
@@ -133,7 +133,7 @@ class Attempt:
         fd, self.path = tempfile.mkstemp(suffix=".brep")
         os.close(fd)
         self.proc = ctx.Process(target=_child, args=(self, child))
-        self.proc.start()
+        start_forked(self.proc)
         child.close()
 
     def _wait(self) -> tuple | None:
