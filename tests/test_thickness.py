@@ -172,6 +172,19 @@ def test_cli_min_thickness_exits_2_one_line(capsys, tmp_path, value):
     assert not out.exists()
 
 
+def test_cli_thin_refusal_says_what_to_change(capsys, tmp_path):
+    """A design the thin-material rule refuses: the one line starts with the two flags that change that
+    (the workbench names its MinThickness / AllowThin the same way); nothing is written."""
+    out = tmp_path / "out"
+    rc, _, err = _run(capsys, "design", "joint_l", "--min-thickness", "20", "--out", str(out))
+    assert rc == 1 and len(err.strip().splitlines()) == 1, err
+    assert err.startswith(
+        "coordasm design: no valid design, nothing written: the thin-material rule refused the parts: lower "
+        "--min-thickness (now 20 mm) or add --allow-thin to write them and see where they are thin; "
+    ), err
+    assert "thinner than 20 mm" in err and not out.exists()
+
+
 def mug_model():
     from core.model.interface import InterfaceModel
 

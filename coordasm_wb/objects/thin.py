@@ -3,11 +3,6 @@ arguments, and the hint a refused design gets.  The rule and its checks live in 
 
 from __future__ import annotations
 
-import re
-
-# core's refusals: "thin material: part 2: ..." or "thin material (predicted on a mesh split, ...): part 2: ..."
-_REFUSED = re.compile(r"thin material(?: \([^)]*\))?: part ")
-
 
 def thin_kwargs(obj) -> dict:
     """min_thickness (mm; absent for 0: core's 2 % of the diagonal) and allow_thin (absent when off)."""
@@ -21,7 +16,11 @@ def thin_kwargs(obj) -> dict:
 
 def thin_hint(obj, reason: str) -> str:
     """`reason` led by what to change when the thin-material rule refused the design, else unchanged."""
-    if not _REFUSED.search(reason):
+    if "thin material" not in reason:  # core is importable only when it designed (its refusals say so)
+        return reason
+    from core.fabrication.thickness import refused_by_thin_rule
+
+    if not refused_by_thin_rule(reason):
         return reason
     tau = float(obj.MinThickness.Value)
     now = f"{tau:g} mm" if tau > 0 else "0: 2 % of the diagonal"

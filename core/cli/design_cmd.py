@@ -291,7 +291,9 @@ def run_design(
         summary = exc.result.summary()
         if args.json:
             print_json({"out": None, "written": {}, **summary})
-        print(f"coordasm {args.command}: no valid design, nothing written: {exc}", file=sys.stderr)
+        print(
+            f"coordasm {args.command}: no valid design, nothing written: {thin_hint(str(exc), args)}", file=sys.stderr
+        )
         return 1
     written = result.export(out, formats=fmts, explode=args.explode, plan=plan)
     for line in [replaced_note(plan, result.record["written"]), *result.summary()["warnings"]]:
@@ -387,4 +389,18 @@ def run(args: argparse.Namespace) -> int:
         allow_self_intersection=args.allow_self_intersection,
         mode=args.mode,
         checked=checked,
+    )
+
+
+def thin_hint(reason: str, args) -> str:
+    """`reason` led by the two flags that change the outcome when the thin-material rule refused the parts
+    (the workbench says the same with its MinThickness / AllowThin: coordasm_wb/objects/thin.py)."""
+    from core.fabrication.thickness import refused_by_thin_rule
+
+    if not refused_by_thin_rule(reason):
+        return reason
+    now = "2 % of the diagonal" if args.min_thickness is None else f"{args.min_thickness:g} mm"
+    return (
+        f"the thin-material rule refused the parts: lower --min-thickness (now {now}) or add --allow-thin to "
+        f"write them and see where they are thin; {reason}"
     )

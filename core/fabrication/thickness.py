@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,6 +30,17 @@ TAU_RATIO = 0.02  # default tau: 2 % of the bounding-box diagonal (the paper's f
 MAX_EXCESS = 0.02  # a part's thin share may exceed the input's by 2 percentage points
 DEFAULT_SAMPLES = 2000  # per part: the share's standard error is <= 1.1 percentage points (0.5 at 5 %)
 MAX_SPOTS = 5  # representative places reported per part
+
+
+# a design failure's reason when the rule refused parts: "thin material: part 2: ..." or
+# "thin material (predicted on a mesh split, before the B-rep): part 2: ..."
+_REFUSAL = re.compile(r"thin material(?: \([^)]*\))?: part ")
+
+
+def refused_by_thin_rule(reason: str) -> bool:
+    """Whether a failed design's reason says the rule refused parts (lowering tau or allowing thin
+    material would change the outcome)."""
+    return bool(_REFUSAL.search(reason))
 
 
 class ThicknessInputError(InputError):
