@@ -45,7 +45,8 @@ def design_kinematic(*args: Any, **kwargs: Any) -> KinematicResult:
 
 
 def design(*args: Any, **kwargs: Any) -> DesignResult:
-    """core.pipeline.design, or core.joints.design.design_members for a list of members."""
+    """core.pipeline.design, or core.joints.design.design_members for a list of members or a gallery joint's
+    name given without directions, preset or part count (as `coordasm design joint_l` takes it)."""
     shape = args[0] if args else kwargs.get("shape")
     if isinstance(shape, (list, tuple)):  # a list of members: one part per member
         from core.joints.design import design_members
@@ -53,6 +54,14 @@ def design(*args: Any, **kwargs: Any) -> DesignResult:
         if not args:
             kwargs["members"] = kwargs.pop("shape")
         return design_members(*args, **kwargs)
+    if len(args) < 2 and all(kwargs.get(k) is None for k in ("directions", "preset", "parts")):
+        from core.joints.gallery import GALLERY, names_gallery_joint
+
+        if names_gallery_joint(shape):
+            from core.joints.design import design_members
+
+            kwargs.pop("shape", None)
+            return design_members(GALLERY[str(shape)](), **kwargs)
     from core.pipeline import design as _design
 
     return _design(*args, **kwargs)

@@ -141,6 +141,16 @@ def test_gallery_kinematic_stage(name):
     assert builtin_directions(name) == [tuple(v) for v in np.asarray(result.directions).tolist()]
 
 
+def test_api_takes_a_gallery_joint_by_name():
+    """core.design("joint_t") is the joint of its members, as `coordasm design joint_t` is (it asked for
+    directions); given a preset or part count, the name is still the union as a plain built-in shape."""
+    result = core.design("joint_t", stage="kinematic")
+    assert result.valid, result.reason
+    assert result.record["members"]["labels"] == [m.label for m in GALLERY["joint_t"]()]
+    assert builtin_directions("joint_t") == [tuple(v) for v in np.asarray(result.directions).tolist()]
+    assert "members" not in core.design("joint_t", parts=2, stage="kinematic").record
+
+
 def test_cabinet_kinematic_stage_takes_the_member_axes():
     """A board joint is designed in one step: at stage kinematic the cone route designs the cabinet, with the
     member axes (the cone route's defaults), not the boards' outer normals (the board joint's defaults)."""

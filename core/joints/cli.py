@@ -10,15 +10,13 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from core.joints.gallery import GALLERY
+from core.joints.gallery import GALLERY, names_gallery_joint
 from core.joints.members import MAX_MEMBERS, MemberError
 
 
 def wants_members(shapes: list[str]) -> bool:
     """Several SHAPE arguments, or one that names a gallery joint (a file of that name wins, as for shapes)."""
-    from pathlib import Path
-
-    return len(shapes) > 1 or (shapes[0] in GALLERY and not Path(shapes[0]).is_file())
+    return len(shapes) > 1 or names_gallery_joint(shapes[0])
 
 
 def member_inputs(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any]]:

@@ -158,3 +158,10 @@ GALLERY: dict[str, Callable[[], list[Member]]] = {
     "joint_post120": joint_post120,
     "joint_cabinet": joint_cabinet,
 }
+
+
+def names_gallery_joint(shape) -> bool:
+    """`shape` is a gallery joint's name (a file of that name wins, as for built-in shapes)."""
+    from pathlib import Path
+
+    return isinstance(shape, str) and shape in GALLERY and not Path(shape).is_file()
