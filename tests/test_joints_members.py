@@ -187,6 +187,17 @@ def _write_member(path, solid, label=None, rgb=None):
     return str(path)
 
 
+def test_a_step_read_by_build123d_keeps_its_colour(tmp_path):
+    """bd.import_step gives a Compound whose solid's leaf carries the file's colour (the Compound has none):
+    the member keeps it, as the CLI's member files do."""
+    path = _write_member(tmp_path / "rail.step", bd.Box(250, 60, 60), "Rail", (0.8, 0.2, 0.2))
+    read = bd.import_step(path)
+    assert read.color is None  # what made the member fall back to the palette
+    joint = joint_from_members([read, bd.Pos(95, 95, 0) * bd.Box(60, 250, 60)])
+    assert joint.labels[0] == "Rail"
+    assert joint.colors[0] == pytest.approx((0.8, 0.2, 0.2), abs=1e-6)
+
+
 def test_cli_members_from_files(tmp_path, capsys):
     a = _write_member(tmp_path / "a.step", _box(0, 0, 0, 250, 60, 60), "rail", (0.8, 0.3, 0.1))
     b = _write_member(tmp_path / "leg.step", _box(0, 0, 0, 60, 250, 60))

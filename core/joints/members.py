@@ -292,9 +292,19 @@ def as_member(item, k: int) -> Member:
             f"member {k + 1} is a {type(item).__name__}; give build123d Solids, core.joints.Member "
             "objects or STEP file paths"
         )
-    label = item.label if isinstance(item.label, str) and item.label.strip() else f"member {k + 1}"
-    color = tuple(item.color)[:3] if getattr(item, "color", None) is not None else None
-    return Member(solid, label, color)
+    label, color = _label_and_colour(item)
+    return Member(solid, label or f"member {k + 1}", color)
+
+
+def _label_and_colour(item: bd.Shape) -> tuple[str | None, tuple[float, float, float] | None]:
+    """item's own label and colour, else those of its leaf (bd.import_step gives a Compound, maybe named
+    "COMPOUND" and without colour, whose solid's leaf carries the file's name and colour)."""
+    from core.io.parts import real_label
+
+    shapes = [item, *(item.leaves if isinstance(item, bd.Compound) else ())]
+    labels = [real_label(s.label) for s in shapes if isinstance(s.label, str)]
+    colors = [tuple(s.color)[:3] for s in shapes if getattr(s, "color", None) is not None]
+    return next((x for x in labels if x), None), (colors[0] if colors else None)
 
 
 def _one_solid(item, k: int) -> bd.Solid | None:
