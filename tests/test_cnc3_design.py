@@ -308,3 +308,15 @@ def test_tool_larger_than_a_member_section_exits_2(capsys, tmp_path):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "too large for member 1" in lines[0], err
     assert not out_dir.exists()
+
+
+def test_a_tool_no_tooth_fits_is_named_in_the_failure(capsys, tmp_path):
+    """A 29 mm tool fits joint_l's 60 mm rails (2R < 60) but no tooth 2R + C = 58.2 mm wide fits their
+    interface: the line names the tool and its tooth width, not only directions and teeth per pair."""
+    out_dir = tmp_path / "out"
+    argv = ("design", "joint_l", "--process", "cnc3", "--tool-radius", "29", "--clearance", "0.2")
+    rc, out, err = _run(capsys, *argv, "--out", str(out_dir))
+    assert rc == 1 and len(err.strip().splitlines()) == 1, (out, err)
+    assert "no buildable tooth fits between parts 1-2" in err, err
+    assert "a smaller --tool-radius (cnc3 teeth are at least 2R + C = 58.2 mm wide)" in err, err
+    assert not out_dir.exists()

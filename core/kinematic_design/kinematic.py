@@ -496,11 +496,21 @@ def _failure_reason(s: KinematicSearch) -> str:
         why += (
             f": no buildable tooth fits between parts {', '.join(f'{i + 1}-{j + 1}' for i, j in empty)} "
             "(their cone face is too thin inside the shape); try other directions, a different sphere "
-            "centre or a larger --teeth-per-pair"
+            f"centre or a larger --teeth-per-pair{_size_hint(s)}"
         )
     else:
         why += f" with up to {s.opts.teeth_per_pair} teeth per pair over seeds {s.seeds_tried}; raise --teeth-per-pair or the seeds"
     return why
+
+
+def _size_hint(s: KinematicSearch) -> str:
+    """The other input that sets how small a tooth may be, when it does: cnc3's tool (teeth at least 2R + C)
+    or the user's minimal thickness."""
+    if s.opts.min_feature > 0 and s.opts.min_feature >= s.tau0:
+        return f", or a smaller --tool-radius (cnc3 teeth are at least 2R + C = {s.opts.min_feature:.3g} mm wide)"
+    if s.opts.tau is not None:
+        return f", or a smaller --min-thickness (now {s.opts.tau:g} mm)"
+    return ""
 
 
 def _success(s: KinematicSearch, objective: dict[str, Any], margin: float | None, t_all: float) -> KinematicResult:

@@ -58,7 +58,7 @@ class TestJoint(unittest.TestCase):
     def test_bad_tool_radius_marks_the_feature(self):
         """A bad cnc3 input: the feature is marked with one line in the properties' names (not the CLI's flags,
         not core's exception class), the members and the other joint stay as they were.  ToolRadius 29 mm:
-        no tooth fits, and the advice names TeethPerPair (it said "more faces", that option's old name)."""
+        no tooth fits, and the advice names TeethPerPair (it said "more faces", that option's old name) and ToolRadius."""
         names = sorted(o.Name for o in self.doc.Objects)
         asm = coordasm_wb.make_joint([self.rail, self.leg], process="cnc3", tool_radius=0.0, recompute=False)
         try:
@@ -77,7 +77,9 @@ class TestJoint(unittest.TestCase):
             asm.ToolRadius, asm.Clearance = 29.0, 0.0  # 2R < 60 mm fits the section, but no tooth fits the pair
             self.doc.recompute()
             self.assertIn("no buildable tooth fits between parts 1-2", asm.Status)
-            self.assertTrue(asm.Status.endswith("or a larger TeethPerPair)"), asm.Status)  # not "more faces"
+            # not "more faces"; and the tool that sets the teeth's width, by its property's name
+            want = "or a larger TeethPerPair, or a smaller ToolRadius (cnc3 teeth are at least 2R + C = 58 mm wide))"
+            self.assertTrue(asm.Status.endswith(want), asm.Status)
         finally:
             self.doc.undo()  # its creation (the recomputes above open no undo step)
         self.assertEqual(sorted(o.Name for o in self.doc.Objects), names)
