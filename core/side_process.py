@@ -14,6 +14,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import pickle
+import signal
 import sys
 import time
 from collections.abc import Callable
@@ -76,7 +77,15 @@ def start_forked(proc) -> None:
         sys.stdin = stdin
 
 
+def in_child() -> None:
+    """First step of every forked child: a crash in OCCT ends it quietly.  The host's crash handler is
+    inherited by the fork (FreeCAD's prints "Program received signal SIGSEGV" and a backtrace); the
+    parent only needs the child gone (it then computes the call itself, or counts a failed attempt)."""
+    signal.signal(signal.SIGSEGV, signal.SIG_DFL)
+
+
 def _child(fn: Callable[..., Any], args: tuple, conn) -> None:
+    in_child()
     try:
         payload = pickle.dumps(("ok", fn(*args)))
     except Exception:  # the parent computes it again and raises it with its own traceback

@@ -4,6 +4,7 @@ or stalls (an OCCT boolean in a child forked after parallel booleans waits forev
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 
@@ -77,3 +78,20 @@ def test_a_child_starts_under_a_stdin_without_close(monkeypatch):
     assert task.from_child == ((os.cpu_count() or 1) > 1)
     assert (ran_in != os.getpid()) == task.from_child
     assert sys.stdin is console_stdin  # the parent's stream is put back
+
+
+def _host_crash_handler(signum, frame) -> None:  # stands for FreeCAD's SIGSEGV handler
+    raise AssertionError("never called")
+
+
+def test_a_child_does_not_inherit_the_hosts_crash_handler():
+    """FreeCAD's SIGSEGV handler, inherited by a forked child, printed "Program received signal SIGSEGV" and a
+    60-frame backtrace whenever OCCT crashed in a fillet attempt; a child now crashes quietly."""
+    previous = signal.signal(signal.SIGSEGV, _host_crash_handler)
+    try:
+        task = SideTask(signal.getsignal, signal.SIGSEGV)
+        got = task.result()
+    finally:
+        signal.signal(signal.SIGSEGV, previous if previous is not None else signal.SIG_DFL)
+    if task.from_child:
+        assert got == signal.SIG_DFL

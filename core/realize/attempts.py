@@ -27,7 +27,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 from core.geometry.mass import mass_properties, remember, volume
 from core.geometry.tessellation import MeshingError, PartMesh, closed_manifold, to_manifold
 from core.realize.tiling import mesh_self_crossings, one_solid
-from core.side_process import message_ready, start_forked
+from core.side_process import in_child, message_ready, start_forked
 
 CPU_LIMIT_STATUS = "cpu limit"  # the attempt used its CPU-time limit and was stopped
 STALL_SECONDS = 120.0  # wall seconds without any CPU progress that mark a child as stuck
@@ -81,6 +81,7 @@ def _meshed(solid: bd.Solid, deflection: float, path: str) -> dict:
 
 
 def _child(att: "Attempt", conn) -> None:
+    in_child()
     resource.setrlimit(resource.RLIMIT_CPU, (att.cpu_limit, att.cpu_limit + 1))
     try:
         res = fillet_shape(att.part, att.edge_ids, att.radius)
