@@ -165,6 +165,7 @@ class TaskCreate:
                 from coordasm_wb.make.make_joint import default_directions
 
                 self.preset.setCurrentText(presets.CUSTOM)
+                self.count.setValue(len(self.members))  # one part per member, not the sphere presets' 5
                 self._fill_table(default_directions(self.members))
             else:
                 self._fill_table(presets.preset_directions(self.preset.currentText(), 5))

@@ -70,6 +70,9 @@ def run():
         raise AssertionError(
             f"the panel should show one row per member (2), has {tables[0].rowCount() if tables else 'no table'}"
         )
+    count = next(w for w in mw.findChildren(QtWidgets.QSpinBox) if w.toolTip() == "Number of parts for 'Spread n'")
+    if count.value() != 2:  # it said 5 beside the two member rows
+        raise AssertionError(f"the panel's part count should be the member count 2, is {count.value()}")
     log("joint panel open with 2 rows")
     check_panel_fits()
     press_ok()
