@@ -14,6 +14,8 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import pickle
+import signal
+import sys
 import time
 from collections.abc import Callable
 from typing import Any, Generic, TypeVar
@@ -59,7 +61,31 @@ def _can_fork() -> bool:
     )
 
 
+def start_forked(proc) -> None:
+    """proc.start() for a fork-context process.  multiprocessing's child first calls sys.stdin.close(),
+    and FreeCAD's GUI console stream has none: the child died before running anything (every check fell
+    back to the parent, every fillet counted as stopped at its limit).  A child forked while sys.stdin is
+    None skips that step; the parent's stream is put back at once."""
+    stdin = sys.stdin
+    if stdin is None or callable(getattr(stdin, "close", None)):
+        proc.start()
+        return
+    sys.stdin = None  # type: ignore[assignment]
+    try:
+        proc.start()
+    finally:
+        sys.stdin = stdin
+
+
+def in_child() -> None:
+    """First step of every forked child: a crash in OCCT ends it quietly.  The host's crash handler is
+    inherited by the fork (FreeCAD's prints "Program received signal SIGSEGV" and a backtrace); the
+    parent only needs the child gone (it then computes the call itself, or counts a failed attempt)."""
+    signal.signal(signal.SIGSEGV, signal.SIG_DFL)
+
+
 def _child(fn: Callable[..., Any], args: tuple, conn) -> None:
+    in_child()
     try:
         payload = pickle.dumps(("ok", fn(*args)))
     except Exception:  # the parent computes it again and raises it with its own traceback
@@ -80,7 +106,7 @@ class SideTask(Generic[T]):
             ctx = mp.get_context("fork")
             self.conn, child = ctx.Pipe(duplex=False)
             self.proc = ctx.Process(target=_child, args=(fn, args, child), daemon=True)
-            self.proc.start()
+            start_forked(self.proc)
             child.close()
 
     def _message(self) -> tuple | None:

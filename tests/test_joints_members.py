@@ -141,6 +141,16 @@ def test_gallery_kinematic_stage(name):
     assert builtin_directions(name) == [tuple(v) for v in np.asarray(result.directions).tolist()]
 
 
+def test_api_takes_a_gallery_joint_by_name():
+    """core.design("joint_t") is the joint of its members, as `coordasm design joint_t` is (it asked for
+    directions); given a preset or part count, the name is still the union as a plain built-in shape."""
+    result = core.design("joint_t", stage="kinematic")
+    assert result.valid, result.reason
+    assert result.record["members"]["labels"] == [m.label for m in GALLERY["joint_t"]()]
+    assert builtin_directions("joint_t") == [tuple(v) for v in np.asarray(result.directions).tolist()]
+    assert "members" not in core.design("joint_t", parts=2, stage="kinematic").record
+
+
 def test_cabinet_kinematic_stage_takes_the_member_axes():
     """A board joint is designed in one step: at stage kinematic the cone route designs the cabinet, with the
     member axes (the cone route's defaults), not the boards' outer normals (the board joint's defaults)."""
@@ -175,6 +185,17 @@ def _write_member(path, solid, label=None, rgb=None):
         solid.color = bd.Color(*rgb)
     bd.export_step(bd.Compound(children=[solid]) if label else solid, str(path))
     return str(path)
+
+
+def test_a_step_read_by_build123d_keeps_its_colour(tmp_path):
+    """bd.import_step gives a Compound whose solid's leaf carries the file's colour (the Compound has none):
+    the member keeps it, as the CLI's member files do."""
+    path = _write_member(tmp_path / "rail.step", bd.Box(250, 60, 60), "Rail", (0.8, 0.2, 0.2))
+    read = bd.import_step(path)
+    assert read.color is None  # what made the member fall back to the palette
+    joint = joint_from_members([read, bd.Pos(95, 95, 0) * bd.Box(60, 250, 60)])
+    assert joint.labels[0] == "Rail"
+    assert joint.colors[0] == pytest.approx((0.8, 0.2, 0.2), abs=1e-6)
 
 
 def test_cli_members_from_files(tmp_path, capsys):

@@ -4,6 +4,8 @@ or stalls (an OCCT boolean in a child forked after parallel booleans waits forev
 from __future__ import annotations
 
 import os
+import signal
+import sys
 import time
 
 import build123d as bd
@@ -64,3 +66,32 @@ def test_a_cancelled_child_is_stopped_and_result_computes_in_the_parent():
     late = SideTask(_pid)
     late.cancel()
     assert late.result() == os.getpid()  # no child left to ask: the parent computes it
+
+
+def test_a_child_starts_under_a_stdin_without_close(monkeypatch):
+    """FreeCAD's GUI replaces sys.stdin with a stream that has no close(), which multiprocessing's forked
+    child calls first (util._close_stdin): every child then died before running anything."""
+    console_stdin = object()  # no close(), like FreeCAD's console stream
+    monkeypatch.setattr("sys.stdin", console_stdin)
+    task = SideTask(_pid)
+    ran_in = task.result()
+    assert task.from_child == ((os.cpu_count() or 1) > 1)
+    assert (ran_in != os.getpid()) == task.from_child
+    assert sys.stdin is console_stdin  # the parent's stream is put back
+
+
+def _host_crash_handler(signum, frame) -> None:  # stands for FreeCAD's SIGSEGV handler
+    raise AssertionError("never called")
+
+
+def test_a_child_does_not_inherit_the_hosts_crash_handler():
+    """FreeCAD's SIGSEGV handler, inherited by a forked child, printed "Program received signal SIGSEGV" and a
+    60-frame backtrace whenever OCCT crashed in a fillet attempt; a child now crashes quietly."""
+    previous = signal.signal(signal.SIGSEGV, _host_crash_handler)
+    try:
+        task = SideTask(signal.getsignal, signal.SIGSEGV)
+        got = task.result()
+    finally:
+        signal.signal(signal.SIGSEGV, previous if previous is not None else signal.SIG_DFL)
+    if task.from_child:
+        assert got == signal.SIG_DFL
