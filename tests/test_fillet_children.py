@@ -1,9 +1,12 @@
 """A fillet child that judges, meshes and screens its result (docs/design.md 17.8) hands over what the
 parent would compute on the fillet made in-process: OCCT's volume, the mesh to_manifold makes, the screen
 of that mesh (and the solid carries that triangulation); a realization with rounds records the screens
-of its final parts meshed afresh at the deflection of the parts before rounding."""
+of its final parts meshed afresh at the deflection of the parts before rounding.  The child makes no
+manifold3d call (its TBB pool can hang in a forked child, docs/design.md 17.12)."""
 
 from __future__ import annotations
+
+import os
 
 import build123d as bd
 import numpy as np
@@ -11,6 +14,7 @@ from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 from OCP.BRepGProp import BRepGProp
 from OCP.GProp import GProp_GProps
 
+import core.geometry.tessellation as tessellation
 from core.geometry.mass import mass_properties
 from core.geometry.tessellation import mesh_deflection, to_manifold
 from core.realize.attempts import Attempt, fillet_shape
@@ -48,6 +52,25 @@ def test_the_child_hands_over_the_solid_its_volume_mesh_and_screen():
         assert np.array_equal(made.face_ids, mesh.face_ids)
     assert att.mesh.manifold.volume() == mesh.manifold.volume()
     assert att.screen == mesh_self_crossings(mesh, None) == {"crossing_pairs": 0, "tested": "all pairs"}
+
+
+def test_the_child_leaves_manifold3d_to_the_parent(monkeypatch):
+    """manifold3d in a child raises there (it would be reported as a failed attempt); the parent builds
+    the watertight mesh from the child's arrays, the same as to_manifold's."""
+    parent, real = os.getpid(), tessellation.mf.Manifold
+
+    def parent_only(*args, **kw):
+        if os.getpid() != parent:
+            raise AssertionError("manifold3d called in a fillet child")
+        return real(*args, **kw)
+
+    monkeypatch.setattr(tessellation.mf, "Manifold", parent_only)
+    att = Attempt(BLOCK, TOP_EDGES, 2.0, 10.0, mesh_deflection=0.05)
+    got, status, _ = att.finish()
+    assert status == "ok" and att.mesh is not None and att.mesh.manifold is not None
+    mesh = to_manifold(fillet_shape(BLOCK, TOP_EDGES, 2.0).solids()[0], 0.05)
+    assert np.array_equal(att.mesh.triangles, mesh.triangles)
+    assert att.mesh.manifold.volume() == mesh.manifold.volume()
 
 
 def test_a_rejected_result_brings_no_mesh():

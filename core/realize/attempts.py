@@ -25,7 +25,7 @@ from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
 from core.geometry.mass import mass_properties, remember, volume
-from core.geometry.tessellation import MeshingError, PartMesh, closed_manifold, to_manifold
+from core.geometry.tessellation import MeshingError, PartMesh, closed_manifold, merged_tessellation
 from core.realize.tiling import mesh_self_crossings, one_solid
 from core.side_process import message_ready
 
@@ -65,18 +65,17 @@ def judged(part: bd.Shape, res: bd.Shape, max_loss: float, adds_material: bool) 
 def _meshed(solid: bd.Solid, deflection: float, path: str) -> dict:
     """In the child: the accepted solid written as a binary B-rep with the triangulation made here, its
     volume and centre of mass, its mesh at `deflection` (mm) as arrays and that mesh's self-crossing
-    screen (None for both when the tessellation is not watertight)."""
+    screen.  No manifold3d here (the parent tells whether the mesh is watertight): its TBB pool,
+    inherited from the parent without its threads, can wait forever in a forked child (docs/design.md
+    17.12)."""
     vol, centre = mass_properties(solid)
-    try:
-        mesh = to_manifold(solid, deflection, parallel=False)
-    except MeshingError:
-        mesh = None
+    verts, tris, owner = merged_tessellation(solid, deflection, parallel=False)
     BinTools.Write_s(solid.wrapped, path, True, False, BinTools_FormatVersion.BinTools_FormatVersion_CURRENT)
     return {
         "volume": vol,
         "centre": centre,
-        "mesh": None if mesh is None else (mesh.vertices, mesh.triangles, mesh.face_ids),
-        "screen": None if mesh is None else mesh_self_crossings(mesh, None),
+        "mesh": (verts, tris, owner),
+        "screen": mesh_self_crossings(PartMesh(verts, tris, owner), None),
     }
 
 
@@ -174,10 +173,12 @@ class Attempt:
         BinTools.Read_s(topo, self.path)
         solid = bd.Solid(topo)
         remember(solid, extras["volume"], extras["centre"])
-        if extras["mesh"] is not None:
-            verts, tris, owner = extras["mesh"]
+        verts, tris, owner = extras["mesh"]
+        try:
             self.mesh = PartMesh(verts, tris, owner, closed_manifold(verts, tris))
             self.screen = extras["screen"]
+        except MeshingError:  # not watertight: no mesh or screen handed over, the checks decide without them
+            self.mesh = self.screen = None
         return solid
 
 
