@@ -1,12 +1,14 @@
 """Fillets are bounded by CPU time, not wall time (issue 10 item 6, docs/design.md section 17.3): a loaded
 machine (children waiting for a core, a wall clock racing ahead of the CPU) rounds the same edges as a
-quiet one, and a runaway attempt is still stopped at its CPU limit."""
+quiet one, a runaway attempt is still stopped at its CPU limit, and a part that fails at r goes on at r/2
+while the others still run."""
 
 from __future__ import annotations
 
 import time
 
 import build123d as bd
+import numpy as np
 import pytest
 
 import core.realize.attempts as attempts
@@ -73,3 +75,40 @@ def test_a_runaway_attempt_stops_at_its_cpu_limit_and_spends_the_budget(monkeypa
     reasons = [s["reason"] for s in info["skipped"]]
     assert reasons == [attempts.CPU_LIMIT_STATUS] + ["CPU budget spent"] * 11
     assert time.process_time() - c0 < 1.0  # the parent only waited
+
+
+def test_a_part_that_fails_at_r_goes_on_at_half_r_without_waiting(monkeypatch, tmp_path):
+    """BLOCK fails at r (its volume) while a slow part's attempt at r still runs (3 s asleep): BLOCK's r/2
+    attempt starts before that one ends (design.md 17.12), and the records are those of the rounds one
+    after the other (a budget 1 s short of knowing the r/2 round's limit before the r round ends)."""
+    slow_part = bd.Box(30, 20, 10).solids()[0]
+    log = tmp_path / "attempts.txt"
+    real = attempts.fillet_shape
+
+    def logged(part, edge_ids, radius):
+        slow = part.bounding_box().size.X > 20
+        with open(log, "a") as fh:
+            fh.write(f"start {slow} {max(np.atleast_1d(radius))} {time.time()}\n")
+        if slow:
+            time.sleep(3.0)
+        out = real(part, edge_ids, radius)
+        with open(log, "a") as fh:
+            fh.write(f"end {slow} {max(np.atleast_1d(radius))} {time.time()}\n")
+        return out
+
+    def events() -> dict[tuple[str, str, float], float]:
+        rows = [line.split() for line in log.read_text().splitlines()]
+        log.unlink()
+        return {(what, slow, float(r)): float(t) for what, slow, r, t in rows}
+
+    monkeypatch.setattr(attempts, "fillet_shape", logged)
+    at_once = _outcome(parts=(BLOCK, slow_part), time_limit=20.0, budget=40.0)
+    seen = events()
+    assert seen[("start", "False", 0.6)] < seen[("end", "True", 1.2)]
+    in_turn = _outcome(parts=(BLOCK, slow_part), time_limit=20.0, budget=39.0)
+    seen = events()
+    assert seen[("start", "False", 0.6)] > seen[("end", "True", 1.2)]
+    assert at_once == in_turn
+    (block, slow), _ = at_once
+    assert [a["status"] for a in block["attempts"]][-1] == "ok" and block["radius"] == 0.6
+    assert slow["radius"] == 1.2 and len(slow["attempts"]) == 1

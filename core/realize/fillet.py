@@ -12,10 +12,14 @@ Lengths in mm.
 
 from __future__ import annotations
 
+import math
+import time
+from multiprocessing.connection import wait
+
 import build123d as bd
 
 from core.geometry.topology import two_face_edges
-from core.realize.attempts import CPU_LIMIT_STATUS, Attempt, CpuBudget
+from core.realize.attempts import CPU_LIMIT_STATUS, STALL_SECONDS, Attempt, CpuBudget
 from core.realize.round_room import round_radii
 
 
@@ -43,36 +47,71 @@ def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, i
     """All of a part's edges in one attempt, all parts side by side: at r (r/2 on the edges without
     room for r), then at r/2 where OCCT failed (an attempt stopped at its CPU limit is slow, not
     impossible, so r/2 is not retried then).  An accepted result is final: with a deflection its
-    child's mesh and screen go to meshes[k]."""
+    child's mesh and screen go to meshes[k].  Each round is charged to the budget as one."""
     todo = [k for k, e in enumerate(edge_lists) if e]
+    if not todo or budget.left() <= 0:
+        return
     plans = {k: _first_radii(parts[k], edge_lists[k], radius) for k in todo}
-    for first in (True, False):
-        if not first:  # r/2 everywhere, unless the first attempt already was that
-            todo = [k for k in todo if any(r > radius / 2 for r in plans[k][0])]
-            plans = {k: ([radius / 2] * len(edge_lists[k]), []) for k in todo}
-        if not todo or budget.left() <= 0:
-            return
-        limit = min(time_limit, budget.left())
-        running = {k: Attempt(parts[k], edge_lists[k], plans[k][0], limit, mesh_deflection=deflection) for k in todo}
-        retry, spent = [], []
-        for k, att in running.items():
-            res, st, sec = att.finish()
-            spent.append(sec)
-            r, half = max(plans[k][0]), plans[k][1]
-            at_half = {"half_radius_edges": half} if half else {}
-            infos[k]["attempts"].append(
-                {"radius": r, "edges": len(edge_lists[k]), **at_half, "status": st, "seconds": sec}
-            )
-            if res is not None:
-                out[k] = res
-                meshes[k] = (att.mesh, att.screen)
-                infos[k].update(radius=r, filleted=len(edge_lists[k]), **at_half)
-            elif st != CPU_LIMIT_STATUS:
-                retry.append(k)
+    halves = {k: ([radius / 2] * len(edge_lists[k]), []) for k in todo if any(r > radius / 2 for r in plans[k][0])}
+
+    def start(k: int, plan: tuple, limit: float, rnd: int) -> tuple:
+        return Attempt(parts[k], edge_lists[k], plan[0], limit, mesh_deflection=deflection), plan, rnd
+
+    limit = min(time_limit, budget.left())
+    running = {k: start(k, plans[k], limit, 0) for k in todo}
+    # the r/2 round's limit is min(time_limit, the budget left after the r round), in whole CPU seconds
+    # (Attempt); the r round is charged less than its largest limit + 1 (SIGKILL there), so when this
+    # holds the r/2 children get ceil(time_limit) whatever the r round spends, and a part that fails at
+    # r goes on at r/2 at once instead of waiting for the others (design.md 17.12)
+    at_once = budget.left() - max(att.cpu_limit for att, _, _ in running.values()) >= math.ceil(time_limit)
+    spent: list[list[float]] = [[], []]
+    later: list[int] = []
+    while running:
+        k = _done_first(running)
+        att, plan, rnd = running.pop(k)
+        res, st, sec = att.finish()
+        spent[rnd].append(sec)
+        _record(infos[k], len(edge_lists[k]), plan, st, sec)
+        if res is not None:
+            out[k], meshes[k] = res, (att.mesh, att.screen)
+        elif rnd == 0 and st != CPU_LIMIT_STATUS and k in halves:
+            if at_once:
+                running[k] = start(k, halves[k], time_limit, 1)
             else:
-                infos[k]["cpu_limit"] = True
-        budget.charge(spent)
-        todo = retry
+                later.append(k)
+        if not running and later:  # the r/2 round after the r round, its limit from what is left
+            budget.charge(spent[0])
+            spent[0] = []
+            if budget.left() > 0:
+                running = {j: start(j, halves[j], min(time_limit, budget.left()), 1) for j in later}
+            later = []
+    budget.charge(spent[0])
+    budget.charge(spent[1])
+
+
+def _done_first(running: dict[int, tuple]) -> int:
+    """A part whose child has sent its result or ended, the lowest first; when none has for STALL_SECONDS,
+    the lowest part (its finish() waits for it, and stops it when it makes no CPU progress)."""
+    keys = sorted(running)
+    until = time.monotonic() + STALL_SECONDS
+    while time.monotonic() < until:
+        for k in keys:
+            att = running[k][0]
+            if att.conn.poll(0) or not att.proc.is_alive():
+                return k
+        wait([running[k][0].conn for k in keys] + [running[k][0].proc.sentinel for k in keys], timeout=1.0)
+    return keys[0]
+
+
+def _record(info: dict, n_edges: int, plan: tuple, status: str, seconds: float) -> None:
+    """One whole-set attempt in the part's record; an accepted one sets the part's radius."""
+    r, half = max(plan[0]), plan[1]
+    at_half = {"half_radius_edges": half} if half else {}
+    info["attempts"].append({"radius": r, "edges": n_edges, **at_half, "status": status, "seconds": seconds})
+    if status == "ok":
+        info.update(radius=r, filleted=n_edges, **at_half)
+    elif status == CPU_LIMIT_STATUS:
+        info["cpu_limit"] = True
 
 
 def fillet_parts(
