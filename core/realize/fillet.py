@@ -3,9 +3,9 @@
 Edges rounded: where a cut (interface) face meets the shape's outer surface.  Rounding those
 only removes material at the outside, so no new collision can appear and the contact faces stay
 planar.  Order: all edges at r (all parts at once; r/2 on edges without room for r,
-core.realize.round_room), all at r/2 where OCCT failed, then edge by edge
-at r/2 while the stage's CPU budget lasts; edges that fail every try (or get no budget) are reported
-as skipped.  After a fillet the part must still be one valid solid that lost less than `max_loss` of
+core.realize.round_room), all at r/2 where OCCT failed (as soon as that part's attempt at r has
+failed, when the budget allows it), then edge by edge at r/2 while the stage's CPU budget lasts;
+edges that fail every try (or get no budget) are reported as skipped.  After a fillet the part must still be one valid solid that lost less than `max_loss` of
 its volume.  Limits are CPU seconds, so the rounded parts do not depend on the machine's load.
 Lengths in mm.
 """
