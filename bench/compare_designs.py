@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import subprocess
 import sys
 import time
@@ -69,7 +70,9 @@ def run_jobs(out: Path, only: list[str]) -> None:
     """Design each job into OUT/JOB in its own interpreter (so no cache carries over between jobs)."""
     for name in only:
         job_dir = out / name
-        job_dir.mkdir(parents=True, exist_ok=True)
+        if job_dir.is_dir():  # this script's own folder: a stale or older design there would be compared
+            shutil.rmtree(job_dir)
+        job_dir.mkdir(parents=True)
         argv = JOBS[name] + ["--out", str(job_dir)]
         code = f"from core.cli import main; raise SystemExit(main({argv!r}))"
         t0 = time.perf_counter()
