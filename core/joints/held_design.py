@@ -127,10 +127,18 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     curved = not proc.cnc3  # the mortises' rounds are offsets of each other: judged on the planar contacts
     report = core.verify(parts, directions=node.directions, gap=gap, curved=curved)
     nominal = core.verify(nominal_node.parts, directions=node.directions, gap=0.0, curved=curved) if gap > 0 else None
-    clear = clear_task.result() if clear_task is not None else None
-    t_check = time.perf_counter() - t1
     rep = report.to_dict()
-    problems += _problems(rep, report, nominal, tiling, nominal_tiling, motion, clear, thin, gap, options)
+    checks = (rep, report, nominal, tiling, nominal_tiling, motion)
+    # the stability section while the children finish (the checker is the longest of the three, and a core
+    # is idle once two are done): computed when the parent's own checks pass, kept only for a valid design
+    stable, t_stable = None, 0.0
+    if not problems and not _problems(*checks, None, thin, gap, options):
+        ts = time.perf_counter()
+        stable = _stability(parts, node.directions, up, float(options.get("friction", 0.4)), gap, report)
+        t_stable = time.perf_counter() - ts
+    clear = clear_task.result() if clear_task is not None else None
+    t_check = time.perf_counter() - t1 - t_stable
+    problems += _problems(*checks, clear, thin, gap, options)
     mach = _machining(cnc3_check, node, nominal_node, proc, volume, problems)
     valid = not problems
     reason = (
@@ -162,9 +170,9 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
         "timings": {"realize": t_real, "checks": t_check},
     }
     if valid:
-        ts = time.perf_counter()
-        record["stability"] = _stability(parts, node.directions, up, float(options.get("friction", 0.4)), gap, report)
-        record["timings"]["stability"] = time.perf_counter() - ts
+        assert stable is not None  # a valid design passed the parent's own checks
+        record["stability"] = stable
+        record["timings"]["stability"] = t_stable
     if mach is not None and mach.per_part:
         record["machining"] = {"ok": mach.ok, "reason": mach.reason, "volumes": mach.volumes, "check": mach.check}
         for rec, part in zip(mach.per_part, record["parts"]):
