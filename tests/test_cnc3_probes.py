@@ -2,7 +2,7 @@
 cylindrical faces (a block with a round pocket, a hole and a slot):
 * RayCaster: every ray tried on every face with OCCT's line intersector, no box or plane screening, the
   nearest positive hit inside a face kept; rays in the axis directions and oblique ones, from outside and
-  from inside;
+  from inside, scattered over the block and in small bundles (the caster screens faces by the bundle's box);
 * face_samples: the same samples when every candidate point goes through the face's 2D classifier, also on
   the faces whose straight boundary lets it skip the classifier."""
 
@@ -67,6 +67,29 @@ def test_hits_match_brute_force_on_every_face():
             assert g[1] == want[1] or abs(_brute_force([faces[g[1]]], o, d)[0] - want[0]) < 1e-9
             hits += 1
     assert hits > 100 and misses > 50  # both kinds of answers were tried
+
+
+def test_hits_of_a_small_bundle_match_brute_force():
+    """Rays from a small patch, as a face's samples are: the caster screens out the faces whose boxes miss
+    the box the bundle sweeps, and still finds the brute force's nearest hit of every ray."""
+    faces = raw_faces(_part())
+    caster = RayCaster(faces, LENGTH, TOL)
+    rng = np.random.default_rng(11)
+    patches = [([-14, -4, 9], [-6, 4, 11]), ([12, 2, -20], [18, 8, 20]), ([-8, -18, -16], [8, -12, -5])]
+    directions = [np.array(v, dtype=float) for v in ([0, 0, 1], [0, 0, -1], [1, 0, 0], [0, 1, 0], [1, 1, 1])]
+    screened = 0
+    for lo, hi in patches:
+        origins = rng.uniform(lo, hi, size=(25, 3))
+        for d in directions:
+            d = d / np.linalg.norm(d)
+            screened += int(np.sum(~caster._swept(origins, d)))
+            for o, g in zip(origins, caster.hits(origins, d)):
+                want = _brute_force(faces, o, d)
+                assert (g is None) == (want is None)
+                if want is not None:
+                    assert abs(g[0] - want[0]) < 1e-9
+                    assert g[1] == want[1] or abs(_brute_force([faces[g[1]]], o, d)[0] - want[0]) < 1e-9
+    assert screened > 0  # the screen left faces out: the test saw it at work
 
 
 def test_hits_stop_early_and_handle_no_rays():

@@ -284,10 +284,13 @@ class RayCaster:
         o = np.asarray(origins, dtype=float)
         crossed = np.zeros((len(o), len(self._faces)), dtype=bool)
         t_near = np.zeros(crossed.shape)
-        # each test only on the faces it is for (a planar face's answer is its plane's, any other's its box's):
-        # per ray and face the same arithmetic as on all faces, on a fraction of the elements
-        crossed[:, self._curved], t_near[:, self._curved] = self._box_crossings(o, d, self._curved)
-        crossed[:, self._flat], t_near[:, self._flat] = self._plane_crossings(o, d, self._flat)
+        # each test only on the faces it is for (a planar face's answer is its plane's, any other's its box's)
+        # and only on the faces whose boxes meet the box the rays sweep: per ray and face the same arithmetic
+        # as on all faces, on a fraction of the elements (the others are crossed by no ray)
+        swept = self._swept(o, d)
+        curved, flat = self._curved[swept[self._curved]], self._flat[swept[self._flat]]
+        crossed[:, curved], t_near[:, curved] = self._box_crossings(o, d, curved)
+        crossed[:, flat], t_near[:, flat] = self._plane_crossings(o, d, flat)
         # per ray its candidate faces nearest first, for all rays at once (a stable sort: equal
         # distances keep face order); the candidates come first, so only as many columns as the most
         counts = crossed.sum(axis=1).tolist()
@@ -302,6 +305,17 @@ class RayCaster:
                 yield None
                 continue
             yield self._nearest(starts[r], d_dir, order_rows[r][:n], t_rows[r][:n])
+
+    def _swept(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Per face: does its box meet the box of the rays' segments (origin to origin + length d), grown by
+        a thousandth of the length so that rounding in the crossing tests cannot reach past it?"""
+        if not len(o):
+            return np.zeros(len(self._faces), dtype=bool)
+        ends = o + self._length * d
+        pad = 1e-3 * self._length + self._tol
+        lo = np.minimum(o.min(axis=0), ends.min(axis=0)) - pad
+        hi = np.maximum(o.max(axis=0), ends.max(axis=0)) + pad
+        return np.all((self._lo <= hi) & (lo <= self._hi), axis=1)
 
     def _box_crossings(self, o: np.ndarray, d: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(crossed, t_near), (rays, len(faces)): does the ray from each origin along d cross the face's box
