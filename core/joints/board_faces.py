@@ -21,10 +21,10 @@ from OCP.gp import gp_Pnt2d
 from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_ON, TopAbs_OUT
 from OCP.TopExp import TopExp
-from OCP.TopoDS import TopoDS
+from OCP.TopoDS import TopoDS, TopoDS_Face
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
 
-from core.geometry.topology import listed
+from core.geometry.topology import listed, raw_faces
 
 ON_INPUT_REL = 1e-7  # a face point this close (share of the input's diagonal) to its boundary is on it
 GRID = 7  # parameter grid per face side for a point inside the face
@@ -43,14 +43,15 @@ def _inside_point(face) -> bd.Vector | None:
     return None
 
 
-def on_input(part: bd.Solid, shape: bd.Shape) -> list[bool]:
-    """Per face of the part (explorer order), whether it lies on the input's surface: a point inside it is
-    ON the input solid's boundary.  A face with no inside point found counts as on the input (kept apart)."""
+def on_input(faces: list[TopoDS_Face], shape: bd.Shape) -> list[bool]:
+    """Per face of a part (raw faces, core.geometry.topology), whether it lies on the input's surface: a point
+    inside it is ON the input solid's boundary.  A face with no inside point found counts as on the input
+    (kept apart)."""
     tol = ON_INPUT_REL * shape.bounding_box().diagonal
     classifier = BRepClass3d_SolidClassifier(shape.wrapped)
     out = []
-    for f in part.faces():
-        p = _inside_point(f.wrapped)
+    for f in faces:
+        p = _inside_point(f)
         if p is None:
             out.append(True)
             continue
@@ -62,7 +63,8 @@ def on_input(part: bd.Solid, shape: bd.Shape) -> list[bool]:
 def merged_faces(part: bd.Solid, shape: bd.Shape) -> bd.Solid:
     """The part with its coplanar (and coaxial) fragments merged, the seams between input and cut faces
     kept (module docstring)."""
-    flags = {hash(f.wrapped): flag for f, flag in zip(part.faces(), on_input(part, shape))}
+    faces = raw_faces(part)  # not faces(): its wrappers cost 0.15 s a cabinet build (design.md 17.12)
+    flags = {hash(f): flag for f, flag in zip(faces, on_input(faces, shape))}
     ancestors = TopTools_IndexedDataMapOfShapeListOfShape()
     TopExp.MapShapesAndAncestors_s(part.wrapped, TopAbs_EDGE, TopAbs_FACE, ancestors)
     unify = ShapeUpgrade_UnifySameDomain(part.wrapped, True, True, True)
