@@ -1,0 +1,129 @@
+"""Where the wall time of one `coordasm design JOINT --process cnc3 --tool-radius 3 --clearance 0.2` goes: when
+each stage starts and ends, in the process and in its forked children (the measured gaps, the cnc3 checker:
+core.side_process), and how long the process waits for them (docs/design.md section 17.12).
+
+The stages are wrappers installed around the functions named in STAGES before the command runs (as the
+`coordasm` entry point runs it: core.cli.console's GC thresholds, main()); each start and end is one line in a
+shared log (wall seconds since this interpreter started, the process's own CPU seconds, its pid), printed
+sorted by time when the command is done.  The code timed is the checkout on PYTHONPATH, so a baseline
+checkout is timed by the same script:
+Run:  PYTHONPATH=. .venv/bin/python bench/bench_critical_path.py [--joint joint_cabinet] [--extra="..."]
+      PYTHONPATH=/tmp/main .venv/bin/python bench/bench_critical_path.py
+"""
+
+from __future__ import annotations
+
+import time
+
+T0 = time.time()  # before the imports: they are the first stage
+
+import argparse  # noqa: E402
+import gc  # noqa: E402
+import importlib  # noqa: E402
+import os  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+# (module, function or Class.method, stage): held_design imports the first three at module level, the rest inside its function
+STAGES = [
+    ("core.joints.held_design", "board_joint_parts", "build"),
+    ("core.joints.held_design", "held_node_parts", "build"),
+    ("core.joints.held_design", "held_check", "fork the checker"),
+    ("core.joints.held_design", "_stability", "stability"),
+    ("core.joints.held_design", "machine_held", "cnc3 verdict (waits for the checker)"),
+    ("core.geometry.tessellation", "part_meshes", "part meshes"),
+    ("core.realize.tiling", "tiling_check", "tiling"),
+    ("core.realize.motion_check", "finite_motion", "finite motion"),
+    ("core.joints.held_design", "_thin", "thin rule"),
+    ("core", "verify", "verify"),
+    ("core.joints.held_clearance", "clearance_check", "measured gaps"),
+    ("core.fabrication.cnc3", "check_assembly", "cnc3 checker"),
+    ("core.pipeline", "DesignResult.export", "export"),
+]
+
+
+class Log:
+    """Lines "wall cpu pid event" appended to one file by the process and its forked children."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def event(self, what: str) -> None:
+        line = f"{time.time() - T0:.3f} {time.process_time():.3f} {os.getpid()} {what}\n"
+        with open(self.path, "a") as fh:
+            fh.write(line)
+
+    def wrap(self, owner, name: str, stage: str) -> None:
+        fn = getattr(owner, name)
+
+        def timed(*args, **kwargs):
+            self.event(f"start {stage}")
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.event(f"end {stage}")
+
+        setattr(owner, name, timed)
+
+    def wrap_waits(self) -> None:
+        """SideTask.result: when the process starts waiting for a child and when it has the answer."""
+        from core.side_process import SideTask
+
+        result = SideTask.result
+
+        def waited(task):
+            what = getattr(task.fn, "__name__", "task")
+            self.event(f"wait for {what}")
+            try:
+                return result(task)
+            finally:
+                self.event(f"got {what} (from the child: {task.from_child})")
+
+        SideTask.result = waited  # type: ignore[method-assign]
+
+
+def install(log: Log) -> None:
+    for module, dotted, stage in STAGES:
+        owner = importlib.import_module(module)
+        *path, name = dotted.split(".")
+        for attr in path:
+            owner = getattr(owner, attr)
+        if hasattr(owner, name):  # held_node_parts: only on a checkout that builds held nodes
+            log.wrap(owner, name, stage)
+    log.wrap_waits()
+
+
+def table(path: Path) -> None:
+    rows = sorted((float(w), float(c), int(p), what) for w, c, p, what in (ln.split(" ", 3) for ln in open(path)))
+    parent = rows[0][2]
+    print(f"{'wall s':>7s} {'cpu s':>6s}  {'process':8s} event")
+    for wall, cpu, pid, what in rows:
+        who = "parent" if pid == parent else f"child {pid}"
+        print(f"{wall:7.2f} {cpu:6.2f}  {who:8s} {what.strip()}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--joint", default="joint_cabinet")
+    ap.add_argument("--extra", default="", help="more `coordasm design` flags")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory(prefix="critical_path_") as tmp:
+        log = Log(Path(tmp) / "events.log")
+        import build123d  # noqa: F401  (the import floor, timed as its own stage)
+
+        import core  # noqa: F401
+        from core.cli import GC_OLDER, GC_YOUNG, main as coordasm
+
+        log.event("imported core, build123d, core.cli")
+        install(log)
+        gc.set_threshold(GC_YOUNG, GC_OLDER, GC_OLDER)  # as the entry point (core.cli.console) does
+        argv = ["design", args.joint, "--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"]
+        code = coordasm(argv + args.extra.split() + ["--out", str(Path(tmp) / "out")])
+        log.event(f"main() returned {code}")
+        table(log.path)
+        print(f"CPU s of the process (children apart): {time.process_time():.2f}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
