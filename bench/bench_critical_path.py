@@ -110,12 +110,11 @@ def main() -> None:
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="critical_path_") as tmp:
         log = Log(Path(tmp) / "events.log")
-        import build123d  # noqa: F401  (the import floor, timed as its own stage)
-
+        # core first, as the entry point imports it: it defers build123d's unused extras (core.deferred_imports)
         import core  # noqa: F401
         from core.cli import GC_OLDER, GC_YOUNG, main as coordasm
 
-        log.event("imported core, build123d, core.cli")
+        log.event("imported core (build123d with it), core.cli")
         install(log)
         gc.set_threshold(GC_YOUNG, GC_OLDER, GC_OLDER)  # as the entry point (core.cli.console) does
         argv = ["design", args.joint, "--process", "cnc3", "--tool-radius", "3", "--clearance", "0.2"]
