@@ -46,6 +46,13 @@ def entry_point(root: Path) -> tuple[str, str]:
     return module, func
 
 
+def compile_checkout(root: Path) -> None:
+    """Byte-compile root's package once, as an installed one is: the timed runs keep PYTHONDONTWRITEBYTECODE
+    (no run writes into a checkout), and a checkout without fresh .pyc files (a `git archive` copy, or
+    sources changed since) would otherwise compile core again in every run (0.3-0.5 s CPU)."""
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(root / "core")], check=True)
+
+
 def run_once(root: Path, joint: str, extra: list[str]) -> tuple[float, float, int]:
     """(CPU s, wall s, exit code) of one `coordasm design` of the joint (with the extra flags) with root's code,
     run through root's entry point as the installed script runs it."""
@@ -77,6 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     extra = args.extra.split()
     roots = {"this": ROOT} | ({"base": args.baseline_dir.resolve()} if args.baseline_dir else {})
+    for root in roots.values():
+        compile_checkout(root)
     print(
         f"coordasm design JOINT {' '.join(CNC3 + extra)}: medians of {args.runs} run(s), seconds (CPU: user + system)"
     )
