@@ -89,18 +89,6 @@ def test_face_triangles_are_those_of_face_tessellate():
         )
 
 
-def test_cut_faces_flags_the_faces_inside_the_shape():
-    """A box cut in two: each half's face on the cut plane (inside the box) is a cut face, its five
-    others lie on the box's surface."""
-    from core.realize.fabrication import cut_faces
-
-    box = bd.Solid.make_box(20, 10, 10)
-    half = bd.Solid.make_box(10, 10, 10)
-    flags = cut_faces(half, box, 1e-6)
-    centres = [f.center() for f in half.faces()]
-    assert flags == [abs(c.X - 10) < 1e-9 for c in centres] and sum(flags) == 1
-
-
 def test_solid_classifier_answers_as_a_fresh_classifier_per_point():
     """probes.SolidClassifier (loaded once) against a fresh BRepClass3d_SolidClassifier per point, on points
     within a few tolerances of the rounded pocket's faces and edges (where the corner rule probes)."""
@@ -120,22 +108,6 @@ def test_solid_classifier_answers_as_a_fresh_classifier_per_point():
     fresh = [BRepClass3d_SolidClassifier(block.wrapped, gp_Pnt(*map(float, p)), tol).State() == TopAbs_IN for p in pts]
     assert got == fresh
     assert 0 < sum(got) < len(got)  # both answers occur
-
-
-def test_cut_faces_agree_with_the_distance_to_the_whole_boundary():
-    """cut_faces (only faces whose boxes are near the sample measured) against the slow formulation, the
-    BRepExtrema distance from each face's sample to all the shape's faces, on a rounded pocket's parts."""
-    from core.realize.fabrication import cut_faces, face_sample
-
-    shape = _rounded_block().fuse(_rounded_tenon()).solids()[0]
-    pieces = [_rounded_block(), _rounded_tenon(), bd.Solid.make_box(40, 30, 5)]
-    boundary = bd.Compound(list(shape.faces()))
-    for piece in pieces:
-        slow = [
-            s is not None and boundary.distance_to(bd.Vector(*s[0])) > 1e-6 for s in map(face_sample, piece.faces())
-        ]
-        assert cut_faces(piece, shape, 1e-6) == slow
-    assert any(cut_faces(pieces[2], shape, 1e-6)) and not all(cut_faces(pieces[2], shape, 1e-6))
 
 
 def _fingerprint(solid: bd.Solid) -> list:

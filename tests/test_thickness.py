@@ -18,7 +18,14 @@ from OCP.TopAbs import TopAbs_IN
 from OCP.gp import gp_Dir, gp_Lin, gp_Pnt
 
 from core.errors import InputError
-from core.fabrication.thickness import MAX_EXCESS, check_min_thickness, ray_thickness, surface_samples, thin_material
+from core.fabrication.thickness import (
+    MAX_EXCESS,
+    check_min_thickness,
+    ray_thickness,
+    surface_samples,
+    thin_material,
+    thin_rule,
+)
 from core.geometry.tessellation import merged_tessellation
 
 DATA = Path(__file__).parent / "data"
@@ -117,15 +124,12 @@ def test_ray_measure_agrees_with_occt_on_curved_parts():
     assert checked == 40
 
 
-def _halves(shape: bd.Solid, z: float) -> tuple[list[bd.Solid], list[list[bool]]]:
-    """shape cut by the plane z = const into (top, bottom), and each part's cut-face flags."""
-    from core.realize.fabrication import plane_key_faces
-
+def _halves(shape: bd.Solid, z: float) -> list[bd.Solid]:
+    """shape cut by the plane z = const into (top, bottom)."""
     big = 1000.0
     top = (shape & bd.Solid.make_box(big, big, big).moved(bd.Location((-big / 2, -big / 2, z)))).solids()[0]
     low = (shape & bd.Solid.make_box(big, big, big).moved(bd.Location((-big / 2, -big / 2, z - big)))).solids()[0]
-    planes = [(np.array([0.0, 0.0, 1.0]), z)]
-    return [top, low], [plane_key_faces(p, planes, 1e-6) for p in (top, low)]
+    return [top, low]
 
 
 def test_inherited_thinness_is_not_blamed_on_the_cut():
@@ -136,14 +140,14 @@ def test_inherited_thinness_is_not_blamed_on_the_cut():
     block = bd.Solid.make_box(60, 60, 20)
     fin = bd.Solid.make_box(40, 1, 40).moved(bd.Location((10, 29.5, 20)))
     finned = (block + fin).solids()[0]
-    parts, flags = _halves(finned, 15.0)
-    literal = thin_material(parts, finned, tau=3.0)
+    parts = _halves(finned, 15.0)
+    v, t, _ = merged_tessellation(parts[0], 1e-3 * parts[0].bounding_box().diagonal)
+    literal = thin_rule([(v, t, None)], finned, 3.0)  # no attribution: the input's share alone
     assert literal.parts[0].excess > MAX_EXCESS and not literal.ok  # share alone blames the top part
-    rep = thin_material(parts, finned, tau=3.0, cut_faces=flags)
+    rep = thin_material(parts, finned, tau=3.0)
     top = rep.parts[0]
     assert top.share > rep.input_share + 0.05 and top.inherited == pytest.approx(top.share, abs=0.01) and rep.ok
-    parts, flags = _halves(block, 19.0)
-    skin = thin_material(parts, block, tau=3.0, cut_faces=flags)
+    skin = thin_material(_halves(block, 19.0), block, tau=3.0)
     assert skin.parts[0].inherited == 0.0 and skin.parts[0].share > 0.9 and skin.thin_parts == [1]
 
 

@@ -10,6 +10,11 @@ answer does not depend on which meshes ran before.
 * Any other face: a fixed (u, v) grid of points inside the face (its 2D classifier), each within tol of the
   input's boundary or not; the face is on the input only when every point is (then its cut area is 0,
   else the whole face's area).
+
+The same rule per point (`InputSurface.on_input_at`, `points_on_input`: the thin rule's attribution of its thin
+samples, design.md 7): a point of a planar face is on the input exactly when it lies outside the face's cut region;
+a point of a curved face is on it when the face's grid is, else when the point, moved onto the face's exact
+surface, is within tol of the input's boundary (as each grid point is asked).
 Lengths in mm, areas in mm^2.
 """
 
@@ -23,12 +28,13 @@ from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
 from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
 from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
+from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
 from OCP.GCPnts import GCPnts_TangentialDeflection
 from OCP.GeomAbs import GeomAbs_Line, GeomAbs_Plane
 from OCP.TopAbs import TopAbs_IN, TopAbs_REVERSED, TopAbs_WIRE
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Face
-from OCP.gp import gp_Pnt2d
+from OCP.gp import gp_Pnt, gp_Pnt2d
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -176,6 +182,26 @@ class InputSurface:
             return FaceCover(area)
         return FaceCover(float(cut.area), cut, frame)
 
+    def on_input_at(self, face: TopoDS_Face, points: np.ndarray) -> np.ndarray:
+        """Per point (n, 3) on the face, or on a triangulation of it: True where it lies on the input's surface
+        (module docstring; the per-point form of cover(), so a face partly on the input splits exactly)."""
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        if BRepAdaptor_Surface(face).GetType() == GeomAbs_Plane:
+            cover = self._planar_cover(face, probes.face_area(face))
+            if cover.cut_region is None or cover.frame is None:
+                return np.full(len(points), cover.cut_area == 0.0)
+            o, x, y = cover.frame
+            rel = points - o
+            return ~shapely.contains_xy(cover.cut_region, rel @ x, rel @ y)
+        if self._grid_on_input(face):
+            return np.ones(len(points), dtype=bool)
+        # a triangulation's point lies up to its deflection off the surface: ask the exact surface's point
+        exact = _onto_surface(face, points)
+        if not len(exact):
+            return np.zeros(0, dtype=bool)
+        among = self._near.faces_meeting(exact.min(axis=0), exact.max(axis=0))
+        return np.array([self._near.near(p, among) for p in exact], dtype=bool)
+
     def _near_curved(self, loops: list[np.ndarray]) -> bool:
         """Some non-planar input face's box meets the box of these boundary points."""
         pts = np.vstack(loops)
@@ -203,3 +229,28 @@ def _grid_points(face: TopoDS_Face, n: int) -> np.ndarray:
             if fclass.Perform(gp_Pnt2d(float(u), float(v))) == TopAbs_IN:
                 out.append(surf.Value(float(u), float(v)).Coord())
     return np.array(out, dtype=float).reshape(-1, 3)
+
+
+def _onto_surface(face: TopoDS_Face, points: np.ndarray) -> np.ndarray:
+    """The nearest points (n, 3) of the face's surface; a point the projection finds nothing for stays."""
+    proj = GeomAPI_ProjectPointOnSurf()
+    proj.Init(BRep_Tool.Surface_s(face), *BRepTools.UVBounds_s(face))
+    out = points.copy()
+    for k, p in enumerate(points):
+        proj.Perform(gp_Pnt(*map(float, p)))
+        if proj.IsDone() and proj.NbPoints() > 0:
+            out[k] = proj.NearestPoint().Coord()
+    return out
+
+
+def points_on_input(
+    surface: InputSurface, faces: list[TopoDS_Face], face_of: np.ndarray, points: np.ndarray
+) -> np.ndarray:
+    """Per point (n, 3): True where it lies on the input's surface; face_of (n,) is each point's index into
+    faces (its own face).  Only the faces that hold points are asked."""
+    face_of = np.asarray(face_of, dtype=np.int64)
+    out = np.zeros(len(face_of), dtype=bool)
+    for k in np.unique(face_of).tolist():
+        sel = face_of == k
+        out[sel] = surface.on_input_at(faces[k], points[sel])
+    return out

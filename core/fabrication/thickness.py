@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -344,32 +345,69 @@ def thin_material(
     samples: int = DEFAULT_SAMPLES,
     seed: int = 0,
     meshes=None,
-    cut_faces=None,
 ) -> ThinReport:
     """The thin-material rule on `parts` (build123d Solids) cut from `input_shape` (a Solid).
 
     tau: mm (default 2 % of the input's bounding-box diagonal).  samples: points per surface.
     meshes: optional tessellations of the parts, one per part, as objects with .vertices,
         .triangles and .face_ids (core.geometry.tessellation.PartMesh).
-    cut_faces: optional, per part, per face (in part.faces() order): True for a cut face.  Then a
-        thin sample on one of the input's own faces where the input is thinner than tau too (the
-        same ray, cast against the input) counts as inherited: a part holding the input's thin
-        ears is not blamed for them.  Without it only the input's overall share is the reference.
+    A thin sample on the input's own surface (the cnc3 checker's rule, point by point:
+    core.fabrication.input_faces.points_on_input) where the input is thinner than tau too (the same ray,
+    cast against the input) counts as inherited: a part holding the input's thin ears is not blamed for them.
     """
     diag = float(input_shape.bounding_box(optimal=False).diagonal)
     tau = default_tau(diag) if tau is None else check_min_thickness(tau, diag)
     if isinstance(samples, bool) or int(samples) != samples or samples < 100:
         raise ThicknessInputError(f"samples must be a whole number >= 100 per part, got {samples!r}")
     from core.geometry.tessellation import merged_tessellation
+    from core.geometry.topology import raw_faces
 
     defl = 1e-3 * max(p.bounding_box(optimal=False).diagonal for p in parts)
     surfaces = []
     for i, p in enumerate(parts):
         m = meshes[i] if meshes is not None else None
-        v, t, owner = (m.vertices, m.triangles, m.face_ids) if m is not None else merged_tessellation(p, defl)
-        cut = np.asarray(cut_faces[i], dtype=bool)[owner] if cut_faces is not None else None
-        surfaces.append((v, t, cut))
+        if m is not None and m.face_ids is not None:
+            v, t, owner = m.vertices, m.triangles, m.face_ids
+        else:
+            v, t, owner = merged_tessellation(p, defl)
+        surfaces.append((v, t, _on_input_by_face(input_shape, raw_faces(p), np.asarray(owner))))
     return thin_rule(surfaces, input_shape, tau, samples=int(samples), seed=seed, deflection=defl)
+
+
+OnInput = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (points (n, 3), triangles (n,)) -> on the input (n,)
+
+
+def _on_input_by_face(input_shape, faces: list, owner: np.ndarray) -> OnInput:
+    """The one source's answer for points of a part's triangles (owner: each triangle's face index)."""
+
+    def on_input(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
+        from core.fabrication.input_faces import points_on_input
+
+        return points_on_input(input_surface(input_shape), faces, owner[tri], points)
+
+    return on_input
+
+
+def on_input_by_triangle(cut: np.ndarray) -> OnInput:
+    """The answer from a mesh split's own flags: cut (m,) True for the triangles the cut made."""
+    return lambda _points, tri: ~cut[tri]
+
+
+def input_surface(shape):
+    """The input's core.fabrication.input_faces.InputSurface at the cnc3 checker's tolerances, for the last shape
+    asked (every candidate of a design asks about the same input)."""
+    from core.fabrication import probes
+    from core.fabrication.input_faces import InputSurface
+    from core.fabrication.part_geometry import COS_TOL, LENGTH_TOL_REL
+    from core.geometry.topology import raw_faces
+
+    if _SURFACE_CACHE.get("shape") is not shape:
+        tol = LENGTH_TOL_REL * probes.bbox_diagonal(shape.wrapped)
+        _SURFACE_CACHE.update(shape=shape, surface=InputSurface(raw_faces(shape), tol, COS_TOL))
+    return _SURFACE_CACHE["surface"]
+
+
+_SURFACE_CACHE: dict = {}
 
 
 def thin_rule(
@@ -384,20 +422,20 @@ def thin_rule(
 ) -> ThinReport:
     """The rule on parts given as triangulated surfaces (the one place it is computed).
 
-    surfaces: per part (vertices (n, 3) mm, outward triangles (m, 3), cut (m,) bool or None): cut
-        marks the triangles on cut faces; a thin sample on another triangle where the input is
+    surfaces: per part (vertices (n, 3) mm, outward triangles (m, 3), on_input or None): on_input(points,
+        triangles) says which thin samples lie on the input's own surface; such a sample where the input is
         thinner than tau too (the same ray, cast against the input) counts as inherited.
     deflection: mm, how far the surfaces may lie off the faces they share with the input.
     max_excess: the allowance (fraction); a pre-screen passes a larger one to decide only clear cases.
     """
     ref, (iv, it, idefl) = input_thinness(input_shape, tau, samples=int(samples), seed=seed)
     out = []
-    for i, (v, t, cut) in enumerate(surfaces):
+    for i, (v, t, on_input) in enumerate(surfaces):
         # a different seed per part: equal parts must not share one sampling pattern's luck
         s, pts, nrm, tri = _measure(v, t, tau, int(samples), seed + 1 + i)
         inherited = 0.0
-        if cut is not None and len(pts):
-            own = ~cut[tri]
+        if on_input is not None and len(pts):
+            own = np.asarray(on_input(pts, tri), dtype=bool)
             if own.any():
                 # both tessellations may lie up to their deflections off the faces they share
                 d_in = ray_thickness(pts[own], nrm[own], iv, it, tau, skip=2 * (deflection + idefl))

@@ -38,10 +38,8 @@ def _tau(shape, min_thickness=None) -> float:
 def _thin(parts, shape, meshes, tau: float) -> dict:
     """The thin-material rule of every design (core.fabrication.thickness), input faces credited."""
     from core.fabrication.thickness import thin_material
-    from core.realize.fabrication import cut_faces
 
-    flags = [cut_faces(p, shape, 1e-4 * tau, m) for p, m in zip(parts, meshes)]
-    return thin_material(parts, shape, tau, meshes=meshes, cut_faces=flags).to_dict()
+    return thin_material(parts, shape, tau, meshes=meshes).to_dict()
 
 
 def _min_feature(joint: Joint, partition: str, tau: float, tool_feature: float, gap: float) -> float:

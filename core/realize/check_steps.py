@@ -122,8 +122,7 @@ def check_thickness(
     allow_thin); RealizationError otherwise."""
     t0 = time.perf_counter()
     opts, tau, model = ctx.opts, ctx.tau, ctx.model
-    cut = [ctx.cut_flags(p, ctx.planes) for p in ctx.parts]
-    thin = thin_material(ctx.parts, ctx.shape, tau, meshes=ctx.meshes, cut_faces=cut)
+    thin = thin_material(ctx.parts, ctx.shape, tau, meshes=ctx.meshes)
     record = ctx.checks["thickness"] = {"ran": True, "on": "final parts", **thin.to_dict(), "repairs": []}
     ctx.timings["thickness"] = time.perf_counter() - t0
     if thin.ok:

@@ -22,7 +22,7 @@ from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopoDS import TopoDS
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
 
-from core.geometry.tessellation import PartMesh, face_triangles
+from core.geometry.tessellation import face_triangles
 from core.geometry.topology import listed, raw_faces
 
 
@@ -32,63 +32,6 @@ def face_sample(face: bd.Face) -> tuple[np.ndarray, float] | None:
     if not len(areas):
         return None
     return centres[int(np.argmax(areas))], float(face.area)
-
-
-def mesh_face_points(mesh: PartMesh, n_faces: int) -> list[np.ndarray | None]:
-    """Per face index 0..n_faces-1 of the part's mesh: the centroid of its largest triangle (a point inside
-    the face, as face_sample picks), None for a face without triangles."""
-    t = mesh.triangles
-    v0, v1, v2 = (mesh.vertices[t[:, k]] for k in range(3))
-    area = np.linalg.norm(np.cross(v1 - v0, v2 - v0), axis=1)
-    order = np.lexsort((-area, mesh.face_ids))  # by face, its largest triangle first
-    ids, first = np.unique(mesh.face_ids[order], return_index=True)
-    out: list[np.ndarray | None] = [None] * n_faces
-    for face, k in zip(ids.tolist(), order[first].tolist()):
-        out[face] = (v0[k] + v1[k] + v2[k]) / 3
-    return out
-
-
-def cut_faces(part: bd.Shape, surface: bd.Shape, tol: float, mesh: PartMesh | None = None) -> list[bool]:
-    """For each face of `part`: True when it is a cut (interface) face, i.e. off the shape's surface.
-
-    The distance is to the shape's faces: to a solid itself, a point inside it is 0 away, which made every
-    face inside the shape look like one of its own (and was slower: BRepExtrema classifies the point first).
-    mesh: the part's PartMesh (its face_ids), whose triangles give the points instead of meshing each face
-    again (three quarters of the time on a board joint's 400 faces).  Only the shape's faces whose boxes
-    come within tol of a point are measured (the others are farther than tol): the same answers, without
-    BRepExtrema on the whole boundary for every face."""
-    shape_faces = surface.faces()
-    lo, hi = _face_boxes(shape_faces)
-    faces = part.faces()
-    if mesh is not None and mesh.face_ids is not None:
-        points = mesh_face_points(mesh, len(faces))
-    else:
-        points = [None if (s := face_sample(f)) is None else s[0] for f in faces]
-    out = []
-    for p in points:
-        if p is None:
-            out.append(False)
-            continue
-        near = np.flatnonzero(np.all((lo - tol <= p) & (p <= hi + tol), axis=1))
-        if not len(near):  # farther than tol from every face's box, so from every face
-            out.append(True)
-            continue
-        out.append(bool(bd.Compound([shape_faces[int(k)] for k in near]).distance_to(bd.Vector(*p)) > tol))
-    return out
-
-
-def _face_boxes(faces) -> tuple[np.ndarray, np.ndarray]:
-    """(lo, hi), each (n, 3) mm: boxes holding each face (its geometry and tolerance; no mesh)."""
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
-    boxes = []
-    for f in faces:
-        box = Bnd_Box()
-        BRepBndLib.Add_s(f.wrapped, box, False)
-        boxes.append(box.Get())
-    b = np.array(boxes, dtype=float).reshape(-1, 6)
-    return b[:, :3], b[:, 3:]
 
 
 def plane_key_faces(part: bd.Shape, planes: list[tuple[np.ndarray, float]], tol: float) -> list[bool]:

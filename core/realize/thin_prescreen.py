@@ -24,7 +24,14 @@ from dataclasses import dataclass
 import manifold3d as mf
 import numpy as np
 
-from core.fabrication.thickness import DEFAULT_SAMPLES, MAX_EXCESS, ThinReport, input_thinness, thin_rule
+from core.fabrication.thickness import (
+    DEFAULT_SAMPLES,
+    MAX_EXCESS,
+    ThinReport,
+    input_thinness,
+    on_input_by_triangle,
+    thin_rule,
+)
 from core.io.mesh_parts import _solids, manifold_of, triangles_of
 from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel
@@ -230,7 +237,8 @@ def thin_prescreen(
     for g in groups:
         if not g:
             raise RuntimeError("a part gets no material from the mesh split")
-        surfaces.append(_cut_mask(g[0] if len(g) == 1 else mf.Manifold.batch_boolean(g, mf.OpType.Add), sid))
+        v, t, cut = _cut_mask(g[0] if len(g) == 1 else mf.Manifold.batch_boolean(g, mf.OpType.Add), sid)
+        surfaces.append((v, t, on_input_by_triangle(cut)))
     report = thin_rule(
         surfaces, shape, tau, samples=samples, seed=seed, deflection=idefl, max_excess=MAX_EXCESS + MARGIN
     )
