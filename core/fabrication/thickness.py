@@ -435,11 +435,13 @@ def thin_rule(
         s, pts, nrm, tri = _measure(v, t, tau, int(samples), seed + 1 + i)
         inherited = 0.0
         if on_input is not None and len(pts):
-            own = np.asarray(on_input(pts, tri), dtype=bool)
-            if own.any():
-                # both tessellations may lie up to their deflections off the faces they share
-                d_in = ray_thickness(pts[own], nrm[own], iv, it, tau, skip=2 * (deflection + idefl))
-                inherited = float(np.sum(d_in < tau)) / samples
+            # both tessellations may lie up to their deflections off the faces they share
+            d_in = ray_thickness(pts, nrm, iv, it, tau, skip=2 * (deflection + idefl))
+            # only where the input is as thin does it matter whether a sample is on its surface (the costly
+            # question, design.md 7): each ray's answer is its own, so the count is the same
+            both = np.flatnonzero(d_in < tau)
+            if len(both):
+                inherited = float(np.sum(np.asarray(on_input(pts[both], tri[both]), dtype=bool))) / samples
         out.append(
             PartThinness(
                 s.share,
