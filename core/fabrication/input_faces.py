@@ -25,13 +25,15 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from OCP.BRep import BRep_Tool
+from OCP.Bnd import Bnd_Box
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
 from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
 from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
 from OCP.GCPnts import GCPnts_TangentialDeflection
 from OCP.GeomAbs import GeomAbs_Line, GeomAbs_Plane
-from OCP.TopAbs import TopAbs_IN, TopAbs_REVERSED, TopAbs_WIRE
+from OCP.TopAbs import TopAbs_IN, TopAbs_REVERSED, TopAbs_VERTEX, TopAbs_WIRE
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Face
 from OCP.gp import gp_Pnt, gp_Pnt2d
@@ -187,6 +189,11 @@ class InputSurface:
         (module docstring; the per-point form of cover(), so a face partly on the input splits exactly)."""
         points = np.asarray(points, dtype=float).reshape(-1, 3)
         if BRepAdaptor_Surface(face).GetType() == GeomAbs_Plane:
+            lo, hi = _face_box(face)
+            if not self._plane_may_hold(face, lo, hi):
+                # no planar input face in its plane (so _coplanar finds none): what _planar_cover then
+                # decides, without sampling its boundary (thousands of points on a cone plane's arcs)
+                return np.full(len(points), self._near_curved([np.vstack([lo, hi])]) and self._grid_on_input(face))
             cover = self._planar_cover(face, probes.face_area(face))
             if cover.cut_region is None or cover.frame is None:
                 return np.full(len(points), cover.cut_area == 0.0)
@@ -201,6 +208,21 @@ class InputSurface:
             return np.zeros(0, dtype=bool)
         among = self._near.faces_meeting(exact.min(axis=0), exact.max(axis=0))
         return np.array([self._near.near(p, among) for p in exact], dtype=bool)
+
+    def _plane_may_hold(self, face: TopoDS_Face, lo: np.ndarray, hi: np.ndarray) -> bool:
+        """Some planar input face near the box lo..hi has a parallel plane within tol of a vertex of the face
+        (every input face _coplanar finds has)."""
+        exp = TopExp_Explorer(face, TopAbs_VERTEX)
+        if not exp.More():
+            return True
+        p = np.array(BRep_Tool.Pnt_s(TopoDS.Vertex_s(exp.Current())).Coord())
+        normal = _plane_of(face)[1]
+        for k in self._near.faces_meeting(lo, hi):
+            plane = self._planes[int(k)]
+            if plane is not None and abs(float(plane[1] @ normal)) >= self._cos_tol:
+                if abs(float((p - plane[0][0]) @ plane[1])) <= self._tol:
+                    return True
+        return False
 
     def _near_curved(self, loops: list[np.ndarray]) -> bool:
         """Some non-planar input face's box meets the box of these boundary points."""
@@ -229,6 +251,14 @@ def _grid_points(face: TopoDS_Face, n: int) -> np.ndarray:
             if fclass.Perform(gp_Pnt2d(float(u), float(v))) == TopAbs_IN:
                 out.append(surf.Value(float(u), float(v)).Coord())
     return np.array(out, dtype=float).reshape(-1, 3)
+
+
+def _face_box(face: TopoDS_Face) -> tuple[np.ndarray, np.ndarray]:
+    """The face's bounding box (lo, hi), mm, from its geometry (no triangulation)."""
+    box = Bnd_Box()
+    BRepBndLib.Add_s(face, box, False)
+    b = np.array(box.Get(), dtype=float)
+    return b[:3], b[3:]
 
 
 def _onto_surface(face: TopoDS_Face, points: np.ndarray) -> np.ndarray:

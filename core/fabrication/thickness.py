@@ -429,19 +429,21 @@ def thin_rule(
     max_excess: the allowance (fraction); a pre-screen passes a larger one to decide only clear cases.
     """
     ref, (iv, it, idefl) = input_thinness(input_shape, tau, samples=int(samples), seed=seed)
+    # a different seed per part: equal parts must not share one sampling pattern's luck
+    measured = [_measure(v, t, tau, int(samples), seed + 1 + i) for i, (v, t, _) in enumerate(surfaces)]
+    asked = [i for i, (_, _, on_input) in enumerate(surfaces) if on_input is not None]
+    # the same rays cast against the input, all parts' thin samples at once (the cost is the input's
+    # triangles, once); both tessellations may lie up to their deflections off the faces they share
+    input_thin = _input_thin([measured[i][1:3] for i in asked], (iv, it), tau, 2 * (deflection + idefl))
     out = []
-    for i, (v, t, on_input) in enumerate(surfaces):
-        # a different seed per part: equal parts must not share one sampling pattern's luck
-        s, pts, nrm, tri = _measure(v, t, tau, int(samples), seed + 1 + i)
+    for i, (s, pts, _, tri) in enumerate(measured):
         inherited = 0.0
-        if on_input is not None and len(pts):
-            # both tessellations may lie up to their deflections off the faces they share
-            d_in = ray_thickness(pts, nrm, iv, it, tau, skip=2 * (deflection + idefl))
+        both = input_thin[asked.index(i)] if i in asked else np.zeros(0, dtype=np.intp)
+        if len(both):
             # only where the input is as thin does it matter whether a sample is on its surface (the costly
             # question, design.md 7): each ray's answer is its own, so the count is the same
-            both = np.flatnonzero(d_in < tau)
-            if len(both):
-                inherited = float(np.sum(np.asarray(on_input(pts[both], tri[both]), dtype=bool))) / samples
+            on_input = surfaces[i][2]
+            inherited = float(np.sum(np.asarray(on_input(pts[both], tri[both]), dtype=bool))) / samples
         out.append(
             PartThinness(
                 s.share,
@@ -455,3 +457,14 @@ def thin_rule(
             )
         )
     return ThinReport(tau=tau, input=ref, parts=out, max_excess=max_excess, seed=seed)
+
+
+def _input_thin(thin: list, input_mesh: tuple[np.ndarray, np.ndarray], tau: float, skip: float) -> list[np.ndarray]:
+    """Per (points, normals) of thin samples: the indices of those whose ray is thinner than tau in the input."""
+    counts = [len(p) for p, _ in thin]
+    if not sum(counts):
+        return [np.zeros(0, dtype=np.intp) for _ in thin]
+    pts = np.vstack([p for p, _ in thin])
+    nrm = np.vstack([n for _, n in thin])
+    d_in = ray_thickness(pts, nrm, *input_mesh, tau, skip=skip)
+    return [np.flatnonzero(d) for d in np.split(d_in < tau, np.cumsum(counts)[:-1])]
