@@ -139,3 +139,22 @@ def test_real_post_record_does_not_depend_on_meshes_made_before(held_post):
         BRepMesh_IncrementalMesh(part.wrapped, deflection, False, 0.5, False)
         assert thin_material([part], inp, tau, meshes=meshes).to_dict() == fresh
     assert fresh["parts"][0]["share"] > 0  # the record has thin samples to attribute
+
+
+def test_per_point_answer_agrees_with_the_checker_on_whole_faces():
+    """On every face the checker finds wholly on or wholly off the input (a sphere's cap and its cut disc, the
+    plate and block's faces), every point of the face gets that answer."""
+    plate, block, inp = _plate_under_block()
+    ball = bd.Solid.make_sphere(20)
+    cap = (ball & bd.Solid.make_box(60, 60, 30).moved(bd.Location((-30, -30, 5)))).solids()[0]
+    for part, shape in ((plate, inp), (block, inp), (cap, ball)):
+        surface = input_surface(shape)
+        v, t, owner = merged_tessellation(part, 1e-3 * part.bounding_box().diagonal)
+        pts, _, _, tri = surface_samples(v, t, 400, seed=5)
+        got = points_on_input(surface, raw_faces(part), owner[tri], pts)
+        for k, f in enumerate(raw_faces(part)):
+            cover = surface.cover(f, part.faces()[k].area)
+            mine = got[owner[tri] == k]
+            if cover.cut_region is None and len(mine):
+                assert (mine == (cover.cut_area == 0.0)).all(), (k, cover.cut_area)
+        assert got.any() and not got.all()
