@@ -36,6 +36,7 @@ from OCP.GeomAbs import GeomAbs_Line, GeomAbs_Plane
 from OCP.TopAbs import TopAbs_IN, TopAbs_REVERSED, TopAbs_VERTEX, TopAbs_WIRE
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Face
+from OCP.TopTools import TopTools_IndexedMapOfShape
 from OCP.gp import gp_Pnt, gp_Pnt2d
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
@@ -134,8 +135,17 @@ class InputSurface:
         above this cosine."""
         self._faces, self._tol, self._cos_tol = faces, tol, cos_tol
         self._near = probes.BoundaryDistance(faces, tol)
-        self._planes = [_plane_of(f) if BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane else None for f in faces]
+        self._planes: dict[int, tuple[Frame, np.ndarray] | None] = {}  # by face index, when first asked
         self._loops: dict[int, list[np.ndarray]] = {}
+        self._own: TopTools_IndexedMapOfShape | None = None  # the input's faces by shape (on_input_at)
+
+    def _plane(self, k: int) -> tuple[Frame, np.ndarray] | None:
+        """Input face k's plane (frame, normal), None when it is not planar; a mesh input's thousands of faces
+        are asked only near the faces judged."""
+        if k not in self._planes:
+            f = self._faces[k]
+            self._planes[k] = _plane_of(f) if BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane else None
+        return self._planes[k]
 
     def _input_loops(self, k: int) -> list[np.ndarray]:
         if k not in self._loops:
@@ -154,7 +164,7 @@ class InputSurface:
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         out = []
         for k in self._near.faces_meeting(lo, hi):
-            plane = self._planes[int(k)]
+            plane = self._plane(int(k))
             if plane is None or abs(float(plane[1] @ normal)) < self._cos_tol:
                 continue
             (o, _, _), n = plane
@@ -188,6 +198,8 @@ class InputSurface:
         """Per point (n, 3) on the face, or on a triangulation of it: True where it lies on the input's surface
         (module docstring; the per-point form of cover(), so a face partly on the input splits exactly)."""
         points = np.asarray(points, dtype=float).reshape(-1, 3)
+        if self._is_input_face(face):  # the input's own face, kept by the cut (shared shape): on it wholly
+            return np.ones(len(points), dtype=bool)
         if BRepAdaptor_Surface(face).GetType() == GeomAbs_Plane:
             lo, hi = _face_box(face)
             if not self._plane_may_hold(face, lo, hi):
@@ -209,6 +221,14 @@ class InputSurface:
         among = self._near.faces_meeting(exact.min(axis=0), exact.max(axis=0))
         return np.array([self._near.near(p, among) for p in exact], dtype=bool)
 
+    def _is_input_face(self, face: TopoDS_Face) -> bool:
+        """The face is one of the input's faces (the same shape, as booleans keep a face they do not cut)."""
+        if self._own is None:
+            self._own = TopTools_IndexedMapOfShape()
+            for f in self._faces:
+                self._own.Add(f)
+        return self._own.Contains(face)
+
     def _plane_may_hold(self, face: TopoDS_Face, lo: np.ndarray, hi: np.ndarray) -> bool:
         """Some planar input face near the box lo..hi has a parallel plane within tol of a vertex of the face
         (every input face _coplanar finds has)."""
@@ -218,7 +238,7 @@ class InputSurface:
         p = np.array(BRep_Tool.Pnt_s(TopoDS.Vertex_s(exp.Current())).Coord())
         normal = _plane_of(face)[1]
         for k in self._near.faces_meeting(lo, hi):
-            plane = self._planes[int(k)]
+            plane = self._plane(int(k))
             if plane is not None and abs(float(plane[1] @ normal)) >= self._cos_tol:
                 if abs(float((p - plane[0][0]) @ plane[1])) <= self._tol:
                     return True
@@ -227,7 +247,7 @@ class InputSurface:
     def _near_curved(self, loops: list[np.ndarray]) -> bool:
         """Some non-planar input face's box meets the box of these boundary points."""
         pts = np.vstack(loops)
-        return any(self._planes[int(k)] is None for k in self._near.faces_meeting(pts.min(axis=0), pts.max(axis=0)))
+        return any(self._plane(int(k)) is None for k in self._near.faces_meeting(pts.min(axis=0), pts.max(axis=0)))
 
     def _grid_on_input(self, face: TopoDS_Face) -> bool:
         """Every point of a (u, v) grid inside the face is within tol of the input's boundary."""
