@@ -10,6 +10,11 @@ answer does not depend on which meshes ran before.
 * Any other face: a fixed (u, v) grid of points inside the face (its 2D classifier), each within tol of the
   input's boundary or not; the face is on the input only when every point is (then its cut area is 0,
   else the whole face's area).
+
+The same rule per point (`InputSurface.on_input_at`, `points_on_input`: the thin rule's attribution of its thin
+samples, design.md 7): a point of a planar face is on the input exactly when it lies outside the face's cut region;
+a point of a curved face is on it when the face's grid is, else when the point, moved onto the face's exact
+surface, is within tol of the input's boundary (as each grid point is asked).
 Lengths in mm, areas in mm^2.
 """
 
@@ -20,15 +25,19 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from OCP.BRep import BRep_Tool
+from OCP.Bnd import Bnd_Box
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
+from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
 from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
+from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
 from OCP.GCPnts import GCPnts_TangentialDeflection
 from OCP.GeomAbs import GeomAbs_Line, GeomAbs_Plane
-from OCP.TopAbs import TopAbs_IN, TopAbs_REVERSED, TopAbs_WIRE
+from OCP.TopAbs import TopAbs_IN, TopAbs_REVERSED, TopAbs_VERTEX, TopAbs_WIRE
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Face
-from OCP.gp import gp_Pnt2d
+from OCP.TopTools import TopTools_IndexedMapOfShape
+from OCP.gp import gp_Pnt, gp_Pnt2d
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -126,8 +135,17 @@ class InputSurface:
         above this cosine."""
         self._faces, self._tol, self._cos_tol = faces, tol, cos_tol
         self._near = probes.BoundaryDistance(faces, tol)
-        self._planes = [_plane_of(f) if BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane else None for f in faces]
+        self._planes: dict[int, tuple[Frame, np.ndarray] | None] = {}  # by face index, when first asked
         self._loops: dict[int, list[np.ndarray]] = {}
+        self._own: TopTools_IndexedMapOfShape | None = None  # the input's faces by shape (on_input_at)
+
+    def _plane(self, k: int) -> tuple[Frame, np.ndarray] | None:
+        """Input face k's plane (frame, normal), None when it is not planar; a mesh input's thousands of faces
+        are asked only near the faces judged."""
+        if k not in self._planes:
+            f = self._faces[k]
+            self._planes[k] = _plane_of(f) if BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane else None
+        return self._planes[k]
 
     def _input_loops(self, k: int) -> list[np.ndarray]:
         if k not in self._loops:
@@ -146,7 +164,7 @@ class InputSurface:
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         out = []
         for k in self._near.faces_meeting(lo, hi):
-            plane = self._planes[int(k)]
+            plane = self._plane(int(k))
             if plane is None or abs(float(plane[1] @ normal)) < self._cos_tol:
                 continue
             (o, _, _), n = plane
@@ -176,10 +194,60 @@ class InputSurface:
             return FaceCover(area)
         return FaceCover(float(cut.area), cut, frame)
 
+    def on_input_at(self, face: TopoDS_Face, points: np.ndarray) -> np.ndarray:
+        """Per point (n, 3) on the face, or on a triangulation of it: True where it lies on the input's surface
+        (module docstring; the per-point form of cover(), so a face partly on the input splits exactly)."""
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        if self._is_input_face(face):  # the input's own face, kept by the cut (shared shape): on it wholly
+            return np.ones(len(points), dtype=bool)
+        if BRepAdaptor_Surface(face).GetType() == GeomAbs_Plane:
+            lo, hi = _face_box(face)
+            if not self._plane_may_hold(face, lo, hi):
+                # no planar input face in its plane (so _coplanar finds none): what _planar_cover then
+                # decides, without sampling its boundary (thousands of points on a cone plane's arcs)
+                return np.full(len(points), self._near_curved([np.vstack([lo, hi])]) and self._grid_on_input(face))
+            cover = self._planar_cover(face, probes.face_area(face))
+            if cover.cut_region is None or cover.frame is None:
+                return np.full(len(points), cover.cut_area == 0.0)
+            o, x, y = cover.frame
+            rel = points - o
+            return ~shapely.contains_xy(cover.cut_region, rel @ x, rel @ y)
+        if self._grid_on_input(face):
+            return np.ones(len(points), dtype=bool)
+        # a triangulation's point lies up to its deflection off the surface: ask the exact surface's point
+        exact = _onto_surface(face, points)
+        if not len(exact):
+            return np.zeros(0, dtype=bool)
+        among = self._near.faces_meeting(exact.min(axis=0), exact.max(axis=0))
+        return np.array([self._near.near(p, among) for p in exact], dtype=bool)
+
+    def _is_input_face(self, face: TopoDS_Face) -> bool:
+        """The face is one of the input's faces (the same shape, as booleans keep a face they do not cut)."""
+        if self._own is None:
+            self._own = TopTools_IndexedMapOfShape()
+            for f in self._faces:
+                self._own.Add(f)
+        return self._own.Contains(face)
+
+    def _plane_may_hold(self, face: TopoDS_Face, lo: np.ndarray, hi: np.ndarray) -> bool:
+        """Some planar input face near the box lo..hi has a parallel plane within tol of a vertex of the face
+        (every input face _coplanar finds has)."""
+        exp = TopExp_Explorer(face, TopAbs_VERTEX)
+        if not exp.More():
+            return True
+        p = np.array(BRep_Tool.Pnt_s(TopoDS.Vertex_s(exp.Current())).Coord())
+        normal = _plane_of(face)[1]
+        for k in self._near.faces_meeting(lo, hi):
+            plane = self._plane(int(k))
+            if plane is not None and abs(float(plane[1] @ normal)) >= self._cos_tol:
+                if abs(float((p - plane[0][0]) @ plane[1])) <= self._tol:
+                    return True
+        return False
+
     def _near_curved(self, loops: list[np.ndarray]) -> bool:
         """Some non-planar input face's box meets the box of these boundary points."""
         pts = np.vstack(loops)
-        return any(self._planes[int(k)] is None for k in self._near.faces_meeting(pts.min(axis=0), pts.max(axis=0)))
+        return any(self._plane(int(k)) is None for k in self._near.faces_meeting(pts.min(axis=0), pts.max(axis=0)))
 
     def _grid_on_input(self, face: TopoDS_Face) -> bool:
         """Every point of a (u, v) grid inside the face is within tol of the input's boundary."""
@@ -203,3 +271,36 @@ def _grid_points(face: TopoDS_Face, n: int) -> np.ndarray:
             if fclass.Perform(gp_Pnt2d(float(u), float(v))) == TopAbs_IN:
                 out.append(surf.Value(float(u), float(v)).Coord())
     return np.array(out, dtype=float).reshape(-1, 3)
+
+
+def _face_box(face: TopoDS_Face) -> tuple[np.ndarray, np.ndarray]:
+    """The face's bounding box (lo, hi), mm, from its geometry (no triangulation)."""
+    box = Bnd_Box()
+    BRepBndLib.Add_s(face, box, False)
+    b = np.array(box.Get(), dtype=float)
+    return b[:3], b[3:]
+
+
+def _onto_surface(face: TopoDS_Face, points: np.ndarray) -> np.ndarray:
+    """The nearest points (n, 3) of the face's surface; a point the projection finds nothing for stays."""
+    proj = GeomAPI_ProjectPointOnSurf()
+    proj.Init(BRep_Tool.Surface_s(face), *BRepTools.UVBounds_s(face))
+    out = points.copy()
+    for k, p in enumerate(points):
+        proj.Perform(gp_Pnt(*map(float, p)))
+        if proj.IsDone() and proj.NbPoints() > 0:
+            out[k] = proj.NearestPoint().Coord()
+    return out
+
+
+def points_on_input(
+    surface: InputSurface, faces: list[TopoDS_Face], face_of: np.ndarray, points: np.ndarray
+) -> np.ndarray:
+    """Per point (n, 3): True where it lies on the input's surface; face_of (n,) is each point's index into
+    faces (its own face).  Only the faces that hold points are asked."""
+    face_of = np.asarray(face_of, dtype=np.int64)
+    out = np.zeros(len(face_of), dtype=bool)
+    for k in np.unique(face_of).tolist():
+        sel = face_of == k
+        out[sel] = surface.on_input_at(faces[k], points[sel])
+    return out
