@@ -22,7 +22,14 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from core.fabrication.thickness import DEFAULT_SAMPLES, MAX_EXCESS, ThinReport, input_thinness, thin_rule
+from core.fabrication.thickness import (
+    DEFAULT_SAMPLES,
+    MAX_EXCESS,
+    ThinReport,
+    input_thinness,
+    on_input_by_triangle,
+    thin_rule,
+)
 from core.io.mesh_parts import _solids, region_manifolds
 from core.model.interface import InterfaceModel
 from core.realize.check_steps import rebuild_options
@@ -95,7 +102,8 @@ def predict_clearance_thin(
             if len(comps) != 1:
                 why = f"part {i + 1} comes out in {len(comps)} solids (islands are merged on the B-rep)"
                 return ClearancePrediction(None, why, time.perf_counter() - t0)
-            surfaces.append(_cut_mask(comps[0], sid))
+            v, t, cut = _cut_mask(comps[0], sid)
+            surfaces.append((v, t, on_input_by_triangle(cut)))
     except RuntimeError as exc:  # manifold3d cannot take a piece: the final rule alone judges
         return ClearancePrediction(None, f"the mesh split failed: {exc}", time.perf_counter() - t0)
     report = thin_rule(surfaces, shape, tau, samples=samples, seed=seed, deflection=idefl)
