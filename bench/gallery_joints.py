@@ -159,10 +159,11 @@ def write_doc(rows: list[dict], tool_radius: float, clearance: float, path: Path
                 "",
             ]
         lines += [f"{r['reason']}. Directions: {r['directions']}.", ""]
-        lines += ["| part | held | setups (tool axis) and cut area |", "|---|---|---|"]
+        lines += ["| part | held | setups (tool axis) and cut area | dogbones |", "|---|---|---|---|"]
         for k, (label, m) in enumerate(zip(r["labels"], r["machining"])):
             held = "yes" if r["held"] and r["held"][k] else ""
-            lines.append(f"| {label} | {held} | {_setups(m) if m else '–'} |")
+            dogbones = len(m["dogbones"]) if m and m.get("dogbones") else ""
+            lines.append(f"| {label} | {held} | {_setups(m) if m else '–'} | {dogbones} |")
         pics = r.get("pictures", {})
         lines += [""] + [f"![{r['joint']} {k}]({v})" for k, v in pics.items()]
     path.write_text("\n".join(lines) + "\n")

@@ -138,13 +138,7 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     t_check = time.perf_counter() - t1 - t_stable
     problems += _problems(*checks, clear, thin, gap, options)
     mach = _machining(cnc3_check, node, nominal_node, proc, volume, problems)
-    valid = not problems
-    reason = (
-        f"valid: unique coordinate motion along the requested directions ({partition} partition, verified on "
-        "the final B-rep)"
-        if valid
-        else "; ".join(problems)
-    )
+    valid, reason = not problems, _reason(partition, problems)
     held = [not np.any(row) for row in node.directions]
     record = {
         "valid": valid,
@@ -189,6 +183,16 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     if not valid:
         raise DesignFailed(reason, result)
     return result
+
+
+def _reason(partition: str, problems: list[str]) -> str:
+    """The design's one-line verdict: valid, or its problems."""
+    if problems:
+        return "; ".join(problems)
+    return (
+        f"valid: unique coordinate motion along the requested directions ({partition} partition, verified on "
+        "the final B-rep)"
+    )
 
 
 def _machining(cnc3_check, node, nominal_node, proc, volume: float, problems: list[str]):
