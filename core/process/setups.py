@@ -46,14 +46,24 @@ class PartSetups:
     neighbours: list[int] = field(default_factory=list)  # 0-based neighbour of each setup
 
 
+def outward_plane(face) -> tuple[np.ndarray, np.ndarray] | None:
+    """(outward unit normal, a point of its plane) of a planar TopoDS_Face, else None."""
+    ad = BRepAdaptor_Surface(face)
+    if ad.GetType() != GeomAbs_Plane:
+        return None
+    ax = ad.Plane().Position()
+    d, o = ax.Direction(), ax.Location()
+    n = np.array([d.X(), d.Y(), d.Z()])
+    return (-n if face.Orientation() == TopAbs_REVERSED else n), np.array([o.X(), o.Y(), o.Z()])
+
+
 def face_kind(face: bd.Face) -> FaceKind:
     """Planar faces with their outward normal, cylinders with their axis, anything else as "other"."""
+    plane = outward_plane(face.wrapped)
+    if plane is not None:
+        return FaceKind("plane", plane[0], face.area)
     ad = BRepAdaptor_Surface(face.wrapped)
     t = ad.GetType()
-    if t == GeomAbs_Plane:
-        d = ad.Plane().Axis().Direction()
-        n = np.array([d.X(), d.Y(), d.Z()])
-        return FaceKind("plane", -n if face.wrapped.Orientation() == TopAbs_REVERSED else n, face.area)
     if t == GeomAbs_Cylinder:
         d = ad.Cylinder().Axis().Direction()
         return FaceKind("cylinder", np.array([d.X(), d.Y(), d.Z()]), face.area)
@@ -150,17 +160,11 @@ def bed_area(part: bd.Shape, d: np.ndarray) -> float:
     part's lowest extent along d (within 1e-6 of its diagonal).  0 means the part rests on an edge or a
     curved face in that setup (a mitred beam cut along its mitre's normal) and must be held in a fixture."""
     d = np.asarray(d, float) / np.linalg.norm(d)
-    down = []  # (offset along d, face) of the planar faces facing the bed; raw faces: wrappers cost 5x
+    down = []  # (offset along d, face) of the planar faces facing the bed
     for f in part.faces():
-        ad = BRepAdaptor_Surface(f.wrapped)
-        if ad.GetType() != GeomAbs_Plane:
-            continue
-        ax = ad.Plane().Position()
-        n = np.array([ax.Direction().X(), ax.Direction().Y(), ax.Direction().Z()])
-        n = -n if f.wrapped.Orientation() == TopAbs_REVERSED else n
-        if float(n @ d) < -1 + PARALLEL_TOL:
-            o = ax.Location()
-            down.append((float(np.array([o.X(), o.Y(), o.Z()]) @ d), f))
+        plane = outward_plane(f.wrapped)
+        if plane is not None and float(plane[0] @ d) < -1 + PARALLEL_TOL:
+            down.append((float(plane[1] @ d), f))
     if not down:
         return 0.0
     bb = _transformed(part, setup_frame(d), np.zeros(3)).bounding_box(optimal=True)  # z = the offset along d
