@@ -116,6 +116,8 @@ class DesignResult:
             "stage": self.stage,
             "n_parts": int(len(self.directions)),
             "held": self.record["held"],
+            "directions_source": self.record.get("inputs", {}).get("directions_source"),
+            **({"members": self.record["members"]} if "members" in self.record else {}),
             "fillet": fillet_outcome(self.record),
             "warnings": design_warnings(self.record),
             "verification": self.record.get("verification"),

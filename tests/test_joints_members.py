@@ -217,7 +217,10 @@ def test_cli_members_from_files(tmp_path, capsys):
         capsys, "design", a, b, "--directions", str(d), "--out", str(tmp_path / "o2"), "--stage", "kinematic"
     )
     assert rc == 0, err
-    assert json.loads((tmp_path / "o2" / "design.json").read_text())["members"]["why"] == ["given", "given"]
+    record2 = json.loads((tmp_path / "o2" / "design.json").read_text())
+    assert record2["members"]["why"] == ["given", "given"]
+    assert record["inputs"]["directions_source"] == {"kind": "members"}  # the member axes, not "explicit"
+    assert record2["inputs"]["directions_source"] == {"kind": "explicit"}  # --directions
     rc, out, err = _run(capsys, "design", "joint_l", "--out", str(tmp_path / "o3"), "--stage", "kinematic")
     assert rc == 0, err
     assert json.loads((tmp_path / "o3" / "design.json").read_text())["members"]["labels"] == ["rail x", "rail y"]
@@ -272,6 +275,36 @@ def test_member_given_twice_or_inside_another_is_refused():
     ball = bd.Solid.make_sphere(25).moved(bd.Location((250, 30, 30)))  # half of it inside the rail's end
     joint = joint_from_members([rail, ball])
     assert joint.shape.volume == pytest.approx(250 * 3600 + 2 / 3 * np.pi * 25**3, rel=1e-6)
+
+
+def test_directions_source_says_which_directions_the_caller_gave(tmp_path, capsys):
+    """inputs.directions_source (design.json, --json): "members" for the member defaults, "explicit" only
+    where every direction was given; a held member is one the caller set."""
+    members = _l_members()
+    assert joint_from_members(members).directions_source() == {"kind": "members"}
+    assert joint_from_members(members, [None, (0, 0, 1)]).directions_source() == {"kind": "members", "given": [2]}
+    assert joint_from_members(members, [(0, 0, 0), None]).directions_source() == {"kind": "members", "given": [1]}
+    assert joint_from_members(members, [(1, 0, 0), (0, 0, 1)]).directions_source() == {"kind": "explicit"}
+    rc, out, err = _run(capsys, "design", "joint_l", "--stage", "kinematic", "--json", "--out", str(tmp_path / "l"))
+    assert rc == 0, err
+    summary = json.loads(out)
+    assert summary["directions_source"] == {"kind": "members"}
+    assert summary["members"]["why"][0].startswith("long axis")
+    mixed = core.design(members, directions=[None, (0, 0, 1)], stage="kinematic")
+    assert mixed.record["inputs"]["directions_source"] == {"kind": "members", "given": [2]}
+
+
+def test_kept_default_rows_go_as_defaults():
+    """The workbench's table holds every row, defaults included (6 digits): rows equal to the member's
+    default go as None, an edited row stays; a kept row whose default an edited row would move stays too."""
+    from core.joints.members import kept_defaults
+
+    members = _l_members()
+    assert kept_defaults(members, [[1, 0, 0], [0, 1.000001, 0]]) == [None, None]
+    assert kept_defaults(members, [[1, 0, 0], [0, 0, 2]]) == [None, [0, 0, 2]]
+    assert kept_defaults(members, [[0, 0, 0], [0, 1, 0]]) == [[0, 0, 0], None]
+    # the rail's default +x taken by the leg: the rail, kept, would get another side, so both rows stay
+    assert kept_defaults(members, [[1, 0, 0], [1, 0, 0]]) == [[1, 0, 0], [1, 0, 0]]
 
 
 def test_given_directions_are_judged_by_ratio_not_by_overflowing_norms():

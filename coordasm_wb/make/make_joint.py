@@ -38,8 +38,10 @@ def design_joint(objects, directions, options: dict):
     """core's design of the members' joint with these directions (DesignResult); RuntimeError if none valid."""
     pipeline = env.require_stage("core.pipeline", "design pipeline")
     design = env.require_stage("core.joints.design", "joints from members")
-    try:
-        return design.design_members(core_members(objects), directions, **options)
+    joints = env.require_stage("core.joints.members", "joints from members")
+    members = core_members(objects)
+    try:  # rows the user kept at their defaults go as defaults: the record says they came from the members
+        return design.design_members(members, joints.kept_defaults(members, directions), **options)
     except pipeline.DesignFailed as exc:
         raise RuntimeError(f"no valid design: {exc}") from exc
 

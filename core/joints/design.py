@@ -165,7 +165,9 @@ def _finish(joint: Joint, run, housing: str | None = None, board: str | None = N
         result = run()
     except DesignFailed as exc:
         exc.result.record["members"] = members
+        exc.result.record.setdefault("inputs", {})["directions_source"] = joint.directions_source()
         raise
     result.record["members"] = members
+    result.record["inputs"]["directions_source"] = joint.directions_source()  # not the pipeline's "explicit"
     result.record["inputs"]["shape"] = f"joint of {len(joint.labels)} members: {', '.join(joint.labels)}"
     return result

@@ -80,6 +80,7 @@ class Joint:
     why:        per member, one line saying where its direction came from.
     frames:     per member, its oriented bounding box.
     node:       where the members meet (mm, inside the union; see joint_node), or None.
+    given:      per member, True where the caller set its direction (a row, Member.direction or held).
     """
 
     shape: bd.Solid
@@ -90,6 +91,15 @@ class Joint:
     why: list[str]
     frames: list[Frame] = field(default_factory=list)
     node: np.ndarray | None = None
+    given: list[bool] = field(default_factory=list)
+
+    def directions_source(self) -> dict:
+        """design.json's inputs.directions_source: "members" where the directions are the member defaults
+        ("given": the 1-based members the caller set, if some), "explicit" where the caller set every one."""
+        given = [k + 1 for k, g in enumerate(self.given) if g]
+        if given and len(given) == len(self.labels):
+            return {"kind": "explicit"}
+        return {"kind": "members"} | ({"given": given} if given else {})
 
     def to_dict(self) -> dict:
         """The record of design.json's "members" entry."""
@@ -378,9 +388,9 @@ def joint_from_members(members, directions=None, board_joint: bool = True) -> Jo
     for k, (d, reason) in zip(free, assign_directions(cands, fixed, names)):
         dirs[k], why[k] = d, reason
     node = joint_node(shape, [p for pieces in near for p in pieces])
-    joint = Joint(
-        shape, members, np.array(dirs), [m.label for m in members], [m.color for m in members], why, frames, node
-    )
+    given = [k not in free for k in range(len(members))]
+    labels, colors = [m.label for m in members], [m.color for m in members]
+    joint = Joint(shape, members, np.array(dirs), labels, colors, why, frames, node, given)
     from core.joints.board_joint import board_defaults  # late: board_joint builds on this module
 
     return board_defaults(joint) if board_joint else joint  # a carcass corner: its outer face normals
@@ -397,3 +407,29 @@ def check_tool_fits(joint: Joint, tool_radius: float) -> None:
                 f"smallest section is {f.section:.4g} mm, the tool needs 2R < {f.section:.4g} mm; "
                 "use a smaller tool"
             )
+
+
+def kept_defaults(members, rows, atol: float = 1e-5) -> list:
+    """rows (one direction per member, as the workbench's table holds them: its defaults shown to 6 digits)
+    with None where a row is that member's default, so that the design takes the default and its record says
+    the direction came from the member (design.md 9).  The rows unchanged where the defaults, with the
+    other rows fixed, would move a kept one (an edited row took that member's first choice)."""
+    members = [as_member(m, k) for k, m in enumerate(members)]
+    if len(rows) != len(members):
+        raise MemberError(f"{len(rows)} directions for {len(members)} members; give one per member")
+    defaults = joint_from_members(members).directions
+    kept = [None if _same_direction(row, d, atol) else row for row, d in zip(rows, defaults)]
+    if any(row is not None for row in kept):
+        again = joint_from_members(members, kept).directions
+        if not all(np.allclose(again[k], defaults[k], atol=atol) for k, row in enumerate(kept) if row is None):
+            return list(rows)
+    return kept
+
+
+def _same_direction(row, default: np.ndarray, atol: float = 1e-5) -> bool:
+    """row (any length; zero: held) points along the unit default direction."""
+    d = np.asarray(row, dtype=float)
+    if d.shape != (3,) or not np.all(np.isfinite(d)) or not np.max(np.abs(d)) > 0:
+        return False
+    d = d / np.max(np.abs(d))
+    return bool(np.allclose(d / np.linalg.norm(d), default, atol=atol))

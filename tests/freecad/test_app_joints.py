@@ -49,6 +49,10 @@ class TestJoint(unittest.TestCase):
     def test_default_directions_are_the_member_axes(self):
         dirs = [(round(v.x, 9), round(v.y, 9), round(v.z, 9)) for v in self.asm.Directions]
         self.assertEqual(dirs, [(1, 0, 0), (0, 1, 0)])
+        # the Directions rows are the defaults the user kept: the record says they came from the members
+        record = json.loads(self.asm.Report)
+        self.assertEqual(record["inputs"]["directions_source"], {"kind": "members"})
+        self.assertTrue(record["members"]["why"][0].startswith("long axis"), record["members"]["why"])
 
     def test_members_hidden_not_deleted(self):
         for m in (self.rail, self.leg):
