@@ -728,10 +728,15 @@ def failed(run: DesignRun) -> DesignFailed:
     if not run.models:
         reason = f"the kinematic stage found no valid contact model ({run.kin.reason})"
     else:
-        why = "; ".join(f"seed {t['seed']} #{t['rank'] + 1}: {t['result']} ({t['reason']})" for t in run.tried)
+        why = "; ".join(candidate_reason(t) for t in run.tried)
         reason = f"none of {len(run.tried)} candidate(s) gave valid parts: {why}"
     run.record.update(valid=False, reason=reason, verification=None)
     return DesignFailed(reason, DesignResult(parts=[], valid=False, reason=reason, report=None, **run.common()))
+
+
+def candidate_reason(tried: dict[str, Any]) -> str:
+    """One entry of record["candidates_tried"] as the failure line gives it: "seed S #R: result (reason)"."""
+    return f"seed {tried['seed']} #{tried['rank'] + 1}: {tried['result']} ({tried['reason']})"
 
 
 def record_step(run: DesignRun) -> DesignResult:

@@ -15,6 +15,7 @@ import FreeCAD
 import Part
 
 from coordasm_wb import bridge, gui_hooks, presets
+from coordasm_wb.objects.failure import failure_texts
 from coordasm_wb.objects.process import process_kwargs
 from coordasm_wb.objects.thin import thin_hint, thin_kwargs, thin_note
 from coordasm_wb.objects import properties
@@ -99,12 +100,12 @@ class CoordinateMotionAssembly:
             shapes = sync_children(obj, parts, report)
         except Exception as exc:
             progress.stop()
-            reason = thin_hint(obj, _reason(exc))
+            status, full = failure_texts(exc, thin_hint(obj, _reason(exc)))
             obj.Valid = False
-            obj.Status = "Failed: " + reason
-            FreeCAD.Console.PrintError(f"CoordAsm: {obj.Label}: {reason}\n")
+            obj.Status = "Failed: " + status
+            FreeCAD.Console.PrintError(f"CoordAsm: {obj.Label}: {full}\n")
             FreeCAD.Console.PrintLog(traceback.format_exc())
-            raise RuntimeError(reason) from None  # FreeCAD marks the feature invalid with this text
+            raise RuntimeError(status) from None  # FreeCAD marks the feature invalid with this text
         progress.stop()
         obj.Shape = Part.makeCompound(shapes)
         verdict = report.get("verification", {}) if isinstance(report.get("verification"), dict) else {}

@@ -95,9 +95,23 @@ class TestJoint(unittest.TestCase):
         core got tau = 20 (its record); a file without the two properties gets their defaults on load."""
         names = sorted(o.Name for o in self.doc.Objects)
         asm = coordasm_wb.make_joint([self.rail, self.leg], min_thickness=20.0, recompute=False)
+        printed, print_error = [], App.Console.PrintError
         try:
-            self.doc.recompute()
+            App.Console.PrintError = printed.append
+            try:
+                self.doc.recompute()
+            finally:
+                App.Console.PrintError = print_error
             self.assertIn("Invalid", asm.State)
+            # every candidate refused: the Status keeps the first one's reason and counts the others, the
+            # report view lists each on its own line
+            more = r"seed 0 #1: .*\) \(and [1-9]\d* more candidates refused: see the report view\)$"
+            self.assertRegex(asm.Status, more)
+            self.assertNotIn("seed 0 #2", asm.Status)
+            self.assertLess(len(asm.Status), 500, asm.Status)
+            full = "".join(printed)
+            self.assertEqual(full.count("\n  seed "), int(asm.Status.rsplit("(and ", 1)[1].split()[0]) + 1, full)
+            self.assertIn("\n  seed 0 #2: ", full)
             self.assertTrue(
                 asm.Status.startswith(
                     "Failed: the thin-material rule refused the parts: lower MinThickness (now 20 mm) or set "
