@@ -25,19 +25,13 @@ import sys  # noqa: E402
 import tempfile  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-# (module, function or Class.method, stage): held_design imports the first three at module level, the rest inside its function
+from bench_held_stages import STAGES as DESIGN_STAGES  # noqa: E402  (bench/ is this script's folder)
+
+# (module, function or Class.method, stage): the design's stages (bench_held_stages) and, here, the fork of the
+# cnc3 checker, the checker in its child and the export
 STAGES = [
-    ("core.joints.held_design", "board_joint_parts", "build"),
-    ("core.joints.held_design", "held_node_parts", "build"),
+    *DESIGN_STAGES,
     ("core.joints.held_design", "held_check", "fork the checker"),
-    ("core.joints.held_design", "_stability", "stability"),
-    ("core.joints.held_design", "machine_held", "cnc3 verdict (waits for the checker)"),
-    ("core.geometry.tessellation", "part_meshes", "part meshes"),
-    ("core.realize.tiling", "tiling_check", "tiling"),
-    ("core.realize.motion_check", "finite_motion", "finite motion"),
-    ("core.joints.held_design", "_thin", "thin rule"),
-    ("core", "verify", "verify"),
-    ("core.joints.held_clearance", "clearance_check", "measured gaps"),
     ("core.fabrication.cnc3", "check_assembly", "cnc3 checker"),
     ("core.pipeline", "DesignResult.export", "export"),
 ]

@@ -3,8 +3,8 @@ or board-joint route (core/joints/held_design.py), default process against cnc3,
 this process.
 
 Stages: the clearance build and the nominal build of the partition (core.joints.held_node), the part meshes,
-the two tilings, the finite motion, the thin rule, the two verifications, the measured clearance, the cnc3
-checker (cnc3 only) and the stability section; "other" is the rest of core.design (joint from members,
+the two tilings, the finite motion, the thin rule, the two verifications, the measured gaps, the cnc3
+verdict (cnc3 only; the checker itself runs in a forked child) and the stability section; "other" is the rest of core.design (joint from members,
 records).  A warm-up design runs first, so lazy imports are not charged to a stage.  CPU is the steady
 number on a shared machine; read the two columns of one run against each other (issue 10 item 6: cnc3 <=
 3x default; docs/design.md section 17.6).
@@ -22,20 +22,22 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
+ROOT = Path(__file__).resolve().parents[1]
 JOINTS = ["joint_post4_two_heights", "joint_post4_held", "joint_post2"]
-# (module, function, stage): held_design imports the first two at module level, the rest inside its function
+# (module, function, stage) of a held node's or board joint's design, the one list of them: bench_critical_path
+# imports it and adds its own (the checker's check_assembly, which runs inside "cnc3 verdict" when it runs in
+# this process: summed here it would count twice).  held_design imports the first two at module level, the
+# rest inside its function.
 STAGES = [
     ("core.joints.held_design", "held_node_parts", "build"),
     ("core.joints.held_design", "board_joint_parts", "build"),  # joint_cabinet: one build, its exact parts nominal
-    ("core.joints.held_design", "machine_held", "cnc3 checker"),
+    ("core.joints.held_design", "machine_held", "cnc3 verdict"),
     ("core.geometry.tessellation", "part_meshes", "part meshes"),
     ("core.realize.tiling", "tiling_check", "tiling"),
     ("core.realize.motion_check", "finite_motion", "finite motion"),
     ("core.joints.held_design", "_thin", "thin rule"),
     ("core", "verify", "verify"),
-    ("core.joints.held_clearance", "clearance_check", "clearance"),
+    ("core.joints.held_clearance", "clearance_check", "measured gaps"),
     ("core.joints.held_design", "_stability", "stability"),
 ]
 
@@ -111,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tool-radius", type=float, default=3.0)
     ap.add_argument("--clearance", type=float, default=0.2)
     a = ap.parse_args(argv)
+    sys.path.insert(0, str(ROOT))  # here, not on import: bench_critical_path imports STAGES and times PYTHONPATH's
     clock = StageClock()
     clock.install()
     default = {"clearance": a.clearance}
