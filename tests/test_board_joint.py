@@ -56,6 +56,31 @@ def designed(tmp_path_factory):
     return record, [bd.Solid(by_label[m.label].wrapped) for m in members], members
 
 
+def test_the_summary_line_places_every_reported_dogbone(designed):
+    """Each part's summary line counts its dogbones per mate, and every reported corner lies in the span it
+    gives (its fixed coordinates within 0.05 mm, the varying one between the printed ends)."""
+    import re
+
+    from core.process.dogbone_line import dogbone_line
+
+    record, _, _ = designed
+    for p in record["parts"]:
+        bones, k = p["machining"]["dogbones"], p["machining"]["part"]
+        line = dogbone_line(k, bones)
+        assert line.startswith(f"dogbones {len(bones)}: ")
+        groups = re.findall(r"(\d+) at the edge with part (\d+) \(([^)]*)\)", line)
+        assert sum(int(n) for n, _, _ in groups) == len(bones) and len(groups) == 2  # a corner: two mates
+        for n, mate, where in groups:
+            mine = [b["corner_mm"] for b in bones if int(mate) in b["edge"] and k in b["edge"]]
+            assert len(mine) == int(n)
+            for axis, lo, hi in re.findall(r"([xyz]) (-?[\d.]+)(?: \.\. (-?[\d.]+))?", where):
+                c = [b["xyz".index(axis)] for b in mine]
+                if hi:
+                    assert float(lo) - 0.05 <= min(c) and max(c) <= float(hi) + 0.05
+                else:
+                    assert max(abs(v - float(lo)) for v in c) <= 0.05
+
+
 def test_the_board_joint_designs_the_corner(designed):
     record, solids, _ = designed
     assert record["valid"], record["reason"]

@@ -117,6 +117,30 @@ def test_summary_shows_tiling_noise_as_zero():
     assert "rounds and dogbones 4.58e+03 mm^3" in line(4579.0)
 
 
+def test_summary_says_where_the_dogbones_are():
+    """The CLI summary gives, under each part with dogbones, one line: per mate the count and the edge they
+    run along (its fixed coordinates, the span of the varying one), the axis once (hand-made records)."""
+    from core.process.cnc3 import Machining, format_machining
+
+    def bone(edge, corner, axis=(1.0, 0.0, 0.0)):
+        return {"edge": edge, "corner_mm": corner, "axis": list(axis), "radius_mm": 3.0}
+
+    bones = [bone([1, 2], [-0.0, y, 400.0]) for y in (37.37, 74.74, 262.63)]
+    bones += [bone([3, 1], [0.0, 300.0, z]) for z in (32.87, 367.13)]
+    part = {"part": 1, "setups": [[1.0, 0.0, 0.0]], "cut_area_per_setup": [100.0], "dogbones": bones}
+    plain = {"part": 2, "setups": [[0.0, 0.0, 1.0]], "cut_area_per_setup": [50.0], "dogbones": []}
+    lines = format_machining(Machining(True, "ok", per_part=[part, plain]))
+    assert lines[1] == "  part 1: 1 setup(s): [1.000, 0.000, 0.000] 100 mm^2"
+    assert lines[2] == (
+        "    dogbones 5: 3 at the edge with part 2 (x 0, z 400, y 37.4 .. 262.6), "
+        "2 at the edge with part 3 (x 0, y 300, z 32.9 .. 367.1); axis [1, 0, 0]"
+    )
+    assert lines[3].startswith("  part 2: 1 setup(s)")  # no dogbone line for a part without
+    bones[0]["axis"] = [0.0, -1.0, -0.0]
+    line = format_machining(Machining(True, "ok", per_part=[part]))[2]
+    assert "1 at the edge with part 2 (x 0, y 37.4, z 400, axis [0, -1, 0])" in line and not line.endswith("]")
+
+
 def test_a_tool_too_large_for_the_beams_is_refused_naming_the_radius_that_fits(capsys, tmp_path):
     """At R = 3 the widest teeth the kinematic stage finds on corner3's 30 mm beams (7.69 mm) keep 1.89 mm of
     plane between their corner rounds: one line, exit 2, nothing written, and the radius the fixture uses."""

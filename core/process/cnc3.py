@@ -22,6 +22,7 @@ import numpy as np
 
 from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel
+from core.process.dogbone_line import dogbone_line
 from core.process.options import Process
 from core.process.setups import PartSetups, bed_area, cut_face_flags, in_setup_frame, part_setups
 
@@ -186,9 +187,10 @@ def format_machining(mach: Machining) -> list[str]:
         )
         lines.append(
             f"  part {m['part']}: {len(m['setups'])} setup(s): {setups}"
-            + (f"; dogbones {len(m['dogbones'])}" if m["dogbones"] else "")
             + _fixture_note(m.get("bed_area_per_setup", []))
         )
+        if m["dogbones"]:
+            lines.append(f"    {dogbone_line(m['part'], m['dogbones'])}")
     v = mach.volumes
     if v:
         removed = v["removed_by_rounds_and_dogbones"]
