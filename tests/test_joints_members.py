@@ -294,7 +294,7 @@ def test_directions_source_says_which_directions_the_caller_gave(tmp_path, capsy
     assert mixed.record["inputs"]["directions_source"] == {"kind": "members", "given": [2]}
 
 
-def test_kept_default_rows_go_as_defaults():
+def test_kept_default_rows_go_as_defaults(monkeypatch):
     """The workbench's table holds every row, defaults included (6 digits): rows equal to the member's
     default go as None, an edited row stays; a kept row whose default an edited row would move stays too."""
     from core.joints.members import kept_defaults
@@ -305,6 +305,18 @@ def test_kept_default_rows_go_as_defaults():
     assert kept_defaults(members, [[0, 0, 0], [0, 1, 0]]) == [[0, 0, 0], None]
     # the rail's default +x taken by the leg: the rail, kept, would get another side, so both rows stay
     assert kept_defaults(members, [[1, 0, 0], [1, 0, 0]]) == [[1, 0, 0], [1, 0, 0]]
+    # members without defaults (assign_directions found no free side for one): the rows go as given
+    import core.joints.members as jm
+
+    real = jm.joint_from_members
+
+    def no_defaults(items, directions=None, **kw):
+        if directions is None:
+            raise MemberError("member 2 (leg): every side of it points where another member already moves")
+        return real(items, directions, **kw)
+
+    monkeypatch.setattr(jm, "joint_from_members", no_defaults)
+    assert kept_defaults(members, [[1, 0, 0], [0, 1, 0]]) == [[1, 0, 0], [0, 1, 0]]
 
 
 def test_given_directions_are_judged_by_ratio_not_by_overflowing_norms():

@@ -417,12 +417,14 @@ def kept_defaults(members, rows, atol: float = 1e-5) -> list:
     members = [as_member(m, k) for k, m in enumerate(members)]
     if len(rows) != len(members):
         raise MemberError(f"{len(rows)} directions for {len(members)} members; give one per member")
-    defaults = joint_from_members(members).directions
-    kept = [None if _same_direction(row, d, atol) else row for row, d in zip(rows, defaults)]
-    if any(row is not None for row in kept):
-        again = joint_from_members(members, kept).directions
-        if not all(np.allclose(again[k], defaults[k], atol=atol) for k, row in enumerate(kept) if row is None):
-            return list(rows)
+    try:
+        defaults = joint_from_members(members).directions
+        kept = [None if _same_direction(row, d, atol) else row for row, d in zip(rows, defaults)]
+        again = joint_from_members(members, kept).directions if any(r is not None for r in kept) else defaults
+    except MemberError:  # no defaults to keep (two members with no free side): every row is the user's
+        return list(rows)
+    if not all(np.allclose(again[k], defaults[k], atol=atol) for k, row in enumerate(kept) if row is None):
+        return list(rows)
     return kept
 
 
