@@ -169,6 +169,8 @@ def test_design_with_held_part_first_end_to_end(tmp_path, capsys):
     assert rc == 0, (out, err)
     assert "part_1: volume" in out and "(stays put" in out.splitlines()[1]
     assert sum("stays put" in ln for ln in out.splitlines()) == 1
+    assert out.splitlines()[2].endswith(", moves along [1, 0, 0]")  # each moving part says which way
+    assert out.splitlines()[3].endswith(", moves along [0, 1, 0]")
     record = json.loads((out_dir / "design.json").read_text())
     assert record["valid"] and record["held"] == [True, False, False]
     assert [p["held"] for p in record["parts"]] == [True, False, False]

@@ -326,8 +326,9 @@ def format_summary(result, written: dict[str, Any], out: Path) -> str:
         lines.append(
             f"fillets: {fil['filleted_edges']} of {fil['requested_edges']} edges rounded at {fil['radius']:g} mm"
         )
-    for p, stays in zip(result.parts, result.record["held"]):
-        lines.append(f"  {p.label}: volume {p.volume:.6g} mm^3" + (" (stays put: zero direction)" if stays else ""))
+    for p, d, stays in zip(result.parts, result.directions, result.record["held"]):
+        motion = " (stays put: zero direction)" if stays else f", moves along {unit_text(d)}"
+        lines.append(f"  {p.label}: volume {p.volume:.6g} mm^3{motion}")
     if result.machining is not None:
         from core.process.cnc3 import format_machining
 
@@ -359,6 +360,14 @@ def format_summary(result, written: dict[str, Any], out: Path) -> str:
             lines.append(f"  {path}")
     lines.append("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in t.items()))
     return "\n".join(lines) + "\n"
+
+
+def unit_text(d) -> str:
+    """A part's direction as the summary gives it: the unit vector to 3 digits ("[0.707, 0.707, 0]")."""
+    top = max(abs(float(c)) for c in d)
+    u = [float(c) / top for c in d]  # first: the norm of [1e300, 0, 0] overflows
+    n = math.hypot(*u)
+    return "[" + ", ".join(f"{c / n + 0.0:.3g}" for c in u) + "]"
 
 
 def cli_teeth_per_pair(args: argparse.Namespace) -> int | None:
