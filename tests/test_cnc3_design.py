@@ -331,7 +331,7 @@ def test_tool_larger_than_a_member_section_exits_2(capsys, tmp_path):
     rc, out, err = _run(capsys, "design", "joint_l", "--process", "cnc3", "--tool-radius", "40", "--out", str(out_dir))
     assert rc == 2, (out, err)
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and "too large for member 1" in lines[0], err
+    assert len(lines) == 1 and "--tool-radius 40 mm is too large for member 1" in lines[0], err
     assert not out_dir.exists()
 
 

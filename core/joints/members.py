@@ -403,7 +403,7 @@ def check_tool_fits(joint: Joint, tool_radius: float) -> None:
     for k, (m, f) in enumerate(zip(joint.members, joint.frames)):
         if not 2 * tool_radius < f.section:
             raise MemberError(
-                f"tool radius {tool_radius:g} mm is too large for member {k + 1} ({m.label}): its "
+                f"--tool-radius {tool_radius:g} mm is too large for member {k + 1} ({m.label}): its "
                 f"smallest section is {f.section:.4g} mm, the tool needs 2R < {f.section:.4g} mm; "
                 "use a smaller tool"
             )

@@ -147,7 +147,7 @@ def check_cnc3_from_panel(doc, members):
         raise AssertionError(f"the panel's process did not reach the joint: {asm.Process}, {asm.ToolRadius}")
     if (asm.MinThickness.Value, asm.AllowThin) != (5.0, True):
         raise AssertionError(f"the panel's thin fields did not reach the joint: {asm.MinThickness}, {asm.AllowThin}")
-    want = "Failed: tool radius 40 mm is too large for member 1 (Rail)"
+    want = "Failed: ToolRadius 40 mm is too large for member 1 (Rail)"
     if "Invalid" not in asm.State or not asm.Status.startswith(want) or "\n" in asm.Status:
         raise AssertionError(f"the joint should be marked with {want!r}: {asm.State}, {asm.Status!r}")
     if any(doc.getObject(m.Name) is None for m in members):

@@ -68,7 +68,7 @@ class TestJoint(unittest.TestCase):
         try:
             for radius, clearance, reason in (
                 (0.0, 0.0, "ToolRadius must be a positive number of millimetres, got 0.0"),
-                (40.0, 0.0, "tool radius 40 mm is too large for member 1 (Rail): its smallest section is 60 mm"),
+                (40.0, 0.0, "ToolRadius 40 mm is too large for member 1 (Rail): its smallest section is 60 mm"),
                 (3.0, 3.0, "Clearance 3.0 mm must be smaller than ToolRadius 3.0 mm"),
             ):
                 asm.ToolRadius, asm.Clearance = radius, clearance
