@@ -305,6 +305,11 @@ def test_kept_default_rows_go_as_defaults(monkeypatch):
     assert kept_defaults(members, [[0, 0, 0], [0, 1, 0]]) == [[0, 0, 0], None]
     # the rail's default +x taken by the leg: the rail, kept, would get another side, so both rows stay
     assert kept_defaults(members, [[1, 0, 0], [1, 0, 0]]) == [[1, 0, 0], [1, 0, 0]]
+    # a carcass corner's defaults are the boards' normals, which the cone route replaces by the member axes
+    # where the board joint cannot be built: the rows go as given, so the design moves what the rows show
+    boards = GALLERY["joint_cabinet"]()
+    normals = joint_from_members(boards).directions.tolist()
+    assert kept_defaults(boards, normals) == normals
     # members without defaults (assign_directions found no free side for one): the rows go as given
     import core.joints.members as jm
 

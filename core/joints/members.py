@@ -412,18 +412,23 @@ def check_tool_fits(joint: Joint, tool_radius: float) -> None:
 def kept_defaults(members, rows, atol: float = 1e-5) -> list:
     """rows (one direction per member, as the workbench's table holds them: its defaults shown to 6 digits)
     with None where a row is that member's default, so that the design takes the default and its record says
-    the direction came from the member (design.md 9).  The rows unchanged where the defaults, with the
-    other rows fixed, would move a kept one (an edited row took that member's first choice)."""
+    the direction came from the member (design.md 9).  The rows unchanged where the design could take
+    another direction than the row shows: where the defaults, with the other rows fixed, would move a kept
+    one (an edited row took that member's first choice), and for boards whose defaults are their outer face
+    normals (where the board joint cannot be built, the cone route takes the member axes instead)."""
+    from core.joints.board_joint import BOARD_WHY  # late: board_joint builds on this module
+
     members = [as_member(m, k) for k, m in enumerate(members)]
     if len(rows) != len(members):
         raise MemberError(f"{len(rows)} directions for {len(members)} members; give one per member")
     try:
-        defaults = joint_from_members(members).directions
-        kept = [None if _same_direction(row, d, atol) else row for row, d in zip(rows, defaults)]
-        again = joint_from_members(members, kept).directions if any(r is not None for r in kept) else defaults
-    except MemberError:  # no defaults to keep (two members with no free side): every row is the user's
+        joint = joint_from_members(members)
+        kept = [None if _same_direction(row, d, atol) else row for row, d in zip(rows, joint.directions)]
+        again = joint_from_members(members, kept).directions if any(r is not None for r in kept) else joint.directions
+    except MemberError:  # no defaults to keep (a member with no free side): every row is the user's
         return list(rows)
-    if not all(np.allclose(again[k], defaults[k], atol=atol) for k, row in enumerate(kept) if row is None):
+    moved = not all(np.allclose(again[k], joint.directions[k], atol=atol) for k, r in enumerate(kept) if r is None)
+    if moved or any(w.startswith(BOARD_WHY) for w in joint.why):
         return list(rows)
     return kept
 
