@@ -49,6 +49,10 @@ class TestJoint(unittest.TestCase):
     def test_default_directions_are_the_member_axes(self):
         dirs = [(round(v.x, 9), round(v.y, 9), round(v.z, 9)) for v in self.asm.Directions]
         self.assertEqual(dirs, [(1, 0, 0), (0, 1, 0)])
+        # the Directions rows are the defaults the user kept: the record says they came from the members
+        record = json.loads(self.asm.Report)
+        self.assertEqual(record["inputs"]["directions_source"], {"kind": "members"})
+        self.assertTrue(record["members"]["why"][0].startswith("long axis"), record["members"]["why"])
 
     def test_members_hidden_not_deleted(self):
         for m in (self.rail, self.leg):
@@ -64,7 +68,7 @@ class TestJoint(unittest.TestCase):
         try:
             for radius, clearance, reason in (
                 (0.0, 0.0, "ToolRadius must be a positive number of millimetres, got 0.0"),
-                (40.0, 0.0, "tool radius 40 mm is too large for member 1 (Rail): its smallest section is 60 mm"),
+                (40.0, 0.0, "ToolRadius 40 mm is too large for member 1 (Rail): its smallest section is 60 mm"),
                 (3.0, 3.0, "Clearance 3.0 mm must be smaller than ToolRadius 3.0 mm"),
             ):
                 asm.ToolRadius, asm.Clearance = radius, clearance
@@ -91,9 +95,23 @@ class TestJoint(unittest.TestCase):
         core got tau = 20 (its record); a file without the two properties gets their defaults on load."""
         names = sorted(o.Name for o in self.doc.Objects)
         asm = coordasm_wb.make_joint([self.rail, self.leg], min_thickness=20.0, recompute=False)
+        printed, print_error = [], App.Console.PrintError
         try:
-            self.doc.recompute()
+            App.Console.PrintError = printed.append
+            try:
+                self.doc.recompute()
+            finally:
+                App.Console.PrintError = print_error
             self.assertIn("Invalid", asm.State)
+            # every candidate refused: the Status keeps the first one's reason and counts the others, the
+            # report view lists each on its own line
+            more = r"seed 0 #1: .*\) \(and [1-9]\d* more candidates refused: see the report view\)$"
+            self.assertRegex(asm.Status, more)
+            self.assertNotIn("seed 0 #2", asm.Status)
+            self.assertLess(len(asm.Status), 500, asm.Status)
+            full = "".join(printed)
+            self.assertEqual(full.count("\n  seed "), int(asm.Status.rsplit("(and ", 1)[1].split()[0]) + 1, full)
+            self.assertIn("\n  seed 0 #2: ", full)
             self.assertTrue(
                 asm.Status.startswith(
                     "Failed: the thin-material rule refused the parts: lower MinThickness (now 20 mm) or set "
