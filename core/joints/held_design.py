@@ -108,14 +108,12 @@ def design_beyond_cones(joint: Joint, partition: str, **options):
     min_feature = _min_feature(joint, partition, tau, proc.min_feature, gap)
     t0 = time.perf_counter()
 
-    node, nominal_node, problems = _build(joint, partition, min_feature, proc.tool_radius, gap)
+    node, nominal_node, problems, cnc3_check = _build(joint, partition, min_feature, proc, gap)
     parts = node.parts
     t_real = time.perf_counter() - t0
     t1 = time.perf_counter()
     # the measured gaps (BRepExtrema, no OCCT thread pool) in a child, beside the other checks
     clear_task = SideTask(clearance_check, nominal_node.parts, parts, gap) if gap > 0 and not problems else None
-    # the cnc3 checker too: it meshes its own copies single-threaded and never runs a boolean
-    cnc3_check = held_check(node, joint.shape, proc) if proc.cnc3 and not problems else None
     volume = float(joint.shape.volume)
     meshes = part_meshes(parts)
     tiling = tiling_check(parts, volume, expect_full=gap == 0 and nominal_node is node, meshes=meshes)  # dogbones
@@ -209,15 +207,18 @@ def _machining(cnc3_check, node, nominal_node, proc, volume: float, problems: li
     return mach
 
 
-def _build(joint: Joint, partition: str, min_feature: float, tool_radius: float, gap: float):
-    """(node, nominal node, problems): the partition built with the clearance gap (mm), and without it
-    for the nominal checks; a held member whose offset fails is built without it and the failure
-    becomes a problem (a failed design, not bad input)."""
+def _build(joint: Joint, partition: str, min_feature: float, proc, gap: float):
+    """(node, nominal node, problems, cnc3 check): the partition built with the clearance gap (mm), and
+    without it for the nominal checks; a held member whose offset fails is built without it and the failure
+    becomes a problem (a failed design, not bad input).  With cnc3 the checker (held_check) starts on the
+    final parts as soon as they stand, beside the nominal build (docs/design.md 17.17)."""
     from core.joints.held_clearance import ClearanceError
 
+    tool_radius = proc.tool_radius
     if partition == "board joint":  # one pass: its exact parts are the nominal ones (no gap, no dogbones)
         node = board_joint_parts(joint, min_feature, tool_radius, gap)
-        return node, node if node.nominal_parts is None else replace(node, parts=node.nominal_parts), []
+        nominal = node if node.nominal_parts is None else replace(node, parts=node.nominal_parts)
+        return node, nominal, [], _start_checker(node, joint, proc, [])
 
     shared: dict = {}  # the held node's clearance-independent pieces, made by the first build only
 
@@ -232,10 +233,22 @@ def _build(joint: Joint, partition: str, min_feature: float, tool_radius: float,
     except ClearanceError as exc:  # the held member's offset failed: a failed design, not bad input
         problems.append(str(exc))
         node = build(0.0)
-    nominal_node = build(0.0, nominal_only=True) if (gap > 0 or any(node.dogbones or [])) and not problems else node
+    check = _start_checker(node, joint, proc, problems)
+    try:
+        nominal_node = build(0.0, nominal_only=True) if (gap > 0 or any(node.dogbones or [])) and not problems else node
+    except BaseException:  # the design stops here: so does the checker's child
+        if check is not None:
+            check.cancel()
+        raise
     if nominal_node.nominal_parts is not None:  # gap 0, housed beams' rounded arrises: the nominal parts lack them
         nominal_node = replace(nominal_node, parts=nominal_node.nominal_parts)
-    return node, nominal_node, problems
+    return node, nominal_node, problems, check
+
+
+def _start_checker(node, joint: Joint, proc, problems: list[str]):
+    """The cnc3 checker on the final parts in a forked child (held_check: it meshes its own copies
+    single-threaded and never runs a boolean); None without cnc3 or when the build already failed."""
+    return held_check(node, joint.shape, proc) if proc.cnc3 and not problems else None
 
 
 def _problems(
