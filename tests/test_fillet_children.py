@@ -16,7 +16,7 @@ from OCP.GProp import GProp_GProps
 
 import core.geometry.tessellation as tessellation
 from core.geometry.mass import mass_properties
-from core.geometry.tessellation import mesh_deflection, to_manifold
+from core.geometry.tessellation import ROUNDED_ANGLE, mesh_deflection, to_manifold
 from core.realize.attempts import Attempt, fillet_shape
 from core.realize.realization import realize
 from core.realize.tiling import mesh_self_crossings
@@ -44,7 +44,7 @@ def test_the_child_hands_over_the_solid_its_volume_mesh_and_screen():
     assert mass_properties(got)[0] == props.Mass() == again.Mass()
     # the rounds take (1 - pi/4) r^2 per mm of the 100 mm of top edges, counted twice within r of a corner
     assert 0 < (1 - np.pi / 4) * 2.0**2 * 100 - (BLOCK.volume - props.Mass()) < 4 * (1 - np.pi / 4) * 2.0**3
-    mesh = to_manifold(here, 0.05)
+    mesh = to_manifold(here, 0.05, interior_angle=ROUNDED_ANGLE)
     carried = to_manifold(got, 0.05)  # the solid came with the child's triangulation: no new mesh
     for made in (att.mesh, carried):
         assert np.array_equal(made.vertices, mesh.vertices)
@@ -68,7 +68,7 @@ def test_the_child_leaves_manifold3d_to_the_parent(monkeypatch):
     att = Attempt(BLOCK, TOP_EDGES, 2.0, 10.0, mesh_deflection=0.05)
     got, status, _ = att.finish()
     assert status == "ok" and att.mesh is not None and att.mesh.manifold is not None
-    mesh = to_manifold(fillet_shape(BLOCK, TOP_EDGES, 2.0).solids()[0], 0.05)
+    mesh = to_manifold(fillet_shape(BLOCK, TOP_EDGES, 2.0).solids()[0], 0.05, interior_angle=ROUNDED_ANGLE)
     assert np.array_equal(att.mesh.triangles, mesh.triangles)
     assert att.mesh.manifold.volume() == mesh.manifold.volume()
 
@@ -85,7 +85,7 @@ def test_a_rounded_realization_records_the_screens_of_its_final_parts():
     assert r.checks["fillet"]["filleted_edges"] > 0
     # the rounded parts are meshed at the deflection of the parts before rounding (no clearance: the nominal ones)
     deflection = mesh_deflection(r.nominal_parts)
-    fresh = [to_manifold(_fresh(p), deflection) for p in r.parts]
+    fresh = [to_manifold(_fresh(p), deflection, interior_angle=ROUNDED_ANGLE) for p in r.parts]
     screened = r.checks["self_intersection"]["screened"]
     assert screened == {str(i + 1): mesh_self_crossings(m, None) for i, m in enumerate(fresh)}
 

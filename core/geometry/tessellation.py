@@ -15,6 +15,7 @@ import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepMesh import BRepMesh_IncrementalMesh
 from OCP.BRepTools import BRepTools
+from OCP.IMeshTools import IMeshTools_Parameters
 from OCP.TopAbs import TopAbs_REVERSED
 from OCP.TopLoc import TopLoc_Location
 
@@ -55,12 +56,18 @@ class PartMesh:
 
 
 def triangulate(
-    part, deflection: float, angle: float = 0.2, parallel: bool = True, strict: bool = False
+    part,
+    deflection: float,
+    angle: float = 0.2,
+    parallel: bool = True,
+    strict: bool = False,
+    interior_angle: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Vertices (n, 3), outward-oriented triangles (m, 3) and, per triangle, the index of its face in
     part.faces() (m,), from an OCCT mesh of the part (a build123d Shape or an OCP TopoDS_Shape).
 
-    deflection: absolute chordal deflection (mm); angle: angular deflection (rad).  OCCT keeps a face's
+    deflection: absolute chordal deflection (mm); angle: angular deflection (rad) of the edges and,
+    unless interior_angle (rad) is given, of the faces' interiors.  OCCT keeps a face's
     mesh once made, so a later call with a coarser deflection returns the finer one.  Each face carries
     its own copies of shared edge nodes (merge_vertices joins them).  strict: a face without a
     triangulation raises MeshingError (else it is left out)."""
@@ -70,7 +77,7 @@ def triangulate(
     # 1.3k-face mesh-made part).  A plane's mesh is exact at any deflection, so BRepMesh would keep it:
     # skip it when every face is a meshed plane (on curved faces its own test decides)
     if not (planes_only(part) and BRepTools.Triangulation_s(part.wrapped, deflection, False)):
-        BRepMesh_IncrementalMesh(part.wrapped, deflection, False, angle, parallel)
+        BRepMesh_IncrementalMesh(part.wrapped, _mesh_parameters(deflection, angle, parallel, interior_angle))
     # plain Python lists, one numpy conversion at the end: mesh-made parts have thousands of
     # one-triangle faces, where per-face numpy arrays cost more than the nodes themselves
     pts: list[tuple[float, float, float]] = []
@@ -106,6 +113,22 @@ def triangulate(
     )
 
 
+def _mesh_parameters(
+    deflection: float, angle: float, parallel: bool, interior_angle: float | None
+) -> IMeshTools_Parameters:
+    """BRepMesh's parameters: those of BRepMesh_IncrementalMesh(shape, deflection, False, angle,
+    parallel) (which leaves the interiors' angle to OCCT: 2 * angle), with the faces' interiors at
+    interior_angle when given."""
+    prm = IMeshTools_Parameters()
+    prm.Deflection = deflection
+    prm.Angle = angle
+    if interior_angle is not None:
+        prm.AngleInterior = interior_angle
+    prm.Relative = False
+    prm.InParallel = parallel
+    return prm
+
+
 def merge_vertices(
     vertices: np.ndarray, triangles: np.ndarray, quantum: float | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -119,12 +142,18 @@ def merge_vertices(
     return verts, tris[keep], np.flatnonzero(keep)
 
 
+# rad: the angular deflection inside the faces of rounded parts' meshes (edges keep 0.2, OCCT's interiors
+# default to 0.4): there the chordal deflection decides, on the fillet strips 1/6 of the triangles
+# (docs/design.md 17.17)
+ROUNDED_ANGLE = 1.0
+
+
 def merged_tessellation(
-    part: bd.Shape, deflection: float, parallel: bool = True
+    part: bd.Shape, deflection: float, parallel: bool = True, interior_angle: float | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """triangulate() with the faces' copies of shared edge nodes merged (to 1e-4 of the deflection) and
     degenerate triangles dropped: vertices, triangles, face index per triangle."""
-    v, t, owner = triangulate(part, deflection, parallel=parallel)
+    v, t, owner = triangulate(part, deflection, parallel=parallel, interior_angle=interior_angle)
     verts, tris, kept = merge_vertices(v, t, deflection * 1e-4)
     return verts, tris, owner[kept]
 
@@ -137,11 +166,13 @@ def closed_manifold(vertices: np.ndarray, triangles: np.ndarray) -> mf.Manifold:
     return m
 
 
-def to_manifold(part: bd.Shape, deflection: float, parallel: bool = True) -> PartMesh:
+def to_manifold(
+    part: bd.Shape, deflection: float, parallel: bool = True, interior_angle: float | None = None
+) -> PartMesh:
     """A watertight double-precision mesh of the part; MeshingError if the tessellation is not closed.
     parallel: BRepMesh's own threads (not in a forked child: a pool thread's lock, held at fork
-    time, is never released there)."""
-    verts, tris, owner = merged_tessellation(part, deflection, parallel)
+    time, is never released there); interior_angle: as triangulate's."""
+    verts, tris, owner = merged_tessellation(part, deflection, parallel, interior_angle)
     return PartMesh(verts, tris, owner, closed_manifold(verts, tris))
 
 

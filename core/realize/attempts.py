@@ -25,7 +25,7 @@ from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
 from core.geometry.mass import mass_properties, remember, volume
-from core.geometry.tessellation import MeshingError, PartMesh, closed_manifold, merged_tessellation
+from core.geometry.tessellation import ROUNDED_ANGLE, MeshingError, PartMesh, closed_manifold, merged_tessellation
 from core.realize.tiling import mesh_self_crossings, one_solid
 from core.side_process import in_child, message_ready, start_forked
 
@@ -69,7 +69,7 @@ def _meshed(solid: bd.Solid, deflection: float, path: str) -> dict:
     inherited from the parent without its threads, can wait forever in a forked child (docs/design.md
     17.13)."""
     vol, centre = mass_properties(solid)
-    verts, tris, owner = merged_tessellation(solid, deflection, parallel=False)
+    verts, tris, owner = merged_tessellation(solid, deflection, parallel=False, interior_angle=ROUNDED_ANGLE)
     BinTools.Write_s(solid.wrapped, path, True, False, BinTools_FormatVersion.BinTools_FormatVersion_CURRENT)
     return {
         "volume": vol,

@@ -12,7 +12,7 @@ import build123d as bd
 import numpy as np
 from OCP.BRepCheck import BRepCheck_Analyzer
 
-from core.geometry.tessellation import MeshingError, PartMesh, mesh_deflection, part_meshes, to_manifold
+from core.geometry.tessellation import ROUNDED_ANGLE, MeshingError, PartMesh, mesh_deflection, part_meshes, to_manifold
 from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel
 from core.realize.booleans import BooleanFailure, common, fuse, volume
@@ -236,7 +236,7 @@ def _round_meshes(
             mesh, screens[i] = made[i]
         else:
             try:
-                mesh = to_manifold(p, deflection)
+                mesh = to_manifold(p, deflection, interior_angle=ROUNDED_ANGLE)
             except MeshingError:
                 mesh = None
         if mesh is None:
