@@ -44,6 +44,7 @@ if TYPE_CHECKING:  # the stage modules load OCCT: imported where used, so `impor
     from core.model.interface import InterfaceModel
     from core.process.cnc3 import Machining
     from core.realize import Realization
+    from core.side_process import SideTask
 
 SEED_STRIDE = 1000  # seed offset of a kinematic rerun (the fast search itself uses seed, seed+1, seed+2)
 
@@ -293,6 +294,7 @@ class DesignRun:
     valid: list[ValidCandidate] = field(default_factory=list)
     mach_of: dict[int, Machining | None] = field(default_factory=dict)  # cnc3: per valid realization (id)
     hold_of: dict[int, dict[str, Any]] = field(default_factory=dict)  # holding section per valid realization
+    stability_of: dict[int, SideTask] = field(default_factory=dict)  # its stability section, computing beside
     stop: bool = False  # a failure that no other candidate of these directions can avoid (cnc3 setups)
     t_real: float = 0.0
     t_ver: float = 0.0
@@ -651,11 +653,11 @@ def realize_candidates(run: DesignRun) -> None:
 
 def try_candidate(run: DesignRun, run_seed: int, rank: int, model: InterfaceModel) -> bool:
     """Realize one candidate and verify its final parts; True when enough valid candidates are found."""
-    from core.fabrication.holding import HOLD_CANDIDATES, holding_section
+    from core.fabrication.holding import HOLD_CANDIDATES
     from core.physics import design_section
     from core.realize import RealizationError, name_parts, realize
 
-    opts, d = run.opts, run.inp.directions
+    opts = run.opts
     proc = opts.process
     ta = time.perf_counter()
     label = {"seed": run_seed, "rank": rank}
@@ -677,6 +679,27 @@ def try_candidate(run: DesignRun, run_seed: int, rank: int, model: InterfaceMode
     name_parts(real)  # "part 1" .. and palette colours: the verification reports name them
     tb = time.perf_counter()
     run.t_real += tb - ta
+    side = _start_stability(run, real)
+    try:
+        ok = _checked(run, label, rank, model, real)
+    finally:
+        run.t_ver += time.perf_counter() - tb
+        if side is not None and run.valid and run.valid[-1].real is real:
+            run.stability_of[id(real)] = side
+        elif side is not None:
+            side.cancel()  # rejected (or the checks raised): its stability is not wanted
+    if not ok:
+        return False
+    wanted = design_section.RANK_CANDIDATES if opts.rank_stability else 1
+    return len(run.valid) >= max(wanted, HOLD_CANDIDATES)
+
+
+def _checked(run: DesignRun, label: dict[str, int], rank: int, model: InterfaceModel, real: Realization) -> bool:
+    """Verify a realized candidate's final (and nominal) parts, and in cnc3 that it can be cut; its entry in
+    run.tried, and when it is valid in run.valid with its machining and holding sections."""
+    from core.fabrication.holding import holding_section
+
+    opts, d, proc = run.opts, run.inp.directions, run.opts.process
     report, nominal = verify_candidate(real, d, opts, proc)
     ok, why = _accept(report, nominal, real, rounds=proc.cnc3)
     entry = {**label, "result": "valid" if ok else "verification failed", "reason": why}
@@ -694,7 +717,6 @@ def try_candidate(run: DesignRun, run_seed: int, rank: int, model: InterfaceMode
     if ok and not contacts_wide(hold, proc):
         ok = False
         entry.update(result="narrow contact", reason=f"a contact region {hold['min_section_width']:.3g} mm wide < 2R")
-    run.t_ver += time.perf_counter() - tb
     run.tried.append(entry)
     if not ok:
         return False
@@ -702,8 +724,22 @@ def try_candidate(run: DesignRun, run_seed: int, rank: int, model: InterfaceMode
     run.mach_of[id(real)] = mach
     run.hold_of[id(real)] = hold
     entry["sliding_share"] = hold["sliding_share"]
-    wanted = design_section.RANK_CANDIDATES if opts.rank_stability else 1
-    return len(run.valid) >= max(wanted, HOLD_CANDIDATES)
+    return True
+
+
+def _start_stability(run: DesignRun, real: Realization) -> SideTask | None:
+    """The stability section of a candidate that may be kept, computed in a side process beside its
+    verifications (design_section.planar_section; docs/design.md 17.17), or None where the parent computes
+    it as before: with stability ranking (every valid candidate is scored), and for mesh inputs (their
+    mesh outputs tessellate the final parts after the stability stage, which drops the parts' meshes)."""
+    from core.physics import design_section
+    from core.side_process import SideTask
+
+    opts = run.opts
+    if opts.rank_stability or run.inp.loaded.full_triangles is not None:
+        return None
+    d, parts = run.inp.directions, list(real.parts)
+    return SideTask(design_section.planar_section, parts, d, opts.up, opts.friction, opts.clearance)
 
 
 def verify_candidate(
@@ -732,20 +768,39 @@ def failed(run: DesignRun) -> DesignFailed:
     return DesignFailed(reason, DesignResult(parts=[], valid=False, reason=reason, report=None, **run.common()))
 
 
-def record_step(run: DesignRun) -> DesignResult:
-    """Step 4: the kept candidate (stability ranking when asked), its labelled parts and the full record."""
-    from core.geometry.mass import volume as mass_volume
-    from core.io.export import labelled_parts, part_labels
+def _stability_step(run: DesignRun) -> tuple:
+    """The kept candidate (design_section.choose's tuple, its stability section last): the section its side
+    process computed beside the verifications when there is one (then the parts' meshes are dropped, as
+    the stability stage's bounding boxes drop them in the parent: later tessellations start from none)."""
     from core.physics import design_section
+    from core.physics.geometry import drop_meshes
 
     opts, d = run.opts, run.inp.directions
-    ts = time.perf_counter()
-    rank, _, real, report, nominal, reason, stab = design_section.choose(
-        run.valid if opts.rank_stability else run.valid[:1],
+    kept = run.valid if opts.rank_stability else run.valid[:1]
+    side = run.stability_of.pop(id(kept[0].real), None) if len(kept) == 1 else None
+    for other in run.stability_of.values():
+        other.cancel()
+    run.stability_of.clear()
+    if side is not None:
+        section = side.result()
+        drop_meshes(kept[0].real.parts)
+        return (*kept[0], section)
+    return design_section.choose(
+        kept,
         lambda parts, rep: design_section.design_stability(
             parts, d, opts.up, opts.friction, opts.clearance, contacts=rep.detection
         ),
     )
+
+
+def record_step(run: DesignRun) -> DesignResult:
+    """Step 4: the kept candidate (stability ranking when asked), its labelled parts and the full record."""
+    from core.geometry.mass import volume as mass_volume
+    from core.io.export import labelled_parts, part_labels
+
+    opts = run.opts
+    ts = time.perf_counter()
+    rank, _, real, report, nominal, reason, stab = _stability_step(run)
     run.timings["stability"] = time.perf_counter() - ts
     run.timings["total"] = time.perf_counter() - run.t0
     model = real.model  # the teeth actually built, after the realization's repairs

@@ -119,16 +119,10 @@ def choose(valid: Sequence[tuple], evaluate) -> tuple:
     valid: (rank, model, realization, report, nominal, reason) tuples in kinematic rank order;
     evaluate(parts, report) -> (StabilityReport, support), report the parts' final MotionReport.  One candidate: it is kept.  Several (ranking asked for):
     the first by rank_key, ties keeping the kinematic order; every candidate's verdict goes into the section."""
-    from core.physics.equilibrium import EquilibriumError
-
     scored = []
     for cand in valid:
-        try:
-            report, support = evaluate(list(cand[2].parts), cand[3])
-        except EquilibriumError as exc:  # the design stands; its stability is reported as not computed
-            scored.append(((2, float("inf")), cand, {"support": None, "error": f"not computed: {exc}"}))
-            continue
-        scored.append((rank_key(report), cand, section(report, support)))
+        key, sec = _evaluated(evaluate, list(cand[2].parts), cand[3])
+        scored.append((key, cand, sec))
     best = min(range(len(scored)), key=lambda k: scored[k][0])
     _, cand, sec = scored[best]
     if len(scored) > 1:
@@ -136,3 +130,32 @@ def choose(valid: Sequence[tuple], evaluate) -> tuple:
             {"candidate": c[0], "holds": s.get("holds"), "min_friction": s.get("min_friction")} for _, c, s in scored
         ]
     return (*cand, sec)
+
+
+def _evaluated(evaluate, parts: list, report) -> tuple[tuple[int, float], dict[str, Any]]:
+    """(rank_key, section) of one candidate; evaluate(parts, report) -> (StabilityReport, support).  An
+    equilibrium that cannot be computed ranks last: the design stands, its section says why."""
+    from core.physics.equilibrium import EquilibriumError
+
+    try:
+        found, support = evaluate(parts, report)
+    except EquilibriumError as exc:
+        return (2, float("inf")), {"support": None, "error": f"not computed: {exc}"}
+    return rank_key(found), section(found, support)
+
+
+def planar_section(solids, directions, up, friction: float, gap: float) -> dict[str, Any]:
+    """The section `choose` gives one candidate kept without ranking, with the parts' planar contacts at
+    `gap` found here.  The section reads only those contacts and their regions, which the final
+    verification's detection also holds (its list of touching curved faces aside, which `curved` adds at
+    the end), so it can run before or beside that verification: core.pipeline runs it in a side process
+    beside the verifications (docs/design.md 17.17)."""
+    from core.contacts.planar import detect_contacts
+
+    solids = list(solids)
+    detection = detect_contacts(solids, gap=gap, curved=False)
+
+    def evaluate(parts: list, _report) -> tuple[StabilityReport, str]:
+        return design_stability(parts, directions, up, friction, gap, contacts=detection)
+
+    return _evaluated(evaluate, solids, None)[1]

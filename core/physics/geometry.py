@@ -59,6 +59,15 @@ class PartGeometry:
         return self._clouds[key]
 
 
+def drop_meshes(solids) -> None:
+    """Remove the solids' triangulations, as PartGeometry.of does to them (build123d's bounding_box cleans a
+    shape's mesh first): for callers that took the geometry's results from a side process."""
+    from OCP.BRepTools import BRepTools
+
+    for s in solids:
+        BRepTools.Clean_s(getattr(s, "wrapped", s))
+
+
 def _vertices(solid) -> np.ndarray:
     """The part's B-rep vertices, each once (in the order a vertex explorer first meets them)."""
     from OCP.BRep import BRep_Tool
@@ -114,7 +123,9 @@ def _curved_nodes(solid, deflection: float, up: np.ndarray, cut: float) -> np.nd
                 edges.Next()
             if straight:
                 continue
-        BRepMesh_IncrementalMesh(face, deflection, False, 0.2, True)
+        # one face: OCCT's thread pool has nothing to share out, and a forked child (the design's stability
+        # beside its verification, docs/design.md 17.17) waits forever on the pool it inherited
+        BRepMesh_IncrementalMesh(face, deflection, False, 0.2, False)
         loc = TopLoc_Location()
         tri = BRep_Tool.Triangulation_s(face, loc)
         if tri is None:

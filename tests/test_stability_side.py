@@ -1,0 +1,71 @@
+"""The kept candidate's stability section is computed in a forked child beside its verifications
+(docs/design.md 17.17): the section is the one the parent computes after them (with the final
+verification's contacts), the parts' meshes are dropped as the parent's stability stage drops them,
+and no child outlives a candidate that is rejected."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+
+import pytest
+from OCP.BRep import BRep_Tool
+from OCP.TopLoc import TopLoc_Location
+
+import core
+from core import pipeline, side_process
+from core.geometry.topology import raw_faces
+from core.pipeline import DesignFailed
+
+
+@pytest.fixture
+def started(monkeypatch) -> list[side_process.SideTask]:
+    """Every side task the design starts, in order (core.side_process.SideTask spied on)."""
+    tasks: list[side_process.SideTask] = []
+    real_task = side_process.SideTask
+
+    def spy(*args):
+        tasks.append(real_task(*args))
+        return tasks[-1]
+
+    monkeypatch.setattr(side_process, "SideTask", spy)
+    return tasks
+
+
+def _meshed_faces(parts) -> int:
+    return sum(BRep_Tool.Triangulation_s(f, TopLoc_Location()) is not None for p in parts for f in raw_faces(p))
+
+
+def test_the_side_section_is_the_serial_one(started, monkeypatch):
+    """A sphere's parts stand on the floor on curved faces (tessellated for the floor cloud in the child)."""
+    side = core.design("sphere", parts=6)
+    mine = [t for t in started if t.fn.__name__ == "planar_section"]
+    assert len(mine) == 1 and mine[0].from_child
+    monkeypatch.setattr(pipeline, "_start_stability", lambda run, real: None)  # the parent computes it
+    serial = core.design("sphere", parts=6)
+    got, want = (dict(r.record["stability"], timings=None) for r in (side, serial))
+    assert got["support"] == "floor" and got == want
+    # the parent's stability stage drops the parts' meshes, then meshes the curved faces that may touch
+    # the floor for its floor cloud; the side process's caller drops them all
+    assert _meshed_faces(side.parts) == 0 < _meshed_faces(serial.parts) <= 12
+    assert not mp.active_children()
+
+
+def test_a_rejected_candidate_stops_its_stability_child(started, monkeypatch):
+    monkeypatch.setattr(pipeline, "_accept", lambda *args, **kw: (False, "rejected on purpose"))
+    with pytest.raises(DesignFailed, match="on purpose"):
+        core.design("box", parts=3)
+    mine = [t for t in started if t.fn.__name__ == "planar_section"]
+    assert mine and all(t.proc is None for t in mine)  # cancelled (or never forked: one core)
+    assert not mp.active_children()
+
+
+def test_checks_that_raise_stop_the_stability_child(started, monkeypatch):
+    def boom(*args, **kw):
+        raise RuntimeError("the verification raised on purpose")
+
+    monkeypatch.setattr(pipeline, "verify_candidate", boom)
+    with pytest.raises(RuntimeError, match="on purpose"):
+        core.design("box", parts=3)
+    mine = [t for t in started if t.fn.__name__ == "planar_section"]
+    assert len(mine) == 1 and mine[0].proc is None
+    assert not mp.active_children()
