@@ -67,6 +67,7 @@ STAGES = [
     ("core.realize.realization", "record_gaps", "record gaps (waits for the child)"),
     ("core.realize.part_steps", "_mating_gaps", "measured gaps (cone route)"),
     ("core.pipeline", "verify_candidate", "verify final + nominal"),
+    ("core.nominal_ahead", "NominalAhead.__call__", "verify nominal (beside the rounds since 17.17)"),
     ("core.contacts.overlap", "overlap_volumes", "overlap screen"),
     ("core.contacts.planar", "detect_contacts", "contact detection"),
     ("core.fabrication.holding", "holding_section", "holding section"),

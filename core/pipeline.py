@@ -31,6 +31,7 @@ from core.api_args import DesignOptions, Mode, Stage
 from core.errors import InputError
 from core.kinematic_design.thin_aware import thin_aware_centre
 from core.limits import check_part_count
+from core.nominal_ahead import NominalAhead
 from core.process.options import Process, check_tool_fits_shape
 from core.process.wall_contact import contacts_wide, wide_models
 
@@ -661,6 +662,8 @@ def try_candidate(run: DesignRun, run_seed: int, rank: int, model: InterfaceMode
     proc = opts.process
     ta = time.perf_counter()
     label = {"seed": run_seed, "rank": rank}
+    # with a clearance the nominal parts are verified too: in the fillet stage's idle core when it has one
+    ahead = NominalAhead(run.inp.directions, not proc.cnc3) if opts.clearance > 0 and opts.fillet > 0 else None
     try:
         real = realize(
             run.inp.loaded.solid,
@@ -671,6 +674,7 @@ def try_candidate(run: DesignRun, run_seed: int, rank: int, model: InterfaceMode
             tooth_corner=proc.tooth_corner,
             min_thickness=run.inp.min_thickness,
             allow_thin=opts.allow_thin,
+            beside_rounds=ahead,
         )
     except RealizationError as exc:
         run.t_real += time.perf_counter() - ta
@@ -681,7 +685,7 @@ def try_candidate(run: DesignRun, run_seed: int, rank: int, model: InterfaceMode
     run.t_real += tb - ta
     side = _start_stability(run, real)
     try:
-        ok = _checked(run, label, rank, model, real)
+        ok = _checked(run, label, rank, model, real, ahead)
     finally:
         run.t_ver += time.perf_counter() - tb
         if side is not None and run.valid and run.valid[-1].real is real:
@@ -694,13 +698,20 @@ def try_candidate(run: DesignRun, run_seed: int, rank: int, model: InterfaceMode
     return len(run.valid) >= max(wanted, HOLD_CANDIDATES)
 
 
-def _checked(run: DesignRun, label: dict[str, int], rank: int, model: InterfaceModel, real: Realization) -> bool:
+def _checked(
+    run: DesignRun,
+    label: dict[str, int],
+    rank: int,
+    model: InterfaceModel,
+    real: Realization,
+    ahead: NominalAhead | None,
+) -> bool:
     """Verify a realized candidate's final (and nominal) parts, and in cnc3 that it can be cut; its entry in
     run.tried, and when it is valid in run.valid with its machining and holding sections."""
     from core.fabrication.holding import holding_section
 
     opts, d, proc = run.opts, run.inp.directions, run.opts.process
-    report, nominal = verify_candidate(real, d, opts, proc)
+    report, nominal = verify_candidate(real, d, opts, proc, ahead)
     ok, why = _accept(report, nominal, real, rounds=proc.cnc3)
     entry = {**label, "result": "valid" if ok else "verification failed", "reason": why}
     if nominal is not None:
@@ -743,15 +754,19 @@ def _start_stability(run: DesignRun, real: Realization) -> SideTask | None:
 
 
 def verify_candidate(
-    real: Realization, d: np.ndarray, opts: DesignOptions, proc: Process
+    real: Realization, d: np.ndarray, opts: DesignOptions, proc: Process, ahead: NominalAhead | None = None
 ) -> tuple[MotionReport, MotionReport | None]:
-    """Algorithm 1 on the final parts (within the clearance gap) and, with a clearance, on the nominal ones."""
+    """Algorithm 1 on the final parts (within the clearance gap) and, with a clearance, on the nominal ones
+    (ahead: their report when the fillet stage made it, docs/design.md 17.17)."""
     from core.verifier import verify
 
     skip = _skip_curved(opts.clearance, opts.fillet, proc)
     report = verify(list(real.parts), directions=d, gap=opts.clearance, curved=not skip)
     passed = report.unique_coordinate_motion or report.planar_unique_coordinate_motion
     if opts.clearance > 0 and passed and real.nominal_parts:
+        made = None if ahead is None else ahead.report_for(real.nominal_parts)
+        if made is not None:
+            return report, made
         # nominal parts have no fillets; cnc3's have their touching tooth rounds
         return report, verify(list(real.nominal_parts), directions=d, gap=0.0, curved=not proc.cnc3)
     return report, None

@@ -8,6 +8,7 @@ clearance, finite motion, rounds, self-intersection, thickness.  Lengths in mm, 
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import build123d as bd
@@ -47,6 +48,9 @@ class RealizeOptions:
     # predict the thin rule's clearance-driven repair before the first build (design.md 17.12);
     # off in a realization rebuilt by a thin repair, where the final rule decides as before
     predict_thin: bool = True
+    # the caller's work on the nominal parts, run by the fillet stage once at most one of its children
+    # computes (a core is idle there); design.md 17.17
+    beside_rounds: Callable[[list[bd.Solid]], None] | None = None
 
 
 @dataclass

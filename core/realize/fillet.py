@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from multiprocessing.connection import wait
 
 import build123d as bd
@@ -43,11 +44,14 @@ def _first_radii(part: bd.Shape, edge_ids: list[int], radius: float) -> tuple[li
     return radii, [e for e, r in zip(edge_ids, radii) if r < radius]
 
 
-def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, infos, meshes, deflection) -> None:
+def _whole_sets(
+    parts, edge_lists, radius, time_limit, budget: CpuBudget, out, infos, meshes, deflection, beside: Beside
+) -> None:
     """All of a part's edges in one attempt, all parts side by side: at r (r/2 on the edges without
     room for r), then at r/2 where OCCT failed (an attempt stopped at its CPU limit is slow, not
     impossible, so r/2 is not retried then).  An accepted result is final: with a deflection its
-    child's mesh and screen go to meshes[k].  Each round is charged to the budget as one."""
+    child's mesh and screen go to meshes[k].  Each round is charged to the budget as one.  beside:
+    run once as soon as at most one child computes (a core idle)."""
     todo = [k for k, e in enumerate(edge_lists) if e]
     if not todo or budget.left() <= 0:
         return
@@ -67,6 +71,8 @@ def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, i
     spent: list[list[float]] = [[], []]
     later: list[int] = []
     while running:
+        if len(running) <= 1:
+            beside.run()
         k = _done_first(running)
         att, plan, rnd = running.pop(k)
         res, st, sec = att.finish()
@@ -87,6 +93,18 @@ def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, i
             later = []
     budget.charge(spent[0])
     budget.charge(spent[1])
+
+
+class Beside:
+    """The caller's work for a core the fillet children leave idle (design.md 17.17), run at most once."""
+
+    def __init__(self, work: Callable[[], None] | None):
+        self.work = work
+
+    def run(self) -> None:
+        work, self.work = self.work, None
+        if work is not None:
+            work()
 
 
 def _done_first(running: dict[int, tuple]) -> int:
@@ -129,17 +147,22 @@ def fillet_parts_meshed(
     time_limit: float,
     budget: float,
     deflection: float | None = None,
+    beside: Callable[[], None] | None = None,
 ) -> tuple[list[bd.Shape], list[dict], dict[int, tuple]]:
     """Fillet every part: whole edge sets first (_whole_sets), then edge by edge at r/2 for the parts
     where those failed, while the budget lasts.  time_limit: CPU seconds per attempt; budget: CPU
     seconds for the whole stage (a round of side-by-side attempts costs its largest one).
     deflection (mm): the parts rounded by a whole-set attempt come with their mesh at it and its
-    self-crossing screen, made in the attempt's child: {part index: (PartMesh or None, screen)}."""
+    self-crossing screen, made in the attempt's child: {part index: (PartMesh or None, screen)}.
+    beside: the caller's work, run once when at most one attempt computes (in the whole sets' last
+    attempts, else after them: edge by edge is one attempt at a time)."""
     cpu = CpuBudget(budget)
     out = list(parts)
     infos = [{"candidates": len(e), "radius": None, "filleted": 0, "skipped": [], "attempts": []} for e in edge_lists]
     meshes: dict[int, tuple] = {}
-    _whole_sets(parts, edge_lists, radius, time_limit, cpu, out, infos, meshes, deflection)
+    idle = Beside(beside)
+    _whole_sets(parts, edge_lists, radius, time_limit, cpu, out, infos, meshes, deflection, idle)
+    idle.run()
     r = radius / 2
     for k, info in enumerate(infos):
         if info["filleted"] or not edge_lists[k]:

@@ -256,8 +256,15 @@ def apply_rounds(ctx: RealizeContext) -> None:
         # the rounded parts' meshes are made in the fillet children, at the deflection of the parts
         # before rounding (docs/design.md 17.8); not when milling rounds change the parts after
         deflection = mesh_deflection(ctx.parts) if opts.mill_radius <= 0 else None
+        beside, nominal = opts.beside_rounds, ctx.nominal_parts
         filleted, reps, made = fillet_parts_meshed(
-            ctx.parts, edge_lists, opts.fillet, opts.fillet_time_limit, opts.fillet_budget, deflection
+            ctx.parts,
+            edge_lists,
+            opts.fillet,
+            opts.fillet_time_limit,
+            opts.fillet_budget,
+            deflection,
+            beside=None if beside is None else lambda: beside(nominal),
         )
         if deflection is not None:
             ctx.meshes, ctx.round_screens = _round_meshes(filleted, made, deflection)

@@ -31,6 +31,7 @@ Lengths in model units (mm), times in seconds.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import build123d as bd
@@ -52,7 +53,7 @@ from core.realize.thin_prescreen import screen_candidate
 from core.realize.thin_steps import retry_with_steps
 from core.realize.wide_steps import retry_wider
 
-__all__ = ["Realization", "RealizationError", "RealizeOptions", "name_parts", "realize"]
+__all__ = ["Realization", "RealizationError", "RealizeOptions", "name_parts", "name_solids", "realize"]
 
 # every check a realization may record, in the order they run (checks["ran"] keeps this order)
 CHECK_ORDER = (
@@ -158,6 +159,7 @@ def realize(
     self_check: bool = False,
     input_checked: bool = False,
     tooth_corner: float = 0.0,
+    beside_rounds: Callable[[list[bd.Solid]], None] | None = None,
 ) -> Realization:
     """Exact parts that tile `shape` (mm) following `model`; see the module doc for the stages.
 
@@ -174,6 +176,9 @@ def realize(
     input_checked: the caller has already validated `shape` (core.io.shape_input.load_shape does:
             BRepCheck, or a closed oriented manifold mesh), so BRepCheck is not run on it again
             (0.7 s on a 3k-face mesh solid).
+    beside_rounds: the caller's work on the nominal parts, called once by the fillet stage when at most
+            one of its attempts computes, so it uses a core the attempts leave idle (never without fillets;
+            core.pipeline verifies the nominal parts there: docs/design.md 17.17).
     allow_thin: keep parts that break the thin-material rule (checks["thickness"] says where)
             instead of rejecting them (RealizationError) once thin_repairs rounds of tooth
             repairs have not fixed them.
@@ -196,6 +201,7 @@ def realize(
         self_check=self_check,
         input_checked=input_checked,
         tooth_corner=tooth_corner,
+        beside_rounds=beside_rounds,
     )
     return realize_steps(shape, model, opts)
 
@@ -320,7 +326,12 @@ def name_parts(real: Realization) -> Realization:
     """Name the final and nominal parts "part 1" .. "part K" and give them the palette's colours
     (core.colours), in place, for callers that verify, show or write them; returns `real`."""
     for solids in (real.parts, real.nominal_parts):
-        for i, p in enumerate(solids):
-            p.label = f"part {i + 1}"
-            p.color = bd.Color(*part_colour(i))
+        name_solids(solids)
     return real
+
+
+def name_solids(solids: list[bd.Solid]) -> None:
+    """One list of parts named "part 1" .. "part K" with the palette's colours, in place (name_parts)."""
+    for i, p in enumerate(solids):
+        p.label = f"part {i + 1}"
+        p.color = bd.Color(*part_colour(i))
