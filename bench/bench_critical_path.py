@@ -119,7 +119,10 @@ class Log:
 
 def install(log: Log) -> None:
     for module, dotted, stage in STAGES:
-        owner = importlib.import_module(module)
+        try:
+            owner = importlib.import_module(module)
+        except ModuleNotFoundError:  # a module this checkout does not have (core.nominal_ahead before 17.17)
+            continue
         *path, name = dotted.split(".")
         for attr in path:
             owner = getattr(owner, attr)
