@@ -55,14 +55,17 @@ def _whole_sets(
     todo = [k for k, e in enumerate(edge_lists) if e]
     if not todo or budget.left() <= 0:
         return
-    plans = {k: _first_radii(parts[k], edge_lists[k], radius) for k in todo}
-    halves = {k: ([radius / 2] * len(edge_lists[k]), []) for k in todo if any(r > radius / 2 for r in plans[k][0])}
 
     def start(k: int, plan: tuple, limit: float, rnd: int) -> tuple:
         return Attempt(parts[k], edge_lists[k], plan[0], limit, mesh_deflection=deflection), plan, rnd
 
     limit = min(time_limit, budget.left())
-    running = {k: start(k, plans[k], limit, 0) for k in todo}
+    plans: dict[int, tuple] = {}
+    running: dict[int, tuple] = {}
+    for k in todo:  # each part's child starts once its own radii are known, beside the next part's (17.17)
+        plans[k] = _first_radii(parts[k], edge_lists[k], radius)
+        running[k] = start(k, plans[k], limit, 0)
+    halves = {k: ([radius / 2] * len(edge_lists[k]), []) for k in todo if any(r > radius / 2 for r in plans[k][0])}
     # the r/2 round's limit is min(time_limit, the budget left after the r round), in whole CPU seconds
     # (Attempt); the r round is charged less than its largest limit + 1 (SIGKILL there), so when this
     # holds the r/2 children get ceil(time_limit) whatever the r round spends, and a part that fails at
