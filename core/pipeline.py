@@ -741,16 +741,24 @@ def _checked(
 def _start_stability(run: DesignRun, real: Realization) -> SideTask | None:
     """The stability section of a candidate that may be kept, computed in a side process beside its
     verifications (design_section.planar_section; docs/design.md 17.17), or None where the parent computes
-    it as before: with stability ranking (every valid candidate is scored), and for mesh inputs (their
-    mesh outputs tessellate the final parts after the stability stage, which drops the parts' meshes)."""
+    it as before: when it does not pay (_stability_beside), and for mesh inputs (their mesh outputs
+    tessellate the final parts after the stability stage, which drops the parts' meshes)."""
     from core.physics import design_section
     from core.side_process import SideTask
 
     opts = run.opts
-    if opts.rank_stability or run.inp.loaded.full_triangles is not None:
+    if not _stability_beside(opts) or run.inp.loaded.full_triangles is not None:
         return None
     d, parts = run.inp.directions, list(real.parts)
     return SideTask(design_section.planar_section, parts, d, opts.up, opts.friction, opts.clearance)
+
+
+def _stability_beside(opts: DesignOptions) -> bool:
+    """Is the stability worth a side process?  On rounded parts it costs ~0.6-0.9 s CPU (their blend
+    surfaces' boxes and floor clouds), more than the fork and the pages both processes then copy; on
+    plain parts (~0.2 s) it did not pay on a busy machine (docs/design.md 17.17).  With stability ranking
+    every valid candidate is scored in the parent."""
+    return opts.fillet > 0 and not opts.rank_stability
 
 
 def verify_candidate(

@@ -1,5 +1,5 @@
-"""The kept candidate's stability section is computed in a forked child beside its verifications
-(docs/design.md 17.17): the section is the one the parent computes after them (with the final
+"""The kept candidate's stability section of a rounded design is computed in a forked child beside its
+verifications (docs/design.md 17.17): the section is the one the parent computes after them (with the final
 verification's contacts), the parts' meshes are dropped as the parent's stability stage drops them,
 and no child outlives a candidate that is rejected."""
 
@@ -36,12 +36,14 @@ def _meshed_faces(parts) -> int:
 
 
 def test_the_side_section_is_the_serial_one(started, monkeypatch):
-    """A sphere's parts stand on the floor on curved faces (tessellated for the floor cloud in the child)."""
-    side = core.design("sphere", parts=6)
+    """A rounded sphere's parts stand on the floor on curved faces (tessellated for the floor cloud in the
+    child)."""
+    rounded = dict(parts=6, clearance=0.2, fillet=1.0)
+    side = core.design("sphere", **rounded)
     mine = [t for t in started if t.fn.__name__ == "planar_section"]
     assert len(mine) == 1 and mine[0].from_child
     monkeypatch.setattr(pipeline, "_start_stability", lambda run, real: None)  # the parent computes it
-    serial = core.design("sphere", parts=6)
+    serial = core.design("sphere", **rounded)
     got, want = (dict(r.record["stability"], timings=None) for r in (side, serial))
     assert got["support"] == "floor" and got == want
     # the parent's stability stage drops the parts' meshes, then meshes the curved faces that may touch
@@ -50,7 +52,13 @@ def test_the_side_section_is_the_serial_one(started, monkeypatch):
     assert not mp.active_children()
 
 
+def test_plain_parts_keep_the_stability_in_the_parent(started):
+    core.design("box", parts=3)
+    assert not [t for t in started if t.fn.__name__ == "planar_section"]
+
+
 def test_a_rejected_candidate_stops_its_stability_child(started, monkeypatch):
+    monkeypatch.setattr(pipeline, "_stability_beside", lambda opts: True)  # a cheap design with the child
     monkeypatch.setattr(pipeline, "_accept", lambda *args, **kw: (False, "rejected on purpose"))
     with pytest.raises(DesignFailed, match="on purpose"):
         core.design("box", parts=3)
@@ -63,6 +71,7 @@ def test_checks_that_raise_stop_the_stability_child(started, monkeypatch):
     def boom(*args, **kw):
         raise RuntimeError("the verification raised on purpose")
 
+    monkeypatch.setattr(pipeline, "_stability_beside", lambda opts: True)
     monkeypatch.setattr(pipeline, "verify_candidate", boom)
     with pytest.raises(RuntimeError, match="on purpose"):
         core.design("box", parts=3)
