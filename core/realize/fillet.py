@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from multiprocessing.connection import wait
 
 import build123d as bd
@@ -43,22 +44,28 @@ def _first_radii(part: bd.Shape, edge_ids: list[int], radius: float) -> tuple[li
     return radii, [e for e, r in zip(edge_ids, radii) if r < radius]
 
 
-def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, infos, meshes, deflection) -> None:
+def _whole_sets(
+    parts, edge_lists, radius, time_limit, budget: CpuBudget, out, infos, meshes, deflection, beside: Beside
+) -> None:
     """All of a part's edges in one attempt, all parts side by side: at r (r/2 on the edges without
     room for r), then at r/2 where OCCT failed (an attempt stopped at its CPU limit is slow, not
     impossible, so r/2 is not retried then).  An accepted result is final: with a deflection its
-    child's mesh and screen go to meshes[k].  Each round is charged to the budget as one."""
+    child's mesh and screen go to meshes[k].  Each round is charged to the budget as one.  beside:
+    run once as soon as at most one child computes (a core idle)."""
     todo = [k for k, e in enumerate(edge_lists) if e]
     if not todo or budget.left() <= 0:
         return
-    plans = {k: _first_radii(parts[k], edge_lists[k], radius) for k in todo}
-    halves = {k: ([radius / 2] * len(edge_lists[k]), []) for k in todo if any(r > radius / 2 for r in plans[k][0])}
 
     def start(k: int, plan: tuple, limit: float, rnd: int) -> tuple:
         return Attempt(parts[k], edge_lists[k], plan[0], limit, mesh_deflection=deflection), plan, rnd
 
     limit = min(time_limit, budget.left())
-    running = {k: start(k, plans[k], limit, 0) for k in todo}
+    plans: dict[int, tuple] = {}
+    running: dict[int, tuple] = {}
+    for k in todo:  # each part's child starts once its own radii are known, beside the next part's (17.19)
+        plans[k] = _first_radii(parts[k], edge_lists[k], radius)
+        running[k] = start(k, plans[k], limit, 0)
+    halves = {k: ([radius / 2] * len(edge_lists[k]), []) for k in todo if any(r > radius / 2 for r in plans[k][0])}
     # the r/2 round's limit is min(time_limit, the budget left after the r round), in whole CPU seconds
     # (Attempt); the r round is charged less than its largest limit + 1 (SIGKILL there), so when this
     # holds the r/2 children get ceil(time_limit) whatever the r round spends, and a part that fails at
@@ -67,6 +74,8 @@ def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, i
     spent: list[list[float]] = [[], []]
     later: list[int] = []
     while running:
+        if len(running) <= 1:
+            beside.run()
         k = _done_first(running)
         att, plan, rnd = running.pop(k)
         res, st, sec = att.finish()
@@ -87,6 +96,18 @@ def _whole_sets(parts, edge_lists, radius, time_limit, budget: CpuBudget, out, i
             later = []
     budget.charge(spent[0])
     budget.charge(spent[1])
+
+
+class Beside:
+    """The caller's work for a core the fillet children leave idle (design.md 17.19), run at most once."""
+
+    def __init__(self, work: Callable[[], None] | None):
+        self.work = work
+
+    def run(self) -> None:
+        work, self.work = self.work, None
+        if work is not None:
+            work()
 
 
 def _done_first(running: dict[int, tuple]) -> int:
@@ -129,17 +150,22 @@ def fillet_parts_meshed(
     time_limit: float,
     budget: float,
     deflection: float | None = None,
+    beside: Callable[[], None] | None = None,
 ) -> tuple[list[bd.Shape], list[dict], dict[int, tuple]]:
     """Fillet every part: whole edge sets first (_whole_sets), then edge by edge at r/2 for the parts
     where those failed, while the budget lasts.  time_limit: CPU seconds per attempt; budget: CPU
     seconds for the whole stage (a round of side-by-side attempts costs its largest one).
     deflection (mm): the parts rounded by a whole-set attempt come with their mesh at it and its
-    self-crossing screen, made in the attempt's child: {part index: (PartMesh or None, screen)}."""
+    self-crossing screen, made in the attempt's child: {part index: (PartMesh or None, screen)}.
+    beside: the caller's work, run once when at most one attempt computes (in the whole sets' last
+    attempts, else after them: edge by edge is one attempt at a time)."""
     cpu = CpuBudget(budget)
     out = list(parts)
     infos = [{"candidates": len(e), "radius": None, "filleted": 0, "skipped": [], "attempts": []} for e in edge_lists]
     meshes: dict[int, tuple] = {}
-    _whole_sets(parts, edge_lists, radius, time_limit, cpu, out, infos, meshes, deflection)
+    idle = Beside(beside)
+    _whole_sets(parts, edge_lists, radius, time_limit, cpu, out, infos, meshes, deflection, idle)
+    idle.run()
     r = radius / 2
     for k, info in enumerate(infos):
         if info["filleted"] or not edge_lists[k]:
