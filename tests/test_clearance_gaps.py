@@ -7,6 +7,7 @@ from __future__ import annotations
 import multiprocessing as mp
 
 import pytest
+from conftest import spy_side_tasks
 
 from core.realize import RealizationError, realize
 from core.realize import part_steps, realization
@@ -44,15 +45,7 @@ def test_recorded_gaps_are_the_serial_measure_and_no_child_is_left(sphere4):
 @pytest.fixture
 def started(monkeypatch) -> list[SideTask]:
     """Every gap child the realization starts, in order (part_steps.SideTask spied on)."""
-    tasks: list[SideTask] = []
-    real_task = part_steps.SideTask
-
-    def spy(*args):
-        tasks.append(real_task(*args))
-        return tasks[-1]
-
-    monkeypatch.setattr(part_steps, "SideTask", spy)
-    return tasks
+    return spy_side_tasks(monkeypatch, part_steps)
 
 
 def test_a_stage_that_raises_stops_the_gap_child(sphere4, started, monkeypatch):

@@ -8,6 +8,7 @@ from __future__ import annotations
 import multiprocessing as mp
 
 import pytest
+from conftest import spy_side_tasks
 from OCP.BRep import BRep_Tool
 from OCP.TopLoc import TopLoc_Location
 
@@ -20,15 +21,7 @@ from core.pipeline import DesignFailed
 @pytest.fixture
 def started(monkeypatch) -> list[side_process.SideTask]:
     """Every side task the design starts, in order (core.side_process.SideTask spied on)."""
-    tasks: list[side_process.SideTask] = []
-    real_task = side_process.SideTask
-
-    def spy(*args):
-        tasks.append(real_task(*args))
-        return tasks[-1]
-
-    monkeypatch.setattr(side_process, "SideTask", spy)
-    return tasks
+    return spy_side_tasks(monkeypatch, side_process)
 
 
 def _meshed_faces(parts) -> int:
