@@ -7,7 +7,7 @@ from __future__ import annotations
 import multiprocessing as mp
 
 import pytest
-from conftest import spy_side_tasks
+from side_task_spy import spy_side_tasks
 
 from core.realize import RealizationError, realize
 from core.realize import part_steps, realization

@@ -8,7 +8,7 @@ from __future__ import annotations
 import multiprocessing as mp
 
 import pytest
-from conftest import spy_side_tasks
+from side_task_spy import spy_side_tasks
 from OCP.BRep import BRep_Tool
 from OCP.TopLoc import TopLoc_Location
 
