@@ -297,7 +297,10 @@ def test_directions_source_says_which_directions_the_caller_gave(tmp_path, capsy
 def test_kept_default_rows_go_as_defaults(monkeypatch):
     """The workbench's table holds every row, defaults included (6 digits): rows equal to the member's
     default go as None, an edited row stays; a kept row whose default an edited row would move stays too."""
-    from core.joints.members import kept_defaults
+    from core.joints.members import kept_defaults as kept_and_joint
+
+    def kept_defaults(items, rows):
+        return kept_and_joint(items, rows)[0]
 
     members = _l_members()
     assert kept_defaults(members, [[1, 0, 0], [0, 1.000001, 0]]) == [None, None]
@@ -322,6 +325,37 @@ def test_kept_default_rows_go_as_defaults(monkeypatch):
 
     monkeypatch.setattr(jm, "joint_from_members", no_defaults)
     assert kept_defaults(members, [[1, 0, 0], [0, 1, 0]]) == [[1, 0, 0], [0, 1, 0]]
+
+
+def test_the_workbench_fuses_its_members_once_per_recompute(monkeypatch):
+    """kept_defaults hands design_members the Joint it built for the kept rows: the members are fused once
+    (all rows at their defaults) or twice (an edited row), not once more in design_members, and the design
+    is the one design_members builds for those rows itself."""
+    import core.joints.design as jd
+    import core.joints.members as jm
+
+    real, fused = jm.joint_from_members, []
+
+    def counted(items, directions=None, **kw):
+        fused.append(directions)
+        return real(items, directions, **kw)
+
+    monkeypatch.setattr(jm, "joint_from_members", counted)
+    monkeypatch.setattr(jd, "joint_from_members", counted)
+    for rows, builds in (([[1, 0, 0], [0, 1, 0]], 1), ([[1, 0, 0], [0, 0, 2]], 2)):
+        fused.clear()
+        kept, joint = jm.kept_defaults(_l_members(), rows)
+        reused = jd.design_members(_l_members(), kept, joint=joint, stage="kinematic")
+        assert len(fused) == builds
+        fresh = jd.design_members(_l_members(), kept, stage="kinematic")
+        assert len(fused) == builds + 1
+        assert reused.record["members"] == fresh.record["members"]
+        untimed = [
+            {**r.record["inputs"], "shape_info": {**r.record["inputs"]["shape_info"], "load_time": 0}}
+            for r in (reused, fresh)
+        ]
+        assert untimed[0] == untimed[1]
+        assert np.array_equal(reused.directions, fresh.directions)
 
 
 def test_given_directions_are_judged_by_ratio_not_by_overflowing_norms():

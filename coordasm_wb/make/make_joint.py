@@ -40,8 +40,9 @@ def design_joint(objects, directions, options: dict):
     design = env.require_stage("core.joints.design", "joints from members")
     joints = env.require_stage("core.joints.members", "joints from members")
     members = core_members(objects)
-    try:  # rows the user kept at their defaults go as defaults: the record says they came from the members
-        return design.design_members(members, joints.kept_defaults(members, directions), **options)
+    rows, joint = joints.kept_defaults(members, directions)  # rows kept at their defaults go as defaults:
+    try:  # the record says they came from the members
+        return design.design_members(members, rows, joint=joint, **options)
     except pipeline.DesignFailed as exc:
         raise RuntimeError(f"no valid design: {exc}") from exc
 

@@ -76,9 +76,11 @@ def members_of(items, units: str = "mm") -> list[Member]:
     ]
 
 
-def design_members(members, directions=None, **options):
+def design_members(members, directions=None, *, joint: Joint | None = None, **options):
     """core.design on the members' union: directions default to the member axes (Joint.why says why).
 
+    joint:   joint_from_members(members, directions) when the caller has built it already (the workbench's
+             kept_defaults does), so the members are not fused again.
     options: core.design's keyword options (clearance, fillet, seed, stage, ...); not preset/parts.
     The DesignResult's record gets "members" (labels, directions, why); its parts are in member order.
     """
@@ -89,7 +91,8 @@ def design_members(members, directions=None, **options):
             raise MemberError(f"{bad} cannot be given for a joint of members: it has one part per member")
         options.pop(bad, None)
     items = members_of(members, options.get("units", "mm"))
-    joint: Joint = joint_from_members(items, directions)
+    if joint is None:
+        joint = joint_from_members(items, directions)
     if options.get("tool_radius") is not None:  # the cnc3 process: the tool must fit every member's section
         check_tool_fits(joint, float(options["tool_radius"]))
     boards, not_boards = board_route(joint, options)  # boards meeting at their edges: fingers and keys

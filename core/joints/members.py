@@ -409,13 +409,15 @@ def check_tool_fits(joint: Joint, tool_radius: float) -> None:
             )
 
 
-def kept_defaults(members, rows, atol: float = 1e-5) -> list:
+def kept_defaults(members, rows, atol: float = 1e-5) -> tuple[list, Joint | None]:
     """rows (one direction per member, as the workbench's table holds them: its defaults shown to 6 digits)
     with None where a row is that member's default, so that the design takes the default and its record says
     the direction came from the member (design.md 9).  The rows unchanged where the design could take
     another direction than the row shows: where the defaults, with the other rows fixed, would move a kept
     one (an edited row took that member's first choice), and for boards whose defaults are their outer face
-    normals (where the board joint cannot be built, the cone route takes the member axes instead)."""
+    normals (where the board joint cannot be built, the cone route takes the member axes instead).
+    Also the Joint joint_from_members(members, kept) built on the way (design_members takes it, so the
+    members are not fused again), or None where the rows go unchanged."""
     from core.joints.board_joint import BOARD_WHY  # late: board_joint builds on this module
 
     members = [as_member(m, k) for k, m in enumerate(members)]
@@ -424,13 +426,15 @@ def kept_defaults(members, rows, atol: float = 1e-5) -> list:
     try:
         joint = joint_from_members(members)
         kept = [None if _same_direction(row, d, atol) else row for row, d in zip(rows, joint.directions)]
-        again = joint_from_members(members, kept).directions if any(r is not None for r in kept) else joint.directions
+        again = joint_from_members(members, kept) if any(r is not None for r in kept) else joint
     except MemberError:  # no defaults to keep (a member with no free side): every row is the user's
-        return list(rows)
-    moved = not all(np.allclose(again[k], joint.directions[k], atol=atol) for k, r in enumerate(kept) if r is None)
+        return list(rows), None
+    moved = not all(
+        np.allclose(again.directions[k], joint.directions[k], atol=atol) for k, r in enumerate(kept) if r is None
+    )
     if moved or any(w.startswith(BOARD_WHY) for w in joint.why):
-        return list(rows)
-    return kept
+        return list(rows), None
+    return kept, again
 
 
 def _same_direction(row, default: np.ndarray, atol: float = 1e-5) -> bool:
