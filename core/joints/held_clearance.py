@@ -14,6 +14,8 @@ from typing import Any
 import build123d as bd
 import numpy as np
 
+from core.geometry.topology import raw_faces
+
 DIST_TOL = 1e-6  # relative: a pair closer than C (1 - DIST_TOL) fails the check
 
 
@@ -57,9 +59,9 @@ def _boundary(solid: bd.Solid, keep=None):
 
     comp, builder = TopoDS_Compound(), BRep_Builder()
     builder.MakeCompound(comp)
-    for k, f in enumerate(solid.faces()):
+    for k, f in enumerate(raw_faces(solid)):
         if keep is None or k in keep:
-            builder.Add(comp, f.wrapped)
+            builder.Add(comp, f)
     return comp
 
 
@@ -70,13 +72,18 @@ def _contains(outer: bd.Solid, inner: bd.Solid) -> bool:
     from OCP.BRep import BRep_Tool
     from OCP.BRepBndLib import BRepBndLib
     from OCP.BRepClass3d import BRepClass3d_SolidClassifier
-    from OCP.TopAbs import TopAbs_IN
+    from OCP.TopAbs import TopAbs_IN, TopAbs_SHELL, TopAbs_VERTEX
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
 
     box = Bnd_Box()  # encloses outer: a vertex outside it is not inside outer, without the classifier
     BRepBndLib.Add_s(outer.wrapped, box, False)
     box.Enlarge(BOX_MARGIN)
-    for shell in inner.shells():
-        point = BRep_Tool.Pnt_s(shell.vertices()[0].wrapped)
+    shells = TopExp_Explorer(inner.wrapped, TopAbs_SHELL)
+    while shells.More():
+        # the shell's first vertex (what shell.vertices()[0] is), without wrapping every vertex of it
+        point = BRep_Tool.Pnt_s(TopoDS.Vertex_s(TopExp_Explorer(shells.Current(), TopAbs_VERTEX).Current()))
+        shells.Next()
         if box.IsOut(point):
             continue
         if BRepClass3d_SolidClassifier(outer.wrapped, point, CLASSIFY_TOL).State() == TopAbs_IN:
@@ -115,9 +122,9 @@ def _face_boxes(solid: bd.Solid) -> np.ndarray:
     from OCP.BRepBndLib import BRepBndLib
 
     out = []
-    for f in solid.faces():
+    for f in raw_faces(solid):
         box = Bnd_Box()
-        BRepBndLib.Add_s(f.wrapped, box, False)
+        BRepBndLib.Add_s(f, box, False)
         out.append(box.Get())
     return np.array(out, dtype=float).reshape(-1, 6)
 
@@ -132,10 +139,10 @@ def _touch(a: bd.Solid, b: bd.Solid, boxes: tuple[np.ndarray, np.ndarray] | None
     gaps = np.maximum(ba[:, None, :3] - bb[None, :, 3:], bb[None, :, :3] - ba[:, None, 3:]).max(axis=2)
     near = gaps <= TOUCH
     if near.any():
-        fa, fb = a.faces(), b.faces()
+        fa, fb = raw_faces(a), raw_faces(b)
         order = np.argsort(gaps, axis=None, kind="stable")[: min(FIRST_PAIRS, int(near.sum()))]
         for i, j in zip(*np.unravel_index(order, gaps.shape)):
-            dist = _boundary_distance(fa[int(i)].wrapped, fb[int(j)].wrapped)
+            dist = _boundary_distance(fa[int(i)], fb[int(j)])
             if dist is not None and dist < TOUCH:
                 return True
         ka, kb = set(np.flatnonzero(near.any(axis=1)).tolist()), set(np.flatnonzero(near.any(axis=0)).tolist())
