@@ -9,6 +9,7 @@ from OCP.Bnd import Bnd_Box
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
 from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+from OCP.ShapeFix import ShapeFix_Wireframe
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopTools import TopTools_ListOfShape
 from OCP.gp import gp_Trsf, gp_Vec
@@ -105,11 +106,25 @@ def _manifold(shape, centre: np.ndarray, deflection: float):
     or angle) can keep edge nodes its re-meshed neighbour no longer has: an open mesh (the lock-mitre
     cabinet's nominal parts, whose 45 degree faces kept the nodes the cylinders beside them lost).  Then
     a copy of the topology without meshes is meshed afresh: the same surfaces, one mesh made at once.
-    The shape's own meshes stay as the first attempt left them (later checks sample on them)."""
+    The shape's own meshes stay as the first attempt left them (later checks sample on them).
+    Last, a copy without its edges shorter than a tenth of the deflection: a round's ends can leave
+    1-3 um edges that make BRepMesh give a plane no triangles at all (docs/design.md 17.21); the mesh
+    moves by less than that tenth, well inside the deflection the screen already allows for."""
     found = _closed_mesh(shape, centre, deflection)
     if found is None:
         found = _closed_mesh(BRepBuilderAPI_Copy(shape, False, False).Shape(), centre, deflection)
+    if found is None:
+        found = _closed_mesh(_without_small_edges(shape, 0.1 * deflection), centre, deflection)
     return found
+
+
+def _without_small_edges(shape, length: float):
+    """A copy of shape (no meshes) with its edges shorter than `length` (mm) merged into their neighbours."""
+    fix = ShapeFix_Wireframe(BRepBuilderAPI_Copy(shape, False, False).Shape())
+    fix.SetPrecision(length)
+    fix.ModeDropSmallEdges = True
+    fix.FixSmallEdges()
+    return fix.Shape()
 
 
 def _closed_mesh(shape, centre: np.ndarray, deflection: float):
