@@ -1,8 +1,9 @@
 """The overlap screen meshes a part whose rounds left um edges (core/contacts/overlap.py `_manifold`,
-docs/design.md 17.21): part 2 of `design sphere --parts 6 --clearance 0.2 --fillet 1` after its 1 mm rounds
-(tests/data, binary B-rep as the fillet child hands it over) has a cut face bounded by 1-3 um edges that
-BRepMesh leaves without triangles at the screen's 0.1 mm / 0.5 rad, on the part and on a fresh copy; main
-then sent every pair of it to the exact boolean (0.4 s each).  A copy without those edges meshes closed."""
+docs/design.md 17.22): part 2 of `design sphere --parts 6 --clearance 0.2 --fillet 1` rounded at 1 mm with its
+last edge first (the order tried in 17.22; the stage rounds it at 0.5 mm; tests/data, binary B-rep as a fillet
+child hands it over) has a cut face bounded by 1-3 um edges that BRepMesh leaves without triangles at the
+screen's 0.1 mm / 0.5 rad, on the part and on a fresh copy, so the screen sent every pair of it to the exact
+boolean (0.4 s each).  A copy without those edges meshes closed."""
 
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ def test_a_part_with_um_edges_gets_a_closed_inscribed_screen_mesh(tmp_path):
     assert min(e.length for e in part.edges() if e.length > 0) < 0.005  # the um edges the rounds left
     centre = np.array(tuple(part.center()))
     copy = BRepBuilderAPI_Copy(part.wrapped, False, False).Shape()
-    assert _closed_mesh(copy, centre, 0.1) is None  # what main's screen met
+    assert _closed_mesh(copy, centre, 0.1) is None  # what the screen met before its last copy
     mesh = _manifold(part.wrapped, centre, 0.1)
     assert mesh is not None
     # inscribed: a little less than the solid (chords inside the sphere), never more

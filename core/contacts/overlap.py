@@ -108,7 +108,7 @@ def _manifold(shape, centre: np.ndarray, deflection: float):
     a copy of the topology without meshes is meshed afresh: the same surfaces, one mesh made at once.
     The shape's own meshes stay as the first attempt left them (later checks sample on them).
     Last, a copy without its edges shorter than a tenth of the deflection: a round's ends can leave
-    1-3 um edges that make BRepMesh give a plane no triangles at all (docs/design.md 17.21); the mesh
+    1-3 um edges that make BRepMesh give a plane no triangles at all (docs/design.md 17.22); the mesh
     moves by less than that tenth, well inside the deflection the screen already allows for."""
     found = _closed_mesh(shape, centre, deflection)
     if found is None:

@@ -30,6 +30,7 @@ from core.realize.tiling import mesh_self_crossings, one_solid
 from core.side_process import in_child, message_ready, start_forked
 
 CPU_LIMIT_STATUS = "cpu limit"  # the attempt used its CPU-time limit and was stopped
+INVALID_STATUS = "result not one valid solid"  # OCCT built a result that BRepCheck rejects (or not one solid)
 STALL_SECONDS = 120.0  # wall seconds without any CPU progress that mark a child as stuck
 
 
@@ -49,10 +50,10 @@ def fillet_shape(part: bd.Shape, edge_ids: list[int], radius) -> bd.Shape:
 
 def judged(part: bd.Shape, res: bd.Shape, max_loss: float, adds_material: bool) -> tuple[bd.Solid | None, str]:
     """The fillet result res of part as one valid solid, or None and why not: "result not one valid
-    solid" or a volume change beyond max_loss (a share; adds_material: concave rounds grow the part)."""
+    solid" (INVALID_STATUS) or a volume change beyond max_loss (a share; adds_material: concave rounds grow the part)."""
     solids = res.solids()
     if len(solids) != 1 or not one_solid(solids[0]):
-        return None, "result not one valid solid"
+        return None, INVALID_STATUS
     before = volume(part)
     loss = (before - volume(solids[0])) / before
     if adds_material:
