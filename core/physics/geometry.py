@@ -1,7 +1,7 @@
 """What the stability stages need from the parts' B-rep, computed once per assembly.
 
-Volumes and centroids come from one OCCT mass-property pass per part, the bounding box from one box per
-part.  The floor point clouds (for the floor and the lowest part) are made on first use for one `up`: the
+Volumes and centroids come from one OCCT mass-property pass per part, the length from the parts' union
+box (core.geometry.bounds: optimal boxes only of the faces at its extremes).  The floor point clouds (for the floor and the lowest part) are made on first use for one `up`: the
 B-rep vertices, plus tessellation nodes of the faces that are not flat polygons (a curved face, or a plane
 with a curved edge).  A flat polygon's lowest points and its convex hull are among its vertices, so that
 cloud has the same extremes as a full tessellation at a fraction of its cost on mesh-made parts (thousands
@@ -31,18 +31,18 @@ class PartGeometry:
 
     @classmethod
     def of(cls, solids) -> "PartGeometry":
+        from core.geometry.bounds import union_box
         from core.geometry.mass import mass_properties
 
         solids = list(solids)
-        vols, cents, lo, hi = [], [], [], []
+        vols, cents = [], []
         for s in solids:
             vol, centre = mass_properties(s)
             vols.append(vol)
             cents.append(centre)
-            box = s.bounding_box()
-            lo.append(tuple(box.min))
-            hi.append(tuple(box.max))
-        length = float(np.linalg.norm(np.max(hi, axis=0) - np.min(lo, axis=0)))
+        drop_meshes(solids)  # as build123d's bounding_box() did here: later tessellations start from none
+        lo, hi = union_box(solids)  # the union of the parts' optimal boxes (design.md 17.23)
+        length = float(np.linalg.norm(hi - lo))
         return cls(solids, np.array(vols, dtype=float), np.array(cents, dtype=float), length)
 
     def floor_clouds(self, up: np.ndarray, tol: float) -> list[np.ndarray]:
@@ -60,8 +60,9 @@ class PartGeometry:
 
 
 def drop_meshes(solids) -> None:
-    """Remove the solids' triangulations, as PartGeometry.of does to them (build123d's bounding_box cleans a
-    shape's mesh first): for callers that took the geometry's results from a side process."""
+    """Remove the solids' triangulations, as PartGeometry.of does to them (as build123d's bounding_box,
+    which it used, cleans a shape's mesh first): for callers that took the geometry's results from a side
+    process."""
     from OCP.BRepTools import BRepTools
 
     for s in solids:
