@@ -7,30 +7,16 @@ boolean (0.4 s each).  A copy without those edges meshes closed."""
 
 from __future__ import annotations
 
-import gzip
-from pathlib import Path
-
 import build123d as bd
 import numpy as np
-from OCP.BinTools import BinTools
+from rounded_part_data import rounded_part
 from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
-from OCP.TopoDS import TopoDS_Shape
 
 from core.contacts.overlap import _closed_mesh, _manifold, overlap_volumes
 
-DATA = Path(__file__).parent / "data" / "sphere6_clearance_fillet_part2.bin.gz"
-
-
-def _part(tmp_path: Path) -> bd.Solid:
-    path = tmp_path / "part.bin"
-    path.write_bytes(gzip.decompress(DATA.read_bytes()))
-    shape = TopoDS_Shape()
-    BinTools.Read_s(shape, str(path))
-    return bd.Solid(shape)
-
 
 def test_a_part_with_um_edges_gets_a_closed_inscribed_screen_mesh(tmp_path):
-    part = _part(tmp_path)
+    part = rounded_part(tmp_path)
     assert min(e.length for e in part.edges() if e.length > 0) < 0.005  # the um edges the rounds left
     centre = np.array(tuple(part.center()))
     copy = BRepBuilderAPI_Copy(part.wrapped, False, False).Shape()
@@ -47,7 +33,7 @@ def test_the_screen_still_sends_a_real_overlap_to_the_boolean(tmp_path, monkeypa
     boolean is replaced by a spy here: what is tested is that the screen does not decide it.)"""
     import core.contacts.overlap as overlap
 
-    part = _part(tmp_path)
+    part = rounded_part(tmp_path)
     moved = part.moved(bd.Location((0.5, 0.0, 0.0)))
     calls = []
     monkeypatch.setattr(overlap, "_common_volume", lambda a, b, *_: calls.append((a, b)) or 1.0)

@@ -4,27 +4,12 @@ AddOptimal on the whole solid) merged, on blends, cylinders, spheres, tori and c
 
 from __future__ import annotations
 
-import gzip
-from pathlib import Path
-
 import build123d as bd
 import numpy as np
-from OCP.BinTools import BinTools
-from OCP.TopoDS import TopoDS_Shape
+from rounded_part_data import rounded_part
 
 import core.geometry.bounds as bounds
 from core.physics.geometry import PartGeometry
-
-ROUNDED_PART = Path(__file__).parent / "data" / "sphere6_clearance_fillet_part2.bin.gz"
-
-
-def _rounded_part(tmp_path: Path) -> bd.Solid:
-    """Part 2 of the rounded sphere design: planes, sphere patches and 1 mm blend strips."""
-    path = tmp_path / "part.bin"
-    path.write_bytes(gzip.decompress(ROUNDED_PART.read_bytes()))
-    shape = TopoDS_Shape()
-    BinTools.Read_s(shape, str(path))
-    return bd.Solid(shape)
 
 
 def _merged_boxes(shapes) -> tuple[np.ndarray, np.ndarray]:
@@ -44,7 +29,7 @@ def _shapes() -> list[bd.Solid]:
 
 
 def test_equal_to_the_shapes_own_optimal_boxes_bit_for_bit(tmp_path):
-    shapes = _shapes() + [_rounded_part(tmp_path)]
+    shapes = _shapes() + [rounded_part(tmp_path)]
     for group in ([s] for s in shapes):  # each alone
         lo, hi = bounds.union_box(group)
         want = _merged_boxes(group)
@@ -55,7 +40,7 @@ def test_equal_to_the_shapes_own_optimal_boxes_bit_for_bit(tmp_path):
 
 
 def test_only_the_faces_at_the_extremes_get_an_optimal_box(tmp_path, monkeypatch):
-    part = _rounded_part(tmp_path)
+    part = rounded_part(tmp_path)
     made = []
     real = bounds._box
     monkeypatch.setattr(bounds, "_box", lambda f, optimal: made.append(optimal) or real(f, optimal))
