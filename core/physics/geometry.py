@@ -1,9 +1,9 @@
 """What the stability stages need from the parts' B-rep, computed once per assembly.
 
 Volumes and centroids come from one OCCT mass-property pass per part, the length from the parts' union
-box (core.geometry.bounds: optimal boxes only of the faces at its extremes).  The floor point clouds (for the floor and the lowest part) are made on first use for one `up`: the
-B-rep vertices, plus tessellation nodes of the faces that are not flat polygons (a curved face, or a plane
-with a curved edge).  A flat polygon's lowest points and its convex hull are among its vertices, so that
+box (core.geometry.bounds: optimal boxes only of the faces at its extremes).  The floor point clouds (for
+the floor and the lowest part) are made on first use for one `up`: the B-rep vertices, plus tessellation
+nodes of the faces that are not flat polygons (a curved face, or a plane with a curved edge).  A flat polygon's lowest points and its convex hull are among its vertices, so that
 cloud has the same extremes as a full tessellation at a fraction of its cost on mesh-made parts (thousands
 of triangular faces).  Only points within `tol` of the lowest point matter, so a curved face whose
 geometric bounding box lies wholly above the lowest vertex + tol is not tessellated (on a sphere design
