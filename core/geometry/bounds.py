@@ -29,7 +29,7 @@ def union_box(shapes) -> tuple[np.ndarray, np.ndarray]:
     faces = [f for s in shapes for f in raw_faces(s)]
     if not faces:
         raise ValueError("no faces to bound")
-    cheap = np.array([_box(f, optimal=False) for f in faces])
+    cheap = _cheap_boxes(faces)
     margin = MARGIN * float(np.linalg.norm(cheap[:, 3:].max(axis=0) - cheap[:, :3].min(axis=0)))
     exact: dict[int, np.ndarray] = {}
 
@@ -43,6 +43,16 @@ def union_box(shapes) -> tuple[np.ndarray, np.ndarray]:
         lo[axis] = _extreme(cheap[:, axis], lambda i, a=axis: optimal(i)[a], margin)
         hi[axis] = -_extreme(-cheap[:, 3 + axis], lambda i, a=axis: -optimal(i)[3 + a], margin)
     return lo, hi
+
+
+def face_boxes(shape) -> np.ndarray:
+    """(n, 6) axis-aligned boxes (min xyz, max xyz; mm) of the shape's faces in faces() order, OCCT's cheap
+    ones from the exact geometry (no mesh: a box never misses a face's point)."""
+    return _cheap_boxes(raw_faces(shape))
+
+
+def _cheap_boxes(faces) -> np.ndarray:
+    return np.array([_box(f, optimal=False) for f in faces], dtype=float).reshape(-1, 6)
 
 
 def _extreme(bounds: np.ndarray, value, margin: float) -> float:

@@ -14,6 +14,7 @@ from typing import Any
 import build123d as bd
 import numpy as np
 
+from core.geometry.bounds import face_boxes
 from core.geometry.topology import raw_faces
 
 DIST_TOL = 1e-6  # relative: a pair closer than C (1 - DIST_TOL) fails the check
@@ -115,26 +116,12 @@ def _min_distance(a: bd.Solid, b: bd.Solid, what: str) -> float:
     return 0.0 if dist > 0 and (_contains(a, b) or _contains(b, a)) else dist
 
 
-def _face_boxes(solid: bd.Solid) -> np.ndarray:
-    """(n, 6) axis-aligned boxes (min xyz, max xyz; mm) of the solid's faces, from their exact geometry
-    (no mesh: a box never misses a face's point)."""
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
-    out = []
-    for f in raw_faces(solid):
-        box = Bnd_Box()
-        BRepBndLib.Add_s(f, box, False)
-        out.append(box.Get())
-    return np.array(out, dtype=float).reshape(-1, 6)
-
-
 def _touch(a: bd.Solid, b: bd.Solid, boxes: tuple[np.ndarray, np.ndarray] | None = None) -> bool:
     """Do two (nominal) solids touch (closer than TOUCH)?  Only faces whose boxes come within TOUCH of a
     box of the other's faces can: the closest such face pairs are tried one by one first (touching parts
     have one among them: their contact faces), then BRepExtrema runs on all those faces at once.
-    boxes: the two solids' _face_boxes, when the caller has them."""
-    ba, bb = boxes if boxes is not None else (_face_boxes(a), _face_boxes(b))
+    boxes: the two solids' face_boxes, when the caller has them."""
+    ba, bb = boxes if boxes is not None else (face_boxes(a), face_boxes(b))
     # per face pair, the gap between their boxes along each axis (<= 0 where they overlap)
     gaps = np.maximum(ba[:, None, :3] - bb[None, :, 3:], bb[None, :, :3] - ba[:, None, 3:]).max(axis=2)
     near = gaps <= TOUCH
@@ -160,7 +147,7 @@ def clearance_check(nominal: list[bd.Solid], final: list[bd.Solid], clearance: f
     ok: every pair of final parts is at least clearance (1 - DIST_TOL) apart (pairs that do not touch
     nominally are measured too: a cut must not bring them closer)."""
     pairs, worst = [], float("inf")
-    boxes = [_face_boxes(p) for p in nominal]  # once per part, not once per pair
+    boxes = [face_boxes(p) for p in nominal]  # once per part, not once per pair
     for a in range(len(final)):
         for b in range(a + 1, len(final)):
             d = _min_distance(final[a], final[b], f"parts {a + 1} and {b + 1}")
