@@ -96,3 +96,24 @@ def test_a_fillet_child_starts_under_a_stdin_without_close(monkeypatch):
     monkeypatch.setattr("sys.stdin", object())  # no close(), like FreeCAD's console stream
     res, status, _ = Attempt(BLOCK, TOP_EDGES, 2.0, 10.0).finish()
     assert status == "ok" and res is not None
+
+
+def test_the_part_with_the_most_edges_is_rounded_first(monkeypatch):
+    """The first attempts start in decreasing order of their edge counts (docs/design.md 17.25: the longest
+    attempt, and a failure's r/2 retry after it, must not start last); each part gets its own result."""
+    from core.realize import fillet
+
+    started: list[int] = []
+    real_attempt = fillet.Attempt
+
+    def spy(part, edge_ids, *args, **kw):
+        started.append(len(edge_ids))
+        return real_attempt(part, edge_ids, *args, **kw)
+
+    monkeypatch.setattr(fillet, "Attempt", spy)
+    edges = [TOP_EDGES[:1], TOP_EDGES, TOP_EDGES[:2]]
+    out, infos = fillet.fillet_parts([BLOCK] * 3, edges, 1.0, 10.0, 30.0)
+    assert started == [4, 2, 1]
+    assert [i["filleted"] for i in infos] == [1, 4, 2]
+    for got, e in zip(out, edges):
+        assert abs(got.volume - fillet_shape(BLOCK, e, 1.0).volume) <= 1e-9 * BLOCK.volume

@@ -62,7 +62,9 @@ def _whole_sets(
     limit = min(time_limit, budget.left())
     plans: dict[int, tuple] = {}
     running: dict[int, tuple] = {}
-    for k in todo:  # each part's child starts once its own radii are known, beside the next part's (17.19)
+    # each part's child starts once its own radii are known, beside the next part's (17.19); the part with
+    # the most edges first: its attempt is the longest, and a failure's r/2 retry must not start last (17.25)
+    for k in sorted(todo, key=lambda j: -len(edge_lists[j])):
         plans[k] = _first_radii(parts[k], edge_lists[k], radius)
         running[k] = start(k, plans[k], limit, 0)
     halves = {k: ([radius / 2] * len(edge_lists[k]), []) for k in todo if any(r > radius / 2 for r in plans[k][0])}

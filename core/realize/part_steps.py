@@ -16,6 +16,7 @@ from core.geometry.tessellation import ROUNDED_ANGLE, MeshingError, PartMesh, me
 from core.model.cones import ConePartition
 from core.model.interface import InterfaceModel
 from core.realize.booleans import BooleanFailure, common, fuse, volume
+from core.realize.clearance_ahead import ClearanceAhead
 from core.realize.context import RealizationError, RealizeContext
 from core.realize.fabrication import face_sample, plane_key_faces
 from core.realize.fillet import fillet_parts_meshed, outer_cut_edges
@@ -79,20 +80,22 @@ def _neighbour_of_island(
     return best, best_a
 
 
-def apply_clearance(ctx: RealizeContext) -> None:
+def apply_clearance(ctx: RealizeContext, ahead: ClearanceAhead | None = None) -> None:
     """Stage clearance: the primitives rebuilt with every mating plane moved back by clearance / 2 and
-    the shape split again, the islands merged as in the nominal parts (bridged across the gap), the
-    gaps measured.  Sets ctx.parts, ctx.planes, ctx.meshes and checks["clearance"]; with clearance 0
-    the final parts are the nominal ones."""
+    the shape split again (by ahead's child when it split this model, design.md 17.25), the islands
+    merged as in the nominal parts (bridged across the gap), the gaps measured.  Sets ctx.parts,
+    ctx.planes, ctx.meshes and checks["clearance"]; with clearance 0 the final parts are the nominal ones."""
     ctx.parts, ctx.planes, ctx.meshes = list(ctx.nominal_parts), ctx.nominal_planes, ctx.nominal_meshes
     clearance = ctx.opts.clearance
     if clearance <= 0:
         return
     t0 = time.perf_counter()
     tol = ctx.tol
-    pieces, ctx.planes, c_attempts, checked = _clearance_split(
-        ctx.shape, ctx.model, ctx.part, ctx.lo - ctx.pad, ctx.hi + ctx.pad, clearance, ctx.diag, ctx.opts.tooth_corner
-    )
+    made = ahead.pieces_for(ctx) if ahead is not None else None
+    if made is None:
+        lo, hi = ctx.lo - ctx.pad, ctx.hi + ctx.pad
+        made = _clearance_split(ctx.shape, ctx.model, ctx.part, lo, hi, clearance, ctx.diag, ctx.opts.tooth_corner)
+    pieces, ctx.planes, c_attempts, checked = made
     csolids = [sorted(c.solids(), key=lambda s: -s.volume) for c in pieces]
     # the same merges as the nominal parts: find each island's shrunk copy by overlap, not by size
     # (equal-sized pieces may sort differently), then join it across the gap with bridge slabs

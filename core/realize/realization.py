@@ -44,6 +44,7 @@ from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel, PairInterface
 from core.realize.booleans import volume
 from core.realize.check_steps import check_finite_motion, check_self_intersection, check_thickness, check_tiling
+from core.realize.clearance_ahead import ClearanceAhead
 from core.realize.clearance_thin import repair_predicted_thin
 from core.realize.context import RealizationError, RealizeContext, RealizeOptions, tooth_near
 from core.realize.part_steps import apply_clearance, apply_rounds, drop_gaps, merge_islands, record_gaps
@@ -215,11 +216,17 @@ def realize_steps(shape, model: InterfaceModel, opts: RealizeOptions) -> Realiza
     predicted = repair_predicted_thin(ctx, lambda m, o: realize_steps(ctx.shape, m, o))
     if predicted is not None:
         return predicted
-    split_and_repair_dihedrals(ctx)
-    merge_islands(ctx)
-    check_tiling(ctx)
+    ahead = ClearanceAhead(ctx) if opts.clearance > 0 else None
     try:
-        apply_clearance(ctx)
+        split_and_repair_dihedrals(ctx)
+        merge_islands(ctx)
+        check_tiling(ctx)
+    except BaseException:
+        if ahead is not None:
+            ahead.cancel()
+        raise
+    try:
+        apply_clearance(ctx, ahead)
         check_finite_motion(ctx)
         apply_rounds(ctx)
         check_self_intersection(ctx)
