@@ -83,3 +83,14 @@ def example_model(
                 pi.teeth.append(fitted)
         pairs.append(pi)
     return InterfaceModel(part.directions, ReferenceSphere(c, 0.8 * r), pairs)
+
+
+TETRA = [[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]  # four parts towards a tetrahedron's corners
+
+
+def tetra_sphere() -> tuple[bd.Solid, InterfaceModel]:
+    """The built-in sphere and example_model's model for TETRA with 2 teeth per pair: a small, quick design."""
+    from core.shapes import builtin_shape
+
+    shape = builtin_shape("sphere")
+    return shape, example_model(shape, TETRA, teeth_per_pair=2)

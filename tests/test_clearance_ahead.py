@@ -21,22 +21,14 @@ from core.realize.clearance_ahead import ClearanceAhead
 from core.realize.context import RealizeOptions, drop_tooth
 from core.realize.part_steps import _clearance_split
 from core.realize.realization import start
-from core.shapes import builtin_shape
-from tests.example_model import example_model
+from tests.example_model import tetra_sphere
 
-TETRA = [[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]
 CLEARANCE = 0.4
 
 
-@pytest.fixture(scope="module")
-def sphere4():
-    shape = builtin_shape("sphere")
-    return shape, example_model(shape, TETRA, teeth_per_pair=2)
-
-
-def _context(sphere4):
-    shape, model = sphere4
-    return start(shape, model, RealizeOptions(clearance=CLEARANCE))
+def _context():
+    """A realization's context on the four-part sphere, before its splits."""
+    return start(*tetra_sphere(), RealizeOptions(clearance=CLEARANCE))
 
 
 def _serial(ctx):
@@ -54,8 +46,8 @@ def _dump(shape: bd.Shape) -> str:
         os.unlink(path)
 
 
-def test_the_childs_pieces_are_the_serial_split(sphere4):
-    ctx = _context(sphere4)
+def test_the_childs_pieces_are_the_serial_split():
+    ctx = _context()
     ahead = ClearanceAhead(ctx)
     assert ahead.task is not None and ahead.task.proc is not None  # made in a forked child
     pieces, planes, attempts, checked = ahead.pieces_for(ctx)
@@ -72,10 +64,10 @@ def test_the_childs_pieces_are_the_serial_split(sphere4):
     assert not mp.active_children()
 
 
-def test_the_same_bits_without_a_child(sphere4, monkeypatch):
+def test_the_same_bits_without_a_child(monkeypatch):
     """A machine that cannot fork splits in the parent and hands the pieces over the same way: the design
     does not depend on the number of cores."""
-    ctx = _context(sphere4)
+    ctx = _context()
     forked = ClearanceAhead(ctx).pieces_for(ctx)[0]
     monkeypatch.setattr(side_process, "_can_fork", lambda: False)
     here = ClearanceAhead(ctx)
@@ -84,8 +76,8 @@ def test_the_same_bits_without_a_child(sphere4, monkeypatch):
     assert [_dump(a) for a in forked] == [_dump(b) for b in in_parent]
 
 
-def test_dropped_when_the_nominal_split_changed_the_model(sphere4):
-    ctx = _context(sphere4)
+def test_dropped_when_the_nominal_split_changed_the_model():
+    ctx = _context()
     ahead = ClearanceAhead(ctx)
     pair = next(k for k, p in enumerate(ctx.model.pairs) if p.teeth)
     ctx.model = drop_tooth(ctx.model, pair, 0)  # what a dihedral repair does: a new model
@@ -93,8 +85,8 @@ def test_dropped_when_the_nominal_split_changed_the_model(sphere4):
     assert not mp.active_children()
 
 
-def test_a_realization_with_clearance_takes_the_childs_pieces(sphere4, monkeypatch):
-    shape, model = sphere4
+def test_a_realization_with_clearance_takes_the_childs_pieces(monkeypatch):
+    shape, model = tetra_sphere()
     taken: list[bool] = []
     real_pieces_for = ClearanceAhead.pieces_for
 

@@ -13,17 +13,14 @@ from core.realize import RealizationError, realize
 from core.realize import part_steps, realization
 from core.realize.gaps import mating_gaps
 from core.side_process import SideTask
-from core.shapes import builtin_shape
-from tests.example_model import example_model
+from tests.example_model import tetra_sphere
 
-TETRA = [[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]
 C = 0.4
 
 
 @pytest.fixture(scope="module")
 def sphere4():
-    shape = builtin_shape("sphere")
-    return shape, example_model(shape, TETRA, teeth_per_pair=2)
+    return tetra_sphere()
 
 
 def test_recorded_gaps_are_the_serial_measure_and_no_child_is_left(sphere4):

@@ -11,17 +11,13 @@ import pytest
 from core.errors import InputError
 from core.nominal_ahead import NominalAhead
 from core.realize import fillet, realize
-from core.shapes import builtin_shape
 from core.verifier import verify
-from tests.example_model import example_model
-
-TETRA = [[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]
+from tests.example_model import TETRA, tetra_sphere
 
 
 @pytest.fixture(scope="module")
 def sphere4():
-    shape = builtin_shape("sphere")
-    return shape, example_model(shape, TETRA, teeth_per_pair=2)
+    return tetra_sphere()
 
 
 def _report(rep) -> dict:
