@@ -10,20 +10,16 @@ import time
 
 import build123d as bd
 import numpy as np
-from OCP.BRepCheck import BRepCheck_Analyzer
 
 from core.geometry.tessellation import ROUNDED_ANGLE, MeshingError, PartMesh, mesh_deflection, part_meshes, to_manifold
-from core.model.cones import ConePartition
-from core.model.interface import InterfaceModel
-from core.realize.booleans import BooleanFailure, common, fuse, volume
-from core.realize.clearance_ahead import ClearanceAhead
+from core.realize.booleans import common, fuse
+from core.realize.clearance_split import ClearanceAhead, clearance_split
 from core.realize.context import RealizationError, RealizeContext
 from core.realize.fabrication import face_sample, plane_key_faces
 from core.realize.fillet import fillet_parts_meshed, outer_cut_edges
 from core.realize.gaps import mate, mating_gaps, planes_of
 from core.realize.island_contacts import IslandContacts
 from core.realize.milling import mill
-from core.realize.split_steps import split_shape
 from core.realize.tiling import mesh_overlaps, tiling_check
 from core.side_process import SideTask
 
@@ -94,7 +90,7 @@ def apply_clearance(ctx: RealizeContext, ahead: ClearanceAhead | None = None) ->
     made = ahead.pieces_for(ctx) if ahead is not None else None
     if made is None:
         lo, hi = ctx.lo - ctx.pad, ctx.hi + ctx.pad
-        made = _clearance_split(ctx.shape, ctx.model, ctx.part, lo, hi, clearance, ctx.diag, ctx.opts.tooth_corner)
+        made = clearance_split(ctx.shape, ctx.model, ctx.part, lo, hi, clearance, ctx.diag, ctx.opts.tooth_corner)
     pieces, ctx.planes, c_attempts, checked = made
     csolids = [sorted(c.solids(), key=lambda s: -s.volume) for c in pieces]
     # the same merges as the nominal parts: find each island's shrunk copy by overlap, not by size
@@ -171,46 +167,6 @@ def _mating_gaps(
             g = mating_gaps(parts[a], parts[b], clearance, 10 * tol, pl_cl[a], pl_cl[b])
             gaps[f"{a + 1}-{b + 1}"] = {"faces": len(g), "min": min(g, default=None), "max": max(g, default=None)}
     return gaps
-
-
-def _clearance_split(
-    shape: bd.Solid,
-    model: InterfaceModel,
-    part: ConePartition,
-    lo,
-    hi,
-    clearance: float,
-    diag: float,
-    corner: float = 0.0,
-) -> tuple[list[bd.Compound], list, list[dict], dict[int, dict]]:
-    """The split with every mating plane moved back by clearance / 2, retried like the nominal one
-    when OCCT silently loses a part (torus K = 6: the general fuse left two parts empty): one
-    general fuse, then Commons, then Commons with a fuzzy value far below the clearance.  The
-    centre is never moved here: these parts must match the nominal ones.  Also returns
-    {hash(solid): {"valid", "volume"}} of the pieces' solids, for the tiling check (BRepCheck once)."""
-    attempts: list[dict] = []
-    for method, fuzzy in (("general_fuse", 0.0), ("common", 0.0), ("common", min(1e-4 * diag, 0.05 * clearance))):
-        try:
-            pieces, planes = split_shape(shape, model, part, lo, hi, clearance, method, fuzzy, corner)
-        except BooleanFailure as exc:
-            attempts.append({"method": method, "fuzzy": fuzzy, "ok": False, "reason": str(exc)})
-            continue
-        empty = [i + 1 for i, c in enumerate(pieces) if not c.solids()]
-        checked = {
-            hash(s): {"valid": bool(BRepCheck_Analyzer(s.wrapped).IsValid())} for c in pieces for s in c.solids()
-        }
-        valid = all(f["valid"] for f in checked.values())
-        attempts.append(
-            {"method": method, "fuzzy": fuzzy, "ok": not empty and valid, "empty_parts": empty, "valid": valid}
-        )
-        if not empty and valid:
-            for c in pieces:
-                for s in c.solids():
-                    checked[hash(s)]["volume"] = volume(s)
-            return pieces, planes, attempts, checked
-    raise RealizationError(
-        f"the split with clearance {clearance} mm failed {len(attempts)} times (empty or invalid parts): {attempts[-1]}"
-    )
 
 
 def _bridge(island: bd.Solid, target: bd.Solid, clearance: float, tol: float, shape: bd.Solid) -> list[bd.Shape]:

@@ -44,7 +44,7 @@ from core.model.cones import cone_partition
 from core.model.interface import InterfaceModel, PairInterface
 from core.realize.booleans import volume
 from core.realize.check_steps import check_finite_motion, check_self_intersection, check_thickness, check_tiling
-from core.realize.clearance_ahead import ClearanceAhead
+from core.realize.clearance_split import ClearanceAhead
 from core.realize.clearance_thin import repair_predicted_thin
 from core.realize.context import RealizationError, RealizeContext, RealizeOptions, tooth_near
 from core.realize.part_steps import apply_clearance, apply_rounds, drop_gaps, merge_islands, record_gaps

@@ -17,9 +17,8 @@ from OCP.BRepTools import BRepTools
 import core.side_process as side_process
 from core.geometry.brep_bytes import from_bytes, to_bytes
 from core.realize import realize
-from core.realize.clearance_ahead import ClearanceAhead
+from core.realize.clearance_split import ClearanceAhead, clearance_split
 from core.realize.context import RealizeOptions, drop_tooth
-from core.realize.part_steps import _clearance_split
 from core.realize.realization import start
 from tests.example_model import tetra_sphere
 
@@ -33,7 +32,7 @@ def _context():
 
 def _serial(ctx):
     lo, hi = ctx.lo - ctx.pad, ctx.hi + ctx.pad
-    return _clearance_split(ctx.shape, ctx.model, ctx.part, lo, hi, CLEARANCE, ctx.diag, ctx.opts.tooth_corner)
+    return clearance_split(ctx.shape, ctx.model, ctx.part, lo, hi, CLEARANCE, ctx.diag, ctx.opts.tooth_corner)
 
 
 def _dump(shape: bd.Shape) -> str:
