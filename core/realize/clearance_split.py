@@ -96,6 +96,7 @@ class ClearanceAhead:
         return pieces, planes, attempts, {hash(s): f for s, f in zip(solids, facts)}
 
     def cancel(self) -> None:
+        """Stop the child: the realization ended before its clearance stage."""
         if self.task is not None:
             self.task.cancel()
             self.task = None
